@@ -1,0 +1,604 @@
+//! Classical consolidation series: the exact solution of linear diffusion
+//! `phi_t = D phi_ZZ` on `0 < Z < 1` with `phi(0, t) = phi_star` (drained,
+//! bathed end), `phi_Z(1, t) = 0` (sealed end) and `phi(Z, 0) = 0`.
+//!
+//! It is the linear limit of the poroelastic tendon model, so it verifies the
+//! integrator to machine precision. Two exact forms are used, each where it
+//! converges fast and keeps its accuracy:
+//!
+//! * the Fourier (eigenmode) series for late times, where `1 - phi/phi_star`
+//!   is what matters and the modes decay quickly;
+//! * the short-time image (erfc) series for early times, where the front has
+//!   not reached `Z = 1` and `phi` can be tiny: the image sum keeps *relative*
+//!   accuracy there, while `1 - sum of modes` would cancel.
+//!
+//! Bad input (`t < 0`, `diffusivity <= 0`, `Z` outside `[0, 1]`, NaN) gives NaN:
+//! these are pointwise evaluators of a formula, used in tight loops.
+
+use std::f64::consts::{FRAC_2_SQRT_PI, PI};
+
+/// Dimensionless time `D t` below which the image series is used.
+///
+/// At `D t = 1/pi` both forms need the same few terms for a tail below
+/// [`TAIL_TOL`]: the images decay like `exp(-k^2 / (D t))`, about 4 terms,
+/// and the modes like `exp(-((2n+1) pi / 2)^2 D t)`, about 4 modes. There
+/// `phi(1, t)/phi_star` is about 0.42, so neither form loses accuracy to
+/// cancellation: `phi` is not small for the modes, and `1 - phi` is not small
+/// for the images.
+pub const IMAGE_SERIES_BELOW: f64 = 1.0 / PI;
+
+/// Truncation target for either series, relative to `phi_star` (relative to
+/// the sum for the flux, and for the image form of `phi`, which can be tiny).
+const TAIL_TOL: f64 = 1e-17;
+
+/// Safety caps on the number of terms; never reached for valid input
+/// (about 4-20 terms are needed), they only guard against an endless loop.
+const MAX_MODES: u32 = 10_000;
+const MAX_IMAGES: u32 = 10_000;
+
+/// `1/sqrt(pi)`.
+const FRAC_1_SQRT_PI: f64 = FRAC_2_SQRT_PI / 2.0;
+
+/// Porosity (or fluid content) `phi(Z, t)` of the classical consolidation
+/// problem, accurate to a few ulps of `phi_star` for all `t >= 0` and
+/// `Z` in `[0, 1]`. Ahead of the diffusion front, where `phi` is tiny, it is
+/// also accurate relative to `phi` itself, up to the problem's own conditioning
+/// (`~ Z^2 / (D t)` ulps, from rounding the inputs).
+///
+/// At `t = 0` the solution is the initial state `0`, except at `Z = 0` where
+/// the boundary value `phi_star` is returned.
+pub fn consolidation_phi(z: f64, t: f64, diffusivity: f64, phi_star: f64) -> f64 {
+    let Some(tau) = dimensionless_time(t, diffusivity) else {
+        return f64::NAN;
+    };
+    if !(0.0..=1.0).contains(&z) {
+        return f64::NAN;
+    }
+    if tau == 0.0 {
+        return if z == 0.0 { phi_star } else { 0.0 };
+    }
+    let u = if tau < IMAGE_SERIES_BELOW {
+        phi_images(z, tau)
+    } else {
+        phi_modes(z, tau)
+    };
+    phi_star * u
+}
+
+/// Fluid volume flux into the tendon through the bathed end,
+/// `-D phi_Z(0, t)`, positive while the tendon swells.
+///
+/// It is infinite at `t = 0` (the boundary jump), and decays like
+/// `2 D phi_star exp(-pi^2 D t / 4)`.
+pub fn consolidation_flux_in(t: f64, diffusivity: f64, phi_star: f64) -> f64 {
+    let Some(tau) = dimensionless_time(t, diffusivity) else {
+        return f64::NAN;
+    };
+    if tau == 0.0 {
+        return phi_star * f64::INFINITY;
+    }
+    let g = if tau < IMAGE_SERIES_BELOW {
+        flux_images(tau)
+    } else {
+        flux_modes(tau)
+    };
+    diffusivity * phi_star * g
+}
+
+/// Fluid volume taken up, `integral_0^1 phi dZ`; its time derivative is
+/// [`consolidation_flux_in`] and it tends to `phi_star`.
+pub fn consolidation_volume(t: f64, diffusivity: f64, phi_star: f64) -> f64 {
+    let Some(tau) = dimensionless_time(t, diffusivity) else {
+        return f64::NAN;
+    };
+    if tau == 0.0 {
+        return 0.0;
+    }
+    let v = if tau < IMAGE_SERIES_BELOW {
+        volume_images(tau)
+    } else {
+        volume_modes(tau)
+    };
+    phi_star * v
+}
+
+/// `D t`, or `None` when the input is outside the problem's domain.
+fn dimensionless_time(t: f64, diffusivity: f64) -> Option<f64> {
+    // `!(x >= 0)` also rejects NaN.
+    if !(t >= 0.0) || !(diffusivity > 0.0) || !diffusivity.is_finite() {
+        return None;
+    }
+    Some(diffusivity * t)
+}
+
+/// Sum over modes `n = 0, 1, ...` with `k = 2n+1`, `lambda = k pi / 2` of
+/// `term(k, lambda) * exp(-lambda^2 tau)`, where `|term(k, .)| <= envelope(k)`
+/// and the envelope does not increase with `k`.
+///
+/// Stops once the whole remaining tail is provably below
+/// `TAIL_TOL * (floor + |sum|)`: since `lambda_{N+m}^2 - lambda_N^2 >= m * 2 pi^2 (N+1)`,
+/// the tail from mode `N` is at most
+/// `envelope(k_N) exp(-lambda_N^2 tau) / (1 - exp(-2 pi^2 (N+1) tau))`.
+fn sum_modes(
+    tau: f64,
+    floor: f64,
+    term: impl Fn(f64, f64) -> f64,
+    envelope: impl Fn(f64) -> f64,
+) -> f64 {
+    let mut sum: f64 = 0.0;
+    for n in 0..MAX_MODES {
+        let k = f64::from(2 * n + 1);
+        let lambda = k * PI / 2.0;
+        sum += term(k, lambda) * (-lambda * lambda * tau).exp();
+        let next = f64::from(n + 1);
+        let next_k = k + 2.0;
+        let next_lambda = next_k * PI / 2.0;
+        let ratio = (-2.0 * PI * PI * (next + 1.0) * tau).exp();
+        let tail = envelope(next_k) * (-next_lambda * next_lambda * tau).exp() / (1.0 - ratio);
+        if tail <= TAIL_TOL * (floor + sum.abs()) {
+            break;
+        }
+    }
+    sum
+}
+
+/// `phi / phi_star` from the eigenmodes `sin(lambda Z) exp(-lambda^2 tau)`.
+fn phi_modes(z: f64, tau: f64) -> f64 {
+    let coefficient = |k: f64| 4.0 / (k * PI);
+    1.0 - sum_modes(
+        tau,
+        1.0,
+        |k, lambda| coefficient(k) * (lambda * z).sin(),
+        coefficient,
+    )
+}
+
+/// `-phi_Z(0) / phi_star`: each mode contributes `(4 / (k pi)) lambda = 2`.
+fn flux_modes(tau: f64) -> f64 {
+    2.0 * sum_modes(tau, 0.0, |_, _| 1.0, |_| 1.0)
+}
+
+/// `integral phi dZ / phi_star`: each mode integrates to `8 / (k pi)^2`.
+fn volume_modes(tau: f64) -> f64 {
+    let coefficient = |k: f64| 8.0 / (k * k * PI * PI);
+    1.0 - sum_modes(tau, 1.0, |k, _| coefficient(k), coefficient)
+}
+
+/// `phi / phi_star` from the images of the half-space solution `erfc(Z / (2 sqrt(tau)))`
+/// mirrored in the sealed end (even) and the bathed end (odd):
+/// `sum_k (-1)^k [erfc((2k + Z)/s) + erfc((2k + 2 - Z)/s)]`, `s = 2 sqrt(tau)`.
+///
+/// The bracketed terms decrease with `k` and alternate in sign, so the
+/// remainder is below the first omitted term; we stop once that is below
+/// `TAIL_TOL` relative to the partial sum.
+fn phi_images(z: f64, tau: f64) -> f64 {
+    let s = 2.0 * tau.sqrt();
+    let mut sum: f64 = 0.0;
+    let mut sign = 1.0;
+    for k in 0..MAX_IMAGES {
+        let a = 2.0 * f64::from(k);
+        let pair = erfc((a + z) / s) + erfc((a + 2.0 - z) / s);
+        if pair <= TAIL_TOL * sum.abs() {
+            break;
+        }
+        sum += sign * pair;
+        sign = -sign;
+    }
+    sum
+}
+
+/// `-phi_Z(0) / phi_star` from the images:
+/// `(1 / sqrt(pi tau)) [1 + 2 sum_{m>=1} (-1)^m exp(-m^2 / tau)]`
+/// (alternating, decreasing: stop at the first negligible term).
+fn flux_images(tau: f64) -> f64 {
+    let mut sum = 1.0;
+    let mut sign = -1.0;
+    for m in 1..MAX_IMAGES {
+        let m = f64::from(m);
+        let term = 2.0 * (-m * m / tau).exp();
+        if term <= TAIL_TOL * sum {
+            break;
+        }
+        sum += sign * term;
+        sign = -sign;
+    }
+    FRAC_1_SQRT_PI / tau.sqrt() * sum
+}
+
+/// `integral phi dZ / phi_star` from the images:
+/// `2 sqrt(tau) [1/sqrt(pi) + 2 sum_{m>=1} (-1)^m ierfc(m / sqrt(tau))]`,
+/// with `ierfc(x) = exp(-x^2)/sqrt(pi) - x erfc(x)` the integrated erfc.
+fn volume_images(tau: f64) -> f64 {
+    let root = tau.sqrt();
+    let mut sum = FRAC_1_SQRT_PI;
+    let mut sign = -1.0;
+    for m in 1..MAX_IMAGES {
+        let x = f64::from(m) / root;
+        let term = 2.0 * (exp_minus_square(x) * FRAC_1_SQRT_PI - x * erfc(x));
+        if term <= TAIL_TOL * sum {
+            break;
+        }
+        sum += sign * term;
+        sign = -sign;
+    }
+    2.0 * root * sum
+}
+
+/// Complementary error function with relative error below about `1e-15`
+/// wherever the result is a normal number (std has none).
+///
+/// Regions, all without borrowed coefficient tables:
+/// * `|x| < 0.5`: `1 - erf(x)` with the Maclaurin series of `erf`
+///   (`erfc >= 0.47` there, so the subtraction costs nothing);
+/// * `0.5 <= x < 4`: the trapezoidal rule with step `h = 1/2` applied to
+///   `erfc(x) = (2x/pi) exp(-x^2) integral_0^inf exp(-u^2)/(x^2+u^2) du`, plus
+///   the correction for the integrand's pole at `u = i x`,
+///   `2 / (1 - exp(2 pi x / h))` (Chiarella & Reichel 1968); the rule's
+///   error is of order `exp(-pi^2 / h^2) ~ 7e-18`;
+/// * `x >= 4`: the Laplace continued fraction, 30 levels (converged to
+///   rounding from `x = 4` on);
+/// * `x < 0`: `2 - erfc(-x)`.
+pub fn erfc(x: f64) -> f64 {
+    if x.is_nan() {
+        return f64::NAN;
+    }
+    if x < 0.0 {
+        return 2.0 - erfc(-x);
+    }
+    if x < 0.5 {
+        1.0 - erf_maclaurin(x)
+    } else if x < 4.0 {
+        erfc_trapezoidal(x)
+    } else {
+        erfc_continued_fraction(x)
+    }
+}
+
+/// `erf(x) = (2/sqrt(pi)) sum_n (-1)^n x^(2n+1) / (n! (2n+1))`, for `|x| < 0.5`
+/// (terms fall by at least `x^2 < 1/4` each, with no damaging cancellation).
+fn erf_maclaurin(x: f64) -> f64 {
+    let x2 = x * x;
+    let mut power = x;
+    let mut sum = x;
+    for n in 1..60 {
+        let n = f64::from(n);
+        power *= -x2 / n;
+        let term = power / (2.0 * n + 1.0);
+        sum += term;
+        if term.abs() <= 1e-17 * sum.abs() {
+            break;
+        }
+    }
+    FRAC_2_SQRT_PI * sum
+}
+
+/// Step of the trapezoidal rule in [`erfc`]; its error is `~exp(-pi^2/h^2)`.
+const TRAPEZOID_STEP: f64 = 0.5;
+
+fn erfc_trapezoidal(x: f64) -> f64 {
+    let h = TRAPEZOID_STEP;
+    let x2 = x * x;
+    let mut sum = 0.5 / x2;
+    for n in 1..40 {
+        let u = f64::from(n) * h;
+        let weight = (-u * u).exp();
+        sum += weight / (x2 + u * u);
+        if weight < 1e-20 {
+            break;
+        }
+    }
+    let rule = exp_minus_square(x) * 2.0 * h * x / PI * sum;
+    // Pole of exp(-u^2)/(x^2+u^2) at u = i x; the term is negative.
+    let pole = 2.0 / (1.0 - (2.0 * PI * x / h).exp());
+    rule + pole
+}
+
+/// `erfc(x) = exp(-x^2)/sqrt(pi) / (x + (1/2)/(x + 1/(x + (3/2)/(x + ...))))`,
+/// evaluated bottom-up with a fixed depth.
+fn erfc_continued_fraction(x: f64) -> f64 {
+    if x > 27.0 {
+        // erfc(27) < 1e-318, a subnormal with almost no significant bits.
+        return 0.0;
+    }
+    let mut f = x;
+    for k in (1..=30).rev() {
+        f = x + 0.5 * f64::from(k) / f;
+    }
+    exp_minus_square(x) * FRAC_1_SQRT_PI / f
+}
+
+/// `exp(-x^2)` without the error of rounding `x^2` first (which would cost
+/// `x^2` ulps, 600 at `x = 25`): `x = hi + lo` with `hi` on a 1/16 grid, so
+/// `hi^2` is exact and `x^2 - hi^2 = lo (x + hi)` is small and accurate.
+fn exp_minus_square(x: f64) -> f64 {
+    let hi = (x * 16.0).trunc() / 16.0;
+    let rest = (x - hi) * (x + hi);
+    (-hi * hi).exp() * (-rest).exp()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn rel_err(got: f64, want: f64) -> f64 {
+        if want == 0.0 {
+            got.abs()
+        } else {
+            ((got - want) / want).abs()
+        }
+    }
+
+    /// Reference values from mpmath at 50 digits.
+    const ERFC_TABLE: &[(f64, f64)] = &[
+        (-2.5, 1.999_593_047_982_555_0),
+        (-1.0, 1.842_700_792_949_714_9),
+        (-0.3, 1.328_626_759_459_127_4),
+        (0.0, 1.0),
+        (1e-10, 9.999_999_998_871_620_8e-1),
+        (0.1, 8.875_370_839_817_151e-1),
+        (0.3, 6.713_732_405_408_725_8e-1),
+        (0.4999, 4.795_880_048_386_134e-1),
+        (0.5, 4.795_001_221_869_534_6e-1),
+        (0.75, 2.888_443_663_464_848_7e-1),
+        (1.0, 1.572_992_070_502_851_3e-1),
+        (1.5, 3.389_485_352_468_927_3e-2),
+        (2.0, 4.677_734_981_047_265_8e-3),
+        (2.5, 4.069_520_174_449_589_4e-4),
+        (3.0, 2.209_049_699_858_544_1e-5),
+        (3.9999, 1.542_996_121_555_817_7e-8),
+        (4.0, 1.541_725_790_028_001_9e-8),
+        (5.0, 1.537_459_794_428_034_9e-12),
+        (6.5, 3.842_148_327_120_647_5e-20),
+        (8.0, 1.122_429_717_298_292_7e-29),
+        (10.0, 2.088_487_583_762_544_8e-45),
+        (15.0, 7.212_994_172_451_206_7e-100),
+        (20.0, 5.395_865_611_607_901e-176),
+        (26.0, 5.663_192_408_856_142_8e-296),
+    ];
+
+    #[test]
+    fn erfc_matches_known_values() {
+        // The values quoted in the brief, to the digits given.
+        assert!(rel_err(erfc(0.5), 0.479_500_122_186_953_46) < 1e-15);
+        assert!(rel_err(erfc(1.0), 0.157_299_207_050_285_13) < 1e-15);
+        assert!(rel_err(erfc(3.0), 2.209_049_699_858_544e-5) < 1e-15);
+        assert!(rel_err(erfc(10.0), 2.088_487_583_762_545e-45) < 1e-15);
+        for &(x, want) in ERFC_TABLE {
+            let got = erfc(x);
+            assert!(
+                rel_err(got, want) < 1e-15,
+                "erfc({x}) = {got:e}, want {want:e}, rel {:e}",
+                rel_err(got, want)
+            );
+        }
+    }
+
+    #[test]
+    fn erfc_special_arguments() {
+        assert_eq!(erfc(f64::INFINITY), 0.0);
+        assert_eq!(erfc(f64::NEG_INFINITY), 2.0);
+        assert!(erfc(f64::NAN).is_nan());
+        assert_eq!(erfc(40.0), 0.0);
+        assert_eq!(erfc(-40.0), 2.0);
+    }
+
+    #[test]
+    fn erfc_is_accurate_on_both_sides_of_region_boundaries() {
+        // The float just below each switch point, against mpmath.
+        let table = [
+            (0.499_999_999_999_999_94, 4.795_001_221_869_535_1e-1),
+            (0.5, 4.795_001_221_869_534_6e-1),
+            (3.999_999_999_999_999_6, 1.541_725_790_028_007_5e-8),
+            (4.0, 1.541_725_790_028_001_9e-8),
+        ];
+        for (x, want) in table {
+            assert!(rel_err(erfc(x), want) < 1e-15, "erfc({x:e})");
+        }
+    }
+
+    #[test]
+    fn erfc_satisfies_its_derivative() {
+        // d erfc/dx = -(2/sqrt(pi)) exp(-x^2), by a 4th-order central difference.
+        for &x in &[0.2_f64, 0.49, 0.6, 1.3, 2.7, 3.99, 4.5, 6.0] {
+            let h = 1e-3;
+            let d = (erfc(x - 2.0 * h) - 8.0 * erfc(x - h) + 8.0 * erfc(x + h)
+                - erfc(x + 2.0 * h))
+                / (12.0 * h);
+            let want = -FRAC_2_SQRT_PI * (-x * x).exp();
+            assert!(rel_err(d, want) < 1e-9, "x = {x}: {d:e} vs {want:e}");
+        }
+    }
+
+    /// Reference values of `phi/phi_star` from mpmath at 50 digits.
+    const PHI_TABLE: &[(f64, f64, f64)] = &[
+        (0.5, 1e-3, 5.089_468_973_814_372_8e-29),
+        (1.0, 0.01, 3.074_919_588_856_071_3e-12),
+        (1.0, 0.0025, 4.176_975_167_525_098_3e-45),
+        (0.25, 0.05, 4.291_953_317_426_450_8e-1),
+        (0.9, 0.2, 2.367_137_602_625_007_8e-1),
+        (1.0, 0.5, 6.292_225_702_004_761e-1),
+        (0.3, 1.0, 9.509_794_474_936_006e-1),
+        (1.0, 3.0, 9.992_234_416_905_585_8e-1),
+        (0.7, 10.0, 9.999_999_999_781_725e-1),
+    ];
+
+    #[test]
+    fn phi_matches_high_precision_values() {
+        for &(z, tau, want) in PHI_TABLE {
+            // Split D t as D = 2, t = tau / 2 and scale by phi_star = 3.
+            let got = consolidation_phi(z, tau / 2.0, 2.0, 3.0) / 3.0;
+            // Ahead of the front phi ~ erfc(x), x = Z / (2 sqrt(D t)): one
+            // rounding in x costs 2 x^2 ulps of phi, which no f64 evaluation
+            // avoids. In absolute terms the error is far below one ulp of phi_star.
+            let x2 = z * z / (4.0 * tau);
+            assert!(
+                rel_err(got, want) < 4e-15 * (1.0 + x2),
+                "phi({z}, {tau}) = {got:e}, want {want:e}"
+            );
+            assert!((got - want).abs() < 2e-16, "phi({z}, {tau})");
+        }
+    }
+
+    #[test]
+    fn phi_at_the_switch_time_is_continuous() {
+        let want = 5.892_559_436_713_946_7e-1;
+        for &tau in &[
+            IMAGE_SERIES_BELOW * (1.0 - f64::EPSILON),
+            IMAGE_SERIES_BELOW,
+        ] {
+            let got = consolidation_phi(0.5, tau, 1.0, 1.0);
+            assert!(rel_err(got, want) < 2e-15, "tau {tau}: {got:e}");
+        }
+    }
+
+    #[test]
+    fn image_and_mode_forms_agree_in_the_overlap() {
+        let mut worst: f64 = 0.0;
+        for i in 0..=20 {
+            let tau = 0.08 + 0.6 * f64::from(i) / 20.0;
+            for j in 0..=20 {
+                let z = f64::from(j) / 20.0;
+                worst = worst.max((phi_images(z, tau) - phi_modes(z, tau)).abs());
+            }
+            worst = worst.max(rel_err(flux_images(tau), flux_modes(tau)));
+            worst = worst.max(rel_err(volume_images(tau), volume_modes(tau)));
+        }
+        assert!(worst < 1e-15, "forms differ by {worst:e}");
+    }
+
+    #[test]
+    fn flux_and_volume_match_high_precision_values() {
+        // (D t, -phi_Z(0)/phi_star, volume/phi_star), mpmath at 50 digits.
+        let table = [
+            (1e-3, 1.784_124_116_152_771_1e1, 3.568_248_232_305_542_3e-2),
+            (0.05, 2.523_132_511_619_032_5, 2.523_132_521_777_547e-1),
+            (0.3, 9.565_748_443_030_757_6e-1, 6.132_360_705_609_313_6e-1),
+            (1.0, 1.696_099_453_959_830_0e-1, 9.312_596_784_633_371e-1),
+            (4.0, 1.034_463_724_076_246_1e-4, 9.999_580_747_644_166e-1),
+        ];
+        for (tau, flux, volume) in table {
+            let d = 0.25;
+            let t = tau / d;
+            let got_flux = consolidation_flux_in(t, d, 2.0) / (d * 2.0);
+            let got_volume = consolidation_volume(t, d, 2.0) / 2.0;
+            assert!(rel_err(got_flux, flux) < 4e-15, "flux at {tau}: {got_flux:e}");
+            assert!(rel_err(got_volume, volume) < 4e-15, "volume at {tau}");
+        }
+    }
+
+    #[test]
+    fn volume_tends_to_phi_star() {
+        let phi_star = 0.37;
+        assert!((consolidation_volume(50.0, 1.0, phi_star) - phi_star).abs() < 1e-16);
+        assert_eq!(consolidation_volume(1e6, 1.0, phi_star), phi_star);
+        assert_eq!(consolidation_volume(f64::INFINITY, 1.0, phi_star), phi_star);
+        assert_eq!(consolidation_flux_in(1e6, 1.0, phi_star), 0.0);
+        assert_eq!(consolidation_phi(0.8, 1e6, 1.0, phi_star), phi_star);
+    }
+
+    #[test]
+    fn volume_rate_is_the_inflow() {
+        let (d, phi_star) = (0.7, 1.3);
+        for &t in &[0.01_f64, 0.1, 0.4, 0.45, 0.5, 1.0, 3.0] {
+            let h = 1e-4 * t;
+            let rate = (consolidation_volume(t + h, d, phi_star)
+                - consolidation_volume(t - h, d, phi_star))
+                / (2.0 * h);
+            let flux = consolidation_flux_in(t, d, phi_star);
+            assert!(rel_err(rate, flux) < 1e-7, "t = {t}: {rate:e} vs {flux:e}");
+        }
+    }
+
+    #[test]
+    fn volume_is_the_integral_of_phi() {
+        // Composite Simpson on 2000 panels: error ~1e-13 for these times.
+        let (d, phi_star) = (1.5, 0.8);
+        for &t in &[0.02_f64, 0.2, 1.0] {
+            let n = 2000;
+            let h = 1.0 / f64::from(n);
+            let mut s = consolidation_phi(0.0, t, d, phi_star) + consolidation_phi(1.0, t, d, phi_star);
+            for i in 1..n {
+                let w = if i % 2 == 1 { 4.0 } else { 2.0 };
+                s += w * consolidation_phi(f64::from(i) * h, t, d, phi_star);
+            }
+            let integral = s * h / 3.0;
+            let volume = consolidation_volume(t, d, phi_star);
+            assert!(rel_err(integral, volume) < 1e-11, "t = {t}");
+        }
+    }
+
+    #[test]
+    fn boundary_value_holds_at_the_bathed_end() {
+        let phi_star = 0.21;
+        for &t in &[1e-12_f64, 1e-4, 0.01, 0.3, 0.32, 1.0, 10.0, 1e3] {
+            let got = consolidation_phi(0.0, t, 1.0, phi_star);
+            assert!(rel_err(got, phi_star) < 1e-15, "t = {t}: {got:e}");
+        }
+        assert_eq!(consolidation_phi(0.0, 0.0, 1.0, phi_star), phi_star);
+    }
+
+    #[test]
+    fn sealed_end_has_no_flux() {
+        // One-sided second-order difference, error ~ h^2 phi_ZZZ.
+        let d = 1.0;
+        for &t in &[0.05_f64, 0.2, 0.5, 2.0] {
+            let h = 1e-4;
+            let p = |z: f64| consolidation_phi(z, t, d, 1.0);
+            let slope = (3.0 * p(1.0) - 4.0 * p(1.0 - h) + p(1.0 - 2.0 * h)) / (2.0 * h);
+            assert!(slope.abs() < 1e-7, "t = {t}: phi_Z(1) = {slope:e}");
+        }
+    }
+
+    #[test]
+    fn inflow_is_minus_d_phi_z_at_the_bathed_end() {
+        let d = 0.5;
+        for &t in &[0.1_f64, 0.6, 2.0] {
+            let h = 1e-4;
+            let p = |z: f64| consolidation_phi(z, t, d, 1.0);
+            let slope = (-3.0 * p(0.0) + 4.0 * p(h) - p(2.0 * h)) / (2.0 * h);
+            let flux = consolidation_flux_in(t, d, 1.0);
+            assert!(rel_err(-d * slope, flux) < 1e-6, "t = {t}");
+        }
+    }
+
+    #[test]
+    fn pde_residual_vanishes() {
+        let (d, phi_star) = (2.0, 0.6);
+        for &(z, t) in &[(0.1_f64, 0.01_f64), (0.5, 0.1), (0.9, 0.15), (0.3, 0.5), (0.7, 1.0)] {
+            let p = |z: f64, t: f64| consolidation_phi(z, t, d, phi_star);
+            let (ht, hz) = (1e-5 * t, 1e-3);
+            let phi_t = (p(z, t + ht) - p(z, t - ht)) / (2.0 * ht);
+            let phi_zz = (p(z + hz, t) - 2.0 * p(z, t) + p(z - hz, t)) / (hz * hz);
+            let scale = phi_t.abs().max(d * phi_zz.abs()).max(1e-3);
+            let residual = (phi_t - d * phi_zz) / scale;
+            assert!(residual.abs() < 1e-5, "({z}, {t}): residual {residual:e}");
+        }
+    }
+
+    #[test]
+    fn initial_state_and_monotone_uptake() {
+        assert_eq!(consolidation_phi(0.4, 0.0, 1.0, 1.0), 0.0);
+        assert_eq!(consolidation_volume(0.0, 1.0, 1.0), 0.0);
+        assert_eq!(consolidation_flux_in(0.0, 1.0, 1.0), f64::INFINITY);
+        let mut last = 0.0;
+        for i in 1..200 {
+            let t = 1e-3 * f64::from(i) * f64::from(i);
+            let p = consolidation_phi(0.6, t, 1.0, 1.0);
+            assert!(p >= last && p <= 1.0);
+            last = p;
+        }
+    }
+
+    #[test]
+    fn bad_input_gives_nan() {
+        assert!(consolidation_phi(0.5, -1.0, 1.0, 1.0).is_nan());
+        assert!(consolidation_phi(1.5, 1.0, 1.0, 1.0).is_nan());
+        assert!(consolidation_phi(-0.1, 1.0, 1.0, 1.0).is_nan());
+        assert!(consolidation_phi(f64::NAN, 1.0, 1.0, 1.0).is_nan());
+        assert!(consolidation_phi(0.5, f64::NAN, 1.0, 1.0).is_nan());
+        assert!(consolidation_phi(0.5, 1.0, 0.0, 1.0).is_nan());
+        assert!(consolidation_phi(0.5, 1.0, f64::INFINITY, 1.0).is_nan());
+        assert!(consolidation_flux_in(-1.0, 1.0, 1.0).is_nan());
+        assert!(consolidation_volume(1.0, -2.0, 1.0).is_nan());
+    }
+}

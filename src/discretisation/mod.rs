@@ -1,0 +1,283 @@
+//! The authors' cell-centred finite-volume scheme for d phi/dt = -dQ/dZ, Q = -(k/J) ds'/dZ, in flux
+//! form, with its exact Jacobian. One source for both solver forms:
+//!
+//! - DAE (IDA): unknowns (phi_b, phi_0, ..., phi_{N-1}); the muscle boundary value phi_b obeys the
+//!   algebraic equation s'(phi_b) = s*(t).
+//! - ODE (CVODE): unknowns phi_0..phi_{N-1}; phi_b(t) is given (the inverted law).
+//!
+//! Faces f = 0..N: face 0 is the muscle (Z = 0), face N the bone (Z = 1, no flux), face f in between
+//! separates cells f-1 and f. Both Jacobians are tridiagonal.
+
+use crate::physics::{Permeability, StressLaw};
+use crate::sundials::MatrixSink;
+use std::sync::Arc;
+
+/// The grid and the constitutive laws, with scratch space so the residual never allocates.
+pub struct FiniteVolume {
+    law: Arc<dyn StressLaw>,
+    permeability: Permeability,
+    cells: usize,
+    h: f64,
+    /// s'(phi_i) and ds'/dphi at the cells, refreshed by every evaluation.
+    stress: Vec<f64>,
+    slope: Vec<f64>,
+    /// Q at faces 0..=N.
+    flux: Vec<f64>,
+}
+
+/// dQ_f / d(left unknown) and dQ_f / d(right unknown) for one face.
+#[derive(Debug, Clone, Copy, Default)]
+struct FaceSlopes {
+    left: f64,
+    right: f64,
+}
+
+impl FiniteVolume {
+    pub fn new(law: Arc<dyn StressLaw>, permeability: Permeability, cells: usize) -> Self {
+        assert!(cells >= 2, "the scheme needs at least two cells");
+        Self {
+            law,
+            permeability,
+            cells,
+            h: 1.0 / cells as f64,
+            stress: vec![0.0; cells],
+            slope: vec![0.0; cells],
+            flux: vec![0.0; cells + 1],
+        }
+    }
+
+    pub fn cells(&self) -> usize {
+        self.cells
+    }
+
+    pub fn law(&self) -> &dyn StressLaw {
+        self.law.as_ref()
+    }
+
+    pub fn permeability(&self) -> Permeability {
+        self.permeability
+    }
+
+    /// Cell width h = 1/N.
+    pub fn h(&self) -> f64 {
+        self.h
+    }
+
+    /// Cell centre Z_i = (i + 1/2) h.
+    pub fn centre(&self, i: usize) -> f64 {
+        (i as f64 + 0.5) * self.h
+    }
+
+    /// Evaluate s' at every cell and the fluxes at every face (Q_N = 0).
+    fn update_fluxes(&mut self, phi_b: f64, s_star: f64, phi: &[f64]) {
+        for (i, &p) in phi.iter().enumerate() {
+            let (s, ds) = self.law.stress_and_slope(p);
+            self.stress[i] = s;
+            self.slope[i] = ds;
+        }
+        let h = self.h;
+        self.flux[0] = -self.permeability.mobility(phi_b) * (self.stress[0] - s_star) / (0.5 * h);
+        for f in 1..self.cells {
+            let m = self.permeability.mobility(0.5 * (phi[f - 1] + phi[f]));
+            self.flux[f] = -m * (self.stress[f] - self.stress[f - 1]) / h;
+        }
+        self.flux[self.cells] = 0.0;
+    }
+
+    /// The fluxes of the last evaluation, at faces 0..=N.
+    pub fn fluxes(&self) -> &[f64] {
+        &self.flux
+    }
+
+    /// Slopes of face f's flux with respect to its two neighbours (for face 0, phi_b and phi_0).
+    /// Needs `update_fluxes` at the same state first (for the cached stresses).
+    fn face_slopes(&self, f: usize, phi_b: f64, s_star: f64, phi: &[f64]) -> FaceSlopes {
+        let h = self.h;
+        if f == 0 {
+            let (m, dm) = self.permeability.mobility_and_slope(phi_b);
+            FaceSlopes { left: -dm * (self.stress[0] - s_star) / (0.5 * h), right: -m * self.slope[0] / (0.5 * h) }
+        } else if f == self.cells {
+            FaceSlopes::default()
+        } else {
+            let (m, dm) = self.permeability.mobility_and_slope(0.5 * (phi[f - 1] + phi[f]));
+            let jump = (self.stress[f] - self.stress[f - 1]) / h;
+            let mean = -0.5 * dm * jump;
+            FaceSlopes { left: mean + m * self.slope[f - 1] / h, right: mean - m * self.slope[f] / h }
+        }
+    }
+
+    /// The ODE right-hand side d phi_i/dt = -(Q_{i+1} - Q_i)/h with the boundary value given.
+    pub fn rhs(&mut self, phi_b: f64, s_star: f64, phi: &[f64], dphi: &mut [f64]) {
+        self.update_fluxes(phi_b, s_star, phi);
+        let h = self.h;
+        for (i, d) in dphi.iter_mut().enumerate() {
+            *d = -(self.flux[i + 1] - self.flux[i]) / h;
+        }
+    }
+
+    /// d rhs / d phi (tridiagonal, N x N) written into `jac`.
+    pub fn rhs_jacobian(&mut self, phi_b: f64, s_star: f64, phi: &[f64], jac: &mut dyn MatrixSink) {
+        self.update_fluxes(phi_b, s_star, phi);
+        self.cell_rows(phi_b, s_star, phi, 0, -1.0, 0.0, jac);
+    }
+
+    /// The DAE residual for y = (phi_b, phi_0..): r_0 = s'(phi_b) - s*, r_{1+i} = phi_i' - rhs_i.
+    pub fn residual(&mut self, s_star: f64, y: &[f64], yp: &[f64], r: &mut [f64]) {
+        let (phi_b, phi) = (y[0], &y[1..]);
+        r[0] = self.law.stress(phi_b) - s_star;
+        self.update_fluxes(phi_b, s_star, phi);
+        let h = self.h;
+        for i in 0..self.cells {
+            r[1 + i] = yp[1 + i] + (self.flux[i + 1] - self.flux[i]) / h;
+        }
+    }
+
+    /// dr/dy + c_j dr/dy' for the DAE residual, (N + 1) x (N + 1) tridiagonal.
+    pub fn residual_jacobian(&mut self, s_star: f64, cj: f64, y: &[f64], jac: &mut dyn MatrixSink) {
+        let (phi_b, phi) = (y[0], &y[1..]);
+        self.update_fluxes(phi_b, s_star, phi);
+        jac.set(0, 0, self.law.dstress(phi_b));
+        self.cell_rows(phi_b, s_star, phi, 1, 1.0, cj, jac);
+    }
+
+    /// Rows of the cell equations sign * (Q_{i+1} - Q_i)/h + diagonal, at row/column `offset + i`;
+    /// with offset 1 the unknown left of cell 0 is phi_b (column 0), with offset 0 it is not an unknown.
+    #[allow(clippy::too_many_arguments)]
+    fn cell_rows(&self, phi_b: f64, s_star: f64, phi: &[f64], offset: usize, sign: f64, diagonal: f64, jac: &mut dyn MatrixSink) {
+        let inv_h = sign / self.h;
+        let mut west = self.face_slopes(0, phi_b, s_star, phi);
+        for i in 0..self.cells {
+            let east = self.face_slopes(i + 1, phi_b, s_star, phi);
+            let row = offset + i;
+            // d/d(left neighbour): only face i touches it; d/d(self): both faces; d/d(right): face i+1.
+            if i > 0 || offset == 1 {
+                jac.set(row, row - 1, -west.left * inv_h);
+            }
+            jac.set(row, row, (east.left - west.right) * inv_h + diagonal);
+            if i + 1 < self.cells {
+                jac.set(row, row + 1, east.right * inv_h);
+            }
+            west = east;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::physics::{invert_stress, Fib, NeoHookean, NeoHookeanCoefficients};
+
+    /// A dense matrix for comparing Jacobians.
+    struct Dense {
+        n: usize,
+        a: Vec<f64>,
+    }
+
+    impl MatrixSink for Dense {
+        fn set(&mut self, row: usize, col: usize, value: f64) {
+            self.a[row * self.n + col] = value;
+        }
+    }
+
+    fn states(n: usize) -> Vec<Vec<f64>> {
+        // Profiles crossing the slack, toe and taut branches of the FIB law.
+        let ramp: Vec<f64> = (0..n).map(|i| 0.07 * (1.0 - i as f64 / n as f64) - 0.005).collect();
+        let wave: Vec<f64> = (0..n).map(|i| 0.03 + 0.02 * (i as f64 * 1.7).sin()).collect();
+        vec![ramp, wave]
+    }
+
+    fn laws() -> Vec<(Arc<dyn StressLaw>, Permeability)> {
+        vec![
+            (Arc::new(Fib::paper()), Permeability::KozenyCarman { phi_0: 0.55 }),
+            (Arc::new(NeoHookean::new(NeoHookeanCoefficients::new(0.6436, 0.3))), Permeability::Constant),
+        ]
+    }
+
+    /// Relative difference of two Jacobians, entry by entry, against the largest entry of the row.
+    fn assert_close(analytic: &Dense, fd: &Dense, what: &str) {
+        let n = analytic.n;
+        for r in 0..n {
+            let scale = (0..n).map(|c| fd.a[r * n + c].abs()).fold(1e-300, f64::max);
+            for c in 0..n {
+                let (a, f) = (analytic.a[r * n + c], fd.a[r * n + c]);
+                assert!((a - f).abs() <= 2e-6 * scale, "{what}: entry ({r},{c}) analytic {a} fd {f}");
+            }
+        }
+    }
+
+    #[test]
+    fn ode_jacobian_matches_finite_differences() {
+        for (law, perm) in laws() {
+            let n = 12;
+            let mut fv = FiniteVolume::new(law.clone(), perm, n);
+            let s_star = 0.024642857142857144;
+            let phi_b = invert_stress(law.as_ref(), s_star).unwrap();
+            for phi in states(n) {
+                let mut analytic = Dense { n, a: vec![0.0; n * n] };
+                fv.rhs_jacobian(phi_b, s_star, &phi, &mut analytic);
+                let mut fd = Dense { n, a: vec![0.0; n * n] };
+                let (mut plus, mut minus) = (vec![0.0; n], vec![0.0; n]);
+                for c in 0..n {
+                    // Steps of 1e-8 do not straddle the kinks of the FIB law at these states.
+                    let e = 1e-8;
+                    let mut p = phi.clone();
+                    p[c] += e;
+                    fv.rhs(phi_b, s_star, &p, &mut plus);
+                    p[c] -= 2.0 * e;
+                    fv.rhs(phi_b, s_star, &p, &mut minus);
+                    for r in 0..n {
+                        fd.a[r * n + c] = (plus[r] - minus[r]) / (2.0 * e);
+                    }
+                }
+                assert_close(&analytic, &fd, law.name());
+            }
+        }
+    }
+
+    #[test]
+    fn dae_jacobian_matches_finite_differences() {
+        for (law, perm) in laws() {
+            let cells = 10;
+            let n = cells + 1;
+            let mut fv = FiniteVolume::new(law.clone(), perm, cells);
+            let s_star = 0.02;
+            let cj = 37.0;
+            for phi in states(cells) {
+                let mut y = vec![0.065];
+                y.extend(&phi);
+                let yp: Vec<f64> = (0..n).map(|i| 0.1 * i as f64).collect();
+                let mut analytic = Dense { n, a: vec![0.0; n * n] };
+                fv.residual_jacobian(s_star, cj, &y, &mut analytic);
+                let mut fd = Dense { n, a: vec![0.0; n * n] };
+                let (mut plus, mut minus) = (vec![0.0; n], vec![0.0; n]);
+                for c in 0..n {
+                    let e = 1e-8;
+                    // dr/dy + cj dr/dy': perturb y by e and y' by cj e together.
+                    let (mut yy, mut yyp) = (y.clone(), yp.clone());
+                    yy[c] += e;
+                    yyp[c] += cj * e;
+                    fv.residual(s_star, &yy, &yyp, &mut plus);
+                    yy[c] -= 2.0 * e;
+                    yyp[c] -= 2.0 * cj * e;
+                    fv.residual(s_star, &yy, &yyp, &mut minus);
+                    for r in 0..n {
+                        fd.a[r * n + c] = (plus[r] - minus[r]) / (2.0 * e);
+                    }
+                }
+                assert_close(&analytic, &fd, law.name());
+            }
+        }
+    }
+
+    /// The scheme is conservative: sum_i h d phi_i/dt = Q_0 (inflow at the muscle), Q_N = 0.
+    #[test]
+    fn fluxes_telescope_to_the_inflow() {
+        let n = 50;
+        let mut fv = FiniteVolume::new(Arc::new(Fib::paper()), Permeability::KozenyCarman { phi_0: 0.55 }, n);
+        let phi = &states(n)[1];
+        let mut dphi = vec![0.0; n];
+        fv.rhs(0.06, 0.0246, phi, &mut dphi);
+        let volume_rate: f64 = dphi.iter().sum::<f64>() * fv.h();
+        assert!((volume_rate - fv.fluxes()[0]).abs() < 1e-12 * fv.fluxes()[0].abs());
+    }
+}

@@ -1,0 +1,3 @@
+pub mod discretisation;
+pub mod physics;
+pub mod sundials;

@@ -1,0 +1,28 @@
+//! The linear law s' = E_T phi, with which (and constant permeability) the model becomes a linear
+//! diffusion problem with a classical series solution, used for verification.
+
+use super::StressLaw;
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Linear {
+    /// E_T over E_f.
+    pub modulus: f64,
+}
+
+impl Linear {
+    pub fn new(modulus: f64) -> Self {
+        Self { modulus }
+    }
+}
+
+impl StressLaw for Linear {
+    fn name(&self) -> &'static str {
+        "linear"
+    }
+    fn stress(&self, phi: f64) -> f64 {
+        self.modulus * phi
+    }
+    fn dstress(&self, _phi: f64) -> f64 {
+        self.modulus
+    }
+}

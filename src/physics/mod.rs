@@ -1,0 +1,150 @@
+//! Constitutive physics: stress laws of the solid skeleton, the permeability, and what follows from them.
+//!
+//! Everything is non-dimensional as in the paper: stresses over E_f, strain = normalised porosity `phi`,
+//! J = 1 + phi.
+
+mod fib;
+mod linear;
+mod neo_hookean;
+mod permeability;
+
+pub use fib::Fib;
+pub use linear::Linear;
+pub use neo_hookean::{NeoHookean, NeoHookeanCoefficients};
+pub use permeability::Permeability;
+
+/// The fibril and matrix parts of the stress and strain at one point (eqs. 2.30-2.31), and the taut
+/// fibril fraction R_c (eq. 2.14). Only laws with fibrils have them.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Components {
+    pub s_f: f64,
+    pub s_m: f64,
+    pub e_f: f64,
+    pub e_m: f64,
+    pub r_c: f64,
+}
+
+/// A nominal effective stress law s'(phi) of the solid skeleton.
+///
+/// Invariant: `stress` is continuous and strictly increasing in `phi` on (-1, inf), so every load has
+/// at most one preimage; `dstress` is its exact derivative.
+pub trait StressLaw: Send + Sync {
+    /// The model name used in scenario files and output file names ("FIB", "NH", "linear").
+    fn name(&self) -> &'static str;
+    /// s'(phi).
+    fn stress(&self, phi: f64) -> f64;
+    /// ds'/dphi.
+    fn dstress(&self, phi: f64) -> f64;
+    /// Both at once, for the residual and Jacobian (laws may share work between the two).
+    fn stress_and_slope(&self, phi: f64) -> (f64, f64) {
+        (self.stress(phi), self.dstress(phi))
+    }
+    /// Fibril and matrix components; `None` for laws without fibrils.
+    fn components(&self, _phi: f64) -> Option<Components> {
+        None
+    }
+}
+
+/// Why a load has no porosity under a stress law.
+#[derive(Debug, Clone, PartialEq)]
+pub struct NoPreimage {
+    pub law: &'static str,
+    pub s_star: f64,
+    /// The least stress the law reaches on the physical range J > 0.
+    pub reachable_min: f64,
+}
+
+impl std::fmt::Display for NoPreimage {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "the {} law cannot reach s* = {:e} E_f: its stress is bounded below by {:e} E_f",
+            self.law, self.s_star, self.reachable_min
+        )
+    }
+}
+
+/// The porosity with s'(phi) = s_star: bracketing, then Newton safeguarded by bisection, to round-off.
+///
+/// Works across the kinks of piecewise laws (the FIB toe/taut switch and J = 1) because every Newton
+/// step that leaves the bracket is replaced by a bisection.
+pub fn invert_stress(law: &dyn StressLaw, s_star: f64) -> Result<f64, NoPreimage> {
+    let f = |phi: f64| law.stress(phi) - s_star;
+    // Bracket [lo, hi] with f(lo) <= 0 <= f(hi), starting from the reference state.
+    let (mut lo, mut hi) = (0.0_f64, 0.0_f64);
+    if f(0.0) < 0.0 {
+        hi = 0.01;
+        while f(hi) < 0.0 {
+            lo = hi;
+            hi *= 2.0;
+            if hi > 1e6 {
+                return Err(NoPreimage { law: law.name(), s_star, reachable_min: law.stress(-1.0 + 1e-12) });
+            }
+        }
+    } else if f(0.0) > 0.0 {
+        // Compression: J in (0, 1), approach J = 0 geometrically.
+        lo = -0.5;
+        while f(lo) > 0.0 {
+            hi = lo;
+            lo = -1.0 + (1.0 + lo) * 0.5;
+            if 1.0 + lo < 1e-12 {
+                return Err(NoPreimage { law: law.name(), s_star, reachable_min: law.stress(lo) });
+            }
+        }
+    } else {
+        return Ok(0.0);
+    }
+    let mut phi = 0.5 * (lo + hi);
+    for _ in 0..200 {
+        let (s, ds) = law.stress_and_slope(phi);
+        let r = s - s_star;
+        if r == 0.0 {
+            return Ok(phi);
+        }
+        if r < 0.0 {
+            lo = phi;
+        } else {
+            hi = phi;
+        }
+        let newton = phi - r / ds;
+        let next = if ds > 0.0 && newton > lo && newton < hi { newton } else { 0.5 * (lo + hi) };
+        if (next - phi).abs() <= 4.0 * f64::EPSILON * phi.abs().max(f64::MIN_POSITIVE) || hi - lo <= 4.0 * f64::EPSILON * hi.abs() {
+            return Ok(next);
+        }
+        phi = next;
+    }
+    Ok(phi)
+}
+
+/// The paper's diffusivity D = k/J ds'/dphi (eq. 2.25).
+pub fn diffusivity(law: &dyn StressLaw, permeability: Permeability, phi: f64) -> f64 {
+    permeability.mobility(phi) * law.dstress(phi)
+}
+
+#[cfg(test)]
+pub(crate) mod tests {
+    use super::*;
+
+    /// Central difference with a step scaled to phi, good to ~1e-9 relative for smooth laws.
+    pub fn central_difference(f: impl Fn(f64) -> f64, x: f64) -> f64 {
+        let h = 1e-6 * x.abs().max(1e-2);
+        (f(x + h) - f(x - h)) / (2.0 * h)
+    }
+
+    #[test]
+    fn inversion_round_trips_for_every_law() {
+        let laws: Vec<Box<dyn StressLaw>> = vec![
+            Box::new(Fib::paper()),
+            Box::new(NeoHookean::new(NeoHookeanCoefficients::new(0.6436, 0.3))),
+            Box::new(Linear::new(0.6436)),
+        ];
+        for law in &laws {
+            for &s in &[-0.01, -1e-4, 0.0, 1e-8, 1e-4, 0.0025, 0.014, 0.024642857142857144, 0.25, 0.5] {
+                let phi = invert_stress(law.as_ref(), s).unwrap();
+                let back = law.stress(phi);
+                // A few ulps: the law sums two or three terms of similar size.
+                assert!((back - s).abs() <= 8.0 * f64::EPSILON * s.abs().max(1e-300), "{} s={s} phi={phi} back={back}", law.name());
+            }
+        }
+    }
+}

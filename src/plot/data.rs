@@ -1,0 +1,499 @@
+//! Reading the run folder: CSV tables, `run.json`, and which files exist.
+
+use super::{Figure, PlotError};
+use std::collections::HashMap;
+use std::ops::Range;
+use std::path::{Path, PathBuf};
+use std::rc::Rc;
+
+/// Model file prefixes tried even when `run.json` does not list them.
+const KNOWN_MODELS: [&str; 3] = ["fib", "nh", "linear"];
+
+/// A CSV file held column-major: numeric columns as f64 (empty cell = NaN),
+/// and the few text columns the caller names as strings.
+#[derive(Debug, Clone)]
+pub(crate) struct Table {
+    pub path: PathBuf,
+    pub columns: Vec<String>,
+    numbers: Vec<Vec<f64>>,
+    texts: Vec<Option<Vec<String>>>,
+    pub len: usize,
+}
+
+impl Table {
+    /// Reads `path`; columns listed in `text_columns` are kept as strings.
+    pub fn read(path: &Path, text_columns: &[&str]) -> Result<Table, PlotError> {
+        let parse_err = |message: String| PlotError::Parse {
+            path: path.to_path_buf(),
+            message,
+        };
+        let mut reader = csv::ReaderBuilder::new()
+            .trim(csv::Trim::All)
+            .from_path(path)
+            .map_err(|e| csv_error(path, e))?;
+        let columns: Vec<String> = reader
+            .headers()
+            .map_err(|e| csv_error(path, e))?
+            .iter()
+            .map(str::to_string)
+            .collect();
+        let is_text: Vec<bool> = columns
+            .iter()
+            .map(|c| text_columns.contains(&c.as_str()))
+            .collect();
+        let mut numbers = vec![Vec::new(); columns.len()];
+        let mut texts: Vec<Option<Vec<String>>> = is_text
+            .iter()
+            .map(|&t| if t { Some(Vec::new()) } else { None })
+            .collect();
+        let mut record = csv::StringRecord::new();
+        let mut len = 0;
+        loop {
+            match reader.read_record(&mut record) {
+                Ok(true) => {}
+                Ok(false) => break,
+                Err(e) => return Err(csv_error(path, e)),
+            }
+            let line = record.position().map_or(0, |p| p.line());
+            for (i, cell) in record.iter().enumerate() {
+                if let Some(Some(col)) = texts.get_mut(i) {
+                    col.push(cell.to_string());
+                } else if let Some(col) = numbers.get_mut(i) {
+                    let v = if cell.is_empty() {
+                        f64::NAN
+                    } else {
+                        cell.parse::<f64>().map_err(|_| {
+                            parse_err(format!(
+                                "line {line}: column '{}': '{cell}' is not a number",
+                                columns.get(i).map_or("?", String::as_str)
+                            ))
+                        })?
+                    };
+                    col.push(v);
+                }
+            }
+            len += 1;
+        }
+        Ok(Table {
+            path: path.to_path_buf(),
+            columns,
+            numbers,
+            texts,
+            len,
+        })
+    }
+
+    fn index(&self, name: &str) -> Option<usize> {
+        self.columns.iter().position(|c| c == name)
+    }
+
+    /// A numeric column, or a parse error naming the file if absent.
+    pub fn num(&self, name: &str) -> Result<&[f64], PlotError> {
+        self.index(name)
+            .and_then(|i| self.numbers.get(i))
+            .filter(|_| !self.is_text(name))
+            .map(Vec::as_slice)
+            .ok_or_else(|| PlotError::Parse {
+                path: self.path.clone(),
+                message: format!("no numeric column '{name}'"),
+            })
+    }
+
+    /// A text column, or a parse error naming the file if absent.
+    pub fn text(&self, name: &str) -> Result<&[String], PlotError> {
+        self.index(name)
+            .and_then(|i| self.texts.get(i))
+            .and_then(Option::as_ref)
+            .map(Vec::as_slice)
+            .ok_or_else(|| PlotError::Parse {
+                path: self.path.clone(),
+                message: format!("no column '{name}'"),
+            })
+    }
+
+    fn is_text(&self, name: &str) -> bool {
+        self.index(name)
+            .and_then(|i| self.texts.get(i))
+            .is_some_and(Option::is_some)
+    }
+
+    /// True if the column exists.
+    pub fn has(&self, name: &str) -> bool {
+        self.index(name).is_some()
+    }
+}
+
+fn csv_error(path: &Path, e: csv::Error) -> PlotError {
+    if let csv::ErrorKind::Io(_) = e.kind() {
+        if let csv::ErrorKind::Io(io) = e.into_kind() {
+            return PlotError::Io {
+                path: path.to_path_buf(),
+                source: io,
+            };
+        }
+        return PlotError::Parse {
+            path: path.to_path_buf(),
+            message: "read error".to_string(),
+        };
+    }
+    PlotError::Parse {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    }
+}
+
+/// Consecutive row ranges sharing one value (rows grouped by `t`).
+pub(crate) fn blocks(t: &[f64]) -> Vec<Range<usize>> {
+    let mut out = Vec::new();
+    let mut start = 0;
+    for i in 1..=t.len() {
+        if i == t.len() || t[i].to_bits() != t[start].to_bits() {
+            if start < i {
+                out.push(start..i);
+            }
+            start = i;
+        }
+    }
+    out
+}
+
+/// One model's entry in `run.json`.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct ModelInfo {
+    pub name: String,
+    pub phi_ss: Option<f64>,
+    pub s_star_max: Option<f64>,
+}
+
+/// The parts of `run.json` the figures use; other keys are ignored.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct RunInfo {
+    pub models: Vec<ModelInfo>,
+    pub t1: Option<f64>,
+}
+
+impl RunInfo {
+    fn read(path: &Path) -> Result<RunInfo, PlotError> {
+        let text = std::fs::read_to_string(path).map_err(|source| PlotError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        let v: serde_json::Value = serde_json::from_str(&text).map_err(|e| PlotError::Parse {
+            path: path.to_path_buf(),
+            message: e.to_string(),
+        })?;
+        let num = |v: &serde_json::Value, k: &str| v.get(k).and_then(serde_json::Value::as_f64);
+        let models = v
+            .get("models")
+            .and_then(serde_json::Value::as_array)
+            .map(|arr| {
+                arr.iter()
+                    .filter_map(|m| {
+                        Some(ModelInfo {
+                            name: m.get("name")?.as_str()?.to_string(),
+                            phi_ss: num(m, "phi_ss").filter(|x| x.is_finite() && *x != 0.0),
+                            s_star_max: num(m, "s_star_max")
+                                .filter(|x| x.is_finite() && *x != 0.0),
+                        })
+                    })
+                    .collect()
+            })
+            .unwrap_or_default();
+        let t1 = v.get("load").and_then(|l| {
+            let kind = l.get("kind").and_then(serde_json::Value::as_str);
+            // Only load-unload has a single switch time worth splitting at.
+            if kind.is_none_or(|k| k == "load-unload") {
+                num(l, "t1").filter(|x| x.is_finite())
+            } else {
+                None
+            }
+        });
+        Ok(RunInfo { models, t1 })
+    }
+
+    /// The entry for a model prefix (case-insensitive name match).
+    pub fn model(&self, key: &str) -> Option<&ModelInfo> {
+        self.models.iter().find(|m| m.name.eq_ignore_ascii_case(key))
+    }
+}
+
+/// The files present for one model, with their headers.
+#[derive(Debug, Clone)]
+pub(crate) struct ModelFiles {
+    /// Lower-case file prefix, e.g. `fib`.
+    pub key: String,
+    /// Name shown in legends, e.g. `FIB`.
+    pub name: String,
+    pub fields: Option<Vec<String>>,
+    pub probes: Option<Vec<String>>,
+    pub averages: Option<Vec<String>>,
+}
+
+impl ModelFiles {
+    pub fn fields_path(&self, dir: &Path) -> PathBuf {
+        dir.join(format!("{}_fields.csv", self.key))
+    }
+    pub fn probes_path(&self, dir: &Path) -> PathBuf {
+        dir.join(format!("{}_probes.csv", self.key))
+    }
+    pub fn averages_path(&self, dir: &Path) -> PathBuf {
+        dir.join(format!("{}_averages.csv", self.key))
+    }
+}
+
+/// What the run folder holds, from headers only (cheap enough to call often).
+#[derive(Debug, Clone)]
+pub(crate) struct Survey {
+    pub dir: PathBuf,
+    pub models: Vec<ModelFiles>,
+    pub laws: Option<Vec<String>>,
+    pub run: Option<RunInfo>,
+}
+
+fn has_cols(header: &Option<Vec<String>>, cols: &[&str]) -> bool {
+    header
+        .as_ref()
+        .is_some_and(|h| cols.iter().all(|c| h.iter().any(|x| x == c)))
+}
+
+/// Columns other than `t` and `Z`.
+pub(crate) fn data_columns(header: &[String]) -> Vec<String> {
+    header
+        .iter()
+        .filter(|c| c.as_str() != "t" && c.as_str() != "Z")
+        .cloned()
+        .collect()
+}
+
+impl Survey {
+    /// A survey of nothing, for folders that cannot be read at all.
+    pub fn empty(dir: &Path) -> Survey {
+        Survey {
+            dir: dir.to_path_buf(),
+            models: Vec::new(),
+            laws: None,
+            run: None,
+        }
+    }
+
+    /// Looks at `dir`; with `strict`, unreadable files are errors, else absent.
+    pub fn new(dir: &Path, strict: bool) -> Result<Survey, PlotError> {
+        let run_path = dir.join("run.json");
+        let run = if run_path.is_file() {
+            match RunInfo::read(&run_path) {
+                Ok(r) => Some(r),
+                Err(e) if strict => return Err(e),
+                Err(_) => None,
+            }
+        } else {
+            None
+        };
+        let mut keys: Vec<String> = KNOWN_MODELS.iter().map(|s| s.to_string()).collect();
+        if let Some(r) = &run {
+            for m in &r.models {
+                let k = m.name.to_ascii_lowercase();
+                if !keys.contains(&k) && !k.is_empty() && !k.contains(['/', '\\', '.']) {
+                    keys.push(k);
+                }
+            }
+        }
+        let header = |path: PathBuf| -> Result<Option<Vec<String>>, PlotError> {
+            if !path.is_file() {
+                return Ok(None);
+            }
+            match read_header(&path) {
+                Ok(h) => Ok(Some(h)),
+                Err(e) if strict => Err(e),
+                Err(_) => Ok(None),
+            }
+        };
+        let mut models = Vec::new();
+        for key in keys {
+            let name = run
+                .as_ref()
+                .and_then(|r| r.model(&key))
+                .map(|m| m.name.clone())
+                .unwrap_or_else(|| match key.as_str() {
+                    "fib" | "nh" => key.to_ascii_uppercase(),
+                    _ => key.clone(),
+                });
+            let mut m = ModelFiles {
+                key,
+                name,
+                fields: None,
+                probes: None,
+                averages: None,
+            };
+            m.fields = header(m.fields_path(dir))?;
+            m.probes = header(m.probes_path(dir))?;
+            m.averages = header(m.averages_path(dir))?;
+            if m.fields.is_some() || m.probes.is_some() || m.averages.is_some() {
+                models.push(m);
+            }
+        }
+        let laws = header(dir.join("laws.csv"))?;
+        Ok(Survey {
+            dir: dir.to_path_buf(),
+            models,
+            laws,
+            run,
+        })
+    }
+
+    fn info(&self, key: &str) -> Option<&ModelInfo> {
+        self.run.as_ref().and_then(|r| r.model(key))
+    }
+
+    /// phi_ss for a model from run.json.
+    pub fn phi_ss(&self, key: &str) -> Option<f64> {
+        self.info(key).and_then(|m| m.phi_ss)
+    }
+
+    /// s_star_max for a model from run.json.
+    pub fn s_star_max(&self, key: &str) -> Option<f64> {
+        self.info(key).and_then(|m| m.s_star_max)
+    }
+
+    /// The switch time of a load-unload run.
+    pub fn t1(&self) -> Option<f64> {
+        self.run.as_ref().and_then(|r| r.t1)
+    }
+
+    /// Models whose fields file has `t`, `Z` and at least one field.
+    pub fn profile_models(&self) -> Vec<&ModelFiles> {
+        self.models
+            .iter()
+            .filter(|m| {
+                has_cols(&m.fields, &["t", "Z"])
+                    && m.fields.as_ref().is_some_and(|h| !data_columns(h).is_empty())
+            })
+            .collect()
+    }
+
+    /// Models whose probes file has `t`, `Z` and at least one field.
+    pub fn probe_models(&self) -> Vec<&ModelFiles> {
+        self.models
+            .iter()
+            .filter(|m| {
+                has_cols(&m.probes, &["t", "Z"])
+                    && m.probes.as_ref().is_some_and(|h| !data_columns(h).is_empty())
+            })
+            .collect()
+    }
+
+    /// Models with phi at the bone end available, and phi_ss known.
+    pub fn relative_porosity_models(&self) -> Vec<&ModelFiles> {
+        self.models
+            .iter()
+            .filter(|m| {
+                self.phi_ss(&m.key).is_some()
+                    && (has_cols(&m.probes, &["t", "Z", "phi"])
+                        || has_cols(&m.fields, &["t", "Z", "phi"]))
+            })
+            .collect()
+    }
+
+    /// Models with averages and both normalisations known.
+    pub fn hysteresis_models(&self) -> Vec<&ModelFiles> {
+        self.models
+            .iter()
+            .filter(|m| {
+                has_cols(&m.averages, &["t", "s_avg", "e_avg"])
+                    && self.phi_ss(&m.key).is_some()
+                    && self.s_star_max(&m.key).is_some()
+            })
+            .collect()
+    }
+
+    /// Models whose fields include R_c.
+    pub fn heatmap_models(&self) -> Vec<&ModelFiles> {
+        self.models
+            .iter()
+            .filter(|m| has_cols(&m.fields, &["t", "Z", "R_c"]))
+            .collect()
+    }
+
+    /// Ok if `fig` can be drawn, else a description of what is missing.
+    pub fn check(&self, fig: Figure) -> Result<(), String> {
+        let ok = match fig {
+            Figure::Profiles => !self.profile_models().is_empty(),
+            Figure::Probes => !self.probe_models().is_empty(),
+            Figure::RelativePorosity => !self.relative_porosity_models().is_empty(),
+            Figure::Diffusivity => has_cols(&self.laws, &["label", "phi", "dstress"]),
+            Figure::StressLaws => has_cols(&self.laws, &["label", "phi", "stress"]),
+            Figure::Hysteresis => !self.hysteresis_models().is_empty(),
+            Figure::RcHeatmap => !self.heatmap_models().is_empty(),
+        };
+        if ok {
+            return Ok(());
+        }
+        Err(match fig {
+            Figure::Profiles => "a <model>_fields.csv with columns t,Z and a field".into(),
+            Figure::Probes => "a <model>_probes.csv with columns t,Z and a field".into(),
+            Figure::RelativePorosity => {
+                "phi in <model>_probes.csv or <model>_fields.csv, and that model's phi_ss in run.json"
+                    .into()
+            }
+            Figure::Diffusivity => "laws.csv with columns label,phi,dstress".into(),
+            Figure::StressLaws => "laws.csv with columns label,phi,stress".into(),
+            Figure::Hysteresis => {
+                "a <model>_averages.csv (t,s_avg,e_avg) and that model's phi_ss and s_star_max in run.json"
+                    .into()
+            }
+            Figure::RcHeatmap => "a <model>_fields.csv with columns t,Z,R_c".into(),
+        })
+    }
+}
+
+fn read_header(path: &Path) -> Result<Vec<String>, PlotError> {
+    let mut reader = csv::ReaderBuilder::new()
+        .trim(csv::Trim::All)
+        .from_path(path)
+        .map_err(|e| csv_error(path, e))?;
+    let h = reader.headers().map_err(|e| csv_error(path, e))?;
+    Ok(h.iter().map(str::to_string).collect())
+}
+
+/// Reads each table at most once per `plot_dir` call (fields files can be large).
+pub(crate) struct Loader {
+    dir: PathBuf,
+    cache: HashMap<PathBuf, Rc<Table>>,
+}
+
+impl Loader {
+    pub fn new(survey: &Survey) -> Loader {
+        Loader {
+            dir: survey.dir.clone(),
+            cache: HashMap::new(),
+        }
+    }
+
+    fn load(&mut self, path: PathBuf, text: &[&str]) -> Result<Rc<Table>, PlotError> {
+        if let Some(t) = self.cache.get(&path) {
+            return Ok(Rc::clone(t));
+        }
+        let t = Rc::new(Table::read(&path, text)?);
+        self.cache.insert(path, Rc::clone(&t));
+        Ok(t)
+    }
+
+    pub fn fields(&mut self, m: &ModelFiles) -> Result<Rc<Table>, PlotError> {
+        let p = m.fields_path(&self.dir);
+        self.load(p, &[])
+    }
+
+    pub fn probes(&mut self, m: &ModelFiles) -> Result<Rc<Table>, PlotError> {
+        let p = m.probes_path(&self.dir);
+        self.load(p, &[])
+    }
+
+    pub fn averages(&mut self, m: &ModelFiles) -> Result<Rc<Table>, PlotError> {
+        let p = m.averages_path(&self.dir);
+        self.load(p, &[])
+    }
+
+    pub fn laws(&mut self) -> Result<Rc<Table>, PlotError> {
+        let p = self.dir.join("laws.csv");
+        self.load(p, &["label", "law"])
+    }
+}

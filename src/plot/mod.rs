@@ -1,0 +1,279 @@
+//! Figures drawn from the output folder of a run.
+//!
+//! The solver writes plain CSV/JSON files (the contract below); this module only
+//! reads them back, so figures can be redrawn without re-running a simulation.
+//!
+//! # Inputs (all optional; a missing piece disables only the figures needing it)
+//! - `<model>_fields.csv` (`model` = `fib`, `nh`, `linear`): `t,Z,<fields>`, rows grouped by `t`.
+//! - `<model>_probes.csv`: `t,Z,<fields>`, one row per (t, probe Z).
+//! - `<model>_averages.csv`: `t,s_avg,e_avg`.
+//! - `laws.csv`: `label,law,...,phi,stress,dstress,...`, one row per (label, phi).
+//! - `run.json`: `models[].{name,phi_ss,s_star_max}` and `load.{kind,t1,t2}`.
+//!
+//! # Outputs, in `<dir>/figures/` (`<ext>` = `svg` or `png`, `<model>` lower-case)
+//! | figure | files | needs |
+//! |---|---|---|
+//! | `profiles` | `<model>_profiles.<ext>` per model, plus `profiles.<ext>` overlaying all models when two or more exist | `<model>_fields.csv` |
+//! | `probes` | `probes.<ext>` | `<model>_probes.csv` |
+//! | `relative-porosity` | `relative_porosity.<ext>` | `phi` in `<model>_probes.csv` (else `<model>_fields.csv`), `phi_ss` in `run.json` |
+//! | `diffusivity` | `diffusivity.<ext>` | `label,phi,dstress` in `laws.csv` |
+//! | `stress-laws` | `stress_laws.<ext>` | `label,phi,stress` in `laws.csv` |
+//! | `hysteresis` | `hysteresis.<ext>` | `<model>_averages.csv`, `phi_ss` and `s_star_max` in `run.json` |
+//! | `rc-heatmap` | `rc_heatmap_<model>.<ext>` per model with `R_c` | `R_c` in `<model>_fields.csv` |
+//!
+//! Text is rendered with DejaVu Sans embedded in the binary (crate `dejavu`), so
+//! PNGs need no system fonts; SVGs name the `sans-serif` family.
+
+mod data;
+mod figures;
+mod style;
+#[cfg(test)]
+mod tests;
+
+use std::fmt;
+use std::path::{Path, PathBuf};
+use std::str::FromStr;
+
+/// Output image format.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Format {
+    /// Scalable vector graphics (for papers; text stays text).
+    Svg,
+    /// Portable network graphics (for quick looks and viewers without SVG).
+    Png,
+}
+
+impl Format {
+    /// File extension, also used to pick the encoder.
+    pub fn extension(self) -> &'static str {
+        match self {
+            Format::Svg => "svg",
+            Format::Png => "png",
+        }
+    }
+}
+
+impl fmt::Display for Format {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.extension())
+    }
+}
+
+impl FromStr for Format {
+    type Err = PlotError;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s.trim().to_ascii_lowercase().as_str() {
+            "svg" => Ok(Format::Svg),
+            "png" => Ok(Format::Png),
+            _ => Err(PlotError::UnknownName {
+                kind: "format",
+                name: s.to_string(),
+                expected: "svg, png".to_string(),
+            }),
+        }
+    }
+}
+
+/// One kind of figure; a kind may write several files (one per model).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Figure {
+    /// Fields against Z at selected times (paper figures 3 and 5).
+    Profiles,
+    /// Probe time courses, one line per probe Z (paper figure 6a).
+    Probes,
+    /// phi(Z=1,t)/phi_ss per model (paper figures 4a and 6b).
+    RelativePorosity,
+    /// ds'/dphi against phi per law, from `laws.csv` (paper figure 4b).
+    Diffusivity,
+    /// s' against phi per law with phi_c marked (paper figure 2).
+    StressLaws,
+    /// Normalised average stress against average strain (paper figure 7a).
+    Hysteresis,
+    /// R_c(Z,t) as a heat map with a colour bar (paper figure 7b).
+    RcHeatmap,
+}
+
+impl Figure {
+    /// Every figure, in the order they are drawn.
+    pub const ALL: [Figure; 7] = [
+        Figure::Profiles,
+        Figure::Probes,
+        Figure::RelativePorosity,
+        Figure::Diffusivity,
+        Figure::StressLaws,
+        Figure::Hysteresis,
+        Figure::RcHeatmap,
+    ];
+
+    /// Kebab-case name used in scenario files and on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            Figure::Profiles => "profiles",
+            Figure::Probes => "probes",
+            Figure::RelativePorosity => "relative-porosity",
+            Figure::Diffusivity => "diffusivity",
+            Figure::StressLaws => "stress-laws",
+            Figure::Hysteresis => "hysteresis",
+            Figure::RcHeatmap => "rc-heatmap",
+        }
+    }
+}
+
+impl fmt::Display for Figure {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl FromStr for Figure {
+    type Err = PlotError;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        let key = s.trim().to_ascii_lowercase().replace('_', "-");
+        Figure::ALL
+            .into_iter()
+            .find(|f| f.name() == key)
+            .ok_or_else(|| PlotError::UnknownName {
+                kind: "figure",
+                name: s.to_string(),
+                expected: Figure::ALL.map(Figure::name).join(", "),
+            })
+    }
+}
+
+/// Why a figure could not be drawn; file errors name the file.
+#[derive(Debug)]
+pub enum PlotError {
+    /// Reading or writing a file failed.
+    Io {
+        /// The file concerned.
+        path: PathBuf,
+        /// The underlying error.
+        source: std::io::Error,
+    },
+    /// A CSV or JSON input is malformed.
+    Parse {
+        /// The file concerned.
+        path: PathBuf,
+        /// What is wrong, with the line where known.
+        message: String,
+    },
+    /// A requested figure lacks an input in the folder.
+    Unavailable {
+        /// The figure asked for.
+        figure: Figure,
+        /// The run folder.
+        dir: PathBuf,
+        /// Which inputs are missing.
+        needs: String,
+    },
+    /// The drawing library failed while rendering a file.
+    Draw {
+        /// The figure file being drawn.
+        path: PathBuf,
+        /// The library's message.
+        message: String,
+    },
+    /// A figure or format name did not parse.
+    UnknownName {
+        /// "figure" or "format".
+        kind: &'static str,
+        /// The name given.
+        name: String,
+        /// The accepted names.
+        expected: String,
+    },
+}
+
+impl fmt::Display for PlotError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            PlotError::Io { path, source } => write!(f, "{}: {source}", path.display()),
+            PlotError::Parse { path, message } => write!(f, "{}: {message}", path.display()),
+            PlotError::Unavailable { figure, dir, needs } => write!(
+                f,
+                "{}: cannot draw figure {figure}: needs {needs}",
+                dir.display()
+            ),
+            PlotError::Draw { path, message } => {
+                write!(f, "{}: drawing failed: {message}", path.display())
+            }
+            PlotError::UnknownName {
+                kind,
+                name,
+                expected,
+            } => write!(f, "unknown {kind} '{name}' (expected one of: {expected})"),
+        }
+    }
+}
+
+impl std::error::Error for PlotError {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        match self {
+            PlotError::Io { source, .. } => Some(source),
+            _ => None,
+        }
+    }
+}
+
+/// Figures that the files in `dir` allow (unreadable files count as absent).
+pub fn available_figures(dir: &Path) -> Vec<Figure> {
+    let survey = data::Survey::new(dir, false).unwrap_or_else(|_| data::Survey::empty(dir));
+    Figure::ALL
+        .into_iter()
+        .filter(|f| survey.check(*f).is_ok())
+        .collect()
+}
+
+/// Draws figures from the run folder `dir` into `dir/figures/`.
+///
+/// With `only == None` every available figure is drawn; a figure named in `only`
+/// that the folder cannot support is an error (the scenario asked for it).
+/// Each file is written to a temporary name in `figures/` and renamed into place,
+/// so a reader never sees a half-written figure. Returns the paths written.
+pub fn plot_dir(
+    dir: &Path,
+    format: Format,
+    only: Option<&[Figure]>,
+) -> Result<Vec<PathBuf>, PlotError> {
+    let survey = data::Survey::new(dir, true)?;
+    let wanted: Vec<Figure> = match only {
+        Some(list) => {
+            let mut v: Vec<Figure> = Vec::new();
+            for f in list {
+                if !v.contains(f) {
+                    survey.check(*f).map_err(|needs| PlotError::Unavailable {
+                        figure: *f,
+                        dir: dir.to_path_buf(),
+                        needs,
+                    })?;
+                    v.push(*f);
+                }
+            }
+            v.sort();
+            v
+        }
+        None => Figure::ALL
+            .into_iter()
+            .filter(|f| survey.check(*f).is_ok())
+            .collect(),
+    };
+    if wanted.is_empty() {
+        return Ok(Vec::new());
+    }
+    style::ensure_font()?;
+    let out_dir = dir.join("figures");
+    std::fs::create_dir_all(&out_dir).map_err(|source| PlotError::Io {
+        path: out_dir.clone(),
+        source,
+    })?;
+    let mut loader = data::Loader::new(&survey);
+    let mut written = Vec::new();
+    for fig in wanted {
+        for (stem, scene) in figures::build(fig, &survey, &mut loader)? {
+            let path = out_dir.join(format!("{stem}.{}", format.extension()));
+            style::write_scene(&path, format, &scene)?;
+            written.push(path);
+        }
+    }
+    Ok(written)
+}

@@ -1,0 +1,644 @@
+//! Shared look: font, colours, tick labels, legends, line panels, file writing.
+
+use super::{Format, PlotError};
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use plotters::style::{register_font, FontStyle};
+use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
+
+/// Font family name the embedded font is registered under.
+pub(crate) const FONT: &str = "sans-serif";
+/// Tick label size in px: readable when a grid is shrunk to a paper column.
+pub(crate) const TICK_PX: u32 = 17;
+/// Axis title size in px.
+pub(crate) const DESC_PX: u32 = 20;
+/// Panel title size in px.
+pub(crate) const TITLE_PX: u32 = 21;
+/// Legend text size in px.
+pub(crate) const LEGEND_PX: u32 = 18;
+/// One panel of a grid, in px.
+pub(crate) const PANEL_W: u32 = 500;
+/// One panel of a grid, in px.
+pub(crate) const PANEL_H: u32 = 380;
+/// A figure with a single panel, in px.
+pub(crate) const SINGLE: (u32, u32) = (800, 600);
+
+/// Registers the embedded DejaVu Sans once, so no system font is needed.
+pub(crate) fn ensure_font() -> Result<(), PlotError> {
+    static DONE: OnceLock<bool> = OnceLock::new();
+    let ok = *DONE.get_or_init(|| {
+        register_font(FONT, FontStyle::Normal, dejavu::sans::regular()).is_ok()
+            && register_font(FONT, FontStyle::Bold, dejavu::sans::bold()).is_ok()
+    });
+    if ok {
+        Ok(())
+    } else {
+        Err(PlotError::Draw {
+            path: PathBuf::from("DejaVuSans.ttf"),
+            message: "embedded font could not be loaded".to_string(),
+        })
+    }
+}
+
+/// Linear interpolation in a colour table at `x` in [0, 1].
+fn table_colour(table: &[(u8, u8, u8)], x: f64) -> RGBColor {
+    let n = table.len();
+    if n == 0 {
+        return BLACK;
+    }
+    let x = if x.is_finite() { x.clamp(0.0, 1.0) } else { 0.0 };
+    let pos = x * (n - 1) as f64;
+    let i = (pos.floor() as usize).min(n - 1);
+    let j = (i + 1).min(n - 1);
+    let f = pos - i as f64;
+    let (a, b) = (table.get(i), table.get(j));
+    match (a, b) {
+        (Some(a), Some(b)) => {
+            let mix = |p: u8, q: u8| (p as f64 + (q as f64 - p as f64) * f).round() as u8;
+            RGBColor(mix(a.0, b.0), mix(a.1, b.1), mix(a.2, b.2))
+        }
+        _ => BLACK,
+    }
+}
+
+/// Viridis at nine stops: perceptually uniform and colour-blind safe.
+const VIRIDIS: [(u8, u8, u8); 9] = [
+    (68, 1, 84),
+    (72, 40, 120),
+    (62, 73, 137),
+    (49, 104, 142),
+    (38, 130, 142),
+    (31, 158, 137),
+    (53, 183, 121),
+    (110, 206, 88),
+    (253, 231, 37),
+];
+
+/// Viridis colour map for the heat map.
+pub(crate) fn viridis(x: f64) -> RGBColor {
+    table_colour(&VIRIDIS, x)
+}
+
+/// Light-to-dark blue ramp; the lightest end stays visible on white.
+const BLUES: [(u8, u8, u8); 5] = [
+    (150, 196, 224),
+    (100, 168, 212),
+    (58, 136, 194),
+    (28, 98, 168),
+    (8, 40, 96),
+];
+
+/// Colour `i` of `n` along the light-to-dark ramp (times, probe positions).
+pub(crate) fn ramp(i: usize, n: usize) -> RGBColor {
+    let x = if n <= 1 {
+        1.0
+    } else {
+        i as f64 / (n - 1) as f64
+    };
+    table_colour(&BLUES, x)
+}
+
+/// Categorical colours (Tableau 10) for labels and models.
+const CATEGORY: [(u8, u8, u8); 10] = [
+    (31, 119, 180),
+    (214, 39, 40),
+    (44, 160, 44),
+    (255, 127, 14),
+    (148, 103, 189),
+    (140, 86, 75),
+    (227, 119, 194),
+    (127, 127, 127),
+    (188, 189, 34),
+    (23, 190, 207),
+];
+
+/// Categorical colour `i` (cycles).
+pub(crate) fn category(i: usize) -> RGBColor {
+    let c = CATEGORY.get(i % CATEGORY.len()).copied().unwrap_or((0, 0, 0));
+    RGBColor(c.0, c.1, c.2)
+}
+
+/// A lighter shade of `c` (mixed with white by `f`), for threshold marks.
+pub(crate) fn lighter(c: RGBColor, f: f64) -> RGBColor {
+    let m = |v: u8| (v as f64 + (255.0 - v as f64) * f).round() as u8;
+    RGBColor(m(c.0), m(c.1), m(c.2))
+}
+
+/// Line pattern; models and load phases are told apart by it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Dash {
+    Solid,
+    Dashed,
+    Dotted,
+    DashDot,
+}
+
+impl Dash {
+    /// The paper's convention: FIB solid, NH dashed; linear dotted.
+    pub fn for_model(key: &str) -> Dash {
+        match key.to_ascii_lowercase().as_str() {
+            "fib" => Dash::Solid,
+            "nh" => Dash::Dashed,
+            "linear" => Dash::Dotted,
+            _ => Dash::DashDot,
+        }
+    }
+}
+
+/// A polyline; non-finite points split it into pieces.
+#[derive(Debug, Clone)]
+pub(crate) struct Series {
+    pub points: Vec<(f64, f64)>,
+    pub colour: RGBColor,
+    pub dash: Dash,
+    pub width: u32,
+}
+
+/// One set of axes with its lines.
+#[derive(Debug, Clone)]
+pub(crate) struct Panel {
+    pub title: String,
+    pub x_label: String,
+    pub y_label: String,
+    pub series: Vec<Series>,
+    /// Fixed x range; else the data's range.
+    pub x_range: Option<(f64, f64)>,
+    /// Fixed y range; else the data's range, padded.
+    pub y_range: Option<(f64, f64)>,
+}
+
+/// A legend item: a line sample (or none, for a heading) and its text.
+#[derive(Debug, Clone)]
+pub(crate) struct LegendEntry {
+    pub key: Option<(RGBColor, Dash)>,
+    pub label: String,
+}
+
+impl LegendEntry {
+    pub fn line(colour: RGBColor, dash: Dash, label: impl Into<String>) -> LegendEntry {
+        LegendEntry {
+            key: Some((colour, dash)),
+            label: label.into(),
+        }
+    }
+    pub fn heading(label: impl Into<String>) -> LegendEntry {
+        LegendEntry {
+            key: None,
+            label: label.into(),
+        }
+    }
+}
+
+/// Panels in a grid under a legend strip.
+#[derive(Debug, Clone)]
+pub(crate) struct LineFigure {
+    pub panels: Vec<Panel>,
+    pub legend: Vec<LegendEntry>,
+    pub cols: usize,
+}
+
+/// A heat map of `values` (row 0 = top) over `x_range` x `y_range`, with colour bar.
+#[derive(Debug, Clone)]
+pub(crate) struct HeatFigure {
+    pub title: String,
+    pub x_label: String,
+    pub y_label: String,
+    pub bar_label: String,
+    pub x_range: (f64, f64),
+    pub y_range: (f64, f64),
+    pub value_range: (f64, f64),
+    /// Samples value(x, y) at plot pixel centres.
+    pub sampler: super::figures::GridSampler,
+}
+
+/// Anything that can be drawn: the two figure shapes.
+#[derive(Debug, Clone)]
+pub(crate) enum Scene {
+    Lines(LineFigure),
+    Heat(HeatFigure),
+}
+
+const LEGEND_KEY_W: i32 = 44;
+const LEGEND_ROW_H: i32 = 30;
+
+fn text_width(text: &str, px: u32) -> i32 {
+    let font: FontDesc = (FONT, px).into_font();
+    font.box_size(text).map_or_else(
+        |_| (text.chars().count() as f64 * px as f64 * 0.6) as i32,
+        |(w, _)| w as i32,
+    )
+}
+
+/// Flows legend entries into rows of at most `width` px; returns (x, row) per entry.
+fn legend_layout(entries: &[LegendEntry], width: i32) -> (Vec<(i32, i32)>, i32) {
+    let mut pos = Vec::with_capacity(entries.len());
+    let (mut x, mut row) = (16, 0);
+    for e in entries {
+        let key_w = if e.key.is_some() { LEGEND_KEY_W + 8 } else { 0 };
+        let w = key_w + text_width(&e.label, LEGEND_PX) + 22;
+        if x + w > width - 8 && x > 16 {
+            x = 16;
+            row += 1;
+        }
+        pos.push((x, row));
+        x += w;
+    }
+    let rows = if entries.is_empty() { 0 } else { row + 1 };
+    (pos, rows)
+}
+
+/// Legend strip height in px for a figure `width` px wide.
+fn legend_height(entries: &[LegendEntry], width: u32) -> u32 {
+    let (_, rows) = legend_layout(entries, width as i32);
+    if rows == 0 {
+        0
+    } else {
+        (rows * LEGEND_ROW_H + 16) as u32
+    }
+}
+
+fn dashed_path<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    pts: Vec<(i32, i32)>,
+    colour: RGBColor,
+    dash: Dash,
+    width: u32,
+) -> Result<(), String> {
+    let style = colour.stroke_width(width);
+    let (on, off) = pattern(dash, width);
+    match dash {
+        Dash::Solid => area.draw(&PathElement::new(pts, style)),
+        _ => area.draw(&DashedPathElement::new(pts, on, off, style)),
+    }
+    .map_err(|e| e.to_string())
+}
+
+/// Dash and gap lengths in px, scaled with the stroke so patterns stay legible.
+fn pattern(dash: Dash, width: u32) -> (u32, u32) {
+    let w = width.max(1);
+    match dash {
+        Dash::Solid => (1, 0),
+        Dash::Dashed => (5 * w + 2, 3 * w + 1),
+        Dash::Dotted => (w + 1, 2 * w + 1),
+        Dash::DashDot => (8 * w, 2 * w + 2),
+    }
+}
+
+fn draw_legend<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    entries: &[LegendEntry],
+) -> Result<(), String> {
+    let (w, _) = area.dim_in_pixel();
+    let (pos, _) = legend_layout(entries, w as i32);
+    let font = (FONT, LEGEND_PX).into_font().color(&BLACK);
+    for (e, (x, row)) in entries.iter().zip(pos) {
+        let y = 8 + row * LEGEND_ROW_H + LEGEND_ROW_H / 2;
+        let mut tx = x;
+        if let Some((c, d)) = e.key {
+            dashed_path(area, vec![(x, y), (x + LEGEND_KEY_W, y)], c, d, 3)?;
+            tx += LEGEND_KEY_W + 8;
+        }
+        area.draw(&Text::new(
+            e.label.clone(),
+            (tx, y),
+            font.pos(plotters::style::text_anchor::Pos::new(
+                plotters::style::text_anchor::HPos::Left,
+                plotters::style::text_anchor::VPos::Center,
+            )),
+        ))
+        .map_err(|e| e.to_string())?;
+    }
+    Ok(())
+}
+
+/// Tick label with as many decimals as the axis span needs, no trailing zeros.
+pub(crate) fn tick_label(v: f64, span: f64) -> String {
+    let span = span.abs();
+    if !v.is_finite() {
+        return String::new();
+    }
+    if span > 0.0 && v.abs() < span * 1e-9 {
+        return "0".to_string();
+    }
+    if span > 0.0 && (span < 1e-3 || span >= 1e5) {
+        let s = format!("{v:.1e}");
+        return s.replace(".0e", "e");
+    }
+    let decimals = if span > 0.0 {
+        (-(span / 10.0).log10().floor()).max(0.0) as usize + 1
+    } else {
+        3
+    };
+    trim_zeros(format!("{v:.decimals$}"))
+}
+
+/// A value for a legend (times, positions): up to 4 significant digits.
+pub(crate) fn short_number(v: f64) -> String {
+    if v == 0.0 || !v.is_finite() {
+        return format!("{v}");
+    }
+    let mag = v.abs().log10().floor();
+    if !(-4.0..6.0).contains(&mag) {
+        return format!("{v:.2e}");
+    }
+    let decimals = (3.0 - mag).max(0.0) as usize;
+    trim_zeros(format!("{v:.decimals$}"))
+}
+
+fn trim_zeros(s: String) -> String {
+    if s.contains('.') {
+        let t = s.trim_end_matches('0').trim_end_matches('.');
+        if t == "-0" {
+            "0".to_string()
+        } else {
+            t.to_string()
+        }
+    } else {
+        s
+    }
+}
+
+/// The finite min and max of an iterator, if any.
+pub(crate) fn finite_range(values: impl Iterator<Item = f64>) -> Option<(f64, f64)> {
+    values.filter(|v| v.is_finite()).fold(None, |acc, v| match acc {
+        None => Some((v, v)),
+        Some((a, b)) => Some((a.min(v), b.max(v))),
+    })
+}
+
+/// Widens a zero-width range so the chart has a scale.
+fn nonempty(r: (f64, f64)) -> (f64, f64) {
+    let (a, b) = r;
+    if b > a {
+        return (a, b);
+    }
+    let d = if a == 0.0 { 1.0 } else { a.abs() * 0.1 };
+    (a - d, b + d)
+}
+
+fn pad(r: (f64, f64), f: f64) -> (f64, f64) {
+    let (a, b) = nonempty(r);
+    let d = (b - a) * f;
+    (a - d, b + d)
+}
+
+fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel) -> Result<(), String> {
+    let pts = || p.series.iter().flat_map(|s| s.points.iter());
+    let x = p
+        .x_range
+        .or_else(|| finite_range(pts().map(|q| q.0)))
+        .map(nonempty)
+        .unwrap_or((0.0, 1.0));
+    let y = p
+        .y_range
+        .map(nonempty)
+        .or_else(|| finite_range(pts().map(|q| q.1)).map(|r| pad(r, 0.05)))
+        .unwrap_or((0.0, 1.0));
+    let (xs, ys) = (x.1 - x.0, y.1 - y.0);
+    let mut chart = ChartBuilder::on(area)
+        .caption(&p.title, (FONT, TITLE_PX))
+        .margin_top(6)
+        .margin_left(8)
+        .margin_right(22)
+        .margin_bottom(6)
+        .x_label_area_size(58)
+        .y_label_area_size(96)
+        .build_cartesian_2d(x.0..x.1, y.0..y.1)
+        .map_err(|e| e.to_string())?;
+    let xf = move |v: &f64| tick_label(*v, xs);
+    let yf = move |v: &f64| tick_label(*v, ys);
+    chart
+        .configure_mesh()
+        .x_labels(6)
+        .y_labels(6)
+        .x_desc(p.x_label.as_str())
+        .y_desc(p.y_label.as_str())
+        .label_style((FONT, TICK_PX))
+        .axis_desc_style((FONT, DESC_PX))
+        .x_label_formatter(&xf)
+        .y_label_formatter(&yf)
+        .bold_line_style(RGBColor(228, 228, 228))
+        .light_line_style(WHITE)
+        .axis_style(RGBColor(60, 60, 60))
+        .draw()
+        .map_err(|e| e.to_string())?;
+    for s in &p.series {
+        let style = s.colour.stroke_width(s.width);
+        let (on, off) = pattern(s.dash, s.width);
+        for piece in s.points.split(|q| !(q.0.is_finite() && q.1.is_finite())) {
+            if piece.len() < 2 {
+                continue;
+            }
+            let pts = piece.iter().copied();
+            match s.dash {
+                Dash::Solid => chart.draw_series(LineSeries::new(pts, style)).map(|_| ()),
+                _ => chart
+                    .draw_series(DashedLineSeries::new(pts, on, off, style))
+                    .map(|_| ()),
+            }
+            .map_err(|e| e.to_string())?;
+        }
+    }
+    Ok(())
+}
+
+impl LineFigure {
+    fn grid(&self) -> (usize, usize) {
+        let n = self.panels.len().max(1);
+        let cols = self.cols.clamp(1, n);
+        (n.div_ceil(cols), cols)
+    }
+
+    fn size(&self) -> (u32, u32) {
+        let (rows, cols) = self.grid();
+        let (w, h) = if rows * cols == 1 {
+            SINGLE
+        } else {
+            (PANEL_W * cols as u32, PANEL_H * rows as u32)
+        };
+        (w, h + legend_height(&self.legend, w))
+    }
+
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
+        let (w, _) = root.dim_in_pixel();
+        let lh = legend_height(&self.legend, w);
+        let (top, body) = root.split_vertically(lh);
+        draw_legend(&top, &self.legend)?;
+        let (rows, cols) = self.grid();
+        let cells = body.split_evenly((rows, cols));
+        for (p, cell) in self.panels.iter().zip(cells.iter()) {
+            draw_panel(cell, p)?;
+        }
+        Ok(())
+    }
+}
+
+impl HeatFigure {
+    fn size(&self) -> (u32, u32) {
+        (900, 620)
+    }
+
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
+        let err = |e: &dyn std::fmt::Display| e.to_string();
+        let (w, _) = root.dim_in_pixel();
+        let (main, bar) = root.split_horizontally(w.saturating_sub(150));
+        let (x, y) = (nonempty(self.x_range), nonempty(self.y_range));
+        let (xs, ys) = (x.1 - x.0, y.1 - y.0);
+        let mut chart = ChartBuilder::on(&main)
+            .caption(&self.title, (FONT, TITLE_PX))
+            .margin(12)
+            .margin_right(8)
+            .x_label_area_size(58)
+            .y_label_area_size(80)
+            .build_cartesian_2d(x.0..x.1, y.0..y.1)
+            .map_err(|e| err(&e))?;
+        let (pw, ph) = chart.plotting_area().dim_in_pixel();
+        let (v0, v1) = nonempty(self.value_range);
+        let mut buf = Vec::with_capacity((pw * ph * 3) as usize);
+        for row in 0..ph {
+            let yv = y.1 - (row as f64 + 0.5) / ph.max(1) as f64 * ys;
+            for col in 0..pw {
+                let xv = x.0 + (col as f64 + 0.5) / pw.max(1) as f64 * xs;
+                let c = match self.sampler.sample(xv, yv) {
+                    Some(v) => viridis((v - v0) / (v1 - v0)),
+                    None => RGBColor(255, 255, 255),
+                };
+                buf.extend_from_slice(&[c.0, c.1, c.2]);
+            }
+        }
+        if let Some(img) = BitMapElement::with_owned_buffer((x.0, y.1), (pw, ph), buf) {
+            chart
+                .draw_series(std::iter::once(img))
+                .map_err(|e| err(&e))?;
+        }
+        let xf = move |v: &f64| tick_label(*v, xs);
+        let yf = move |v: &f64| tick_label(*v, ys);
+        chart
+            .configure_mesh()
+            .disable_mesh()
+            .x_labels(8)
+            .y_labels(6)
+            .x_desc(self.x_label.as_str())
+            .y_desc(self.y_label.as_str())
+            .label_style((FONT, TICK_PX))
+            .axis_desc_style((FONT, DESC_PX))
+            .x_label_formatter(&xf)
+            .y_label_formatter(&yf)
+            .axis_style(RGBColor(60, 60, 60))
+            .draw()
+            .map_err(|e| err(&e))?;
+
+        // Colour bar: same vertical extent as the plot, ticks on the right.
+        let vs = v1 - v0;
+        let mut cb = ChartBuilder::on(&bar)
+            .caption(" ", (FONT, TITLE_PX))
+            .margin(12)
+            .margin_left(4)
+            .margin_right(6)
+            .x_label_area_size(58)
+            .right_y_label_area_size(86)
+            .build_cartesian_2d(0.0..1.0, v0..v1)
+            .map_err(|e| err(&e))?;
+        let (bw, bh) = cb.plotting_area().dim_in_pixel();
+        let mut bbuf = Vec::with_capacity((bw * bh * 3) as usize);
+        for row in 0..bh {
+            let f = 1.0 - (row as f64 + 0.5) / bh.max(1) as f64;
+            let c = viridis(f);
+            for _ in 0..bw {
+                bbuf.extend_from_slice(&[c.0, c.1, c.2]);
+            }
+        }
+        if let Some(img) = BitMapElement::with_owned_buffer((0.0, v1), (bw, bh), bbuf) {
+            cb.draw_series(std::iter::once(img)).map_err(|e| err(&e))?;
+        }
+        let vf = move |v: &f64| tick_label(*v, vs);
+        cb.configure_mesh()
+            .disable_mesh()
+            .disable_x_axis()
+            .y_labels(6)
+            .y_desc(self.bar_label.as_str())
+            .label_style((FONT, TICK_PX))
+            .axis_desc_style((FONT, DESC_PX))
+            .y_label_formatter(&vf)
+            .axis_style(RGBColor(60, 60, 60))
+            .draw()
+            .map_err(|e| err(&e))?;
+        Ok(())
+    }
+}
+
+impl Scene {
+    fn size(&self) -> (u32, u32) {
+        match self {
+            Scene::Lines(f) => f.size(),
+            Scene::Heat(f) => f.size(),
+        }
+    }
+
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
+        root.fill(&WHITE).map_err(|e| e.to_string())?;
+        match self {
+            Scene::Lines(f) => f.draw(root),
+            Scene::Heat(f) => f.draw(root),
+        }?;
+        root.present().map_err(|e| e.to_string())
+    }
+}
+
+/// Temporary sibling of `path`, keeping the extension (the PNG encoder reads it).
+fn temp_path(path: &Path, format: Format) -> PathBuf {
+    let stem = path
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let name = format!(
+        ".{stem}.tmp{}.{}",
+        std::process::id(),
+        format.extension()
+    );
+    path.with_file_name(name)
+}
+
+/// Renders `scene` to a temporary file next to `path`, then renames it into place.
+pub(crate) fn write_scene(path: &Path, format: Format, scene: &Scene) -> Result<(), PlotError> {
+    let tmp = temp_path(path, format);
+    let size = scene.size();
+    let drawn: Result<(), PlotError> = match format {
+        Format::Svg => {
+            let mut svg = String::new();
+            let r = {
+                let root = SVGBackend::with_string(&mut svg, size).into_drawing_area();
+                scene.draw(&root)
+            };
+            r.map_err(|message| PlotError::Draw {
+                path: path.to_path_buf(),
+                message,
+            })
+            .and_then(|()| {
+                std::fs::write(&tmp, svg.as_bytes()).map_err(|source| PlotError::Io {
+                    path: tmp.clone(),
+                    source,
+                })
+            })
+        }
+        Format::Png => {
+            let root = BitMapBackend::new(&tmp, size).into_drawing_area();
+            scene.draw(&root).map_err(|message| PlotError::Draw {
+                path: path.to_path_buf(),
+                message,
+            })
+        }
+    };
+    if let Err(e) = drawn {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(e);
+    }
+    std::fs::rename(&tmp, path).map_err(|source| {
+        let _ = std::fs::remove_file(&tmp);
+        PlotError::Io {
+            path: path.to_path_buf(),
+            source,
+        }
+    })
+}

@@ -1,0 +1,248 @@
+//! IDA, the variable-order BDF solver for DAEs F(t, y, y') = 0, owned by Rust with closures as the
+//! residual and Jacobian.
+
+use std::ffi::{c_char, c_int, c_void};
+
+use super::callback::{guard, CallbackResult};
+use super::context::Context;
+use super::error::{check, Error, Module};
+use super::ffi;
+use super::linear::{BandMut, DirectSolver, LinearSolverKind, MatrixSink};
+use super::vector::{view, view_mut, NVector};
+use super::{Statistics, Step, Tolerances};
+
+/// F(t, y, y', out).
+pub type Residual = Box<dyn FnMut(f64, &[f64], &[f64], &mut [f64]) -> CallbackResult>;
+/// dF/dy + c_j dF/dy' at (t, c_j, y, y'), written into the sink.
+pub type DaeJacobian = Box<dyn FnMut(f64, f64, &[f64], &[f64], &mut dyn MatrixSink) -> CallbackResult>;
+
+/// What the trampolines reach through `user_data`.
+struct Callbacks {
+    n: usize,
+    residual: Residual,
+    jacobian: DaeJacobian,
+    kind: LinearSolverKind,
+    panicked: Option<(&'static str, String)>,
+}
+
+/// An IDA integrator. Field order matters: the memory is freed in `Drop`, then the solver, the
+/// vectors, the callbacks and last the context they were all made in.
+pub struct Ida {
+    mem: *mut c_void,
+    linear: DirectSolver,
+    y: NVector,
+    yp: NVector,
+    _id: NVector,
+    callbacks: Box<Callbacks>,
+    messages: Box<[c_char; ffi::TENDON_MESSAGE_LEN as usize]>,
+    _ctx: Context,
+}
+
+impl Ida {
+    /// Set up IDA for `y0.len()` unknowns; `differential[i]` is false for algebraic components.
+    pub fn new(
+        y0: &[f64],
+        yp0: &[f64],
+        t0: f64,
+        differential: &[bool],
+        residual: Residual,
+        jacobian: DaeJacobian,
+        kind: LinearSolverKind,
+        tolerances: &Tolerances,
+    ) -> Result<Self, Error> {
+        let n = y0.len();
+        let ctx = Context::new()?;
+        let y = NVector::new(&ctx, y0)?;
+        let yp = NVector::new(&ctx, yp0)?;
+        let id_values: Vec<f64> = differential.iter().map(|&d| if d { 1.0 } else { 0.0 }).collect();
+        let id = NVector::new(&ctx, &id_values)?;
+        let linear = DirectSolver::new(&ctx, kind, &y, n)?;
+        // SAFETY: IDACreate only allocates; NULL is checked.
+        let mem = unsafe { sundials_sys::IDACreate(ctx.raw()) };
+        if mem.is_null() {
+            return Err(Error::Null { function: "IDACreate" });
+        }
+        let callbacks = Box::new(Callbacks { n, residual, jacobian, kind, panicked: None });
+        let messages = Box::new([0 as c_char; ffi::TENDON_MESSAGE_LEN as usize]);
+        let mut ida = Self { mem, linear, y, yp, _id: id, callbacks, messages, _ctx: ctx };
+        // SAFETY: every call gets the live IDA memory and objects owned by `ida`, which outlive it;
+        // user_data points into a Box whose address is stable for the life of `ida`; the message
+        // buffer has TENDON_MESSAGE_LEN bytes as the shim expects.
+        unsafe {
+            let mem = ida.mem;
+            let flag = ffi::tendon_ida_capture_errors(mem, ida.messages.as_mut_ptr());
+            ida.call("IDASetErrHandlerFn", flag)?;
+            ida.call("IDAInit", sundials_sys::IDAInit(mem, Some(residual_trampoline), t0, ida.y.raw(), ida.yp.raw()))?;
+            let user: *mut Callbacks = &mut *ida.callbacks;
+            ida.call("IDASetUserData", sundials_sys::IDASetUserData(mem, user.cast()))?;
+            ida.call("IDASStolerances", sundials_sys::IDASStolerances(mem, tolerances.rtol, tolerances.atol))?;
+            ida.call("IDASetId", sundials_sys::IDASetId(mem, ida._id.raw()))?;
+            ida.call("IDASetLinearSolver", sundials_sys::IDASetLinearSolver(mem, ida.linear.solver, ida.linear.matrix))?;
+            ida.call("IDASetJacFn", sundials_sys::IDASetJacFn(mem, Some(jacobian_trampoline)))?;
+            ida.call("IDASetMaxNumSteps", sundials_sys::IDASetMaxNumSteps(mem, tolerances.max_steps as _))?;
+            if let Some(order) = tolerances.max_order {
+                ida.call("IDASetMaxOrd", sundials_sys::IDASetMaxOrd(mem, order as c_int))?;
+            }
+            if let Some(h) = tolerances.initial_step {
+                ida.call("IDASetInitStep", sundials_sys::IDASetInitStep(mem, h))?;
+            }
+            if let Some(h) = tolerances.max_step {
+                ida.call("IDASetMaxStep", sundials_sys::IDASetMaxStep(mem, h))?;
+            }
+        }
+        Ok(ida)
+    }
+
+    /// Check a flag, attaching SUNDIALS' message and any caught panic.
+    fn call(&mut self, function: &'static str, flag: c_int) -> Result<c_int, Error> {
+        if flag < 0 {
+            if let Some((callback, message)) = self.callbacks.panicked.take() {
+                return Err(Error::Panic { callback, message });
+            }
+        }
+        let messages = &self.messages;
+        check(Module::Ida, function, flag, || {
+            // SAFETY: the buffer is NUL-terminated by the shim (snprintf) or still all zeros.
+            unsafe { std::ffi::CStr::from_ptr(messages.as_ptr()) }.to_string_lossy().into_owned()
+        })
+    }
+
+    /// Restart at t0 from (y0, y0'), e.g. after a discontinuity of the load; statistics restart too.
+    pub fn reinit(&mut self, t0: f64, y0: &[f64], yp0: &[f64]) -> Result<(), Error> {
+        self.y.as_mut_slice().copy_from_slice(y0);
+        self.yp.as_mut_slice().copy_from_slice(yp0);
+        // SAFETY: live memory and vectors of the size IDA was created with.
+        let flag = unsafe { sundials_sys::IDAReInit(self.mem, t0, self.y.raw(), self.yp.raw()) };
+        self.call("IDAReInit", flag).map(drop)
+    }
+
+    /// Make (y, y') consistent: solve for the algebraic components and y' of the differential ones
+    /// (IDA_YA_YDP_INIT), looking ahead to `t_out1` for the step scale.
+    pub fn calc_ic(&mut self, t_out1: f64) -> Result<(), Error> {
+        // SAFETY: live memory; IDAGetConsistentIC writes into our owned vectors of the right size.
+        unsafe {
+            let flag = sundials_sys::IDACalcIC(self.mem, sundials_sys::IDA_YA_YDP_INIT as c_int, t_out1);
+            self.call("IDACalcIC", flag)?;
+            let flag = sundials_sys::IDAGetConsistentIC(self.mem, self.y.raw(), self.yp.raw());
+            self.call("IDAGetConsistentIC", flag).map(drop)
+        }
+    }
+
+    /// Never step past `t_stop`.
+    pub fn set_stop_time(&mut self, t_stop: f64) -> Result<(), Error> {
+        // SAFETY: live memory.
+        let flag = unsafe { sundials_sys::IDASetStopTime(self.mem, t_stop) };
+        self.call("IDASetStopTime", flag).map(drop)
+    }
+
+    /// Take one internal step towards `t_out` (IDA_ONE_STEP); the new state is in [`Self::y`].
+    pub fn step(&mut self, t_out: f64) -> Result<Step, Error> {
+        let mut t = 0.0;
+        // SAFETY: live memory; output vectors are ours and of the right size.
+        let flag = unsafe {
+            sundials_sys::IDASolve(self.mem, t_out, &mut t, self.y.raw(), self.yp.raw(), sundials_sys::IDA_ONE_STEP as c_int)
+        };
+        let flag = self.call("IDASolve", flag)?;
+        Ok(Step { t, reached_stop: flag == sundials_sys::IDA_TSTOP_RETURN as c_int })
+    }
+
+    /// The interpolated k-th derivative of y at t (within the last step), without stepping.
+    pub fn dky(&mut self, t: f64, k: usize, out: &mut NVector) -> Result<(), Error> {
+        // SAFETY: live memory; `out` is a live vector of the problem's size.
+        let flag = unsafe { sundials_sys::IDAGetDky(self.mem, t, k as c_int, out.raw()) };
+        self.call("IDAGetDky", flag).map(drop)
+    }
+
+    /// A vector of the problem's size in this solver's context (for dense output).
+    pub fn new_vector(&self) -> Result<NVector, Error> {
+        NVector::new(&self._ctx, self.y.as_slice())
+    }
+
+    pub fn y(&self) -> &[f64] {
+        self.y.as_slice()
+    }
+
+    pub fn yp(&self) -> &[f64] {
+        self.yp.as_slice()
+    }
+
+    /// Counters since creation or the last re-initialisation.
+    pub fn statistics(&mut self) -> Result<Statistics, Error> {
+        let mut s = Statistics::default();
+        let (mut steps, mut res, mut jac, mut setups, mut iters, mut conv, mut err) = (0, 0, 0, 0, 0, 0, 0);
+        let (mut order, mut h) = (0 as c_int, 0.0);
+        // SAFETY: live memory; each getter writes one value into the given local.
+        unsafe {
+            self.call("IDAGetNumSteps", sundials_sys::IDAGetNumSteps(self.mem, &mut steps))?;
+            self.call("IDAGetNumResEvals", sundials_sys::IDAGetNumResEvals(self.mem, &mut res))?;
+            self.call("IDAGetNumJacEvals", sundials_sys::IDAGetNumJacEvals(self.mem, &mut jac))?;
+            self.call("IDAGetNumLinSolvSetups", sundials_sys::IDAGetNumLinSolvSetups(self.mem, &mut setups))?;
+            self.call("IDAGetNumNonlinSolvIters", sundials_sys::IDAGetNumNonlinSolvIters(self.mem, &mut iters))?;
+            self.call("IDAGetNumNonlinSolvConvFails", sundials_sys::IDAGetNumNonlinSolvConvFails(self.mem, &mut conv))?;
+            self.call("IDAGetNumErrTestFails", sundials_sys::IDAGetNumErrTestFails(self.mem, &mut err))?;
+            self.call("IDAGetLastOrder", sundials_sys::IDAGetLastOrder(self.mem, &mut order))?;
+            self.call("IDAGetLastStep", sundials_sys::IDAGetLastStep(self.mem, &mut h))?;
+        }
+        s.steps = steps as u64;
+        s.rhs_evals = res as u64;
+        s.jac_evals = jac as u64;
+        s.lin_setups = setups as u64;
+        s.nonlin_iters = iters as u64;
+        s.nonlin_conv_fails = conv as u64;
+        s.err_test_fails = err as u64;
+        s.last_order = order as u32;
+        s.last_step = h;
+        Ok(s)
+    }
+}
+
+impl Drop for Ida {
+    fn drop(&mut self) {
+        // SAFETY: `mem` came from IDACreate and is freed once, before the objects it references.
+        unsafe { sundials_sys::IDAFree(&mut self.mem) }
+    }
+}
+
+unsafe extern "C" fn residual_trampoline(t: f64, yy: sundials_sys::N_Vector, yp: sundials_sys::N_Vector, rr: sundials_sys::N_Vector, user: *mut c_void) -> c_int {
+    // SAFETY: user_data is the `Callbacks` box set in `Ida::new`, alive while IDA runs; IDA passes
+    // distinct live vectors of length n and does not touch them during the call.
+    let cb = &mut *(user as *mut Callbacks);
+    let (y, yp, r) = (view(yy, cb.n), view(yp, cb.n), view_mut(rr, cb.n));
+    let residual = &mut cb.residual;
+    let mut panicked = None;
+    let flag = guard(&mut panicked, || residual(t, y, yp, r));
+    if let Some(message) = panicked {
+        cb.panicked = Some(("residual", message));
+    }
+    flag
+}
+
+#[allow(clippy::too_many_arguments)]
+unsafe extern "C" fn jacobian_trampoline(
+    t: f64,
+    cj: f64,
+    yy: sundials_sys::N_Vector,
+    yp: sundials_sys::N_Vector,
+    _rr: sundials_sys::N_Vector,
+    jac: sundials_sys::SUNMatrix,
+    user: *mut c_void,
+    _t1: sundials_sys::N_Vector,
+    _t2: sundials_sys::N_Vector,
+    _t3: sundials_sys::N_Vector,
+) -> c_int {
+    // SAFETY: as in `residual_trampoline`; `jac` is the matrix we attached, of the kind recorded.
+    let cb = &mut *(user as *mut Callbacks);
+    let (y, yp) = (view(yy, cb.n), view(yp, cb.n));
+    let jacobian = &mut cb.jacobian;
+    let mut panicked = None;
+    let flag = match cb.kind {
+        LinearSolverKind::Band { .. } => {
+            let mut band = BandMut::new(jac);
+            guard(&mut panicked, || jacobian(t, cj, y, yp, &mut band))
+        }
+    };
+    if let Some(message) = panicked {
+        cb.panicked = Some(("jacobian", message));
+    }
+    flag
+}

@@ -1,0 +1,73 @@
+//! The only unsafe code of the crate: owned SUNDIALS objects (context, vectors, matrices, linear
+//! solvers, IDA and CVODE) with Rust closures as residuals, right-hand sides and Jacobians.
+//!
+//! Closures reach C through `user_data` trampolines that catch panics; every failing return flag
+//! becomes an [`Error`] naming the flag.
+
+mod callback;
+mod context;
+mod error;
+mod ida;
+mod linear;
+mod vector;
+
+mod ffi {
+    #![allow(non_camel_case_types, non_upper_case_globals, dead_code)]
+    include!(concat!(env!("OUT_DIR"), "/shim.rs"));
+}
+
+pub use callback::{CallbackError, CallbackResult};
+pub use context::sundials_version;
+pub use error::Error;
+pub use ida::{DaeJacobian, Ida, Residual};
+pub use linear::{LinearSolverKind, MatrixSink};
+pub use vector::NVector;
+
+/// Error control and step limits common to IDA and CVODE.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Tolerances {
+    pub rtol: f64,
+    pub atol: f64,
+    pub max_steps: u64,
+    pub max_order: Option<u32>,
+    pub initial_step: Option<f64>,
+    pub max_step: Option<f64>,
+}
+
+/// The result of one internal step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Step {
+    pub t: f64,
+    /// The step ended exactly at the stop time.
+    pub reached_stop: bool,
+}
+
+/// Integrator counters, as SUNDIALS reports them.
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize)]
+pub struct Statistics {
+    pub steps: u64,
+    /// Residual (IDA) or right-hand side (CVODE) evaluations.
+    pub rhs_evals: u64,
+    pub jac_evals: u64,
+    pub lin_setups: u64,
+    pub nonlin_iters: u64,
+    pub nonlin_conv_fails: u64,
+    pub err_test_fails: u64,
+    pub last_order: u32,
+    pub last_step: f64,
+}
+
+impl Statistics {
+    /// Sum the counters of consecutive phases; order and step are the last phase's.
+    pub fn accumulate(&mut self, other: &Statistics) {
+        self.steps += other.steps;
+        self.rhs_evals += other.rhs_evals;
+        self.jac_evals += other.jac_evals;
+        self.lin_setups += other.lin_setups;
+        self.nonlin_iters += other.nonlin_iters;
+        self.nonlin_conv_fails += other.nonlin_conv_fails;
+        self.err_test_fails += other.err_test_fails;
+        self.last_order = other.last_order;
+        self.last_step = other.last_step;
+    }
+}
