@@ -1,3 +1,6 @@
 pub mod discretisation;
+pub mod drive;
+pub mod output;
 pub mod physics;
+pub mod scene;
 pub mod sundials;

@@ -1,1 +1,154 @@
-fn main() {}
+//! The `tendon` command line: a thin layer over the library.
+
+use clap::{Args, Parser, Subcommand};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use tendon::drive::{self, Status};
+use tendon::output;
+use tendon::scene::{Overrides, Scene};
+
+/// Exit statuses, documented in the README.
+const EXIT_SOLVER: u8 = 1;
+const EXIT_INPUT: u8 = 2;
+const EXIT_OUTPUT: u8 = 3;
+
+#[derive(Parser)]
+#[command(name = "tendon", version, about = "Non-linear poroelastic tendon model (FIB and NH) on SUNDIALS IDA/CVODE")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run a scenario and write its CSVs and run.json.
+    #[command(after_help = "Example:\n  tendon run scenarios/fig6b_load_unload_long.toml --cells 800 --rtol 1e-8")]
+    Run(RunArgs),
+    /// Tabulate the stress laws of a scenario's [laws] section into laws.csv.
+    #[command(after_help = "Example:\n  tendon laws scenarios/fig2_stress_laws_nu03.toml")]
+    Laws(LawsArgs),
+}
+
+#[derive(Args)]
+struct SolverFlags {
+    /// Number of cells (overrides [mesh] cells).
+    #[arg(long)]
+    cells: Option<usize>,
+    /// Relative tolerance (overrides [solver] rtol).
+    #[arg(long)]
+    rtol: Option<f64>,
+    /// Absolute tolerance (overrides [solver] atol).
+    #[arg(long)]
+    atol: Option<f64>,
+}
+
+#[derive(Args)]
+struct RunArgs {
+    /// The scenario file (TOML).
+    scenario: PathBuf,
+    /// Output folder (default out/<scenario file stem>/).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    #[command(flatten)]
+    solver: SolverFlags,
+    /// Overwrite another scene's results in the output folder.
+    #[arg(long)]
+    force: bool,
+}
+
+#[derive(Args)]
+struct LawsArgs {
+    /// The scenario file with a [laws] section.
+    scenario: PathBuf,
+    /// Output folder (default out/<scenario file stem>/).
+    #[arg(long)]
+    out: Option<PathBuf>,
+}
+
+/// A failure of the command, with its exit status.
+struct Failure {
+    code: u8,
+    message: String,
+}
+
+impl Failure {
+    fn input(e: impl std::fmt::Display) -> Self {
+        Self { code: EXIT_INPUT, message: e.to_string() }
+    }
+    fn output(e: impl std::fmt::Display) -> Self {
+        Self { code: EXIT_OUTPUT, message: e.to_string() }
+    }
+}
+
+fn out_dir(out: &Option<PathBuf>, scene: &Scene) -> PathBuf {
+    out.clone().unwrap_or_else(|| Path::new("out").join(&scene.name))
+}
+
+fn run(args: RunArgs) -> Result<(), Failure> {
+    let overrides = Overrides { cells: args.solver.cells, rtol: args.solver.rtol, atol: args.solver.atol, ..Default::default() };
+    let scene = Scene::from_file(&args.scenario, &overrides).map_err(Failure::input)?;
+    if scene.models.is_empty() {
+        return Err(Failure::input(format!("{}: models: this scenario has no models to run (it tabulates laws: use `tendon laws`)", args.scenario.display())));
+    }
+    let dir = out_dir(&args.out, &scene);
+    output::claim_folder(&dir, &scene, args.force).map_err(Failure::output)?;
+    let results = drive::run(&scene);
+    for m in &results.models {
+        let s = &m.total;
+        println!(
+            "{:<6} {} cells: {} steps, {} residual evals, {} Jacobian evals, {} linear setups, {:.3} s",
+            m.model.name(),
+            scene.cells,
+            s.steps,
+            s.rhs_evals,
+            s.jac_evals,
+            s.lin_setups,
+            m.wall_seconds
+        );
+        if let Status::Failed { t_reached, error } = &m.status {
+            eprintln!("{}: solver failed at t = {t_reached}: {error} ({})", m.model.name(), output::advice(error));
+        }
+    }
+    let written = output::write_results(&dir, &scene, &results).map_err(Failure::output)?;
+    println!("wrote {} files to {}", written.len(), dir.display());
+    if results.completed() {
+        Ok(())
+    } else {
+        Err(Failure { code: EXIT_SOLVER, message: format!("the run did not complete; what was computed is in {}", dir.display()) })
+    }
+}
+
+fn laws(args: LawsArgs) -> Result<(), Failure> {
+    let scene = Scene::from_file(&args.scenario, &Overrides::default()).map_err(Failure::input)?;
+    let Some(laws) = &scene.laws else {
+        return Err(Failure::input(format!("{}: [laws]: missing: this scenario has no [laws] section to tabulate", args.scenario.display())));
+    };
+    let dir = out_dir(&args.out, &scene);
+    std::fs::create_dir_all(&dir).map_err(|e| Failure::output(format!("cannot create {}: {e}", dir.display())))?;
+    let path = dir.join("laws.csv");
+    let rows = output::write_laws(laws, &path).map_err(|e| Failure::output(format!("cannot write {}: {e}", path.display())))?;
+    println!("wrote {rows} rows for {} parameter sets to {}", laws.sets.len(), path.display());
+    Ok(())
+}
+
+fn main() -> ExitCode {
+    // Panics are caught below and reported in one line; the default hook would print a backtrace hint.
+    std::panic::set_hook(Box::new(|_| {}));
+    let cli = Cli::parse();
+    let outcome = std::panic::catch_unwind(|| match cli.command {
+        Command::Run(args) => run(args),
+        Command::Laws(args) => laws(args),
+    });
+    match outcome {
+        Ok(Ok(())) => ExitCode::SUCCESS,
+        Ok(Err(failure)) => {
+            eprintln!("tendon: {}", failure.message);
+            ExitCode::from(failure.code)
+        }
+        Err(payload) => {
+            let message = payload.downcast_ref::<&str>().map(|s| s.to_string()).or_else(|| payload.downcast_ref::<String>().cloned()).unwrap_or_default();
+            eprintln!("tendon: internal error: {message} (please report this)");
+            ExitCode::from(101)
+        }
+    }
+}

@@ -104,11 +104,10 @@ pub fn consolidation_volume(t: f64, diffusivity: f64, phi_star: f64) -> f64 {
 
 /// `D t`, or `None` when the input is outside the problem's domain.
 fn dimensionless_time(t: f64, diffusivity: f64) -> Option<f64> {
-    // `!(x >= 0)` also rejects NaN.
-    if !(t >= 0.0) || !(diffusivity > 0.0) || !diffusivity.is_finite() {
-        return None;
-    }
-    Some(diffusivity * t)
+    // Written so that NaN fails every test.
+    let valid_time = t >= 0.0;
+    let valid_diffusivity = diffusivity > 0.0 && diffusivity.is_finite();
+    (valid_time && valid_diffusivity).then_some(diffusivity * t)
 }
 
 /// Sum over modes `n = 0, 1, ...` with `k = 2n+1`, `lambda = k pi / 2` of
@@ -330,36 +329,36 @@ mod tests {
 
     /// Reference values from mpmath at 50 digits.
     const ERFC_TABLE: &[(f64, f64)] = &[
-        (-2.5, 1.999_593_047_982_555_0),
-        (-1.0, 1.842_700_792_949_714_9),
+        (-2.5, 1.999_593_047_982_555),
+        (-1.0, 1.842_700_792_949_715),
         (-0.3, 1.328_626_759_459_127_4),
         (0.0, 1.0),
-        (1e-10, 9.999_999_998_871_620_8e-1),
-        (0.1, 8.875_370_839_817_151e-1),
-        (0.3, 6.713_732_405_408_725_8e-1),
+        (1e-10, 9.999_999_998_871_62e-1),
+        (0.1, 8.875_370_839_817_15e-1),
+        (0.3, 6.713_732_405_408_726e-1),
         (0.4999, 4.795_880_048_386_134e-1),
-        (0.5, 4.795_001_221_869_534_6e-1),
+        (0.5, 4.795_001_221_869_535e-1),
         (0.75, 2.888_443_663_464_848_7e-1),
         (1.0, 1.572_992_070_502_851_3e-1),
         (1.5, 3.389_485_352_468_927_3e-2),
-        (2.0, 4.677_734_981_047_265_8e-3),
-        (2.5, 4.069_520_174_449_589_4e-4),
-        (3.0, 2.209_049_699_858_544_1e-5),
+        (2.0, 4.677_734_981_047_266e-3),
+        (2.5, 4.069_520_174_449_589e-4),
+        (3.0, 2.209_049_699_858_544e-5),
         (3.9999, 1.542_996_121_555_817_7e-8),
-        (4.0, 1.541_725_790_028_001_9e-8),
-        (5.0, 1.537_459_794_428_034_9e-12),
+        (4.0, 1.541_725_790_028_002e-8),
+        (5.0, 1.537_459_794_428_035e-12),
         (6.5, 3.842_148_327_120_647_5e-20),
         (8.0, 1.122_429_717_298_292_7e-29),
-        (10.0, 2.088_487_583_762_544_8e-45),
-        (15.0, 7.212_994_172_451_206_7e-100),
+        (10.0, 2.088_487_583_762_545e-45),
+        (15.0, 7.212_994_172_451_207e-100),
         (20.0, 5.395_865_611_607_901e-176),
-        (26.0, 5.663_192_408_856_142_8e-296),
+        (26.0, 5.663_192_408_856_143e-296),
     ];
 
     #[test]
     fn erfc_matches_known_values() {
         // The values quoted in the brief, to the digits given.
-        assert!(rel_err(erfc(0.5), 0.479_500_122_186_953_46) < 1e-15);
+        assert!(rel_err(erfc(0.5), 0.479_500_122_186_953_5) < 1e-15);
         assert!(rel_err(erfc(1.0), 0.157_299_207_050_285_13) < 1e-15);
         assert!(rel_err(erfc(3.0), 2.209_049_699_858_544e-5) < 1e-15);
         assert!(rel_err(erfc(10.0), 2.088_487_583_762_545e-45) < 1e-15);
@@ -387,9 +386,9 @@ mod tests {
         // The float just below each switch point, against mpmath.
         let table = [
             (0.499_999_999_999_999_94, 4.795_001_221_869_535_1e-1),
-            (0.5, 4.795_001_221_869_534_6e-1),
+            (0.5, 4.795_001_221_869_535e-1),
             (3.999_999_999_999_999_6, 1.541_725_790_028_007_5e-8),
-            (4.0, 1.541_725_790_028_001_9e-8),
+            (4.0, 1.541_725_790_028_002e-8),
         ];
         for (x, want) in table {
             assert!(rel_err(erfc(x), want) < 1e-15, "erfc({x:e})");
@@ -401,8 +400,7 @@ mod tests {
         // d erfc/dx = -(2/sqrt(pi)) exp(-x^2), by a 4th-order central difference.
         for &x in &[0.2_f64, 0.49, 0.6, 1.3, 2.7, 3.99, 4.5, 6.0] {
             let h = 1e-3;
-            let d = (erfc(x - 2.0 * h) - 8.0 * erfc(x - h) + 8.0 * erfc(x + h)
-                - erfc(x + 2.0 * h))
+            let d = (erfc(x - 2.0 * h) - 8.0 * erfc(x - h) + 8.0 * erfc(x + h) - erfc(x + 2.0 * h))
                 / (12.0 * h);
             let want = -FRAC_2_SQRT_PI * (-x * x).exp();
             assert!(rel_err(d, want) < 1e-9, "x = {x}: {d:e} vs {want:e}");
@@ -411,14 +409,14 @@ mod tests {
 
     /// Reference values of `phi/phi_star` from mpmath at 50 digits.
     const PHI_TABLE: &[(f64, f64, f64)] = &[
-        (0.5, 1e-3, 5.089_468_973_814_372_8e-29),
+        (0.5, 1e-3, 5.089_468_973_814_373e-29),
         (1.0, 0.01, 3.074_919_588_856_071_3e-12),
         (1.0, 0.0025, 4.176_975_167_525_098_3e-45),
         (0.25, 0.05, 4.291_953_317_426_450_8e-1),
         (0.9, 0.2, 2.367_137_602_625_007_8e-1),
         (1.0, 0.5, 6.292_225_702_004_761e-1),
         (0.3, 1.0, 9.509_794_474_936_006e-1),
-        (1.0, 3.0, 9.992_234_416_905_585_8e-1),
+        (1.0, 3.0, 9.992_234_416_905_585e-1),
         (0.7, 10.0, 9.999_999_999_781_725e-1),
     ];
 
@@ -441,7 +439,7 @@ mod tests {
 
     #[test]
     fn phi_at_the_switch_time_is_continuous() {
-        let want = 5.892_559_436_713_946_7e-1;
+        let want = 5.892_559_436_713_947e-1;
         for &tau in &[
             IMAGE_SERIES_BELOW * (1.0 - f64::EPSILON),
             IMAGE_SERIES_BELOW,
@@ -472,8 +470,8 @@ mod tests {
         let table = [
             (1e-3, 1.784_124_116_152_771_1e1, 3.568_248_232_305_542_3e-2),
             (0.05, 2.523_132_511_619_032_5, 2.523_132_521_777_547e-1),
-            (0.3, 9.565_748_443_030_757_6e-1, 6.132_360_705_609_313_6e-1),
-            (1.0, 1.696_099_453_959_830_0e-1, 9.312_596_784_633_371e-1),
+            (0.3, 9.565_748_443_030_757e-1, 6.132_360_705_609_313e-1),
+            (1.0, 1.696_099_453_959_83e-1, 9.312_596_784_633_371e-1),
             (4.0, 1.034_463_724_076_246_1e-4, 9.999_580_747_644_166e-1),
         ];
         for (tau, flux, volume) in table {
@@ -481,7 +479,10 @@ mod tests {
             let t = tau / d;
             let got_flux = consolidation_flux_in(t, d, 2.0) / (d * 2.0);
             let got_volume = consolidation_volume(t, d, 2.0) / 2.0;
-            assert!(rel_err(got_flux, flux) < 4e-15, "flux at {tau}: {got_flux:e}");
+            assert!(
+                rel_err(got_flux, flux) < 4e-15,
+                "flux at {tau}: {got_flux:e}"
+            );
             assert!(rel_err(got_volume, volume) < 4e-15, "volume at {tau}");
         }
     }
@@ -516,7 +517,8 @@ mod tests {
         for &t in &[0.02_f64, 0.2, 1.0] {
             let n = 2000;
             let h = 1.0 / f64::from(n);
-            let mut s = consolidation_phi(0.0, t, d, phi_star) + consolidation_phi(1.0, t, d, phi_star);
+            let mut s =
+                consolidation_phi(0.0, t, d, phi_star) + consolidation_phi(1.0, t, d, phi_star);
             for i in 1..n {
                 let w = if i % 2 == 1 { 4.0 } else { 2.0 };
                 s += w * consolidation_phi(f64::from(i) * h, t, d, phi_star);
@@ -564,7 +566,13 @@ mod tests {
     #[test]
     fn pde_residual_vanishes() {
         let (d, phi_star) = (2.0, 0.6);
-        for &(z, t) in &[(0.1_f64, 0.01_f64), (0.5, 0.1), (0.9, 0.15), (0.3, 0.5), (0.7, 1.0)] {
+        for &(z, t) in &[
+            (0.1_f64, 0.01_f64),
+            (0.5, 0.1),
+            (0.9, 0.15),
+            (0.3, 0.5),
+            (0.7, 1.0),
+        ] {
             let p = |z: f64, t: f64| consolidation_phi(z, t, d, phi_star);
             let (ht, hz) = (1e-5 * t, 1e-3);
             let phi_t = (p(z, t + ht) - p(z, t - ht)) / (2.0 * ht);

@@ -116,11 +116,6 @@ impl Table {
             .and_then(|i| self.texts.get(i))
             .is_some_and(Option::is_some)
     }
-
-    /// True if the column exists.
-    pub fn has(&self, name: &str) -> bool {
-        self.index(name).is_some()
-    }
 }
 
 fn csv_error(path: &Path, e: csv::Error) -> PlotError {

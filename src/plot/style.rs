@@ -23,6 +23,28 @@ pub(crate) const PANEL_W: u32 = 500;
 pub(crate) const PANEL_H: u32 = 380;
 /// A figure with a single panel, in px.
 pub(crate) const SINGLE: (u32, u32) = (800, 600);
+/// PNGs are drawn this many times larger and averaged down: the bitmap
+/// backend does not anti-alias lines, so supersampling smooths them.
+const PNG_SUPERSAMPLE: u32 = 2;
+
+/// Multiplier for every pixel length when drawing on a supersampled canvas.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Scale(u32);
+
+impl Scale {
+    fn u(self, v: u32) -> u32 {
+        v * self.0
+    }
+    fn i(self, v: i32) -> i32 {
+        v * self.0 as i32
+    }
+    fn font(self, px: u32) -> (&'static str, u32) {
+        (FONT, self.u(px))
+    }
+    fn stroke(self, c: RGBColor, w: u32) -> ShapeStyle {
+        c.stroke_width(self.u(w))
+    }
+}
 
 /// Registers the embedded DejaVu Sans once, so no system font is needed.
 pub(crate) fn ensure_font() -> Result<(), PlotError> {
@@ -269,7 +291,7 @@ fn dashed_path<DB: DrawingBackend>(
     let (on, off) = pattern(dash, width);
     match dash {
         Dash::Solid => area.draw(&PathElement::new(pts, style)),
-        _ => area.draw(&DashedPathElement::new(pts, on, off, style)),
+        _ => area.draw(&plotters::element::DashedPathElement::new(pts, on, off, style)),
     }
     .map_err(|e| e.to_string())
 }
@@ -288,16 +310,19 @@ fn pattern(dash: Dash, width: u32) -> (u32, u32) {
 fn draw_legend<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     entries: &[LegendEntry],
+    k: Scale,
 ) -> Result<(), String> {
     let (w, _) = area.dim_in_pixel();
-    let (pos, _) = legend_layout(entries, w as i32);
-    let font = (FONT, LEGEND_PX).into_font().color(&BLACK);
+    // Lay out at unit scale so the rows match the height reserved by `size`.
+    let (pos, _) = legend_layout(entries, (w / k.0.max(1)) as i32);
+    let font = k.font(LEGEND_PX).into_font().color(&BLACK);
     for (e, (x, row)) in entries.iter().zip(pos) {
-        let y = 8 + row * LEGEND_ROW_H + LEGEND_ROW_H / 2;
+        let x = k.i(x);
+        let y = k.i(8 + row * LEGEND_ROW_H + LEGEND_ROW_H / 2);
         let mut tx = x;
         if let Some((c, d)) = e.key {
-            dashed_path(area, vec![(x, y), (x + LEGEND_KEY_W, y)], c, d, 3)?;
-            tx += LEGEND_KEY_W + 8;
+            dashed_path(area, vec![(x, y), (x + k.i(LEGEND_KEY_W), y)], c, d, k.u(3))?;
+            tx += k.i(LEGEND_KEY_W + 8);
         }
         area.draw(&Text::new(
             e.label.clone(),
@@ -383,7 +408,58 @@ fn pad(r: (f64, f64), f: f64) -> (f64, f64) {
     (a - d, b + d)
 }
 
-fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel) -> Result<(), String> {
+/// Thins a polyline to points at least `min_step` px apart and splits it at sharp
+/// turns: the bitmap backend joins thick lines with unlimited mitres, which
+/// would draw long spikes at corners such as a step in the load.
+fn pixel_runs(
+    points: &[(f64, f64)],
+    to_px: &dyn Fn(&(f64, f64)) -> (i32, i32),
+    min_step: f64,
+) -> Vec<Vec<(f64, f64)>> {
+    const MAX_TURN_COS: f64 = 0.7;
+    let mut runs = Vec::new();
+    let mut run: Vec<(f64, f64)> = Vec::new();
+    let mut last: Option<(f64, f64)> = None;
+    let mut dir: Option<(f64, f64)> = None;
+    let n = points.len();
+    for (k, q) in points.iter().enumerate() {
+        let (px, py) = to_px(q);
+        let here = (px as f64, py as f64);
+        let Some(prev) = last else {
+            run.push(*q);
+            last = Some(here);
+            continue;
+        };
+        let (dx, dy) = (here.0 - prev.0, here.1 - prev.1);
+        let d = dx.hypot(dy);
+        if d < min_step && k + 1 < n {
+            continue;
+        }
+        if d == 0.0 {
+            continue;
+        }
+        let nd = (dx / d, dy / d);
+        if let Some(od) = dir {
+            if od.0 * nd.0 + od.1 * nd.1 < MAX_TURN_COS {
+                if let Some(&corner) = run.last() {
+                    runs.push(std::mem::take(&mut run));
+                    run.push(corner);
+                }
+            }
+        }
+        run.push(*q);
+        dir = Some(nd);
+        last = Some(here);
+    }
+    runs.push(run);
+    runs
+}
+
+fn draw_panel<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    p: &Panel,
+    k: Scale,
+) -> Result<(), String> {
     let pts = || p.series.iter().flat_map(|s| s.points.iter());
     let x = p
         .x_range
@@ -397,13 +473,13 @@ fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel) -> R
         .unwrap_or((0.0, 1.0));
     let (xs, ys) = (x.1 - x.0, y.1 - y.0);
     let mut chart = ChartBuilder::on(area)
-        .caption(&p.title, (FONT, TITLE_PX))
-        .margin_top(6)
-        .margin_left(8)
-        .margin_right(22)
-        .margin_bottom(6)
-        .x_label_area_size(58)
-        .y_label_area_size(96)
+        .caption(&p.title, k.font(TITLE_PX))
+        .margin_top(k.u(6))
+        .margin_left(k.u(8))
+        .margin_right(k.u(30))
+        .margin_bottom(k.u(6))
+        .x_label_area_size(k.u(58))
+        .y_label_area_size(k.u(96))
         .build_cartesian_2d(x.0..x.1, y.0..y.1)
         .map_err(|e| e.to_string())?;
     let xf = move |v: &f64| tick_label(*v, xs);
@@ -414,23 +490,29 @@ fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel) -> R
         .y_labels(6)
         .x_desc(p.x_label.as_str())
         .y_desc(p.y_label.as_str())
-        .label_style((FONT, TICK_PX))
-        .axis_desc_style((FONT, DESC_PX))
+        .label_style(k.font(TICK_PX))
+        .axis_desc_style(k.font(DESC_PX))
         .x_label_formatter(&xf)
         .y_label_formatter(&yf)
-        .bold_line_style(RGBColor(228, 228, 228))
+        .set_all_tick_mark_size(k.u(5))
+        .bold_line_style(k.stroke(RGBColor(228, 228, 228), 1))
         .light_line_style(WHITE)
-        .axis_style(RGBColor(60, 60, 60))
+        .axis_style(k.stroke(RGBColor(60, 60, 60), 1))
         .draw()
         .map_err(|e| e.to_string())?;
     for s in &p.series {
-        let style = s.colour.stroke_width(s.width);
-        let (on, off) = pattern(s.dash, s.width);
-        for piece in s.points.split(|q| !(q.0.is_finite() && q.1.is_finite())) {
-            if piece.len() < 2 {
-                continue;
-            }
-            let pts = piece.iter().copied();
+        let width = k.u(s.width);
+        let style = s.colour.stroke_width(width);
+        let (on, off) = pattern(s.dash, width);
+        let step = 2.5 * k.0 as f64;
+        let runs: Vec<Vec<(f64, f64)>> = s
+            .points
+            .split(|q| !(q.0.is_finite() && q.1.is_finite()))
+            .flat_map(|piece| pixel_runs(piece, &|q| chart.backend_coord(q), step))
+            .filter(|run| run.len() >= 2)
+            .collect();
+        for run in runs {
+            let pts = run.into_iter();
             match s.dash {
                 Dash::Solid => chart.draw_series(LineSeries::new(pts, style)).map(|_| ()),
                 _ => chart
@@ -460,15 +542,19 @@ impl LineFigure {
         (w, h + legend_height(&self.legend, w))
     }
 
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
-        let (w, _) = root.dim_in_pixel();
-        let lh = legend_height(&self.legend, w);
+    fn draw<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+        k: Scale,
+    ) -> Result<(), String> {
+        let (w, _) = self.size();
+        let lh = k.u(legend_height(&self.legend, w));
         let (top, body) = root.split_vertically(lh);
-        draw_legend(&top, &self.legend)?;
+        draw_legend(&top, &self.legend, k)?;
         let (rows, cols) = self.grid();
         let cells = body.split_evenly((rows, cols));
         for (p, cell) in self.panels.iter().zip(cells.iter()) {
-            draw_panel(cell, p)?;
+            draw_panel(cell, p, k)?;
         }
         Ok(())
     }
@@ -479,18 +565,22 @@ impl HeatFigure {
         (900, 620)
     }
 
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
+    fn draw<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+        k: Scale,
+    ) -> Result<(), String> {
         let err = |e: &dyn std::fmt::Display| e.to_string();
         let (w, _) = root.dim_in_pixel();
-        let (main, bar) = root.split_horizontally(w.saturating_sub(150));
+        let (main, bar) = root.split_horizontally(w.saturating_sub(k.u(150)));
         let (x, y) = (nonempty(self.x_range), nonempty(self.y_range));
         let (xs, ys) = (x.1 - x.0, y.1 - y.0);
         let mut chart = ChartBuilder::on(&main)
-            .caption(&self.title, (FONT, TITLE_PX))
-            .margin(12)
-            .margin_right(8)
-            .x_label_area_size(58)
-            .y_label_area_size(80)
+            .caption(&self.title, k.font(TITLE_PX))
+            .margin(k.u(12))
+            .margin_right(k.u(8))
+            .x_label_area_size(k.u(58))
+            .y_label_area_size(k.u(80))
             .build_cartesian_2d(x.0..x.1, y.0..y.1)
             .map_err(|e| err(&e))?;
         let (pw, ph) = chart.plotting_area().dim_in_pixel();
@@ -521,23 +611,24 @@ impl HeatFigure {
             .y_labels(6)
             .x_desc(self.x_label.as_str())
             .y_desc(self.y_label.as_str())
-            .label_style((FONT, TICK_PX))
-            .axis_desc_style((FONT, DESC_PX))
+            .label_style(k.font(TICK_PX))
+            .axis_desc_style(k.font(DESC_PX))
             .x_label_formatter(&xf)
             .y_label_formatter(&yf)
-            .axis_style(RGBColor(60, 60, 60))
+            .set_all_tick_mark_size(k.u(5))
+            .axis_style(k.stroke(RGBColor(60, 60, 60), 1))
             .draw()
             .map_err(|e| err(&e))?;
 
         // Colour bar: same vertical extent as the plot, ticks on the right.
         let vs = v1 - v0;
         let mut cb = ChartBuilder::on(&bar)
-            .caption(" ", (FONT, TITLE_PX))
-            .margin(12)
-            .margin_left(4)
-            .margin_right(6)
-            .x_label_area_size(58)
-            .right_y_label_area_size(86)
+            .caption(" ", k.font(TITLE_PX))
+            .margin(k.u(12))
+            .margin_left(k.u(4))
+            .margin_right(k.u(6))
+            .x_label_area_size(k.u(58))
+            .right_y_label_area_size(k.u(86))
             .build_cartesian_2d(0.0..1.0, v0..v1)
             .map_err(|e| err(&e))?;
         let (bw, bh) = cb.plotting_area().dim_in_pixel();
@@ -558,10 +649,11 @@ impl HeatFigure {
             .disable_x_axis()
             .y_labels(6)
             .y_desc(self.bar_label.as_str())
-            .label_style((FONT, TICK_PX))
-            .axis_desc_style((FONT, DESC_PX))
+            .label_style(k.font(TICK_PX))
+            .axis_desc_style(k.font(DESC_PX))
             .y_label_formatter(&vf)
-            .axis_style(RGBColor(60, 60, 60))
+            .set_all_tick_mark_size(k.u(5))
+            .axis_style(k.stroke(RGBColor(60, 60, 60), 1))
             .draw()
             .map_err(|e| err(&e))?;
         Ok(())
@@ -576,14 +668,50 @@ impl Scene {
         }
     }
 
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
+    fn draw<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+        k: Scale,
+    ) -> Result<(), String> {
         root.fill(&WHITE).map_err(|e| e.to_string())?;
         match self {
-            Scene::Lines(f) => f.draw(root),
-            Scene::Heat(f) => f.draw(root),
+            Scene::Lines(f) => f.draw(root, k),
+            Scene::Heat(f) => f.draw(root, k),
         }?;
         root.present().map_err(|e| e.to_string())
     }
+}
+
+/// Draws at `PNG_SUPERSAMPLE` times the size, box-filters down, and saves `tmp`.
+fn render_png(tmp: &Path, (w, h): (u32, u32), scene: &Scene) -> Result<(), String> {
+    let k = PNG_SUPERSAMPLE;
+    let (bw, bh) = (w * k, h * k);
+    let mut big = vec![255u8; (bw as usize) * (bh as usize) * 3];
+    {
+        let root = BitMapBackend::with_buffer(&mut big, (bw, bh)).into_drawing_area();
+        scene.draw(&root, Scale(k))?;
+    }
+    let mut small = Vec::with_capacity((w as usize) * (h as usize) * 3);
+    let kk = (k * k) as u32;
+    for y in 0..h as usize {
+        for x in 0..w as usize {
+            for c in 0..3 {
+                let mut sum = 0u32;
+                for dy in 0..k as usize {
+                    let row = (y * k as usize + dy) * bw as usize;
+                    for dx in 0..k as usize {
+                        let i = (row + x * k as usize + dx) * 3 + c;
+                        sum += big.get(i).copied().unwrap_or(255) as u32;
+                    }
+                }
+                small.push(((sum + kk / 2) / kk) as u8);
+            }
+        }
+    }
+    let root = BitMapBackend::new(tmp, (w, h)).into_drawing_area();
+    root.draw(&BitMapElement::with_owned_buffer((0, 0), (w, h), small).ok_or("bad image buffer")?)
+        .map_err(|e| e.to_string())?;
+    root.present().map_err(|e| e.to_string())
 }
 
 /// Temporary sibling of `path`, keeping the extension (the PNG encoder reads it).
@@ -609,7 +737,7 @@ pub(crate) fn write_scene(path: &Path, format: Format, scene: &Scene) -> Result<
             let mut svg = String::new();
             let r = {
                 let root = SVGBackend::with_string(&mut svg, size).into_drawing_area();
-                scene.draw(&root)
+                scene.draw(&root, Scale(1))
             };
             r.map_err(|message| PlotError::Draw {
                 path: path.to_path_buf(),
@@ -622,13 +750,10 @@ pub(crate) fn write_scene(path: &Path, format: Format, scene: &Scene) -> Result<
                 })
             })
         }
-        Format::Png => {
-            let root = BitMapBackend::new(&tmp, size).into_drawing_area();
-            scene.draw(&root).map_err(|message| PlotError::Draw {
-                path: path.to_path_buf(),
-                message,
-            })
-        }
+        Format::Png => render_png(&tmp, size, scene).map_err(|message| PlotError::Draw {
+            path: path.to_path_buf(),
+            message,
+        }),
     };
     if let Err(e) = drawn {
         let _ = std::fs::remove_file(&tmp);

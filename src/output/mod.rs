@@ -1,0 +1,11 @@
+//! What a run writes: derived quantities (only those asked for), CSV tables and run.json.
+
+mod laws;
+mod sampler;
+mod table;
+mod write;
+
+pub use laws::{write_laws, LAWS_COLUMNS};
+pub use sampler::Sampler;
+pub use table::{write_atomic, Table};
+pub use write::{advice, claim_folder, write_results, WriteError};

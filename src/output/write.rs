@@ -1,0 +1,144 @@
+//! Writing a run's results into its output folder: the CSVs and run.json, each atomically.
+
+use super::{write_atomic, Table};
+use crate::drive::{ModelRun, Results, Status};
+use crate::scene::{LoadHistory, Scene};
+use serde_json::{json, Value};
+use std::path::{Path, PathBuf};
+
+/// Why results could not be written.
+#[derive(Debug)]
+pub enum WriteError {
+    /// The folder holds another scene's results and `force` was not given.
+    Occupied { dir: PathBuf, other: String },
+    Io { path: PathBuf, error: std::io::Error },
+}
+
+impl std::fmt::Display for WriteError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            WriteError::Occupied { dir, other } => write!(
+                f,
+                "{} holds the results of scene \"{other}\"; choose another --out or pass --force to overwrite them",
+                dir.display()
+            ),
+            WriteError::Io { path, error } => write!(f, "cannot write {}: {error}", path.display()),
+        }
+    }
+}
+
+impl std::error::Error for WriteError {}
+
+fn io(path: &Path) -> impl FnOnce(std::io::Error) -> WriteError + '_ {
+    move |error| WriteError::Io { path: path.to_path_buf(), error }
+}
+
+/// Refuse to write into a folder that holds another scene's run.json, unless forced.
+pub fn claim_folder(dir: &Path, scene: &Scene, force: bool) -> Result<(), WriteError> {
+    std::fs::create_dir_all(dir).map_err(io(dir))?;
+    let previous = dir.join("run.json");
+    if force || !previous.exists() {
+        return Ok(());
+    }
+    let other = std::fs::read_to_string(&previous)
+        .ok()
+        .and_then(|text| serde_json::from_str::<Value>(&text).ok())
+        .and_then(|v| v.get("scene").and_then(Value::as_str).map(String::from))
+        .unwrap_or_else(|| "unknown".into());
+    if other == scene.name {
+        Ok(())
+    } else {
+        Err(WriteError::Occupied { dir: dir.to_path_buf(), other })
+    }
+}
+
+/// What to tell a user whose run failed.
+pub fn advice(error: &crate::sundials::Error) -> &'static str {
+    match error.flag_name() {
+        "IDA_TOO_MUCH_WORK" | "CV_TOO_MUCH_WORK" => "raise [solver] max_steps, or loosen rtol/atol",
+        "IDA_CONV_FAIL" | "CV_CONV_FAILURE" | "IDA_ERR_FAIL" | "CV_ERR_FAILURE" => "loosen rtol/atol or use more cells; check the load is reachable",
+        "IDA_TOO_MUCH_ACC" | "CV_TOO_MUCH_ACC" => "rtol/atol are below what double precision can deliver: loosen them",
+        _ => "see the SUNDIALS message; try looser tolerances or a different [solver] method",
+    }
+}
+
+fn load_json(load: &LoadHistory, e_f: f64) -> Value {
+    match load {
+        LoadHistory::Constant { s_star, t_end } => json!({"kind": "constant", "s_star": s_star, "s_star_gpa": s_star * e_f, "t_end": t_end}),
+        LoadHistory::LoadUnload { s_star, t1, t2 } => {
+            json!({"kind": "load-unload", "s_star": s_star, "s_star_gpa": s_star * e_f, "t1": t1, "t2": t2})
+        }
+        LoadHistory::Cyclic { amplitude, omega, t_end } => {
+            json!({"kind": "cyclic", "amplitude": amplitude, "amplitude_gpa": amplitude * e_f, "omega": omega, "t_end": t_end})
+        }
+        LoadHistory::Piecewise { points } => json!({"kind": "piecewise", "points": points}),
+    }
+}
+
+fn model_json(run: &ModelRun, files: &[String]) -> Value {
+    let mut v = json!({
+        "name": run.model.name(),
+        "status": if run.status == Status::Completed { "completed" } else { "failed" },
+        "phi_ss": run.phi_ss,
+        "s_star_max": run.s_star_max,
+        "wall_seconds": run.wall_seconds,
+        "statistics": run.total,
+        "phases": run.phases,
+        "files": files,
+    });
+    if let Status::Failed { t_reached, error } = &run.status {
+        v["t_reached"] = json!(t_reached);
+        v["flag"] = json!(error.flag_name());
+        v["message"] = json!(error.to_string());
+        v["advice"] = json!(advice(error));
+    }
+    v
+}
+
+/// Write every table of every model and run.json into `dir` (already claimed); returns the paths.
+pub fn write_results(dir: &Path, scene: &Scene, results: &Results) -> Result<Vec<PathBuf>, WriteError> {
+    let mut written = Vec::new();
+    let mut models = Vec::new();
+    for run in &results.models {
+        let mut files = Vec::new();
+        let prefix = run.model.file_prefix();
+        let tables: [(&str, &Option<Table>); 3] = [("fields", &run.fields), ("probes", &run.probes), ("averages", &run.averages)];
+        for (kind, table) in tables {
+            if let Some(table) = table {
+                let name = format!("{prefix}_{kind}.csv");
+                let path = dir.join(&name);
+                table.write_csv(&path).map_err(io(&path))?;
+                files.push(name);
+                written.push(path);
+            }
+        }
+        models.push(model_json(run, &files));
+    }
+    let (runtime, headers) = crate::sundials::sundials_version();
+    let m = &scene.material;
+    let run_json = json!({
+        "scene": scene.name,
+        "status": if results.completed() { "completed" } else { "failed" },
+        "tendon_version": env!("CARGO_PKG_VERSION"),
+        "sundials": {"runtime": runtime, "headers": headers},
+        "units": "non-dimensional: stresses over E_f, Z over L_0, t over L_0^2/(k_0 E_f); *_gpa keys in GPa",
+        "material": m,
+        "load": scene.load.as_ref().map(|l| load_json(l, m.e_f_gpa)),
+        "mesh": {"cells": scene.cells},
+        "solver": scene.solver,
+        "output": {
+            "times": scene.output.times,
+            "fields": scene.output.fields.iter().map(|q| q.name()).collect::<Vec<_>>(),
+            "probes": scene.output.probes,
+            "probe_fields": scene.output.probe_fields.iter().map(|q| q.name()).collect::<Vec<_>>(),
+            "averages": scene.output.averages,
+            "U_sign": "U(Z,t) = -integral from Z to 1 of phi, so U <= 0 under tension and e_avg = -U(0,t)",
+        },
+        "models": models,
+        "scenario": scene.source,
+    });
+    let path = dir.join("run.json");
+    write_atomic(&path, |w| serde_json::to_writer_pretty(&mut *w, &run_json).map_err(std::io::Error::other)).map_err(io(&path))?;
+    written.push(path);
+    Ok(written)
+}

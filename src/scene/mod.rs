@@ -1,0 +1,259 @@
+//! Scenario files: the TOML schema, its validation (every key checked before any work, errors naming
+//! the file, the key and what is allowed), and the resolved, non-dimensional [`Scene`].
+
+mod load;
+mod raw;
+
+pub use load::{LoadHistory, LoadPiece, Phase};
+
+use crate::physics::{invert_stress, Fib, Linear, NeoHookean, NeoHookeanCoefficients, Permeability, StressLaw};
+use std::path::Path;
+use std::sync::Arc;
+
+/// A scenario file that cannot be run: one line naming the file, the key and what is allowed.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SceneError {
+    pub file: String,
+    pub key: String,
+    pub message: String,
+}
+
+impl std::fmt::Display for SceneError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        if self.key.is_empty() {
+            write!(f, "{}: {}", self.file, self.message)
+        } else {
+            write!(f, "{}: {}: {}", self.file, self.key, self.message)
+        }
+    }
+}
+
+impl std::error::Error for SceneError {}
+
+/// A stress law of the paper, by its scenario name.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize)]
+pub enum Model {
+    #[serde(rename = "FIB")]
+    Fib,
+    #[serde(rename = "NH")]
+    NeoHookean,
+    #[serde(rename = "linear")]
+    Linear,
+}
+
+impl Model {
+    pub fn parse(name: &str) -> Option<Self> {
+        match name {
+            "FIB" => Some(Model::Fib),
+            "NH" => Some(Model::NeoHookean),
+            "linear" => Some(Model::Linear),
+            _ => None,
+        }
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Model::Fib => "FIB",
+            Model::NeoHookean => "NH",
+            Model::Linear => "linear",
+        }
+    }
+
+    /// Lower-case prefix of the output files (`fib_fields.csv`, ...).
+    pub fn file_prefix(self) -> &'static str {
+        match self {
+            Model::Fib => "fib",
+            Model::NeoHookean => "nh",
+            Model::Linear => "linear",
+        }
+    }
+
+    /// This model's stress law for a material.
+    pub fn law(self, material: &Material) -> Arc<dyn StressLaw> {
+        match self {
+            Model::Fib => Arc::new(Fib::new(material.c_f, material.theta_0, material.e_m, material.nu)),
+            Model::NeoHookean => Arc::new(NeoHookean::new(NeoHookeanCoefficients::new(material.e_t, material.nu))),
+            Model::Linear => Arc::new(Linear::new(material.e_t)),
+        }
+    }
+}
+
+/// Material parameters, moduli non-dimensional (over E_f), as the physics uses them.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Material {
+    /// E_f in GPa: the stress scale.
+    pub e_f_gpa: f64,
+    /// E_m / E_f.
+    pub e_m: f64,
+    /// E_T / E_f.
+    pub e_t: f64,
+    pub c_f: f64,
+    pub theta_0: f64,
+    pub nu: f64,
+    pub phi_0: f64,
+    #[serde(skip)]
+    pub permeability: Permeability,
+    #[serde(rename = "permeability")]
+    pub permeability_name: &'static str,
+}
+
+/// Which integrator and linear algebra to use.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Method {
+    Ida,
+    Cvode,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum JacobianKind {
+    Band,
+}
+
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Solver {
+    pub method: Method,
+    pub jacobian: JacobianKind,
+    #[serde(flatten)]
+    pub tolerances: crate::sundials::Tolerances,
+}
+
+/// A derived quantity that can be written (NOTES.md names).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Quantity {
+    Phi,
+    Stress,
+    U,
+    P,
+    Q,
+    SF,
+    SM,
+    EF,
+    EM,
+    RC,
+    D,
+}
+
+impl Quantity {
+    pub const ALL: [Quantity; 11] = [
+        Quantity::Phi,
+        Quantity::Stress,
+        Quantity::U,
+        Quantity::P,
+        Quantity::Q,
+        Quantity::SF,
+        Quantity::SM,
+        Quantity::EF,
+        Quantity::EM,
+        Quantity::RC,
+        Quantity::D,
+    ];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Quantity::Phi => "phi",
+            Quantity::Stress => "stress",
+            Quantity::U => "U",
+            Quantity::P => "P",
+            Quantity::Q => "Q",
+            Quantity::SF => "s_f",
+            Quantity::SM => "s_m",
+            Quantity::EF => "e_f",
+            Quantity::EM => "e_m",
+            Quantity::RC => "R_c",
+            Quantity::D => "D",
+        }
+    }
+
+    pub fn parse(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|q| q.name() == name)
+    }
+
+    /// Quantities that only laws with fibrils have.
+    pub fn needs_fibrils(self) -> bool {
+        matches!(self, Quantity::SF | Quantity::SM | Quantity::EF | Quantity::EM | Quantity::RC)
+    }
+}
+
+/// What a run writes. Nothing else is computed.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Output {
+    /// Output times; `None` means every internal step.
+    pub times: Option<Vec<f64>>,
+    pub fields: Vec<Quantity>,
+    pub probes: Vec<f64>,
+    pub probe_fields: Vec<Quantity>,
+    pub averages: bool,
+}
+
+/// One parameter set of `tendon laws`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LawSet {
+    pub label: String,
+    pub model: Model,
+    pub material: Material,
+}
+
+/// The stress-law tabulation asked for by a `[laws]` section.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Laws {
+    pub phi_min: f64,
+    pub phi_max: f64,
+    pub points: usize,
+    pub sets: Vec<LawSet>,
+}
+
+/// A validated scenario, non-dimensional.
+#[derive(Debug, Clone)]
+pub struct Scene {
+    /// The file stem, used for the default output folder.
+    pub name: String,
+    /// The scenario's text, recorded so results can be traced to it.
+    pub source: String,
+    pub models: Vec<Model>,
+    pub material: Material,
+    pub load: Option<LoadHistory>,
+    pub cells: usize,
+    pub solver: Solver,
+    pub output: Output,
+    pub figures: Vec<String>,
+    pub laws: Option<Laws>,
+}
+
+impl Scene {
+    /// Read and validate a scenario file, with command-line overrides applied before validation.
+    pub fn from_file(path: &Path, overrides: &Overrides) -> Result<Self, SceneError> {
+        let file = path.display().to_string();
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| SceneError { file: file.clone(), key: String::new(), message: format!("cannot read: {e}") })?;
+        let name = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "scene".into());
+        Self::from_toml(&text, &file, &name, overrides)
+    }
+
+    /// Parse and validate scenario text; `file` names it in errors, `name` becomes [`Scene::name`].
+    pub fn from_toml(text: &str, file: &str, name: &str, overrides: &Overrides) -> Result<Self, SceneError> {
+        raw::parse(text, file, name, overrides)
+    }
+
+    /// The load history; `run` needs one (a laws-only scenario has none).
+    pub fn load(&self) -> Option<&LoadHistory> {
+        self.load.as_ref()
+    }
+
+    /// Porosity in steady state under the largest load, per model (normalises the paper's figures).
+    pub fn phi_ss(&self, model: Model) -> Option<f64> {
+        let s = self.load.as_ref()?.s_star_max();
+        invert_stress(model.law(&self.material).as_ref(), s).ok()
+    }
+}
+
+/// Values given on the command line, which replace the file's before validation.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Overrides {
+    pub cells: Option<usize>,
+    pub rtol: Option<f64>,
+    pub atol: Option<f64>,
+    pub method: Option<String>,
+    pub jacobian: Option<String>,
+}

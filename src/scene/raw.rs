@@ -1,0 +1,444 @@
+//! The scenario file as written (serde), and its validation into a [`Scene`].
+
+use super::*;
+use serde::Deserialize;
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawScene {
+    models: Option<Vec<String>>,
+    #[serde(default)]
+    material: RawMaterial,
+    load: Option<RawLoad>,
+    #[serde(default)]
+    mesh: RawMesh,
+    #[serde(default)]
+    solver: RawSolver,
+    #[serde(default)]
+    output: RawOutput,
+    #[serde(default)]
+    plot: RawPlot,
+    laws: Option<RawLaws>,
+}
+
+/// Moduli in GPa; defaults are the paper's base parameters (section 2.6).
+#[derive(Deserialize, Default, Clone)]
+#[serde(deny_unknown_fields)]
+struct RawMaterial {
+    #[serde(rename = "E_f")]
+    e_f: Option<f64>,
+    #[serde(rename = "E_m")]
+    e_m: Option<f64>,
+    #[serde(rename = "E_T")]
+    e_t: Option<f64>,
+    c_f: Option<f64>,
+    theta_0: Option<f64>,
+    nu: Option<f64>,
+    #[serde(rename = "Phi_0")]
+    phi_0: Option<f64>,
+    permeability: Option<String>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawLoad {
+    kind: String,
+    s_star: Option<f64>,
+    t1: Option<f64>,
+    t2: Option<f64>,
+    t_end: Option<f64>,
+    amplitude: Option<f64>,
+    omega: Option<f64>,
+    points: Option<Vec<Vec<f64>>>,
+}
+
+#[derive(Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct RawMesh {
+    cells: Option<i64>,
+}
+
+#[derive(Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct RawSolver {
+    method: Option<String>,
+    jacobian: Option<String>,
+    rtol: Option<f64>,
+    atol: Option<f64>,
+    max_order: Option<i64>,
+    max_steps: Option<i64>,
+    initial_step: Option<f64>,
+    max_step: Option<f64>,
+}
+
+#[derive(Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct RawOutput {
+    times: Option<Vec<f64>>,
+    #[serde(default)]
+    fields: Vec<String>,
+    #[serde(default)]
+    probes: Vec<f64>,
+    probe_fields: Option<Vec<String>>,
+    #[serde(default)]
+    averages: bool,
+}
+
+#[derive(Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct RawPlot {
+    #[serde(default)]
+    figures: Vec<String>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawLaws {
+    phi_min: Option<f64>,
+    phi_max: Option<f64>,
+    points: Option<i64>,
+    sets: Vec<RawLawSet>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawLawSet {
+    label: String,
+    model: String,
+    #[serde(flatten)]
+    material: RawMaterial,
+}
+
+pub const DEFAULT_CELLS: usize = 400;
+pub const DEFAULT_RTOL: f64 = 1e-6;
+pub const DEFAULT_ATOL: f64 = 1e-9;
+pub const DEFAULT_MAX_STEPS: u64 = 1_000_000;
+
+/// Errors of one file.
+struct Checker<'a> {
+    file: &'a str,
+}
+
+impl Checker<'_> {
+    fn err(&self, key: &str, message: impl Into<String>) -> SceneError {
+        SceneError { file: self.file.to_string(), key: key.to_string(), message: message.into() }
+    }
+
+    /// A number that must lie in a range; `range` says which, in the message's words.
+    fn check(&self, key: &str, value: f64, ok: bool, range: &str) -> Result<f64, SceneError> {
+        if value.is_finite() && ok {
+            Ok(value)
+        } else {
+            Err(self.err(key, format!("{value} is not allowed: must be {range}")))
+        }
+    }
+
+    fn required(&self, key: &str, value: Option<f64>, kind: &str) -> Result<f64, SceneError> {
+        value.ok_or_else(|| self.err(key, format!("missing: load kind \"{kind}\" needs it")))
+    }
+
+    fn time(&self, key: &str, value: f64) -> Result<f64, SceneError> {
+        self.check(key, value, value > 0.0, "a positive time")
+    }
+
+    fn material(&self, raw: &RawMaterial, base: Option<&Material>, section: &str) -> Result<Material, SceneError> {
+        let key = |k: &str| format!("[{section}] {k}");
+        let e_f = self.check(&key("E_f"), raw.e_f.or(base.map(|b| b.e_f_gpa)).unwrap_or(2.8), raw.e_f.is_none_or(|v| v > 0.0), "a positive modulus in GPa")?;
+        let default_e_m = base.map_or(0.01 * e_f, |b| b.e_m * b.e_f_gpa);
+        let e_m = raw.e_m.unwrap_or(default_e_m);
+        self.check(&key("E_m"), e_m, e_m > 0.0, "a positive modulus in GPa")?;
+        let c_f = raw.c_f.or(base.map(|b| b.c_f)).unwrap_or(0.64);
+        self.check(&key("c_f"), c_f, (0.0..=1.0).contains(&c_f), "in [0, 1]")?;
+        let theta_0 = raw.theta_0.or(base.map(|b| b.theta_0)).unwrap_or(0.29);
+        self.check(&key("theta_0"), theta_0, theta_0 > 0.0 && theta_0 < std::f64::consts::FRAC_PI_2, "in (0, pi/2) radians")?;
+        let nu = raw.nu.or(base.map(|b| b.nu)).unwrap_or(0.3);
+        self.check(&key("nu"), nu, (0.0..0.5).contains(&nu), "in [0, 0.5)")?;
+        let phi_0 = raw.phi_0.or(base.map(|b| b.phi_0)).unwrap_or(0.55);
+        self.check(&key("Phi_0"), phi_0, phi_0 > 0.0 && phi_0 < 1.0, "in (0, 1)")?;
+        // E_T follows the set's own c_f and E_m unless given (a base's explicit E_T is not inherited
+        // by a set that changes c_f or E_m, to keep E_T = c_f E_f + (1 - c_f) E_m consistent).
+        let e_t = match raw.e_t {
+            Some(v) => self.check(&key("E_T"), v, v > 0.0, "a positive modulus in GPa")?,
+            None if raw.c_f.is_none() && raw.e_m.is_none() && base.is_some() => base.map_or(0.0, |b| b.e_t * b.e_f_gpa),
+            None => c_f * e_f + (1.0 - c_f) * e_m,
+        };
+        let permeability_name = match raw.permeability.as_deref().or(base.map(|b| b.permeability_name)) {
+            None | Some("kozeny-carman") => "kozeny-carman",
+            Some("constant") => "constant",
+            Some(other) => return Err(self.err(&key("permeability"), format!("\"{other}\" is not allowed: must be \"kozeny-carman\" or \"constant\""))),
+        };
+        let permeability = if permeability_name == "constant" { Permeability::Constant } else { Permeability::KozenyCarman { phi_0 } };
+        Ok(Material { e_f_gpa: e_f, e_m: e_m / e_f, e_t: e_t / e_f, c_f, theta_0, nu, phi_0, permeability, permeability_name })
+    }
+
+    fn load(&self, raw: &RawLoad, e_f: f64) -> Result<LoadHistory, SceneError> {
+        let kind = raw.kind.as_str();
+        // Keys that belong to other kinds are mistakes: say so rather than ignore them.
+        let allowed: &[&str] = match kind {
+            "constant" => &["s_star", "t_end"],
+            "load-unload" => &["s_star", "t1", "t2"],
+            "cyclic" => &["amplitude", "omega", "t_end"],
+            "piecewise" => &["points"],
+            _ => {
+                return Err(self.err("[load] kind", format!("\"{kind}\" is not allowed: must be \"constant\", \"load-unload\", \"cyclic\" or \"piecewise\"")))
+            }
+        };
+        let present = [
+            ("s_star", raw.s_star.is_some()),
+            ("t1", raw.t1.is_some()),
+            ("t2", raw.t2.is_some()),
+            ("t_end", raw.t_end.is_some()),
+            ("amplitude", raw.amplitude.is_some()),
+            ("omega", raw.omega.is_some()),
+            ("points", raw.points.is_some()),
+        ];
+        if let Some((name, _)) = present.iter().find(|(name, given)| *given && !allowed.contains(name)) {
+            return Err(self.err(&format!("[load] {name}"), format!("not used by load kind \"{kind}\" (which takes {})", allowed.join(", "))));
+        }
+        let stress = |key: &str, v: f64| self.check(key, v, true, "a finite stress in GPa").map(|v| v / e_f);
+        Ok(match kind {
+            "constant" => LoadHistory::Constant {
+                s_star: stress("[load] s_star", self.required("[load] s_star", raw.s_star, kind)?)?,
+                t_end: self.time("[load] t_end", self.required("[load] t_end", raw.t_end, kind)?)?,
+            },
+            "load-unload" => {
+                let t1 = self.time("[load] t1", self.required("[load] t1", raw.t1, kind)?)?;
+                let t2 = self.required("[load] t2", raw.t2, kind)?;
+                self.check("[load] t2", t2, t2 > t1, &format!("greater than t1 = {t1}"))?;
+                LoadHistory::LoadUnload { s_star: stress("[load] s_star", self.required("[load] s_star", raw.s_star, kind)?)?, t1, t2 }
+            }
+            "cyclic" => {
+                let omega = self.required("[load] omega", raw.omega, kind)?;
+                LoadHistory::Cyclic {
+                    amplitude: stress("[load] amplitude", self.required("[load] amplitude", raw.amplitude, kind)?)?,
+                    omega: self.check("[load] omega", omega, omega > 0.0, "a positive angular frequency")?,
+                    t_end: self.time("[load] t_end", self.required("[load] t_end", raw.t_end, kind)?)?,
+                }
+            }
+            _ => {
+                let table = raw.points.as_ref().ok_or_else(|| self.err("[load] points", "missing: load kind \"piecewise\" needs it"))?;
+                if table.len() < 2 {
+                    return Err(self.err("[load] points", "needs at least two [t, s] points"));
+                }
+                let mut points = Vec::with_capacity(table.len());
+                for (i, p) in table.iter().enumerate() {
+                    let key = format!("[load] points[{i}]");
+                    if p.len() != 2 || !p.iter().all(|v| v.is_finite()) {
+                        return Err(self.err(&key, "must be a pair [t, s] of finite numbers"));
+                    }
+                    points.push((p[0], p[1] / e_f));
+                }
+                if points[0].0 != 0.0 {
+                    return Err(self.err("[load] points[0]", "the table must start at t = 0"));
+                }
+                if let Some(i) = points.windows(2).position(|w| w[1].0 <= w[0].0) {
+                    return Err(self.err(&format!("[load] points[{}]", i + 1), "times must be strictly increasing"));
+                }
+                LoadHistory::Piecewise { points }
+            }
+        })
+    }
+}
+
+fn check_cells(cells: i64, c: &Checker, key: &str) -> Result<usize, SceneError> {
+    if cells < 2 {
+        return Err(c.err(key, format!("{cells} is not allowed: must be an integer >= 2")));
+    }
+    Ok(cells as usize)
+}
+
+fn quantities(names: &[String], key: &str, c: &Checker) -> Result<Vec<Quantity>, SceneError> {
+    names
+        .iter()
+        .map(|n| {
+            Quantity::parse(n).ok_or_else(|| {
+                let all: Vec<&str> = Quantity::ALL.iter().map(|q| q.name()).collect();
+                c.err(key, format!("\"{n}\" is not allowed: must be one of {}", all.join(", ")))
+            })
+        })
+        .collect()
+}
+
+/// Turn toml's multi-line diagnostics into one line with the line number.
+fn toml_error(text: &str, file: &str, e: &toml::de::Error) -> SceneError {
+    let line = e.span().map(|s| text[..s.start.min(text.len())].lines().count().max(1));
+    let message = e.message().replace('\n', " ");
+    SceneError { file: line.map_or(file.to_string(), |l| format!("{file}:{l}")), key: String::new(), message }
+}
+
+pub(super) fn parse(text: &str, file: &str, name: &str, overrides: &Overrides) -> Result<Scene, SceneError> {
+    let raw: RawScene = toml::from_str(text).map_err(|e| toml_error(text, file, &e))?;
+    let c = Checker { file };
+    let material = c.material(&raw.material, None, "material")?;
+
+    let models = match &raw.models {
+        None if raw.laws.is_some() => Vec::new(),
+        None => return Err(c.err("models", "missing: list the models to run, e.g. models = [\"FIB\", \"NH\"]")),
+        Some(list) if list.is_empty() && raw.laws.is_none() => return Err(c.err("models", "empty: list at least one of \"FIB\", \"NH\", \"linear\"")),
+        Some(list) => {
+            let mut models = Vec::new();
+            for m in list {
+                let model = Model::parse(m).ok_or_else(|| c.err("models", format!("\"{m}\" is not allowed: must be \"FIB\", \"NH\" or \"linear\"")))?;
+                if models.contains(&model) {
+                    return Err(c.err("models", format!("\"{m}\" is listed twice")));
+                }
+                models.push(model);
+            }
+            models
+        }
+    };
+
+    let load = match &raw.load {
+        Some(l) => Some(c.load(l, material.e_f_gpa)?),
+        None if !models.is_empty() => return Err(c.err("[load]", "missing: a scene with models needs a [load] section")),
+        None => None,
+    };
+    if let Some(load) = &load {
+        let (lo, hi) = load.range();
+        for &model in &models {
+            let law = model.law(&material);
+            for s in [lo, hi] {
+                match invert_stress(law.as_ref(), s) {
+                    // J must stay above 1 - Phi_0: the porosity cannot become negative.
+                    Ok(phi) if phi > -material.phi_0 => {}
+                    Ok(phi) => {
+                        return Err(c.err("[load]", format!("the {} law needs phi = {phi:.4} for s* = {:e} GPa, below -Phi_0 = {} (negative porosity)", model.name(), s * material.e_f_gpa, -material.phi_0)))
+                    }
+                    Err(e) => return Err(c.err("[load]", e.to_string())),
+                }
+            }
+        }
+    }
+
+    let cells = match overrides.cells {
+        Some(n) => check_cells(n as i64, &c, "[mesh] cells (from --cells)")?,
+        None => check_cells(raw.mesh.cells.unwrap_or(DEFAULT_CELLS as i64), &c, "[mesh] cells")?,
+    };
+
+    let s = &raw.solver;
+    let positive = |key: &str, v: f64| c.check(key, v, v > 0.0, "a positive number");
+    let rtol = match overrides.rtol {
+        Some(v) => positive("[solver] rtol (from --rtol)", v)?,
+        None => positive("[solver] rtol", s.rtol.unwrap_or(DEFAULT_RTOL))?,
+    };
+    let atol = match overrides.atol {
+        Some(v) => positive("[solver] atol (from --atol)", v)?,
+        None => positive("[solver] atol", s.atol.unwrap_or(DEFAULT_ATOL))?,
+    };
+    let method = match overrides.method.as_deref().or(s.method.as_deref()) {
+        None | Some("ida") => Method::Ida,
+        Some("cvode") => Method::Cvode,
+        Some(other) => return Err(c.err("[solver] method", format!("\"{other}\" is not allowed: must be \"ida\" or \"cvode\""))),
+    };
+    let jacobian = match overrides.jacobian.as_deref().or(s.jacobian.as_deref()) {
+        None | Some("band") => JacobianKind::Band,
+        Some(other) => return Err(c.err("[solver] jacobian", format!("\"{other}\" is not allowed: must be \"band\""))),
+    };
+    let max_order = match s.max_order {
+        None => None,
+        Some(k) if (1..=5).contains(&k) => Some(k as u32),
+        Some(k) => return Err(c.err("[solver] max_order", format!("{k} is not allowed: must be an integer in 1..=5"))),
+    };
+    let max_steps = match s.max_steps {
+        None => DEFAULT_MAX_STEPS,
+        Some(k) if k > 0 => k as u64,
+        Some(k) => return Err(c.err("[solver] max_steps", format!("{k} is not allowed: must be a positive integer"))),
+    };
+    let initial_step = s.initial_step.map(|v| positive("[solver] initial_step", v)).transpose()?;
+    let max_step = s.max_step.map(|v| positive("[solver] max_step", v)).transpose()?;
+    let solver = Solver { method, jacobian, tolerances: crate::sundials::Tolerances { rtol, atol, max_steps, max_order, initial_step, max_step } };
+
+    let o = &raw.output;
+    let t_end = load.as_ref().map_or(0.0, |l| l.t_end());
+    if let Some(times) = &o.times {
+        if times.is_empty() {
+            return Err(c.err("[output] times", "empty: give output times, or leave the key out to write every internal step"));
+        }
+        if let Some(&t) = times.iter().find(|&&t| !(t.is_finite() && (0.0..=t_end).contains(&t))) {
+            return Err(c.err("[output] times", format!("{t} is not allowed: times must lie in [0, {t_end}], the load's time span")));
+        }
+        if times.windows(2).any(|w| w[1] <= w[0]) {
+            return Err(c.err("[output] times", "must be strictly increasing"));
+        }
+    }
+    if let Some(&z) = o.probes.iter().find(|&&z| !(z.is_finite() && (0.0..=1.0).contains(&z))) {
+        return Err(c.err("[output] probes", format!("{z} is not allowed: probe positions must lie in [0, 1]")));
+    }
+    let fields = quantities(&o.fields, "[output] fields", &c)?;
+    let probe_fields = match &o.probe_fields {
+        Some(names) => quantities(names, "[output] probe_fields", &c)?,
+        None => vec![Quantity::Phi],
+    };
+    let output = Output { times: o.times.clone(), fields, probes: o.probes.clone(), probe_fields, averages: o.averages };
+    if !models.is_empty() && output.fields.is_empty() && output.probes.is_empty() && !output.averages {
+        return Err(c.err("[output]", "nothing to write: ask for fields, probes or averages"));
+    }
+
+    let laws = match &raw.laws {
+        None => None,
+        Some(l) => {
+            let phi_min = l.phi_min.unwrap_or(0.0);
+            let phi_max = l.phi_max.unwrap_or(0.08);
+            c.check("[laws] phi_min", phi_min, phi_min > -1.0, "greater than -1 (J > 0)")?;
+            c.check("[laws] phi_max", phi_max, phi_max > phi_min, &format!("greater than phi_min = {phi_min}"))?;
+            let points = l.points.unwrap_or(401);
+            if points < 2 {
+                return Err(c.err("[laws] points", format!("{points} is not allowed: must be an integer >= 2")));
+            }
+            if l.sets.is_empty() {
+                return Err(c.err("[laws] sets", "empty: give at least one [[laws.sets]] with a label and a model"));
+            }
+            let mut sets = Vec::new();
+            for (i, set) in l.sets.iter().enumerate() {
+                let section = format!("laws.sets[{i}]");
+                let model = Model::parse(&set.model)
+                    .ok_or_else(|| c.err(&format!("[{section}] model"), format!("\"{}\" is not allowed: must be \"FIB\", \"NH\" or \"linear\"", set.model)))?;
+                sets.push(LawSet { label: set.label.clone(), model, material: c.material(&set.material, Some(&material), &section)? });
+            }
+            Some(Laws { phi_min, phi_max, points: points as usize, sets })
+        }
+    };
+
+    let figures = raw.plot.figures.clone();
+    Ok(Scene { name: name.to_string(), source: text.to_string(), models, material, load, cells, solver, output, figures, laws })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn parse_str(text: &str) -> Result<Scene, SceneError> {
+        parse(text, "test.toml", "test", &Overrides::default())
+    }
+
+    const GOOD: &str = r#"
+models = ["FIB", "NH"]
+[load]
+kind = "load-unload"
+s_star = 0.069
+t1 = 3
+t2 = 21
+[output]
+probes = [1.0]
+"#;
+
+    #[test]
+    fn defaults_are_the_papers_base_parameters() {
+        let s = parse_str(GOOD).unwrap();
+        let m = &s.material;
+        assert_eq!((m.c_f, m.theta_0, m.nu, m.phi_0, m.e_f_gpa), (0.64, 0.29, 0.3, 0.55, 2.8));
+        assert!((m.e_m - 0.01).abs() < 1e-15 && (m.e_t - 0.6436).abs() < 1e-15);
+        assert_eq!(s.load, Some(LoadHistory::LoadUnload { s_star: 0.069 / 2.8, t1: 3.0, t2: 21.0 }));
+        assert_eq!(s.cells, DEFAULT_CELLS);
+    }
+
+    #[test]
+    fn overrides_replace_the_file_and_are_validated() {
+        let o = Overrides { cells: Some(50), rtol: Some(1e-8), ..Default::default() };
+        let s = parse(GOOD, "f", "n", &o).unwrap();
+        assert_eq!((s.cells, s.solver.tolerances.rtol), (50, 1e-8));
+        let bad = Overrides { cells: Some(1), ..Default::default() };
+        let e = parse(GOOD, "f", "n", &bad).unwrap_err();
+        assert!(e.key.contains("--cells"), "{e}");
+    }
+}
