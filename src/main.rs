@@ -65,6 +65,14 @@ struct LawsArgs {
     out: Option<PathBuf>,
 }
 
+/// Print a line to stdout; a closed pipe (e.g. `| head`) must not stop a run before it writes its files.
+macro_rules! say {
+    ($($arg:tt)*) => {{
+        use std::io::Write;
+        let _ = writeln!(std::io::stdout().lock(), $($arg)*);
+    }};
+}
+
 /// A failure of the command, with its exit status.
 struct Failure {
     code: u8,
@@ -85,17 +93,21 @@ fn out_dir(out: &Option<PathBuf>, scene: &Scene) -> PathBuf {
 }
 
 fn run(args: RunArgs) -> Result<(), Failure> {
-    let overrides = Overrides { cells: args.solver.cells, rtol: args.solver.rtol, atol: args.solver.atol, ..Default::default() };
+    let overrides =
+        Overrides { cells: args.solver.cells, rtol: args.solver.rtol, atol: args.solver.atol, ..Default::default() };
     let scene = Scene::from_file(&args.scenario, &overrides).map_err(Failure::input)?;
     if scene.models.is_empty() {
-        return Err(Failure::input(format!("{}: models: this scenario has no models to run (it tabulates laws: use `tendon laws`)", args.scenario.display())));
+        return Err(Failure::input(format!(
+            "{}: models: this scenario has no models to run (it tabulates laws: use `tendon laws`)",
+            args.scenario.display()
+        )));
     }
     let dir = out_dir(&args.out, &scene);
     output::claim_folder(&dir, &scene, args.force).map_err(Failure::output)?;
     let results = drive::run(&scene);
     for m in &results.models {
         let s = &m.total;
-        println!(
+        say!(
             "{:<6} {} cells: {} steps, {} residual evals, {} Jacobian evals, {} linear setups, {:.3} s",
             m.model.name(),
             scene.cells,
@@ -110,24 +122,31 @@ fn run(args: RunArgs) -> Result<(), Failure> {
         }
     }
     let written = output::write_results(&dir, &scene, &results).map_err(Failure::output)?;
-    println!("wrote {} files to {}", written.len(), dir.display());
+    say!("wrote {} files to {}", written.len(), dir.display());
     if results.completed() {
         Ok(())
     } else {
-        Err(Failure { code: EXIT_SOLVER, message: format!("the run did not complete; what was computed is in {}", dir.display()) })
+        Err(Failure {
+            code: EXIT_SOLVER,
+            message: format!("the run did not complete; what was computed is in {}", dir.display()),
+        })
     }
 }
 
 fn laws(args: LawsArgs) -> Result<(), Failure> {
     let scene = Scene::from_file(&args.scenario, &Overrides::default()).map_err(Failure::input)?;
     let Some(laws) = &scene.laws else {
-        return Err(Failure::input(format!("{}: [laws]: missing: this scenario has no [laws] section to tabulate", args.scenario.display())));
+        return Err(Failure::input(format!(
+            "{}: [laws]: missing: this scenario has no [laws] section to tabulate",
+            args.scenario.display()
+        )));
     };
     let dir = out_dir(&args.out, &scene);
     std::fs::create_dir_all(&dir).map_err(|e| Failure::output(format!("cannot create {}: {e}", dir.display())))?;
     let path = dir.join("laws.csv");
-    let rows = output::write_laws(laws, &path).map_err(|e| Failure::output(format!("cannot write {}: {e}", path.display())))?;
-    println!("wrote {rows} rows for {} parameter sets to {}", laws.sets.len(), path.display());
+    let rows = output::write_laws(laws, &path)
+        .map_err(|e| Failure::output(format!("cannot write {}: {e}", path.display())))?;
+    say!("wrote {rows} rows for {} parameter sets to {}", laws.sets.len(), path.display());
     Ok(())
 }
 
@@ -146,7 +165,11 @@ fn main() -> ExitCode {
             ExitCode::from(failure.code)
         }
         Err(payload) => {
-            let message = payload.downcast_ref::<&str>().map(|s| s.to_string()).or_else(|| payload.downcast_ref::<String>().cloned()).unwrap_or_default();
+            let message = payload
+                .downcast_ref::<&str>()
+                .map(|s| s.to_string())
+                .or_else(|| payload.downcast_ref::<String>().cloned())
+                .unwrap_or_default();
             eprintln!("tendon: internal error: {message} (please report this)");
             ExitCode::from(101)
         }

@@ -33,7 +33,8 @@ pub const KEY_MATCH_REL: f64 = 1e-12;
 /// What to compare and the pass/fail threshold.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct CompareOptions {
-    /// Quantities to compare; `None` compares every quantity in both files.
+    /// Quantities to compare; `None` compares every quantity in both files
+    /// (columns of text, with no numeric cell, are left out).
     pub columns: Option<Vec<String>>,
     /// Largest acceptable `max_abs` in any column; only reported here (the
     /// caller decides the exit status with [`Comparison::passes`]).
@@ -44,8 +45,9 @@ pub struct CompareOptions {
 #[derive(Debug, Clone, PartialEq)]
 pub struct ColumnError {
     pub column: String,
-    /// `max |other - reference|`; infinite if either value is NaN or infinite
-    /// (and they differ) at some point, so a blown-up run never passes.
+    /// `max |other - reference|`; infinite where only one value is NaN, or an
+    /// infinity meets anything but the same infinity, so a blown-up run never
+    /// passes (NaN in both at the same point counts as agreement).
     pub max_abs: f64,
     /// `max_abs / max |reference|` over the column: a relative error that does
     /// not blow up where the reference passes through zero (0 when both are 0,
@@ -83,9 +85,7 @@ pub struct Comparison {
 impl Comparison {
     /// The column with the largest `max_abs` (non-finite counts as largest).
     pub fn worst(&self) -> Option<&ColumnError> {
-        self.columns
-            .iter()
-            .reduce(|a, b| if exceeds(b.max_abs, a.max_abs) { b } else { a })
+        self.columns.iter().reduce(|a, b| if exceeds(b.max_abs, a.max_abs) { b } else { a })
     }
 
     /// Largest `max_abs` over all columns (NaN never occurs: see [`ColumnError::max_abs`]).
@@ -109,16 +109,9 @@ fn exceeds(a: f64, b: f64) -> bool {
 #[derive(Debug)]
 pub enum CompareError {
     /// The file could not be opened or read.
-    Unreadable {
-        file: String,
-        source: std::io::Error,
-    },
+    Unreadable { file: String, source: std::io::Error },
     /// Not valid CSV, or a row does not fit the header.
-    Malformed {
-        file: String,
-        line: Option<u64>,
-        message: String,
-    },
+    Malformed { file: String, line: Option<u64>, message: String },
     /// The header has no `t` column.
     MissingTimeColumn { file: String, found: Vec<String> },
     /// A requested quantity is not in one of the files.
@@ -126,22 +119,13 @@ pub enum CompareError {
     /// A compared or key column appears twice in the header.
     DuplicateColumn { column: String, file: String },
     /// A compared or key cell is not a number (keys must also be finite).
-    NonNumeric {
-        file: String,
-        line: u64,
-        column: String,
-        value: String,
-    },
+    NonNumeric { file: String, line: u64, column: String, value: String },
     /// One file has a `Z` column and the other does not.
     ZColumnMismatch { with_z: String, without_z: String },
     /// No quantity is present in both files.
     NoCommonColumns { reference: String, other: String },
     /// Every reference point is outside the other file's range.
-    NoOverlap {
-        reference: String,
-        other: String,
-        skipped: usize,
-    },
+    NoOverlap { reference: String, other: String, skipped: usize },
     /// Unusable options (bad tolerance, empty column list, a key column requested).
     InvalidOptions(String),
 }
@@ -150,58 +134,35 @@ impl fmt::Display for CompareError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             Self::Unreadable { file, source } => write!(f, "cannot read {file}: {source}"),
-            Self::Malformed {
-                file,
-                line: Some(line),
-                message,
-            } => write!(f, "{file}, line {line}: {message}"),
-            Self::Malformed {
-                file,
-                line: None,
-                message,
-            } => write!(f, "{file}: {message}"),
+            Self::Malformed { file, line: Some(line), message } => write!(f, "{file}, line {line}: {message}"),
+            Self::Malformed { file, line: None, message } => write!(f, "{file}: {message}"),
             Self::MissingTimeColumn { file, found } if found.is_empty() => {
                 write!(f, "{file}: no header row with a `{TIME_COLUMN}` column")
             }
-            Self::MissingTimeColumn { file, found } => write!(
-                f,
-                "{file}: no `{TIME_COLUMN}` column in the header (columns: {})",
-                found.join(", ")
-            ),
+            Self::MissingTimeColumn { file, found } => {
+                write!(f, "{file}: no `{TIME_COLUMN}` column in the header (columns: {})", found.join(", "))
+            }
             Self::MissingColumn { column, file } => {
                 write!(f, "column `{column}` is not in {file}")
             }
             Self::DuplicateColumn { column, file } => {
                 write!(f, "{file}: column `{column}` appears more than once")
             }
-            Self::NonNumeric {
-                file,
-                line,
-                column,
-                value,
-            } => write!(
+            Self::NonNumeric { file, line, column, value } => write!(
                 f,
                 "{file}, line {line}, column `{column}`: `{value}` is not a {}",
-                if is_key(column) {
-                    "finite number"
-                } else {
-                    "number"
-                }
+                if is_key(column) { "finite number" } else { "number" }
             ),
             Self::ZColumnMismatch { with_z, without_z } => write!(
                 f,
                 "{with_z} has a `{Z_COLUMN}` column but {without_z} does not: \
                  compare fields with fields and averages with averages"
             ),
-            Self::NoCommonColumns { reference, other } => write!(
-                f,
-                "{reference} and {other} have no quantity column in common"
-            ),
-            Self::NoOverlap {
-                reference,
-                other,
-                skipped,
-            } => write!(
+            Self::NoCommonColumns { reference, other } => {
+                write!(f, "{reference} and {other} have no numeric quantity column in common")
+            }
+            Self::NoOverlap { reference, skipped: 0, .. } => write!(f, "{reference} has no data rows to compare"),
+            Self::NoOverlap { reference, other, skipped } => write!(
                 f,
                 "no point of {reference} lies within the t/Z range of {other} \
                  ({skipped} points skipped)"
@@ -236,6 +197,20 @@ struct Column {
     name: String,
     values: Vec<f64>,
     bad: Option<BadCell>,
+    /// Cells that parsed: none (with a bad cell) marks a text column.
+    numbers: usize,
+}
+
+impl Column {
+    fn new(name: String, values: Vec<f64>) -> Column {
+        let numbers = values.len();
+        Column { name, values, bad: None, numbers }
+    }
+
+    /// A label or note column, never a quantity.
+    fn is_text(&self) -> bool {
+        self.bad.is_some() && self.numbers == 0
+    }
 }
 
 /// A results table keyed by `t` (and `Z` if present), held column-wise.
@@ -250,39 +225,24 @@ pub struct Table {
 impl Table {
     /// Table from in-memory columns (name, values); `source` names it in
     /// errors. Row `i` is reported as line `i + 2`, as if written as CSV.
-    pub fn from_columns(
-        source: &str,
-        columns: Vec<(String, Vec<f64>)>,
-    ) -> Result<Table, CompareError> {
+    pub fn from_columns(source: &str, columns: Vec<(String, Vec<f64>)>) -> Result<Table, CompareError> {
         let rows = columns.first().map_or(0, |(_, v)| v.len());
         if let Some((name, values)) = columns.iter().find(|(_, v)| v.len() != rows) {
             return Err(CompareError::Malformed {
                 file: source.to_string(),
                 line: None,
-                message: format!(
-                    "column `{name}` has {} values, the first column {rows}",
-                    values.len()
-                ),
+                message: format!("column `{name}` has {} values, the first column {rows}", values.len()),
             });
         }
-        let columns = columns
-            .into_iter()
-            .map(|(name, values)| Column {
-                name: name.trim().to_string(),
-                values,
-                bad: None,
-            })
-            .collect();
+        let columns = columns.into_iter().map(|(name, values)| Column::new(name.trim().to_string(), values)).collect();
         let lines = (0..rows as u64).map(|i| i + 2).collect();
         Table::checked(source, columns, lines)
     }
 
     /// Read a CSV file.
     pub fn from_path(path: &Path) -> Result<Table, CompareError> {
-        let file = File::open(path).map_err(|source| CompareError::Unreadable {
-            file: path.display().to_string(),
-            source,
-        })?;
+        let file =
+            File::open(path).map_err(|source| CompareError::Unreadable { file: path.display().to_string(), source })?;
         Table::read_csv(file, &path.display().to_string())
     }
 
@@ -299,29 +259,19 @@ impl Table {
         let mut data = Vec::new();
         reader
             .read_to_end(&mut data)
-            .map_err(|source_error| CompareError::Unreadable {
-                file: source.to_string(),
-                source: source_error,
-            })?;
-        let mut line_of = LineCounter::new(&data);
-        let mut csv_reader = csv::ReaderBuilder::new()
-            .has_headers(false)
-            .flexible(true)
-            .trim(csv::Trim::All)
-            .from_reader(data.as_slice());
+            .map_err(|source_error| CompareError::Unreadable { file: source.to_string(), source: source_error })?;
+        let body = data.strip_prefix(b"\xef\xbb\xbf").unwrap_or(&data);
+        let mut line_of = LineCounter::new(body);
+        let mut csv_reader =
+            csv::ReaderBuilder::new().has_headers(false).flexible(true).trim(csv::Trim::All).from_reader(body);
         let mut header: Option<Vec<String>> = None;
         let mut commented_header: Option<Vec<String>> = None;
         let mut columns: Vec<Column> = Vec::new();
         let mut lines = Vec::new();
-        for (index, record) in csv_reader.records().enumerate() {
-            let record = record.map_err(|e| csv_error(e, source, &data))?;
+        for record in csv_reader.records() {
+            let record = record.map_err(|e| csv_error(e, source, body))?;
             let line = line_of.at(record.position().map_or(0, csv::Position::byte));
-            let mut fields: Vec<&str> = record.iter().collect();
-            if index == 0 {
-                if let Some(first) = fields.first_mut() {
-                    *first = first.trim_start_matches('\u{feff}').trim();
-                }
-            }
+            let fields: Vec<&str> = record.iter().collect();
             if fields.iter().all(|f| f.is_empty()) {
                 continue;
             }
@@ -334,9 +284,7 @@ impl Table {
                 continue;
             }
             if header.is_none() {
-                let numeric = fields
-                    .iter()
-                    .all(|f| f.is_empty() || parse_number(f).is_some());
+                let numeric = fields.iter().all(|f| f.is_empty() || parse_number(f).is_some());
                 let (names, is_data) = match commented_header.take() {
                     Some(names) if numeric => (names, true),
                     _ => (fields.iter().map(|f| f.to_string()).collect(), false),
@@ -352,21 +300,14 @@ impl Table {
             lines.push(line);
         }
         if header.is_none() {
-            return Err(CompareError::MissingTimeColumn {
-                file: source.to_string(),
-                found: Vec::new(),
-            });
+            return Err(CompareError::MissingTimeColumn { file: source.to_string(), found: Vec::new() });
         }
         Table::checked(source, columns, lines)
     }
 
     /// Validate the key columns: `t` must exist, keys must be finite numbers.
     fn checked(source: &str, columns: Vec<Column>, lines: Vec<u64>) -> Result<Table, CompareError> {
-        let table = Table {
-            source: source.to_string(),
-            columns,
-            lines,
-        };
+        let table = Table { source: source.to_string(), columns, lines };
         if table.find(TIME_COLUMN).is_none() {
             return Err(CompareError::MissingTimeColumn {
                 file: table.source.clone(),
@@ -403,9 +344,7 @@ impl Table {
 
     /// Values of a column, if present and entirely numeric.
     pub fn column(&self, name: &str) -> Option<&[f64]> {
-        self.find(name)
-            .filter(|c| c.bad.is_none())
-            .map(|c| c.values.as_slice())
+        self.find(name).filter(|c| c.bad.is_none()).map(|c| c.values.as_slice())
     }
 
     /// Number of data rows.
@@ -428,10 +367,7 @@ impl Table {
 
     fn unique(&self, name: &str) -> Result<(), CompareError> {
         if self.columns.iter().filter(|c| c.name == name).count() > 1 {
-            return Err(CompareError::DuplicateColumn {
-                column: name.to_string(),
-                file: self.source.clone(),
-            });
+            return Err(CompareError::DuplicateColumn { column: name.to_string(), file: self.source.clone() });
         }
         Ok(())
     }
@@ -450,10 +386,9 @@ impl Table {
 
     /// A compared column: present, not duplicated, numeric.
     fn quantity(&self, name: &str) -> Result<&[f64], CompareError> {
-        let column = self.find(name).ok_or_else(|| CompareError::MissingColumn {
-            column: name.to_string(),
-            file: self.source.clone(),
-        })?;
+        let column = self
+            .find(name)
+            .ok_or_else(|| CompareError::MissingColumn { column: name.to_string(), file: self.source.clone() })?;
         self.unique(name)?;
         self.numeric(column)
     }
@@ -465,15 +400,7 @@ impl Table {
 
 /// One empty column per named header entry (unnamed ones are dropped).
 fn empty_columns(names: &[String]) -> Vec<Column> {
-    names
-        .iter()
-        .filter(|n| !n.is_empty())
-        .map(|n| Column {
-            name: n.clone(),
-            values: Vec::new(),
-            bad: None,
-        })
-        .collect()
+    names.iter().filter(|n| !n.is_empty()).map(|n| Column::new(n.clone(), Vec::new())).collect()
 }
 
 /// Append one data row; unnamed (empty-header) columns are ignored.
@@ -484,17 +411,9 @@ fn push_row(
     line: u64,
     source: &str,
 ) -> Result<(), CompareError> {
-    let malformed = |message: String| CompareError::Malformed {
-        file: source.to_string(),
-        line: Some(line),
-        message,
-    };
+    let malformed = |message: String| CompareError::Malformed { file: source.to_string(), line: Some(line), message };
     if fields.len() > names.len() && fields[names.len()..].iter().any(|f| !f.is_empty()) {
-        return Err(malformed(format!(
-            "{} fields, but the header has {} columns",
-            fields.len(),
-            names.len()
-        )));
+        return Err(malformed(format!("{} fields, but the header has {} columns", fields.len(), names.len())));
     }
     let mut column = columns.iter_mut();
     for (i, name) in names.iter().enumerate() {
@@ -512,13 +431,13 @@ fn push_row(
             )));
         };
         let value = match parse_number(text) {
-            Some(value) => value,
+            Some(value) => {
+                column.numbers += 1;
+                value
+            }
             None => {
                 if column.bad.is_none() {
-                    column.bad = Some(BadCell {
-                        line,
-                        text: text.to_string(),
-                    });
+                    column.bad = Some(BadCell { line, text: text.to_string() });
                 }
                 f64::NAN
             }
@@ -530,22 +449,14 @@ fn push_row(
 
 /// A number as Rust, C, MATLAB or Python write it, or a Fortran `1.0D-03`.
 fn parse_number(text: &str) -> Option<f64> {
-    text.parse().ok().or_else(|| {
-        text.contains(['D', 'd'])
-            .then(|| text.replace(['D', 'd'], "e").parse().ok())
-            .flatten()
-    })
+    text.parse()
+        .ok()
+        .or_else(|| text.contains(['D', 'd']).then(|| text.replace(['D', 'd'], "e").parse().ok()).flatten())
 }
 
 fn csv_error(error: csv::Error, source: &str, data: &[u8]) -> CompareError {
-    let line = error
-        .position()
-        .map(|p| LineCounter::new(data).at(p.byte()));
-    CompareError::Malformed {
-        file: source.to_string(),
-        line,
-        message: error.to_string(),
-    }
+    let line = error.position().map(|p| LineCounter::new(data).at(p.byte()));
+    CompareError::Malformed { file: source.to_string(), line, message: error.to_string() }
 }
 
 /// 1-based line numbers of record starts, counted from byte offsets.
@@ -558,28 +469,19 @@ struct LineCounter<'a> {
 
 impl<'a> LineCounter<'a> {
     fn new(data: &'a [u8]) -> Self {
-        LineCounter {
-            data,
-            pos: 0,
-            line: 1,
-        }
+        LineCounter { data, pos: 0, line: 1 }
     }
 
     /// Line of the record starting at `byte` (offsets must not decrease).
     /// The csv crate may report a record as starting on the end of the
     /// previous line or on blank lines before it, so those are skipped.
     fn at(&mut self, byte: u64) -> u64 {
-        let mut start = usize::try_from(byte)
-            .unwrap_or(usize::MAX)
-            .min(self.data.len());
+        let mut start = usize::try_from(byte).unwrap_or(usize::MAX).min(self.data.len());
         while matches!(self.data.get(start), Some(b'\r' | b'\n')) {
             start += 1;
         }
         if start >= self.pos {
-            let newlines = self.data[self.pos..start]
-                .iter()
-                .filter(|&&b| b == b'\n')
-                .count();
+            let newlines = self.data[self.pos..start].iter().filter(|&&b| b == b'\n').count();
             self.line += newlines as u64;
             self.pos = start;
         }
@@ -588,11 +490,7 @@ impl<'a> LineCounter<'a> {
 }
 
 /// Read both files and compare them: see [`compare_tables`].
-pub fn compare_files(
-    reference: &Path,
-    other: &Path,
-    opts: &CompareOptions,
-) -> Result<Comparison, CompareError> {
+pub fn compare_files(reference: &Path, other: &Path, opts: &CompareOptions) -> Result<Comparison, CompareError> {
     let reference = Table::from_path(reference)?;
     let other = Table::from_path(other)?;
     compare_tables(&reference, &other, opts)
@@ -600,17 +498,9 @@ pub fn compare_files(
 
 /// Evaluate `other` at each `(t, Z)` point of `reference` and collect the
 /// error of each compared quantity.
-pub fn compare_tables(
-    reference: &Table,
-    other: &Table,
-    opts: &CompareOptions,
-) -> Result<Comparison, CompareError> {
-    if let Some(tol) = opts.tol {
-        if !(tol.is_finite() && tol >= 0.0) {
-            return Err(CompareError::InvalidOptions(format!(
-                "tolerance must be a finite number >= 0, got {tol}"
-            )));
-        }
+pub fn compare_tables(reference: &Table, other: &Table, opts: &CompareOptions) -> Result<Comparison, CompareError> {
+    if let Some(tol) = opts.tol.filter(|tol| !(tol.is_finite() && *tol >= 0.0)) {
+        return Err(CompareError::InvalidOptions(format!("tolerance must be a finite number >= 0, got {tol}")));
     }
     match (reference.has_z(), other.has_z()) {
         (true, false) => {
@@ -672,15 +562,14 @@ pub fn compare_tables(
 }
 
 /// The requested quantities, or all quantities present in both tables.
-fn column_selection(
-    reference: &Table,
-    other: &Table,
-    opts: &CompareOptions,
-) -> Result<Vec<String>, CompareError> {
+fn column_selection(reference: &Table, other: &Table, opts: &CompareOptions) -> Result<Vec<String>, CompareError> {
     let Some(requested) = &opts.columns else {
         let common: Vec<String> = reference
             .column_names()
-            .filter(|name| !is_key(name) && other.find(name).is_some())
+            .filter(|name| {
+                let quantity = |table: &Table| table.find(name).is_some_and(|c| !c.is_text());
+                !is_key(name) && quantity(reference) && quantity(other)
+            })
             .fold(Vec::new(), |mut names, name| {
                 if !names.iter().any(|n: &String| n == name) {
                     names.push(name.to_string());
@@ -698,16 +587,11 @@ fn column_selection(
     let mut names: Vec<String> = Vec::new();
     for name in requested.iter().map(|n| n.trim()).filter(|n| !n.is_empty()) {
         if is_key(name) {
-            return Err(CompareError::InvalidOptions(format!(
-                "`{name}` is a key column, not a quantity to compare"
-            )));
+            return Err(CompareError::InvalidOptions(format!("`{name}` is a key column, not a quantity to compare")));
         }
         for table in [reference, other] {
             if table.find(name).is_none() {
-                return Err(CompareError::MissingColumn {
-                    column: name.to_string(),
-                    file: table.source.clone(),
-                });
+                return Err(CompareError::MissingColumn { column: name.to_string(), file: table.source.clone() });
             }
         }
         if !names.iter().any(|n| n == name) {
@@ -715,9 +599,7 @@ fn column_selection(
         }
     }
     if names.is_empty() {
-        return Err(CompareError::InvalidOptions(
-            "the column list is empty".to_string(),
-        ));
+        return Err(CompareError::InvalidOptions("the column list is empty".to_string()));
     }
     Ok(names)
 }
@@ -749,10 +631,11 @@ impl Default for Accumulator {
 
 impl Accumulator {
     fn add(&mut self, row: usize, reference: f64, other: f64) {
-        let error = if reference.is_finite() && other.is_finite() {
-            (other - reference).abs()
-        } else if reference == other {
+        // Both undefined (NaN) at the same point counts as agreement.
+        let error = if reference == other || (reference.is_nan() && other.is_nan()) {
             0.0
+        } else if reference.is_finite() && other.is_finite() {
+            (other - reference).abs()
         } else {
             f64::INFINITY
         };
@@ -821,11 +704,7 @@ impl OtherIndex {
             let slice = match slices.last_mut() {
                 Some(slice) if slice.t == t[row] => slice,
                 _ => {
-                    slices.push(TimeSlice {
-                        t: t[row],
-                        z: Vec::new(),
-                        rows: Vec::new(),
-                    });
+                    slices.push(TimeSlice { t: t[row], z: Vec::new(), rows: Vec::new() });
                     let last = slices.len() - 1;
                     &mut slices[last]
                 }
@@ -842,11 +721,7 @@ impl OtherIndex {
             (Some(first), Some(last)) => last.t - first.t,
             _ => 0.0,
         };
-        OtherIndex {
-            slices,
-            has_z: z.is_some(),
-            t_span,
-        }
+        OtherIndex { slices, has_z: z.is_some(), t_span }
     }
 
     /// Rows and weights giving the other table's value at `(t, Z)`, or `None`
@@ -863,13 +738,7 @@ impl OtherIndex {
         Some(stencil)
     }
 
-    fn add_slice(
-        &self,
-        stencil: &mut Stencil,
-        i: usize,
-        z: Option<f64>,
-        weight: f64,
-    ) -> Option<()> {
+    fn add_slice(&self, stencil: &mut Stencil, i: usize, z: Option<f64>, weight: f64) -> Option<()> {
         let slice = &self.slices[i];
         let z = match z {
             Some(z) if self.has_z => z,
@@ -908,11 +777,7 @@ fn locate<T>(items: &[T], key: impl Fn(&T) -> f64, x: f64, span: f64) -> Option<
         .into_iter()
         .flatten()
         .filter(|&i| i < items.len() && same(i))
-        .min_by(|&a, &b| {
-            (key(&items[a]) - x)
-                .abs()
-                .total_cmp(&(key(&items[b]) - x).abs())
-        });
+        .min_by(|&a, &b| (key(&items[a]) - x).abs().total_cmp(&(key(&items[b]) - x).abs()));
     if let Some(i) = nearest {
         return Some(Bracket::At(i));
     }
@@ -939,10 +804,7 @@ impl Stencil {
     }
 
     fn apply(&self, values: &[f64]) -> f64 {
-        self.terms[..self.len]
-            .iter()
-            .map(|&(row, weight)| weight * values[row])
-            .sum()
+        self.terms[..self.len].iter().map(|&(row, weight)| weight * values[row]).sum()
     }
 }
 
@@ -954,15 +816,10 @@ pub fn format_report(comparison: &Comparison) -> String {
         comparison.reference, comparison.other, comparison.points
     ));
     if comparison.skipped > 0 {
-        out.push_str(&format!(
-            "; {} skipped (outside the other file's t or Z range)",
-            comparison.skipped
-        ));
+        out.push_str(&format!("; {} skipped (outside the other file's t or Z range)", comparison.skipped));
     }
     out.push('\n');
-    out.push_str(
-        "error = other - reference; max rel = max abs / max |reference|; RMS over the points\n\n",
-    );
+    out.push_str("error = other - reference; max rel = max abs / max |reference|; RMS over the points\n\n");
 
     let has_z = comparison.columns.iter().any(|c| c.at_z.is_some());
     let mut header = vec!["column", "max abs", "max rel", "RMS", "at t"];
@@ -992,36 +849,22 @@ pub fn format_report(comparison: &Comparison) -> String {
         }
         rows.push(row);
     }
-    let widths: Vec<usize> = (0..rows[0].len())
-        .map(|i| rows.iter().map(|r| r[i].chars().count()).max().unwrap_or(0))
-        .collect();
+    let widths: Vec<usize> =
+        (0..rows[0].len()).map(|i| rows.iter().map(|r| r[i].chars().count()).max().unwrap_or(0)).collect();
     for row in &rows {
         let cells: Vec<String> = row
             .iter()
             .zip(&widths)
             .enumerate()
-            .map(|(i, (cell, &width))| {
-                if i == 0 {
-                    format!("{cell:<width$}")
-                } else {
-                    format!("{cell:>width$}")
-                }
-            })
+            .map(|(i, (cell, &width))| if i == 0 { format!("{cell:<width$}") } else { format!("{cell:>width$}") })
             .collect();
         out.push_str(&cells.join("  "));
         out.push('\n');
     }
     if let Some(tol) = comparison.tol {
-        let failed = comparison
-            .columns
-            .iter()
-            .filter(|c| !(c.max_abs <= tol))
-            .count();
+        let failed = comparison.columns.iter().filter(|c| c.max_abs > tol).count();
         if failed == 0 {
-            out.push_str(&format!(
-                "\nPASS: every max abs <= tol {}\n",
-                scientific(tol, 3)
-            ));
+            out.push_str(&format!("\nPASS: every max abs <= tol {}\n", scientific(tol, 3)));
         } else {
             out.push_str(&format!(
                 "\nFAIL: {failed} of {} columns have max abs > tol {}\n",
@@ -1083,11 +926,7 @@ mod tests {
                 phi.push(f(ti, zj));
             }
         }
-        Table::from_columns(
-            source,
-            vec![("t".into(), t), ("Z".into(), z), ("phi".into(), phi)],
-        )
-        .expect("valid table")
+        Table::from_columns(source, vec![("t".into(), t), ("Z".into(), z), ("phi".into(), phi)]).expect("valid table")
     }
 
     /// Reference grid: t = i/10 (11 times), Z = j/20 (21 points), exact decimals.
@@ -1101,25 +940,12 @@ mod tests {
         Table::read_csv(text.as_bytes(), source)
     }
 
-    fn compare_text(
-        reference: &str,
-        other: &str,
-        opts: &CompareOptions,
-    ) -> Result<Comparison, CompareError> {
-        compare_tables(
-            &table_from_text("ref.csv", reference)?,
-            &table_from_text("other.csv", other)?,
-            opts,
-        )
+    fn compare_text(reference: &str, other: &str, opts: &CompareOptions) -> Result<Comparison, CompareError> {
+        compare_tables(&table_from_text("ref.csv", reference)?, &table_from_text("other.csv", other)?, opts)
     }
 
     fn only(comparison: &Comparison, column: &str) -> ColumnError {
-        comparison
-            .columns
-            .iter()
-            .find(|c| c.column == column)
-            .cloned()
-            .expect("column compared")
+        comparison.columns.iter().find(|c| c.column == column).cloned().expect("column compared")
     }
 
     #[test]
@@ -1132,12 +958,8 @@ mod tests {
         let other_t = covering(-0.0017, ht, 1.0);
         let other_z = covering(-0.0011, hz, 1.0);
         let (t0, z0, width) = (0.6, 0.35, 0.01);
-        let bump = |t: f64, z: f64| {
-            1e-3 * (-((t - t0) / width).powi(2) - ((z - z0) / width).powi(2)).exp()
-        };
-        let other = field_table("other", &other_t, &other_z, |t, z| {
-            smooth(t, z) + bump(t, z)
-        });
+        let bump = |t: f64, z: f64| 1e-3 * (-((t - t0) / width).powi(2) - ((z - z0) / width).powi(2)).exp();
+        let other = field_table("other", &other_t, &other_z, |t, z| smooth(t, z) + bump(t, z));
         let result = compare_tables(&reference, &other, &CompareOptions::default()).unwrap();
         let phi = only(&result, "phi");
 
@@ -1145,11 +967,7 @@ mod tests {
         // curvature 2e-3 / width^2 = 20 in each direction).
         let smooth_bound = ht * ht / 8.0 * F_TT_MAX + hz * hz / 8.0 * F_ZZ_MAX;
         let bump_bound = (ht * ht + hz * hz) / 8.0 * 20.0;
-        assert!(
-            (phi.max_abs - 1e-3).abs() <= smooth_bound + bump_bound,
-            "max_abs {:e}",
-            phi.max_abs
-        );
+        assert!((phi.max_abs - 1e-3).abs() <= smooth_bound + bump_bound, "max_abs {:e}", phi.max_abs);
         assert_eq!(phi.at_t, 0.6);
         assert_eq!(phi.at_z, Some(0.35));
         assert_eq!(phi.reference_value, smooth(0.6, 0.35));
@@ -1157,18 +975,11 @@ mod tests {
         assert_eq!(phi.points, 11 * 21);
         assert_eq!(result.points, 11 * 21);
         assert_eq!(result.skipped, 0);
-        let max_reference = ts
-            .iter()
-            .flat_map(|&t| zs.iter().map(move |&z| smooth(t, z).abs()))
-            .fold(0.0, f64::max);
+        let max_reference = ts.iter().flat_map(|&t| zs.iter().map(move |&z| smooth(t, z).abs())).fold(0.0, f64::max);
         assert!((phi.max_rel - phi.max_abs / max_reference).abs() < 1e-18);
         // One point carries the bump: RMS ~ 1e-3 / sqrt(231).
         let rms_bump = 1e-3 / (231.0_f64).sqrt();
-        assert!(
-            (phi.l2 - rms_bump).abs() < smooth_bound + bump_bound,
-            "RMS {:e}",
-            phi.l2
-        );
+        assert!((phi.l2 - rms_bump).abs() < smooth_bound + bump_bound, "RMS {:e}", phi.l2);
         assert!(!result.passes(1e-4));
         assert!(result.passes(1.1e-3));
     }
@@ -1180,9 +991,7 @@ mod tests {
         let other_t = covering(-0.37 * ht, ht, 1.0);
         let other_z = covering(-0.41 * hz, hz, 1.0);
         let other = field_table("other", &other_t, &other_z, smooth);
-        compare_tables(&reference, &other, &CompareOptions::default())
-            .unwrap()
-            .max_abs()
+        compare_tables(&reference, &other, &CompareOptions::default()).unwrap().max_abs()
     }
 
     #[test]
@@ -1195,10 +1004,7 @@ mod tests {
         let fine = interpolation_error(ht / 2.0, hz / 2.0);
         assert!(fine <= bound / 4.0);
         let ratio = coarse / fine;
-        assert!(
-            (2.5..6.5).contains(&ratio),
-            "halving the steps gave ratio {ratio}"
-        );
+        assert!((2.5..6.5).contains(&ratio), "halving the steps gave ratio {ratio}");
     }
 
     #[test]
@@ -1253,15 +1059,8 @@ mod tests {
         // A spike on the other file's node just after t = 0.5, seen by the
         // reference point t = 0.5 through the interpolation weight.
         bumped[k] += 1e-3;
-        let other = Table::from_columns(
-            "other",
-            vec![("t".into(), other_t.clone()), ("R_c".into(), bumped)],
-        )
-        .unwrap();
-        let opts = CompareOptions {
-            columns: Some(vec!["R_c".into()]),
-            tol: None,
-        };
+        let other = Table::from_columns("other", vec![("t".into(), other_t.clone()), ("R_c".into(), bumped)]).unwrap();
+        let opts = CompareOptions { columns: Some(vec!["R_c".into()]), tol: None };
         let r_c = only(&compare_tables(&reference, &other, &opts).unwrap(), "R_c");
         let weight = (0.5 - other_t[k - 1]) / (other_t[k] - other_t[k - 1]);
         assert_eq!(r_c.at_t, 0.5);
@@ -1294,10 +1093,7 @@ mod tests {
         assert_eq!((stress.at_t, stress.at_z), (0.0, Some(0.0)));
         assert_eq!(stress.max_rel, 1.0 / 20.0);
 
-        let opts = CompareOptions {
-            columns: Some(vec![" phi ".into(), "phi".into()]),
-            tol: Some(0.0),
-        };
+        let opts = CompareOptions { columns: Some(vec![" phi ".into(), "phi".into()]), tol: Some(0.0) };
         let result = compare_text(reference, other, &opts).unwrap();
         assert_eq!(result.columns.len(), 1);
         assert_eq!(result.columns[0].column, "phi");
@@ -1376,15 +1172,8 @@ mod tests {
         let reference = dir.join("reference.csv");
         let other = dir.join("other.csv");
         std::fs::write(&reference, REFERENCE_CSV).unwrap();
-        std::fs::write(
-            &other,
-            "Z,t,phi,stress\n0,0,0.1,10\n1,0,0.2,20\n0,1,0.3,30\n1,1,0.45,40\n",
-        )
-        .unwrap();
-        let opts = CompareOptions {
-            columns: None,
-            tol: Some(0.01),
-        };
+        std::fs::write(&other, "Z,t,phi,stress\n0,0,0.1,10\n1,0,0.2,20\n0,1,0.3,30\n1,1,0.45,40\n").unwrap();
+        let opts = CompareOptions { columns: None, tol: Some(0.01) };
         let result = compare_files(&reference, &other, &opts);
         let missing = compare_files(&dir.join("absent.csv"), &other, &opts);
         std::fs::remove_dir_all(&dir).unwrap();
@@ -1407,41 +1196,17 @@ mod tests {
     #[test]
     fn report_is_an_aligned_table() {
         let other = "t,Z,phi,stress\n0,0,0.1,10\n0,1,0.2,20.5\n1,0,0.3,30\n1,1,0.4003,40\n";
-        let opts = CompareOptions {
-            columns: None,
-            tol: Some(1e-3),
-        };
+        let opts = CompareOptions { columns: None, tol: Some(1e-3) };
         let result = compare_text(REFERENCE_CSV, other, &opts).unwrap();
         let report = format_report(&result);
-        for word in [
-            "column",
-            "max abs",
-            "max rel",
-            "RMS",
-            "at t",
-            "at Z",
-            "reference",
-            "other",
-            "phi",
-            "stress",
-        ] {
+        for word in ["column", "max abs", "max rel", "RMS", "at t", "at Z", "reference", "other", "phi", "stress"] {
             assert!(report.contains(word), "missing {word}:\n{report}");
         }
-        let table: Vec<&str> = report
-            .lines()
-            .skip_while(|l| !l.starts_with("column"))
-            .take(3)
-            .collect();
+        let table: Vec<&str> = report.lines().skip_while(|l| !l.starts_with("column")).take(3).collect();
         assert_eq!(table.len(), 3, "{report}");
         assert!(table.iter().all(|l| l.len() == table[0].len()), "{report}");
-        assert!(
-            table[1].starts_with("phi ") && table[1].ends_with("ok"),
-            "{report}"
-        );
-        assert!(
-            table[2].starts_with("stress ") && table[2].ends_with("FAIL"),
-            "{report}"
-        );
+        assert!(table[1].starts_with("phi ") && table[1].ends_with("ok"), "{report}");
+        assert!(table[2].starts_with("stress ") && table[2].ends_with("FAIL"), "{report}");
         assert!(report.contains("5.000e-1"), "{report}");
         assert!(report.contains("FAIL: 1 of 2 columns"), "{report}");
         assert!(!report.contains("skipped"));
@@ -1449,10 +1214,7 @@ mod tests {
         let averages = "t,R_c\n0,1\n1,2\n";
         let result = compare_text(averages, averages, &CompareOptions::default()).unwrap();
         let report = format_report(&result);
-        assert!(
-            !report.contains("at Z") && !report.contains("verdict"),
-            "{report}"
-        );
+        assert!(!report.contains("at Z") && !report.contains("verdict"), "{report}");
     }
 
     #[test]
@@ -1460,10 +1222,7 @@ mod tests {
         let error = table_from_text("run.csv", "time,Z,phi\n0,0,1\n").unwrap_err();
         assert!(matches!(error, CompareError::MissingTimeColumn { .. }));
         let message = error.to_string();
-        assert!(
-            message.contains("run.csv") && message.contains("`t`"),
-            "{message}"
-        );
+        assert!(message.contains("run.csv") && message.contains("`t`"), "{message}");
         assert!(message.contains("time, Z, phi"), "{message}");
         let empty = table_from_text("empty.csv", "").unwrap_err();
         assert!(empty.to_string().contains("empty.csv"));
@@ -1471,10 +1230,7 @@ mod tests {
 
     #[test]
     fn error_requested_column_missing_names_column_and_file() {
-        let opts = |c: &str| CompareOptions {
-            columns: Some(vec![c.into()]),
-            tol: None,
-        };
+        let opts = |c: &str| CompareOptions { columns: Some(vec![c.into()]), tol: None };
         let other = "t,Z,phi\n0,0,0.1\n";
         let error = compare_text(REFERENCE_CSV, other, &opts("stress")).unwrap_err();
         assert!(
@@ -1491,126 +1247,88 @@ mod tests {
         let other = "t,Z,phi,stress\n0,0,0.1,10\n0,1,abc,20\n";
         let error = compare_text(REFERENCE_CSV, other, &CompareOptions::default()).unwrap_err();
         match &error {
-            CompareError::NonNumeric {
-                file,
-                line,
-                column,
-                value,
-            } => assert_eq!(
-                (file.as_str(), *line, column.as_str(), value.as_str()),
-                ("other.csv", 3, "phi", "abc")
-            ),
+            CompareError::NonNumeric { file, line, column, value } => {
+                assert_eq!((file.as_str(), *line, column.as_str(), value.as_str()), ("other.csv", 3, "phi", "abc"))
+            }
             other => panic!("unexpected {other}"),
         }
         let message = error.to_string();
-        assert!(
-            message.contains("other.csv, line 3, column `phi`"),
-            "{message}"
-        );
+        assert!(message.contains("other.csv, line 3, column `phi`"), "{message}");
 
         // Keys are checked when read, and must be finite.
         let error = table_from_text("k.csv", "t,phi\n0,1\n\nx,2\n").unwrap_err();
-        assert!(
-            error.to_string().contains("k.csv, line 4, column `t`"),
-            "{error}"
-        );
+        assert!(error.to_string().contains("k.csv, line 4, column `t`"), "{error}");
         let error = table_from_text("k.csv", "t,Z,phi\n0,nan,1\n").unwrap_err();
         assert!(matches!(error, CompareError::NonNumeric { ref column, .. } if column == "Z"));
-        // An empty cell is not a number either.
-        let error =
-            compare_text(REFERENCE_CSV, "t,Z,phi\n0,0,\n", &CompareOptions::default()).unwrap_err();
-        assert!(
-            matches!(error, CompareError::NonNumeric { line: 2, .. }),
-            "{error}"
-        );
+        // An empty cell is not a number either; lines count blank lines and CRLF.
+        let other = "t,Z,phi\r\n\r\n0,0,1\r\n0,1,\r\n";
+        let error = compare_text(REFERENCE_CSV, other, &CompareOptions::default()).unwrap_err();
+        assert!(matches!(error, CompareError::NonNumeric { line: 4, .. }), "{error}");
+    }
+
+    #[test]
+    fn text_columns_are_left_out_unless_requested() {
+        let reference = "t,phi,label\n0,1,start\n1,2,end\n";
+        let other = "t,label,phi\n0,a,1\n1,b,2\n";
+        let result = compare_text(reference, other, &CompareOptions::default()).unwrap();
+        assert_eq!(result.columns.len(), 1);
+        assert_eq!(result.columns[0].column, "phi");
+        let opts = CompareOptions { columns: Some(vec!["label".into()]), tol: None };
+        let error = compare_text(reference, other, &opts).unwrap_err();
+        assert!(matches!(&error, CompareError::NonNumeric { file, line: 2, .. } if file == "ref.csv"), "{error}");
+    }
+
+    #[test]
+    fn nan_in_both_files_counts_as_agreement() {
+        let reference = "t,R_c\n0,NaN\n1,2\n";
+        let other = "t,R_c\n0,nan\n1,2\n";
+        let result = compare_text(reference, other, &CompareOptions::default()).unwrap();
+        assert_eq!(result.max_abs(), 0.0);
+        // Interpolating next to a NaN gives NaN, which fails against a number.
+        let reference = "t,R_c\n0.5,1\n";
+        let result = compare_text(reference, other, &CompareOptions::default()).unwrap();
+        assert_eq!(result.max_abs(), f64::INFINITY);
     }
 
     #[test]
     fn error_no_overlapping_points() {
         let other = "t,Z,phi\n5,0,1\n5,1,1\n6,0,1\n6,1,1\n";
         let error = compare_text(REFERENCE_CSV, other, &CompareOptions::default()).unwrap_err();
-        assert!(
-            matches!(error, CompareError::NoOverlap { skipped: 4, .. }),
-            "{error}"
-        );
+        assert!(matches!(error, CompareError::NoOverlap { skipped: 4, .. }), "{error}");
         assert!(error.to_string().contains("other.csv"));
         // A header-only file has no points either.
-        let error =
-            compare_text("t,phi\n", "t,phi\n0,1\n", &CompareOptions::default()).unwrap_err();
-        assert!(
-            matches!(error, CompareError::NoOverlap { skipped: 0, .. }),
-            "{error}"
-        );
+        let error = compare_text("t,phi\n", "t,phi\n0,1\n", &CompareOptions::default()).unwrap_err();
+        assert!(matches!(error, CompareError::NoOverlap { skipped: 0, .. }), "{error}");
     }
 
     #[test]
     fn error_no_common_columns_and_key_mismatch() {
-        let error = compare_text(
-            "t,phi\n0,1\n",
-            "t,stress\n0,1\n",
-            &CompareOptions::default(),
-        )
-        .unwrap_err();
-        assert!(
-            matches!(error, CompareError::NoCommonColumns { .. }),
-            "{error}"
-        );
-        let error =
-            compare_text(REFERENCE_CSV, "t,phi\n0,1\n", &CompareOptions::default()).unwrap_err();
-        assert!(
-            matches!(&error, CompareError::ZColumnMismatch { with_z, .. } if with_z == "ref.csv"),
-            "{error}"
-        );
+        let error = compare_text("t,phi\n0,1\n", "t,stress\n0,1\n", &CompareOptions::default()).unwrap_err();
+        assert!(matches!(error, CompareError::NoCommonColumns { .. }), "{error}");
+        let error = compare_text(REFERENCE_CSV, "t,phi\n0,1\n", &CompareOptions::default()).unwrap_err();
+        assert!(matches!(&error, CompareError::ZColumnMismatch { with_z, .. } if with_z == "ref.csv"), "{error}");
     }
 
     #[test]
     fn error_malformed_rows_and_duplicate_columns() {
         let error = table_from_text("m.csv", "t,Z,phi\n0,0,1\n0,1\n").unwrap_err();
-        assert!(
-            matches!(error, CompareError::Malformed { line: Some(3), .. }),
-            "{error}"
-        );
+        assert!(matches!(error, CompareError::Malformed { line: Some(3), .. }), "{error}");
         assert!(error.to_string().starts_with("m.csv, line 3"), "{error}");
         let error = table_from_text("m.csv", "t,phi\n0,1,2\n").unwrap_err();
-        assert!(matches!(
-            error,
-            CompareError::Malformed { line: Some(2), .. }
-        ));
-        let error = compare_text(
-            REFERENCE_CSV,
-            "t,Z,phi,phi\n0,0,1,2\n",
-            &CompareOptions::default(),
-        )
-        .unwrap_err();
-        assert!(
-            matches!(error, CompareError::DuplicateColumn { .. }),
-            "{error}"
-        );
-        let error =
-            Table::from_columns("mem", vec![("t".into(), vec![0.0]), ("phi".into(), vec![])])
-                .unwrap_err();
+        assert!(matches!(error, CompareError::Malformed { line: Some(2), .. }));
+        let error = compare_text(REFERENCE_CSV, "t,Z,phi,phi\n0,0,1,2\n", &CompareOptions::default()).unwrap_err();
+        assert!(matches!(error, CompareError::DuplicateColumn { .. }), "{error}");
+        let error = Table::from_columns("mem", vec![("t".into(), vec![0.0]), ("phi".into(), vec![])]).unwrap_err();
         assert!(error.to_string().contains("`phi`"), "{error}");
     }
 
     #[test]
     fn error_invalid_options() {
         for opts in [
-            CompareOptions {
-                columns: None,
-                tol: Some(-1.0),
-            },
-            CompareOptions {
-                columns: None,
-                tol: Some(f64::NAN),
-            },
-            CompareOptions {
-                columns: Some(vec!["Z".into()]),
-                tol: None,
-            },
-            CompareOptions {
-                columns: Some(vec![" ".into()]),
-                tol: None,
-            },
+            CompareOptions { columns: None, tol: Some(-1.0) },
+            CompareOptions { columns: None, tol: Some(f64::NAN) },
+            CompareOptions { columns: Some(vec!["Z".into()]), tol: None },
+            CompareOptions { columns: Some(vec![" ".into()]), tol: None },
         ] {
             let error = compare_text(REFERENCE_CSV, REFERENCE_CSV, &opts).unwrap_err();
             assert!(matches!(error, CompareError::InvalidOptions(_)), "{error}");

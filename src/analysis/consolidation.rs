@@ -57,11 +57,7 @@ pub fn consolidation_phi(z: f64, t: f64, diffusivity: f64, phi_star: f64) -> f64
     if tau == 0.0 {
         return if z == 0.0 { phi_star } else { 0.0 };
     }
-    let u = if tau < IMAGE_SERIES_BELOW {
-        phi_images(z, tau)
-    } else {
-        phi_modes(z, tau)
-    };
+    let u = if tau < IMAGE_SERIES_BELOW { phi_images(z, tau) } else { phi_modes(z, tau) };
     phi_star * u
 }
 
@@ -69,7 +65,8 @@ pub fn consolidation_phi(z: f64, t: f64, diffusivity: f64, phi_star: f64) -> f64
 /// `-D phi_Z(0, t)`, positive while the tendon swells.
 ///
 /// It is infinite at `t = 0` (the boundary jump), and decays like
-/// `2 D phi_star exp(-pi^2 D t / 4)`.
+/// `2 D phi_star exp(-pi^2 D t / 4)`; being relative, its accuracy at late
+/// times is that exponential's conditioning, `~ pi^2 D t / 4` ulps.
 pub fn consolidation_flux_in(t: f64, diffusivity: f64, phi_star: f64) -> f64 {
     let Some(tau) = dimensionless_time(t, diffusivity) else {
         return f64::NAN;
@@ -77,11 +74,7 @@ pub fn consolidation_flux_in(t: f64, diffusivity: f64, phi_star: f64) -> f64 {
     if tau == 0.0 {
         return phi_star * f64::INFINITY;
     }
-    let g = if tau < IMAGE_SERIES_BELOW {
-        flux_images(tau)
-    } else {
-        flux_modes(tau)
-    };
+    let g = if tau < IMAGE_SERIES_BELOW { flux_images(tau) } else { flux_modes(tau) };
     diffusivity * phi_star * g
 }
 
@@ -94,11 +87,7 @@ pub fn consolidation_volume(t: f64, diffusivity: f64, phi_star: f64) -> f64 {
     if tau == 0.0 {
         return 0.0;
     }
-    let v = if tau < IMAGE_SERIES_BELOW {
-        volume_images(tau)
-    } else {
-        volume_modes(tau)
-    };
+    let v = if tau < IMAGE_SERIES_BELOW { volume_images(tau) } else { volume_modes(tau) };
     phi_star * v
 }
 
@@ -118,12 +107,7 @@ fn dimensionless_time(t: f64, diffusivity: f64) -> Option<f64> {
 /// `TAIL_TOL * (floor + |sum|)`: since `lambda_{N+m}^2 - lambda_N^2 >= m * 2 pi^2 (N+1)`,
 /// the tail from mode `N` is at most
 /// `envelope(k_N) exp(-lambda_N^2 tau) / (1 - exp(-2 pi^2 (N+1) tau))`.
-fn sum_modes(
-    tau: f64,
-    floor: f64,
-    term: impl Fn(f64, f64) -> f64,
-    envelope: impl Fn(f64) -> f64,
-) -> f64 {
+fn sum_modes(tau: f64, floor: f64, term: impl Fn(f64, f64) -> f64, envelope: impl Fn(f64) -> f64) -> f64 {
     let mut sum: f64 = 0.0;
     for n in 0..MAX_MODES {
         let k = f64::from(2 * n + 1);
@@ -144,12 +128,7 @@ fn sum_modes(
 /// `phi / phi_star` from the eigenmodes `sin(lambda Z) exp(-lambda^2 tau)`.
 fn phi_modes(z: f64, tau: f64) -> f64 {
     let coefficient = |k: f64| 4.0 / (k * PI);
-    1.0 - sum_modes(
-        tau,
-        1.0,
-        |k, lambda| coefficient(k) * (lambda * z).sin(),
-        coefficient,
-    )
+    1.0 - sum_modes(tau, 1.0, |k, lambda| coefficient(k) * (lambda * z).sin(), coefficient)
 }
 
 /// `-phi_Z(0) / phi_star`: each mode contributes `(4 / (k pi)) lambda = 2`.
@@ -364,11 +343,7 @@ mod tests {
         assert!(rel_err(erfc(10.0), 2.088_487_583_762_545e-45) < 1e-15);
         for &(x, want) in ERFC_TABLE {
             let got = erfc(x);
-            assert!(
-                rel_err(got, want) < 1e-15,
-                "erfc({x}) = {got:e}, want {want:e}, rel {:e}",
-                rel_err(got, want)
-            );
+            assert!(rel_err(got, want) < 1e-15, "erfc({x}) = {got:e}, want {want:e}, rel {:e}", rel_err(got, want));
         }
     }
 
@@ -400,8 +375,7 @@ mod tests {
         // d erfc/dx = -(2/sqrt(pi)) exp(-x^2), by a 4th-order central difference.
         for &x in &[0.2_f64, 0.49, 0.6, 1.3, 2.7, 3.99, 4.5, 6.0] {
             let h = 1e-3;
-            let d = (erfc(x - 2.0 * h) - 8.0 * erfc(x - h) + 8.0 * erfc(x + h) - erfc(x + 2.0 * h))
-                / (12.0 * h);
+            let d = (erfc(x - 2.0 * h) - 8.0 * erfc(x - h) + 8.0 * erfc(x + h) - erfc(x + 2.0 * h)) / (12.0 * h);
             let want = -FRAC_2_SQRT_PI * (-x * x).exp();
             assert!(rel_err(d, want) < 1e-9, "x = {x}: {d:e} vs {want:e}");
         }
@@ -429,10 +403,7 @@ mod tests {
             // rounding in x costs 2 x^2 ulps of phi, which no f64 evaluation
             // avoids. In absolute terms the error is far below one ulp of phi_star.
             let x2 = z * z / (4.0 * tau);
-            assert!(
-                rel_err(got, want) < 4e-15 * (1.0 + x2),
-                "phi({z}, {tau}) = {got:e}, want {want:e}"
-            );
+            assert!(rel_err(got, want) < 4e-15 * (1.0 + x2), "phi({z}, {tau}) = {got:e}, want {want:e}");
             assert!((got - want).abs() < 2e-16, "phi({z}, {tau})");
         }
     }
@@ -440,10 +411,7 @@ mod tests {
     #[test]
     fn phi_at_the_switch_time_is_continuous() {
         let want = 5.892_559_436_713_947e-1;
-        for &tau in &[
-            IMAGE_SERIES_BELOW * (1.0 - f64::EPSILON),
-            IMAGE_SERIES_BELOW,
-        ] {
+        for &tau in &[IMAGE_SERIES_BELOW * (1.0 - f64::EPSILON), IMAGE_SERIES_BELOW] {
             let got = consolidation_phi(0.5, tau, 1.0, 1.0);
             assert!(rel_err(got, want) < 2e-15, "tau {tau}: {got:e}");
         }
@@ -479,10 +447,7 @@ mod tests {
             let t = tau / d;
             let got_flux = consolidation_flux_in(t, d, 2.0) / (d * 2.0);
             let got_volume = consolidation_volume(t, d, 2.0) / 2.0;
-            assert!(
-                rel_err(got_flux, flux) < 4e-15,
-                "flux at {tau}: {got_flux:e}"
-            );
+            assert!(rel_err(got_flux, flux) < 4e-15, "flux at {tau}: {got_flux:e}");
             assert!(rel_err(got_volume, volume) < 4e-15, "volume at {tau}");
         }
     }
@@ -502,9 +467,8 @@ mod tests {
         let (d, phi_star) = (0.7, 1.3);
         for &t in &[0.01_f64, 0.1, 0.4, 0.45, 0.5, 1.0, 3.0] {
             let h = 1e-4 * t;
-            let rate = (consolidation_volume(t + h, d, phi_star)
-                - consolidation_volume(t - h, d, phi_star))
-                / (2.0 * h);
+            let rate =
+                (consolidation_volume(t + h, d, phi_star) - consolidation_volume(t - h, d, phi_star)) / (2.0 * h);
             let flux = consolidation_flux_in(t, d, phi_star);
             assert!(rel_err(rate, flux) < 1e-7, "t = {t}: {rate:e} vs {flux:e}");
         }
@@ -517,8 +481,7 @@ mod tests {
         for &t in &[0.02_f64, 0.2, 1.0] {
             let n = 2000;
             let h = 1.0 / f64::from(n);
-            let mut s =
-                consolidation_phi(0.0, t, d, phi_star) + consolidation_phi(1.0, t, d, phi_star);
+            let mut s = consolidation_phi(0.0, t, d, phi_star) + consolidation_phi(1.0, t, d, phi_star);
             for i in 1..n {
                 let w = if i % 2 == 1 { 4.0 } else { 2.0 };
                 s += w * consolidation_phi(f64::from(i) * h, t, d, phi_star);
@@ -566,13 +529,7 @@ mod tests {
     #[test]
     fn pde_residual_vanishes() {
         let (d, phi_star) = (2.0, 0.6);
-        for &(z, t) in &[
-            (0.1_f64, 0.01_f64),
-            (0.5, 0.1),
-            (0.9, 0.15),
-            (0.3, 0.5),
-            (0.7, 1.0),
-        ] {
+        for &(z, t) in &[(0.1_f64, 0.01_f64), (0.5, 0.1), (0.9, 0.15), (0.3, 0.5), (0.7, 1.0)] {
             let p = |z: f64, t: f64| consolidation_phi(z, t, d, phi_star);
             let (ht, hz) = (1e-5 * t, 1e-3);
             let phi_t = (p(z, t + ht) - p(z, t - ht)) / (2.0 * ht);

@@ -143,7 +143,16 @@ impl FiniteVolume {
     /// Rows of the cell equations sign * (Q_{i+1} - Q_i)/h + diagonal, at row/column `offset + i`;
     /// with offset 1 the unknown left of cell 0 is phi_b (column 0), with offset 0 it is not an unknown.
     #[allow(clippy::too_many_arguments)]
-    fn cell_rows(&self, phi_b: f64, s_star: f64, phi: &[f64], offset: usize, sign: f64, diagonal: f64, jac: &mut dyn MatrixSink) {
+    fn cell_rows(
+        &self,
+        phi_b: f64,
+        s_star: f64,
+        phi: &[f64],
+        offset: usize,
+        sign: f64,
+        diagonal: f64,
+        jac: &mut dyn MatrixSink,
+    ) {
         let inv_h = sign / self.h;
         let mut west = self.face_slopes(0, phi_b, s_star, phi);
         for i in 0..self.cells {

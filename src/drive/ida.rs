@@ -40,15 +40,17 @@ impl IdaIntegrator {
             Ok(())
         });
         let (mut jac_fv, jac_piece) = (make_fv(), piece.clone());
-        let jacobian = Box::new(move |t: f64, cj: f64, y: &[f64], _yp: &[f64], jac: &mut dyn crate::sundials::MatrixSink| {
-            admissible(y)?;
-            jac_fv.residual_jacobian(jac_piece.get().s_star(t), cj, y, jac);
-            Ok(())
-        });
+        let jacobian =
+            Box::new(move |t: f64, cj: f64, y: &[f64], _yp: &[f64], jac: &mut dyn crate::sundials::MatrixSink| {
+                admissible(y)?;
+                jac_fv.residual_jacobian(jac_piece.get().s_star(t), cj, y, jac);
+                Ok(())
+            });
         let mut differential = vec![true; n];
         differential[0] = false;
+        let ida =
+            Ida::new(&differential, residual, jacobian, LinearSolverKind::Band { upper: 1, lower: 1 }, tolerances)?;
         let zeros = vec![0.0; n];
-        let ida = Ida::new(&zeros, &zeros, 0.0, &differential, residual, jacobian, LinearSolverKind::Band { upper: 1, lower: 1 }, tolerances)?;
         let dense = ida.new_vector()?;
         Ok(Self { ida, piece, fv, dense, y: zeros.clone(), yp: zeros })
     }

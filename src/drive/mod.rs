@@ -39,7 +39,10 @@ pub struct PhaseReport {
 pub enum Status {
     Completed,
     /// SUNDIALS gave up at `t_reached`; everything up to it was kept.
-    Failed { t_reached: f64, error: Error },
+    Failed {
+        t_reached: f64,
+        error: Error,
+    },
 }
 
 /// One model's results, in memory.
@@ -87,7 +90,9 @@ pub fn run_model(scene: &Scene, model: Model) -> ModelRun {
     let mut total = Statistics::default();
     let status = match scene.solver.method {
         Method::Ida | Method::Cvode => match ida::IdaIntegrator::new(make_fv, &scene.solver.tolerances) {
-            Ok(mut integrator) => integrate(&mut integrator, load.phases(), scene, &mut sampler, &mut phases, &mut total),
+            Ok(mut integrator) => {
+                integrate(&mut integrator, load.phases(), scene, &mut sampler, &mut phases, &mut total)
+            }
             Err(error) => Status::Failed { t_reached: 0.0, error },
         },
     };
@@ -124,7 +129,12 @@ fn integrate(
         let mut finish = |solver: &mut dyn Integrator, reports: &mut Vec<PhaseReport>, t_end: f64| {
             let statistics = solver.statistics().unwrap_or_default();
             total.accumulate(&statistics);
-            reports.push(PhaseReport { t_start: phase.t_start, t_end, statistics, wall_seconds: phase_start.elapsed().as_secs_f64() });
+            reports.push(PhaseReport {
+                t_start: phase.t_start,
+                t_end,
+                statistics,
+                wall_seconds: phase_start.elapsed().as_secs_f64(),
+            });
         };
         if let Err(error) = solver.start(phase, &phi) {
             finish(solver, reports, t_reached);

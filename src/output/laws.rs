@@ -5,7 +5,8 @@ use crate::physics::Fib;
 use crate::scene::{Laws, Model};
 use std::path::Path;
 
-pub const LAWS_COLUMNS: [&str; 13] = ["label", "law", "theta_0", "c_f", "E_m", "nu", "phi_c", "phi", "stress", "dstress", "s_f", "s_m", "R_c"];
+pub const LAWS_COLUMNS: [&str; 13] =
+    ["label", "law", "theta_0", "c_f", "E_m", "nu", "phi_c", "phi", "stress", "dstress", "s_f", "s_m", "R_c"];
 
 /// Tabulate phi, s', ds'/dphi and the fibril parts for every parameter set into `path` (CSV).
 pub fn write_laws(laws: &Laws, path: &Path) -> std::io::Result<usize> {

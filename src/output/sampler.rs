@@ -30,7 +30,9 @@ impl Sampler {
     /// Quantities the law cannot give (fibril parts of a law without fibrils) are dropped.
     pub fn new(fv: FiniteVolume, output: &Output) -> Self {
         let has_fibrils = fv.law().components(0.0).is_some();
-        let keep = |qs: &[Quantity]| -> Vec<Quantity> { qs.iter().copied().filter(|q| has_fibrils || !q.needs_fibrils()).collect() };
+        let keep = |qs: &[Quantity]| -> Vec<Quantity> {
+            qs.iter().copied().filter(|q| has_fibrils || !q.needs_fibrils()).collect()
+        };
         let fields = keep(&output.fields);
         let probe_fields = keep(&output.probe_fields);
         let n = fv.cells();

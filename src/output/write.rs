@@ -10,8 +10,14 @@ use std::path::{Path, PathBuf};
 #[derive(Debug)]
 pub enum WriteError {
     /// The folder holds another scene's results and `force` was not given.
-    Occupied { dir: PathBuf, other: String },
-    Io { path: PathBuf, error: std::io::Error },
+    Occupied {
+        dir: PathBuf,
+        other: String,
+    },
+    Io {
+        path: PathBuf,
+        error: std::io::Error,
+    },
 }
 
 impl std::fmt::Display for WriteError {
@@ -56,7 +62,9 @@ pub fn claim_folder(dir: &Path, scene: &Scene, force: bool) -> Result<(), WriteE
 pub fn advice(error: &crate::sundials::Error) -> &'static str {
     match error.flag_name() {
         "IDA_TOO_MUCH_WORK" | "CV_TOO_MUCH_WORK" => "raise [solver] max_steps, or loosen rtol/atol",
-        "IDA_CONV_FAIL" | "CV_CONV_FAILURE" | "IDA_ERR_FAIL" | "CV_ERR_FAILURE" => "loosen rtol/atol or use more cells; check the load is reachable",
+        "IDA_CONV_FAIL" | "CV_CONV_FAILURE" | "IDA_ERR_FAIL" | "CV_ERR_FAILURE" => {
+            "loosen rtol/atol or use more cells; check the load is reachable"
+        }
         "IDA_TOO_MUCH_ACC" | "CV_TOO_MUCH_ACC" => "rtol/atol are below what double precision can deliver: loosen them",
         _ => "see the SUNDIALS message; try looser tolerances or a different [solver] method",
     }
@@ -64,7 +72,9 @@ pub fn advice(error: &crate::sundials::Error) -> &'static str {
 
 fn load_json(load: &LoadHistory, e_f: f64) -> Value {
     match load {
-        LoadHistory::Constant { s_star, t_end } => json!({"kind": "constant", "s_star": s_star, "s_star_gpa": s_star * e_f, "t_end": t_end}),
+        LoadHistory::Constant { s_star, t_end } => {
+            json!({"kind": "constant", "s_star": s_star, "s_star_gpa": s_star * e_f, "t_end": t_end})
+        }
         LoadHistory::LoadUnload { s_star, t1, t2 } => {
             json!({"kind": "load-unload", "s_star": s_star, "s_star_gpa": s_star * e_f, "t1": t1, "t2": t2})
         }
@@ -102,7 +112,8 @@ pub fn write_results(dir: &Path, scene: &Scene, results: &Results) -> Result<Vec
     for run in &results.models {
         let mut files = Vec::new();
         let prefix = run.model.file_prefix();
-        let tables: [(&str, &Option<Table>); 3] = [("fields", &run.fields), ("probes", &run.probes), ("averages", &run.averages)];
+        let tables: [(&str, &Option<Table>); 3] =
+            [("fields", &run.fields), ("probes", &run.probes), ("averages", &run.averages)];
         for (kind, table) in tables {
             if let Some(table) = table {
                 let name = format!("{prefix}_{kind}.csv");
@@ -138,7 +149,8 @@ pub fn write_results(dir: &Path, scene: &Scene, results: &Results) -> Result<Vec
         "scenario": scene.source,
     });
     let path = dir.join("run.json");
-    write_atomic(&path, |w| serde_json::to_writer_pretty(&mut *w, &run_json).map_err(std::io::Error::other)).map_err(io(&path))?;
+    write_atomic(&path, |w| serde_json::to_writer_pretty(&mut *w, &run_json).map_err(std::io::Error::other))
+        .map_err(io(&path))?;
     written.push(path);
     Ok(written)
 }

@@ -96,7 +96,13 @@ impl StressLaw for Fib {
     }
     fn components(&self, phi: f64) -> Option<Components> {
         let s_f = self.fibrils(phi).0;
-        Some(Components { s_f, s_m: self.matrix_part(phi).0, e_f: s_f, e_m: (1.0 - self.c_f) * phi, r_c: self.r_c(phi) })
+        Some(Components {
+            s_f,
+            s_m: self.matrix_part(phi).0,
+            e_f: s_f,
+            e_m: (1.0 - self.c_f) * phi,
+            r_c: self.r_c(phi),
+        })
     }
 }
 

@@ -108,7 +108,9 @@ pub fn invert_stress(law: &dyn StressLaw, s_star: f64) -> Result<f64, NoPreimage
         }
         let newton = phi - r / ds;
         let next = if ds > 0.0 && newton > lo && newton < hi { newton } else { 0.5 * (lo + hi) };
-        if (next - phi).abs() <= 4.0 * f64::EPSILON * phi.abs().max(f64::MIN_POSITIVE) || hi - lo <= 4.0 * f64::EPSILON * hi.abs() {
+        if (next - phi).abs() <= 4.0 * f64::EPSILON * phi.abs().max(f64::MIN_POSITIVE)
+            || hi - lo <= 4.0 * f64::EPSILON * hi.abs()
+        {
             return Ok(next);
         }
         phi = next;
@@ -143,7 +145,11 @@ pub(crate) mod tests {
                 let phi = invert_stress(law.as_ref(), s).unwrap();
                 let back = law.stress(phi);
                 // A few ulps: the law sums two or three terms of similar size.
-                assert!((back - s).abs() <= 8.0 * f64::EPSILON * s.abs().max(1e-300), "{} s={s} phi={phi} back={back}", law.name());
+                assert!(
+                    (back - s).abs() <= 8.0 * f64::EPSILON * s.abs().max(1e-300),
+                    "{} s={s} phi={phi} back={back}",
+                    law.name()
+                );
             }
         }
     }

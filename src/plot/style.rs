@@ -102,13 +102,15 @@ pub(crate) fn viridis(x: f64) -> RGBColor {
     table_colour(&VIRIDIS, x)
 }
 
-/// Light-to-dark blue ramp; the lightest end stays visible on white.
-const BLUES: [(u8, u8, u8); 5] = [
-    (150, 196, 224),
-    (100, 168, 212),
-    (58, 136, 194),
-    (28, 98, 168),
-    (8, 40, 96),
+/// Light-to-dark ramp (yellow-green-blue, as ColorBrewer YlGnBu): the hue shift
+/// keeps ten lines apart better than one hue; the lightest stays visible on white.
+const RAMP: [(u8, u8, u8); 6] = [
+    (127, 205, 187),
+    (65, 182, 196),
+    (29, 145, 192),
+    (34, 94, 168),
+    (37, 52, 148),
+    (8, 29, 88),
 ];
 
 /// Colour `i` of `n` along the light-to-dark ramp (times, probe positions).
@@ -118,7 +120,7 @@ pub(crate) fn ramp(i: usize, n: usize) -> RGBColor {
     } else {
         i as f64 / (n - 1) as f64
     };
-    table_colour(&BLUES, x)
+    table_colour(&RAMP, x)
 }
 
 /// Categorical colours (Tableau 10) for labels and models.

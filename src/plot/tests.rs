@@ -1,1 +1,376 @@
-//! tests
+//! Unit tests: small synthetic run folders, every figure in both formats.
+
+use super::figures::select_times;
+use super::style::{short_number, tick_label};
+use super::{available_figures, plot_dir, Figure, Format, PlotError};
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+/// A fresh folder under the system temp dir, removed on drop.
+struct TempDir(PathBuf);
+
+impl TempDir {
+    fn new(tag: &str) -> TempDir {
+        static COUNTER: AtomicUsize = AtomicUsize::new(0);
+        let nanos = std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .map_or(0, |d| d.as_nanos());
+        let dir = std::env::temp_dir().join(format!(
+            "tendon-plot-{tag}-{}-{}-{nanos}",
+            std::process::id(),
+            COUNTER.fetch_add(1, Ordering::Relaxed)
+        ));
+        std::fs::create_dir_all(&dir).expect("create temp dir");
+        TempDir(dir)
+    }
+}
+
+impl Drop for TempDir {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+const ZS: [f64; 6] = [0.0, 0.125, 0.375, 0.625, 0.875, 1.0];
+const TIMES: [f64; 6] = [0.0, 0.01, 0.1, 1.0, 3.0, 6.0];
+
+/// phi rises to phi_ss while loaded (t <= 3), then relaxes.
+fn phi(z: f64, t: f64, phi_ss: f64) -> f64 {
+    let shape = (std::f64::consts::FRAC_PI_2 * z).sin();
+    if t <= 3.0 {
+        phi_ss * (1.0 - (-t).exp() * shape)
+    } else {
+        phi_ss * (1.0 - (-3.0f64).exp() * shape) * (-(t - 3.0)).exp()
+    }
+}
+
+fn write(dir: &Path, name: &str, text: &str) {
+    std::fs::write(dir.join(name), text).expect("write test input");
+}
+
+/// Writes fields, probes and averages for one model (`fib` gets the fibril columns).
+fn write_model(dir: &Path, key: &str, phi_ss: f64) {
+    let fib = key == "fib";
+    let mut fields = String::from("t,Z,phi,stress,U,P,Q");
+    if fib {
+        fields.push_str(",s_f,s_m,e_f,e_m,R_c");
+    }
+    fields.push_str(",D\n");
+    let mut probes = String::from("t,Z,phi,stress\n");
+    let mut avg = String::from("t,s_avg,e_avg\n");
+    for &t in &TIMES {
+        let mut e_avg = 0.0;
+        for &z in &ZS {
+            let p = phi(z, t, phi_ss);
+            let s = 0.4 * p;
+            let rc = (p / phi_ss).clamp(0.0, 1.0);
+            let _ = write!(fields, "{t},{z},{p},{s},{},{},{}", -p * (1.0 - z), s - 0.0246, -p);
+            if fib {
+                let _ = write!(fields, ",{},{},{},{},{rc}", 0.99 * s, 0.01 * s, 0.99 * s, 0.36 * p);
+            }
+            let _ = writeln!(fields, ",{}", 0.5 + p);
+            e_avg += p / ZS.len() as f64;
+        }
+        for z in [0.0, 0.5, 1.0] {
+            let p = phi(z, t, phi_ss);
+            let _ = writeln!(probes, "{t},{z},{p},{}", 0.4 * p);
+        }
+        let _ = writeln!(avg, "{t},{},{e_avg}", 0.4 * e_avg * e_avg / phi_ss);
+    }
+    write(dir, &format!("{key}_fields.csv"), &fields);
+    write(dir, &format!("{key}_probes.csv"), &probes);
+    write(dir, &format!("{key}_averages.csv"), &avg);
+}
+
+fn write_laws(dir: &Path) {
+    let mut laws =
+        String::from("label,law,theta_0,c_f,E_m,nu,phi_c,phi,stress,dstress,s_f,s_m,R_c\n");
+    for (label, law, phi_c) in [("theta_0=0.29", "FIB", "0.0436"), ("NH nu=0.3", "NH", "")] {
+        for k in 0..=20 {
+            let p = 0.005 * k as f64;
+            let s = if law == "FIB" { 0.3 * p * p / 0.05 } else { p };
+            let _ = writeln!(
+                laws,
+                "{label},{law},0.29,0.64,0.01,0.3,{phi_c},{p},{s},{},{s},0,0",
+                if law == "FIB" { 0.6 * p / 0.05 } else { 1.0 }
+            );
+        }
+    }
+    write(dir, "laws.csv", &laws);
+}
+
+fn write_run_json(dir: &Path) {
+    write(
+        dir,
+        "run.json",
+        r#"{"models": [{"name": "FIB", "phi_ss": 0.0599, "s_star_max": 0.0246},
+                       {"name": "NH", "phi_ss": 0.024, "s_star_max": 0.0246}],
+            "load": {"kind": "load-unload", "t1": 3.0, "t2": 6.0}, "extra": [1, 2]}"#,
+    );
+}
+
+fn full_run(tag: &str) -> TempDir {
+    let d = TempDir::new(tag);
+    write_model(&d.0, "fib", 0.0599);
+    write_model(&d.0, "nh", 0.024);
+    write_laws(&d.0);
+    write_run_json(&d.0);
+    d
+}
+
+fn file_names(paths: &[PathBuf]) -> Vec<String> {
+    paths
+        .iter()
+        .filter_map(|p| p.file_name().map(|n| n.to_string_lossy().into_owned()))
+        .collect()
+}
+
+fn check_svg(path: &Path) {
+    let text = std::fs::read_to_string(path).expect("read svg");
+    assert!(
+        text.starts_with("<svg") || text.starts_with("<?xml"),
+        "{path:?} does not start like an SVG"
+    );
+    assert!(text.contains("</svg>"), "{path:?} is not closed");
+    assert!(text.len() > 1000, "{path:?} is nearly empty");
+}
+
+fn crc32(bytes: &[u8]) -> u32 {
+    let mut crc = 0xFFFF_FFFFu32;
+    for &b in bytes {
+        crc ^= b as u32;
+        for _ in 0..8 {
+            crc = if crc & 1 == 1 {
+                (crc >> 1) ^ 0xEDB8_8320
+            } else {
+                crc >> 1
+            };
+        }
+    }
+    !crc
+}
+
+fn be32(b: &[u8]) -> u32 {
+    u32::from_be_bytes([b[0], b[1], b[2], b[3]])
+}
+
+/// Checks the signature and every chunk's CRC, requires IHDR, IDAT and IEND,
+/// and returns the IHDR dimensions.
+fn check_png(path: &Path) -> (u32, u32) {
+    let bytes = std::fs::read(path).expect("read png");
+    assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n", "{path:?}: no PNG signature");
+    let mut pos = 8;
+    let mut seen = Vec::new();
+    let mut dims = (0, 0);
+    let mut idat = 0usize;
+    while pos + 12 <= bytes.len() {
+        let len = be32(&bytes[pos..]) as usize;
+        let kind = &bytes[pos + 4..pos + 8];
+        let end = pos + 8 + len;
+        assert!(end + 4 <= bytes.len(), "{path:?}: truncated chunk");
+        let crc = be32(&bytes[end..]);
+        assert_eq!(crc, crc32(&bytes[pos + 4..end]), "{path:?}: bad CRC");
+        let name = String::from_utf8_lossy(kind).into_owned();
+        if name == "IHDR" {
+            dims = (be32(&bytes[pos + 8..]), be32(&bytes[pos + 12..]));
+        }
+        if name == "IDAT" {
+            idat += len;
+        }
+        seen.push(name);
+        pos = end + 4;
+    }
+    assert_eq!(seen.first().map(String::as_str), Some("IHDR"), "{path:?}");
+    assert_eq!(seen.last().map(String::as_str), Some("IEND"), "{path:?}");
+    assert!(idat > 100, "{path:?}: no image data");
+    dims
+}
+
+#[test]
+fn draws_every_figure_as_svg_and_png() {
+    let run = full_run("all");
+    assert_eq!(available_figures(&run.0), Figure::ALL.to_vec());
+    let expected = [
+        "fib_profiles",
+        "nh_profiles",
+        "profiles",
+        "probes",
+        "relative_porosity",
+        "diffusivity",
+        "stress_laws",
+        "hysteresis",
+        "rc_heatmap_fib",
+    ];
+    for format in [Format::Svg, Format::Png] {
+        let written = plot_dir(&run.0, format, None).expect("plot_dir");
+        let names = file_names(&written);
+        let want: Vec<String> = expected
+            .iter()
+            .map(|s| format!("{s}.{}", format.extension()))
+            .collect();
+        assert_eq!(names, want);
+        for p in &written {
+            assert_eq!(p.parent(), Some(run.0.join("figures").as_path()));
+            match format {
+                Format::Svg => check_svg(p),
+                Format::Png => {
+                    let (w, h) = check_png(p);
+                    assert!(w >= 800 && h >= 400, "{p:?} is {w}x{h}");
+                    if p.ends_with("rc_heatmap_fib.png") {
+                        assert_eq!((w, h), (900, 620));
+                    }
+                    if p.ends_with("fib_profiles.png") {
+                        // 11 fields: a 4 x 3 grid of 500 x 380 panels under a legend.
+                        assert_eq!(w, 1500);
+                        assert!(h > 4 * 380, "{h}");
+                    }
+                }
+            }
+        }
+    }
+    // Temporary files were renamed away.
+    let left: Vec<String> = std::fs::read_dir(run.0.join("figures"))
+        .expect("figures dir")
+        .filter_map(Result::ok)
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .filter(|n| n.starts_with('.'))
+        .collect();
+    assert!(left.is_empty(), "{left:?}");
+}
+
+#[test]
+fn redrawing_replaces_files_and_only_limits_the_set() {
+    let run = full_run("only");
+    let first = plot_dir(&run.0, Format::Svg, Some(&[Figure::Hysteresis])).expect("first");
+    assert_eq!(file_names(&first), vec!["hysteresis.svg"]);
+    let again = plot_dir(
+        &run.0,
+        Format::Png,
+        Some(&[Figure::RcHeatmap, Figure::StressLaws, Figure::RcHeatmap]),
+    )
+    .expect("again");
+    assert_eq!(file_names(&again), vec!["stress_laws.png", "rc_heatmap_fib.png"]);
+    let redo = plot_dir(&run.0, Format::Svg, Some(&[Figure::Hysteresis])).expect("redo");
+    check_svg(&redo[0]);
+}
+
+#[test]
+fn availability_follows_the_files() {
+    let empty = TempDir::new("empty");
+    assert!(available_figures(&empty.0).is_empty());
+    assert!(plot_dir(&empty.0, Format::Svg, None)
+        .expect("nothing to do")
+        .is_empty());
+    assert!(available_figures(&empty.0.join("missing")).is_empty());
+
+    let laws = TempDir::new("laws");
+    write_laws(&laws.0);
+    assert_eq!(
+        available_figures(&laws.0),
+        vec![Figure::Diffusivity, Figure::StressLaws]
+    );
+
+    // NH alone: no R_c, and without run.json no normalisations.
+    let nh = TempDir::new("nh");
+    write_model(&nh.0, "nh", 0.024);
+    assert_eq!(
+        available_figures(&nh.0),
+        vec![Figure::Profiles, Figure::Probes]
+    );
+    let err = plot_dir(&nh.0, Format::Png, Some(&[Figure::RcHeatmap])).expect_err("no R_c");
+    assert!(matches!(err, PlotError::Unavailable { figure: Figure::RcHeatmap, .. }));
+    assert!(err.to_string().contains("R_c"), "{err}");
+    write_run_json(&nh.0);
+    assert_eq!(
+        available_figures(&nh.0),
+        vec![
+            Figure::Profiles,
+            Figure::Probes,
+            Figure::RelativePorosity,
+            Figure::Hysteresis
+        ]
+    );
+    let written = plot_dir(&nh.0, Format::Png, None).expect("nh figures");
+    assert_eq!(
+        file_names(&written),
+        vec![
+            "nh_profiles.png",
+            "probes.png",
+            "relative_porosity.png",
+            "hysteresis.png"
+        ]
+    );
+}
+
+#[test]
+fn relative_porosity_falls_back_to_the_largest_probe() {
+    let d = TempDir::new("noz1");
+    write_run_json(&d.0);
+    write(
+        &d.0,
+        "fib_probes.csv",
+        "t,Z,phi\n0,0,0\n0,0.9,0\n1,0,0.06\n1,0.9,0.03\n2,0,0.06\n2,0.9,0.05\n",
+    );
+    let written = plot_dir(&d.0, Format::Svg, Some(&[Figure::RelativePorosity])).expect("plot");
+    let text = std::fs::read_to_string(&written[0]).expect("svg");
+    assert!(text.contains("Z = 0.9"), "legend names the probe used");
+}
+
+#[test]
+fn bad_inputs_name_the_file() {
+    let d = TempDir::new("bad");
+    write(&d.0, "fib_fields.csv", "t,Z,phi\n0,0,0\n0,1,abc\n");
+    let err = plot_dir(&d.0, Format::Svg, None).expect_err("bad number");
+    let msg = err.to_string();
+    assert!(msg.contains("fib_fields.csv") && msg.contains("line 3"), "{msg}");
+
+    write(&d.0, "fib_fields.csv", "t,Z,phi\n0,0,0\n0,1\n");
+    let msg = plot_dir(&d.0, Format::Svg, None)
+        .expect_err("ragged row")
+        .to_string();
+    assert!(msg.contains("fib_fields.csv"), "{msg}");
+
+    write(&d.0, "fib_fields.csv", "t,Z,phi\n0,0,0\n");
+    write(&d.0, "run.json", "{not json");
+    let err = plot_dir(&d.0, Format::Svg, None).expect_err("bad json");
+    assert!(err.to_string().contains("run.json"), "{err}");
+    // Listing what can be drawn tolerates the broken file.
+    assert_eq!(available_figures(&d.0), vec![Figure::Profiles]);
+}
+
+#[test]
+fn figure_names_round_trip() {
+    for f in Figure::ALL {
+        assert_eq!(f.to_string().parse::<Figure>().expect("parse"), f);
+    }
+    assert_eq!("RC_heatmap".parse::<Figure>().expect("lenient"), Figure::RcHeatmap);
+    let err = "heat".parse::<Figure>().expect_err("unknown");
+    assert!(err.to_string().contains("rc-heatmap"), "{err}");
+    assert_eq!("PNG".parse::<Format>().expect("format"), Format::Png);
+    assert!("pdf".parse::<Format>().is_err());
+}
+
+#[test]
+fn time_selection_keeps_ends_and_switch() {
+    let times: Vec<f64> = (0..=420).map(|k| k as f64 * 0.05).collect();
+    let sel = select_times(&times, Some(3.0), 10);
+    assert!(sel.len() <= 10 && sel.len() >= 6, "{sel:?}");
+    assert_eq!(sel.first(), Some(&0));
+    assert_eq!(sel.last(), Some(&420));
+    assert!(sel.contains(&60), "t1 = 3 kept: {sel:?}");
+    assert!(sel.windows(2).all(|w| w[0] < w[1]));
+    let few = [0.0, 1.0, 2.0];
+    assert_eq!(select_times(&few, None, 10), vec![0, 1, 2]);
+}
+
+#[test]
+fn number_labels_are_short() {
+    assert_eq!(tick_label(0.025, 0.03), "0.025");
+    assert_eq!(tick_label(10.0, 21.0), "10");
+    assert_eq!(tick_label(1e-17, 0.06), "0");
+    assert_eq!(tick_label(0.0002, 0.0004), "2e-4");
+    assert_eq!(short_number(0.001), "0.001");
+    assert_eq!(short_number(21.0), "21");
+    assert_eq!(short_number(0.30000000004), "0.3");
+}

@@ -18,8 +18,16 @@ pub enum LoadHistory {
 pub enum LoadPiece {
     Constant(f64),
     /// From (t0, s0) to (t1, s1).
-    Linear { t0: f64, s0: f64, t1: f64, s1: f64 },
-    Cosine { amplitude: f64, omega: f64 },
+    Linear {
+        t0: f64,
+        s0: f64,
+        t1: f64,
+        s1: f64,
+    },
+    Cosine {
+        amplitude: f64,
+        omega: f64,
+    },
 }
 
 impl LoadPiece {
@@ -45,7 +53,9 @@ impl LoadHistory {
     /// The phases between discontinuities of the load or of its slope.
     pub fn phases(&self) -> Vec<Phase> {
         match *self {
-            LoadHistory::Constant { s_star, t_end } => vec![Phase { t_start: 0.0, t_end, piece: LoadPiece::Constant(s_star) }],
+            LoadHistory::Constant { s_star, t_end } => {
+                vec![Phase { t_start: 0.0, t_end, piece: LoadPiece::Constant(s_star) }]
+            }
             LoadHistory::LoadUnload { s_star, t1, t2 } => vec![
                 Phase { t_start: 0.0, t_end: t1, piece: LoadPiece::Constant(s_star) },
                 Phase { t_start: t1, t_end: t2, piece: LoadPiece::Constant(0.0) },

@@ -225,8 +225,11 @@ impl Scene {
     /// Read and validate a scenario file, with command-line overrides applied before validation.
     pub fn from_file(path: &Path, overrides: &Overrides) -> Result<Self, SceneError> {
         let file = path.display().to_string();
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| SceneError { file: file.clone(), key: String::new(), message: format!("cannot read: {e}") })?;
+        let text = std::fs::read_to_string(path).map_err(|e| SceneError {
+            file: file.clone(),
+            key: String::new(),
+            message: format!("cannot read: {e}"),
+        })?;
         let name = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "scene".into());
         Self::from_toml(&text, &file, &name, overrides)
     }

@@ -143,14 +143,24 @@ impl Checker<'_> {
 
     fn material(&self, raw: &RawMaterial, base: Option<&Material>, section: &str) -> Result<Material, SceneError> {
         let key = |k: &str| format!("[{section}] {k}");
-        let e_f = self.check(&key("E_f"), raw.e_f.or(base.map(|b| b.e_f_gpa)).unwrap_or(2.8), raw.e_f.is_none_or(|v| v > 0.0), "a positive modulus in GPa")?;
+        let e_f = self.check(
+            &key("E_f"),
+            raw.e_f.or(base.map(|b| b.e_f_gpa)).unwrap_or(2.8),
+            raw.e_f.is_none_or(|v| v > 0.0),
+            "a positive modulus in GPa",
+        )?;
         let default_e_m = base.map_or(0.01 * e_f, |b| b.e_m * b.e_f_gpa);
         let e_m = raw.e_m.unwrap_or(default_e_m);
         self.check(&key("E_m"), e_m, e_m > 0.0, "a positive modulus in GPa")?;
         let c_f = raw.c_f.or(base.map(|b| b.c_f)).unwrap_or(0.64);
         self.check(&key("c_f"), c_f, (0.0..=1.0).contains(&c_f), "in [0, 1]")?;
         let theta_0 = raw.theta_0.or(base.map(|b| b.theta_0)).unwrap_or(0.29);
-        self.check(&key("theta_0"), theta_0, theta_0 > 0.0 && theta_0 < std::f64::consts::FRAC_PI_2, "in (0, pi/2) radians")?;
+        self.check(
+            &key("theta_0"),
+            theta_0,
+            theta_0 > 0.0 && theta_0 < std::f64::consts::FRAC_PI_2,
+            "in (0, pi/2) radians",
+        )?;
         let nu = raw.nu.or(base.map(|b| b.nu)).unwrap_or(0.3);
         self.check(&key("nu"), nu, (0.0..0.5).contains(&nu), "in [0, 0.5)")?;
         let phi_0 = raw.phi_0.or(base.map(|b| b.phi_0)).unwrap_or(0.55);
@@ -165,10 +175,26 @@ impl Checker<'_> {
         let permeability_name = match raw.permeability.as_deref().or(base.map(|b| b.permeability_name)) {
             None | Some("kozeny-carman") => "kozeny-carman",
             Some("constant") => "constant",
-            Some(other) => return Err(self.err(&key("permeability"), format!("\"{other}\" is not allowed: must be \"kozeny-carman\" or \"constant\""))),
+            Some(other) => {
+                return Err(self.err(
+                    &key("permeability"),
+                    format!("\"{other}\" is not allowed: must be \"kozeny-carman\" or \"constant\""),
+                ))
+            }
         };
-        let permeability = if permeability_name == "constant" { Permeability::Constant } else { Permeability::KozenyCarman { phi_0 } };
-        Ok(Material { e_f_gpa: e_f, e_m: e_m / e_f, e_t: e_t / e_f, c_f, theta_0, nu, phi_0, permeability, permeability_name })
+        let permeability =
+            if permeability_name == "constant" { Permeability::Constant } else { Permeability::KozenyCarman { phi_0 } };
+        Ok(Material {
+            e_f_gpa: e_f,
+            e_m: e_m / e_f,
+            e_t: e_t / e_f,
+            c_f,
+            theta_0,
+            nu,
+            phi_0,
+            permeability,
+            permeability_name,
+        })
     }
 
     fn load(&self, raw: &RawLoad, e_f: f64) -> Result<LoadHistory, SceneError> {
@@ -180,7 +206,12 @@ impl Checker<'_> {
             "cyclic" => &["amplitude", "omega", "t_end"],
             "piecewise" => &["points"],
             _ => {
-                return Err(self.err("[load] kind", format!("\"{kind}\" is not allowed: must be \"constant\", \"load-unload\", \"cyclic\" or \"piecewise\"")))
+                return Err(self.err(
+                    "[load] kind",
+                    format!(
+                        "\"{kind}\" is not allowed: must be \"constant\", \"load-unload\", \"cyclic\" or \"piecewise\""
+                    ),
+                ))
             }
         };
         let present = [
@@ -193,7 +224,10 @@ impl Checker<'_> {
             ("points", raw.points.is_some()),
         ];
         if let Some((name, _)) = present.iter().find(|(name, given)| *given && !allowed.contains(name)) {
-            return Err(self.err(&format!("[load] {name}"), format!("not used by load kind \"{kind}\" (which takes {})", allowed.join(", "))));
+            return Err(self.err(
+                &format!("[load] {name}"),
+                format!("not used by load kind \"{kind}\" (which takes {})", allowed.join(", ")),
+            ));
         }
         let stress = |key: &str, v: f64| self.check(key, v, true, "a finite stress in GPa").map(|v| v / e_f);
         Ok(match kind {
@@ -205,7 +239,11 @@ impl Checker<'_> {
                 let t1 = self.time("[load] t1", self.required("[load] t1", raw.t1, kind)?)?;
                 let t2 = self.required("[load] t2", raw.t2, kind)?;
                 self.check("[load] t2", t2, t2 > t1, &format!("greater than t1 = {t1}"))?;
-                LoadHistory::LoadUnload { s_star: stress("[load] s_star", self.required("[load] s_star", raw.s_star, kind)?)?, t1, t2 }
+                LoadHistory::LoadUnload {
+                    s_star: stress("[load] s_star", self.required("[load] s_star", raw.s_star, kind)?)?,
+                    t1,
+                    t2,
+                }
             }
             "cyclic" => {
                 let omega = self.required("[load] omega", raw.omega, kind)?;
@@ -216,7 +254,10 @@ impl Checker<'_> {
                 }
             }
             _ => {
-                let table = raw.points.as_ref().ok_or_else(|| self.err("[load] points", "missing: load kind \"piecewise\" needs it"))?;
+                let table = raw
+                    .points
+                    .as_ref()
+                    .ok_or_else(|| self.err("[load] points", "missing: load kind \"piecewise\" needs it"))?;
                 if table.len() < 2 {
                     return Err(self.err("[load] points", "needs at least two [t, s] points"));
                 }
@@ -274,11 +315,15 @@ pub(super) fn parse(text: &str, file: &str, name: &str, overrides: &Overrides) -
     let models = match &raw.models {
         None if raw.laws.is_some() => Vec::new(),
         None => return Err(c.err("models", "missing: list the models to run, e.g. models = [\"FIB\", \"NH\"]")),
-        Some(list) if list.is_empty() && raw.laws.is_none() => return Err(c.err("models", "empty: list at least one of \"FIB\", \"NH\", \"linear\"")),
+        Some(list) if list.is_empty() && raw.laws.is_none() => {
+            return Err(c.err("models", "empty: list at least one of \"FIB\", \"NH\", \"linear\""))
+        }
         Some(list) => {
             let mut models = Vec::new();
             for m in list {
-                let model = Model::parse(m).ok_or_else(|| c.err("models", format!("\"{m}\" is not allowed: must be \"FIB\", \"NH\" or \"linear\"")))?;
+                let model = Model::parse(m).ok_or_else(|| {
+                    c.err("models", format!("\"{m}\" is not allowed: must be \"FIB\", \"NH\" or \"linear\""))
+                })?;
                 if models.contains(&model) {
                     return Err(c.err("models", format!("\"{m}\" is listed twice")));
                 }
@@ -290,7 +335,9 @@ pub(super) fn parse(text: &str, file: &str, name: &str, overrides: &Overrides) -
 
     let load = match &raw.load {
         Some(l) => Some(c.load(l, material.e_f_gpa)?),
-        None if !models.is_empty() => return Err(c.err("[load]", "missing: a scene with models needs a [load] section")),
+        None if !models.is_empty() => {
+            return Err(c.err("[load]", "missing: a scene with models needs a [load] section"))
+        }
         None => None,
     };
     if let Some(load) = &load {
@@ -302,7 +349,15 @@ pub(super) fn parse(text: &str, file: &str, name: &str, overrides: &Overrides) -
                     // J must stay above 1 - Phi_0: the porosity cannot become negative.
                     Ok(phi) if phi > -material.phi_0 => {}
                     Ok(phi) => {
-                        return Err(c.err("[load]", format!("the {} law needs phi = {phi:.4} for s* = {:e} GPa, below -Phi_0 = {} (negative porosity)", model.name(), s * material.e_f_gpa, -material.phi_0)))
+                        return Err(c.err(
+                            "[load]",
+                            format!(
+                            "the {} law needs phi = {phi:.4} for s* = {:e} GPa, below -Phi_0 = {} (negative porosity)",
+                            model.name(),
+                            s * material.e_f_gpa,
+                            -material.phi_0
+                        ),
+                        ))
                     }
                     Err(e) => return Err(c.err("[load]", e.to_string())),
                 }
@@ -328,7 +383,9 @@ pub(super) fn parse(text: &str, file: &str, name: &str, overrides: &Overrides) -
     let method = match overrides.method.as_deref().or(s.method.as_deref()) {
         None | Some("ida") => Method::Ida,
         Some("cvode") => Method::Cvode,
-        Some(other) => return Err(c.err("[solver] method", format!("\"{other}\" is not allowed: must be \"ida\" or \"cvode\""))),
+        Some(other) => {
+            return Err(c.err("[solver] method", format!("\"{other}\" is not allowed: must be \"ida\" or \"cvode\"")))
+        }
     };
     let jacobian = match overrides.jacobian.as_deref().or(s.jacobian.as_deref()) {
         None | Some("band") => JacobianKind::Band,
@@ -346,16 +403,25 @@ pub(super) fn parse(text: &str, file: &str, name: &str, overrides: &Overrides) -
     };
     let initial_step = s.initial_step.map(|v| positive("[solver] initial_step", v)).transpose()?;
     let max_step = s.max_step.map(|v| positive("[solver] max_step", v)).transpose()?;
-    let solver = Solver { method, jacobian, tolerances: crate::sundials::Tolerances { rtol, atol, max_steps, max_order, initial_step, max_step } };
+    let solver = Solver {
+        method,
+        jacobian,
+        tolerances: crate::sundials::Tolerances { rtol, atol, max_steps, max_order, initial_step, max_step },
+    };
 
     let o = &raw.output;
     let t_end = load.as_ref().map_or(0.0, |l| l.t_end());
     if let Some(times) = &o.times {
         if times.is_empty() {
-            return Err(c.err("[output] times", "empty: give output times, or leave the key out to write every internal step"));
+            return Err(
+                c.err("[output] times", "empty: give output times, or leave the key out to write every internal step")
+            );
         }
         if let Some(&t) = times.iter().find(|&&t| !(t.is_finite() && (0.0..=t_end).contains(&t))) {
-            return Err(c.err("[output] times", format!("{t} is not allowed: times must lie in [0, {t_end}], the load's time span")));
+            return Err(c.err(
+                "[output] times",
+                format!("{t} is not allowed: times must lie in [0, {t_end}], the load's time span"),
+            ));
         }
         if times.windows(2).any(|w| w[1] <= w[0]) {
             return Err(c.err("[output] times", "must be strictly increasing"));
@@ -369,7 +435,8 @@ pub(super) fn parse(text: &str, file: &str, name: &str, overrides: &Overrides) -
         Some(names) => quantities(names, "[output] probe_fields", &c)?,
         None => vec![Quantity::Phi],
     };
-    let output = Output { times: o.times.clone(), fields, probes: o.probes.clone(), probe_fields, averages: o.averages };
+    let output =
+        Output { times: o.times.clone(), fields, probes: o.probes.clone(), probe_fields, averages: o.averages };
     if !models.is_empty() && output.fields.is_empty() && output.probes.is_empty() && !output.averages {
         return Err(c.err("[output]", "nothing to write: ask for fields, probes or averages"));
     }
@@ -391,16 +458,35 @@ pub(super) fn parse(text: &str, file: &str, name: &str, overrides: &Overrides) -
             let mut sets = Vec::new();
             for (i, set) in l.sets.iter().enumerate() {
                 let section = format!("laws.sets[{i}]");
-                let model = Model::parse(&set.model)
-                    .ok_or_else(|| c.err(&format!("[{section}] model"), format!("\"{}\" is not allowed: must be \"FIB\", \"NH\" or \"linear\"", set.model)))?;
-                sets.push(LawSet { label: set.label.clone(), model, material: c.material(&set.material, Some(&material), &section)? });
+                let model = Model::parse(&set.model).ok_or_else(|| {
+                    c.err(
+                        &format!("[{section}] model"),
+                        format!("\"{}\" is not allowed: must be \"FIB\", \"NH\" or \"linear\"", set.model),
+                    )
+                })?;
+                sets.push(LawSet {
+                    label: set.label.clone(),
+                    model,
+                    material: c.material(&set.material, Some(&material), &section)?,
+                });
             }
             Some(Laws { phi_min, phi_max, points: points as usize, sets })
         }
     };
 
     let figures = raw.plot.figures.clone();
-    Ok(Scene { name: name.to_string(), source: text.to_string(), models, material, load, cells, solver, output, figures, laws })
+    Ok(Scene {
+        name: name.to_string(),
+        source: text.to_string(),
+        models,
+        material,
+        load,
+        cells,
+        solver,
+        output,
+        figures,
+        laws,
+    })
 }
 
 #[cfg(test)]

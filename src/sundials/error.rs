@@ -31,7 +31,9 @@ pub enum Error {
 impl std::fmt::Display for Error {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
-            Error::Flag { function, name, message, .. } if message.is_empty() => write!(f, "{function} failed with {name}"),
+            Error::Flag { function, name, message, .. } if message.is_empty() => {
+                write!(f, "{function} failed with {name}")
+            }
             Error::Flag { function, name, message, .. } => write!(f, "{function} failed with {name}: {message}"),
             Error::Null { function } => write!(f, "{function} returned NULL"),
             Error::Panic { callback, message } => write!(f, "the {callback} callback panicked: {message}"),
@@ -76,7 +78,12 @@ pub(crate) fn flag_name(module: Module, flag: c_int) -> String {
 }
 
 /// Turn a SUNDIALS return value into a Result: negative values are failures.
-pub(crate) fn check(module: Module, function: &'static str, flag: c_int, message: impl FnOnce() -> String) -> Result<c_int, Error> {
+pub(crate) fn check(
+    module: Module,
+    function: &'static str,
+    flag: c_int,
+    message: impl FnOnce() -> String,
+) -> Result<c_int, Error> {
     if flag < 0 {
         Err(Error::Flag { function, flag, name: flag_name(module, flag), message: message() })
     } else {

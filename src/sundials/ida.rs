@@ -7,7 +7,7 @@ use super::callback::{guard, CallbackResult};
 use super::context::Context;
 use super::error::{check, Error, Module};
 use super::ffi;
-use super::linear::{BandMut, DirectSolver, LinearSolverKind, MatrixSink};
+use super::linear::{with_sink, DirectSolver, LinearSolverKind, MatrixSink};
 use super::vector::{view, view_mut, NVector};
 use super::{Statistics, Step, Tolerances};
 
@@ -39,24 +39,23 @@ pub struct Ida {
 }
 
 impl Ida {
-    /// Set up IDA for `y0.len()` unknowns; `differential[i]` is false for algebraic components.
+    /// Set up IDA for `differential.len()` unknowns (`differential[i]` is false for algebraic
+    /// components), at rest at t = 0 until [`Self::reinit`] gives the real initial state.
     pub fn new(
-        y0: &[f64],
-        yp0: &[f64],
-        t0: f64,
         differential: &[bool],
         residual: Residual,
         jacobian: DaeJacobian,
         kind: LinearSolverKind,
         tolerances: &Tolerances,
     ) -> Result<Self, Error> {
-        let n = y0.len();
+        let n = differential.len();
         let ctx = Context::new()?;
-        let y = NVector::new(&ctx, y0)?;
-        let yp = NVector::new(&ctx, yp0)?;
+        let zeros = vec![0.0; n];
+        let y = NVector::new(&ctx, &zeros)?;
+        let yp = NVector::new(&ctx, &zeros)?;
         let id_values: Vec<f64> = differential.iter().map(|&d| if d { 1.0 } else { 0.0 }).collect();
         let id = NVector::new(&ctx, &id_values)?;
-        let linear = DirectSolver::new(&ctx, kind, &y, n)?;
+        let linear = DirectSolver::new(&ctx, &kind, &y, n)?;
         // SAFETY: IDACreate only allocates; NULL is checked.
         let mem = unsafe { sundials_sys::IDACreate(ctx.raw()) };
         if mem.is_null() {
@@ -72,12 +71,15 @@ impl Ida {
             let mem = ida.mem;
             let flag = ffi::tendon_ida_capture_errors(mem, ida.messages.as_mut_ptr());
             ida.call("IDASetErrHandlerFn", flag)?;
-            ida.call("IDAInit", sundials_sys::IDAInit(mem, Some(residual_trampoline), t0, ida.y.raw(), ida.yp.raw()))?;
+            ida.call("IDAInit", sundials_sys::IDAInit(mem, Some(residual_trampoline), 0.0, ida.y.raw(), ida.yp.raw()))?;
             let user: *mut Callbacks = &mut *ida.callbacks;
             ida.call("IDASetUserData", sundials_sys::IDASetUserData(mem, user.cast()))?;
             ida.call("IDASStolerances", sundials_sys::IDASStolerances(mem, tolerances.rtol, tolerances.atol))?;
             ida.call("IDASetId", sundials_sys::IDASetId(mem, ida._id.raw()))?;
-            ida.call("IDASetLinearSolver", sundials_sys::IDASetLinearSolver(mem, ida.linear.solver, ida.linear.matrix))?;
+            ida.call(
+                "IDASetLinearSolver",
+                sundials_sys::IDASetLinearSolver(mem, ida.linear.solver, ida.linear.matrix),
+            )?;
             ida.call("IDASetJacFn", sundials_sys::IDASetJacFn(mem, Some(jacobian_trampoline)))?;
             ida.call("IDASetMaxNumSteps", sundials_sys::IDASetMaxNumSteps(mem, tolerances.max_steps as _))?;
             if let Some(order) = tolerances.max_order {
@@ -140,7 +142,14 @@ impl Ida {
         let mut t = 0.0;
         // SAFETY: live memory; output vectors are ours and of the right size.
         let flag = unsafe {
-            sundials_sys::IDASolve(self.mem, t_out, &mut t, self.y.raw(), self.yp.raw(), sundials_sys::IDA_ONE_STEP as c_int)
+            sundials_sys::IDASolve(
+                self.mem,
+                t_out,
+                &mut t,
+                self.y.raw(),
+                self.yp.raw(),
+                sundials_sys::IDA_ONE_STEP as c_int,
+            )
         };
         let flag = self.call("IDASolve", flag)?;
         Ok(Step { t, reached_stop: flag == sundials_sys::IDA_TSTOP_RETURN as c_int })
@@ -203,7 +212,13 @@ impl Drop for Ida {
     }
 }
 
-unsafe extern "C" fn residual_trampoline(t: f64, yy: sundials_sys::N_Vector, yp: sundials_sys::N_Vector, rr: sundials_sys::N_Vector, user: *mut c_void) -> c_int {
+unsafe extern "C" fn residual_trampoline(
+    t: f64,
+    yy: sundials_sys::N_Vector,
+    yp: sundials_sys::N_Vector,
+    rr: sundials_sys::N_Vector,
+    user: *mut c_void,
+) -> c_int {
     // SAFETY: user_data is the `Callbacks` box set in `Ida::new`, alive while IDA runs; IDA passes
     // distinct live vectors of length n and does not touch them during the call.
     let cb = &mut *(user as *mut Callbacks);
@@ -235,12 +250,7 @@ unsafe extern "C" fn jacobian_trampoline(
     let (y, yp) = (view(yy, cb.n), view(yp, cb.n));
     let jacobian = &mut cb.jacobian;
     let mut panicked = None;
-    let flag = match cb.kind {
-        LinearSolverKind::Band { .. } => {
-            let mut band = BandMut::new(jac);
-            guard(&mut panicked, || jacobian(t, cj, y, yp, &mut band))
-        }
-    };
+    let flag = with_sink(&cb.kind, jac, |sink| guard(&mut panicked, || jacobian(t, cj, y, yp, sink)));
     if let Some(message) = panicked {
         cb.panicked = Some(("jacobian", message));
     }

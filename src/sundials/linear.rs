@@ -3,6 +3,7 @@
 use super::context::Context;
 use super::error::Error;
 use super::vector::NVector;
+use std::ffi::c_int;
 use sundials_sys::{SUNLinearSolver, SUNMatrix};
 
 /// Where a Jacobian callback writes its entries. Rows are equations, columns unknowns.
@@ -25,8 +26,8 @@ pub(crate) struct DirectSolver {
 }
 
 impl DirectSolver {
-    pub(crate) fn new(ctx: &Context, kind: LinearSolverKind, template: &NVector, n: usize) -> Result<Self, Error> {
-        match kind {
+    pub(crate) fn new(ctx: &Context, kind: &LinearSolverKind, template: &NVector, n: usize) -> Result<Self, Error> {
+        match *kind {
             LinearSolverKind::Band { upper, lower } => {
                 // SAFETY: SUNBandMatrix allocates an n x n band matrix (its stored upper bandwidth
                 // leaves room for LU fill-in); NULL is checked before use.
@@ -55,6 +56,21 @@ impl Drop for DirectSolver {
             sundials_sys::SUNLinSolFree(self.solver);
             sundials_sys::SUNMatDestroy(self.matrix);
         }
+    }
+}
+
+/// Hand the Jacobian matrix SUNDIALS passes to a callback to `fill` as a [`MatrixSink`].
+///
+/// # Safety
+/// `m` must be the live matrix of `kind` that was attached to the integrator, not accessed elsewhere
+/// during the call.
+pub(crate) unsafe fn with_sink(
+    kind: &LinearSolverKind,
+    m: SUNMatrix,
+    fill: impl FnOnce(&mut dyn MatrixSink) -> c_int,
+) -> c_int {
+    match kind {
+        LinearSolverKind::Band { .. } => fill(&mut BandMut::new(m)),
     }
 }
 
@@ -89,7 +105,10 @@ impl<'a> BandMut<'a> {
 impl MatrixSink for BandMut<'_> {
     fn set(&mut self, row: usize, col: usize, value: f64) {
         // Column-major band storage: A(i, j) lives at data[j * ldim + s_mu + i - j] (SM_ELEMENT_B).
-        assert!(row < self.n && col < self.n && row + self.upper >= col && col + self.lower >= row, "entry ({row}, {col}) outside the band");
+        assert!(
+            row < self.n && col < self.n && row + self.upper >= col && col + self.lower >= row,
+            "entry ({row}, {col}) outside the band"
+        );
         self.data[col * self.ldim + self.stored_upper + row - col] = value;
     }
 }

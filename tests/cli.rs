@@ -1,0 +1,107 @@
+//! Every bundled scenario runs from the CLI and writes what the output contract says.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use tendon::scene::{Model, Overrides, Quantity, Scene};
+
+fn tendon() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_tendon"))
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("tendon-cli-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    dir
+}
+
+fn scenarios() -> Vec<PathBuf> {
+    let mut files: Vec<PathBuf> = std::fs::read_dir(Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+        .collect();
+    files.sort();
+    files
+}
+
+fn read_csv(path: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
+    let mut reader = csv::Reader::from_path(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let header = reader.headers().unwrap().iter().map(String::from).collect();
+    let rows = reader.records().map(|r| r.unwrap().iter().map(|v| v.parse::<f64>().unwrap()).collect()).collect();
+    (header, rows)
+}
+
+#[test]
+fn every_scenario_runs_and_follows_the_contract() {
+    for file in scenarios() {
+        let scene = Scene::from_file(&file, &Overrides::default()).unwrap();
+        let out = scratch(&scene.name);
+        let command = if scene.models.is_empty() { "laws" } else { "run" };
+        let status = tendon().arg(command).arg(&file).arg("--out").arg(&out).output().unwrap();
+        assert!(status.status.success(), "{}: {}", file.display(), String::from_utf8_lossy(&status.stderr));
+        if let Some(laws) = &scene.laws {
+            let mut reader = csv::Reader::from_path(out.join("laws.csv")).unwrap();
+            assert_eq!(reader.headers().unwrap().iter().collect::<Vec<_>>(), tendon::output::LAWS_COLUMNS);
+            assert_eq!(reader.records().count(), laws.points * laws.sets.len());
+        }
+        for model in &scene.models {
+            let prefix = model.file_prefix();
+            let times = scene.output.times.clone();
+            // Laws without fibrils have no fibril quantities: those columns (or the file) are left out.
+            let applicable = |qs: &[Quantity]| -> Vec<String> {
+                qs.iter().filter(|q| *model == Model::Fib || !q.needs_fibrils()).map(|q| q.name().to_string()).collect()
+            };
+            let fields = applicable(&scene.output.fields);
+            let fields_file = out.join(format!("{prefix}_fields.csv"));
+            assert_eq!(fields_file.exists(), !fields.is_empty(), "{}", fields_file.display());
+            if !fields.is_empty() {
+                let (header, rows) = read_csv(&fields_file);
+                assert_eq!(&header[..2], ["t", "Z"]);
+                assert_eq!(header[2..], fields[..]);
+                let rows_per_time = scene.cells + 2;
+                assert_eq!(rows.len(), rows_per_time * times.as_ref().unwrap().len(), "{}", file.display());
+                for (k, &t) in times.as_ref().unwrap().iter().enumerate() {
+                    let block = &rows[k * rows_per_time..(k + 1) * rows_per_time];
+                    assert!(block.iter().all(|r| r[0] == t), "{}: times read back exactly", file.display());
+                    assert_eq!((block[0][1], block[rows_per_time - 1][1]), (0.0, 1.0));
+                    assert!(block.iter().all(|r| r.iter().all(|v| v.is_finite())));
+                }
+            }
+            if !scene.output.probes.is_empty() {
+                let (header, rows) = read_csv(&out.join(format!("{prefix}_probes.csv")));
+                assert_eq!(&header[..2], ["t", "Z"]);
+                assert_eq!(header[2..], applicable(&scene.output.probe_fields)[..]);
+                let probes = &scene.output.probes;
+                let expected_times = rows.len() / probes.len();
+                if let Some(ts) = &times {
+                    assert_eq!(expected_times, ts.len());
+                }
+                for (k, row) in rows.iter().enumerate() {
+                    assert_eq!(row[1], probes[k % probes.len()], "{}: probe Z read back exactly", file.display());
+                    if let Some(ts) = &times {
+                        assert_eq!(row[0], ts[k / probes.len()]);
+                    }
+                }
+            }
+            if scene.output.averages {
+                let (header, rows) = read_csv(&out.join(format!("{prefix}_averages.csv")));
+                assert_eq!(header, ["t", "s_avg", "e_avg"]);
+                assert!(!rows.is_empty());
+            }
+        }
+        if !scene.models.is_empty() {
+            let json: serde_json::Value =
+                serde_json::from_str(&std::fs::read_to_string(out.join("run.json")).unwrap()).unwrap();
+            assert_eq!(json["status"], "completed");
+            assert_eq!(json["mesh"]["cells"], scene.cells);
+            assert!(
+                json["sundials"]["runtime"].as_str().unwrap().starts_with('6')
+                    || json["sundials"]["runtime"].as_str().unwrap().starts_with('7')
+            );
+            for m in json["models"].as_array().unwrap() {
+                assert!(m["statistics"]["steps"].as_u64().unwrap() > 0);
+            }
+        }
+        let _ = std::fs::remove_dir_all(&out);
+    }
+}
