@@ -40,6 +40,24 @@ struct SolverFlags {
     /// Absolute tolerance (overrides [solver] atol).
     #[arg(long)]
     atol: Option<f64>,
+    /// Integrator: ida or cvode (overrides [solver] method).
+    #[arg(long)]
+    method: Option<String>,
+    /// Jacobian storage and linear solver: band or sparse (overrides [solver] jacobian).
+    #[arg(long)]
+    jacobian: Option<String>,
+}
+
+impl SolverFlags {
+    fn overrides(&self) -> Overrides {
+        Overrides {
+            cells: self.cells,
+            rtol: self.rtol,
+            atol: self.atol,
+            method: self.method.clone(),
+            jacobian: self.jacobian.clone(),
+        }
+    }
 }
 
 #[derive(Args)]

@@ -54,6 +54,11 @@ impl FiniteVolume {
         self.law.as_ref()
     }
 
+    /// A shared handle to the law (for callers that outlive this grid).
+    pub fn law_arc(&self) -> Arc<dyn StressLaw> {
+        self.law.clone()
+    }
+
     pub fn permeability(&self) -> Permeability {
         self.permeability
     }

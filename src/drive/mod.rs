@@ -1,13 +1,14 @@
 //! Drivers: a model's run as phases between load discontinuities, each started from consistent
 //! initial conditions, with output served by dense interpolation (output times never shorten steps).
 
+mod cvode;
 mod ida;
 
 use crate::discretisation::FiniteVolume;
 use crate::output::{Sampler, Table};
 use crate::physics::invert_stress;
 use crate::scene::{Method, Model, Phase, Scene};
-use crate::sundials::{Error, Statistics, Step};
+use crate::sundials::{Error, LinearSolverKind, Statistics, Step};
 use std::time::Instant;
 
 /// The solver side of a run, one implementation per method.
@@ -88,13 +89,17 @@ pub fn run_model(scene: &Scene, model: Model) -> ModelRun {
     let mut sampler = Sampler::new(make_fv(), &scene.output);
     let mut phases = Vec::new();
     let mut total = Statistics::default();
-    let status = match scene.solver.method {
-        Method::Ida | Method::Cvode => match ida::IdaIntegrator::new(make_fv, &scene.solver.tolerances) {
-            Ok(mut integrator) => {
-                integrate(&mut integrator, load.phases(), scene, &mut sampler, &mut phases, &mut total)
-            }
-            Err(error) => Status::Failed { t_reached: 0.0, error },
-        },
+    let tolerances = &scene.solver.tolerances;
+    let band = LinearSolverKind::Band { upper: 1, lower: 1 };
+    let integrator: Result<Box<dyn Integrator>, Error> = match scene.solver.method {
+        Method::Ida => ida::IdaIntegrator::new(make_fv, tolerances).map(|i| Box::new(i) as Box<dyn Integrator>),
+        Method::Cvode => {
+            cvode::CvodeIntegrator::new(make_fv, band, tolerances).map(|i| Box::new(i) as Box<dyn Integrator>)
+        }
+    };
+    let status = match integrator {
+        Ok(mut solver) => integrate(solver.as_mut(), load.phases(), scene, &mut sampler, &mut phases, &mut total),
+        Err(error) => Status::Failed { t_reached: 0.0, error },
     };
     ModelRun {
         model,

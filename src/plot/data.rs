@@ -23,29 +23,15 @@ pub(crate) struct Table {
 impl Table {
     /// Reads `path`; columns listed in `text_columns` are kept as strings.
     pub fn read(path: &Path, text_columns: &[&str]) -> Result<Table, PlotError> {
-        let parse_err = |message: String| PlotError::Parse {
-            path: path.to_path_buf(),
-            message,
-        };
-        let mut reader = csv::ReaderBuilder::new()
-            .trim(csv::Trim::All)
-            .from_path(path)
-            .map_err(|e| csv_error(path, e))?;
-        let columns: Vec<String> = reader
-            .headers()
-            .map_err(|e| csv_error(path, e))?
-            .iter()
-            .map(str::to_string)
-            .collect();
-        let is_text: Vec<bool> = columns
-            .iter()
-            .map(|c| text_columns.contains(&c.as_str()))
-            .collect();
+        let parse_err = |message: String| PlotError::Parse { path: path.to_path_buf(), message };
+        let mut reader =
+            csv::ReaderBuilder::new().trim(csv::Trim::All).from_path(path).map_err(|e| csv_error(path, e))?;
+        let columns: Vec<String> =
+            reader.headers().map_err(|e| csv_error(path, e))?.iter().map(str::to_string).collect();
+        let is_text: Vec<bool> = columns.iter().map(|c| text_columns.contains(&c.as_str())).collect();
         let mut numbers = vec![Vec::new(); columns.len()];
-        let mut texts: Vec<Option<Vec<String>>> = is_text
-            .iter()
-            .map(|&t| if t { Some(Vec::new()) } else { None })
-            .collect();
+        let mut texts: Vec<Option<Vec<String>>> =
+            is_text.iter().map(|&t| if t { Some(Vec::new()) } else { None }).collect();
         let mut record = csv::StringRecord::new();
         let mut len = 0;
         loop {
@@ -74,13 +60,7 @@ impl Table {
             }
             len += 1;
         }
-        Ok(Table {
-            path: path.to_path_buf(),
-            columns,
-            numbers,
-            texts,
-            len,
-        })
+        Ok(Table { path: path.to_path_buf(), columns, numbers, texts, len })
     }
 
     fn index(&self, name: &str) -> Option<usize> {
@@ -93,10 +73,7 @@ impl Table {
             .and_then(|i| self.numbers.get(i))
             .filter(|_| !self.is_text(name))
             .map(Vec::as_slice)
-            .ok_or_else(|| PlotError::Parse {
-                path: self.path.clone(),
-                message: format!("no numeric column '{name}'"),
-            })
+            .ok_or_else(|| PlotError::Parse { path: self.path.clone(), message: format!("no numeric column '{name}'") })
     }
 
     /// A text column, or a parse error naming the file if absent.
@@ -105,51 +82,34 @@ impl Table {
             .and_then(|i| self.texts.get(i))
             .and_then(Option::as_ref)
             .map(Vec::as_slice)
-            .ok_or_else(|| PlotError::Parse {
-                path: self.path.clone(),
-                message: format!("no column '{name}'"),
-            })
+            .ok_or_else(|| PlotError::Parse { path: self.path.clone(), message: format!("no column '{name}'") })
     }
 
     fn is_text(&self, name: &str) -> bool {
-        self.index(name)
-            .and_then(|i| self.texts.get(i))
-            .is_some_and(Option::is_some)
+        self.index(name).and_then(|i| self.texts.get(i)).is_some_and(Option::is_some)
     }
 }
 
 fn csv_error(path: &Path, e: csv::Error) -> PlotError {
     if let csv::ErrorKind::Io(_) = e.kind() {
         if let csv::ErrorKind::Io(io) = e.into_kind() {
-            return PlotError::Io {
-                path: path.to_path_buf(),
-                source: io,
-            };
+            return PlotError::Io { path: path.to_path_buf(), source: io };
         }
-        return PlotError::Parse {
-            path: path.to_path_buf(),
-            message: "read error".to_string(),
-        };
+        return PlotError::Parse { path: path.to_path_buf(), message: "read error".to_string() };
     }
-    PlotError::Parse {
-        path: path.to_path_buf(),
-        message: e.to_string(),
-    }
+    PlotError::Parse { path: path.to_path_buf(), message: e.to_string() }
 }
 
 /// Consecutive row ranges sharing one value (rows grouped by `t`).
 pub(crate) fn blocks(t: &[f64]) -> Vec<Range<usize>> {
-    let mut out = Vec::new();
     let mut start = 0;
-    for i in 1..=t.len() {
-        if i == t.len() || t[i].to_bits() != t[start].to_bits() {
-            if start < i {
-                out.push(start..i);
-            }
-            start = i;
-        }
-    }
-    out
+    t.chunk_by(|a, b| a.to_bits() == b.to_bits())
+        .map(|chunk| {
+            let r = start..start + chunk.len();
+            start = r.end;
+            r
+        })
+        .collect()
 }
 
 /// One model's entry in `run.json`.
@@ -169,14 +129,10 @@ pub(crate) struct RunInfo {
 
 impl RunInfo {
     fn read(path: &Path) -> Result<RunInfo, PlotError> {
-        let text = std::fs::read_to_string(path).map_err(|source| PlotError::Io {
-            path: path.to_path_buf(),
-            source,
-        })?;
-        let v: serde_json::Value = serde_json::from_str(&text).map_err(|e| PlotError::Parse {
-            path: path.to_path_buf(),
-            message: e.to_string(),
-        })?;
+        let text =
+            std::fs::read_to_string(path).map_err(|source| PlotError::Io { path: path.to_path_buf(), source })?;
+        let v: serde_json::Value = serde_json::from_str(&text)
+            .map_err(|e| PlotError::Parse { path: path.to_path_buf(), message: e.to_string() })?;
         let num = |v: &serde_json::Value, k: &str| v.get(k).and_then(serde_json::Value::as_f64);
         let models = v
             .get("models")
@@ -187,8 +143,7 @@ impl RunInfo {
                         Some(ModelInfo {
                             name: m.get("name")?.as_str()?.to_string(),
                             phi_ss: num(m, "phi_ss").filter(|x| x.is_finite() && *x != 0.0),
-                            s_star_max: num(m, "s_star_max")
-                                .filter(|x| x.is_finite() && *x != 0.0),
+                            s_star_max: num(m, "s_star_max").filter(|x| x.is_finite() && *x != 0.0),
                         })
                     })
                     .collect()
@@ -246,29 +201,18 @@ pub(crate) struct Survey {
 }
 
 fn has_cols(header: &Option<Vec<String>>, cols: &[&str]) -> bool {
-    header
-        .as_ref()
-        .is_some_and(|h| cols.iter().all(|c| h.iter().any(|x| x == c)))
+    header.as_ref().is_some_and(|h| cols.iter().all(|c| h.iter().any(|x| x == c)))
 }
 
 /// Columns other than `t` and `Z`.
 pub(crate) fn data_columns(header: &[String]) -> Vec<String> {
-    header
-        .iter()
-        .filter(|c| c.as_str() != "t" && c.as_str() != "Z")
-        .cloned()
-        .collect()
+    header.iter().filter(|c| c.as_str() != "t" && c.as_str() != "Z").cloned().collect()
 }
 
 impl Survey {
     /// A survey of nothing, for folders that cannot be read at all.
     pub fn empty(dir: &Path) -> Survey {
-        Survey {
-            dir: dir.to_path_buf(),
-            models: Vec::new(),
-            laws: None,
-            run: None,
-        }
+        Survey { dir: dir.to_path_buf(), models: Vec::new(), laws: None, run: None }
     }
 
     /// Looks at `dir`; with `strict`, unreadable files are errors, else absent.
@@ -304,21 +248,13 @@ impl Survey {
         };
         let mut models = Vec::new();
         for key in keys {
-            let name = run
-                .as_ref()
-                .and_then(|r| r.model(&key))
-                .map(|m| m.name.clone())
-                .unwrap_or_else(|| match key.as_str() {
+            let name = run.as_ref().and_then(|r| r.model(&key)).map(|m| m.name.clone()).unwrap_or_else(|| {
+                match key.as_str() {
                     "fib" | "nh" => key.to_ascii_uppercase(),
                     _ => key.clone(),
-                });
-            let mut m = ModelFiles {
-                key,
-                name,
-                fields: None,
-                probes: None,
-                averages: None,
-            };
+                }
+            });
+            let mut m = ModelFiles { key, name, fields: None, probes: None, averages: None };
             m.fields = header(m.fields_path(dir))?;
             m.probes = header(m.probes_path(dir))?;
             m.averages = header(m.averages_path(dir))?;
@@ -327,12 +263,7 @@ impl Survey {
             }
         }
         let laws = header(dir.join("laws.csv"))?;
-        Ok(Survey {
-            dir: dir.to_path_buf(),
-            models,
-            laws,
-            run,
-        })
+        Ok(Survey { dir: dir.to_path_buf(), models, laws, run })
     }
 
     fn info(&self, key: &str) -> Option<&ModelInfo> {
@@ -359,8 +290,7 @@ impl Survey {
         self.models
             .iter()
             .filter(|m| {
-                has_cols(&m.fields, &["t", "Z"])
-                    && m.fields.as_ref().is_some_and(|h| !data_columns(h).is_empty())
+                has_cols(&m.fields, &["t", "Z"]) && m.fields.as_ref().is_some_and(|h| !data_columns(h).is_empty())
             })
             .collect()
     }
@@ -370,8 +300,7 @@ impl Survey {
         self.models
             .iter()
             .filter(|m| {
-                has_cols(&m.probes, &["t", "Z"])
-                    && m.probes.as_ref().is_some_and(|h| !data_columns(h).is_empty())
+                has_cols(&m.probes, &["t", "Z"]) && m.probes.as_ref().is_some_and(|h| !data_columns(h).is_empty())
             })
             .collect()
     }
@@ -382,8 +311,7 @@ impl Survey {
             .iter()
             .filter(|m| {
                 self.phi_ss(&m.key).is_some()
-                    && (has_cols(&m.probes, &["t", "Z", "phi"])
-                        || has_cols(&m.fields, &["t", "Z", "phi"]))
+                    && (has_cols(&m.probes, &["t", "Z", "phi"]) || has_cols(&m.fields, &["t", "Z", "phi"]))
             })
             .collect()
     }
@@ -402,10 +330,7 @@ impl Survey {
 
     /// Models whose fields include R_c.
     pub fn heatmap_models(&self) -> Vec<&ModelFiles> {
-        self.models
-            .iter()
-            .filter(|m| has_cols(&m.fields, &["t", "Z", "R_c"]))
-            .collect()
+        self.models.iter().filter(|m| has_cols(&m.fields, &["t", "Z", "R_c"])).collect()
     }
 
     /// Ok if `fig` can be drawn, else a description of what is missing.
@@ -426,14 +351,12 @@ impl Survey {
             Figure::Profiles => "a <model>_fields.csv with columns t,Z and a field".into(),
             Figure::Probes => "a <model>_probes.csv with columns t,Z and a field".into(),
             Figure::RelativePorosity => {
-                "phi in <model>_probes.csv or <model>_fields.csv, and that model's phi_ss in run.json"
-                    .into()
+                "phi in <model>_probes.csv or <model>_fields.csv, and that model's phi_ss in run.json".into()
             }
             Figure::Diffusivity => "laws.csv with columns label,phi,dstress".into(),
             Figure::StressLaws => "laws.csv with columns label,phi,stress".into(),
             Figure::Hysteresis => {
-                "a <model>_averages.csv (t,s_avg,e_avg) and that model's phi_ss and s_star_max in run.json"
-                    .into()
+                "a <model>_averages.csv (t,s_avg,e_avg) and that model's phi_ss and s_star_max in run.json".into()
             }
             Figure::RcHeatmap => "a <model>_fields.csv with columns t,Z,R_c".into(),
         })
@@ -441,10 +364,7 @@ impl Survey {
 }
 
 fn read_header(path: &Path) -> Result<Vec<String>, PlotError> {
-    let mut reader = csv::ReaderBuilder::new()
-        .trim(csv::Trim::All)
-        .from_path(path)
-        .map_err(|e| csv_error(path, e))?;
+    let mut reader = csv::ReaderBuilder::new().trim(csv::Trim::All).from_path(path).map_err(|e| csv_error(path, e))?;
     let h = reader.headers().map_err(|e| csv_error(path, e))?;
     Ok(h.iter().map(str::to_string).collect())
 }
@@ -457,10 +377,7 @@ pub(crate) struct Loader {
 
 impl Loader {
     pub fn new(survey: &Survey) -> Loader {
-        Loader {
-            dir: survey.dir.clone(),
-            cache: HashMap::new(),
-        }
+        Loader { dir: survey.dir.clone(), cache: HashMap::new() }
     }
 
     fn load(&mut self, path: PathBuf, text: &[&str]) -> Result<Rc<Table>, PlotError> {

@@ -2,8 +2,8 @@
 
 use super::data::{blocks, data_columns, Loader, ModelFiles, Survey, Table};
 use super::style::{
-    category, finite_range, lighter, ramp, short_number, Dash, HeatFigure, LegendEntry,
-    LineFigure, Panel, Scene, Series,
+    category, finite_range, lighter, ramp, short_number, Dash, HeatFigure, LegendEntry, LineFigure, Panel, Scene,
+    Series,
 };
 use super::{Figure, PlotError};
 use plotters::style::RGBColor;
@@ -21,9 +21,7 @@ const GUIDE: RGBColor = RGBColor(150, 150, 150);
 const INK: RGBColor = RGBColor(40, 40, 40);
 
 /// Canonical field order (the paper's panel order); unknown fields follow.
-const FIELD_ORDER: [&str; 11] = [
-    "stress", "phi", "U", "P", "Q", "s_f", "s_m", "e_f", "e_m", "R_c", "D",
-];
+const FIELD_ORDER: [&str; 11] = ["stress", "phi", "U", "P", "Q", "s_f", "s_m", "e_f", "e_m", "R_c", "D"];
 
 /// Panel title and axis label of a field.
 fn field_text(field: &str) -> (String, String) {
@@ -59,11 +57,8 @@ fn ordered_fields(headers: &[&[String]]) -> Vec<String> {
             }
         }
     }
-    let mut out: Vec<String> = FIELD_ORDER
-        .iter()
-        .filter(|f| all.iter().any(|c| c == *f))
-        .map(|f| f.to_string())
-        .collect();
+    let mut out: Vec<String> =
+        FIELD_ORDER.iter().filter(|f| all.iter().any(|c| c == *f)).map(|f| f.to_string()).collect();
     for c in all {
         if !out.contains(&c) {
             out.push(c);
@@ -95,8 +90,7 @@ pub(crate) fn select_times(times: &[f64], t1: Option<f64>, max: usize) -> Vec<us
     };
     let mut mandatory = vec![0, last];
     if let Some(t1) = t1 {
-        if let Some(i) = (0..n).min_by(|&a, &b| (times[a] - t1).abs().total_cmp(&(times[b] - t1).abs()))
-        {
+        if let Some(i) = (0..n).min_by(|&a, &b| (times[a] - t1).abs().total_cmp(&(times[b] - t1).abs())) {
             mandatory.push(i);
         }
     }
@@ -144,18 +138,11 @@ pub(crate) fn select_times(times: &[f64], t1: Option<f64>, max: usize) -> Vec<us
 
 /// Distinct t values of a table (rows grouped by t).
 fn block_times(t: &[f64]) -> Vec<(f64, std::ops::Range<usize>)> {
-    blocks(t)
-        .into_iter()
-        .filter_map(|r| t.get(r.start).map(|&v| (v, r)))
-        .collect()
+    blocks(t).into_iter().filter_map(|r| t.get(r.start).map(|&v| (v, r))).collect()
 }
 
 /// Builds the scenes of one figure kind, each with its file stem.
-pub(crate) fn build(
-    fig: Figure,
-    survey: &Survey,
-    loader: &mut Loader,
-) -> Result<Vec<(String, Scene)>, PlotError> {
+pub(crate) fn build(fig: Figure, survey: &Survey, loader: &mut Loader) -> Result<Vec<(String, Scene)>, PlotError> {
     match fig {
         Figure::Profiles => profiles(survey, loader),
         Figure::Probes => probes(survey, loader).map(|s| vec![("probes".to_string(), s)]),
@@ -164,9 +151,7 @@ pub(crate) fn build(
         }
         Figure::Diffusivity => laws(loader, false).map(|s| vec![("diffusivity".to_string(), s)]),
         Figure::StressLaws => laws(loader, true).map(|s| vec![("stress_laws".to_string(), s)]),
-        Figure::Hysteresis => {
-            hysteresis(survey, loader).map(|s| vec![("hysteresis".to_string(), s)])
-        }
+        Figure::Hysteresis => hysteresis(survey, loader).map(|s| vec![("hysteresis".to_string(), s)]),
         Figure::RcHeatmap => heatmaps(survey, loader),
     }
 }
@@ -199,10 +184,7 @@ fn profile_figure(models: &[(&ModelFiles, Rc<Table>)], t1: Option<f64>) -> Resul
     }
     times.sort_by(f64::total_cmp);
     times.dedup_by(|a, b| (*a - *b).abs() <= 1e-12 * b.abs().max(1.0));
-    let sel: Vec<f64> = select_times(&times, t1, MAX_TIMES)
-        .into_iter()
-        .filter_map(|i| times.get(i).copied())
-        .collect();
+    let sel: Vec<f64> = select_times(&times, t1, MAX_TIMES).into_iter().filter_map(|i| times.get(i).copied()).collect();
     let nsel = sel.len();
     let mut panels = Vec::new();
     for (fi, field) in fields.iter().enumerate() {
@@ -211,22 +193,11 @@ fn profile_figure(models: &[(&ModelFiles, Rc<Table>)], t1: Option<f64>) -> Resul
         for (m, table, bt, z) in &per_model {
             let Ok(v) = table.num(field) else { continue };
             for (ti, &t) in sel.iter().enumerate() {
-                let Some((_, r)) = bt
-                    .iter()
-                    .find(|(bt_t, _)| (bt_t - t).abs() <= 1e-12 * t.abs().max(1.0))
-                else {
+                let Some((_, r)) = bt.iter().find(|(bt_t, _)| (bt_t - t).abs() <= 1e-12 * t.abs().max(1.0)) else {
                     continue;
                 };
-                let points = r
-                    .clone()
-                    .filter_map(|i| Some((*z.get(i)?, *v.get(i)?)))
-                    .collect();
-                series.push(Series {
-                    points,
-                    colour: ramp(ti, nsel),
-                    dash: Dash::for_model(&m.key),
-                    width: 2,
-                });
+                let points = r.clone().filter_map(|i| Some((*z.get(i)?, *v.get(i)?))).collect();
+                series.push(Series { points, colour: ramp(ti, nsel), dash: Dash::for_model(&m.key), width: 2 });
             }
         }
         panels.push(Panel {
@@ -251,11 +222,7 @@ fn profile_figure(models: &[(&ModelFiles, Rc<Table>)], t1: Option<f64>) -> Resul
     for (i, t) in sel.iter().enumerate() {
         legend.push(LegendEntry::line(ramp(i, nsel), Dash::Solid, short_number(*t)));
     }
-    Ok(Scene::Lines(LineFigure {
-        panels,
-        legend,
-        cols: COLS,
-    }))
+    Ok(Scene::Lines(LineFigure { panels, legend, cols: COLS }))
 }
 
 /// Index of `z` in `zs` within the probe tolerance.
@@ -295,12 +262,7 @@ fn probes(survey: &Survey, loader: &mut Loader) -> Result<Scene, PlotError> {
             }
             for (k, points) in lines.into_iter().enumerate() {
                 if !points.is_empty() {
-                    series.push(Series {
-                        points,
-                        colour: ramp(k, nz),
-                        dash: Dash::for_model(&m.key),
-                        width: 2,
-                    });
+                    series.push(Series { points, colour: ramp(k, nz), dash: Dash::for_model(&m.key), width: 2 });
                 }
             }
         }
@@ -321,11 +283,7 @@ fn probes(survey: &Survey, loader: &mut Loader) -> Result<Scene, PlotError> {
     for (k, z) in zs.iter().enumerate() {
         legend.push(LegendEntry::line(ramp(k, nz), Dash::Solid, short_number(*z)));
     }
-    Ok(Scene::Lines(LineFigure {
-        panels,
-        legend,
-        cols: COLS,
-    }))
+    Ok(Scene::Lines(LineFigure { panels, legend, cols: COLS }))
 }
 
 /// Vertical guide at the load switch time, spanning `y`.
@@ -355,11 +313,7 @@ fn relative_porosity(survey: &Survey, loader: &mut Loader) -> Result<Scene, Plot
         };
         let (t, z, phi) = (table.num("t")?, table.num("Z")?, table.num("phi")?);
         let zmax = finite_range(z.iter().copied()).map_or(1.0, |r| r.1);
-        let target = if z.iter().any(|&q| (q - 1.0).abs() <= Z_TOL) {
-            1.0
-        } else {
-            zmax
-        };
+        let target = if z.iter().any(|&q| (q - 1.0).abs() <= Z_TOL) { 1.0 } else { zmax };
         bone_end &= (target - 1.0).abs() <= Z_TOL;
         let points: Vec<(f64, f64)> = t
             .iter()
@@ -375,12 +329,7 @@ fn relative_porosity(survey: &Survey, loader: &mut Loader) -> Result<Scene, Plot
             format!("{} (Z = {})", m.name, short_number(target))
         };
         legend.push(LegendEntry::line(colour, Dash::for_model(&m.key), label));
-        series.push(Series {
-            points,
-            colour,
-            dash: Dash::for_model(&m.key),
-            width: 3,
-        });
+        series.push(Series { points, colour, dash: Dash::for_model(&m.key), width: 3 });
     }
     let x = finite_range(series.iter().flat_map(|s| s.points.iter().map(|p| p.0)));
     let y = finite_range(series.iter().flat_map(|s| s.points.iter().map(|p| p.1)))
@@ -388,12 +337,7 @@ fn relative_porosity(survey: &Survey, loader: &mut Loader) -> Result<Scene, Plot
     if let Some((a, b)) = x {
         series.insert(
             0,
-            Series {
-                points: vec![(a, 1.0), (b, 1.0)],
-                colour: lighter(GUIDE, 0.3),
-                dash: Dash::Dashed,
-                width: 2,
-            },
+            Series { points: vec![(a, 1.0), (b, 1.0)], colour: lighter(GUIDE, 0.3), dash: Dash::Dashed, width: 2 },
         );
     }
     if let Some(s) = switch_line(survey.t1(), x, y) {
@@ -429,9 +373,7 @@ struct LawCurve {
 fn interp(xs: &[f64], ys: &[f64], x: f64) -> Option<f64> {
     let k = xs.partition_point(|&q| q < x);
     match (k.checked_sub(1).and_then(|j| xs.get(j).zip(ys.get(j))), xs.get(k).zip(ys.get(k))) {
-        (Some((&x0, &y0)), Some((&x1, &y1))) if x1 > x0 => {
-            Some(y0 + (y1 - y0) * (x - x0) / (x1 - x0))
-        }
+        (Some((&x0, &y0)), Some((&x1, &y1))) if x1 > x0 => Some(y0 + (y1 - y0) * (x - x0) / (x1 - x0)),
         (_, Some((&x1, &y1))) if x1 == x => Some(y1),
         (Some((_, &y0)), None) => Some(y0),
         (None, Some((_, &y1))) => Some(y1),
@@ -444,7 +386,7 @@ fn law_dash(law: &str) -> Dash {
         "fib" => Dash::Solid,
         "nh" => Dash::Dashed,
         "linear" => Dash::Dotted,
-        _ => Dash::DashDot,
+        _ => Dash::Long,
     }
 }
 
@@ -464,37 +406,28 @@ fn laws(loader: &mut Loader, stress: bool) -> Result<Scene, PlotError> {
         let (Some(label), Some(law)) = (labels.get(i), law_col.get(i)) else {
             continue;
         };
-        let pos = curves
-            .iter()
-            .position(|c| &c.label == label && &c.law == law)
-            .unwrap_or_else(|| {
-                curves.push(LawCurve {
-                    label: label.clone(),
-                    law: law.clone(),
-                    phi: Vec::new(),
-                    value: Vec::new(),
-                    stress: Vec::new(),
-                    phi_c: None,
-                });
-                curves.len() - 1
+        let pos = curves.iter().position(|c| &c.label == label && &c.law == law).unwrap_or_else(|| {
+            curves.push(LawCurve {
+                label: label.clone(),
+                law: law.clone(),
+                phi: Vec::new(),
+                value: Vec::new(),
+                stress: Vec::new(),
+                phi_c: None,
             });
+            curves.len() - 1
+        });
         if let Some(c) = curves.get_mut(pos) {
             c.phi.push(phi.get(i).copied().unwrap_or(f64::NAN));
             c.value.push(value.get(i).copied().unwrap_or(f64::NAN));
-            c.stress
-                .push(s.and_then(|s| s.get(i)).copied().unwrap_or(f64::NAN));
+            c.stress.push(s.and_then(|s| s.get(i)).copied().unwrap_or(f64::NAN));
             if c.phi_c.is_none() {
-                c.phi_c = phi_c
-                    .and_then(|p| p.get(i))
-                    .copied()
-                    .filter(|v| v.is_finite());
+                c.phi_c = phi_c.and_then(|p| p.get(i)).copied().filter(|v| v.is_finite());
             }
         }
     }
-    let y_data = finite_range(curves.iter().flat_map(|c| c.value.iter().copied()))
-        .unwrap_or((0.0, 1.0));
-    let x_data = finite_range(curves.iter().flat_map(|c| c.phi.iter().copied()))
-        .unwrap_or((0.0, 1.0));
+    let y_data = finite_range(curves.iter().flat_map(|c| c.value.iter().copied())).unwrap_or((0.0, 1.0));
+    let x_data = finite_range(curves.iter().flat_map(|c| c.phi.iter().copied())).unwrap_or((0.0, 1.0));
     let y_floor = y_data.0.min(0.0);
     let mut marks = Vec::new();
     let mut lines = Vec::new();
@@ -505,11 +438,7 @@ fn laws(loader: &mut Loader, stress: bool) -> Result<Scene, PlotError> {
         let dash = law_dash(&c.law);
         let mut pts: Vec<(f64, f64)> = c.phi.iter().copied().zip(c.value.iter().copied()).collect();
         pts.sort_by(|a, b| a.0.total_cmp(&b.0));
-        let name = if c.label.is_empty() {
-            c.law.clone()
-        } else {
-            c.label.clone()
-        };
+        let name = if c.label.is_empty() { c.law.clone() } else { c.label.clone() };
         legend.push(LegendEntry::line(colour, dash, name));
         if let Some(pc) = c.phi_c.filter(|p| *p > x_data.0 && *p < x_data.1) {
             let shade = lighter(colour, 0.5);
@@ -539,19 +468,10 @@ fn laws(loader: &mut Loader, stress: bool) -> Result<Scene, PlotError> {
                 });
             }
         }
-        lines.push(Series {
-            points: pts,
-            colour,
-            dash,
-            width: 3,
-        });
+        lines.push(Series { points: pts, colour, dash, width: 3 });
     }
     if any_mark {
-        legend.push(LegendEntry::line(
-            lighter(GUIDE, 0.2),
-            Dash::Dashed,
-            "φ_c = sec θ₀ − 1",
-        ));
+        legend.push(LegendEntry::line(lighter(GUIDE, 0.2), Dash::Dashed, "φ_c = sec θ₀ − 1"));
     }
     marks.extend(lines);
     let (title, y_label) = if stress {
@@ -578,18 +498,13 @@ fn hysteresis(survey: &Survey, loader: &mut Loader) -> Result<Scene, PlotError> 
     let mut series = Vec::new();
     let mut legend = Vec::new();
     for (i, m) in survey.hysteresis_models().into_iter().enumerate() {
-        let (Some(phi_ss), Some(s_max)) = (survey.phi_ss(&m.key), survey.s_star_max(&m.key))
-        else {
+        let (Some(phi_ss), Some(s_max)) = (survey.phi_ss(&m.key), survey.s_star_max(&m.key)) else {
             continue;
         };
         let table = loader.averages(m)?;
         let (t, s, e) = (table.num("t")?, table.num("s_avg")?, table.num("e_avg")?);
-        let pts: Vec<(f64, f64, f64)> = t
-            .iter()
-            .zip(s)
-            .zip(e)
-            .map(|((&t, &s), &e)| (t, e / phi_ss, s / s_max))
-            .collect();
+        let pts: Vec<(f64, f64, f64)> =
+            t.iter().zip(s).zip(e).map(|((&t, &s), &e)| (t, e / phi_ss, s / s_max)).collect();
         // Loading: before the switch time, or (without one) while strain grows.
         let mut loading = Vec::with_capacity(pts.len());
         let mut last = true;
@@ -613,23 +528,9 @@ fn hysteresis(survey: &Survey, loader: &mut Loader) -> Result<Scene, PlotError> 
             if boundary {
                 // Include the next run's first point so the runs join up.
                 let end = (k + 1).min(pts.len());
-                let points = pts
-                    .get(start..end)
-                    .unwrap_or(&[])
-                    .iter()
-                    .map(|p| (p.1, p.2))
-                    .collect();
-                let dash = if loading.get(start).copied().unwrap_or(true) {
-                    Dash::Solid
-                } else {
-                    Dash::Dashed
-                };
-                series.push(Series {
-                    points,
-                    colour,
-                    dash,
-                    width: 3,
-                });
+                let points = pts.get(start..end).unwrap_or(&[]).iter().map(|p| (p.1, p.2)).collect();
+                let dash = if loading.get(start).copied().unwrap_or(true) { Dash::Solid } else { Dash::Dashed };
+                series.push(Series { points, colour, dash, width: 3 });
                 start = k;
             }
         }
@@ -693,19 +594,13 @@ fn heatmaps(survey: &Survey, loader: &mut Loader) -> Result<Vec<(String, Scene)>
     for m in survey.heatmap_models() {
         let table = loader.fields(m)?;
         let (t, z, rc) = (table.num("t")?, table.num("Z")?, table.num("R_c")?);
-        let mut sampler = GridSampler {
-            times: Vec::new(),
-            zs: Vec::new(),
-            values: Vec::new(),
-        };
+        let mut sampler = GridSampler { times: Vec::new(), zs: Vec::new(), values: Vec::new() };
         for (tv, r) in block_times(t) {
             if !tv.is_finite() {
                 continue;
             }
-            let mut col: Vec<(f64, f64)> = r
-                .filter_map(|i| Some((*z.get(i)?, *rc.get(i)?)))
-                .filter(|p| p.0.is_finite())
-                .collect();
+            let mut col: Vec<(f64, f64)> =
+                r.filter_map(|i| Some((*z.get(i)?, *rc.get(i)?))).filter(|p| p.0.is_finite()).collect();
             col.sort_by(|a, b| a.0.total_cmp(&b.0));
             let (zs, vs): (Vec<f64>, Vec<f64>) = col.into_iter().unzip();
             sampler.times.push(tv);

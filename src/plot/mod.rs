@@ -65,11 +65,7 @@ impl FromStr for Format {
         match s.trim().to_ascii_lowercase().as_str() {
             "svg" => Ok(Format::Svg),
             "png" => Ok(Format::Png),
-            _ => Err(PlotError::UnknownName {
-                kind: "format",
-                name: s.to_string(),
-                expected: "svg, png".to_string(),
-            }),
+            _ => Err(PlotError::UnknownName { kind: "format", name: s.to_string(), expected: "svg, png".to_string() }),
         }
     }
 }
@@ -129,14 +125,11 @@ impl FromStr for Figure {
     type Err = PlotError;
     fn from_str(s: &str) -> Result<Self, Self::Err> {
         let key = s.trim().to_ascii_lowercase().replace('_', "-");
-        Figure::ALL
-            .into_iter()
-            .find(|f| f.name() == key)
-            .ok_or_else(|| PlotError::UnknownName {
-                kind: "figure",
-                name: s.to_string(),
-                expected: Figure::ALL.map(Figure::name).join(", "),
-            })
+        Figure::ALL.into_iter().find(|f| f.name() == key).ok_or_else(|| PlotError::UnknownName {
+            kind: "figure",
+            name: s.to_string(),
+            expected: Figure::ALL.map(Figure::name).join(", "),
+        })
     }
 }
 
@@ -189,19 +182,15 @@ impl fmt::Display for PlotError {
         match self {
             PlotError::Io { path, source } => write!(f, "{}: {source}", path.display()),
             PlotError::Parse { path, message } => write!(f, "{}: {message}", path.display()),
-            PlotError::Unavailable { figure, dir, needs } => write!(
-                f,
-                "{}: cannot draw figure {figure}: needs {needs}",
-                dir.display()
-            ),
+            PlotError::Unavailable { figure, dir, needs } => {
+                write!(f, "{}: cannot draw figure {figure}: needs {needs}", dir.display())
+            }
             PlotError::Draw { path, message } => {
                 write!(f, "{}: drawing failed: {message}", path.display())
             }
-            PlotError::UnknownName {
-                kind,
-                name,
-                expected,
-            } => write!(f, "unknown {kind} '{name}' (expected one of: {expected})"),
+            PlotError::UnknownName { kind, name, expected } => {
+                write!(f, "unknown {kind} '{name}' (expected one of: {expected})")
+            }
         }
     }
 }
@@ -218,10 +207,7 @@ impl std::error::Error for PlotError {
 /// Figures that the files in `dir` allow (unreadable files count as absent).
 pub fn available_figures(dir: &Path) -> Vec<Figure> {
     let survey = data::Survey::new(dir, false).unwrap_or_else(|_| data::Survey::empty(dir));
-    Figure::ALL
-        .into_iter()
-        .filter(|f| survey.check(*f).is_ok())
-        .collect()
+    Figure::ALL.into_iter().filter(|f| survey.check(*f).is_ok()).collect()
 }
 
 /// Draws figures from the run folder `dir` into `dir/figures/`.
@@ -230,11 +216,7 @@ pub fn available_figures(dir: &Path) -> Vec<Figure> {
 /// that the folder cannot support is an error (the scenario asked for it).
 /// Each file is written to a temporary name in `figures/` and renamed into place,
 /// so a reader never sees a half-written figure. Returns the paths written.
-pub fn plot_dir(
-    dir: &Path,
-    format: Format,
-    only: Option<&[Figure]>,
-) -> Result<Vec<PathBuf>, PlotError> {
+pub fn plot_dir(dir: &Path, format: Format, only: Option<&[Figure]>) -> Result<Vec<PathBuf>, PlotError> {
     let survey = data::Survey::new(dir, true)?;
     let wanted: Vec<Figure> = match only {
         Some(list) => {
@@ -252,20 +234,14 @@ pub fn plot_dir(
             v.sort();
             v
         }
-        None => Figure::ALL
-            .into_iter()
-            .filter(|f| survey.check(*f).is_ok())
-            .collect(),
+        None => Figure::ALL.into_iter().filter(|f| survey.check(*f).is_ok()).collect(),
     };
     if wanted.is_empty() {
         return Ok(Vec::new());
     }
     style::ensure_font()?;
     let out_dir = dir.join("figures");
-    std::fs::create_dir_all(&out_dir).map_err(|source| PlotError::Io {
-        path: out_dir.clone(),
-        source,
-    })?;
+    std::fs::create_dir_all(&out_dir).map_err(|source| PlotError::Io { path: out_dir.clone(), source })?;
     let mut loader = data::Loader::new(&survey);
     let mut written = Vec::new();
     for fig in wanted {

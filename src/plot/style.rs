@@ -5,6 +5,7 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::{register_font, FontStyle};
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::OnceLock;
 
 /// Font family name the embedded font is registered under.
@@ -104,22 +105,12 @@ pub(crate) fn viridis(x: f64) -> RGBColor {
 
 /// Light-to-dark ramp (yellow-green-blue, as ColorBrewer YlGnBu): the hue shift
 /// keeps ten lines apart better than one hue; the lightest stays visible on white.
-const RAMP: [(u8, u8, u8); 6] = [
-    (127, 205, 187),
-    (65, 182, 196),
-    (29, 145, 192),
-    (34, 94, 168),
-    (37, 52, 148),
-    (8, 29, 88),
-];
+const RAMP: [(u8, u8, u8); 6] =
+    [(127, 205, 187), (65, 182, 196), (29, 145, 192), (34, 94, 168), (37, 52, 148), (8, 29, 88)];
 
 /// Colour `i` of `n` along the light-to-dark ramp (times, probe positions).
 pub(crate) fn ramp(i: usize, n: usize) -> RGBColor {
-    let x = if n <= 1 {
-        1.0
-    } else {
-        i as f64 / (n - 1) as f64
-    };
+    let x = if n <= 1 { 1.0 } else { i as f64 / (n - 1) as f64 };
     table_colour(&RAMP, x)
 }
 
@@ -155,7 +146,7 @@ pub(crate) enum Dash {
     Solid,
     Dashed,
     Dotted,
-    DashDot,
+    Long,
 }
 
 impl Dash {
@@ -165,7 +156,7 @@ impl Dash {
             "fib" => Dash::Solid,
             "nh" => Dash::Dashed,
             "linear" => Dash::Dotted,
-            _ => Dash::DashDot,
+            _ => Dash::Long,
         }
     }
 }
@@ -201,16 +192,10 @@ pub(crate) struct LegendEntry {
 
 impl LegendEntry {
     pub fn line(colour: RGBColor, dash: Dash, label: impl Into<String>) -> LegendEntry {
-        LegendEntry {
-            key: Some((colour, dash)),
-            label: label.into(),
-        }
+        LegendEntry { key: Some((colour, dash)), label: label.into() }
     }
     pub fn heading(label: impl Into<String>) -> LegendEntry {
-        LegendEntry {
-            key: None,
-            label: label.into(),
-        }
+        LegendEntry { key: None, label: label.into() }
     }
 }
 
@@ -248,10 +233,7 @@ const LEGEND_ROW_H: i32 = 30;
 
 fn text_width(text: &str, px: u32) -> i32 {
     let font: FontDesc = (FONT, px).into_font();
-    font.box_size(text).map_or_else(
-        |_| (text.chars().count() as f64 * px as f64 * 0.6) as i32,
-        |(w, _)| w as i32,
-    )
+    font.box_size(text).map_or_else(|_| (text.chars().count() as f64 * px as f64 * 0.6) as i32, |(w, _)| w as i32)
 }
 
 /// Flows legend entries into rows of at most `width` px; returns (x, row) per entry.
@@ -305,7 +287,7 @@ fn pattern(dash: Dash, width: u32) -> (u32, u32) {
         Dash::Solid => (1, 0),
         Dash::Dashed => (5 * w + 2, 3 * w + 1),
         Dash::Dotted => (w + 1, 2 * w + 1),
-        Dash::DashDot => (8 * w, 2 * w + 2),
+        Dash::Long => (8 * w, 2 * w + 2),
     }
 }
 
@@ -348,15 +330,11 @@ pub(crate) fn tick_label(v: f64, span: f64) -> String {
     if span > 0.0 && v.abs() < span * 1e-9 {
         return "0".to_string();
     }
-    if span > 0.0 && (span < 1e-3 || span >= 1e5) {
+    if span > 0.0 && !(1e-3..1e5).contains(&span) {
         let s = format!("{v:.1e}");
         return s.replace(".0e", "e");
     }
-    let decimals = if span > 0.0 {
-        (-(span / 10.0).log10().floor()).max(0.0) as usize + 1
-    } else {
-        3
-    };
+    let decimals = if span > 0.0 { (-(span / 10.0).log10().floor()).max(0.0) as usize + 1 } else { 3 };
     trim_zeros(format!("{v:.decimals$}"))
 }
 
@@ -410,14 +388,13 @@ fn pad(r: (f64, f64), f: f64) -> (f64, f64) {
     (a - d, b + d)
 }
 
+/// Maps a data point to canvas pixels.
+type ToPixel<'a> = dyn Fn(&(f64, f64)) -> (i32, i32) + 'a;
+
 /// Thins a polyline to points at least `min_step` px apart and splits it at sharp
 /// turns: the bitmap backend joins thick lines with unlimited mitres, which
 /// would draw long spikes at corners such as a step in the load.
-fn pixel_runs(
-    points: &[(f64, f64)],
-    to_px: &dyn Fn(&(f64, f64)) -> (i32, i32),
-    min_step: f64,
-) -> Vec<Vec<(f64, f64)>> {
+fn pixel_runs(points: &[(f64, f64)], to_px: &ToPixel, min_step: f64) -> Vec<Vec<(f64, f64)>> {
     const MAX_TURN_COS: f64 = 0.7;
     let mut runs = Vec::new();
     let mut run: Vec<(f64, f64)> = Vec::new();
@@ -457,17 +434,9 @@ fn pixel_runs(
     runs
 }
 
-fn draw_panel<DB: DrawingBackend>(
-    area: &DrawingArea<DB, Shift>,
-    p: &Panel,
-    k: Scale,
-) -> Result<(), String> {
+fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel, k: Scale) -> Result<(), String> {
     let pts = || p.series.iter().flat_map(|s| s.points.iter());
-    let x = p
-        .x_range
-        .or_else(|| finite_range(pts().map(|q| q.0)))
-        .map(nonempty)
-        .unwrap_or((0.0, 1.0));
+    let x = p.x_range.or_else(|| finite_range(pts().map(|q| q.0))).map(nonempty).unwrap_or((0.0, 1.0));
     let y = p
         .y_range
         .map(nonempty)
@@ -517,9 +486,7 @@ fn draw_panel<DB: DrawingBackend>(
             let pts = run.into_iter();
             match s.dash {
                 Dash::Solid => chart.draw_series(LineSeries::new(pts, style)).map(|_| ()),
-                _ => chart
-                    .draw_series(DashedLineSeries::new(pts, on, off, style))
-                    .map(|_| ()),
+                _ => chart.draw_series(DashedLineSeries::new(pts, on, off, style)).map(|_| ()),
             }
             .map_err(|e| e.to_string())?;
         }
@@ -536,19 +503,11 @@ impl LineFigure {
 
     fn size(&self) -> (u32, u32) {
         let (rows, cols) = self.grid();
-        let (w, h) = if rows * cols == 1 {
-            SINGLE
-        } else {
-            (PANEL_W * cols as u32, PANEL_H * rows as u32)
-        };
+        let (w, h) = if rows * cols == 1 { SINGLE } else { (PANEL_W * cols as u32, PANEL_H * rows as u32) };
         (w, h + legend_height(&self.legend, w))
     }
 
-    fn draw<DB: DrawingBackend>(
-        &self,
-        root: &DrawingArea<DB, Shift>,
-        k: Scale,
-    ) -> Result<(), String> {
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>, k: Scale) -> Result<(), String> {
         let (w, _) = self.size();
         let lh = k.u(legend_height(&self.legend, w));
         let (top, body) = root.split_vertically(lh);
@@ -567,11 +526,7 @@ impl HeatFigure {
         (900, 620)
     }
 
-    fn draw<DB: DrawingBackend>(
-        &self,
-        root: &DrawingArea<DB, Shift>,
-        k: Scale,
-    ) -> Result<(), String> {
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>, k: Scale) -> Result<(), String> {
         let err = |e: &dyn std::fmt::Display| e.to_string();
         let (w, _) = root.dim_in_pixel();
         let (main, bar) = root.split_horizontally(w.saturating_sub(k.u(150)));
@@ -587,7 +542,7 @@ impl HeatFigure {
             .map_err(|e| err(&e))?;
         let (pw, ph) = chart.plotting_area().dim_in_pixel();
         let (v0, v1) = nonempty(self.value_range);
-        let mut buf = Vec::with_capacity((pw * ph * 3) as usize);
+        let mut buf = Vec::with_capacity(pw as usize * ph as usize * 3);
         for row in 0..ph {
             let yv = y.1 - (row as f64 + 0.5) / ph.max(1) as f64 * ys;
             for col in 0..pw {
@@ -600,9 +555,7 @@ impl HeatFigure {
             }
         }
         if let Some(img) = BitMapElement::with_owned_buffer((x.0, y.1), (pw, ph), buf) {
-            chart
-                .draw_series(std::iter::once(img))
-                .map_err(|e| err(&e))?;
+            chart.draw_series(std::iter::once(img)).map_err(|e| err(&e))?;
         }
         let xf = move |v: &f64| tick_label(*v, xs);
         let yf = move |v: &f64| tick_label(*v, ys);
@@ -634,7 +587,7 @@ impl HeatFigure {
             .build_cartesian_2d(0.0..1.0, v0..v1)
             .map_err(|e| err(&e))?;
         let (bw, bh) = cb.plotting_area().dim_in_pixel();
-        let mut bbuf = Vec::with_capacity((bw * bh * 3) as usize);
+        let mut bbuf = Vec::with_capacity(bw as usize * bh as usize * 3);
         for row in 0..bh {
             let f = 1.0 - (row as f64 + 0.5) / bh.max(1) as f64;
             let c = viridis(f);
@@ -670,11 +623,7 @@ impl Scene {
         }
     }
 
-    fn draw<DB: DrawingBackend>(
-        &self,
-        root: &DrawingArea<DB, Shift>,
-        k: Scale,
-    ) -> Result<(), String> {
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>, k: Scale) -> Result<(), String> {
         root.fill(&WHITE).map_err(|e| e.to_string())?;
         match self {
             Scene::Lines(f) => f.draw(root, k),
@@ -694,7 +643,7 @@ fn render_png(tmp: &Path, (w, h): (u32, u32), scene: &Scene) -> Result<(), Strin
         scene.draw(&root, Scale(k))?;
     }
     let mut small = Vec::with_capacity((w as usize) * (h as usize) * 3);
-    let kk = (k * k) as u32;
+    let kk = k * k;
     for y in 0..h as usize {
         for x in 0..w as usize {
             for c in 0..3 {
@@ -718,15 +667,11 @@ fn render_png(tmp: &Path, (w, h): (u32, u32), scene: &Scene) -> Result<(), Strin
 
 /// Temporary sibling of `path`, keeping the extension (the PNG encoder reads it).
 fn temp_path(path: &Path, format: Format) -> PathBuf {
-    let stem = path
-        .file_stem()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    let name = format!(
-        ".{stem}.tmp{}.{}",
-        std::process::id(),
-        format.extension()
-    );
+    let stem = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+    // Process id and a counter keep concurrent writers (threads, processes) apart.
+    static COUNTER: AtomicUsize = AtomicUsize::new(0);
+    let n = COUNTER.fetch_add(1, Ordering::Relaxed);
+    let name = format!(".{stem}.tmp{}-{n}.{}", std::process::id(), format.extension());
     path.with_file_name(name)
 }
 
@@ -741,21 +686,13 @@ pub(crate) fn write_scene(path: &Path, format: Format, scene: &Scene) -> Result<
                 let root = SVGBackend::with_string(&mut svg, size).into_drawing_area();
                 scene.draw(&root, Scale(1))
             };
-            r.map_err(|message| PlotError::Draw {
-                path: path.to_path_buf(),
-                message,
-            })
-            .and_then(|()| {
-                std::fs::write(&tmp, svg.as_bytes()).map_err(|source| PlotError::Io {
-                    path: tmp.clone(),
-                    source,
-                })
+            r.map_err(|message| PlotError::Draw { path: path.to_path_buf(), message }).and_then(|()| {
+                std::fs::write(&tmp, svg.as_bytes()).map_err(|source| PlotError::Io { path: tmp.clone(), source })
             })
         }
-        Format::Png => render_png(&tmp, size, scene).map_err(|message| PlotError::Draw {
-            path: path.to_path_buf(),
-            message,
-        }),
+        Format::Png => {
+            render_png(&tmp, size, scene).map_err(|message| PlotError::Draw { path: path.to_path_buf(), message })
+        }
     };
     if let Err(e) = drawn {
         let _ = std::fs::remove_file(&tmp);
@@ -763,9 +700,6 @@ pub(crate) fn write_scene(path: &Path, format: Format, scene: &Scene) -> Result<
     }
     std::fs::rename(&tmp, path).map_err(|source| {
         let _ = std::fs::remove_file(&tmp);
-        PlotError::Io {
-            path: path.to_path_buf(),
-            source,
-        }
+        PlotError::Io { path: path.to_path_buf(), source }
     })
 }

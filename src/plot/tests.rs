@@ -13,9 +13,7 @@ struct TempDir(PathBuf);
 impl TempDir {
     fn new(tag: &str) -> TempDir {
         static COUNTER: AtomicUsize = AtomicUsize::new(0);
-        let nanos = std::time::SystemTime::now()
-            .duration_since(std::time::UNIX_EPOCH)
-            .map_or(0, |d| d.as_nanos());
+        let nanos = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_nanos());
         let dir = std::env::temp_dir().join(format!(
             "tendon-plot-{tag}-{}-{}-{nanos}",
             std::process::id(),
@@ -84,8 +82,7 @@ fn write_model(dir: &Path, key: &str, phi_ss: f64) {
 }
 
 fn write_laws(dir: &Path) {
-    let mut laws =
-        String::from("label,law,theta_0,c_f,E_m,nu,phi_c,phi,stress,dstress,s_f,s_m,R_c\n");
+    let mut laws = String::from("label,law,theta_0,c_f,E_m,nu,phi_c,phi,stress,dstress,s_f,s_m,R_c\n");
     for (label, law, phi_c) in [("theta_0=0.29", "FIB", "0.0436"), ("NH nu=0.3", "NH", "")] {
         for k in 0..=20 {
             let p = 0.005 * k as f64;
@@ -120,18 +117,12 @@ fn full_run(tag: &str) -> TempDir {
 }
 
 fn file_names(paths: &[PathBuf]) -> Vec<String> {
-    paths
-        .iter()
-        .filter_map(|p| p.file_name().map(|n| n.to_string_lossy().into_owned()))
-        .collect()
+    paths.iter().filter_map(|p| p.file_name().map(|n| n.to_string_lossy().into_owned())).collect()
 }
 
 fn check_svg(path: &Path) {
     let text = std::fs::read_to_string(path).expect("read svg");
-    assert!(
-        text.starts_with("<svg") || text.starts_with("<?xml"),
-        "{path:?} does not start like an SVG"
-    );
+    assert!(text.starts_with("<svg") || text.starts_with("<?xml"), "{path:?} does not start like an SVG");
     assert!(text.contains("</svg>"), "{path:?} is not closed");
     assert!(text.len() > 1000, "{path:?} is nearly empty");
 }
@@ -141,11 +132,7 @@ fn crc32(bytes: &[u8]) -> u32 {
     for &b in bytes {
         crc ^= b as u32;
         for _ in 0..8 {
-            crc = if crc & 1 == 1 {
-                (crc >> 1) ^ 0xEDB8_8320
-            } else {
-                crc >> 1
-            };
+            crc = if crc & 1 == 1 { (crc >> 1) ^ 0xEDB8_8320 } else { crc >> 1 };
         }
     }
     !crc
@@ -205,10 +192,7 @@ fn draws_every_figure_as_svg_and_png() {
     for format in [Format::Svg, Format::Png] {
         let written = plot_dir(&run.0, format, None).expect("plot_dir");
         let names = file_names(&written);
-        let want: Vec<String> = expected
-            .iter()
-            .map(|s| format!("{s}.{}", format.extension()))
-            .collect();
+        let want: Vec<String> = expected.iter().map(|s| format!("{s}.{}", format.extension())).collect();
         assert_eq!(names, want);
         for p in &written {
             assert_eq!(p.parent(), Some(run.0.join("figures").as_path()));
@@ -244,12 +228,8 @@ fn redrawing_replaces_files_and_only_limits_the_set() {
     let run = full_run("only");
     let first = plot_dir(&run.0, Format::Svg, Some(&[Figure::Hysteresis])).expect("first");
     assert_eq!(file_names(&first), vec!["hysteresis.svg"]);
-    let again = plot_dir(
-        &run.0,
-        Format::Png,
-        Some(&[Figure::RcHeatmap, Figure::StressLaws, Figure::RcHeatmap]),
-    )
-    .expect("again");
+    let again = plot_dir(&run.0, Format::Png, Some(&[Figure::RcHeatmap, Figure::StressLaws, Figure::RcHeatmap]))
+        .expect("again");
     assert_eq!(file_names(&again), vec!["stress_laws.png", "rc_heatmap_fib.png"]);
     let redo = plot_dir(&run.0, Format::Svg, Some(&[Figure::Hysteresis])).expect("redo");
     check_svg(&redo[0]);
@@ -259,59 +239,59 @@ fn redrawing_replaces_files_and_only_limits_the_set() {
 fn availability_follows_the_files() {
     let empty = TempDir::new("empty");
     assert!(available_figures(&empty.0).is_empty());
-    assert!(plot_dir(&empty.0, Format::Svg, None)
-        .expect("nothing to do")
-        .is_empty());
+    assert!(plot_dir(&empty.0, Format::Svg, None).expect("nothing to do").is_empty());
     assert!(available_figures(&empty.0.join("missing")).is_empty());
 
     let laws = TempDir::new("laws");
     write_laws(&laws.0);
-    assert_eq!(
-        available_figures(&laws.0),
-        vec![Figure::Diffusivity, Figure::StressLaws]
-    );
+    assert_eq!(available_figures(&laws.0), vec![Figure::Diffusivity, Figure::StressLaws]);
 
     // NH alone: no R_c, and without run.json no normalisations.
     let nh = TempDir::new("nh");
     write_model(&nh.0, "nh", 0.024);
-    assert_eq!(
-        available_figures(&nh.0),
-        vec![Figure::Profiles, Figure::Probes]
-    );
+    assert_eq!(available_figures(&nh.0), vec![Figure::Profiles, Figure::Probes]);
     let err = plot_dir(&nh.0, Format::Png, Some(&[Figure::RcHeatmap])).expect_err("no R_c");
     assert!(matches!(err, PlotError::Unavailable { figure: Figure::RcHeatmap, .. }));
     assert!(err.to_string().contains("R_c"), "{err}");
     write_run_json(&nh.0);
     assert_eq!(
         available_figures(&nh.0),
-        vec![
-            Figure::Profiles,
-            Figure::Probes,
-            Figure::RelativePorosity,
-            Figure::Hysteresis
-        ]
+        vec![Figure::Profiles, Figure::Probes, Figure::RelativePorosity, Figure::Hysteresis]
     );
     let written = plot_dir(&nh.0, Format::Png, None).expect("nh figures");
-    assert_eq!(
-        file_names(&written),
-        vec![
-            "nh_profiles.png",
-            "probes.png",
-            "relative_porosity.png",
-            "hysteresis.png"
-        ]
+    assert_eq!(file_names(&written), vec!["nh_profiles.png", "probes.png", "relative_porosity.png", "hysteresis.png"]);
+}
+
+#[test]
+fn cyclic_linear_run_splits_hysteresis_by_direction() {
+    let d = TempDir::new("cyclic");
+    write_model(&d.0, "linear", 0.03);
+    // e_avg rises, falls, rises: three runs without a switch time.
+    write(
+        &d.0,
+        "linear_averages.csv",
+        "t,s_avg,e_avg\n0,0,0\n1,0.01,0.01\n2,0.02,0.02\n3,0.01,0.012\n4,0,0.004\n5,0.01,0.01\n",
     );
+    write(
+        &d.0,
+        "run.json",
+        r#"{"models": [{"name": "linear", "phi_ss": 0.03, "s_star_max": 0.02, "status": "completed"}],
+            "load": {"kind": "cyclic", "amplitude": 0.02, "omega": 1.0, "t_end": 5.0}}"#,
+    );
+    let figs = available_figures(&d.0);
+    assert!(figs.contains(&Figure::Hysteresis) && !figs.contains(&Figure::RcHeatmap), "{figs:?}");
+    let written = plot_dir(&d.0, Format::Svg, None).expect("plot");
+    assert!(file_names(&written).contains(&"linear_profiles.svg".to_string()));
+    for p in &written {
+        check_svg(p);
+    }
 }
 
 #[test]
 fn relative_porosity_falls_back_to_the_largest_probe() {
     let d = TempDir::new("noz1");
     write_run_json(&d.0);
-    write(
-        &d.0,
-        "fib_probes.csv",
-        "t,Z,phi\n0,0,0\n0,0.9,0\n1,0,0.06\n1,0.9,0.03\n2,0,0.06\n2,0.9,0.05\n",
-    );
+    write(&d.0, "fib_probes.csv", "t,Z,phi\n0,0,0\n0,0.9,0\n1,0,0.06\n1,0.9,0.03\n2,0,0.06\n2,0.9,0.05\n");
     let written = plot_dir(&d.0, Format::Svg, Some(&[Figure::RelativePorosity])).expect("plot");
     let text = std::fs::read_to_string(&written[0]).expect("svg");
     assert!(text.contains("Z = 0.9"), "legend names the probe used");
@@ -326,9 +306,7 @@ fn bad_inputs_name_the_file() {
     assert!(msg.contains("fib_fields.csv") && msg.contains("line 3"), "{msg}");
 
     write(&d.0, "fib_fields.csv", "t,Z,phi\n0,0,0\n0,1\n");
-    let msg = plot_dir(&d.0, Format::Svg, None)
-        .expect_err("ragged row")
-        .to_string();
+    let msg = plot_dir(&d.0, Format::Svg, None).expect_err("ragged row").to_string();
     assert!(msg.contains("fib_fields.csv"), "{msg}");
 
     write(&d.0, "fib_fields.csv", "t,Z,phi\n0,0,0\n");

@@ -77,16 +77,29 @@ pub(crate) fn flag_name(module: Module, flag: c_int) -> String {
     }
 }
 
-/// Turn a SUNDIALS return value into a Result: negative values are failures.
+/// Where SUNDIALS writes its last error message for one integrator (see the C shim).
+pub(crate) type MessageBuffer = Box<[c_char; super::ffi::TENDON_MESSAGE_LEN as usize]>;
+
+pub(crate) fn message_buffer() -> MessageBuffer {
+    Box::new([0; super::ffi::TENDON_MESSAGE_LEN as usize])
+}
+
+/// Turn a SUNDIALS return value into a Result: negative values are failures, reported as the panic
+/// of a callback if one was caught, else as the flag with SUNDIALS' message.
 pub(crate) fn check(
     module: Module,
     function: &'static str,
     flag: c_int,
-    message: impl FnOnce() -> String,
+    panicked: &mut Option<(&'static str, String)>,
+    messages: &MessageBuffer,
 ) -> Result<c_int, Error> {
-    if flag < 0 {
-        Err(Error::Flag { function, flag, name: flag_name(module, flag), message: message() })
-    } else {
-        Ok(flag)
+    if flag >= 0 {
+        return Ok(flag);
     }
+    if let Some((callback, message)) = panicked.take() {
+        return Err(Error::Panic { callback, message });
+    }
+    // SAFETY: the buffer is NUL-terminated by the shim (snprintf) or still all zeros.
+    let message = unsafe { CStr::from_ptr(messages.as_ptr()) }.to_string_lossy().into_owned();
+    Err(Error::Flag { function, flag, name: flag_name(module, flag), message })
 }

@@ -1,11 +1,11 @@
 //! IDA, the variable-order BDF solver for DAEs F(t, y, y') = 0, owned by Rust with closures as the
 //! residual and Jacobian.
 
-use std::ffi::{c_char, c_int, c_void};
+use std::ffi::{c_int, c_void};
 
 use super::callback::{guard, CallbackResult};
 use super::context::Context;
-use super::error::{check, Error, Module};
+use super::error::{check, message_buffer, Error, MessageBuffer, Module};
 use super::ffi;
 use super::linear::{with_sink, DirectSolver, LinearSolverKind, MatrixSink};
 use super::vector::{view, view_mut, NVector};
@@ -34,7 +34,7 @@ pub struct Ida {
     yp: NVector,
     _id: NVector,
     callbacks: Box<Callbacks>,
-    messages: Box<[c_char; ffi::TENDON_MESSAGE_LEN as usize]>,
+    messages: MessageBuffer,
     _ctx: Context,
 }
 
@@ -62,7 +62,7 @@ impl Ida {
             return Err(Error::Null { function: "IDACreate" });
         }
         let callbacks = Box::new(Callbacks { n, residual, jacobian, kind, panicked: None });
-        let messages = Box::new([0 as c_char; ffi::TENDON_MESSAGE_LEN as usize]);
+        let messages = message_buffer();
         let mut ida = Self { mem, linear, y, yp, _id: id, callbacks, messages, _ctx: ctx };
         // SAFETY: every call gets the live IDA memory and objects owned by `ida`, which outlive it;
         // user_data points into a Box whose address is stable for the life of `ida`; the message
@@ -97,16 +97,7 @@ impl Ida {
 
     /// Check a flag, attaching SUNDIALS' message and any caught panic.
     fn call(&mut self, function: &'static str, flag: c_int) -> Result<c_int, Error> {
-        if flag < 0 {
-            if let Some((callback, message)) = self.callbacks.panicked.take() {
-                return Err(Error::Panic { callback, message });
-            }
-        }
-        let messages = &self.messages;
-        check(Module::Ida, function, flag, || {
-            // SAFETY: the buffer is NUL-terminated by the shim (snprintf) or still all zeros.
-            unsafe { std::ffi::CStr::from_ptr(messages.as_ptr()) }.to_string_lossy().into_owned()
-        })
+        check(Module::Ida, function, flag, &mut self.callbacks.panicked, &self.messages)
     }
 
     /// Restart at t0 from (y0, y0'), e.g. after a discontinuity of the load; statistics restart too.

@@ -6,6 +6,7 @@
 
 mod callback;
 mod context;
+mod cvode;
 mod error;
 mod ida;
 mod linear;
@@ -18,6 +19,7 @@ mod ffi {
 
 pub use callback::{CallbackError, CallbackResult};
 pub use context::sundials_version;
+pub use cvode::{Cvode, OdeJacobian, Rhs};
 pub use error::Error;
 pub use ida::{DaeJacobian, Ida, Residual};
 pub use linear::{LinearSolverKind, MatrixSink};
