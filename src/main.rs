@@ -111,9 +111,7 @@ fn out_dir(out: &Option<PathBuf>, scene: &Scene) -> PathBuf {
 }
 
 fn run(args: RunArgs) -> Result<(), Failure> {
-    let overrides =
-        Overrides { cells: args.solver.cells, rtol: args.solver.rtol, atol: args.solver.atol, ..Default::default() };
-    let scene = Scene::from_file(&args.scenario, &overrides).map_err(Failure::input)?;
+    let scene = Scene::from_file(&args.scenario, &args.solver.overrides()).map_err(Failure::input)?;
     if scene.models.is_empty() {
         return Err(Failure::input(format!(
             "{}: models: this scenario has no models to run (it tabulates laws: use `tendon laws`)",

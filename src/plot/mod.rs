@@ -21,8 +21,17 @@
 //! | `hysteresis` | `hysteresis.<ext>` | `<model>_averages.csv`, `phi_ss` and `s_star_max` in `run.json` |
 //! | `rc-heatmap` | `rc_heatmap_<model>.<ext>` per model with `R_c` | `R_c` in `<model>_fields.csv` |
 //!
+//! Conventions (the paper's): FIB solid, NH dashed, linear dotted; profile times and
+//! probe positions run light to dark. Profiles show at most 10 times, nearest to
+//! 0, 0.001, 0.002, 0.003, 0.005, 0.01, ... (always the first, the last and the
+//! load-unload switch `t1`), so runs with thousands of outputs stay readable.
+//! Grids are 500 x 380 px per panel, up to 3 columns; single panels 800 x 600;
+//! heat maps 900 x 620; a legend strip sits on top. Text is 17-21 px.
+//!
 //! Text is rendered with DejaVu Sans embedded in the binary (crate `dejavu`), so
-//! PNGs need no system fonts; SVGs name the `sans-serif` family.
+//! PNGs need no system fonts; SVGs name the `sans-serif` family. PNGs are drawn
+//! at twice the size and averaged down, because the bitmap backend does not
+//! anti-alias lines. Heat maps are embedded in SVGs as a PNG image.
 
 mod data;
 mod figures;
