@@ -1,3 +1,4 @@
+pub mod analysis;
 pub mod discretisation;
 pub mod drive;
 pub mod output;

@@ -24,6 +24,13 @@ enum Command {
     /// Run a scenario and write its CSVs and run.json.
     #[command(after_help = "Example:\n  tendon run scenarios/fig6b_load_unload_long.toml --cells 800 --rtol 1e-8")]
     Run(RunArgs),
+    /// Compare a result CSV against a reference CSV (matching rows by t and Z, interpolating where
+    /// the grids differ): per-column max abs / max rel / RMS errors and where the largest sits.
+    #[command(
+        after_help = "Example:\n  tendon compare out/ref/fib_probes.csv my_solver_probes.csv --columns phi,R_c --tol 1e-6\n\n\
+Exit status 1 when a column's max abs error exceeds --tol, 2 when a file cannot be read or lacks a column."
+    )]
+    Compare(CompareArgs),
     /// Tabulate the stress laws of a scenario's [laws] section into laws.csv.
     #[command(after_help = "Example:\n  tendon laws scenarios/fig2_stress_laws_nu03.toml")]
     Laws(LawsArgs),
@@ -72,6 +79,20 @@ struct RunArgs {
     /// Overwrite another scene's results in the output folder.
     #[arg(long)]
     force: bool,
+}
+
+#[derive(Args)]
+struct CompareArgs {
+    /// The reference CSV (e.g. from `tendon run --reference`).
+    reference: PathBuf,
+    /// The CSV to check, with the same column names (`t`, optionally `Z`, quantities).
+    other: PathBuf,
+    /// Columns to compare (default: every numeric column the two files share).
+    #[arg(long, value_delimiter = ',')]
+    columns: Option<Vec<String>>,
+    /// Fail (exit 1) when any column's max absolute error exceeds this.
+    #[arg(long)]
+    tol: Option<f64>,
 }
 
 #[derive(Args)]
@@ -166,6 +187,20 @@ fn laws(args: LawsArgs) -> Result<(), Failure> {
     Ok(())
 }
 
+fn compare(args: CompareArgs) -> Result<(), Failure> {
+    use tendon::analysis::compare::{compare_files, format_report, CompareOptions};
+    let opts = CompareOptions { columns: args.columns, tol: args.tol };
+    let comparison = compare_files(&args.reference, &args.other, &opts).map_err(Failure::input)?;
+    say!("{}", format_report(&comparison).trim_end());
+    match args.tol {
+        Some(tol) if !comparison.passes(tol) => Err(Failure {
+            code: EXIT_SOLVER,
+            message: format!("{} differs from {} by more than {tol:e}", args.other.display(), args.reference.display()),
+        }),
+        _ => Ok(()),
+    }
+}
+
 fn main() -> ExitCode {
     // Panics are caught below and reported in one line; the default hook would print a backtrace hint.
     std::panic::set_hook(Box::new(|_| {}));
@@ -173,6 +208,7 @@ fn main() -> ExitCode {
     let outcome = std::panic::catch_unwind(|| match cli.command {
         Command::Run(args) => run(args),
         Command::Laws(args) => laws(args),
+        Command::Compare(args) => compare(args),
     });
     match outcome {
         Ok(Ok(())) => ExitCode::SUCCESS,

@@ -76,21 +76,23 @@ pub(crate) fn select_times(times: &[f64], t1: Option<f64>, max: usize) -> Vec<us
         return (0..n).collect();
     }
     let last = n - 1;
-    let positive: Vec<usize> = (0..n).filter(|&i| times[i] > 0.0).collect();
+    // Indices below come from 0..n; `at` keeps the lookups panic-free anyway.
+    let at = |i: usize| times.get(i).copied().unwrap_or(f64::NAN);
+    let positive: Vec<usize> = (0..n).filter(|&i| at(i) > 0.0).collect();
     let nearest_log = |v: f64| -> Option<usize> {
         positive
             .iter()
             .copied()
             .min_by(|&a, &b| {
-                let da = (times[a] / v).ln().abs();
-                let db = (times[b] / v).ln().abs();
+                let da = (at(a) / v).ln().abs();
+                let db = (at(b) / v).ln().abs();
                 da.total_cmp(&db)
             })
-            .filter(|&i| (times[i] / v).ln().abs() < 0.5)
+            .filter(|&i| (at(i) / v).ln().abs() < 0.5)
     };
     let mut mandatory = vec![0, last];
     if let Some(t1) = t1 {
-        if let Some(i) = (0..n).min_by(|&a, &b| (times[a] - t1).abs().total_cmp(&(times[b] - t1).abs())) {
+        if let Some(i) = (0..n).min_by(|&a, &b| (at(a) - t1).abs().total_cmp(&(at(b) - t1).abs())) {
             mandatory.push(i);
         }
     }
@@ -99,7 +101,7 @@ pub(crate) fn select_times(times: &[f64], t1: Option<f64>, max: usize) -> Vec<us
     // A candidate within ~25% of a kept time would draw a near-duplicate line.
     let near_kept = |i: usize| {
         mandatory.iter().any(|&j| {
-            let (a, b) = (times[i], times[j]);
+            let (a, b) = (at(i), at(j));
             a > 0.0 && b > 0.0 && (a / b).ln().abs() < 0.25
         })
     };

@@ -50,10 +50,7 @@ impl Scale {
 /// Registers the embedded DejaVu Sans once, so no system font is needed.
 pub(crate) fn ensure_font() -> Result<(), PlotError> {
     static DONE: OnceLock<bool> = OnceLock::new();
-    let ok = *DONE.get_or_init(|| {
-        register_font(FONT, FontStyle::Normal, dejavu::sans::regular()).is_ok()
-            && register_font(FONT, FontStyle::Bold, dejavu::sans::bold()).is_ok()
-    });
+    let ok = *DONE.get_or_init(|| register_font(FONT, FontStyle::Normal, dejavu::sans::regular()).is_ok());
     if ok {
         Ok(())
     } else {
@@ -633,6 +630,29 @@ impl Scene {
     }
 }
 
+/// Averages each `k` x `k` block of an RGB image `width` px wide.
+pub(crate) fn box_filter(big: &[u8], width: usize, k: usize) -> Vec<u8> {
+    let row_bytes = width * 3;
+    let out_w = width / k.max(1);
+    let kk = (k * k) as u32;
+    let mut small = Vec::with_capacity(big.len() / (k * k).max(1));
+    let mut acc = vec![0u32; out_w * 3];
+    for block in big.chunks_exact(row_bytes * k.max(1)) {
+        acc.fill(0);
+        for row in block.chunks_exact(row_bytes) {
+            for (a, px) in acc.chunks_exact_mut(3).zip(row.chunks_exact(3 * k.max(1))) {
+                for p in px.chunks_exact(3) {
+                    for (s, &v) in a.iter_mut().zip(p) {
+                        *s += v as u32;
+                    }
+                }
+            }
+        }
+        small.extend(acc.iter().map(|&s| ((s + kk / 2) / kk.max(1)) as u8));
+    }
+    small
+}
+
 /// Draws at `PNG_SUPERSAMPLE` times the size, box-filters down, and saves `tmp`.
 fn render_png(tmp: &Path, (w, h): (u32, u32), scene: &Scene) -> Result<(), String> {
     let k = PNG_SUPERSAMPLE;
@@ -642,23 +662,7 @@ fn render_png(tmp: &Path, (w, h): (u32, u32), scene: &Scene) -> Result<(), Strin
         let root = BitMapBackend::with_buffer(&mut big, (bw, bh)).into_drawing_area();
         scene.draw(&root, Scale(k))?;
     }
-    let mut small = Vec::with_capacity((w as usize) * (h as usize) * 3);
-    let kk = k * k;
-    for y in 0..h as usize {
-        for x in 0..w as usize {
-            for c in 0..3 {
-                let mut sum = 0u32;
-                for dy in 0..k as usize {
-                    let row = (y * k as usize + dy) * bw as usize;
-                    for dx in 0..k as usize {
-                        let i = (row + x * k as usize + dx) * 3 + c;
-                        sum += big.get(i).copied().unwrap_or(255) as u32;
-                    }
-                }
-                small.push(((sum + kk / 2) / kk) as u8);
-            }
-        }
-    }
+    let small = box_filter(&big, bw as usize, k as usize);
     let root = BitMapBackend::new(tmp, (w, h)).into_drawing_area();
     root.draw(&BitMapElement::with_owned_buffer((0, 0), (w, h), small).ok_or("bad image buffer")?)
         .map_err(|e| e.to_string())?;

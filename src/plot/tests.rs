@@ -1,7 +1,7 @@
 //! Unit tests: small synthetic run folders, every figure in both formats.
 
 use super::figures::select_times;
-use super::style::{short_number, tick_label};
+use super::style::{box_filter, short_number, tick_label};
 use super::{available_figures, plot_dir, Figure, Format, PlotError};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -351,4 +351,16 @@ fn number_labels_are_short() {
     assert_eq!(short_number(0.001), "0.001");
     assert_eq!(short_number(21.0), "21");
     assert_eq!(short_number(0.30000000004), "0.3");
+}
+
+#[test]
+fn supersampled_pixels_average_down() {
+    // 4 x 2 RGB image -> 2 x 1: each output pixel averages a 2 x 2 block.
+    let big: Vec<u8> = [[0, 0, 0], [255, 255, 255], [10, 20, 30], [10, 20, 30]]
+        .iter()
+        .chain([[255, 255, 255], [0, 0, 0], [30, 40, 50], [30, 40, 50]].iter())
+        .flatten()
+        .copied()
+        .collect();
+    assert_eq!(box_filter(&big, 4, 2), vec![128, 128, 128, 20, 30, 40]);
 }

@@ -1,0 +1,4 @@
+//! Verification and comparison: the analytic consolidation solution, result comparison.
+
+pub mod compare;
+pub mod consolidation;
