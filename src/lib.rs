@@ -1,3 +1,43 @@
+//! `tendon`: the non-linear poroelastic tendon model with crimped fibre recruitment (FIB) and its
+//! neo-Hookean comparison (NH), solved with SUNDIALS IDA or CVODE.
+//!
+//! The crate is a library first; the `tendon` command line is a thin layer over it. Build or parse
+//! a [`Scene`], [`run`] it, and read or write the [`Results`]:
+//!
+//! ```
+//! use tendon::scene::{Overrides, Scene};
+//!
+//! let scene = Scene::from_toml(
+//!     r#"
+//!     models = ["FIB"]
+//!     [load]
+//!     kind = "load-unload"
+//!     s_star = 0.069          # GPa
+//!     t1 = 3.0
+//!     t2 = 21.0
+//!     [mesh]
+//!     cells = 200
+//!     [output]
+//!     times = [3.0, 21.0]
+//!     probes = [1.0]
+//!     probe_fields = ["phi", "R_c"]
+//!     "#,
+//!     "example.toml",
+//!     "example",
+//!     &Overrides::default(),
+//! )?;
+//! let results = tendon::run(&scene);
+//! let fib = &results.models[0];
+//! let r_c = fib.probes.as_ref().unwrap().column("R_c").unwrap();
+//! assert_eq!(r_c[0], 1.0); // all fibrils taut at the end of loading
+//! assert!((r_c[1] - 0.26).abs() < 0.01); // about 26% still taut at t = 21 (the paper's figure 6b)
+//!
+//! let dir = std::env::temp_dir().join("tendon-doc-example");
+//! tendon::output::claim_folder(&dir, &scene, true)?;
+//! tendon::output::write_results(&dir, &scene, &results)?;
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+
 pub mod analysis;
 pub mod discretisation;
 pub mod drive;
@@ -5,3 +45,6 @@ pub mod output;
 pub mod physics;
 pub mod scene;
 pub mod sundials;
+
+pub use drive::{run, Results};
+pub use scene::Scene;

@@ -1,0 +1,77 @@
+//! Analytic verification: the linear law with constant permeability at a small load is linear
+//! diffusion (to within s*/E_T), whose exact solution is the classical consolidation series.
+
+use tendon::analysis::consolidation::consolidation_phi;
+use tendon::drive::{run, Status};
+use tendon::scene::{Overrides, Scene};
+
+/// phi* = 1e-6: the mobility 1/J differs from 1 by 1e-6, far below the tolerances checked.
+fn linear_scene(cells: usize, rtol: f64) -> Scene {
+    let text = format!(
+        r#"
+models = ["linear"]
+[material]
+permeability = "constant"
+[load]
+kind = "constant"
+s_star = {s_star:?}
+t_end = 1.0
+[mesh]
+cells = {cells}
+[solver]
+rtol = {rtol:?}
+atol = 1e-18
+[output]
+times = [0.1, 0.2, 0.5, 1.0]
+fields = ["phi"]
+probes = [1.0]
+"#,
+        s_star = 1e-6 * 0.6436 * 2.8
+    );
+    Scene::from_toml(&text, "linear.toml", "linear", &Overrides::default()).unwrap()
+}
+
+/// Max |phi - exact| / phi* over the cell centres (and the Z = 1 value) at every output time.
+fn errors(scene: &Scene) -> (f64, f64) {
+    let runs = run(scene).models;
+    assert_eq!(runs[0].status, Status::Completed);
+    let phi_star = runs[0].phi_ss.unwrap();
+    let d = scene.material.e_t;
+    let fields = runs[0].fields.as_ref().unwrap();
+    let (t, z, phi) = (fields.column("t").unwrap(), fields.column("Z").unwrap(), fields.column("phi").unwrap());
+    let mut inner: f64 = 0.0;
+    for k in 0..phi.len() {
+        if z[k] > 0.0 && z[k] < 1.0 {
+            inner = inner.max((phi[k] - consolidation_phi(z[k], t[k], d, phi_star)).abs() / phi_star);
+        }
+    }
+    let probes = runs[0].probes.as_ref().unwrap();
+    let end =
+        probes.rows().map(|r| (r[2] - consolidation_phi(1.0, r[0], d, phi_star)).abs() / phi_star).fold(0.0, f64::max);
+    (inner, end)
+}
+
+#[test]
+fn matches_the_consolidation_series_with_second_order_convergence() {
+    let (e400, end400) = errors(&linear_scene(400, 1e-10));
+    assert!(e400 < 1e-5, "error at 400 cells {e400:e} of phi*");
+    assert!(end400 < 2e-6, "error at Z = 1, 400 cells {end400:e} of phi*");
+    let (e200, _) = errors(&linear_scene(200, 1e-10));
+    let order = (e200 / e400).log2();
+    eprintln!("errors / phi*: 200 cells {e200:e}, 400 cells {e400:e} (Z = 1: {end400:e}), order {order:.3}");
+    assert!((1.8..2.3).contains(&order), "observed order {order} ({e200:e} -> {e400:e})");
+}
+
+#[test]
+fn tolerance_refinement_converges_in_time() {
+    // At fixed mesh, the difference to a much tighter run shrinks as rtol shrinks.
+    let reference = run(&linear_scene(100, 1e-11)).models.remove(0).fields.unwrap().column("phi").unwrap();
+    let diff = |rtol: f64| {
+        let phi = run(&linear_scene(100, rtol)).models.remove(0).fields.unwrap().column("phi").unwrap();
+        phi.iter().zip(&reference).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max) / 1e-6
+    };
+    let (loose, tight) = (diff(1e-5), diff(1e-8));
+    eprintln!("difference to rtol 1e-11 / phi*: rtol 1e-5 {loose:e}, rtol 1e-8 {tight:e}");
+    assert!(tight < loose / 30.0, "rtol 1e-5: {loose:e}, rtol 1e-8: {tight:e}");
+    assert!(tight < 1e-6, "{tight:e}");
+}
