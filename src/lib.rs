@@ -43,6 +43,7 @@ pub mod discretisation;
 pub mod drive;
 pub mod output;
 pub mod physics;
+pub mod plot;
 pub mod scene;
 pub mod sundials;
 

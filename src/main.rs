@@ -31,6 +31,10 @@ enum Command {
 Exit status 1 when a column's max abs error exceeds --tol, 2 when a file cannot be read or lacks a column."
     )]
     Compare(CompareArgs),
+    /// Draw the paper's figures from the CSVs in an output folder into DIR/figures/.
+    #[command(after_help = "Example:\n  tendon plot out/fig7_three_loads_s0.25 --format svg\n\n\
+Figures: profiles, probes, relative-porosity, diffusivity, stress-laws, hysteresis, rc-heatmap.")]
+    Plot(PlotArgs),
     /// Tabulate the stress laws of a scenario's [laws] section into laws.csv.
     #[command(after_help = "Example:\n  tendon laws scenarios/fig2_stress_laws_nu03.toml")]
     Laws(LawsArgs),
@@ -79,6 +83,12 @@ struct RunArgs {
     /// Overwrite another scene's results in the output folder.
     #[arg(long)]
     force: bool,
+    /// Draw the scene's figures ([plot] figures) into OUT/figures/ after the run.
+    #[arg(long)]
+    plot: bool,
+    /// Image format for --plot.
+    #[arg(long, default_value = "png")]
+    format: tendon::plot::Format,
 }
 
 #[derive(Args)]
@@ -102,6 +112,24 @@ struct LawsArgs {
     /// Output folder (default out/<scenario file stem>/).
     #[arg(long)]
     out: Option<PathBuf>,
+    /// Draw the scene's figures into OUT/figures/ afterwards.
+    #[arg(long)]
+    plot: bool,
+    /// Image format for --plot.
+    #[arg(long, default_value = "png")]
+    format: tendon::plot::Format,
+}
+
+#[derive(Args)]
+struct PlotArgs {
+    /// A folder written by `tendon run` or `tendon laws`.
+    dir: PathBuf,
+    /// Image format.
+    #[arg(long, default_value = "png")]
+    format: tendon::plot::Format,
+    /// Only these figures (default: every figure the folder's files allow).
+    #[arg(long, value_delimiter = ',')]
+    figures: Option<Vec<tendon::plot::Figure>>,
 }
 
 /// Print a line to stdout; a closed pipe (e.g. `| head`) must not stop a run before it writes its files.
@@ -160,6 +188,9 @@ fn run(args: RunArgs) -> Result<(), Failure> {
     }
     let written = output::write_results(&dir, &scene, &results).map_err(Failure::output)?;
     say!("wrote {} files to {}", written.len(), dir.display());
+    if args.plot {
+        draw(&dir, args.format, &scene.figures)?;
+    }
     if results.completed() {
         Ok(())
     } else {
@@ -184,7 +215,25 @@ fn laws(args: LawsArgs) -> Result<(), Failure> {
     let rows = output::write_laws(laws, &path)
         .map_err(|e| Failure::output(format!("cannot write {}: {e}", path.display())))?;
     say!("wrote {rows} rows for {} parameter sets to {}", laws.sets.len(), path.display());
+    if args.plot {
+        draw(&dir, args.format, &scene.figures)?;
+    }
     Ok(())
+}
+
+/// Draw `figures` (or, when empty, every figure the folder allows).
+fn draw(dir: &Path, format: tendon::plot::Format, figures: &[tendon::plot::Figure]) -> Result<(), Failure> {
+    let only = (!figures.is_empty()).then_some(figures);
+    let written = tendon::plot::plot_dir(dir, format, only).map_err(Failure::output)?;
+    say!("drew {} figures in {}", written.len(), dir.join("figures").display());
+    Ok(())
+}
+
+fn plot(args: PlotArgs) -> Result<(), Failure> {
+    if !args.dir.is_dir() {
+        return Err(Failure::input(format!("{}: not a folder of results", args.dir.display())));
+    }
+    draw(&args.dir, args.format, args.figures.as_deref().unwrap_or(&[]))
 }
 
 fn compare(args: CompareArgs) -> Result<(), Failure> {
@@ -209,6 +258,7 @@ fn main() -> ExitCode {
         Command::Run(args) => run(args),
         Command::Laws(args) => laws(args),
         Command::Compare(args) => compare(args),
+        Command::Plot(args) => plot(args),
     });
     match outcome {
         Ok(Ok(())) => ExitCode::SUCCESS,

@@ -129,6 +129,8 @@ fn integrate(
     let cells = scene.cells;
     let mut phi = vec![0.0; cells];
     let mut t_reached = 0.0;
+    let max_steps = scene.solver.tolerances.max_steps;
+    let mut steps = 0;
     for (k, phase) in load_phases.iter().enumerate() {
         let phase_start = Instant::now();
         let mut finish = |solver: &mut dyn Integrator, reports: &mut Vec<PhaseReport>, t_end: f64| {
@@ -159,6 +161,11 @@ fn integrate(
             }
         }
         loop {
+            if steps == max_steps {
+                finish(solver, reports, t_reached);
+                return Status::Failed { t_reached, error: Error::StepLimit { limit: max_steps } };
+            }
+            steps += 1;
             let step = match solver.step(phase.t_end) {
                 Ok(step) => step,
                 Err(error) => {

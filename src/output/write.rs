@@ -61,7 +61,7 @@ pub fn claim_folder(dir: &Path, scene: &Scene, force: bool) -> Result<(), WriteE
 /// What to tell a user whose run failed.
 pub fn advice(error: &crate::sundials::Error) -> &'static str {
     match error.flag_name() {
-        "IDA_TOO_MUCH_WORK" | "CV_TOO_MUCH_WORK" => "raise [solver] max_steps, or loosen rtol/atol",
+        "MAX_STEPS" | "IDA_TOO_MUCH_WORK" | "CV_TOO_MUCH_WORK" => "raise [solver] max_steps, or loosen rtol/atol",
         "IDA_CONV_FAIL" | "CV_CONV_FAILURE" | "IDA_ERR_FAIL" | "CV_ERR_FAILURE" => {
             "loosen rtol/atol or use more cells; check the load is reachable"
         }

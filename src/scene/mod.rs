@@ -217,7 +217,8 @@ pub struct Scene {
     pub cells: usize,
     pub solver: Solver,
     pub output: Output,
-    pub figures: Vec<String>,
+    /// The figures `--plot` draws (empty: every figure the outputs allow).
+    pub figures: Vec<crate::plot::Figure>,
     pub laws: Option<Laws>,
 }
 

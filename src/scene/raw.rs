@@ -474,7 +474,12 @@ pub(super) fn parse(text: &str, file: &str, name: &str, overrides: &Overrides) -
         }
     };
 
-    let figures = raw.plot.figures.clone();
+    let figures = raw
+        .plot
+        .figures
+        .iter()
+        .map(|name| name.parse().map_err(|e: crate::plot::PlotError| c.err("[plot] figures", e.to_string())))
+        .collect::<Result<Vec<_>, _>>()?;
     Ok(Scene {
         name: name.to_string(),
         source: text.to_string(),

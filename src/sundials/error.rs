@@ -26,6 +26,9 @@ pub enum Error {
     Null { function: &'static str },
     /// A Rust callback panicked; the panic was caught at the FFI boundary.
     Panic { callback: &'static str, message: String },
+    /// The run took `[solver] max_steps` internal steps without reaching its end (counted by the
+    /// driver: in one-step mode SUNDIALS' own limit applies per call, i.e. never).
+    StepLimit { limit: u64 },
 }
 
 impl std::fmt::Display for Error {
@@ -37,6 +40,7 @@ impl std::fmt::Display for Error {
             Error::Flag { function, name, message, .. } => write!(f, "{function} failed with {name}: {message}"),
             Error::Null { function } => write!(f, "{function} returned NULL"),
             Error::Panic { callback, message } => write!(f, "the {callback} callback panicked: {message}"),
+            Error::StepLimit { limit } => write!(f, "took the limit of {limit} internal steps ([solver] max_steps)"),
         }
     }
 }
@@ -50,6 +54,7 @@ impl Error {
             Error::Flag { name, .. } => name,
             Error::Null { .. } => "NULL",
             Error::Panic { .. } => "PANIC",
+            Error::StepLimit { .. } => "MAX_STEPS",
         }
     }
 }
