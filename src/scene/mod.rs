@@ -82,14 +82,18 @@ impl Model {
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Material {
     /// E_f in GPa: the stress scale.
+    #[serde(rename = "E_f_GPa")]
     pub e_f_gpa: f64,
     /// E_m / E_f.
+    #[serde(rename = "E_m")]
     pub e_m: f64,
     /// E_T / E_f.
+    #[serde(rename = "E_T")]
     pub e_t: f64,
     pub c_f: f64,
     pub theta_0: f64,
     pub nu: f64,
+    #[serde(rename = "Phi_0")]
     pub phi_0: f64,
     #[serde(skip)]
     pub permeability: Permeability,
