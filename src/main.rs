@@ -31,6 +31,13 @@ enum Command {
 Exit status 1 when a column's max abs error exceeds --tol, 2 when a file cannot be read or lacks a column."
     )]
     Compare(CompareArgs),
+    /// Solve a scene by every solver path (IDA/CVODE x band/sparse) and print how far apart they are.
+    #[command(
+        after_help = "Example:\n  tendon crosscheck scenarios/fig6b_load_unload_long.toml --rtol 1e-8 --atol 1e-11\n\n\
+Each output column of each path is compared with the first path; the allowed difference is\n\
+FACTOR * (rtol * max|column| + atol), or --tol. Exit status 1 when a difference is larger."
+    )]
+    Crosscheck(CrosscheckArgs),
     /// Draw the paper's figures from the CSVs in an output folder into DIR/figures/.
     #[command(after_help = "Example:\n  tendon plot out/fig7_three_loads_s0.25 --format svg\n\n\
 Figures: profiles, probes, relative-porosity, diffusivity, stress-laws, hysteresis, rc-heatmap.")]
@@ -118,6 +125,20 @@ struct LawsArgs {
     /// Image format for --plot.
     #[arg(long, default_value = "png")]
     format: tendon::plot::Format,
+}
+
+#[derive(Args)]
+struct CrosscheckArgs {
+    /// The scenario file.
+    scenario: PathBuf,
+    #[command(flatten)]
+    solver: SolverFlags,
+    /// Allowed difference as a multiple of rtol * max|value| + atol.
+    #[arg(long, default_value_t = 10.0)]
+    factor: f64,
+    /// Allowed absolute difference (replaces the factor rule).
+    #[arg(long)]
+    tol: Option<f64>,
 }
 
 #[derive(Args)]
@@ -250,6 +271,28 @@ fn compare(args: CompareArgs) -> Result<(), Failure> {
     }
 }
 
+/// Progress for long commands: on a terminal only, so pipes and CI stay quiet.
+fn progress(message: &str) {
+    use std::io::IsTerminal;
+    if std::io::stderr().is_terminal() {
+        eprintln!("  done: {message}");
+    }
+}
+
+fn crosscheck(args: CrosscheckArgs) -> Result<(), Failure> {
+    let scene = Scene::from_file(&args.scenario, &args.solver.overrides()).map_err(Failure::input)?;
+    if scene.models.is_empty() {
+        return Err(Failure::input(format!("{}: models: nothing to run", args.scenario.display())));
+    }
+    let check = tendon::analysis::crosscheck::crosscheck(&scene, args.factor, args.tol, progress);
+    say!("{}", tendon::analysis::crosscheck::format_report(&check).trim_end());
+    if check.passes() {
+        Ok(())
+    } else {
+        Err(Failure { code: EXIT_SOLVER, message: "the solver paths disagree (or one failed)".into() })
+    }
+}
+
 fn main() -> ExitCode {
     // Panics are caught below and reported in one line; the default hook would print a backtrace hint.
     std::panic::set_hook(Box::new(|_| {}));
@@ -259,6 +302,7 @@ fn main() -> ExitCode {
         Command::Laws(args) => laws(args),
         Command::Compare(args) => compare(args),
         Command::Plot(args) => plot(args),
+        Command::Crosscheck(args) => crosscheck(args),
     });
     match outcome {
         Ok(Ok(())) => ExitCode::SUCCESS,
