@@ -38,6 +38,14 @@ Each output column of each path is compared with the first path; the allowed dif
 FACTOR * (rtol * max|column| + atol), or --tol. Exit status 1 when a difference is larger."
     )]
     Crosscheck(CrosscheckArgs),
+    /// Convergence study: run a scene on several meshes (and tolerances) and tabulate the error of every
+    /// output against the finest mesh, or against the exact solution when there is one.
+    #[command(
+        after_help = "Example:\n  tendon converge scenarios/fig6b_load_unload_long.toml --cells 50,100,200,400,800,1600 --rtol 1e-8\n\n\
+The exact solution (the consolidation series) is used for the linear law with constant permeability\n\
+under a constant load. Writes converge.csv into --out (default out/<stem>/)."
+    )]
+    Converge(ConvergeArgs),
     /// Draw the paper's figures from the CSVs in an output folder into DIR/figures/.
     #[command(after_help = "Example:\n  tendon plot out/fig7_three_loads_s0.25 --format svg\n\n\
 Figures: profiles, probes, relative-porosity, diffusivity, stress-laws, hysteresis, rc-heatmap.")]
@@ -90,6 +98,10 @@ struct RunArgs {
     /// Overwrite another scene's results in the output folder.
     #[arg(long)]
     force: bool,
+    /// Reference run: solve at N and 2N cells and at rtol and rtol/100, write the 2N, rtol/100
+    /// solution with an error estimate `<q>_err` beside every output column.
+    #[arg(long)]
+    reference: bool,
     /// Draw the scene's figures ([plot] figures) into OUT/figures/ after the run.
     #[arg(long)]
     plot: bool,
@@ -142,6 +154,24 @@ struct CrosscheckArgs {
 }
 
 #[derive(Args)]
+struct ConvergeArgs {
+    /// The scenario file.
+    scenario: PathBuf,
+    /// Meshes to run.
+    #[arg(long, value_delimiter = ',', default_value = "50,100,200,400,800,1600")]
+    cells: Vec<usize>,
+    /// Relative tolerances to run (default: the scenario's).
+    #[arg(long, value_delimiter = ',')]
+    rtol: Option<Vec<f64>>,
+    /// Absolute tolerance (overrides [solver] atol).
+    #[arg(long)]
+    atol: Option<f64>,
+    /// Output folder for converge.csv (default out/<scenario file stem>/).
+    #[arg(long)]
+    out: Option<PathBuf>,
+}
+
+#[derive(Args)]
 struct PlotArgs {
     /// A folder written by `tendon run` or `tendon laws`.
     dir: PathBuf,
@@ -190,7 +220,33 @@ fn run(args: RunArgs) -> Result<(), Failure> {
     }
     let dir = out_dir(&args.out, &scene);
     output::claim_folder(&dir, &scene, args.force).map_err(Failure::output)?;
-    let results = drive::run(&scene);
+    if args.reference && scene.output.times.is_none() {
+        return Err(Failure::input(format!(
+            "{}: [output] times: --reference compares runs at the same output times: list them",
+            args.scenario.display()
+        )));
+    }
+    let (results, extra) = if args.reference {
+        let (results, estimates) = tendon::analysis::convergence::reference(&scene, progress);
+        for e in &estimates {
+            say!(
+                "{:<6} {:<9} {:<8} estimated max error {:.2e} (space {:.2e}, time {:.2e})",
+                e.model,
+                e.file,
+                e.column,
+                e.max_estimate,
+                e.max_space,
+                e.max_time
+            );
+        }
+        let note = "reference run: the solution at 2N cells and rtol/100; <q>_err = |u(2N) - u(N)|/3 + |u(rtol) - u(rtol/100)|";
+        (
+            results,
+            serde_json::json!({"reference": {"note": note, "cells_written": 2 * scene.cells, "error_estimates": estimates}}),
+        )
+    } else {
+        (drive::run(&scene), serde_json::Value::Null)
+    };
     for m in &results.models {
         let s = &m.total;
         say!(
@@ -207,7 +263,7 @@ fn run(args: RunArgs) -> Result<(), Failure> {
             eprintln!("{}: solver failed at t = {t_reached}: {error} ({})", m.model.name(), output::advice(error));
         }
     }
-    let written = output::write_results(&dir, &scene, &results).map_err(Failure::output)?;
+    let written = output::write_results_with(&dir, &scene, &results, extra).map_err(Failure::output)?;
     say!("wrote {} files to {}", written.len(), dir.display());
     if args.plot {
         draw(&dir, args.format, &scene.figures)?;
@@ -279,6 +335,30 @@ fn progress(message: &str) {
     }
 }
 
+fn converge(args: ConvergeArgs) -> Result<(), Failure> {
+    let overrides = Overrides { atol: args.atol, ..Default::default() };
+    let scene = Scene::from_file(&args.scenario, &overrides).map_err(Failure::input)?;
+    if scene.models.is_empty() {
+        return Err(Failure::input(format!("{}: models: nothing to run", args.scenario.display())));
+    }
+    if let Some(&n) = args.cells.iter().find(|&&n| n < 2) {
+        return Err(Failure::input(format!("--cells: {n} is not allowed: every mesh needs at least 2 cells")));
+    }
+    let rtols = args.rtol.unwrap_or_else(|| vec![scene.solver.tolerances.rtol]);
+    if let Some(r) = rtols.iter().find(|r| r.is_nan() || **r <= 0.0) {
+        return Err(Failure::input(format!("--rtol: {r} is not allowed: must be positive")));
+    }
+    let rows = tendon::analysis::convergence::converge(&scene, &args.cells, &rtols, progress);
+    say!("{}", tendon::analysis::convergence::format_rows(&rows).trim_end());
+    let dir = out_dir(&args.out, &scene);
+    std::fs::create_dir_all(&dir).map_err(|e| Failure::output(format!("cannot create {}: {e}", dir.display())))?;
+    let path = dir.join("converge.csv");
+    tendon::analysis::convergence::write_rows(&rows, &path)
+        .map_err(|e| Failure::output(format!("cannot write {}: {e}", path.display())))?;
+    say!("wrote {}", path.display());
+    Ok(())
+}
+
 fn crosscheck(args: CrosscheckArgs) -> Result<(), Failure> {
     let scene = Scene::from_file(&args.scenario, &args.solver.overrides()).map_err(Failure::input)?;
     if scene.models.is_empty() {
@@ -303,6 +383,7 @@ fn main() -> ExitCode {
         Command::Compare(args) => compare(args),
         Command::Plot(args) => plot(args),
         Command::Crosscheck(args) => crosscheck(args),
+        Command::Converge(args) => converge(args),
     });
     match outcome {
         Ok(Ok(())) => ExitCode::SUCCESS,

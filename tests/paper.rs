@@ -92,6 +92,10 @@ averages = true
     let simpson: f64 = (0..n / 2).map(|k| dt / 3.0 * (q[2 * k] + 4.0 * q[2 * k + 1] + q[2 * k + 2])).sum();
     let gained = e[n] - e[0];
     assert!((gained - simpson).abs() < 1e-6 * gained, "volume gained {gained}, inflow {simpson}");
+    // The run's own balance over [0, 3]: the volume at the end against the integrated inflow.
+    let b = m.volume_balance;
+    assert!((b.volume - e[n]).abs() < 1e-15, "balance volume {} vs e_avg {}", b.volume, e[n]);
+    assert!(b.error.abs() < 1e-6 * b.volume, "volume balance error {:e} of {:e}", b.error, b.volume);
 }
 
 /// Section 3.2: R_c(Z = 1, t = 21) about 26% after loading to t1 = 3 (our converged value is 0.2546);

@@ -75,3 +75,47 @@ fn tolerance_refinement_converges_in_time() {
     assert!(tight < loose / 30.0, "rtol 1e-5: {loose:e}, rtol 1e-8: {tight:e}");
     assert!(tight < 1e-6, "{tight:e}");
 }
+
+#[test]
+fn reference_error_estimate_bounds_the_true_error() {
+    let scene = linear_scene(50, 1e-6);
+    let (results, estimates) = tendon::analysis::convergence::reference(&scene, |_| {});
+    let m = &results.models[0];
+    assert_eq!(m.status, Status::Completed);
+    let phi_star = m.phi_ss.unwrap();
+    let fields = m.fields.as_ref().unwrap();
+    assert_eq!(fields.columns, ["t", "Z", "phi", "phi_err"]);
+    let (t, z) = (fields.column("t").unwrap(), fields.column("Z").unwrap());
+    let (phi, err) = (fields.column("phi").unwrap(), fields.column("phi_err").unwrap());
+    // The solution written is the 2N = 100 cell one.
+    assert_eq!(phi.len(), 4 * (100 + 2));
+    let truth: Vec<f64> =
+        (0..phi.len()).map(|k| (phi[k] - consolidation_phi(z[k], t[k], scene.material.e_t, phi_star)).abs()).collect();
+    let worst_true = truth.iter().copied().fold(0.0, f64::max);
+    let worst_estimate = err.iter().copied().fold(0.0, f64::max);
+    // Pointwise, near the error's sign changes and in the half cell at the muscle the estimate can
+    // fall short by about 1% of the largest error (measured: 0.9%): a 2% floor covers those points.
+    let unbounded = (0..phi.len()).filter(|&k| truth[k] > err[k] + 2e-2 * worst_true).count();
+    eprintln!("reference: true max error {worst_true:e}, estimated {worst_estimate:e}, {unbounded} points unbounded");
+    assert!(worst_true <= worst_estimate, "true {worst_true:e} > estimate {worst_estimate:e}");
+    assert!(
+        worst_estimate < 5.0 * worst_true,
+        "the estimate is not wildly pessimistic: {worst_estimate:e} vs {worst_true:e}"
+    );
+    assert_eq!(unbounded, 0, "{unbounded} of {} points not bounded", phi.len());
+    let e = estimates.iter().find(|e| e.file == "fields" && e.column == "phi").unwrap();
+    assert_eq!(e.max_estimate, worst_estimate);
+}
+
+#[test]
+fn converge_uses_the_exact_solution_and_sees_second_order() {
+    let rows = tendon::analysis::convergence::converge(&linear_scene(100, 1e-10), &[100, 200, 400], &[1e-10], |_| {});
+    let phi: Vec<_> = rows.iter().filter(|r| r.file == "fields" && r.column == "phi").collect();
+    assert_eq!(phi.len(), 3);
+    assert!(phi.iter().all(|r| r.against == "exact"));
+    assert!(phi[0].order.is_none());
+    for r in &phi[1..] {
+        let order = r.order.unwrap();
+        assert!((1.8..2.3).contains(&order), "{} cells: order {order}", r.cells);
+    }
+}

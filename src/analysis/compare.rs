@@ -561,6 +561,17 @@ pub fn compare_tables(reference: &Table, other: &Table, opts: &CompareOptions) -
     })
 }
 
+/// The other table's `column` evaluated at the points (t, Z) by the same interpolation as
+/// [`compare_tables`]; `None` where a point lies outside the other table's range.
+pub fn resample(other: &Table, t: &[f64], z: Option<&[f64]>, column: &str) -> Result<Vec<Option<f64>>, CompareError> {
+    let values = other.quantity(column)?;
+    let index = OtherIndex::new(other);
+    Ok(t.iter()
+        .enumerate()
+        .map(|(row, &t)| index.stencil(t, z.map(|zs| zs[row])).map(|stencil| stencil.apply(values)))
+        .collect())
+}
+
 /// The requested quantities, or all quantities present in both tables.
 fn column_selection(reference: &Table, other: &Table, opts: &CompareOptions) -> Result<Vec<String>, CompareError> {
     let Some(requested) = &opts.columns else {

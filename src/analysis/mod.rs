@@ -2,4 +2,5 @@
 
 pub mod compare;
 pub mod consolidation;
+pub mod convergence;
 pub mod crosscheck;

@@ -81,12 +81,23 @@ impl FiniteVolume {
             self.slope[i] = ds;
         }
         let h = self.h;
-        self.flux[0] = -self.permeability.mobility(phi_b) * (self.stress[0] - s_star) / (0.5 * h);
+        self.flux[0] = self.muscle_flux(phi_b, s_star, self.stress[0]);
         for f in 1..self.cells {
             let m = self.permeability.mobility(0.5 * (phi[f - 1] + phi[f]));
             self.flux[f] = -m * (self.stress[f] - self.stress[f - 1]) / h;
         }
         self.flux[self.cells] = 0.0;
+    }
+
+    /// Q_0 = -m(phi_b) (s'_0 - s*) / (h/2): the flux through the muscle face (the inflow), given the
+    /// stress s'_0 of the first cell.
+    fn muscle_flux(&self, phi_b: f64, s_star: f64, stress_0: f64) -> f64 {
+        -self.permeability.mobility(phi_b) * (stress_0 - s_star) / (0.5 * self.h)
+    }
+
+    /// The inflow Q_0 at a state, from the boundary value and the first cell alone.
+    pub fn inflow(&self, phi_b: f64, s_star: f64, phi_0: f64) -> f64 {
+        self.muscle_flux(phi_b, s_star, self.law.stress(phi_0))
     }
 
     /// The fluxes of the last evaluation, at faces 0..=N.

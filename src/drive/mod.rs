@@ -57,6 +57,7 @@ pub struct ModelRun {
     pub fields: Option<Table>,
     pub probes: Option<Table>,
     pub averages: Option<Table>,
+    pub volume_balance: VolumeBalance,
     /// Steady-state porosity under the largest load, and that load.
     pub phi_ss: Option<f64>,
     pub s_star_max: f64,
@@ -97,9 +98,10 @@ pub fn run_model(scene: &Scene, model: Model) -> ModelRun {
             cvode::CvodeIntegrator::new(make_fv, band, tolerances).map(|i| Box::new(i) as Box<dyn Integrator>)
         }
     };
-    let status = match integrator {
-        Ok(mut solver) => integrate(solver.as_mut(), load.phases(), scene, &mut sampler, &mut phases, &mut total),
-        Err(error) => Status::Failed { t_reached: 0.0, error },
+    let fv = make_fv();
+    let (status, volume_balance) = match integrator {
+        Ok(mut solver) => integrate(solver.as_mut(), load.phases(), scene, &fv, &mut sampler, &mut phases, &mut total),
+        Err(error) => (Status::Failed { t_reached: 0.0, error }, VolumeBalance::default()),
     };
     ModelRun {
         model,
@@ -110,9 +112,33 @@ pub fn run_model(scene: &Scene, model: Model) -> ModelRun {
         fields: sampler.fields_table.take(),
         probes: sampler.probes_table.take(),
         averages: sampler.averages_table.take(),
+        volume_balance,
         phi_ss: invert_stress(law.as_ref(), load.s_star_max()).ok(),
         s_star_max: load.s_star_max(),
     }
+}
+
+/// The fluid volume balance: the volume gained (the integral of phi) against the time integral of the
+/// inflow Q(0, t). The scheme conserves volume exactly, so their difference is the time integration
+/// error.
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize)]
+pub struct VolumeBalance {
+    /// Integral of phi over Z at the end (the volume at t = 0 is zero).
+    pub volume: f64,
+    /// Integral of Q(0, t) over the run, by 3-point Gauss rules on each step's dense output.
+    pub inflow: f64,
+    /// volume - inflow.
+    pub error: f64,
+}
+
+/// Where the walk through the phases has got to.
+struct Walk {
+    /// Index of the next requested output time.
+    next: usize,
+    steps: u64,
+    t_reached: f64,
+    inflow: f64,
+    phi: Vec<f64>,
 }
 
 /// Integrate phase by phase, serving the requested times (or every step) to the sampler.
@@ -120,85 +146,93 @@ fn integrate(
     solver: &mut dyn Integrator,
     load_phases: Vec<Phase>,
     scene: &Scene,
+    fv: &FiniteVolume,
     sampler: &mut Sampler,
     reports: &mut Vec<PhaseReport>,
     total: &mut Statistics,
-) -> Status {
-    let times = scene.output.times.as_deref();
-    let mut next = 0; // index of the next requested time
-    let cells = scene.cells;
-    let mut phi = vec![0.0; cells];
-    let mut t_reached = 0.0;
-    let max_steps = scene.solver.tolerances.max_steps;
-    let mut steps = 0;
+) -> (Status, VolumeBalance) {
+    let mut walk = Walk { next: 0, steps: 0, t_reached: 0.0, inflow: 0.0, phi: vec![0.0; scene.cells] };
+    let mut status = Status::Completed;
     for (k, phase) in load_phases.iter().enumerate() {
-        let phase_start = Instant::now();
-        let mut finish = |solver: &mut dyn Integrator, reports: &mut Vec<PhaseReport>, t_end: f64| {
-            let statistics = solver.statistics().unwrap_or_default();
-            total.accumulate(&statistics);
-            reports.push(PhaseReport {
-                t_start: phase.t_start,
-                t_end,
-                statistics,
-                wall_seconds: phase_start.elapsed().as_secs_f64(),
-            });
-        };
-        if let Err(error) = solver.start(phase, &phi) {
-            finish(solver, reports, t_reached);
-            return Status::Failed { t_reached, error };
+        let started = Instant::now();
+        let outcome = integrate_phase(solver, phase, k == 0, scene, fv, sampler, &mut walk);
+        let statistics = solver.statistics().unwrap_or_default();
+        total.accumulate(&statistics);
+        reports.push(PhaseReport {
+            t_start: phase.t_start,
+            t_end: walk.t_reached,
+            statistics,
+            wall_seconds: started.elapsed().as_secs_f64(),
+        });
+        walk.phi.copy_from_slice(solver.current().1);
+        if let Err(error) = outcome {
+            status = Status::Failed { t_reached: walk.t_reached, error };
+            break;
         }
-        if k == 0 {
-            // The initial state: the boundary already carries the load, the interior is at rest.
-            let (phi_b, phi0) = solver.current();
-            match times {
-                Some(ts) => {
-                    while next < ts.len() && ts[next] <= phase.t_start {
-                        sampler.record(ts[next], phase.piece.s_star(ts[next]), phi_b, phi0);
-                        next += 1;
-                    }
-                }
-                None => sampler.record(phase.t_start, phase.piece.s_star(phase.t_start), phi_b, phi0),
-            }
-        }
-        loop {
-            if steps == max_steps {
-                finish(solver, reports, t_reached);
-                return Status::Failed { t_reached, error: Error::StepLimit { limit: max_steps } };
-            }
-            steps += 1;
-            let step = match solver.step(phase.t_end) {
-                Ok(step) => step,
-                Err(error) => {
-                    finish(solver, reports, t_reached);
-                    return Status::Failed { t_reached, error };
-                }
-            };
-            t_reached = step.t;
-            match times {
-                Some(ts) => {
-                    while next < ts.len() && ts[next] <= step.t {
-                        let t = ts[next];
-                        match solver.state_at(t) {
-                            Ok((phi_b, phi_t)) => sampler.record(t, phase.piece.s_star(t), phi_b, phi_t),
-                            Err(error) => {
-                                finish(solver, reports, t_reached);
-                                return Status::Failed { t_reached, error };
-                            }
-                        }
-                        next += 1;
-                    }
-                }
-                None => {
-                    let (phi_b, phi_t) = solver.current();
-                    sampler.record(step.t, phase.piece.s_star(step.t), phi_b, phi_t);
-                }
-            }
-            if step.reached_stop || step.t >= phase.t_end {
-                break;
-            }
-        }
-        phi.copy_from_slice(solver.current().1);
-        finish(solver, reports, phase.t_end);
     }
-    Status::Completed
+    let volume = walk.phi.iter().sum::<f64>() * fv.h();
+    (status, VolumeBalance { volume, inflow: walk.inflow, error: volume - walk.inflow })
+}
+
+/// Gauss-Legendre nodes and weights on [-1, 1], exact for quintics.
+const GAUSS3: [(f64, f64); 3] = [(-0.7745966692414834, 5.0 / 9.0), (0.0, 8.0 / 9.0), (0.7745966692414834, 5.0 / 9.0)];
+
+fn integrate_phase(
+    solver: &mut dyn Integrator,
+    phase: &Phase,
+    first: bool,
+    scene: &Scene,
+    fv: &FiniteVolume,
+    sampler: &mut Sampler,
+    walk: &mut Walk,
+) -> Result<(), Error> {
+    let times = scene.output.times.as_deref();
+    let max_steps = scene.solver.tolerances.max_steps;
+    solver.start(phase, &walk.phi)?;
+    if first {
+        // The initial state: the boundary already carries the load, the interior is at rest.
+        let (phi_b, phi0) = solver.current();
+        match times {
+            Some(ts) => {
+                while walk.next < ts.len() && ts[walk.next] <= phase.t_start {
+                    sampler.record(ts[walk.next], phase.piece.s_star(ts[walk.next]), phi_b, phi0);
+                    walk.next += 1;
+                }
+            }
+            None => sampler.record(phase.t_start, phase.piece.s_star(phase.t_start), phi_b, phi0),
+        }
+    }
+    let mut t_previous = phase.t_start;
+    loop {
+        if walk.steps == max_steps {
+            return Err(Error::StepLimit { limit: max_steps });
+        }
+        walk.steps += 1;
+        let step = solver.step(phase.t_end)?;
+        walk.t_reached = step.t;
+        let (mid, half) = (0.5 * (t_previous + step.t), 0.5 * (step.t - t_previous));
+        for (node, weight) in GAUSS3 {
+            let t = mid + half * node;
+            let (phi_b, phi) = solver.state_at(t)?;
+            walk.inflow += half * weight * fv.inflow(phi_b, phase.piece.s_star(t), phi[0]);
+        }
+        match times {
+            Some(ts) => {
+                while walk.next < ts.len() && ts[walk.next] <= step.t {
+                    let t = ts[walk.next];
+                    let (phi_b, phi) = solver.state_at(t)?;
+                    sampler.record(t, phase.piece.s_star(t), phi_b, phi);
+                    walk.next += 1;
+                }
+            }
+            None => {
+                let (phi_b, phi) = solver.current();
+                sampler.record(step.t, phase.piece.s_star(step.t), phi_b, phi);
+            }
+        }
+        if step.reached_stop || step.t >= phase.t_end {
+            return Ok(());
+        }
+        t_previous = step.t;
+    }
 }

@@ -8,4 +8,4 @@ mod write;
 pub use laws::{write_laws, LAWS_COLUMNS};
 pub use sampler::Sampler;
 pub use table::{write_atomic, Table};
-pub use write::{advice, claim_folder, write_results, WriteError};
+pub use write::{advice, claim_folder, write_results, write_results_with, WriteError};

@@ -93,6 +93,7 @@ fn model_json(run: &ModelRun, files: &[String]) -> Value {
         "s_star_max": run.s_star_max,
         "wall_seconds": run.wall_seconds,
         "statistics": run.total,
+        "volume_balance": run.volume_balance,
         "phases": run.phases,
         "files": files,
     });
@@ -107,6 +108,16 @@ fn model_json(run: &ModelRun, files: &[String]) -> Value {
 
 /// Write every table of every model and run.json into `dir` (already claimed); returns the paths.
 pub fn write_results(dir: &Path, scene: &Scene, results: &Results) -> Result<Vec<PathBuf>, WriteError> {
+    write_results_with(dir, scene, results, Value::Null)
+}
+
+/// As [`write_results`], with `extra` (a JSON object) merged into run.json.
+pub fn write_results_with(
+    dir: &Path,
+    scene: &Scene,
+    results: &Results,
+    extra: Value,
+) -> Result<Vec<PathBuf>, WriteError> {
     let mut written = Vec::new();
     let mut models = Vec::new();
     for run in &results.models {
@@ -127,7 +138,7 @@ pub fn write_results(dir: &Path, scene: &Scene, results: &Results) -> Result<Vec
     }
     let (runtime, headers) = crate::sundials::sundials_version();
     let m = &scene.material;
-    let run_json = json!({
+    let mut run_json = json!({
         "scene": scene.name,
         "status": if results.completed() { "completed" } else { "failed" },
         "tendon_version": env!("CARGO_PKG_VERSION"),
@@ -148,6 +159,9 @@ pub fn write_results(dir: &Path, scene: &Scene, results: &Results) -> Result<Vec
         "models": models,
         "scenario": scene.source,
     });
+    if let (Value::Object(extra), Some(object)) = (extra, run_json.as_object_mut()) {
+        object.extend(extra);
+    }
     let path = dir.join("run.json");
     write_atomic(&path, |w| serde_json::to_writer_pretty(&mut *w, &run_json).map_err(std::io::Error::other))
         .map_err(io(&path))?;
