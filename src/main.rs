@@ -46,6 +46,13 @@ The exact solution (the consolidation series) is used for the linear law with co
 under a constant load. Writes converge.csv into --out (default out/<stem>/)."
     )]
     Converge(ConvergeArgs),
+    /// Run the stress suite (scenarios/stress/ by default) and print a pass/fail table of invariants.
+    #[command(after_help = "Example:\n  tendon stress\n  tendon stress scenarios/stress --max-cells 4000\n\n\
+Each scene runs at its tolerances and at ten times them; the invariants: the run ends at the requested\n\
+time, every value finite, phi >= -1e-9 under tension, J > 1 - Phi_0, R_c in [0, 1] and non-increasing\n\
+while unloading, the fluid volume balance within the tolerance, the two tolerances agree.\n\
+Exit status 1 when a scene fails.")]
+    Stress(StressArgs),
     /// Draw the paper's figures from the CSVs in an output folder into DIR/figures/.
     #[command(after_help = "Example:\n  tendon plot out/fig7_three_loads_s0.25 --format svg\n\n\
 Figures: profiles, probes, relative-porosity, diffusivity, stress-laws, hysteresis, rc-heatmap.")]
@@ -169,6 +176,16 @@ struct ConvergeArgs {
     /// Output folder for converge.csv (default out/<scenario file stem>/).
     #[arg(long)]
     out: Option<PathBuf>,
+}
+
+#[derive(Args)]
+struct StressArgs {
+    /// A folder of stress scenes.
+    #[arg(default_value = "scenarios/stress")]
+    dir: PathBuf,
+    /// Cap every scene's mesh at this many cells (for a quicker pass).
+    #[arg(long)]
+    max_cells: Option<usize>,
 }
 
 #[derive(Args)]
@@ -359,6 +376,34 @@ fn converge(args: ConvergeArgs) -> Result<(), Failure> {
     Ok(())
 }
 
+fn stress(args: StressArgs) -> Result<(), Failure> {
+    let mut files: Vec<PathBuf> = std::fs::read_dir(&args.dir)
+        .map_err(|e| Failure::input(format!("{}: cannot read the folder: {e}", args.dir.display())))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+        .collect();
+    files.sort();
+    if files.is_empty() {
+        return Err(Failure::input(format!("{}: no .toml scenes", args.dir.display())));
+    }
+    let mut reports = Vec::new();
+    for file in &files {
+        let mut scene = Scene::from_file(file, &Overrides::default()).map_err(Failure::input)?;
+        if let Some(cap) = args.max_cells {
+            scene.cells = scene.cells.min(cap.max(2));
+        }
+        let report = tendon::analysis::stress::stress_scene(&scene);
+        progress(&format!("{} {}", report.scene, if report.passed() { "pass" } else { "FAIL" }));
+        reports.push(report);
+    }
+    say!("{}", tendon::analysis::stress::format_reports(&reports).trim_end());
+    if reports.iter().all(|r| r.passed()) {
+        Ok(())
+    } else {
+        Err(Failure { code: EXIT_SOLVER, message: "some stress scenes failed".into() })
+    }
+}
+
 fn crosscheck(args: CrosscheckArgs) -> Result<(), Failure> {
     let scene = Scene::from_file(&args.scenario, &args.solver.overrides()).map_err(Failure::input)?;
     if scene.models.is_empty() {
@@ -384,6 +429,7 @@ fn main() -> ExitCode {
         Command::Plot(args) => plot(args),
         Command::Crosscheck(args) => crosscheck(args),
         Command::Converge(args) => converge(args),
+        Command::Stress(args) => stress(args),
     });
     match outcome {
         Ok(Ok(())) => ExitCode::SUCCESS,

@@ -4,3 +4,4 @@ pub mod compare;
 pub mod consolidation;
 pub mod convergence;
 pub mod crosscheck;
+pub mod stress;

@@ -95,9 +95,23 @@ impl FiniteVolume {
         -self.permeability.mobility(phi_b) * (stress_0 - s_star) / (0.5 * self.h)
     }
 
-    /// The inflow Q_0 at a state, from the boundary value and the first cell alone.
-    pub fn inflow(&self, phi_b: f64, s_star: f64, phi_0: f64) -> f64 {
-        self.muscle_flux(phi_b, s_star, self.law.stress(phi_0))
+    /// The inflow Q_0 and its rate dQ_0/dt, from the boundary value, the first cell and their rates
+    /// (O(1) work). The rates should be the integrator's own (BDF) derivatives: the scheme's exact
+    /// d phi_0/dt at a slightly perturbed state carries the fast boundary-cell mode, amplified by 2/h.
+    pub fn inflow_and_rate(
+        &self,
+        phi_b: f64,
+        dphi_b: f64,
+        s_star: f64,
+        ds_star: f64,
+        phi_0: f64,
+        dphi_0: f64,
+    ) -> (f64, f64) {
+        let (s0, ds0) = self.law.stress_and_slope(phi_0);
+        let (m, dm) = self.permeability.mobility_and_slope(phi_b);
+        let q0 = self.muscle_flux(phi_b, s_star, s0);
+        let rate = -(dm * dphi_b * (s0 - s_star) + m * (ds0 * dphi_0 - ds_star)) / (0.5 * self.h);
+        (q0, rate)
     }
 
     /// The fluxes of the last evaluation, at faces 0..=N.
@@ -291,6 +305,33 @@ mod tests {
                 }
                 assert_close(&analytic, &fd, law.name());
             }
+        }
+    }
+
+    /// The inflow's rate is its derivative along the ODE: Q_0 at (phi + e phi', phi_b(t + e), s*(t + e)).
+    #[test]
+    fn inflow_rate_is_the_time_derivative_along_the_ode() {
+        for (law, perm) in laws() {
+            let n = 20;
+            let mut fv = FiniteVolume::new(law.clone(), perm, n);
+            let s_at = |t: f64| 0.02 * (1.0 - (3.0 * t).cos()) + 0.001;
+            let ds_at = |t: f64| 0.06 * (3.0 * t).sin();
+            let t = 0.4;
+            let phi = &states(n)[1];
+            let phi_b = invert_stress(law.as_ref(), s_at(t)).unwrap();
+            let mut dphi = vec![0.0; n];
+            fv.rhs(phi_b, s_at(t), phi, &mut dphi);
+            let dphi_b = ds_at(t) / law.dstress(phi_b);
+            let (q, rate) = fv.inflow_and_rate(phi_b, dphi_b, s_at(t), ds_at(t), phi[0], dphi[0]);
+            assert!((q - fv.fluxes()[0]).abs() < 1e-15 * q.abs().max(1.0));
+            let e = 1e-7;
+            let q_at = |sign: f64| {
+                let p: Vec<f64> = phi.iter().zip(&dphi).map(|(p, d)| p + sign * e * d).collect();
+                let tt = t + sign * e;
+                fv.inflow_and_rate(invert_stress(law.as_ref(), s_at(tt)).unwrap(), 0.0, s_at(tt), 0.0, p[0], 0.0).0
+            };
+            let fd = (q_at(1.0) - q_at(-1.0)) / (2.0 * e);
+            assert!((rate - fd).abs() < 1e-6 * fd.abs().max(1.0), "{}: rate {rate} vs {fd}", law.name());
         }
     }
 

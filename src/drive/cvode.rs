@@ -42,6 +42,10 @@ pub struct CvodeIntegrator {
     boundary: Boundary,
     dense: NVector,
     t_phase: f64,
+    /// Whether a step was taken since the phase started (CVodeGetDky needs one).
+    stepped: bool,
+    /// Evaluates the right-hand side at phase starts.
+    fv: FiniteVolume,
 }
 
 fn admissible(phi: &[f64]) -> Result<(), CallbackError> {
@@ -78,7 +82,7 @@ impl CvodeIntegrator {
         });
         let cvode = Cvode::new(make_fv().cells(), rhs, jacobian, kind, tolerances)?;
         let dense = cvode.new_vector()?;
-        Ok(Self { cvode, boundary, dense, t_phase: 0.0 })
+        Ok(Self { cvode, boundary, dense, t_phase: 0.0, stepped: false, fv: make_fv() })
     }
 
     fn phi_b(&self, t: f64) -> f64 {
@@ -88,6 +92,7 @@ impl CvodeIntegrator {
 
 impl Integrator for CvodeIntegrator {
     fn start(&mut self, phase: &Phase, phi: &[f64]) -> Result<(), Error> {
+        self.stepped = false;
         self.boundary.piece.set(phase.piece);
         self.t_phase = phase.t_start;
         self.cvode.reinit(phase.t_start, phi)?;
@@ -97,6 +102,7 @@ impl Integrator for CvodeIntegrator {
     fn step(&mut self, t_stop: f64) -> Result<Step, Error> {
         let step = self.cvode.step(t_stop)?;
         self.t_phase = step.t;
+        self.stepped = true;
         Ok(step)
     }
 
@@ -107,6 +113,24 @@ impl Integrator for CvodeIntegrator {
 
     fn current(&self) -> (f64, &[f64]) {
         (self.phi_b(self.t_phase), self.cvode.y())
+    }
+
+    fn boundary_rates(&mut self) -> Result<(f64, f64), Error> {
+        let (t, piece) = (self.t_phase, self.boundary.piece.get());
+        // The load was checked against the law before the run, so the inversion succeeds (NaN if not).
+        let phi_b = self.phi_b(t);
+        let dphi_b = match self.boundary.law.dstress(phi_b) {
+            slope if slope > 0.0 => piece.ds_star(t) / slope,
+            _ => 0.0,
+        };
+        // The derivative of CVODE's interpolant at the last step; at a phase start (no step yet) the
+        // right-hand side itself, which is exact for the initial state.
+        if self.stepped {
+            self.cvode.dky(t, 1, &mut self.dense)?;
+        } else {
+            self.fv.rhs(phi_b, piece.s_star(t), self.cvode.y(), self.dense.as_mut_slice());
+        }
+        Ok((dphi_b, self.dense.as_slice()[0]))
     }
 
     fn statistics(&mut self) -> Result<Statistics, Error> {

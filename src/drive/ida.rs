@@ -87,6 +87,11 @@ impl Integrator for IdaIntegrator {
         (y[0], &y[1..])
     }
 
+    fn boundary_rates(&mut self) -> Result<(f64, f64), Error> {
+        let yp = self.ida.yp();
+        Ok((yp[0], yp[1]))
+    }
+
     fn statistics(&mut self) -> Result<Statistics, Error> {
         self.ida.statistics()
     }

@@ -21,6 +21,9 @@ pub(crate) trait Integrator {
     fn state_at(&mut self, t: f64) -> Result<(f64, &[f64]), Error>;
     /// (phi_b, phi) at the end of the last step.
     fn current(&self) -> (f64, &[f64]);
+    /// (d phi_b/dt, d phi_0/dt) at the end of the last step (or the phase start), as the integrator
+    /// sees them.
+    fn boundary_rates(&mut self) -> Result<(f64, f64), Error>;
     /// Counters of the current phase.
     fn statistics(&mut self) -> Result<Statistics, Error>;
 }
@@ -125,7 +128,8 @@ pub fn run_model(scene: &Scene, model: Model) -> ModelRun {
 pub struct VolumeBalance {
     /// Integral of phi over Z at the end (the volume at t = 0 is zero).
     pub volume: f64,
-    /// Integral of Q(0, t) over the run, by 3-point Gauss rules on each step's dense output.
+    /// Integral of Q(0, t) over the run, by the cubic Hermite rule on each step (from Q_0 and dQ_0/dt
+    /// at its ends, O(1) work a step).
     pub inflow: f64,
     /// volume - inflow.
     pub error: f64,
@@ -174,9 +178,6 @@ fn integrate(
     (status, VolumeBalance { volume, inflow: walk.inflow, error: volume - walk.inflow })
 }
 
-/// Gauss-Legendre nodes and weights on [-1, 1], exact for quintics.
-const GAUSS3: [(f64, f64); 3] = [(-0.7745966692414834, 5.0 / 9.0), (0.0, 8.0 / 9.0), (0.7745966692414834, 5.0 / 9.0)];
-
 fn integrate_phase(
     solver: &mut dyn Integrator,
     phase: &Phase,
@@ -202,7 +203,13 @@ fn integrate_phase(
             None => sampler.record(phase.t_start, phase.piece.s_star(phase.t_start), phi_b, phi0),
         }
     }
-    let mut t_previous = phase.t_start;
+    let inflow_at = |solver: &mut dyn Integrator, t: f64| -> Result<(f64, f64), Error> {
+        let (dphi_b, dphi_0) = solver.boundary_rates()?;
+        let (phi_b, phi) = solver.current();
+        let piece = phase.piece;
+        Ok(fv.inflow_and_rate(phi_b, dphi_b, piece.s_star(t), piece.ds_star(t), phi[0], dphi_0))
+    };
+    let (mut t_previous, mut q_previous) = (phase.t_start, inflow_at(solver, phase.t_start)?);
     loop {
         if walk.steps == max_steps {
             return Err(Error::StepLimit { limit: max_steps });
@@ -210,12 +217,9 @@ fn integrate_phase(
         walk.steps += 1;
         let step = solver.step(phase.t_end)?;
         walk.t_reached = step.t;
-        let (mid, half) = (0.5 * (t_previous + step.t), 0.5 * (step.t - t_previous));
-        for (node, weight) in GAUSS3 {
-            let t = mid + half * node;
-            let (phi_b, phi) = solver.state_at(t)?;
-            walk.inflow += half * weight * fv.inflow(phi_b, phase.piece.s_star(t), phi[0]);
-        }
+        let q = inflow_at(solver, step.t)?;
+        let dt = step.t - t_previous;
+        walk.inflow += 0.5 * dt * (q_previous.0 + q.0) + dt * dt / 12.0 * (q_previous.1 - q.1);
         match times {
             Some(ts) => {
                 while walk.next < ts.len() && ts[walk.next] <= step.t {
@@ -233,6 +237,6 @@ fn integrate_phase(
         if step.reached_stop || step.t >= phase.t_end {
             return Ok(());
         }
-        t_previous = step.t;
+        (t_previous, q_previous) = (step.t, q);
     }
 }

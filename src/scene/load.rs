@@ -31,6 +31,15 @@ pub enum LoadPiece {
 }
 
 impl LoadPiece {
+    /// d s*/dt within the piece.
+    pub fn ds_star(&self, t: f64) -> f64 {
+        match *self {
+            LoadPiece::Constant(_) => 0.0,
+            LoadPiece::Linear { t0, s0, t1, s1 } => (s1 - s0) / (t1 - t0),
+            LoadPiece::Cosine { amplitude, omega } => 0.5 * amplitude * omega * (omega * t).sin(),
+        }
+    }
+
     pub fn s_star(&self, t: f64) -> f64 {
         match *self {
             LoadPiece::Constant(s) => s,

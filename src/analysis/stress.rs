@@ -1,0 +1,176 @@
+//! The stress suite: run a scene where naive codes break and check the invariants a trustworthy
+//! result must satisfy.
+
+use crate::drive::{run, ModelRun, Results, Status};
+use crate::output::Table;
+use crate::scene::{LoadHistory, Model, Scene};
+use std::time::Instant;
+
+/// One invariant and whether it held.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct Check {
+    pub name: &'static str,
+    pub passed: bool,
+    pub detail: String,
+}
+
+/// A scene's checks, with what the run cost.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct SceneReport {
+    pub scene: String,
+    pub cells: usize,
+    pub checks: Vec<Check>,
+    pub steps: u64,
+    pub wall_seconds: f64,
+}
+
+impl SceneReport {
+    pub fn passed(&self) -> bool {
+        self.checks.iter().all(|c| c.passed)
+    }
+}
+
+fn check(name: &'static str, passed: bool, detail: String) -> Check {
+    Check { name, passed, detail }
+}
+
+fn tables(m: &ModelRun) -> impl Iterator<Item = &Table> {
+    [&m.fields, &m.probes, &m.averages].into_iter().flatten()
+}
+
+/// The values of a column over every table that has it.
+fn values<'a>(m: &'a ModelRun, column: &'a str) -> impl Iterator<Item = f64> + 'a {
+    tables(m).filter_map(move |t| t.column(column)).flatten()
+}
+
+/// Largest rise of R_c at any probe between successive output times after `t1` (unloading).
+fn largest_rise_while_unloading(probes: &Table, t1: f64) -> f64 {
+    let (Some(t), Some(z), Some(r)) = (probes.column("t"), probes.column("Z"), probes.column("R_c")) else {
+        return 0.0;
+    };
+    let mut rise = 0.0_f64;
+    let mut last: Vec<(f64, f64)> = Vec::new(); // (Z, R_c) at the previous time, per probe
+    for k in 0..t.len() {
+        if t[k] < t1 {
+            continue;
+        }
+        match last.iter_mut().find(|(zp, _)| *zp == z[k]) {
+            Some((_, previous)) => {
+                rise = rise.max(r[k] - *previous);
+                *previous = r[k];
+            }
+            None => last.push((z[k], r[k])),
+        }
+    }
+    rise
+}
+
+/// Run `scene` (and again at ten times its tolerances) and check every invariant.
+pub fn stress_scene(scene: &Scene) -> SceneReport {
+    let started = Instant::now();
+    let results = run(scene);
+    let mut loose = scene.clone();
+    loose.solver.tolerances.rtol *= 10.0;
+    loose.solver.tolerances.atol *= 10.0;
+    let loose_results = run(&loose);
+    let checks = checks(scene, &results, &loose_results);
+    SceneReport {
+        scene: scene.name.clone(),
+        cells: scene.cells,
+        checks,
+        steps: results.models.iter().map(|m| m.total.steps).sum(),
+        wall_seconds: started.elapsed().as_secs_f64(),
+    }
+}
+
+fn checks(scene: &Scene, results: &Results, loose: &Results) -> Vec<Check> {
+    let (rtol, atol) = (scene.solver.tolerances.rtol, scene.solver.tolerances.atol);
+    let load = scene.load.as_ref().expect("stress scenes have a load");
+    let mut checks = Vec::new();
+    for m in &results.models {
+        let name = m.model.name();
+        checks.push(match &m.status {
+            Status::Completed => check("completed", true, format!("{name}: reached t = {}", load.t_end())),
+            Status::Failed { t_reached, error } => {
+                check("completed", false, format!("{name}: stopped at t = {t_reached}: {error}"))
+            }
+        });
+        let non_finite =
+            tables(m).flat_map(|t| t.rows().flatten().copied().collect::<Vec<_>>()).filter(|v| !v.is_finite()).count();
+        checks.push(check("finite", non_finite == 0, format!("{name}: {non_finite} non-finite values")));
+        let phi_min = values(m, "phi").fold(f64::INFINITY, f64::min);
+        if load.range().0 >= 0.0 {
+            checks.push(check("phi >= -1e-9 under tension", phi_min >= -1e-9, format!("{name}: min phi {phi_min:e}")));
+        }
+        let j_floor = 1.0 - scene.material.phi_0;
+        checks.push(check("J > 1 - Phi_0", 1.0 + phi_min > j_floor, format!("{name}: min J {:.6}", 1.0 + phi_min)));
+        if m.model == Model::Fib {
+            let (lo, hi) = values(m, "R_c").fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), r| (a.min(r), b.max(r)));
+            checks.push(check("R_c in [0, 1]", lo >= 0.0 && hi <= 1.0, format!("{name}: R_c in [{lo}, {hi}]")));
+            if let (LoadHistory::LoadUnload { t1, .. }, Some(probes)) = (load, &m.probes) {
+                // R_c = sqrt(1 - J^-2)/sin theta_0 has an infinite slope at J = 1, so porosity noise
+                // of size atol moves it by up to sqrt(2 atol)/sin theta_0.
+                let slack = 10.0 * rtol + (20.0 * atol).sqrt() / scene.material.theta_0.sin();
+                let rise = largest_rise_while_unloading(probes, *t1);
+                checks.push(check(
+                    "R_c non-increasing while unloading",
+                    rise <= slack,
+                    format!("{name}: largest rise {rise:.3e} (allowed {slack:.1e})"),
+                ));
+            }
+        }
+        if m.status == Status::Completed {
+            let b = m.volume_balance;
+            let scale = values(m, "e_avg").fold(b.volume.abs(), |a, v| a.max(v.abs()));
+            let allowed = 100.0 * (rtol * scale + atol);
+            checks.push(check(
+                "volume balance",
+                b.error.abs() <= allowed,
+                format!("{name}: error {:.3e} of volume {:.3e} (allowed {allowed:.1e})", b.error, scale),
+            ));
+        }
+    }
+    // Results at two tolerances agree to within what the looser one promises.
+    for (m, l) in results.models.iter().zip(&loose.models) {
+        let (Some(a), Some(b)) = (&m.probes, &l.probes) else { continue };
+        if m.status != Status::Completed || l.status != Status::Completed || a.len() != b.len() {
+            checks.push(check(
+                "two tolerances agree",
+                false,
+                format!("{}: a run at 10x the tolerances did not complete", m.model.name()),
+            ));
+            continue;
+        }
+        let (Some(pa), Some(pb)) = (a.column("phi"), b.column("phi")) else { continue };
+        let scale = pa.iter().fold(0.0_f64, |s, v| s.max(v.abs()));
+        let diff = pa.iter().zip(&pb).fold(0.0_f64, |d, (x, y)| d.max((x - y).abs()));
+        let allowed = 100.0 * (10.0 * rtol * scale + 10.0 * atol);
+        checks.push(check(
+            "two tolerances agree",
+            diff <= allowed,
+            format!("{}: phi differs by {diff:.3e} at 10x tolerances (allowed {allowed:.1e})", m.model.name()),
+        ));
+    }
+    checks
+}
+
+/// The suite's table: one line per scene, with the failed checks spelled out.
+pub fn format_reports(reports: &[SceneReport]) -> String {
+    let mut out = format!("{:<24} {:>7} {:>9} {:>9}  {:<6} checks\n", "scene", "cells", "steps", "wall s", "result");
+    for r in reports {
+        let passed = r.checks.iter().filter(|c| c.passed).count();
+        out.push_str(&format!(
+            "{:<24} {:>7} {:>9} {:>9.2}  {:<6} {passed}/{}\n",
+            r.scene,
+            r.cells,
+            r.steps,
+            r.wall_seconds,
+            if r.passed() { "pass" } else { "FAIL" },
+            r.checks.len()
+        ));
+        for c in r.checks.iter().filter(|c| !c.passed) {
+            out.push_str(&format!("    failed: {}: {}\n", c.name, c.detail));
+        }
+    }
+    out
+}
