@@ -120,13 +120,13 @@ fn checks(scene: &Scene, results: &Results, loose: &Results) -> Vec<Check> {
             }
         }
         if m.status == Status::Completed {
+            // The time integration error accumulates with the fluid moved, in and out.
             let b = m.volume_balance;
-            let scale = values(m, "e_avg").fold(b.volume.abs(), |a, v| a.max(v.abs()));
-            let allowed = 100.0 * (rtol * scale + atol);
+            let allowed = 100.0 * (rtol * b.throughput + atol);
             checks.push(check(
                 "volume balance",
                 b.error.abs() <= allowed,
-                format!("{name}: error {:.3e} of volume {:.3e} (allowed {allowed:.1e})", b.error, scale),
+                format!("{name}: error {:.3e} of throughput {:.3e} (allowed {allowed:.1e})", b.error, b.throughput),
             ));
         }
     }

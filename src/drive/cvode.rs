@@ -61,6 +61,7 @@ impl CvodeIntegrator {
         make_fv: impl Fn() -> FiniteVolume,
         kind: LinearSolverKind,
         tolerances: &Tolerances,
+        nonnegative: bool,
     ) -> Result<Self, Error> {
         let (mut rhs_fv, mut jac_fv) = (make_fv(), make_fv());
         let law: Arc<dyn StressLaw> = rhs_fv.law_arc();
@@ -80,7 +81,10 @@ impl CvodeIntegrator {
             jac_fv.rhs_jacobian(phi_b, s_star, phi, jac);
             Ok(())
         });
-        let cvode = Cvode::new(make_fv().cells(), rhs, jacobian, kind, tolerances)?;
+        let mut cvode = Cvode::new(make_fv().cells(), rhs, jacobian, kind, tolerances)?;
+        if nonnegative {
+            cvode.set_nonnegative()?;
+        }
         let dense = cvode.new_vector()?;
         Ok(Self { cvode, boundary, dense, t_phase: 0.0, stepped: false, fv: make_fv() })
     }

@@ -29,7 +29,7 @@ fn admissible(y: &[f64]) -> Result<(), CallbackError> {
 }
 
 impl IdaIntegrator {
-    pub fn new(make_fv: impl Fn() -> FiniteVolume, tolerances: &Tolerances) -> Result<Self, Error> {
+    pub fn new(make_fv: impl Fn() -> FiniteVolume, tolerances: &Tolerances, nonnegative: bool) -> Result<Self, Error> {
         let fv = make_fv();
         let n = fv.cells() + 1;
         let piece = Rc::new(Cell::new(LoadPiece::Constant(0.0)));
@@ -51,6 +51,10 @@ impl IdaIntegrator {
         let ida =
             Ida::new(&differential, residual, jacobian, LinearSolverKind::Band { upper: 1, lower: 1 }, tolerances)?;
         let zeros = vec![0.0; n];
+        let mut ida = ida;
+        if nonnegative {
+            ida.set_nonnegative()?;
+        }
         let dense = ida.new_vector()?;
         Ok(Self { ida, piece, fv, dense, y: zeros.clone(), yp: zeros })
     }

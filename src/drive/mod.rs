@@ -95,11 +95,15 @@ pub fn run_model(scene: &Scene, model: Model) -> ModelRun {
     let mut total = Statistics::default();
     let tolerances = &scene.solver.tolerances;
     let band = LinearSolverKind::Band { upper: 1, lower: 1 };
+    // Under tension the exact porosity never goes below zero (a maximum principle): enforce it, so
+    // that undershoots of the size of atol cannot push cells into the slack, near-zero-diffusion state.
+    let nonnegative = load.range().0 >= 0.0;
     let integrator: Result<Box<dyn Integrator>, Error> = match scene.solver.method {
-        Method::Ida => ida::IdaIntegrator::new(make_fv, tolerances).map(|i| Box::new(i) as Box<dyn Integrator>),
-        Method::Cvode => {
-            cvode::CvodeIntegrator::new(make_fv, band, tolerances).map(|i| Box::new(i) as Box<dyn Integrator>)
+        Method::Ida => {
+            ida::IdaIntegrator::new(make_fv, tolerances, nonnegative).map(|i| Box::new(i) as Box<dyn Integrator>)
         }
+        Method::Cvode => cvode::CvodeIntegrator::new(make_fv, band, tolerances, nonnegative)
+            .map(|i| Box::new(i) as Box<dyn Integrator>),
     };
     let fv = make_fv();
     let (status, volume_balance) = match integrator {
@@ -133,6 +137,8 @@ pub struct VolumeBalance {
     pub inflow: f64,
     /// volume - inflow.
     pub error: f64,
+    /// Integral of |Q(0, t)|: the fluid that went in and out, the scale of the balance error.
+    pub throughput: f64,
 }
 
 /// Where the walk through the phases has got to.
@@ -142,6 +148,7 @@ struct Walk {
     steps: u64,
     t_reached: f64,
     inflow: f64,
+    throughput: f64,
     phi: Vec<f64>,
 }
 
@@ -155,7 +162,8 @@ fn integrate(
     reports: &mut Vec<PhaseReport>,
     total: &mut Statistics,
 ) -> (Status, VolumeBalance) {
-    let mut walk = Walk { next: 0, steps: 0, t_reached: 0.0, inflow: 0.0, phi: vec![0.0; scene.cells] };
+    let mut walk =
+        Walk { next: 0, steps: 0, t_reached: 0.0, inflow: 0.0, throughput: 0.0, phi: vec![0.0; scene.cells] };
     let mut status = Status::Completed;
     for (k, phase) in load_phases.iter().enumerate() {
         let started = Instant::now();
@@ -175,7 +183,7 @@ fn integrate(
         }
     }
     let volume = walk.phi.iter().sum::<f64>() * fv.h();
-    (status, VolumeBalance { volume, inflow: walk.inflow, error: volume - walk.inflow })
+    (status, VolumeBalance { volume, inflow: walk.inflow, error: volume - walk.inflow, throughput: walk.throughput })
 }
 
 fn integrate_phase(
@@ -219,7 +227,9 @@ fn integrate_phase(
         walk.t_reached = step.t;
         let q = inflow_at(solver, step.t)?;
         let dt = step.t - t_previous;
-        walk.inflow += 0.5 * dt * (q_previous.0 + q.0) + dt * dt / 12.0 * (q_previous.1 - q.1);
+        let gained = 0.5 * dt * (q_previous.0 + q.0) + dt * dt / 12.0 * (q_previous.1 - q.1);
+        walk.inflow += gained;
+        walk.throughput += gained.abs();
         match times {
             Some(ts) => {
                 while walk.next < ts.len() && ts[walk.next] <= step.t {

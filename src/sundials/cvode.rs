@@ -93,6 +93,15 @@ impl Cvode {
         self.call("CVodeReInit", flag).map(drop)
     }
 
+    /// Keep every component >= 0: steps whose solution would go negative are rejected and retried
+    /// smaller (SUNDIALS' inequality constraints).
+    pub fn set_nonnegative(&mut self) -> Result<(), Error> {
+        let ones = NVector::new(&self.ctx, &vec![1.0; self.y.as_slice().len()])?;
+        // SAFETY: live memory; SUNDIALS copies the constraint vector, so `ones` may drop afterwards.
+        let flag = unsafe { sundials_sys::CVodeSetConstraints(self.mem, ones.raw()) };
+        self.call("CVodeSetConstraints", flag).map(drop)
+    }
+
     /// Never step past `t_stop`.
     pub fn set_stop_time(&mut self, t_stop: f64) -> Result<(), Error> {
         // SAFETY: live memory.

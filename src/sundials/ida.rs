@@ -121,6 +121,15 @@ impl Ida {
         }
     }
 
+    /// Keep every component >= 0: steps whose solution would go negative are rejected and retried
+    /// smaller (SUNDIALS' inequality constraints).
+    pub fn set_nonnegative(&mut self) -> Result<(), Error> {
+        let ones = NVector::new(&self._ctx, &vec![1.0; self.y.as_slice().len()])?;
+        // SAFETY: live memory; SUNDIALS copies the constraint vector, so `ones` may drop afterwards.
+        let flag = unsafe { sundials_sys::IDASetConstraints(self.mem, ones.raw()) };
+        self.call("IDASetConstraints", flag).map(drop)
+    }
+
     /// Never step past `t_stop`.
     pub fn set_stop_time(&mut self, t_stop: f64) -> Result<(), Error> {
         // SAFETY: live memory.
