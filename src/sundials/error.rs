@@ -6,6 +6,8 @@ use std::ffi::{c_char, c_int, CStr};
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Module {
     Ida,
+    // Constructed by the CVODE wrapper, which this branch does not have yet.
+    #[allow(dead_code)]
     Cvode,
 }
 
