@@ -2,8 +2,10 @@
 
 use super::context::Context;
 use super::error::Error;
+use super::sparse::{self, Pattern, SparseMut};
 use super::vector::NVector;
 use std::ffi::c_int;
+use std::sync::Arc;
 use sundials_sys::{SUNLinearSolver, SUNMatrix};
 
 /// Where a Jacobian callback writes its entries. Rows are equations, columns unknowns.
@@ -13,10 +15,13 @@ pub trait MatrixSink {
 }
 
 /// The shape of the Jacobian and how to factor it.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, PartialEq, Eq)]
 pub enum LinearSolverKind {
     /// SUNDIALS' band matrix and band LU, with `upper` and `lower` bandwidths.
     Band { upper: usize, lower: usize },
+    /// SUNDIALS' CSC sparse matrix with this fixed pattern, factored by faer's sparse LU. For CVODE
+    /// the pattern must hold the diagonal (SUNMatScaleAddI would otherwise change it).
+    Sparse(Arc<Pattern>),
 }
 
 /// An owned matrix and the linear solver attached to it, freed together.
@@ -27,8 +32,8 @@ pub(crate) struct DirectSolver {
 
 impl DirectSolver {
     pub(crate) fn new(ctx: &Context, kind: &LinearSolverKind, template: &NVector, n: usize) -> Result<Self, Error> {
-        match *kind {
-            LinearSolverKind::Band { upper, lower } => {
+        match kind {
+            &LinearSolverKind::Band { upper, lower } => {
                 // SAFETY: SUNBandMatrix allocates an n x n band matrix (its stored upper bandwidth
                 // leaves room for LU fill-in); NULL is checked before use.
                 let matrix = unsafe { sundials_sys::SUNBandMatrix(n as _, upper as _, lower as _, ctx.raw()) };
@@ -43,6 +48,18 @@ impl DirectSolver {
                     return Err(Error::Null { function: "SUNLinSol_Band" });
                 }
                 Ok(Self { matrix, solver })
+            }
+            LinearSolverKind::Sparse(pattern) => {
+                assert_eq!(pattern.n(), n, "the sparse pattern's size is not the problem's");
+                let matrix = sparse::new_matrix(ctx, pattern)?;
+                match sparse::new_solver(ctx, pattern.clone()) {
+                    Ok(solver) => Ok(Self { matrix, solver }),
+                    Err(e) => {
+                        // SAFETY: the matrix was created above and is not referenced elsewhere.
+                        unsafe { sundials_sys::SUNMatDestroy(matrix) };
+                        Err(e)
+                    }
+                }
             }
         }
     }
@@ -71,6 +88,12 @@ pub(crate) unsafe fn with_sink(
 ) -> c_int {
     match kind {
         LinearSolverKind::Band { .. } => fill(&mut BandMut::new(m)),
+        // The sink rewrites the pattern that SUNMatZero cleared; it only refuses a matrix that is
+        // not the CSC matrix of this pattern, which `m` is by the contract above.
+        LinearSolverKind::Sparse(pattern) => match SparseMut::new(m, pattern) {
+            Some(mut sink) => fill(&mut sink),
+            None => -1,
+        },
     }
 }
 
@@ -112,3 +135,4 @@ impl MatrixSink for BandMut<'_> {
         self.data[col * self.ldim + self.stored_upper + row - col] = value;
     }
 }
+

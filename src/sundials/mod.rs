@@ -9,6 +9,7 @@ mod context;
 mod error;
 mod ida;
 mod linear;
+mod sparse;
 mod vector;
 
 mod ffi {
@@ -21,6 +22,7 @@ pub use context::sundials_version;
 pub use error::Error;
 pub use ida::{DaeJacobian, Ida, Residual};
 pub use linear::{LinearSolverKind, MatrixSink};
+pub use sparse::Pattern;
 pub use vector::NVector;
 
 /// Error control and step limits common to IDA and CVODE.
