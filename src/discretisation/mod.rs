@@ -9,7 +9,7 @@
 //! separates cells f-1 and f. Both Jacobians are tridiagonal.
 
 use crate::physics::{Permeability, StressLaw};
-use crate::sundials::MatrixSink;
+use crate::sundials::{MatrixSink, Pattern};
 use std::sync::Arc;
 
 /// The grid and the constitutive laws, with scratch space so the residual never allocates.
@@ -140,6 +140,20 @@ impl FiniteVolume {
         self.cell_rows(phi_b, s_star, phi, 1, 1.0, cj, jac);
     }
 
+    /// The entries [`Self::residual_jacobian`] writes, (N + 1) x (N + 1): tridiagonal but for (0, 1).
+    pub fn dae_pattern(&self) -> Pattern {
+        let mut entries = Entries(vec![(0, 0)]); // the algebraic row, as in `residual_jacobian`
+        self.cell_rows(0.0, 0.0, &vec![0.0; self.cells], 1, 1.0, 0.0, &mut entries);
+        Pattern::from_entries(self.cells + 1, entries.0)
+    }
+
+    /// The entries [`Self::rhs_jacobian`] writes, N x N tridiagonal.
+    pub fn ode_pattern(&self) -> Pattern {
+        let mut entries = Entries(Vec::new());
+        self.cell_rows(0.0, 0.0, &vec![0.0; self.cells], 0, -1.0, 0.0, &mut entries);
+        Pattern::from_entries(self.cells, entries.0)
+    }
+
     /// Rows of the cell equations sign * (Q_{i+1} - Q_i)/h + diagonal, at row/column `offset + i`;
     /// with offset 1 the unknown left of cell 0 is phi_b (column 0), with offset 0 it is not an unknown.
     #[allow(clippy::too_many_arguments)]
@@ -168,6 +182,15 @@ impl FiniteVolume {
             }
             west = east;
         }
+    }
+}
+
+/// A sink that records where a Jacobian writes: the structure does not depend on the state.
+struct Entries(Vec<(usize, usize)>);
+
+impl MatrixSink for Entries {
+    fn set(&mut self, row: usize, col: usize, _value: f64) {
+        self.0.push((row, col));
     }
 }
 
@@ -276,6 +299,25 @@ mod tests {
                 assert_close(&analytic, &fd, law.name());
             }
         }
+    }
+
+    #[test]
+    fn patterns_are_the_tridiagonal_structure_the_jacobians_write() {
+        let cells = 9;
+        let fv = FiniteVolume::new(Arc::new(Fib::paper()), Permeability::KozenyCarman { phi_0: 0.55 }, cells);
+        assert_eq!(fv.ode_pattern(), Pattern::banded(cells, 1, 1));
+        let tridiagonal = Pattern::banded(cells + 1, 1, 1).entries().filter(|&e| e != (0, 1)).collect::<Vec<_>>();
+        assert_eq!(fv.dae_pattern(), Pattern::from_entries(cells + 1, tridiagonal));
+        // And the Jacobians at a real state write nothing else.
+        let mut fv = fv;
+        let (mut dae, mut ode) = (Entries(Vec::new()), Entries(Vec::new()));
+        let phi = &states(cells)[1];
+        let mut y = vec![0.06];
+        y.extend(phi);
+        fv.residual_jacobian(0.02, 37.0, &y, &mut dae);
+        fv.rhs_jacobian(0.06, 0.02, phi, &mut ode);
+        assert_eq!(Pattern::from_entries(cells + 1, dae.0), fv.dae_pattern());
+        assert_eq!(Pattern::from_entries(cells, ode.0), fv.ode_pattern());
     }
 
     /// The scheme is conservative: sum_i h d phi_i/dt = Q_0 (inflow at the muscle), Q_N = 0.

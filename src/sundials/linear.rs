@@ -136,3 +136,111 @@ impl MatrixSink for BandMut<'_> {
     }
 }
 
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::discretisation::FiniteVolume;
+    use crate::physics::{Fib, NeoHookean, NeoHookeanCoefficients, Permeability, StressLaw};
+
+    /// An n x n band or sparse SUNDIALS matrix read back as a dense row-major array, straight from
+    /// SUNDIALS' storage (not through the sinks under test).
+    ///
+    /// # Safety
+    /// `m` must be a live band or CSC sparse matrix of size n.
+    unsafe fn to_dense(m: SUNMatrix, n: usize) -> Vec<f64> {
+        let mut a = vec![0.0; n * n];
+        match sundials_sys::SUNMatGetID(m) {
+            sundials_sys::SUNMatrix_ID_SUNMATRIX_BAND => {
+                let (mu, ml) = (
+                    sundials_sys::SUNBandMatrix_UpperBandwidth(m) as usize,
+                    sundials_sys::SUNBandMatrix_LowerBandwidth(m) as usize,
+                );
+                for j in 0..n {
+                    // SUNBandMatrix_Column points at the diagonal entry of column j.
+                    let column = sundials_sys::SUNBandMatrix_Column(m, j as _);
+                    for i in j.saturating_sub(mu)..n.min(j + ml + 1) {
+                        a[i * n + j] = *column.offset(i as isize - j as isize);
+                    }
+                }
+            }
+            sundials_sys::SUNMatrix_ID_SUNMATRIX_SPARSE => {
+                let ptrs = std::slice::from_raw_parts(sundials_sys::SUNSparseMatrix_IndexPointers(m), n + 1);
+                let nnz = ptrs[n] as usize;
+                let rows = std::slice::from_raw_parts(sundials_sys::SUNSparseMatrix_IndexValues(m), nnz);
+                let data = std::slice::from_raw_parts(sundials_sys::SUNSparseMatrix_Data(m), nnz);
+                for j in 0..n {
+                    for k in ptrs[j] as usize..ptrs[j + 1] as usize {
+                        a[rows[k] as usize * n + j] = data[k];
+                    }
+                }
+            }
+            id => panic!("matrix id {id} is neither band nor sparse"),
+        }
+        a
+    }
+
+    /// Zero the matrix as SUNDIALS does before a Jacobian evaluation, then let `fill` write into it.
+    fn evaluate(kind: &LinearSolverKind, solver: &DirectSolver, fill: impl FnOnce(&mut dyn MatrixSink)) {
+        // SAFETY: the matrix is live, of `kind`, and not used elsewhere during the calls.
+        unsafe {
+            assert_eq!(sundials_sys::SUNMatZero(solver.matrix), 0);
+            let flag = with_sink(kind, solver.matrix, |sink| {
+                fill(sink);
+                0
+            });
+            assert_eq!(flag, 0);
+        }
+    }
+
+    fn assert_same(band: &[f64], sparse: &[f64], n: usize, what: &str) {
+        for (k, (b, s)) in band.iter().zip(sparse).enumerate() {
+            assert!(b.to_bits() == s.to_bits(), "{what}: entry ({}, {}) band {b} sparse {s}", k / n, k % n);
+        }
+        // Tridiagonal, fully populated but for the DAE's (0, 1), which the residual does not have.
+        let nonzero = band.iter().filter(|v| **v != 0.0).count();
+        assert!(nonzero >= 3 * n - 3, "{what}: only {nonzero} nonzero entries");
+    }
+
+    #[test]
+    fn band_and_sparse_jacobians_are_equal_entry_by_entry() {
+        let ctx = Context::new().unwrap();
+        let laws: Vec<(std::sync::Arc<dyn StressLaw>, Permeability)> = vec![
+            (Arc::new(Fib::paper()), Permeability::KozenyCarman { phi_0: 0.55 }),
+            (Arc::new(NeoHookean::new(NeoHookeanCoefficients::new(0.6436, 0.3))), Permeability::Constant),
+        ];
+        let cells = 40;
+        let band_kind = LinearSolverKind::Band { upper: 1, lower: 1 };
+        for (law, permeability) in laws {
+            let mut fv = FiniteVolume::new(law, permeability, cells);
+            let dae_kind = LinearSolverKind::Sparse(Arc::new(fv.dae_pattern()));
+            let ode_kind = LinearSolverKind::Sparse(Arc::new(fv.ode_pattern()));
+            let (dae_template, ode_template) =
+                (NVector::new(&ctx, &[0.0; 41]).unwrap(), NVector::new(&ctx, &[0.0; 40]).unwrap());
+            let dae_band = DirectSolver::new(&ctx, &band_kind, &dae_template, cells + 1).unwrap();
+            let dae_sparse = DirectSolver::new(&ctx, &dae_kind, &dae_template, cells + 1).unwrap();
+            let ode_band = DirectSolver::new(&ctx, &band_kind, &ode_template, cells).unwrap();
+            let ode_sparse = DirectSolver::new(&ctx, &ode_kind, &ode_template, cells).unwrap();
+            // Two states in a row, so the second fill starts from a matrix SUNMatZero cleared.
+            for (k, (s_star, cj)) in [(0.02, 37.0), (0.069, 2.5e3)].into_iter().enumerate() {
+                let phi: Vec<f64> =
+                    (0..cells).map(|i| 0.03 + 0.02 * (i as f64 * 1.7 + k as f64).sin() - 0.001 * i as f64).collect();
+                let mut y = vec![0.065];
+                y.extend(&phi);
+                for (kind, solver) in [(&band_kind, &dae_band), (&dae_kind, &dae_sparse)] {
+                    evaluate(kind, solver, |sink| fv.residual_jacobian(s_star, cj, &y, sink));
+                }
+                for (kind, solver) in [(&band_kind, &ode_band), (&ode_kind, &ode_sparse)] {
+                    evaluate(kind, solver, |sink| fv.rhs_jacobian(0.06, s_star, &phi, sink));
+                }
+                // SAFETY: all four matrices are live, of the sizes given, and not in use.
+                unsafe {
+                    let n = cells + 1;
+                    let what = format!("{} DAE, state {k}", fv.law().name());
+                    assert_same(&to_dense(dae_band.matrix, n), &to_dense(dae_sparse.matrix, n), n, &what);
+                    let what = format!("{} ODE, state {k}", fv.law().name());
+                    assert_same(&to_dense(ode_band.matrix, cells), &to_dense(ode_sparse.matrix, cells), cells, &what);
+                }
+            }
+        }
+    }
+}
