@@ -29,7 +29,11 @@ fn admissible(y: &[f64]) -> Result<(), CallbackError> {
 }
 
 impl IdaIntegrator {
-    pub fn new(make_fv: impl Fn() -> FiniteVolume, tolerances: &Tolerances) -> Result<Self, Error> {
+    pub fn new(
+        make_fv: impl Fn() -> FiniteVolume,
+        linear: LinearSolverKind,
+        tolerances: &Tolerances,
+    ) -> Result<Self, Error> {
         let fv = make_fv();
         let n = fv.cells() + 1;
         let piece = Rc::new(Cell::new(LoadPiece::Constant(0.0)));
@@ -48,8 +52,7 @@ impl IdaIntegrator {
             });
         let mut differential = vec![true; n];
         differential[0] = false;
-        let ida =
-            Ida::new(&differential, residual, jacobian, LinearSolverKind::Band { upper: 1, lower: 1 }, tolerances)?;
+        let ida = Ida::new(&differential, residual, jacobian, linear, tolerances)?;
         let zeros = vec![0.0; n];
         let dense = ida.new_vector()?;
         Ok(Self { ida, piece, fv, dense, y: zeros.clone(), yp: zeros })

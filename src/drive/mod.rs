@@ -6,8 +6,9 @@ mod ida;
 use crate::discretisation::FiniteVolume;
 use crate::output::{Sampler, Table};
 use crate::physics::invert_stress;
-use crate::scene::{Method, Model, Phase, Scene};
-use crate::sundials::{Error, Statistics, Step};
+use crate::scene::{JacobianKind, Method, Model, Phase, Scene};
+use crate::sundials::{Error, LinearSolverKind, Statistics, Step};
+use std::sync::Arc;
 use std::time::Instant;
 
 /// The solver side of a run, one implementation per method.
@@ -89,7 +90,11 @@ pub fn run_model(scene: &Scene, model: Model) -> ModelRun {
     let mut phases = Vec::new();
     let mut total = Statistics::default();
     let status = match scene.solver.method {
-        Method::Ida | Method::Cvode => match ida::IdaIntegrator::new(make_fv, &scene.solver.tolerances) {
+        Method::Ida | Method::Cvode => match ida::IdaIntegrator::new(
+            make_fv,
+            dae_linear_solver(scene.solver.jacobian, &make_fv()),
+            &scene.solver.tolerances,
+        ) {
             Ok(mut integrator) => {
                 integrate(&mut integrator, load.phases(), scene, &mut sampler, &mut phases, &mut total)
             }
@@ -107,6 +112,14 @@ pub fn run_model(scene: &Scene, model: Model) -> ModelRun {
         averages: sampler.averages_table.take(),
         phi_ss: invert_stress(law.as_ref(), load.s_star_max()).ok(),
         s_star_max: load.s_star_max(),
+    }
+}
+
+/// The DAE Jacobian's matrix and solver: (N + 1) x (N + 1) tridiagonal.
+fn dae_linear_solver(jacobian: JacobianKind, fv: &FiniteVolume) -> LinearSolverKind {
+    match jacobian {
+        JacobianKind::Band => LinearSolverKind::Band { upper: 1, lower: 1 },
+        JacobianKind::Sparse => LinearSolverKind::Sparse(Arc::new(fv.dae_pattern())),
     }
 }
 

@@ -108,7 +108,10 @@ pub enum Method {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum JacobianKind {
+    /// SUNDIALS' band matrix and band LU.
     Band,
+    /// SUNDIALS' CSC sparse matrix, factored by faer's sparse LU.
+    Sparse,
 }
 
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]

@@ -389,7 +389,12 @@ pub(super) fn parse(text: &str, file: &str, name: &str, overrides: &Overrides) -
     };
     let jacobian = match overrides.jacobian.as_deref().or(s.jacobian.as_deref()) {
         None | Some("band") => JacobianKind::Band,
-        Some(other) => return Err(c.err("[solver] jacobian", format!("\"{other}\" is not allowed: must be \"band\""))),
+        Some("sparse") => JacobianKind::Sparse,
+        Some(other) => {
+            return Err(
+                c.err("[solver] jacobian", format!("\"{other}\" is not allowed: must be \"band\" or \"sparse\""))
+            )
+        }
     };
     let max_order = match s.max_order {
         None => None,
@@ -526,5 +531,16 @@ probes = [1.0]
         let bad = Overrides { cells: Some(1), ..Default::default() };
         let e = parse(GOOD, "f", "n", &bad).unwrap_err();
         assert!(e.key.contains("--cells"), "{e}");
+    }
+
+    #[test]
+    fn the_jacobian_is_band_or_sparse() {
+        assert_eq!(parse_str(GOOD).unwrap().solver.jacobian, JacobianKind::Band);
+        let with = |kind: &str| parse_str(&format!("{GOOD}[solver]\njacobian = \"{kind}\"\n"));
+        assert_eq!(with("band").unwrap().solver.jacobian, JacobianKind::Band);
+        assert_eq!(with("sparse").unwrap().solver.jacobian, JacobianKind::Sparse);
+        let e = with("dense").unwrap_err();
+        assert_eq!(e.key, "[solver] jacobian");
+        assert!(e.to_string().contains(r#""dense" is not allowed: must be "band" or "sparse""#), "{e}");
     }
 }
