@@ -5,7 +5,12 @@ use crate::output::Table;
 use crate::scene::{JacobianKind, Method, Scene};
 
 /// Every path the crate offers.
-pub const PATHS: [(Method, JacobianKind); 2] = [(Method::Ida, JacobianKind::Band), (Method::Cvode, JacobianKind::Band)];
+pub const PATHS: [(Method, JacobianKind); 4] = [
+    (Method::Ida, JacobianKind::Band),
+    (Method::Ida, JacobianKind::Sparse),
+    (Method::Cvode, JacobianKind::Band),
+    (Method::Cvode, JacobianKind::Sparse),
+];
 
 /// One path's run.
 pub struct PathRun {
@@ -30,6 +35,7 @@ fn name(m: Method) -> &'static str {
 fn jacobian_name(j: JacobianKind) -> &'static str {
     match j {
         JacobianKind::Band => "band",
+        JacobianKind::Sparse => "sparse",
     }
 }
 

@@ -29,7 +29,12 @@ fn admissible(y: &[f64]) -> Result<(), CallbackError> {
 }
 
 impl IdaIntegrator {
-    pub fn new(make_fv: impl Fn() -> FiniteVolume, tolerances: &Tolerances, nonnegative: bool) -> Result<Self, Error> {
+    pub fn new(
+        make_fv: impl Fn() -> FiniteVolume,
+        linear: LinearSolverKind,
+        tolerances: &Tolerances,
+        nonnegative: bool,
+    ) -> Result<Self, Error> {
         let fv = make_fv();
         let n = fv.cells() + 1;
         let piece = Rc::new(Cell::new(LoadPiece::Constant(0.0)));
@@ -48,8 +53,7 @@ impl IdaIntegrator {
             });
         let mut differential = vec![true; n];
         differential[0] = false;
-        let ida =
-            Ida::new(&differential, residual, jacobian, LinearSolverKind::Band { upper: 1, lower: 1 }, tolerances)?;
+        let ida = Ida::new(&differential, residual, jacobian, linear, tolerances)?;
         let zeros = vec![0.0; n];
         let mut ida = ida;
         if nonnegative {

@@ -7,8 +7,9 @@ mod ida;
 use crate::discretisation::FiniteVolume;
 use crate::output::{Sampler, Table};
 use crate::physics::invert_stress;
-use crate::scene::{Method, Model, Phase, Scene};
+use crate::scene::{JacobianKind, Method, Model, Phase, Scene};
 use crate::sundials::{Error, LinearSolverKind, Statistics, Step};
+use std::sync::Arc;
 use std::time::Instant;
 
 /// The solver side of a run, one implementation per method.
@@ -94,18 +95,20 @@ pub fn run_model(scene: &Scene, model: Model) -> ModelRun {
     let mut phases = Vec::new();
     let mut total = Statistics::default();
     let tolerances = &scene.solver.tolerances;
-    let band = LinearSolverKind::Band { upper: 1, lower: 1 };
+    let fv = make_fv();
     // Under tension the exact porosity never goes below zero (a maximum principle): enforce it, so
     // that undershoots of the size of atol cannot push cells into the slack, near-zero-diffusion state.
     let nonnegative = load.range().0 >= 0.0;
     let integrator: Result<Box<dyn Integrator>, Error> = match scene.solver.method {
         Method::Ida => {
-            ida::IdaIntegrator::new(make_fv, tolerances, nonnegative).map(|i| Box::new(i) as Box<dyn Integrator>)
+            ida::IdaIntegrator::new(make_fv, dae_linear_solver(scene.solver.jacobian, &fv), tolerances, nonnegative)
+                .map(|i| Box::new(i) as Box<dyn Integrator>)
         }
-        Method::Cvode => cvode::CvodeIntegrator::new(make_fv, band, tolerances, nonnegative)
-            .map(|i| Box::new(i) as Box<dyn Integrator>),
+        Method::Cvode => {
+            cvode::CvodeIntegrator::new(make_fv, ode_linear_solver(scene.solver.jacobian, &fv), tolerances, nonnegative)
+                .map(|i| Box::new(i) as Box<dyn Integrator>)
+        }
     };
-    let fv = make_fv();
     let (status, volume_balance) = match integrator {
         Ok(mut solver) => integrate(solver.as_mut(), load.phases(), scene, &fv, &mut sampler, &mut phases, &mut total),
         Err(error) => (Status::Failed { t_reached: 0.0, error }, VolumeBalance::default()),
@@ -122,6 +125,22 @@ pub fn run_model(scene: &Scene, model: Model) -> ModelRun {
         volume_balance,
         phi_ss: invert_stress(law.as_ref(), load.s_star_max()).ok(),
         s_star_max: load.s_star_max(),
+    }
+}
+
+/// The DAE Jacobian's matrix and solver: (N + 1) x (N + 1) tridiagonal.
+fn dae_linear_solver(jacobian: JacobianKind, fv: &FiniteVolume) -> LinearSolverKind {
+    match jacobian {
+        JacobianKind::Band => LinearSolverKind::Band { upper: 1, lower: 1 },
+        JacobianKind::Sparse => LinearSolverKind::Sparse(Arc::new(fv.dae_pattern())),
+    }
+}
+
+/// The ODE Jacobian's matrix and solver: N x N tridiagonal.
+fn ode_linear_solver(jacobian: JacobianKind, fv: &FiniteVolume) -> LinearSolverKind {
+    match jacobian {
+        JacobianKind::Band => LinearSolverKind::Band { upper: 1, lower: 1 },
+        JacobianKind::Sparse => LinearSolverKind::Sparse(Arc::new(fv.ode_pattern())),
     }
 }
 

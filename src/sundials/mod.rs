@@ -10,6 +10,7 @@ mod cvode;
 mod error;
 mod ida;
 mod linear;
+mod sparse;
 mod vector;
 
 mod ffi {
@@ -23,6 +24,7 @@ pub use cvode::{Cvode, OdeJacobian, Rhs};
 pub use error::Error;
 pub use ida::{DaeJacobian, Ida, Residual};
 pub use linear::{LinearSolverKind, MatrixSink};
+pub use sparse::Pattern;
 pub use vector::NVector;
 
 /// Error control and step limits common to IDA and CVODE.
