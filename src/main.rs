@@ -53,6 +53,15 @@ time, every value finite, phi >= -1e-9 under tension, J > 1 - Phi_0, R_c in [0, 
 while unloading, the fluid volume balance within the tolerance, the two tolerances agree.\n\
 Exit status 1 when a scene fails.")]
     Stress(StressArgs),
+    /// Work-precision benchmark: every solver path over meshes and tolerances, the C CVODE and SciPy
+    /// peers side by side, errors against a converged reference; table, CSV and SVG.
+    #[command(
+        after_help = "Example:\n  tendon bench\n  tendon bench scenarios/fig6b_load_unload_long.toml --cells 100,400,1600 --rtol 1e-4,1e-6,1e-8 --repeat 5\n\n\
+Writes bench.csv and work_precision_<model>.svg into --out (default out/bench/). The reference (the\n\
+finest mesh at a hundredth of the tightest rtol) is cached there, keyed by the scene's content.\n\
+Peers that cannot run (no C compiler, no SciPy) are reported as skipped."
+    )]
+    Bench(BenchArgs),
     /// Draw the paper's figures from the CSVs in an output folder into DIR/figures/.
     #[command(after_help = "Example:\n  tendon plot out/fig7_three_loads_s0.25 --format svg\n\n\
 Figures: profiles, probes, relative-porosity, diffusivity, stress-laws, hysteresis, rc-heatmap.")]
@@ -186,6 +195,31 @@ struct StressArgs {
     /// Cap every scene's mesh at this many cells (for a quicker pass).
     #[arg(long)]
     max_cells: Option<usize>,
+}
+
+#[derive(Args)]
+struct BenchArgs {
+    /// The scene to benchmark.
+    #[arg(default_value = "scenarios/fig6b_load_unload_long.toml")]
+    scenario: PathBuf,
+    /// Meshes.
+    #[arg(long, value_delimiter = ',', default_value = "100,400,1600")]
+    cells: Vec<usize>,
+    /// Relative tolerances (atol keeps the scene's atol/rtol ratio).
+    #[arg(long, value_delimiter = ',', default_value = "1e-4,1e-5,1e-6,1e-7,1e-8")]
+    rtol: Vec<f64>,
+    /// Repeats per configuration (the median time is reported).
+    #[arg(long, default_value_t = 3)]
+    repeat: usize,
+    /// The error in R_c(1, t_end) at which times are compared.
+    #[arg(long, default_value_t = 1e-6)]
+    target: f64,
+    /// Skip the C and SciPy peers.
+    #[arg(long)]
+    no_peers: bool,
+    /// Output folder.
+    #[arg(long, default_value = "out/bench")]
+    out: PathBuf,
 }
 
 #[derive(Args)]
@@ -404,6 +438,112 @@ fn stress(args: StressArgs) -> Result<(), Failure> {
     }
 }
 
+fn bench(args: BenchArgs) -> Result<(), Failure> {
+    use tendon::analysis::bench::{self as b, Peer};
+    let scene = Scene::from_file(&args.scenario, &Overrides::default()).map_err(Failure::input)?;
+    if scene.models.is_empty() {
+        return Err(Failure::input(format!("{}: models: nothing to run", args.scenario.display())));
+    }
+    if args.cells.is_empty() || args.cells.iter().any(|&n| n < 2) {
+        return Err(Failure::input("--cells: give meshes of at least 2 cells"));
+    }
+    if args.rtol.is_empty() || args.rtol.iter().any(|r| r.is_nan() || *r <= 0.0) {
+        return Err(Failure::input("--rtol: give positive tolerances"));
+    }
+    std::fs::create_dir_all(&args.out)
+        .map_err(|e| Failure::output(format!("cannot create {}: {e}", args.out.display())))?;
+    let (finest, tightest) =
+        (*args.cells.iter().max().unwrap_or(&400), args.rtol.iter().copied().fold(f64::INFINITY, f64::min));
+    let mut rows = Vec::new();
+    let peers = match (args.no_peers, b::peers_unsupported(&scene)) {
+        (true, _) => Vec::new(),
+        (false, Some(reason)) => {
+            say!("peers skipped: {reason}");
+            Vec::new()
+        }
+        (false, None) => b::prepare_peers(Path::new("bench/peers"), &args.out),
+    };
+    for &model in &scene.models {
+        let reference = b::reference(&scene, model, finest, tightest / 100.0, &args.out).ok_or_else(|| Failure {
+            code: EXIT_SOLVER,
+            message: format!("the {} reference run failed", model.name()),
+        })?;
+        rows.extend(b::bench_paths(&scene, model, &args.cells, &args.rtol, args.repeat, &reference, progress));
+        if model != tendon::scene::Model::Fib {
+            continue;
+        }
+        let ratio = scene.solver.tolerances.atol / scene.solver.tolerances.rtol;
+        for peer in &peers {
+            match peer {
+                Peer::Skipped { name, reason } => say!("peer skipped: {name}: {reason}"),
+                Peer::Ready { name, prefix, suffix, profile_flag } => {
+                    for &n in &args.cells {
+                        for &rtol in &args.rtol {
+                            let spec = (prefix.as_slice(), suffix.as_slice(), *profile_flag);
+                            match b::bench_peer(name, spec, n, rtol, rtol * ratio, args.repeat, &reference, &args.out) {
+                                Ok(row) => rows.push(row),
+                                Err(message) => say!("peer run skipped: {message}"),
+                            }
+                            progress(&format!("{name} {n} cells rtol {rtol:e}"));
+                        }
+                    }
+                }
+            }
+        }
+    }
+    say!("{}", b::format_rows(&rows).trim_end());
+    // Time to reach the target error, per mesh: our fastest path against each peer.
+    for &n in &args.cells {
+        let curve = |solver: &str| -> Vec<&b::BenchRow> {
+            rows.iter().filter(|r| r.solver == solver && r.cells == n && r.model == "FIB").collect()
+        };
+        let mut solvers: Vec<&str> = rows.iter().filter(|r| r.model == "FIB").map(|r| r.solver.as_str()).collect();
+        solvers.dedup();
+        let timed: Vec<(&str, Option<f64>)> =
+            solvers.iter().map(|&s| (s, b::time_at_error(&curve(s), args.target))).collect();
+        let ours = timed
+            .iter()
+            .filter(|(s, _)| s.starts_with("tendon"))
+            .filter_map(|(s, t)| t.map(|t| (*s, t)))
+            .min_by(|a, b| a.1.total_cmp(&b.1));
+        let Some((best, t_best)) = ours else { continue };
+        say!("\nFIB, {n} cells, error {:.0e} in R_c(1, t_end): fastest {best} {t_best:.4} s", args.target);
+        for (s, t) in &timed {
+            if !s.starts_with("tendon") {
+                match t {
+                    Some(t) => say!("  {s}: {t:.4} s, {:.1}x the time of {best}", t / t_best),
+                    None => say!("  {s}: does not reach the error on this grid of tolerances"),
+                }
+            }
+        }
+    }
+    let csv = args.out.join("bench.csv");
+    b::write_rows(&rows, &csv).map_err(|e| Failure::output(format!("cannot write {}: {e}", csv.display())))?;
+    for &model in &scene.models {
+        let mut series: Vec<tendon::plot::Series> = Vec::new();
+        for r in rows.iter().filter(|r| r.model == model.name()) {
+            let label = format!("{} ({} cells)", r.solver, r.cells);
+            let error =
+                if model == tendon::scene::Model::Fib { r.error_r_c.unwrap_or(r.error_phi) } else { r.error_phi };
+            match series.iter_mut().find(|(l, _)| *l == label) {
+                Some((_, points)) => points.push((r.wall_seconds, error)),
+                None => series.push((label, vec![(r.wall_seconds, error)])),
+            }
+        }
+        let what =
+            if model == tendon::scene::Model::Fib { "error in R_c(1, t_end)" } else { "max error in phi(Z, t_end)" };
+        let svg = args.out.join(format!("work_precision_{}.svg", model.file_prefix()));
+        tendon::plot::work_precision_svg(&svg, &format!("{}: {}", model.name(), scene.name), what, &series)
+            .map_err(Failure::output)?;
+    }
+    say!(
+        "\nwrote {} and work_precision_*.svg (command: tendon bench {})",
+        csv.display(),
+        std::env::args().skip(2).collect::<Vec<_>>().join(" ")
+    );
+    Ok(())
+}
+
 fn crosscheck(args: CrosscheckArgs) -> Result<(), Failure> {
     let scene = Scene::from_file(&args.scenario, &args.solver.overrides()).map_err(Failure::input)?;
     if scene.models.is_empty() {
@@ -430,6 +570,7 @@ fn main() -> ExitCode {
         Command::Crosscheck(args) => crosscheck(args),
         Command::Converge(args) => converge(args),
         Command::Stress(args) => stress(args),
+        Command::Bench(args) => bench(args),
     });
     match outcome {
         Ok(Ok(())) => ExitCode::SUCCESS,

@@ -1,5 +1,6 @@
 //! Verification and comparison: the analytic consolidation solution, result comparison.
 
+pub mod bench;
 pub mod compare;
 pub mod consolidation;
 pub mod convergence;

@@ -38,6 +38,9 @@ mod figures;
 mod style;
 #[cfg(test)]
 mod tests;
+mod work_precision;
+
+pub use work_precision::{work_precision_svg, Series};
 
 use std::fmt;
 use std::path::{Path, PathBuf};

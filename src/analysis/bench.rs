@@ -1,0 +1,380 @@
+//! The work-precision benchmark: every solver path over meshes and tolerances, with the plain-C
+//! CVODE program and SciPy's BDF on the same discretisation side by side, errors against one
+//! converged reference, and the time ratios at equal error.
+
+use crate::analysis::crosscheck::PATHS;
+use crate::drive::{run, Status};
+use crate::physics::Permeability;
+use crate::scene::{JacobianKind, LoadHistory, Method, Model, Quantity, Scene};
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::time::Instant;
+
+/// What one benchmarked configuration cost and how accurate it was.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct BenchRow {
+    pub solver: String,
+    pub model: &'static str,
+    pub cells: usize,
+    pub rtol: f64,
+    pub atol: f64,
+    /// Median wall time of the repeats, seconds.
+    pub wall_seconds: f64,
+    pub steps: u64,
+    pub rhs_evals: u64,
+    pub jac_evals: u64,
+    pub lin_setups: u64,
+    /// max |phi(Z, t) - reference| over the cell centres at the end of every load phase (peers: the
+    /// final time only).
+    pub error_phi: f64,
+    /// |R_c(1, t_end) - reference| (FIB only).
+    pub error_r_c: Option<f64>,
+}
+
+/// The converged reference: profiles at cell centres at the end of every load phase, and R_c(1) at
+/// the final time.
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+pub struct Reference {
+    pub cells: usize,
+    pub rtol: f64,
+    pub z: Vec<f64>,
+    /// One profile per phase end, the last at the final time.
+    pub phi: Vec<Vec<f64>>,
+    pub r_c_end: Option<f64>,
+}
+
+impl Reference {
+    /// Profile k at z, by linear interpolation between its (finer) cell centres.
+    fn phi_at(&self, k: usize, z: f64) -> f64 {
+        let i = self.z.partition_point(|&zi| zi <= z).clamp(1, self.z.len() - 1);
+        let w = (z - self.z[i - 1]) / (self.z[i] - self.z[i - 1]);
+        (1.0 - w) * self.phi[k][i - 1] + w * self.phi[k][i]
+    }
+
+    /// The largest error of profiles ending at the reference's last (the peers give only the last).
+    fn error_phi(&self, z: &[f64], profiles: &[Vec<f64>]) -> f64 {
+        let offset = self.phi.len() - profiles.len();
+        let mut e = 0.0_f64;
+        for (k, phi) in profiles.iter().enumerate() {
+            for (&z, &p) in z.iter().zip(phi) {
+                e = e.max((p - self.phi_at(offset + k, z)).abs());
+            }
+        }
+        e
+    }
+}
+
+/// The benchmark scene: the final state only, as probes (R_c at Z = 1) and the phi profile.
+fn bench_scene(scene: &Scene, model: Model, cells: usize, rtol: f64, atol: f64, path: (Method, JacobianKind)) -> Scene {
+    let mut s = scene.clone();
+    s.models = vec![model];
+    s.cells = cells;
+    s.solver.tolerances.rtol = rtol;
+    s.solver.tolerances.atol = atol;
+    (s.solver.method, s.solver.jacobian) = path;
+    s.output.times = s.load.as_ref().map(|l| l.phases().iter().map(|p| p.t_end).collect());
+    s.output.fields = vec![Quantity::Phi];
+    s.output.probes = vec![1.0];
+    s.output.probe_fields = vec![Quantity::RC];
+    s.output.averages = false;
+    s
+}
+
+/// Z at cell centres, the profiles there at the phase ends, R_c(1) at the final time, with the run's
+/// statistics and time.
+struct Outcome {
+    z: Vec<f64>,
+    phi: Vec<Vec<f64>>,
+    r_c_end: Option<f64>,
+    wall: f64,
+    stats: crate::sundials::Statistics,
+}
+
+fn run_once(scene: &Scene) -> Option<Outcome> {
+    let started = Instant::now();
+    let results = run(scene);
+    let wall = started.elapsed().as_secs_f64();
+    let m = results.models.into_iter().next()?;
+    if m.status != Status::Completed {
+        return None;
+    }
+    let fields = m.fields?;
+    let (z, phi) = (fields.column("Z")?, fields.column("phi")?);
+    // Each time is a block of N + 2 points; keep the cell centres (drop Z = 0 and Z = 1).
+    let block = scene.cells + 2;
+    let profiles = phi.chunks(block).map(|b| b[1..block - 1].to_vec()).collect();
+    let r_c_end = m.probes.and_then(|p| p.column("R_c")).and_then(|c| c.last().copied());
+    Some(Outcome { z: z[1..block - 1].to_vec(), phi: profiles, r_c_end, wall, stats: m.total })
+}
+
+/// FNV-1a: a stable hash of the scene's content for the reference cache's file name.
+fn fnv(text: &str) -> u64 {
+    text.bytes().fold(0xcbf29ce484222325, |h, b| (h ^ b as u64).wrapping_mul(0x100000001b3))
+}
+
+/// The reference for `model`: from the cache in `dir` when its key matches, else computed (IDA, band)
+/// at `cells` and `rtol` and cached.
+pub fn reference(scene: &Scene, model: Model, cells: usize, rtol: f64, dir: &Path) -> Option<Reference> {
+    let atol = rtol * scene.solver.tolerances.atol / scene.solver.tolerances.rtol;
+    let key = format!("{}\n{}\n{cells}\n{rtol:e}\n{atol:e}", scene.source, model.name());
+    let path = dir.join(format!("reference-{}-{:016x}.json", model.file_prefix(), fnv(&key)));
+    if let Some(cached) = std::fs::read_to_string(&path).ok().and_then(|t| serde_json::from_str(&t).ok()) {
+        return Some(cached);
+    }
+    let outcome = run_once(&bench_scene(scene, model, cells, rtol, atol, (Method::Ida, JacobianKind::Band)))?;
+    let r = Reference { cells, rtol, z: outcome.z, phi: outcome.phi, r_c_end: outcome.r_c_end };
+    let _ = crate::output::write_atomic(&path, |w| serde_json::to_writer(w, &r).map_err(std::io::Error::other));
+    Some(r)
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+/// Run every path at every (cells, rtol) `repeat` times.
+pub fn bench_paths(
+    scene: &Scene,
+    model: Model,
+    cells: &[usize],
+    rtols: &[f64],
+    repeat: usize,
+    reference: &Reference,
+    mut progress: impl FnMut(&str),
+) -> Vec<BenchRow> {
+    let atol_ratio = scene.solver.tolerances.atol / scene.solver.tolerances.rtol;
+    let mut rows = Vec::new();
+    for &path in &PATHS {
+        for &n in cells {
+            for &rtol in rtols {
+                let s = bench_scene(scene, model, n, rtol, rtol * atol_ratio, path);
+                let outcomes: Vec<Outcome> = (0..repeat.max(1)).filter_map(|_| run_once(&s)).collect();
+                let label = format!("{}/{}", method_name(path.0), jacobian_name(path.1));
+                progress(&format!("{label} {} {n} cells rtol {rtol:e}", model.name()));
+                let Some(first) = outcomes.first() else { continue };
+                rows.push(BenchRow {
+                    solver: format!("tendon {label}"),
+                    model: model.name(),
+                    cells: n,
+                    rtol,
+                    atol: rtol * atol_ratio,
+                    wall_seconds: median(outcomes.iter().map(|o| o.wall).collect()),
+                    steps: first.stats.steps,
+                    rhs_evals: first.stats.rhs_evals,
+                    jac_evals: first.stats.jac_evals,
+                    lin_setups: first.stats.lin_setups,
+                    error_phi: reference.error_phi(&first.z, &first.phi),
+                    error_r_c: first.r_c_end.zip(reference.r_c_end).map(|(a, b)| (a - b).abs()),
+                });
+            }
+        }
+    }
+    rows
+}
+
+fn method_name(m: Method) -> &'static str {
+    match m {
+        Method::Ida => "ida",
+        Method::Cvode => "cvode",
+    }
+}
+
+fn jacobian_name(j: JacobianKind) -> &'static str {
+    match j {
+        JacobianKind::Band => "band",
+        JacobianKind::Sparse => "sparse",
+    }
+}
+
+/// Why the peers cannot run this scene, if they cannot: they implement the paper's FIB load-unload
+/// problem (t1 = 3, t2 = 21, base parameters) and nothing else.
+pub fn peers_unsupported(scene: &Scene) -> Option<String> {
+    let m = &scene.material;
+    let paper_material = (m.c_f, m.theta_0, m.nu, m.phi_0) == (0.64, 0.29, 0.3, 0.55)
+        && (m.e_m - 0.01).abs() < 1e-12
+        && m.permeability == Permeability::KozenyCarman { phi_0: 0.55 };
+    let paper_load = matches!(scene.load, Some(LoadHistory::LoadUnload { s_star, t1, t2 })
+        if (s_star - 0.069 / 2.8).abs() < 1e-12 && t1 == 3.0 && t2 == 21.0);
+    (!(paper_material && paper_load))
+        .then(|| "the peers implement only the paper's FIB load-unload scene (t1 = 3, t2 = 21, base parameters)".into())
+}
+
+/// A peer program: how to run it, or why it is skipped.
+pub enum Peer {
+    /// Run as `prefix... N RTOL ATOL suffix... [profile_flag] PROFILE.csv`.
+    Ready {
+        name: &'static str,
+        prefix: Vec<String>,
+        suffix: Vec<String>,
+        profile_flag: Option<&'static str>,
+    },
+    Skipped {
+        name: &'static str,
+        reason: String,
+    },
+}
+
+/// Build the C peer into `dir` (with the system C compiler) and find Python with SciPy.
+pub fn prepare_peers(peers_dir: &Path, dir: &Path) -> Vec<Peer> {
+    let mut peers = Vec::new();
+    let source = peers_dir.join("cvode_band.c");
+    let binary = dir.join("cvode_band");
+    let built = Command::new(std::env::var("CC").unwrap_or_else(|_| "cc".into()))
+        .args(["-O2", "-o"])
+        .arg(&binary)
+        .arg(&source)
+        .args([
+            "-lsundials_cvode",
+            "-lsundials_nvecserial",
+            "-lsundials_sunmatrixband",
+            "-lsundials_sunlinsolband",
+            "-lm",
+        ])
+        .output();
+    peers.push(match built {
+        Ok(out) if out.status.success() => Peer::Ready {
+            name: "C CVODE band (Debian SUNDIALS)",
+            prefix: vec![binary.display().to_string()],
+            suffix: Vec::new(),
+            profile_flag: None,
+        },
+        Ok(out) => Peer::Skipped {
+            name: "C CVODE band (Debian SUNDIALS)",
+            reason: format!(
+                "compiling {} failed: {}",
+                source.display(),
+                String::from_utf8_lossy(&out.stderr).lines().next().unwrap_or("")
+            ),
+        },
+        Err(e) => Peer::Skipped { name: "C CVODE band (Debian SUNDIALS)", reason: format!("no C compiler: {e}") },
+    });
+    let script = peers_dir.join("scipy_peer.py");
+    let probe = Command::new("python3").args(["-c", "import scipy, numpy"]).output();
+    peers.push(match probe {
+        Ok(out) if out.status.success() => Peer::Ready {
+            name: "SciPy BDF (exact sparse Jacobian)",
+            prefix: vec!["python3".into(), script.display().to_string()],
+            suffix: vec!["--method".into(), "BDF".into()],
+            profile_flag: Some("--phi-out"),
+        },
+        Ok(_) => Peer::Skipped {
+            name: "SciPy BDF (exact sparse Jacobian)",
+            reason: "python3 has no scipy/numpy (pip install scipy)".into(),
+        },
+        Err(e) => Peer::Skipped { name: "SciPy BDF (exact sparse Jacobian)", reason: format!("no python3: {e}") },
+    });
+    peers
+}
+
+/// Run a ready peer at (cells, rtol, atol) `repeat` times; its one-line report and phi profile.
+#[allow(clippy::too_many_arguments)]
+pub fn bench_peer(
+    name: &str,
+    (prefix, suffix, profile_flag): (&[String], &[String], Option<&str>),
+    cells: usize,
+    rtol: f64,
+    atol: f64,
+    repeat: usize,
+    reference: &Reference,
+    scratch: &Path,
+) -> Result<BenchRow, String> {
+    let profile = scratch.join(format!("peer-{}-{cells}-{rtol:e}.csv", fnv(name)));
+    let mut walls = Vec::new();
+    let mut last = String::new();
+    for _ in 0..repeat.max(1) {
+        let mut cmd = Command::new(&prefix[0]);
+        cmd.args(&prefix[1..]).arg(cells.to_string()).arg(format!("{rtol:e}")).arg(format!("{atol:e}"));
+        cmd.args(suffix).args(profile_flag).arg(&profile);
+        let out = cmd.output().map_err(|e| format!("{name}: cannot run: {e}"))?;
+        if !out.status.success() {
+            return Err(format!("{name}: failed: {}", String::from_utf8_lossy(&out.stderr).trim()));
+        }
+        last = String::from_utf8_lossy(&out.stdout).trim().to_string();
+        walls.push(field(&last, "wall_s").ok_or_else(|| format!("{name}: no wall_s in {last:?}"))?);
+    }
+    let (z, phi) = read_profile(&profile).ok_or_else(|| format!("{name}: unreadable profile {}", profile.display()))?;
+    let int = |key: &str| field(&last, key).map_or(0, |v| v as u64);
+    Ok(BenchRow {
+        solver: name.to_string(),
+        model: "FIB",
+        cells,
+        rtol,
+        atol,
+        wall_seconds: median(walls),
+        steps: int("steps"),
+        rhs_evals: int("rhs"),
+        jac_evals: int("jac"),
+        lin_setups: int("setups"),
+        error_phi: reference.error_phi(&z, &[phi]),
+        error_r_c: field(&last, "rc1").zip(reference.r_c_end).map(|(a, b)| (a - b).abs()),
+    })
+}
+
+/// `key=value` from a peer's report line.
+fn field(line: &str, key: &str) -> Option<f64> {
+    line.split_whitespace().find_map(|kv| kv.strip_prefix(key)?.strip_prefix('=')?.parse().ok())
+}
+
+fn read_profile(path: &Path) -> Option<(Vec<f64>, Vec<f64>)> {
+    let mut reader = csv::Reader::from_path(path).ok()?;
+    let (mut z, mut phi) = (Vec::new(), Vec::new());
+    for record in reader.records() {
+        let r = record.ok()?;
+        z.push(r.get(0)?.trim().parse().ok()?);
+        phi.push(r.get(1)?.trim().parse().ok()?);
+    }
+    Some((z, phi))
+}
+
+/// The time a curve needs for `error`, interpolating log(time) against log(error) between the two
+/// runs that bracket it; `None` outside the curve's range.
+pub fn time_at_error(rows: &[&BenchRow], error: f64) -> Option<f64> {
+    let mut pts: Vec<(f64, f64)> =
+        rows.iter().filter_map(|r| r.error_r_c.filter(|e| *e > 0.0).map(|e| (e.ln(), r.wall_seconds.ln()))).collect();
+    pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let x = error.ln();
+    pts.windows(2).find(|w| w[0].0 <= x && x <= w[1].0).map(|w| {
+        let f = if w[1].0 > w[0].0 { (x - w[0].0) / (w[1].0 - w[0].0) } else { 0.0 };
+        (w[0].1 + f * (w[1].1 - w[0].1)).exp()
+    })
+}
+
+/// Rows as an aligned table.
+pub fn format_rows(rows: &[BenchRow]) -> String {
+    let mut out = format!(
+        "{:<36} {:<5} {:>6} {:>7} {:>9} {:>7} {:>7} {:>5} {:>6} {:>10} {:>10}\n",
+        "solver", "model", "cells", "rtol", "wall s", "steps", "rhs", "jac", "setups", "err phi", "err R_c(1)"
+    );
+    for r in rows {
+        out.push_str(&format!(
+            "{:<36} {:<5} {:>6} {:>7.0e} {:>9.4} {:>7} {:>7} {:>5} {:>6} {:>10.2e} {:>10}\n",
+            r.solver,
+            r.model,
+            r.cells,
+            r.rtol,
+            r.wall_seconds,
+            r.steps,
+            r.rhs_evals,
+            r.jac_evals,
+            r.lin_setups,
+            r.error_phi,
+            r.error_r_c.map_or("-".into(), |e| format!("{e:.2e}"))
+        ));
+    }
+    out
+}
+
+pub fn write_rows(rows: &[BenchRow], path: &Path) -> std::io::Result<()> {
+    crate::output::write_atomic(path, |w| {
+        let mut csv = csv::Writer::from_writer(w);
+        for r in rows {
+            csv.serialize(r).map_err(std::io::Error::other)?;
+        }
+        csv.flush()
+    })
+}
+
+/// Where the bench keeps its files.
+pub fn default_dir() -> PathBuf {
+    PathBuf::from("out/bench")
+}
