@@ -517,6 +517,10 @@ fn bench(args: BenchArgs) -> Result<(), Failure> {
             }
         }
     }
+    say!("\nwhat outputs cost (median of {}):", args.repeat.max(1));
+    for (label, wall, steps) in b::output_cost(&scene, args.repeat) {
+        say!("  {label}: {wall:.4} s, {steps} steps");
+    }
     let csv = args.out.join("bench.csv");
     b::write_rows(&rows, &csv).map_err(|e| Failure::output(format!("cannot write {}: {e}", csv.display())))?;
     for &model in &scene.models {

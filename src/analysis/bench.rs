@@ -378,3 +378,37 @@ pub fn write_rows(rows: &[BenchRow], path: &Path) -> std::io::Result<()> {
 pub fn default_dir() -> PathBuf {
     PathBuf::from("out/bench")
 }
+
+/// What outputs cost: the scene's first model at its own mesh and tolerances with 1000 output times,
+/// once asking for one probe (R_c at Z = 1) and once for every field at every point. The steps must be
+/// the same (output times never shorten steps); only the sampling work differs.
+pub fn output_cost(scene: &Scene, repeat: usize) -> Vec<(String, f64, u64)> {
+    let t_end = scene.load.as_ref().map_or(1.0, |l| l.t_end());
+    let times: Vec<f64> = (1..=1000).map(|k| t_end * k as f64 / 1000.0).collect();
+    let mut base = scene.clone();
+    base.models.truncate(1);
+    base.output.times = Some(times);
+    base.output.averages = false;
+    let mut probes_only = base.clone();
+    probes_only.output.fields = Vec::new();
+    probes_only.output.probes = vec![1.0];
+    probes_only.output.probe_fields = vec![Quantity::RC];
+    let mut full = base;
+    full.output.fields = Quantity::ALL.to_vec();
+    full.output.probes = Vec::new();
+    let mut rows = Vec::new();
+    for (label, s) in
+        [("probes only (R_c at Z = 1), 1000 times", probes_only), ("every field at every point, 1000 times", full)]
+    {
+        let mut walls = Vec::new();
+        let mut steps = 0;
+        for _ in 0..repeat.max(1) {
+            let started = Instant::now();
+            let results = run(&s);
+            walls.push(started.elapsed().as_secs_f64());
+            steps = results.models.first().map_or(0, |m| m.total.steps);
+        }
+        rows.push((format!("{} {}: {label}", s.models[0].name(), s.cells), median(walls), steps));
+    }
+    rows
+}
