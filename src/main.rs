@@ -310,6 +310,15 @@ fn run(args: RunArgs) -> Result<(), Failure> {
             s.lin_setups,
             m.wall_seconds
         );
+        if m.phases.len() > 1 {
+            for p in &m.phases {
+                let s = &p.statistics;
+                say!(
+                    "         phase t = {}..{}: {} steps, {} residual evals, {} Jacobian evals, {} setups, {} Newton iterations ({} failed), {} error-test failures, last order {} step {:.2e}, {:.3} s",
+                    p.t_start, p.t_end, s.steps, s.rhs_evals, s.jac_evals, s.lin_setups, s.nonlin_iters, s.nonlin_conv_fails, s.err_test_fails, s.last_order, s.last_step, p.wall_seconds
+                );
+            }
+        }
         if let Status::Failed { t_reached, error } = &m.status {
             eprintln!("{}: solver failed at t = {t_reached}: {error} ({})", m.model.name(), output::advice(error));
         }
