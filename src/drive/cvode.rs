@@ -6,7 +6,7 @@ use crate::discretisation::FiniteVolume;
 use crate::physics::{invert_stress, StressLaw};
 use crate::scene::{LoadPiece, Phase};
 use crate::sundials::{
-    CallbackError, Cvode, Error, LinearSolverKind, MatrixSink, NVector, Statistics, Step, Tolerances,
+    CallbackError, Cvode, Error, Kernels, LinearSolverKind, MatrixSink, NVector, Statistics, Step, Tolerances,
 };
 use std::cell::Cell;
 use std::rc::Rc;
@@ -57,6 +57,7 @@ impl CvodeIntegrator {
         make_fv: impl Fn() -> FiniteVolume,
         kind: LinearSolverKind,
         tolerances: &Tolerances,
+        kernels: Kernels,
     ) -> Result<Self, Error> {
         let (mut rhs_fv, mut jac_fv) = (make_fv(), make_fv());
         let law: Arc<dyn StressLaw> = rhs_fv.law_arc();
@@ -76,7 +77,7 @@ impl CvodeIntegrator {
             jac_fv.rhs_jacobian(phi_b, s_star, phi, jac);
             Ok(())
         });
-        let cvode = Cvode::new(make_fv().cells(), rhs, jacobian, kind, tolerances)?;
+        let cvode = Cvode::new(make_fv().cells(), rhs, jacobian, kind, tolerances, kernels)?;
         let dense = cvode.new_vector()?;
         Ok(Self { cvode, boundary, dense, t_phase: 0.0 })
     }

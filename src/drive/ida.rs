@@ -4,7 +4,7 @@ use super::Integrator;
 use crate::discretisation::FiniteVolume;
 use crate::physics::invert_stress;
 use crate::scene::{LoadPiece, Phase};
-use crate::sundials::{CallbackError, Error, Ida, LinearSolverKind, NVector, Statistics, Step, Tolerances};
+use crate::sundials::{CallbackError, Error, Ida, Kernels, LinearSolverKind, NVector, Statistics, Step, Tolerances};
 use std::cell::Cell;
 use std::rc::Rc;
 
@@ -29,7 +29,7 @@ fn admissible(y: &[f64]) -> Result<(), CallbackError> {
 }
 
 impl IdaIntegrator {
-    pub fn new(make_fv: impl Fn() -> FiniteVolume, tolerances: &Tolerances) -> Result<Self, Error> {
+    pub fn new(make_fv: impl Fn() -> FiniteVolume, tolerances: &Tolerances, kernels: Kernels) -> Result<Self, Error> {
         let fv = make_fv();
         let n = fv.cells() + 1;
         let piece = Rc::new(Cell::new(LoadPiece::Constant(0.0)));
@@ -48,8 +48,8 @@ impl IdaIntegrator {
             });
         let mut differential = vec![true; n];
         differential[0] = false;
-        let ida =
-            Ida::new(&differential, residual, jacobian, LinearSolverKind::Band { upper: 1, lower: 1 }, tolerances)?;
+        let band = LinearSolverKind::Band { upper: 1, lower: 1 };
+        let ida = Ida::new(&differential, residual, jacobian, band, tolerances, kernels)?;
         let zeros = vec![0.0; n];
         let dense = ida.new_vector()?;
         Ok(Self { ida, piece, fv, dense, y: zeros.clone(), yp: zeros })

@@ -89,12 +89,14 @@ pub fn run_model(scene: &Scene, model: Model) -> ModelRun {
     let mut sampler = Sampler::new(make_fv(), &scene.output);
     let mut phases = Vec::new();
     let mut total = Statistics::default();
-    let tolerances = &scene.solver.tolerances;
+    let (tolerances, kernels) = (&scene.solver.tolerances, scene.solver.kernels);
     let band = LinearSolverKind::Band { upper: 1, lower: 1 };
     let integrator: Result<Box<dyn Integrator>, Error> = match scene.solver.method {
-        Method::Ida => ida::IdaIntegrator::new(make_fv, tolerances).map(|i| Box::new(i) as Box<dyn Integrator>),
+        Method::Ida => {
+            ida::IdaIntegrator::new(make_fv, tolerances, kernels).map(|i| Box::new(i) as Box<dyn Integrator>)
+        }
         Method::Cvode => {
-            cvode::CvodeIntegrator::new(make_fv, band, tolerances).map(|i| Box::new(i) as Box<dyn Integrator>)
+            cvode::CvodeIntegrator::new(make_fv, band, tolerances, kernels).map(|i| Box::new(i) as Box<dyn Integrator>)
         }
     };
     let status = match integrator {

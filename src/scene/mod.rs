@@ -115,10 +115,14 @@ pub enum JacobianKind {
     Band,
 }
 
+/// Whose band LU the integrators use: `[solver] kernels`.
+pub use crate::sundials::Kernels;
+
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Solver {
     pub method: Method,
     pub jacobian: JacobianKind,
+    pub kernels: Kernels,
     #[serde(flatten)]
     pub tolerances: crate::sundials::Tolerances,
 }

@@ -63,6 +63,7 @@ struct RawMesh {
 struct RawSolver {
     method: Option<String>,
     jacobian: Option<String>,
+    kernels: Option<String>,
     rtol: Option<f64>,
     atol: Option<f64>,
     max_order: Option<i64>,
@@ -391,6 +392,15 @@ pub(super) fn parse(text: &str, file: &str, name: &str, overrides: &Overrides) -
         None | Some("band") => JacobianKind::Band,
         Some(other) => return Err(c.err("[solver] jacobian", format!("\"{other}\" is not allowed: must be \"band\""))),
     };
+    let kernels = match s.kernels.as_deref() {
+        None | Some("rust") => Kernels::Rust,
+        Some("sundials") => Kernels::Sundials,
+        Some(other) => {
+            return Err(
+                c.err("[solver] kernels", format!("\"{other}\" is not allowed: must be \"rust\" or \"sundials\""))
+            )
+        }
+    };
     let max_order = match s.max_order {
         None => None,
         Some(k) if (1..=5).contains(&k) => Some(k as u32),
@@ -406,6 +416,7 @@ pub(super) fn parse(text: &str, file: &str, name: &str, overrides: &Overrides) -
     let solver = Solver {
         method,
         jacobian,
+        kernels,
         tolerances: crate::sundials::Tolerances { rtol, atol, max_steps, max_order, initial_step, max_step },
     };
 
@@ -531,5 +542,16 @@ probes = [1.0]
         let bad = Overrides { cells: Some(1), ..Default::default() };
         let e = parse(GOOD, "f", "n", &bad).unwrap_err();
         assert!(e.key.contains("--cells"), "{e}");
+    }
+
+    #[test]
+    fn kernels_default_to_rust_and_are_validated() {
+        assert_eq!(parse_str(GOOD).unwrap().solver.kernels, Kernels::Rust);
+        let with = |k: &str| parse_str(&format!("{GOOD}[solver]\nkernels = \"{k}\"\n"));
+        assert_eq!(with("sundials").unwrap().solver.kernels, Kernels::Sundials);
+        assert_eq!(with("rust").unwrap().solver.kernels, Kernels::Rust);
+        let e = with("fortran").unwrap_err();
+        assert_eq!(e.key, "[solver] kernels");
+        assert!(e.message.contains("\"rust\" or \"sundials\""), "{e}");
     }
 }

@@ -9,7 +9,7 @@ use super::error::{check, message_buffer, Error, MessageBuffer, Module};
 use super::ffi;
 use super::linear::{with_sink, DirectSolver, LinearSolverKind, MatrixSink};
 use super::vector::{view, view_mut, NVector};
-use super::{Statistics, Step, Tolerances};
+use super::{Kernels, Statistics, Step, Tolerances};
 
 /// f(t, y, out).
 pub type Rhs = Box<dyn FnMut(f64, &[f64], &mut [f64]) -> CallbackResult>;
@@ -32,7 +32,7 @@ pub struct Cvode {
     y: NVector,
     callbacks: Box<Callbacks>,
     messages: MessageBuffer,
-    ctx: Context,
+    _ctx: Context,
 }
 
 impl Cvode {
@@ -43,17 +43,18 @@ impl Cvode {
         jacobian: OdeJacobian,
         kind: LinearSolverKind,
         tolerances: &Tolerances,
+        kernels: Kernels,
     ) -> Result<Self, Error> {
         let ctx = Context::new()?;
         let y = NVector::new(&ctx, &vec![0.0; n])?;
-        let linear = DirectSolver::new(&ctx, &kind, &y, n)?;
+        let linear = DirectSolver::new(&ctx, &kind, &y, n, kernels)?;
         // SAFETY: CVodeCreate only allocates; NULL is checked.
         let mem = unsafe { sundials_sys::CVodeCreate(sundials_sys::CV_BDF as c_int, ctx.raw()) };
         if mem.is_null() {
             return Err(Error::Null { function: "CVodeCreate" });
         }
         let callbacks = Box::new(Callbacks { n, rhs, jacobian, kind, panicked: None });
-        let mut cv = Self { mem, linear, y, callbacks, messages: message_buffer(), ctx };
+        let mut cv = Self { mem, linear, y, callbacks, messages: message_buffer(), _ctx: ctx };
         // SAFETY: as in `Ida::new`: live memory and objects owned by `cv`; user_data points into a
         // Box with a stable address; the message buffer has the length the shim expects.
         unsafe {
@@ -119,7 +120,7 @@ impl Cvode {
 
     /// A vector of the problem's size in this solver's context (for dense output).
     pub fn new_vector(&self) -> Result<NVector, Error> {
-        NVector::new(&self.ctx, self.y.as_slice())
+        NVector::new(&self._ctx, self.y.as_slice())
     }
 
     pub fn y(&self) -> &[f64] {

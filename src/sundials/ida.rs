@@ -9,7 +9,7 @@ use super::error::{check, message_buffer, Error, MessageBuffer, Module};
 use super::ffi;
 use super::linear::{with_sink, DirectSolver, LinearSolverKind, MatrixSink};
 use super::vector::{view, view_mut, NVector};
-use super::{Statistics, Step, Tolerances};
+use super::{Kernels, Statistics, Step, Tolerances};
 
 /// F(t, y, y', out).
 pub type Residual = Box<dyn FnMut(f64, &[f64], &[f64], &mut [f64]) -> CallbackResult>;
@@ -47,6 +47,7 @@ impl Ida {
         jacobian: DaeJacobian,
         kind: LinearSolverKind,
         tolerances: &Tolerances,
+        kernels: Kernels,
     ) -> Result<Self, Error> {
         let n = differential.len();
         let ctx = Context::new()?;
@@ -55,7 +56,7 @@ impl Ida {
         let yp = NVector::new(&ctx, &zeros)?;
         let id_values: Vec<f64> = differential.iter().map(|&d| if d { 1.0 } else { 0.0 }).collect();
         let id = NVector::new(&ctx, &id_values)?;
-        let linear = DirectSolver::new(&ctx, &kind, &y, n)?;
+        let linear = DirectSolver::new(&ctx, &kind, &y, n, kernels)?;
         // SAFETY: IDACreate only allocates; NULL is checked.
         let mem = unsafe { sundials_sys::IDACreate(ctx.raw()) };
         if mem.is_null() {

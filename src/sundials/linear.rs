@@ -3,6 +3,7 @@
 use super::context::Context;
 use super::error::Error;
 use super::vector::NVector;
+use super::{rust_band, Kernels};
 use std::ffi::c_int;
 use sundials_sys::{SUNLinearSolver, SUNMatrix};
 
@@ -26,7 +27,13 @@ pub(crate) struct DirectSolver {
 }
 
 impl DirectSolver {
-    pub(crate) fn new(ctx: &Context, kind: &LinearSolverKind, template: &NVector, n: usize) -> Result<Self, Error> {
+    pub(crate) fn new(
+        ctx: &Context,
+        kind: &LinearSolverKind,
+        template: &NVector,
+        n: usize,
+        kernels: Kernels,
+    ) -> Result<Self, Error> {
         match *kind {
             LinearSolverKind::Band { upper, lower } => {
                 // SAFETY: SUNBandMatrix allocates an n x n band matrix (its stored upper bandwidth
@@ -35,12 +42,20 @@ impl DirectSolver {
                 if matrix.is_null() {
                     return Err(Error::Null { function: "SUNBandMatrix" });
                 }
-                // SAFETY: the template vector and matrix are live and of matching size.
-                let solver = unsafe { sundials_sys::SUNLinSol_Band(template.raw(), matrix, ctx.raw()) };
+                // SAFETY: the template vector and matrix are live and of matching size; the Rust
+                // solver only needs the live context.
+                let (solver, function) = unsafe {
+                    match kernels {
+                        Kernels::Sundials => {
+                            (sundials_sys::SUNLinSol_Band(template.raw(), matrix, ctx.raw()), "SUNLinSol_Band")
+                        }
+                        Kernels::Rust => (rust_band::new(ctx.raw(), n), "SUNLinSolNewEmpty"),
+                    }
+                };
                 if solver.is_null() {
                     // SAFETY: the matrix was created above and is not referenced elsewhere.
                     unsafe { sundials_sys::SUNMatDestroy(matrix) };
-                    return Err(Error::Null { function: "SUNLinSol_Band" });
+                    return Err(Error::Null { function });
                 }
                 Ok(Self { matrix, solver })
             }

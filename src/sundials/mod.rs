@@ -10,6 +10,7 @@ mod cvode;
 mod error;
 mod ida;
 mod linear;
+mod rust_band;
 mod vector;
 
 mod ffi {
@@ -24,6 +25,17 @@ pub use error::Error;
 pub use ida::{DaeJacobian, Ida, Residual};
 pub use linear::{LinearSolverKind, MatrixSink};
 pub use vector::NVector;
+
+/// Whose band linear solver an integrator uses.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Kernels {
+    /// The band LU written in Rust (`rust_band`), compiled optimised.
+    #[default]
+    Rust,
+    /// SUNDIALS' `SUNLinSol_Band`.
+    Sundials,
+}
 
 /// Error control and step limits common to IDA and CVODE.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
