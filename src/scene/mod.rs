@@ -115,7 +115,7 @@ pub enum JacobianKind {
     Band,
 }
 
-/// Whose band LU the integrators use: `[solver] kernels`.
+/// Whose vector operations and band LU the integrators use: `[solver] kernels`.
 pub use crate::sundials::Kernels;
 
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]

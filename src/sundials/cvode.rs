@@ -46,7 +46,7 @@ impl Cvode {
         kernels: Kernels,
     ) -> Result<Self, Error> {
         let ctx = Context::new()?;
-        let y = NVector::new(&ctx, &vec![0.0; n])?;
+        let y = NVector::new(&ctx, &vec![0.0; n], kernels)?;
         let linear = DirectSolver::new(&ctx, &kind, &y, n, kernels)?;
         // SAFETY: CVodeCreate only allocates; NULL is checked.
         let mem = unsafe { sundials_sys::CVodeCreate(sundials_sys::CV_BDF as c_int, ctx.raw()) };
@@ -120,7 +120,7 @@ impl Cvode {
 
     /// A vector of the problem's size in this solver's context (for dense output).
     pub fn new_vector(&self) -> Result<NVector, Error> {
-        NVector::new(&self._ctx, self.y.as_slice())
+        self.y.duplicate()
     }
 
     pub fn y(&self) -> &[f64] {

@@ -52,10 +52,10 @@ impl Ida {
         let n = differential.len();
         let ctx = Context::new()?;
         let zeros = vec![0.0; n];
-        let y = NVector::new(&ctx, &zeros)?;
-        let yp = NVector::new(&ctx, &zeros)?;
+        let y = NVector::new(&ctx, &zeros, kernels)?;
+        let yp = NVector::new(&ctx, &zeros, kernels)?;
         let id_values: Vec<f64> = differential.iter().map(|&d| if d { 1.0 } else { 0.0 }).collect();
-        let id = NVector::new(&ctx, &id_values)?;
+        let id = NVector::new(&ctx, &id_values, kernels)?;
         let linear = DirectSolver::new(&ctx, &kind, &y, n, kernels)?;
         // SAFETY: IDACreate only allocates; NULL is checked.
         let mem = unsafe { sundials_sys::IDACreate(ctx.raw()) };
@@ -156,7 +156,7 @@ impl Ida {
 
     /// A vector of the problem's size in this solver's context (for dense output).
     pub fn new_vector(&self) -> Result<NVector, Error> {
-        NVector::new(&self._ctx, self.y.as_slice())
+        self.y.duplicate()
     }
 
     pub fn y(&self) -> &[f64] {

@@ -11,6 +11,7 @@ mod error;
 mod ida;
 mod linear;
 mod rust_band;
+mod rust_vector;
 mod vector;
 
 mod ffi {
@@ -26,14 +27,14 @@ pub use ida::{DaeJacobian, Ida, Residual};
 pub use linear::{LinearSolverKind, MatrixSink};
 pub use vector::NVector;
 
-/// Whose band linear solver an integrator uses.
+/// Whose vector operations and band linear solver an integrator uses.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Kernels {
-    /// The band LU written in Rust (`rust_band`), compiled optimised.
+    /// Vectors and the band LU written in Rust (`rust_vector`, `rust_band`), compiled optimised.
     #[default]
     Rust,
-    /// SUNDIALS' `SUNLinSol_Band`.
+    /// SUNDIALS' serial N_Vector and `SUNLinSol_Band`.
     Sundials,
 }
 

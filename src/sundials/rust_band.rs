@@ -716,4 +716,33 @@ mod tests {
             }
         }
     }
+
+    #[test]
+    fn solves_with_rust_vectors_too() {
+        let ctx = Context::new().unwrap();
+        let mut rng = Lcg(3);
+        // SAFETY: a live matrix, solver and vectors of matching size, freed below.
+        unsafe {
+            let n = 30;
+            let (a, b, dense) = matrices(&ctx, n, 1, 1, Kind::Exchanges, &mut rng);
+            let rhs: Vec<f64> = (0..n).map(|_| rng.next()).collect();
+            let (x, r) = (super::super::rust_vector::new(ctx.raw(), n), super::super::rust_vector::new(ctx.raw(), n));
+            std::slice::from_raw_parts_mut(s::N_VGetArrayPointer(r), n).copy_from_slice(&rhs);
+            let solver = new(ctx.raw(), n);
+            assert_eq!(s::SUNLinSolSetup(solver, a), 0);
+            assert_eq!(s::SUNLinSolSolve(solver, a, x, r, 0.0), 0);
+            let xs = values(x);
+            let scale = xs.iter().fold(1.0, |m: f64, v| m.max(v.abs()));
+            assert!(dense.residual(&xs, &rhs) < 1e-13 * scale, "residual {:e}", dense.residual(&xs, &rhs));
+            // A matrix of another size is refused, not read out of bounds.
+            let small = s::SUNBandMatrix(5, 1, 1, ctx.raw());
+            assert_eq!(s::SUNLinSolSetup(solver, small), ILL_INPUT);
+            s::N_VDestroy(x);
+            s::N_VDestroy(r);
+            s::SUNLinSolFree(solver);
+            s::SUNMatDestroy(a);
+            s::SUNMatDestroy(b);
+            s::SUNMatDestroy(small);
+        }
+    }
 }

@@ -1,25 +1,45 @@
-//! Serial N_Vectors owned by Rust, and borrowed views of the vectors SUNDIALS hands to callbacks.
+//! N_Vectors owned by Rust (SUNDIALS' serial vector or the Rust one of `rust_vector`), and borrowed
+//! views of the vectors SUNDIALS hands to callbacks.
 
 use super::context::Context;
 use super::error::Error;
+use super::{rust_vector, Kernels};
 use sundials_sys::N_Vector;
 
-/// An owned serial `N_Vector`.
+/// An owned `N_Vector` with contiguous data: serial or Rust.
 pub struct NVector {
     raw: N_Vector,
     len: usize,
 }
 
 impl NVector {
-    pub fn new(ctx: &Context, values: &[f64]) -> Result<Self, Error> {
-        // SAFETY: N_VNew_Serial allocates a vector of the given length in a live context; a NULL
+    /// A vector holding `values`, of the kind `kernels` selects.
+    pub fn new(ctx: &Context, values: &[f64], kernels: Kernels) -> Result<Self, Error> {
+        // SAFETY: both constructors allocate a vector of the given length in a live context; a NULL
         // return is checked before the vector is used.
-        let raw = unsafe { sundials_sys::N_VNew_Serial(values.len() as _, ctx.raw()) };
+        let (raw, function) = unsafe {
+            match kernels {
+                Kernels::Sundials => (sundials_sys::N_VNew_Serial(values.len() as _, ctx.raw()), "N_VNew_Serial"),
+                Kernels::Rust => (rust_vector::new(ctx.raw(), values.len()), "N_VNewEmpty"),
+            }
+        };
         if raw.is_null() {
-            return Err(Error::Null { function: "N_VNew_Serial" });
+            return Err(Error::Null { function });
         }
         let mut v = Self { raw, len: values.len() };
         v.as_mut_slice().copy_from_slice(values);
+        Ok(v)
+    }
+
+    /// A copy of this vector, of the same kind, in the same context.
+    pub fn duplicate(&self) -> Result<Self, Error> {
+        // SAFETY: N_VClone makes a vector of the same kind and length; NULL is checked.
+        let raw = unsafe { sundials_sys::N_VClone(self.raw) };
+        if raw.is_null() {
+            return Err(Error::Null { function: "N_VClone" });
+        }
+        let mut v = Self { raw, len: self.len };
+        v.as_mut_slice().copy_from_slice(self.as_slice());
         Ok(v)
     }
 
@@ -28,7 +48,7 @@ impl NVector {
     }
 
     pub fn as_slice(&self) -> &[f64] {
-        // SAFETY: a serial vector owns `len` contiguous doubles that live as long as `self`.
+        // SAFETY: both kinds own `len` contiguous doubles that live as long as `self`.
         unsafe { view(self.raw, self.len) }
     }
 
@@ -40,15 +60,15 @@ impl NVector {
 
 impl Drop for NVector {
     fn drop(&mut self) {
-        // SAFETY: `raw` was created by N_VNew_Serial and is destroyed once.
+        // SAFETY: `raw` was created by `new` or `duplicate` and is destroyed once (by its own ops).
         unsafe { sundials_sys::N_VDestroy(self.raw) }
     }
 }
 
-/// The data of a serial vector handed to a callback.
+/// The data of a vector handed to a callback.
 ///
 /// # Safety
-/// `v` must be a live serial N_Vector of length `len` that nothing writes during the borrow.
+/// `v` must be a live serial or Rust N_Vector of length `len` that nothing writes during the borrow.
 pub(crate) unsafe fn view<'a>(v: N_Vector, len: usize) -> &'a [f64] {
     std::slice::from_raw_parts(sundials_sys::N_VGetArrayPointer(v), len)
 }
