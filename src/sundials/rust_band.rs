@@ -39,11 +39,14 @@ use sundials_sys::{N_Vector, SUNContext, SUNLinearSolver, SUNMatrix};
 
 type Index = sundials_sys::sunindextype;
 
-const SUCCESS: c_int = sundials_sys::SUNLS_SUCCESS as c_int;
-const LUFACT_FAIL: c_int = sundials_sys::SUNLS_LUFACT_FAIL as c_int;
-const ILL_INPUT: c_int = sundials_sys::SUNLS_ILL_INPUT;
-const MEM_NULL: c_int = sundials_sys::SUNLS_MEM_NULL;
-const PACKAGE_FAIL_UNREC: c_int = sundials_sys::SUNLS_PACKAGE_FAIL_UNREC;
+// SUNDIALS 6's linear solver return codes, by value (SUNDIALS 7 keeps the positive, recoverable ones
+// and replaces the negative ones; IDA and CVODE only look at the sign of these).
+const SUCCESS: c_int = 0;
+/// Recoverable: a zero pivot.
+const LUFACT_FAIL: c_int = 808;
+const MEM_NULL: c_int = -801;
+const ILL_INPUT: c_int = -802;
+const PACKAGE_FAIL_UNREC: c_int = -809;
 
 /// The factorisation the last setup made.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -702,7 +705,7 @@ mod tests {
                 let reference = s::SUNLinSol_Band(template, a, ctx.raw());
                 let rust = new(ctx.raw(), n);
                 let flag = s::SUNLinSolSetup(reference, a);
-                assert_eq!(flag, LUFACT_FAIL, "SUNDIALS on {entries:?}");
+                assert_eq!(flag, s::SUNLS_LUFACT_FAIL as c_int, "SUNDIALS on {entries:?}");
                 assert_eq!(s::SUNLinSolSetup(rust, b), flag, "{entries:?}");
                 assert!(s::SUNLinSolLastFlag(reference) > 0);
                 assert_eq!(s::SUNLinSolLastFlag(rust), s::SUNLinSolLastFlag(reference), "{entries:?}");

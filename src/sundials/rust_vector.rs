@@ -36,7 +36,7 @@ use std::ptr::{self, NonNull};
 
 use sundials_sys::{N_Vector, N_Vector_ID, SUNContext};
 
-type Real = sundials_sys::realtype;
+type Real = sundials_sys::sunrealtype;
 type Index = sundials_sys::sunindextype;
 
 /// Lanes of the max/min reductions (exact in any order): 8 doubles are four SSE2 registers.
