@@ -1,0 +1,90 @@
+//! The Rust kernels (vector operations and band LU) against SUNDIALS' serial vector and
+//! `SUNLinSol_Band` on a whole run: the FIB load-unload scene of figure 6b at 100 cells and tight
+//! tolerances, by IDA and by CVODE. The Rust kernels reproduce SUNDIALS' arithmetic, so the runs take
+//! the same steps and write the same numbers; the probes are also held to the 1e-9 a run-to-run
+//! comparison would allow, to say what is checked even if exactness were given up.
+
+use tendon::drive::{run, ModelRun, Status};
+use tendon::output::Table;
+use tendon::scene::{Kernels, Method, Overrides, Scene};
+
+fn scene(method: Method, kernels: Kernels) -> Scene {
+    let text = r#"
+models = ["FIB", "NH"]
+[load]
+kind = "load-unload"
+s_star = 0.069
+t1 = 3.0
+t2 = 21.0
+[mesh]
+cells = 100
+[solver]
+rtol = 1e-8
+atol = 1e-11
+[output]
+times = [0.0, 0.5, 1.0, 2.0, 3.0, 4.0, 6.0, 9.0, 12.0, 15.0, 18.0, 21.0]
+fields = ["phi", "stress"]
+probes = [0.0, 0.5, 1.0]
+probe_fields = ["phi", "stress", "R_c"]
+averages = true
+"#;
+    let mut s = Scene::from_toml(text, "kernels.toml", "kernels", &Overrides::default()).unwrap();
+    assert_eq!(s.solver.kernels, Kernels::Rust, "the default");
+    s.solver.method = method;
+    s.solver.kernels = kernels;
+    s
+}
+
+/// The largest difference between two tables, relative to each column's largest magnitude.
+fn max_relative_difference(a: &Table, b: &Table) -> f64 {
+    assert_eq!(a.columns, b.columns);
+    assert_eq!(a.len(), b.len());
+    let mut worst: f64 = 0.0;
+    for column in &a.columns {
+        let (x, y) = (a.column(column).unwrap(), b.column(column).unwrap());
+        let scale = x.iter().fold(f64::MIN_POSITIVE, |m, v| m.max(v.abs()));
+        for (p, q) in x.iter().zip(&y) {
+            worst = worst.max((p - q).abs() / scale);
+        }
+    }
+    worst
+}
+
+fn tables(m: &ModelRun) -> [(&'static str, &Table); 3] {
+    [
+        ("probes", m.probes.as_ref().unwrap()),
+        ("averages", m.averages.as_ref().unwrap()),
+        ("fields", m.fields.as_ref().unwrap()),
+    ]
+}
+
+#[test]
+fn rust_kernels_take_sundials_steps_and_write_sundials_numbers() {
+    for method in [Method::Ida, Method::Cvode] {
+        let sundials = run(&scene(method, Kernels::Sundials));
+        let rust = run(&scene(method, Kernels::Rust));
+        for (s, r) in sundials.models.iter().zip(&rust.models) {
+            let label = format!("{method:?} {:?}", s.model);
+            assert_eq!(s.status, Status::Completed, "{label} sundials");
+            assert_eq!(r.status, Status::Completed, "{label} rust");
+            eprintln!(
+                "{label}: sundials {} steps, {} evaluations; rust {} steps, {} evaluations",
+                s.total.steps, s.total.rhs_evals, r.total.steps, r.total.rhs_evals
+            );
+            assert_eq!(r.total, s.total, "{label}: the counters of the whole run");
+            for (p, q) in s.phases.iter().zip(&r.phases) {
+                assert_eq!(p.statistics, q.statistics, "{label}: phase from t = {}", p.t_start);
+            }
+            for ((name, a), (_, b)) in tables(s).into_iter().zip(tables(r)) {
+                let d = max_relative_difference(a, b);
+                assert!(d <= 1e-9, "{label} {name}: relative difference {d:e}");
+                for (row_a, row_b) in a.rows().zip(b.rows()) {
+                    assert!(
+                        row_a.iter().zip(row_b).all(|(x, y)| x.to_bits() == y.to_bits()),
+                        "{label} {name}: {row_a:?} != {row_b:?}"
+                    );
+                }
+            }
+        }
+    }
+}
