@@ -25,6 +25,15 @@ pub struct FiniteVolume {
     flux: Vec<f64>,
 }
 
+/// Q_f = -m((phi_{f-1} + phi_f)/2) (s_f - s_{f-1}) / h into `flux[f - 1]` for f = 1..N-1.
+#[inline(always)]
+fn interior_fluxes(flux: &mut [f64], phi: &[f64], stress: &[f64], h: f64, mobility: impl Fn(f64) -> f64) {
+    let (left, right) = (phi.iter().zip(stress), phi.iter().zip(stress).skip(1));
+    for (q, ((&p0, &s0), (&p1, &s1))) in flux.iter_mut().zip(left.zip(right)) {
+        *q = -mobility(0.5 * (p0 + p1)) * (s1 - s0) / h;
+    }
+}
+
 /// dQ_f / d(left unknown) and dQ_f / d(right unknown) for one face.
 #[derive(Debug, Clone, Copy, Default)]
 struct FaceSlopes {
@@ -75,18 +84,20 @@ impl FiniteVolume {
 
     /// Evaluate s' at every cell and the fluxes at every face (Q_N = 0).
     fn update_fluxes(&mut self, phi_b: f64, s_star: f64, phi: &[f64]) {
-        for (i, &p) in phi.iter().enumerate() {
-            let (s, ds) = self.law.stress_and_slope(p);
-            self.stress[i] = s;
-            self.slope[i] = ds;
-        }
+        self.law.stress_and_slope_into(phi, &mut self.stress, &mut self.slope);
         let h = self.h;
         self.flux[0] = -self.permeability.mobility(phi_b) * (self.stress[0] - s_star) / (0.5 * h);
-        for f in 1..self.cells {
-            let m = self.permeability.mobility(0.5 * (phi[f - 1] + phi[f]));
-            self.flux[f] = -m * (self.stress[f] - self.stress[f - 1]) / h;
+        // Interior faces 1..N-1 between cells f-1 and f, with the permeability's match hoisted out of
+        // the loop and iterators instead of indices, so that the loop vectorises.
+        let interior = &mut self.flux[1..self.cells];
+        let (stress, cells) = (&self.stress[..], self.cells);
+        match self.permeability {
+            Permeability::KozenyCarman { phi_0 } => {
+                interior_fluxes(interior, phi, stress, h, |p| Permeability::KozenyCarman { phi_0 }.mobility(p))
+            }
+            Permeability::Constant => interior_fluxes(interior, phi, stress, h, |p| Permeability::Constant.mobility(p)),
         }
-        self.flux[self.cells] = 0.0;
+        self.flux[cells] = 0.0;
     }
 
     /// The fluxes of the last evaluation, at faces 0..=N.
@@ -115,8 +126,8 @@ impl FiniteVolume {
     pub fn rhs(&mut self, phi_b: f64, s_star: f64, phi: &[f64], dphi: &mut [f64]) {
         self.update_fluxes(phi_b, s_star, phi);
         let h = self.h;
-        for (i, d) in dphi.iter_mut().enumerate() {
-            *d = -(self.flux[i + 1] - self.flux[i]) / h;
+        for (d, (&west, &east)) in dphi.iter_mut().zip(self.flux.iter().zip(self.flux.iter().skip(1))) {
+            *d = -(east - west) / h;
         }
     }
 
@@ -132,8 +143,9 @@ impl FiniteVolume {
         r[0] = self.law.stress(phi_b) - s_star;
         self.update_fluxes(phi_b, s_star, phi);
         let h = self.h;
-        for i in 0..self.cells {
-            r[1 + i] = yp[1 + i] + (self.flux[i + 1] - self.flux[i]) / h;
+        let faces = self.flux.iter().zip(self.flux.iter().skip(1));
+        for ((ri, &ypi), (&west, &east)) in r[1..].iter_mut().zip(&yp[1..]).zip(faces) {
+            *ri = ypi + (east - west) / h;
         }
     }
 

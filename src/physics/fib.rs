@@ -94,6 +94,11 @@ impl StressLaw for Fib {
         let (sm, dsm) = self.matrix_part(phi);
         (sf + sm, dsf + dsm)
     }
+    fn stress_and_slope_into(&self, phi: &[f64], stress: &mut [f64], slope: &mut [f64]) {
+        for ((&p, s), d) in phi.iter().zip(stress.iter_mut()).zip(slope.iter_mut()) {
+            (*s, *d) = self.stress_and_slope(p);
+        }
+    }
     fn components(&self, phi: f64) -> Option<Components> {
         let s_f = self.fibrils(phi).0;
         Some(Components {

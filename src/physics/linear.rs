@@ -25,4 +25,9 @@ impl StressLaw for Linear {
     fn dstress(&self, _phi: f64) -> f64 {
         self.modulus
     }
+    fn stress_and_slope_into(&self, phi: &[f64], stress: &mut [f64], slope: &mut [f64]) {
+        for ((&p, s), d) in phi.iter().zip(stress.iter_mut()).zip(slope.iter_mut()) {
+            (*s, *d) = self.stress_and_slope(p);
+        }
+    }
 }

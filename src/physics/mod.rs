@@ -39,6 +39,14 @@ pub trait StressLaw: Send + Sync {
     fn stress_and_slope(&self, phi: f64) -> (f64, f64) {
         (self.stress(phi), self.dstress(phi))
     }
+    /// [`Self::stress_and_slope`] at every `phi[i]` into `stress[i]`, `slope[i]` (over the common
+    /// length): one dynamic call per grid instead of one per cell. Implementations loop over their
+    /// own (inlined) law so that the loop vectorises; the values are those of `stress_and_slope`.
+    fn stress_and_slope_into(&self, phi: &[f64], stress: &mut [f64], slope: &mut [f64]) {
+        for ((&p, s), d) in phi.iter().zip(stress.iter_mut()).zip(slope.iter_mut()) {
+            (*s, *d) = self.stress_and_slope(p);
+        }
+    }
     /// Fibril and matrix components; `None` for laws without fibrils.
     fn components(&self, _phi: f64) -> Option<Components> {
         None
@@ -150,6 +158,26 @@ pub(crate) mod tests {
                     "{} s={s} phi={phi} back={back}",
                     law.name()
                 );
+            }
+        }
+    }
+
+    #[test]
+    fn batch_evaluation_is_the_pointwise_one() {
+        let laws: Vec<Box<dyn StressLaw>> = vec![
+            Box::new(Fib::paper()),
+            Box::new(NeoHookean::new(NeoHookeanCoefficients::new(0.6436, 0.3))),
+            Box::new(Linear::new(0.6436)),
+        ];
+        // Every FIB branch (slack, toe, taut) and the switches between them.
+        let phi_c = Fib::paper().phi_c();
+        let phi: Vec<f64> = (0..200).map(|i| -0.05 + 0.001 * i as f64).chain([0.0, phi_c, -0.0]).collect();
+        for law in &laws {
+            let (mut s, mut d) = (vec![f64::NAN; phi.len()], vec![f64::NAN; phi.len()]);
+            law.stress_and_slope_into(&phi, &mut s, &mut d);
+            for (i, &p) in phi.iter().enumerate() {
+                let (si, di) = law.stress_and_slope(p);
+                assert_eq!((s[i].to_bits(), d[i].to_bits()), (si.to_bits(), di.to_bits()), "{} phi={p}", law.name());
             }
         }
     }

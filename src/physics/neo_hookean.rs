@@ -50,6 +50,11 @@ impl StressLaw for NeoHookean {
     fn dstress(&self, phi: f64) -> f64 {
         self.coefficients.slope(phi)
     }
+    fn stress_and_slope_into(&self, phi: &[f64], stress: &mut [f64], slope: &mut [f64]) {
+        for ((&p, s), d) in phi.iter().zip(stress.iter_mut()).zip(slope.iter_mut()) {
+            (*s, *d) = self.stress_and_slope(p);
+        }
+    }
 }
 
 #[cfg(test)]
