@@ -256,7 +256,9 @@ unsafe extern "C" fn solve(s: SUNLinearSolver, _a: SUNMatrix, x: N_Vector, b: N_
 }
 
 impl Content {
-    /// Factor A, recording which factors were made; SUNDIALS' return conventions.
+    /// Factor A, recording which factors were made; SUNDIALS' return conventions. (Not inlined into
+    /// the `catch_unwind` closure, so that profiles name it.)
+    #[inline(never)]
     fn factor(&mut self, a: &BandView) -> c_int {
         let flag = if a.mu == 1 && a.ml == 1 { self.tridiagonal(a) } else { self.general(a) };
         self.last_flag = flag as Index;
@@ -382,7 +384,8 @@ impl Content {
         0
     }
 
-    /// x = A^-1 x with the last factors.
+    /// x = A^-1 x with the last factors (not inlined, as `factor`).
+    #[inline(never)]
     fn solve(&self, x: &mut [f64]) -> c_int {
         match self.factors {
             Factors::Thomas => self.thomas_solve(x),
