@@ -14,9 +14,9 @@
 //! - Sums (dot products, norms) are accumulated left to right from 0, as in the serial vector, so
 //!   they are bitwise identical as well, and with them the integrators' step sequences: a run with
 //!   `kernels = "rust"` takes the steps of `kernels = "sundials"` and writes the same numbers. (Sums in
-//!   interleaved partial sums vectorise but differ at round-off; on the FIB load-unload scene that
-//!   changed 3720 IDA steps into 3743 and saved about 7% of the run, not worth losing identical
-//!   results.) Maxima and minima are exact in any order and are taken in [`LANES`] lanes.
+//!   8 interleaved partial sums vectorise but differ at round-off; on the fig6b FIB scene that turned
+//!   3720 IDA steps into 3743 and saved 4-12% of the CPU time, not worth losing identical results.)
+//!   Maxima and minima are exact in any order and are taken in [`LANES`] lanes.
 //!
 //! Aliasing: SUNDIALS passes one vector as several arguments (`N_VLinearSum(a, x, b, y, x)`,
 //! `N_VAbs(x, x)`). Every vector owns its data (or, after `N_VSetArrayPointer`, borrows an array that
