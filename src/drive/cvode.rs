@@ -6,7 +6,7 @@ use crate::discretisation::FiniteVolume;
 use crate::physics::{invert_stress, StressLaw};
 use crate::scene::{LoadPiece, Phase};
 use crate::sundials::{
-    CallbackError, Cvode, Error, LinearSolverKind, MatrixSink, NVector, Statistics, Step, Tolerances,
+    CallbackError, Cvode, Error, Kernels, LinearSolverKind, MatrixSink, NVector, Statistics, Step, Tolerances,
 };
 use std::cell::Cell;
 use std::rc::Rc;
@@ -62,6 +62,7 @@ impl CvodeIntegrator {
         kind: LinearSolverKind,
         tolerances: &Tolerances,
         nonnegative: bool,
+        kernels: Kernels,
     ) -> Result<Self, Error> {
         let (mut rhs_fv, mut jac_fv) = (make_fv(), make_fv());
         let law: Arc<dyn StressLaw> = rhs_fv.law_arc();
@@ -81,7 +82,7 @@ impl CvodeIntegrator {
             jac_fv.rhs_jacobian(phi_b, s_star, phi, jac);
             Ok(())
         });
-        let mut cvode = Cvode::new(make_fv().cells(), rhs, jacobian, kind, tolerances)?;
+        let mut cvode = Cvode::new(make_fv().cells(), rhs, jacobian, kind, tolerances, kernels)?;
         if nonnegative {
             cvode.set_nonnegative()?;
         }

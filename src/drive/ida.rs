@@ -4,7 +4,7 @@ use super::Integrator;
 use crate::discretisation::FiniteVolume;
 use crate::physics::invert_stress;
 use crate::scene::{LoadPiece, Phase};
-use crate::sundials::{CallbackError, Error, Ida, LinearSolverKind, NVector, Statistics, Step, Tolerances};
+use crate::sundials::{CallbackError, Error, Ida, Kernels, LinearSolverKind, NVector, Statistics, Step, Tolerances};
 use std::cell::Cell;
 use std::rc::Rc;
 
@@ -34,6 +34,7 @@ impl IdaIntegrator {
         linear: LinearSolverKind,
         tolerances: &Tolerances,
         nonnegative: bool,
+        kernels: Kernels,
     ) -> Result<Self, Error> {
         let fv = make_fv();
         let n = fv.cells() + 1;
@@ -53,7 +54,7 @@ impl IdaIntegrator {
             });
         let mut differential = vec![true; n];
         differential[0] = false;
-        let ida = Ida::new(&differential, residual, jacobian, linear, tolerances)?;
+        let ida = Ida::new(&differential, residual, jacobian, linear, tolerances, kernels)?;
         let zeros = vec![0.0; n];
         let mut ida = ida;
         if nonnegative {

@@ -94,20 +94,28 @@ pub fn run_model(scene: &Scene, model: Model) -> ModelRun {
     let mut sampler = Sampler::new(make_fv(), &scene.output);
     let mut phases = Vec::new();
     let mut total = Statistics::default();
-    let tolerances = &scene.solver.tolerances;
+    let (tolerances, kernels) = (&scene.solver.tolerances, scene.solver.kernels);
     let fv = make_fv();
     // Under tension the exact porosity never goes below zero (a maximum principle): enforce it, so
     // that undershoots of the size of atol cannot push cells into the slack, near-zero-diffusion state.
     let nonnegative = load.range().0 >= 0.0;
     let integrator: Result<Box<dyn Integrator>, Error> = match scene.solver.method {
-        Method::Ida => {
-            ida::IdaIntegrator::new(make_fv, dae_linear_solver(scene.solver.jacobian, &fv), tolerances, nonnegative)
-                .map(|i| Box::new(i) as Box<dyn Integrator>)
-        }
-        Method::Cvode => {
-            cvode::CvodeIntegrator::new(make_fv, ode_linear_solver(scene.solver.jacobian, &fv), tolerances, nonnegative)
-                .map(|i| Box::new(i) as Box<dyn Integrator>)
-        }
+        Method::Ida => ida::IdaIntegrator::new(
+            make_fv,
+            dae_linear_solver(scene.solver.jacobian, &fv),
+            tolerances,
+            nonnegative,
+            kernels,
+        )
+        .map(|i| Box::new(i) as Box<dyn Integrator>),
+        Method::Cvode => cvode::CvodeIntegrator::new(
+            make_fv,
+            ode_linear_solver(scene.solver.jacobian, &fv),
+            tolerances,
+            nonnegative,
+            kernels,
+        )
+        .map(|i| Box::new(i) as Box<dyn Integrator>),
     };
     let (status, volume_balance) = match integrator {
         Ok(mut solver) => integrate(solver.as_mut(), load.phases(), scene, &fv, &mut sampler, &mut phases, &mut total),

@@ -9,7 +9,7 @@ use super::error::{check, message_buffer, Error, MessageBuffer, Module};
 use super::ffi;
 use super::linear::{with_sink, DirectSolver, LinearSolverKind, MatrixSink};
 use super::vector::{view, view_mut, NVector};
-use super::{Statistics, Step, Tolerances};
+use super::{Kernels, Statistics, Step, Tolerances};
 
 /// F(t, y, y', out).
 pub type Residual = Box<dyn FnMut(f64, &[f64], &[f64], &mut [f64]) -> CallbackResult>;
@@ -47,15 +47,16 @@ impl Ida {
         jacobian: DaeJacobian,
         kind: LinearSolverKind,
         tolerances: &Tolerances,
+        kernels: Kernels,
     ) -> Result<Self, Error> {
         let n = differential.len();
         let ctx = Context::new()?;
         let zeros = vec![0.0; n];
-        let y = NVector::new(&ctx, &zeros)?;
-        let yp = NVector::new(&ctx, &zeros)?;
+        let y = NVector::new(&ctx, &zeros, kernels)?;
+        let yp = NVector::new(&ctx, &zeros, kernels)?;
         let id_values: Vec<f64> = differential.iter().map(|&d| if d { 1.0 } else { 0.0 }).collect();
-        let id = NVector::new(&ctx, &id_values)?;
-        let linear = DirectSolver::new(&ctx, &kind, &y, n)?;
+        let id = NVector::new(&ctx, &id_values, kernels)?;
+        let linear = DirectSolver::new(&ctx, &kind, &y, n, kernels)?;
         // SAFETY: IDACreate only allocates; NULL is checked.
         let mem = unsafe { sundials_sys::IDACreate(ctx.raw()) };
         if mem.is_null() {
@@ -124,7 +125,8 @@ impl Ida {
     /// Keep every component >= 0: steps whose solution would go negative are rejected and retried
     /// smaller (SUNDIALS' inequality constraints).
     pub fn set_nonnegative(&mut self) -> Result<(), Error> {
-        let ones = NVector::new(&self._ctx, &vec![1.0; self.y.as_slice().len()])?;
+        let mut ones = self.y.duplicate()?;
+        ones.as_mut_slice().fill(1.0);
         // SAFETY: live memory; SUNDIALS copies the constraint vector, so `ones` may drop afterwards.
         let flag = unsafe { sundials_sys::IDASetConstraints(self.mem, ones.raw()) };
         self.call("IDASetConstraints", flag).map(drop)
@@ -164,7 +166,7 @@ impl Ida {
 
     /// A vector of the problem's size in this solver's context (for dense output).
     pub fn new_vector(&self) -> Result<NVector, Error> {
-        NVector::new(&self._ctx, self.y.as_slice())
+        self.y.duplicate()
     }
 
     pub fn y(&self) -> &[f64] {

@@ -4,6 +4,7 @@ use super::context::Context;
 use super::error::Error;
 use super::sparse::{self, Pattern, SparseMut};
 use super::vector::NVector;
+use super::{rust_band, Kernels};
 use std::ffi::c_int;
 use std::sync::Arc;
 use sundials_sys::{SUNLinearSolver, SUNMatrix};
@@ -31,7 +32,13 @@ pub(crate) struct DirectSolver {
 }
 
 impl DirectSolver {
-    pub(crate) fn new(ctx: &Context, kind: &LinearSolverKind, template: &NVector, n: usize) -> Result<Self, Error> {
+    pub(crate) fn new(
+        ctx: &Context,
+        kind: &LinearSolverKind,
+        template: &NVector,
+        n: usize,
+        kernels: Kernels,
+    ) -> Result<Self, Error> {
         match kind {
             &LinearSolverKind::Band { upper, lower } => {
                 // SAFETY: SUNBandMatrix allocates an n x n band matrix (its stored upper bandwidth
@@ -40,12 +47,20 @@ impl DirectSolver {
                 if matrix.is_null() {
                     return Err(Error::Null { function: "SUNBandMatrix" });
                 }
-                // SAFETY: the template vector and matrix are live and of matching size.
-                let solver = unsafe { sundials_sys::SUNLinSol_Band(template.raw(), matrix, ctx.raw()) };
+                // SAFETY: the template vector and matrix are live and of matching size; the Rust
+                // solver only needs the live context.
+                let (solver, function) = unsafe {
+                    match kernels {
+                        Kernels::Sundials => {
+                            (sundials_sys::SUNLinSol_Band(template.raw(), matrix, ctx.raw()), "SUNLinSol_Band")
+                        }
+                        Kernels::Rust => (rust_band::new(ctx.raw(), n), "SUNLinSolNewEmpty"),
+                    }
+                };
                 if solver.is_null() {
                     // SAFETY: the matrix was created above and is not referenced elsewhere.
                     unsafe { sundials_sys::SUNMatDestroy(matrix) };
-                    return Err(Error::Null { function: "SUNLinSol_Band" });
+                    return Err(Error::Null { function });
                 }
                 Ok(Self { matrix, solver })
             }
@@ -214,12 +229,14 @@ mod tests {
             let mut fv = FiniteVolume::new(law, permeability, cells);
             let dae_kind = LinearSolverKind::Sparse(Arc::new(fv.dae_pattern()));
             let ode_kind = LinearSolverKind::Sparse(Arc::new(fv.ode_pattern()));
-            let (dae_template, ode_template) =
-                (NVector::new(&ctx, &[0.0; 41]).unwrap(), NVector::new(&ctx, &[0.0; 40]).unwrap());
-            let dae_band = DirectSolver::new(&ctx, &band_kind, &dae_template, cells + 1).unwrap();
-            let dae_sparse = DirectSolver::new(&ctx, &dae_kind, &dae_template, cells + 1).unwrap();
-            let ode_band = DirectSolver::new(&ctx, &band_kind, &ode_template, cells).unwrap();
-            let ode_sparse = DirectSolver::new(&ctx, &ode_kind, &ode_template, cells).unwrap();
+            let (dae_template, ode_template) = (
+                NVector::new(&ctx, &[0.0; 41], Kernels::Rust).unwrap(),
+                NVector::new(&ctx, &[0.0; 40], Kernels::Rust).unwrap(),
+            );
+            let dae_band = DirectSolver::new(&ctx, &band_kind, &dae_template, cells + 1, Kernels::Rust).unwrap();
+            let dae_sparse = DirectSolver::new(&ctx, &dae_kind, &dae_template, cells + 1, Kernels::Rust).unwrap();
+            let ode_band = DirectSolver::new(&ctx, &band_kind, &ode_template, cells, Kernels::Rust).unwrap();
+            let ode_sparse = DirectSolver::new(&ctx, &ode_kind, &ode_template, cells, Kernels::Rust).unwrap();
             // Two states in a row, so the second fill starts from a matrix SUNMatZero cleared.
             for (k, (s_star, cj)) in [(0.02, 37.0), (0.069, 2.5e3)].into_iter().enumerate() {
                 let phi: Vec<f64> =

@@ -10,6 +10,8 @@ mod cvode;
 mod error;
 mod ida;
 mod linear;
+mod rust_band;
+mod rust_vector;
 mod sparse;
 mod vector;
 
@@ -26,6 +28,17 @@ pub use ida::{DaeJacobian, Ida, Residual};
 pub use linear::{LinearSolverKind, MatrixSink};
 pub use sparse::Pattern;
 pub use vector::NVector;
+
+/// Whose vector operations and band linear solver an integrator uses.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Kernels {
+    /// Vectors and the band LU written in Rust (`rust_vector`, `rust_band`), compiled optimised.
+    #[default]
+    Rust,
+    /// SUNDIALS' serial N_Vector and `SUNLinSol_Band`.
+    Sundials,
+}
 
 /// Error control and step limits common to IDA and CVODE.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]

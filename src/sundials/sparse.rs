@@ -520,8 +520,9 @@ mod tests {
             let ctx = Context::new().unwrap();
             let n = pattern.n();
             let pattern = Arc::new(pattern);
-            let x = NVector::new(&ctx, &vec![0.0; n]).unwrap();
-            let b = NVector::new(&ctx, &vec![0.0; n]).unwrap();
+            // SUNDIALS' dense solver, the reference, accepts only its own serial vectors.
+            let x = NVector::new(&ctx, &vec![0.0; n], crate::sundials::Kernels::Sundials).unwrap();
+            let b = NVector::new(&ctx, &vec![0.0; n], crate::sundials::Kernels::Sundials).unwrap();
             let sparse = new_matrix(&ctx, &pattern).unwrap();
             let ours = new_solver(&ctx, pattern.clone()).unwrap();
             // SAFETY: live context and vector of size n; NULLs are checked by the asserts.
@@ -622,7 +623,8 @@ mod tests {
             Ok(())
         });
         let kind = LinearSolverKind::Sparse(Arc::new(Pattern::banded(2, 1, 1)));
-        let mut ida = Ida::new(&[true, true], residual, jacobian, kind, &tolerances).unwrap();
+        let mut ida =
+            Ida::new(&[true, true], residual, jacobian, kind, &tolerances, crate::sundials::Kernels::Rust).unwrap();
         ida.reinit(0.0, &[1.0, 0.0], &[-2.0, -1.0]).unwrap();
         ida.set_stop_time(1.0).unwrap();
         ida
