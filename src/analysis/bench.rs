@@ -149,7 +149,7 @@ pub fn bench_paths(
             for &rtol in rtols {
                 let s = bench_scene(scene, model, n, rtol, rtol * atol_ratio, path);
                 let outcomes: Vec<Outcome> = (0..repeat.max(1)).filter_map(|_| run_once(&s)).collect();
-                let label = format!("{}/{}", method_name(path.0), jacobian_name(path.1));
+                let label = format!("{}/{}", path.0.name(), path.1.name());
                 progress(&format!("{label} {} {n} cells rtol {rtol:e}", model.name()));
                 let Some(first) = outcomes.first() else { continue };
                 rows.push(BenchRow {
@@ -170,20 +170,6 @@ pub fn bench_paths(
         }
     }
     rows
-}
-
-fn method_name(m: Method) -> &'static str {
-    match m {
-        Method::Ida => "ida",
-        Method::Cvode => "cvode",
-    }
-}
-
-fn jacobian_name(j: JacobianKind) -> &'static str {
-    match j {
-        JacobianKind::Band => "band",
-        JacobianKind::Sparse => "sparse",
-    }
 }
 
 /// Why the peers cannot run this scene, if they cannot: they implement the paper's FIB load-unload

@@ -21,21 +21,7 @@ pub struct PathRun {
 
 impl PathRun {
     pub fn label(&self) -> String {
-        format!("{}/{}", name(self.method), jacobian_name(self.jacobian))
-    }
-}
-
-fn name(m: Method) -> &'static str {
-    match m {
-        Method::Ida => "ida",
-        Method::Cvode => "cvode",
-    }
-}
-
-fn jacobian_name(j: JacobianKind) -> &'static str {
-    match j {
-        JacobianKind::Band => "band",
-        JacobianKind::Sparse => "sparse",
+        format!("{}/{}", self.method.name(), self.jacobian.name())
     }
 }
 

@@ -1,7 +1,7 @@
 //! The ODE form on CVODE: unknowns phi_0..phi_{N-1}, the muscle boundary value phi_b(t) eliminated
 //! by inverting the stress law for s*(t).
 
-use super::Integrator;
+use super::{admissible, Integrator};
 use crate::discretisation::FiniteVolume;
 use crate::physics::{invert_stress, StressLaw};
 use crate::scene::{LoadPiece, Phase};
@@ -46,14 +46,6 @@ pub struct CvodeIntegrator {
     stepped: bool,
     /// Evaluates the right-hand side at phase starts.
     fv: FiniteVolume,
-}
-
-fn admissible(phi: &[f64]) -> Result<(), CallbackError> {
-    if phi.iter().all(|&p| p > -1.0) {
-        Ok(())
-    } else {
-        Err(CallbackError::Recoverable)
-    }
 }
 
 impl CvodeIntegrator {

@@ -1,10 +1,10 @@
 //! The DAE form on IDA: unknowns (phi_b, phi_0..phi_{N-1}), the muscle boundary algebraic.
 
-use super::Integrator;
+use super::{admissible, Integrator};
 use crate::discretisation::FiniteVolume;
 use crate::physics::invert_stress;
 use crate::scene::{LoadPiece, Phase};
-use crate::sundials::{CallbackError, Error, Ida, Kernels, LinearSolverKind, NVector, Statistics, Step, Tolerances};
+use crate::sundials::{Error, Ida, Kernels, LinearSolverKind, NVector, Statistics, Step, Tolerances};
 use std::cell::Cell;
 use std::rc::Rc;
 
@@ -17,15 +17,6 @@ pub struct IdaIntegrator {
     dense: NVector,
     y: Vec<f64>,
     yp: Vec<f64>,
-}
-
-/// A trial state outside the law's domain (J <= 0) or not a number: let IDA retry a smaller step.
-fn admissible(y: &[f64]) -> Result<(), CallbackError> {
-    if y.iter().all(|&p| p > -1.0) {
-        Ok(())
-    } else {
-        Err(CallbackError::Recoverable)
-    }
 }
 
 impl IdaIntegrator {

@@ -12,6 +12,16 @@ use crate::sundials::{Error, LinearSolverKind, Statistics, Step};
 use std::sync::Arc;
 use std::time::Instant;
 
+/// A trial state outside the laws' domain (J <= 0) or not a number: the integrator retries a smaller
+/// step.
+fn admissible(phi: &[f64]) -> Result<(), crate::sundials::CallbackError> {
+    if phi.iter().all(|&p| p > -1.0) {
+        Ok(())
+    } else {
+        Err(crate::sundials::CallbackError::Recoverable)
+    }
+}
+
 /// The solver side of a run, one implementation per method.
 pub(crate) trait Integrator {
     /// Begin a phase from the cell porosities (continuous across load jumps).
@@ -102,7 +112,7 @@ pub fn run_model(scene: &Scene, model: Model) -> ModelRun {
     let integrator: Result<Box<dyn Integrator>, Error> = match scene.solver.method {
         Method::Ida => ida::IdaIntegrator::new(
             make_fv,
-            dae_linear_solver(scene.solver.jacobian, &fv),
+            linear_solver(scene.solver.jacobian, || fv.dae_pattern()),
             tolerances,
             nonnegative,
             kernels,
@@ -110,7 +120,7 @@ pub fn run_model(scene: &Scene, model: Model) -> ModelRun {
         .map(|i| Box::new(i) as Box<dyn Integrator>),
         Method::Cvode => cvode::CvodeIntegrator::new(
             make_fv,
-            ode_linear_solver(scene.solver.jacobian, &fv),
+            linear_solver(scene.solver.jacobian, || fv.ode_pattern()),
             tolerances,
             nonnegative,
             kernels,
@@ -136,19 +146,12 @@ pub fn run_model(scene: &Scene, model: Model) -> ModelRun {
     }
 }
 
-/// The DAE Jacobian's matrix and solver: (N + 1) x (N + 1) tridiagonal.
-fn dae_linear_solver(jacobian: JacobianKind, fv: &FiniteVolume) -> LinearSolverKind {
+/// The Jacobian's matrix and solver: both forms are tridiagonal; the sparse one takes its pattern
+/// from the discretisation.
+fn linear_solver(jacobian: JacobianKind, pattern: impl FnOnce() -> crate::sundials::Pattern) -> LinearSolverKind {
     match jacobian {
         JacobianKind::Band => LinearSolverKind::Band { upper: 1, lower: 1 },
-        JacobianKind::Sparse => LinearSolverKind::Sparse(Arc::new(fv.dae_pattern())),
-    }
-}
-
-/// The ODE Jacobian's matrix and solver: N x N tridiagonal.
-fn ode_linear_solver(jacobian: JacobianKind, fv: &FiniteVolume) -> LinearSolverKind {
-    match jacobian {
-        JacobianKind::Band => LinearSolverKind::Band { upper: 1, lower: 1 },
-        JacobianKind::Sparse => LinearSolverKind::Sparse(Arc::new(fv.ode_pattern())),
+        JacobianKind::Sparse => LinearSolverKind::Sparse(Arc::new(pattern())),
     }
 }
 

@@ -109,6 +109,26 @@ pub enum Method {
     Cvode,
 }
 
+impl Method {
+    /// The name in scenario files and on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::Ida => "ida",
+            Method::Cvode => "cvode",
+        }
+    }
+}
+
+impl JacobianKind {
+    /// The name in scenario files and on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            JacobianKind::Band => "band",
+            JacobianKind::Sparse => "sparse",
+        }
+    }
+}
+
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum JacobianKind {
