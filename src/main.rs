@@ -516,12 +516,29 @@ fn bench(args: BenchArgs) -> Result<(), Failure> {
             .filter_map(|(s, t)| t.map(|t| (*s, t)))
             .min_by(|a, b| a.1.total_cmp(&b.1));
         let Some((best, t_best)) = ours else { continue };
-        say!("\nFIB, {n} cells, error {:.0e} in R_c(1, t_end): fastest {best} {t_best:.4} s", args.target);
+        say!("\nFIB, {n} cells, error {:.0e} in R_c(1, t_end), time interpolated along each curve: fastest {best} {t_best:.4} s", args.target);
         for (s, t) in &timed {
             if !s.starts_with("tendon") {
                 match t {
                     Some(t) => say!("  {s}: {t:.4} s, {:.1}x the time of {best}", t / t_best),
                     None => say!("  {s}: does not reach the error on this grid of tolerances"),
+                }
+            }
+        }
+        // The same question without interpolation: the cheapest run that meets the target.
+        let cheapest: Vec<(&str, Option<(f64, f64)>)> =
+            solvers.iter().map(|&s| (s, b::cheapest_within(&curve(s), args.target))).collect();
+        if let Some((ours, (t_ours, r_ours))) = cheapest
+            .iter()
+            .filter(|(s, _)| s.starts_with("tendon"))
+            .filter_map(|(s, c)| c.map(|c| (*s, c)))
+            .min_by(|a, b| a.1 .0.total_cmp(&b.1 .0))
+        {
+            say!("  cheapest run within {:.0e}: {ours} {t_ours:.4} s (rtol {r_ours:.0e})", args.target);
+            for (s, c) in cheapest.iter().filter(|(s, _)| !s.starts_with("tendon")) {
+                match c {
+                    Some((t, r)) => say!("    {s}: {t:.4} s (rtol {r:.0e}), {:.1}x", t / t_ours),
+                    None => say!("    {s}: no run within the target"),
                 }
             }
         }

@@ -325,6 +325,14 @@ pub fn time_at_error(rows: &[&BenchRow], error: f64) -> Option<f64> {
     })
 }
 
+/// The cheapest run of a curve whose error in R_c(1, t_end) is at most `error`.
+pub fn cheapest_within(rows: &[&BenchRow], error: f64) -> Option<(f64, f64)> {
+    rows.iter()
+        .filter(|r| r.error_r_c.is_some_and(|e| e <= error))
+        .map(|r| (r.wall_seconds, r.rtol))
+        .min_by(|a, b| a.0.total_cmp(&b.0))
+}
+
 /// Rows as an aligned table.
 pub fn format_rows(rows: &[BenchRow]) -> String {
     let mut out = format!(
