@@ -60,7 +60,7 @@ pub fn work_precision_svg(path: &Path, title: &str, error_label: &str, series: &
         }
         chart
             .configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
+            .position(SeriesLabelPosition::LowerLeft)
             .background_style(WHITE.mix(0.85))
             .border_style(BLACK)
             .label_font((FONT, 15))
