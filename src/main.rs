@@ -298,12 +298,14 @@ fn run(args: RunArgs) -> Result<(), Failure> {
     } else {
         (drive::run(&scene), serde_json::Value::Null)
     };
+    // A reference run writes (and counts) its 2N-cell, rtol/100 solution.
+    let cells_written = if args.reference { 2 * scene.cells } else { scene.cells };
     for m in &results.models {
         let s = &m.total;
         say!(
             "{:<6} {} cells: {} steps, {} residual evals, {} Jacobian evals, {} linear setups, {:.3} s",
             m.model.name(),
-            scene.cells,
+            cells_written,
             s.steps,
             s.rhs_evals,
             s.jac_evals,
