@@ -13,6 +13,8 @@ mod linear;
 mod rust_band;
 mod rust_vector;
 mod sparse;
+#[cfg(test)]
+mod test_rng;
 mod vector;
 
 mod ffi {

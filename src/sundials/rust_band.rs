@@ -492,15 +492,7 @@ mod tests {
     use super::*;
     use sundials_sys as s;
 
-    struct Lcg(u64);
-
-    impl Lcg {
-        /// Uniform in [-1, 1).
-        fn next(&mut self) -> f64 {
-            self.0 = self.0.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            2.0 * ((self.0 >> 11) as f64 / (1u64 << 53) as f64) - 1.0
-        }
-    }
+    use crate::sundials::test_rng::Lcg;
 
     /// How to draw a matrix.
     #[derive(Debug, Clone, Copy, PartialEq)]
@@ -554,7 +546,7 @@ mod tests {
         for j in 0..n {
             let mut column = 0.0;
             for i in j.saturating_sub(mu)..=(n - 1).min(j + ml) {
-                let mut v = rng.next();
+                let mut v = rng.symmetric();
                 if kind == Kind::Exchanges && i == j + 1 {
                     v = 4.0 * v.signum();
                 }
@@ -564,7 +556,7 @@ mod tests {
                 dense.a[i * n + j] = v;
             }
             if matches!(kind, Kind::Dominant | Kind::BoundaryRow | Kind::Tie) {
-                dense.a[j * n + j] = (column + 0.5) * if rng.next() < 0.0 { -1.0 } else { 1.0 };
+                dense.a[j * n + j] = (column + 0.5) * if rng.symmetric() < 0.0 { -1.0 } else { 1.0 };
             }
             if kind == Kind::BoundaryRow && j == 0 && n > 1 && ml > 0 {
                 dense.a[0] = 1.0;
@@ -602,7 +594,7 @@ mod tests {
     unsafe fn compare(n: usize, mu: usize, ml: usize, kind: Kind, rng: &mut Lcg) -> (Factors, f64) {
         let ctx = Context::new().unwrap();
         let (am, bm, dense) = matrices(&ctx, n, mu, ml, kind, rng);
-        let rhs: Vec<f64> = (0..n).map(|_| rng.next()).collect();
+        let rhs: Vec<f64> = (0..n).map(|_| rng.symmetric()).collect();
         let (b, x_ref, x_rust) = (serial(&ctx, &rhs), serial(&ctx, &vec![0.0; n]), serial(&ctx, &vec![0.0; n]));
         let reference = s::SUNLinSol_Band(b, am, ctx.raw());
         let rust = new(ctx.raw(), n);
@@ -731,7 +723,7 @@ mod tests {
         unsafe {
             let n = 30;
             let (a, b, dense) = matrices(&ctx, n, 1, 1, Kind::Exchanges, &mut rng);
-            let rhs: Vec<f64> = (0..n).map(|_| rng.next()).collect();
+            let rhs: Vec<f64> = (0..n).map(|_| rng.symmetric()).collect();
             let (x, r) = (super::super::rust_vector::new(ctx.raw(), n), super::super::rust_vector::new(ctx.raw(), n));
             std::slice::from_raw_parts_mut(s::N_VGetArrayPointer(r), n).copy_from_slice(&rhs);
             let solver = new(ctx.raw(), n);

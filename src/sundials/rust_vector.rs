@@ -677,24 +677,15 @@ mod tests {
 
     const LENGTHS: [usize; 7] = [0, 1, 7, 8, 9, 17, 1000];
 
-    /// A tiny LCG (Knuth's MMIX constants), fixed seed.
-    struct Lcg(u64);
+    use crate::sundials::test_rng::Lcg;
 
-    impl Lcg {
-        fn next(&mut self) -> f64 {
-            self.0 = self.0.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (self.0 >> 11) as f64 / (1u64 << 53) as f64
-        }
-
-        /// Mostly uniform in (-2, 2), with exact 0, +-1, +-0.5 and +-2 mixed in for the special cases.
-        fn value(&mut self) -> f64 {
-            let r = self.next();
-            let special = [0.0, 1.0, -1.0, 0.5, -0.5, 2.0, -2.0];
-            if r < 0.15 {
-                special[(self.next() * special.len() as f64) as usize % special.len()]
-            } else {
-                4.0 * self.next() - 2.0
-            }
+    /// Mostly uniform in (-2, 2), with exact 0, +-1, +-0.5 and +-2 mixed in for the special cases.
+    fn value(rng: &mut Lcg) -> f64 {
+        let special = [0.0, 1.0, -1.0, 0.5, -0.5, 2.0, -2.0];
+        if rng.next() < 0.15 {
+            special[rng.below(special.len())]
+        } else {
+            4.0 * rng.next() - 2.0
         }
     }
 
@@ -721,7 +712,7 @@ mod tests {
         }
 
         fn random(ctx: &Context, rng: &mut Lcg, n: usize) -> Self {
-            Self::new(ctx, &(0..n).map(|_| rng.value()).collect::<Vec<_>>())
+            Self::new(ctx, &(0..n).map(|_| value(rng)).collect::<Vec<_>>())
         }
 
         fn values(v: N_Vector) -> Vec<f64> {

@@ -461,19 +461,7 @@ mod tests {
     use super::*;
     use crate::sundials::vector::NVector;
 
-    /// A tiny linear congruential generator: deterministic values in [0, 1) without a crate.
-    struct Lcg(u64);
-
-    impl Lcg {
-        fn next(&mut self) -> f64 {
-            self.0 = self.0.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (self.0 >> 11) as f64 / (1u64 << 53) as f64
-        }
-
-        fn below(&mut self, n: usize) -> usize {
-            (self.next() * n as f64) as usize % n
-        }
-    }
+    use crate::sundials::test_rng::Lcg;
 
     /// Tridiagonal plus a few far-off entries (so that LU has fill-in and pivoting choices).
     fn test_pattern(n: usize, rng: &mut Lcg) -> Pattern {
