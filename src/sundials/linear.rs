@@ -4,7 +4,7 @@ use super::context::Context;
 use super::error::Error;
 use super::sparse::{self, Pattern, SparseMut};
 use super::vector::NVector;
-use super::{rust_band, Kernels};
+use super::{rust_band, rust_band_matrix, Kernels};
 use std::ffi::c_int;
 use std::sync::Arc;
 use sundials_sys::{SUNLinearSolver, SUNMatrix};
@@ -18,7 +18,8 @@ pub trait MatrixSink {
 /// The shape of the Jacobian and how to factor it.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub enum LinearSolverKind {
-    /// SUNDIALS' band matrix and band LU, with `upper` and `lower` bandwidths.
+    /// SUNDIALS' band matrix and band LU, with `upper` and `lower` bandwidths (with `Kernels::Rust`,
+    /// the matrix's per-element operations and the LU are Rust's).
     Band { upper: usize, lower: usize },
     /// SUNDIALS' CSC sparse matrix with this fixed pattern, factored by faer's sparse LU. For CVODE
     /// the pattern must hold the diagonal (SUNMatScaleAddI would otherwise change it).
@@ -41,9 +42,14 @@ impl DirectSolver {
     ) -> Result<Self, Error> {
         match kind {
             &LinearSolverKind::Band { upper, lower } => {
-                // SAFETY: SUNBandMatrix allocates an n x n band matrix (its stored upper bandwidth
-                // leaves room for LU fill-in); NULL is checked before use.
-                let matrix = unsafe { sundials_sys::SUNBandMatrix(n as _, upper as _, lower as _, ctx.raw()) };
+                // SAFETY: both allocate an n x n band matrix (its stored upper bandwidth leaves room
+                // for LU fill-in) in the live context; NULL is checked before use.
+                let matrix = unsafe {
+                    match kernels {
+                        Kernels::Sundials => sundials_sys::SUNBandMatrix(n as _, upper as _, lower as _, ctx.raw()),
+                        Kernels::Rust => rust_band_matrix::new(ctx.raw(), n, upper, lower),
+                    }
+                };
                 if matrix.is_null() {
                     return Err(Error::Null { function: "SUNBandMatrix" });
                 }

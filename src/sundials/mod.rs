@@ -11,6 +11,7 @@ mod error;
 mod ida;
 mod linear;
 mod rust_band;
+mod rust_band_matrix;
 mod rust_vector;
 mod sparse;
 #[cfg(test)]
