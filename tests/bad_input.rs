@@ -58,6 +58,8 @@ fn every_bad_input_is_one_clear_line_with_status_2() {
         ("rtol zero", "cells = 50", "cells = 50\n[solver]\nrtol = 0.0", "[solver] rtol"),
         ("atol negative", "cells = 50", "cells = 50\n[solver]\natol = -1e-9", "[solver] atol"),
         ("method", "cells = 50", "cells = 50\n[solver]\nmethod = \"rk4\"", "[solver] method"),
+        ("jacobian_every zero", "cells = 50", "cells = 50\n[solver]\njacobian_every = 0", "[solver] jacobian_every"),
+        ("delta_cj one", "cells = 50", "cells = 50\n[solver]\ndelta_cj = 1.0", "[solver] delta_cj"),
         ("t1 after t2", "t2 = 6.0", "t2 = 2.0", "[load] t2"),
         ("missing t2", "t2 = 6.0", "", "[load] t2: missing"),
         ("unknown kind", "kind = \"load-unload\"", "kind = \"ramp\"", "[load] kind"),

@@ -70,6 +70,8 @@ struct RawSolver {
     max_steps: Option<i64>,
     initial_step: Option<f64>,
     max_step: Option<f64>,
+    jacobian_every: Option<i64>,
+    delta_cj: Option<f64>,
 }
 
 #[derive(Deserialize, Default)]
@@ -114,6 +116,12 @@ pub const DEFAULT_CELLS: usize = 400;
 pub const DEFAULT_RTOL: f64 = 1e-6;
 pub const DEFAULT_ATOL: f64 = 1e-9;
 pub const DEFAULT_MAX_STEPS: u64 = 1_000_000;
+/// CVODE's Jacobian age limit in steps. The tridiagonal Jacobian costs about what a right-hand side
+/// does, and a fresh one keeps Newton converging at the FIB front: against SUNDIALS' 20/51 the
+/// figure 6b scene takes a third fewer steps and half the evaluations (README, *Performance*).
+pub const DEFAULT_JACOBIAN_EVERY: u32 = 3;
+/// IDA's c_j change that triggers a new Jacobian, for the same reason (SUNDIALS' default is 0.25).
+pub const DEFAULT_DELTA_CJ: f64 = 0.01;
 
 /// Errors of one file.
 struct Checker<'a> {
@@ -418,11 +426,33 @@ pub(super) fn parse(text: &str, file: &str, name: &str, overrides: &Overrides) -
     };
     let initial_step = s.initial_step.map(|v| positive("[solver] initial_step", v)).transpose()?;
     let max_step = s.max_step.map(|v| positive("[solver] max_step", v)).transpose()?;
+    let jacobian_every = match s.jacobian_every {
+        None => DEFAULT_JACOBIAN_EVERY,
+        Some(k) if (1..=1_000_000).contains(&k) => k as u32,
+        Some(k) => {
+            return Err(
+                c.err("[solver] jacobian_every", format!("{k} is not allowed: must be an integer in 1..=1000000"))
+            )
+        }
+    };
+    let delta_cj = match s.delta_cj {
+        None => DEFAULT_DELTA_CJ,
+        Some(v) => c.check("[solver] delta_cj", v, (0.0..1.0).contains(&v), "a fraction in [0, 1)")?,
+    };
     let solver = Solver {
         method,
         jacobian,
         kernels,
-        tolerances: crate::sundials::Tolerances { rtol, atol, max_steps, max_order, initial_step, max_step },
+        tolerances: crate::sundials::Tolerances {
+            rtol,
+            atol,
+            max_steps,
+            max_order,
+            initial_step,
+            max_step,
+            jacobian_every: Some(jacobian_every),
+            delta_cj: Some(delta_cj),
+        },
     };
 
     let o = &raw.output;

@@ -69,6 +69,10 @@ impl Cvode {
             cv.call("CVodeSetLinearSolver", flag)?;
             cv.call("CVodeSetJacFn", sundials_sys::CVodeSetJacFn(mem, Some(jacobian_trampoline)))?;
             cv.call("CVodeSetMaxNumSteps", sundials_sys::CVodeSetMaxNumSteps(mem, tolerances.max_steps as _))?;
+            if let Some(k) = tolerances.jacobian_every {
+                cv.call("CVodeSetLSetupFrequency", sundials_sys::CVodeSetLSetupFrequency(mem, k.into()))?;
+                cv.call("CVodeSetJacEvalFrequency", sundials_sys::CVodeSetJacEvalFrequency(mem, k.into()))?;
+            }
             if let Some(order) = tolerances.max_order {
                 cv.call("CVodeSetMaxOrd", sundials_sys::CVodeSetMaxOrd(mem, order as c_int))?;
             }

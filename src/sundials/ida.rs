@@ -83,6 +83,9 @@ impl Ida {
             )?;
             ida.call("IDASetJacFn", sundials_sys::IDASetJacFn(mem, Some(jacobian_trampoline)))?;
             ida.call("IDASetMaxNumSteps", sundials_sys::IDASetMaxNumSteps(mem, tolerances.max_steps as _))?;
+            if let Some(dcj) = tolerances.delta_cj {
+                ida.call("IDASetDeltaCjLSetup", sundials_sys::IDASetDeltaCjLSetup(mem, dcj))?;
+            }
             if let Some(order) = tolerances.max_order {
                 ida.call("IDASetMaxOrd", sundials_sys::IDASetMaxOrd(mem, order as c_int))?;
             }

@@ -36,7 +36,8 @@ pub use vector::NVector;
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Kernels {
-    /// Vectors and the band LU written in Rust (`rust_vector`, `rust_band`), compiled optimised.
+    /// Vectors, the band matrix operations and the band LU written in Rust (`rust_vector`,
+    /// `rust_band_matrix`, `rust_band`), compiled optimised.
     #[default]
     Rust,
     /// SUNDIALS' serial N_Vector and `SUNLinSol_Band`.
@@ -52,6 +53,12 @@ pub struct Tolerances {
     pub max_order: Option<u32>,
     pub initial_step: Option<f64>,
     pub max_step: Option<f64>,
+    /// CVODE: a new Jacobian and linear-solver setup at least every this many steps
+    /// (`CVodeSetLSetupFrequency` and `CVodeSetJacEvalFrequency`); None keeps SUNDIALS' 20 and 51.
+    pub jacobian_every: Option<u32>,
+    /// IDA: a new Jacobian and setup whenever c_j = alpha / h has changed by more than this fraction
+    /// since the last one (`IDASetDeltaCjLSetup`); None keeps SUNDIALS' 0.25.
+    pub delta_cj: Option<f64>,
 }
 
 /// The result of one internal step.

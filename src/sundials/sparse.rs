@@ -600,6 +600,8 @@ mod tests {
             max_order: None,
             initial_step: None,
             max_step: None,
+            jacobian_every: None,
+            delta_cj: None,
         };
         let residual = Box::new(|_t: f64, y: &[f64], yp: &[f64], r: &mut [f64]| {
             r[0] = yp[0] + 2.0 * y[0] + y[1];
