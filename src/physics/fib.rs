@@ -48,12 +48,18 @@ impl Fib {
     /// The fibril stress s_f and its slope (eq. 2.31) at J = 1 + phi. Zero for J < 1: all fibrils
     /// crimped. The toe branch 2J - 3 + J^-2 is evaluated as phi^2 (2J + 1)/J^2, free of cancellation.
     fn fibrils(&self, phi: f64) -> (f64, f64) {
+        self.fibrils_with(phi, 1.0 / (1.0 + phi))
+    }
+
+    /// [`Self::fibrils`] given 1/J.
+    fn fibrils_with(&self, phi: f64, inv_j: f64) -> (f64, f64) {
         let j = 1.0 + phi;
         if phi < 0.0 {
             (0.0, 0.0)
         } else if j < self.j_c {
             let k = self.c_f / (3.0 * self.sin2);
-            (k * phi * phi * (2.0 * j + 1.0) / (j * j), k * 2.0 * phi * (j * j + j + 1.0) / (j * j * j))
+            let inv_j2 = inv_j * inv_j;
+            (k * phi * phi * (2.0 * j + 1.0) * inv_j2, k * 2.0 * phi * (j * j + j + 1.0) * (inv_j2 * inv_j))
         } else {
             // taut_slope J - 1 = taut_slope phi + (taut_slope - 1), without cancelling the leading 1.
             (self.c_f * (self.taut_slope * phi + self.taut_offset), self.c_f * self.taut_slope)
@@ -62,8 +68,13 @@ impl Fib {
 
     /// The matrix stress s_m = 2 (1 - c_f) [C_1 (J - 1/J) + D_1 (J - 1)] and its slope.
     fn matrix_part(&self, phi: f64) -> (f64, f64) {
+        self.matrix_part_with(phi, 1.0 / (1.0 + phi))
+    }
+
+    fn matrix_part_with(&self, phi: f64, inv_j: f64) -> (f64, f64) {
         let w = 1.0 - self.c_f;
-        (w * self.matrix.stress(phi), w * self.matrix.slope(phi))
+        let (s, ds) = self.matrix.stress_and_slope_with(phi, inv_j);
+        (w * s, w * ds)
     }
 
     /// The taut fibril fraction R_c in [0, 1] (eq. 2.14).
@@ -90,8 +101,10 @@ impl StressLaw for Fib {
         self.stress_and_slope(phi).1
     }
     fn stress_and_slope(&self, phi: f64) -> (f64, f64) {
-        let (sf, dsf) = self.fibrils(phi);
-        let (sm, dsm) = self.matrix_part(phi);
+        // One division per evaluation: the residual calls this at every cell.
+        let inv_j = 1.0 / (1.0 + phi);
+        let (sf, dsf) = self.fibrils_with(phi, inv_j);
+        let (sm, dsm) = self.matrix_part_with(phi, inv_j);
         (sf + sm, dsf + dsm)
     }
     fn stress_and_slope_into(&self, phi: &[f64], stress: &mut [f64], slope: &mut [f64]) {

@@ -18,13 +18,22 @@ impl NeoHookeanCoefficients {
     /// 2 C_1 (J - 1/J) + 2 D_1 (J - 1) at J = 1 + phi, written as 2 C_1 phi (2 + phi)/J + 2 D_1 phi
     /// so that small strains keep full relative precision.
     pub fn stress(&self, phi: f64) -> f64 {
-        2.0 * phi * (self.c1 * (2.0 + phi) / (1.0 + phi) + self.d1)
+        self.stress_and_slope(phi).0
     }
 
     /// d/dphi of [`Self::stress`].
     pub fn slope(&self, phi: f64) -> f64 {
-        let j = 1.0 + phi;
-        2.0 * self.c1 * (1.0 + 1.0 / (j * j)) + 2.0 * self.d1
+        self.stress_and_slope(phi).1
+    }
+
+    /// Both, from one reciprocal of J (the residual evaluates them at every cell).
+    pub fn stress_and_slope(&self, phi: f64) -> (f64, f64) {
+        self.stress_and_slope_with(phi, 1.0 / (1.0 + phi))
+    }
+
+    /// Both, given 1/J (shared with the fibrils of the FIB law).
+    pub(crate) fn stress_and_slope_with(&self, phi: f64, inv_j: f64) -> (f64, f64) {
+        (2.0 * phi * (self.c1 * (2.0 + phi) * inv_j + self.d1), 2.0 * self.c1 * (1.0 + inv_j * inv_j) + 2.0 * self.d1)
     }
 }
 
@@ -49,6 +58,9 @@ impl StressLaw for NeoHookean {
     }
     fn dstress(&self, phi: f64) -> f64 {
         self.coefficients.slope(phi)
+    }
+    fn stress_and_slope(&self, phi: f64) -> (f64, f64) {
+        self.coefficients.stress_and_slope(phi)
     }
     fn stress_and_slope_into(&self, phi: &[f64], stress: &mut [f64], slope: &mut [f64]) {
         for ((&p, s), d) in phi.iter().zip(stress.iter_mut()).zip(slope.iter_mut()) {
