@@ -21,8 +21,11 @@
 //!
 //! All three evaluate the expressions of SUNDIALS' `bandGBTRF`/`bandGBTRS` in the same order
 //! (multipliers a_ik * (-1 / u_kk), back substitution dividing by u_kk), so the solutions are bitwise
-//! those of `SUNLinSol_Band` for finite data. (The tridiagonal substitutions skip the products with
-//! the structurally zero fill entries that `bandGBTRS` adds, which can only change the sign of a zero.)
+//! those of `SUNLinSol_Band` for finite data, with one deliberate exception: the tridiagonal
+//! substitutions flush subnormal results to zero ([`flush_subnormal`]), so solutions that decay into
+//! the subnormal range differ from SUNDIALS' by less than the smallest normal number. (They also skip
+//! the products with the structurally zero fill entries that `bandGBTRS` adds, which can only change
+//! the sign of a zero.)
 //!
 //! A zero pivot is reported as SUNDIALS' band solver reports it: setup returns the recoverable
 //! `SUNLS_LUFACT_FAIL` and the last flag is the 1-based column of the zero pivot, so the integrator
@@ -255,6 +258,20 @@ unsafe extern "C" fn solve(s: SUNLinearSolver, _a: SUNMatrix, x: N_Vector, b: N_
     flag
 }
 
+/// A subnormal x (0 < |x| < 2.2e-308) as a zero of its sign, anything else as it is. Ahead of a
+/// loading front the Newton corrections decay geometrically from cell to cell into the subnormal
+/// range, where every multiply and divide of the substitution chain costs a microcode assist (about
+/// a hundred cycles): flushing them made a 25,600-cell FIB run a third faster. The change to the
+/// solution is below 2.2e-308 per entry, far under any tolerance.
+#[inline(always)]
+fn flush_subnormal(x: f64) -> f64 {
+    if x.is_subnormal() {
+        0.0f64.copysign(x)
+    } else {
+        x
+    }
+}
+
 impl Content {
     /// Factor A, recording which factors were made; SUNDIALS' return conventions. (Not inlined into
     /// the `catch_unwind` closure, so that profiles name it.)
@@ -402,16 +419,16 @@ impl Content {
         if let Some((first, rest)) = x.split_first_mut() {
             let mut prev = *first;
             for (xi, &l) in rest.iter_mut().zip(&self.l) {
-                *xi += prev * l;
+                *xi = flush_subnormal(*xi + prev * l);
                 prev = *xi;
             }
         }
         if let (Some((last, head)), Some((&d_last, d))) = (x.split_last_mut(), self.d.split_last()) {
-            *last /= d_last;
+            *last = flush_subnormal(*last / d_last);
             let mut next = *last;
             for ((xi, &d), &u1) in head.iter_mut().rev().zip(d.iter().rev()).zip(self.u1.iter().rev()) {
                 *xi += -next * u1;
-                *xi /= d;
+                *xi = flush_subnormal(*xi / d);
                 next = *xi;
             }
         }
@@ -427,7 +444,7 @@ impl Content {
                 if swap {
                     std::mem::swap(prev, xi);
                 }
-                *xi += *prev * l;
+                *xi = flush_subnormal(*xi + *prev * l);
                 prev = xi;
             }
         }
@@ -438,19 +455,19 @@ impl Content {
     fn tridiagonal_back(&self, x: &mut [f64]) {
         let Some((last, head)) = x.split_last_mut() else { return };
         let Some((&d_last, d)) = self.d.split_last() else { return };
-        *last /= d_last;
+        *last = flush_subnormal(*last / d_last);
         let (mut next, mut next2) = (*last, 0.0); // x_{k+1}, x_{k+2}
                                                   // Row n - 2 has no fill term; rows 0..n - 2 have u2.
         let mut rows = head.iter_mut().rev().zip(d.iter().rev()).zip(self.u1.iter().rev());
         if let Some(((xi, &d), &u1)) = rows.next() {
             *xi += -next * u1;
-            *xi /= d;
+            *xi = flush_subnormal(*xi / d);
             (next2, next) = (next, *xi);
         }
         for (((xi, &d), &u1), &u2) in rows.zip(self.u2.iter().rev()) {
             *xi += -next2 * u2;
             *xi += -next * u1;
-            *xi /= d;
+            *xi = flush_subnormal(*xi / d);
             (next2, next) = (next, *xi);
         }
     }
@@ -711,6 +728,61 @@ mod tests {
                 s::SUNLinSolFree(rust);
                 s::SUNMatDestroy(a);
                 s::SUNMatDestroy(b);
+            }
+        }
+    }
+
+    /// Solutions that decay from row to row into the subnormal range (as Newton corrections do ahead
+    /// of a loading front): SUNDIALS carries subnormals, the Rust substitutions flush them to zero of
+    /// the same sign. Entries far above the subnormal range are bitwise SUNDIALS'; near it they differ
+    /// by the flushed amounts, i.e. absolutely by less than the smallest normal number.
+    #[test]
+    fn subnormal_entries_are_flushed_and_the_rest_is_sundials() {
+        let ctx = Context::new().unwrap();
+        let n = 160;
+        // Rows with IDA's boundary row (one exchange) and without: both tridiagonal paths.
+        for (boundary_row, expected) in [(false, Factors::Thomas), (true, Factors::TridiagonalPivoting)] {
+            // SAFETY: objects made here, used on this thread and freed at the end.
+            unsafe {
+                let (am, bm) = (s::SUNBandMatrix(n, 1, 1, ctx.raw()), s::SUNBandMatrix(n, 1, 1, ctx.raw()));
+                for m in [am, bm] {
+                    for j in 0..n as usize {
+                        let column = s::SUNBandMatrix_Column(m, j as _);
+                        *column = if boundary_row && j == 0 { 1e-3 } else { 1.0 };
+                        if j + 1 < n as usize {
+                            *column.add(1) = if boundary_row && j == 0 { 1.0 } else { -1e-3 };
+                            // (j + 1, j)
+                        }
+                        if j > 0 {
+                            *column.sub(1) = -1e-3; // (j - 1, j)
+                        }
+                    }
+                }
+                let mut rhs = vec![0.0; n as usize];
+                rhs[0] = 1.0;
+                rhs[1] = -0.5;
+                let (b, x_ref, x_rust) = (serial(&ctx, &rhs), serial(&ctx, &rhs), serial(&ctx, &rhs));
+                let (reference, rust) = (s::SUNLinSol_Band(b, am, ctx.raw()), new(ctx.raw(), n as usize));
+                assert_eq!((s::SUNLinSolSetup(reference, am), s::SUNLinSolSetup(rust, bm)), (0, 0));
+                assert_eq!(content(rust).unwrap().factors, expected);
+                assert_eq!(s::SUNLinSolSolve(reference, am, x_ref, b, 0.0), 0);
+                assert_eq!(s::SUNLinSolSolve(rust, bm, x_rust, b, 0.0), 0);
+                let (xr, xs) = (values(x_ref), values(x_rust));
+                assert!(xr.iter().any(|v| v.is_subnormal()), "the case reaches the subnormal range");
+                assert!(!xs.iter().any(|v| v.is_subnormal()), "no subnormal survives");
+                for (i, (a, b)) in xr.iter().zip(&xs).enumerate() {
+                    if a.abs() > 1e-290 {
+                        assert_eq!(a.to_bits(), b.to_bits(), "row {i}: {a:e} vs {b:e}");
+                    }
+                    assert!((a - b).abs() < f64::MIN_POSITIVE, "row {i}: {a:e} vs {b:e}");
+                }
+                for v in [b, x_ref, x_rust] {
+                    s::N_VDestroy(v);
+                }
+                s::SUNLinSolFree(reference);
+                s::SUNLinSolFree(rust);
+                s::SUNMatDestroy(am);
+                s::SUNMatDestroy(bm);
             }
         }
     }
