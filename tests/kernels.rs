@@ -1,9 +1,10 @@
 //! The Rust kernels (vector operations and band LU) against SUNDIALS' serial vector and
 //! `SUNLinSol_Band` on a whole run: the FIB load-unload scene of figure 6b at 100 cells and tight
-//! tolerances, by IDA and by CVODE. The Rust kernels reproduce SUNDIALS' arithmetic (but for the
-//! subnormal numbers the band substitutions flush to zero, which this scene never produces), so the
-//! runs take the same steps and write the same numbers; the probes are also held to the 1e-9 a
-//! run-to-run comparison would allow, to say what is checked even if exactness were given up.
+//! tolerances, by IDA and by CVODE. The Rust kernels reproduce SUNDIALS' arithmetic but for the
+//! subnormal numbers the band substitutions flush to zero; on this scene that changes no bit, so the
+//! runs take the same steps and write the same numbers (at 400 cells the flushing moves IDA's step
+//! count by about 1%). The probes are also held to the 1e-9 a run-to-run comparison would allow, to
+//! say what is checked even if exactness were given up.
 
 use tendon::drive::{run, ModelRun, Status};
 use tendon::output::Table;
