@@ -88,6 +88,7 @@ fn every_scenario_runs_and_follows_the_contract() {
                 assert_eq!(header, ["t", "s_avg", "e_avg"]);
                 assert!(!rows.is_empty());
             }
+            assert_eq!(out.join(format!("{prefix}_steps.csv")).exists(), scene.output.steps, "{}", file.display());
         }
         if !scene.models.is_empty() {
             let json: serde_json::Value =
@@ -102,6 +103,56 @@ fn every_scenario_runs_and_follows_the_contract() {
                 assert!(m["statistics"]["steps"].as_u64().unwrap() > 0);
             }
         }
+        let _ = std::fs::remove_dir_all(&out);
+    }
+}
+
+/// `[output] steps = true`: one row per internal step of every phase, whose h is the time between
+/// rows and whose error peak is a point of the mesh.
+#[test]
+fn the_step_log_has_a_row_per_step() {
+    let text = r#"
+models = ["FIB"]
+[load]
+kind = "load-unload"
+s_star = 0.069
+t1 = 0.5
+t2 = 1.0
+[mesh]
+cells = 100
+[output]
+probes = [1.0]
+steps = true
+"#;
+    for method in ["ida", "cvode"] {
+        let out = scratch(&format!("steps-{method}"));
+        std::fs::create_dir_all(&out).unwrap();
+        let file = out.join("scene.toml");
+        std::fs::write(&file, text).unwrap();
+        let status = tendon().arg("run").arg(&file).args(["--method", method, "--out"]).arg(&out).output().unwrap();
+        assert!(status.status.success(), "{method}: {}", String::from_utf8_lossy(&status.stderr));
+        let json: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("run.json")).unwrap()).unwrap();
+        let steps = json["models"][0]["statistics"]["steps"].as_u64().unwrap() as usize;
+        let (header, rows) = read_csv(&out.join("fib_steps.csv"));
+        assert_eq!(header, tendon::output::STEP_COLUMNS);
+        assert_eq!(rows.len(), steps, "{method}: a row per step of both phases");
+        let mut t_previous = 0.0;
+        for row in &rows {
+            let [t, h, order, z, phi, share] = row[..] else { panic!("{method}: {row:?}") };
+            assert!(t > t_previous && h > 0.0, "{method}: {row:?}");
+            assert!(
+                (t - t_previous - h).abs() <= 1e-12 * t,
+                "{method}: h = {h:e} but the step is {:e}",
+                t - t_previous
+            );
+            assert!((1.0..=5.0).contains(&order) && order.fract() == 0.0, "{method}: {row:?}");
+            let cell = z * 100.0 - 0.5;
+            assert!(z == 0.0 || (cell.round() - cell).abs() < 1e-9, "{method}: Z {z} is not a cell centre");
+            assert!(phi.is_finite() && share > 0.0 && share <= 1.0 + 1e-12, "{method}: {row:?}");
+            t_previous = t;
+        }
+        assert_eq!(t_previous, 1.0, "{method}: the log ends at t2");
         let _ = std::fs::remove_dir_all(&out);
     }
 }

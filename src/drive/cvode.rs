@@ -1,7 +1,7 @@
 //! The ODE form on CVODE: unknowns phi_0..phi_{N-1}, the muscle boundary value phi_b(t) eliminated
 //! by inverting the stress law for s*(t).
 
-use super::{admissible, Integrator};
+use super::{admissible, ErrorScratch, Integrator, LocalErrors};
 use crate::discretisation::FiniteVolume;
 use crate::physics::{invert_stress, StressLaw};
 use crate::scene::{LoadPiece, Phase};
@@ -46,6 +46,7 @@ pub struct CvodeIntegrator {
     stepped: bool,
     /// Evaluates the right-hand side at phase starts.
     fv: FiniteVolume,
+    errors: ErrorScratch,
 }
 
 impl CvodeIntegrator {
@@ -79,7 +80,15 @@ impl CvodeIntegrator {
             cvode.set_nonnegative()?;
         }
         let dense = cvode.new_vector()?;
-        Ok(Self { cvode, boundary, dense, t_phase: 0.0, stepped: false, fv: make_fv() })
+        Ok(Self {
+            cvode,
+            boundary,
+            dense,
+            t_phase: 0.0,
+            stepped: false,
+            fv: make_fv(),
+            errors: ErrorScratch::default(),
+        })
     }
 
     fn phi_b(&self, t: f64) -> f64 {
@@ -132,5 +141,12 @@ impl Integrator for CvodeIntegrator {
 
     fn statistics(&mut self) -> Result<Statistics, Error> {
         self.cvode.statistics()
+    }
+
+    fn local_errors(&mut self) -> Result<LocalErrors<'_>, Error> {
+        let cvode = &mut self.cvode;
+        let (errors, weights) = self.errors.get(|| cvode.new_vector())?;
+        let step = cvode.weighted_local_errors(errors, weights)?;
+        Ok(LocalErrors { step, boundary: 0.0, cells: errors.as_slice() })
     }
 }

@@ -1,6 +1,6 @@
 //! The DAE form on IDA: unknowns (phi_b, phi_0..phi_{N-1}), the muscle boundary algebraic.
 
-use super::{admissible, Integrator};
+use super::{admissible, ErrorScratch, Integrator, LocalErrors};
 use crate::discretisation::FiniteVolume;
 use crate::physics::invert_stress;
 use crate::scene::{LoadPiece, Phase};
@@ -17,6 +17,7 @@ pub struct IdaIntegrator {
     dense: NVector,
     y: Vec<f64>,
     yp: Vec<f64>,
+    errors: ErrorScratch,
 }
 
 impl IdaIntegrator {
@@ -52,7 +53,7 @@ impl IdaIntegrator {
             ida.set_nonnegative()?;
         }
         let dense = ida.new_vector()?;
-        Ok(Self { ida, piece, fv, dense, y: zeros.clone(), yp: zeros })
+        Ok(Self { ida, piece, fv, dense, y: zeros.clone(), yp: zeros, errors: ErrorScratch::default() })
     }
 }
 
@@ -94,5 +95,13 @@ impl Integrator for IdaIntegrator {
 
     fn statistics(&mut self) -> Result<Statistics, Error> {
         self.ida.statistics()
+    }
+
+    fn local_errors(&mut self) -> Result<LocalErrors<'_>, Error> {
+        let ida = &mut self.ida;
+        let (errors, weights) = self.errors.get(|| ida.new_vector())?;
+        let step = ida.weighted_local_errors(errors, weights)?;
+        let e = errors.as_slice();
+        Ok(LocalErrors { step, boundary: e[0], cells: &e[1..] })
     }
 }

@@ -8,7 +8,7 @@ use crate::discretisation::FiniteVolume;
 use crate::output::{Sampler, Table};
 use crate::physics::invert_stress;
 use crate::scene::{JacobianKind, Method, Model, Phase, Scene};
-use crate::sundials::{Error, LinearSolverKind, Statistics, Step};
+use crate::sundials::{Error, LastStep, LinearSolverKind, NVector, Statistics, Step};
 use std::sync::Arc;
 use std::time::Instant;
 
@@ -37,6 +37,44 @@ pub(crate) trait Integrator {
     fn boundary_rates(&mut self) -> Result<(f64, f64), Error>;
     /// Counters of the current phase.
     fn statistics(&mut self) -> Result<Statistics, Error>;
+    /// The last step's size, order and weighted local error estimate (only for scenes that ask).
+    fn local_errors(&mut self) -> Result<LocalErrors<'_>, Error>;
+}
+
+/// The last step's local error estimate times the error weights, e_i w_i, whose root mean square
+/// over all unknowns is the norm SUNDIALS' error test holds below 1.
+pub(crate) struct LocalErrors<'a> {
+    pub step: LastStep,
+    /// At the muscle boundary (IDA's algebraic unknown; zero for CVODE, which eliminates it).
+    pub boundary: f64,
+    pub cells: &'a [f64],
+}
+
+/// Where the weighted local error peaks (`None`: at the boundary unknown; `Some(i)`: in cell i), and
+/// the share of the squared norm carried by that unknown and its three neighbours on either side.
+fn error_peak(e: &LocalErrors) -> (Option<usize>, f64) {
+    // Unknown k: the boundary for k = 0, cell k - 1 after it.
+    let value = |k: usize| if k == 0 { e.boundary } else { e.cells[k - 1] };
+    let n = e.cells.len() + 1;
+    let peak = (0..n).fold(0, |best, k| if value(k).abs() > value(best).abs() { k } else { best });
+    let square = |k: usize| value(k) * value(k);
+    let total: f64 = (0..n).map(square).sum();
+    let near: f64 = (peak.saturating_sub(3)..n.min(peak + 4)).map(square).sum();
+    let share = if total > 0.0 { near / total } else { 1.0 };
+    (peak.checked_sub(1), share)
+}
+
+/// Two scratch vectors for SUNDIALS' local errors and weights, made on first use.
+#[derive(Default)]
+struct ErrorScratch(Option<(NVector, NVector)>);
+
+impl ErrorScratch {
+    fn get(&mut self, make: impl Fn() -> Result<NVector, Error>) -> Result<&mut (NVector, NVector), Error> {
+        if self.0.is_none() {
+            self.0 = Some((make()?, make()?));
+        }
+        Ok(self.0.as_mut().expect("just made"))
+    }
 }
 
 /// Counters and time of one load phase.
@@ -71,6 +109,8 @@ pub struct ModelRun {
     pub fields: Option<Table>,
     pub probes: Option<Table>,
     pub averages: Option<Table>,
+    /// The step log, if the scene asked for it.
+    pub steps: Option<Table>,
     pub volume_balance: VolumeBalance,
     /// Steady-state porosity under the largest load, and that load.
     pub phi_ss: Option<f64>,
@@ -140,6 +180,7 @@ pub fn run_model(scene: &Scene, model: Model) -> ModelRun {
         fields: sampler.fields_table.take(),
         probes: sampler.probes_table.take(),
         averages: sampler.averages_table.take(),
+        steps: sampler.steps_table.take(),
         volume_balance,
         phi_ss: invert_stress(law.as_ref(), load.s_star_max()).ok(),
         s_star_max: load.s_star_max(),
@@ -255,6 +296,12 @@ fn integrate_phase(
         walk.steps += 1;
         let step = solver.step(phase.t_end)?;
         walk.t_reached = step.t;
+        if sampler.records_steps() {
+            let errors = solver.local_errors()?;
+            let (last, peak) = (errors.step, error_peak(&errors));
+            let (phi_b, phi) = solver.current();
+            sampler.record_step(step.t, last, peak, phi_b, phi);
+        }
         let q = inflow_at(solver, step.t)?;
         let dt = step.t - t_previous;
         let gained = 0.5 * dt * (q_previous.0 + q.0) + dt * dt / 12.0 * (q_previous.1 - q.1);

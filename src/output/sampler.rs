@@ -3,6 +3,7 @@
 use super::Table;
 use crate::discretisation::FiniteVolume;
 use crate::scene::{Output, Quantity};
+use crate::sundials::LastStep;
 
 /// Evaluates the requested fields, probes and averages of one model at a state and appends rows.
 pub struct Sampler {
@@ -20,7 +21,13 @@ pub struct Sampler {
     pub fields_table: Option<Table>,
     pub probes_table: Option<Table>,
     pub averages_table: Option<Table>,
+    pub steps_table: Option<Table>,
 }
+
+/// The columns of the step log: time, step size and order, the point (Z, phi there) where the
+/// weighted local error estimate |e_i w_i| peaks, and the share of the error norm's square carried by
+/// that point and its three neighbours on either side.
+pub const STEP_COLUMNS: [&str; 6] = ["t", "h", "order", "Z_err", "phi_err", "err_share"];
 
 fn columns(quantities: &[Quantity]) -> Vec<String> {
     ["t", "Z"].into_iter().map(String::from).chain(quantities.iter().map(|q| q.name().to_string())).collect()
@@ -45,6 +52,7 @@ impl Sampler {
             fields_table: (!fields.is_empty()).then(|| Table::new(columns(&fields))),
             probes_table: (!probes.is_empty()).then(|| Table::new(columns(&probe_fields))),
             averages_table: output.averages.then(|| Table::new(vec!["t".into(), "s_avg".into(), "e_avg".into()])),
+            steps_table: output.steps.then(|| Table::new(STEP_COLUMNS.iter().map(|c| c.to_string()).collect())),
             fv,
             fields,
             probe_fields,
@@ -136,6 +144,23 @@ impl Sampler {
             let s_avg: f64 = phi.iter().map(|&p| law.stress(p)).sum::<f64>() * h;
             let e_avg: f64 = phi.iter().sum::<f64>() * h;
             table.push_row(&[t, s_avg, e_avg]);
+        }
+    }
+
+    /// Whether the scene asked for the step log (the local errors are fetched only then).
+    pub fn records_steps(&self) -> bool {
+        self.steps_table.is_some()
+    }
+
+    /// Log a step ending at t with its size and order, and the unknown where its weighted local error
+    /// peaks (`None`: the boundary value phi_b; `Some(i)`: cell i) with that peak's share of the norm.
+    pub fn record_step(&mut self, t: f64, step: LastStep, peak: (Option<usize>, f64), phi_b: f64, phi: &[f64]) {
+        let (z, phi_peak) = match peak.0 {
+            None => (0.0, phi_b),
+            Some(i) => (self.fv.centre(i), phi[i]),
+        };
+        if let Some(table) = &mut self.steps_table {
+            table.push_row(&[t, step.h, f64::from(step.order), z, phi_peak, peak.1]);
         }
     }
 

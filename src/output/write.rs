@@ -123,8 +123,8 @@ pub fn write_results_with(
     for run in &results.models {
         let mut files = Vec::new();
         let prefix = run.model.file_prefix();
-        let tables: [(&str, &Option<Table>); 3] =
-            [("fields", &run.fields), ("probes", &run.probes), ("averages", &run.averages)];
+        let tables: [(&str, &Option<Table>); 4] =
+            [("fields", &run.fields), ("probes", &run.probes), ("averages", &run.averages), ("steps", &run.steps)];
         for (kind, table) in tables {
             if let Some(table) = table {
                 let name = format!("{prefix}_{kind}.csv");
@@ -154,6 +154,7 @@ pub fn write_results_with(
             "probes": scene.output.probes,
             "probe_fields": scene.output.probe_fields.iter().map(|q| q.name()).collect::<Vec<_>>(),
             "averages": scene.output.averages,
+            "steps": scene.output.steps,
             "U_sign": "U(Z,t) = -integral from Z to 1 of phi, so U <= 0 under tension and e_avg = -U(0,t)",
         },
         "models": models,

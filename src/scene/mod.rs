@@ -216,6 +216,8 @@ pub struct Output {
     pub probes: Vec<f64>,
     pub probe_fields: Vec<Quantity>,
     pub averages: bool,
+    /// One row per internal step: its size, order and where its local error estimate peaks.
+    pub steps: bool,
 }
 
 /// One parameter set of `tendon laws`.

@@ -85,6 +85,8 @@ struct RawOutput {
     probe_fields: Option<Vec<String>>,
     #[serde(default)]
     averages: bool,
+    #[serde(default)]
+    steps: bool,
 }
 
 #[derive(Deserialize, Default)]
@@ -481,10 +483,16 @@ pub(super) fn parse(text: &str, file: &str, name: &str, overrides: &Overrides) -
         Some(names) => quantities(names, "[output] probe_fields", &c)?,
         None => vec![Quantity::Phi],
     };
-    let output =
-        Output { times: o.times.clone(), fields, probes: o.probes.clone(), probe_fields, averages: o.averages };
-    if !models.is_empty() && output.fields.is_empty() && output.probes.is_empty() && !output.averages {
-        return Err(c.err("[output]", "nothing to write: ask for fields, probes or averages"));
+    let output = Output {
+        times: o.times.clone(),
+        fields,
+        probes: o.probes.clone(),
+        probe_fields,
+        averages: o.averages,
+        steps: o.steps,
+    };
+    if !models.is_empty() && output.fields.is_empty() && output.probes.is_empty() && !output.averages && !output.steps {
+        return Err(c.err("[output]", "nothing to write: ask for fields, probes, averages or steps"));
     }
 
     let laws = match &raw.laws {

@@ -9,7 +9,7 @@ use super::error::{check, message_buffer, Error, MessageBuffer, Module};
 use super::ffi;
 use super::linear::{with_sink, DirectSolver, LinearSolverKind, MatrixSink};
 use super::vector::{view, view_mut, NVector};
-use super::{Kernels, Statistics, Step, Tolerances};
+use super::{weight_errors, Kernels, LastStep, Statistics, Step, Tolerances};
 
 /// f(t, y, out).
 pub type Rhs = Box<dyn FnMut(f64, &[f64], &mut [f64]) -> CallbackResult>;
@@ -130,6 +130,22 @@ impl Cvode {
         // SAFETY: live memory; `out` is a live vector of the problem's size.
         let flag = unsafe { sundials_sys::CVodeGetDky(self.mem, t, k as c_int, out.raw()) };
         self.call("CVodeGetDky", flag).map(drop)
+    }
+
+    /// The last step's size and order, and its weighted local error estimate e_i w_i in `errors`
+    /// (`weights` is scratch); both vectors of the problem's size.
+    pub fn weighted_local_errors(&mut self, errors: &mut NVector, weights: &mut NVector) -> Result<LastStep, Error> {
+        let (mut h, mut order) = (0.0, 0 as c_int);
+        // SAFETY: live memory; the vectors are live and of the problem's size; the getters write one
+        // value into each local.
+        unsafe {
+            self.call("CVodeGetEstLocalErrors", sundials_sys::CVodeGetEstLocalErrors(self.mem, errors.raw()))?;
+            self.call("CVodeGetErrWeights", sundials_sys::CVodeGetErrWeights(self.mem, weights.raw()))?;
+            self.call("CVodeGetLastStep", sundials_sys::CVodeGetLastStep(self.mem, &mut h))?;
+            self.call("CVodeGetLastOrder", sundials_sys::CVodeGetLastOrder(self.mem, &mut order))?;
+        }
+        weight_errors(errors, weights);
+        Ok(LastStep { h, order: order as u32 })
     }
 
     /// A vector of the problem's size in this solver's context (for dense output).

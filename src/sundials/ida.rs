@@ -9,7 +9,7 @@ use super::error::{check, message_buffer, Error, MessageBuffer, Module};
 use super::ffi;
 use super::linear::{with_sink, DirectSolver, LinearSolverKind, MatrixSink};
 use super::vector::{view, view_mut, NVector};
-use super::{Kernels, Statistics, Step, Tolerances};
+use super::{weight_errors, Kernels, LastStep, Statistics, Step, Tolerances};
 
 /// F(t, y, y', out).
 pub type Residual = Box<dyn FnMut(f64, &[f64], &[f64], &mut [f64]) -> CallbackResult>;
@@ -165,6 +165,22 @@ impl Ida {
         // SAFETY: live memory; `out` is a live vector of the problem's size.
         let flag = unsafe { sundials_sys::IDAGetDky(self.mem, t, k as c_int, out.raw()) };
         self.call("IDAGetDky", flag).map(drop)
+    }
+
+    /// The last step's size and order, and its weighted local error estimate e_i w_i in `errors`
+    /// (`weights` is scratch); both vectors of the problem's size.
+    pub fn weighted_local_errors(&mut self, errors: &mut NVector, weights: &mut NVector) -> Result<LastStep, Error> {
+        let (mut h, mut order) = (0.0, 0 as c_int);
+        // SAFETY: live memory; the vectors are live and of the problem's size; the getters write one
+        // value into each local.
+        unsafe {
+            self.call("IDAGetEstLocalErrors", sundials_sys::IDAGetEstLocalErrors(self.mem, errors.raw()))?;
+            self.call("IDAGetErrWeights", sundials_sys::IDAGetErrWeights(self.mem, weights.raw()))?;
+            self.call("IDAGetLastStep", sundials_sys::IDAGetLastStep(self.mem, &mut h))?;
+            self.call("IDAGetLastOrder", sundials_sys::IDAGetLastOrder(self.mem, &mut order))?;
+        }
+        weight_errors(errors, weights);
+        Ok(LastStep { h, order: order as u32 })
     }
 
     /// A vector of the problem's size in this solver's context (for dense output).

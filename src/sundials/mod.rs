@@ -32,6 +32,14 @@ pub use linear::{LinearSolverKind, MatrixSink};
 pub use sparse::Pattern;
 pub use vector::NVector;
 
+/// e_i w_i into `errors` (the estimated local error of the last step times the error weight, whose
+/// root mean square is the error test's norm), given SUNDIALS' e in `errors` and w in `weights`.
+fn weight_errors(errors: &mut NVector, weights: &NVector) {
+    for (e, w) in errors.as_mut_slice().iter_mut().zip(weights.as_slice()) {
+        *e *= w;
+    }
+}
+
 /// Whose vector operations and band linear solver an integrator uses.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize)]
 #[serde(rename_all = "lowercase")]
@@ -67,6 +75,13 @@ pub struct Step {
     pub t: f64,
     /// The step ended exactly at the stop time.
     pub reached_stop: bool,
+}
+
+/// The last step as the error test saw it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LastStep {
+    pub h: f64,
+    pub order: u32,
 }
 
 /// Integrator counters, as SUNDIALS reports them.
