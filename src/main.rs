@@ -57,8 +57,9 @@ Exit status 1 when a scene fails.")]
     /// peers side by side, errors against a converged reference; table, CSV and SVG.
     #[command(
         after_help = "Example:\n  tendon bench\n  tendon bench scenarios/fig6b_load_unload_long.toml --cells 100,400,1600 --rtol 1e-4,1e-6,1e-8 --repeat 5\n\n\
-Writes bench.csv and work_precision_<model>.svg into --out (default out/bench/). The reference (the\n\
-finest mesh at a hundredth of the tightest rtol) is cached there, keyed by the scene's content.\n\
+Writes bench.csv, bench_phases.csv (the counters per load phase) and work_precision_<model>.svg\n\
+into --out (default out/bench/). The reference (the finest mesh at a hundredth of the tightest rtol)\n\
+is cached there, keyed by the scene's content.\n\
 Peers that cannot run (no C compiler, no SciPy) are reported as skipped."
     )]
     Bench(BenchArgs),
@@ -527,19 +528,39 @@ fn bench(args: BenchArgs) -> Result<(), Failure> {
                 }
             }
         }
-        // The same question without interpolation: the cheapest run that meets the target.
-        let cheapest: Vec<(&str, Option<(f64, f64)>)> =
+        // The same question without interpolation: the cheapest run that meets the target, and what
+        // each of those runs cost per load phase.
+        let cheapest: Vec<(&str, Option<&b::BenchRow>)> =
             solvers.iter().map(|&s| (s, b::cheapest_within(&curve(s), args.target))).collect();
-        if let Some((ours, (t_ours, r_ours))) = cheapest
+        let per_phase = |row: &b::BenchRow| {
+            for phase in &row.phases {
+                say!("        {phase}");
+            }
+        };
+        if let Some((ours, mine)) = cheapest
             .iter()
             .filter(|(s, _)| s.starts_with("tendon"))
             .filter_map(|(s, c)| c.map(|c| (*s, c)))
-            .min_by(|a, b| a.1 .0.total_cmp(&b.1 .0))
+            .min_by(|a, b| a.1.wall_seconds.total_cmp(&b.1.wall_seconds))
         {
-            say!("  cheapest run within {:.0e}: {ours} {t_ours:.4} s (rtol {r_ours:.0e})", args.target);
+            say!(
+                "  cheapest run within {:.0e}: {ours} {:.4} s (rtol {:.0e})",
+                args.target,
+                mine.wall_seconds,
+                mine.rtol
+            );
+            per_phase(mine);
             for (s, c) in cheapest.iter().filter(|(s, _)| !s.starts_with("tendon")) {
                 match c {
-                    Some((t, r)) => say!("    {s}: {t:.4} s (rtol {r:.0e}), {:.1}x", t / t_ours),
+                    Some(r) => {
+                        say!(
+                            "    {s}: {:.4} s (rtol {:.0e}), {:.1}x",
+                            r.wall_seconds,
+                            r.rtol,
+                            r.wall_seconds / mine.wall_seconds
+                        );
+                        per_phase(r);
+                    }
                     None => say!("    {s}: no run within the target"),
                 }
             }
@@ -551,6 +572,9 @@ fn bench(args: BenchArgs) -> Result<(), Failure> {
     }
     let csv = args.out.join("bench.csv");
     b::write_rows(&rows, &csv).map_err(|e| Failure::output(format!("cannot write {}: {e}", csv.display())))?;
+    let phases_csv = args.out.join("bench_phases.csv");
+    b::write_phases(&rows, &phases_csv)
+        .map_err(|e| Failure::output(format!("cannot write {}: {e}", phases_csv.display())))?;
     for &model in &scene.models {
         let mut series: Vec<tendon::plot::Series> = Vec::new();
         for r in rows.iter().filter(|r| r.model == model.name()) {
@@ -569,8 +593,9 @@ fn bench(args: BenchArgs) -> Result<(), Failure> {
             .map_err(Failure::output)?;
     }
     say!(
-        "\nwrote {} and work_precision_*.svg (command: tendon bench {})",
+        "\nwrote {}, {} and work_precision_*.svg (command: tendon bench {})",
         csv.display(),
+        phases_csv.display(),
         std::env::args().skip(2).collect::<Vec<_>>().join(" ")
     );
     Ok(())

@@ -35,6 +35,22 @@ fn bench_runs_on_a_tiny_grid_and_writes_its_table_csv_and_svg() {
         let ran = rows.iter().filter(|r| r.starts_with(peer)).count();
         assert!(ran == 4 || stdout.contains(&format!("peer skipped: {peer}")), "{peer}: {ran} rows\n{stdout}");
     }
+    // Per phase: the counters of each run's phases add up to its totals, over contiguous phases from
+    // t = 0 to t2 = 21.
+    let phases = std::fs::read_to_string(out.join("bench_phases.csv")).unwrap();
+    let mut lines = phases.lines();
+    assert_eq!(lines.next(), Some("solver,model,cells,rtol,t_start,t_end,steps,rhs_evals,jac_evals,lin_setups"));
+    let phase_rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    for row in &rows {
+        let f: Vec<&str> = row.split(',').collect();
+        let (key, totals) = (&f[..4], [&f[6], &f[7], &f[8], &f[9]].map(|v| v.parse::<u64>().unwrap()));
+        let mine: Vec<&Vec<&str>> = phase_rows.iter().filter(|p| p[..4] == *key).collect();
+        assert_eq!(mine.len(), 2, "{row}: two load phases");
+        let t: Vec<[f64; 2]> = mine.iter().map(|p| [p[4].parse().unwrap(), p[5].parse().unwrap()]).collect();
+        assert_eq!((t[0][0], t[0][1], t[1][0], t[1][1]), (0.0, 3.0, 3.0, 21.0), "{row}");
+        let sums = [6, 7, 8, 9].map(|k| mine.iter().map(|p| p[k].parse::<u64>().unwrap()).sum::<u64>());
+        assert_eq!(sums, totals, "{row}: phases {mine:?}");
+    }
     for model in ["fib", "nh"] {
         let svg = std::fs::read_to_string(out.join(format!("work_precision_{model}.svg"))).unwrap();
         assert!(svg.contains("<svg") && svg.trim_end().ends_with("</svg>"));

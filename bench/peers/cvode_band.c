@@ -274,7 +274,7 @@ int main(int argc, char **argv) {
   M.sstar = S_STAR;
   M.phib = phib_load;
 
-  Stats st = {0, 0, 0, 0};
+  Stats st = {0, 0, 0, 0}, p1 = {0, 0, 0, 0}, p2 = {0, 0, 0, 0};
   realtype t = 0.0;
   void *mem = CVodeCreate(CV_BDF, ctx);
   CHECK_PTR(mem, "CVodeCreate");
@@ -292,7 +292,7 @@ int main(int argc, char **argv) {
     fprintf(stderr, "cvode_band: error: phase 1 ended at t=%.17g, not t1=%g\n", t, T1);
     return 1;
   }
-  add_stats(mem, &st);
+  add_stats(mem, &p1); /* CVodeReInit restarts the counters: each phase's own */
 
   /* Phase 2: unloading on (t1, t2]; the load jumps, so restart at t1. */
   M.sstar = 0.0;
@@ -305,7 +305,11 @@ int main(int argc, char **argv) {
     return 1;
   }
   const double wall = now_s() - t_start;
-  add_stats(mem, &st);
+  add_stats(mem, &p2);
+  st.steps = p1.steps + p2.steps;
+  st.rhs = p1.rhs + p2.rhs;
+  st.jac = p1.jac + p2.jac;
+  st.setups = p1.setups + p2.setups;
 
   const double *phi = N_VGetArrayPointer(y);
   const double phi1 = phi[n - 1] + (phi[n - 1] - phi[n - 2]) / 8.0;
@@ -332,8 +336,9 @@ int main(int argc, char **argv) {
   }
 
   printf("cells=%ld rtol=%g atol=%g wall_s=%.6f steps=%ld rhs=%ld jac=%ld setups=%ld "
-         "rc1=%.17g phi1=%.17g\n",
-         (long)n, rtol, atol, wall, st.steps, st.rhs, st.jac, st.setups, rc1, phi1);
+         "rc1=%.17g phi1=%.17g phases=0:%g:%ld:%ld:%ld:%ld,%g:%g:%ld:%ld:%ld:%ld\n",
+         (long)n, rtol, atol, wall, st.steps, st.rhs, st.jac, st.setups, rc1, phi1,
+         T1, p1.steps, p1.rhs, p1.jac, p1.setups, T1, T2, p2.steps, p2.rhs, p2.jac, p2.setups);
 
   CVodeFree(&mem);
   SUNLinSolFree(LS);

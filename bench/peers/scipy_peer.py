@@ -189,6 +189,7 @@ def main(argv=None):
     phibs = [invert_stress(s) for _, _, s in phases]
 
     steps = nfev = njev = nlu = 0
+    per_phase = []
     y = y0
     t_start = time.perf_counter()  # monotonic clock
     for (ta, tb, sstar), phib in zip(phases, phibs):
@@ -203,7 +204,9 @@ def main(argv=None):
         if not np.all(np.isfinite(y)):
             sys.stderr.write(f"scipy_peer: error: non-finite state at t = {tb}\n")
             return 1
-        steps += len(sol.t) - 1  # every accepted step is stored when t_eval is None
+        phase_steps = len(sol.t) - 1  # every accepted step is stored when t_eval is None
+        per_phase.append(f"{ta:g}:{tb:g}:{phase_steps}:{sol.nfev}:{sol.njev}:{sol.nlu}")
+        steps += phase_steps
         nfev += sol.nfev
         njev += sol.njev
         nlu += sol.nlu
@@ -222,7 +225,7 @@ def main(argv=None):
 
     print(f"cells={a.N} rtol={a.RTOL:g} atol={a.ATOL:g} wall_s={wall:.6f} "
           f"steps={steps} rhs={nfev} jac={njev} setups={nlu} "
-          f"rc1={rc1:.17g} phi1={phi1:.17g}")
+          f"rc1={rc1:.17g} phi1={phi1:.17g} phases={','.join(per_phase)}")
     return 0
 
 

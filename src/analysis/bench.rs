@@ -29,6 +29,30 @@ pub struct BenchRow {
     pub error_phi: f64,
     /// |R_c(1, t_end) - reference| (FIB only).
     pub error_r_c: Option<f64>,
+    /// The same counters per load phase (written to bench_phases.csv).
+    #[serde(skip)]
+    pub phases: Vec<PhaseCounts>,
+}
+
+/// What one load phase of a benchmarked run cost.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct PhaseCounts {
+    pub t_start: f64,
+    pub t_end: f64,
+    pub steps: u64,
+    pub rhs_evals: u64,
+    pub jac_evals: u64,
+    pub lin_setups: u64,
+}
+
+impl std::fmt::Display for PhaseCounts {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "t = {}..{}: {} steps, {} rhs, {} jac, {} setups",
+            self.t_start, self.t_end, self.steps, self.rhs_evals, self.jac_evals, self.lin_setups
+        )
+    }
 }
 
 /// The converged reference: profiles at cell centres at the end of every load phase, and R_c(1) at
@@ -88,6 +112,7 @@ struct Outcome {
     r_c_end: Option<f64>,
     wall: f64,
     stats: crate::sundials::Statistics,
+    phases: Vec<PhaseCounts>,
 }
 
 fn run_once(scene: &Scene) -> Option<Outcome> {
@@ -104,7 +129,19 @@ fn run_once(scene: &Scene) -> Option<Outcome> {
     let block = scene.cells + 2;
     let profiles = phi.chunks(block).map(|b| b[1..block - 1].to_vec()).collect();
     let r_c_end = m.probes.and_then(|p| p.column("R_c")).and_then(|c| c.last().copied());
-    Some(Outcome { z: z[1..block - 1].to_vec(), phi: profiles, r_c_end, wall, stats: m.total })
+    let phases = m
+        .phases
+        .iter()
+        .map(|p| PhaseCounts {
+            t_start: p.t_start,
+            t_end: p.t_end,
+            steps: p.statistics.steps,
+            rhs_evals: p.statistics.rhs_evals,
+            jac_evals: p.statistics.jac_evals,
+            lin_setups: p.statistics.lin_setups,
+        })
+        .collect();
+    Some(Outcome { z: z[1..block - 1].to_vec(), phi: profiles, r_c_end, wall, stats: m.total, phases })
 }
 
 /// FNV-1a: a stable hash of the scene's content for the reference cache's file name.
@@ -165,6 +202,7 @@ pub fn bench_paths(
                     lin_setups: first.stats.lin_setups,
                     error_phi: reference.error_phi(&first.z, &first.phi),
                     error_r_c: first.r_c_end.zip(reference.r_c_end).map(|(a, b)| (a - b).abs()),
+                    phases: first.phases.clone(),
                 });
             }
         }
@@ -293,7 +331,27 @@ pub fn bench_peer(
         lin_setups: int("setups"),
         error_phi: reference.error_phi(&z, &[phi]),
         error_r_c: field(&last, "rc1").zip(reference.r_c_end).map(|(a, b)| (a - b).abs()),
+        phases: phase_counts(&last).ok_or_else(|| format!("{name}: no phases in {last:?}"))?,
     })
+}
+
+/// `phases=t0:t1:steps:rhs:jac:setups,...` from a peer's report line.
+fn phase_counts(line: &str) -> Option<Vec<PhaseCounts>> {
+    let list = line.split_whitespace().find_map(|kv| kv.strip_prefix("phases="))?;
+    list.split(',')
+        .map(|phase| {
+            let v: Vec<f64> = phase.split(':').map(|x| x.parse().ok()).collect::<Option<_>>()?;
+            let &[t_start, t_end, steps, rhs, jac, setups] = v.as_slice() else { return None };
+            Some(PhaseCounts {
+                t_start,
+                t_end,
+                steps: steps as u64,
+                rhs_evals: rhs as u64,
+                jac_evals: jac as u64,
+                lin_setups: setups as u64,
+            })
+        })
+        .collect()
 }
 
 /// `key=value` from a peer's report line.
@@ -326,11 +384,11 @@ pub fn time_at_error(rows: &[&BenchRow], error: f64) -> Option<f64> {
 }
 
 /// The cheapest run of a curve whose error in R_c(1, t_end) is at most `error`.
-pub fn cheapest_within(rows: &[&BenchRow], error: f64) -> Option<(f64, f64)> {
+pub fn cheapest_within<'a>(rows: &[&'a BenchRow], error: f64) -> Option<&'a BenchRow> {
     rows.iter()
+        .copied()
         .filter(|r| r.error_r_c.is_some_and(|e| e <= error))
-        .map(|r| (r.wall_seconds, r.rtol))
-        .min_by(|a, b| a.0.total_cmp(&b.0))
+        .min_by(|a, b| a.wall_seconds.total_cmp(&b.wall_seconds))
 }
 
 /// Rows as an aligned table.
@@ -363,6 +421,29 @@ pub fn write_rows(rows: &[BenchRow], path: &Path) -> std::io::Result<()> {
         let mut csv = csv::Writer::from_writer(w);
         for r in rows {
             csv.serialize(r).map_err(std::io::Error::other)?;
+        }
+        csv.flush()
+    })
+}
+
+/// One line per load phase of every row: solver, model, cells, rtol, then the phase's counters.
+pub fn write_phases(rows: &[BenchRow], path: &Path) -> std::io::Result<()> {
+    crate::output::write_atomic(path, |w| {
+        let mut csv = csv::Writer::from_writer(w);
+        let header =
+            ["solver", "model", "cells", "rtol", "t_start", "t_end", "steps", "rhs_evals", "jac_evals", "lin_setups"];
+        csv.write_record(header)?;
+        for r in rows {
+            for p in &r.phases {
+                let counts = [p.steps, p.rhs_evals, p.jac_evals, p.lin_setups].map(|c| c.to_string());
+                let (cells, rtol, t0, t1) =
+                    (r.cells.to_string(), r.rtol.to_string(), p.t_start.to_string(), p.t_end.to_string());
+                csv.write_record(
+                    [r.solver.as_str(), r.model, &cells, &rtol, &t0, &t1]
+                        .into_iter()
+                        .chain(counts.iter().map(String::as_str)),
+                )?;
+            }
         }
         csv.flush()
     })
