@@ -327,3 +327,32 @@ fn integrate_phase(
         (t_previous, q_previous) = (step.t, q);
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn errors(boundary: f64, cells: &[f64]) -> LocalErrors<'_> {
+        LocalErrors { step: LastStep { h: 1e-3, order: 2 }, boundary, cells }
+    }
+
+    #[test]
+    fn the_error_peak_is_the_largest_weighted_error_and_its_share_is_of_the_squared_norm() {
+        // A peak in cell 5 holding 16 of 16 + 1 + 1 (the 1s four and six cells away, both outside the
+        // seven-point window).
+        let mut cells = vec![0.0; 12];
+        cells[5] = -4.0;
+        cells[1] = 1.0;
+        cells[11] = 1.0;
+        let (peak, share) = error_peak(&errors(0.0, &cells));
+        assert_eq!(peak, Some(5));
+        // Window: unknowns 3..=9, i.e. cells 2..=8: only the peak.
+        assert!((share - 16.0 / 18.0).abs() < 1e-15, "{share}");
+        // The boundary unknown can be the peak; its window is itself and cells 0..=2.
+        let (peak, share) = error_peak(&errors(3.0, &[1.0, 0.0, 0.0, 1.0]));
+        assert_eq!(peak, None);
+        assert!((share - 10.0 / 11.0).abs() < 1e-15, "{share}");
+        // No error at all: the share is 1 by convention.
+        assert_eq!(error_peak(&errors(0.0, &[0.0; 3])), (None, 1.0));
+    }
+}
