@@ -695,6 +695,12 @@ mod tests {
         rust: N_Vector,
     }
 
+    /// Run `op` on the serial vectors, then on the Rust ones: `op` gets the accessor of one kind.
+    fn on_both(mut op: impl FnMut(&dyn Fn(&Pair) -> N_Vector)) {
+        op(&|p| p.serial);
+        op(&|p| p.rust);
+    }
+
     impl Pair {
         fn new(ctx: &Context, values: &[f64]) -> Self {
             // SAFETY: live context; the data is written through the array pointers, of this length.
@@ -833,47 +839,35 @@ mod tests {
                         Pair::random(&ctx, &mut rng, n),
                         Pair::new(&ctx, &vec![9.0; n]),
                     );
-                    s::N_VLinearSum(a, x.serial, b, y.serial, z.serial);
-                    s::N_VLinearSum(a, x.rust, b, y.rust, z.rust);
+                    on_both(|v| s::N_VLinearSum(a, v(&x), b, v(&y), v(&z)));
                     z.assert_same(&format!("linear sum a={a} b={b} n={n}"));
                     // Aliased: z = x, z = y, and x = y = z.
-                    s::N_VLinearSum(a, x.serial, b, y.serial, x.serial);
-                    s::N_VLinearSum(a, x.rust, b, y.rust, x.rust);
+                    on_both(|v| s::N_VLinearSum(a, v(&x), b, v(&y), v(&x)));
                     x.assert_same(&format!("linear sum into x a={a} b={b} n={n}"));
-                    s::N_VLinearSum(a, x.serial, b, y.serial, y.serial);
-                    s::N_VLinearSum(a, x.rust, b, y.rust, y.rust);
+                    on_both(|v| s::N_VLinearSum(a, v(&x), b, v(&y), v(&y)));
                     y.assert_same(&format!("linear sum into y a={a} b={b} n={n}"));
-                    s::N_VLinearSum(a, y.serial, b, y.serial, y.serial);
-                    s::N_VLinearSum(a, y.rust, b, y.rust, y.rust);
+                    on_both(|v| s::N_VLinearSum(a, v(&y), b, v(&y), v(&y)));
                     y.assert_same(&format!("linear sum y, y into y a={a} b={b} n={n}"));
-                    s::N_VLinearSum(a, x.serial, b, x.serial, z.serial);
-                    s::N_VLinearSum(a, x.rust, b, x.rust, z.rust);
+                    on_both(|v| s::N_VLinearSum(a, v(&x), b, v(&x), v(&z)));
                     z.assert_same(&format!("linear sum x, x into z a={a} b={b} n={n}"));
                 }
                 for c in [1.0, -1.0, 0.0, 0.3, -2.5] {
                     let (x, z) = (Pair::random(&ctx, &mut rng, n), Pair::new(&ctx, &vec![9.0; n]));
-                    s::N_VScale(c, x.serial, z.serial);
-                    s::N_VScale(c, x.rust, z.rust);
+                    on_both(|v| s::N_VScale(c, v(&x), v(&z)));
                     z.assert_same(&format!("scale c={c} n={n}"));
-                    s::N_VScale(c, x.serial, x.serial);
-                    s::N_VScale(c, x.rust, x.rust);
+                    on_both(|v| s::N_VScale(c, v(&x), v(&x)));
                     x.assert_same(&format!("scale in place c={c} n={n}"));
-                    s::N_VConst(c, z.serial);
-                    s::N_VConst(c, z.rust);
+                    on_both(|v| s::N_VConst(c, v(&z)));
                     z.assert_same(&format!("const c={c} n={n}"));
                     let x = Pair::random(&ctx, &mut rng, n);
-                    s::N_VAddConst(x.serial, c, z.serial);
-                    s::N_VAddConst(x.rust, c, z.rust);
+                    on_both(|v| s::N_VAddConst(v(&x), c, v(&z)));
                     z.assert_same(&format!("add const c={c} n={n}"));
-                    s::N_VAddConst(x.serial, c, x.serial);
-                    s::N_VAddConst(x.rust, c, x.rust);
+                    on_both(|v| s::N_VAddConst(v(&x), c, v(&x)));
                     x.assert_same(&format!("add const in place c={c} n={n}"));
                     let x = Pair::random(&ctx, &mut rng, n);
-                    s::N_VCompare(c.abs(), x.serial, z.serial);
-                    s::N_VCompare(c.abs(), x.rust, z.rust);
+                    on_both(|v| s::N_VCompare(c.abs(), v(&x), v(&z)));
                     z.assert_same(&format!("compare c={c} n={n}"));
-                    s::N_VCompare(c.abs(), x.serial, x.serial);
-                    s::N_VCompare(c.abs(), x.rust, x.rust);
+                    on_both(|v| s::N_VCompare(c.abs(), v(&x), v(&x)));
                     x.assert_same(&format!("compare in place c={c} n={n}"));
                 }
                 type Binary = unsafe extern "C" fn(N_Vector, N_Vector, N_Vector);
@@ -884,31 +878,23 @@ mod tests {
                         Pair::new(&ctx, &vec![9.0; n]),
                     );
                     // No zero divisors: Inf and NaN patterns are not what is being compared here.
-                    s::N_VAbs(y.serial, y.serial);
-                    s::N_VAbs(y.rust, y.rust);
-                    s::N_VAddConst(y.serial, 0.25, y.serial);
-                    s::N_VAddConst(y.rust, 0.25, y.rust);
-                    op(x.serial, y.serial, z.serial);
-                    op(x.rust, y.rust, z.rust);
+                    on_both(|v| s::N_VAbs(v(&y), v(&y)));
+                    on_both(|v| s::N_VAddConst(v(&y), 0.25, v(&y)));
+                    on_both(|v| op(v(&x), v(&y), v(&z)));
                     z.assert_same(&format!("{name} n={n}"));
-                    op(x.serial, y.serial, x.serial);
-                    op(x.rust, y.rust, x.rust);
+                    on_both(|v| op(v(&x), v(&y), v(&x)));
                     x.assert_same(&format!("{name} into x n={n}"));
-                    op(x.serial, y.serial, y.serial);
-                    op(x.rust, y.rust, y.rust);
+                    on_both(|v| op(v(&x), v(&y), v(&y)));
                     y.assert_same(&format!("{name} into y n={n}"));
-                    op(y.serial, y.serial, y.serial);
-                    op(y.rust, y.rust, y.rust);
+                    on_both(|v| op(v(&y), v(&y), v(&y)));
                     y.assert_same(&format!("{name} y, y into y n={n}"));
                 }
                 type Unary = unsafe extern "C" fn(N_Vector, N_Vector);
                 for (name, op) in [("abs", s::N_VAbs as Unary), ("inv", s::N_VInv as Unary)] {
                     let (x, z) = (Pair::random(&ctx, &mut rng, n), Pair::new(&ctx, &vec![9.0; n]));
-                    op(x.serial, z.serial);
-                    op(x.rust, z.rust);
+                    on_both(|v| op(v(&x), v(&z)));
                     z.assert_same(&format!("{name} n={n}"));
-                    op(x.serial, x.serial);
-                    op(x.rust, x.rust);
+                    on_both(|v| op(v(&x), v(&x)));
                     x.assert_same(&format!("{name} in place n={n}"));
                 }
                 // InvTest leaves z untouched where x = 0 (the data has exact zeros).
