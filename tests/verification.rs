@@ -1,17 +1,20 @@
-//! Analytic verification: the linear law with constant permeability at a small load is linear
-//! diffusion (to within s*/E_T), whose exact solution is the classical consolidation series.
+//! Analytic verification: the linear law with constant mobility (`permeability =
+//! "constant-mobility"`) is exactly linear diffusion, whose exact solution is the classical
+//! consolidation series. With constant permeability (mobility 1/J) it is not, and `converge` must not
+//! treat the series as exact there.
 
 use tendon::analysis::consolidation::consolidation_phi;
 use tendon::drive::{run, Status};
 use tendon::scene::{Overrides, Scene};
 
-/// phi* = 1e-6: the mobility 1/J differs from 1 by 1e-6, far below the tolerances checked.
-fn linear_scene(cells: usize, rtol: f64) -> Scene {
+/// The linear law at phi* = 1e-6 (the relative errors below do not depend on the load: the problem is
+/// linear) with the given permeability.
+fn linear_scene_with(permeability: &str, s_star: f64, cells: usize, rtol: f64) -> Scene {
     let text = format!(
         r#"
 models = ["linear"]
 [material]
-permeability = "constant"
+permeability = "{permeability}"
 [load]
 kind = "constant"
 s_star = {s_star:?}
@@ -25,10 +28,14 @@ atol = 1e-18
 times = [0.1, 0.2, 0.5, 1.0]
 fields = ["phi"]
 probes = [1.0]
-"#,
-        s_star = 1e-6 * 0.6436 * 2.8
+"#
     );
     Scene::from_toml(&text, "linear.toml", "linear", &Overrides::default()).unwrap()
+}
+
+/// phi* = 1e-6 with the exact linear diffusion device.
+fn linear_scene(cells: usize, rtol: f64) -> Scene {
+    linear_scene_with("constant-mobility", 1e-6 * 0.6436 * 2.8, cells, rtol)
 }
 
 /// Max |phi - exact| / phi* over the cell centres (and the Z = 1 value) at every output time.
@@ -118,4 +125,29 @@ fn converge_uses_the_exact_solution_and_sees_second_order() {
         let order = r.order.unwrap();
         assert!((1.8..2.3).contains(&order), "{} cells: order {order}", r.cells);
     }
+}
+
+/// At the paper's load (phi* = 0.038) the constant-mobility scene is still exactly linear: `converge`
+/// compares it with the series and sees the scheme's second order. The same scene with constant
+/// permeability has mobility 1/J (its phi differs from the series by ~4e-4, the model difference), so
+/// `converge` must compare it with its finest mesh instead.
+#[test]
+fn converge_calls_the_series_exact_only_for_linear_diffusion() {
+    let s_star = 0.069;
+    let study = |permeability: &str| {
+        let scene = linear_scene_with(permeability, s_star, 100, 1e-10);
+        tendon::analysis::convergence::converge(&scene, &[100, 200, 400], &[1e-10], |_| {})
+    };
+    let rows = study("constant-mobility");
+    let phi: Vec<_> = rows.iter().filter(|r| r.file == "fields" && r.column == "phi").collect();
+    assert_eq!(phi.len(), 3);
+    assert!(phi.iter().all(|r| r.against == "exact"));
+    for r in &phi[1..] {
+        let order = r.order.unwrap();
+        assert!((1.8..2.3).contains(&order), "{} cells: order {order}", r.cells);
+    }
+    let rows = study("constant");
+    assert!(!rows.is_empty());
+    assert!(rows.iter().all(|r| r.against == "finest"), "constant permeability is not linear diffusion");
+    assert!(rows.iter().all(|r| r.cells < 400), "the finest mesh is the reference, not a row");
 }

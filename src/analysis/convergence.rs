@@ -21,11 +21,12 @@ fn tables(m: &ModelRun) -> Vec<(&'static str, &Table)> {
         .collect()
 }
 
-/// The exact solution, when the scene is linear diffusion: the linear law, constant permeability and
-/// a constant load (then phi is the consolidation series to within s*/E_T).
+/// The exact solution, only when the scene is exactly linear diffusion: the linear law, constant
+/// mobility and a constant load. (Constant permeability is not enough: its mobility 1/J makes the
+/// diffusivity E_T/J, and the series would then measure the model difference, not the error.)
 fn exact_phi(scene: &Scene, model: Model) -> Option<impl Fn(f64, f64) -> f64> {
     let LoadHistory::Constant { s_star, .. } = scene.load.as_ref()? else { return None };
-    if model != Model::Linear || scene.material.permeability != Permeability::Constant {
+    if model != Model::Linear || scene.material.permeability != Permeability::ConstantMobility {
         return None;
     }
     let (d, phi_star) = (scene.material.e_t, s_star / scene.material.e_t);

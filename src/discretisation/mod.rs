@@ -96,6 +96,7 @@ impl FiniteVolume {
                 interior_fluxes(interior, phi, stress, h, |p| Permeability::KozenyCarman { phi_0 }.mobility(p))
             }
             Permeability::Constant => interior_fluxes(interior, phi, stress, h, |p| Permeability::Constant.mobility(p)),
+            Permeability::ConstantMobility => interior_fluxes(interior, phi, stress, h, |_| 1.0),
         }
         self.flux[cells] = 0.0;
     }

@@ -1,5 +1,7 @@
-//! The linear law s' = E_T phi, with which (and constant permeability) the model becomes a linear
-//! diffusion problem with a classical series solution, used for verification.
+//! The linear law s' = E_T phi, for verification. With constant mobility (`permeability =
+//! "constant-mobility"`) the model is exactly linear diffusion with diffusivity E_T, whose solution
+//! is the classical consolidation series; with constant permeability the mobility 1/J makes it
+//! non-linear (diffusivity E_T/(1 + phi)).
 
 use super::StressLaw;
 

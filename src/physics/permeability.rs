@@ -5,8 +5,11 @@
 pub enum Permeability {
     /// Normalised Kozeny-Carman, k = (phi/Phi_0 + 1)^3 / (1 + phi).
     KozenyCarman { phi_0: f64 },
-    /// k = 1, for verification against linear diffusion.
+    /// k = 1: the mobility is still 1/J, so with the linear law the model is not linear diffusion.
     Constant,
+    /// A verification device, not a material: k = J, so the mobility k/J is 1 and the linear law
+    /// makes the model exactly linear diffusion (the consolidation series is then its exact solution).
+    ConstantMobility,
 }
 
 impl Permeability {
@@ -15,6 +18,7 @@ impl Permeability {
         match self {
             Permeability::KozenyCarman { phi_0 } => (phi / phi_0 + 1.0).powi(3) / (1.0 + phi),
             Permeability::Constant => 1.0,
+            Permeability::ConstantMobility => 1.0 + phi,
         }
     }
 
@@ -33,6 +37,7 @@ impl Permeability {
                 (m, m * (3.0 / (phi_0 * a) - 2.0 / j))
             }
             Permeability::Constant => (1.0 / j, -1.0 / (j * j)),
+            Permeability::ConstantMobility => (1.0, 0.0),
         }
     }
 }
@@ -44,7 +49,8 @@ mod tests {
 
     #[test]
     fn mobility_slope_matches_finite_differences() {
-        for perm in [Permeability::KozenyCarman { phi_0: 0.55 }, Permeability::Constant] {
+        for perm in [Permeability::KozenyCarman { phi_0: 0.55 }, Permeability::Constant, Permeability::ConstantMobility]
+        {
             for &phi in &[-0.3, -0.01, 0.0, 0.02, 0.06, 0.4] {
                 let (m, dm) = perm.mobility_and_slope(phi);
                 assert!((m - perm.k(phi) / (1.0 + phi)).abs() < 1e-15);
