@@ -339,3 +339,41 @@ fn fluxes_are_the_schemes_closed_form() {
         assert!(close(dphi[i], expected), "cell {i}: {} vs {expected}", dphi[i]);
     }
 }
+
+/// The stress laws against NOTES.md's closed forms (written out above), on every FIB branch and in
+/// compression: s', ds'/dphi, the fibril and matrix parts and R_c, also through the batch evaluation.
+#[test]
+fn stress_laws_are_their_closed_forms() {
+    use tendon::physics::{Fib, Linear, NeoHookean, NeoHookeanCoefficients, StressLaw};
+    let fib_law = Fib::new(C_F, THETA_0, E_M, NU);
+    let e_t = C_F + (1.0 - C_F) * E_M;
+    let nh = NeoHookean::new(NeoHookeanCoefficients::new(e_t, NU));
+    let linear = Linear::new(e_t);
+    assert!((fib_law.phi_c() - (1.0 / THETA_0.cos() - 1.0)).abs() < 1e-15);
+    // Slack, J = 1, toe (through small strain where the toe as written keeps ~1e-10 relative), the
+    // switch, all taut, and compression for NH.
+    let phi: Vec<f64> = vec![-0.5, -0.1, -1e-3, 0.0, 1e-3, 0.01, 0.03, 0.0435, 0.0436, 0.05, 0.0599, 0.2, 1.0];
+    let (mut s, mut d) = (vec![0.0; phi.len()], vec![0.0; phi.len()]);
+    let close = |a: f64, b: f64| (a - b).abs() <= 1e-12 * b.abs().max(1e-3);
+    fib_law.stress_and_slope_into(&phi, &mut s, &mut d);
+    for (k, &p) in phi.iter().enumerate() {
+        let (stress, slope, s_f, s_m, r_c) = fib(p);
+        assert!(close(fib_law.stress(p), stress) && close(s[k], stress), "FIB s'({p}) = {} vs {stress}", s[k]);
+        assert!(close(fib_law.dstress(p), slope) && close(d[k], slope), "FIB ds'({p}) = {} vs {slope}", d[k]);
+        let c = fib_law.components(p).expect("FIB has fibrils");
+        assert!(close(c.s_f, s_f) && close(c.s_m, s_m), "FIB parts at {p}: {c:?} vs {s_f}, {s_m}");
+        assert!(close(c.e_f, s_f) && close(c.e_m, (1.0 - C_F) * p), "FIB strains at {p}: {c:?}");
+        assert!((c.r_c - r_c).abs() <= 1e-12 && (fib_law.r_c(p) - r_c).abs() <= 1e-12, "R_c({p}) = {}", c.r_c);
+    }
+    for law in [&nh as &dyn StressLaw, &linear] {
+        law.stress_and_slope_into(&phi, &mut s, &mut d);
+        for (k, &p) in phi.iter().enumerate() {
+            let (stress, slope) = if law.name() == "NH" { neo_hookean(p) } else { (e_t * p, e_t) };
+            assert!(close(law.stress(p), stress) && close(s[k], stress), "{} s'({p})", law.name());
+            assert!(close(law.dstress(p), slope) && close(d[k], slope), "{} ds'({p})", law.name());
+            assert_eq!(law.stress_and_slope(p), (law.stress(p), law.dstress(p)));
+            assert!(law.components(p).is_none(), "{} has no fibrils", law.name());
+        }
+    }
+    assert_eq!((fib_law.name(), nh.name(), linear.name()), ("FIB", "NH", "linear"));
+}
