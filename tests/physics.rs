@@ -377,3 +377,130 @@ fn stress_laws_are_their_closed_forms() {
     }
     assert_eq!((fib_law.name(), nh.name(), linear.name()), ("FIB", "NH", "linear"));
 }
+
+/// U and Q asked for only at probes (no fields): U(0) = -e_avg, U(1) = 0, and Q(1) = 0 (the bone).
+#[test]
+fn probe_only_displacement_is_the_integral_of_phi() {
+    let runs = run(&scene(
+        r#"
+models = ["FIB"]
+[load]
+kind = "constant"
+s_star = 0.069
+t_end = 1.0
+[mesh]
+cells = 100
+[output]
+times = [0.5, 1.0]
+probes = [0.0, 1.0]
+probe_fields = ["U", "Q"]
+averages = true
+"#,
+    ))
+    .models;
+    let m = completed(&runs, "FIB");
+    assert!(m.fields.is_none());
+    let probes = m.probes.as_ref().unwrap();
+    let (u, q) = (probes.column("U").unwrap(), probes.column("Q").unwrap());
+    let e_avg = m.averages.as_ref().unwrap().column("e_avg").unwrap();
+    for (n, e) in e_avg.iter().enumerate() {
+        assert!(*e > 0.01, "loaded: e_avg {e}");
+        assert!((u[2 * n] + e).abs() <= 1e-15, "U(0) = {} vs -e_avg = {}", u[2 * n], -e);
+        assert_eq!((u[2 * n + 1], q[2 * n + 1]), (0.0, 0.0), "U and Q at the bone");
+        assert!(q[2 * n] > 0.0, "inflow at the muscle while loading: {}", q[2 * n]);
+    }
+}
+
+/// The step log has one row per accepted step, in time order, ending at t_end, with positive steps
+/// and BDF orders 1..=5, and the error peak at a grid point.
+#[test]
+fn step_log_has_a_row_per_step() {
+    let runs = run(&scene(
+        r#"
+models = ["FIB"]
+[load]
+kind = "constant"
+s_star = 0.069
+t_end = 1.0
+[mesh]
+cells = 50
+[output]
+times = [1.0]
+steps = true
+"#,
+    ))
+    .models;
+    let m = completed(&runs, "FIB");
+    let steps = m.steps.as_ref().expect("step log written");
+    assert_eq!(steps.len() as u64, m.total.steps);
+    let (t, h, order) = (steps.column("t").unwrap(), steps.column("h").unwrap(), steps.column("order").unwrap());
+    let (z, share) = (steps.column("Z_err").unwrap(), steps.column("err_share").unwrap());
+    assert!(t.windows(2).all(|w| w[0] < w[1]), "steps in time order");
+    assert!((t[t.len() - 1] - 1.0).abs() < 1e-12, "last step ends at t_end: {}", t[t.len() - 1]);
+    assert!(h.iter().all(|&h| h > 0.0) && order.iter().all(|&q| (1.0..=5.0).contains(&q)));
+    assert!(
+        z.iter().all(|&z| z == 0.0 || {
+            let i = z * 50.0 - 0.5;
+            (i - i.round()).abs() < 1e-9
+        }),
+        "Z_err at Z = 0 or a centre"
+    );
+    assert!(share.iter().all(|&s| s > 0.0 && s <= 1.0 + 1e-12));
+}
+
+/// `tendon laws` tabulates the laws as NOTES.md writes them, and says how many rows it wrote.
+#[test]
+fn laws_table_is_the_closed_forms() {
+    let scene = scene(
+        r#"
+[laws]
+phi_min = -0.02
+phi_max = 0.08
+points = 11
+[[laws.sets]]
+label = "FIB"
+model = "FIB"
+[[laws.sets]]
+label = "NH"
+model = "NH"
+"#,
+    );
+    let dir = std::env::temp_dir().join(format!("tendon-physics-laws-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("laws.csv");
+    let rows = tendon::output::write_laws(scene.laws.as_ref().unwrap(), &path).unwrap();
+    assert_eq!(rows, 22);
+    let text = std::fs::read_to_string(&path).unwrap();
+    std::fs::remove_dir_all(&dir).unwrap();
+    let mut lines = text.lines();
+    assert_eq!(lines.next().unwrap(), tendon::output::LAWS_COLUMNS.join(","));
+    let records: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    assert_eq!(records.len(), 22);
+    let close = |a: f64, b: f64| (a - b).abs() <= 1e-12 * b.abs().max(1e-3);
+    for (k, r) in records.iter().enumerate() {
+        let num = |c: usize| r[c].parse::<f64>().unwrap();
+        let phi = num(7);
+        assert!(close(phi, -0.02 + 0.01 * (k % 11) as f64), "row {k}: phi {phi}");
+        if k < 11 {
+            let (s, ds, s_f, s_m, r_c) = fib(phi);
+            assert_eq!(r[1], "FIB");
+            assert!(close(num(6), 1.0 / THETA_0.cos() - 1.0), "phi_c");
+            for (c, v) in [(8, s), (9, ds), (10, s_f), (11, s_m), (12, r_c)] {
+                assert!(close(num(c), v), "FIB row {k} column {}: {} vs {v}", tendon::output::LAWS_COLUMNS[c], r[c]);
+            }
+        } else {
+            let (s, ds) = neo_hookean(phi);
+            assert_eq!((r[1], r[6], r[10], r[11], r[12]), ("NH", "", "", "", ""));
+            assert!(close(num(8), s) && close(num(9), ds), "NH row {k}");
+        }
+    }
+}
+
+/// A load the law cannot reach names the law, the load and the bound: FIB without a matrix bears no
+/// compression.
+#[test]
+fn unreachable_load_is_explained() {
+    use tendon::physics::{invert_stress, Fib};
+    let err = invert_stress(&Fib::new(C_F, THETA_0, 0.0, NU), -0.01).unwrap_err();
+    assert_eq!(err.to_string(), "the FIB law cannot reach s* = -1e-2 E_f: its stress is bounded below by 0e0 E_f");
+}
