@@ -97,6 +97,10 @@ impl CvodeIntegrator {
 }
 
 impl Integrator for CvodeIntegrator {
+    fn set_max_step(&mut self, h_max: Option<f64>) -> Result<(), Error> {
+        self.cvode.set_max_step(h_max)
+    }
+
     fn start(&mut self, phase: &Phase, phi: &[f64]) -> Result<(), Error> {
         self.stepped = false;
         self.boundary.piece.set(phase.piece);

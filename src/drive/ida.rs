@@ -58,6 +58,10 @@ impl IdaIntegrator {
 }
 
 impl Integrator for IdaIntegrator {
+    fn set_max_step(&mut self, h_max: Option<f64>) -> Result<(), Error> {
+        self.ida.set_max_step(h_max)
+    }
+
     fn start(&mut self, phase: &Phase, phi: &[f64]) -> Result<(), Error> {
         self.piece.set(phase.piece);
         let s_star = phase.piece.s_star(phase.t_start);

@@ -24,6 +24,8 @@ fn admissible(phi: &[f64]) -> Result<(), crate::sundials::CallbackError> {
 
 /// The solver side of a run, one implementation per method.
 pub(crate) trait Integrator {
+    /// Bound the steps of the phases that follow (`None`: no bound).
+    fn set_max_step(&mut self, h_max: Option<f64>) -> Result<(), Error>;
     /// Begin a phase from the cell porosities (continuous across load jumps).
     fn start(&mut self, phase: &Phase, phi: &[f64]) -> Result<(), Error>;
     /// One internal step, never past `t_stop`.
@@ -268,6 +270,8 @@ fn integrate_phase(
 ) -> Result<(), Error> {
     let times = scene.output.times.as_deref();
     let max_steps = scene.solver.tolerances.max_steps;
+    // Before `start`: IDA's initial-condition solve takes its step scale from the bound too.
+    solver.set_max_step(phase.max_step(scene.solver.tolerances.max_step))?;
     solver.start(phase, &walk.phi)?;
     if first {
         // The initial state: the boundary already carries the load, the interior is at rest.

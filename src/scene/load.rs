@@ -40,6 +40,18 @@ impl LoadPiece {
         }
     }
 
+    /// The longest step that resolves the piece, if it has a time scale of its own: a tenth of a
+    /// cosine's period. Without a bound, a step that happens to be a whole number of periods sees the
+    /// same load at both ends, and so does every later one: the integrator steps over the load and
+    /// reports the unloaded state. Ten steps a period sample every quarter of the cycle and let the
+    /// error test see the load's curvature; accuracy within a period is then the error test's job.
+    pub fn max_step(&self) -> Option<f64> {
+        match *self {
+            LoadPiece::Constant(_) | LoadPiece::Linear { .. } => None,
+            LoadPiece::Cosine { omega, .. } => Some(std::f64::consts::TAU / omega.abs() / 10.0),
+        }
+    }
+
     pub fn s_star(&self, t: f64) -> f64 {
         match *self {
             LoadPiece::Constant(s) => s,
@@ -56,6 +68,17 @@ pub struct Phase {
     pub t_start: f64,
     pub t_end: f64,
     pub piece: LoadPiece,
+}
+
+impl Phase {
+    /// The step bound within the phase: the load's own ([`LoadPiece::max_step`]) or the scene's
+    /// `[solver] max_step`, whichever is smaller.
+    pub fn max_step(&self, scene_max_step: Option<f64>) -> Option<f64> {
+        match (self.piece.max_step(), scene_max_step) {
+            (Some(a), Some(b)) => Some(a.min(b)),
+            (a, b) => a.or(b),
+        }
+    }
 }
 
 impl LoadHistory {
@@ -143,5 +166,15 @@ mod tests {
         assert_eq!(pw.range(), (0.0, 0.01));
         let c = LoadHistory::Cyclic { amplitude: 0.02, omega: 10.0, t_end: 5.0 };
         assert!((c.phases()[0].piece.s_star(std::f64::consts::PI / 10.0) - 0.02).abs() < 1e-15);
+    }
+
+    #[test]
+    fn cyclic_phases_bound_the_step_to_a_tenth_of_the_period_and_others_keep_the_scene_bound() {
+        let c = LoadHistory::Cyclic { amplitude: 0.02, omega: 1e4, t_end: 5.0 }.phases()[0];
+        let period = 2.0 * std::f64::consts::PI / 1e4;
+        assert!((c.max_step(None).unwrap() - period / 10.0).abs() < 1e-18);
+        assert_eq!(c.max_step(Some(1e-9)), Some(1e-9));
+        let l = LoadHistory::LoadUnload { s_star: 0.02, t1: 3.0, t2: 21.0 }.phases()[1];
+        assert_eq!((l.max_step(None), l.max_step(Some(0.5))), (None, Some(0.5)));
     }
 }

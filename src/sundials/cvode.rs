@@ -115,6 +115,13 @@ impl Cvode {
         self.call("CVodeSetStopTime", flag).map(drop)
     }
 
+    /// Bound every step by `h_max` (`None`: no bound). Persists across re-initialisations.
+    pub fn set_max_step(&mut self, h_max: Option<f64>) -> Result<(), Error> {
+        // SAFETY: live memory; CVODE reads 0 as "no bound" and rejects negative values with a flag.
+        let flag = unsafe { sundials_sys::CVodeSetMaxStep(self.mem, h_max.unwrap_or(0.0)) };
+        self.call("CVodeSetMaxStep", flag).map(drop)
+    }
+
     /// One internal step towards `t_out` (CV_ONE_STEP); the new state is in [`Self::y`].
     pub fn step(&mut self, t_out: f64) -> Result<Step, Error> {
         let mut t = 0.0;

@@ -142,6 +142,13 @@ impl Ida {
         self.call("IDASetStopTime", flag).map(drop)
     }
 
+    /// Bound every step by `h_max` (`None`: no bound). Persists across re-initialisations.
+    pub fn set_max_step(&mut self, h_max: Option<f64>) -> Result<(), Error> {
+        // SAFETY: live memory; IDA reads 0 as "no bound" and rejects negative values with a flag.
+        let flag = unsafe { sundials_sys::IDASetMaxStep(self.mem, h_max.unwrap_or(0.0)) };
+        self.call("IDASetMaxStep", flag).map(drop)
+    }
+
     /// Take one internal step towards `t_out` (IDA_ONE_STEP); the new state is in [`Self::y`].
     pub fn step(&mut self, t_out: f64) -> Result<Step, Error> {
         let mut t = 0.0;
