@@ -33,6 +33,29 @@ fn columns(quantities: &[Quantity]) -> Vec<String> {
     ["t", "Z"].into_iter().map(String::from).chain(quantities.iter().map(|q| q.name().to_string())).collect()
 }
 
+/// phi at the bone wall Z = 1 from the last two cell centres: the zero-slope quadratic through them
+/// (the no-flux condition), limited where the profile is not smooth on the grid.
+///
+/// With zero slope at the wall, the last centre itself is within O(h^2) of the wall value; the
+/// quadratic's correction (phi_{N-1} - phi_{N-2})/8 only sharpens the constant where the profile is
+/// smooth. At the foot of a loading front the two centres differ by much more than the last one's
+/// value, and the unlimited correction overshoots past zero (phi(1) = -5e-6 at 400 cells with
+/// E_m = 1e-4 E_f while every cell is >= 0). So a correction towards zero is held to half the last
+/// centre's value: the wall value keeps that value's sign (it stays in the physical range whenever
+/// the cells are), and scaling the correction by a factor in [0, 1] keeps the O(h^2) accuracy.
+fn wall_value(last: f64, before_last: f64) -> f64 {
+    let correction = (last - before_last) / 8.0;
+    let limit = 0.5 * last.abs();
+    // Signs compared, not multiplied: the product of two tiny values underflows to -0. At last = 0
+    // any correction would change the sign: the limit (zero) holds.
+    let towards_zero = (correction < 0.0 && last >= 0.0) || (correction > 0.0 && last <= 0.0);
+    if towards_zero && correction.abs() > limit {
+        last - limit * last.signum()
+    } else {
+        last + correction
+    }
+}
+
 impl Sampler {
     /// Quantities the law cannot give (fibril parts of a law without fibrils) are dropped.
     pub fn new(fv: FiniteVolume, output: &Output) -> Self {
@@ -95,11 +118,10 @@ impl Sampler {
     pub fn record(&mut self, t: f64, s_star: f64, phi_b: f64, phi: &[f64]) {
         let n = phi.len();
         let h = self.fv.h();
-        // Point values: boundary, centres, and at Z = 1 the zero-slope quadratic through the last two
-        // centres (the no-flux condition), second-order like the scheme.
+        // Point values: boundary, centres, and the wall value at Z = 1.
         self.phi[0] = phi_b;
         self.phi[1..=n].copy_from_slice(phi);
-        self.phi[n + 1] = phi[n - 1] + (phi[n - 1] - phi[n - 2]) / 8.0;
+        self.phi[n + 1] = wall_value(phi[n - 1], phi[n - 2]);
         if self.wants(Quantity::U) {
             // U(Z) = -int_Z^1 phi with the cell averages: exact at faces, half a cell at centres.
             let mut tail = 0.0;
@@ -182,5 +204,49 @@ impl Sampler {
             });
         }
         self.row = row;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::wall_value;
+
+    /// A smooth profile with zero slope at the wall, cos(pi (1 - Z)) + 2: the quadratic is exact for
+    /// the even part up to Z^2, so the wall error falls like h^4 (as long as nothing is limited).
+    #[test]
+    fn the_wall_value_is_the_zero_slope_quadratic_where_the_profile_is_smooth() {
+        let f = |z: f64| (std::f64::consts::PI * (1.0 - z)).cos() + 2.0;
+        let error = |n: usize| {
+            let h = 1.0 / n as f64;
+            (wall_value(f(1.0 - 0.5 * h), f(1.0 - 1.5 * h)) - f(1.0)).abs()
+        };
+        let (coarse, fine) = (error(50), error(100));
+        assert!(coarse < 1e-6 && (coarse / fine).log2() > 3.8, "{coarse} {fine}");
+        // A smooth profile whose minimum, zero, sits at the wall is limited (the correction equals the
+        // last value), and the limited value is still second-order accurate.
+        let g = |z: f64| 1e-3 * (1.0 - (std::f64::consts::PI * (1.0 - z)).cos());
+        let limited = |n: usize| {
+            let h = 1.0 / n as f64;
+            wall_value(g(1.0 - 0.5 * h), g(1.0 - 1.5 * h)) - g(1.0)
+        };
+        let (coarse, fine) = (limited(50), limited(100));
+        assert!(coarse > 0.0 && ((coarse / fine).log2() - 2.0).abs() < 0.01, "{coarse} {fine}");
+    }
+
+    /// The foot of a front: the last centre holds 4.6e-6, the one before 8.4e-5 (400 cells,
+    /// E_m = 1e-4 E_f). The unlimited quadratic gives -5.3e-6; the wall value must stay in [0, last].
+    #[test]
+    fn the_wall_value_never_crosses_zero_at_a_fronts_foot() {
+        let (last, before) = (4.6e-6, 8.4e-5);
+        assert!(last + (last - before) / 8.0 < 0.0, "the unlimited value overshoots");
+        let w = wall_value(last, before);
+        assert!((0.0..=last).contains(&w), "{w}");
+        // Compression mirrors it, and a profile rising towards the wall is never limited.
+        assert_eq!(wall_value(-last, -before), -w);
+        assert_eq!(wall_value(before, last), before + (before - last) / 8.0);
+        // A last centre at exactly zero (the front not yet there) gives zero, whatever is behind it.
+        assert_eq!((wall_value(0.0, 1e-300), wall_value(0.0, -1e-3)), (0.0, 0.0));
+        // Values whose product underflows (the cells ahead of the front decay into subnormals).
+        assert_eq!(wall_value(2.4e-304, 1e-301), 1.2e-304);
     }
 }
