@@ -68,6 +68,9 @@ fn largest_rise_while_unloading(probes: &Table, t1: f64) -> f64 {
 /// Run `scene` (and again at ten times its tolerances) and check every invariant.
 pub fn stress_scene(scene: &Scene) -> SceneReport {
     let started = Instant::now();
+    let mut scene = scene.clone();
+    scene.output.watch_steps = true;
+    let scene = &scene;
     let results = run(scene);
     let mut loose = scene.clone();
     loose.solver.tolerances.rtol *= 10.0;
@@ -98,14 +101,25 @@ fn checks(scene: &Scene, results: &Results, loose: &Results) -> Vec<Check> {
         let non_finite =
             tables(m).flat_map(|t| t.rows().flatten().copied().collect::<Vec<_>>()).filter(|v| !v.is_finite()).count();
         checks.push(check("finite", non_finite == 0, format!("{name}: {non_finite} non-finite values")));
-        let phi_min = values(m, "phi").fold(f64::INFINITY, f64::min);
+        // Over the output times and every internal step (every cell and the wall value there).
+        let extremes = m.step_extremes.expect("the suite watches every step");
+        let phi_min = values(m, "phi").fold(extremes.phi_min, f64::min);
+        let phi_max = values(m, "phi").fold(extremes.phi_max, f64::max);
+        let at_steps = format!("at {} output values and {} internal steps", values(m, "phi").count(), extremes.steps);
         if load.range().0 >= 0.0 {
-            checks.push(check("phi >= -1e-9 under tension", phi_min >= -1e-9, format!("{name}: min phi {phi_min:e}")));
+            checks.push(check(
+                "phi >= -1e-9 under tension",
+                phi_min >= -1e-9,
+                format!("{name}: min phi {phi_min:e} {at_steps}"),
+            ));
         }
         let j_floor = 1.0 - scene.material.phi_0;
         checks.push(check("J > 1 - Phi_0", 1.0 + phi_min > j_floor, format!("{name}: min J {:.6}", 1.0 + phi_min)));
         if m.model == Model::Fib {
-            let (lo, hi) = values(m, "R_c").fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), r| (a.min(r), b.max(r)));
+            // R_c is non-decreasing in phi: its range over the steps is that at the porosity extremes.
+            let law = m.model.law(&scene.material);
+            let r_c = |phi: f64| law.components(phi).map_or(f64::NAN, |c| c.r_c);
+            let (lo, hi) = values(m, "R_c").fold((r_c(phi_min), r_c(phi_max)), |(a, b), r| (a.min(r), b.max(r)));
             checks.push(check("R_c in [0, 1]", lo >= 0.0 && hi <= 1.0, format!("{name}: R_c in [{lo}, {hi}]")));
             if let (LoadHistory::LoadUnload { t1, .. }, Some(probes)) = (load, &m.probes) {
                 // R_c = sqrt(1 - J^-2)/sin theta_0 has an infinite slope at J = 1, so porosity noise
@@ -121,12 +135,18 @@ fn checks(scene: &Scene, results: &Results, loose: &Results) -> Vec<Check> {
         }
         if m.status == Status::Completed {
             // The time integration error accumulates with the fluid moved, in and out.
+            // Judged at the end of every step against the final throughput (it only grows).
             let b = m.volume_balance;
             let allowed = 100.0 * (rtol * b.throughput + atol);
+            let worst = extremes.balance_error.max(b.error.abs());
             checks.push(check(
                 "volume balance",
-                b.error.abs() <= allowed,
-                format!("{name}: error {:.3e} of throughput {:.3e} (allowed {allowed:.1e})", b.error, b.throughput),
+                worst <= allowed,
+                format!(
+                    "{name}: largest error {worst:.3e} over {} steps, {:.3e} at the end, of throughput {:.3e} (allowed \
+                     {allowed:.1e})",
+                    extremes.steps, b.error, b.throughput
+                ),
             ));
         }
     }

@@ -113,6 +113,8 @@ pub struct ModelRun {
     pub averages: Option<Table>,
     /// The step log, if the scene asked for it.
     pub steps: Option<Table>,
+    /// Extremes over every internal step, if watched.
+    pub step_extremes: Option<crate::output::StepExtremes>,
     pub volume_balance: VolumeBalance,
     /// Steady-state porosity under the largest load, and that load.
     pub phi_ss: Option<f64>,
@@ -183,6 +185,7 @@ pub fn run_model(scene: &Scene, model: Model) -> ModelRun {
         probes: sampler.probes_table.take(),
         averages: sampler.averages_table.take(),
         steps: sampler.steps_table.take(),
+        step_extremes: sampler.step_extremes,
         volume_balance,
         phi_ss: invert_stress(law.as_ref(), load.s_star_max()).ok(),
         s_star_max: load.s_star_max(),
@@ -311,6 +314,7 @@ fn integrate_phase(
         let gained = 0.5 * dt * (q_previous.0 + q.0) + dt * dt / 12.0 * (q_previous.1 - q.1);
         walk.inflow += gained;
         walk.throughput += gained.abs();
+        sampler.watch_step(solver.current().1, walk.inflow);
         match times {
             Some(ts) => {
                 while walk.next < ts.len() && ts[walk.next] <= step.t {

@@ -6,6 +6,6 @@ mod table;
 mod write;
 
 pub use laws::{write_laws, LAWS_COLUMNS};
-pub use sampler::{Sampler, STEP_COLUMNS};
+pub use sampler::{Sampler, StepExtremes, STEP_COLUMNS};
 pub use table::{write_atomic, Table};
 pub use write::{advice, claim_folder, write_results, write_results_with, WriteError};

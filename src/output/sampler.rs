@@ -5,6 +5,17 @@ use crate::discretisation::FiniteVolume;
 use crate::scene::{Output, Quantity};
 use crate::sundials::LastStep;
 
+/// What every internal step reached, over every cell and the wall value: the stress suite's view
+/// between output times.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct StepExtremes {
+    pub phi_min: f64,
+    pub phi_max: f64,
+    /// The largest |integral of phi - time integral of the inflow| at the end of any step.
+    pub balance_error: f64,
+    pub steps: u64,
+}
+
 /// Evaluates the requested fields, probes and averages of one model at a state and appends rows.
 pub struct Sampler {
     fv: FiniteVolume,
@@ -22,6 +33,7 @@ pub struct Sampler {
     pub probes_table: Option<Table>,
     pub averages_table: Option<Table>,
     pub steps_table: Option<Table>,
+    pub step_extremes: Option<StepExtremes>,
 }
 
 /// The columns of the step log: time, step size and order, the point (Z, phi there) where the
@@ -76,6 +88,12 @@ impl Sampler {
             probes_table: (!probes.is_empty()).then(|| Table::new(columns(&probe_fields))),
             averages_table: output.averages.then(|| Table::new(vec!["t".into(), "s_avg".into(), "e_avg".into()])),
             steps_table: output.steps.then(|| Table::new(STEP_COLUMNS.iter().map(|c| c.to_string()).collect())),
+            step_extremes: output.watch_steps.then_some(StepExtremes {
+                phi_min: 0.0,
+                phi_max: 0.0,
+                balance_error: 0.0,
+                steps: 0,
+            }),
             fv,
             fields,
             probe_fields,
@@ -167,6 +185,20 @@ impl Sampler {
             let e_avg: f64 = phi.iter().sum::<f64>() * h;
             table.push_row(&[t, s_avg, e_avg]);
         }
+    }
+
+    /// Fold the state at the end of an internal step into [`StepExtremes`] (if watched), with the
+    /// inflow integrated up to it.
+    pub fn watch_step(&mut self, phi: &[f64], inflow: f64) {
+        let Some(x) = &mut self.step_extremes else { return };
+        let n = phi.len();
+        let wall = wall_value(phi[n - 1], phi[n - 2]);
+        let (lo, hi) = phi.iter().fold((wall, wall), |(lo, hi), &p| (lo.min(p), hi.max(p)));
+        let volume = phi.iter().sum::<f64>() * self.fv.h();
+        x.phi_min = x.phi_min.min(lo);
+        x.phi_max = x.phi_max.max(hi);
+        x.balance_error = x.balance_error.max((volume - inflow).abs());
+        x.steps += 1;
     }
 
     /// Whether the scene asked for the step log (the local errors are fetched only then).

@@ -218,6 +218,9 @@ pub struct Output {
     pub averages: bool,
     /// One row per internal step: its size, order and where its local error estimate peaks.
     pub steps: bool,
+    /// Track the porosity's extremes and the volume balance at every internal step (the stress
+    /// suite's checks; not a scenario key).
+    pub watch_steps: bool,
 }
 
 /// One parameter set of `tendon laws`.

@@ -490,6 +490,7 @@ pub(super) fn parse(text: &str, file: &str, name: &str, overrides: &Overrides) -
         probe_fields,
         averages: o.averages,
         steps: o.steps,
+        watch_steps: false,
     };
     if !models.is_empty() && output.fields.is_empty() && output.probes.is_empty() && !output.averages && !output.steps {
         return Err(c.err("[output]", "nothing to write: ask for fields, probes, averages or steps"));
