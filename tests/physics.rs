@@ -504,3 +504,29 @@ fn unreachable_load_is_explained() {
     let err = invert_stress(&Fib::new(C_F, THETA_0, 0.0, NU), -0.01).unwrap_err();
     assert_eq!(err.to_string(), "the FIB law cannot reach s* = -1e-2 E_f: its stress is bounded below by 0e0 E_f");
 }
+
+/// A law that implements only what `StressLaw` requires gets the trait's defaults: both values at
+/// once, the batch evaluation, and no fibril parts.
+#[test]
+fn stress_law_defaults_evaluate_the_law() {
+    use tendon::physics::StressLaw;
+    struct Cubic;
+    impl StressLaw for Cubic {
+        fn name(&self) -> &'static str {
+            "cubic"
+        }
+        fn stress(&self, phi: f64) -> f64 {
+            phi + phi.powi(3)
+        }
+        fn dstress(&self, phi: f64) -> f64 {
+            1.0 + 3.0 * phi * phi
+        }
+    }
+    let phi = [-0.5, 0.0, 0.1, 2.0];
+    let (mut s, mut d) = ([f64::NAN; 4], [f64::NAN; 4]);
+    Cubic.stress_and_slope_into(&phi, &mut s, &mut d);
+    assert_eq!(s, [-0.625, 0.0, 0.1 + 0.1f64.powi(3), 10.0]);
+    assert_eq!(d, [1.75, 1.0, 1.0 + 3.0 * 0.1 * 0.1, 13.0]);
+    assert_eq!(Cubic.stress_and_slope(2.0), (10.0, 13.0));
+    assert!(Cubic.components(0.1).is_none());
+}
