@@ -16,6 +16,15 @@ fn completed(runs: &[ModelRun], name: &str) -> ModelRun {
     m
 }
 
+/// FIB loaded by s* = 0.069 GPa to t = 1 on `cells` cells, with the given `[solver]`/`[output]` text.
+fn fib_loading(cells: usize, rest: &str) -> ModelRun {
+    let runs = run(&scene(&format!(
+        "models = [\"FIB\"]\n[load]\nkind = \"constant\"\ns_star = 0.069\nt_end = 1.0\n[mesh]\ncells = {cells}\n{rest}"
+    )))
+    .models;
+    completed(&runs, "FIB")
+}
+
 /// The paper's base parameters (NOTES.md), over E_f.
 const C_F: f64 = 0.64;
 const THETA_0: f64 = 0.29;
@@ -273,26 +282,11 @@ fn displacement_and_averages_are_integrals_of_the_profile() {
 #[test]
 fn fib_converges_at_second_order_in_space() {
     let at = |cells: usize| {
-        let runs = run(&scene(&format!(
-            r#"
-models = ["FIB"]
-[load]
-kind = "constant"
-s_star = 0.069
-t_end = 1.0
-[mesh]
-cells = {cells}
-[solver]
-rtol = 1e-10
-atol = 1e-13
-[output]
-times = [0.05, 0.1, 0.25, 0.5, 1.0]
-probes = [0.0, 0.25, 0.5, 0.75, 1.0]
-averages = true
-"#
-        )))
-        .models;
-        let m = completed(&runs, "FIB");
+        let m = fib_loading(
+            cells,
+            "[solver]\nrtol = 1e-10\natol = 1e-13\n[output]\ntimes = [0.05, 0.1, 0.25, 0.5, 1.0]\n\
+             probes = [0.0, 0.25, 0.5, 0.75, 1.0]\naverages = true\n",
+        );
         (m.probes.as_ref().unwrap().column("phi").unwrap(), m.averages.as_ref().unwrap().column("e_avg").unwrap())
     };
     let (coarse, medium, fine) = (at(200), at(400), at(800));
@@ -381,24 +375,10 @@ fn stress_laws_are_their_closed_forms() {
 /// U and Q asked for only at probes (no fields): U(0) = -e_avg, U(1) = 0, and Q(1) = 0 (the bone).
 #[test]
 fn probe_only_displacement_is_the_integral_of_phi() {
-    let runs = run(&scene(
-        r#"
-models = ["FIB"]
-[load]
-kind = "constant"
-s_star = 0.069
-t_end = 1.0
-[mesh]
-cells = 100
-[output]
-times = [0.5, 1.0]
-probes = [0.0, 1.0]
-probe_fields = ["U", "Q"]
-averages = true
-"#,
-    ))
-    .models;
-    let m = completed(&runs, "FIB");
+    let m = fib_loading(
+        100,
+        "[output]\ntimes = [0.5, 1.0]\nprobes = [0.0, 1.0]\nprobe_fields = [\"U\", \"Q\"]\naverages = true\n",
+    );
     assert!(m.fields.is_none());
     let probes = m.probes.as_ref().unwrap();
     let (u, q) = (probes.column("U").unwrap(), probes.column("Q").unwrap());
@@ -415,22 +395,7 @@ averages = true
 /// and BDF orders 1..=5, and the error peak at a grid point.
 #[test]
 fn step_log_has_a_row_per_step() {
-    let runs = run(&scene(
-        r#"
-models = ["FIB"]
-[load]
-kind = "constant"
-s_star = 0.069
-t_end = 1.0
-[mesh]
-cells = 50
-[output]
-times = [1.0]
-steps = true
-"#,
-    ))
-    .models;
-    let m = completed(&runs, "FIB");
+    let m = fib_loading(50, "[output]\ntimes = [1.0]\nsteps = true\n");
     let steps = m.steps.as_ref().expect("step log written");
     assert_eq!(steps.len() as u64, m.total.steps);
     let (t, h, order) = (steps.column("t").unwrap(), steps.column("h").unwrap(), steps.column("order").unwrap());

@@ -129,7 +129,7 @@ fn converge_uses_the_exact_solution_and_sees_second_order() {
 
 /// At the paper's load (phi* = 0.038) the constant-mobility scene is still exactly linear: `converge`
 /// compares it with the series and sees the scheme's second order. The same scene with constant
-/// permeability has mobility 1/J (its phi differs from the series by ~4e-4, the model difference), so
+/// permeability has mobility 1/J (its phi differs from the series by the model difference), so
 /// `converge` must compare it with its finest mesh instead.
 #[test]
 fn converge_calls_the_series_exact_only_for_linear_diffusion() {
