@@ -32,9 +32,12 @@
 //! assert_eq!(r_c[0], 1.0); // all fibrils taut at the end of loading
 //! assert!((r_c[1] - 0.26).abs() < 0.01); // about 26% still taut at t = 21 (the paper's figure 6b)
 //!
+//! // The results as one set: written into a staging folder, swapped into place by one rename.
 //! let dir = std::env::temp_dir().join("tendon-doc-example");
-//! tendon::output::claim_folder(&dir, &scene, true)?;
-//! tendon::output::write_results(&dir, &scene, &results)?;
+//! let content = tendon::output::scene_content(&scene, false);
+//! let mut set = tendon::output::ResultSet::claim(&dir, &content, &tendon::output::content_hash(&content), true)?;
+//! tendon::output::write_results(set.staging(), &scene, &results)?;
+//! set.commit()?;
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
@@ -45,6 +48,7 @@ pub mod output;
 pub mod physics;
 pub mod plot;
 pub mod scene;
+pub mod stop;
 pub mod sundials;
 
 pub use drive::{run, Results};

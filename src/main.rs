@@ -270,14 +270,18 @@ fn run(args: RunArgs) -> Result<(), Failure> {
             args.scenario.display()
         )));
     }
-    let dir = out_dir(&args.out, &scene);
-    output::claim_folder(&dir, &scene, args.force).map_err(Failure::output)?;
     if args.reference && scene.output.times.is_none() {
         return Err(Failure::input(format!(
             "{}: [output] times: --reference compares runs at the same output times: list them",
             args.scenario.display()
         )));
     }
+    // From here on SIGINT and SIGTERM stop the solve and write what it computed.
+    tendon::stop::install().map_err(|e| Failure::output(format!("cannot handle signals: {e}")))?;
+    let dir = out_dir(&args.out, &scene);
+    let content = output::scene_content(&scene, args.reference);
+    let mut set =
+        output::ResultSet::claim(&dir, &content, &output::content_hash(&content), args.force).map_err(Failure::output)?;
     let (results, extra) = if args.reference {
         let (results, estimates) = tendon::analysis::convergence::reference(&scene, progress);
         for e in &estimates {
@@ -326,10 +330,27 @@ fn run(args: RunArgs) -> Result<(), Failure> {
             eprintln!("{}: solver failed at t = {t_reached}: {error} ({})", m.model.name(), output::advice(error));
         }
     }
-    let written = output::write_results_with(&dir, &scene, &results, extra).map_err(Failure::output)?;
+    let written = output::write_results_with(set.staging(), &scene, &results, extra)
+        .and_then(|written| set.commit().map(|()| written))
+        .map_err(|e| Failure::output(format!("{}; {} keeps what it held before", set.in_target(e), dir.display())))?;
     say!("wrote {} files to {}", written.len(), dir.display());
     if args.plot {
         draw(&dir, args.format, &scene.figures)?;
+    }
+    drop(set);
+    if let Some(signal) = tendon::stop::requested() {
+        let name = tendon::stop::signal_name(signal);
+        let stopped = results.models.iter().find_map(|m| match &m.status {
+            Status::Failed { t_reached, error: tendon::sundials::Error::Interrupted { .. } } => {
+                Some(format!("{} at t = {t_reached}", m.model.name()))
+            }
+            _ => None,
+        });
+        let message = match stopped {
+            Some(at) => format!("stopped by {name} ({at}); what was computed is in {}", dir.display()),
+            None => format!("{name} arrived after the solve; the results in {} are complete", dir.display()),
+        };
+        return Err(Failure { code: tendon::stop::exit_status(signal), message });
     }
     if results.completed() {
         Ok(())
@@ -398,6 +419,13 @@ fn progress(message: &str) {
     }
 }
 
+/// Refuse meshes of a study that would not fit in memory (before anything is allocated).
+fn fits_in_memory(scene: &Scene, file: &Path, cells: &[usize]) -> Result<(), Failure> {
+    let mut largest = scene.clone();
+    largest.cells = cells.iter().copied().max().unwrap_or(scene.cells);
+    tendon::scene::memory::check(&largest, &file.display().to_string(), true).map_err(Failure::input)
+}
+
 fn converge(args: ConvergeArgs) -> Result<(), Failure> {
     let overrides = Overrides { atol: args.atol, ..Default::default() };
     let scene = Scene::from_file(&args.scenario, &overrides).map_err(Failure::input)?;
@@ -407,6 +435,7 @@ fn converge(args: ConvergeArgs) -> Result<(), Failure> {
     if let Some(&n) = args.cells.iter().find(|&&n| n < 2) {
         return Err(Failure::input(format!("--cells: {n} is not allowed: every mesh needs at least 2 cells")));
     }
+    fits_in_memory(&scene, &args.scenario, &args.cells)?;
     let rtols = args.rtol.unwrap_or_else(|| vec![scene.solver.tolerances.rtol]);
     if let Some(r) = rtols.iter().find(|r| r.is_nan() || **r <= 0.0) {
         return Err(Failure::input(format!("--rtol: {r} is not allowed: must be positive")));
@@ -459,6 +488,7 @@ fn bench(args: BenchArgs) -> Result<(), Failure> {
     if args.cells.is_empty() || args.cells.iter().any(|&n| n < 2) {
         return Err(Failure::input("--cells: give meshes of at least 2 cells"));
     }
+    fits_in_memory(&scene, &args.scenario, &args.cells)?;
     if args.rtol.is_empty() || args.rtol.iter().any(|r| r.is_nan() || *r <= 0.0) {
         return Err(Failure::input("--rtol: give positive tolerances"));
     }

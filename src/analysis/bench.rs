@@ -144,17 +144,12 @@ fn run_once(scene: &Scene) -> Option<Outcome> {
     Some(Outcome { z: z[1..block - 1].to_vec(), phi: profiles, r_c_end, wall, stats: m.total, phases })
 }
 
-/// FNV-1a: a stable hash of the scene's content for the reference cache's file name.
-fn fnv(text: &str) -> u64 {
-    text.bytes().fold(0xcbf29ce484222325, |h, b| (h ^ b as u64).wrapping_mul(0x100000001b3))
-}
-
 /// The reference for `model`: from the cache in `dir` when its key matches, else computed (IDA, band)
 /// at `cells` and `rtol` and cached.
 pub fn reference(scene: &Scene, model: Model, cells: usize, rtol: f64, dir: &Path) -> Option<Reference> {
     let atol = rtol * scene.solver.tolerances.atol / scene.solver.tolerances.rtol;
     let key = format!("{}\n{}\n{cells}\n{rtol:e}\n{atol:e}", scene.source, model.name());
-    let path = dir.join(format!("reference-{}-{:016x}.json", model.file_prefix(), fnv(&key)));
+    let path = dir.join(format!("reference-{}-{:016x}.json", model.file_prefix(), crate::output::fnv1a(&key)));
     if let Some(cached) = std::fs::read_to_string(&path).ok().and_then(|t| serde_json::from_str(&t).ok()) {
         return Some(cached);
     }
@@ -302,7 +297,7 @@ pub fn bench_peer(
     reference: &Reference,
     scratch: &Path,
 ) -> Result<BenchRow, String> {
-    let profile = scratch.join(format!("peer-{}-{cells}-{rtol:e}.csv", fnv(name)));
+    let profile = scratch.join(format!("peer-{}-{cells}-{rtol:e}.csv", crate::output::fnv1a(name)));
     let mut walls = Vec::new();
     let mut last = String::new();
     for _ in 0..repeat.max(1) {

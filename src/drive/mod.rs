@@ -290,6 +290,9 @@ fn integrate_phase(
     };
     let (mut t_previous, mut q_previous) = (phase.t_start, inflow_at(solver, phase.t_start)?);
     loop {
+        if let Some(signal) = crate::stop::requested() {
+            return Err(Error::Interrupted { signal });
+        }
         if walk.steps == max_steps {
             return Err(Error::StepLimit { limit: max_steps });
         }

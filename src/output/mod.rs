@@ -1,11 +1,15 @@
 //! What a run writes: derived quantities (only those asked for), CSV tables and run.json.
 
+mod atomic;
+mod folder;
 mod laws;
 mod sampler;
 mod table;
 mod write;
 
+pub use atomic::{remove_dead_leftovers, write_atomic};
+pub use folder::ResultSet;
 pub use laws::{write_laws, LAWS_COLUMNS};
 pub use sampler::{Sampler, STEP_COLUMNS};
-pub use table::{write_atomic, Table};
-pub use write::{advice, claim_folder, write_results, write_results_with, WriteError};
+pub use table::Table;
+pub use write::{advice, content_hash, fnv1a, scene_content, write_results, write_results_with, WriteError};

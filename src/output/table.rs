@@ -1,6 +1,6 @@
 //! An in-memory table of numbers with named columns, and its CSV form.
 
-use std::io::Write;
+use super::write_atomic;
 use std::path::Path;
 
 /// Rows of f64 under named columns, stored row-major.
@@ -57,25 +57,4 @@ impl Table {
             csv.flush()
         })
     }
-}
-
-/// Write a file through a temporary sibling and rename it into place, so a crash or Ctrl-C never
-/// leaves a half-written file and never destroys the previous one.
-pub fn write_atomic(
-    path: &Path,
-    fill: impl FnOnce(&mut std::io::BufWriter<std::fs::File>) -> std::io::Result<()>,
-) -> std::io::Result<()> {
-    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-    let tmp = path.with_file_name(format!(".{name}.{}.tmp", std::process::id()));
-    let result = (|| {
-        let mut w = std::io::BufWriter::new(std::fs::File::create(&tmp)?);
-        fill(&mut w)?;
-        w.flush()?;
-        w.get_ref().sync_all()?;
-        std::fs::rename(&tmp, path)
-    })();
-    if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
-    }
-    result
 }

@@ -13,6 +13,18 @@ pub enum WriteError {
     Occupied {
         dir: PathBuf,
         other: String,
+        /// The keys of the resolved content that differ.
+        differs: Vec<String>,
+    },
+    /// Another run holds the folder's lock.
+    Busy {
+        dir: PathBuf,
+        pid: Option<u32>,
+    },
+    /// The folder cannot take a result set (not a folder, a mount point, holds other folders).
+    Unusable {
+        dir: PathBuf,
+        why: String,
     },
     Io {
         path: PathBuf,
@@ -23,12 +35,26 @@ pub enum WriteError {
 impl std::fmt::Display for WriteError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
-            WriteError::Occupied { dir, other } => write!(
-                f,
-                "{} holds the results of scene \"{other}\"; choose another --out or pass --force to overwrite them",
-                dir.display()
-            ),
-            WriteError::Io { path, error } => write!(f, "cannot write {}: {error}", path.display()),
+            WriteError::Occupied { dir, other, differs } => {
+                write!(f, "{} holds the results of another scene (\"{other}\"", dir.display())?;
+                if !differs.is_empty() {
+                    write!(f, ", different in {}", differs.join(", "))?;
+                }
+                write!(f, "); choose another --out or pass --force to replace them")
+            }
+            WriteError::Busy { dir, pid } => {
+                let by = pid.map_or_else(|| "another tendon run".to_string(), |p| format!("another tendon run (pid {p})"));
+                write!(f, "{} is being written by {by}; wait for it to end or choose another --out", dir.display())
+            }
+            WriteError::Unusable { dir, why } => write!(f, "cannot write results to {}: {why}", dir.display()),
+            WriteError::Io { path, error } => {
+                write!(f, "cannot write {}: {error}", path.display())?;
+                match error.kind() {
+                    std::io::ErrorKind::StorageFull => write!(f, " (the disk is full)"),
+                    std::io::ErrorKind::FileTooLarge => write!(f, " (the file size limit, ulimit -f)"),
+                    _ => Ok(()),
+                }
+            }
         }
     }
 }
@@ -39,23 +65,42 @@ fn io(path: &Path) -> impl FnOnce(std::io::Error) -> WriteError + '_ {
     move |error| WriteError::Io { path: path.to_path_buf(), error }
 }
 
-/// Refuse to write into a folder that holds another scene's run.json, unless forced.
-pub fn claim_folder(dir: &Path, scene: &Scene, force: bool) -> Result<(), WriteError> {
-    std::fs::create_dir_all(dir).map_err(io(dir))?;
-    let previous = dir.join("run.json");
-    if force || !previous.exists() {
-        return Ok(());
+/// FNV-1a, 64 bits: a stable hash of text (the same on every machine and version).
+pub fn fnv1a(text: &str) -> u64 {
+    text.bytes().fold(0xcbf29ce484222325, |h, b| (h ^ b as u64).wrapping_mul(0x100000001b3))
+}
+
+/// What a run's results depend on, resolved (after defaults and command-line overrides): the
+/// models, material, load, mesh, solver and outputs, and whether it is a reference run (which writes
+/// other columns). run.json records these keys; not the file name, comments or figures.
+pub fn scene_content(scene: &Scene, reference: bool) -> Value {
+    let m = &scene.material;
+    let mut content = json!({
+        "models": scene.models.iter().map(|m| m.name()).collect::<Vec<_>>(),
+        "material": m,
+        "load": scene.load.as_ref().map(|l| load_json(l, m.e_f_gpa)),
+        "mesh": {"cells": scene.cells},
+        "solver": scene.solver,
+        "output": {
+            "times": scene.output.times,
+            "fields": scene.output.fields.iter().map(|q| q.name()).collect::<Vec<_>>(),
+            "probes": scene.output.probes,
+            "probe_fields": scene.output.probe_fields.iter().map(|q| q.name()).collect::<Vec<_>>(),
+            "averages": scene.output.averages,
+            "steps": scene.output.steps,
+            "U_sign": "U(Z,t) = -integral from Z to 1 of phi, so U <= 0 under tension and e_avg = -U(0,t)",
+        },
+    });
+    if reference {
+        content["reference"] = json!(true);
     }
-    let other = std::fs::read_to_string(&previous)
-        .ok()
-        .and_then(|text| serde_json::from_str::<Value>(&text).ok())
-        .and_then(|v| v.get("scene").and_then(Value::as_str).map(String::from))
-        .unwrap_or_else(|| "unknown".into());
-    if other == scene.name {
-        Ok(())
-    } else {
-        Err(WriteError::Occupied { dir: dir.to_path_buf(), other })
-    }
+    content
+}
+
+/// The identity of a scene's results: the hash of its resolved content (16 hex digits), recorded
+/// in run.json as `scene_hash`.
+pub fn content_hash(content: &Value) -> String {
+    format!("{:016x}", fnv1a(&content.to_string()))
 }
 
 /// What to tell a user whose run failed.
@@ -66,6 +111,7 @@ pub fn advice(error: &crate::sundials::Error) -> &'static str {
             "loosen rtol/atol or use more cells; check the load is reachable"
         }
         "IDA_TOO_MUCH_ACC" | "CV_TOO_MUCH_ACC" => "rtol/atol are below what double precision can deliver: loosen them",
+        "INTERRUPTED" => "the run was stopped on request; run it again for the whole result",
         _ => "see the SUNDIALS message; try looser tolerances or a different [solver] method",
     }
 }
@@ -88,7 +134,7 @@ fn load_json(load: &LoadHistory, e_f: f64) -> Value {
 fn model_json(run: &ModelRun, files: &[String]) -> Value {
     let mut v = json!({
         "name": run.model.name(),
-        "status": if run.status == Status::Completed { "completed" } else { "failed" },
+        "status": status_name(&run.status),
         "phi_ss": run.phi_ss,
         "s_star_max": run.s_star_max,
         "wall_seconds": run.wall_seconds,
@@ -106,7 +152,17 @@ fn model_json(run: &ModelRun, files: &[String]) -> Value {
     v
 }
 
-/// Write every table of every model and run.json into `dir` (already claimed); returns the paths.
+/// How a model's run ended, in run.json's words.
+fn status_name(status: &Status) -> &'static str {
+    match status {
+        Status::Completed => "completed",
+        Status::Failed { error: crate::sundials::Error::Interrupted { .. }, .. } => "interrupted",
+        Status::Failed { .. } => "failed",
+    }
+}
+
+/// Write every table of every model and run.json into `dir` (a [`super::ResultSet`]'s staging
+/// folder); returns the paths.
 pub fn write_results(dir: &Path, scene: &Scene, results: &Results) -> Result<Vec<PathBuf>, WriteError> {
     write_results_with(dir, scene, results, Value::Null)
 }
@@ -137,29 +193,21 @@ pub fn write_results_with(
         models.push(model_json(run, &files));
     }
     let (runtime, headers) = crate::sundials::sundials_version();
-    let m = &scene.material;
-    let mut run_json = json!({
+    let mut run_json = scene_content(scene, extra.get("reference").is_some());
+    let status = results.models.iter().map(|m| status_name(&m.status)).find(|s| *s != "completed");
+    let more = json!({
         "scene": scene.name,
-        "status": if results.completed() { "completed" } else { "failed" },
+        "scene_hash": content_hash(&run_json),
+        "status": status.unwrap_or("completed"),
         "tendon_version": env!("CARGO_PKG_VERSION"),
         "sundials": {"runtime": runtime, "headers": headers},
         "units": "non-dimensional: stresses over E_f, Z over L_0, t over L_0^2/(k_0 E_f); *_gpa keys in GPa",
-        "material": m,
-        "load": scene.load.as_ref().map(|l| load_json(l, m.e_f_gpa)),
-        "mesh": {"cells": scene.cells},
-        "solver": scene.solver,
-        "output": {
-            "times": scene.output.times,
-            "fields": scene.output.fields.iter().map(|q| q.name()).collect::<Vec<_>>(),
-            "probes": scene.output.probes,
-            "probe_fields": scene.output.probe_fields.iter().map(|q| q.name()).collect::<Vec<_>>(),
-            "averages": scene.output.averages,
-            "steps": scene.output.steps,
-            "U_sign": "U(Z,t) = -integral from Z to 1 of phi, so U <= 0 under tension and e_avg = -U(0,t)",
-        },
         "models": models,
         "scenario": scene.source,
     });
+    if let (Value::Object(more), Some(object)) = (more, run_json.as_object_mut()) {
+        object.extend(more);
+    }
     if let (Value::Object(extra), Some(object)) = (extra, run_json.as_object_mut()) {
         object.extend(extra);
     }

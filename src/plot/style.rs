@@ -5,7 +5,6 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::{register_font, FontStyle};
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::OnceLock;
 
 /// Font family name the embedded font is registered under.
@@ -653,8 +652,9 @@ pub(crate) fn box_filter(big: &[u8], width: usize, k: usize) -> Vec<u8> {
     small
 }
 
-/// Draws at `PNG_SUPERSAMPLE` times the size, box-filters down, and saves `tmp`.
-fn render_png(tmp: &Path, (w, h): (u32, u32), scene: &Scene) -> Result<(), String> {
+/// Draws at `PNG_SUPERSAMPLE` times the size, box-filters down, and encodes the PNG into `out`.
+fn render_png(out: &mut impl std::io::Write, (w, h): (u32, u32), scene: &Scene) -> Result<(), String> {
+    use image::ImageEncoder;
     let k = PNG_SUPERSAMPLE;
     let (bw, bh) = (w * k, h * k);
     let mut big = vec![255u8; (bw as usize) * (bh as usize) * 3];
@@ -663,47 +663,34 @@ fn render_png(tmp: &Path, (w, h): (u32, u32), scene: &Scene) -> Result<(), Strin
         scene.draw(&root, Scale(k))?;
     }
     let small = box_filter(&big, bw as usize, k as usize);
-    let root = BitMapBackend::new(tmp, (w, h)).into_drawing_area();
-    root.draw(&BitMapElement::with_owned_buffer((0, 0), (w, h), small).ok_or("bad image buffer")?)
-        .map_err(|e| e.to_string())?;
-    root.present().map_err(|e| e.to_string())
+    image::codecs::png::PngEncoder::new(out)
+        .write_image(&small, w, h, image::ColorType::Rgb8)
+        .map_err(|e| e.to_string())
 }
 
-/// Temporary sibling of `path`, keeping the extension (the PNG encoder reads it).
-fn temp_path(path: &Path, format: Format) -> PathBuf {
-    let stem = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
-    // Process id and a counter keep concurrent writers (threads, processes) apart.
-    static COUNTER: AtomicUsize = AtomicUsize::new(0);
-    let n = COUNTER.fetch_add(1, Ordering::Relaxed);
-    let name = format!(".{stem}.tmp{}-{n}.{}", std::process::id(), format.extension());
-    path.with_file_name(name)
-}
-
-/// Renders `scene` to a temporary file next to `path`, then renames it into place.
+/// Renders `scene` into `path` through the one atomic writer.
 pub(crate) fn write_scene(path: &Path, format: Format, scene: &Scene) -> Result<(), PlotError> {
-    let tmp = temp_path(path, format);
-    let size = scene.size();
-    let drawn: Result<(), PlotError> = match format {
-        Format::Svg => {
-            let mut svg = String::new();
-            let r = {
-                let root = SVGBackend::with_string(&mut svg, size).into_drawing_area();
-                scene.draw(&root, Scale(1))
-            };
-            r.map_err(|message| PlotError::Draw { path: path.to_path_buf(), message }).and_then(|()| {
-                std::fs::write(&tmp, svg.as_bytes()).map_err(|source| PlotError::Io { path: tmp.clone(), source })
-            })
-        }
-        Format::Png => {
-            render_png(&tmp, size, scene).map_err(|message| PlotError::Draw { path: path.to_path_buf(), message })
-        }
-    };
-    if let Err(e) = drawn {
-        let _ = std::fs::remove_file(&tmp);
-        return Err(e);
+    // Drawing errors are kept apart from the writer's I/O errors, to be reported as such.
+    let mut drawing = None;
+    let written = crate::output::write_atomic(path, |w| {
+        let drawn = match format {
+            Format::Svg => {
+                let mut svg = String::new();
+                let r = {
+                    let root = SVGBackend::with_string(&mut svg, scene.size()).into_drawing_area();
+                    scene.draw(&root, Scale(1))
+                };
+                r.map(|()| std::io::Write::write_all(w, svg.as_bytes()))
+            }
+            Format::Png => render_png(w, scene.size(), scene).map(Ok),
+        };
+        drawn.unwrap_or_else(|message| {
+            drawing = Some(message);
+            Err(std::io::Error::other("drawing failed"))
+        })
+    });
+    match (drawing, written) {
+        (Some(message), _) => Err(PlotError::Draw { path: path.to_path_buf(), message }),
+        (None, written) => written.map_err(|source| PlotError::Io { path: path.to_path_buf(), source }),
     }
-    std::fs::rename(&tmp, path).map_err(|source| {
-        let _ = std::fs::remove_file(&tmp);
-        PlotError::Io { path: path.to_path_buf(), source }
-    })
 }

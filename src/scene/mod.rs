@@ -2,6 +2,7 @@
 //! the file, the key and what is allowed), and the resolved, non-dimensional [`Scene`].
 
 mod load;
+pub mod memory;
 mod raw;
 
 pub use load::{LoadHistory, LoadPiece, Phase};
@@ -269,8 +270,11 @@ impl Scene {
     }
 
     /// Parse and validate scenario text; `file` names it in errors, `name` becomes [`Scene::name`].
+    /// A scene whose run would not fit in memory is refused here, before anything is allocated.
     pub fn from_toml(text: &str, file: &str, name: &str, overrides: &Overrides) -> Result<Self, SceneError> {
-        raw::parse(text, file, name, overrides)
+        let scene = raw::parse(text, file, name, overrides)?;
+        memory::check(&scene, file, overrides.cells.is_some())?;
+        Ok(scene)
     }
 
     /// The load history; `run` needs one (a laws-only scenario has none).

@@ -29,6 +29,8 @@ pub enum Error {
     /// The run took `[solver] max_steps` internal steps without reaching its end (counted by the
     /// driver: in one-step mode SUNDIALS' own limit applies per call, i.e. never).
     StepLimit { limit: u64 },
+    /// The driver stopped between steps because the process received `signal` (SIGINT, SIGTERM).
+    Interrupted { signal: i32 },
 }
 
 impl std::fmt::Display for Error {
@@ -41,6 +43,7 @@ impl std::fmt::Display for Error {
             Error::Null { function } => write!(f, "{function} returned NULL"),
             Error::Panic { callback, message } => write!(f, "the {callback} callback panicked: {message}"),
             Error::StepLimit { limit } => write!(f, "took the limit of {limit} internal steps ([solver] max_steps)"),
+            Error::Interrupted { signal } => write!(f, "stopped by {}", crate::stop::signal_name(*signal)),
         }
     }
 }
@@ -55,6 +58,7 @@ impl Error {
             Error::Null { .. } => "NULL",
             Error::Panic { .. } => "PANIC",
             Error::StepLimit { .. } => "MAX_STEPS",
+            Error::Interrupted { .. } => "INTERRUPTED",
         }
     }
 }

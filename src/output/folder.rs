@@ -1,0 +1,309 @@
+//! A run's output folder as one result set, whole or untouched.
+//!
+//! [`ResultSet::claim`] locks the target against other runs (an advisory lock on `.<name>.lock`
+//! beside it, held until the set is dropped), removes what dead runs left, refuses another scene's
+//! results unless forced, and makes a fresh staging folder `.<name>.staging-<pid>` beside the target,
+//! which proves the place writable before any work. The run writes into the staging folder;
+//! [`ResultSet::commit`] swaps it with the target in one rename (Linux's `RENAME_EXCHANGE`) and then
+//! removes the earlier set. Until that rename the target keeps its earlier results, whole; after it,
+//! only the new ones. Files in the target that no run writes (the user's, `laws.csv`, `converge.csv`)
+//! are hard-linked into the new set, so they survive the swap.
+
+use super::atomic::{alive, remove_dead_leftovers, temp_owner};
+use super::WriteError;
+use crate::scene::Model;
+use serde_json::Value;
+use std::fs::File;
+use std::io::Write;
+use std::os::unix::fs::MetadataExt;
+use std::path::{Path, PathBuf};
+
+/// A claimed output folder; dropping it without [`ResultSet::commit`] removes the staging folder and
+/// leaves the target as it was.
+pub struct ResultSet {
+    /// The target as the user named it (for messages).
+    shown: PathBuf,
+    /// The target, absolute (symbolic links resolved: the set replaces what they point to).
+    target: PathBuf,
+    staging: PathBuf,
+    /// The old set's files, from its run.json: they are not carried into the new set.
+    listed: Vec<String>,
+    _lock: File,
+    committed: bool,
+}
+
+/// The folder a run's figures go in, part of its result set.
+const FIGURES: &str = "figures";
+
+/// Whether `name` in a result folder is a run's own file (replaced with the set, never carried).
+fn is_result_file(name: &str, listed: &[String]) -> bool {
+    let table = |m: Model| name.strip_prefix(m.file_prefix()).is_some_and(|r| r.starts_with('_') && r.ends_with(".csv"));
+    name == "run.json"
+        || name == FIGURES
+        || listed.iter().any(|l| l == name)
+        || [Model::Fib, Model::NeoHookean, Model::Linear].into_iter().any(table)
+}
+
+fn io(path: &Path) -> impl FnOnce(std::io::Error) -> WriteError + '_ {
+    move |error| WriteError::Io { path: path.to_path_buf(), error }
+}
+
+/// The names of a previous set's files and its content hash, from its run.json.
+fn previous(run_json: &Value) -> (Vec<String>, Option<&str>) {
+    let models = run_json.get("models").and_then(Value::as_array).map(Vec::as_slice).unwrap_or_default();
+    let files = models
+        .iter()
+        .filter_map(|m| m.get("files").and_then(Value::as_array))
+        .flatten()
+        .filter_map(|f| f.as_str().map(String::from))
+        .collect();
+    (files, run_json.get("scene_hash").and_then(Value::as_str))
+}
+
+impl ResultSet {
+    /// Claim `dir` for a run whose resolved content is `content` (hash `hash`, see
+    /// [`super::content_hash`]): lock it, clean up after dead runs, check that it is free for this
+    /// scene (or `force`), and make the staging folder.
+    pub fn claim(dir: &Path, content: &Value, hash: &str, force: bool) -> Result<Self, WriteError> {
+        let unusable = |why: String| WriteError::Unusable { dir: dir.to_path_buf(), why };
+        let exists = match std::fs::metadata(dir) {
+            Ok(m) if !m.is_dir() => return Err(unusable("it is not a folder (--out names a folder)".into())),
+            Ok(_) => true,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => false,
+            Err(e) => return Err(io(dir)(e)),
+        };
+        let target = if exists {
+            std::fs::canonicalize(dir).map_err(io(dir))?
+        } else {
+            let parent = dir.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+            std::fs::create_dir_all(parent).map_err(io(parent))?;
+            let name = dir.file_name().ok_or_else(|| unusable("it has no folder name".into()))?;
+            std::fs::canonicalize(parent).map_err(io(parent))?.join(name)
+        };
+        let (Some(parent), Some(name)) = (target.parent(), target.file_name()) else {
+            return Err(unusable("the root cannot be replaced as a whole".into()));
+        };
+        let name = name.to_string_lossy().into_owned();
+        if exists && std::fs::metadata(parent).map_err(io(parent))?.dev() != std::fs::metadata(&target).map_err(io(dir))?.dev()
+        {
+            return Err(unusable(
+                "it is a mount point, and a result set is replaced by renaming its folder: use a folder inside it".into(),
+            ));
+        }
+        let lock = lock(&parent.join(format!(".{name}.lock")), dir)?;
+        remove_dead_staging(parent, &name, &target);
+        let listed = if exists { check_previous(dir, &target, content, hash, force)? } else { Vec::new() };
+        let staging = parent.join(format!(".{name}.staging-{}", std::process::id()));
+        if staging.exists() {
+            // A dead run's with our pid (pids are reused).
+            std::fs::remove_dir_all(&staging).map_err(io(&staging))?;
+        }
+        std::fs::create_dir(&staging).map_err(io(dir))?;
+        let set = Self { shown: dir.to_path_buf(), target, staging, listed, _lock: lock, committed: false };
+        set.check_writable()?;
+        Ok(set)
+    }
+
+    /// Write one byte into the staging folder, and into the target (whose earlier files the commit
+    /// removes), so that a read-only or full place is found before the solve.
+    fn check_writable(&self) -> Result<(), WriteError> {
+        let probe = |dir: &Path| -> Result<(), WriteError> {
+            let path = dir.join(format!(".writable.{}.tmp", std::process::id()));
+            let written = File::create(&path).and_then(|mut f| f.write_all(b"\n").and_then(|()| f.sync_all()));
+            let _ = std::fs::remove_file(&path);
+            written.map_err(io(&self.shown))
+        };
+        probe(&self.staging)?;
+        if self.target.exists() {
+            probe(&self.target)?;
+        }
+        Ok(())
+    }
+
+    /// Where the run writes its files until [`ResultSet::commit`].
+    pub fn staging(&self) -> &Path {
+        &self.staging
+    }
+
+    /// An error of writing into the staging folder, told with the file's place in the target.
+    pub fn in_target(&self, error: WriteError) -> WriteError {
+        match error {
+            WriteError::Io { path, error } => {
+                let path = path.strip_prefix(&self.staging).map_or(path.clone(), |file| self.shown.join(file));
+                WriteError::Io { path, error }
+            }
+            other => other,
+        }
+    }
+
+    /// Swap the staging folder into place in one rename, then remove the earlier set. Files of the
+    /// target that no run writes are carried over first.
+    pub fn commit(&mut self) -> Result<(), WriteError> {
+        let parent = self.target.parent().expect("claimed targets have a parent");
+        if self.target.exists() {
+            self.carry_over()?;
+            File::open(&self.staging).and_then(|d| d.sync_all()).map_err(io(&self.shown))?;
+            match rustix::fs::renameat_with(
+                rustix::fs::CWD,
+                &self.staging,
+                rustix::fs::CWD,
+                &self.target,
+                rustix::fs::RenameFlags::EXCHANGE,
+            ) {
+                // The staging path now holds the earlier set.
+                Ok(()) => self.committed = true,
+                Err(e) if e == rustix::io::Errno::INVAL || e == rustix::io::Errno::NOSYS => {
+                    // A file system without the exchange: move the earlier set aside first (a run killed
+                    // between the two renames leaves it there, and the next run puts it back).
+                    let old = parent.join(format!(".{}.old-{}", self.name(), std::process::id()));
+                    std::fs::rename(&self.target, &old).map_err(io(&self.shown))?;
+                    if let Err(e) = std::fs::rename(&self.staging, &self.target) {
+                        let _ = std::fs::rename(&old, &self.target);
+                        return Err(io(&self.shown)(e));
+                    }
+                    self.committed = true;
+                    let _ = std::fs::rename(&old, &self.staging);
+                }
+                Err(e) => return Err(io(&self.shown)(e.into())),
+            }
+            // The earlier set: what cannot be removed now, the next run removes (its owner is gone).
+            let _ = std::fs::remove_dir_all(&self.staging);
+        } else {
+            std::fs::rename(&self.staging, &self.target).map_err(io(&self.shown))?;
+            self.committed = true;
+        }
+        // The swap is done: a failed flush of the parent's entry cannot undo it.
+        let _ = File::open(parent).and_then(|d| d.sync_all());
+        Ok(())
+    }
+
+    fn name(&self) -> String {
+        self.target.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default()
+    }
+
+    /// Hard-link (or copy, where links are not possible) the target's files that no run writes into
+    /// the staging folder.
+    fn carry_over(&self) -> Result<(), WriteError> {
+        for entry in std::fs::read_dir(&self.target).map_err(io(&self.shown))?.flatten() {
+            let name = entry.file_name().to_string_lossy().into_owned();
+            let new = self.staging.join(entry.file_name());
+            if is_result_file(&name, &self.listed) || temp_owner(&name).is_some() || new.exists() {
+                continue;
+            }
+            let old = entry.path();
+            std::fs::hard_link(&old, &new).or_else(|_| std::fs::copy(&old, &new).map(|_| ())).map_err(io(&old))?;
+        }
+        Ok(())
+    }
+}
+
+impl Drop for ResultSet {
+    fn drop(&mut self) {
+        if !self.committed {
+            let _ = std::fs::remove_dir_all(&self.staging);
+        }
+    }
+}
+
+/// Take the advisory lock of a target (at once or not at all) and write our pid into it.
+fn lock(path: &Path, dir: &Path) -> Result<File, WriteError> {
+    let mut file =
+        File::options().read(true).write(true).create(true).truncate(false).open(path).map_err(io(dir))?;
+    match file.try_lock() {
+        Ok(()) => {}
+        Err(std::fs::TryLockError::WouldBlock) => {
+            let pid = std::fs::read_to_string(path).ok().and_then(|s| s.trim().parse().ok());
+            return Err(WriteError::Busy { dir: dir.to_path_buf(), pid });
+        }
+        Err(std::fs::TryLockError::Error(e)) => return Err(io(path)(e)),
+    }
+    file.set_len(0).and_then(|()| writeln!(file, "{}", std::process::id())).map_err(io(path))?;
+    Ok(file)
+}
+
+/// Remove the staging folders of dead runs into `target` (and put back an earlier set that a run
+/// killed mid-swap left aside), and the temporary files of dead writers inside the target.
+fn remove_dead_staging(parent: &Path, name: &str, target: &Path) {
+    let (staging, old) = (format!(".{name}.staging-"), format!(".{name}.old-"));
+    for entry in std::fs::read_dir(parent).into_iter().flatten().flatten() {
+        let file = entry.file_name().to_string_lossy().into_owned();
+        let (owner, aside) = match (file.strip_prefix(&staging), file.strip_prefix(&old)) {
+            (Some(pid), _) => (pid.parse::<u32>(), false),
+            (_, Some(pid)) => (pid.parse::<u32>(), true),
+            _ => continue,
+        };
+        if owner.is_ok_and(|pid| !alive(pid)) {
+            if aside && !target.exists() {
+                let _ = std::fs::rename(entry.path(), target);
+            } else {
+                let _ = std::fs::remove_dir_all(entry.path());
+            }
+        }
+    }
+    remove_dead_leftovers(target);
+    remove_dead_leftovers(&target.join(FIGURES));
+}
+
+/// Check that an existing target is free for a run of `content`: empty, this scene's results, or
+/// (with `force`) another scene's; never a folder holding folders a run does not write. Returns the
+/// earlier set's file names.
+fn check_previous(
+    dir: &Path,
+    target: &Path,
+    content: &Value,
+    hash: &str,
+    force: bool,
+) -> Result<Vec<String>, WriteError> {
+    let run_json = target.join("run.json");
+    let previous_json: Option<Value> = match std::fs::read_to_string(&run_json) {
+        Ok(text) => Some(serde_json::from_str(&text).unwrap_or(Value::Null)),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => None,
+        Err(e) => return Err(io(&run_json)(e)),
+    };
+    let (listed, previous_hash) = previous_json.as_ref().map(previous).unwrap_or_default();
+    let mut results = Vec::new();
+    for entry in std::fs::read_dir(target).map_err(io(dir))?.flatten() {
+        let name = entry.file_name().to_string_lossy().into_owned();
+        let kind = entry.file_type().map_err(io(dir))?;
+        if kind.is_dir() && name != FIGURES {
+            return Err(WriteError::Unusable {
+                dir: dir.to_path_buf(),
+                why: format!("it holds the folder {name}/, which no run writes: choose another --out"),
+            });
+        }
+        if is_result_file(&name, &listed) && name != FIGURES {
+            results.push(name);
+        }
+    }
+    if force || results.is_empty() || previous_hash == Some(hash) {
+        return Ok(listed);
+    }
+    Err(WriteError::Occupied {
+        dir: dir.to_path_buf(),
+        other: previous_json
+            .as_ref()
+            .and_then(|v| v.get("scene"))
+            .and_then(Value::as_str)
+            .map_or_else(|| format!("unknown (no readable run.json beside {})", results.join(", ")), String::from),
+        differs: previous_json.as_ref().map(|v| differing_keys(v, content)).unwrap_or_default(),
+    })
+}
+
+/// The keys of the resolved content in which an earlier run.json differs from `content`.
+fn differing_keys(run_json: &Value, content: &Value) -> Vec<String> {
+    let Some(content) = content.as_object() else { return Vec::new() };
+    content
+        .iter()
+        .filter(|(key, value)| {
+            let earlier = match key.as_str() {
+                // run.json lists each model's results; the content only its name.
+                "models" => run_json.get("models").and_then(Value::as_array).map(|ms| {
+                    Value::Array(ms.iter().filter_map(|m| m.get("name").cloned()).collect::<Vec<_>>())
+                }),
+                _ => run_json.get(key.as_str()).cloned(),
+            };
+            earlier.as_ref() != Some(*value)
+        })
+        .map(|(key, _)| key.clone())
+        .collect()
+}

@@ -1,0 +1,64 @@
+//! Whether the machine can hold a scene's run, checked before anything is allocated (an allocation
+//! that fails aborts the process, so it must not be attempted).
+
+use super::{Scene, SceneError};
+
+/// What a run holds per cell, in bytes: measured as the growth of the peak resident size from
+/// 100,000 to 400,000 cells (`/usr/bin/time -f %M tendon run ... --cells N`): 380 bytes a cell for
+/// the band paths and 530 for the sparse ones (the integrators' vectors, the Jacobian and its
+/// factors, the discretisation's scratch); twice the larger, for the peaks between.
+pub const BYTES_PER_CELL: u64 = 1024;
+
+/// The memory a run of `scene` needs: the solver's per cell, and the output tables of every model,
+/// which are known in advance when the output times are (with every internal step they grow with
+/// the steps, which cannot be known).
+pub fn bytes_needed(scene: &Scene) -> u64 {
+    let cells = scene.cells as u64;
+    let out = &scene.output;
+    let rows = out.times.as_ref().map_or(1, |t| t.len() as u64);
+    let fields = if out.fields.is_empty() { 0 } else { rows * (cells + 2) * (2 + out.fields.len() as u64) };
+    let probes = rows * out.probes.len() as u64 * (2 + out.probe_fields.len() as u64);
+    let tables = scene.models.len() as u64 * (fields + probes) * 8;
+    cells.saturating_mul(BYTES_PER_CELL).saturating_add(tables)
+}
+
+/// The memory this process can still take: the least of the system's available memory
+/// (`MemAvailable`), the cgroup's limit less its use, and the address-space limit (`ulimit -v`) less
+/// what the process maps. `None` where none of them can be read.
+pub fn bytes_available() -> Option<u64> {
+    let read = |path: &str| std::fs::read_to_string(path).ok();
+    // "Key:   N kB" lines of /proc files.
+    let kb = |text: &Option<String>, key: &str| -> Option<u64> {
+        let line = text.as_ref()?.lines().find(|l| l.starts_with(key))?;
+        Some(line[key.len()..].trim().trim_end_matches("kB").trim().parse::<u64>().ok()? * 1024)
+    };
+    let number = |text: Option<String>| text.and_then(|t| t.trim().parse::<u64>().ok());
+    let system = kb(&read("/proc/meminfo"), "MemAvailable:");
+    let cgroup = number(read("/sys/fs/cgroup/memory.max"))
+        .map(|max| max.saturating_sub(number(read("/sys/fs/cgroup/memory.current")).unwrap_or(0)));
+    let address_space = read("/proc/self/limits").and_then(|limits| {
+        let line = limits.lines().find(|l| l.starts_with("Max address space"))?;
+        let soft = line["Max address space".len()..].split_whitespace().next()?.parse::<u64>().ok()?;
+        Some(soft.saturating_sub(kb(&read("/proc/self/status"), "VmSize:").unwrap_or(0)))
+    });
+    [system, cgroup, address_space].into_iter().flatten().min()
+}
+
+/// Refuse a scene whose run would not fit in memory, naming `[mesh] cells`.
+pub fn check(scene: &Scene, file: &str, from_flag: bool) -> Result<(), SceneError> {
+    let (needed, Some(available)) = (bytes_needed(scene), bytes_available()) else { return Ok(()) };
+    if needed <= available {
+        return Ok(());
+    }
+    let gb = |b: u64| b as f64 / 1e9;
+    Err(SceneError {
+        file: file.to_string(),
+        key: if from_flag { "[mesh] cells (from --cells)" } else { "[mesh] cells" }.to_string(),
+        message: format!(
+            "{} cells need about {:.2} GB ({BYTES_PER_CELL} bytes a cell and the output tables), and this process can take {:.2} GB: use fewer cells",
+            scene.cells,
+            gb(needed),
+            gb(available)
+        ),
+    })
+}
