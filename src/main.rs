@@ -280,8 +280,8 @@ fn run(args: RunArgs) -> Result<(), Failure> {
     tendon::stop::install().map_err(|e| Failure::output(format!("cannot handle signals: {e}")))?;
     let dir = out_dir(&args.out, &scene);
     let content = output::scene_content(&scene, args.reference);
-    let mut set =
-        output::ResultSet::claim(&dir, &content, &output::content_hash(&content), args.force).map_err(Failure::output)?;
+    let mut set = output::ResultSet::claim(&dir, &content, &output::content_hash(&content), args.force)
+        .map_err(Failure::output)?;
     let (results, extra) = if args.reference {
         let (results, estimates) = tendon::analysis::convergence::reference(&scene, progress);
         for e in &estimates {
@@ -326,8 +326,14 @@ fn run(args: RunArgs) -> Result<(), Failure> {
                 );
             }
         }
-        if let Status::Failed { t_reached, error } = &m.status {
-            eprintln!("{}: solver failed at t = {t_reached}: {error} ({})", m.model.name(), output::advice(error));
+        match &m.status {
+            Status::Failed { t_reached, error: error @ tendon::sundials::Error::Interrupted { .. } } => {
+                eprintln!("{}: {error} at t = {t_reached}", m.model.name())
+            }
+            Status::Failed { t_reached, error } => {
+                eprintln!("{}: solver failed at t = {t_reached}: {error} ({})", m.model.name(), output::advice(error))
+            }
+            Status::Completed => {}
         }
     }
     let written = output::write_results_with(set.staging(), &scene, &results, extra)

@@ -131,8 +131,9 @@ fn a_solver_failure_keeps_what_was_computed() {
 fn another_scenes_results_are_not_overwritten() {
     let (code, _, dir) = run_text("occupied", GOOD);
     assert_eq!(code, 0);
+    // A scene is its resolved content: the same text under another name is the same scene.
     let other = dir.join("other.toml");
-    std::fs::write(&other, GOOD).unwrap();
+    std::fs::write(&other, GOOD.replace("cells = 50", "cells = 60")).unwrap();
     let out = dir.join("out");
     let before = std::fs::read_to_string(out.join("run.json")).unwrap();
     let second = Command::new(env!("CARGO_BIN_EXE_tendon"))

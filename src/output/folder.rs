@@ -37,7 +37,8 @@ const FIGURES: &str = "figures";
 
 /// Whether `name` in a result folder is a run's own file (replaced with the set, never carried).
 fn is_result_file(name: &str, listed: &[String]) -> bool {
-    let table = |m: Model| name.strip_prefix(m.file_prefix()).is_some_and(|r| r.starts_with('_') && r.ends_with(".csv"));
+    let table =
+        |m: Model| name.strip_prefix(m.file_prefix()).is_some_and(|r| r.starts_with('_') && r.ends_with(".csv"));
     name == "run.json"
         || name == FIGURES
         || listed.iter().any(|l| l == name)
@@ -66,32 +67,33 @@ impl ResultSet {
     /// scene (or `force`), and make the staging folder.
     pub fn claim(dir: &Path, content: &Value, hash: &str, force: bool) -> Result<Self, WriteError> {
         let unusable = |why: String| WriteError::Unusable { dir: dir.to_path_buf(), why };
-        let exists = match std::fs::metadata(dir) {
+        let target = match std::fs::metadata(dir) {
             Ok(m) if !m.is_dir() => return Err(unusable("it is not a folder (--out names a folder)".into())),
-            Ok(_) => true,
-            Err(e) if e.kind() == std::io::ErrorKind::NotFound => false,
+            Ok(_) => std::fs::canonicalize(dir).map_err(io(dir))?,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+                let parent = dir.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+                std::fs::create_dir_all(parent).map_err(io(parent))?;
+                let name = dir.file_name().ok_or_else(|| unusable("it has no folder name".into()))?;
+                std::fs::canonicalize(parent).map_err(io(parent))?.join(name)
+            }
             Err(e) => return Err(io(dir)(e)),
-        };
-        let target = if exists {
-            std::fs::canonicalize(dir).map_err(io(dir))?
-        } else {
-            let parent = dir.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
-            std::fs::create_dir_all(parent).map_err(io(parent))?;
-            let name = dir.file_name().ok_or_else(|| unusable("it has no folder name".into()))?;
-            std::fs::canonicalize(parent).map_err(io(parent))?.join(name)
         };
         let (Some(parent), Some(name)) = (target.parent(), target.file_name()) else {
             return Err(unusable("the root cannot be replaced as a whole".into()));
         };
         let name = name.to_string_lossy().into_owned();
-        if exists && std::fs::metadata(parent).map_err(io(parent))?.dev() != std::fs::metadata(&target).map_err(io(dir))?.dev()
-        {
-            return Err(unusable(
-                "it is a mount point, and a result set is replaced by renaming its folder: use a folder inside it".into(),
-            ));
-        }
         let lock = lock(&parent.join(format!(".{name}.lock")), dir)?;
         remove_dead_staging(parent, &name, &target);
+        let exists = target.exists();
+        if exists
+            && std::fs::metadata(parent).map_err(io(parent))?.dev()
+                != std::fs::metadata(&target).map_err(io(dir))?.dev()
+        {
+            return Err(unusable(
+                "it is a mount point, and a result set is replaced by renaming its folder: use a folder inside it"
+                    .into(),
+            ));
+        }
         let listed = if exists { check_previous(dir, &target, content, hash, force)? } else { Vec::new() };
         let staging = parent.join(format!(".{name}.staging-{}", std::process::id()));
         if staging.exists() {
@@ -207,8 +209,7 @@ impl Drop for ResultSet {
 
 /// Take the advisory lock of a target (at once or not at all) and write our pid into it.
 fn lock(path: &Path, dir: &Path) -> Result<File, WriteError> {
-    let mut file =
-        File::options().read(true).write(true).create(true).truncate(false).open(path).map_err(io(dir))?;
+    let mut file = File::options().read(true).write(true).create(true).truncate(false).open(path).map_err(io(dir))?;
     match file.try_lock() {
         Ok(()) => {}
         Err(std::fs::TryLockError::WouldBlock) => {
@@ -297,9 +298,10 @@ fn differing_keys(run_json: &Value, content: &Value) -> Vec<String> {
         .filter(|(key, value)| {
             let earlier = match key.as_str() {
                 // run.json lists each model's results; the content only its name.
-                "models" => run_json.get("models").and_then(Value::as_array).map(|ms| {
-                    Value::Array(ms.iter().filter_map(|m| m.get("name").cloned()).collect::<Vec<_>>())
-                }),
+                "models" => run_json
+                    .get("models")
+                    .and_then(Value::as_array)
+                    .map(|ms| Value::Array(ms.iter().filter_map(|m| m.get("name").cloned()).collect::<Vec<_>>())),
                 _ => run_json.get(key.as_str()).cloned(),
             };
             earlier.as_ref() != Some(*value)

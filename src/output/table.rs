@@ -47,14 +47,22 @@ impl Table {
     pub fn write_csv(&self, path: &Path) -> std::io::Result<()> {
         write_atomic(path, |w| {
             let mut csv = csv::Writer::from_writer(w);
-            csv.write_record(&self.columns).map_err(std::io::Error::other)?;
+            csv.write_record(&self.columns).map_err(csv_io)?;
             let mut buf = Vec::with_capacity(self.columns.len());
             for row in self.rows() {
                 buf.clear();
                 buf.extend(row.iter().map(|v| format!("{v:?}")));
-                csv.write_record(&buf).map_err(std::io::Error::other)?;
+                csv.write_record(&buf).map_err(csv_io)?;
             }
             csv.flush()
         })
+    }
+}
+
+/// The I/O error under a CSV error, so that a full disk is still told as one (StorageFull, ...).
+fn csv_io(e: csv::Error) -> std::io::Error {
+    match e.into_kind() {
+        csv::ErrorKind::Io(e) => e,
+        other => std::io::Error::other(format!("{other:?}")),
     }
 }

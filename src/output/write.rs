@@ -43,7 +43,8 @@ impl std::fmt::Display for WriteError {
                 write!(f, "); choose another --out or pass --force to replace them")
             }
             WriteError::Busy { dir, pid } => {
-                let by = pid.map_or_else(|| "another tendon run".to_string(), |p| format!("another tendon run (pid {p})"));
+                let by =
+                    pid.map_or_else(|| "another tendon run".to_string(), |p| format!("another tendon run (pid {p})"));
                 write!(f, "{} is being written by {by}; wait for it to end or choose another --out", dir.display())
             }
             WriteError::Unusable { dir, why } => write!(f, "cannot write results to {}: {why}", dir.display()),
@@ -212,7 +213,7 @@ pub fn write_results_with(
         object.extend(extra);
     }
     let path = dir.join("run.json");
-    write_atomic(&path, |w| serde_json::to_writer_pretty(&mut *w, &run_json).map_err(std::io::Error::other))
+    write_atomic(&path, |w| serde_json::to_writer_pretty(&mut *w, &run_json).map_err(std::io::Error::from))
         .map_err(io(&path))?;
     written.push(path);
     Ok(written)
