@@ -112,7 +112,7 @@ struct RunArgs {
     out: Option<PathBuf>,
     #[command(flatten)]
     solver: SolverFlags,
-    /// Overwrite another scene's results in the output folder.
+    /// Replace another scene's results in the output folder (as a whole: none of its files stay).
     #[arg(long)]
     force: bool,
     /// Reference run: solve at N and 2N cells and at rtol and rtol/100, write the 2N, rtol/100

@@ -399,11 +399,13 @@ fn leftovers_of_dead_runs_are_removed_and_a_live_runs_kept() {
     assert_whole(&out);
 }
 
-/// Mount a tmpfs of `options` at `dir`; None (with the reason printed) where that is not possible.
+/// Mount a tmpfs of `options` at `dir/disk`; None (with the reason printed) where that is not possible.
 fn mount_tmpfs(dir: &Path, options: &str) -> Option<Mounted> {
-    let o = Command::new("mount").args(["-t", "tmpfs", "-o", options, "tmpfs", dir.to_str().unwrap()]).output();
+    let disk = dir.join("disk");
+    std::fs::create_dir(&disk).unwrap();
+    let o = Command::new("mount").args(["-t", "tmpfs", "-o", options, "tmpfs", disk.to_str().unwrap()]).output();
     match o {
-        Ok(o) if o.status.success() => Some(Mounted(dir.to_path_buf())),
+        Ok(o) if o.status.success() => Some(Mounted(disk)),
         Ok(o) => {
             println!("skipped: cannot mount a tmpfs ({})", String::from_utf8_lossy(&o.stderr).trim());
             None
@@ -426,9 +428,8 @@ impl Drop for Mounted {
 #[test]
 fn a_full_disk_gives_status_3_and_keeps_the_earlier_set() {
     let dir = scratch("full");
-    let disk = dir.join("disk");
-    std::fs::create_dir(&disk).unwrap();
-    let Some(_mounted) = mount_tmpfs(&disk, "size=144k") else { return };
+    let Some(mounted) = mount_tmpfs(&dir, "size=144k") else { return };
+    let disk = mounted.0.clone();
     let small = write_scene(&dir, "small", &scene(r#"["FIB", "NH"]"#, 50, ""));
     let big = write_scene(&dir, "big", &scene(r#"["FIB", "NH"]"#, 400, r#"fields = ["phi", "stress", "U"]"#));
     let out = disk.join("out");
@@ -447,15 +448,22 @@ fn a_full_disk_gives_status_3_and_keeps_the_earlier_set() {
 #[test]
 fn a_read_only_folder_is_found_before_the_solve() {
     let dir = scratch("read-only");
-    let disk = dir.join("disk");
-    std::fs::create_dir(&disk).unwrap();
-    let Some(_mounted) = mount_tmpfs(&disk, "ro,size=16k") else { return };
+    let Some(mounted) = mount_tmpfs(&dir, "ro,size=16k") else { return };
     let file = write_scene(&dir, "s", &long_scene());
-    let o = run(&file, &disk.join("out"), &[]);
+    let o = run(&file, &mounted.0.join("out"), &[]);
     assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
     assert!(stderr(&o).contains("Read-only file system"), "{}", stderr(&o));
     // Nothing was solved: no summary line.
     assert!(String::from_utf8_lossy(&o.stdout).is_empty());
+}
+
+/// `tendon run SCENE --out OUT FLAGS` through a shell that sets a limit first.
+fn run_limited(limit: &str, scene: &Path, out: &Path, flags: &str) -> Output {
+    Command::new("sh")
+        .args(["-c", &format!(r#"{limit} && exec "$0" run "$1" --out "$2" {flags}"#)])
+        .args([env!("CARGO_BIN_EXE_tendon"), scene.to_str().unwrap(), out.to_str().unwrap()])
+        .output()
+        .unwrap()
 }
 
 #[test]
@@ -464,11 +472,7 @@ fn a_file_size_limit_gives_status_3_not_death_by_sigxfsz() {
     let file = write_scene(&dir, "s", &scene(r#"["FIB"]"#, 400, r#"fields = ["phi", "stress", "U"]"#));
     let out = dir.join("out");
     // 40 blocks (20 or 40 KiB, by the shell's unit): run.json and the probes fit, the fields do not.
-    let o = Command::new("sh")
-        .args(["-c", r#"ulimit -f 40 && exec "$0" run "$1" --out "$2""#])
-        .args([env!("CARGO_BIN_EXE_tendon"), file.to_str().unwrap(), out.to_str().unwrap()])
-        .output()
-        .unwrap();
+    let o = run_limited("ulimit -f 40", &file, &out, "");
     assert_eq!(o.status.code(), Some(3), "{:?} {}", o.status, stderr(&o));
     assert!(stderr(&o).contains("File too large") && stderr(&o).contains("ulimit -f"), "{}", stderr(&o));
     assert!(!out.exists());
@@ -513,11 +517,7 @@ fn a_mesh_beyond_the_machines_memory_exits_2_naming_mesh_cells() {
     assert_eq!(o.status.code(), Some(2), "{:?} {}", o.status, stderr(&o));
     assert!(stderr(&o).contains("[mesh] cells (from --cells): 4294967297 cells"), "{}", stderr(&o));
     // The check counts the address-space limit: 2 million cells need about 2 GB, more than 400 MB.
-    let o = Command::new("sh")
-        .args(["-c", r#"ulimit -v 400000 && exec "$0" run "$1" --out "$2" --cells 2000000"#])
-        .args([env!("CARGO_BIN_EXE_tendon"), file.to_str().unwrap(), out.to_str().unwrap()])
-        .output()
-        .unwrap();
+    let o = run_limited("ulimit -v 400000", &file, &out, "--cells 2000000");
     assert_eq!(o.status.code(), Some(2), "{:?} {}", o.status, stderr(&o));
     assert!(stderr(&o).contains("[mesh] cells (from --cells): 2000000 cells"), "{}", stderr(&o));
     assert!(!out.exists());
