@@ -24,6 +24,8 @@ fn admissible(phi: &[f64]) -> Result<(), crate::sundials::CallbackError> {
 
 /// The solver side of a run, one implementation per method.
 pub(crate) trait Integrator {
+    /// Bound the steps of the phases that follow (`None`: no bound).
+    fn set_max_step(&mut self, h_max: Option<f64>) -> Result<(), Error>;
     /// Begin a phase from the cell porosities (continuous across load jumps).
     fn start(&mut self, phase: &Phase, phi: &[f64]) -> Result<(), Error>;
     /// One internal step, never past `t_stop`.
@@ -111,6 +113,8 @@ pub struct ModelRun {
     pub averages: Option<Table>,
     /// The step log, if the scene asked for it.
     pub steps: Option<Table>,
+    /// Extremes over every internal step, if watched.
+    pub step_extremes: Option<crate::output::StepExtremes>,
     pub volume_balance: VolumeBalance,
     /// Steady-state porosity under the largest load, and that load.
     pub phi_ss: Option<f64>,
@@ -181,6 +185,7 @@ pub fn run_model(scene: &Scene, model: Model) -> ModelRun {
         probes: sampler.probes_table.take(),
         averages: sampler.averages_table.take(),
         steps: sampler.steps_table.take(),
+        step_extremes: sampler.step_extremes,
         volume_balance,
         phi_ss: invert_stress(law.as_ref(), load.s_star_max()).ok(),
         s_star_max: load.s_star_max(),
@@ -268,6 +273,8 @@ fn integrate_phase(
 ) -> Result<(), Error> {
     let times = scene.output.times.as_deref();
     let max_steps = scene.solver.tolerances.max_steps;
+    // Before `start`: IDA's initial-condition solve takes its step scale from the bound too.
+    solver.set_max_step(phase.max_step(scene.solver.tolerances.max_step))?;
     solver.start(phase, &walk.phi)?;
     if first {
         // The initial state: the boundary already carries the load, the interior is at rest.
@@ -310,6 +317,7 @@ fn integrate_phase(
         let gained = 0.5 * dt * (q_previous.0 + q.0) + dt * dt / 12.0 * (q_previous.1 - q.1);
         walk.inflow += gained;
         walk.throughput += gained.abs();
+        sampler.watch_step(solver.current().1, walk.inflow);
         match times {
             Some(ts) => {
                 while walk.next < ts.len() && ts[walk.next] <= step.t {

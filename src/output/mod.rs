@@ -10,6 +10,6 @@ mod write;
 pub use atomic::{remove_dead_leftovers, write_atomic};
 pub use folder::ResultSet;
 pub use laws::{write_laws, LAWS_COLUMNS};
-pub use sampler::{Sampler, STEP_COLUMNS};
+pub use sampler::{Sampler, StepExtremes, STEP_COLUMNS};
 pub use table::Table;
 pub use write::{advice, content_hash, fnv1a, scene_content, write_results, write_results_with, WriteError};
