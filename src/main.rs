@@ -655,6 +655,10 @@ fn main() -> ExitCode {
     // Panics are caught below and reported in one line; the default hook would print a backtrace hint.
     std::panic::set_hook(Box::new(|_| {}));
     let cli = Cli::parse();
+    if let Err(e) = tendon::stop::catch_file_size_signal() {
+        eprintln!("tendon: cannot handle SIGXFSZ: {e}");
+        return ExitCode::from(EXIT_OUTPUT);
+    }
     let outcome = std::panic::catch_unwind(|| match cli.command {
         Command::Run(args) => run(args),
         Command::Laws(args) => laws(args),

@@ -16,7 +16,8 @@ fn received() -> &'static Arc<AtomicUsize> {
     RECEIVED.get_or_init(|| Arc::new(AtomicUsize::new(0)))
 }
 
-/// Route SIGINT and SIGTERM to the stop flag and SIGXFSZ to a write error, for this process.
+/// Route SIGINT and SIGTERM to the stop flag, for this process (commands that do not poll it keep
+/// the default: they are killed).
 pub fn install() -> std::io::Result<()> {
     let again = Arc::new(AtomicBool::new(false));
     for signal in [SIGINT, SIGTERM] {
@@ -25,9 +26,13 @@ pub fn install() -> std::io::Result<()> {
         signal_hook::flag::register(signal, Arc::clone(&again))?;
         signal_hook::flag::register_usize(signal, Arc::clone(received()), signal as usize)?;
     }
-    // Any handler replaces the default action (termination): the write then fails with EFBIG.
-    signal_hook::flag::register(SIGXFSZ, Arc::new(AtomicBool::new(false)))?;
     Ok(())
+}
+
+/// Make a write past the file size limit (`ulimit -f`) fail with EFBIG, an output error, instead of
+/// killing the process with SIGXFSZ: any handler replaces the default action.
+pub fn catch_file_size_signal() -> std::io::Result<()> {
+    signal_hook::flag::register(SIGXFSZ, Arc::new(AtomicBool::new(false))).map(|_| ())
 }
 
 /// The signal a run was asked to stop by, if any.

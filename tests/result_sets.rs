@@ -457,11 +457,11 @@ fn a_read_only_folder_is_found_before_the_solve() {
     assert!(String::from_utf8_lossy(&o.stdout).is_empty());
 }
 
-/// `tendon run SCENE --out OUT FLAGS` through a shell that sets a limit first.
-fn run_limited(limit: &str, scene: &Path, out: &Path, flags: &str) -> Output {
+/// `tendon ARGS...` through a shell that sets a limit first.
+fn limited(limit: &str, args: &[&str]) -> Output {
     Command::new("sh")
-        .args(["-c", &format!(r#"{limit} && exec "$0" run "$1" --out "$2" {flags}"#)])
-        .args([env!("CARGO_BIN_EXE_tendon"), scene.to_str().unwrap(), out.to_str().unwrap()])
+        .args(["-c", &format!(r#"{limit} && exec "$0" "$@""#), env!("CARGO_BIN_EXE_tendon")])
+        .args(args)
         .output()
         .unwrap()
 }
@@ -472,11 +472,16 @@ fn a_file_size_limit_gives_status_3_not_death_by_sigxfsz() {
     let file = write_scene(&dir, "s", &scene(r#"["FIB"]"#, 400, r#"fields = ["phi", "stress", "U"]"#));
     let out = dir.join("out");
     // 40 blocks (20 or 40 KiB, by the shell's unit): run.json and the probes fit, the fields do not.
-    let o = run_limited("ulimit -f 40", &file, &out, "");
+    let o = limited("ulimit -f 40", &["run", file.to_str().unwrap(), "--out", out.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(3), "{:?} {}", o.status, stderr(&o));
     assert!(stderr(&o).contains("File too large") && stderr(&o).contains("ulimit -f"), "{}", stderr(&o));
     assert!(!out.exists());
     assert!(leftovers(&dir).is_empty(), "{:?}", leftovers(&dir));
+    // Every command: `tendon laws` too exits 3 instead of dying.
+    let laws = concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/fig2_stress_laws_nu03.toml");
+    let o = limited("ulimit -f 1", &["laws", laws, "--out", dir.join("laws").to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(3), "{:?} {}", o.status, stderr(&o));
+    assert!(stderr(&o).contains("File too large"), "{}", stderr(&o));
 }
 
 #[test]
@@ -517,7 +522,10 @@ fn a_mesh_beyond_the_machines_memory_exits_2_naming_mesh_cells() {
     assert_eq!(o.status.code(), Some(2), "{:?} {}", o.status, stderr(&o));
     assert!(stderr(&o).contains("[mesh] cells (from --cells): 4294967297 cells"), "{}", stderr(&o));
     // The check counts the address-space limit: 2 million cells need about 2 GB, more than 400 MB.
-    let o = run_limited("ulimit -v 400000", &file, &out, "--cells 2000000");
+    let o = limited(
+        "ulimit -v 400000",
+        &["run", file.to_str().unwrap(), "--out", out.to_str().unwrap(), "--cells", "2000000"],
+    );
     assert_eq!(o.status.code(), Some(2), "{:?} {}", o.status, stderr(&o));
     assert!(stderr(&o).contains("[mesh] cells (from --cells): 2000000 cells"), "{}", stderr(&o));
     assert!(!out.exists());

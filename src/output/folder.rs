@@ -106,18 +106,16 @@ impl ResultSet {
         Ok(set)
     }
 
-    /// Write one byte into the staging folder, and into the target (whose earlier files the commit
-    /// removes), so that a read-only or full place is found before the solve.
+    /// Write one byte into the staging folder, and ask whether the target (whose earlier files the
+    /// commit removes) is writable, so that a read-only or full place is found before the solve. The
+    /// target itself is not written: a run killed now leaves it as it was.
     fn check_writable(&self) -> Result<(), WriteError> {
-        let probe = |dir: &Path| -> Result<(), WriteError> {
-            let path = dir.join(format!(".writable.{}.tmp", std::process::id()));
-            let written = File::create(&path).and_then(|mut f| f.write_all(b"\n").and_then(|()| f.sync_all()));
-            let _ = std::fs::remove_file(&path);
-            written.map_err(io(&self.shown))
-        };
-        probe(&self.staging)?;
+        let path = self.staging.join(format!(".writable.{}.tmp", std::process::id()));
+        let written = File::create(&path).and_then(|mut f| f.write_all(b"\n").and_then(|()| f.sync_all()));
+        let _ = std::fs::remove_file(&path);
+        written.map_err(io(&self.shown))?;
         if self.target.exists() {
-            probe(&self.target)?;
+            rustix::fs::access(&self.target, rustix::fs::Access::WRITE_OK).map_err(|e| io(&self.shown)(e.into()))?;
         }
         Ok(())
     }
