@@ -28,7 +28,9 @@ enum Command {
     /// the grids differ): per-column max abs / max rel / RMS errors and where the largest sits.
     #[command(
         after_help = "Example:\n  tendon compare out/ref/fib_probes.csv my_solver_probes.csv --columns phi,R_c --tol 1e-6\n\n\
-Exit status 1 when a column's max abs error exceeds --tol, 2 when a file cannot be read or lacks a column."
+Fails (exit 1) when a column's max abs error exceeds --tol, when a compared value is NaN or inf in\n\
+either file, or when OTHER lacks reference points (times, Z outside its range) or columns of the\n\
+reference (unless --allow-partial: then they are listed only). Exit 2 when a file cannot be read."
     )]
     Compare(CompareArgs),
     /// Solve a scene by every solver path (IDA/CVODE x band/sparse) and print how far apart they are.
@@ -139,6 +141,9 @@ struct CompareArgs {
     /// Fail (exit 1) when any column's max absolute error exceeds this.
     #[arg(long)]
     tol: Option<f64>,
+    /// List reference points and columns missing from OTHER without failing on them.
+    #[arg(long)]
+    allow_partial: bool,
 }
 
 #[derive(Args)]
@@ -378,15 +383,25 @@ fn plot(args: PlotArgs) -> Result<(), Failure> {
 
 fn compare(args: CompareArgs) -> Result<(), Failure> {
     use tendon::analysis::compare::{compare_files, format_report, CompareOptions};
-    let opts = CompareOptions { columns: args.columns, tol: args.tol };
+    let opts = CompareOptions { columns: args.columns, tol: args.tol, allow_partial: args.allow_partial };
     let comparison = compare_files(&args.reference, &args.other, &opts).map_err(Failure::input)?;
     say!("{}", format_report(&comparison).trim_end());
-    match args.tol {
-        Some(tol) if !comparison.passes(tol) => Err(Failure {
+    let failures = comparison.failures();
+    match failures.first() {
+        None => Ok(()),
+        Some(first) => Err(Failure {
             code: EXIT_SOLVER,
-            message: format!("{} differs from {} by more than {tol:e}", args.other.display(), args.reference.display()),
+            message: format!(
+                "{} fails against {}: {first}{}",
+                args.other.display(),
+                args.reference.display(),
+                match failures.len() {
+                    1 => String::new(),
+                    2 => " (and 1 more failure, listed above)".to_string(),
+                    n => format!(" (and {} more failures, listed above)", n - 1),
+                }
+            ),
         }),
-        _ => Ok(()),
     }
 }
 

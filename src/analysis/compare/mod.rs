@@ -5,14 +5,19 @@
 //! present (fields and probe files), absent in averages files. Every other
 //! column is a quantity (`phi`, `stress`, `R_c`, `s_avg`, ...). Because the
 //! files may come from other programs, column order, whitespace around header
-//! names and columns present in only one file do not matter: the quantities
-//! present in both (or those requested) are compared.
+//! names and extra columns in the other file do not matter: the quantities
+//! of the reference (or those requested) are compared.
 //!
 //! The other file is evaluated at the reference file's `(t, Z)` points,
 //! linearly in `Z` within a time and linearly in `t` between the two
 //! bracketing times, so the two runs need not share output times or meshes.
-//! Reference points outside the other file's `t` or `Z` range are skipped and
-//! counted, never extrapolated.
+//! Reference points outside the other file's `t` or `Z` range are never
+//! extrapolated.
+//!
+//! A comparison never passes what it did not compare: reference points or
+//! quantities the other file lacks fail it unless a partial comparison is
+//! allowed (they are listed either way), and a value that is not finite
+//! (NaN, inf) in a compared column of either file always fails it.
 
 mod interpolate;
 mod read;
@@ -45,18 +50,19 @@ pub struct CompareOptions {
     /// Quantities to compare; `None` compares every quantity in both files
     /// (columns of text, with no numeric cell, are left out).
     pub columns: Option<Vec<String>>,
-    /// Largest acceptable `max_abs` in any column; only reported here (the
-    /// caller decides the exit status with [`Comparison::passes`]).
+    /// Largest acceptable `max_abs` in any column.
     pub tol: Option<f64>,
+    /// Reference points and quantities the other file lacks are listed but
+    /// do not fail the comparison.
+    pub allow_partial: bool,
 }
 
 /// Error of one quantity, other minus reference, over the compared points.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ColumnError {
     pub column: String,
-    /// `max |other - reference|`; infinite where only one value is NaN, or an
-    /// infinity meets anything but the same infinity, so a blown-up run never
-    /// passes (NaN in both at the same point counts as agreement).
+    /// `max |other - reference|`; infinite where either value is not finite,
+    /// so a blown-up run never passes.
     pub max_abs: f64,
     /// `max_abs / max |reference|` over the column: a relative error that does
     /// not blow up where the reference passes through zero (0 when both are 0,
@@ -87,8 +93,42 @@ pub struct Comparison {
     pub points: usize,
     /// Reference points outside the other file's `t` or `Z` range.
     pub skipped: usize,
+    /// Reference times with skipped points, and how many points each, in time order.
+    pub missing_times: Vec<(f64, usize)>,
+    /// Quantities of the reference (or requested) that the other file lacks.
+    pub missing_columns: Vec<String>,
+    /// Compared columns, of either file, holding a value that is not finite.
+    pub non_finite: Vec<NonFinite>,
     /// The tolerance from [`CompareOptions`], shown in the report.
     pub tol: Option<f64>,
+    /// Whether missing points and quantities are allowed ([`CompareOptions::allow_partial`]).
+    pub allow_partial: bool,
+}
+
+/// The first value that is not finite in a compared column.
+#[derive(Debug, Clone, PartialEq)]
+pub struct NonFinite {
+    pub file: String,
+    pub column: String,
+    pub line: u64,
+    pub t: f64,
+    pub z: Option<f64>,
+    pub value: f64,
+    /// How many values of the column are not finite.
+    pub count: usize,
+}
+
+impl fmt::Display for NonFinite {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}, line {}, column `{}`: {} at t = {}", self.file, self.line, self.column, self.value, self.t)?;
+        if let Some(z) = self.z {
+            write!(f, ", Z = {z}")?;
+        }
+        if self.count > 1 {
+            write!(f, " ({} values of the column are not finite)", self.count)?;
+        }
+        Ok(())
+    }
 }
 
 impl Comparison {
@@ -103,8 +143,65 @@ impl Comparison {
     }
 
     /// True when every column's `max_abs` is at most `tol`.
-    pub fn passes(&self, tol: f64) -> bool {
+    pub fn within(&self, tol: f64) -> bool {
         self.columns.iter().all(|c| c.max_abs <= tol)
+    }
+
+    /// What the other file lacks: its missing reference points (with their
+    /// times, the first few) and quantities, one line each.
+    pub fn gaps(&self) -> Vec<String> {
+        /// Times listed before the rest are only counted.
+        const SHOWN: usize = 8;
+        let mut gaps = Vec::new();
+        if self.skipped > 0 {
+            let mut times: Vec<String> = self
+                .missing_times
+                .iter()
+                .take(SHOWN)
+                .map(|&(t, n)| format!("{} ({n} point{})", report::general(t), if n == 1 { "" } else { "s" }))
+                .collect();
+            if self.missing_times.len() > SHOWN {
+                times.push(format!("and {} more times", self.missing_times.len() - SHOWN));
+            }
+            gaps.push(format!(
+                "{} of {} reference points are missing from {} (outside its t or Z range): t = {}",
+                self.skipped,
+                self.skipped + self.points,
+                self.other,
+                times.join(", ")
+            ));
+        }
+        if !self.missing_columns.is_empty() {
+            let names: Vec<String> = self.missing_columns.iter().map(|c| format!("`{c}`")).collect();
+            gaps.push(format!("{} lacks the reference's column {}", self.other, names.join(", ")));
+        }
+        gaps
+    }
+
+    /// Why the comparison fails, one line each; empty when it passes: every
+    /// compared value finite, nothing missing (unless allowed), every column
+    /// within the tolerance (when one is given).
+    pub fn failures(&self) -> Vec<String> {
+        let mut failures: Vec<String> = self.non_finite.iter().map(|n| format!("not finite: {n}")).collect();
+        if !self.allow_partial {
+            failures.extend(self.gaps());
+        }
+        if let Some(tol) = self.tol {
+            let over = self.columns.iter().filter(|c| !(c.max_abs <= tol)).count();
+            if over > 0 {
+                failures.push(format!(
+                    "{over} of {} columns have max abs > tol {}",
+                    self.columns.len(),
+                    report::scientific(tol, 3)
+                ));
+            }
+        }
+        failures
+    }
+
+    /// No failure: see [`Comparison::failures`].
+    pub fn passes(&self) -> bool {
+        self.failures().is_empty()
     }
 }
 
@@ -222,10 +319,12 @@ pub fn compare_tables(reference: &Table, other: &Table, opts: &CompareOptions) -
         }
         _ => {}
     }
-    let names = column_selection(reference, other, opts)?;
+    let (names, missing_columns) = column_selection(reference, other, opts)?;
     let mut quantities = Vec::with_capacity(names.len());
+    let mut non_finite = Vec::new();
     for name in &names {
         quantities.push((reference.quantity(name)?, other.quantity(name)?));
+        non_finite.extend([reference, other].iter().filter_map(|table| table.non_finite(name)));
     }
 
     let index = OtherIndex::new(other);
@@ -233,10 +332,15 @@ pub fn compare_tables(reference: &Table, other: &Table, opts: &CompareOptions) -
     let reference_z = reference.key(Z_COLUMN);
     let mut stats = vec![Accumulator::default(); names.len()];
     let (mut points, mut skipped) = (0, 0);
+    let mut missing_times: Vec<(f64, usize)> = Vec::new();
     for (row, &t) in reference_t.iter().enumerate() {
         let z = reference_z.map(|zs| zs[row]);
         let Some(stencil) = index.stencil(t, z) else {
             skipped += 1;
+            match missing_times.iter_mut().find(|(time, _)| *time == t) {
+                Some((_, n)) => *n += 1,
+                None => missing_times.push((t, 1)),
+            }
             continue;
         };
         points += 1;
@@ -262,51 +366,66 @@ pub fn compare_tables(reference: &Table, other: &Table, opts: &CompareOptions) -
         columns,
         points,
         skipped,
+        missing_times: {
+            missing_times.sort_by(|a, b| a.0.total_cmp(&b.0));
+            missing_times
+        },
+        missing_columns,
+        non_finite,
         tol: opts.tol,
+        allow_partial: opts.allow_partial,
     })
 }
 
-/// The requested quantities, or all quantities present in both tables.
-fn column_selection(reference: &Table, other: &Table, opts: &CompareOptions) -> Result<Vec<String>, CompareError> {
-    let Some(requested) = &opts.columns else {
-        let common: Vec<String> = reference
-            .column_names()
-            .filter(|name| {
-                let quantity = |table: &Table| table.find(name).is_some_and(|c| !c.is_text());
-                !is_key(name) && quantity(reference) && quantity(other)
-            })
-            .fold(Vec::new(), |mut names, name| {
-                if !names.iter().any(|n: &String| n == name) {
-                    names.push(name.to_string());
+/// The quantities to compare (the requested ones, or every quantity of the
+/// reference that the other file has), and those the other file lacks.
+fn column_selection(
+    reference: &Table,
+    other: &Table,
+    opts: &CompareOptions,
+) -> Result<(Vec<String>, Vec<String>), CompareError> {
+    let mut wanted: Vec<String> = Vec::new();
+    match &opts.columns {
+        None => {
+            for name in reference.column_names() {
+                let quantity = !is_key(name) && reference.find(name).is_some_and(|c| !c.is_text());
+                if quantity && !wanted.iter().any(|n| n == name) {
+                    wanted.push(name.to_string());
                 }
-                names
-            });
-        if common.is_empty() {
-            return Err(CompareError::NoCommonColumns {
-                reference: reference.source.clone(),
-                other: other.source.clone(),
-            });
-        }
-        return Ok(common);
-    };
-    let mut names: Vec<String> = Vec::new();
-    for name in requested.iter().map(|n| n.trim()).filter(|n| !n.is_empty()) {
-        if is_key(name) {
-            return Err(CompareError::InvalidOptions(format!("`{name}` is a key column, not a quantity to compare")));
-        }
-        for table in [reference, other] {
-            if table.find(name).is_none() {
-                return Err(CompareError::MissingColumn { column: name.to_string(), file: table.source.clone() });
             }
         }
-        if !names.iter().any(|n| n == name) {
-            names.push(name.to_string());
+        Some(requested) => {
+            for name in requested.iter().map(|n| n.trim()).filter(|n| !n.is_empty()) {
+                if is_key(name) {
+                    return Err(CompareError::InvalidOptions(format!(
+                        "`{name}` is a key column, not a quantity to compare"
+                    )));
+                }
+                if reference.find(name).is_none() {
+                    return Err(CompareError::MissingColumn {
+                        column: name.to_string(),
+                        file: reference.source.clone(),
+                    });
+                }
+                if !wanted.iter().any(|n| n == name) {
+                    wanted.push(name.to_string());
+                }
+            }
+            if wanted.is_empty() {
+                return Err(CompareError::InvalidOptions("the column list is empty".to_string()));
+            }
         }
     }
+    let (names, missing): (Vec<String>, Vec<String>) = wanted.into_iter().partition(|name| other.find(name).is_some());
     if names.is_empty() {
-        return Err(CompareError::InvalidOptions("the column list is empty".to_string()));
+        return Err(match (&opts.columns, missing.first()) {
+            (Some(_), Some(column)) => {
+                CompareError::MissingColumn { column: column.clone(), file: other.source.clone() }
+            }
+            _ => CompareError::NoCommonColumns { reference: reference.source.clone(), other: other.source.clone() },
+        });
     }
-    Ok(names)
+    Ok((names, missing))
 }
 
 /// Running error statistics of one quantity.
@@ -336,14 +455,7 @@ impl Default for Accumulator {
 
 impl Accumulator {
     fn add(&mut self, row: usize, reference: f64, other: f64) {
-        // Both undefined (NaN) at the same point counts as agreement.
-        let error = if reference == other || (reference.is_nan() && other.is_nan()) {
-            0.0
-        } else if reference.is_finite() && other.is_finite() {
-            (other - reference).abs()
-        } else {
-            f64::INFINITY
-        };
+        let error = if reference.is_finite() && other.is_finite() { (other - reference).abs() } else { f64::INFINITY };
         if error > self.max_abs {
             self.max_abs = error;
             self.at_row = row;

@@ -1,6 +1,6 @@
 //! Reading result tables: CSV from this tool or from other programs, or columns in memory.
 
-use super::{CompareError, TIME_COLUMN, Z_COLUMN};
+use super::{CompareError, NonFinite, TIME_COLUMN, Z_COLUMN};
 use std::fs::File;
 use std::io::Read;
 use std::path::Path;
@@ -174,6 +174,21 @@ impl Table {
 
     pub fn is_empty(&self) -> bool {
         self.lines.is_empty()
+    }
+
+    /// The first value of column `name` that is not finite, if any.
+    pub(super) fn non_finite(&self, name: &str) -> Option<NonFinite> {
+        let values = &self.find(name)?.values;
+        let row = values.iter().position(|v| !v.is_finite())?;
+        Some(NonFinite {
+            file: self.source.clone(),
+            column: name.to_string(),
+            line: self.lines[row],
+            t: self.key(TIME_COLUMN).map_or(f64::NAN, |t| t[row]),
+            z: self.key(Z_COLUMN).map(|z| z[row]),
+            value: values[row],
+            count: values.iter().filter(|v| !v.is_finite()).count(),
+        })
     }
 
     /// Whether this is a fields/probe table (keyed by `t` and `Z`).

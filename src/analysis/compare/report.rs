@@ -55,27 +55,30 @@ pub fn format_report(comparison: &Comparison) -> String {
         out.push_str(&cells.join("  "));
         out.push('\n');
     }
-    if let Some(tol) = comparison.tol {
-        let failed = comparison.columns.iter().filter(|c| c.max_abs > tol).count();
-        if failed == 0 {
-            out.push_str(&format!("\nPASS: every max abs <= tol {}\n", scientific(tol, 3)));
-        } else {
-            out.push_str(&format!(
-                "\nFAIL: {failed} of {} columns have max abs > tol {}\n",
-                comparison.columns.len(),
-                scientific(tol, 3)
-            ));
+    out.push('\n');
+    let failures = comparison.failures();
+    for failure in &failures {
+        out.push_str(&format!("FAIL: {failure}\n"));
+    }
+    if comparison.allow_partial {
+        for gap in comparison.gaps() {
+            out.push_str(&format!("partial (allowed): {gap}\n"));
         }
+    }
+    match comparison.tol {
+        _ if !failures.is_empty() => {}
+        Some(tol) => out.push_str(&format!("PASS: every max abs <= tol {}\n", scientific(tol, 3))),
+        None => out.push_str("no tolerance given: the errors are reported, not judged\n"),
     }
     out
 }
 
-fn scientific(value: f64, digits: usize) -> String {
+pub(super) fn scientific(value: f64, digits: usize) -> String {
     format!("{value:.digits$e}")
 }
 
 /// Six significant digits, without an exponent for ordinary magnitudes.
-fn general(value: f64) -> String {
+pub(super) fn general(value: f64) -> String {
     let rounded: f64 = format!("{value:.5e}").parse().unwrap_or(value);
     if rounded == 0.0 || (1e-4..1e6).contains(&rounded.abs()) {
         rounded.to_string()

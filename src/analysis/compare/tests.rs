@@ -88,8 +88,8 @@ fn planted_bump_is_found_with_its_size_and_place() {
     // One point carries the bump: RMS ~ 1e-3 / sqrt(231).
     let rms_bump = 1e-3 / (231.0_f64).sqrt();
     assert!((phi.l2 - rms_bump).abs() < smooth_bound + bump_bound, "RMS {:e}", phi.l2);
-    assert!(!result.passes(1e-4));
-    assert!(result.passes(1.1e-3));
+    assert!(!result.within(1e-4));
+    assert!(result.within(1.1e-3));
 }
 
 /// Largest error when the smooth field alone is sampled with steps (ht, hz).
@@ -122,7 +122,7 @@ fn identical_tables_agree_exactly() {
     let result = compare_tables(&a, &a.clone(), &CompareOptions::default()).unwrap();
     let phi = only(&result, "phi");
     assert_eq!((phi.max_abs, phi.max_rel, phi.l2), (0.0, 0.0, 0.0));
-    assert!(result.passes(0.0));
+    assert!(result.within(0.0));
 }
 
 #[test]
@@ -164,7 +164,7 @@ fn averages_files_interpolate_in_time_only() {
     // reference point t = 0.5 through the interpolation weight.
     bumped[k] += 1e-3;
     let other = Table::from_columns("other", vec![("t".into(), other_t.clone()), ("R_c".into(), bumped)]).unwrap();
-    let opts = CompareOptions { columns: Some(vec!["R_c".into()]), tol: None };
+    let opts = CompareOptions { columns: Some(vec!["R_c".into()]), tol: None, ..Default::default() };
     let r_c = only(&compare_tables(&reference, &other, &opts).unwrap(), "R_c");
     let weight = (0.5 - other_t[k - 1]) / (other_t[k] - other_t[k - 1]);
     assert_eq!(r_c.at_t, 0.5);
@@ -192,16 +192,62 @@ fn only_common_or_requested_columns_are_compared() {
     let result = compare_text(reference, other, &CompareOptions::default()).unwrap();
     let names: Vec<&str> = result.columns.iter().map(|c| c.column.as_str()).collect();
     assert_eq!(names, ["phi", "stress"]);
+    // The reference's `extra_ref` is not in the other file: reported, and a failure.
+    assert_eq!(result.missing_columns, ["extra_ref"]);
+    assert!(!result.passes());
     let stress = only(&result, "stress");
     assert_eq!(stress.max_abs, 1.0);
     assert_eq!((stress.at_t, stress.at_z), (0.0, Some(0.0)));
     assert_eq!(stress.max_rel, 1.0 / 20.0);
 
-    let opts = CompareOptions { columns: Some(vec![" phi ".into(), "phi".into()]), tol: Some(0.0) };
+    let opts =
+        CompareOptions { columns: Some(vec![" phi ".into(), "phi".into()]), tol: Some(0.0), ..Default::default() };
     let result = compare_text(reference, other, &opts).unwrap();
     assert_eq!(result.columns.len(), 1);
     assert_eq!(result.columns[0].column, "phi");
-    assert!(result.passes(0.0));
+    assert!(result.within(0.0));
+    assert!(result.passes(), "{:?}", result.failures());
+}
+
+#[test]
+fn a_quantity_of_the_reference_missing_from_the_other_fails() {
+    // The issue's reproducer: an other file holding only phi passed with R_c ignored.
+    let reference = "t,Z,phi,R_c\n0,0,0.1,1\n0,1,0.2,1\n1,0,0.3,0.9\n1,1,0.4,0.8\n";
+    let other = "t,Z,phi\n0,0,0.1\n0,1,0.2\n1,0,0.3\n1,1,0.4\n";
+    let result = compare_text(reference, other, &CompareOptions::default()).unwrap();
+    assert_eq!(result.missing_columns, ["R_c"]);
+    assert_eq!(result.failures(), ["other.csv lacks the reference's column `R_c`"]);
+    let report = format_report(&result);
+    assert!(report.contains("FAIL: other.csv lacks the reference's column `R_c`"), "{report}");
+    // Asked for by name, it is missing just the same.
+    let opts = CompareOptions { columns: Some(vec!["phi".into(), "R_c".into()]), ..Default::default() };
+    assert_eq!(compare_text(reference, other, &opts).unwrap().missing_columns, ["R_c"]);
+    // Allowed: listed, not failed.
+    let opts = CompareOptions { tol: Some(0.0), allow_partial: true, ..Default::default() };
+    let result = compare_text(reference, other, &opts).unwrap();
+    assert!(result.passes());
+    let report = format_report(&result);
+    assert!(report.contains("partial (allowed): other.csv lacks the reference's column `R_c`"), "{report}");
+    assert!(report.contains("PASS"), "{report}");
+}
+
+#[test]
+fn an_other_file_with_only_the_first_time_fails() {
+    // The issue's reproducer: "compared at 3 reference points; 9 skipped", exit 0.
+    let reference = "t,Z,phi\n0,0,0\n0,0.5,0\n0,1,0\n1,0,1\n1,0.5,1\n1,1,1\n\
+        2,0,2\n2,0.5,2\n2,1,2\n3,0,3\n3,0.5,3\n3,1,3\n";
+    let other = "t,Z,phi\n0,0,0\n0,0.5,0\n0,1,0\n";
+    let result = compare_text(reference, other, &CompareOptions::default()).unwrap();
+    assert_eq!((result.points, result.skipped), (3, 9));
+    assert_eq!(result.missing_times, [(1.0, 3), (2.0, 3), (3.0, 3)]);
+    assert_eq!(
+        result.failures(),
+        ["9 of 12 reference points are missing from other.csv (outside its t or Z range): \
+          t = 1 (3 points), 2 (3 points), 3 (3 points)"]
+    );
+    assert!(!result.passes());
+    let opts = CompareOptions { allow_partial: true, ..Default::default() };
+    assert!(compare_text(reference, other, &opts).unwrap().passes());
 }
 
 #[test]
@@ -217,6 +263,13 @@ fn reference_points_outside_the_other_range_are_skipped() {
     assert_eq!(result.points, 6 * 19);
     assert_eq!(result.skipped, 11 * 21 - 6 * 19);
     assert!(format_report(&result).contains(&format!("{} skipped", result.skipped)));
+    // Times 0..0.5 miss Z = 0 and 0.05; the later ones miss every point. The
+    // list shows eight times and counts the rest.
+    let expected: Vec<(f64, usize)> = ts.iter().map(|&t| (t, if t <= 0.5 { 2 } else { 21 })).collect();
+    assert_eq!(result.missing_times, expected);
+    let gaps = result.gaps();
+    assert!(gaps[0].ends_with("0.7 (21 points), and 3 more times"), "{gaps:?}");
+    assert!(!result.passes());
 }
 
 #[test]
@@ -249,8 +302,13 @@ fn non_finite_values_fail_the_comparison() {
     assert_eq!((phi.at_t, phi.at_z), (0.0, Some(1.0)));
     assert!(phi.other_value.is_nan());
     assert_eq!(only(&result, "stress").max_abs, f64::INFINITY);
-    assert!(!result.passes(1e300));
+    assert!(!result.within(1e300));
     assert_eq!(result.worst().map(|c| c.column.as_str()), Some("phi"));
+    let at: Vec<(u64, &str, Option<f64>)> =
+        result.non_finite.iter().map(|n| (n.line, n.column.as_str(), n.z)).collect();
+    assert_eq!(at, [(3, "phi", Some(1.0)), (5, "stress", Some(1.0))]);
+    let report = format_report(&result);
+    assert!(report.contains("FAIL: not finite: other.csv, line 3, column `phi`: NaN at t = 0, Z = 1"), "{report}");
 }
 
 #[test]
@@ -277,7 +335,7 @@ fn compares_files_on_disk() {
     let other = dir.join("other.csv");
     std::fs::write(&reference, REFERENCE_CSV).unwrap();
     std::fs::write(&other, "Z,t,phi,stress\n0,0,0.1,10\n1,0,0.2,20\n0,1,0.3,30\n1,1,0.45,40\n").unwrap();
-    let opts = CompareOptions { columns: None, tol: Some(0.01) };
+    let opts = CompareOptions { columns: None, tol: Some(0.01), ..Default::default() };
     let result = compare_files(&reference, &other, &opts);
     let missing = compare_files(&dir.join("absent.csv"), &other, &opts);
     std::fs::remove_dir_all(&dir).unwrap();
@@ -287,7 +345,7 @@ fn compares_files_on_disk() {
     let phi = only(&result, "phi");
     assert!((phi.max_abs - 0.05).abs() < 1e-15);
     assert_eq!((phi.at_t, phi.at_z), (1.0, Some(1.0)));
-    assert!(!result.passes(0.01));
+    assert!(!result.within(0.01));
     let report = format_report(&result);
     assert!(report.contains("FAIL"));
 
@@ -300,7 +358,7 @@ fn compares_files_on_disk() {
 #[test]
 fn report_is_an_aligned_table() {
     let other = "t,Z,phi,stress\n0,0,0.1,10\n0,1,0.2,20.5\n1,0,0.3,30\n1,1,0.4003,40\n";
-    let opts = CompareOptions { columns: None, tol: Some(1e-3) };
+    let opts = CompareOptions { columns: None, tol: Some(1e-3), ..Default::default() };
     let result = compare_text(REFERENCE_CSV, other, &opts).unwrap();
     let report = format_report(&result);
     for word in ["column", "max abs", "max rel", "RMS", "at t", "at Z", "reference", "other", "phi", "stress"] {
@@ -334,7 +392,8 @@ fn error_missing_time_column_names_the_file() {
 
 #[test]
 fn error_requested_column_missing_names_column_and_file() {
-    let opts = |c: &str| CompareOptions { columns: Some(vec![c.into()]), tol: None };
+    // Nothing requested is in the other file: nothing to compare.
+    let opts = |c: &str| CompareOptions { columns: Some(vec![c.into()]), tol: None, ..Default::default() };
     let other = "t,Z,phi\n0,0,0.1\n";
     let error = compare_text(REFERENCE_CSV, other, &opts("stress")).unwrap_err();
     assert!(
@@ -377,21 +436,34 @@ fn text_columns_are_left_out_unless_requested() {
     let result = compare_text(reference, other, &CompareOptions::default()).unwrap();
     assert_eq!(result.columns.len(), 1);
     assert_eq!(result.columns[0].column, "phi");
-    let opts = CompareOptions { columns: Some(vec!["label".into()]), tol: None };
+    let opts = CompareOptions { columns: Some(vec!["label".into()]), tol: None, ..Default::default() };
     let error = compare_text(reference, other, &opts).unwrap_err();
     assert!(matches!(&error, CompareError::NonNumeric { file, line: 2, .. } if file == "ref.csv"), "{error}");
 }
 
 #[test]
-fn nan_in_both_files_counts_as_agreement() {
-    let reference = "t,R_c\n0,NaN\n1,2\n";
-    let other = "t,R_c\n0,nan\n1,2\n";
+fn non_finite_values_in_either_file_fail_with_their_location() {
+    // NaN in both at the same point is no agreement: nothing was computed there.
+    let reference = "t,R_c\n0,NaN\n1,2\n2,inf\n";
+    let other = "t,R_c\n0,nan\n1,2\n2,3\n";
     let result = compare_text(reference, other, &CompareOptions::default()).unwrap();
-    assert_eq!(result.max_abs(), 0.0);
+    assert_eq!(result.max_abs(), f64::INFINITY);
+    assert_eq!(result.non_finite.len(), 2);
+    let first = &result.non_finite[0];
+    assert_eq!((first.file.as_str(), first.line, first.t, first.count), ("ref.csv", 2, 0.0, 2));
+    assert_eq!(
+        result.failures()[0],
+        "not finite: ref.csv, line 2, column `R_c`: NaN at t = 0 (2 values of the column are not finite)"
+    );
+    assert_eq!(result.failures()[1], "not finite: other.csv, line 2, column `R_c`: NaN at t = 0");
+    // Allowing a partial comparison does not allow non-finite values.
+    let opts = CompareOptions { allow_partial: true, ..Default::default() };
+    assert!(!compare_text(reference, other, &opts).unwrap().passes());
     // Interpolating next to a NaN gives NaN, which fails against a number.
     let reference = "t,R_c\n0.5,1\n";
     let result = compare_text(reference, other, &CompareOptions::default()).unwrap();
     assert_eq!(result.max_abs(), f64::INFINITY);
+    assert!(!result.passes());
 }
 
 #[test]
@@ -429,10 +501,10 @@ fn error_malformed_rows_and_duplicate_columns() {
 #[test]
 fn error_invalid_options() {
     for opts in [
-        CompareOptions { columns: None, tol: Some(-1.0) },
-        CompareOptions { columns: None, tol: Some(f64::NAN) },
-        CompareOptions { columns: Some(vec!["Z".into()]), tol: None },
-        CompareOptions { columns: Some(vec![" ".into()]), tol: None },
+        CompareOptions { columns: None, tol: Some(-1.0), ..Default::default() },
+        CompareOptions { columns: None, tol: Some(f64::NAN), ..Default::default() },
+        CompareOptions { columns: Some(vec!["Z".into()]), tol: None, ..Default::default() },
+        CompareOptions { columns: Some(vec![" ".into()]), tol: None, ..Default::default() },
     ] {
         let error = compare_text(REFERENCE_CSV, REFERENCE_CSV, &opts).unwrap_err();
         assert!(matches!(error, CompareError::InvalidOptions(_)), "{error}");
