@@ -77,13 +77,13 @@ Figures: profiles, probes, relative-porosity, diffusivity, stress-laws, hysteres
 #[derive(Args)]
 struct SolverFlags {
     /// Number of cells (overrides [mesh] cells).
-    #[arg(long)]
-    cells: Option<usize>,
+    #[arg(long, allow_negative_numbers = true)]
+    cells: Option<i64>,
     /// Relative tolerance (overrides [solver] rtol).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     rtol: Option<f64>,
     /// Absolute tolerance (overrides [solver] atol).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     atol: Option<f64>,
     /// Integrator: ida or cvode (overrides [solver] method).
     #[arg(long)]
@@ -139,7 +139,7 @@ struct CompareArgs {
     #[arg(long, value_delimiter = ',')]
     columns: Option<Vec<String>>,
     /// Fail (exit 1) when any column's max absolute error exceeds this.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     tol: Option<f64>,
     /// List reference points and columns missing from OTHER without failing on them.
     #[arg(long)]
@@ -168,10 +168,10 @@ struct CrosscheckArgs {
     #[command(flatten)]
     solver: SolverFlags,
     /// Allowed difference as a multiple of rtol * max|value| + atol.
-    #[arg(long, default_value_t = 10.0)]
+    #[arg(long, default_value_t = 10.0, allow_negative_numbers = true)]
     factor: f64,
     /// Allowed absolute difference (replaces the factor rule).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     tol: Option<f64>,
 }
 
@@ -179,14 +179,14 @@ struct CrosscheckArgs {
 struct ConvergeArgs {
     /// The scenario file.
     scenario: PathBuf,
-    /// Meshes to run.
-    #[arg(long, value_delimiter = ',', default_value = "50,100,200,400,800,1600")]
-    cells: Vec<usize>,
+    /// Meshes to run (at least two different ones).
+    #[arg(long, value_delimiter = ',', default_value = "50,100,200,400,800,1600", allow_hyphen_values = true)]
+    cells: Vec<i64>,
     /// Relative tolerances to run (default: the scenario's).
-    #[arg(long, value_delimiter = ',')]
+    #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
     rtol: Option<Vec<f64>>,
     /// Absolute tolerance (overrides [solver] atol).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     atol: Option<f64>,
     /// Output folder for converge.csv (default out/<scenario file stem>/).
     #[arg(long)]
@@ -199,8 +199,8 @@ struct StressArgs {
     #[arg(default_value = "scenarios/stress")]
     dir: PathBuf,
     /// Cap every scene's mesh at this many cells (for a quicker pass).
-    #[arg(long)]
-    max_cells: Option<usize>,
+    #[arg(long, allow_negative_numbers = true)]
+    max_cells: Option<i64>,
 }
 
 #[derive(Args)]
@@ -209,16 +209,16 @@ struct BenchArgs {
     #[arg(default_value = "scenarios/fig6b_load_unload_long.toml")]
     scenario: PathBuf,
     /// Meshes.
-    #[arg(long, value_delimiter = ',', default_value = "100,400,1600")]
-    cells: Vec<usize>,
+    #[arg(long, value_delimiter = ',', default_value = "100,400,1600", allow_hyphen_values = true)]
+    cells: Vec<i64>,
     /// Relative tolerances (atol keeps the scene's atol/rtol ratio).
-    #[arg(long, value_delimiter = ',', default_value = "1e-4,1e-5,1e-6,1e-7,1e-8")]
+    #[arg(long, value_delimiter = ',', default_value = "1e-4,1e-5,1e-6,1e-7,1e-8", allow_hyphen_values = true)]
     rtol: Vec<f64>,
     /// Repeats per configuration (the median time is reported).
-    #[arg(long, default_value_t = 3)]
-    repeat: usize,
+    #[arg(long, default_value_t = 3, allow_negative_numbers = true)]
+    repeat: i64,
     /// The error in R_c(1, t_end) at which times are compared.
-    #[arg(long, default_value_t = 1e-6)]
+    #[arg(long, default_value_t = 1e-6, allow_negative_numbers = true)]
     target: f64,
     /// Skip the C and SciPy peers.
     #[arg(long)]
@@ -260,6 +260,51 @@ impl Failure {
     }
     fn output(e: impl std::fmt::Display) -> Self {
         Self { code: EXIT_OUTPUT, message: e.to_string() }
+    }
+}
+
+/// The meshes of `--cells`: each at least 2 cells, and at least `distinct` different ones.
+fn meshes(cells: &[i64], distinct: usize, why: &str) -> Result<Vec<usize>, Failure> {
+    if let Some(n) = cells.iter().find(|&&n| n < 2) {
+        return Err(Failure::input(format!("--cells: {n} is not allowed: every mesh needs at least 2 cells")));
+    }
+    let meshes: Vec<usize> = cells.iter().map(|&n| n as usize).collect();
+    let mut different = meshes.clone();
+    different.sort_unstable();
+    different.dedup();
+    if different.len() < distinct {
+        return Err(Failure::input(format!(
+            "--cells: {} is not allowed: give at least {distinct} different meshes ({why})",
+            cells.iter().map(|n| n.to_string()).collect::<Vec<_>>().join(",")
+        )));
+    }
+    Ok(meshes)
+}
+
+/// Relative tolerances of `--rtol`: each in (0, 1), at least one.
+fn rtols(values: &[f64]) -> Result<(), Failure> {
+    match values.iter().find(|r| !(**r > 0.0 && **r < 1.0)) {
+        Some(r) => Err(Failure::input(format!("--rtol: {r} is not allowed: a relative tolerance must be in (0, 1)"))),
+        None if values.is_empty() => Err(Failure::input("--rtol: empty: give at least one relative tolerance")),
+        None => Ok(()),
+    }
+}
+
+/// A command-line number that must be positive and finite.
+fn positive(flag: &str, value: f64, what: &str) -> Result<f64, Failure> {
+    if value.is_finite() && value > 0.0 {
+        Ok(value)
+    } else {
+        Err(Failure::input(format!("{flag}: {value} is not allowed: must be a positive, finite {what}")))
+    }
+}
+
+/// Plot errors: a missing or malformed input is bad input (2), a failed write an output error (3).
+fn plot_failure(e: tendon::plot::PlotError) -> Failure {
+    use tendon::plot::PlotError;
+    match e {
+        PlotError::Io { .. } | PlotError::Draw { .. } => Failure::output(e),
+        PlotError::Parse { .. } | PlotError::Unavailable { .. } | PlotError::UnknownName { .. } => Failure::input(e),
     }
 }
 
@@ -369,7 +414,7 @@ fn laws(args: LawsArgs) -> Result<(), Failure> {
 /// Draw `figures` (or, when empty, every figure the folder allows).
 fn draw(dir: &Path, format: tendon::plot::Format, figures: &[tendon::plot::Figure]) -> Result<(), Failure> {
     let only = (!figures.is_empty()).then_some(figures);
-    let written = tendon::plot::plot_dir(dir, format, only).map_err(Failure::output)?;
+    let written = tendon::plot::plot_dir(dir, format, only).map_err(plot_failure)?;
     say!("drew {} figures in {}", written.len(), dir.join("figures").display());
     Ok(())
 }
@@ -419,14 +464,10 @@ fn converge(args: ConvergeArgs) -> Result<(), Failure> {
     if scene.models.is_empty() {
         return Err(Failure::input(format!("{}: models: nothing to run", args.scenario.display())));
     }
-    if let Some(&n) = args.cells.iter().find(|&&n| n < 2) {
-        return Err(Failure::input(format!("--cells: {n} is not allowed: every mesh needs at least 2 cells")));
-    }
-    let rtols = args.rtol.unwrap_or_else(|| vec![scene.solver.tolerances.rtol]);
-    if let Some(r) = rtols.iter().find(|r| r.is_nan() || **r <= 0.0) {
-        return Err(Failure::input(format!("--rtol: {r} is not allowed: must be positive")));
-    }
-    let rows = tendon::analysis::convergence::converge(&scene, &args.cells, &rtols, progress);
+    let cells = meshes(&args.cells, 2, "the errors and orders come from comparing meshes")?;
+    let rtol_list = args.rtol.unwrap_or_else(|| vec![scene.solver.tolerances.rtol]);
+    rtols(&rtol_list)?;
+    let rows = tendon::analysis::convergence::converge(&scene, &cells, &rtol_list, progress);
     say!("{}", tendon::analysis::convergence::format_rows(&rows).trim_end());
     let dir = out_dir(&args.out, &scene);
     std::fs::create_dir_all(&dir).map_err(|e| Failure::output(format!("cannot create {}: {e}", dir.display())))?;
@@ -447,11 +488,14 @@ fn stress(args: StressArgs) -> Result<(), Failure> {
     if files.is_empty() {
         return Err(Failure::input(format!("{}: no .toml scenes", args.dir.display())));
     }
+    if let Some(cap) = args.max_cells.filter(|&n| n < 2) {
+        return Err(Failure::input(format!("--max-cells: {cap} is not allowed: a mesh needs at least 2 cells")));
+    }
     let mut reports = Vec::new();
     for file in &files {
         let mut scene = Scene::from_file(file, &Overrides::default()).map_err(Failure::input)?;
         if let Some(cap) = args.max_cells {
-            scene.cells = scene.cells.min(cap.max(2));
+            scene.cells = scene.cells.min(cap as usize);
         }
         let report = tendon::analysis::stress::stress_scene(&scene);
         progress(&format!("{} {}", report.scene, if report.passed() { "pass" } else { "FAIL" }));
@@ -471,16 +515,20 @@ fn bench(args: BenchArgs) -> Result<(), Failure> {
     if scene.models.is_empty() {
         return Err(Failure::input(format!("{}: models: nothing to run", args.scenario.display())));
     }
-    if args.cells.is_empty() || args.cells.iter().any(|&n| n < 2) {
-        return Err(Failure::input("--cells: give meshes of at least 2 cells"));
+    let cells = meshes(&args.cells, 1, "a mesh to run")?;
+    rtols(&args.rtol)?;
+    if args.repeat < 1 {
+        return Err(Failure::input(format!(
+            "--repeat: {} is not allowed: run each configuration at least once",
+            args.repeat
+        )));
     }
-    if args.rtol.is_empty() || args.rtol.iter().any(|r| r.is_nan() || *r <= 0.0) {
-        return Err(Failure::input("--rtol: give positive tolerances"));
-    }
+    let repeat = args.repeat as usize;
+    positive("--target", args.target, "error")?;
     std::fs::create_dir_all(&args.out)
         .map_err(|e| Failure::output(format!("cannot create {}: {e}", args.out.display())))?;
     let (finest, tightest) =
-        (*args.cells.iter().max().unwrap_or(&400), args.rtol.iter().copied().fold(f64::INFINITY, f64::min));
+        (*cells.iter().max().unwrap_or(&400), args.rtol.iter().copied().fold(f64::INFINITY, f64::min));
     let mut rows = Vec::new();
     let peers = match (args.no_peers, b::peers_unsupported(&scene)) {
         (true, _) => Vec::new(),
@@ -495,7 +543,7 @@ fn bench(args: BenchArgs) -> Result<(), Failure> {
             code: EXIT_SOLVER,
             message: format!("the {} reference run failed", model.name()),
         })?;
-        rows.extend(b::bench_paths(&scene, model, &args.cells, &args.rtol, args.repeat, &reference, progress));
+        rows.extend(b::bench_paths(&scene, model, &cells, &args.rtol, repeat, &reference, progress));
         if model != tendon::scene::Model::Fib {
             continue;
         }
@@ -504,10 +552,10 @@ fn bench(args: BenchArgs) -> Result<(), Failure> {
             match peer {
                 Peer::Skipped { name, reason } => say!("peer skipped: {name}: {reason}"),
                 Peer::Ready { name, prefix, suffix, profile_flag } => {
-                    for &n in &args.cells {
+                    for &n in &cells {
                         for &rtol in &args.rtol {
                             let spec = (prefix.as_slice(), suffix.as_slice(), *profile_flag);
-                            match b::bench_peer(name, spec, n, rtol, rtol * ratio, args.repeat, &reference, &args.out) {
+                            match b::bench_peer(name, spec, n, rtol, rtol * ratio, repeat, &reference, &args.out) {
                                 Ok(row) => rows.push(row),
                                 Err(message) => say!("peer run skipped: {message}"),
                             }
@@ -520,7 +568,7 @@ fn bench(args: BenchArgs) -> Result<(), Failure> {
     }
     say!("{}", b::format_rows(&rows).trim_end());
     // Time to reach the target error, per mesh: our fastest path against each peer.
-    for &n in &args.cells {
+    for &n in &cells {
         let curve = |solver: &str| -> Vec<&b::BenchRow> {
             rows.iter().filter(|r| r.solver == solver && r.cells == n && r.model == "FIB").collect()
         };
@@ -581,8 +629,8 @@ fn bench(args: BenchArgs) -> Result<(), Failure> {
             }
         }
     }
-    say!("\nwhat outputs cost (median of {}):", args.repeat.max(1));
-    for (label, wall, steps) in b::output_cost(&scene, args.repeat) {
+    say!("\nwhat outputs cost (median of {repeat}):");
+    for (label, wall, steps) in b::output_cost(&scene, repeat) {
         say!("  {label}: {wall:.4} s, {steps} steps");
     }
     let csv = args.out.join("bench.csv");
@@ -621,6 +669,10 @@ fn crosscheck(args: CrosscheckArgs) -> Result<(), Failure> {
     if scene.models.is_empty() {
         return Err(Failure::input(format!("{}: models: nothing to run", args.scenario.display())));
     }
+    positive("--factor", args.factor, "multiple of the tolerances")?;
+    if let Some(tol) = args.tol {
+        positive("--tol", tol, "absolute difference")?;
+    }
     let check = tendon::analysis::crosscheck::crosscheck(&scene, args.factor, args.tol, progress);
     say!("{}", tendon::analysis::crosscheck::format_report(&check).trim_end());
     if check.passes() {
@@ -633,7 +685,17 @@ fn crosscheck(args: CrosscheckArgs) -> Result<(), Failure> {
 fn main() -> ExitCode {
     // Panics are caught below and reported in one line; the default hook would print a backtrace hint.
     std::panic::set_hook(Box::new(|_| {}));
-    let cli = Cli::parse();
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) if !e.use_stderr() => e.exit(),
+        Err(e) => {
+            // clap's own error in one line, with the status of every other bad input.
+            let text = e.render().to_string();
+            let first = text.lines().next().unwrap_or_default().trim_start_matches("error: ");
+            eprintln!("tendon: {first} (see --help)");
+            return ExitCode::from(EXIT_INPUT);
+        }
+    };
     let outcome = std::panic::catch_unwind(|| match cli.command {
         Command::Run(args) => run(args),
         Command::Laws(args) => laws(args),

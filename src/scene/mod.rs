@@ -288,7 +288,8 @@ impl Scene {
 /// Values given on the command line, which replace the file's before validation.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Overrides {
-    pub cells: Option<usize>,
+    /// Signed, so that a negative `--cells` reaches the validator and is reported as such.
+    pub cells: Option<i64>,
     pub rtol: Option<f64>,
     pub atol: Option<f64>,
     pub method: Option<String>,

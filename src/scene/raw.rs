@@ -377,15 +377,17 @@ pub(super) fn parse(text: &str, file: &str, name: &str, overrides: &Overrides) -
     }
 
     let cells = match overrides.cells {
-        Some(n) => check_cells(n as i64, &c, "[mesh] cells (from --cells)")?,
+        Some(n) => check_cells(n, &c, "[mesh] cells (from --cells)")?,
         None => check_cells(raw.mesh.cells.unwrap_or(DEFAULT_CELLS as i64), &c, "[mesh] cells")?,
     };
 
     let s = &raw.solver;
     let positive = |key: &str, v: f64| c.check(key, v, v > 0.0, "a positive number");
+    // A relative tolerance of 1 or more asks for no accuracy at all.
+    let fraction = |key: &str, v: f64| c.check(key, v, v > 0.0 && v < 1.0, "a relative tolerance in (0, 1)");
     let rtol = match overrides.rtol {
-        Some(v) => positive("[solver] rtol (from --rtol)", v)?,
-        None => positive("[solver] rtol", s.rtol.unwrap_or(DEFAULT_RTOL))?,
+        Some(v) => fraction("[solver] rtol (from --rtol)", v)?,
+        None => fraction("[solver] rtol", s.rtol.unwrap_or(DEFAULT_RTOL))?,
     };
     let atol = match overrides.atol {
         Some(v) => positive("[solver] atol (from --atol)", v)?,
