@@ -42,8 +42,8 @@ fn run_text(name: &str, text: &str) -> (i32, String, PathBuf) {
 fn every_bad_input_is_one_clear_line_with_status_2() {
     // (what, replace this, with this, the message must contain)
     let cases: &[(&str, &str, &str, &str)] = &[
-        ("unknown key", "nu = 0.3", "nu = 0.3\ncolour = 1", "unknown field `colour`"),
-        ("wrong type", "nu = 0.3", "nu = \"a\"", "invalid type"),
+        ("unknown key", "nu = 0.3", "nu = 0.3\ncolour = 1", "[material] colour: unknown key"),
+        ("wrong type", "nu = 0.3", "nu = \"a\"", "[material] nu: expected a number, found the string \"a\""),
         ("nu too large", "nu = 0.3", "nu = 0.5", "[material] nu"),
         ("nu negative", "nu = 0.3", "nu = -0.1", "[material] nu"),
         ("theta_0 zero", "nu = 0.3", "theta_0 = 0.0", "[material] theta_0"),

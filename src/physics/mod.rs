@@ -58,17 +58,32 @@ pub trait StressLaw: Send + Sync {
 pub struct NoPreimage {
     pub law: &'static str,
     pub s_star: f64,
-    /// The least stress the law reaches on the physical range J > 0.
-    pub reachable_min: f64,
+    /// The bound of the law's stress that s* lies beyond.
+    pub bound: StressBound,
+}
+
+/// Where a law's stress runs out: in tension the largest stress reached by the porosity `phi` (the
+/// end of the search), in compression the least stress on the physical range J > 0.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum StressBound {
+    Above { stress: f64, phi: f64 },
+    Below { stress: f64 },
 }
 
 impl std::fmt::Display for NoPreimage {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(
-            f,
-            "the {} law cannot reach s* = {:e} E_f: its stress is bounded below by {:e} E_f",
-            self.law, self.s_star, self.reachable_min
-        )
+        match self.bound {
+            StressBound::Above { stress, phi } => write!(
+                f,
+                "the {} law cannot reach s* = {:.3e} E_f in tension: its stress is at most {stress:.3e} E_f up to phi = {phi:.3e}",
+                self.law, self.s_star
+            ),
+            StressBound::Below { stress } => write!(
+                f,
+                "the {} law cannot reach s* = {:.3e} E_f in compression: its stress is bounded below by {stress:.3e} E_f (J > 0)",
+                self.law, self.s_star
+            ),
+        }
     }
 }
 
@@ -86,7 +101,8 @@ pub fn invert_stress(law: &dyn StressLaw, s_star: f64) -> Result<f64, NoPreimage
             lo = hi;
             hi *= 2.0;
             if hi > 1e6 {
-                return Err(NoPreimage { law: law.name(), s_star, reachable_min: law.stress(-1.0 + 1e-12) });
+                let bound = StressBound::Above { stress: law.stress(lo), phi: lo };
+                return Err(NoPreimage { law: law.name(), s_star, bound });
             }
         }
     } else if f(0.0) > 0.0 {
@@ -96,7 +112,11 @@ pub fn invert_stress(law: &dyn StressLaw, s_star: f64) -> Result<f64, NoPreimage
             hi = lo;
             lo = -1.0 + (1.0 + lo) * 0.5;
             if 1.0 + lo < 1e-12 {
-                return Err(NoPreimage { law: law.name(), s_star, reachable_min: law.stress(lo) });
+                return Err(NoPreimage {
+                    law: law.name(),
+                    s_star,
+                    bound: StressBound::Below { stress: law.stress(lo) },
+                });
             }
         }
     } else {

@@ -264,7 +264,11 @@ impl Scene {
             key: String::new(),
             message: format!("cannot read: {e}"),
         })?;
-        let name = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "scene".into());
+        // Bytes that are not UTF-8 become `_`, not U+FFFD, so the default output folder is a plain name.
+        let name = path
+            .file_stem()
+            .map(|s| s.to_string_lossy().replace(char::REPLACEMENT_CHARACTER, "_"))
+            .unwrap_or_else(|| "scene".into());
         Self::from_toml(&text, &file, &name, overrides)
     }
 

@@ -125,6 +125,15 @@ pub const DEFAULT_JACOBIAN_EVERY: u32 = 3;
 /// IDA's c_j change that triggers a new Jacobian, for the same reason (SUNDIALS' default is 0.25).
 pub const DEFAULT_DELTA_CJ: f64 = 0.01;
 
+/// The least crimp angle: the FIB law divides 1 - cos^3 theta_0 by sin^2 theta_0, and below this
+/// both lose their digits to round-off (theta_0 = 0, straight fibrils, is a law with a kink at J = 1).
+pub const MIN_THETA_0: f64 = 1e-3;
+const THETA_0_WHY: &str = "smaller crimp angles lose the fibril law's digits to round-off";
+/// The least reference porosity: J must stay above 1 - Phi_0, and the Kozeny-Carman permeability
+/// (phi/Phi_0 + 1)^3 grows as Phi_0^-3, so a vanishing pore space makes the problem degenerate.
+pub const MIN_PHI_0: f64 = 1e-3;
+const PHI_0_WHY: &str = "a smaller pore space leaves no room to compress and a permeability growing as Phi_0^-3";
+
 /// Errors of one file.
 struct Checker<'a> {
     file: &'a str,
@@ -140,7 +149,7 @@ impl Checker<'_> {
         if value.is_finite() && ok {
             Ok(value)
         } else {
-            Err(self.err(key, format!("{value} is not allowed: must be {range}")))
+            Err(self.err(key, format!("{} is not allowed: must be {range}", number(value))))
         }
     }
 
@@ -169,13 +178,18 @@ impl Checker<'_> {
         self.check(
             &key("theta_0"),
             theta_0,
-            theta_0 > 0.0 && theta_0 < std::f64::consts::FRAC_PI_2,
-            "in (0, pi/2) radians",
+            theta_0 >= MIN_THETA_0 && theta_0 < std::f64::consts::FRAC_PI_2,
+            &format!("in [{MIN_THETA_0}, pi/2) radians: {THETA_0_WHY}"),
         )?;
         let nu = raw.nu.or(base.map(|b| b.nu)).unwrap_or(0.3);
         self.check(&key("nu"), nu, (0.0..0.5).contains(&nu), "in [0, 0.5)")?;
         let phi_0 = raw.phi_0.or(base.map(|b| b.phi_0)).unwrap_or(0.55);
-        self.check(&key("Phi_0"), phi_0, phi_0 > 0.0 && phi_0 < 1.0, "in (0, 1)")?;
+        self.check(
+            &key("Phi_0"),
+            phi_0,
+            (MIN_PHI_0..1.0).contains(&phi_0),
+            &format!("in [{MIN_PHI_0}, 1): {PHI_0_WHY}"),
+        )?;
         // E_T follows the set's own c_f and E_m unless given (a base's explicit E_T is not inherited
         // by a set that changes c_f or E_m, to keep E_T = c_f E_f + (1 - c_f) E_m consistent).
         let e_t = match raw.e_t {
@@ -292,6 +306,15 @@ impl Checker<'_> {
     }
 }
 
+/// A number as a user would write it: 1e-300, not three hundred zeros.
+fn number(value: f64) -> String {
+    if value != 0.0 && value.is_finite() && !(1e-4..1e15).contains(&value.abs()) {
+        format!("{value:e}")
+    } else {
+        value.to_string()
+    }
+}
+
 fn check_cells(cells: i64, c: &Checker, key: &str) -> Result<usize, SceneError> {
     if cells < 2 {
         return Err(c.err(key, format!("{cells} is not allowed: must be an integer >= 2")));
@@ -299,27 +322,145 @@ fn check_cells(cells: i64, c: &Checker, key: &str) -> Result<usize, SceneError> 
     Ok(cells as usize)
 }
 
-fn quantities(names: &[String], key: &str, c: &Checker) -> Result<Vec<Quantity>, SceneError> {
-    names
-        .iter()
-        .map(|n| {
-            Quantity::parse(n).ok_or_else(|| {
-                let all: Vec<&str> = Quantity::ALL.iter().map(|q| q.name()).collect();
-                c.err(key, format!("\"{n}\" is not allowed: must be one of {}", all.join(", ")))
-            })
-        })
-        .collect()
+/// The named quantities, each once, and each one that at least one of the models has: a quantity
+/// no model can give would silently write nothing.
+fn quantities(
+    names: &[String],
+    key: &str,
+    c: &Checker,
+    models: &[Model],
+    material: &Material,
+) -> Result<Vec<Quantity>, SceneError> {
+    let mut quantities = Vec::with_capacity(names.len());
+    for n in names {
+        let q = Quantity::parse(n).ok_or_else(|| {
+            let all: Vec<&str> = Quantity::ALL.iter().map(|q| q.name()).collect();
+            c.err(key, format!("\"{n}\" is not allowed: must be one of {}", all.join(", ")))
+        })?;
+        if quantities.contains(&q) {
+            return Err(c.err(key, format!("\"{n}\" is listed twice")));
+        }
+        let has_fibrils = |m: &Model| m.law(material).components(0.0).is_some();
+        if q.needs_fibrils() && !models.is_empty() && !models.iter().any(has_fibrils) {
+            let names: Vec<&str> = models.iter().map(|m| m.name()).collect();
+            return Err(c.err(
+                key,
+                format!(
+                    "\"{n}\" is not a quantity of the {} model{}: only laws with fibrils (FIB) have it",
+                    names.join(" and "),
+                    if names.len() > 1 { "s" } else { "" }
+                ),
+            ));
+        }
+        quantities.push(q);
+    }
+    Ok(quantities)
 }
 
-/// Turn toml's multi-line diagnostics into one line with the line number.
-fn toml_error(text: &str, file: &str, e: &toml::de::Error) -> SceneError {
-    let line = e.span().map(|s| text[..s.start.min(text.len())].lines().count().max(1));
-    let message = e.message().replace('\n', " ");
-    SceneError { file: line.map_or(file.to_string(), |l| format!("{file}:{l}")), key: String::new(), message }
+/// A toml or serde diagnostic as one line in the scenario's words: the line, the key, what was
+/// expected and what was found (`[mesh] cells: expected a positive integer, found the string "fifty"`).
+fn toml_error(text: &str, file: &str, e: &serde_path_to_error::Error<toml::de::Error>) -> SceneError {
+    let inner = e.inner();
+    // Counted in bytes: a span need not fall on a character boundary of the text.
+    let line =
+        inner.span().map(|s| text.as_bytes()[..s.start.min(text.len())].iter().filter(|&&b| b == b'\n').count() + 1);
+    let file = line.map_or(file.to_string(), |l| format!("{file}:{l}"));
+    let message = inner.message().replace('\n', " ");
+    let message = message.trim();
+    let mut key = key_of(e.path(), None);
+    let message = if let Some((found, expected)) = type_mismatch(message) {
+        format!("expected {}, found {}", expected_words(expected), found_words(found))
+    } else if let Some(field) = quoted_after(message, "missing field ") {
+        key = key_of(e.path(), Some(field));
+        "missing".to_string()
+    } else if let Some(field) = quoted_after(message, "unknown field ") {
+        // The path ends at the unknown key already, except in flattened tables.
+        let at_field =
+            matches!(e.path().iter().last(), Some(serde_path_to_error::Segment::Map { key }) if key == field);
+        if !at_field {
+            key = key_of(e.path(), Some(field));
+        }
+        let allowed = message.split_once(", expected ").map_or(String::new(), |(_, rest)| {
+            format!(": allowed here: {}", rest.trim_start_matches("one of ").replace('`', ""))
+        });
+        format!("unknown key{allowed}")
+    } else {
+        message.to_string()
+    };
+    SceneError { file, key, message }
+}
+
+/// `[section] key` from a serde path such as `laws.sets[1].E_m` (`[laws.sets[1]] E_m`), with `leaf`
+/// appended when given.
+fn key_of(path: &serde_path_to_error::Path, leaf: Option<&str>) -> String {
+    use serde_path_to_error::Segment;
+    let mut parts: Vec<String> = Vec::new();
+    for segment in path.iter() {
+        match segment {
+            Segment::Map { key } => parts.push(key.clone()),
+            Segment::Seq { index } => match parts.last_mut() {
+                Some(last) => last.push_str(&format!("[{index}]")),
+                None => parts.push(format!("[{index}]")),
+            },
+            Segment::Enum { .. } | Segment::Unknown => {}
+        }
+    }
+    parts.extend(leaf.map(str::to_string));
+    match parts.split_last() {
+        None => String::new(),
+        Some((leaf, [])) => leaf.clone(),
+        Some((leaf, section)) => format!("[{}] {leaf}", section.join(".")),
+    }
+}
+
+/// (found, expected) of serde's "invalid type: string \"x\", expected f64" (or "invalid value").
+fn type_mismatch(message: &str) -> Option<(&str, &str)> {
+    let rest = message.strip_prefix("invalid type: ").or_else(|| message.strip_prefix("invalid value: "))?;
+    rest.rsplit_once(", expected ")
+}
+
+/// The name in backquotes after `prefix`.
+fn quoted_after<'a>(message: &'a str, prefix: &str) -> Option<&'a str> {
+    message.strip_prefix(prefix)?.strip_prefix('`')?.split('`').next()
+}
+
+/// Serde's name of the expected Rust type, in the scenario's words. Every integer key of a
+/// scenario is a positive count or order.
+fn expected_words(expected: &str) -> String {
+    match expected {
+        "i64" | "u64" | "u32" | "usize" => "a positive integer".into(),
+        "f64" => "a number".into(),
+        "a sequence" => "a list".into(),
+        "a boolean" => "true or false".into(),
+        "a map" => "a table".into(),
+        other if other.starts_with("struct ") => "a table".into(),
+        other => other.into(),
+    }
+}
+
+/// Serde's description of the value found, in the scenario's words.
+fn found_words(found: &str) -> String {
+    let value = |prefix: &str| found.strip_prefix(prefix).map(|v| v.trim_matches('`').to_string());
+    if let Some(v) = value("string ") {
+        format!("the string {v}")
+    } else if let Some(v) = value("integer ") {
+        format!("the integer {v}")
+    } else if let Some(v) = value("floating point ") {
+        format!("the number {v}")
+    } else if let Some(v) = value("boolean ") {
+        format!("{v}")
+    } else {
+        match found {
+            "sequence" => "a list".into(),
+            "map" => "a table".into(),
+            other => other.into(),
+        }
+    }
 }
 
 pub(super) fn parse(text: &str, file: &str, name: &str, overrides: &Overrides) -> Result<Scene, SceneError> {
-    let raw: RawScene = toml::from_str(text).map_err(|e| toml_error(text, file, &e))?;
+    let raw: RawScene =
+        serde_path_to_error::deserialize(toml::Deserializer::new(text)).map_err(|e| toml_error(text, file, &e))?;
     let c = Checker { file };
     let material = c.material(&raw.material, None, "material")?;
 
@@ -480,9 +621,12 @@ pub(super) fn parse(text: &str, file: &str, name: &str, overrides: &Overrides) -
     if let Some(&z) = o.probes.iter().find(|&&z| !(z.is_finite() && (0.0..=1.0).contains(&z))) {
         return Err(c.err("[output] probes", format!("{z} is not allowed: probe positions must lie in [0, 1]")));
     }
-    let fields = quantities(&o.fields, "[output] fields", &c)?;
+    if let Some(z) = o.probes.iter().enumerate().find_map(|(i, z)| o.probes[..i].contains(z).then_some(z)) {
+        return Err(c.err("[output] probes", format!("{z} is listed twice")));
+    }
+    let fields = quantities(&o.fields, "[output] fields", &c, &models, &material)?;
     let probe_fields = match &o.probe_fields {
-        Some(names) => quantities(names, "[output] probe_fields", &c)?,
+        Some(names) => quantities(names, "[output] probe_fields", &c, &models, &material)?,
         None => vec![Quantity::Phi],
     };
     let output = Output {
