@@ -47,7 +47,7 @@ fn every_bad_input_is_one_clear_line_with_status_2() {
         ("nu too large", "nu = 0.3", "nu = 0.5", "[material] nu"),
         ("nu negative", "nu = 0.3", "nu = -0.1", "[material] nu"),
         ("theta_0 zero", "nu = 0.3", "theta_0 = 0.0", "[material] theta_0"),
-        ("theta_0 too large", "nu = 0.3", "theta_0 = 1.6", "(0, pi/2)"),
+        ("theta_0 too large", "nu = 0.3", "theta_0 = 1.6", "[0.001, pi/2)"),
         ("c_f above 1", "nu = 0.3", "c_f = 1.2", "[material] c_f"),
         ("E_m zero", "nu = 0.3", "E_m = 0.0", "[material] E_m"),
         ("E_f negative", "nu = 0.3", "E_f = -1.0", "[material] E_f"),

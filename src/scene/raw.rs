@@ -128,11 +128,11 @@ pub const DEFAULT_DELTA_CJ: f64 = 0.01;
 /// The least crimp angle: the FIB law divides 1 - cos^3 theta_0 by sin^2 theta_0, and below this
 /// both lose their digits to round-off (theta_0 = 0, straight fibrils, is a law with a kink at J = 1).
 pub const MIN_THETA_0: f64 = 1e-3;
-const THETA_0_WHY: &str = "smaller crimp angles lose the fibril law's digits to round-off";
+const THETA_0_WHY: &str = "below that, the fibril law's crimp terms lose their digits to round-off";
 /// The least reference porosity: J must stay above 1 - Phi_0, and the Kozeny-Carman permeability
 /// (phi/Phi_0 + 1)^3 grows as Phi_0^-3, so a vanishing pore space makes the problem degenerate.
 pub const MIN_PHI_0: f64 = 1e-3;
-const PHI_0_WHY: &str = "a smaller pore space leaves no room to compress and a permeability growing as Phi_0^-3";
+const PHI_0_WHY: &str = "below that, the pore space leaves no room to compress and the permeability grows as Phi_0^-3";
 
 /// Errors of one file.
 struct Checker<'a> {
@@ -179,7 +179,7 @@ impl Checker<'_> {
             &key("theta_0"),
             theta_0,
             theta_0 >= MIN_THETA_0 && theta_0 < std::f64::consts::FRAC_PI_2,
-            &format!("in [{MIN_THETA_0}, pi/2) radians: {THETA_0_WHY}"),
+            &format!("in [{MIN_THETA_0}, pi/2) radians ({THETA_0_WHY})"),
         )?;
         let nu = raw.nu.or(base.map(|b| b.nu)).unwrap_or(0.3);
         self.check(&key("nu"), nu, (0.0..0.5).contains(&nu), "in [0, 0.5)")?;
@@ -188,7 +188,7 @@ impl Checker<'_> {
             &key("Phi_0"),
             phi_0,
             (MIN_PHI_0..1.0).contains(&phi_0),
-            &format!("in [{MIN_PHI_0}, 1): {PHI_0_WHY}"),
+            &format!("in [{MIN_PHI_0}, 1) ({PHI_0_WHY})"),
         )?;
         // E_T follows the set's own c_f and E_m unless given (a base's explicit E_T is not inherited
         // by a set that changes c_f or E_m, to keep E_T = c_f E_f + (1 - c_f) E_m consistent).
