@@ -150,3 +150,122 @@ fn another_scenes_results_are_not_overwritten() {
     // No temporary files are left behind.
     assert!(std::fs::read_dir(&out).unwrap().all(|e| !e.unwrap().file_name().to_string_lossy().ends_with(".tmp")));
 }
+
+/// How a corpus message is checked: the whole line, or its start where the rest is another
+/// library's words (toml's syntax errors, serde_json's) or numbers of a law.
+enum Expect {
+    Line(&'static str),
+    Starts(&'static str),
+}
+
+/// Run `tendon ARGS` in `dir`, with `SCENE` in the arguments standing for `dir/scene.toml`; stderr has
+/// the folder written as `DIR`.
+fn tendon_in(dir: &std::path::Path, args: &[&str]) -> (i32, String) {
+    let scene = dir.join("scene.toml");
+    let args: Vec<String> = args
+        .iter()
+        .map(|a| a.replace("SCENE", scene.to_str().unwrap()).replace("DIR", dir.to_str().unwrap()))
+        .collect();
+    let out = Command::new(env!("CARGO_BIN_EXE_tendon")).args(&args).current_dir(dir).output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr).replace(dir.to_str().unwrap(), "DIR");
+    (out.status.code().unwrap_or(-1), stderr)
+}
+
+/// The corpus of bad inputs (issue 12 and the cases above), each with its one-line message and exit
+/// status 2, and nothing written.
+#[test]
+fn bad_input_corpus_messages() {
+    use Expect::{Line, Starts};
+    let nh_r_c = GOOD.replacen("[\"FIB\"]", "[\"NH\"]", 1).replacen(
+        "probes = [1.0]",
+        "probes = [1.0]\nprobe_fields = [\"R_c\"]",
+        1,
+    );
+    let edit = |from: &str, to: &str| {
+        assert!(GOOD.contains(from), "the template has no {from}");
+        GOOD.replacen(from, to, 1)
+    };
+    // (scene text, arguments, expected message)
+    let cases: Vec<(String, Vec<&str>, Expect)> = vec![
+        (edit("cells = 50", "cells = \"fifty\""), vec![], Line("DIR/scene.toml:11: [mesh] cells: expected a positive integer, found the string \"fifty\"")),
+        (edit("cells = 50", "cells = 5.5"), vec![], Line("DIR/scene.toml:11: [mesh] cells: expected a positive integer, found the number 5.5")),
+        (edit("[material]\nnu = 0.3", "material = 5"), vec![], Line("DIR/scene.toml:3: material: expected a table, found the integer 5")),
+        (edit("nu = 0.3", "nu = \"a\""), vec![], Line("DIR/scene.toml:4: [material] nu: expected a number, found the string \"a\"")),
+        (edit("probes = [1.0]", "probes = 1.0"), vec![], Line("DIR/scene.toml:14: [output] probes: expected a list, found the number 1.0")),
+        (edit("times = [1.0, 6.0]", "times = [1.0, \"six\"]"), vec![], Line("DIR/scene.toml:13: [output] times[1]: expected a number, found the string \"six\"")),
+        (edit("probes = [1.0]", "probes = [1.0]\naverages = \"yes\""), vec![], Line("DIR/scene.toml:15: [output] averages: expected true or false, found the string \"yes\"")),
+        (edit("cells = 50", "cells = 50\nsize = 3"), vec![], Line("DIR/scene.toml:12: [mesh] size: unknown key: allowed here: cells")),
+        (edit("kind = \"load-unload\"\n", ""), vec![], Line("DIR/scene.toml:5: [load] kind: missing")),
+        (edit("nu = 0.3", "nu = 0.5"), vec![], Line("DIR/scene.toml: [material] nu: 0.5 is not allowed: must be in [0, 0.5)")),
+        (edit("nu = 0.3", "nu = -0.1"), vec![], Line("DIR/scene.toml: [material] nu: -0.1 is not allowed: must be in [0, 0.5)")),
+        (edit("nu = 0.3", "theta_0 = 0.0"), vec![], Line("DIR/scene.toml: [material] theta_0: 0 is not allowed: must be in [0.001, pi/2) radians (below that, the fibril law's crimp terms lose their digits to round-off)")),
+        (edit("nu = 0.3", "theta_0 = 1e-300"), vec![], Line("DIR/scene.toml: [material] theta_0: 1e-300 is not allowed: must be in [0.001, pi/2) radians (below that, the fibril law's crimp terms lose their digits to round-off)")),
+        (edit("nu = 0.3", "theta_0 = 1.6"), vec![], Line("DIR/scene.toml: [material] theta_0: 1.6 is not allowed: must be in [0.001, pi/2) radians (below that, the fibril law's crimp terms lose their digits to round-off)")),
+        (edit("nu = 0.3", "Phi_0 = 1e-300"), vec![], Line("DIR/scene.toml: [material] Phi_0: 1e-300 is not allowed: must be in [0.001, 1) (below that, the pore space leaves no room to compress and the permeability grows as Phi_0^-3)")),
+        (edit("nu = 0.3", "Phi_0 = 1.0"), vec![], Line("DIR/scene.toml: [material] Phi_0: 1 is not allowed: must be in [0.001, 1) (below that, the pore space leaves no room to compress and the permeability grows as Phi_0^-3)")),
+        (edit("nu = 0.3", "c_f = 1.2"), vec![], Line("DIR/scene.toml: [material] c_f: 1.2 is not allowed: must be in [0, 1]")),
+        (edit("nu = 0.3", "E_m = 0.0"), vec![], Line("DIR/scene.toml: [material] E_m: 0 is not allowed: must be a positive modulus in GPa")),
+        (edit("nu = 0.3", "E_f = -1.0"), vec![], Line("DIR/scene.toml: [material] E_f: -1 is not allowed: must be a positive modulus in GPa")),
+        (edit("nu = 0.3", "E_T = 0.0"), vec![], Line("DIR/scene.toml: [material] E_T: 0 is not allowed: must be a positive modulus in GPa")),
+        (edit("cells = 50", "cells = 1"), vec![], Line("DIR/scene.toml: [mesh] cells: 1 is not allowed: must be an integer >= 2")),
+        (edit("cells = 50", "cells = 50\n[solver]\nrtol = 0.0"), vec![], Line("DIR/scene.toml: [solver] rtol: 0 is not allowed: must be a relative tolerance in (0, 1)")),
+        (edit("cells = 50", "cells = 50\n[solver]\nrtol = 2.0"), vec![], Line("DIR/scene.toml: [solver] rtol: 2 is not allowed: must be a relative tolerance in (0, 1)")),
+        (edit("cells = 50", "cells = 50\n[solver]\natol = -1e-9"), vec![], Line("DIR/scene.toml: [solver] atol: -1e-9 is not allowed: must be a positive number")),
+        (edit("cells = 50", "cells = 50\n[solver]\nmethod = \"rk4\""), vec![], Line("DIR/scene.toml: [solver] method: \"rk4\" is not allowed: must be \"ida\" or \"cvode\"")),
+        (edit("cells = 50", "cells = 50\n[solver]\ndelta_cj = 1.0"), vec![], Line("DIR/scene.toml: [solver] delta_cj: 1 is not allowed: must be a fraction in [0, 1)")),
+        (edit("probes = [1.0]", "probes = [1.5]"), vec![], Line("DIR/scene.toml: [output] probes: 1.5 is not allowed: probe positions must lie in [0, 1]")),
+        (edit("probes = [1.0]", "probes = [1.0, 0.5, 1.0]"), vec![], Line("DIR/scene.toml: [output] probes: 1 is listed twice")),
+        (edit("probes = [1.0]", "probes = [1.0]\nfields = [\"phi\", \"phi\"]"), vec![], Line("DIR/scene.toml: [output] fields: \"phi\" is listed twice")),
+        (nh_r_c, vec![], Line("DIR/scene.toml: [output] probe_fields: \"R_c\" is not a quantity of the NH model: only laws with fibrils have it")),
+        (edit("times = [1.0, 6.0]", "times = [1.0, 7.0]"), vec![], Line("DIR/scene.toml: [output] times: 7 is not allowed: times must lie in [0, 6], the load's time span")),
+        (edit("times = [1.0, 6.0]", "times = [6.0, 1.0]"), vec![], Line("DIR/scene.toml: [output] times: must be strictly increasing")),
+        // s* / E_f = 1e10 / 2.8; the bound's numbers are the law's.
+        (edit("s_star = 0.069", "s_star = 1e10"), vec![], Starts("DIR/scene.toml: [load]: the FIB law cannot reach s* = 3.571e9 E_f in tension: its stress is at most ")),
+        (edit("s_star = 0.069", "s_star = -1e10"), vec![], Starts("DIR/scene.toml: [load]: the FIB law cannot reach s* = -3.571e9 E_f in compression: its stress is bounded below by ")),
+        (edit("nu = 0.3", "nu = = 0.3"), vec![], Starts("DIR/scene.toml:4: ")),
+        // Command-line values.
+        (GOOD.into(), vec!["run", "SCENE", "--cells", "-1"], Line("DIR/scene.toml: [mesh] cells (from --cells): -1 is not allowed: must be an integer >= 2")),
+        (GOOD.into(), vec!["run", "SCENE", "--rtol", "2"], Line("DIR/scene.toml: [solver] rtol (from --rtol): 2 is not allowed: must be a relative tolerance in (0, 1)")),
+        (GOOD.into(), vec!["crosscheck", "SCENE", "--factor", "0"], Line("--factor: 0 is not allowed: must be a positive, finite multiple of the tolerances")),
+        (GOOD.into(), vec!["crosscheck", "SCENE", "--tol", "nan"], Line("--tol: NaN is not allowed: must be a positive, finite absolute difference")),
+        (GOOD.into(), vec!["converge", "SCENE", "--cells", "50"], Line("--cells: 50 is not allowed: give at least 2 different meshes (the errors and orders come from comparing meshes)")),
+        (GOOD.into(), vec!["converge", "SCENE", "--cells", "50,50"], Line("--cells: 50,50 is not allowed: give at least 2 different meshes (the errors and orders come from comparing meshes)")),
+        (GOOD.into(), vec!["converge", "SCENE", "--cells", "-3,50"], Line("--cells: -3 is not allowed: every mesh needs at least 2 cells")),
+        (GOOD.into(), vec!["converge", "SCENE", "--rtol", "-1e-6"], Line("--rtol: -0.000001 is not allowed: a relative tolerance must be in (0, 1)")),
+        (GOOD.into(), vec!["bench", "SCENE", "--repeat", "0", "--no-peers", "--out", "DIR/out"], Line("--repeat: 0 is not allowed: run each configuration at least once")),
+        (GOOD.into(), vec!["stress", "DIR", "--max-cells", "1"], Line("--max-cells: 1 is not allowed: a mesh needs at least 2 cells")),
+        (GOOD.into(), vec!["run", "SCENE", "--colour"], Line("unexpected argument '--colour' found (see --help)")),
+    ];
+    for (k, (text, args, expected)) in cases.iter().enumerate() {
+        let dir = scratch(&format!("corpus{k}"));
+        std::fs::write(dir.join("scene.toml"), text).unwrap();
+        let args = if args.is_empty() { vec!["run", "SCENE", "--out", "DIR/out"] } else { args.clone() };
+        let (code, stderr) = tendon_in(&dir, &args);
+        let line = stderr.trim_end().strip_prefix("tendon: ").unwrap_or(&stderr);
+        assert_eq!(code, 2, "case {k} {args:?}: {stderr}");
+        assert_eq!(stderr.trim_end().lines().count(), 1, "case {k}: one line: {stderr:?}");
+        match expected {
+            Line(expected) => assert_eq!(line, *expected, "case {k}"),
+            Starts(expected) => {
+                assert!(line.starts_with(expected), "case {k}: {line:?} does not start with {expected:?}")
+            }
+        }
+        assert!(!dir.join("out").exists(), "case {k}: nothing is written");
+    }
+}
+
+/// `plot` on a corrupt CSV or run.json is bad input (2), not an output error.
+#[test]
+fn plot_of_corrupt_files_exits_2() {
+    for (file, text, expected) in [
+        ("fib_fields.csv", "t,Z,phi\n0,0,x\n", "DIR/fib_fields.csv: line 2: column 'phi': 'x' is not a number"),
+        ("run.json", "{ not json", "DIR/run.json: "),
+    ] {
+        let dir = scratch(&format!("plot-{file}"));
+        std::fs::write(dir.join(file), text).unwrap();
+        let (code, stderr) = tendon_in(&dir, &["plot", "DIR"]);
+        assert_eq!(code, 2, "{file}: {stderr}");
+        assert!(stderr.starts_with(&format!("tendon: {expected}")), "{file}: {stderr}");
+        assert_eq!(stderr.trim_end().lines().count(), 1, "{stderr:?}");
+    }
+}

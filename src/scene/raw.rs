@@ -346,7 +346,7 @@ fn quantities(
             return Err(c.err(
                 key,
                 format!(
-                    "\"{n}\" is not a quantity of the {} model{}: only laws with fibrils (FIB) have it",
+                    "\"{n}\" is not a quantity of the {} model{}: only laws with fibrils have it",
                     names.join(" and "),
                     if names.len() > 1 { "s" } else { "" }
                 ),
