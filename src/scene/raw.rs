@@ -178,7 +178,7 @@ impl Checker<'_> {
         self.check(
             &key("theta_0"),
             theta_0,
-            theta_0 >= MIN_THETA_0 && theta_0 < std::f64::consts::FRAC_PI_2,
+            (MIN_THETA_0..std::f64::consts::FRAC_PI_2).contains(&theta_0),
             &format!("in [{MIN_THETA_0}, pi/2) radians ({THETA_0_WHY})"),
         )?;
         let nu = raw.nu.or(base.map(|b| b.nu)).unwrap_or(0.3);
@@ -376,7 +376,7 @@ fn toml_error(text: &str, file: &str, e: &serde_path_to_error::Error<toml::de::E
     } else if let Some(field) = quoted_after(message, "unknown field ") {
         // The path ends at the unknown key already, except in flattened tables.
         let at_field =
-            matches!(e.path().iter().last(), Some(serde_path_to_error::Segment::Map { key }) if key == field);
+            matches!(e.path().iter().next_back(), Some(serde_path_to_error::Segment::Map { key }) if key == field);
         if !at_field {
             key = key_of(e.path(), Some(field));
         }
@@ -448,7 +448,7 @@ fn found_words(found: &str) -> String {
     } else if let Some(v) = value("floating point ") {
         format!("the number {v}")
     } else if let Some(v) = value("boolean ") {
-        format!("{v}")
+        v
     } else {
         match found {
             "sequence" => "a list".into(),

@@ -187,7 +187,8 @@ impl Comparison {
             failures.extend(self.gaps());
         }
         if let Some(tol) = self.tol {
-            let over = self.columns.iter().filter(|c| !(c.max_abs <= tol)).count();
+            // max_abs is never NaN (a non-finite value makes it infinite).
+            let over = self.columns.iter().filter(|c| c.max_abs > tol).count();
             if over > 0 {
                 failures.push(format!(
                     "{over} of {} columns have max abs > tol {}",
