@@ -5,6 +5,8 @@ use tendon::analysis::crosscheck::{crosscheck, PATHS};
 use tendon::scene::{Overrides, Scene};
 
 fn scene(models: &str) -> Scene {
+    // R_c is a quantity of the FIB law only: asking an NH-only scene for it is an error.
+    let r_c = if models.contains("FIB") { r#", "R_c""# } else { "" };
     let text = format!(
         r#"
 models = {models}
@@ -22,7 +24,7 @@ atol = 1e-11
 times = [0.01, 0.1, 1.0, 3.0, 3.5, 6.0, 21.0]
 fields = ["phi", "stress"]
 probes = [0.0, 0.5, 1.0]
-probe_fields = ["phi", "stress", "R_c"]
+probe_fields = ["phi", "stress"{r_c}]
 averages = true
 "#
     );
