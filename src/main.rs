@@ -135,7 +135,7 @@ struct CompareArgs {
     reference: PathBuf,
     /// The CSV to check, with the same column names (`t`, optionally `Z`, quantities).
     other: PathBuf,
-    /// Columns to compare (default: every numeric column the two files share).
+    /// Columns to compare (default: every numeric column of the reference; those OTHER lacks fail).
     #[arg(long, value_delimiter = ',')]
     columns: Option<Vec<String>>,
     /// Fail (exit 1) when any column's max absolute error exceeds this.
