@@ -268,7 +268,11 @@ impl Scene {
             key: String::new(),
             message: format!("cannot read: {e}"),
         })?;
-        let name = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "scene".into());
+        // Bytes that are not UTF-8 become `_`, not U+FFFD, so the default output folder is a plain name.
+        let name = path
+            .file_stem()
+            .map(|s| s.to_string_lossy().replace(char::REPLACEMENT_CHARACTER, "_"))
+            .unwrap_or_else(|| "scene".into());
         Self::from_toml(&text, &file, &name, overrides)
     }
 
@@ -295,7 +299,8 @@ impl Scene {
 /// Values given on the command line, which replace the file's before validation.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Overrides {
-    pub cells: Option<usize>,
+    /// Signed, so that a negative `--cells` reaches the validator and is reported as such.
+    pub cells: Option<i64>,
     pub rtol: Option<f64>,
     pub atol: Option<f64>,
     pub method: Option<String>,

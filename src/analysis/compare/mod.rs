@@ -1,0 +1,492 @@
+//! Compare two CSV result files, to validate another integrator (or another
+//! program: MATLAB, Python) against a reference run.
+//!
+//! Files have a header row. `t` is always a key column; `Z` is one too when
+//! present (fields and probe files), absent in averages files. Every other
+//! column is a quantity (`phi`, `stress`, `R_c`, `s_avg`, ...). Because the
+//! files may come from other programs, column order, whitespace around header
+//! names and extra columns in the other file do not matter: the quantities
+//! of the reference (or those requested) are compared.
+//!
+//! The other file is evaluated at the reference file's `(t, Z)` points,
+//! linearly in `Z` within a time and linearly in `t` between the two
+//! bracketing times, so the two runs need not share output times or meshes.
+//! Reference points outside the other file's `t` or `Z` range are never
+//! extrapolated.
+//!
+//! A comparison never passes what it did not compare: reference points or
+//! quantities the other file lacks fail it unless a partial comparison is
+//! allowed (they are listed either way), and a value that is not finite
+//! (NaN, inf) in a compared column of either file always fails it.
+
+mod interpolate;
+mod read;
+mod report;
+#[cfg(test)]
+mod tests;
+
+pub use interpolate::resample;
+pub use read::Table;
+pub use report::format_report;
+
+use interpolate::OtherIndex;
+use std::error::Error;
+use std::fmt;
+use std::path::Path;
+
+/// Name of the time key column.
+pub const TIME_COLUMN: &str = "t";
+/// Name of the (Lagrangian) position key column, present in fields files.
+pub const Z_COLUMN: &str = "Z";
+
+/// Keys closer than this, relative to the larger of the two keys and the
+/// other file's span of that key, count as the same time or position: output
+/// times written by different programs differ in the last bits.
+pub const KEY_MATCH_REL: f64 = 1e-12;
+
+/// What to compare and the pass/fail threshold.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct CompareOptions {
+    /// Quantities to compare; `None` compares every quantity in both files
+    /// (columns of text, with no numeric cell, are left out).
+    pub columns: Option<Vec<String>>,
+    /// Largest acceptable `max_abs` in any column.
+    pub tol: Option<f64>,
+    /// Reference points and quantities the other file lacks are listed but
+    /// do not fail the comparison.
+    pub allow_partial: bool,
+}
+
+/// Error of one quantity, other minus reference, over the compared points.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ColumnError {
+    pub column: String,
+    /// `max |other - reference|`; infinite where either value is not finite,
+    /// so a blown-up run never passes.
+    pub max_abs: f64,
+    /// `max_abs / max |reference|` over the column: a relative error that does
+    /// not blow up where the reference passes through zero (0 when both are 0,
+    /// infinite when only the reference is identically 0).
+    pub max_rel: f64,
+    /// Root mean square of `other - reference` (reported as "RMS").
+    pub l2: f64,
+    /// Reference point where `max_abs` occurs (the first one on ties).
+    pub at_t: f64,
+    pub at_z: Option<f64>,
+    pub reference_value: f64,
+    /// The other file's (interpolated) value there.
+    pub other_value: f64,
+    /// Number of points compared.
+    pub points: usize,
+}
+
+/// Result of comparing two tables.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Comparison {
+    /// Names of the two inputs (file paths), for the report.
+    pub reference: String,
+    pub other: String,
+    /// One entry per compared quantity, in the reference file's column order
+    /// (or the requested order).
+    pub columns: Vec<ColumnError>,
+    /// Reference points at which the other file was evaluated.
+    pub points: usize,
+    /// Reference points outside the other file's `t` or `Z` range.
+    pub skipped: usize,
+    /// Reference times with skipped points, and how many points each, in time order.
+    pub missing_times: Vec<(f64, usize)>,
+    /// Quantities of the reference (or requested) that the other file lacks.
+    pub missing_columns: Vec<String>,
+    /// Compared columns, of either file, holding a value that is not finite.
+    pub non_finite: Vec<NonFinite>,
+    /// The tolerance from [`CompareOptions`], shown in the report.
+    pub tol: Option<f64>,
+    /// Whether missing points and quantities are allowed ([`CompareOptions::allow_partial`]).
+    pub allow_partial: bool,
+}
+
+/// The first value that is not finite in a compared column.
+#[derive(Debug, Clone, PartialEq)]
+pub struct NonFinite {
+    pub file: String,
+    pub column: String,
+    pub line: u64,
+    pub t: f64,
+    pub z: Option<f64>,
+    pub value: f64,
+    /// How many values of the column are not finite.
+    pub count: usize,
+}
+
+impl fmt::Display for NonFinite {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}, line {}, column `{}`: {} at t = {}", self.file, self.line, self.column, self.value, self.t)?;
+        if let Some(z) = self.z {
+            write!(f, ", Z = {z}")?;
+        }
+        if self.count > 1 {
+            write!(f, " ({} values of the column are not finite)", self.count)?;
+        }
+        Ok(())
+    }
+}
+
+impl Comparison {
+    /// The column with the largest `max_abs` (non-finite counts as largest).
+    pub fn worst(&self) -> Option<&ColumnError> {
+        self.columns.iter().reduce(|a, b| if exceeds(b.max_abs, a.max_abs) { b } else { a })
+    }
+
+    /// Largest `max_abs` over all columns (NaN never occurs: see [`ColumnError::max_abs`]).
+    pub fn max_abs(&self) -> f64 {
+        self.worst().map_or(0.0, |c| c.max_abs)
+    }
+
+    /// True when every column's `max_abs` is at most `tol`.
+    pub fn within(&self, tol: f64) -> bool {
+        self.columns.iter().all(|c| c.max_abs <= tol)
+    }
+
+    /// What the other file lacks: its missing reference points (with their
+    /// times, the first few) and quantities, one line each.
+    pub fn gaps(&self) -> Vec<String> {
+        /// Times listed before the rest are only counted.
+        const SHOWN: usize = 8;
+        let mut gaps = Vec::new();
+        if self.skipped > 0 {
+            let mut times: Vec<String> = self
+                .missing_times
+                .iter()
+                .take(SHOWN)
+                .map(|&(t, n)| format!("{} ({n} point{})", report::general(t), if n == 1 { "" } else { "s" }))
+                .collect();
+            if self.missing_times.len() > SHOWN {
+                times.push(format!("and {} more times", self.missing_times.len() - SHOWN));
+            }
+            gaps.push(format!(
+                "{} of {} reference points are missing from {} (outside its t or Z range): t = {}",
+                self.skipped,
+                self.skipped + self.points,
+                self.other,
+                times.join(", ")
+            ));
+        }
+        if !self.missing_columns.is_empty() {
+            let names: Vec<String> = self.missing_columns.iter().map(|c| format!("`{c}`")).collect();
+            gaps.push(format!("{} lacks the reference's column {}", self.other, names.join(", ")));
+        }
+        gaps
+    }
+
+    /// Why the comparison fails, one line each; empty when it passes: every
+    /// compared value finite, nothing missing (unless allowed), every column
+    /// within the tolerance (when one is given).
+    pub fn failures(&self) -> Vec<String> {
+        let mut failures: Vec<String> = self.non_finite.iter().map(|n| format!("not finite: {n}")).collect();
+        if !self.allow_partial {
+            failures.extend(self.gaps());
+        }
+        if let Some(tol) = self.tol {
+            // max_abs is never NaN (a non-finite value makes it infinite).
+            let over = self.columns.iter().filter(|c| c.max_abs > tol).count();
+            if over > 0 {
+                failures.push(format!(
+                    "{over} of {} columns have max abs > tol {}",
+                    self.columns.len(),
+                    report::scientific(tol, 3)
+                ));
+            }
+        }
+        failures
+    }
+
+    /// No failure: see [`Comparison::failures`].
+    pub fn passes(&self) -> bool {
+        self.failures().is_empty()
+    }
+}
+
+/// `a > b`, with infinity and NaN above everything.
+fn exceeds(a: f64, b: f64) -> bool {
+    let rank = |x: f64| if x.is_nan() { f64::INFINITY } else { x };
+    rank(a) > rank(b)
+}
+
+/// Why a comparison could not be made.
+#[derive(Debug)]
+pub enum CompareError {
+    /// The file could not be opened or read.
+    Unreadable { file: String, source: std::io::Error },
+    /// Not valid CSV, or a row does not fit the header.
+    Malformed { file: String, line: Option<u64>, message: String },
+    /// The header has no `t` column.
+    MissingTimeColumn { file: String, found: Vec<String> },
+    /// A requested quantity is not in one of the files.
+    MissingColumn { column: String, file: String },
+    /// A compared or key column appears twice in the header.
+    DuplicateColumn { column: String, file: String },
+    /// A compared or key cell is not a number (keys must also be finite).
+    NonNumeric { file: String, line: u64, column: String, value: String },
+    /// One file has a `Z` column and the other does not.
+    ZColumnMismatch { with_z: String, without_z: String },
+    /// No quantity is present in both files.
+    NoCommonColumns { reference: String, other: String },
+    /// Every reference point is outside the other file's range.
+    NoOverlap { reference: String, other: String, skipped: usize },
+    /// Unusable options (bad tolerance, empty column list, a key column requested).
+    InvalidOptions(String),
+}
+
+impl fmt::Display for CompareError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::Unreadable { file, source } => write!(f, "cannot read {file}: {source}"),
+            Self::Malformed { file, line: Some(line), message } => write!(f, "{file}, line {line}: {message}"),
+            Self::Malformed { file, line: None, message } => write!(f, "{file}: {message}"),
+            Self::MissingTimeColumn { file, found } if found.is_empty() => {
+                write!(f, "{file}: no header row with a `{TIME_COLUMN}` column")
+            }
+            Self::MissingTimeColumn { file, found } => {
+                write!(f, "{file}: no `{TIME_COLUMN}` column in the header (columns: {})", found.join(", "))
+            }
+            Self::MissingColumn { column, file } => {
+                write!(f, "column `{column}` is not in {file}")
+            }
+            Self::DuplicateColumn { column, file } => {
+                write!(f, "{file}: column `{column}` appears more than once")
+            }
+            Self::NonNumeric { file, line, column, value } => write!(
+                f,
+                "{file}, line {line}, column `{column}`: `{value}` is not a {}",
+                if is_key(column) { "finite number" } else { "number" }
+            ),
+            Self::ZColumnMismatch { with_z, without_z } => write!(
+                f,
+                "{with_z} has a `{Z_COLUMN}` column but {without_z} does not: \
+                 compare fields with fields and averages with averages"
+            ),
+            Self::NoCommonColumns { reference, other } => {
+                write!(f, "{reference} and {other} have no numeric quantity column in common")
+            }
+            Self::NoOverlap { reference, skipped: 0, .. } => write!(f, "{reference} has no data rows to compare"),
+            Self::NoOverlap { reference, other, skipped } => write!(
+                f,
+                "no point of {reference} lies within the t/Z range of {other} \
+                 ({skipped} points skipped)"
+            ),
+            Self::InvalidOptions(message) => write!(f, "invalid options: {message}"),
+        }
+    }
+}
+
+impl Error for CompareError {
+    fn source(&self) -> Option<&(dyn Error + 'static)> {
+        match self {
+            Self::Unreadable { source, .. } => Some(source),
+            _ => None,
+        }
+    }
+}
+
+fn is_key(name: &str) -> bool {
+    name == TIME_COLUMN || name == Z_COLUMN
+}
+
+/// Read both files and compare them: see [`compare_tables`].
+pub fn compare_files(reference: &Path, other: &Path, opts: &CompareOptions) -> Result<Comparison, CompareError> {
+    let reference = Table::from_path(reference)?;
+    let other = Table::from_path(other)?;
+    compare_tables(&reference, &other, opts)
+}
+
+/// Evaluate `other` at each `(t, Z)` point of `reference` and collect the
+/// error of each compared quantity.
+pub fn compare_tables(reference: &Table, other: &Table, opts: &CompareOptions) -> Result<Comparison, CompareError> {
+    if let Some(tol) = opts.tol.filter(|tol| !(tol.is_finite() && *tol >= 0.0)) {
+        return Err(CompareError::InvalidOptions(format!("tolerance must be a finite number >= 0, got {tol}")));
+    }
+    match (reference.has_z(), other.has_z()) {
+        (true, false) => {
+            return Err(CompareError::ZColumnMismatch {
+                with_z: reference.source.clone(),
+                without_z: other.source.clone(),
+            })
+        }
+        (false, true) => {
+            return Err(CompareError::ZColumnMismatch {
+                with_z: other.source.clone(),
+                without_z: reference.source.clone(),
+            })
+        }
+        _ => {}
+    }
+    let (names, missing_columns) = column_selection(reference, other, opts)?;
+    let mut quantities = Vec::with_capacity(names.len());
+    let mut non_finite = Vec::new();
+    for name in &names {
+        quantities.push((reference.quantity(name)?, other.quantity(name)?));
+        non_finite.extend([reference, other].iter().filter_map(|table| table.non_finite(name)));
+    }
+
+    let index = OtherIndex::new(other);
+    let reference_t = reference.key(TIME_COLUMN).unwrap_or(&[]);
+    let reference_z = reference.key(Z_COLUMN);
+    let mut stats = vec![Accumulator::default(); names.len()];
+    let (mut points, mut skipped) = (0, 0);
+    let mut missing_times: Vec<(f64, usize)> = Vec::new();
+    for (row, &t) in reference_t.iter().enumerate() {
+        let z = reference_z.map(|zs| zs[row]);
+        let Some(stencil) = index.stencil(t, z) else {
+            skipped += 1;
+            match missing_times.iter_mut().find(|(time, _)| *time == t) {
+                Some((_, n)) => *n += 1,
+                None => missing_times.push((t, 1)),
+            }
+            continue;
+        };
+        points += 1;
+        for (acc, (reference_values, other_values)) in stats.iter_mut().zip(&quantities) {
+            acc.add(row, reference_values[row], stencil.apply(other_values));
+        }
+    }
+    if points == 0 {
+        return Err(CompareError::NoOverlap {
+            reference: reference.source.clone(),
+            other: other.source.clone(),
+            skipped,
+        });
+    }
+    let columns = names
+        .into_iter()
+        .zip(stats)
+        .map(|(column, acc)| acc.finish(column, reference_t, reference_z, points))
+        .collect();
+    Ok(Comparison {
+        reference: reference.source.clone(),
+        other: other.source.clone(),
+        columns,
+        points,
+        skipped,
+        missing_times: {
+            missing_times.sort_by(|a, b| a.0.total_cmp(&b.0));
+            missing_times
+        },
+        missing_columns,
+        non_finite,
+        tol: opts.tol,
+        allow_partial: opts.allow_partial,
+    })
+}
+
+/// The quantities to compare (the requested ones, or every quantity of the
+/// reference that the other file has), and those the other file lacks.
+fn column_selection(
+    reference: &Table,
+    other: &Table,
+    opts: &CompareOptions,
+) -> Result<(Vec<String>, Vec<String>), CompareError> {
+    let mut wanted: Vec<String> = Vec::new();
+    match &opts.columns {
+        None => {
+            for name in reference.column_names() {
+                let quantity = !is_key(name) && reference.find(name).is_some_and(|c| !c.is_text());
+                if quantity && !wanted.iter().any(|n| n == name) {
+                    wanted.push(name.to_string());
+                }
+            }
+        }
+        Some(requested) => {
+            for name in requested.iter().map(|n| n.trim()).filter(|n| !n.is_empty()) {
+                if is_key(name) {
+                    return Err(CompareError::InvalidOptions(format!(
+                        "`{name}` is a key column, not a quantity to compare"
+                    )));
+                }
+                if reference.find(name).is_none() {
+                    return Err(CompareError::MissingColumn {
+                        column: name.to_string(),
+                        file: reference.source.clone(),
+                    });
+                }
+                if !wanted.iter().any(|n| n == name) {
+                    wanted.push(name.to_string());
+                }
+            }
+            if wanted.is_empty() {
+                return Err(CompareError::InvalidOptions("the column list is empty".to_string()));
+            }
+        }
+    }
+    let (names, missing): (Vec<String>, Vec<String>) = wanted.into_iter().partition(|name| other.find(name).is_some());
+    if names.is_empty() {
+        return Err(match (&opts.columns, missing.first()) {
+            (Some(_), Some(column)) => {
+                CompareError::MissingColumn { column: column.clone(), file: other.source.clone() }
+            }
+            _ => CompareError::NoCommonColumns { reference: reference.source.clone(), other: other.source.clone() },
+        });
+    }
+    Ok((names, missing))
+}
+
+/// Running error statistics of one quantity.
+#[derive(Debug, Clone)]
+struct Accumulator {
+    max_abs: f64,
+    at_row: usize,
+    reference_value: f64,
+    other_value: f64,
+    sum_squares: f64,
+    max_reference: f64,
+}
+
+impl Default for Accumulator {
+    fn default() -> Self {
+        Accumulator {
+            // Below any error, so the first point sets the location.
+            max_abs: -1.0,
+            at_row: 0,
+            reference_value: f64::NAN,
+            other_value: f64::NAN,
+            sum_squares: 0.0,
+            max_reference: 0.0,
+        }
+    }
+}
+
+impl Accumulator {
+    fn add(&mut self, row: usize, reference: f64, other: f64) {
+        let error = if reference.is_finite() && other.is_finite() { (other - reference).abs() } else { f64::INFINITY };
+        if error > self.max_abs {
+            self.max_abs = error;
+            self.at_row = row;
+            self.reference_value = reference;
+            self.other_value = other;
+        }
+        self.sum_squares += error * error;
+        if reference.abs() > self.max_reference {
+            self.max_reference = reference.abs();
+        }
+    }
+
+    fn finish(self, column: String, t: &[f64], z: Option<&[f64]>, points: usize) -> ColumnError {
+        let max_rel = if self.max_abs == 0.0 {
+            0.0
+        } else if self.max_abs.is_infinite() || self.max_reference == 0.0 {
+            f64::INFINITY
+        } else {
+            self.max_abs / self.max_reference
+        };
+        ColumnError {
+            column,
+            max_abs: self.max_abs,
+            max_rel,
+            l2: (self.sum_squares / points as f64).sqrt(),
+            at_t: t[self.at_row],
+            at_z: z.map(|z| z[self.at_row]),
+            reference_value: self.reference_value,
+            other_value: self.other_value,
+            points,
+        }
+    }
+}
