@@ -507,6 +507,11 @@ fn out_naming_a_file_is_one_clear_line() {
         stderr(&o).trim(),
         "tendon: cannot write results to /dev/null: it is not a folder (--out names a folder)"
     );
+    // The current folder cannot be swapped away under the shell that runs the command.
+    let o = tendon(&["run", file.to_str().unwrap(), "--out", "."]).current_dir(&dir).output().unwrap();
+    assert_eq!(o.status.code(), Some(3));
+    assert!(stderr(&o).contains("current folder"), "{}", stderr(&o));
+    assert!(file.exists() && std::fs::read_dir(&dir).unwrap().count() == 1, "nothing written beside the scene");
 }
 
 #[test]

@@ -81,6 +81,12 @@ impl ResultSet {
         let (Some(parent), Some(name)) = (target.parent(), target.file_name()) else {
             return Err(unusable("the root cannot be replaced as a whole".into()));
         };
+        if std::env::current_dir().is_ok_and(|cwd| cwd.starts_with(&target)) {
+            return Err(unusable(
+                "it is or holds the current folder, which a result set cannot replace: use a subfolder such as out/"
+                    .into(),
+            ));
+        }
         let name = name.to_string_lossy().into_owned();
         let lock = lock(&parent.join(format!(".{name}.lock")), dir)?;
         remove_dead_staging(parent, &name, &target);
