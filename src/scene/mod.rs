@@ -2,6 +2,7 @@
 //! the file, the key and what is allowed), and the resolved, non-dimensional [`Scene`].
 
 mod load;
+pub mod memory;
 mod raw;
 
 pub use load::{LoadHistory, LoadPiece, Phase};
@@ -267,13 +268,20 @@ impl Scene {
             key: String::new(),
             message: format!("cannot read: {e}"),
         })?;
-        let name = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "scene".into());
+        // Bytes that are not UTF-8 become `_`, not U+FFFD, so the default output folder is a plain name.
+        let name = path
+            .file_stem()
+            .map(|s| s.to_string_lossy().replace(char::REPLACEMENT_CHARACTER, "_"))
+            .unwrap_or_else(|| "scene".into());
         Self::from_toml(&text, &file, &name, overrides)
     }
 
     /// Parse and validate scenario text; `file` names it in errors, `name` becomes [`Scene::name`].
+    /// A scene whose run would not fit in memory is refused here, before anything is allocated.
     pub fn from_toml(text: &str, file: &str, name: &str, overrides: &Overrides) -> Result<Self, SceneError> {
-        raw::parse(text, file, name, overrides)
+        let scene = raw::parse(text, file, name, overrides)?;
+        memory::check(&scene, file, overrides.cells.is_some())?;
+        Ok(scene)
     }
 
     /// The load history; `run` needs one (a laws-only scenario has none).
@@ -291,7 +299,8 @@ impl Scene {
 /// Values given on the command line, which replace the file's before validation.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Overrides {
-    pub cells: Option<usize>,
+    /// Signed, so that a negative `--cells` reaches the validator and is reported as such.
+    pub cells: Option<i64>,
     pub rtol: Option<f64>,
     pub atol: Option<f64>,
     pub method: Option<String>,
