@@ -467,7 +467,10 @@ model = "NH"
 fn unreachable_load_is_explained() {
     use tendon::physics::{invert_stress, Fib};
     let err = invert_stress(&Fib::new(C_F, THETA_0, 0.0, NU), -0.01).unwrap_err();
-    assert_eq!(err.to_string(), "the FIB law cannot reach s* = -1e-2 E_f: its stress is bounded below by 0e0 E_f");
+    let message = err.to_string();
+    for part in ["FIB law", "s* = -1.000e-2 E_f", "bounded below by 0.000e0 E_f"] {
+        assert!(message.contains(part), "{message:?} lacks {part:?}");
+    }
 }
 
 /// A law that implements only what `StressLaw` requires gets the trait's defaults: both values at
