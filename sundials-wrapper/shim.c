@@ -16,12 +16,11 @@ int tendon_context_create(SUNContext *ctx) {
 #endif
 }
 
-const char *tendon_sundials_version(void) {
-  static char version[32];
-  if (SUNDIALSGetVersion(version, (int)sizeof version) != 0) {
-    return SUNDIALS_VERSION;
+int tendon_sundials_version(char *buffer, int len) {
+  if (buffer == NULL || len < 1) {
+    return -1;
   }
-  return version;
+  return SUNDIALSGetVersion(buffer, len);
 }
 
 #if SUNDIALS_VERSION_MAJOR < 7

@@ -11,8 +11,9 @@
 /* Create a SUNContext without MPI (SUNDIALS 6 takes a void* comm, 7 a SUNComm). Returns 0 on success. */
 int tendon_context_create(SUNContext *ctx);
 
-/* The SUNDIALS version of the library linked at run time, e.g. "6.4.1". */
-const char *tendon_sundials_version(void);
+/* Write the SUNDIALS version of the library linked at run time, e.g. "6.4.1", NUL-terminated into
+ * `buffer` of `len` bytes (no static storage, so any thread may call it). Returns 0 on success. */
+int tendon_sundials_version(char *buffer, int len);
 
 /* Route IDA's (resp. CVODE's) error messages into `buffer` (TENDON_MESSAGE_LEN bytes) instead of stderr,
  * so the Rust side can report them as typed errors. Returns the SUNDIALS flag of the call. */

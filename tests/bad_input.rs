@@ -60,6 +60,19 @@ fn every_bad_input_is_one_clear_line_with_status_2() {
         ("method", "cells = 50", "cells = 50\n[solver]\nmethod = \"rk4\"", "[solver] method"),
         ("jacobian_every zero", "cells = 50", "cells = 50\n[solver]\njacobian_every = 0", "[solver] jacobian_every"),
         ("delta_cj one", "cells = 50", "cells = 50\n[solver]\ndelta_cj = 1.0", "[solver] delta_cj"),
+        // Method-specific options given to the other method would be silently ignored.
+        (
+            "CVODE option for IDA",
+            "cells = 50",
+            "cells = 50\n[solver]\nmethod = \"ida\"\njacobian_every = 5",
+            "[solver] jacobian_every: a CVODE option, not used by method \"ida\"",
+        ),
+        (
+            "IDA option for CVODE",
+            "cells = 50",
+            "cells = 50\n[solver]\nmethod = \"cvode\"\ndelta_cj = 0.25",
+            "[solver] delta_cj: an IDA option, not used by method \"cvode\"",
+        ),
         ("t1 after t2", "t2 = 6.0", "t2 = 2.0", "[load] t2"),
         ("missing t2", "t2 = 6.0", "", "[load] t2: missing"),
         ("unknown kind", "kind = \"load-unload\"", "kind = \"ramp\"", "[load] kind"),

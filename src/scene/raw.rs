@@ -441,6 +441,17 @@ pub(super) fn parse(text: &str, file: &str, name: &str, overrides: &Overrides) -
         None => DEFAULT_DELTA_CJ,
         Some(v) => c.check("[solver] delta_cj", v, (0.0..1.0).contains(&v), "a fraction in [0, 1)")?,
     };
+    // Each integrator reads only its own options: one given to the other method would be ignored.
+    let foreign = match method {
+        Method::Ida => s.jacobian_every.map(|_| ("jacobian_every", "a CVODE", "cvode")),
+        Method::Cvode => s.delta_cj.map(|_| ("delta_cj", "an IDA", "ida")),
+    };
+    if let Some((key, owner, name)) = foreign {
+        return Err(c.err(
+            &format!("[solver] {key}"),
+            format!("{owner} option, not used by method \"{}\": remove it or set method = \"{name}\"", method.name()),
+        ));
+    }
     let solver = Solver {
         method,
         jacobian,
@@ -452,8 +463,8 @@ pub(super) fn parse(text: &str, file: &str, name: &str, overrides: &Overrides) -
             max_order,
             initial_step,
             max_step,
-            jacobian_every: Some(jacobian_every),
-            delta_cj: Some(delta_cj),
+            cvode: crate::sundials::CvodeOptions { jacobian_every: Some(jacobian_every) },
+            ida: crate::sundials::IdaOptions { delta_cj: Some(delta_cj) },
         },
     };
 
@@ -596,6 +607,21 @@ probes = [1.0]
         let e = with("dense").unwrap_err();
         assert_eq!(e.key, "[solver] jacobian");
         assert!(e.to_string().contains(r#""dense" is not allowed: must be "band" or "sparse""#), "{e}");
+    }
+
+    #[test]
+    fn each_method_refuses_the_others_options_also_from_the_command_line() {
+        let ida = parse_str(&format!("{GOOD}[solver]\ndelta_cj = 0.25\n")).unwrap();
+        assert_eq!(ida.solver.tolerances.ida.delta_cj, Some(0.25));
+        let cvode = parse_str(&format!("{GOOD}[solver]\nmethod = \"cvode\"\njacobian_every = 7\n")).unwrap();
+        assert_eq!(cvode.solver.tolerances.cvode.jacobian_every, Some(7));
+        let text = format!("{GOOD}[solver]\ndelta_cj = 0.25\n");
+        let o = Overrides { method: Some("cvode".into()), ..Default::default() };
+        let e = parse(&text, "f", "n", &o).unwrap_err();
+        assert_eq!(e.to_string(), "f: [solver] delta_cj: an IDA option, not used by method \"cvode\": remove it or set method = \"ida\"");
+        let e = parse_str(&format!("{GOOD}[solver]\njacobian_every = 7\n")).unwrap_err();
+        assert_eq!(e.key, "[solver] jacobian_every");
+        assert!(e.message.starts_with("a CVODE option, not used by method \"ida\""), "{e}");
     }
 
     #[test]

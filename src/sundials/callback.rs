@@ -1,7 +1,11 @@
-//! What Rust callbacks return, and the guard that keeps panics from unwinding into C.
+//! What Rust callbacks return, the guard that keeps panics from unwinding into C, and the state C
+//! reaches through `user_data`.
 
-use std::ffi::c_int;
+use std::ffi::{c_char, c_int};
 use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::ptr::{self, NonNull};
+
+use super::error::{check, Error, Module, MESSAGE_LEN};
 
 /// A callback's failure, mapped onto SUNDIALS' convention.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -33,5 +37,56 @@ pub(crate) fn guard(panicked: &mut Option<String>, body: impl FnOnce() -> Callba
             *panicked = Some(message);
             -1
         }
+    }
+}
+
+/// What C reaches through one integrator's `user_data` and error handler: its callbacks, the panic
+/// a trampoline caught, and the buffer the shim's error handler writes SUNDIALS' messages into.
+pub(crate) struct UserData<C> {
+    pub(crate) callbacks: C,
+    pub(crate) panicked: Option<(&'static str, String)>,
+    pub(crate) messages: [c_char; MESSAGE_LEN],
+}
+
+/// The heap allocation behind `user_data`, made by `Box::into_raw` and held only as this pointer:
+/// SUNDIALS keeps a copy of it, and a `Box` (whose every use asserts unique access) would
+/// invalidate that copy under Rust's aliasing rules the first time it was touched. Every access goes
+/// through the raw pointer, the integrator's own only between SUNDIALS calls. Freed on drop, which
+/// the integrators order after `IDAFree`/`CVodeFree`.
+pub(crate) struct Shared<C>(NonNull<UserData<C>>);
+
+impl<C> Shared<C> {
+    pub(crate) fn new(callbacks: C) -> Self {
+        let data = Box::into_raw(Box::new(UserData { callbacks, panicked: None, messages: [0; MESSAGE_LEN] }));
+        // SAFETY: `Box::into_raw` never returns NULL.
+        Self(unsafe { NonNull::new_unchecked(data) })
+    }
+
+    /// The pointer to hand to SUNDIALS as `user_data`.
+    pub(crate) fn as_ptr(&self) -> *mut UserData<C> {
+        self.0.as_ptr()
+    }
+
+    /// The message buffer, for the shim's error handler.
+    pub(crate) fn messages_ptr(&self) -> *mut c_char {
+        // SAFETY: in bounds of the live allocation; no reference is created.
+        unsafe { ptr::addr_of_mut!((*self.0.as_ptr()).messages).cast() }
+    }
+
+    /// [`check`] a SUNDIALS return value with this integrator's caught panic and message.
+    pub(crate) fn check(&mut self, module: Module, function: &'static str, flag: c_int) -> Result<c_int, Error> {
+        // SAFETY: the allocation is live until `self` drops; `&mut self` means the owning integrator
+        // is between SUNDIALS calls (its methods take `&mut self` for every call), so no trampoline or
+        // error handler is using the data meanwhile and this is the only reference to it.
+        let data = unsafe { &mut *self.0.as_ptr() };
+        check(module, function, flag, &mut data.panicked, &mut data.messages)
+    }
+}
+
+impl<C> Drop for Shared<C> {
+    fn drop(&mut self) {
+        // SAFETY: made by `Box::into_raw` in `new` and freed once, here; the integrator freed the
+        // SUNDIALS memory holding the pointer before its fields (this one included) drop.
+        drop(unsafe { Box::from_raw(self.0.as_ptr()) });
     }
 }

@@ -2,10 +2,11 @@
 //! side and Jacobian.
 
 use std::ffi::{c_int, c_void};
+use std::rc::Rc;
 
-use super::callback::{guard, CallbackResult};
+use super::callback::{guard, CallbackResult, Shared, UserData};
 use super::context::Context;
-use super::error::{check, message_buffer, Error, MessageBuffer, Module};
+use super::error::{to_c, Error, Module};
 use super::ffi;
 use super::linear::{with_sink, DirectSolver, LinearSolverKind, MatrixSink};
 use super::vector::{view, view_mut, NVector};
@@ -21,7 +22,6 @@ struct Callbacks {
     rhs: Rhs,
     jacobian: OdeJacobian,
     kind: LinearSolverKind,
-    panicked: Option<(&'static str, String)>,
 }
 
 /// A CVODE integrator (BDF, Newton iteration with a direct linear solver). Field order as in
@@ -30,9 +30,8 @@ pub struct Cvode {
     mem: *mut c_void,
     linear: DirectSolver,
     y: NVector,
-    callbacks: Box<Callbacks>,
-    messages: MessageBuffer,
-    _ctx: Context,
+    shared: Shared<Callbacks>,
+    _ctx: Rc<Context>,
 }
 
 impl Cvode {
@@ -48,33 +47,37 @@ impl Cvode {
         let ctx = Context::new()?;
         let y = NVector::new(&ctx, &vec![0.0; n], kernels)?;
         let linear = DirectSolver::new(&ctx, &kind, &y, n, kernels)?;
+        let max_steps = to_c("CVodeSetMaxNumSteps", "max_steps", tolerances.max_steps)?;
+        let max_order = tolerances.max_order.map(|k| to_c::<c_int, _>("CVodeSetMaxOrd", "max_order", k)).transpose()?;
+        let every = tolerances.cvode.jacobian_every;
+        let every = every.map(|k| to_c::<std::ffi::c_long, _>("CVodeSetLSetupFrequency", "jacobian_every", k));
+        let every = every.transpose()?;
         // SAFETY: CVodeCreate only allocates; NULL is checked.
         let mem = unsafe { sundials_sys::CVodeCreate(sundials_sys::CV_BDF as c_int, ctx.raw()) };
         if mem.is_null() {
             return Err(Error::Null { function: "CVodeCreate" });
         }
-        let callbacks = Box::new(Callbacks { n, rhs, jacobian, kind, panicked: None });
-        let mut cv = Self { mem, linear, y, callbacks, messages: message_buffer(), _ctx: ctx };
-        // SAFETY: as in `Ida::new`: live memory and objects owned by `cv`; user_data points into a
-        // Box with a stable address; the message buffer has the length the shim expects.
+        let shared = Shared::new(Callbacks { n, rhs, jacobian, kind });
+        let mut cv = Self { mem, linear, y, shared, _ctx: ctx };
+        // SAFETY: as in `Ida::new`: live memory and objects owned by `cv`; user_data and the message
+        // buffer (of the length the shim expects) are the `Shared` allocation, live as long as `cv`.
         unsafe {
             let mem = cv.mem;
-            let flag = ffi::tendon_cvode_capture_errors(mem, cv.messages.as_mut_ptr());
+            let flag = ffi::tendon_cvode_capture_errors(mem, cv.shared.messages_ptr());
             cv.call("CVodeSetErrHandlerFn", flag)?;
             cv.call("CVodeInit", sundials_sys::CVodeInit(mem, Some(rhs_trampoline), 0.0, cv.y.raw()))?;
-            let user: *mut Callbacks = &mut *cv.callbacks;
-            cv.call("CVodeSetUserData", sundials_sys::CVodeSetUserData(mem, user.cast()))?;
+            cv.call("CVodeSetUserData", sundials_sys::CVodeSetUserData(mem, cv.shared.as_ptr().cast()))?;
             cv.call("CVodeSStolerances", sundials_sys::CVodeSStolerances(mem, tolerances.rtol, tolerances.atol))?;
             let flag = sundials_sys::CVodeSetLinearSolver(mem, cv.linear.solver, cv.linear.matrix);
             cv.call("CVodeSetLinearSolver", flag)?;
             cv.call("CVodeSetJacFn", sundials_sys::CVodeSetJacFn(mem, Some(jacobian_trampoline)))?;
-            cv.call("CVodeSetMaxNumSteps", sundials_sys::CVodeSetMaxNumSteps(mem, tolerances.max_steps as _))?;
-            if let Some(k) = tolerances.jacobian_every {
-                cv.call("CVodeSetLSetupFrequency", sundials_sys::CVodeSetLSetupFrequency(mem, k.into()))?;
-                cv.call("CVodeSetJacEvalFrequency", sundials_sys::CVodeSetJacEvalFrequency(mem, k.into()))?;
+            cv.call("CVodeSetMaxNumSteps", sundials_sys::CVodeSetMaxNumSteps(mem, max_steps))?;
+            if let Some(k) = every {
+                cv.call("CVodeSetLSetupFrequency", sundials_sys::CVodeSetLSetupFrequency(mem, k))?;
+                cv.call("CVodeSetJacEvalFrequency", sundials_sys::CVodeSetJacEvalFrequency(mem, k))?;
             }
-            if let Some(order) = tolerances.max_order {
-                cv.call("CVodeSetMaxOrd", sundials_sys::CVodeSetMaxOrd(mem, order as c_int))?;
+            if let Some(order) = max_order {
+                cv.call("CVodeSetMaxOrd", sundials_sys::CVodeSetMaxOrd(mem, order))?;
             }
             if let Some(h) = tolerances.initial_step {
                 cv.call("CVodeSetInitStep", sundials_sys::CVodeSetInitStep(mem, h))?;
@@ -87,12 +90,12 @@ impl Cvode {
     }
 
     fn call(&mut self, function: &'static str, flag: c_int) -> Result<c_int, Error> {
-        check(Module::Cvode, function, flag, &mut self.callbacks.panicked, &self.messages)
+        self.shared.check(Module::Cvode, function, flag)
     }
 
     /// Restart at t0 from y0 (after a load discontinuity); statistics restart too.
     pub fn reinit(&mut self, t0: f64, y0: &[f64]) -> Result<(), Error> {
-        self.y.as_mut_slice().copy_from_slice(y0);
+        self.y.set("CVodeReInit", y0)?;
         // SAFETY: live memory and a vector of the size CVODE was created with.
         let flag = unsafe { sundials_sys::CVodeReInit(self.mem, t0, self.y.raw()) };
         self.call("CVodeReInit", flag).map(drop)
@@ -126,18 +129,23 @@ impl Cvode {
     }
 
     /// The interpolated k-th derivative of y at t (within the last step).
+    /// `out` must be one of this integrator's vectors ([`Self::new_vector`]): any other is refused.
     pub fn dky(&mut self, t: f64, k: usize, out: &mut NVector) -> Result<(), Error> {
-        // SAFETY: live memory; `out` is a live vector of the problem's size.
-        let flag = unsafe { sundials_sys::CVodeGetDky(self.mem, t, k as c_int, out.raw()) };
+        self.y.check_like("CVodeGetDky", out)?;
+        let k = to_c("CVodeGetDky", "k", k)?;
+        // SAFETY: live memory; `out` was checked to be a live vector of y's kind, size and context.
+        let flag = unsafe { sundials_sys::CVodeGetDky(self.mem, t, k, out.raw()) };
         self.call("CVodeGetDky", flag).map(drop)
     }
 
     /// The last step's size and order, and its weighted local error estimate e_i w_i in `errors`
-    /// (`weights` is scratch); both vectors of the problem's size.
+    /// (`weights` is scratch); both from [`Self::new_vector`], any other vectors are refused.
     pub fn weighted_local_errors(&mut self, errors: &mut NVector, weights: &mut NVector) -> Result<LastStep, Error> {
+        self.y.check_like("CVodeGetEstLocalErrors", errors)?;
+        self.y.check_like("CVodeGetErrWeights", weights)?;
         let (mut h, mut order) = (0.0, 0 as c_int);
-        // SAFETY: live memory; the vectors are live and of the problem's size; the getters write one
-        // value into each local.
+        // SAFETY: live memory; the vectors were checked to be live, distinct (two `&mut`) and of y's
+        // kind, size and context; the getters write one value into each local.
         unsafe {
             self.call("CVodeGetEstLocalErrors", sundials_sys::CVodeGetEstLocalErrors(self.mem, errors.raw()))?;
             self.call("CVodeGetErrWeights", sundials_sys::CVodeGetErrWeights(self.mem, weights.raw()))?;
@@ -202,15 +210,16 @@ unsafe extern "C" fn rhs_trampoline(
     ydot: sundials_sys::N_Vector,
     user: *mut c_void,
 ) -> c_int {
-    // SAFETY: user_data is the `Callbacks` box set in `Cvode::new`, alive while CVODE runs; CVODE
-    // passes distinct live vectors of length n.
-    let cb = &mut *(user as *mut Callbacks);
+    // SAFETY: user_data is the `Shared` allocation set in `Cvode::new`, alive while CVODE runs and
+    // not otherwise accessed during the call; CVODE passes distinct live vectors of length n.
+    let data = &mut *(user as *mut UserData<Callbacks>);
+    let cb = &mut data.callbacks;
     let (y, ydot) = (view(y, cb.n), view_mut(ydot, cb.n));
     let rhs = &mut cb.rhs;
     let mut panicked = None;
     let flag = guard(&mut panicked, || rhs(t, y, ydot));
     if let Some(message) = panicked {
-        cb.panicked = Some(("right-hand side", message));
+        data.panicked = Some(("right-hand side", message));
     }
     flag
 }
@@ -226,13 +235,14 @@ unsafe extern "C" fn jacobian_trampoline(
     _t3: sundials_sys::N_Vector,
 ) -> c_int {
     // SAFETY: as in `rhs_trampoline`; `jac` is the matrix we attached, of the kind recorded.
-    let cb = &mut *(user as *mut Callbacks);
+    let data = &mut *(user as *mut UserData<Callbacks>);
+    let cb = &mut data.callbacks;
     let y = view(y, cb.n);
     let jacobian = &mut cb.jacobian;
     let mut panicked = None;
     let flag = with_sink(&cb.kind, jac, |sink| guard(&mut panicked, || jacobian(t, y, sink)));
     if let Some(message) = panicked {
-        cb.panicked = Some(("jacobian", message));
+        data.panicked = Some(("jacobian", message));
     }
     flag
 }

@@ -24,6 +24,10 @@ pub enum Error {
     },
     /// A constructor returned NULL (out of memory or bad arguments).
     Null { function: &'static str },
+    /// An argument SUNDIALS must not be handed, refused before the call: a vector of another kind,
+    /// length or context than the integrator's, an empty problem, a length that does not fit
+    /// SUNDIALS' index type.
+    Argument { function: &'static str, message: String },
     /// A Rust callback panicked; the panic was caught at the FFI boundary.
     Panic { callback: &'static str, message: String },
     /// The run took `[solver] max_steps` internal steps without reaching its end (counted by the
@@ -39,6 +43,7 @@ impl std::fmt::Display for Error {
             }
             Error::Flag { function, name, message, .. } => write!(f, "{function} failed with {name}: {message}"),
             Error::Null { function } => write!(f, "{function} returned NULL"),
+            Error::Argument { function, message } => write!(f, "{function}: {message}"),
             Error::Panic { callback, message } => write!(f, "the {callback} callback panicked: {message}"),
             Error::StepLimit { limit } => write!(f, "took the limit of {limit} internal steps ([solver] max_steps)"),
         }
@@ -53,6 +58,7 @@ impl Error {
         match self {
             Error::Flag { name, .. } => name,
             Error::Null { .. } => "NULL",
+            Error::Argument { .. } => "BAD_ARGUMENT",
             Error::Panic { .. } => "PANIC",
             Error::StepLimit { .. } => "MAX_STEPS",
         }
@@ -82,29 +88,86 @@ pub(crate) fn flag_name(module: Module, flag: c_int) -> String {
     }
 }
 
-/// Where SUNDIALS writes its last error message for one integrator (see the C shim).
-pub(crate) type MessageBuffer = Box<[c_char; super::ffi::TENDON_MESSAGE_LEN as usize]>;
+/// A length or index as SUNDIALS' `sunindextype` (or any other C integer), or an
+/// [`Error::Argument`] naming `function` if it does not fit.
+pub(crate) fn to_c<T, U>(function: &'static str, what: &str, value: U) -> Result<T, Error>
+where
+    T: TryFrom<U>,
+    U: Copy + std::fmt::Display,
+{
+    T::try_from(value).map_err(|_| Error::Argument {
+        function,
+        message: format!("{what} = {value} does not fit SUNDIALS' integer type"),
+    })
+}
 
-pub(crate) fn message_buffer() -> MessageBuffer {
-    Box::new([0; super::ffi::TENDON_MESSAGE_LEN as usize])
+/// A length SUNDIALS reports (`sunindextype`, `c_int`, ...) as a `usize`, None if negative or too
+/// large: every length that becomes a slice goes through here.
+pub(crate) fn to_len<T: TryInto<usize>>(value: T) -> Option<usize> {
+    value.try_into().ok()
+}
+
+/// Length of the buffer that receives SUNDIALS' last error message (see the C shim).
+pub(crate) const MESSAGE_LEN: usize = super::ffi::TENDON_MESSAGE_LEN as usize;
+
+/// Read and clear the message SUNDIALS left in `buffer`, so that each call reports only its own.
+/// The read stops at the first NUL or at the end of the buffer, whichever comes first.
+pub(crate) fn take_message(buffer: &mut [c_char; MESSAGE_LEN]) -> String {
+    let bytes: Vec<u8> = buffer.iter().take_while(|&&c| c != 0).map(|&c| c as u8).collect();
+    buffer.fill(0);
+    String::from_utf8_lossy(&bytes).into_owned()
 }
 
 /// Turn a SUNDIALS return value into a Result: negative values are failures, reported as the panic
-/// of a callback if one was caught, else as the flag with SUNDIALS' message.
+/// of a callback if one was caught, else as the flag with SUNDIALS' message. The message buffer is
+/// cleared either way (warnings of a successful call must not be reported with a later failure).
 pub(crate) fn check(
     module: Module,
     function: &'static str,
     flag: c_int,
     panicked: &mut Option<(&'static str, String)>,
-    messages: &MessageBuffer,
+    messages: &mut [c_char; MESSAGE_LEN],
 ) -> Result<c_int, Error> {
+    let message = take_message(messages);
     if flag >= 0 {
         return Ok(flag);
     }
     if let Some((callback, message)) = panicked.take() {
         return Err(Error::Panic { callback, message });
     }
-    // SAFETY: the buffer is NUL-terminated by the shim (snprintf) or still all zeros.
-    let message = unsafe { CStr::from_ptr(messages.as_ptr()) }.to_string_lossy().into_owned();
     Err(Error::Flag { function, flag, name: flag_name(module, flag), message })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn messages_are_read_once_and_bounded() {
+        let mut buffer = [0 as c_char; MESSAGE_LEN];
+        for (b, c) in buffer.iter_mut().zip(b"IDA/IDASolve: bad") {
+            *b = *c as c_char;
+        }
+        let mut panicked = None;
+        let e = check(Module::Ida, "IDASolve", -4, &mut panicked, &mut buffer).unwrap_err();
+        assert!(e.to_string().ends_with("IDA_CONV_FAIL: IDA/IDASolve: bad"), "{e}");
+        // The next failure does not repeat the old message.
+        let e = check(Module::Ida, "IDAGetDky", -26, &mut panicked, &mut buffer).unwrap_err();
+        assert_eq!(e.to_string(), "IDAGetDky failed with IDA_BAD_T");
+        // A warning left by a successful call is dropped too.
+        buffer[0] = b'w' as c_char;
+        assert_eq!(check(Module::Ida, "IDASolve", 0, &mut panicked, &mut buffer), Ok(0));
+        assert!(buffer.iter().all(|&c| c == 0));
+        // A buffer without any NUL is read up to its end, not beyond.
+        buffer.fill(b'x' as c_char);
+        assert_eq!(take_message(&mut buffer).len(), MESSAGE_LEN);
+    }
+
+    #[test]
+    fn conversions_refuse_what_does_not_fit() {
+        assert_eq!(to_c::<c_int, usize>("f", "n", 7), Ok(7));
+        assert!(matches!(to_c::<c_int, u64>("f", "n", 1 << 40), Err(Error::Argument { function: "f", .. })));
+        assert_eq!(to_len(-1i64), None);
+        assert_eq!(to_len(5i64), Some(5));
+    }
 }

@@ -2,10 +2,11 @@
 //! residual and Jacobian.
 
 use std::ffi::{c_int, c_void};
+use std::rc::Rc;
 
-use super::callback::{guard, CallbackResult};
+use super::callback::{guard, CallbackResult, Shared, UserData};
 use super::context::Context;
-use super::error::{check, message_buffer, Error, MessageBuffer, Module};
+use super::error::{to_c, Error, Module};
 use super::ffi;
 use super::linear::{with_sink, DirectSolver, LinearSolverKind, MatrixSink};
 use super::vector::{view, view_mut, NVector};
@@ -22,20 +23,18 @@ struct Callbacks {
     residual: Residual,
     jacobian: DaeJacobian,
     kind: LinearSolverKind,
-    panicked: Option<(&'static str, String)>,
 }
 
 /// An IDA integrator. Field order matters: the memory is freed in `Drop`, then the solver, the
-/// vectors, the callbacks and last the context they were all made in.
+/// vectors, the user data and last the context they were all made in.
 pub struct Ida {
     mem: *mut c_void,
     linear: DirectSolver,
     y: NVector,
     yp: NVector,
     _id: NVector,
-    callbacks: Box<Callbacks>,
-    messages: MessageBuffer,
-    _ctx: Context,
+    shared: Shared<Callbacks>,
+    _ctx: Rc<Context>,
 }
 
 impl Ida {
@@ -57,24 +56,24 @@ impl Ida {
         let id_values: Vec<f64> = differential.iter().map(|&d| if d { 1.0 } else { 0.0 }).collect();
         let id = NVector::new(&ctx, &id_values, kernels)?;
         let linear = DirectSolver::new(&ctx, &kind, &y, n, kernels)?;
+        let max_steps = to_c("IDASetMaxNumSteps", "max_steps", tolerances.max_steps)?;
+        let max_order = tolerances.max_order.map(|k| to_c::<c_int, _>("IDASetMaxOrd", "max_order", k)).transpose()?;
         // SAFETY: IDACreate only allocates; NULL is checked.
         let mem = unsafe { sundials_sys::IDACreate(ctx.raw()) };
         if mem.is_null() {
             return Err(Error::Null { function: "IDACreate" });
         }
-        let callbacks = Box::new(Callbacks { n, residual, jacobian, kind, panicked: None });
-        let messages = message_buffer();
-        let mut ida = Self { mem, linear, y, yp, _id: id, callbacks, messages, _ctx: ctx };
-        // SAFETY: every call gets the live IDA memory and objects owned by `ida`, which outlive it;
-        // user_data points into a Box whose address is stable for the life of `ida`; the message
-        // buffer has TENDON_MESSAGE_LEN bytes as the shim expects.
+        let shared = Shared::new(Callbacks { n, residual, jacobian, kind });
+        let mut ida = Self { mem, linear, y, yp, _id: id, shared, _ctx: ctx };
+        // SAFETY: every call gets the live IDA memory and objects owned by `ida`, which outlive it
+        // (`Drop` frees the memory first); user_data and the message buffer (TENDON_MESSAGE_LEN
+        // bytes, as the shim expects) are the `Shared` allocation, live for the life of `ida`.
         unsafe {
             let mem = ida.mem;
-            let flag = ffi::tendon_ida_capture_errors(mem, ida.messages.as_mut_ptr());
+            let flag = ffi::tendon_ida_capture_errors(mem, ida.shared.messages_ptr());
             ida.call("IDASetErrHandlerFn", flag)?;
             ida.call("IDAInit", sundials_sys::IDAInit(mem, Some(residual_trampoline), 0.0, ida.y.raw(), ida.yp.raw()))?;
-            let user: *mut Callbacks = &mut *ida.callbacks;
-            ida.call("IDASetUserData", sundials_sys::IDASetUserData(mem, user.cast()))?;
+            ida.call("IDASetUserData", sundials_sys::IDASetUserData(mem, ida.shared.as_ptr().cast()))?;
             ida.call("IDASStolerances", sundials_sys::IDASStolerances(mem, tolerances.rtol, tolerances.atol))?;
             ida.call("IDASetId", sundials_sys::IDASetId(mem, ida._id.raw()))?;
             ida.call(
@@ -82,12 +81,12 @@ impl Ida {
                 sundials_sys::IDASetLinearSolver(mem, ida.linear.solver, ida.linear.matrix),
             )?;
             ida.call("IDASetJacFn", sundials_sys::IDASetJacFn(mem, Some(jacobian_trampoline)))?;
-            ida.call("IDASetMaxNumSteps", sundials_sys::IDASetMaxNumSteps(mem, tolerances.max_steps as _))?;
-            if let Some(dcj) = tolerances.delta_cj {
+            ida.call("IDASetMaxNumSteps", sundials_sys::IDASetMaxNumSteps(mem, max_steps))?;
+            if let Some(dcj) = tolerances.ida.delta_cj {
                 ida.call("IDASetDeltaCjLSetup", sundials_sys::IDASetDeltaCjLSetup(mem, dcj))?;
             }
-            if let Some(order) = tolerances.max_order {
-                ida.call("IDASetMaxOrd", sundials_sys::IDASetMaxOrd(mem, order as c_int))?;
+            if let Some(order) = max_order {
+                ida.call("IDASetMaxOrd", sundials_sys::IDASetMaxOrd(mem, order))?;
             }
             if let Some(h) = tolerances.initial_step {
                 ida.call("IDASetInitStep", sundials_sys::IDASetInitStep(mem, h))?;
@@ -101,13 +100,13 @@ impl Ida {
 
     /// Check a flag, attaching SUNDIALS' message and any caught panic.
     fn call(&mut self, function: &'static str, flag: c_int) -> Result<c_int, Error> {
-        check(Module::Ida, function, flag, &mut self.callbacks.panicked, &self.messages)
+        self.shared.check(Module::Ida, function, flag)
     }
 
     /// Restart at t0 from (y0, y0'), e.g. after a discontinuity of the load; statistics restart too.
     pub fn reinit(&mut self, t0: f64, y0: &[f64], yp0: &[f64]) -> Result<(), Error> {
-        self.y.as_mut_slice().copy_from_slice(y0);
-        self.yp.as_mut_slice().copy_from_slice(yp0);
+        self.y.set("IDAReInit", y0)?;
+        self.yp.set("IDAReInit", yp0)?;
         // SAFETY: live memory and vectors of the size IDA was created with.
         let flag = unsafe { sundials_sys::IDAReInit(self.mem, t0, self.y.raw(), self.yp.raw()) };
         self.call("IDAReInit", flag).map(drop)
@@ -161,18 +160,23 @@ impl Ida {
     }
 
     /// The interpolated k-th derivative of y at t (within the last step), without stepping.
+    /// `out` must be one of this integrator's vectors ([`Self::new_vector`]): any other is refused.
     pub fn dky(&mut self, t: f64, k: usize, out: &mut NVector) -> Result<(), Error> {
-        // SAFETY: live memory; `out` is a live vector of the problem's size.
-        let flag = unsafe { sundials_sys::IDAGetDky(self.mem, t, k as c_int, out.raw()) };
+        self.y.check_like("IDAGetDky", out)?;
+        let k = to_c("IDAGetDky", "k", k)?;
+        // SAFETY: live memory; `out` was checked to be a live vector of y's kind, size and context.
+        let flag = unsafe { sundials_sys::IDAGetDky(self.mem, t, k, out.raw()) };
         self.call("IDAGetDky", flag).map(drop)
     }
 
     /// The last step's size and order, and its weighted local error estimate e_i w_i in `errors`
-    /// (`weights` is scratch); both vectors of the problem's size.
+    /// (`weights` is scratch); both from [`Self::new_vector`], any other vectors are refused.
     pub fn weighted_local_errors(&mut self, errors: &mut NVector, weights: &mut NVector) -> Result<LastStep, Error> {
+        self.y.check_like("IDAGetEstLocalErrors", errors)?;
+        self.y.check_like("IDAGetErrWeights", weights)?;
         let (mut h, mut order) = (0.0, 0 as c_int);
-        // SAFETY: live memory; the vectors are live and of the problem's size; the getters write one
-        // value into each local.
+        // SAFETY: live memory; the vectors were checked to be live, distinct (two `&mut`) and of y's
+        // kind, size and context; the getters write one value into each local.
         unsafe {
             self.call("IDAGetEstLocalErrors", sundials_sys::IDAGetEstLocalErrors(self.mem, errors.raw()))?;
             self.call("IDAGetErrWeights", sundials_sys::IDAGetErrWeights(self.mem, weights.raw()))?;
@@ -240,15 +244,17 @@ unsafe extern "C" fn residual_trampoline(
     rr: sundials_sys::N_Vector,
     user: *mut c_void,
 ) -> c_int {
-    // SAFETY: user_data is the `Callbacks` box set in `Ida::new`, alive while IDA runs; IDA passes
-    // distinct live vectors of length n and does not touch them during the call.
-    let cb = &mut *(user as *mut Callbacks);
+    // SAFETY: user_data is the `Shared` allocation set in `Ida::new`, alive while IDA runs and not
+    // otherwise accessed during the call; IDA passes distinct live vectors of length n and does not
+    // touch them during the call.
+    let data = &mut *(user as *mut UserData<Callbacks>);
+    let cb = &mut data.callbacks;
     let (y, yp, r) = (view(yy, cb.n), view(yp, cb.n), view_mut(rr, cb.n));
     let residual = &mut cb.residual;
     let mut panicked = None;
     let flag = guard(&mut panicked, || residual(t, y, yp, r));
     if let Some(message) = panicked {
-        cb.panicked = Some(("residual", message));
+        data.panicked = Some(("residual", message));
     }
     flag
 }
@@ -267,13 +273,14 @@ unsafe extern "C" fn jacobian_trampoline(
     _t3: sundials_sys::N_Vector,
 ) -> c_int {
     // SAFETY: as in `residual_trampoline`; `jac` is the matrix we attached, of the kind recorded.
-    let cb = &mut *(user as *mut Callbacks);
+    let data = &mut *(user as *mut UserData<Callbacks>);
+    let cb = &mut data.callbacks;
     let (y, yp) = (view(yy, cb.n), view(yp, cb.n));
     let jacobian = &mut cb.jacobian;
     let mut panicked = None;
     let flag = with_sink(&cb.kind, jac, |sink| guard(&mut panicked, || jacobian(t, cj, y, yp, sink)));
     if let Some(message) = panicked {
-        cb.panicked = Some(("jacobian", message));
+        data.panicked = Some(("jacobian", message));
     }
     flag
 }

@@ -1,7 +1,7 @@
 //! Jacobian matrices and the direct linear solvers that factor them.
 
 use super::context::Context;
-use super::error::Error;
+use super::error::{to_c, to_len, Error};
 use super::sparse::{self, Pattern, SparseMut};
 use super::vector::NVector;
 use super::{rust_band, rust_band_matrix, Kernels};
@@ -42,12 +42,14 @@ impl DirectSolver {
     ) -> Result<Self, Error> {
         match kind {
             &LinearSolverKind::Band { upper, lower } => {
+                let size = |what, v| to_c::<sundials_sys::sunindextype, usize>("SUNBandMatrix", what, v);
+                let (n_c, upper_c, lower_c) = (size("n", n)?, size("upper", upper)?, size("lower", lower)?);
                 // SAFETY: both allocate an n x n band matrix (its stored upper bandwidth leaves room
                 // for LU fill-in) in the live context; NULL is checked before use.
                 let matrix = unsafe {
                     match kernels {
-                        Kernels::Sundials => sundials_sys::SUNBandMatrix(n as _, upper as _, lower as _, ctx.raw()),
-                        Kernels::Rust => rust_band_matrix::new(ctx.raw(), n, upper, lower),
+                        Kernels::Sundials => sundials_sys::SUNBandMatrix(n_c, upper_c, lower_c, ctx.raw()),
+                        Kernels::Rust => rust_band_matrix::new(ctx.raw(), n_c, upper_c, lower_c),
                     }
                 };
                 if matrix.is_null() {
@@ -71,7 +73,12 @@ impl DirectSolver {
                 Ok(Self { matrix, solver })
             }
             LinearSolverKind::Sparse(pattern) => {
-                assert_eq!(pattern.n(), n, "the sparse pattern's size is not the problem's");
+                if pattern.n() != n {
+                    return Err(Error::Argument {
+                        function: "SUNSparseMatrix",
+                        message: format!("a sparse pattern of size {} for {n} unknowns", pattern.n()),
+                    });
+                }
                 let matrix = sparse::new_matrix(ctx, pattern)?;
                 match sparse::new_solver(ctx, pattern.clone()) {
                     Ok(solver) => Ok(Self { matrix, solver }),
@@ -108,13 +115,85 @@ pub(crate) unsafe fn with_sink(
     fill: impl FnOnce(&mut dyn MatrixSink) -> c_int,
 ) -> c_int {
     match kind {
-        LinearSolverKind::Band { .. } => fill(&mut BandMut::new(m)),
+        LinearSolverKind::Band { .. } => match BandMut::new(m) {
+            Some(mut sink) => fill(&mut sink),
+            None => -1,
+        },
         // The sink rewrites the pattern that SUNMatZero cleared; it only refuses a matrix that is
         // not the CSC matrix of this pattern, which `m` is by the contract above.
         LinearSolverKind::Sparse(pattern) => match SparseMut::new(m, pattern) {
             Some(mut sink) => fill(&mut sink),
             None => -1,
         },
+    }
+}
+
+/// The shape and storage of a SUNDIALS band matrix, read through its getters with every integer
+/// checked (negative values, or a storage size that overflows, give None instead of a bad slice).
+pub(crate) struct BandStorage {
+    pub(crate) rows: usize,
+    pub(crate) columns: usize,
+    pub(crate) upper: usize,
+    pub(crate) lower: usize,
+    pub(crate) stored_upper: usize,
+    pub(crate) ldim: usize,
+    /// The column-major data, `len = ldim * columns` doubles, non-null unless `len` is 0.
+    pub(crate) data: *mut f64,
+    pub(crate) len: usize,
+}
+
+impl BandStorage {
+    /// # Safety
+    /// `m` must be NULL or a live SUNMatrix.
+    pub(crate) unsafe fn of(m: SUNMatrix) -> Option<Self> {
+        // SAFETY: `m` is live (the caller's contract); the ID getter reads its ops table and the band
+        // getters, called only on a band matrix, read its content.
+        unsafe {
+            if m.is_null() || sundials_sys::SUNMatGetID(m) != sundials_sys::SUNMatrix_ID_SUNMATRIX_BAND {
+                return None;
+            }
+            let columns = to_len(sundials_sys::SUNBandMatrix_Columns(m))?;
+            let ldim = to_len(sundials_sys::SUNBandMatrix_LDim(m))?;
+            let len = ldim.checked_mul(columns)?;
+            let data = sundials_sys::SUNBandMatrix_Data(m);
+            if data.is_null() && len > 0 {
+                return None;
+            }
+            Some(Self {
+                rows: to_len(sundials_sys::SUNBandMatrix_Rows(m))?,
+                columns,
+                upper: to_len(sundials_sys::SUNBandMatrix_UpperBandwidth(m))?,
+                lower: to_len(sundials_sys::SUNBandMatrix_LowerBandwidth(m))?,
+                stored_upper: to_len(sundials_sys::SUNBandMatrix_StoredUpperBandwidth(m))?,
+                ldim,
+                data,
+                len,
+            })
+        }
+    }
+
+    /// The data as a slice.
+    ///
+    /// # Safety
+    /// The matrix must stay live, and nothing may write its data during the borrow.
+    pub(crate) unsafe fn slice<'a>(&self) -> &'a [f64] {
+        if self.len == 0 {
+            return &[];
+        }
+        // SAFETY: `data` holds `len` doubles (checked in `of`); the caller's contract does the rest.
+        unsafe { std::slice::from_raw_parts(self.data, self.len) }
+    }
+
+    /// The data as a mutable slice.
+    ///
+    /// # Safety
+    /// As for [`Self::slice`], and nothing else may access the data during the borrow.
+    pub(crate) unsafe fn slice_mut<'a>(&self) -> &'a mut [f64] {
+        if self.len == 0 {
+            return &mut [];
+        }
+        // SAFETY: as in `slice`, and unique by the caller's contract.
+        unsafe { std::slice::from_raw_parts_mut(self.data, self.len) }
     }
 }
 
@@ -129,20 +208,20 @@ pub(crate) struct BandMut<'a> {
 }
 
 impl<'a> BandMut<'a> {
+    /// None unless `m` is a square band matrix whose stored upper bandwidth holds its upper one (so
+    /// that every entry of the band lies in the storage; the `set` index is then checked anyway).
+    ///
     /// # Safety
-    /// `m` must be a live SUNDIALS band matrix that nothing else accesses during the borrow.
-    pub(crate) unsafe fn new(m: SUNMatrix) -> Self {
-        let n = sundials_sys::SUNBandMatrix_Columns(m) as usize;
-        let ldim = sundials_sys::SUNBandMatrix_LDim(m) as usize;
-        let data = std::slice::from_raw_parts_mut(sundials_sys::SUNBandMatrix_Data(m), ldim * n);
-        Self {
-            data,
-            ldim,
-            stored_upper: sundials_sys::SUNBandMatrix_StoredUpperBandwidth(m) as usize,
-            upper: sundials_sys::SUNBandMatrix_UpperBandwidth(m) as usize,
-            lower: sundials_sys::SUNBandMatrix_LowerBandwidth(m) as usize,
-            n,
+    /// `m` must be a live SUNMatrix that nothing else accesses during the borrow.
+    pub(crate) unsafe fn new(m: SUNMatrix) -> Option<Self> {
+        // SAFETY: `m` is live (the caller's contract).
+        let b = unsafe { BandStorage::of(m) }?;
+        if b.rows != b.columns || b.stored_upper < b.upper {
+            return None;
         }
+        // SAFETY: the storage of the live matrix, which nothing else accesses during the borrow.
+        let data = unsafe { b.slice_mut() };
+        Some(Self { data, ldim: b.ldim, stored_upper: b.stored_upper, upper: b.upper, lower: b.lower, n: b.columns })
     }
 }
 
@@ -153,6 +232,7 @@ impl MatrixSink for BandMut<'_> {
             row < self.n && col < self.n && row + self.upper >= col && col + self.lower >= row,
             "entry ({row}, {col}) outside the band"
         );
+        // Indexing (not raw writes): an entry outside the storage panics in the callback's guard.
         self.data[col * self.ldim + self.stored_upper + row - col] = value;
     }
 }

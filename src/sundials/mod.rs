@@ -13,6 +13,8 @@ mod linear;
 mod rust_band;
 mod rust_band_matrix;
 mod rust_vector;
+#[cfg(test)]
+mod soundness;
 mod sparse;
 #[cfg(test)]
 mod test_rng;
@@ -52,7 +54,9 @@ pub enum Kernels {
     Sundials,
 }
 
-/// Error control and step limits common to IDA and CVODE.
+/// Error control and step limits common to IDA and CVODE, then each method's own options: an
+/// integrator reads only its own (a scene that gives one method's option to the other is refused
+/// when it is read, naming the key).
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Tolerances {
     pub rtol: f64,
@@ -61,10 +65,24 @@ pub struct Tolerances {
     pub max_order: Option<u32>,
     pub initial_step: Option<f64>,
     pub max_step: Option<f64>,
-    /// CVODE: a new Jacobian and linear-solver setup at least every this many steps
+    #[serde(flatten)]
+    pub cvode: CvodeOptions,
+    #[serde(flatten)]
+    pub ida: IdaOptions,
+}
+
+/// Options only CVODE has.
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize)]
+pub struct CvodeOptions {
+    /// A new Jacobian and linear-solver setup at least every this many steps
     /// (`CVodeSetLSetupFrequency` and `CVodeSetJacEvalFrequency`); None keeps SUNDIALS' 20 and 51.
     pub jacobian_every: Option<u32>,
-    /// IDA: a new Jacobian and setup whenever c_j = alpha / h has changed by more than this fraction
+}
+
+/// Options only IDA has.
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize)]
+pub struct IdaOptions {
+    /// A new Jacobian and setup whenever c_j = alpha / h has changed by more than this fraction
     /// since the last one (`IDASetDeltaCjLSetup`); None keeps SUNDIALS' 0.25.
     pub delta_cj: Option<f64>,
 }

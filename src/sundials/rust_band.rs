@@ -40,6 +40,9 @@ use std::ptr;
 
 use sundials_sys::{N_Vector, SUNContext, SUNLinearSolver, SUNMatrix};
 
+use super::error::to_len;
+use super::linear::BandStorage;
+
 type Index = sundials_sys::sunindextype;
 
 // SUNDIALS 6's linear solver return codes, by value (SUNDIALS 7 keeps the positive, recoverable ones
@@ -207,23 +210,12 @@ unsafe extern "C" fn setup(s: SUNLinearSolver, a: SUNMatrix) -> c_int {
     // SAFETY: SUNDIALS passes our solver and the live band matrix it just filled, which nothing
     // writes during setup; the view covers exactly the matrix's ldim * columns doubles.
     let Some(c) = content(s) else { return MEM_NULL };
-    if a.is_null() || sundials_sys::SUNMatGetID(a) != sundials_sys::SUNMatrix_ID_SUNMATRIX_BAND {
+    let Some(b) = BandStorage::of(a) else { return ILL_INPUT };
+    let n = b.columns;
+    if n != c.n || b.rows != n {
         return ILL_INPUT;
     }
-    let n = sundials_sys::SUNBandMatrix_Columns(a) as usize;
-    let ldim = sundials_sys::SUNBandMatrix_LDim(a) as usize;
-    let data = sundials_sys::SUNBandMatrix_Data(a);
-    if n != c.n || sundials_sys::SUNBandMatrix_Rows(a) as usize != n || (data.is_null() && n > 0) {
-        return ILL_INPUT;
-    }
-    let view = BandView {
-        data: if n == 0 { &[] } else { std::slice::from_raw_parts(data, ldim * n) },
-        n,
-        mu: sundials_sys::SUNBandMatrix_UpperBandwidth(a) as usize,
-        ml: sundials_sys::SUNBandMatrix_LowerBandwidth(a) as usize,
-        smu: sundials_sys::SUNBandMatrix_StoredUpperBandwidth(a) as usize,
-        ldim,
-    };
+    let view = BandView { data: b.slice(), n, mu: b.upper, ml: b.lower, smu: b.stored_upper, ldim: b.ldim };
     catch_unwind(AssertUnwindSafe(|| c.factor(&view))).unwrap_or(PACKAGE_FAIL_UNREC)
 }
 
@@ -232,10 +224,7 @@ unsafe extern "C" fn solve(s: SUNLinearSolver, _a: SUNMatrix, x: N_Vector, b: N_
     // Rust vectors), either the same vector or not overlapping; `ptr::copy` allows overlap anyway.
     let Some(c) = content(s) else { return MEM_NULL };
     let n = c.n;
-    if x.is_null()
-        || b.is_null()
-        || sundials_sys::N_VGetLength(x) as usize != n
-        || sundials_sys::N_VGetLength(b) as usize != n
+    if x.is_null() || b.is_null() || to_len(sundials_sys::N_VGetLength(x)) != Some(n) || to_len(sundials_sys::N_VGetLength(b)) != Some(n)
     {
         return ILL_INPUT;
     }

@@ -18,6 +18,10 @@ use std::panic::{catch_unwind, AssertUnwindSafe};
 
 use sundials_sys::{SUNContext, SUNMatrix};
 
+use super::linear::BandStorage;
+
+type Index = sundials_sys::sunindextype;
+
 const SUCCESS: c_int = 0;
 const OPERATION_FAIL: c_int = -703;
 
@@ -27,8 +31,8 @@ const OPERATION_FAIL: c_int = -703;
 ///
 /// # Safety
 /// `ctx` must be a live SUNDIALS context.
-pub(crate) unsafe fn new(ctx: SUNContext, n: usize, upper: usize, lower: usize) -> SUNMatrix {
-    let m = sundials_sys::SUNBandMatrix(n as _, upper as _, lower as _, ctx);
+pub(crate) unsafe fn new(ctx: SUNContext, n: Index, upper: Index, lower: Index) -> SUNMatrix {
+    let m = sundials_sys::SUNBandMatrix(n, upper, lower, ctx);
     install(m);
     m
 }
@@ -68,19 +72,14 @@ impl Band<'_> {
 /// # Safety
 /// `m` must be NULL or a live SUNMatrix whose data no one else accesses during the borrow.
 unsafe fn band<'a>(m: SUNMatrix) -> Option<Band<'a>> {
-    if m.is_null() || sundials_sys::SUNMatGetID(m) != sundials_sys::SUNMatrix_ID_SUNMATRIX_BAND {
+    // SAFETY: `m` is NULL or live (the caller's contract).
+    let b = unsafe { BandStorage::of(m) }?;
+    let (columns, ldim, mu, ml, smu) = (b.columns, b.ldim, b.upper, b.lower, b.stored_upper);
+    if b.rows != columns || smu < mu || smu.checked_add(ml + 1) != Some(ldim) || b.data.is_null() {
         return None;
     }
-    let columns = sundials_sys::SUNBandMatrix_Columns(m) as usize;
-    let ldim = sundials_sys::SUNBandMatrix_LDim(m) as usize;
-    let mu = sundials_sys::SUNBandMatrix_UpperBandwidth(m) as usize;
-    let ml = sundials_sys::SUNBandMatrix_LowerBandwidth(m) as usize;
-    let smu = sundials_sys::SUNBandMatrix_StoredUpperBandwidth(m) as usize;
-    let data = sundials_sys::SUNBandMatrix_Data(m);
-    if sundials_sys::SUNBandMatrix_Rows(m) as usize != columns || smu < mu || ldim != smu + ml + 1 || data.is_null() {
-        return None;
-    }
-    Some(Band { data: std::slice::from_raw_parts_mut(data, ldim * columns), columns, ldim, mu, ml, smu })
+    // SAFETY: the live matrix's storage, which no one else accesses during the borrow.
+    Some(Band { data: unsafe { b.slice_mut() }, columns, ldim, mu, ml, smu })
 }
 
 fn guarded(body: impl FnOnce() -> c_int) -> c_int {
@@ -170,7 +169,7 @@ mod tests {
 
     /// A Rust matrix and a stock one with the same random entries.
     unsafe fn pair(ctx: &Context, n: usize, mu: usize, ml: usize, seed: u64) -> (SUNMatrix, SUNMatrix) {
-        let rust = new(ctx.raw(), n, mu, ml);
+        let rust = new(ctx.raw(), n as _, mu as _, ml as _);
         let stock = s::SUNBandMatrix(n as _, mu as _, ml as _, ctx.raw());
         assert!(!rust.is_null() && !stock.is_null());
         fill_random(rust, &mut Lcg(seed));

@@ -16,7 +16,7 @@
 #![deny(unsafe_op_in_unsafe_fn)]
 
 use super::context::Context;
-use super::error::Error;
+use super::error::{to_c, to_len, Error};
 use super::linear::MatrixSink;
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::sparse::linalg::lu::{factorize_symbolic_lu, LuRef, NumericLu, SymbolicLu};
@@ -123,9 +123,9 @@ impl Pattern {
 /// Allocate an n x n CSC SUNDIALS matrix with room for the pattern, its pattern written and its
 /// values zero.
 pub(crate) fn new_matrix(ctx: &Context, pattern: &Pattern) -> Result<SUNMatrix, Error> {
-    let n = pattern.n as sunindextype;
+    let n: sunindextype = to_c("SUNSparseMatrix", "the pattern's size", pattern.n)?;
     // A pattern without entries still gets one slot (malloc(0) may return NULL).
-    let capacity = pattern.nnz().max(1) as sunindextype;
+    let capacity: sunindextype = to_c("SUNSparseMatrix", "the pattern's entries", pattern.nnz().max(1))?;
     // SAFETY: SUNSparseMatrix only allocates, in a live context; NULL is checked before use.
     let matrix = unsafe { sundials_sys::SUNSparseMatrix(n, n, capacity, sundials_sys::CSC_MAT as c_int, ctx.raw()) };
     if matrix.is_null() {
@@ -152,8 +152,8 @@ unsafe fn matrix_values<'a>(m: SUNMatrix, pattern: &Pattern) -> Option<&'a [f64]
     // nnz row indices and values, all non-NULL; nothing writes them during the borrow.
     let (ptrs, rows) =
         unsafe { (std::slice::from_raw_parts(ptrs, pattern.n + 1), std::slice::from_raw_parts(rows, nnz)) };
-    let same_ptrs = ptrs.iter().zip(&pattern.col_ptrs).all(|(&a, &b)| a as usize == b);
-    let same_rows = rows.iter().zip(&pattern.row_indices).all(|(&a, &b)| a as usize == b);
+    let same_ptrs = ptrs.iter().zip(&pattern.col_ptrs).all(|(&a, &b)| to_len(a) == Some(b));
+    let same_rows = rows.iter().zip(&pattern.row_indices).all(|(&a, &b)| to_len(a) == Some(b));
     // SAFETY: as above, for the nnz values.
     (same_ptrs && same_rows).then(|| unsafe { std::slice::from_raw_parts(data, nnz) })
 }
@@ -168,14 +168,16 @@ unsafe fn raw_parts(m: SUNMatrix, pattern: &Pattern) -> Option<(*mut sunindextyp
     if m.is_null() || unsafe { sundials_sys::SUNMatGetID(m) } != sundials_sys::SUNMatrix_ID_SUNMATRIX_SPARSE {
         return None;
     }
-    let n = pattern.n as sunindextype;
+    // Sizes that do not fit SUNDIALS' index type cannot be this matrix's.
+    let n = sunindextype::try_from(pattern.n).ok()?;
+    let nnz = sunindextype::try_from(pattern.nnz()).ok()?;
     // SAFETY: `m` is a live sparse matrix, so the SUNSparseMatrix getters read its content.
     unsafe {
         let shape_ok = sundials_sys::SUNSparseMatrix_SparseType(m) == sundials_sys::CSC_MAT as c_int
             && sundials_sys::SUNSparseMatrix_Rows(m) == n
             && sundials_sys::SUNSparseMatrix_Columns(m) == n
             && sundials_sys::SUNSparseMatrix_NP(m) == n
-            && sundials_sys::SUNSparseMatrix_NNZ(m) >= pattern.nnz() as sunindextype;
+            && sundials_sys::SUNSparseMatrix_NNZ(m) >= nnz;
         let ptrs = sundials_sys::SUNSparseMatrix_IndexPointers(m);
         let rows = sundials_sys::SUNSparseMatrix_IndexValues(m);
         let data = sundials_sys::SUNSparseMatrix_Data(m);
@@ -210,6 +212,8 @@ impl<'a> SparseMut<'a> {
                 std::slice::from_raw_parts_mut(data, nnz),
             )
         };
+        // The casts are exact: `raw_parts` checked that n and nnz fit, and every column pointer is at
+        // most nnz, every row index below n.
         for (dst, &src) in ptrs.iter_mut().zip(&pattern.col_ptrs) {
             *dst = src as sunindextype;
         }
@@ -307,7 +311,7 @@ impl FaerLu {
             let lengths = [sundials_sys::N_VGetLength(x), sundials_sys::N_VGetLength(b)];
             (sundials_sys::N_VGetArrayPointer(x), sundials_sys::N_VGetArrayPointer(b), lengths)
         };
-        if xp.is_null() || bp.is_null() || lengths != [n as sunindextype; 2] {
+        if xp.is_null() || bp.is_null() || lengths.map(to_len) != [Some(n); 2] {
             return ILL_INPUT;
         }
         // SAFETY: both arrays hold n doubles (checked above) that nothing else accesses meanwhile;
@@ -500,7 +504,7 @@ mod tests {
         pattern: Arc<Pattern>,
         x: NVector,
         b: NVector,
-        _ctx: Context,
+        _ctx: std::rc::Rc<Context>,
     }
 
     impl Pair {
@@ -600,8 +604,8 @@ mod tests {
             max_order: None,
             initial_step: None,
             max_step: None,
-            jacobian_every: None,
-            delta_cj: None,
+            cvode: Default::default(),
+            ida: Default::default(),
         };
         let residual = Box::new(|_t: f64, y: &[f64], yp: &[f64], r: &mut [f64]| {
             r[0] = yp[0] + 2.0 * y[0] + y[1];
