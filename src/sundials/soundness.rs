@@ -89,14 +89,14 @@ fn dense_output_refuses_vectors_of_another_kind_length_or_integrator() {
         for (a, b) in out.as_slice().iter().zip(cv.y()) {
             assert!((a - b).abs() <= 1e-14, "CVODE dky {a} y {b}");
         }
+        // A derivative order that does not fit a C int is refused, not wrapped to 0.
+        assert_refused(cv.dky(t, usize::MAX, &mut out), "CVODE k", "does not fit");
         let mut out = dae.new_vector().unwrap();
         let t = dae.statistics().unwrap().last_step;
         dae.dky(t, 0, &mut out).unwrap();
         for (a, b) in out.as_slice().iter().zip(dae.y()) {
             assert!((a - b).abs() <= 1e-14, "IDA dky {a} y {b}");
         }
-        // A derivative order that does not fit a C int is refused, not wrapped to 0.
-        assert_refused(cv.dky(t, usize::MAX, &mut out), "CVODE k", "does not fit");
     }
 }
 
