@@ -1,3 +1,4 @@
+#![warn(clippy::undocumented_unsafe_blocks)]
 //! The only unsafe code of the crate: owned SUNDIALS objects (context, vectors, matrices, linear
 //! solvers, IDA and CVODE) with Rust closures as residuals, right-hand sides and Jacobians.
 //!
