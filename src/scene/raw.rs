@@ -618,7 +618,10 @@ probes = [1.0]
         let text = format!("{GOOD}[solver]\ndelta_cj = 0.25\n");
         let o = Overrides { method: Some("cvode".into()), ..Default::default() };
         let e = parse(&text, "f", "n", &o).unwrap_err();
-        assert_eq!(e.to_string(), "f: [solver] delta_cj: an IDA option, not used by method \"cvode\": remove it or set method = \"ida\"");
+        assert_eq!(
+            e.to_string(),
+            "f: [solver] delta_cj: an IDA option, not used by method \"cvode\": remove it or set method = \"ida\""
+        );
         let e = parse_str(&format!("{GOOD}[solver]\njacobian_every = 7\n")).unwrap_err();
         assert_eq!(e.key, "[solver] jacobian_every");
         assert!(e.message.starts_with("a CVODE option, not used by method \"ida\""), "{e}");

@@ -224,7 +224,10 @@ unsafe extern "C" fn solve(s: SUNLinearSolver, _a: SUNMatrix, x: N_Vector, b: N_
     // Rust vectors), either the same vector or not overlapping; `ptr::copy` allows overlap anyway.
     let Some(c) = content(s) else { return MEM_NULL };
     let n = c.n;
-    if x.is_null() || b.is_null() || to_len(sundials_sys::N_VGetLength(x)) != Some(n) || to_len(sundials_sys::N_VGetLength(b)) != Some(n)
+    if x.is_null()
+        || b.is_null()
+        || to_len(sundials_sys::N_VGetLength(x)) != Some(n)
+        || to_len(sundials_sys::N_VGetLength(b)) != Some(n)
     {
         return ILL_INPUT;
     }

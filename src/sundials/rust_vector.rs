@@ -1258,7 +1258,18 @@ mod miri {
         let mut rng = crate::sundials::test_rng::Lcg(5);
         for n in LENGTHS {
             let (xv, yv) = (random(&mut rng, n), random(&mut rng, n));
-            for (a, b) in [(1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (1.0, 0.3), (0.3, 1.0), (-1.0, 0.3), (0.3, -1.0), (0.7, 0.7), (0.7, -0.7), (0.3, 2.5)] {
+            for (a, b) in [
+                (1.0, 1.0),
+                (1.0, -1.0),
+                (-1.0, 1.0),
+                (1.0, 0.3),
+                (0.3, 1.0),
+                (-1.0, 0.3),
+                (0.3, -1.0),
+                (0.7, 0.7),
+                (0.7, -0.7),
+                (0.3, 2.5),
+            ] {
                 let expected: Vec<f64> = xv.iter().zip(&yv).map(|(x, y)| a * x + b * y).collect();
                 let (x, y, z) = (Shell::new(&xv), Shell::new(&yv), Shell::new(&vec![9.0; n]));
                 // SAFETY: live Rust vectors of length n, aliased as SUNDIALS may alias them.
@@ -1317,8 +1328,11 @@ mod miri {
             let (x, w) = (Shell::new(&xv), Shell::new(&wv));
             let id = Shell::new(&(0..n).map(|i| (i % 2) as f64).collect::<Vec<_>>());
             let sum_sq: f64 = xv.iter().zip(&wv).map(|(x, w)| (x * w) * (x * w)).sum();
-            let masked: f64 = xv.iter().zip(&wv).enumerate().filter(|(i, _)| i % 2 == 1).map(|(_, (x, w))| (x * w) * (x * w)).sum();
-            let within = |a: f64, b: f64, what: &str| assert!((a - b).abs() <= 1e-14 * (1.0 + b.abs()), "{what} n={n}: {a} vs {b}");
+            let masked: f64 =
+                xv.iter().zip(&wv).enumerate().filter(|(i, _)| i % 2 == 1).map(|(_, (x, w))| (x * w) * (x * w)).sum();
+            let within = |a: f64, b: f64, what: &str| {
+                assert!((a - b).abs() <= 1e-14 * (1.0 + b.abs()), "{what} n={n}: {a} vs {b}")
+            };
             // SAFETY: live Rust vectors of length n.
             unsafe {
                 within(dot_prod(x.0, w.0), xv.iter().zip(&wv).map(|(x, w)| x * w).sum(), "dot");

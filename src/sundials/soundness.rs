@@ -155,8 +155,14 @@ fn a_panicking_callback_stops_the_integrator_with_its_message() {
 
 #[test]
 fn the_version_is_read_once_and_the_same_on_every_thread() {
-    let versions: Vec<String> =
-        std::thread::scope(|s| (0..8).map(|_| s.spawn(|| sundials_version().0)).collect::<Vec<_>>().into_iter().map(|h| h.join().unwrap()).collect());
+    let versions: Vec<String> = std::thread::scope(|s| {
+        (0..8)
+            .map(|_| s.spawn(|| sundials_version().0))
+            .collect::<Vec<_>>()
+            .into_iter()
+            .map(|h| h.join().unwrap())
+            .collect()
+    });
     let (runtime, headers) = sundials_version();
     assert!(versions.iter().all(|v| *v == runtime), "{versions:?}");
     // Debian's library and headers come from one package.
