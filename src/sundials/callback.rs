@@ -90,3 +90,45 @@ impl<C> Drop for Shared<C> {
         drop(unsafe { Box::from_raw(self.0.as_ptr()) });
     }
 }
+
+#[cfg(test)]
+mod tests {
+    //! Runs under Miri too (`cargo +nightly miri test --lib sundials::callback`): no C is called.
+    use super::*;
+
+    /// The access pattern of an integrator's life: SUNDIALS keeps the `user_data` pointer, the
+    /// trampolines reach the data through it, and between SUNDIALS calls the integrator checks flags
+    /// through its own handle. Under Stacked Borrows each of these must leave the other valid (with
+    /// a `Box` the integrator's access would invalidate SUNDIALS' copy).
+    #[test]
+    fn user_data_stays_valid_for_sundials_across_the_integrators_own_accesses() {
+        let mut shared = Shared::new(vec![1.0, 2.0]);
+        let user_data = shared.as_ptr().cast::<std::ffi::c_void>();
+        let messages = shared.messages_ptr();
+        for step in 0..3 {
+            // A trampoline: the callback runs and records a caught panic.
+            // SAFETY: the live allocation, accessed as in the trampolines while nothing else is.
+            let data = unsafe { &mut *(user_data as *mut UserData<Vec<f64>>) };
+            data.callbacks[0] += 1.0;
+            let flag = guard(&mut None, || Ok(()));
+            // The error handler writes a message (as the shim does, through its pointer).
+            // SAFETY: within the MESSAGE_LEN bytes of the live buffer; nothing else accesses it.
+            unsafe { messages.write(b'w' as c_char) };
+            // The integrator between calls: a successful flag clears the message.
+            assert_eq!(shared.check(Module::Ida, "IDASolve", flag), Ok(0), "step {step}");
+        }
+        // SAFETY: as above.
+        let data = unsafe { &*(user_data as *const UserData<Vec<f64>>) };
+        assert_eq!((data.callbacks[0], data.messages[0]), (4.0, 0));
+    }
+
+    #[test]
+    fn a_panic_becomes_a_failure_with_its_message() {
+        let mut panicked = None;
+        assert_eq!(guard(&mut panicked, || panic!("at t = {}", 1.5)), -1);
+        assert_eq!(panicked.as_deref(), Some("at t = 1.5"));
+        // Once a callback panicked, the next calls fail without running.
+        assert_eq!(guard(&mut panicked, || unreachable!()), -1);
+        assert_eq!(guard(&mut None, || Err(CallbackError::Recoverable)), 1);
+    }
+}
