@@ -773,7 +773,7 @@ mod tests {
         assert!(serial.to_bits() == rust.to_bits(), "{what}: serial {serial:e}, rust {rust:e}");
     }
 
-    const COEFFICIENTS: [(f64, f64); 14] = [
+    pub(super) const COEFFICIENTS: [(f64, f64); 14] = [
         (1.0, 1.0),
         (1.0, -1.0),
         (-1.0, 1.0),
@@ -1258,18 +1258,7 @@ mod miri {
         let mut rng = crate::sundials::test_rng::Lcg(5);
         for n in LENGTHS {
             let (xv, yv) = (random(&mut rng, n), random(&mut rng, n));
-            for (a, b) in [
-                (1.0, 1.0),
-                (1.0, -1.0),
-                (-1.0, 1.0),
-                (1.0, 0.3),
-                (0.3, 1.0),
-                (-1.0, 0.3),
-                (0.3, -1.0),
-                (0.7, 0.7),
-                (0.7, -0.7),
-                (0.3, 2.5),
-            ] {
+            for (a, b) in super::tests::COEFFICIENTS {
                 let expected: Vec<f64> = xv.iter().zip(&yv).map(|(x, y)| a * x + b * y).collect();
                 let (x, y, z) = (Shell::new(&xv), Shell::new(&yv), Shell::new(&vec![9.0; n]));
                 // SAFETY: live Rust vectors of length n, aliased as SUNDIALS may alias them.
