@@ -535,23 +535,29 @@ unsafe extern "C" fn min_quotient(num: N_Vector, denom: N_Vector) -> Real {
 // each pass a vectorised kernel above.
 // ---------------------------------------------------------------------------------------------
 
+/// `n` as a length if it is at least 1 and `v` is not null (a checked conversion, no cast).
+#[inline(always)]
+fn count<T>(n: c_int, v: *mut T) -> Option<usize> {
+    usize::try_from(n).ok().filter(|&n| n >= 1 && !v.is_null())
+}
+
 /// The `n` vectors at `v`, or None for a null array or n < 1 (SUNDIALS' -1 return).
 ///
 /// # Safety
 /// A non-null `v` must point to at least `n` vectors.
 #[inline(always)]
 unsafe fn vectors<'a>(n: c_int, v: *mut N_Vector) -> Option<&'a [N_Vector]> {
-    (n >= 1 && !v.is_null()).then(|| std::slice::from_raw_parts(v, n as usize))
+    count(n, v).map(|n| std::slice::from_raw_parts(v, n))
 }
 
 #[inline(always)]
 unsafe fn reals<'a>(n: c_int, v: *mut Real) -> Option<&'a [Real]> {
-    (n >= 1 && !v.is_null()).then(|| std::slice::from_raw_parts(v, n as usize))
+    count(n, v).map(|n| std::slice::from_raw_parts(v, n))
 }
 
 #[inline(always)]
 unsafe fn reals_mut<'a>(n: c_int, v: *mut Real) -> Option<&'a mut [Real]> {
-    (n >= 1 && !v.is_null()).then(|| std::slice::from_raw_parts_mut(v, n as usize))
+    count(n, v).map(|n| std::slice::from_raw_parts_mut(v, n))
 }
 
 /// z = sum c_i X_i as z = c_0 X_0, then z = z + c_i X_i for i = 1, 2, ... (the axpy of the
