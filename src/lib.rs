@@ -46,6 +46,7 @@ pub mod physics;
 pub mod plot;
 pub mod scene;
 pub mod sundials;
+pub mod sweep;
 
 pub use drive::{run, Results};
 pub use scene::Scene;

@@ -70,6 +70,73 @@ Figures: profiles, probes, relative-porosity, diffusivity, stress-laws, hysteres
     /// Tabulate the stress laws of a scenario's [laws] section into laws.csv.
     #[command(after_help = "Example:\n  tendon laws scenarios/fig2_stress_laws_nu03.toml")]
     Laws(LawsArgs),
+    /// Parameter sweep: many scenes from one base scenario, reduced to metrics, on all cores or as a
+    /// SLURM job array; `tendon sweep merge DIR` gathers the shards.
+    #[command(
+        args_conflicts_with_subcommands = true,
+        subcommand_negates_reqs = true,
+        after_help = "Examples:\n  tendon sweep scenarios/sweeps/fig7_three_loads.toml --jobs 2\n  \
+tendon sweep scenarios/sweeps/lhs_1000.toml --sbatch --array-size 20 --time 00:30:00 > lhs.sh && sbatch lhs.sh\n  \
+tendon sweep merge out/lhs_1000\n\n\
+Writes DIR/sweep.csv (one row per scene: index, the varied keys, status, steps, wall_seconds, the\n\
+metrics) and DIR/sweep.json; DIR/results/ keeps each scene's outcome by the hash of its content, so a\n\
+rerun runs only what is missing. Inside a SLURM array task the shard comes from SLURM_ARRAY_TASK_ID\n\
+and SLURM_ARRAY_TASK_COUNT. Exit status 1 when a scene failed (the others still run), 2 for a bad\n\
+sweep file (before anything runs), 3 when the results cannot be written."
+    )]
+    Sweep(SweepArgs),
+}
+
+#[derive(Subcommand)]
+enum SweepAction {
+    /// Gather the shards of DIR/shards/ into DIR/sweep.csv and DIR/sweep.json; report missing or
+    /// failed scenes (exit status 1 when there are any).
+    #[command(after_help = "Example:\n  tendon sweep merge out/lhs_1000")]
+    Merge {
+        /// The sweep's output folder.
+        dir: PathBuf,
+    },
+}
+
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum Keep {
+    /// Only the metrics (the default).
+    Metrics,
+    /// Also each scene's usual output folder, under DIR/scenes/<index>/.
+    All,
+}
+
+#[derive(Args)]
+struct SweepArgs {
+    #[command(subcommand)]
+    action: Option<SweepAction>,
+    /// The sweep file (TOML): base, [vary], [zip], [sample], [metrics].
+    #[arg(required = true)]
+    sweep: Option<PathBuf>,
+    /// Output folder (default out/<sweep file stem>/).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Threads (default: SLURM_CPUS_PER_TASK inside a SLURM job, else the number of cores).
+    #[arg(long)]
+    jobs: Option<usize>,
+    /// Run the K-th of N parts (1 <= K <= N), e.g. 3/10.
+    #[arg(long)]
+    shard: Option<tendon::sweep::Shard>,
+    /// What to keep of each scene.
+    #[arg(long, value_enum, default_value = "metrics")]
+    keep: Keep,
+    /// Print an sbatch job-array script for this sweep instead of running it.
+    #[arg(long)]
+    sbatch: bool,
+    /// Array tasks for --sbatch (default: the number of scenes, at most 100).
+    #[arg(long, requires = "sbatch")]
+    array_size: Option<usize>,
+    /// Time limit per task for --sbatch.
+    #[arg(long, requires = "sbatch", default_value = "01:00:00")]
+    time: String,
+    /// CPUs per task for --sbatch (the task runs that many threads).
+    #[arg(long, requires = "sbatch", default_value_t = 1)]
+    cpus_per_task: usize,
 }
 
 #[derive(Args)]
@@ -601,6 +668,119 @@ fn bench(args: BenchArgs) -> Result<(), Failure> {
     Ok(())
 }
 
+fn sweep(args: SweepArgs) -> Result<(), Failure> {
+    use tendon::sweep::{self as sw, slurm};
+    if let Some(SweepAction::Merge { dir }) = args.action {
+        let (report, absent) = sw::merge(&dir).map_err(sweep_failure)?;
+        say!(
+            "merged {} of {} scenes into {}",
+            report.rows.len(),
+            report.scenes.len(),
+            dir.join("sweep.csv").display()
+        );
+        return sweep_outcome(&report, &absent);
+    }
+    let file = args.sweep.expect("clap requires the sweep file");
+    let read_started = std::time::Instant::now();
+    let plan = sw::read(&file).map_err(Failure::input)?;
+    let read_seconds = read_started.elapsed().as_secs_f64();
+    let stem = file.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "sweep".into());
+    let out = args.out.clone().unwrap_or_else(|| Path::new("out").join(&stem));
+    if args.sbatch {
+        let absolute = |p: &Path| std::path::absolute(p).map_err(|e| Failure::input(format!("{}: {e}", p.display())));
+        let exe = std::env::current_exe().map_err(|e| Failure::input(format!("cannot find this executable: {e}")))?;
+        let out = absolute(&out)?;
+        // SLURM opens the tasks' log files before they start: their folder must exist.
+        let logs = out.join("slurm");
+        std::fs::create_dir_all(&logs).map_err(|e| Failure::output(format!("cannot create {}: {e}", logs.display())))?;
+        let array_size = args.array_size.unwrap_or(plan.scenes.len().min(100)).max(1);
+        say!(
+            "{}",
+            slurm::sbatch_script(&slurm::ScriptOptions {
+                executable: &exe,
+                sweep: &plan.file,
+                out: &out,
+                array_size,
+                time: &args.time,
+                cpus_per_task: args.cpus_per_task,
+                name: &stem,
+            })
+            .trim_end()
+        );
+        return Ok(());
+    }
+    let shard = match args.shard {
+        Some(s) => Some(s),
+        None => sw::Shard::from_env(|k| std::env::var(k).ok()).map_err(Failure::input)?,
+    };
+    let jobs = args
+        .jobs
+        .or_else(|| std::env::var("SLURM_CPUS_PER_TASK").ok().and_then(|v| v.parse().ok()))
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    if jobs == 0 {
+        return Err(Failure::input("--jobs: 0 is not allowed: give at least one thread"));
+    }
+    use std::io::IsTerminal;
+    let options = sw::Options {
+        out: out.clone(),
+        jobs,
+        shard,
+        keep_all: matches!(args.keep, Keep::All),
+        progress: std::io::stderr().is_terminal() && std::env::var_os("CI").is_none(),
+    };
+    let (report, summary) = sw::run(&plan, &options).map_err(sweep_failure)?;
+    let per_scene = |seconds: f64| 1e3 * seconds / summary.ran.max(1) as f64;
+    say!(
+        "{} scenes{}: {} run, {} reused, {} failed; {:.2} s on {jobs} threads",
+        summary.rows,
+        shard.map(|s| format!(" (shard {s})")).unwrap_or_default(),
+        summary.ran,
+        summary.reused,
+        summary.failed,
+        summary.wall_seconds
+    );
+    say!(
+        "per scene run: read and validate {:.3} ms, set up {:.3} ms, solve {:.3} ms, metrics and result file {:.3} ms",
+        1e3 * read_seconds / plan.scenes.len().max(1) as f64,
+        per_scene(summary.setup_seconds),
+        per_scene(summary.solve_seconds),
+        per_scene(summary.scene_seconds - summary.setup_seconds - summary.solve_seconds)
+    );
+    let table = if shard.is_some() { "shards/" } else { "sweep.csv" };
+    say!("wrote {}", out.join(table).display());
+    sweep_outcome(&report, &[])
+}
+
+fn sweep_failure(e: tendon::sweep::run::RunError) -> Failure {
+    match e {
+        tendon::sweep::run::RunError::Input(m) => Failure::input(m),
+        tendon::sweep::run::RunError::Output(m) => Failure::output(m),
+    }
+}
+
+/// Exit status 1 when a scene failed or is missing; each named on standard error.
+fn sweep_outcome(report: &tendon::sweep::Report, absent_shards: &[usize]) -> Result<(), Failure> {
+    for f in &report.failures {
+        eprintln!("scene {}: {}", f["index"], f["message"].as_str().unwrap_or("failed"));
+    }
+    if !absent_shards.is_empty() {
+        let list: Vec<String> = absent_shards.iter().map(|k| k.to_string()).collect();
+        eprintln!("shards that wrote nothing: {}", list.join(", "));
+    }
+    if !report.missing.is_empty() {
+        let list: Vec<String> = report.missing.iter().map(|k| k.to_string()).collect();
+        eprintln!("missing scenes: {}", list.join(", "));
+    }
+    if report.failures.is_empty() && report.missing.is_empty() {
+        Ok(())
+    } else {
+        Err(Failure {
+            code: EXIT_SOLVER,
+            message: format!("{} scenes failed, {} missing", report.failures.len(), report.missing.len()),
+        })
+    }
+}
+
 fn crosscheck(args: CrosscheckArgs) -> Result<(), Failure> {
     let scene = Scene::from_file(&args.scenario, &args.solver.overrides()).map_err(Failure::input)?;
     if scene.models.is_empty() {
@@ -628,6 +808,7 @@ fn main() -> ExitCode {
         Command::Converge(args) => converge(args),
         Command::Stress(args) => stress(args),
         Command::Bench(args) => bench(args),
+        Command::Sweep(args) => sweep(args),
     });
     match outcome {
         Ok(Ok(())) => ExitCode::SUCCESS,

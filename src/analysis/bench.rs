@@ -145,7 +145,7 @@ fn run_once(scene: &Scene) -> Option<Outcome> {
 }
 
 /// FNV-1a: a stable hash of the scene's content for the reference cache's file name.
-fn fnv(text: &str) -> u64 {
+pub(crate) fn fnv(text: &str) -> u64 {
     text.bytes().fold(0xcbf29ce484222325, |h, b| (h ^ b as u64).wrapping_mul(0x100000001b3))
 }
 

@@ -1,0 +1,384 @@
+//! Scalars per scene (`[metrics]`), the run that computes them and nothing more, and their evaluation
+//! from the dense output of that run.
+//!
+//! Time integrals use the substitution t = t0 + L s^2 on each load phase [t0, t0 + L] and composite
+//! 4-point Gauss-Legendre in s: the phase-start behaviour of the paper's step loads (phi ~ sqrt(t - t0),
+//! Q(0, t) ~ 1/sqrt(t - t0)) becomes smooth in s, and no node sits on a load jump. The states at the
+//! nodes come from the integrator's dense output, so sampling never shortens a step.
+
+use super::SweepError;
+use crate::drive::{ModelRun, Results};
+use crate::scene::{LoadHistory, Model, Output, Quantity, Scene};
+use toml::{Table, Value};
+
+/// Gauss-Legendre panels per load phase (4 nodes each).
+pub const PANELS: usize = 128;
+
+/// The time integrals over the run of a spatial integral (or the stress-strain loop).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Integral {
+    /// Integral over Z and t of |phi|: the authors' net strain.
+    AbsPhi,
+    /// Integral over Z and t of |Q|: the authors' net flux.
+    AbsQ,
+    /// The integral of s_avg d e_avg along the run: the area of the figure 7a loop when it closes.
+    Hysteresis,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub enum MetricKind {
+    /// A field at (Z, t).
+    Field { field: Quantity, z: f64, t: f64 },
+    /// The first time the field at Z has covered `fraction` of its change from t = 0 to the end.
+    TimeTo { field: Quantity, z: f64, fraction: f64 },
+    Integral(Integral),
+    /// The largest inflow Q(0, t) over the run.
+    PeakInflow,
+}
+
+/// A named metric of one model (default: the scene's first).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Metric {
+    pub name: String,
+    pub kind: MetricKind,
+    pub model: Option<Model>,
+}
+
+impl Metric {
+    fn model_of(&self, scene: &Scene) -> Model {
+        self.model.unwrap_or(scene.models[0])
+    }
+
+    /// Whether the metric can be computed for this scene (before anything runs).
+    pub fn check(&self, scene: &Scene) -> Result<(), String> {
+        let model = self.model_of(scene);
+        if !scene.models.contains(&model) {
+            return Err(format!("model \"{}\" is not among the scene's models", model.name()));
+        }
+        let load = scene.load().ok_or("the scene has no load")?;
+        let field_ok = |q: Quantity| {
+            if q.needs_fibrils() && model != Model::Fib {
+                Err(format!("{} is not defined for the {} law (no fibrils)", q.name(), model.name()))
+            } else {
+                Ok(())
+            }
+        };
+        match &self.kind {
+            MetricKind::Field { field, t, .. } => {
+                field_ok(*field)?;
+                if !(0.0..=load.t_end()).contains(t) {
+                    return Err(format!("t = {t} is outside the load's time span [0, {}]", load.t_end()));
+                }
+            }
+            MetricKind::TimeTo { field, .. } => field_ok(*field)?,
+            MetricKind::PeakInflow => {
+                // A load that jumps (from rest at t = 0, or at t1) drives an inflow ~ 1/sqrt(t - t_jump):
+                // its discrete peak is the mesh's, not the model's.
+                let continuous = match load {
+                    LoadHistory::Cyclic { .. } => true,
+                    LoadHistory::Piecewise { points } => points[0].1 == 0.0,
+                    _ => false,
+                };
+                if !continuous {
+                    return Err(format!(
+                        "peak inflow is unbounded under a load that jumps (kind \"{}\"): use a cyclic load or a piecewise one starting at 0",
+                        load.kind()
+                    ));
+                }
+            }
+            MetricKind::Integral(_) => {}
+        }
+        Ok(())
+    }
+}
+
+fn quantity(file: &str, key: &str, v: Option<&Value>) -> Result<Quantity, SweepError> {
+    let err = |m: String| SweepError { file: file.into(), key: key.into(), scene: None, message: m };
+    match v {
+        Some(Value::String(s)) => Quantity::parse(s).ok_or_else(|| {
+            let all: Vec<&str> = Quantity::ALL.iter().map(|q| q.name()).collect();
+            err(format!("field \"{s}\" is not allowed: must be one of {}", all.join(", ")))
+        }),
+        _ => Err(err("needs field = \"<quantity>\"".into())),
+    }
+}
+
+/// Parse `[metrics]`: `name = { field = "R_c", Z = 1.0, t = 21.0 }`, `{ field, Z, fraction }`,
+/// `{ integral = "abs_phi" | "abs_Q" | "hysteresis" }`, `{ peak = "inflow" }`, each with an optional
+/// `model = "FIB"`.
+pub fn parse(table: &Table, file: &str) -> Result<Vec<Metric>, SweepError> {
+    let mut metrics = Vec::new();
+    for (name, v) in table {
+        let key = format!("[metrics] {name}");
+        let err = |m: String| SweepError { file: file.into(), key: key.clone(), scene: None, message: m };
+        let Value::Table(t) = v else {
+            return Err(err(format!("{v} is not allowed: must be a table like {{ field = \"phi\", Z = 1.0, t = 3.0 }}")));
+        };
+        let number = |k: &str, ok: fn(f64) -> bool, what: &str| -> Result<f64, SweepError> {
+            match t.get(k) {
+                Some(Value::Float(x)) if ok(*x) => Ok(*x),
+                Some(Value::Integer(i)) if ok(*i as f64) => Ok(*i as f64),
+                Some(other) => Err(err(format!("{k} = {other} is not allowed: must be {what}"))),
+                None => Err(err(format!("missing {k} ({what})"))),
+            }
+        };
+        let model = match t.get("model") {
+            None => None,
+            Some(Value::String(s)) => Some(
+                Model::parse(s)
+                    .ok_or_else(|| err(format!("model \"{s}\" is not allowed: must be \"FIB\", \"NH\" or \"linear\"")))?,
+            ),
+            Some(other) => return Err(err(format!("model = {other} is not allowed: must be a model's name"))),
+        };
+        let allowed = |keys: &[&str]| -> Result<(), SweepError> {
+            match t.keys().find(|k| !keys.contains(&k.as_str()) && k.as_str() != "model") {
+                Some(k) => Err(err(format!("unknown key {k}: this metric takes {}", keys.join(", ")))),
+                None => Ok(()),
+            }
+        };
+        let position = |z: f64| (0.0..=1.0).contains(&z);
+        let kind = if let Some(i) = t.get("integral") {
+            allowed(&["integral"])?;
+            MetricKind::Integral(match i.as_str() {
+                Some("abs_phi") => Integral::AbsPhi,
+                Some("abs_Q") => Integral::AbsQ,
+                Some("hysteresis") => Integral::Hysteresis,
+                _ => {
+                    return Err(err(format!(
+                        "integral = {i} is not allowed: must be \"abs_phi\", \"abs_Q\" or \"hysteresis\""
+                    )))
+                }
+            })
+        } else if let Some(p) = t.get("peak") {
+            allowed(&["peak"])?;
+            if p.as_str() != Some("inflow") {
+                return Err(err(format!("peak = {p} is not allowed: must be \"inflow\"")));
+            }
+            MetricKind::PeakInflow
+        } else if t.contains_key("fraction") {
+            allowed(&["field", "Z", "fraction"])?;
+            MetricKind::TimeTo {
+                field: quantity(file, &key, t.get("field"))?,
+                z: number("Z", position, "a position in [0, 1]")?,
+                fraction: number("fraction", |f| f > 0.0 && f <= 1.0, "a fraction in (0, 1]")?,
+            }
+        } else {
+            allowed(&["field", "Z", "t"])?;
+            MetricKind::Field {
+                field: quantity(file, &key, t.get("field"))?,
+                z: number("Z", position, "a position in [0, 1]")?,
+                t: number("t", |t| t >= 0.0, "a time >= 0")?,
+            }
+        };
+        metrics.push(Metric { name: name.clone(), kind, model });
+    }
+    Ok(metrics)
+}
+
+/// The output times of a metrics run, with the quadrature weight of each (0 for times that are not
+/// quadrature nodes: t = 0, the end, the metric times).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Grid {
+    pub times: Vec<f64>,
+    pub weights: Vec<f64>,
+}
+
+/// 4-point Gauss-Legendre on [-1, 1].
+const GAUSS: [(f64, f64); 4] = [
+    (-0.861_136_311_594_052_6, 0.347_854_845_137_453_86),
+    (-0.339_981_043_584_856_26, 0.652_145_154_862_546_1),
+    (0.339_981_043_584_856_26, 0.652_145_154_862_546_1),
+    (0.861_136_311_594_052_6, 0.347_854_845_137_453_86),
+];
+
+/// Nodes and weights for the integral over [t0, t0 + L] of f(t) dt = integral over [0, 1] of
+/// f(t0 + L s^2) 2 L s ds.
+pub fn phase_rule(t0: f64, length: f64, panels: usize) -> Vec<(f64, f64)> {
+    let mut rule = Vec::with_capacity(4 * panels);
+    let ds = 1.0 / panels as f64;
+    for j in 0..panels {
+        let mid = (j as f64 + 0.5) * ds;
+        for (x, w) in GAUSS {
+            let s = mid + 0.5 * ds * x;
+            rule.push((t0 + length * s * s, 0.5 * ds * w * 2.0 * length * s));
+        }
+    }
+    rule
+}
+
+/// The scene that computes `metrics` and nothing else: only the models they name, only the
+/// outputs they read (probes at their positions, the phi and Q profiles for the net strain and
+/// flux, the averages for the loop), only at the times they need.
+pub fn metrics_scene(scene: &Scene, metrics: &[Metric]) -> (Scene, Grid) {
+    let load = scene.load().expect("checked: the scene has a load");
+    let mut models: Vec<Model> = Vec::new();
+    for m in metrics {
+        let model = m.model_of(scene);
+        if !models.contains(&model) {
+            models.push(model);
+        }
+    }
+    models.sort_by_key(|m| scene.models.iter().position(|x| x == m));
+    let mut probes: Vec<f64> = Vec::new();
+    let mut probe_fields: Vec<Quantity> = Vec::new();
+    let mut probe = |z: f64, q: Quantity| {
+        if !probes.contains(&z) {
+            probes.push(z);
+        }
+        if !probe_fields.contains(&q) {
+            probe_fields.push(q);
+        }
+    };
+    let (mut dense, mut profiles, mut averages) = (false, false, false);
+    let mut points: Vec<(f64, f64)> = Vec::new();
+    for m in metrics {
+        match m.kind {
+            MetricKind::Field { field, z, t } => {
+                probe(z, field);
+                points.push((t, 0.0));
+            }
+            MetricKind::TimeTo { field, z, .. } => {
+                probe(z, field);
+                dense = true;
+            }
+            MetricKind::PeakInflow => {
+                probe(0.0, Quantity::Q);
+                dense = true;
+            }
+            MetricKind::Integral(Integral::Hysteresis) => {
+                averages = true;
+                dense = true;
+            }
+            MetricKind::Integral(_) => {
+                profiles = true;
+                dense = true;
+            }
+        }
+    }
+    probes.sort_by(f64::total_cmp);
+    if dense {
+        points.push((0.0, 0.0));
+        points.push((load.t_end(), 0.0));
+        for phase in load.phases() {
+            points.extend(phase_rule(phase.t_start, phase.t_end - phase.t_start, PANELS));
+        }
+    }
+    points.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let mut grid = Grid::default();
+    for (t, w) in points {
+        match grid.times.last() {
+            Some(&last) if last == t => *grid.weights.last_mut().expect("same length") += w,
+            _ => {
+                grid.times.push(t);
+                grid.weights.push(w);
+            }
+        }
+    }
+    let mut run = scene.clone();
+    run.models = models;
+    run.output = Output {
+        times: Some(grid.times.clone()),
+        fields: if profiles { vec![Quantity::Phi, Quantity::Q] } else { Vec::new() },
+        probes,
+        probe_fields,
+        averages,
+        steps: false,
+    };
+    (run, grid)
+}
+
+/// Per output time, integral over Z of |column| by the midpoint rule on the cells (the rule that
+/// makes the integral of phi the volume the scheme conserves).
+fn profile_integrals(run: &ModelRun, column: &str, cells: usize) -> Option<Vec<f64>> {
+    let fields = run.fields.as_ref()?;
+    let k = fields.columns.iter().position(|c| c == column)?;
+    let h = 1.0 / cells as f64;
+    let rows: Vec<&[f64]> = fields.rows().collect();
+    Some(rows.chunks(cells + 2).map(|block| block[1..=cells].iter().map(|r| r[k].abs()).sum::<f64>() * h).collect())
+}
+
+/// The probe series of `field` at z: (t, value) in time order.
+fn probe_series(run: &ModelRun, field: Quantity, z: f64) -> Option<Vec<(f64, f64)>> {
+    let probes = run.probes.as_ref()?;
+    let k = probes.columns.iter().position(|c| c == field.name())?;
+    Some(probes.rows().filter(|r| r[1] == z).map(|r| (r[0], r[k])).collect())
+}
+
+/// Evaluate every metric from the results of [`metrics_scene`]'s scene (`None` where a model did not
+/// run to the end).
+pub fn evaluate(metrics: &[Metric], scene: &Scene, results: &Results, grid: &Grid) -> Vec<Option<f64>> {
+    metrics
+        .iter()
+        .map(|m| {
+            let model = m.model_of(scene);
+            let run = results.models.iter().find(|r| r.model == model)?;
+            if run.status != crate::drive::Status::Completed {
+                return None;
+            }
+            match m.kind {
+                MetricKind::Field { field, z, t } => {
+                    probe_series(run, field, z)?.into_iter().find(|&(tk, _)| tk == t).map(|(_, v)| v)
+                }
+                MetricKind::TimeTo { field, z, fraction } => time_to(&probe_series(run, field, z)?, fraction),
+                MetricKind::PeakInflow => {
+                    probe_series(run, Quantity::Q, 0.0)?.into_iter().map(|(_, q)| q).reduce(f64::max)
+                }
+                MetricKind::Integral(Integral::Hysteresis) => {
+                    let a = run.averages.as_ref()?;
+                    let (s, e) = (a.column("s_avg")?, a.column("e_avg")?);
+                    Some((1..s.len()).map(|k| 0.5 * (s[k] + s[k - 1]) * (e[k] - e[k - 1])).sum())
+                }
+                MetricKind::Integral(which) => {
+                    let column = if which == Integral::AbsPhi { "phi" } else { "Q" };
+                    let per_time = profile_integrals(run, column, scene.cells)?;
+                    debug_assert_eq!(per_time.len(), grid.weights.len());
+                    Some(per_time.iter().zip(&grid.weights).map(|(v, w)| v * w).sum())
+                }
+            }
+        })
+        .collect()
+}
+
+/// The first time f has covered `fraction` of its change f(end) - f(0), linear between samples.
+fn time_to(series: &[(f64, f64)], fraction: f64) -> Option<f64> {
+    let (&(_, f0), &(_, f_end)) = (series.first()?, series.last()?);
+    let change = f_end - f0;
+    if change == 0.0 {
+        return None;
+    }
+    let covered = |f: f64| (f - f0) / change;
+    let k = series.iter().position(|&(_, f)| covered(f) >= fraction)?;
+    if k == 0 {
+        return Some(series[0].0);
+    }
+    let ((ta, fa), (tb, fb)) = (series[k - 1], series[k]);
+    let (ca, cb) = (covered(fa), covered(fb));
+    Some(ta + (tb - ta) * (fraction - ca) / (cb - ca))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_phase_rule_integrates_the_step_load_singularities() {
+        // Integral over [2, 5] of sqrt(t - 2) and of 1/sqrt(t - 2): 2 sqrt(3)^3 / 3 and 2 sqrt(3).
+        let rule = phase_rule(2.0, 3.0, 8);
+        assert!(rule.iter().all(|&(t, _)| t > 2.0 && t < 5.0));
+        let int = |f: fn(f64) -> f64| rule.iter().map(|&(t, w)| w * f(t - 2.0)).sum::<f64>();
+        assert!((int(f64::sqrt) - 2.0 * 3f64.powf(1.5) / 3.0).abs() < 1e-14);
+        assert!((int(|x| 1.0 / x.sqrt()) - 2.0 * 3f64.sqrt()).abs() < 1e-13);
+        // A smooth function: exp over the phase.
+        assert!((rule.iter().map(|&(t, w)| w * t.exp()).sum::<f64>() - (5f64.exp() - 2f64.exp())).abs() < 1e-11);
+    }
+
+    #[test]
+    fn time_to_a_fraction_interpolates_between_samples_in_either_direction() {
+        let rising: Vec<(f64, f64)> = (0..=10).map(|k| (k as f64, 2.0 * k as f64)).collect();
+        assert_eq!(time_to(&rising, 0.5), Some(5.0));
+        assert!((time_to(&rising, 0.55).unwrap() - 5.5).abs() < 1e-14);
+        let falling: Vec<(f64, f64)> = (0..=4).map(|k| (k as f64, 1.0 - 0.25 * k as f64)).collect();
+        assert!((time_to(&falling, 0.5).unwrap() - 2.0).abs() < 1e-14);
+        assert_eq!(time_to(&[(0.0, 1.0), (1.0, 1.0)], 0.5), None);
+    }
+}

@@ -1,0 +1,41 @@
+//! Parameter sweeps: many scenes from one base scenario, reduced to metrics, on all cores
+//! ([`run::run`]) or as the shards of a SLURM job array ([`slurm`], [`run::merge`]).
+//!
+//! `spec` reads and expands the sweep file, `metrics` says what each scene must compute and reduces
+//! its results, `run` executes scenes (resumably, keyed by each scene's content) and writes the
+//! tables, `slurm` maps a sweep onto a job array.
+
+pub mod metrics;
+pub mod run;
+pub mod slurm;
+pub mod spec;
+
+pub use metrics::{Integral, Metric, MetricKind};
+pub use run::{merge, run, Options, Report, Row, Summary};
+pub use slurm::{sbatch_script, Shard};
+pub use spec::{read, Planned, Sweep};
+
+/// A sweep file that cannot be run: the file, the key (a path or a section), the scene when it is
+/// one scene's values that fail, and what is wrong.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SweepError {
+    pub file: String,
+    pub key: String,
+    pub scene: Option<usize>,
+    pub message: String,
+}
+
+impl std::fmt::Display for SweepError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}", self.file)?;
+        if !self.key.is_empty() {
+            write!(f, ": {}", self.key)?;
+        }
+        if let Some(i) = self.scene {
+            write!(f, ": scene {i}")?;
+        }
+        write!(f, ": {}", self.message)
+    }
+}
+
+impl std::error::Error for SweepError {}

@@ -1,0 +1,460 @@
+//! Running a sweep's scenes on a thread pool, resumably, and writing its tables; merging shards.
+//!
+//! Each scene's outcome is stored as `DIR/results/<hash>.json`, keyed by the hash of the scene's
+//! resolved text, its metrics, the output mode and the tool version: a rerun (after a crash, a
+//! cancelled job, with scenes added) runs only the scenes whose outcome is missing. A shard writes
+//! `DIR/shards/shard-K-of-N.{csv,json}`, a whole run `DIR/sweep.{csv,json}`; no two shards write one
+//! file.
+
+use super::metrics::{evaluate, metrics_scene};
+use super::{Shard, Sweep};
+use crate::output::write_atomic;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use serde_json::Value as Json;
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+use std::time::Instant;
+
+/// How to run a sweep.
+#[derive(Debug, Clone)]
+pub struct Options {
+    pub out: PathBuf,
+    pub jobs: usize,
+    pub shard: Option<Shard>,
+    /// Also write each scene's usual output folder under `DIR/scenes/<index>/`.
+    pub keep_all: bool,
+    /// Draw a progress bar (on a terminal only).
+    pub progress: bool,
+}
+
+/// One scene's outcome as stored in `results/<hash>.json`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+struct Outcome {
+    hash: String,
+    status: String,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    message: Option<String>,
+    steps: u64,
+    wall_seconds: f64,
+    /// Seconds inside the solver's phases, and in setting up (integrators, samplers) before them.
+    solve_seconds: f64,
+    setup_seconds: f64,
+    metrics: Vec<Option<f64>>,
+}
+
+/// A row of `sweep.csv`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Row {
+    pub index: usize,
+    pub hash: String,
+    pub values: Vec<Json>,
+    pub status: String,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub message: Option<String>,
+    pub steps: u64,
+    pub wall_seconds: f64,
+    pub metrics: Vec<Option<f64>>,
+}
+
+/// A scene as expanded: its index, content hash and varied values by path.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SceneEntry {
+    pub index: usize,
+    pub hash: String,
+    pub values: serde_json::Map<String, Json>,
+}
+
+/// `sweep.json` (or a shard's json): what was expanded, what ran, what failed and why.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Report {
+    pub tendon_version: String,
+    pub sweep_file: String,
+    pub base: String,
+    /// Hash of the expanded sweep (every scene's hash, the columns and the metrics): shards of one
+    /// sweep share it.
+    pub plan: String,
+    pub columns: Vec<String>,
+    pub metrics: Vec<String>,
+    pub keep: String,
+    pub shard: Option<Shard>,
+    pub scenes: Vec<SceneEntry>,
+    pub rows: Vec<Row>,
+    pub failures: Vec<Json>,
+    pub missing: Vec<usize>,
+}
+
+/// Counts and times of a run, for its summary line and the benchmark.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Summary {
+    pub rows: usize,
+    pub ran: usize,
+    pub reused: usize,
+    pub failed: usize,
+    pub missing: usize,
+    pub wall_seconds: f64,
+    /// Sums over the scenes run now.
+    pub solve_seconds: f64,
+    pub setup_seconds: f64,
+    pub scene_seconds: f64,
+}
+
+/// Why a sweep's results could not be written or read.
+#[derive(Debug)]
+pub enum RunError {
+    /// Exit status 3.
+    Output(String),
+    /// Exit status 2: `merge` found nothing to merge or shards of different sweeps.
+    Input(String),
+}
+
+impl std::fmt::Display for RunError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            RunError::Output(m) | RunError::Input(m) => f.write_str(m),
+        }
+    }
+}
+
+fn hex(text: &str) -> String {
+    format!("{:016x}", crate::analysis::bench::fnv(text))
+}
+
+/// The key of a scene's outcome: everything that decides it.
+fn scene_hash(sweep: &Sweep, text: &str, keep_all: bool) -> String {
+    hex(&format!(
+        "tendon {}\nkeep {keep_all}\nmetrics {:?}\n{text}",
+        env!("CARGO_PKG_VERSION"),
+        sweep.metrics
+    ))
+}
+
+/// The folder of a scene's usual output under `--keep all`.
+pub fn scene_dir(out: &Path, index: usize) -> PathBuf {
+    out.join("scenes").join(index.to_string())
+}
+
+/// `write_results` reads SUNDIALS' version from a static buffer: one thread at a time.
+static VERSION_READ: Mutex<()> = Mutex::new(());
+
+/// Run one scene's metrics (and, with `keep`, its usual output into those folders).
+fn run_scene(sweep: &Sweep, planned: &super::Planned, hash: &str, keep: &[PathBuf]) -> Outcome {
+    let started = Instant::now();
+    let (scene, grid) = metrics_scene(&planned.scene, &sweep.metrics);
+    let results = crate::drive::run(&scene);
+    let solve: f64 = results.models.iter().flat_map(|m| &m.phases).map(|p| p.wall_seconds).sum();
+    let setup: f64 = results.models.iter().map(|m| m.wall_seconds).sum::<f64>() - solve;
+    let mut message = results.models.iter().find_map(|m| match &m.status {
+        crate::drive::Status::Failed { t_reached, error } => Some(format!(
+            "{}: solver failed at t = {t_reached}: {error} ({})",
+            m.model.name(),
+            crate::output::advice(error)
+        )),
+        crate::drive::Status::Completed => None,
+    });
+    let metrics = evaluate(&sweep.metrics, &scene, &results, &grid);
+    if message.is_none() && !keep.is_empty() {
+        let full = crate::drive::run(&planned.scene);
+        for dir in keep {
+            let _one = VERSION_READ.lock().unwrap_or_else(|e| e.into_inner());
+            let written = crate::output::claim_folder(dir, &planned.scene, false)
+                .and_then(|_| crate::output::write_results(dir, &planned.scene, &full));
+            if let Err(e) = written {
+                message = Some(format!("cannot keep the scene's output: {e}"));
+            }
+        }
+        if !full.completed() {
+            message = Some(format!("the full run did not complete; what was computed is in {}", keep[0].display()));
+        }
+    }
+    Outcome {
+        hash: hash.to_string(),
+        status: if message.is_none() { "completed" } else { "failed" }.into(),
+        message,
+        steps: results.models.iter().map(|m| m.total.steps).sum(),
+        wall_seconds: started.elapsed().as_secs_f64(),
+        solve_seconds: solve,
+        setup_seconds: setup,
+        metrics,
+    }
+}
+
+fn read_outcome(path: &Path, hash: &str) -> Option<Outcome> {
+    let outcome: Outcome = serde_json::from_str(&std::fs::read_to_string(path).ok()?).ok()?;
+    (outcome.hash == hash).then_some(outcome)
+}
+
+fn write_json(path: &Path, value: &impl Serialize) -> Result<(), RunError> {
+    write_atomic(path, |w| serde_json::to_writer_pretty(&mut *w, value).map_err(std::io::Error::other))
+        .map_err(|e| RunError::Output(format!("cannot write {}: {e}", path.display())))
+}
+
+fn create(dir: &Path) -> Result<(), RunError> {
+    std::fs::create_dir_all(dir).map_err(|e| RunError::Output(format!("cannot create {}: {e}", dir.display())))
+}
+
+fn progress_bar(len: usize, show: bool) -> indicatif::ProgressBar {
+    if !show {
+        return indicatif::ProgressBar::hidden();
+    }
+    let bar = indicatif::ProgressBar::new(len as u64);
+    if let Ok(style) = indicatif::ProgressStyle::with_template(
+        "{bar:40} {pos}/{len} scenes, {msg} failed, {elapsed} elapsed, about {eta} left",
+    ) {
+        bar.set_style(style);
+    }
+    bar.set_message("0");
+    bar
+}
+
+/// Run the sweep's scenes (this shard's, if any) on `jobs` threads; a failed scene is recorded and
+/// the others go on. Writes the outcomes, the table and the report; returns the report.
+pub fn run(sweep: &Sweep, options: &Options) -> Result<(Report, Summary), RunError> {
+    let started = Instant::now();
+    let results_dir = options.out.join("results");
+    create(&results_dir)?;
+    let hashes: Vec<String> =
+        sweep.scenes.iter().map(|p| scene_hash(sweep, &p.text, options.keep_all)).collect();
+    // Distinct scenes in index order, each with every index that holds it.
+    let mut units: Vec<(usize, Vec<usize>)> = Vec::new();
+    for (i, h) in hashes.iter().enumerate() {
+        match units.iter_mut().find(|(first, _)| hashes[*first] == *h) {
+            Some((_, indices)) => indices.push(i),
+            None => units.push((i, vec![i])),
+        }
+    }
+    let mine: Vec<(usize, Vec<usize>)> = units
+        .into_iter()
+        .enumerate()
+        .filter(|(p, _)| options.shard.is_none_or(|s| s.owns(*p)))
+        .map(|(_, u)| u)
+        .collect();
+    let keep_dirs = |indices: &[usize]| -> Vec<PathBuf> {
+        if options.keep_all {
+            indices.iter().map(|&i| scene_dir(&options.out, i)).collect()
+        } else {
+            Vec::new()
+        }
+    };
+    let cached = |first: usize, indices: &[usize]| {
+        read_outcome(&results_dir.join(format!("{}.json", hashes[first])), &hashes[first])
+            .filter(|_| keep_dirs(indices).iter().all(|d| d.join("run.json").exists()))
+    };
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(options.jobs.max(1))
+        .build()
+        .map_err(|e| RunError::Output(format!("cannot start {} threads: {e}", options.jobs)))?;
+    let todo: Vec<&(usize, Vec<usize>)> = mine.iter().filter(|(f, i)| cached(*f, i).is_none()).collect();
+    let bar = progress_bar(todo.len(), options.progress);
+    let failed = std::sync::atomic::AtomicUsize::new(0);
+    let fresh: Vec<Result<Outcome, RunError>> = pool.install(|| {
+        todo.par_iter()
+            .map(|(first, indices)| {
+                let planned = &sweep.scenes[*first];
+                let hash = &hashes[*first];
+                let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                    run_scene(sweep, planned, hash, &keep_dirs(indices))
+                }))
+                .unwrap_or_else(|payload| {
+                    let why = payload
+                        .downcast_ref::<&str>()
+                        .map(|s| s.to_string())
+                        .or_else(|| payload.downcast_ref::<String>().cloned())
+                        .unwrap_or_default();
+                    Outcome {
+                        hash: hash.clone(),
+                        status: "failed".into(),
+                        message: Some(format!("internal error: {why} (please report this)")),
+                        steps: 0,
+                        wall_seconds: 0.0,
+                        solve_seconds: 0.0,
+                        setup_seconds: 0.0,
+                        metrics: vec![None; sweep.metrics.len()],
+                    }
+                });
+                // Internal errors are not stored, so a rerun tries those scenes again.
+                if !outcome.message.as_deref().unwrap_or("").starts_with("internal error") {
+                    write_json(&results_dir.join(format!("{hash}.json")), &outcome)?;
+                }
+                if outcome.status != "completed" {
+                    let n = failed.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+                    bar.set_message(n.to_string());
+                }
+                bar.inc(1);
+                Ok(outcome)
+            })
+            .collect()
+    });
+    bar.finish_and_clear();
+    let mut summary = Summary { ran: fresh.len(), ..Default::default() };
+    let mut outcomes: std::collections::HashMap<String, Outcome> = std::collections::HashMap::new();
+    for o in fresh {
+        let o = o?;
+        summary.solve_seconds += o.solve_seconds;
+        summary.setup_seconds += o.setup_seconds;
+        summary.scene_seconds += o.wall_seconds;
+        outcomes.insert(o.hash.clone(), o);
+    }
+    for (first, indices) in &mine {
+        if !outcomes.contains_key(&hashes[*first]) {
+            if let Some(o) = cached(*first, indices) {
+                summary.reused += 1;
+                outcomes.insert(o.hash.clone(), o);
+            }
+        }
+    }
+    let mut indices: Vec<usize> = mine.iter().flat_map(|(_, i)| i.iter().copied()).collect();
+    indices.sort_unstable();
+    let rows: Vec<Row> = indices
+        .iter()
+        .filter_map(|&i| {
+            let o = outcomes.get(&hashes[i])?;
+            Some(Row {
+                index: i,
+                hash: hashes[i].clone(),
+                values: json_values(&sweep.scenes[i].values),
+                status: o.status.clone(),
+                message: o.message.clone(),
+                steps: o.steps,
+                wall_seconds: o.wall_seconds,
+                metrics: o.metrics.clone(),
+            })
+        })
+        .collect();
+    let report = Report {
+        tendon_version: env!("CARGO_PKG_VERSION").into(),
+        sweep_file: sweep.file.display().to_string(),
+        base: sweep.base.display().to_string(),
+        plan: hex(&format!("{:?}\n{:?}\n{}", sweep.columns, sweep.metrics, hashes.join("\n"))),
+        columns: sweep.columns.clone(),
+        metrics: sweep.metrics.iter().map(|m| m.name.clone()).collect(),
+        keep: if options.keep_all { "all" } else { "metrics" }.into(),
+        shard: options.shard,
+        scenes: sweep
+            .scenes
+            .iter()
+            .zip(&hashes)
+            .map(|(p, h)| SceneEntry {
+                index: p.index,
+                hash: h.clone(),
+                values: sweep.columns.iter().cloned().zip(json_values(&p.values)).collect(),
+            })
+            .collect(),
+        missing: indices.iter().copied().filter(|i| !rows.iter().any(|r| r.index == *i)).collect(),
+        failures: failures(&rows),
+        rows,
+    };
+    let (csv, json) = match options.shard {
+        Some(s) => {
+            let dir = options.out.join("shards");
+            create(&dir)?;
+            let stem = format!("shard-{}-of-{}", s.k, s.n);
+            (dir.join(format!("{stem}.csv")), dir.join(format!("{stem}.json")))
+        }
+        None => (options.out.join("sweep.csv"), options.out.join("sweep.json")),
+    };
+    write_table(&report, &csv)?;
+    write_json(&json, &report)?;
+    summary.rows = report.rows.len();
+    summary.failed = report.failures.len();
+    summary.missing = report.missing.len();
+    summary.wall_seconds = started.elapsed().as_secs_f64();
+    Ok((report, summary))
+}
+
+fn json_values(values: &[toml::Value]) -> Vec<Json> {
+    values.iter().map(|v| serde_json::to_value(v).unwrap_or(Json::Null)).collect()
+}
+
+fn failures(rows: &[Row]) -> Vec<Json> {
+    rows.iter()
+        .filter(|r| r.status != "completed")
+        .map(|r| serde_json::json!({"index": r.index, "message": r.message}))
+        .collect()
+}
+
+/// A value as the CSV shows it: numbers in shortest round-trip form, strings bare.
+fn cell(v: &Json) -> String {
+    match v {
+        Json::Number(n) if n.is_f64() => format!("{:?}", n.as_f64().unwrap_or(f64::NAN)),
+        Json::Number(n) => n.to_string(),
+        Json::String(s) => s.clone(),
+        other => other.to_string(),
+    }
+}
+
+/// The tidy table: index, the varied keys, status, steps, wall seconds, the metrics.
+fn write_table(report: &Report, path: &Path) -> Result<(), RunError> {
+    write_atomic(path, |w| {
+        let mut csv = csv::Writer::from_writer(w);
+        let header = ["index"]
+            .into_iter()
+            .map(String::from)
+            .chain(report.columns.iter().cloned())
+            .chain(["status", "steps", "wall_seconds"].map(String::from))
+            .chain(report.metrics.iter().cloned());
+        csv.write_record(header.collect::<Vec<_>>()).map_err(std::io::Error::other)?;
+        for r in &report.rows {
+            let record = [r.index.to_string()]
+                .into_iter()
+                .chain(r.values.iter().map(cell))
+                .chain([r.status.clone(), r.steps.to_string(), format!("{:?}", r.wall_seconds)])
+                .chain(r.metrics.iter().map(|m| m.map(|v| format!("{v:?}")).unwrap_or_default()));
+            csv.write_record(record.collect::<Vec<_>>()).map_err(std::io::Error::other)?;
+        }
+        csv.flush()
+    })
+    .map_err(|e| RunError::Output(format!("cannot write {}: {e}", path.display())))
+}
+
+/// Gather the shards in `dir/shards/` into `dir/sweep.csv` and `dir/sweep.json`; the report lists
+/// the scenes no shard delivered (`missing`) and those that failed. Returns the merged report and the
+/// shards (of N) that wrote nothing.
+pub fn merge(dir: &Path) -> Result<(Report, Vec<usize>), RunError> {
+    let shards = dir.join("shards");
+    let mut files: Vec<PathBuf> = std::fs::read_dir(&shards)
+        .map_err(|e| RunError::Input(format!("{}: no shards to merge ({e})", shards.display())))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "json"))
+        .collect();
+    files.sort();
+    let mut reports = Vec::new();
+    for f in &files {
+        let text = std::fs::read_to_string(f).map_err(|e| RunError::Input(format!("{}: {e}", f.display())))?;
+        let r: Report = serde_json::from_str(&text)
+            .map_err(|e| RunError::Input(format!("{}: not a shard's report: {e}", f.display())))?;
+        reports.push(r);
+    }
+    let Some(first) = reports.first() else {
+        return Err(RunError::Input(format!("{}: no shard reports (shard-K-of-N.json)", shards.display())));
+    };
+    let n = first.shard.map_or(1, |s| s.n);
+    for (r, f) in reports.iter().zip(&files) {
+        if r.plan != first.plan || r.shard.map(|s| s.n) != Some(n) {
+            return Err(RunError::Input(format!(
+                "{}: a shard of another sweep (or another number of shards) than {}",
+                f.display(),
+                files[0].display()
+            )));
+        }
+    }
+    let mut rows: Vec<Row> = Vec::new();
+    for r in &reports {
+        for row in &r.rows {
+            if !rows.iter().any(|x| x.index == row.index) {
+                rows.push(row.clone());
+            }
+        }
+    }
+    rows.sort_by_key(|r| r.index);
+    let absent: Vec<usize> =
+        (1..=n).filter(|k| !reports.iter().any(|r| r.shard.is_some_and(|s| s.k == *k))).collect();
+    let mut merged = first.clone();
+    merged.shard = None;
+    merged.missing = merged.scenes.iter().map(|s| s.index).filter(|i| !rows.iter().any(|r| r.index == *i)).collect();
+    merged.failures = failures(&rows);
+    merged.rows = rows;
+    write_table(&merged, &dir.join("sweep.csv"))?;
+    write_json(&dir.join("sweep.json"), &merged)?;
+    Ok((merged, absent))
+}

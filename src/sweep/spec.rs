@@ -1,0 +1,398 @@
+//! Sweep files: a base scenario, what varies (`[vary]`, `[zip]`, `[sample]`) and the `[metrics]`,
+//! expanded into validated scenes before anything runs.
+//!
+//! A varied key is a TOML path into the base scenario (`load.s_star`); each scene is the base's value
+//! tree with its values set at their paths, validated by the scenario parser itself, so every key of
+//! the scenario format can vary and is checked exactly as in a scenario file.
+
+use super::metrics::Metric;
+use super::SweepError;
+use crate::scene::{Overrides, Scene};
+use std::path::{Path, PathBuf};
+use toml::{Table, Value};
+
+/// One scene of the sweep: its index, the varied values (in [`Sweep::columns`] order), the scenario
+/// text it was validated from and the scene.
+#[derive(Debug, Clone)]
+pub struct Planned {
+    pub index: usize,
+    pub values: Vec<Value>,
+    pub text: String,
+    pub scene: Scene,
+}
+
+/// An expanded, validated sweep.
+#[derive(Debug, Clone)]
+pub struct Sweep {
+    /// The sweep file, as an absolute path.
+    pub file: PathBuf,
+    /// The base scenario, as an absolute path.
+    pub base: PathBuf,
+    /// The varied keys: `[vary]`, then `[zip]`, then `[sample]`, each in file order.
+    pub columns: Vec<String>,
+    pub metrics: Vec<Metric>,
+    pub scenes: Vec<Planned>,
+}
+
+/// splitmix64 (Steele, Lea & Flood 2014): a fixed generator, so a seed gives the same sample in
+/// every version of the tool.
+struct SplitMix(u64);
+
+impl SplitMix {
+    fn next(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9e3779b97f4a7c15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58476d1ce4e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d049bb133111eb);
+        z ^ (z >> 31)
+    }
+
+    /// Uniform in [0, 1) with 53 random bits.
+    fn uniform(&mut self) -> f64 {
+        (self.next() >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    /// Uniform in 0..n (n small: the modulo bias is below 2^-50).
+    fn below(&mut self, n: usize) -> usize {
+        (self.next() % n as u64) as usize
+    }
+}
+
+/// A Latin hypercube of `n` points in [0, 1)^dims: in each dimension every one of the n strata
+/// [k/n, (k+1)/n) holds exactly one point, at a uniform position within it.
+pub fn latin_hypercube(n: usize, dims: usize, seed: u64) -> Vec<Vec<f64>> {
+    let mut rng = SplitMix(seed);
+    let mut points = vec![vec![0.0; dims]; n];
+    for d in 0..dims {
+        let mut strata: Vec<usize> = (0..n).collect();
+        for i in (1..n).rev() {
+            strata.swap(i, rng.below(i + 1));
+        }
+        for (point, &k) in points.iter_mut().zip(&strata) {
+            point[d] = (k as f64 + rng.uniform()) / n as f64;
+        }
+    }
+    points
+}
+
+/// `n` values from `a` to `b`, evenly spaced (in log when `log`), with both ends exact.
+pub fn spaced(a: f64, b: f64, n: usize, log: bool) -> Vec<f64> {
+    (0..n)
+        .map(|k| match k {
+            0 => a,
+            k if k + 1 == n => b,
+            k => {
+                let u = k as f64 / (n - 1) as f64;
+                if log {
+                    (a.ln() + u * (b.ln() - a.ln())).exp()
+                } else {
+                    a + u * (b - a)
+                }
+            }
+        })
+        .collect()
+}
+
+struct Reader<'a> {
+    file: &'a str,
+}
+
+impl Reader<'_> {
+    fn err(&self, key: &str, message: impl Into<String>) -> SweepError {
+        SweepError { file: self.file.to_string(), key: key.to_string(), scene: None, message: message.into() }
+    }
+
+    fn number(&self, key: &str, v: &Value) -> Result<f64, SweepError> {
+        match v {
+            Value::Float(x) if x.is_finite() => Ok(*x),
+            Value::Integer(i) => Ok(*i as f64),
+            other => Err(self.err(key, format!("{other} is not allowed: must be a finite number"))),
+        }
+    }
+
+    fn count(&self, key: &str, v: &Value, least: i64) -> Result<usize, SweepError> {
+        match v {
+            Value::Integer(i) if *i >= least => Ok(*i as usize),
+            other => Err(self.err(key, format!("{other} is not allowed: must be an integer >= {least}"))),
+        }
+    }
+
+    /// `[a, b]` or `[a, b, n]` as numbers (n an integer >= 1).
+    fn bounds(&self, key: &str, v: &Value, with_count: bool) -> Result<(f64, f64, usize), SweepError> {
+        let shape = if with_count { "[a, b, n]" } else { "[a, b]" };
+        let Value::Array(items) = v else {
+            return Err(self.err(key, format!("{v} is not allowed: must be {shape}")));
+        };
+        if items.len() != if with_count { 3 } else { 2 } {
+            return Err(self.err(key, format!("{v} is not allowed: must be {shape}")));
+        }
+        let (a, b) = (self.number(key, &items[0])?, self.number(key, &items[1])?);
+        let n = if with_count { self.count(key, &items[2], 1)? } else { 0 };
+        Ok((a, b, n))
+    }
+
+    fn positive_range(&self, key: &str, a: f64, b: f64) -> Result<(), SweepError> {
+        if a > 0.0 && b > 0.0 {
+            Ok(())
+        } else {
+            Err(self.err(key, format!("[{a}, {b}] is not allowed: a log range needs positive ends")))
+        }
+    }
+
+    /// A `[vary]` entry: a list of values, `{ linspace = [a, b, n] }` or `{ logspace = [a, b, n] }`.
+    fn values(&self, key: &str, v: &Value) -> Result<Vec<Value>, SweepError> {
+        match v {
+            Value::Array(items) if !items.is_empty() => Ok(items.clone()),
+            Value::Table(t) if t.len() == 1 && (t.contains_key("linspace") || t.contains_key("logspace")) => {
+                let log = t.contains_key("logspace");
+                let (a, b, n) = self.bounds(key, t.values().next().expect("one entry"), true)?;
+                if log {
+                    self.positive_range(key, a, b)?;
+                }
+                Ok(spaced(a, b, n, log).into_iter().map(Value::Float).collect())
+            }
+            other => Err(self.err(
+                key,
+                format!("{other} is not allowed: must be a non-empty list, {{ linspace = [a, b, n] }} or {{ logspace = [a, b, n] }}"),
+            )),
+        }
+    }
+}
+
+/// Set `value` at the dotted `path` in `table`, making the tables on the way; returns the value set.
+/// An integral float replaces an integer key as an integer (so `linspace` can vary `mesh.cells`).
+fn set_path(table: &mut Table, path: &str, value: &Value) -> Result<Value, String> {
+    let mut parts: Vec<&str> = path.split('.').collect();
+    let last = parts.pop().expect("split gives one part");
+    let mut at = table;
+    for (depth, part) in parts.iter().enumerate() {
+        let entry = at.entry(part.to_string()).or_insert_with(|| Value::Table(Table::new()));
+        at = match entry {
+            Value::Table(t) => t,
+            _ => return Err(format!("{} is not a table in the base scenario", parts[..=depth].join("."))),
+        };
+    }
+    let value = match (at.get(last), value) {
+        (Some(Value::Integer(_)), Value::Float(x)) if x.fract() == 0.0 && x.abs() < 9e15 => Value::Integer(*x as i64),
+        _ => value.clone(),
+    };
+    at.insert(last.to_string(), value.clone());
+    Ok(value)
+}
+
+/// The scenario key of a scene error (`[load] s_star`) as a TOML path (`load.s_star`).
+fn error_path(key: &str) -> String {
+    let key = key.split(" (from").next().unwrap_or(key);
+    match key.strip_prefix('[').and_then(|k| k.split_once("] ")) {
+        Some((section, name)) => format!("{section}.{name}"),
+        None => key.trim_matches(|c| c == '[' || c == ']').to_string(),
+    }
+}
+
+/// Read, expand and validate a sweep file: every scene and every metric is checked here.
+pub fn read(path: &Path) -> Result<Sweep, SweepError> {
+    let label = path.display().to_string();
+    let r = Reader { file: &label };
+    let text = std::fs::read_to_string(path).map_err(|e| r.err("", format!("cannot read: {e}")))?;
+    let top: Table = toml::from_str(&text).map_err(|e| r.err("", e.message().replace('\n', " ")))?;
+    for key in top.keys() {
+        if !["base", "vary", "zip", "sample", "metrics"].contains(&key.as_str()) {
+            return Err(r.err(key, "unknown key: a sweep file has base, [vary], [zip], [sample] and [metrics]"));
+        }
+    }
+    let file = std::path::absolute(path).map_err(|e| r.err("", format!("cannot resolve the path: {e}")))?;
+    let base_name = match top.get("base") {
+        Some(Value::String(s)) => s.clone(),
+        Some(other) => return Err(r.err("base", format!("{other} is not allowed: must be the base scenario's path"))),
+        None => return Err(r.err("base", "missing: name the base scenario, e.g. base = \"../fig6b_load_unload_long.toml\"")),
+    };
+    let base = file.parent().unwrap_or(Path::new("/")).join(&base_name);
+    let base_text = std::fs::read_to_string(&base)
+        .map_err(|e| r.err("base", format!("cannot read {}: {e}", base.display())))?;
+    let base_table: Table = toml::from_str(&base_text)
+        .map_err(|e| r.err("base", format!("{}: {}", base.display(), e.message().replace('\n', " "))))?;
+
+    let section = |name: &str| -> Result<Table, SweepError> {
+        match top.get(name) {
+            None => Ok(Table::new()),
+            Some(Value::Table(t)) => Ok(t.clone()),
+            Some(other) => Err(r.err(name, format!("{other} is not allowed: must be a table [{name}]"))),
+        }
+    };
+    let (vary, zip, mut sample, metrics_table) = (section("vary")?, section("zip")?, section("sample")?, section("metrics")?);
+    let mut columns: Vec<String> = Vec::new();
+    let mut claim = |key: &str, sec: &str| -> Result<String, SweepError> {
+        if columns.iter().any(|c| c == key) {
+            return Err(r.err(&format!("[{sec}] {key}"), "varied twice: a key may appear in one place only"));
+        }
+        columns.push(key.to_string());
+        Ok(format!("[{sec}] {key}"))
+    };
+
+    // Factors of the product, each a list of value rows over its own keys.
+    let mut factors: Vec<Vec<Vec<Value>>> = Vec::new();
+    for (key, v) in &vary {
+        let k = claim(key, "vary")?;
+        factors.push(r.values(&k, v)?.into_iter().map(|x| vec![x]).collect());
+    }
+    if !zip.is_empty() {
+        let mut lists = Vec::new();
+        for (key, v) in &zip {
+            let k = claim(key, "zip")?;
+            match v {
+                Value::Array(items) if !items.is_empty() => lists.push((k, items.clone())),
+                other => return Err(r.err(&k, format!("{other} is not allowed: must be a non-empty list"))),
+            }
+        }
+        let n = lists[0].1.len();
+        if let Some((k, l)) = lists.iter().find(|(_, l)| l.len() != n) {
+            return Err(r.err(k, format!("has {} values, the first [zip] list {n}: zipped lists have one length", l.len())));
+        }
+        factors.push((0..n).map(|i| lists.iter().map(|(_, l)| l[i].clone()).collect()).collect());
+    }
+    if !sample.is_empty() {
+        let n = match sample.remove("n") {
+            Some(v) => r.count("[sample] n", &v, 1)?,
+            None => return Err(r.err("[sample] n", "missing: the number of sample points")),
+        };
+        let seed = match sample.remove("seed") {
+            Some(v) => r.count("[sample] seed", &v, 0)? as u64,
+            None => 0,
+        };
+        let mut ranges = Vec::new();
+        for (key, v) in &sample {
+            let k = claim(key, "sample")?;
+            let (a, b, log) = match v {
+                Value::Table(t) if t.len() == 1 && t.contains_key("log") => {
+                    let (a, b, _) = r.bounds(&k, &t["log"], false)?;
+                    r.positive_range(&k, a, b)?;
+                    (a, b, true)
+                }
+                other => {
+                    let (a, b, _) = r.bounds(&k, other, false)?;
+                    (a, b, false)
+                }
+            };
+            ranges.push((a, b, log));
+        }
+        if ranges.is_empty() {
+            return Err(r.err("[sample]", "no keys to sample: give ranges, e.g. \"material.c_f\" = [0.5, 0.85]"));
+        }
+        let points = latin_hypercube(n, ranges.len(), seed);
+        factors.push(
+            points
+                .into_iter()
+                .map(|u| {
+                    u.iter()
+                        .zip(&ranges)
+                        .map(|(&u, &(a, b, log))| {
+                            Value::Float(if log { (a.ln() + u * (b.ln() - a.ln())).exp() } else { a + u * (b - a) })
+                        })
+                        .collect()
+                })
+                .collect(),
+        );
+    }
+    let metrics = super::metrics::parse(&metrics_table, &label)?;
+    if metrics.is_empty() {
+        return Err(r.err("[metrics]", "empty: name at least one metric, e.g. R_c_end = { field = \"R_c\", Z = 1.0, t = 21.0 }"));
+    }
+
+    // The Cartesian product of the factors, the first varying slowest.
+    let total: usize = factors.iter().map(Vec::len).product();
+    let stem = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "sweep".into());
+    let base_label = base.display().to_string();
+    let mut scenes = Vec::with_capacity(total);
+    for index in 0..total {
+        let mut rest = index;
+        let mut picks = vec![0; factors.len()];
+        for (f, factor) in factors.iter().enumerate().rev() {
+            picks[f] = rest % factor.len();
+            rest /= factor.len();
+        }
+        let mut values: Vec<Value> = factors.iter().zip(&picks).flat_map(|(f, &p)| f[p].clone()).collect();
+        let scene_err = |key: &str, message: String| SweepError {
+            file: label.clone(),
+            key: key.to_string(),
+            scene: Some(index),
+            message,
+        };
+        let mut table = base_table.clone();
+        for (c, v) in columns.iter().zip(values.iter_mut()) {
+            *v = set_path(&mut table, c, v).map_err(|m| scene_err(c, m))?;
+        }
+        let scene_text = toml::to_string(&table).map_err(|e| scene_err("", e.to_string()))?;
+        let named = |c: &String, v: &Value| format!("{c} = {v}");
+        let described = || columns.iter().zip(&values).map(|(c, v)| named(c, v)).collect::<Vec<_>>().join(", ");
+        let scene = Scene::from_toml(&scene_text, &base_label, &format!("{stem}_{index}"), &Overrides::default())
+            .map_err(|e| {
+                let at = error_path(&e.key);
+                let key = match columns.iter().position(|c| *c == at) {
+                    Some(k) => named(&columns[k], &values[k]),
+                    None => described(),
+                };
+                let where_ = if e.key.is_empty() { String::new() } else { format!("{}: ", e.key) };
+                let file = e.file.split(':').next().unwrap_or(&e.file).to_string();
+                scene_err(&key, format!("in {file}: {where_}{}", e.message))
+            })?;
+        if scene.models.is_empty() {
+            return Err(scene_err("models", "the scene has no models to run".into()));
+        }
+        for m in &metrics {
+            m.check(&scene).map_err(|message| scene_err(&format!("[metrics] {}", m.name), message))?;
+        }
+        scenes.push(Planned { index, values, text: scene_text, scene });
+    }
+    let base = std::path::absolute(&base).unwrap_or(base);
+    Ok(Sweep { file, base, columns, metrics, scenes })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn spaced_values_hit_both_ends_and_are_even_in_value_or_in_log() {
+        assert_eq!(spaced(0.23, 0.36, 1, false), vec![0.23]);
+        let lin = spaced(0.23, 0.36, 5, false);
+        assert_eq!((lin[0], lin[4]), (0.23, 0.36));
+        assert!(lin.windows(2).all(|w| ((w[1] - w[0]) - 0.0325).abs() < 1e-15));
+        let log = spaced(1e-4, 1.0, 5, true);
+        assert_eq!((log[0], log[4]), (1e-4, 1.0));
+        for (k, v) in log.iter().enumerate() {
+            assert!((v / 10f64.powi(k as i32 - 4) - 1.0).abs() < 1e-14, "{v}");
+        }
+    }
+
+    #[test]
+    fn latin_hypercube_has_one_point_per_stratum_and_a_seed_reproduces_it() {
+        let n = 50;
+        let p = latin_hypercube(n, 3, 7);
+        for d in 0..3 {
+            let mut strata: Vec<usize> = p.iter().map(|x| (x[d] * n as f64).floor() as usize).collect();
+            strata.sort_unstable();
+            assert_eq!(strata, (0..n).collect::<Vec<_>>(), "dimension {d}");
+        }
+        assert_eq!(p, latin_hypercube(n, 3, 7));
+        assert_ne!(p, latin_hypercube(n, 3, 8));
+        // Uniform within strata: the mean of each coordinate is near 1/2 (the strata fix it to within 1/(2n)).
+        for d in 0..3 {
+            let mean = p.iter().map(|x| x[d]).sum::<f64>() / n as f64;
+            assert!((mean - 0.5).abs() < 0.5 / n as f64, "{mean}");
+        }
+    }
+
+    #[test]
+    fn paths_make_missing_tables_keep_integers_and_refuse_to_descend_into_values() {
+        let mut t: Table = toml::from_str("[mesh]\ncells = 400\n[load]\ns_star = 0.1\n").unwrap();
+        assert_eq!(set_path(&mut t, "mesh.cells", &Value::Float(50.0)), Ok(Value::Integer(50)));
+        assert_eq!(t["mesh"]["cells"], Value::Integer(50));
+        set_path(&mut t, "solver.rtol", &Value::Float(1e-4)).unwrap();
+        assert_eq!(t["solver"]["rtol"], Value::Float(1e-4));
+        let e = set_path(&mut t, "load.s_star.x", &Value::Float(1.0)).unwrap_err();
+        assert!(e.contains("load.s_star is not a table"), "{e}");
+        assert_eq!(error_path("[load] s_star"), "load.s_star");
+        assert_eq!(error_path("[mesh] cells (from --cells)"), "mesh.cells");
+        assert_eq!(error_path("models"), "models");
+    }
+}
