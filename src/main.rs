@@ -672,12 +672,7 @@ fn sweep(args: SweepArgs) -> Result<(), Failure> {
     use tendon::sweep::{self as sw, slurm};
     if let Some(SweepAction::Merge { dir }) = args.action {
         let (report, absent) = sw::merge(&dir).map_err(sweep_failure)?;
-        say!(
-            "merged {} of {} scenes into {}",
-            report.rows.len(),
-            report.scenes.len(),
-            dir.join("sweep.csv").display()
-        );
+        say!("merged {} of {} scenes into {}", report.rows.len(), report.scenes.len(), dir.join("sweep.csv").display());
         return sweep_outcome(&report, &absent);
     }
     let file = args.sweep.expect("clap requires the sweep file");
@@ -692,7 +687,8 @@ fn sweep(args: SweepArgs) -> Result<(), Failure> {
         let out = absolute(&out)?;
         // SLURM opens the tasks' log files before they start: their folder must exist.
         let logs = out.join("slurm");
-        std::fs::create_dir_all(&logs).map_err(|e| Failure::output(format!("cannot create {}: {e}", logs.display())))?;
+        std::fs::create_dir_all(&logs)
+            .map_err(|e| Failure::output(format!("cannot create {}: {e}", logs.display())))?;
         let array_size = args.array_size.unwrap_or(plan.scenes.len().min(100)).max(1);
         say!(
             "{}",

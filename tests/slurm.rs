@@ -36,7 +36,8 @@ fn found(exe: &str) -> bool {
 
 /// Why this machine cannot run the cluster, if it cannot.
 fn unavailable() -> Option<String> {
-    let missing: Vec<&str> = ["munged", "slurmctld", "slurmd", "sbatch", "sinfo"].into_iter().filter(|e| !found(e)).collect();
+    let missing: Vec<&str> =
+        ["munged", "slurmctld", "slurmd", "sbatch", "sinfo"].into_iter().filter(|e| !found(e)).collect();
     if !missing.is_empty() {
         return Some(format!("{} not installed (apt-get install slurm-wlm munge)", missing.join(", ")));
     }

@@ -125,7 +125,8 @@ fn peak_inflow_under_a_ramp_is_the_ramp_response() {
         )
         .replace("atol = 1e-18", "atol = 1e-15");
     let dir = scratch("ramp");
-    let file = write_sweep(&dir, &base, "[vary]\n\"mesh.cells\" = [100, 200]\n[metrics]\npeak = { peak = \"inflow\" }\n");
+    let file =
+        write_sweep(&dir, &base, "[vary]\n\"mesh.cells\" = [100, 200]\n[metrics]\npeak = { peak = \"inflow\" }\n");
     let plan = sweep::read(&file).unwrap();
     let scene = &plan.scenes[0].scene;
     let rate = 1.80208e-6 / scene.material.e_f_gpa / scene.material.e_t / 0.5;
@@ -191,8 +192,17 @@ fn the_table_has_a_row_per_scene_in_product_order_and_a_rerun_reuses_every_outco
     assert_eq!(
         header,
         [
-            "index", "load.s_star", "material.theta_0", "load.t1", "load.t2", "status", "steps", "wall_seconds",
-            "R_c_end", "nh_phi", "net_strain"
+            "index",
+            "load.s_star",
+            "material.theta_0",
+            "load.t1",
+            "load.t2",
+            "status",
+            "steps",
+            "wall_seconds",
+            "R_c_end",
+            "nh_phi",
+            "net_strain"
         ]
     );
     assert_eq!(rows.len(), 12);
@@ -265,12 +275,17 @@ fn shards_cover_the_sweep_and_their_merge_equals_the_whole_run() {
 fn keep_all_writes_each_scenes_usual_output() {
     let dir = scratch("keep");
     let base = SMALL_BASE.replace("probes = [1.0]", "probes = [1.0]\nprobe_fields = [\"phi\", \"R_c\"]");
-    let file = write_sweep(&dir, &base, "[vary]\n\"load.s_star\" = [0.01, 0.069]\n[metrics]\nR_c_end = { field = \"R_c\", Z = 1.0, t = 3.0 }\n");
+    let file = write_sweep(
+        &dir,
+        &base,
+        "[vary]\n\"load.s_star\" = [0.01, 0.069]\n[metrics]\nR_c_end = { field = \"R_c\", Z = 1.0, t = 3.0 }\n",
+    );
     let out = dir.join("out");
     let run = tendon().arg("sweep").arg(&file).arg("--out").arg(&out).args(["--keep", "all"]).output().unwrap();
     assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
     let (header, rows) = read_table(&out.join("sweep.csv"));
-    for i in 0..2 {
+    assert_eq!(rows.len(), 2);
+    for (i, row) in rows.iter().enumerate() {
         let scene = out.join("scenes").join(i.to_string());
         for f in ["run.json", "fib_probes.csv", "nh_probes.csv"] {
             assert!(scene.join(f).exists(), "{}", scene.join(f).display());
@@ -279,7 +294,7 @@ fn keep_all_writes_each_scenes_usual_output() {
         let (h, probes) = read_table(&scene.join("fib_probes.csv"));
         let k = h.iter().position(|c| c == "R_c").unwrap();
         let last: f64 = probes.last().unwrap()[k].parse().unwrap();
-        let metric: f64 = rows[i][header.iter().position(|c| c == "R_c_end").unwrap()].parse().unwrap();
+        let metric: f64 = row[header.iter().position(|c| c == "R_c_end").unwrap()].parse().unwrap();
         assert_eq!(last, metric);
     }
 }
@@ -288,7 +303,10 @@ fn keep_all_writes_each_scenes_usual_output() {
 fn bad_sweeps_name_the_file_the_path_and_the_scene_and_exit_2_before_running() {
     let dir = scratch("bad");
     let cases = [
-        ("[vary]\n\"load.s_sta\" = [0.1]\n[metrics]\nx = { field = \"phi\", Z = 1.0, t = 1.0 }\n", "load.s_sta = 0.1: scene 0: in"),
+        (
+            "[vary]\n\"load.s_sta\" = [0.1]\n[metrics]\nx = { field = \"phi\", Z = 1.0, t = 1.0 }\n",
+            "load.s_sta = 0.1: scene 0: in",
+        ),
         (
             "[vary]\n\"load.s_star\" = [0.01, -50.0]\n[metrics]\nx = { field = \"phi\", Z = 1.0, t = 1.0 }\n",
             "load.s_star = -50.0: scene 1: in",
@@ -297,11 +315,20 @@ fn bad_sweeps_name_the_file_the_path_and_the_scene_and_exit_2_before_running() {
             "[vary]\n\"load.t2\" = [3.0, 5.0]\n[metrics]\nx = { field = \"phi\", Z = 1.0, t = 4.0 }\n",
             "[metrics] x: scene 0: t = 4 is outside the load's time span [0, 3]",
         ),
-        ("[vary]\n\"load.s_star\" = { linspace = [1, 2] }\n[metrics]\nx = { integral = \"abs_phi\" }\n", "[vary] load.s_star"),
+        (
+            "[vary]\n\"load.s_star\" = { linspace = [1, 2] }\n[metrics]\nx = { integral = \"abs_phi\" }\n",
+            "[vary] load.s_star",
+        ),
         ("[vary]\n\"load.s_star\" = [0.01]\n[metrics]\nx = { integral = \"phi\" }\n", "[metrics] x"),
         ("[vary]\n\"load.s_star\" = [0.01]\n[metrics]\nx = { peak = \"inflow\" }\n", "peak inflow is unbounded"),
-        ("[vary]\n\"load.s_star\" = [0.01]\n[metrics]\nx = { field = \"R_c\", Z = 1.0, t = 1.0, model = \"NH\" }\n", "R_c is not defined for the NH law"),
-        ("[zip]\n\"load.t1\" = [1.0, 2.0]\n\"load.t2\" = [3.0]\n[metrics]\nx = { integral = \"abs_phi\" }\n", "[zip] load.t2"),
+        (
+            "[vary]\n\"load.s_star\" = [0.01]\n[metrics]\nx = { field = \"R_c\", Z = 1.0, t = 1.0, model = \"NH\" }\n",
+            "R_c is not defined for the NH law",
+        ),
+        (
+            "[zip]\n\"load.t1\" = [1.0, 2.0]\n\"load.t2\" = [3.0]\n[metrics]\nx = { integral = \"abs_phi\" }\n",
+            "[zip] load.t2",
+        ),
         ("[vary]\n\"load.s_star\" = [0.01]\n", "[metrics]: empty"),
     ];
     for (k, (sweep, expected)) in cases.iter().enumerate() {

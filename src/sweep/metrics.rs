@@ -28,9 +28,17 @@ pub enum Integral {
 #[derive(Debug, Clone, PartialEq)]
 pub enum MetricKind {
     /// A field at (Z, t).
-    Field { field: Quantity, z: f64, t: f64 },
+    Field {
+        field: Quantity,
+        z: f64,
+        t: f64,
+    },
     /// The first time the field at Z has covered `fraction` of its change from t = 0 to the end.
-    TimeTo { field: Quantity, z: f64, fraction: f64 },
+    TimeTo {
+        field: Quantity,
+        z: f64,
+        fraction: f64,
+    },
     Integral(Integral),
     /// The largest inflow Q(0, t) over the run.
     PeakInflow,
@@ -112,7 +120,9 @@ pub fn parse(table: &Table, file: &str) -> Result<Vec<Metric>, SweepError> {
         let key = format!("[metrics] {name}");
         let err = |m: String| SweepError { file: file.into(), key: key.clone(), scene: None, message: m };
         let Value::Table(t) = v else {
-            return Err(err(format!("{v} is not allowed: must be a table like {{ field = \"phi\", Z = 1.0, t = 3.0 }}")));
+            return Err(err(format!(
+                "{v} is not allowed: must be a table like {{ field = \"phi\", Z = 1.0, t = 3.0 }}"
+            )));
         };
         let number = |k: &str, ok: fn(f64) -> bool, what: &str| -> Result<f64, SweepError> {
             match t.get(k) {
@@ -122,14 +132,14 @@ pub fn parse(table: &Table, file: &str) -> Result<Vec<Metric>, SweepError> {
                 None => Err(err(format!("missing {k} ({what})"))),
             }
         };
-        let model = match t.get("model") {
-            None => None,
-            Some(Value::String(s)) => Some(
-                Model::parse(s)
-                    .ok_or_else(|| err(format!("model \"{s}\" is not allowed: must be \"FIB\", \"NH\" or \"linear\"")))?,
-            ),
-            Some(other) => return Err(err(format!("model = {other} is not allowed: must be a model's name"))),
-        };
+        let model =
+            match t.get("model") {
+                None => None,
+                Some(Value::String(s)) => Some(Model::parse(s).ok_or_else(|| {
+                    err(format!("model \"{s}\" is not allowed: must be \"FIB\", \"NH\" or \"linear\""))
+                })?),
+                Some(other) => return Err(err(format!("model = {other} is not allowed: must be a model's name"))),
+            };
         let allowed = |keys: &[&str]| -> Result<(), SweepError> {
             match t.keys().find(|k| !keys.contains(&k.as_str()) && k.as_str() != "model") {
                 Some(k) => Err(err(format!("unknown key {k}: this metric takes {}", keys.join(", ")))),

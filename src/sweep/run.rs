@@ -122,11 +122,7 @@ fn hex(text: &str) -> String {
 
 /// The key of a scene's outcome: everything that decides it.
 fn scene_hash(sweep: &Sweep, text: &str, keep_all: bool) -> String {
-    hex(&format!(
-        "tendon {}\nkeep {keep_all}\nmetrics {:?}\n{text}",
-        env!("CARGO_PKG_VERSION"),
-        sweep.metrics
-    ))
+    hex(&format!("tendon {}\nkeep {keep_all}\nmetrics {:?}\n{text}", env!("CARGO_PKG_VERSION"), sweep.metrics))
 }
 
 /// The folder of a scene's usual output under `--keep all`.
@@ -213,8 +209,7 @@ pub fn run(sweep: &Sweep, options: &Options) -> Result<(Report, Summary), RunErr
     let started = Instant::now();
     let results_dir = options.out.join("results");
     create(&results_dir)?;
-    let hashes: Vec<String> =
-        sweep.scenes.iter().map(|p| scene_hash(sweep, &p.text, options.keep_all)).collect();
+    let hashes: Vec<String> = sweep.scenes.iter().map(|p| scene_hash(sweep, &p.text, options.keep_all)).collect();
     // Distinct scenes in index order, each with every index that holds it.
     let mut units: Vec<(usize, Vec<usize>)> = Vec::new();
     for (i, h) in hashes.iter().enumerate() {
@@ -447,8 +442,7 @@ pub fn merge(dir: &Path) -> Result<(Report, Vec<usize>), RunError> {
         }
     }
     rows.sort_by_key(|r| r.index);
-    let absent: Vec<usize> =
-        (1..=n).filter(|k| !reports.iter().any(|r| r.shard.is_some_and(|s| s.k == *k))).collect();
+    let absent: Vec<usize> = (1..=n).filter(|k| !reports.iter().any(|r| r.shard.is_some_and(|s| s.k == *k))).collect();
     let mut merged = first.clone();
     merged.shard = None;
     merged.missing = merged.scenes.iter().map(|s| s.index).filter(|i| !rows.iter().any(|r| r.index == *i)).collect();

@@ -204,11 +204,13 @@ pub fn read(path: &Path) -> Result<Sweep, SweepError> {
     let base_name = match top.get("base") {
         Some(Value::String(s)) => s.clone(),
         Some(other) => return Err(r.err("base", format!("{other} is not allowed: must be the base scenario's path"))),
-        None => return Err(r.err("base", "missing: name the base scenario, e.g. base = \"../fig6b_load_unload_long.toml\"")),
+        None => {
+            return Err(r.err("base", "missing: name the base scenario, e.g. base = \"../fig6b_load_unload_long.toml\""))
+        }
     };
     let base = file.parent().unwrap_or(Path::new("/")).join(&base_name);
-    let base_text = std::fs::read_to_string(&base)
-        .map_err(|e| r.err("base", format!("cannot read {}: {e}", base.display())))?;
+    let base_text =
+        std::fs::read_to_string(&base).map_err(|e| r.err("base", format!("cannot read {}: {e}", base.display())))?;
     let base_table: Table = toml::from_str(&base_text)
         .map_err(|e| r.err("base", format!("{}: {}", base.display(), e.message().replace('\n', " "))))?;
 
@@ -219,7 +221,8 @@ pub fn read(path: &Path) -> Result<Sweep, SweepError> {
             Some(other) => Err(r.err(name, format!("{other} is not allowed: must be a table [{name}]"))),
         }
     };
-    let (vary, zip, mut sample, metrics_table) = (section("vary")?, section("zip")?, section("sample")?, section("metrics")?);
+    let (vary, zip, mut sample, metrics_table) =
+        (section("vary")?, section("zip")?, section("sample")?, section("metrics")?);
     let mut columns: Vec<String> = Vec::new();
     let mut claim = |key: &str, sec: &str| -> Result<String, SweepError> {
         if columns.iter().any(|c| c == key) {
@@ -246,7 +249,9 @@ pub fn read(path: &Path) -> Result<Sweep, SweepError> {
         }
         let n = lists[0].1.len();
         if let Some((k, l)) = lists.iter().find(|(_, l)| l.len() != n) {
-            return Err(r.err(k, format!("has {} values, the first [zip] list {n}: zipped lists have one length", l.len())));
+            return Err(
+                r.err(k, format!("has {} values, the first [zip] list {n}: zipped lists have one length", l.len()))
+            );
         }
         factors.push((0..n).map(|i| lists.iter().map(|(_, l)| l[i].clone()).collect()).collect());
     }
@@ -295,7 +300,10 @@ pub fn read(path: &Path) -> Result<Sweep, SweepError> {
     }
     let metrics = super::metrics::parse(&metrics_table, &label)?;
     if metrics.is_empty() {
-        return Err(r.err("[metrics]", "empty: name at least one metric, e.g. R_c_end = { field = \"R_c\", Z = 1.0, t = 21.0 }"));
+        return Err(r.err(
+            "[metrics]",
+            "empty: name at least one metric, e.g. R_c_end = { field = \"R_c\", Z = 1.0, t = 21.0 }",
+        ));
     }
 
     // The Cartesian product of the factors, the first varying slowest.
