@@ -137,6 +137,9 @@ struct SweepArgs {
     /// CPUs per task for --sbatch (the task runs that many threads).
     #[arg(long, requires = "sbatch", default_value_t = 1)]
     cpus_per_task: usize,
+    /// Draw the metrics against the varied key (a sweep over one key) into DIR/figures/sweep.svg.
+    #[arg(long)]
+    plot: bool,
 }
 
 #[derive(Args)]
@@ -705,6 +708,13 @@ fn sweep(args: SweepArgs) -> Result<(), Failure> {
         );
         return Ok(());
     }
+    if args.plot && plan.columns.len() != 1 {
+        return Err(Failure::input(format!(
+            "--plot: draws a sweep over one key; {} varies {}",
+            file.display(),
+            plan.columns.join(", ")
+        )));
+    }
     let shard = match args.shard {
         Some(s) => Some(s),
         None => sw::Shard::from_env(|k| std::env::var(k).ok()).map_err(Failure::input)?,
@@ -744,6 +754,12 @@ fn sweep(args: SweepArgs) -> Result<(), Failure> {
     );
     let table = if shard.is_some() { "shards/" } else { "sweep.csv" };
     say!("wrote {}", out.join(table).display());
+    if args.plot {
+        let svg = out.join("figures").join("sweep.svg");
+        sw::figure::draw(&report, &format!("{stem}: metrics against {}", plan.columns.join(", ")), &svg)
+            .map_err(Failure::output)?;
+        say!("drew {}", svg.display());
+    }
     sweep_outcome(&report, &[])
 }
 

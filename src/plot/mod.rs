@@ -40,7 +40,7 @@ mod style;
 mod tests;
 mod work_precision;
 
-pub use work_precision::{work_precision_svg, Series};
+pub use work_precision::{log_log_svg, work_precision_svg, Series};
 
 use std::fmt;
 use std::path::{Path, PathBuf};

@@ -10,6 +10,12 @@ pub type Series = (String, Vec<(f64, f64)>);
 
 /// Draw the diagram as SVG at `path` (written to a temporary file, then renamed into place).
 pub fn work_precision_svg(path: &Path, title: &str, error_label: &str, series: &[Series]) -> Result<(), PlotError> {
+    log_log_svg(path, title, "wall time per run [s]", error_label, series)
+}
+
+/// Lines with markers on log-log axes (positive points only), as SVG at `path`: the work-precision
+/// diagram, and a sweep's metrics against its varied key.
+pub fn log_log_svg(path: &Path, title: &str, x_label: &str, y_label: &str, series: &[Series]) -> Result<(), PlotError> {
     ensure_font()?;
     let draw_error = |e: &dyn std::fmt::Display| PlotError::Draw { path: path.to_path_buf(), message: e.to_string() };
     let points: Vec<(f64, f64)> = series
@@ -18,7 +24,7 @@ pub fn work_precision_svg(path: &Path, title: &str, error_label: &str, series: &
         .filter(|&(t, e)| t > 0.0 && e > 0.0 && e.is_finite())
         .collect();
     if points.is_empty() {
-        return Err(PlotError::Draw { path: path.to_path_buf(), message: "no positive (time, error) points".into() });
+        return Err(PlotError::Draw { path: path.to_path_buf(), message: "no positive points to draw".into() });
     }
     let bounds = |v: &mut dyn Iterator<Item = f64>| {
         let (lo, hi) = v.fold((f64::INFINITY, 0.0_f64), |(a, b), x| (a.min(x), b.max(x)));
@@ -39,8 +45,8 @@ pub fn work_precision_svg(path: &Path, title: &str, error_label: &str, series: &
             .map_err(|e| draw_error(&e))?;
         chart
             .configure_mesh()
-            .x_desc("wall time per run [s]")
-            .y_desc(error_label)
+            .x_desc(x_label)
+            .y_desc(y_label)
             .label_style((FONT, 16))
             .axis_desc_style((FONT, 18))
             .x_label_formatter(&|v| format!("{v:.0e}"))

@@ -5,6 +5,7 @@
 //! its results, `run` executes scenes (resumably, keyed by each scene's content) and writes the
 //! tables, `slurm` maps a sweep onto a job array.
 
+pub mod figure;
 pub mod metrics;
 pub mod run;
 pub mod slurm;

@@ -180,6 +180,16 @@ fn read_outcome(path: &Path, hash: &str) -> Option<Outcome> {
     (outcome.hash == hash).then_some(outcome)
 }
 
+/// A scene's outcome: through a temporary file and a rename like every output, but without the
+/// fsync (a millisecond a scene): a file torn by a power cut does not parse, and its scene reruns.
+fn write_outcome(path: &Path, outcome: &Outcome) -> Result<(), RunError> {
+    let tmp = path.with_extension(format!("json.{}.tmp", std::process::id()));
+    let text = serde_json::to_string_pretty(outcome).map_err(|e| RunError::Output(e.to_string()))?;
+    std::fs::write(&tmp, text)
+        .and_then(|_| std::fs::rename(&tmp, path))
+        .map_err(|e| RunError::Output(format!("cannot write {}: {e}", path.display())))
+}
+
 fn write_json(path: &Path, value: &impl Serialize) -> Result<(), RunError> {
     write_atomic(path, |w| serde_json::to_writer_pretty(&mut *w, value).map_err(std::io::Error::other))
         .map_err(|e| RunError::Output(format!("cannot write {}: {e}", path.display())))
@@ -269,7 +279,7 @@ pub fn run(sweep: &Sweep, options: &Options) -> Result<(Report, Summary), RunErr
                 });
                 // Internal errors are not stored, so a rerun tries those scenes again.
                 if !outcome.message.as_deref().unwrap_or("").starts_with("internal error") {
-                    write_json(&results_dir.join(format!("{hash}.json")), &outcome)?;
+                    write_outcome(&results_dir.join(format!("{hash}.json")), &outcome)?;
                 }
                 if outcome.status != "completed" {
                     let n = failed.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
