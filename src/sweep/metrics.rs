@@ -378,8 +378,11 @@ mod tests {
         let int = |f: fn(f64) -> f64| rule.iter().map(|&(t, w)| w * f(t - 2.0)).sum::<f64>();
         assert!((int(f64::sqrt) - 2.0 * 3f64.powf(1.5) / 3.0).abs() < 1e-14);
         assert!((int(|x| 1.0 / x.sqrt()) - 2.0 * 3f64.sqrt()).abs() < 1e-13);
-        // A smooth function: exp over the phase.
-        assert!((rule.iter().map(|&(t, w)| w * t.exp()).sum::<f64>() - (5f64.exp() - 2f64.exp())).abs() < 1e-11);
+        // A smooth function, with the panels the metrics use: exp over the phase.
+        let fine = phase_rule(2.0, 3.0, PANELS);
+        let exact = 5f64.exp() - 2f64.exp();
+        let error = (fine.iter().map(|&(t, w)| w * t.exp()).sum::<f64>() - exact).abs() / exact;
+        assert!(error < 1e-13, "{error:e}");
     }
 
     #[test]
