@@ -303,8 +303,14 @@ fn profile_integrals(run: &ModelRun, column: &str, cells: usize) -> Option<Vec<f
     let fields = run.fields.as_ref()?;
     let k = fields.columns.iter().position(|c| c == column)?;
     let h = 1.0 / cells as f64;
-    let rows: Vec<&[f64]> = fields.rows().collect();
-    Some(rows.chunks(cells + 2).map(|block| block[1..=cells].iter().map(|r| r[k].abs()).sum::<f64>() * h).collect())
+    // Blocks of cells + 2 rows per time: Z = 0, the cell centres, Z = 1.
+    let mut sums = vec![0.0; fields.len() / (cells + 2)];
+    for (i, row) in fields.rows().enumerate() {
+        if (1..=cells).contains(&(i % (cells + 2))) {
+            sums[i / (cells + 2)] += row[k].abs();
+        }
+    }
+    Some(sums.into_iter().map(|s| s * h).collect())
 }
 
 /// The probe series of `field` at z: (t, value) in time order.
