@@ -746,11 +746,12 @@ fn sweep(args: SweepArgs) -> Result<(), Failure> {
         summary.wall_seconds
     );
     say!(
-        "per scene run: read and validate {:.3} ms, set up {:.3} ms, solve {:.3} ms, metrics and result file {:.3} ms",
+        "per scene run: read and validate {:.3} ms, set up and free {:.3} ms, solve {:.3} ms, metrics {:.3} ms, result file {:.3} ms",
         1e3 * read_seconds / plan.scenes.len().max(1) as f64,
         per_scene(summary.setup_seconds),
         per_scene(summary.solve_seconds),
-        per_scene(summary.scene_seconds - summary.setup_seconds - summary.solve_seconds)
+        per_scene(summary.metrics_seconds),
+        per_scene(summary.write_seconds)
     );
     let table = if shard.is_some() { "shards/" } else { "sweep.csv" };
     say!("wrote {}", out.join(table).display());

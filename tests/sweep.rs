@@ -342,3 +342,22 @@ fn bad_sweeps_name_the_file_the_path_and_the_scene_and_exit_2_before_running() {
         assert!(!out.exists(), "nothing runs before every scene is valid");
     }
 }
+
+#[test]
+fn a_folder_holding_another_sweeps_results_is_refused_and_kept() {
+    let dir = scratch("claim");
+    let first = write_sweep(
+        &dir,
+        SMALL_BASE,
+        "[vary]\n\"load.s_star\" = [0.01]\n[metrics]\nx = { field = \"phi\", Z = 1.0, t = 1.0 }\n",
+    );
+    let other = dir.join("other.toml");
+    std::fs::copy(&first, &other).unwrap();
+    let out = dir.join("out");
+    assert!(tendon().arg("sweep").arg(&first).arg("--out").arg(&out).output().unwrap().status.success());
+    let table = std::fs::read(out.join("sweep.csv")).unwrap();
+    let refused = tendon().arg("sweep").arg(&other).arg("--out").arg(&out).output().unwrap();
+    assert_eq!(refused.status.code(), Some(3));
+    assert!(String::from_utf8_lossy(&refused.stderr).contains("holds the results of the sweep"));
+    assert_eq!(std::fs::read(out.join("sweep.csv")).unwrap(), table);
+}

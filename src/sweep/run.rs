@@ -37,9 +37,11 @@ struct Outcome {
     message: Option<String>,
     steps: u64,
     wall_seconds: f64,
-    /// Seconds inside the solver's phases, and in setting up (integrators, samplers) before them.
+    /// Seconds inside the solver's phases; in the rest of the runs (making and freeing the
+    /// integrators, samplers and tables); in choosing the outputs and reducing them to the metrics.
     solve_seconds: f64,
     setup_seconds: f64,
+    metrics_seconds: f64,
     metrics: Vec<Option<f64>>,
 }
 
@@ -96,7 +98,9 @@ pub struct Summary {
     /// Sums over the scenes run now.
     pub solve_seconds: f64,
     pub setup_seconds: f64,
-    pub scene_seconds: f64,
+    pub metrics_seconds: f64,
+    /// Writing the outcome files.
+    pub write_seconds: f64,
 }
 
 /// Why a sweep's results could not be written or read.
@@ -137,9 +141,11 @@ static VERSION_READ: Mutex<()> = Mutex::new(());
 fn run_scene(sweep: &Sweep, planned: &super::Planned, hash: &str, keep: &[PathBuf]) -> Outcome {
     let started = Instant::now();
     let (scene, grid) = metrics_scene(&planned.scene, &sweep.metrics);
+    let choosing = started.elapsed().as_secs_f64();
+    let running = Instant::now();
     let results = crate::drive::run(&scene);
     let solve: f64 = results.models.iter().flat_map(|m| &m.phases).map(|p| p.wall_seconds).sum();
-    let setup: f64 = results.models.iter().map(|m| m.wall_seconds).sum::<f64>() - solve;
+    let setup = running.elapsed().as_secs_f64() - solve;
     let mut message = results.models.iter().find_map(|m| match &m.status {
         crate::drive::Status::Failed { t_reached, error } => Some(format!(
             "{}: solver failed at t = {t_reached}: {error} ({})",
@@ -148,7 +154,9 @@ fn run_scene(sweep: &Sweep, planned: &super::Planned, hash: &str, keep: &[PathBu
         )),
         crate::drive::Status::Completed => None,
     });
+    let reducing = Instant::now();
     let metrics = evaluate(&sweep.metrics, &scene, &results, &grid);
+    let metrics_seconds = choosing + reducing.elapsed().as_secs_f64();
     if message.is_none() && !keep.is_empty() {
         let full = crate::drive::run(&planned.scene);
         for dir in keep {
@@ -171,6 +179,7 @@ fn run_scene(sweep: &Sweep, planned: &super::Planned, hash: &str, keep: &[PathBu
         wall_seconds: started.elapsed().as_secs_f64(),
         solve_seconds: solve,
         setup_seconds: setup,
+        metrics_seconds,
         metrics,
     }
 }
@@ -213,10 +222,36 @@ fn progress_bar(len: usize, show: bool) -> indicatif::ProgressBar {
     bar
 }
 
+/// Refuse a folder that holds a scene's results or another sweep's (by its sweep file): their tables
+/// would be overwritten.
+fn claim(dir: &Path, sweep: &Sweep) -> Result<(), RunError> {
+    if dir.join("run.json").exists() {
+        return Err(RunError::Output(format!(
+            "{} holds a scene's results (run.json); choose another --out",
+            dir.display()
+        )));
+    }
+    let shards = std::fs::read_dir(dir.join("shards")).into_iter().flatten().filter_map(|e| e.ok().map(|e| e.path()));
+    for report in std::iter::once(dir.join("sweep.json")).chain(shards) {
+        let Ok(text) = std::fs::read_to_string(&report) else { continue };
+        let other = serde_json::from_str::<Json>(&text).ok().and_then(|v| v["sweep_file"].as_str().map(String::from));
+        let this = sweep.file.display().to_string();
+        if other.as_deref() != Some(this.as_str()) {
+            return Err(RunError::Output(format!(
+                "{} holds the results of the sweep {}; choose another --out",
+                dir.display(),
+                other.unwrap_or_else(|| "unknown".into())
+            )));
+        }
+    }
+    Ok(())
+}
+
 /// Run the sweep's scenes (this shard's, if any) on `jobs` threads; a failed scene is recorded and
 /// the others go on. Writes the outcomes, the table and the report; returns the report.
 pub fn run(sweep: &Sweep, options: &Options) -> Result<(Report, Summary), RunError> {
     let started = Instant::now();
+    claim(&options.out, sweep)?;
     let results_dir = options.out.join("results");
     create(&results_dir)?;
     let hashes: Vec<String> = sweep.scenes.iter().map(|p| scene_hash(sweep, &p.text, options.keep_all)).collect();
@@ -252,7 +287,7 @@ pub fn run(sweep: &Sweep, options: &Options) -> Result<(Report, Summary), RunErr
     let todo: Vec<&(usize, Vec<usize>)> = mine.iter().filter(|(f, i)| cached(*f, i).is_none()).collect();
     let bar = progress_bar(todo.len(), options.progress);
     let failed = std::sync::atomic::AtomicUsize::new(0);
-    let fresh: Vec<Result<Outcome, RunError>> = pool.install(|| {
+    let fresh: Vec<Result<(Outcome, f64), RunError>> = pool.install(|| {
         todo.par_iter()
             .map(|(first, indices)| {
                 let planned = &sweep.scenes[*first];
@@ -274,10 +309,12 @@ pub fn run(sweep: &Sweep, options: &Options) -> Result<(Report, Summary), RunErr
                         wall_seconds: 0.0,
                         solve_seconds: 0.0,
                         setup_seconds: 0.0,
+                        metrics_seconds: 0.0,
                         metrics: vec![None; sweep.metrics.len()],
                     }
                 });
                 // Internal errors are not stored, so a rerun tries those scenes again.
+                let writing = Instant::now();
                 if !outcome.message.as_deref().unwrap_or("").starts_with("internal error") {
                     write_outcome(&results_dir.join(format!("{hash}.json")), &outcome)?;
                 }
@@ -286,7 +323,7 @@ pub fn run(sweep: &Sweep, options: &Options) -> Result<(Report, Summary), RunErr
                     bar.set_message(n.to_string());
                 }
                 bar.inc(1);
-                Ok(outcome)
+                Ok((outcome, writing.elapsed().as_secs_f64()))
             })
             .collect()
     });
@@ -295,9 +332,11 @@ pub fn run(sweep: &Sweep, options: &Options) -> Result<(Report, Summary), RunErr
     let mut outcomes: std::collections::HashMap<String, Outcome> = std::collections::HashMap::new();
     for o in fresh {
         let o = o?;
+        let (o, write) = o;
         summary.solve_seconds += o.solve_seconds;
         summary.setup_seconds += o.setup_seconds;
-        summary.scene_seconds += o.wall_seconds;
+        summary.metrics_seconds += o.metrics_seconds;
+        summary.write_seconds += write;
         outcomes.insert(o.hash.clone(), o);
     }
     for (first, indices) in &mine {
