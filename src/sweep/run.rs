@@ -231,7 +231,11 @@ fn claim(dir: &Path, sweep: &Sweep) -> Result<(), RunError> {
             dir.display()
         )));
     }
-    let shards = std::fs::read_dir(dir.join("shards")).into_iter().flatten().filter_map(|e| e.ok().map(|e| e.path()));
+    let shards = std::fs::read_dir(dir.join("shards"))
+        .into_iter()
+        .flatten()
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "json"));
     for report in std::iter::once(dir.join("sweep.json")).chain(shards) {
         let Ok(text) = std::fs::read_to_string(&report) else { continue };
         let other = serde_json::from_str::<Json>(&text).ok().and_then(|v| v["sweep_file"].as_str().map(String::from));
