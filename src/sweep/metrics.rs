@@ -292,7 +292,7 @@ pub fn metrics_scene(scene: &Scene, metrics: &[Metric]) -> (Scene, Grid) {
         probes,
         probe_fields,
         averages,
-        steps: false,
+        ..Output::default()
     };
     (run, grid)
 }
