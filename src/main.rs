@@ -184,7 +184,7 @@ struct RunArgs {
     out: Option<PathBuf>,
     #[command(flatten)]
     solver: SolverFlags,
-    /// Overwrite another scene's results in the output folder.
+    /// Replace another scene's results in the output folder (as a whole: none of its files stay).
     #[arg(long)]
     force: bool,
     /// Reference run: solve at N and 2N cells and at rtol and rtol/100, write the 2N, rtol/100
@@ -390,14 +390,18 @@ fn run(args: RunArgs) -> Result<(), Failure> {
             args.scenario.display()
         )));
     }
-    let dir = out_dir(&args.out, &scene);
-    output::claim_folder(&dir, &scene, args.force).map_err(Failure::output)?;
     if args.reference && scene.output.times.is_none() {
         return Err(Failure::input(format!(
             "{}: [output] times: --reference compares runs at the same output times: list them",
             args.scenario.display()
         )));
     }
+    // From here on SIGINT and SIGTERM stop the solve and write what it computed.
+    tendon::stop::install().map_err(|e| Failure::output(format!("cannot handle signals: {e}")))?;
+    let dir = out_dir(&args.out, &scene);
+    let content = output::scene_content(&scene, args.reference);
+    let mut set = output::ResultSet::claim(&dir, &content, &output::content_hash(&content), args.force)
+        .map_err(Failure::output)?;
     let (results, extra) = if args.reference {
         let (results, estimates) = tendon::analysis::convergence::reference(&scene, progress);
         for e in &estimates {
@@ -442,14 +446,37 @@ fn run(args: RunArgs) -> Result<(), Failure> {
                 );
             }
         }
-        if let Status::Failed { t_reached, error } = &m.status {
-            eprintln!("{}: solver failed at t = {t_reached}: {error} ({})", m.model.name(), output::advice(error));
+        match &m.status {
+            Status::Failed { t_reached, error: error @ tendon::sundials::Error::Interrupted { .. } } => {
+                eprintln!("{}: {error} at t = {t_reached}", m.model.name())
+            }
+            Status::Failed { t_reached, error } => {
+                eprintln!("{}: solver failed at t = {t_reached}: {error} ({})", m.model.name(), output::advice(error))
+            }
+            Status::Completed => {}
         }
     }
-    let written = output::write_results_with(&dir, &scene, &results, extra).map_err(Failure::output)?;
+    let written = output::write_results_with(set.staging(), &scene, &results, extra)
+        .and_then(|written| set.commit().map(|()| written))
+        .map_err(|e| Failure::output(format!("{}; {} keeps what it held before", set.in_target(e), dir.display())))?;
     say!("wrote {} files to {}", written.len(), dir.display());
     if args.plot {
         draw(&dir, args.format, &scene.figures)?;
+    }
+    drop(set);
+    if let Some(signal) = tendon::stop::requested() {
+        let name = tendon::stop::signal_name(signal);
+        let stopped = results.models.iter().find_map(|m| match &m.status {
+            Status::Failed { t_reached, error: tendon::sundials::Error::Interrupted { .. } } => {
+                Some(format!("{} at t = {t_reached}", m.model.name()))
+            }
+            _ => None,
+        });
+        let message = match stopped {
+            Some(at) => format!("stopped by {name} ({at}); what was computed is in {}", dir.display()),
+            None => format!("{name} arrived after the solve; the results in {} are complete", dir.display()),
+        };
+        return Err(Failure { code: tendon::stop::exit_status(signal), message });
     }
     if results.completed() {
         Ok(())
@@ -528,6 +555,13 @@ fn progress(message: &str) {
     }
 }
 
+/// Refuse meshes of a study that would not fit in memory (before anything is allocated).
+fn fits_in_memory(scene: &Scene, file: &Path, cells: &[usize]) -> Result<(), Failure> {
+    let mut largest = scene.clone();
+    largest.cells = cells.iter().copied().max().unwrap_or(scene.cells);
+    tendon::scene::memory::check(&largest, &file.display().to_string(), true).map_err(Failure::input)
+}
+
 fn converge(args: ConvergeArgs) -> Result<(), Failure> {
     let overrides = Overrides { atol: args.atol, ..Default::default() };
     let scene = Scene::from_file(&args.scenario, &overrides).map_err(Failure::input)?;
@@ -537,6 +571,7 @@ fn converge(args: ConvergeArgs) -> Result<(), Failure> {
     let cells = meshes(&args.cells, 2, "the errors and orders come from comparing meshes")?;
     let rtol_list = args.rtol.unwrap_or_else(|| vec![scene.solver.tolerances.rtol]);
     rtols(&rtol_list)?;
+    fits_in_memory(&scene, &args.scenario, &cells)?;
     let rows = tendon::analysis::convergence::converge(&scene, &cells, &rtol_list, progress);
     say!("{}", tendon::analysis::convergence::format_rows(&rows).trim_end());
     let dir = out_dir(&args.out, &scene);
@@ -586,6 +621,7 @@ fn bench(args: BenchArgs) -> Result<(), Failure> {
         return Err(Failure::input(format!("{}: models: nothing to run", args.scenario.display())));
     }
     let cells = meshes(&args.cells, 1, "a mesh to run")?;
+    fits_in_memory(&scene, &args.scenario, &cells)?;
     rtols(&args.rtol)?;
     if args.repeat < 1 {
         return Err(Failure::input(format!(
@@ -889,6 +925,10 @@ fn main() -> ExitCode {
             return ExitCode::from(EXIT_INPUT);
         }
     };
+    if let Err(e) = tendon::stop::catch_file_size_signal() {
+        eprintln!("tendon: cannot handle SIGXFSZ: {e}");
+        return ExitCode::from(EXIT_OUTPUT);
+    }
     let outcome = std::panic::catch_unwind(|| match cli.command {
         Command::Run(args) => run(args),
         Command::Laws(args) => laws(args),

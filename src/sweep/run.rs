@@ -121,12 +121,18 @@ impl std::fmt::Display for RunError {
 }
 
 fn hex(text: &str) -> String {
-    format!("{:016x}", crate::analysis::bench::fnv(text))
+    format!("{:016x}", crate::output::fnv1a(text))
 }
 
-/// The key of a scene's outcome: everything that decides it.
-fn scene_hash(sweep: &Sweep, text: &str, keep_all: bool) -> String {
-    hex(&format!("tendon {}\nkeep {keep_all}\nmetrics {:?}\n{text}", env!("CARGO_PKG_VERSION"), sweep.metrics))
+/// The key of a scene's outcome: everything that decides it (the scene's resolved content as a
+/// result set identifies it, the metrics, the output mode and the tool version).
+fn scene_hash(sweep: &Sweep, scene: &crate::scene::Scene, keep_all: bool) -> String {
+    crate::output::content_hash(&serde_json::json!({
+        "scene": crate::output::scene_content(scene, false),
+        "metrics": format!("{:?}", sweep.metrics),
+        "keep": keep_all,
+        "tendon_version": env!("CARGO_PKG_VERSION"),
+    }))
 }
 
 /// The folder of a scene's usual output under `--keep all`.
@@ -159,10 +165,14 @@ fn run_scene(sweep: &Sweep, planned: &super::Planned, hash: &str, keep: &[PathBu
     let metrics_seconds = choosing + reducing.elapsed().as_secs_f64();
     if message.is_none() && !keep.is_empty() {
         let full = crate::drive::run(&planned.scene);
+        let content = crate::output::scene_content(&planned.scene, false);
+        let hash = crate::output::content_hash(&content);
         for dir in keep {
             let _one = VERSION_READ.lock().unwrap_or_else(|e| e.into_inner());
-            let written = crate::output::claim_folder(dir, &planned.scene, false)
-                .and_then(|_| crate::output::write_results(dir, &planned.scene, &full));
+            let written = crate::output::ResultSet::claim(dir, &content, &hash, false).and_then(|mut set| {
+                crate::output::write_results(set.staging(), &planned.scene, &full)?;
+                set.commit()
+            });
             if let Err(e) = written {
                 message = Some(format!("cannot keep the scene's output: {e}"));
             }
@@ -258,7 +268,7 @@ pub fn run(sweep: &Sweep, options: &Options) -> Result<(Report, Summary), RunErr
     claim(&options.out, sweep)?;
     let results_dir = options.out.join("results");
     create(&results_dir)?;
-    let hashes: Vec<String> = sweep.scenes.iter().map(|p| scene_hash(sweep, &p.text, options.keep_all)).collect();
+    let hashes: Vec<String> = sweep.scenes.iter().map(|p| scene_hash(sweep, &p.scene, options.keep_all)).collect();
     // Distinct scenes in index order, each with every index that holds it.
     let mut units: Vec<(usize, Vec<usize>)> = Vec::new();
     for (i, h) in hashes.iter().enumerate() {

@@ -11,13 +11,12 @@ use crate::scene::{Overrides, Scene};
 use std::path::{Path, PathBuf};
 use toml::{Table, Value};
 
-/// One scene of the sweep: its index, the varied values (in [`Sweep::columns`] order), the scenario
-/// text it was validated from and the scene.
+/// One scene of the sweep: its index, the varied values (in [`Sweep::columns`] order) and the scene
+/// (whose `source` is the scenario text it was validated from).
 #[derive(Debug, Clone)]
 pub struct Planned {
     pub index: usize,
     pub values: Vec<Value>,
-    pub text: String,
     pub scene: Scene,
 }
 
@@ -349,7 +348,7 @@ pub fn read(path: &Path) -> Result<Sweep, SweepError> {
         for m in &metrics {
             m.check(&scene).map_err(|message| scene_err(&format!("[metrics] {}", m.name), message))?;
         }
-        scenes.push(Planned { index, values, text: scene_text, scene });
+        scenes.push(Planned { index, values, scene });
     }
     let base = std::path::absolute(&base).unwrap_or(base);
     Ok(Sweep { file, base, columns, metrics, scenes })
