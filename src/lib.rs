@@ -50,6 +50,7 @@ pub mod plot;
 pub mod scene;
 pub mod stop;
 pub mod sundials;
+pub mod sweep;
 
 pub use drive::{run, Results};
 pub use scene::Scene;
