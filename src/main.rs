@@ -481,7 +481,7 @@ fn bench(args: BenchArgs) -> Result<(), Failure> {
             message: format!("the {} reference run failed", model.name()),
         })?;
         rows.extend(b::bench_paths(&scene, model, &args.cells, &args.rtol, args.repeat, &reference, progress));
-        if model != tendon::scene::Model::Fib {
+        if !model.spec().bench_peers {
             continue;
         }
         let ratio = scene.solver.tolerances.atol / scene.solver.tolerances.rtol;
@@ -580,14 +580,14 @@ fn bench(args: BenchArgs) -> Result<(), Failure> {
         for r in rows.iter().filter(|r| r.model == model.name()) {
             let label = format!("{} ({} cells)", r.solver, r.cells);
             let error =
-                if model == tendon::scene::Model::Fib { r.error_r_c.unwrap_or(r.error_phi) } else { r.error_phi };
+                if model.has_fibrils(&scene.material) { r.error_r_c.unwrap_or(r.error_phi) } else { r.error_phi };
             match series.iter_mut().find(|(l, _)| *l == label) {
                 Some((_, points)) => points.push((r.wall_seconds, error)),
                 None => series.push((label, vec![(r.wall_seconds, error)])),
             }
         }
         let what =
-            if model == tendon::scene::Model::Fib { "error in R_c(1, t_end)" } else { "max error in phi(Z, t_end)" };
+            if model.has_fibrils(&scene.material) { "error in R_c(1, t_end)" } else { "max error in phi(Z, t_end)" };
         let svg = args.out.join(format!("work_precision_{}.svg", model.file_prefix()));
         tendon::plot::work_precision_svg(&svg, &format!("{}: {}", model.name(), scene.name), what, &series)
             .map_err(Failure::output)?;

@@ -2,7 +2,7 @@
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
-use tendon::scene::{Model, Overrides, Quantity, Scene};
+use tendon::scene::{Overrides, Quantity, Scene};
 
 fn tendon() -> Command {
     Command::new(env!("CARGO_BIN_EXE_tendon"))
@@ -49,7 +49,10 @@ fn every_scenario_runs_and_follows_the_contract() {
             let times = scene.output.times.clone();
             // Laws without fibrils have no fibril quantities: those columns (or the file) are left out.
             let applicable = |qs: &[Quantity]| -> Vec<String> {
-                qs.iter().filter(|q| *model == Model::Fib || !q.needs_fibrils()).map(|q| q.name().to_string()).collect()
+                qs.iter()
+                    .filter(|q| model.has_fibrils(&scene.material) || !q.needs_fibrils())
+                    .map(|q| q.name().to_string())
+                    .collect()
             };
             let fields = applicable(&scene.output.fields);
             let fields_file = out.join(format!("{prefix}_fields.csv"));

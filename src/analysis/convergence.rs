@@ -25,10 +25,11 @@ fn tables(m: &ModelRun) -> Vec<(&'static str, &Table)> {
 /// a constant load (then phi is the consolidation series to within s*/E_T).
 fn exact_phi(scene: &Scene, model: Model) -> Option<impl Fn(f64, f64) -> f64> {
     let LoadHistory::Constant { s_star, .. } = scene.load.as_ref()? else { return None };
-    if model != Model::Linear || scene.material.permeability != Permeability::Constant {
+    let d = model.law(&scene.material).linear_modulus()?;
+    if scene.material.permeability != Permeability::Constant {
         return None;
     }
-    let (d, phi_star) = (scene.material.e_t, s_star / scene.material.e_t);
+    let phi_star = s_star / d;
     Some(move |z: f64, t: f64| consolidation_phi(z, t, d, phi_star))
 }
 

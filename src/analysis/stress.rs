@@ -3,7 +3,7 @@
 
 use crate::drive::{run, ModelRun, Results, Status};
 use crate::output::Table;
-use crate::scene::{LoadHistory, Model, Scene};
+use crate::scene::{LoadHistory, Scene};
 use std::time::Instant;
 
 /// One invariant and whether it held.
@@ -104,7 +104,7 @@ fn checks(scene: &Scene, results: &Results, loose: &Results) -> Vec<Check> {
         }
         let j_floor = 1.0 - scene.material.phi_0;
         checks.push(check("J > 1 - Phi_0", 1.0 + phi_min > j_floor, format!("{name}: min J {:.6}", 1.0 + phi_min)));
-        if m.model == Model::Fib {
+        if m.model.has_fibrils(&scene.material) {
             let (lo, hi) = values(m, "R_c").fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), r| (a.min(r), b.max(r)));
             checks.push(check("R_c in [0, 1]", lo >= 0.0 && hi <= 1.0, format!("{name}: R_c in [{lo}, {hi}]")));
             if let (LoadHistory::LoadUnload { t1, .. }, Some(probes)) = (load, &m.probes) {

@@ -1,8 +1,7 @@
 //! The stress-law tables of `tendon laws` (the paper's figure 2 and the ds'/dphi figure).
 
 use super::write_atomic;
-use crate::physics::Fib;
-use crate::scene::{Laws, Model};
+use crate::scene::Laws;
 use std::path::Path;
 
 pub const LAWS_COLUMNS: [&str; 13] =
@@ -17,7 +16,7 @@ pub fn write_laws(laws: &Laws, path: &Path) -> std::io::Result<usize> {
         for set in &laws.sets {
             let m = &set.material;
             let law = set.model.law(m);
-            let phi_c = (set.model == Model::Fib).then(|| Fib::new(m.c_f, m.theta_0, m.e_m, m.nu).phi_c());
+            let phi_c = law.phi_c();
             for k in 0..laws.points {
                 let phi = laws.phi_min + (laws.phi_max - laws.phi_min) * k as f64 / (laws.points - 1) as f64;
                 let (s, ds) = law.stress_and_slope(phi);

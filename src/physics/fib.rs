@@ -122,6 +122,9 @@ impl StressLaw for Fib {
             r_c: self.r_c(phi),
         })
     }
+    fn phi_c(&self) -> Option<f64> {
+        Some(Fib::phi_c(self))
+    }
 }
 
 #[cfg(test)]

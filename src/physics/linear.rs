@@ -30,4 +30,7 @@ impl StressLaw for Linear {
             (*s, *d) = self.stress_and_slope(p);
         }
     }
+    fn linear_modulus(&self) -> Option<f64> {
+        Some(self.modulus)
+    }
 }

@@ -5,13 +5,17 @@
 
 mod fib;
 mod linear;
+mod neo;
 mod neo_hookean;
 mod permeability;
+mod stiffened;
 
 pub use fib::Fib;
 pub use linear::Linear;
+pub use neo::Neo;
 pub use neo_hookean::{NeoHookean, NeoHookeanCoefficients};
 pub use permeability::Permeability;
+pub use stiffened::Stiffened;
 
 /// The fibril and matrix parts of the stress and strain at one point (eqs. 2.30-2.31), and the taut
 /// fibril fraction R_c (eq. 2.14). Only laws with fibrils have them.
@@ -27,9 +31,10 @@ pub struct Components {
 /// A nominal effective stress law s'(phi) of the solid skeleton.
 ///
 /// Invariant: `stress` is continuous and strictly increasing in `phi` on (-1, inf), so every load has
-/// at most one preimage; `dstress` is its exact derivative.
+/// at most one preimage; `dstress` is its exact derivative. The stress is proportional to the law's
+/// moduli, so a stiffness multiplier of the skeleton multiplies the stress ([`Stiffened`]).
 pub trait StressLaw: Send + Sync {
-    /// The model name used in scenario files and output file names ("FIB", "NH", "linear").
+    /// The model name used in scenario files and output file names ("FIB", "NH", "linear", "neo").
     fn name(&self) -> &'static str;
     /// s'(phi).
     fn stress(&self, phi: f64) -> f64;
@@ -49,6 +54,20 @@ pub trait StressLaw: Send + Sync {
     }
     /// Fibril and matrix components; `None` for laws without fibrils.
     fn components(&self, _phi: f64) -> Option<Components> {
+        None
+    }
+    /// The porosity beyond which every fibril is taut (sec theta_0 - 1); `None` without fibrils.
+    fn phi_c(&self) -> Option<f64> {
+        None
+    }
+    /// The porosity with s'(phi) = s in closed form, for laws that have one ([`invert_stress`] uses
+    /// it instead of its iteration).
+    fn inverse(&self, _s: f64) -> Option<f64> {
+        None
+    }
+    /// E in s' = E phi, for a law that is linear (then the model is linear diffusion but for the
+    /// mobility, see `analysis::consolidation`).
+    fn linear_modulus(&self) -> Option<f64> {
         None
     }
 }
@@ -77,6 +96,9 @@ impl std::fmt::Display for NoPreimage {
 /// Works across the kinks of piecewise laws (the FIB toe/taut switch and J = 1) because every Newton
 /// step that leaves the bracket is replaced by a bisection.
 pub fn invert_stress(law: &dyn StressLaw, s_star: f64) -> Result<f64, NoPreimage> {
+    if let Some(phi) = law.inverse(s_star) {
+        return Ok(phi);
+    }
     let f = |phi: f64| law.stress(phi) - s_star;
     // Bracket [lo, hi] with f(lo) <= 0 <= f(hi), starting from the reference state.
     let (mut lo, mut hi) = (0.0_f64, 0.0_f64);
@@ -147,6 +169,7 @@ pub(crate) mod tests {
             Box::new(Fib::paper()),
             Box::new(NeoHookean::new(NeoHookeanCoefficients::new(0.6436, 0.3))),
             Box::new(Linear::new(0.6436)),
+            Box::new(Neo::new(0.6436, 0.3)),
         ];
         for law in &laws {
             for &s in &[-0.01, -1e-4, 0.0, 1e-8, 1e-4, 0.0025, 0.014, 0.024642857142857144, 0.25, 0.5] {
@@ -168,6 +191,8 @@ pub(crate) mod tests {
             Box::new(Fib::paper()),
             Box::new(NeoHookean::new(NeoHookeanCoefficients::new(0.6436, 0.3))),
             Box::new(Linear::new(0.6436)),
+            Box::new(Neo::new(0.6436, 0.3)),
+            Box::new(Stiffened::new(std::sync::Arc::new(Fib::paper()), 0.4)),
         ];
         // Every FIB branch (slack, toe, taut) and the switches between them.
         let phi_c = Fib::paper().phi_c();

@@ -6,9 +6,6 @@ use std::ops::Range;
 use std::path::{Path, PathBuf};
 use std::rc::Rc;
 
-/// Model file prefixes tried even when `run.json` does not list them.
-const KNOWN_MODELS: [&str; 3] = ["fib", "nh", "linear"];
-
 /// A CSV file held column-major: numeric columns as f64 (empty cell = NaN),
 /// and the few text columns the caller names as strings.
 #[derive(Debug, Clone)]
@@ -227,7 +224,8 @@ impl Survey {
         } else {
             None
         };
-        let mut keys: Vec<String> = KNOWN_MODELS.iter().map(|s| s.to_string()).collect();
+        // The registry's file prefixes are tried even when `run.json` does not list them.
+        let mut keys: Vec<String> = crate::scene::Model::all().map(|m| m.file_prefix().to_string()).collect();
         if let Some(r) = &run {
             for m in &r.models {
                 let k = m.name.to_ascii_lowercase();
@@ -249,10 +247,7 @@ impl Survey {
         let mut models = Vec::new();
         for key in keys {
             let name = run.as_ref().and_then(|r| r.model(&key)).map(|m| m.name.clone()).unwrap_or_else(|| {
-                match key.as_str() {
-                    "fib" | "nh" => key.to_ascii_uppercase(),
-                    _ => key.clone(),
-                }
+                crate::scene::Model::from_key(&key).map_or_else(|| key.clone(), |m| m.name().to_string())
             });
             let mut m = ModelFiles { key, name, fields: None, probes: None, averages: None };
             m.fields = header(m.fields_path(dir))?;

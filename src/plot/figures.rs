@@ -6,6 +6,7 @@ use super::style::{
     Series,
 };
 use super::{Figure, PlotError};
+use crate::scene::QUANTITIES;
 use plotters::style::RGBColor;
 use std::rc::Rc;
 
@@ -20,25 +21,9 @@ const GUIDE: RGBColor = RGBColor(150, 150, 150);
 /// Near-black for legend samples of line styles.
 const INK: RGBColor = RGBColor(40, 40, 40);
 
-/// Canonical field order (the paper's panel order); unknown fields follow.
-const FIELD_ORDER: [&str; 11] = ["stress", "phi", "U", "P", "Q", "s_f", "s_m", "e_f", "e_m", "R_c", "D"];
-
-/// Panel title and axis label of a field.
+/// Panel title and axis label of a field, from the output quantities' list (unknown: its name).
 fn field_text(field: &str) -> (String, String) {
-    let (title, symbol) = match field {
-        "phi" => ("porosity (strain)", "φ"),
-        "stress" => ("effective stress", "s′/E_f"),
-        "U" => ("displacement", "U"),
-        "P" => ("pressure", "P/E_f"),
-        "Q" => ("fluid flux", "Q"),
-        "s_f" => ("fibril stress", "s_f/E_f"),
-        "s_m" => ("matrix (NCM) stress", "s_m/E_f"),
-        "e_f" => ("fibril strain", "e_f"),
-        "e_m" => ("matrix (NCM) strain", "e_m"),
-        "R_c" => ("taut fibril fraction", "R_c"),
-        "D" => ("diffusivity", "D"),
-        other => (other, other),
-    };
+    let (title, symbol) = QUANTITIES.iter().find(|q| q.name == field).map_or((field, field), |q| (q.title, q.symbol));
     (title.to_string(), symbol.to_string())
 }
 
@@ -57,8 +42,9 @@ fn ordered_fields(headers: &[&[String]]) -> Vec<String> {
             }
         }
     }
+    // The quantities' list is in the paper's panel order; unknown fields follow.
     let mut out: Vec<String> =
-        FIELD_ORDER.iter().filter(|f| all.iter().any(|c| c == *f)).map(|f| f.to_string()).collect();
+        QUANTITIES.iter().filter(|q| all.iter().any(|c| c == q.name)).map(|q| q.name.to_string()).collect();
     for c in all {
         if !out.contains(&c) {
             out.push(c);
@@ -383,15 +369,6 @@ fn interp(xs: &[f64], ys: &[f64], x: f64) -> Option<f64> {
     }
 }
 
-fn law_dash(law: &str) -> Dash {
-    match law.to_ascii_lowercase().as_str() {
-        "fib" => Dash::Solid,
-        "nh" => Dash::Dashed,
-        "linear" => Dash::Dotted,
-        _ => Dash::Long,
-    }
-}
-
 fn laws(loader: &mut Loader, stress: bool) -> Result<Scene, PlotError> {
     let table = loader.laws()?;
     let labels = table.text("label")?;
@@ -437,7 +414,7 @@ fn laws(loader: &mut Loader, stress: bool) -> Result<Scene, PlotError> {
     let mut any_mark = false;
     for (i, c) in curves.iter().enumerate() {
         let colour = category(i);
-        let dash = law_dash(&c.law);
+        let dash = Dash::for_model(&c.law);
         let mut pts: Vec<(f64, f64)> = c.phi.iter().copied().zip(c.value.iter().copied()).collect();
         pts.sort_by(|a, b| a.0.total_cmp(&b.0));
         let name = if c.label.is_empty() { c.law.clone() } else { c.label.clone() };

@@ -40,6 +40,7 @@ mod style;
 mod tests;
 mod work_precision;
 
+pub use style::Dash;
 pub use work_precision::{work_precision_svg, Series};
 
 use std::fmt;

@@ -139,7 +139,7 @@ pub(crate) fn lighter(c: RGBColor, f: f64) -> RGBColor {
 
 /// Line pattern; models and load phases are told apart by it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub(crate) enum Dash {
+pub enum Dash {
     Solid,
     Dashed,
     Dotted,
@@ -147,14 +147,10 @@ pub(crate) enum Dash {
 }
 
 impl Dash {
-    /// The paper's convention: FIB solid, NH dashed; linear dotted.
+    /// The model registry's pattern for a model's name or file prefix (the paper's convention: FIB
+    /// solid, NH dashed); long dashes for models the registry does not know.
     pub fn for_model(key: &str) -> Dash {
-        match key.to_ascii_lowercase().as_str() {
-            "fib" => Dash::Solid,
-            "nh" => Dash::Dashed,
-            "linear" => Dash::Dotted,
-            _ => Dash::Long,
-        }
+        crate::scene::Model::from_key(key).map_or(Dash::Long, |m| m.spec().dash)
     }
 }
 

@@ -2,13 +2,14 @@
 //! the file, the key and what is allowed), and the resolved, non-dimensional [`Scene`].
 
 mod load;
+mod model;
 mod raw;
 
 pub use load::{LoadHistory, LoadPiece, Phase};
+pub use model::{Model, ModelSpec, MODELS};
 
-use crate::physics::{invert_stress, Fib, Linear, NeoHookean, NeoHookeanCoefficients, Permeability, StressLaw};
+use crate::physics::{invert_stress, Permeability};
 use std::path::Path;
-use std::sync::Arc;
 
 /// A scenario file that cannot be run: one line naming the file, the key and what is allowed.
 #[derive(Debug, Clone, PartialEq)]
@@ -30,54 +31,6 @@ impl std::fmt::Display for SceneError {
 
 impl std::error::Error for SceneError {}
 
-/// A stress law of the paper, by its scenario name.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize)]
-pub enum Model {
-    #[serde(rename = "FIB")]
-    Fib,
-    #[serde(rename = "NH")]
-    NeoHookean,
-    #[serde(rename = "linear")]
-    Linear,
-}
-
-impl Model {
-    pub fn parse(name: &str) -> Option<Self> {
-        match name {
-            "FIB" => Some(Model::Fib),
-            "NH" => Some(Model::NeoHookean),
-            "linear" => Some(Model::Linear),
-            _ => None,
-        }
-    }
-
-    pub fn name(self) -> &'static str {
-        match self {
-            Model::Fib => "FIB",
-            Model::NeoHookean => "NH",
-            Model::Linear => "linear",
-        }
-    }
-
-    /// Lower-case prefix of the output files (`fib_fields.csv`, ...).
-    pub fn file_prefix(self) -> &'static str {
-        match self {
-            Model::Fib => "fib",
-            Model::NeoHookean => "nh",
-            Model::Linear => "linear",
-        }
-    }
-
-    /// This model's stress law for a material.
-    pub fn law(self, material: &Material) -> Arc<dyn StressLaw> {
-        match self {
-            Model::Fib => Arc::new(Fib::new(material.c_f, material.theta_0, material.e_m, material.nu)),
-            Model::NeoHookean => Arc::new(NeoHookean::new(NeoHookeanCoefficients::new(material.e_t, material.nu))),
-            Model::Linear => Arc::new(Linear::new(material.e_t)),
-        }
-    }
-}
-
 /// Material parameters, moduli non-dimensional (over E_f), as the physics uses them.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Material {
@@ -90,6 +43,9 @@ pub struct Material {
     /// E_T / E_f.
     #[serde(rename = "E_T")]
     pub e_t: f64,
+    /// M / E_f, the `neo` law's modulus.
+    #[serde(rename = "M")]
+    pub m: f64,
     pub c_f: f64,
     pub theta_0: f64,
     pub nu: f64,
@@ -166,44 +122,78 @@ pub enum Quantity {
     D,
 }
 
+/// What a quantity needs of the law.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Requires {
+    Any,
+    /// Only laws with fibrils have it (the column is left out for the others).
+    Fibrils,
+}
+
+/// One output quantity: its column name, its figure panel's title and axis label, and what it needs.
+#[derive(Debug)]
+pub struct QuantitySpec {
+    pub quantity: Quantity,
+    /// The CSV column and the name in `[output] fields`.
+    pub name: &'static str,
+    pub title: &'static str,
+    pub symbol: &'static str,
+    pub requires: Requires,
+}
+
+const fn spec(
+    quantity: Quantity,
+    name: &'static str,
+    title: &'static str,
+    symbol: &'static str,
+    requires: Requires,
+) -> QuantitySpec {
+    QuantitySpec { quantity, name, title, symbol, requires }
+}
+
+/// Every output quantity, in the paper's panel order (figures draw panels in this order); columns,
+/// `[output]` validation and figure panels read this list.
+pub const QUANTITIES: [QuantitySpec; 11] = [
+    spec(Quantity::Stress, "stress", "effective stress", "s′/E_f", Requires::Any),
+    spec(Quantity::Phi, "phi", "porosity (strain)", "φ", Requires::Any),
+    spec(Quantity::U, "U", "displacement", "U", Requires::Any),
+    spec(Quantity::P, "P", "pressure", "P/E_f", Requires::Any),
+    spec(Quantity::Q, "Q", "fluid flux", "Q", Requires::Any),
+    spec(Quantity::SF, "s_f", "fibril stress", "s_f/E_f", Requires::Fibrils),
+    spec(Quantity::SM, "s_m", "matrix (NCM) stress", "s_m/E_f", Requires::Fibrils),
+    spec(Quantity::EF, "e_f", "fibril strain", "e_f", Requires::Fibrils),
+    spec(Quantity::EM, "e_m", "matrix (NCM) strain", "e_m", Requires::Fibrils),
+    spec(Quantity::RC, "R_c", "taut fibril fraction", "R_c", Requires::Fibrils),
+    spec(Quantity::D, "D", "diffusivity", "D", Requires::Any),
+];
+
 impl Quantity {
-    pub const ALL: [Quantity; 11] = [
-        Quantity::Phi,
-        Quantity::Stress,
-        Quantity::U,
-        Quantity::P,
-        Quantity::Q,
-        Quantity::SF,
-        Quantity::SM,
-        Quantity::EF,
-        Quantity::EM,
-        Quantity::RC,
-        Quantity::D,
-    ];
+    /// Every quantity, in [`QUANTITIES`] order.
+    pub const ALL: [Quantity; QUANTITIES.len()] = {
+        let mut all = [Quantity::Phi; QUANTITIES.len()];
+        let mut i = 0;
+        while i < all.len() {
+            all[i] = QUANTITIES[i].quantity;
+            i += 1;
+        }
+        all
+    };
+
+    pub fn spec(self) -> &'static QuantitySpec {
+        QUANTITIES.iter().find(|q| q.quantity == self).expect("every quantity has a row")
+    }
 
     pub fn name(self) -> &'static str {
-        match self {
-            Quantity::Phi => "phi",
-            Quantity::Stress => "stress",
-            Quantity::U => "U",
-            Quantity::P => "P",
-            Quantity::Q => "Q",
-            Quantity::SF => "s_f",
-            Quantity::SM => "s_m",
-            Quantity::EF => "e_f",
-            Quantity::EM => "e_m",
-            Quantity::RC => "R_c",
-            Quantity::D => "D",
-        }
+        self.spec().name
     }
 
     pub fn parse(name: &str) -> Option<Self> {
-        Self::ALL.into_iter().find(|q| q.name() == name)
+        QUANTITIES.iter().find(|q| q.name == name).map(|q| q.quantity)
     }
 
     /// Quantities that only laws with fibrils have.
     pub fn needs_fibrils(self) -> bool {
-        matches!(self, Quantity::SF | Quantity::SM | Quantity::EF | Quantity::EM | Quantity::RC)
+        self.spec().requires == Requires::Fibrils
     }
 }
 

@@ -31,6 +31,8 @@ struct RawMaterial {
     e_m: Option<f64>,
     #[serde(rename = "E_T")]
     e_t: Option<f64>,
+    #[serde(rename = "M")]
+    m: Option<f64>,
     c_f: Option<f64>,
     theta_0: Option<f64>,
     nu: Option<f64>,
@@ -183,6 +185,11 @@ impl Checker<'_> {
             None if raw.c_f.is_none() && raw.e_m.is_none() && base.is_some() => base.map_or(0.0, |b| b.e_t * b.e_f_gpa),
             None => c_f * e_f + (1.0 - c_f) * e_m,
         };
+        // The neo law's modulus; by default E_T, so that neo and NH start with the same stiffness.
+        let m = match raw.m {
+            Some(v) => self.check(&key("M"), v, v > 0.0, "a positive modulus in GPa")?,
+            None => base.map_or(e_t, |b| b.m * b.e_f_gpa),
+        };
         let permeability_name = match raw.permeability.as_deref().or(base.map(|b| b.permeability_name)) {
             None | Some("kozeny-carman") => "kozeny-carman",
             Some("constant") => "constant",
@@ -199,6 +206,7 @@ impl Checker<'_> {
             e_f_gpa: e_f,
             e_m: e_m / e_f,
             e_t: e_t / e_f,
+            m: m / e_f,
             c_f,
             theta_0,
             nu,
@@ -327,14 +335,13 @@ pub(super) fn parse(text: &str, file: &str, name: &str, overrides: &Overrides) -
         None if raw.laws.is_some() => Vec::new(),
         None => return Err(c.err("models", "missing: list the models to run, e.g. models = [\"FIB\", \"NH\"]")),
         Some(list) if list.is_empty() && raw.laws.is_none() => {
-            return Err(c.err("models", "empty: list at least one of \"FIB\", \"NH\", \"linear\""))
+            return Err(c.err("models", format!("empty: list at least one of {}", Model::choices())))
         }
         Some(list) => {
             let mut models = Vec::new();
             for m in list {
-                let model = Model::parse(m).ok_or_else(|| {
-                    c.err("models", format!("\"{m}\" is not allowed: must be \"FIB\", \"NH\" or \"linear\""))
-                })?;
+                let model = Model::parse(m)
+                    .ok_or_else(|| c.err("models", format!("\"{m}\" is not allowed: must be {}", Model::choices())))?;
                 if models.contains(&model) {
                     return Err(c.err("models", format!("\"{m}\" is listed twice")));
                 }
@@ -515,7 +522,7 @@ pub(super) fn parse(text: &str, file: &str, name: &str, overrides: &Overrides) -
                 let model = Model::parse(&set.model).ok_or_else(|| {
                     c.err(
                         &format!("[{section}] model"),
-                        format!("\"{}\" is not allowed: must be \"FIB\", \"NH\" or \"linear\"", set.model),
+                        format!("\"{}\" is not allowed: must be {}", set.model, Model::choices()),
                     )
                 })?;
                 sets.push(LawSet {
