@@ -7,14 +7,56 @@
 //!
 //! Faces f = 0..N: face 0 is the muscle (Z = 0), face N the bone (Z = 1, no flux), face f in between
 //! separates cells f-1 and f. Both Jacobians are tridiagonal.
+//!
+//! # Heterogeneous tendons (the authors' scheme, Godard, Moulton & Waters 2025)
+//!
+//! With parameters along Z (a stiffness multiplier a(Z), a permeability multiplier kappa(Z), and for
+//! FIB c_f(Z), theta_0(Z)), write s'(phi; Z) for the law with the parameters at Z and
+//! m(phi) = k(phi)/J for the mobility. Then, with Z_i = (i + 1/2) h the cell centres and Z_f = f h
+//! the faces,
+//!
+//! - the stress of cell i is s'_i = s'(phi_i; Z_i), the law with that cell's parameters;
+//! - an interior face flux is Q_f = -kappa(Z_f) m((phi_{f-1} + phi_f)/2) (s'_f - s'_{f-1}) / h, the
+//!   face's permeability factor at the mean porosity;
+//! - the muscle face is Q_0 = -kappa(0) m(phi_b) (s'_0 - s*(t)) / (h/2), and the boundary value
+//!   solves s'(phi_b; 0) = s*(t): the law inverted with the parameters at Z = 0;
+//! - Q_N = 0 and d phi_i/dt = -(Q_{i+1} - Q_i)/h as before.
+//!
+//! The laws s'(.; Z_i) and the factors kappa(Z_f) are sampled once per scene into a [`Medium`]; the
+//! Jacobian differentiates the same expressions (kappa and a are constants in each entry). Without
+//! a medium (a homogeneous scene) every expression is the one above with a = kappa = 1, evaluated
+//! as before, so such a scene takes the same steps and gives bitwise the same numbers.
 
 use crate::physics::{Permeability, StressLaw};
 use crate::sundials::{MatrixSink, Pattern};
 use std::sync::Arc;
 
+/// Material parameters along Z, sampled once per scene (module docs).
+pub struct Medium {
+    /// s'(.; Z_i): the law at each cell centre, with that cell's parameters.
+    cells: Vec<Arc<dyn StressLaw>>,
+    /// kappa(Z_f) at the faces f = 0..=N.
+    faces: Vec<f64>,
+}
+
+impl Medium {
+    /// Sample the law and the permeability factor of a tendon on `cells` uniform cells.
+    pub fn new(cells: usize, law_at: impl Fn(f64) -> Arc<dyn StressLaw>, permeability_at: impl Fn(f64) -> f64) -> Self {
+        let h = 1.0 / cells as f64;
+        Self {
+            cells: (0..cells).map(|i| law_at((i as f64 + 0.5) * h)).collect(),
+            faces: (0..=cells).map(|f| permeability_at(f as f64 * h)).collect(),
+        }
+    }
+}
+
 /// The grid and the constitutive laws, with scratch space so the residual never allocates.
+#[derive(Clone)]
 pub struct FiniteVolume {
+    /// The law at Z = 0 (the boundary's); in a homogeneous scene the law everywhere.
     law: Arc<dyn StressLaw>,
+    /// The parameters along Z; `None` for a homogeneous scene.
+    medium: Option<Arc<Medium>>,
     permeability: Permeability,
     cells: usize,
     h: f64,
@@ -46,6 +88,7 @@ impl FiniteVolume {
         assert!(cells >= 2, "the scheme needs at least two cells");
         Self {
             law,
+            medium: None,
             permeability,
             cells,
             h: 1.0 / cells as f64,
@@ -55,8 +98,32 @@ impl FiniteVolume {
         }
     }
 
+    /// A heterogeneous tendon: `boundary_law` is the law with the parameters at Z = 0.
+    pub fn heterogeneous(boundary_law: Arc<dyn StressLaw>, permeability: Permeability, medium: Medium) -> Self {
+        let cells = medium.cells.len();
+        assert!(medium.faces.len() == cells + 1, "a medium has a factor at every face");
+        Self { medium: Some(Arc::new(medium)), ..Self::new(boundary_law, permeability, cells) }
+    }
+
     pub fn cells(&self) -> usize {
         self.cells
+    }
+
+    /// The law of cell i, with its parameters.
+    pub fn cell_law(&self, i: usize) -> &dyn StressLaw {
+        match &self.medium {
+            None => self.law.as_ref(),
+            Some(m) => m.cells[i].as_ref(),
+        }
+    }
+
+    /// (kappa m, kappa dm/dphi) at face f for the porosity `phi` there.
+    fn face_mobility(&self, f: usize, phi: f64) -> (f64, f64) {
+        let (m, dm) = self.permeability.mobility_and_slope(phi);
+        match &self.medium {
+            None => (m, dm),
+            Some(medium) => (medium.faces[f] * m, medium.faces[f] * dm),
+        }
     }
 
     pub fn law(&self) -> &dyn StressLaw {
@@ -84,7 +151,14 @@ impl FiniteVolume {
 
     /// Evaluate s' at every cell and the fluxes at every face (Q_N = 0).
     fn update_fluxes(&mut self, phi_b: f64, s_star: f64, phi: &[f64]) {
-        self.law.stress_and_slope_into(phi, &mut self.stress, &mut self.slope);
+        match &self.medium {
+            None => self.law.stress_and_slope_into(phi, &mut self.stress, &mut self.slope),
+            Some(medium) => {
+                for (((law, &p), s), d) in medium.cells.iter().zip(phi).zip(&mut self.stress).zip(&mut self.slope) {
+                    (*s, *d) = law.stress_and_slope(p);
+                }
+            }
+        }
         let h = self.h;
         self.flux[0] = self.muscle_flux(phi_b, s_star, self.stress[0]);
         // Interior faces 1..N-1 between cells f-1 and f, with the permeability's match hoisted out of
@@ -97,13 +171,18 @@ impl FiniteVolume {
             }
             Permeability::Constant => interior_fluxes(interior, phi, stress, h, |p| Permeability::Constant.mobility(p)),
         }
+        if let Some(medium) = &self.medium {
+            for (q, kappa) in interior.iter_mut().zip(&medium.faces[1..cells]) {
+                *q *= kappa;
+            }
+        }
         self.flux[cells] = 0.0;
     }
 
     /// Q_0 = -m(phi_b) (s'_0 - s*) / (h/2): the flux through the muscle face (the inflow), given the
     /// stress s'_0 of the first cell.
     fn muscle_flux(&self, phi_b: f64, s_star: f64, stress_0: f64) -> f64 {
-        -self.permeability.mobility(phi_b) * (stress_0 - s_star) / (0.5 * self.h)
+        -self.face_mobility(0, phi_b).0 * (stress_0 - s_star) / (0.5 * self.h)
     }
 
     /// The inflow Q_0 and its rate dQ_0/dt, from the boundary value, the first cell and their rates
@@ -118,8 +197,8 @@ impl FiniteVolume {
         phi_0: f64,
         dphi_0: f64,
     ) -> (f64, f64) {
-        let (s0, ds0) = self.law.stress_and_slope(phi_0);
-        let (m, dm) = self.permeability.mobility_and_slope(phi_b);
+        let (s0, ds0) = self.cell_law(0).stress_and_slope(phi_0);
+        let (m, dm) = self.face_mobility(0, phi_b);
         let q0 = self.muscle_flux(phi_b, s_star, s0);
         let rate = -(dm * dphi_b * (s0 - s_star) + m * (ds0 * dphi_0 - ds_star)) / (0.5 * self.h);
         (q0, rate)
@@ -135,12 +214,12 @@ impl FiniteVolume {
     fn face_slopes(&self, f: usize, phi_b: f64, s_star: f64, phi: &[f64]) -> FaceSlopes {
         let h = self.h;
         if f == 0 {
-            let (m, dm) = self.permeability.mobility_and_slope(phi_b);
+            let (m, dm) = self.face_mobility(0, phi_b);
             FaceSlopes { left: -dm * (self.stress[0] - s_star) / (0.5 * h), right: -m * self.slope[0] / (0.5 * h) }
         } else if f == self.cells {
             FaceSlopes::default()
         } else {
-            let (m, dm) = self.permeability.mobility_and_slope(0.5 * (phi[f - 1] + phi[f]));
+            let (m, dm) = self.face_mobility(f, 0.5 * (phi[f - 1] + phi[f]));
             let jump = (self.stress[f] - self.stress[f - 1]) / h;
             let mean = -0.5 * dm * jump;
             FaceSlopes { left: mean + m * self.slope[f - 1] / h, right: mean - m * self.slope[f] / h }

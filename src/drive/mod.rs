@@ -137,11 +137,12 @@ pub fn run(scene: &Scene) -> Results {
 /// Run one model of the scene; a solver failure ends the run but keeps what was computed.
 pub fn run_model(scene: &Scene, model: Model) -> ModelRun {
     let started = Instant::now();
-    let material = &scene.material;
-    let law = model.law(material);
-    let make_fv = || FiniteVolume::new(law.clone(), material.permeability, scene.cells);
+    // The parameters along Z are sampled here, once; every copy shares them.
+    let base = scene.finite_volume(model);
+    let law = base.law_arc();
+    let make_fv = || base.clone();
     let load = scene.load.as_ref().expect("validated scenes with models have a load");
-    let mut sampler = Sampler::new(make_fv(), &scene.output);
+    let mut sampler = Sampler::new(make_fv(), &scene.output, |z| (scene.law_at(model, z), scene.parameters_at(z)));
     let mut phases = Vec::new();
     let mut total = Statistics::default();
     let (tolerances, kernels) = (&scene.solver.tolerances, scene.solver.kernels);

@@ -2,8 +2,16 @@
 
 use super::Table;
 use crate::discretisation::FiniteVolume;
-use crate::scene::{Output, Quantity};
+use crate::physics::StressLaw;
+use crate::scene::{Output, Parameters, Quantity};
 use crate::sundials::LastStep;
+use std::sync::Arc;
+
+/// The law and the parameters at one output position (sampled once).
+struct Local {
+    law: Arc<dyn StressLaw>,
+    parameters: Parameters,
+}
 
 /// Evaluates the requested fields, probes and averages of one model at a state and appends rows.
 pub struct Sampler {
@@ -13,6 +21,9 @@ pub struct Sampler {
     probes: Vec<f64>,
     /// Output points: Z = 0, the cell centres, Z = 1.
     z: Vec<f64>,
+    /// The law and parameters at each output point and at each probe.
+    at_points: Vec<Local>,
+    at_probes: Vec<Local>,
     phi: Vec<f64>,
     u: Vec<f64>,
     q: Vec<f64>,
@@ -34,8 +45,9 @@ fn columns(quantities: &[Quantity]) -> Vec<String> {
 }
 
 impl Sampler {
-    /// Quantities the law cannot give (fibril parts of a law without fibrils) are dropped.
-    pub fn new(fv: FiniteVolume, output: &Output) -> Self {
+    /// Quantities the law cannot give (fibril parts of a law without fibrils) are dropped. `local`
+    /// gives the law and the parameters at a position Z.
+    pub fn new(fv: FiniteVolume, output: &Output, local: impl Fn(f64) -> (Arc<dyn StressLaw>, Parameters)) -> Self {
         let has_fibrils = fv.law().components(0.0).is_some();
         let keep = |qs: &[Quantity]| -> Vec<Quantity> {
             qs.iter().copied().filter(|q| has_fibrils || !q.needs_fibrils()).collect()
@@ -48,7 +60,18 @@ impl Sampler {
         z.extend((0..n).map(|i| fv.centre(i)));
         z.push(1.0);
         let probes = if probe_fields.is_empty() { Vec::new() } else { output.probes.clone() };
+        let sample = |zs: &[f64]| -> Vec<Local> {
+            zs.iter()
+                .map(|&z| {
+                    let (law, parameters) = local(z);
+                    Local { law, parameters }
+                })
+                .collect()
+        };
+        let (at_points, at_probes) = (sample(&z), sample(&probes));
         Self {
+            at_points,
+            at_probes,
             fields_table: (!fields.is_empty()).then(|| Table::new(columns(&fields))),
             probes_table: (!probes.is_empty()).then(|| Table::new(columns(&probe_fields))),
             averages_table: output.averages.then(|| Table::new(vec!["t".into(), "s_avg".into(), "e_avg".into()])),
@@ -70,14 +93,19 @@ impl Sampler {
         self.fields.contains(&q) || (!self.probes.is_empty() && self.probe_fields.contains(&q))
     }
 
-    /// A quantity that depends on the local porosity only.
-    fn local(&self, q: Quantity, phi: f64, s_star: f64) -> f64 {
-        let law = self.fv.law();
+    /// A quantity that depends on the local porosity and parameters only.
+    fn local(&self, q: Quantity, phi: f64, s_star: f64, at: &Local) -> f64 {
+        let (law, p) = (at.law.as_ref(), &at.parameters);
         match q {
             Quantity::Phi => phi,
             Quantity::Stress => law.stress(phi),
             Quantity::P => law.stress(phi) - s_star,
-            Quantity::D => crate::physics::diffusivity(law, self.fv.permeability(), phi),
+            Quantity::D => p.permeability_factor * crate::physics::diffusivity(law, self.fv.permeability(), phi),
+            Quantity::Stiffness => p.stiffness,
+            Quantity::PermeabilityFactor => p.permeability_factor,
+            Quantity::CF => p.c_f,
+            Quantity::Theta0 => p.theta_0,
+            Quantity::U | Quantity::Q => unreachable!("U and Q are interpolated, not local"),
             _ => {
                 let c = law.components(phi).expect("fibril quantities are filtered for laws without fibrils");
                 match q {
@@ -122,7 +150,7 @@ impl Sampler {
         if let Some(table) = self.fields_table.take() {
             let mut table = table;
             for k in 0..n + 2 {
-                self.fill_row(t, self.z[k], k, 0.0, s_star, true);
+                self.fill_row(t, self.z[k], k, 0.0, s_star, None);
                 table.push_row(&self.row);
             }
             self.fields_table = Some(table);
@@ -133,15 +161,15 @@ impl Sampler {
                 // Linear interpolation between the bracketing output points.
                 let k = self.z.partition_point(|&zk| zk <= z).clamp(1, n + 1) - 1;
                 let w = (z - self.z[k]) / (self.z[k + 1] - self.z[k]);
-                self.fill_row(t, z, k, w, s_star, false);
+                self.fill_row(t, z, k, w, s_star, Some(p));
                 table.push_row(&self.row);
             }
             self.probes_table = Some(table);
         }
         if let Some(table) = &mut self.averages_table {
             // Midpoint sums over cells: e_avg = -U(0) and the fluid volume the scheme conserves.
-            let law = self.fv.law();
-            let s_avg: f64 = phi.iter().map(|&p| law.stress(p)).sum::<f64>() * h;
+            let cells = &self.at_points[1..=n];
+            let s_avg: f64 = phi.iter().zip(cells).map(|(&p, at)| at.law.stress(p)).sum::<f64>() * h;
             let e_avg: f64 = phi.iter().sum::<f64>() * h;
             table.push_row(&[t, s_avg, e_avg]);
         }
@@ -164,12 +192,16 @@ impl Sampler {
         }
     }
 
-    /// Row (t, Z, quantities...) at point k + w (w in [0, 1) interpolates towards point k + 1).
-    fn fill_row(&mut self, t: f64, z: f64, k: usize, w: f64, s_star: f64, fields: bool) {
+    /// Row (t, Z, quantities...) at point k + w (w in [0, 1) interpolates towards point k + 1): a
+    /// field row at point k, or the row of probe `probe`, with the parameters there.
+    fn fill_row(&mut self, t: f64, z: f64, k: usize, w: f64, s_star: f64, probe: Option<usize>) {
         let lerp = |v: &[f64]| if w == 0.0 { v[k] } else { (1.0 - w) * v[k] + w * v[k + 1] };
         let phi = lerp(&self.phi);
         let (u, q) = (lerp(&self.u), lerp(&self.q));
-        let quantities = if fields { &self.fields } else { &self.probe_fields };
+        let (quantities, at) = match probe {
+            None => (&self.fields, &self.at_points[k]),
+            Some(p) => (&self.probe_fields, &self.at_probes[p]),
+        };
         let mut row = std::mem::take(&mut self.row);
         row.clear();
         row.push(t);
@@ -178,7 +210,7 @@ impl Sampler {
             row.push(match quantity {
                 Quantity::U => u,
                 Quantity::Q => q,
-                other => self.local(other, phi, s_star),
+                other => self.local(other, phi, s_star, at),
             });
         }
         self.row = row;

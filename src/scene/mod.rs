@@ -1,15 +1,19 @@
 //! Scenario files: the TOML schema, its validation (every key checked before any work, errors naming
 //! the file, the key and what is allowed), and the resolved, non-dimensional [`Scene`].
 
+mod heterogeneity;
 mod load;
 mod model;
 mod raw;
 
+pub use heterogeneity::{Heterogeneity, Parameters, Profile};
 pub use load::{LoadHistory, LoadPiece, Phase};
 pub use model::{Model, ModelSpec, MODELS};
 
-use crate::physics::{invert_stress, Permeability};
+use crate::discretisation::{FiniteVolume, Medium};
+use crate::physics::{invert_stress, Permeability, StressLaw};
 use std::path::Path;
+use std::sync::Arc;
 
 /// A scenario file that cannot be run: one line naming the file, the key and what is allowed.
 #[derive(Debug, Clone, PartialEq)]
@@ -120,6 +124,10 @@ pub enum Quantity {
     EM,
     RC,
     D,
+    Stiffness,
+    PermeabilityFactor,
+    CF,
+    Theta0,
 }
 
 /// What a quantity needs of the law.
@@ -153,7 +161,7 @@ const fn spec(
 
 /// Every output quantity, in the paper's panel order (figures draw panels in this order); columns,
 /// `[output]` validation and figure panels read this list.
-pub const QUANTITIES: [QuantitySpec; 11] = [
+pub const QUANTITIES: [QuantitySpec; 15] = [
     spec(Quantity::Stress, "stress", "effective stress", "s′/E_f", Requires::Any),
     spec(Quantity::Phi, "phi", "porosity (strain)", "φ", Requires::Any),
     spec(Quantity::U, "U", "displacement", "U", Requires::Any),
@@ -165,6 +173,10 @@ pub const QUANTITIES: [QuantitySpec; 11] = [
     spec(Quantity::EM, "e_m", "matrix (NCM) strain", "e_m", Requires::Fibrils),
     spec(Quantity::RC, "R_c", "taut fibril fraction", "R_c", Requires::Fibrils),
     spec(Quantity::D, "D", "diffusivity", "D", Requires::Any),
+    spec(Quantity::Stiffness, "stiffness", "stiffness multiplier", "a", Requires::Any),
+    spec(Quantity::PermeabilityFactor, "permeability_factor", "permeability multiplier", "κ", Requires::Any),
+    spec(Quantity::CF, "c_f", "fibril fraction", "c_f", Requires::Fibrils),
+    spec(Quantity::Theta0, "theta_0", "crimp angle", "θ₀", Requires::Fibrils),
 ];
 
 impl Quantity {
@@ -236,6 +248,8 @@ pub struct Scene {
     pub source: String,
     pub models: Vec<Model>,
     pub material: Material,
+    /// Profiles along Z (`[heterogeneity]`); uniform when the section is absent.
+    pub heterogeneity: Heterogeneity,
     pub load: Option<LoadHistory>,
     pub cells: usize,
     pub solver: Solver,
@@ -268,10 +282,31 @@ impl Scene {
         self.load.as_ref()
     }
 
-    /// Porosity in steady state under the largest load, per model (normalises the paper's figures).
+    /// Porosity in steady state under the largest load, per model (normalises the paper's figures),
+    /// with the parameters at Z = 0.
     pub fn phi_ss(&self, model: Model) -> Option<f64> {
         let s = self.load.as_ref()?.s_star_max();
-        invert_stress(model.law(&self.material).as_ref(), s).ok()
+        invert_stress(self.law_at(model, 0.0).as_ref(), s).ok()
+    }
+
+    /// The material parameters at Z.
+    pub fn parameters_at(&self, z: f64) -> Parameters {
+        self.heterogeneity.parameters_at(&self.material, z)
+    }
+
+    /// The model's law with the parameters at Z.
+    pub fn law_at(&self, model: Model, z: f64) -> Arc<dyn StressLaw> {
+        self.heterogeneity.law_at(model, &self.material, z)
+    }
+
+    /// The discretisation of this scene for one model, its parameters sampled once.
+    pub fn finite_volume(&self, model: Model) -> FiniteVolume {
+        let permeability = self.material.permeability;
+        if self.heterogeneity.is_uniform() {
+            return FiniteVolume::new(model.law(&self.material), permeability, self.cells);
+        }
+        let medium = Medium::new(self.cells, |z| self.law_at(model, z), |z| self.parameters_at(z).permeability_factor);
+        FiniteVolume::heterogeneous(self.law_at(model, 0.0), permeability, medium)
     }
 }
 

@@ -9,6 +9,8 @@ struct RawScene {
     models: Option<Vec<String>>,
     #[serde(default)]
     material: RawMaterial,
+    #[serde(default)]
+    heterogeneity: heterogeneity::RawHeterogeneity,
     load: Option<RawLoad>,
     #[serde(default)]
     mesh: RawMesh,
@@ -300,6 +302,56 @@ impl Checker<'_> {
     }
 }
 
+/// The FIB parameters' profiles need a law with fibrils; and every cell of a heterogeneous tendon
+/// must reach the loads with its own parameters (at steady state s'(phi_i; Z_i) = s*).
+fn check_heterogeneity(
+    c: &Checker,
+    heterogeneity: &Heterogeneity,
+    material: &Material,
+    models: &[Model],
+    load: Option<&LoadHistory>,
+    cells: usize,
+) -> Result<(), SceneError> {
+    if heterogeneity.is_uniform() || models.is_empty() {
+        return Ok(());
+    }
+    for (key, given) in [("c_f", heterogeneity.c_f.is_some()), ("theta_0", heterogeneity.theta_0.is_some())] {
+        if given && !models.iter().any(|m| m.has_fibrils(material)) {
+            let names: Vec<&str> = models.iter().map(|m| m.name()).collect();
+            return Err(c.err(
+                &format!("[heterogeneity] {key}"),
+                format!("only laws with fibrils have {key}, and none of the models ({}) has", names.join(", ")),
+            ));
+        }
+    }
+    let Some(load) = load else { return Ok(()) };
+    let (lo, hi) = load.range();
+    let h = 1.0 / cells as f64;
+    for &model in models {
+        for z in std::iter::once(0.0).chain((0..cells).map(|i| (i as f64 + 0.5) * h)) {
+            for s in [lo, hi] {
+                let e_f = material.e_f_gpa;
+                match invert_stress(heterogeneity.law_at(model, material, z).as_ref(), s) {
+                    Ok(phi) if phi > -material.phi_0 => {}
+                    Ok(phi) => {
+                        return Err(c.err(
+                            "[heterogeneity]",
+                            format!(
+                                "the {} law at Z = {z} needs phi = {phi:.4} for s* = {:e} GPa, below -Phi_0 = {} (negative porosity)",
+                                model.name(),
+                                s * e_f,
+                                -material.phi_0
+                            ),
+                        ))
+                    }
+                    Err(e) => return Err(c.err("[heterogeneity]", format!("at Z = {z}: {e}"))),
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
 fn check_cells(cells: i64, c: &Checker, key: &str) -> Result<usize, SceneError> {
     if cells < 2 {
         return Err(c.err(key, format!("{cells} is not allowed: must be an integer >= 2")));
@@ -330,6 +382,8 @@ pub(super) fn parse(text: &str, file: &str, name: &str, overrides: &Overrides) -
     let raw: RawScene = toml::from_str(text).map_err(|e| toml_error(text, file, &e))?;
     let c = Checker { file };
     let material = c.material(&raw.material, None, "material")?;
+    let heterogeneity =
+        heterogeneity::parse(&raw.heterogeneity, file, Path::new(file).parent().unwrap_or(Path::new("")))?;
 
     let models = match &raw.models {
         None if raw.laws.is_some() => Vec::new(),
@@ -387,6 +441,7 @@ pub(super) fn parse(text: &str, file: &str, name: &str, overrides: &Overrides) -
         Some(n) => check_cells(n as i64, &c, "[mesh] cells (from --cells)")?,
         None => check_cells(raw.mesh.cells.unwrap_or(DEFAULT_CELLS as i64), &c, "[mesh] cells")?,
     };
+    check_heterogeneity(&c, &heterogeneity, &material, &models, load.as_ref(), cells)?;
 
     let s = &raw.solver;
     let positive = |key: &str, v: f64| c.check(key, v, v > 0.0, "a positive number");
@@ -546,6 +601,7 @@ pub(super) fn parse(text: &str, file: &str, name: &str, overrides: &Overrides) -
         source: text.to_string(),
         models,
         material,
+        heterogeneity,
         load,
         cells,
         solver,

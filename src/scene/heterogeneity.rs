@@ -1,0 +1,317 @@
+//! Material profiles along Z (`[heterogeneity]`): a multiplier of the skeleton's stiffness, a
+//! multiplier of the permeability, and the FIB parameters c_f and theta_0 as values; each a
+//! constant, a gaussian (Godard, Moulton & Waters 2025's local damage), a linear gradient or a table.
+
+use super::{Material, Model, SceneError};
+use crate::physics::{Stiffened, StressLaw};
+use std::path::Path;
+use std::sync::Arc;
+
+/// A parameter's value along the tendon, 0 <= Z <= 1.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Profile {
+    Constant(f64),
+    /// base (1 - depth exp(-(Z - location)^2 / (2 width^2))); a negative depth is a local increase.
+    Gaussian {
+        base: f64,
+        location: f64,
+        depth: f64,
+        width: f64,
+    },
+    /// From `at_0` at Z = 0 to `at_1` at Z = 1.
+    Linear {
+        at_0: f64,
+        at_1: f64,
+    },
+    /// Linear interpolation in (Z, value) rows, Z strictly increasing and covering [0, 1].
+    Table {
+        z: Vec<f64>,
+        value: Vec<f64>,
+    },
+}
+
+impl Profile {
+    pub fn at(&self, z: f64) -> f64 {
+        match self {
+            Profile::Constant(v) => *v,
+            Profile::Gaussian { base, location, depth, width } => {
+                base * (1.0 - depth * (-(z - location).powi(2) / (2.0 * width * width)).exp())
+            }
+            Profile::Linear { at_0, at_1 } => at_0 + (at_1 - at_0) * z,
+            Profile::Table { z: zs, value } => {
+                let k = zs.partition_point(|&zk| zk <= z).clamp(1, zs.len() - 1);
+                let (z0, z1, v0, v1) = (zs[k - 1], zs[k], value[k - 1], value[k]);
+                v0 + (v1 - v0) * (z - z0) / (z1 - z0)
+            }
+        }
+    }
+
+    /// The points of [0, 1] where the profile takes its extreme values (so checking them checks
+    /// the whole tendon): the ends, a gaussian's centre, a table's rows.
+    fn extremal_points(&self) -> Vec<f64> {
+        let mut points = vec![0.0, 1.0];
+        match self {
+            Profile::Gaussian { location, .. } => points.push(location.clamp(0.0, 1.0)),
+            Profile::Table { z, .. } => points.extend(z.iter().copied().filter(|z| (0.0..=1.0).contains(z))),
+            Profile::Constant(_) | Profile::Linear { .. } => {}
+        }
+        points
+    }
+}
+
+/// The profiles of a scene; `None` is the `[material]` value everywhere.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Heterogeneity {
+    /// Multiplies every modulus of the law.
+    pub stiffness: Option<Profile>,
+    /// Multiplies the permeability k (so the mobility k/J).
+    pub permeability: Option<Profile>,
+    pub c_f: Option<Profile>,
+    pub theta_0: Option<Profile>,
+}
+
+impl Heterogeneity {
+    /// No profile at all: the homogeneous scheme, unchanged.
+    pub fn is_uniform(&self) -> bool {
+        *self == Heterogeneity::default()
+    }
+
+    /// The parameters at Z: the profiles', else the `[material]` values.
+    pub fn parameters_at(&self, material: &Material, z: f64) -> Parameters {
+        let at = |p: &Option<Profile>, default: f64| p.as_ref().map_or(default, |p| p.at(z));
+        Parameters {
+            stiffness: at(&self.stiffness, 1.0),
+            permeability_factor: at(&self.permeability, 1.0),
+            c_f: at(&self.c_f, material.c_f),
+            theta_0: at(&self.theta_0, material.theta_0),
+        }
+    }
+
+    /// The model's law with the parameters at Z (c_f and theta_0 local, every modulus times the
+    /// stiffness multiplier); without profiles the `[material]` law itself.
+    pub fn law_at(&self, model: Model, material: &Material, z: f64) -> Arc<dyn StressLaw> {
+        if self.is_uniform() {
+            return model.law(material);
+        }
+        let p = self.parameters_at(material, z);
+        let law = model.law(&Material { c_f: p.c_f, theta_0: p.theta_0, ..material.clone() });
+        if p.stiffness == 1.0 {
+            law
+        } else {
+            Arc::new(Stiffened::new(law, p.stiffness))
+        }
+    }
+}
+
+/// The material parameters at one position.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Parameters {
+    pub stiffness: f64,
+    pub permeability_factor: f64,
+    pub c_f: f64,
+    pub theta_0: f64,
+}
+
+/// What a parameter may be, for validation.
+struct Allowed {
+    ok: fn(f64) -> bool,
+    text: &'static str,
+}
+
+const MULTIPLIER: Allowed = Allowed { ok: |v| v > 0.0, text: "a multiplier must stay positive" };
+const C_F: Allowed = Allowed { ok: |v| v > 0.0 && v <= 1.0, text: "c_f must stay in (0, 1]" };
+const THETA_0: Allowed =
+    Allowed { ok: |v| v > 0.0 && v < std::f64::consts::FRAC_PI_2, text: "theta_0 must stay in (0, pi/2) radians" };
+
+/// The `[heterogeneity]` section as written.
+#[derive(serde::Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawHeterogeneity {
+    stiffness: Option<toml::Value>,
+    permeability: Option<toml::Value>,
+    c_f: Option<toml::Value>,
+    theta_0: Option<toml::Value>,
+}
+
+/// Validate the section; table files are read relative to `dir` (the scenario's folder).
+pub(super) fn parse(raw: &RawHeterogeneity, file: &str, dir: &Path) -> Result<Heterogeneity, SceneError> {
+    let one = |name: &str, value: &Option<toml::Value>, allowed: &Allowed| {
+        value.as_ref().map(|v| profile(v, file, &format!("[heterogeneity] {name}"), dir, allowed)).transpose()
+    };
+    Ok(Heterogeneity {
+        stiffness: one("stiffness", &raw.stiffness, &MULTIPLIER)?,
+        permeability: one("permeability", &raw.permeability, &MULTIPLIER)?,
+        c_f: one("c_f", &raw.c_f, &C_F)?,
+        theta_0: one("theta_0", &raw.theta_0, &THETA_0)?,
+    })
+}
+
+fn profile(value: &toml::Value, file: &str, key: &str, dir: &Path, allowed: &Allowed) -> Result<Profile, SceneError> {
+    let err = |message: String| SceneError { file: file.to_string(), key: key.to_string(), message };
+    let number = |v: &toml::Value| v.as_float().or_else(|| v.as_integer().map(|i| i as f64));
+    const SHAPES: &str = "a number or a table with shape = \"constant\", \"gaussian\", \"linear\" or \"table\"";
+    let profile = match value {
+        v if number(v).is_some() => Profile::Constant(number(v).unwrap_or(f64::NAN)),
+        toml::Value::Table(t) => {
+            let shape =
+                t.get("shape").and_then(toml::Value::as_str).ok_or_else(|| err(format!("missing shape: {SHAPES}")))?;
+            let keys: &[&str] = match shape {
+                "constant" => &["value"],
+                "gaussian" => &["location", "depth", "width", "base"],
+                "linear" => &["at_0", "at_1"],
+                "table" => &["file"],
+                other => return Err(err(format!("shape \"{other}\" is not allowed: must be {SHAPES}"))),
+            };
+            if let Some(k) = t.keys().find(|k| k.as_str() != "shape" && !keys.contains(&k.as_str())) {
+                return Err(err(format!("{k}: not used by shape \"{shape}\" (which takes {})", keys.join(", "))));
+            }
+            let get = |k: &str| -> Result<Option<f64>, SceneError> {
+                match t.get(k) {
+                    None => Ok(None),
+                    Some(v) => match number(v) {
+                        Some(x) if x.is_finite() => Ok(Some(x)),
+                        _ => Err(err(format!("{k}: {v} is not allowed: must be a finite number"))),
+                    },
+                }
+            };
+            let need = |k: &str| get(k)?.ok_or_else(|| err(format!("{k}: missing: shape \"{shape}\" needs it")));
+            match shape {
+                "constant" => Profile::Constant(need("value")?),
+                "gaussian" => {
+                    let width = need("width")?;
+                    if width <= 0.0 {
+                        return Err(err(format!("width: {width} is not allowed: must be positive")));
+                    }
+                    Profile::Gaussian {
+                        base: get("base")?.unwrap_or(1.0),
+                        location: need("location")?,
+                        depth: need("depth")?,
+                        width,
+                    }
+                }
+                "linear" => Profile::Linear { at_0: need("at_0")?, at_1: need("at_1")? },
+                _ => {
+                    let name = t.get("file").and_then(toml::Value::as_str).ok_or_else(|| {
+                        err("file: missing: shape \"table\" needs a CSV file (columns Z,value)".to_string())
+                    })?;
+                    read_table(&dir.join(name), name).map_err(err)?
+                }
+            }
+        }
+        other => return Err(err(format!("{other} is not allowed: must be {SHAPES}"))),
+    };
+    // The extreme values over the tendon sit at these points: checking them checks every Z.
+    for z in profile.extremal_points() {
+        let v = profile.at(z);
+        if !(v.is_finite() && (allowed.ok)(v)) {
+            return Err(err(format!("is {v} at Z = {z}: {} over the tendon (0 <= Z <= 1)", allowed.text)));
+        }
+    }
+    Ok(profile)
+}
+
+/// A `Z,value` table: at least two rows, finite, Z strictly increasing and covering [0, 1].
+fn read_table(path: &Path, name: &str) -> Result<Profile, String> {
+    let mut reader = csv::ReaderBuilder::new()
+        .trim(csv::Trim::All)
+        .from_path(path)
+        .map_err(|e| format!("cannot read {name}: {e}"))?;
+    let header: Vec<String> =
+        reader.headers().map_err(|e| format!("{name}: {e}"))?.iter().map(str::to_string).collect();
+    if header != ["Z", "value"] {
+        return Err(format!("{name}: the columns must be Z,value (found {})", header.join(",")));
+    }
+    let (mut z, mut value) = (Vec::new(), Vec::new());
+    for (i, record) in reader.records().enumerate() {
+        let line = i + 2;
+        let record = record.map_err(|e| format!("{name}: line {line}: {e}"))?;
+        let cell = |k: usize| record.get(k).and_then(|c| c.parse::<f64>().ok()).filter(|v| v.is_finite());
+        let (Some(zi), Some(vi)) = (cell(0), cell(1)) else {
+            return Err(format!("{name}: line {line}: Z and value must be finite numbers"));
+        };
+        if z.last().is_some_and(|&last| zi <= last) {
+            return Err(format!("{name}: line {line}: Z = {zi} is not allowed: Z must be strictly increasing"));
+        }
+        z.push(zi);
+        value.push(vi);
+    }
+    match (z.first(), z.last()) {
+        (Some(&first), Some(&last)) if z.len() >= 2 && first <= 0.0 && last >= 1.0 => Ok(Profile::Table { z, value }),
+        _ => Err(format!(
+            "{name}: the rows must cover 0 <= Z <= 1 (at least two rows, the first at Z <= 0, the last at Z >= 1)"
+        )),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn parse_one(text: &str) -> Result<Heterogeneity, SceneError> {
+        let raw: RawHeterogeneity = toml::from_str(text).unwrap();
+        parse(&raw, "test.toml", &std::env::temp_dir())
+    }
+
+    #[test]
+    fn shapes_evaluate_to_their_formulas() {
+        let h = parse_one(
+            "stiffness = { shape = \"gaussian\", location = 0.5, depth = 0.5, width = 0.1 }\n\
+             permeability = 2\nc_f = { shape = \"linear\", at_0 = 0.7, at_1 = 0.6 }",
+        )
+        .unwrap();
+        let g = h.stiffness.unwrap();
+        assert_eq!(g.at(0.5), 0.5);
+        assert!((g.at(0.6) - (1.0 - 0.5 * (-0.5f64).exp())).abs() < 1e-16);
+        assert_eq!(h.permeability, Some(Profile::Constant(2.0)));
+        assert!((h.c_f.unwrap().at(0.25) - 0.675).abs() < 1e-16);
+        let table = Profile::Table { z: vec![-0.5, 0.5, 1.0], value: vec![1.0, 2.0, 4.0] };
+        assert_eq!((table.at(0.0), table.at(0.5), table.at(0.75), table.at(1.0)), (1.5, 2.0, 3.0, 4.0));
+    }
+
+    #[test]
+    fn profiles_are_checked_over_the_whole_tendon_naming_key_and_z() {
+        // The gaussian's minimum 1 - 1.2 at its centre Z = 0.3.
+        let e =
+            parse_one("stiffness = { shape = \"gaussian\", location = 0.3, depth = 1.2, width = 0.1 }").unwrap_err();
+        assert_eq!(e.key, "[heterogeneity] stiffness");
+        assert!(e.message.contains("at Z = 0.3") && e.message.contains("positive"), "{e}");
+        // A centre outside the tendon: the nearer end is the minimum (1 - 1.2 exp(-0.5) > 0 there).
+        assert!(parse_one("stiffness = { shape = \"gaussian\", location = 1.1, depth = 1.2, width = 0.1 }").is_ok());
+        let e = parse_one("c_f = { shape = \"linear\", at_0 = 0.7, at_1 = 1.2 }").unwrap_err();
+        assert!(e.message.contains("at Z = 1") && e.message.contains("(0, 1]"), "{e}");
+        let e = parse_one("theta_0 = 1.6").unwrap_err();
+        assert!(e.key.ends_with("theta_0") && e.message.contains("pi/2"), "{e}");
+        let e = parse_one("permeability = { shape = \"gaussian\", location = 0.5, depth = 0.5 }").unwrap_err();
+        assert!(e.message.contains("width: missing"), "{e}");
+        let e = parse_one("permeability = { shape = \"linear\", at_0 = 1, at_1 = 1, depth = 2 }").unwrap_err();
+        assert!(e.message.contains("depth: not used by shape \"linear\""), "{e}");
+        let e = parse_one("permeability = { shape = \"cosine\" }").unwrap_err();
+        assert!(e.message.contains("\"cosine\" is not allowed"), "{e}");
+    }
+
+    #[test]
+    fn tables_are_sorted_finite_covering_and_in_range() {
+        let dir = std::env::temp_dir().join(format!("tendon-profile-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let check = |body: &str| {
+            std::fs::write(dir.join("p.csv"), body).unwrap();
+            let raw: RawHeterogeneity = toml::from_str("theta_0 = { shape = \"table\", file = \"p.csv\" }").unwrap();
+            parse(&raw, "s.toml", &dir)
+        };
+        let ok = check("Z,value\n0,0.23\n0.5,0.3\n1,0.36\n").unwrap();
+        assert!((ok.theta_0.unwrap().at(0.75) - 0.33).abs() < 1e-15);
+        for (body, what) in [
+            ("Z,value\n0,0.23\n0.5,0.3\n0.5,0.36\n", "line 4: Z = 0.5"),
+            ("Z,value\n0,0.23\n0.9,0.36\n", "cover"),
+            ("Z,value\n0,0.23\n1,nan\n", "line 3: Z and value must be finite"),
+            ("Z,value\n0,0.23\n0.5,1.7\n1,0.3\n", "at Z = 0.5"),
+            ("z,v\n0,0.2\n1,0.3\n", "columns must be Z,value"),
+        ] {
+            let e = check(body).unwrap_err();
+            assert!(e.to_string().contains(what), "{what}: {e}");
+        }
+        let raw: RawHeterogeneity = toml::from_str("c_f = { shape = \"table\", file = \"missing.csv\" }").unwrap();
+        assert!(parse(&raw, "s.toml", &dir).unwrap_err().message.contains("cannot read missing.csv"));
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}
