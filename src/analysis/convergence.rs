@@ -21,12 +21,12 @@ fn tables(m: &ModelRun) -> Vec<(&'static str, &Table)> {
         .collect()
 }
 
-/// The exact solution, when the scene is linear diffusion: the linear law, constant permeability and
-/// a constant load (then phi is the consolidation series to within s*/E_T).
+/// The exact solution, when the scene is linear diffusion: the linear law, constant permeability, a
+/// homogeneous tendon and a constant load (then phi is the consolidation series to within s*/E_T).
 fn exact_phi(scene: &Scene, model: Model) -> Option<impl Fn(f64, f64) -> f64> {
     let LoadHistory::Constant { s_star, .. } = scene.load.as_ref()? else { return None };
     let d = model.law(&scene.material).linear_modulus()?;
-    if scene.material.permeability != Permeability::Constant {
+    if scene.material.permeability != Permeability::Constant || !scene.heterogeneity.is_uniform() {
         return None;
     }
     let phi_star = s_star / d;

@@ -346,6 +346,40 @@ mod tests {
         ]
     }
 
+    /// Heterogeneous grids: FIB with c_f, theta_0 and the stiffness varying, neo with a damaged
+    /// stiffness, NH with a permeability table; one profile shape each (gaussian, linear, table,
+    /// constant), for the stiffness and for the permeability.
+    fn heterogeneous(cells: usize) -> Vec<FiniteVolume> {
+        use crate::physics::{Neo, Stiffened};
+        use crate::scene::Profile;
+        let gaussian = Profile::Gaussian { base: 1.0, location: 0.4, depth: 0.6, width: 0.15 };
+        let linear = Profile::Linear { at_0: 0.5, at_1: 1.5 };
+        let table = Profile::Table { z: vec![0.0, 0.3, 0.7, 1.0], value: vec![1.0, 0.4, 2.0, 0.8] };
+        let constant = Profile::Constant(0.7);
+        let kc = Permeability::KozenyCarman { phi_0: 0.55 };
+        let fib = |z: f64| -> Arc<dyn StressLaw> {
+            let law = Arc::new(Fib::new(0.64 - 0.2 * z, 0.23 + 0.13 * z, 0.01, 0.3));
+            Arc::new(Stiffened::new(law, gaussian.at(z)))
+        };
+        let neo =
+            |z: f64| -> Arc<dyn StressLaw> { Arc::new(Stiffened::new(Arc::new(Neo::new(1.0, 0.3)), table.at(z))) };
+        let nh = |z: f64| -> Arc<dyn StressLaw> {
+            Arc::new(Stiffened::new(Arc::new(NeoHookean::new(NeoHookeanCoefficients::new(0.6436, 0.3))), linear.at(z)))
+        };
+        vec![
+            FiniteVolume::heterogeneous(fib(0.0), kc, Medium::new(cells, fib, |z| linear.at(z))),
+            FiniteVolume::heterogeneous(neo(0.0), kc, Medium::new(cells, neo, |z| gaussian.at(z))),
+            FiniteVolume::heterogeneous(nh(0.0), Permeability::Constant, Medium::new(cells, nh, |z| table.at(z))),
+            FiniteVolume::heterogeneous(fib(0.0), kc, Medium::new(cells, fib, |z| constant.at(z))),
+        ]
+    }
+
+    /// Every grid of the Jacobian tests: homogeneous and heterogeneous, with the boundary law.
+    fn grids(cells: usize) -> Vec<FiniteVolume> {
+        let homogeneous = laws().into_iter().map(|(law, perm)| FiniteVolume::new(law, perm, cells));
+        homogeneous.chain(heterogeneous(cells)).collect()
+    }
+
     /// Relative difference of two Jacobians, entry by entry, against the largest entry of the row.
     fn assert_close(analytic: &Dense, fd: &Dense, what: &str) {
         let n = analytic.n;
@@ -360,11 +394,10 @@ mod tests {
 
     #[test]
     fn ode_jacobian_matches_finite_differences() {
-        for (law, perm) in laws() {
-            let n = 12;
-            let mut fv = FiniteVolume::new(law.clone(), perm, n);
+        let n = 12;
+        for mut fv in grids(n) {
             let s_star = 0.024642857142857144;
-            let phi_b = invert_stress(law.as_ref(), s_star).unwrap();
+            let phi_b = invert_stress(fv.law(), s_star).unwrap();
             for phi in states(n) {
                 let mut analytic = Dense { n, a: vec![0.0; n * n] };
                 fv.rhs_jacobian(phi_b, s_star, &phi, &mut analytic);
@@ -382,17 +415,16 @@ mod tests {
                         fd.a[r * n + c] = (plus[r] - minus[r]) / (2.0 * e);
                     }
                 }
-                assert_close(&analytic, &fd, law.name());
+                assert_close(&analytic, &fd, fv.law().name());
             }
         }
     }
 
     #[test]
     fn dae_jacobian_matches_finite_differences() {
-        for (law, perm) in laws() {
-            let cells = 10;
-            let n = cells + 1;
-            let mut fv = FiniteVolume::new(law.clone(), perm, cells);
+        let cells = 10;
+        let n = cells + 1;
+        for mut fv in grids(cells) {
             let s_star = 0.02;
             let cj = 37.0;
             for phi in states(cells) {
@@ -417,7 +449,7 @@ mod tests {
                         fd.a[r * n + c] = (plus[r] - minus[r]) / (2.0 * e);
                     }
                 }
-                assert_close(&analytic, &fd, law.name());
+                assert_close(&analytic, &fd, fv.law().name());
             }
         }
     }
@@ -425,9 +457,9 @@ mod tests {
     /// The inflow's rate is its derivative along the ODE: Q_0 at (phi + e phi', phi_b(t + e), s*(t + e)).
     #[test]
     fn inflow_rate_is_the_time_derivative_along_the_ode() {
-        for (law, perm) in laws() {
-            let n = 20;
-            let mut fv = FiniteVolume::new(law.clone(), perm, n);
+        let n = 20;
+        for mut fv in grids(n) {
+            let law = fv.law_arc();
             let s_at = |t: f64| 0.02 * (1.0 - (3.0 * t).cos()) + 0.001;
             let ds_at = |t: f64| 0.06 * (3.0 * t).sin();
             let t = 0.4;
@@ -472,11 +504,46 @@ mod tests {
     #[test]
     fn fluxes_telescope_to_the_inflow() {
         let n = 50;
-        let mut fv = FiniteVolume::new(Arc::new(Fib::paper()), Permeability::KozenyCarman { phi_0: 0.55 }, n);
+        for mut fv in grids(n) {
+            let phi = &states(n)[1];
+            let mut dphi = vec![0.0; n];
+            fv.rhs(0.06, 0.0246, phi, &mut dphi);
+            let volume_rate: f64 = dphi.iter().sum::<f64>() * fv.h();
+            assert!((volume_rate - fv.fluxes()[0]).abs() < 1e-12 * fv.fluxes()[0].abs());
+        }
+    }
+
+    /// The heterogeneous right-hand side is the module docs' formula: cell laws at the centres, the
+    /// permeability factor at the face positions (Z = 0 for the muscle face), written out here.
+    #[test]
+    fn heterogeneous_fluxes_are_the_documented_scheme() {
+        use crate::physics::Stiffened;
+        let n = 16;
+        let h = 1.0 / n as f64;
+        let kc = Permeability::KozenyCarman { phi_0: 0.55 };
+        let stiffness = |z: f64| 1.0 - 0.5 * (-(z - 0.3f64).powi(2) / 0.02).exp();
+        let kappa = |z: f64| 0.4 + z * z;
+        let law_at = |z: f64| -> Arc<dyn StressLaw> { Arc::new(Stiffened::new(Arc::new(Fib::paper()), stiffness(z))) };
+        let mut fv = FiniteVolume::heterogeneous(law_at(0.0), kc, Medium::new(n, law_at, kappa));
         let phi = &states(n)[1];
+        let (phi_b, s_star) = (0.05, 0.012);
         let mut dphi = vec![0.0; n];
-        fv.rhs(0.06, 0.0246, phi, &mut dphi);
-        let volume_rate: f64 = dphi.iter().sum::<f64>() * fv.h();
-        assert!((volume_rate - fv.fluxes()[0]).abs() < 1e-12 * fv.fluxes()[0].abs());
+        fv.rhs(phi_b, s_star, phi, &mut dphi);
+        let s: Vec<f64> = (0..n).map(|i| Fib::paper().stress(phi[i]) * stiffness((i as f64 + 0.5) * h)).collect();
+        let mut q = vec![0.0; n + 1];
+        q[0] = -kappa(0.0) * kc.mobility(phi_b) * (s[0] - s_star) / (h / 2.0);
+        for f in 1..n {
+            q[f] = -kappa(f as f64 * h) * kc.mobility(0.5 * (phi[f - 1] + phi[f])) * (s[f] - s[f - 1]) / h;
+        }
+        for i in 0..n {
+            let expected = -(q[i + 1] - q[i]) / h;
+            assert!(
+                (dphi[i] - expected).abs() < 1e-12 * expected.abs().max(1e-3),
+                "cell {i}: {} vs {expected}",
+                dphi[i]
+            );
+        }
+        // The boundary equation is the law at Z = 0.
+        assert_eq!(fv.law().stress(phi_b), Fib::paper().stress(phi_b) * stiffness(0.0));
     }
 }

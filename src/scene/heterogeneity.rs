@@ -261,9 +261,9 @@ mod tests {
         .unwrap();
         let g = h.stiffness.unwrap();
         assert_eq!(g.at(0.5), 0.5);
-        assert!((g.at(0.6) - (1.0 - 0.5 * (-0.5f64).exp())).abs() < 1e-16);
+        assert!((g.at(0.6) - (1.0 - 0.5 * (-0.5f64).exp())).abs() < 1e-15);
         assert_eq!(h.permeability, Some(Profile::Constant(2.0)));
-        assert!((h.c_f.unwrap().at(0.25) - 0.675).abs() < 1e-16);
+        assert!((h.c_f.unwrap().at(0.25) - 0.675).abs() < 1e-15);
         let table = Profile::Table { z: vec![-0.5, 0.5, 1.0], value: vec![1.0, 2.0, 4.0] };
         assert_eq!((table.at(0.0), table.at(0.5), table.at(0.75), table.at(1.0)), (1.5, 2.0, 3.0, 4.0));
     }

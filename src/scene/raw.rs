@@ -671,4 +671,35 @@ probes = [1.0]
         assert_eq!(e.key, "[solver] kernels");
         assert!(e.message.contains("\"rust\" or \"sundials\""), "{e}");
     }
+
+    #[test]
+    fn heterogeneity_is_validated_against_the_models_and_the_load() {
+        let with = |models: &str, section: &str| {
+            parse_str(
+                &GOOD.replace(r#"models = ["FIB", "NH"]"#, &format!("models = {models}\n[heterogeneity]\n{section}")),
+            )
+        };
+        let s = with(r#"["FIB", "neo"]"#, "c_f = { shape = \"linear\", at_0 = 0.5, at_1 = 0.7 }").unwrap();
+        assert!(!s.heterogeneity.is_uniform());
+        assert_eq!(s.parameters_at(0.5).c_f, 0.6);
+        let e = with(r#"["NH", "neo"]"#, "theta_0 = 0.3").unwrap_err();
+        assert_eq!(e.key, "[heterogeneity] theta_0");
+        assert!(e.message.contains("none of the models (NH, neo)"), "{e}");
+        let e = with(r#"["NH"]"#, "damage = 0.5").unwrap_err();
+        assert!(e.to_string().contains("unknown field `damage`"), "{e}");
+        // A soft band that cannot hold the load without negative porosity: named with its Z.
+        let text = GOOD.replace("s_star = 0.069", "s_star = -0.3").replace(r#"["FIB", "NH"]"#, r#"["NH"]"#);
+        let e = parse_str(&text.replace(
+            "[load]",
+            "[heterogeneity]\nstiffness = { shape = \"gaussian\", location = 0.5, depth = 0.95, width = 0.05 }\n[load]",
+        ))
+        .unwrap_err();
+        assert!(
+            e.key == "[heterogeneity]"
+                && e.message.contains("the NH law at Z = 0.4")
+                && e.message.contains("negative porosity"),
+            "{e}"
+        );
+        assert!(parse_str(&text).is_ok());
+    }
 }
