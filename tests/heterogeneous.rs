@@ -21,8 +21,11 @@ fn scene(text: &str) -> Scene {
         .unwrap_or_else(|e| panic!("{e}"))
 }
 
-/// The profile shapes, as scenario text and as the formula each stands for (written out here).
-fn shapes() -> Vec<(&'static str, Box<dyn Fn(f64) -> f64>)> {
+/// A profile as scenario text and as the formula it stands for.
+type Shape = (&'static str, Box<dyn Fn(f64) -> f64>);
+
+/// The profile shapes, with their formulas written out here.
+fn shapes() -> Vec<Shape> {
     let table = |z: f64| {
         let (zs, vs) = ([0.0, 0.25, 0.6, 1.0], [1.2, 0.6, 0.9, 1.4]);
         let k = (1..4).find(|&k| z <= zs[k]).unwrap_or(3);
