@@ -35,11 +35,6 @@ impl StressLaw for Neo {
         let s = 0.5 * phi * (self.m * (2.0 + phi) + self.l * phi) * inv_j;
         (s, 0.5 * self.m * (1.0 + inv_j2) + 0.5 * self.l * (1.0 - inv_j2))
     }
-    fn stress_and_slope_into(&self, phi: &[f64], stress: &mut [f64], slope: &mut [f64]) {
-        for ((&p, s), d) in phi.iter().zip(stress.iter_mut()).zip(slope.iter_mut()) {
-            (*s, *d) = self.stress_and_slope(p);
-        }
-    }
     /// s' = s is (M + L) J^2 - 2 (s + L) J - (M - L) = 0, i.e. in phi = J - 1
     /// (M + L) phi^2 + 2 (M - s) phi - 2 s = 0, whose root above -1 is taken in the form without
     /// cancellation: 2 s / ((M - s) + disc) for s <= M, (disc - (M - s))/(M + L) beyond.
