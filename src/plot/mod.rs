@@ -4,7 +4,8 @@
 //! reads them back, so figures can be redrawn without re-running a simulation.
 //!
 //! # Inputs (all optional; a missing piece disables only the figures needing it)
-//! - `<model>_fields.csv` (`model` = `fib`, `nh`, `linear`): `t,Z,<fields>`, rows grouped by `t`.
+//! - `<model>_fields.csv` (`model` = a file prefix of the model registry, `scene::MODELS`, or a
+//!   model `run.json` names): `t,Z,<fields>`, rows grouped by `t`.
 //! - `<model>_probes.csv`: `t,Z,<fields>`, one row per (t, probe Z).
 //! - `<model>_averages.csv`: `t,s_avg,e_avg`.
 //! - `laws.csv`: `label,law,...,phi,stress,dstress,...`, one row per (label, phi).
@@ -21,7 +22,7 @@
 //! | `hysteresis` | `hysteresis.<ext>` | `<model>_averages.csv`, `phi_ss` and `s_star_max` in `run.json` |
 //! | `rc-heatmap` | `rc_heatmap_<model>.<ext>` per model with `R_c` | `R_c` in `<model>_fields.csv` |
 //!
-//! Conventions (the paper's): FIB solid, NH dashed, linear dotted; profile times and
+//! Conventions (the paper's, from the registry): FIB solid, NH dashed, linear dotted; profile times and
 //! probe positions run light to dark. Profiles show at most 10 times, nearest to
 //! 0, 0.001, 0.002, 0.003, 0.005, 0.01, ... (always the first, the last and the
 //! load-unload switch `t1`), so runs with thousands of outputs stay readable.
