@@ -190,8 +190,8 @@ fn the_heterogeneous_scenarios_run_and_write_their_profiles() {
         if path.extension().is_none_or(|e| e != "toml") {
             continue;
         }
-        let cells = 50;
-        let s = Scene::from_file(&path, &Overrides { cells: Some(cells), ..Default::default() }).unwrap();
+        let cells: usize = 50;
+        let s = Scene::from_file(&path, &Overrides { cells: Some(cells as i64), ..Default::default() }).unwrap();
         let results = tendon::run(&s);
         assert!(results.completed(), "{}", path.display());
         ran += 1;
