@@ -3,6 +3,7 @@
 
 mod heterogeneity;
 mod load;
+pub mod memory;
 mod model;
 mod raw;
 
@@ -280,8 +281,11 @@ impl Scene {
     }
 
     /// Parse and validate scenario text; `file` names it in errors, `name` becomes [`Scene::name`].
+    /// A scene whose run would not fit in memory is refused here, before anything is allocated.
     pub fn from_toml(text: &str, file: &str, name: &str, overrides: &Overrides) -> Result<Self, SceneError> {
-        raw::parse(text, file, name, overrides)
+        let scene = raw::parse(text, file, name, overrides)?;
+        memory::check(&scene, file, overrides.cells.is_some())?;
+        Ok(scene)
     }
 
     /// The load history; `run` needs one (a laws-only scenario has none).
