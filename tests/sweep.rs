@@ -75,7 +75,7 @@ fn metrics_match_the_consolidation_series_and_converge_at_second_order() {
     assert_eq!(report.metrics, ["net_strain", "net_flux", "loop", "phi_mid", "t_half"]);
     let scene = &plan.scenes[0].scene;
     let (d, t_end) = (scene.material.e_t, 0.5);
-    let phi_star = scene.phi_ss(tendon::scene::Model::Linear).unwrap();
+    let phi_star = scene.phi_ss(tendon::scene::Model::parse("linear").unwrap()).unwrap();
     // Exact: net strain = integral of the volume; net flux = integral of D (phi* - phi(1, t)), since Q
     // >= 0 and the integral over Z of Q = -D phi_Z is D (phi(0) - phi(1)); the loop of the linear law
     // is E_T e(T)^2 / 2 along any path; phi(0.5, 0.3) and the half-rise time from the series itself.

@@ -22,14 +22,16 @@ fn tables(m: &ModelRun) -> Vec<(&'static str, &Table)> {
 }
 
 /// The exact solution, only when the scene is exactly linear diffusion: the linear law, constant
-/// mobility and a constant load. (Constant permeability is not enough: its mobility 1/J makes the
-/// diffusivity E_T/J, and the series would then measure the model difference, not the error.)
+/// mobility, a homogeneous tendon and a constant load. (Constant permeability is not enough: its
+/// mobility 1/J makes the diffusivity E_T/J, and the series would then measure the model difference,
+/// not the error.)
 fn exact_phi(scene: &Scene, model: Model) -> Option<impl Fn(f64, f64) -> f64> {
     let LoadHistory::Constant { s_star, .. } = scene.load.as_ref()? else { return None };
-    if model != Model::Linear || scene.material.permeability != Permeability::ConstantMobility {
+    let d = model.law(&scene.material).linear_modulus()?;
+    if scene.material.permeability != Permeability::ConstantMobility || !scene.heterogeneity.is_uniform() {
         return None;
     }
-    let (d, phi_star) = (scene.material.e_t, s_star / scene.material.e_t);
+    let phi_star = s_star / d;
     Some(move |z: f64, t: f64| consolidation_phi(z, t, d, phi_star))
 }
 

@@ -3,7 +3,7 @@
 
 use crate::drive::{run, ModelRun, Results, Status};
 use crate::output::Table;
-use crate::scene::{LoadHistory, Model, Scene};
+use crate::scene::{LoadHistory, Scene};
 use std::time::Instant;
 
 /// One invariant and whether it held.
@@ -115,7 +115,7 @@ fn checks(scene: &Scene, results: &Results, loose: &Results) -> Vec<Check> {
         }
         let j_floor = 1.0 - scene.material.phi_0;
         checks.push(check("J > 1 - Phi_0", 1.0 + phi_min > j_floor, format!("{name}: min J {:.6}", 1.0 + phi_min)));
-        if m.model == Model::Fib {
+        if m.model.has_fibrils(&scene.material) {
             // R_c is non-decreasing in phi: its range over the steps is that at the porosity extremes.
             let law = m.model.law(&scene.material);
             let r_c = |phi: f64| law.components(phi).map_or(f64::NAN, |c| c.r_c);

@@ -7,14 +7,56 @@
 //!
 //! Faces f = 0..N: face 0 is the muscle (Z = 0), face N the bone (Z = 1, no flux), face f in between
 //! separates cells f-1 and f. Both Jacobians are tridiagonal.
+//!
+//! # Heterogeneous tendons (the authors' scheme, Godard, Moulton & Waters 2025)
+//!
+//! With parameters along Z (a stiffness multiplier a(Z), a permeability multiplier kappa(Z), and for
+//! FIB c_f(Z), theta_0(Z)), write s'(phi; Z) for the law with the parameters at Z and
+//! m(phi) = k(phi)/J for the mobility. Then, with Z_i = (i + 1/2) h the cell centres and Z_f = f h
+//! the faces,
+//!
+//! - the stress of cell i is s'_i = s'(phi_i; Z_i), the law with that cell's parameters;
+//! - an interior face flux is Q_f = -kappa(Z_f) m((phi_{f-1} + phi_f)/2) (s'_f - s'_{f-1}) / h, the
+//!   face's permeability factor at the mean porosity;
+//! - the muscle face is Q_0 = -kappa(0) m(phi_b) (s'_0 - s*(t)) / (h/2), and the boundary value
+//!   solves s'(phi_b; 0) = s*(t): the law inverted with the parameters at Z = 0;
+//! - Q_N = 0 and d phi_i/dt = -(Q_{i+1} - Q_i)/h as before.
+//!
+//! The laws s'(.; Z_i) and the factors kappa(Z_f) are sampled once per scene into a [`Medium`]; the
+//! Jacobian differentiates the same expressions (kappa and a are constants in each entry). Without
+//! a medium (a homogeneous scene) every expression is the one above with a = kappa = 1, evaluated
+//! as before, so such a scene takes the same steps and gives bitwise the same numbers.
 
 use crate::physics::{Permeability, StressLaw};
 use crate::sundials::{MatrixSink, Pattern};
 use std::sync::Arc;
 
+/// Material parameters along Z, sampled once per scene (module docs).
+pub struct Medium {
+    /// s'(.; Z_i): the law at each cell centre, with that cell's parameters.
+    cells: Vec<Arc<dyn StressLaw>>,
+    /// kappa(Z_f) at the faces f = 0..=N.
+    faces: Vec<f64>,
+}
+
+impl Medium {
+    /// Sample the law and the permeability factor of a tendon on `cells` uniform cells.
+    pub fn new(cells: usize, law_at: impl Fn(f64) -> Arc<dyn StressLaw>, permeability_at: impl Fn(f64) -> f64) -> Self {
+        let h = 1.0 / cells as f64;
+        Self {
+            cells: (0..cells).map(|i| law_at((i as f64 + 0.5) * h)).collect(),
+            faces: (0..=cells).map(|f| permeability_at(f as f64 * h)).collect(),
+        }
+    }
+}
+
 /// The grid and the constitutive laws, with scratch space so the residual never allocates.
+#[derive(Clone)]
 pub struct FiniteVolume {
+    /// The law at Z = 0 (the boundary's); in a homogeneous scene the law everywhere.
     law: Arc<dyn StressLaw>,
+    /// The parameters along Z; `None` for a homogeneous scene.
+    medium: Option<Arc<Medium>>,
     permeability: Permeability,
     cells: usize,
     h: f64,
@@ -46,6 +88,7 @@ impl FiniteVolume {
         assert!(cells >= 2, "the scheme needs at least two cells");
         Self {
             law,
+            medium: None,
             permeability,
             cells,
             h: 1.0 / cells as f64,
@@ -55,8 +98,32 @@ impl FiniteVolume {
         }
     }
 
+    /// A heterogeneous tendon: `boundary_law` is the law with the parameters at Z = 0.
+    pub fn heterogeneous(boundary_law: Arc<dyn StressLaw>, permeability: Permeability, medium: Medium) -> Self {
+        let cells = medium.cells.len();
+        assert!(medium.faces.len() == cells + 1, "a medium has a factor at every face");
+        Self { medium: Some(Arc::new(medium)), ..Self::new(boundary_law, permeability, cells) }
+    }
+
     pub fn cells(&self) -> usize {
         self.cells
+    }
+
+    /// The law of cell i, with its parameters.
+    pub fn cell_law(&self, i: usize) -> &dyn StressLaw {
+        match &self.medium {
+            None => self.law.as_ref(),
+            Some(m) => m.cells[i].as_ref(),
+        }
+    }
+
+    /// (kappa m, kappa dm/dphi) at face f for the porosity `phi` there.
+    fn face_mobility(&self, f: usize, phi: f64) -> (f64, f64) {
+        let (m, dm) = self.permeability.mobility_and_slope(phi);
+        match &self.medium {
+            None => (m, dm),
+            Some(medium) => (medium.faces[f] * m, medium.faces[f] * dm),
+        }
     }
 
     pub fn law(&self) -> &dyn StressLaw {
@@ -84,7 +151,14 @@ impl FiniteVolume {
 
     /// Evaluate s' at every cell and the fluxes at every face (Q_N = 0).
     fn update_fluxes(&mut self, phi_b: f64, s_star: f64, phi: &[f64]) {
-        self.law.stress_and_slope_into(phi, &mut self.stress, &mut self.slope);
+        match &self.medium {
+            None => self.law.stress_and_slope_into(phi, &mut self.stress, &mut self.slope),
+            Some(medium) => {
+                for (((law, &p), s), d) in medium.cells.iter().zip(phi).zip(&mut self.stress).zip(&mut self.slope) {
+                    (*s, *d) = law.stress_and_slope(p);
+                }
+            }
+        }
         let h = self.h;
         self.flux[0] = self.muscle_flux(phi_b, s_star, self.stress[0]);
         // Interior faces 1..N-1 between cells f-1 and f, with the permeability's match hoisted out of
@@ -98,13 +172,18 @@ impl FiniteVolume {
             Permeability::Constant => interior_fluxes(interior, phi, stress, h, |p| Permeability::Constant.mobility(p)),
             Permeability::ConstantMobility => interior_fluxes(interior, phi, stress, h, |_| 1.0),
         }
+        if let Some(medium) = &self.medium {
+            for (q, kappa) in interior.iter_mut().zip(&medium.faces[1..cells]) {
+                *q *= kappa;
+            }
+        }
         self.flux[cells] = 0.0;
     }
 
     /// Q_0 = -m(phi_b) (s'_0 - s*) / (h/2): the flux through the muscle face (the inflow), given the
     /// stress s'_0 of the first cell.
     fn muscle_flux(&self, phi_b: f64, s_star: f64, stress_0: f64) -> f64 {
-        -self.permeability.mobility(phi_b) * (stress_0 - s_star) / (0.5 * self.h)
+        -self.face_mobility(0, phi_b).0 * (stress_0 - s_star) / (0.5 * self.h)
     }
 
     /// The inflow Q_0 and its rate dQ_0/dt, from the boundary value, the first cell and their rates
@@ -119,8 +198,8 @@ impl FiniteVolume {
         phi_0: f64,
         dphi_0: f64,
     ) -> (f64, f64) {
-        let (s0, ds0) = self.law.stress_and_slope(phi_0);
-        let (m, dm) = self.permeability.mobility_and_slope(phi_b);
+        let (s0, ds0) = self.cell_law(0).stress_and_slope(phi_0);
+        let (m, dm) = self.face_mobility(0, phi_b);
         let q0 = self.muscle_flux(phi_b, s_star, s0);
         let rate = -(dm * dphi_b * (s0 - s_star) + m * (ds0 * dphi_0 - ds_star)) / (0.5 * self.h);
         (q0, rate)
@@ -136,12 +215,12 @@ impl FiniteVolume {
     fn face_slopes(&self, f: usize, phi_b: f64, s_star: f64, phi: &[f64]) -> FaceSlopes {
         let h = self.h;
         if f == 0 {
-            let (m, dm) = self.permeability.mobility_and_slope(phi_b);
+            let (m, dm) = self.face_mobility(0, phi_b);
             FaceSlopes { left: -dm * (self.stress[0] - s_star) / (0.5 * h), right: -m * self.slope[0] / (0.5 * h) }
         } else if f == self.cells {
             FaceSlopes::default()
         } else {
-            let (m, dm) = self.permeability.mobility_and_slope(0.5 * (phi[f - 1] + phi[f]));
+            let (m, dm) = self.face_mobility(f, 0.5 * (phi[f - 1] + phi[f]));
             let jump = (self.stress[f] - self.stress[f - 1]) / h;
             let mean = -0.5 * dm * jump;
             FaceSlopes { left: mean + m * self.slope[f - 1] / h, right: mean - m * self.slope[f] / h }
@@ -268,6 +347,40 @@ mod tests {
         ]
     }
 
+    /// Heterogeneous grids: FIB with c_f, theta_0 and the stiffness varying, neo with a damaged
+    /// stiffness, NH with a permeability table; one profile shape each (gaussian, linear, table,
+    /// constant), for the stiffness and for the permeability.
+    fn heterogeneous(cells: usize) -> Vec<FiniteVolume> {
+        use crate::physics::{Neo, Stiffened};
+        use crate::scene::Profile;
+        let gaussian = Profile::Gaussian { base: 1.0, location: 0.4, depth: 0.6, width: 0.15 };
+        let linear = Profile::Linear { at_0: 0.5, at_1: 1.5 };
+        let table = Profile::Table { z: vec![0.0, 0.3, 0.7, 1.0], value: vec![1.0, 0.4, 2.0, 0.8] };
+        let constant = Profile::Constant(0.7);
+        let kc = Permeability::KozenyCarman { phi_0: 0.55 };
+        let fib = |z: f64| -> Arc<dyn StressLaw> {
+            let law = Arc::new(Fib::new(0.64 - 0.2 * z, 0.23 + 0.13 * z, 0.01, 0.3));
+            Arc::new(Stiffened::new(law, gaussian.at(z)))
+        };
+        let neo =
+            |z: f64| -> Arc<dyn StressLaw> { Arc::new(Stiffened::new(Arc::new(Neo::new(1.0, 0.3)), table.at(z))) };
+        let nh = |z: f64| -> Arc<dyn StressLaw> {
+            Arc::new(Stiffened::new(Arc::new(NeoHookean::new(NeoHookeanCoefficients::new(0.6436, 0.3))), linear.at(z)))
+        };
+        vec![
+            FiniteVolume::heterogeneous(fib(0.0), kc, Medium::new(cells, fib, |z| linear.at(z))),
+            FiniteVolume::heterogeneous(neo(0.0), kc, Medium::new(cells, neo, |z| gaussian.at(z))),
+            FiniteVolume::heterogeneous(nh(0.0), Permeability::Constant, Medium::new(cells, nh, |z| table.at(z))),
+            FiniteVolume::heterogeneous(fib(0.0), kc, Medium::new(cells, fib, |z| constant.at(z))),
+        ]
+    }
+
+    /// Every grid of the Jacobian tests: homogeneous and heterogeneous, with the boundary law.
+    fn grids(cells: usize) -> Vec<FiniteVolume> {
+        let homogeneous = laws().into_iter().map(|(law, perm)| FiniteVolume::new(law, perm, cells));
+        homogeneous.chain(heterogeneous(cells)).collect()
+    }
+
     /// Relative difference of two Jacobians, entry by entry, against the largest entry of the row.
     fn assert_close(analytic: &Dense, fd: &Dense, what: &str) {
         let n = analytic.n;
@@ -282,11 +395,10 @@ mod tests {
 
     #[test]
     fn ode_jacobian_matches_finite_differences() {
-        for (law, perm) in laws() {
-            let n = 12;
-            let mut fv = FiniteVolume::new(law.clone(), perm, n);
+        let n = 12;
+        for mut fv in grids(n) {
             let s_star = 0.024642857142857144;
-            let phi_b = invert_stress(law.as_ref(), s_star).unwrap();
+            let phi_b = invert_stress(fv.law(), s_star).unwrap();
             for phi in states(n) {
                 let mut analytic = Dense { n, a: vec![0.0; n * n] };
                 fv.rhs_jacobian(phi_b, s_star, &phi, &mut analytic);
@@ -304,17 +416,16 @@ mod tests {
                         fd.a[r * n + c] = (plus[r] - minus[r]) / (2.0 * e);
                     }
                 }
-                assert_close(&analytic, &fd, law.name());
+                assert_close(&analytic, &fd, fv.law().name());
             }
         }
     }
 
     #[test]
     fn dae_jacobian_matches_finite_differences() {
-        for (law, perm) in laws() {
-            let cells = 10;
-            let n = cells + 1;
-            let mut fv = FiniteVolume::new(law.clone(), perm, cells);
+        let cells = 10;
+        let n = cells + 1;
+        for mut fv in grids(cells) {
             let s_star = 0.02;
             let cj = 37.0;
             for phi in states(cells) {
@@ -339,7 +450,7 @@ mod tests {
                         fd.a[r * n + c] = (plus[r] - minus[r]) / (2.0 * e);
                     }
                 }
-                assert_close(&analytic, &fd, law.name());
+                assert_close(&analytic, &fd, fv.law().name());
             }
         }
     }
@@ -347,9 +458,9 @@ mod tests {
     /// The inflow's rate is its derivative along the ODE: Q_0 at (phi + e phi', phi_b(t + e), s*(t + e)).
     #[test]
     fn inflow_rate_is_the_time_derivative_along_the_ode() {
-        for (law, perm) in laws() {
-            let n = 20;
-            let mut fv = FiniteVolume::new(law.clone(), perm, n);
+        let n = 20;
+        for mut fv in grids(n) {
+            let law = fv.law_arc();
             let s_at = |t: f64| 0.02 * (1.0 - (3.0 * t).cos()) + 0.001;
             let ds_at = |t: f64| 0.06 * (3.0 * t).sin();
             let t = 0.4;
@@ -394,11 +505,46 @@ mod tests {
     #[test]
     fn fluxes_telescope_to_the_inflow() {
         let n = 50;
-        let mut fv = FiniteVolume::new(Arc::new(Fib::paper()), Permeability::KozenyCarman { phi_0: 0.55 }, n);
+        for mut fv in grids(n) {
+            let phi = &states(n)[1];
+            let mut dphi = vec![0.0; n];
+            fv.rhs(0.06, 0.0246, phi, &mut dphi);
+            let volume_rate: f64 = dphi.iter().sum::<f64>() * fv.h();
+            assert!((volume_rate - fv.fluxes()[0]).abs() < 1e-12 * fv.fluxes()[0].abs());
+        }
+    }
+
+    /// The heterogeneous right-hand side is the module docs' formula: cell laws at the centres, the
+    /// permeability factor at the face positions (Z = 0 for the muscle face), written out here.
+    #[test]
+    fn heterogeneous_fluxes_are_the_documented_scheme() {
+        use crate::physics::Stiffened;
+        let n = 16;
+        let h = 1.0 / n as f64;
+        let kc = Permeability::KozenyCarman { phi_0: 0.55 };
+        let stiffness = |z: f64| 1.0 - 0.5 * (-(z - 0.3f64).powi(2) / 0.02).exp();
+        let kappa = |z: f64| 0.4 + z * z;
+        let law_at = |z: f64| -> Arc<dyn StressLaw> { Arc::new(Stiffened::new(Arc::new(Fib::paper()), stiffness(z))) };
+        let mut fv = FiniteVolume::heterogeneous(law_at(0.0), kc, Medium::new(n, law_at, kappa));
         let phi = &states(n)[1];
+        let (phi_b, s_star) = (0.05, 0.012);
         let mut dphi = vec![0.0; n];
-        fv.rhs(0.06, 0.0246, phi, &mut dphi);
-        let volume_rate: f64 = dphi.iter().sum::<f64>() * fv.h();
-        assert!((volume_rate - fv.fluxes()[0]).abs() < 1e-12 * fv.fluxes()[0].abs());
+        fv.rhs(phi_b, s_star, phi, &mut dphi);
+        let s: Vec<f64> = (0..n).map(|i| Fib::paper().stress(phi[i]) * stiffness((i as f64 + 0.5) * h)).collect();
+        let mut q = vec![0.0; n + 1];
+        q[0] = -kappa(0.0) * kc.mobility(phi_b) * (s[0] - s_star) / (h / 2.0);
+        for f in 1..n {
+            q[f] = -kappa(f as f64 * h) * kc.mobility(0.5 * (phi[f - 1] + phi[f])) * (s[f] - s[f - 1]) / h;
+        }
+        for i in 0..n {
+            let expected = -(q[i + 1] - q[i]) / h;
+            assert!(
+                (dphi[i] - expected).abs() < 1e-12 * expected.abs().max(1e-3),
+                "cell {i}: {} vs {expected}",
+                dphi[i]
+            );
+        }
+        // The boundary equation is the law at Z = 0.
+        assert_eq!(fv.law().stress(phi_b), Fib::paper().stress(phi_b) * stiffness(0.0));
     }
 }

@@ -39,10 +39,7 @@ const FIGURES: &str = "figures";
 fn is_result_file(name: &str, listed: &[String]) -> bool {
     let table =
         |m: Model| name.strip_prefix(m.file_prefix()).is_some_and(|r| r.starts_with('_') && r.ends_with(".csv"));
-    name == "run.json"
-        || name == FIGURES
-        || listed.iter().any(|l| l == name)
-        || [Model::Fib, Model::NeoHookean, Model::Linear].into_iter().any(table)
+    name == "run.json" || name == FIGURES || listed.iter().any(|l| l == name) || Model::all().any(table)
 }
 
 fn io(path: &Path) -> impl FnOnce(std::io::Error) -> WriteError + '_ {

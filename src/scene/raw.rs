@@ -9,6 +9,8 @@ struct RawScene {
     models: Option<Vec<String>>,
     #[serde(default)]
     material: RawMaterial,
+    #[serde(default)]
+    heterogeneity: heterogeneity::RawHeterogeneity,
     load: Option<RawLoad>,
     #[serde(default)]
     mesh: RawMesh,
@@ -31,6 +33,8 @@ struct RawMaterial {
     e_m: Option<f64>,
     #[serde(rename = "E_T")]
     e_t: Option<f64>,
+    #[serde(rename = "M")]
+    m: Option<f64>,
     c_f: Option<f64>,
     theta_0: Option<f64>,
     nu: Option<f64>,
@@ -197,6 +201,11 @@ impl Checker<'_> {
             None if raw.c_f.is_none() && raw.e_m.is_none() && base.is_some() => base.map_or(0.0, |b| b.e_t * b.e_f_gpa),
             None => c_f * e_f + (1.0 - c_f) * e_m,
         };
+        // The neo law's modulus; by default E_T, so that neo and NH start with the same stiffness.
+        let m = match raw.m {
+            Some(v) => self.check(&key("M"), v, v > 0.0, "a positive modulus in GPa")?,
+            None => base.map_or(e_t, |b| b.m * b.e_f_gpa),
+        };
         let permeability_name = match raw.permeability.as_deref().or(base.map(|b| b.permeability_name)) {
             None | Some("kozeny-carman") => "kozeny-carman",
             Some("constant") => "constant",
@@ -219,6 +228,7 @@ impl Checker<'_> {
             e_f_gpa: e_f,
             e_m: e_m / e_f,
             e_t: e_t / e_f,
+            m: m / e_f,
             c_f,
             theta_0,
             nu,
@@ -312,6 +322,56 @@ impl Checker<'_> {
     }
 }
 
+/// The FIB parameters' profiles need a law with fibrils; and every cell of a heterogeneous tendon
+/// must reach the loads with its own parameters (at steady state s'(phi_i; Z_i) = s*).
+fn check_heterogeneity(
+    c: &Checker,
+    heterogeneity: &Heterogeneity,
+    material: &Material,
+    models: &[Model],
+    load: Option<&LoadHistory>,
+    cells: usize,
+) -> Result<(), SceneError> {
+    if heterogeneity.is_uniform() || models.is_empty() {
+        return Ok(());
+    }
+    for (key, given) in [("c_f", heterogeneity.c_f.is_some()), ("theta_0", heterogeneity.theta_0.is_some())] {
+        if given && !models.iter().any(|m| m.has_fibrils(material)) {
+            let names: Vec<&str> = models.iter().map(|m| m.name()).collect();
+            return Err(c.err(
+                &format!("[heterogeneity] {key}"),
+                format!("only laws with fibrils have {key}, and none of the models ({}) has", names.join(", ")),
+            ));
+        }
+    }
+    let Some(load) = load else { return Ok(()) };
+    let (lo, hi) = load.range();
+    let h = 1.0 / cells as f64;
+    for &model in models {
+        for z in std::iter::once(0.0).chain((0..cells).map(|i| (i as f64 + 0.5) * h)) {
+            for s in [lo, hi] {
+                let e_f = material.e_f_gpa;
+                match invert_stress(heterogeneity.law_at(model, material, z).as_ref(), s) {
+                    Ok(phi) if phi > -material.phi_0 => {}
+                    Ok(phi) => {
+                        return Err(c.err(
+                            "[heterogeneity]",
+                            format!(
+                                "the {} law at Z = {z} needs phi = {phi:.4} for s* = {:e} GPa, below -Phi_0 = {} (negative porosity)",
+                                model.name(),
+                                s * e_f,
+                                -material.phi_0
+                            ),
+                        ))
+                    }
+                    Err(e) => return Err(c.err("[heterogeneity]", format!("at Z = {z}: {e}"))),
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
 /// A number as a user would write it: 1e-300, not three hundred zeros.
 fn number(value: f64) -> String {
     if value != 0.0 && value.is_finite() && !(1e-4..1e15).contains(&value.abs()) {
@@ -346,8 +406,7 @@ fn quantities(
         if quantities.contains(&q) {
             return Err(c.err(key, format!("\"{n}\" is listed twice")));
         }
-        let has_fibrils = |m: &Model| m.law(material).components(0.0).is_some();
-        if q.needs_fibrils() && !models.is_empty() && !models.iter().any(has_fibrils) {
+        if q.needs_fibrils() && !models.is_empty() && !models.iter().any(|m| m.has_fibrils(material)) {
             let names: Vec<&str> = models.iter().map(|m| m.name()).collect();
             return Err(c.err(
                 key,
@@ -469,19 +528,20 @@ pub(super) fn parse(text: &str, file: &str, name: &str, overrides: &Overrides) -
         serde_path_to_error::deserialize(toml::Deserializer::new(text)).map_err(|e| toml_error(text, file, &e))?;
     let c = Checker { file };
     let material = c.material(&raw.material, None, "material")?;
+    let heterogeneity =
+        heterogeneity::parse(&raw.heterogeneity, file, Path::new(file).parent().unwrap_or(Path::new("")))?;
 
     let models = match &raw.models {
         None if raw.laws.is_some() => Vec::new(),
         None => return Err(c.err("models", "missing: list the models to run, e.g. models = [\"FIB\", \"NH\"]")),
         Some(list) if list.is_empty() && raw.laws.is_none() => {
-            return Err(c.err("models", "empty: list at least one of \"FIB\", \"NH\", \"linear\""))
+            return Err(c.err("models", format!("empty: list at least one of {}", Model::choices())))
         }
         Some(list) => {
             let mut models = Vec::new();
             for m in list {
-                let model = Model::parse(m).ok_or_else(|| {
-                    c.err("models", format!("\"{m}\" is not allowed: must be \"FIB\", \"NH\" or \"linear\""))
-                })?;
+                let model = Model::parse(m)
+                    .ok_or_else(|| c.err("models", format!("\"{m}\" is not allowed: must be {}", Model::choices())))?;
                 if models.contains(&model) {
                     return Err(c.err("models", format!("\"{m}\" is listed twice")));
                 }
@@ -527,6 +587,7 @@ pub(super) fn parse(text: &str, file: &str, name: &str, overrides: &Overrides) -
         Some(n) => check_cells(n, &c, "[mesh] cells (from --cells)")?,
         None => check_cells(raw.mesh.cells.unwrap_or(DEFAULT_CELLS as i64), &c, "[mesh] cells")?,
     };
+    check_heterogeneity(&c, &heterogeneity, &material, &models, load.as_ref(), cells)?;
 
     let s = &raw.solver;
     let positive = |key: &str, v: f64| c.check(key, v, v > 0.0, "a positive number");
@@ -679,7 +740,7 @@ pub(super) fn parse(text: &str, file: &str, name: &str, overrides: &Overrides) -
                 let model = Model::parse(&set.model).ok_or_else(|| {
                     c.err(
                         &format!("[{section}] model"),
-                        format!("\"{}\" is not allowed: must be \"FIB\", \"NH\" or \"linear\"", set.model),
+                        format!("\"{}\" is not allowed: must be {}", set.model, Model::choices()),
                     )
                 })?;
                 sets.push(LawSet {
@@ -703,6 +764,7 @@ pub(super) fn parse(text: &str, file: &str, name: &str, overrides: &Overrides) -
         source: text.to_string(),
         models,
         material,
+        heterogeneity,
         load,
         cells,
         solver,
@@ -789,5 +851,39 @@ probes = [1.0]
         let e = with("fortran").unwrap_err();
         assert_eq!(e.key, "[solver] kernels");
         assert!(e.message.contains("\"rust\" or \"sundials\""), "{e}");
+    }
+
+    #[test]
+    fn heterogeneity_is_validated_against_the_models_and_the_load() {
+        let with = |models: &str, section: &str| {
+            parse_str(
+                &GOOD.replace(r#"models = ["FIB", "NH"]"#, &format!("models = {models}\n[heterogeneity]\n{section}")),
+            )
+        };
+        let s = with(r#"["FIB", "neo"]"#, "c_f = { shape = \"linear\", at_0 = 0.5, at_1 = 0.7 }").unwrap();
+        assert!(!s.heterogeneity.is_uniform());
+        assert_eq!(s.parameters_at(0.5).c_f, 0.6);
+        let e = with(r#"["NH", "neo"]"#, "theta_0 = 0.3").unwrap_err();
+        assert_eq!(e.key, "[heterogeneity] theta_0");
+        assert!(e.message.contains("none of the models (NH, neo)"), "{e}");
+        let e = with(r#"["NH"]"#, "damage = 0.5").unwrap_err();
+        assert!(
+            e.to_string().contains("[heterogeneity] damage: unknown key: allowed here: stiffness, permeability"),
+            "{e}"
+        );
+        // A soft band that cannot hold the load without negative porosity: named with its Z.
+        let text = GOOD.replace("s_star = 0.069", "s_star = -0.3").replace(r#"["FIB", "NH"]"#, r#"["NH"]"#);
+        let e = parse_str(&text.replace(
+            "[load]",
+            "[heterogeneity]\nstiffness = { shape = \"gaussian\", location = 0.5, depth = 0.95, width = 0.05 }\n[load]",
+        ))
+        .unwrap_err();
+        assert!(
+            e.key == "[heterogeneity]"
+                && e.message.contains("the NH law at Z = 0.4")
+                && e.message.contains("negative porosity"),
+            "{e}"
+        );
+        assert!(parse_str(&text).is_ok());
     }
 }

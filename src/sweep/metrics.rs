@@ -65,7 +65,7 @@ impl Metric {
         }
         let load = scene.load().ok_or("the scene has no load")?;
         let field_ok = |q: Quantity| {
-            if q.needs_fibrils() && model != Model::Fib {
+            if q.needs_fibrils() && !model.has_fibrils(&scene.material) {
                 Err(format!("{} is not defined for the {} law (no fibrils)", q.name(), model.name()))
             } else {
                 Ok(())
