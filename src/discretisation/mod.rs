@@ -1,16 +1,57 @@
 //! The authors' cell-centred finite-volume scheme for d phi/dt = -dQ/dZ, Q = -(k/J) ds'/dZ, in flux
 //! form, with its exact Jacobian. One source for both solver forms:
 //!
-//! - DAE (IDA): unknowns (phi_b, phi_0, ..., phi_{N-1}); the muscle boundary value phi_b obeys the
-//!   algebraic equation s'(phi_b) = s*(t).
-//! - ODE (CVODE): unknowns phi_0..phi_{N-1}; phi_b(t) is given (the inverted law).
+//! - DAE (IDA): unknowns (phi_b, phi_0, ..., phi_{N-1}); the muscle boundary value phi_b is
+//!   algebraic: phi_b = B(t, phi_0), the value the muscle-end condition gives (see [`MuscleEnd`]).
+//! - ODE (CVODE): unknowns phi_0..phi_{N-1}; phi_b(t) is given (the same B).
 //!
 //! Faces f = 0..N: face 0 is the muscle (Z = 0), face N the bone (Z = 1, no flux), face f in between
 //! separates cells f-1 and f. Both Jacobians are tridiagonal.
 
-use crate::physics::{Permeability, StressLaw};
+use crate::physics::{invert_stress, NoPreimage, Permeability, StressLaw};
 use crate::sundials::{MatrixSink, Pattern};
 use std::sync::Arc;
+
+/// The condition at the muscle end Z = 0 at one time.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum MuscleEnd {
+    /// Applied stress: s'(phi_b) = s*(t), and the face flux Q_0 = -m(phi_b) (s'_0 - s*) / (h/2).
+    Stress(f64),
+    /// Applied displacement: the inflow Q_0 = du/dt is prescribed, and phi_b obeys the face-flux
+    /// condition -m(phi_b) (s'_0 - s'(phi_b)) / (h/2) = du/dt.
+    Inflow(f64),
+}
+
+impl From<f64> for MuscleEnd {
+    /// A bare number is an applied stress s*.
+    fn from(s_star: f64) -> Self {
+        MuscleEnd::Stress(s_star)
+    }
+}
+
+/// Why the muscle-end condition has no boundary value.
+#[derive(Debug, Clone, PartialEq)]
+pub enum BoundaryError {
+    /// The law cannot reach the applied stress.
+    Unreachable(NoPreimage),
+    /// Fluid cannot cross the muscle face at the prescribed rate: the face flux from cell 0 is at most
+    /// `limit` in that direction (the mobility vanishes with the porosity, or the flux turns over).
+    Infeasible { inflow: f64, limit: f64 },
+}
+
+impl std::fmt::Display for BoundaryError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            BoundaryError::Unreachable(e) => e.fmt(f),
+            BoundaryError::Infeasible { inflow, limit } => write!(
+                f,
+                "the prescribed {} rate du/dt = {inflow:e} is infeasible: the permeability lets at most {:e} through the muscle face",
+                if *inflow < 0.0 { "shortening" } else { "extension" },
+                limit.abs()
+            ),
+        }
+    }
+}
 
 /// The grid and the constitutive laws, with scratch space so the residual never allocates.
 pub struct FiniteVolume {
@@ -23,6 +64,10 @@ pub struct FiniteVolume {
     slope: Vec<f64>,
     /// Q at faces 0..=N.
     flux: Vec<f64>,
+    /// The last applied stress inverted and its phi_b (a phase's load is often constant).
+    inverted: Option<(f64, f64)>,
+    /// Why the last residual or Jacobian found no boundary value (its r_0 is then NaN).
+    boundary_failure: Option<BoundaryError>,
 }
 
 /// Q_f = -m((phi_{f-1} + phi_f)/2) (s_f - s_{f-1}) / h into `flux[f - 1]` for f = 1..N-1.
@@ -52,6 +97,8 @@ impl FiniteVolume {
             stress: vec![0.0; cells],
             slope: vec![0.0; cells],
             flux: vec![0.0; cells + 1],
+            inverted: None,
+            boundary_failure: None,
         }
     }
 
@@ -83,10 +130,13 @@ impl FiniteVolume {
     }
 
     /// Evaluate s' at every cell and the fluxes at every face (Q_N = 0).
-    fn update_fluxes(&mut self, phi_b: f64, s_star: f64, phi: &[f64]) {
+    fn update_fluxes(&mut self, phi_b: f64, end: MuscleEnd, phi: &[f64]) {
         self.law.stress_and_slope_into(phi, &mut self.stress, &mut self.slope);
         let h = self.h;
-        self.flux[0] = self.muscle_flux(phi_b, s_star, self.stress[0]);
+        self.flux[0] = match end {
+            MuscleEnd::Stress(s_star) => self.muscle_flux(phi_b, s_star, self.stress[0]),
+            MuscleEnd::Inflow(q) => q,
+        };
         // Interior faces 1..N-1 between cells f-1 and f, with the permeability's match hoisted out of
         // the loop and iterators instead of indices, so that the loop vectorises.
         let interior = &mut self.flux[1..self.cells];
@@ -107,22 +157,131 @@ impl FiniteVolume {
     }
 
     /// The inflow Q_0 and its rate dQ_0/dt, from the boundary value, the first cell and their rates
-    /// (O(1) work). The rates should be the integrator's own (BDF) derivatives: the scheme's exact
-    /// d phi_0/dt at a slightly perturbed state carries the fast boundary-cell mode, amplified by 2/h.
+    /// (O(1) work), given the muscle-end condition and its rate (ds*/dt, or d^2u/dt^2). The rates
+    /// should be the integrator's own (BDF) derivatives: the scheme's exact d phi_0/dt at a slightly
+    /// perturbed state carries the fast boundary-cell mode, amplified by 2/h.
     pub fn inflow_and_rate(
         &self,
         phi_b: f64,
         dphi_b: f64,
-        s_star: f64,
-        ds_star: f64,
+        end: impl Into<MuscleEnd>,
+        end_rate: f64,
         phi_0: f64,
         dphi_0: f64,
     ) -> (f64, f64) {
+        let s_star = match end.into() {
+            MuscleEnd::Stress(s_star) => s_star,
+            MuscleEnd::Inflow(q) => return (q, end_rate),
+        };
         let (s0, ds0) = self.law.stress_and_slope(phi_0);
         let (m, dm) = self.permeability.mobility_and_slope(phi_b);
         let q0 = self.muscle_flux(phi_b, s_star, s0);
-        let rate = -(dm * dphi_b * (s0 - s_star) + m * (ds0 * dphi_0 - ds_star)) / (0.5 * self.h);
+        let rate = -(dm * dphi_b * (s0 - s_star) + m * (ds0 * dphi_0 - end_rate)) / (0.5 * self.h);
         (q0, rate)
+    }
+
+    /// The total stress at the muscle end (uniform in Z since P(0, t) = 0): s* under stress control,
+    /// the reaction s'(phi_b) under displacement control.
+    pub fn total_stress(&self, phi_b: f64, end: MuscleEnd) -> f64 {
+        match end {
+            MuscleEnd::Stress(s_star) => s_star,
+            MuscleEnd::Inflow(_) => self.law.stress(phi_b),
+        }
+    }
+
+    /// The boundary value phi_b = B(end, phi_0) that the muscle-end condition gives, and dB/dphi_0.
+    /// Stress: the inverted law (0 slope). Inflow: the root of G(phi_b) = m(phi_b) (s'(phi_b) - s'_0)
+    /// = q h/2 on the branch through phi_b = phi_0 where G increases, and dB/dphi_0 = m s'(phi_0)/G'.
+    pub fn boundary_value(&mut self, end: impl Into<MuscleEnd>, phi_0: f64) -> Result<(f64, f64), BoundaryError> {
+        match end.into() {
+            MuscleEnd::Stress(s_star) => {
+                if let Some((s, phi_b)) = self.inverted {
+                    if s == s_star {
+                        return Ok((phi_b, 0.0));
+                    }
+                }
+                let phi_b = invert_stress(self.law.as_ref(), s_star).map_err(BoundaryError::Unreachable)?;
+                self.inverted = Some((s_star, phi_b));
+                Ok((phi_b, 0.0))
+            }
+            MuscleEnd::Inflow(q) => {
+                let (s0, ds0) = self.law.stress_and_slope(phi_0);
+                let phi_b = self.solve_face_flux(q, phi_0, s0)?;
+                let (m, dm) = self.permeability.mobility_and_slope(phi_b);
+                let (sb, dsb) = self.law.stress_and_slope(phi_b);
+                Ok((phi_b, m * ds0 / (dm * (sb - s0) + m * dsb)))
+            }
+        }
+    }
+
+    /// phi_b with m(phi_b) (s'(phi_b) - s0) = q h/2: bracketing outward from phi_0 while the face
+    /// flux keeps growing, then Newton safeguarded by bisection to round-off.
+    fn solve_face_flux(&self, q: f64, phi_0: f64, s0: f64) -> Result<f64, BoundaryError> {
+        let target = 0.5 * q * self.h;
+        // g(p) = G(p) - target with G'(p) = dm (s - s0) + m ds.
+        let g = |p: f64| {
+            let (m, dm) = self.permeability.mobility_and_slope(p);
+            let (s, ds) = self.law.stress_and_slope(p);
+            (m * (s - s0) - target, dm * (s - s0) + m * ds)
+        };
+        if target == 0.0 {
+            return Ok(phi_0);
+        }
+        // The physical range: J > 0, and under Kozeny-Carman a positive porosity (the mobility is zero
+        // at phi = -Phi_0).
+        let floor = match self.permeability {
+            Permeability::KozenyCarman { phi_0: p0 } => -p0.min(1.0),
+            Permeability::Constant => -1.0,
+        };
+        let direction = target.signum();
+        let (mut inner, mut step) = (phi_0, 1e-3 * (1.0 + phi_0.abs()));
+        let mut best = 0.0_f64;
+        let outer = loop {
+            let mut trial = inner + direction * step;
+            if trial <= floor {
+                trial = 0.5 * (inner + floor);
+                if trial == inner {
+                    return Err(BoundaryError::Infeasible { inflow: q, limit: 2.0 * best / self.h });
+                }
+            }
+            let (value, slope) = g(trial);
+            if value * direction >= 0.0 {
+                break trial;
+            }
+            if slope <= 0.0 {
+                // The face flux turned over before reaching the prescribed rate.
+                return Err(BoundaryError::Infeasible { inflow: q, limit: 2.0 * (value + target) / self.h });
+            }
+            best = value + target;
+            inner = trial;
+            step *= 2.0;
+            if step > 1e6 {
+                return Err(BoundaryError::Infeasible { inflow: q, limit: 2.0 * best / self.h });
+            }
+        };
+        let (mut lo, mut hi) = if inner < outer { (inner, outer) } else { (outer, inner) };
+        let mut p = 0.5 * (lo + hi);
+        for _ in 0..200 {
+            let (value, slope) = g(p);
+            if value == 0.0 {
+                return Ok(p);
+            }
+            // G increases on the bracket in either direction.
+            if value < 0.0 {
+                lo = p;
+            } else {
+                hi = p;
+            }
+            let newton = p - value / slope;
+            let next = if slope > 0.0 && newton > lo && newton < hi { newton } else { 0.5 * (lo + hi) };
+            if (next - p).abs() <= 4.0 * f64::EPSILON * p.abs().max(f64::MIN_POSITIVE)
+                || hi - lo <= 4.0 * f64::EPSILON * hi.abs().max(lo.abs())
+            {
+                return Ok(next);
+            }
+            p = next;
+        }
+        Ok(p)
     }
 
     /// The fluxes of the last evaluation, at faces 0..=N.
@@ -132,11 +291,20 @@ impl FiniteVolume {
 
     /// Slopes of face f's flux with respect to its two neighbours (for face 0, phi_b and phi_0).
     /// Needs `update_fluxes` at the same state first (for the cached stresses).
-    fn face_slopes(&self, f: usize, phi_b: f64, s_star: f64, phi: &[f64]) -> FaceSlopes {
+    fn face_slopes(&self, f: usize, phi_b: f64, end: MuscleEnd, phi: &[f64]) -> FaceSlopes {
         let h = self.h;
         if f == 0 {
-            let (m, dm) = self.permeability.mobility_and_slope(phi_b);
-            FaceSlopes { left: -dm * (self.stress[0] - s_star) / (0.5 * h), right: -m * self.slope[0] / (0.5 * h) }
+            match end {
+                MuscleEnd::Stress(s_star) => {
+                    let (m, dm) = self.permeability.mobility_and_slope(phi_b);
+                    FaceSlopes {
+                        left: -dm * (self.stress[0] - s_star) / (0.5 * h),
+                        right: -m * self.slope[0] / (0.5 * h),
+                    }
+                }
+                // A prescribed inflow depends on neither.
+                MuscleEnd::Inflow(_) => FaceSlopes::default(),
+            }
         } else if f == self.cells {
             FaceSlopes::default()
         } else {
@@ -148,8 +316,8 @@ impl FiniteVolume {
     }
 
     /// The ODE right-hand side d phi_i/dt = -(Q_{i+1} - Q_i)/h with the boundary value given.
-    pub fn rhs(&mut self, phi_b: f64, s_star: f64, phi: &[f64], dphi: &mut [f64]) {
-        self.update_fluxes(phi_b, s_star, phi);
+    pub fn rhs(&mut self, phi_b: f64, end: impl Into<MuscleEnd>, phi: &[f64], dphi: &mut [f64]) {
+        self.update_fluxes(phi_b, end.into(), phi);
         let h = self.h;
         for (d, (&west, &east)) in dphi.iter_mut().zip(self.flux.iter().zip(self.flux.iter().skip(1))) {
             *d = -(east - west) / h;
@@ -157,16 +325,26 @@ impl FiniteVolume {
     }
 
     /// d rhs / d phi (tridiagonal, N x N) written into `jac`.
-    pub fn rhs_jacobian(&mut self, phi_b: f64, s_star: f64, phi: &[f64], jac: &mut dyn MatrixSink) {
-        self.update_fluxes(phi_b, s_star, phi);
-        self.cell_rows(phi_b, s_star, phi, 0, -1.0, 0.0, jac);
+    pub fn rhs_jacobian(&mut self, phi_b: f64, end: impl Into<MuscleEnd>, phi: &[f64], jac: &mut dyn MatrixSink) {
+        let end = end.into();
+        self.update_fluxes(phi_b, end, phi);
+        self.cell_rows(phi_b, end, phi, 0, -1.0, 0.0, jac);
     }
 
-    /// The DAE residual for y = (phi_b, phi_0..): r_0 = s'(phi_b) - s*, r_{1+i} = phi_i' - rhs_i.
-    pub fn residual(&mut self, s_star: f64, y: &[f64], yp: &[f64], r: &mut [f64]) {
+    /// The DAE residual for y = (phi_b, phi_0..): r_{1+i} = phi_i' - rhs_i, and the algebraic row in
+    /// porosity units, r_0 = phi_b - B(end, phi_0) ([`Self::boundary_value`]).
+    ///
+    /// Why not s'(phi_b) - s*: in the slack state (J near 1, all fibrils crimped) ds'/dphi is of the
+    /// order of the matrix modulus, so that row's Newton entry fell to E_m (1e-12 GPa makes it 4e-13)
+    /// and s' - s* near s* = 0 behaves like phi_b^2 on the toe: Newton converged linearly there and
+    /// IDA took 150,000 unloading steps. r_0 = phi_b - B has the entry 1 whatever the law; B itself is
+    /// solved to round-off (a scalar problem, O(1) work against the O(N) residual).
+    /// Without a boundary value r_0 is NaN and [`Self::take_boundary_failure`] says why.
+    pub fn residual(&mut self, end: impl Into<MuscleEnd>, y: &[f64], yp: &[f64], r: &mut [f64]) {
+        let end = end.into();
         let (phi_b, phi) = (y[0], &y[1..]);
-        r[0] = self.law.stress(phi_b) - s_star;
-        self.update_fluxes(phi_b, s_star, phi);
+        r[0] = phi_b - self.recorded_boundary_value(end, phi[0]).0;
+        self.update_fluxes(phi_b, end, phi);
         let h = self.h;
         let faces = self.flux.iter().zip(self.flux.iter().skip(1));
         for ((ri, &ypi), (&west, &east)) in r[1..].iter_mut().zip(&yp[1..]).zip(faces) {
@@ -174,25 +352,56 @@ impl FiniteVolume {
         }
     }
 
-    /// dr/dy + c_j dr/dy' for the DAE residual, (N + 1) x (N + 1) tridiagonal.
-    pub fn residual_jacobian(&mut self, s_star: f64, cj: f64, y: &[f64], jac: &mut dyn MatrixSink) {
-        let (phi_b, phi) = (y[0], &y[1..]);
-        self.update_fluxes(phi_b, s_star, phi);
-        jac.set(0, 0, self.law.dstress(phi_b));
-        self.cell_rows(phi_b, s_star, phi, 1, 1.0, cj, jac);
+    /// [`Self::boundary_value`], NaN on failure with the reason kept for
+    /// [`Self::take_boundary_failure`].
+    fn recorded_boundary_value(&mut self, end: MuscleEnd, phi_0: f64) -> (f64, f64) {
+        self.boundary_value(end, phi_0).unwrap_or_else(|e| {
+            self.boundary_failure = Some(e);
+            (f64::NAN, f64::NAN)
+        })
     }
 
-    /// The entries [`Self::residual_jacobian`] writes, (N + 1) x (N + 1): tridiagonal but for (0, 1).
+    /// Why an evaluation since the last call found no boundary value, if one did.
+    pub fn take_boundary_failure(&mut self) -> Option<BoundaryError> {
+        self.boundary_failure.take()
+    }
+
+    /// dr/dy + c_j dr/dy' for the DAE residual, (N + 1) x (N + 1) tridiagonal: the algebraic row is
+    /// (1, -dB/dphi_0), the second entry written only for a prescribed inflow (B does not depend on
+    /// phi_0 under an applied stress).
+    pub fn residual_jacobian(&mut self, end: impl Into<MuscleEnd>, cj: f64, y: &[f64], jac: &mut dyn MatrixSink) {
+        let end = end.into();
+        let (phi_b, phi) = (y[0], &y[1..]);
+        let slope = self.recorded_boundary_value(end, phi[0]).1;
+        self.update_fluxes(phi_b, end, phi);
+        jac.set(0, 0, 1.0);
+        if let MuscleEnd::Inflow(_) = end {
+            jac.set(0, 1, -slope);
+        }
+        self.cell_rows(phi_b, end, phi, 1, 1.0, cj, jac);
+    }
+
+    /// The entries [`Self::residual_jacobian`] writes under an applied stress, (N + 1) x (N + 1):
+    /// tridiagonal but for (0, 1).
     pub fn dae_pattern(&self) -> Pattern {
+        self.dae_pattern_for(false)
+    }
+
+    /// The entries [`Self::residual_jacobian`] writes, for runs with (`displacement`) or without
+    /// phases under applied displacement: those add (0, 1).
+    pub fn dae_pattern_for(&self, displacement: bool) -> Pattern {
         let mut entries = Entries(vec![(0, 0)]); // the algebraic row, as in `residual_jacobian`
-        self.cell_rows(0.0, 0.0, &vec![0.0; self.cells], 1, 1.0, 0.0, &mut entries);
+        if displacement {
+            entries.0.push((0, 1));
+        }
+        self.cell_rows(0.0, MuscleEnd::Stress(0.0), &vec![0.0; self.cells], 1, 1.0, 0.0, &mut entries);
         Pattern::from_entries(self.cells + 1, entries.0)
     }
 
     /// The entries [`Self::rhs_jacobian`] writes, N x N tridiagonal.
     pub fn ode_pattern(&self) -> Pattern {
         let mut entries = Entries(Vec::new());
-        self.cell_rows(0.0, 0.0, &vec![0.0; self.cells], 0, -1.0, 0.0, &mut entries);
+        self.cell_rows(0.0, MuscleEnd::Stress(0.0), &vec![0.0; self.cells], 0, -1.0, 0.0, &mut entries);
         Pattern::from_entries(self.cells, entries.0)
     }
 
@@ -202,7 +411,7 @@ impl FiniteVolume {
     fn cell_rows(
         &self,
         phi_b: f64,
-        s_star: f64,
+        end: MuscleEnd,
         phi: &[f64],
         offset: usize,
         sign: f64,
@@ -210,9 +419,9 @@ impl FiniteVolume {
         jac: &mut dyn MatrixSink,
     ) {
         let inv_h = sign / self.h;
-        let mut west = self.face_slopes(0, phi_b, s_star, phi);
+        let mut west = self.face_slopes(0, phi_b, end, phi);
         for i in 0..self.cells {
-            let east = self.face_slopes(i + 1, phi_b, s_star, phi);
+            let east = self.face_slopes(i + 1, phi_b, end, phi);
             let row = offset + i;
             // d/d(left neighbour): only face i touches it; d/d(self): both faces; d/d(right): face i+1.
             if i > 0 || offset == 1 {

@@ -1,51 +1,36 @@
-//! The ODE form on CVODE: unknowns phi_0..phi_{N-1}, the muscle boundary value phi_b(t) eliminated
-//! by inverting the stress law for s*(t).
+//! The ODE form on CVODE: unknowns phi_0..phi_{N-1}, the muscle boundary value phi_b(t) eliminated:
+//! under an applied stress by inverting the law for s*(t), under an applied displacement not needed
+//! (the inflow du/dt is prescribed) and recovered from the face-flux condition when asked.
 
-use super::{admissible, ErrorScratch, Integrator, LocalErrors};
-use crate::discretisation::FiniteVolume;
-use crate::physics::{invert_stress, StressLaw};
-use crate::scene::{LoadPiece, Phase};
+use super::{admissible, BoundaryFailure, ErrorScratch, Integrator, LocalErrors};
+use crate::discretisation::{BoundaryError, FiniteVolume, MuscleEnd};
+use crate::scene::{Control, LoadPiece, Phase};
 use crate::sundials::{
     CallbackError, Cvode, Error, Kernels, LinearSolverKind, MatrixSink, NVector, Statistics, Step, Tolerances,
 };
 use std::cell::Cell;
 use std::rc::Rc;
-use std::sync::Arc;
 
-/// phi_b(t) = s'^{-1}(s*(t)), remembering the last time asked (the right-hand side and the Jacobian
-/// ask for the same t) and, for a constant load, the only value there is.
-#[derive(Clone)]
-struct Boundary {
-    law: Arc<dyn StressLaw>,
-    piece: Rc<Cell<LoadPiece>>,
-    last: Rc<Cell<Option<(f64, LoadPiece, f64)>>>,
-}
-
-impl Boundary {
-    fn at(&self, t: f64) -> Result<(f64, f64), CallbackError> {
-        let piece = self.piece.get();
-        let s_star = piece.s_star(t);
-        if let Some((t_last, piece_last, phi_b)) = self.last.get() {
-            if piece_last == piece && (t_last == t || matches!(piece, LoadPiece::Constant(_))) {
-                return Ok((phi_b, s_star));
-            }
-        }
+/// phi_b for the right-hand side and its Jacobian: the inverted law under an applied stress (the
+/// grid caches the last inversion); unused, NaN, under a prescribed inflow.
+fn boundary_for_rhs(fv: &mut FiniteVolume, end: MuscleEnd) -> Result<f64, CallbackError> {
+    match end {
         // Loads are checked against the law's range before the run; failing here is a bug-level event.
-        let phi_b = invert_stress(self.law.as_ref(), s_star).map_err(|_| CallbackError::Unrecoverable)?;
-        self.last.set(Some((t, piece, phi_b)));
-        Ok((phi_b, s_star))
+        MuscleEnd::Stress(_) => fv.boundary_value(end, 0.0).map(|b| b.0).map_err(|_| CallbackError::Unrecoverable),
+        MuscleEnd::Inflow(_) => Ok(f64::NAN),
     }
 }
 
 pub struct CvodeIntegrator {
     cvode: Cvode,
-    boundary: Boundary,
+    phase: Rc<Cell<Phase>>,
     dense: NVector,
     t_phase: f64,
     /// Whether a step was taken since the phase started (CVodeGetDky needs one).
     stepped: bool,
-    /// Evaluates the right-hand side at phase starts.
+    /// Evaluates the right-hand side at phase starts and the boundary value when asked.
     fv: FiniteVolume,
+    failure: BoundaryFailure,
     errors: ErrorScratch,
 }
 
@@ -58,21 +43,26 @@ impl CvodeIntegrator {
         kernels: Kernels,
     ) -> Result<Self, Error> {
         let (mut rhs_fv, mut jac_fv) = (make_fv(), make_fv());
-        let law: Arc<dyn StressLaw> = rhs_fv.law_arc();
-        let boundary =
-            Boundary { law, piece: Rc::new(Cell::new(LoadPiece::Constant(0.0))), last: Rc::new(Cell::new(None)) };
-        let rhs_boundary = boundary.clone();
+        let phase = Rc::new(Cell::new(Phase {
+            t_start: 0.0,
+            t_end: 0.0,
+            piece: LoadPiece::Constant(0.0),
+            control: Control::Stress,
+        }));
+        let rhs_phase = phase.clone();
         let rhs = Box::new(move |t: f64, phi: &[f64], dphi: &mut [f64]| {
             admissible(phi)?;
-            let (phi_b, s_star) = rhs_boundary.at(t)?;
-            rhs_fv.rhs(phi_b, s_star, phi, dphi);
+            let end = rhs_phase.get().muscle_end(t);
+            let phi_b = boundary_for_rhs(&mut rhs_fv, end)?;
+            rhs_fv.rhs(phi_b, end, phi, dphi);
             Ok(())
         });
-        let jac_boundary = boundary.clone();
+        let jac_phase = phase.clone();
         let jacobian = Box::new(move |t: f64, phi: &[f64], jac: &mut dyn MatrixSink| {
             admissible(phi)?;
-            let (phi_b, s_star) = jac_boundary.at(t)?;
-            jac_fv.rhs_jacobian(phi_b, s_star, phi, jac);
+            let end = jac_phase.get().muscle_end(t);
+            let phi_b = boundary_for_rhs(&mut jac_fv, end)?;
+            jac_fv.rhs_jacobian(phi_b, end, phi, jac);
             Ok(())
         });
         let mut cvode = Cvode::new(make_fv().cells(), rhs, jacobian, kind, tolerances, kernels)?;
@@ -82,24 +72,32 @@ impl CvodeIntegrator {
         let dense = cvode.new_vector()?;
         Ok(Self {
             cvode,
-            boundary,
+            phase,
             dense,
             t_phase: 0.0,
             stepped: false,
             fv: make_fv(),
+            failure: BoundaryFailure::default(),
             errors: ErrorScratch::default(),
         })
     }
 
-    fn phi_b(&self, t: f64) -> f64 {
-        self.boundary.at(t).map_or(f64::NAN, |(phi_b, _)| phi_b)
+    /// The boundary value at t for cell 0 at phi_0; NaN, with the reason recorded, if there is none.
+    fn phi_b(&mut self, t: f64, phi_0: f64) -> f64 {
+        match self.fv.boundary_value(self.phase.get().muscle_end(t), phi_0) {
+            Ok((phi_b, _)) => phi_b,
+            Err(e) => {
+                self.failure.record(t, e);
+                f64::NAN
+            }
+        }
     }
 }
 
 impl Integrator for CvodeIntegrator {
     fn start(&mut self, phase: &Phase, phi: &[f64]) -> Result<(), Error> {
         self.stepped = false;
-        self.boundary.piece.set(phase.piece);
+        self.phase.set(*phase);
         self.t_phase = phase.t_start;
         self.cvode.reinit(phase.t_start, phi)?;
         self.cvode.set_stop_time(phase.t_end)
@@ -114,19 +112,23 @@ impl Integrator for CvodeIntegrator {
 
     fn state_at(&mut self, t: f64) -> Result<(f64, &[f64]), Error> {
         self.cvode.dky(t, 0, &mut self.dense)?;
-        Ok((self.phi_b(t), self.dense.as_slice()))
+        let phi_0 = self.dense.as_slice()[0];
+        let phi_b = self.phi_b(t, phi_0);
+        Ok((phi_b, self.dense.as_slice()))
     }
 
-    fn current(&self) -> (f64, &[f64]) {
-        (self.phi_b(self.t_phase), self.cvode.y())
+    fn current(&mut self) -> (f64, &[f64]) {
+        let phi_b = self.phi_b(self.t_phase, self.cvode.y()[0]);
+        (phi_b, self.cvode.y())
     }
 
     fn boundary_rates(&mut self) -> Result<(f64, f64), Error> {
-        let (t, piece) = (self.t_phase, self.boundary.piece.get());
-        // The load was checked against the law before the run, so the inversion succeeds (NaN if not).
-        let phi_b = self.phi_b(t);
-        let dphi_b = match self.boundary.law.dstress(phi_b) {
-            slope if slope > 0.0 => piece.ds_star(t) / slope,
+        let (t, phase) = (self.t_phase, self.phase.get());
+        let phi_b = self.phi_b(t, self.cvode.y()[0]);
+        // Under an applied stress d phi_b/dt = (ds*/dt)/s'(phi_b); a prescribed inflow's rate does not
+        // need it (the inflow is du/dt itself).
+        let dphi_b = match (phase.control, self.fv.law().dstress(phi_b)) {
+            (Control::Stress, slope) if slope > 0.0 => phase.piece.rate(t) / slope,
             _ => 0.0,
         };
         // The derivative of CVODE's interpolant at the last step; at a phase start (no step yet) the
@@ -134,9 +136,13 @@ impl Integrator for CvodeIntegrator {
         if self.stepped {
             self.cvode.dky(t, 1, &mut self.dense)?;
         } else {
-            self.fv.rhs(phi_b, piece.s_star(t), self.cvode.y(), self.dense.as_mut_slice());
+            self.fv.rhs(phi_b, phase.muscle_end(t), self.cvode.y(), self.dense.as_mut_slice());
         }
         Ok((dphi_b, self.dense.as_slice()[0]))
+    }
+
+    fn boundary_failure(&self) -> Option<(f64, BoundaryError)> {
+        self.failure.get()
     }
 
     fn statistics(&mut self) -> Result<Statistics, Error> {

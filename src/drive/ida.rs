@@ -1,19 +1,19 @@
 //! The DAE form on IDA: unknowns (phi_b, phi_0..phi_{N-1}), the muscle boundary algebraic.
 
-use super::{admissible, ErrorScratch, Integrator, LocalErrors};
+use super::{admissible, BoundaryFailure, ErrorScratch, Integrator, LocalErrors};
 use crate::discretisation::FiniteVolume;
-use crate::physics::invert_stress;
-use crate::scene::{LoadPiece, Phase};
-use crate::sundials::{Error, Ida, Kernels, LinearSolverKind, NVector, Statistics, Step, Tolerances};
+use crate::scene::Phase;
+use crate::sundials::{CallbackError, Error, Ida, Kernels, LinearSolverKind, NVector, Statistics, Step, Tolerances};
 use std::cell::Cell;
 use std::rc::Rc;
 
 pub struct IdaIntegrator {
     ida: Ida,
-    /// The load of the current phase, shared with the residual and Jacobian closures.
-    piece: Rc<Cell<LoadPiece>>,
-    /// Computes consistent y' at phase starts.
+    /// The current phase, shared with the residual and Jacobian closures.
+    phase: Rc<Cell<Phase>>,
+    /// Computes consistent y' at phase starts and the boundary value at output times.
     fv: FiniteVolume,
+    failure: BoundaryFailure,
     dense: NVector,
     y: Vec<f64>,
     yp: Vec<f64>,
@@ -30,43 +30,59 @@ impl IdaIntegrator {
     ) -> Result<Self, Error> {
         let fv = make_fv();
         let n = fv.cells() + 1;
-        let piece = Rc::new(Cell::new(LoadPiece::Constant(0.0)));
-        let (mut res_fv, res_piece) = (make_fv(), piece.clone());
+        let phase = Rc::new(Cell::new(Phase {
+            t_start: 0.0,
+            t_end: 0.0,
+            piece: crate::scene::LoadPiece::Constant(0.0),
+            control: crate::scene::Control::Stress,
+        }));
+        let failure = BoundaryFailure::default();
+        let (mut res_fv, res_phase, res_failure) = (make_fv(), phase.clone(), failure.clone());
         let residual = Box::new(move |t: f64, y: &[f64], yp: &[f64], r: &mut [f64]| {
             admissible(y)?;
-            res_fv.residual(res_piece.get().s_star(t), y, yp, r);
-            Ok(())
+            res_fv.residual(res_phase.get().muscle_end(t), y, yp, r);
+            res_failure.check(t, &mut res_fv)
         });
-        let (mut jac_fv, jac_piece) = (make_fv(), piece.clone());
+        let (mut jac_fv, jac_phase, jac_failure) = (make_fv(), phase.clone(), failure.clone());
         let jacobian =
             Box::new(move |t: f64, cj: f64, y: &[f64], _yp: &[f64], jac: &mut dyn crate::sundials::MatrixSink| {
                 admissible(y)?;
-                jac_fv.residual_jacobian(jac_piece.get().s_star(t), cj, y, jac);
-                Ok(())
+                jac_fv.residual_jacobian(jac_phase.get().muscle_end(t), cj, y, jac);
+                jac_failure.check(t, &mut jac_fv)
             });
         let mut differential = vec![true; n];
         differential[0] = false;
-        let ida = Ida::new(&differential, residual, jacobian, linear, tolerances, kernels)?;
-        let zeros = vec![0.0; n];
-        let mut ida = ida;
+        let mut ida = Ida::new(&differential, residual, jacobian, linear, tolerances, kernels)?;
+        // phi_b = B(t, phi_0) is a function of the differential state, solved to round-off at every
+        // residual and recomputed from its equation at output times (`state_at`): it carries no
+        // integration error of its own. In the error test it would only make the step follow the
+        // boundary value's own steepness (dphi_b/ds* ~ 1/E_m in the slack state), which CVODE, with
+        // phi_b eliminated, never sees.
+        ida.set_suppress_alg()?;
         if nonnegative {
             ida.set_nonnegative()?;
         }
         let dense = ida.new_vector()?;
-        Ok(Self { ida, piece, fv, dense, y: zeros.clone(), yp: zeros, errors: ErrorScratch::default() })
+        let zeros = vec![0.0; n];
+        Ok(Self { ida, phase, fv, failure, dense, y: zeros.clone(), yp: zeros, errors: ErrorScratch::default() })
     }
 }
 
 impl Integrator for IdaIntegrator {
     fn start(&mut self, phase: &Phase, phi: &[f64]) -> Result<(), Error> {
-        self.piece.set(phase.piece);
-        let s_star = phase.piece.s_star(phase.t_start);
-        // The inverted law is the exact algebraic value; IDACalcIC then only has to confirm it and
-        // the y' that goes with it.
-        let phi_b = invert_stress(self.fv.law(), s_star).unwrap_or(self.y[0]);
+        self.phase.set(*phase);
+        let end = phase.muscle_end(phase.t_start);
+        // The exact algebraic value; IDACalcIC then only has to confirm it and the y' that goes with it.
+        let phi_b = match self.fv.boundary_value(end, phi[0]) {
+            Ok((phi_b, _)) => phi_b,
+            Err(e) => {
+                self.failure.record(phase.t_start, e);
+                self.y[0]
+            }
+        };
         self.y[0] = phi_b;
         self.y[1..].copy_from_slice(phi);
-        self.fv.rhs(phi_b, s_star, phi, &mut self.yp[1..]);
+        self.fv.rhs(phi_b, end, phi, &mut self.yp[1..]);
         self.yp[0] = 0.0;
         self.ida.reinit(phase.t_start, &self.y, &self.yp)?;
         self.ida.set_stop_time(phase.t_end)?;
@@ -80,10 +96,19 @@ impl Integrator for IdaIntegrator {
     fn state_at(&mut self, t: f64) -> Result<(f64, &[f64]), Error> {
         self.ida.dky(t, 0, &mut self.dense)?;
         let y = self.dense.as_slice();
-        Ok((y[0], &y[1..]))
+        // The boundary value from its own equation at the interpolated phi_0 (left out of the error
+        // test, its interpolant is not held to the tolerance).
+        let phi_b = match self.fv.boundary_value(self.phase.get().muscle_end(t), y[1]) {
+            Ok((phi_b, _)) => phi_b,
+            Err(e) => {
+                self.failure.record(t, e);
+                f64::NAN
+            }
+        };
+        Ok((phi_b, &self.dense.as_slice()[1..]))
     }
 
-    fn current(&self) -> (f64, &[f64]) {
+    fn current(&mut self) -> (f64, &[f64]) {
         let y = self.ida.y();
         (y[0], &y[1..])
     }
@@ -91,6 +116,10 @@ impl Integrator for IdaIntegrator {
     fn boundary_rates(&mut self) -> Result<(f64, f64), Error> {
         let yp = self.ida.yp();
         Ok((yp[0], yp[1]))
+    }
+
+    fn boundary_failure(&self) -> Option<(f64, crate::discretisation::BoundaryError)> {
+        self.failure.get()
     }
 
     fn statistics(&mut self) -> Result<Statistics, Error> {
@@ -103,5 +132,19 @@ impl Integrator for IdaIntegrator {
         let step = ida.weighted_local_errors(errors, weights)?;
         let e = errors.as_slice();
         Ok(LocalErrors { step, boundary: e[0], cells: &e[1..] })
+    }
+}
+
+// The recoverable error a residual returns without a boundary value lets IDA retry a smaller step; if
+// the condition stays infeasible IDA gives up and the driver reports the recorded reason.
+impl BoundaryFailure {
+    fn check(&self, t: f64, fv: &mut FiniteVolume) -> Result<(), CallbackError> {
+        match fv.take_boundary_failure() {
+            Some(e) => {
+                self.record(t, e);
+                Err(CallbackError::Recoverable)
+            }
+            None => Ok(()),
+        }
     }
 }

@@ -4,13 +4,29 @@
 mod cvode;
 mod ida;
 
-use crate::discretisation::FiniteVolume;
+use crate::discretisation::{BoundaryError, FiniteVolume};
 use crate::output::{Sampler, Table};
 use crate::physics::invert_stress;
 use crate::scene::{JacobianKind, Method, Model, Phase, Scene};
 use crate::sundials::{Error, LastStep, LinearSolverKind, NVector, Statistics, Step};
+use std::cell::RefCell;
+use std::rc::Rc;
 use std::sync::Arc;
 use std::time::Instant;
+
+/// The first time the muscle-end condition had no boundary value, shared with the callbacks.
+#[derive(Clone, Default)]
+struct BoundaryFailure(Rc<RefCell<Option<(f64, BoundaryError)>>>);
+
+impl BoundaryFailure {
+    fn record(&self, t: f64, error: BoundaryError) {
+        self.0.borrow_mut().get_or_insert((t, error));
+    }
+
+    fn get(&self) -> Option<(f64, BoundaryError)> {
+        self.0.borrow().clone()
+    }
+}
 
 /// A trial state outside the laws' domain (J <= 0) or not a number: the integrator retries a smaller
 /// step.
@@ -30,8 +46,11 @@ pub(crate) trait Integrator {
     fn step(&mut self, t_stop: f64) -> Result<Step, Error>;
     /// (phi_b, phi) interpolated at t within the last step.
     fn state_at(&mut self, t: f64) -> Result<(f64, &[f64]), Error>;
-    /// (phi_b, phi) at the end of the last step.
-    fn current(&self) -> (f64, &[f64]);
+    /// (phi_b, phi) at the end of the last step; phi_b is NaN where the muscle-end condition has no
+    /// boundary value ([`Self::boundary_failure`] says why).
+    fn current(&mut self) -> (f64, &[f64]);
+    /// The first time and reason the muscle-end condition had no boundary value, if it had none.
+    fn boundary_failure(&self) -> Option<(f64, BoundaryError)>;
     /// (d phi_b/dt, d phi_0/dt) at the end of the last step (or the phase start), as the integrator
     /// sees them.
     fn boundary_rates(&mut self) -> Result<(f64, f64), Error>;
@@ -87,14 +106,55 @@ pub struct PhaseReport {
     pub wall_seconds: f64,
 }
 
+/// Why a run stopped before its end.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Stop {
+    /// SUNDIALS gave up.
+    Solver(Error),
+    /// The prescribed displacement rate cannot be delivered through the muscle face (at Z = 0).
+    Infeasible { t: f64, error: BoundaryError },
+    /// The porosity left the physical range (J <= 0 or zero porosity, phi <= -Phi_0) at Z.
+    OutOfRange { t: f64, z: f64, phi: f64, floor: f64 },
+}
+
+impl From<Error> for Stop {
+    fn from(error: Error) -> Self {
+        Stop::Solver(error)
+    }
+}
+
+impl std::fmt::Display for Stop {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Stop::Solver(e) => e.fmt(f),
+            Stop::Infeasible { t, error } => write!(f, "at t = {t}, Z = 0: {error}"),
+            Stop::OutOfRange { t, z, phi, floor } => write!(
+                f,
+                "at t = {t}, Z = {z}: phi = {phi:e} left the physical range phi > {floor} (zero porosity or J <= 0)"
+            ),
+        }
+    }
+}
+
+impl Stop {
+    /// A short label recorded in run.json (SUNDIALS' flag name for solver failures).
+    pub fn flag_name(&self) -> &str {
+        match self {
+            Stop::Solver(e) => e.flag_name(),
+            Stop::Infeasible { .. } => "INFEASIBLE_RATE",
+            Stop::OutOfRange { .. } => "PHI_OUT_OF_RANGE",
+        }
+    }
+}
+
 /// How a model's run ended.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Status {
     Completed,
-    /// SUNDIALS gave up at `t_reached`; everything up to it was kept.
+    /// The run stopped at `t_reached`; everything up to it was kept.
     Failed {
         t_reached: f64,
-        error: Error,
+        error: Stop,
     },
 }
 
@@ -111,6 +171,8 @@ pub struct ModelRun {
     pub averages: Option<Table>,
     /// The step log, if the scene asked for it.
     pub steps: Option<Table>,
+    /// The muscle end at the output times (`[output] boundary`).
+    pub boundary: Option<Table>,
     pub volume_balance: VolumeBalance,
     /// Steady-state porosity under the largest load, and that load.
     pub phi_ss: Option<f64>,
@@ -148,11 +210,11 @@ pub fn run_model(scene: &Scene, model: Model) -> ModelRun {
     let fv = make_fv();
     // Under tension the exact porosity never goes below zero (a maximum principle): enforce it, so
     // that undershoots of the size of atol cannot push cells into the slack, near-zero-diffusion state.
-    let nonnegative = load.range().0 >= 0.0;
+    let nonnegative = load.tension_only();
     let integrator: Result<Box<dyn Integrator>, Error> = match scene.solver.method {
         Method::Ida => ida::IdaIntegrator::new(
             make_fv,
-            linear_solver(scene.solver.jacobian, || fv.dae_pattern()),
+            linear_solver(scene.solver.jacobian, || fv.dae_pattern_for(load.has_displacement())),
             tolerances,
             nonnegative,
             kernels,
@@ -169,7 +231,7 @@ pub fn run_model(scene: &Scene, model: Model) -> ModelRun {
     };
     let (status, volume_balance) = match integrator {
         Ok(mut solver) => integrate(solver.as_mut(), load.phases(), scene, &fv, &mut sampler, &mut phases, &mut total),
-        Err(error) => (Status::Failed { t_reached: 0.0, error }, VolumeBalance::default()),
+        Err(error) => (Status::Failed { t_reached: 0.0, error: error.into() }, VolumeBalance::default()),
     };
     ModelRun {
         model,
@@ -181,6 +243,7 @@ pub fn run_model(scene: &Scene, model: Model) -> ModelRun {
         probes: sampler.probes_table.take(),
         averages: sampler.averages_table.take(),
         steps: sampler.steps_table.take(),
+        boundary: sampler.boundary_table.take(),
         volume_balance,
         phi_ss: invert_stress(law.as_ref(), load.s_star_max()).ok(),
         s_star_max: load.s_star_max(),
@@ -265,36 +328,62 @@ fn integrate_phase(
     fv: &FiniteVolume,
     sampler: &mut Sampler,
     walk: &mut Walk,
-) -> Result<(), Error> {
+) -> Result<(), Stop> {
     let times = scene.output.times.as_deref();
     let max_steps = scene.solver.tolerances.max_steps;
+    // Where a step that reached an infeasible or unphysical state is reported: it ends the run before
+    // its outputs are served.
+    let stop = |solver: &mut dyn Integrator, t: f64| -> Result<(), Stop> {
+        let floor = -scene.material.phi_0.min(1.0);
+        if solver.current().0.is_nan() {
+            if let Some((t, error)) = solver.boundary_failure() {
+                return Err(Stop::Infeasible { t, error });
+            }
+        }
+        let (phi_b, phi) = solver.current();
+        let (z, least) = phi.iter().enumerate().fold((0.0, phi_b), |(z, least), (i, &p)| {
+            if p < least {
+                (fv.centre(i), p)
+            } else {
+                (z, least)
+            }
+        });
+        if least <= floor {
+            return Err(Stop::OutOfRange { t, z, phi: least, floor });
+        }
+        Ok(())
+    };
     solver.start(phase, &walk.phi)?;
+    stop(solver, phase.t_start)?;
     if first {
         // The initial state: the boundary already carries the load, the interior is at rest.
         let (phi_b, phi0) = solver.current();
         match times {
             Some(ts) => {
                 while walk.next < ts.len() && ts[walk.next] <= phase.t_start {
-                    sampler.record(ts[walk.next], phase.piece.s_star(ts[walk.next]), phi_b, phi0);
+                    sampler.record(ts[walk.next], phase.muscle_end(ts[walk.next]), phi_b, phi0);
                     walk.next += 1;
                 }
             }
-            None => sampler.record(phase.t_start, phase.piece.s_star(phase.t_start), phi_b, phi0),
+            None => sampler.record(phase.t_start, phase.muscle_end(phase.t_start), phi_b, phi0),
         }
     }
     let inflow_at = |solver: &mut dyn Integrator, t: f64| -> Result<(f64, f64), Error> {
         let (dphi_b, dphi_0) = solver.boundary_rates()?;
         let (phi_b, phi) = solver.current();
-        let piece = phase.piece;
-        Ok(fv.inflow_and_rate(phi_b, dphi_b, piece.s_star(t), piece.ds_star(t), phi[0], dphi_0))
+        Ok(fv.inflow_and_rate(phi_b, dphi_b, phase.muscle_end(t), phase.muscle_end_rate(t), phi[0], dphi_0))
     };
     let (mut t_previous, mut q_previous) = (phase.t_start, inflow_at(solver, phase.t_start)?);
     loop {
         if walk.steps == max_steps {
-            return Err(Error::StepLimit { limit: max_steps });
+            return Err(Error::StepLimit { limit: max_steps }.into());
         }
         walk.steps += 1;
-        let step = solver.step(phase.t_end)?;
+        let step = solver.step(phase.t_end).map_err(|e| match solver.boundary_failure() {
+            Some((t, error)) => Stop::Infeasible { t, error },
+            None => e.into(),
+        })?;
+        stop(solver, step.t)?;
         walk.t_reached = step.t;
         if sampler.records_steps() {
             let errors = solver.local_errors()?;
@@ -312,13 +401,13 @@ fn integrate_phase(
                 while walk.next < ts.len() && ts[walk.next] <= step.t {
                     let t = ts[walk.next];
                     let (phi_b, phi) = solver.state_at(t)?;
-                    sampler.record(t, phase.piece.s_star(t), phi_b, phi);
+                    sampler.record(t, phase.muscle_end(t), phi_b, phi);
                     walk.next += 1;
                 }
             }
             None => {
                 let (phi_b, phi) = solver.current();
-                sampler.record(step.t, phase.piece.s_star(step.t), phi_b, phi);
+                sampler.record(step.t, phase.muscle_end(step.t), phi_b, phi);
             }
         }
         if step.reached_stop || step.t >= phase.t_end {

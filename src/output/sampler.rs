@@ -1,7 +1,7 @@
 //! Derived quantities at output times: only those the scene asks for are computed.
 
 use super::Table;
-use crate::discretisation::FiniteVolume;
+use crate::discretisation::{FiniteVolume, MuscleEnd};
 use crate::scene::{Output, Quantity};
 use crate::sundials::LastStep;
 
@@ -22,7 +22,11 @@ pub struct Sampler {
     pub probes_table: Option<Table>,
     pub averages_table: Option<Table>,
     pub steps_table: Option<Table>,
+    pub boundary_table: Option<Table>,
 }
+
+/// The columns of the boundary file: what an experiment measures at the muscle end.
+pub const BOUNDARY_COLUMNS: [&str; 4] = ["t", "s_total", "extension", "inflow"];
 
 /// The columns of the step log: time, step size and order, the point (Z, phi there) where the
 /// weighted local error estimate |e_i w_i| peaks, and the share of the error norm's square carried by
@@ -53,6 +57,9 @@ impl Sampler {
             probes_table: (!probes.is_empty()).then(|| Table::new(columns(&probe_fields))),
             averages_table: output.averages.then(|| Table::new(vec!["t".into(), "s_avg".into(), "e_avg".into()])),
             steps_table: output.steps.then(|| Table::new(STEP_COLUMNS.iter().map(|c| c.to_string()).collect())),
+            boundary_table: output
+                .boundary
+                .then(|| Table::new(BOUNDARY_COLUMNS.iter().map(|c| c.to_string()).collect())),
             fv,
             fields,
             probe_fields,
@@ -91,8 +98,11 @@ impl Sampler {
         }
     }
 
-    /// Record the state (boundary value phi_b, cell porosities phi) at time t under load s*.
-    pub fn record(&mut self, t: f64, s_star: f64, phi_b: f64, phi: &[f64]) {
+    /// Record the state (boundary value phi_b, cell porosities phi) at time t under the muscle-end
+    /// condition `end`.
+    pub fn record(&mut self, t: f64, end: MuscleEnd, phi_b: f64, phi: &[f64]) {
+        // The total stress, uniform in Z (P(0, t) = 0): the load, or the reaction to a displacement.
+        let s_star = self.fv.total_stress(phi_b, end);
         let n = phi.len();
         let h = self.fv.h();
         // Point values: boundary, centres, and at Z = 1 the zero-slope quadratic through the last two
@@ -111,7 +121,7 @@ impl Sampler {
             self.u[0] = -tail;
         }
         if self.wants(Quantity::Q) {
-            self.fv.rhs(phi_b, s_star, phi, &mut self.dphi);
+            self.fv.rhs(phi_b, end, phi, &mut self.dphi);
             let flux = self.fv.fluxes();
             self.q[0] = flux[0];
             for i in 0..n {
@@ -144,6 +154,12 @@ impl Sampler {
             let s_avg: f64 = phi.iter().map(|&p| law.stress(p)).sum::<f64>() * h;
             let e_avg: f64 = phi.iter().sum::<f64>() * h;
             table.push_row(&[t, s_avg, e_avg]);
+        }
+        if let Some(table) = &mut self.boundary_table {
+            // extension = -U(0, t), the integral of phi; inflow = Q(0, t).
+            let extension: f64 = phi.iter().sum::<f64>() * h;
+            let inflow = self.fv.inflow_and_rate(phi_b, 0.0, end, 0.0, phi[0], 0.0).0;
+            table.push_row(&[t, s_star, extension, inflow]);
         }
     }
 

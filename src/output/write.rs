@@ -59,8 +59,10 @@ pub fn claim_folder(dir: &Path, scene: &Scene, force: bool) -> Result<(), WriteE
 }
 
 /// What to tell a user whose run failed.
-pub fn advice(error: &crate::sundials::Error) -> &'static str {
+pub fn advice(error: &crate::drive::Stop) -> &'static str {
     match error.flag_name() {
+        "INFEASIBLE_RATE" => "the prescribed shortening (or extension) is faster than the tendon can drain: slow it down",
+        "PHI_OUT_OF_RANGE" => "the load drives the tendon beyond zero porosity: reduce the compression",
         "MAX_STEPS" | "IDA_TOO_MUCH_WORK" | "CV_TOO_MUCH_WORK" => "raise [solver] max_steps, or loosen rtol/atol",
         "IDA_CONV_FAIL" | "CV_CONV_FAILURE" | "IDA_ERR_FAIL" | "CV_ERR_FAILURE" => {
             "loosen rtol/atol or use more cells; check the load is reachable"
@@ -82,6 +84,13 @@ fn load_json(load: &LoadHistory, e_f: f64) -> Value {
             json!({"kind": "cyclic", "amplitude": amplitude, "amplitude_gpa": amplitude * e_f, "omega": omega, "t_end": t_end})
         }
         LoadHistory::Piecewise { points } => json!({"kind": "piecewise", "points": points}),
+        LoadHistory::CyclicDisplacement { amplitude, omega, t_end } => {
+            json!({"kind": "cyclic-displacement", "amplitude": amplitude, "omega": omega, "t_end": t_end})
+        }
+        LoadHistory::RampHoldDisplacement { extension, ramp_time, t_end } => {
+            json!({"kind": "ramp-hold-displacement", "extension": extension, "ramp_time": ramp_time, "t_end": t_end})
+        }
+        LoadHistory::PiecewiseDisplacement { points } => json!({"kind": "piecewise-displacement", "points": points}),
     }
 }
 
@@ -123,8 +132,13 @@ pub fn write_results_with(
     for run in &results.models {
         let mut files = Vec::new();
         let prefix = run.model.file_prefix();
-        let tables: [(&str, &Option<Table>); 4] =
-            [("fields", &run.fields), ("probes", &run.probes), ("averages", &run.averages), ("steps", &run.steps)];
+        let tables: [(&str, &Option<Table>); 5] = [
+            ("fields", &run.fields),
+            ("probes", &run.probes),
+            ("averages", &run.averages),
+            ("steps", &run.steps),
+            ("boundary", &run.boundary),
+        ];
         for (kind, table) in tables {
             if let Some(table) = table {
                 let name = format!("{prefix}_{kind}.csv");
@@ -155,6 +169,7 @@ pub fn write_results_with(
             "probe_fields": scene.output.probe_fields.iter().map(|q| q.name()).collect::<Vec<_>>(),
             "averages": scene.output.averages,
             "steps": scene.output.steps,
+            "boundary": scene.output.boundary,
             "U_sign": "U(Z,t) = -integral from Z to 1 of phi, so U <= 0 under tension and e_avg = -U(0,t)",
         },
         "models": models,

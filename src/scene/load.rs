@@ -1,6 +1,9 @@
-//! Load histories s*(t) at the muscle boundary, split into phases at their discontinuities.
+//! Load histories at the muscle boundary, an applied stress s*(t) or an applied extension u(t), split
+//! into phases at their discontinuities.
 
-/// A load history, non-dimensional (stress over E_f).
+use crate::discretisation::MuscleEnd;
+
+/// A load history, non-dimensional (stress over E_f; extension u = -U(0, t) = the integral of phi).
 #[derive(Debug, Clone, PartialEq)]
 pub enum LoadHistory {
     /// s* on [0, t_end].
@@ -11,6 +14,21 @@ pub enum LoadHistory {
     Cyclic { amplitude: f64, omega: f64, t_end: f64 },
     /// Linear interpolation of (t, s*) points, the first at t = 0, times strictly increasing.
     Piecewise { points: Vec<(f64, f64)> },
+    /// Applied extension u(t) = A/2 (1 - cos(omega t)) on [0, t_end] (the authors' a(t) = -u(t)).
+    CyclicDisplacement { amplitude: f64, omega: f64, t_end: f64 },
+    /// u rises linearly to `extension` over `ramp_time`, then holds until `t_end` (stress relaxation).
+    RampHoldDisplacement { extension: f64, ramp_time: f64, t_end: f64 },
+    /// Linear interpolation of (t, u) points from (0, 0), times strictly increasing.
+    PiecewiseDisplacement { points: Vec<(f64, f64)> },
+}
+
+/// What the muscle end prescribes during a phase.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Control {
+    /// The stress s*(t) (the piece's value).
+    Stress,
+    /// The extension u(t) (the piece's value), i.e. the inflow du/dt.
+    Displacement,
 }
 
 /// The load within one phase: smooth, so the integrator can run through it.
@@ -31,8 +49,8 @@ pub enum LoadPiece {
 }
 
 impl LoadPiece {
-    /// d s*/dt within the piece.
-    pub fn ds_star(&self, t: f64) -> f64 {
+    /// The rate (d s*/dt or du/dt) within the piece.
+    pub fn rate(&self, t: f64) -> f64 {
         match *self {
             LoadPiece::Constant(_) => 0.0,
             LoadPiece::Linear { t0, s0, t1, s1 } => (s1 - s0) / (t1 - t0),
@@ -40,7 +58,16 @@ impl LoadPiece {
         }
     }
 
-    pub fn s_star(&self, t: f64) -> f64 {
+    /// The second derivative within the piece (the rate of the inflow du/dt).
+    pub fn curvature(&self, t: f64) -> f64 {
+        match *self {
+            LoadPiece::Constant(_) | LoadPiece::Linear { .. } => 0.0,
+            LoadPiece::Cosine { amplitude, omega } => 0.5 * amplitude * omega * omega * (omega * t).cos(),
+        }
+    }
+
+    /// The value (s* or u) at t.
+    pub fn value(&self, t: f64) -> f64 {
         match *self {
             LoadPiece::Constant(s) => s,
             LoadPiece::Linear { t0, s0, t1, s1 } => s0 + (s1 - s0) * (t - t0) / (t1 - t0),
@@ -56,44 +83,109 @@ pub struct Phase {
     pub t_start: f64,
     pub t_end: f64,
     pub piece: LoadPiece,
+    pub control: Control,
+}
+
+impl Phase {
+    fn stress(t_start: f64, t_end: f64, piece: LoadPiece) -> Self {
+        Phase { t_start, t_end, piece, control: Control::Stress }
+    }
+
+    /// The muscle-end condition at t.
+    pub fn muscle_end(&self, t: f64) -> MuscleEnd {
+        match self.control {
+            Control::Stress => MuscleEnd::Stress(self.piece.value(t)),
+            Control::Displacement => MuscleEnd::Inflow(self.piece.rate(t)),
+        }
+    }
+
+    /// The rate of the condition at t: ds*/dt, or d^2u/dt^2.
+    pub fn muscle_end_rate(&self, t: f64) -> f64 {
+        match self.control {
+            Control::Stress => self.piece.rate(t),
+            Control::Displacement => self.piece.curvature(t),
+        }
+    }
+}
+
+/// Phases of linear interpolation between (t, value) points, constant where two values are equal.
+fn piecewise_phases(points: &[(f64, f64)], control: Control) -> Vec<Phase> {
+    points
+        .windows(2)
+        .map(|w| {
+            let ((t0, s0), (t1, s1)) = (w[0], w[1]);
+            let piece = if s0 == s1 { LoadPiece::Constant(s0) } else { LoadPiece::Linear { t0, s0, t1, s1 } };
+            Phase { t_start: t0, t_end: t1, piece, control }
+        })
+        .collect()
 }
 
 impl LoadHistory {
     /// The phases between discontinuities of the load or of its slope.
     pub fn phases(&self) -> Vec<Phase> {
         match *self {
-            LoadHistory::Constant { s_star, t_end } => {
-                vec![Phase { t_start: 0.0, t_end, piece: LoadPiece::Constant(s_star) }]
-            }
+            LoadHistory::Constant { s_star, t_end } => vec![Phase::stress(0.0, t_end, LoadPiece::Constant(s_star))],
             LoadHistory::LoadUnload { s_star, t1, t2 } => vec![
-                Phase { t_start: 0.0, t_end: t1, piece: LoadPiece::Constant(s_star) },
-                Phase { t_start: t1, t_end: t2, piece: LoadPiece::Constant(0.0) },
+                Phase::stress(0.0, t1, LoadPiece::Constant(s_star)),
+                Phase::stress(t1, t2, LoadPiece::Constant(0.0)),
             ],
             LoadHistory::Cyclic { amplitude, omega, t_end } => {
-                vec![Phase { t_start: 0.0, t_end, piece: LoadPiece::Cosine { amplitude, omega } }]
+                vec![Phase::stress(0.0, t_end, LoadPiece::Cosine { amplitude, omega })]
             }
-            LoadHistory::Piecewise { ref points } => points
-                .windows(2)
-                .map(|w| {
-                    let ((t0, s0), (t1, s1)) = (w[0], w[1]);
-                    let piece = if s0 == s1 { LoadPiece::Constant(s0) } else { LoadPiece::Linear { t0, s0, t1, s1 } };
-                    Phase { t_start: t0, t_end: t1, piece }
-                })
-                .collect(),
+            LoadHistory::Piecewise { ref points } => piecewise_phases(points, Control::Stress),
+            LoadHistory::CyclicDisplacement { amplitude, omega, t_end } => vec![Phase {
+                t_start: 0.0,
+                t_end,
+                piece: LoadPiece::Cosine { amplitude, omega },
+                control: Control::Displacement,
+            }],
+            LoadHistory::RampHoldDisplacement { extension, ramp_time, t_end } => {
+                let mut points = vec![(0.0, 0.0), (ramp_time, extension)];
+                if t_end > ramp_time {
+                    points.push((t_end, extension));
+                }
+                piecewise_phases(&points, Control::Displacement)
+            }
+            LoadHistory::PiecewiseDisplacement { ref points } => piecewise_phases(points, Control::Displacement),
         }
+    }
+
+    /// Whether any phase prescribes the extension.
+    pub fn has_displacement(&self) -> bool {
+        self.phases().iter().any(|p| p.control == Control::Displacement)
+    }
+
+    /// Whether the tendon is never shortened: every applied stress >= 0 and every applied extension
+    /// non-decreasing. Then the exact porosity stays >= 0 (a maximum principle).
+    pub fn tension_only(&self) -> bool {
+        self.phases().iter().all(|p| match (p.control, p.piece) {
+            (Control::Stress, _) => self.range().0 >= 0.0,
+            (Control::Displacement, LoadPiece::Constant(_)) => true,
+            (Control::Displacement, LoadPiece::Linear { s0, s1, .. }) => s1 >= s0,
+            (Control::Displacement, LoadPiece::Cosine { .. }) => false,
+        })
     }
 
     pub fn t_end(&self) -> f64 {
         match *self {
-            LoadHistory::Constant { t_end, .. } | LoadHistory::Cyclic { t_end, .. } => t_end,
+            LoadHistory::Constant { t_end, .. }
+            | LoadHistory::Cyclic { t_end, .. }
+            | LoadHistory::CyclicDisplacement { t_end, .. }
+            | LoadHistory::RampHoldDisplacement { t_end, .. } => t_end,
             LoadHistory::LoadUnload { t2, .. } => t2,
-            LoadHistory::Piecewise { ref points } => points.last().map_or(0.0, |p| p.0),
+            LoadHistory::Piecewise { ref points } | LoadHistory::PiecewiseDisplacement { ref points } => {
+                points.last().map_or(0.0, |p| p.0)
+            }
         }
     }
 
-    /// The least and largest load applied (the extremes of a piecewise-linear or cosine history).
+    /// The least and largest stress applied (the extremes of a piecewise-linear or cosine history);
+    /// (0, 0) when only the extension is prescribed.
     pub fn range(&self) -> (f64, f64) {
         match *self {
+            LoadHistory::CyclicDisplacement { .. }
+            | LoadHistory::RampHoldDisplacement { .. }
+            | LoadHistory::PiecewiseDisplacement { .. } => (0.0, 0.0),
             LoadHistory::Constant { s_star, .. } => (s_star, s_star),
             LoadHistory::LoadUnload { s_star, .. } => (s_star.min(0.0), s_star.max(0.0)),
             LoadHistory::Cyclic { amplitude, .. } => (amplitude.min(0.0), amplitude.max(0.0)),
@@ -120,6 +212,9 @@ impl LoadHistory {
             LoadHistory::LoadUnload { .. } => "load-unload",
             LoadHistory::Cyclic { .. } => "cyclic",
             LoadHistory::Piecewise { .. } => "piecewise",
+            LoadHistory::CyclicDisplacement { .. } => "cyclic-displacement",
+            LoadHistory::RampHoldDisplacement { .. } => "ramp-hold-displacement",
+            LoadHistory::PiecewiseDisplacement { .. } => "piecewise-displacement",
         }
     }
 }
@@ -133,15 +228,15 @@ mod tests {
         let h = LoadHistory::LoadUnload { s_star: 0.02, t1: 3.0, t2: 21.0 };
         let p = h.phases();
         assert_eq!(p.len(), 2);
-        assert_eq!((p[0].piece.s_star(3.0), p[1].piece.s_star(3.0)), (0.02, 0.0));
+        assert_eq!((p[0].piece.value(3.0), p[1].piece.value(3.0)), (0.02, 0.0));
         let pw = LoadHistory::Piecewise { points: vec![(0.0, 0.0), (1.0, 0.01), (2.0, 0.01), (4.0, 0.0)] };
         let p = pw.phases();
         assert_eq!(p.len(), 3);
-        assert_eq!(p[0].piece.s_star(0.5), 0.005);
+        assert_eq!(p[0].piece.value(0.5), 0.005);
         assert_eq!(p[1].piece, LoadPiece::Constant(0.01));
-        assert_eq!(p[2].piece.s_star(3.0), 0.005);
+        assert_eq!(p[2].piece.value(3.0), 0.005);
         assert_eq!(pw.range(), (0.0, 0.01));
         let c = LoadHistory::Cyclic { amplitude: 0.02, omega: 10.0, t_end: 5.0 };
-        assert!((c.phases()[0].piece.s_star(std::f64::consts::PI / 10.0) - 0.02).abs() < 1e-15);
+        assert!((c.phases()[0].piece.value(std::f64::consts::PI / 10.0) - 0.02).abs() < 1e-15);
     }
 }

@@ -4,7 +4,7 @@
 mod load;
 mod raw;
 
-pub use load::{LoadHistory, LoadPiece, Phase};
+pub use load::{Control, LoadHistory, LoadPiece, Phase};
 
 use crate::physics::{invert_stress, Fib, Linear, NeoHookean, NeoHookeanCoefficients, Permeability, StressLaw};
 use std::path::Path;
@@ -218,6 +218,8 @@ pub struct Output {
     pub averages: bool,
     /// One row per internal step: its size, order and where its local error estimate peaks.
     pub steps: bool,
+    /// The muscle end at the output times: total stress, extension, inflow.
+    pub boundary: bool,
 }
 
 /// One parameter set of `tendon laws`.

@@ -50,6 +50,8 @@ struct RawLoad {
     amplitude: Option<f64>,
     omega: Option<f64>,
     points: Option<Vec<Vec<f64>>>,
+    extension: Option<f64>,
+    ramp_time: Option<f64>,
 }
 
 #[derive(Deserialize, Default)]
@@ -87,6 +89,8 @@ struct RawOutput {
     averages: bool,
     #[serde(default)]
     steps: bool,
+    #[serde(default)]
+    boundary: bool,
 }
 
 #[derive(Deserialize, Default)]
@@ -216,11 +220,14 @@ impl Checker<'_> {
             "load-unload" => &["s_star", "t1", "t2"],
             "cyclic" => &["amplitude", "omega", "t_end"],
             "piecewise" => &["points"],
+            "cyclic-displacement" => &["amplitude", "omega", "t_end"],
+            "ramp-hold-displacement" => &["extension", "ramp_time", "t_end"],
+            "piecewise-displacement" => &["points"],
             _ => {
                 return Err(self.err(
                     "[load] kind",
                     format!(
-                        "\"{kind}\" is not allowed: must be \"constant\", \"load-unload\", \"cyclic\" or \"piecewise\""
+                        "\"{kind}\" is not allowed: must be \"constant\", \"load-unload\", \"cyclic\", \"piecewise\", \"cyclic-displacement\", \"ramp-hold-displacement\" or \"piecewise-displacement\""
                     ),
                 ))
             }
@@ -233,6 +240,8 @@ impl Checker<'_> {
             ("amplitude", raw.amplitude.is_some()),
             ("omega", raw.omega.is_some()),
             ("points", raw.points.is_some()),
+            ("extension", raw.extension.is_some()),
+            ("ramp_time", raw.ramp_time.is_some()),
         ];
         if let Some((name, _)) = present.iter().find(|(name, given)| *given && !allowed.contains(name)) {
             return Err(self.err(
@@ -241,6 +250,15 @@ impl Checker<'_> {
             ));
         }
         let stress = |key: &str, v: f64| self.check(key, v, true, "a finite stress in GPa").map(|v| v / e_f);
+        let strain = |key: &str| {
+            let v = match key {
+                "amplitude" => raw.amplitude,
+                _ => raw.extension,
+            };
+            let v = self.required(&format!("[load] {key}"), v, kind)?;
+            // phi = -1 is J = 0: an extension of the tendon's length or more either way is no strain.
+            self.check(&format!("[load] {key}"), v, v != 0.0 && v.abs() < 1.0, "a non-zero extension in (-1, 1)")
+        };
         Ok(match kind {
             "constant" => LoadHistory::Constant {
                 s_star: stress("[load] s_star", self.required("[load] s_star", raw.s_star, kind)?)?,
@@ -264,11 +282,25 @@ impl Checker<'_> {
                     t_end: self.time("[load] t_end", self.required("[load] t_end", raw.t_end, kind)?)?,
                 }
             }
+            "cyclic-displacement" => {
+                let omega = self.required("[load] omega", raw.omega, kind)?;
+                LoadHistory::CyclicDisplacement {
+                    amplitude: strain("amplitude")?,
+                    omega: self.check("[load] omega", omega, omega > 0.0, "a positive angular frequency")?,
+                    t_end: self.time("[load] t_end", self.required("[load] t_end", raw.t_end, kind)?)?,
+                }
+            }
+            "ramp-hold-displacement" => {
+                let ramp_time = self.time("[load] ramp_time", self.required("[load] ramp_time", raw.ramp_time, kind)?)?;
+                let t_end = self.required("[load] t_end", raw.t_end, kind)?;
+                self.check("[load] t_end", t_end, t_end >= ramp_time, &format!("at least ramp_time = {ramp_time}"))?;
+                LoadHistory::RampHoldDisplacement { extension: strain("extension")?, ramp_time, t_end }
+            }
             _ => {
                 let table = raw
                     .points
                     .as_ref()
-                    .ok_or_else(|| self.err("[load] points", "missing: load kind \"piecewise\" needs it"))?;
+                    .ok_or_else(|| self.err("[load] points", format!("missing: load kind \"{kind}\" needs it")))?;
                 if table.len() < 2 {
                     return Err(self.err("[load] points", "needs at least two [t, s] points"));
                 }
@@ -278,7 +310,11 @@ impl Checker<'_> {
                     if p.len() != 2 || !p.iter().all(|v| v.is_finite()) {
                         return Err(self.err(&key, "must be a pair [t, s] of finite numbers"));
                     }
-                    points.push((p[0], p[1] / e_f));
+                    let displacement = kind == "piecewise-displacement";
+                    if displacement && p[1].abs() >= 1.0 {
+                        return Err(self.err(&key, format!("{} is not allowed: an extension must lie in (-1, 1)", p[1])));
+                    }
+                    points.push((p[0], if displacement { p[1] } else { p[1] / e_f }));
                 }
                 if points[0].0 != 0.0 {
                     return Err(self.err("[load] points[0]", "the table must start at t = 0"));
@@ -286,7 +322,16 @@ impl Checker<'_> {
                 if let Some(i) = points.windows(2).position(|w| w[1].0 <= w[0].0) {
                     return Err(self.err(&format!("[load] points[{}]", i + 1), "times must be strictly increasing"));
                 }
-                LoadHistory::Piecewise { points }
+                if kind == "piecewise-displacement" {
+                    if points[0].1 != 0.0 {
+                        return Err(
+                            self.err("[load] points[0]", "the extension must start at 0: the tendon starts at rest")
+                        );
+                    }
+                    LoadHistory::PiecewiseDisplacement { points }
+                } else {
+                    LoadHistory::Piecewise { points }
+                }
             }
         })
     }
@@ -490,9 +535,16 @@ pub(super) fn parse(text: &str, file: &str, name: &str, overrides: &Overrides) -
         probe_fields,
         averages: o.averages,
         steps: o.steps,
+        boundary: o.boundary,
     };
-    if !models.is_empty() && output.fields.is_empty() && output.probes.is_empty() && !output.averages && !output.steps {
-        return Err(c.err("[output]", "nothing to write: ask for fields, probes, averages or steps"));
+    if !models.is_empty()
+        && output.fields.is_empty()
+        && output.probes.is_empty()
+        && !output.averages
+        && !output.steps
+        && !output.boundary
+    {
+        return Err(c.err("[output]", "nothing to write: ask for fields, probes, averages, steps or boundary"));
     }
 
     let laws = match &raw.laws {

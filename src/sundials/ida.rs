@@ -135,6 +135,13 @@ impl Ida {
         self.call("IDASetConstraints", flag).map(drop)
     }
 
+    /// Leave the algebraic components out of the local error test (IDASetSuppressAlg).
+    pub fn set_suppress_alg(&mut self) -> Result<(), Error> {
+        // SAFETY: live memory.
+        let flag = unsafe { sundials_sys::IDASetSuppressAlg(self.mem, 1) };
+        self.call("IDASetSuppressAlg", flag).map(drop)
+    }
+
     /// Never step past `t_stop`.
     pub fn set_stop_time(&mut self, t_stop: f64) -> Result<(), Error> {
         // SAFETY: live memory.
