@@ -91,6 +91,41 @@ pub fn consolidation_volume(t: f64, diffusivity: f64, phi_star: f64) -> f64 {
     phi_star * v
 }
 
+/// Porosity `phi(Z, t)` of linear diffusion `phi_t = D phi_ZZ` with a constant inflow `q` through
+/// `Z = 0` (`-D phi_Z(0, t) = q`, an extension ramp u = q t under displacement control), a sealed
+/// end `phi_Z(1, t) = 0` and `phi(Z, 0) = 0`:
+///
+/// `phi = q t + (q/D) [(1 - Z)^2/2 - 1/6 - 2 sum_{n >= 1} cos(n pi Z) exp(-n^2 pi^2 D t) / (n pi)^2]`
+///
+/// (the uniform rise, the steady parabola of mean zero that carries the flux, and its cosine series
+/// decaying from the initial state). Its integral over Z is `q t` exactly. Accurate to a few ulps of
+/// `q/D` for `D t >= 1e-6` (the terms fall like `exp(-n^2 pi^2 D t)`, a few thousand at most); NaN
+/// for bad input.
+pub fn constant_flux_phi(z: f64, t: f64, diffusivity: f64, q: f64) -> f64 {
+    let Some(tau) = dimensionless_time(t, diffusivity) else {
+        return f64::NAN;
+    };
+    if !(0.0..=1.0).contains(&z) {
+        return f64::NAN;
+    }
+    if tau == 0.0 {
+        return 0.0;
+    }
+    let mut sum = 0.0;
+    for n in 1..=MAX_MODES {
+        let lambda = f64::from(n) * PI;
+        let decay = (-lambda * lambda * tau).exp();
+        sum += (lambda * z).cos() * decay / (lambda * lambda);
+        // The rest of the tail is below this term's envelope times the geometric factor.
+        let tail = decay / (lambda * lambda) / (1.0 - (-2.0 * PI * PI * f64::from(n + 1) * tau).exp());
+        if tail < TAIL_TOL {
+            break;
+        }
+    }
+    let shape = 0.5 * (1.0 - z) * (1.0 - z) - 1.0 / 6.0 - 2.0 * sum;
+    q * t + q / diffusivity * shape
+}
+
 /// `D t`, or `None` when the input is outside the problem's domain.
 fn dimensionless_time(t: f64, diffusivity: f64) -> Option<f64> {
     // Written so that NaN fails every test.
@@ -297,6 +332,39 @@ fn exp_minus_square(x: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The constant-flux series solves its problem: the PDE, both boundary conditions and the volume
+    /// q t, checked by finite differences and quadrature, not by the formula.
+    #[test]
+    fn constant_flux_series_solves_its_problem() {
+        let (d, q) = (0.64, 0.03);
+        let phi = |z: f64, t: f64| constant_flux_phi(z, t, d, q);
+        for &t in &[0.01, 0.1, 0.5, 2.0] {
+            let (e, k) = (1e-4, 1e-5 * t);
+            for &z in &[0.1, 0.37, 0.8] {
+                let phi_t = (phi(z, t + k) - phi(z, t - k)) / (2.0 * k);
+                let phi_zz = (phi(z + e, t) - 2.0 * phi(z, t) + phi(z - e, t)) / (e * e);
+                assert!((phi_t - d * phi_zz).abs() < 1e-5 * q, "t={t} z={z}: {phi_t} vs {}", d * phi_zz);
+            }
+            // One-sided second-order differences at the ends.
+            let slope_0 = (-3.0 * phi(0.0, t) + 4.0 * phi(e, t) - phi(2.0 * e, t)) / (2.0 * e);
+            assert!((-d * slope_0 - q).abs() < 1e-6 * q, "t={t}: inflow {}", -d * slope_0);
+            let slope_1 = (3.0 * phi(1.0, t) - 4.0 * phi(1.0 - e, t) + phi(1.0 - 2.0 * e, t)) / (2.0 * e);
+            assert!(slope_1.abs() < 1e-6 * q, "t={t}: slope at Z = 1 {slope_1}");
+            // Simpson's rule on 2000 intervals.
+            let m = 2000;
+            let volume: f64 = (0..=m)
+                .map(|i| {
+                    let w = if i == 0 || i == m { 1.0 } else if i % 2 == 1 { 4.0 } else { 2.0 };
+                    w * phi(i as f64 / m as f64, t)
+                })
+                .sum::<f64>()
+                / (3.0 * m as f64);
+            assert!((volume - q * t).abs() < 1e-12, "t={t}: volume {volume} vs {}", q * t);
+        }
+        assert_eq!(phi(0.3, 0.0), 0.0);
+        assert!(phi(0.3, -1.0).is_nan() && phi(1.5, 1.0).is_nan());
+    }
 
     fn rel_err(got: f64, want: f64) -> f64 {
         if want == 0.0 {

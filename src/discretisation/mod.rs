@@ -146,6 +146,7 @@ impl FiniteVolume {
                 interior_fluxes(interior, phi, stress, h, |p| Permeability::KozenyCarman { phi_0 }.mobility(p))
             }
             Permeability::Constant => interior_fluxes(interior, phi, stress, h, |p| Permeability::Constant.mobility(p)),
+            Permeability::ConstantMobility => interior_fluxes(interior, phi, stress, h, |_| 1.0),
         }
         self.flux[cells] = 0.0;
     }
@@ -231,7 +232,7 @@ impl FiniteVolume {
         // at phi = -Phi_0).
         let floor = match self.permeability {
             Permeability::KozenyCarman { phi_0: p0 } => -p0.min(1.0),
-            Permeability::Constant => -1.0,
+            Permeability::Constant | Permeability::ConstantMobility => -1.0,
         };
         let direction = target.signum();
         let (mut inner, mut step) = (phi_0, 1e-3 * (1.0 + phi_0.abs()));
@@ -249,7 +250,24 @@ impl FiniteVolume {
                 break trial;
             }
             if slope <= 0.0 {
-                // The face flux turned over before reaching the prescribed rate.
+                // The face flux turns over between `inner` (G' > 0) and `trial`: find where, by bisection
+                // on the sign of G'. The rate is feasible only if G reaches the target before that.
+                let (mut rising, mut falling) = (inner, trial);
+                for _ in 0..100 {
+                    let mid = 0.5 * (rising + falling);
+                    if mid == rising || mid == falling {
+                        break;
+                    }
+                    if g(mid).1 > 0.0 {
+                        rising = mid;
+                    } else {
+                        falling = mid;
+                    }
+                }
+                let (value, _) = g(rising);
+                if value * direction >= 0.0 {
+                    break rising;
+                }
                 return Err(BoundaryError::Infeasible { inflow: q, limit: 2.0 * (value + target) / self.h });
             }
             best = value + target;
@@ -550,6 +568,106 @@ mod tests {
                 assert_close(&analytic, &fd, law.name());
             }
         }
+    }
+
+    /// Under a prescribed inflow both Jacobians match finite differences too, with the algebraic row
+    /// (1, -dB/dphi_0) of the face-flux condition; shortening and extension, every law.
+    #[test]
+    fn jacobians_under_a_prescribed_inflow_match_finite_differences() {
+        for (law, perm) in laws() {
+            let cells = 10;
+            let n = cells + 1;
+            let mut fv = FiniteVolume::new(law.clone(), perm, cells);
+            let cj = 37.0;
+            for q in [0.05, -0.02] {
+                for phi in states(cells) {
+                    let end = MuscleEnd::Inflow(q);
+                    let mut y = vec![fv.boundary_value(end, phi[0]).unwrap().0];
+                    y.extend(&phi);
+                    let yp: Vec<f64> = (0..n).map(|i| 0.1 * i as f64).collect();
+                    let mut analytic = Dense { n, a: vec![0.0; n * n] };
+                    fv.residual_jacobian(end, cj, &y, &mut analytic);
+                    let mut fd = Dense { n, a: vec![0.0; n * n] };
+                    let (mut plus, mut minus) = (vec![0.0; n], vec![0.0; n]);
+                    for c in 0..n {
+                        let e = 1e-8;
+                        let (mut yy, mut yyp) = (y.clone(), yp.clone());
+                        yy[c] += e;
+                        yyp[c] += cj * e;
+                        fv.residual(end, &yy, &yyp, &mut plus);
+                        yy[c] -= 2.0 * e;
+                        yyp[c] -= 2.0 * cj * e;
+                        fv.residual(end, &yy, &yyp, &mut minus);
+                        for r in 0..n {
+                            fd.a[r * n + c] = (plus[r] - minus[r]) / (2.0 * e);
+                        }
+                    }
+                    assert!(fv.take_boundary_failure().is_none());
+                    assert!(analytic.a[1] != 0.0, "{}: dB/dphi_0 is written", law.name());
+                    assert_close(&analytic, &fd, law.name());
+                    let mut ode = Dense { n: cells, a: vec![0.0; cells * cells] };
+                    fv.rhs_jacobian(f64::NAN, end, &phi, &mut ode);
+                    let mut ode_fd = Dense { n: cells, a: vec![0.0; cells * cells] };
+                    let (mut plus, mut minus) = (vec![0.0; cells], vec![0.0; cells]);
+                    for c in 0..cells {
+                        let e = 1e-8;
+                        let mut p = phi.clone();
+                        p[c] += e;
+                        fv.rhs(f64::NAN, end, &p, &mut plus);
+                        p[c] -= 2.0 * e;
+                        fv.rhs(f64::NAN, end, &p, &mut minus);
+                        for r in 0..cells {
+                            ode_fd.a[r * cells + c] = (plus[r] - minus[r]) / (2.0 * e);
+                        }
+                    }
+                    assert_close(&ode, &ode_fd, law.name());
+                }
+            }
+        }
+    }
+
+    /// The boundary value satisfies the face-flux condition as written (not as solved), and the
+    /// prescribed inflow is the flux the cells see.
+    #[test]
+    fn the_boundary_value_satisfies_the_face_flux_condition() {
+        for (law, perm) in laws() {
+            let mut fv = FiniteVolume::new(law.clone(), perm, 40);
+            for &phi_0 in &[-0.005, 0.0, 0.02, 0.07] {
+                for &q in &[1.0, 0.01, 1e-6, 0.0, -1e-6, -0.01] {
+                    let (phi_b, _) = fv.boundary_value(MuscleEnd::Inflow(q), phi_0).unwrap();
+                    let scale = perm.mobility(phi_b) / (0.5 * fv.h());
+                    let flux = -scale * (law.stress(phi_0) - law.stress(phi_b));
+                    // Round-off of the stress difference as written, at the stresses' own size.
+                    let cancellation = 16.0 * f64::EPSILON * law.stress(phi_0).abs().max(law.stress(phi_b).abs()) * scale;
+                    assert!(
+                        (flux - q).abs() <= 1e-12 * q.abs() + cancellation,
+                        "{} phi_0={phi_0} q={q}: flux {flux} at phi_b={phi_b}",
+                        law.name()
+                    );
+                }
+            }
+            let mut dphi = vec![0.0; 40];
+            fv.rhs(f64::NAN, MuscleEnd::Inflow(0.3), &states(40)[1], &mut dphi);
+            assert_eq!(fv.fluxes()[0], 0.3);
+        }
+    }
+
+    /// Fluid cannot leave faster than the face lets it: the largest outflow m(p) (s'_0 - s'(p))/(h/2)
+    /// over a fine scan of p bounds what is feasible, and a rate beyond it is refused with that limit.
+    #[test]
+    fn an_infeasible_shortening_rate_is_refused_with_the_limit() {
+        let (law, perm): (Arc<dyn StressLaw>, _) = (Arc::new(Fib::paper()), Permeability::KozenyCarman { phi_0: 0.55 });
+        let mut fv = FiniteVolume::new(law.clone(), perm, 40);
+        let phi_0 = 0.02;
+        let outflow = |p: f64| perm.mobility(p) * (law.stress(phi_0) - law.stress(p)) / (0.5 * fv.h());
+        let most = (1..100_000).map(|i| outflow(phi_0 - 0.55 * i as f64 / 100_000.0)).fold(0.0, f64::max);
+        match fv.boundary_value(MuscleEnd::Inflow(-1.01 * most), phi_0) {
+            Err(BoundaryError::Infeasible { limit, .. }) => {
+                assert!(limit.abs() <= most * 1.0001, "limit {limit} vs scanned {most}")
+            }
+            other => panic!("expected an infeasible rate, got {other:?}"),
+        }
+        assert!(fv.boundary_value(MuscleEnd::Inflow(-0.99 * most), phi_0).is_ok());
     }
 
     /// The inflow's rate is its derivative along the ODE: Q_0 at (phi + e phi', phi_b(t + e), s*(t + e)).

@@ -353,7 +353,12 @@ fn integrate_phase(
         }
         Ok(())
     };
-    solver.start(phase, &walk.phi)?;
+    // A solver failure the boundary explains is reported as the boundary's.
+    let explain = |solver: &dyn Integrator, e: Error| match solver.boundary_failure() {
+        Some((t, error)) => Stop::Infeasible { t, error },
+        None => e.into(),
+    };
+    solver.start(phase, &walk.phi).map_err(|e| explain(solver, e))?;
     stop(solver, phase.t_start)?;
     if first {
         // The initial state: the boundary already carries the load, the interior is at rest.
@@ -379,10 +384,7 @@ fn integrate_phase(
             return Err(Error::StepLimit { limit: max_steps }.into());
         }
         walk.steps += 1;
-        let step = solver.step(phase.t_end).map_err(|e| match solver.boundary_failure() {
-            Some((t, error)) => Stop::Infeasible { t, error },
-            None => e.into(),
-        })?;
+        let step = solver.step(phase.t_end).map_err(|e| explain(solver, e))?;
         stop(solver, step.t)?;
         walk.t_reached = step.t;
         if sampler.records_steps() {

@@ -7,6 +7,9 @@ pub enum Permeability {
     KozenyCarman { phi_0: f64 },
     /// k = 1, for verification against linear diffusion.
     Constant,
+    /// k = J, i.e. the mobility k/J = 1: a verification device that makes the linear law exactly
+    /// linear diffusion (with k = 1 the mobility is still 1/J).
+    ConstantMobility,
 }
 
 impl Permeability {
@@ -15,6 +18,7 @@ impl Permeability {
         match self {
             Permeability::KozenyCarman { phi_0 } => (phi / phi_0 + 1.0).powi(3) / (1.0 + phi),
             Permeability::Constant => 1.0,
+            Permeability::ConstantMobility => 1.0 + phi,
         }
     }
 
@@ -33,6 +37,7 @@ impl Permeability {
                 (m, m * (3.0 / (phi_0 * a) - 2.0 / j))
             }
             Permeability::Constant => (1.0 / j, -1.0 / (j * j)),
+            Permeability::ConstantMobility => (1.0, 0.0),
         }
     }
 }
@@ -44,7 +49,7 @@ mod tests {
 
     #[test]
     fn mobility_slope_matches_finite_differences() {
-        for perm in [Permeability::KozenyCarman { phi_0: 0.55 }, Permeability::Constant] {
+        for perm in [Permeability::KozenyCarman { phi_0: 0.55 }, Permeability::Constant, Permeability::ConstantMobility] {
             for &phi in &[-0.3, -0.01, 0.0, 0.02, 0.06, 0.4] {
                 let (m, dm) = perm.mobility_and_slope(phi);
                 assert!((m - perm.k(phi) / (1.0 + phi)).abs() < 1e-15);

@@ -190,15 +190,21 @@ impl Checker<'_> {
         let permeability_name = match raw.permeability.as_deref().or(base.map(|b| b.permeability_name)) {
             None | Some("kozeny-carman") => "kozeny-carman",
             Some("constant") => "constant",
+            Some("constant-mobility") => "constant-mobility",
             Some(other) => {
                 return Err(self.err(
                     &key("permeability"),
-                    format!("\"{other}\" is not allowed: must be \"kozeny-carman\" or \"constant\""),
+                    format!(
+                        "\"{other}\" is not allowed: must be \"kozeny-carman\", \"constant\" or \"constant-mobility\""
+                    ),
                 ))
             }
         };
-        let permeability =
-            if permeability_name == "constant" { Permeability::Constant } else { Permeability::KozenyCarman { phi_0 } };
+        let permeability = match permeability_name {
+            "constant" => Permeability::Constant,
+            "constant-mobility" => Permeability::ConstantMobility,
+            _ => Permeability::KozenyCarman { phi_0 },
+        };
         Ok(Material {
             e_f_gpa: e_f,
             e_m: e_m / e_f,
