@@ -69,6 +69,10 @@ impl IdaIntegrator {
 }
 
 impl Integrator for IdaIntegrator {
+    fn set_max_step(&mut self, h_max: Option<f64>) -> Result<(), Error> {
+        self.ida.set_max_step(h_max)
+    }
+
     fn start(&mut self, phase: &Phase, phi: &[f64]) -> Result<(), Error> {
         self.phase.set(*phase);
         let end = phase.muscle_end(phase.t_start);
