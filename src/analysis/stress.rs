@@ -99,7 +99,7 @@ fn checks(scene: &Scene, results: &Results, loose: &Results) -> Vec<Check> {
             tables(m).flat_map(|t| t.rows().flatten().copied().collect::<Vec<_>>()).filter(|v| !v.is_finite()).count();
         checks.push(check("finite", non_finite == 0, format!("{name}: {non_finite} non-finite values")));
         let phi_min = values(m, "phi").fold(f64::INFINITY, f64::min);
-        if load.range().0 >= 0.0 {
+        if load.tension_only() {
             checks.push(check("phi >= -1e-9 under tension", phi_min >= -1e-9, format!("{name}: min phi {phi_min:e}")));
         }
         let j_floor = 1.0 - scene.material.phi_0;

@@ -36,14 +36,15 @@ pub enum BoundaryError {
     Unreachable(NoPreimage),
     /// Fluid cannot cross the muscle face at the prescribed rate: the face flux from cell 0 is at most
     /// `limit` in that direction (the mobility vanishes with the porosity, or the flux turns over).
-    Infeasible { inflow: f64, limit: f64 },
+    /// `closest` is the boundary value that comes nearest (where the face flux turns over).
+    Infeasible { inflow: f64, limit: f64, closest: f64 },
 }
 
 impl std::fmt::Display for BoundaryError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
             BoundaryError::Unreachable(e) => e.fmt(f),
-            BoundaryError::Infeasible { inflow, limit } => write!(
+            BoundaryError::Infeasible { inflow, limit, .. } => write!(
                 f,
                 "the prescribed {} rate du/dt = {inflow:e} is infeasible: the permeability lets at most {:e} through the muscle face",
                 if *inflow < 0.0 { "shortening" } else { "extension" },
@@ -242,7 +243,7 @@ impl FiniteVolume {
             if trial <= floor {
                 trial = 0.5 * (inner + floor);
                 if trial == inner {
-                    return Err(BoundaryError::Infeasible { inflow: q, limit: 2.0 * best / self.h });
+                    return Err(BoundaryError::Infeasible { inflow: q, limit: 2.0 * best / self.h, closest: inner });
                 }
             }
             let (value, slope) = g(trial);
@@ -268,13 +269,17 @@ impl FiniteVolume {
                 if value * direction >= 0.0 {
                     break rising;
                 }
-                return Err(BoundaryError::Infeasible { inflow: q, limit: 2.0 * (value + target) / self.h });
+                return Err(BoundaryError::Infeasible {
+                    inflow: q,
+                    limit: 2.0 * (value + target) / self.h,
+                    closest: rising,
+                });
             }
             best = value + target;
             inner = trial;
             step *= 2.0;
             if step > 1e6 {
-                return Err(BoundaryError::Infeasible { inflow: q, limit: 2.0 * best / self.h });
+                return Err(BoundaryError::Infeasible { inflow: q, limit: 2.0 * best / self.h, closest: inner });
             }
         };
         let (mut lo, mut hi) = if inner < outer { (inner, outer) } else { (outer, inner) };
@@ -370,13 +375,21 @@ impl FiniteVolume {
         }
     }
 
-    /// [`Self::boundary_value`], NaN on failure with the reason kept for
+    /// [`Self::boundary_value`] for the residual and its Jacobian. An infeasible inflow gives the
+    /// closest boundary value (with a zero slope): the cells see the prescribed inflow either way, so
+    /// the integrator goes on and the driver, checking each accepted state, stops at the first that is
+    /// infeasible (rejecting trial steps instead made IDA creep towards the limit in ever smaller
+    /// steps). An unreachable stress gives NaN, with the reason kept for
     /// [`Self::take_boundary_failure`].
     fn recorded_boundary_value(&mut self, end: MuscleEnd, phi_0: f64) -> (f64, f64) {
-        self.boundary_value(end, phi_0).unwrap_or_else(|e| {
-            self.boundary_failure = Some(e);
-            (f64::NAN, f64::NAN)
-        })
+        match self.boundary_value(end, phi_0) {
+            Ok(value) => value,
+            Err(BoundaryError::Infeasible { closest, .. }) => (closest, 0.0),
+            Err(e) => {
+                self.boundary_failure = Some(e);
+                (f64::NAN, f64::NAN)
+            }
+        }
     }
 
     /// Why an evaluation since the last call found no boundary value, if one did.

@@ -14,6 +14,8 @@ pub struct IdaIntegrator {
     /// Computes consistent y' at phase starts and the boundary value at output times.
     fv: FiniteVolume,
     failure: BoundaryFailure,
+    /// The time of the last step (or the phase start).
+    t: f64,
     dense: NVector,
     y: Vec<f64>,
     yp: Vec<f64>,
@@ -36,19 +38,18 @@ impl IdaIntegrator {
             piece: crate::scene::LoadPiece::Constant(0.0),
             control: crate::scene::Control::Stress,
         }));
-        let failure = BoundaryFailure::default();
-        let (mut res_fv, res_phase, res_failure) = (make_fv(), phase.clone(), failure.clone());
+        let (mut res_fv, res_phase) = (make_fv(), phase.clone());
         let residual = Box::new(move |t: f64, y: &[f64], yp: &[f64], r: &mut [f64]| {
             admissible(y)?;
             res_fv.residual(res_phase.get().muscle_end(t), y, yp, r);
-            res_failure.check(t, &mut res_fv)
+            recoverable(&mut res_fv)
         });
-        let (mut jac_fv, jac_phase, jac_failure) = (make_fv(), phase.clone(), failure.clone());
+        let (mut jac_fv, jac_phase) = (make_fv(), phase.clone());
         let jacobian =
             Box::new(move |t: f64, cj: f64, y: &[f64], _yp: &[f64], jac: &mut dyn crate::sundials::MatrixSink| {
                 admissible(y)?;
                 jac_fv.residual_jacobian(jac_phase.get().muscle_end(t), cj, y, jac);
-                jac_failure.check(t, &mut jac_fv)
+                recoverable(&mut jac_fv)
             });
         let mut differential = vec![true; n];
         differential[0] = false;
@@ -64,7 +65,17 @@ impl IdaIntegrator {
         }
         let dense = ida.new_vector()?;
         let zeros = vec![0.0; n];
-        Ok(Self { ida, phase, fv, failure, dense, y: zeros.clone(), yp: zeros, errors: ErrorScratch::default() })
+        Ok(Self {
+            ida,
+            phase,
+            fv,
+            failure: BoundaryFailure::default(),
+            t: 0.0,
+            dense,
+            y: zeros.clone(),
+            yp: zeros,
+            errors: ErrorScratch::default(),
+        })
     }
 }
 
@@ -75,6 +86,7 @@ impl Integrator for IdaIntegrator {
 
     fn start(&mut self, phase: &Phase, phi: &[f64]) -> Result<(), Error> {
         self.phase.set(*phase);
+        self.t = phase.t_start;
         let end = phase.muscle_end(phase.t_start);
         // The exact algebraic value; IDACalcIC then only has to confirm it and the y' that goes with it.
         let phi_b = match self.fv.boundary_value(end, phi[0]) {
@@ -94,7 +106,9 @@ impl Integrator for IdaIntegrator {
     }
 
     fn step(&mut self, t_stop: f64) -> Result<Step, Error> {
-        self.ida.step(t_stop)
+        let step = self.ida.step(t_stop)?;
+        self.t = step.t;
+        Ok(step)
     }
 
     fn state_at(&mut self, t: f64) -> Result<(f64, &[f64]), Error> {
@@ -113,6 +127,12 @@ impl Integrator for IdaIntegrator {
     }
 
     fn current(&mut self) -> (f64, &[f64]) {
+        // An accepted state whose inflow is infeasible has no boundary value (the residual used the
+        // closest one): NaN, recorded for the driver.
+        if let Err(e) = self.fv.boundary_value(self.phase.get().muscle_end(self.t), self.ida.y()[1]) {
+            self.failure.record(self.t, e);
+            return (f64::NAN, &self.ida.y()[1..]);
+        }
         let y = self.ida.y();
         (y[0], &y[1..])
     }
@@ -139,16 +159,10 @@ impl Integrator for IdaIntegrator {
     }
 }
 
-// The recoverable error a residual returns without a boundary value lets IDA retry a smaller step; if
-// the condition stays infeasible IDA gives up and the driver reports the recorded reason.
-impl BoundaryFailure {
-    fn check(&self, t: f64, fv: &mut FiniteVolume) -> Result<(), CallbackError> {
-        match fv.take_boundary_failure() {
-            Some(e) => {
-                self.record(t, e);
-                Err(CallbackError::Recoverable)
-            }
-            None => Ok(()),
-        }
+/// An unreachable stress (NaN residual) lets IDA retry a smaller step.
+fn recoverable(fv: &mut FiniteVolume) -> Result<(), CallbackError> {
+    match fv.take_boundary_failure() {
+        Some(_) => Err(CallbackError::Recoverable),
+        None => Ok(()),
     }
 }

@@ -303,6 +303,8 @@ fn integrate(
     let mut status = Status::Completed;
     for (k, phase) in load_phases.iter().enumerate() {
         let started = Instant::now();
+        // A protocol's displacement ramp starts from the extension the run has reached.
+        let phase = &phase.from_extension(walk.phi.iter().sum::<f64>() * fv.h());
         let outcome = integrate_phase(solver, phase, k == 0, scene, fv, sampler, &mut walk);
         let statistics = solver.statistics().unwrap_or_default();
         total.accumulate(&statistics);

@@ -91,6 +91,7 @@ fn load_json(load: &LoadHistory, e_f: f64) -> Value {
             json!({"kind": "ramp-hold-displacement", "extension": extension, "ramp_time": ramp_time, "t_end": t_end})
         }
         LoadHistory::PiecewiseDisplacement { points } => json!({"kind": "piecewise-displacement", "points": points}),
+        LoadHistory::Protocol { phases } => json!({"kind": "protocol", "phases": phases}),
     }
 }
 

@@ -20,10 +20,13 @@ pub enum LoadHistory {
     RampHoldDisplacement { extension: f64, ramp_time: f64, t_end: f64 },
     /// Linear interpolation of (t, u) points from (0, 0), times strictly increasing.
     PiecewiseDisplacement { points: Vec<(f64, f64)> },
+    /// Phases of either control one after another (creep-recovery, relaxation-recovery, ...).
+    Protocol { phases: Vec<Phase> },
 }
 
 /// What the muscle end prescribes during a phase.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
 pub enum Control {
     /// The stress s*(t) (the piece's value).
     Stress,
@@ -32,7 +35,7 @@ pub enum Control {
 }
 
 /// The load within one phase: smooth, so the integrator can run through it.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub enum LoadPiece {
     Constant(f64),
     /// From (t0, s0) to (t1, s1).
@@ -42,9 +45,18 @@ pub enum LoadPiece {
         t1: f64,
         s1: f64,
     },
+    /// A/2 (1 - cos(omega (t - t0))).
     Cosine {
         amplitude: f64,
         omega: f64,
+        t0: f64,
+    },
+    /// From the extension reached when the phase starts to `to` at t1 (a protocol's displacement
+    /// ramp): [`Phase::from_extension`] makes it a `Linear` piece.
+    RampFromCurrent {
+        t0: f64,
+        t1: f64,
+        to: f64,
     },
 }
 
@@ -54,7 +66,8 @@ impl LoadPiece {
         match *self {
             LoadPiece::Constant(_) => 0.0,
             LoadPiece::Linear { t0, s0, t1, s1 } => (s1 - s0) / (t1 - t0),
-            LoadPiece::Cosine { amplitude, omega } => 0.5 * amplitude * omega * (omega * t).sin(),
+            LoadPiece::Cosine { amplitude, omega, t0 } => 0.5 * amplitude * omega * (omega * (t - t0)).sin(),
+            LoadPiece::RampFromCurrent { .. } => f64::NAN,
         }
     }
 
@@ -65,7 +78,7 @@ impl LoadPiece {
     /// error test see the load's curvature; accuracy within a period is then the error test's job.
     pub fn max_step(&self) -> Option<f64> {
         match *self {
-            LoadPiece::Constant(_) | LoadPiece::Linear { .. } => None,
+            LoadPiece::Constant(_) | LoadPiece::Linear { .. } | LoadPiece::RampFromCurrent { .. } => None,
             LoadPiece::Cosine { omega, .. } => Some(std::f64::consts::TAU / omega.abs() / 10.0),
         }
     }
@@ -74,7 +87,8 @@ impl LoadPiece {
     pub fn curvature(&self, t: f64) -> f64 {
         match *self {
             LoadPiece::Constant(_) | LoadPiece::Linear { .. } => 0.0,
-            LoadPiece::Cosine { amplitude, omega } => 0.5 * amplitude * omega * omega * (omega * t).cos(),
+            LoadPiece::Cosine { amplitude, omega, t0 } => 0.5 * amplitude * omega * omega * (omega * (t - t0)).cos(),
+            LoadPiece::RampFromCurrent { .. } => f64::NAN,
         }
     }
 
@@ -83,14 +97,15 @@ impl LoadPiece {
         match *self {
             LoadPiece::Constant(s) => s,
             LoadPiece::Linear { t0, s0, t1, s1 } => s0 + (s1 - s0) * (t - t0) / (t1 - t0),
-            LoadPiece::Cosine { amplitude, omega } => 0.5 * amplitude * (1.0 - (omega * t).cos()),
+            LoadPiece::Cosine { amplitude, omega, t0 } => 0.5 * amplitude * (1.0 - (omega * (t - t0)).cos()),
+            LoadPiece::RampFromCurrent { .. } => f64::NAN,
         }
     }
 }
 
 /// [t_start, t_end] with the load that holds on it (including both ends: at a jump, the end of a
 /// phase still sees its own load, the next phase the new one).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct Phase {
     pub t_start: f64,
     pub t_end: f64,
@@ -99,8 +114,19 @@ pub struct Phase {
 }
 
 impl Phase {
-    fn stress(t_start: f64, t_end: f64, piece: LoadPiece) -> Self {
+    pub(crate) fn stress(t_start: f64, t_end: f64, piece: LoadPiece) -> Self {
         Phase { t_start, t_end, piece, control: Control::Stress }
+    }
+
+    /// The phase as it runs from the extension reached at its start (only a ramp from the current
+    /// extension depends on it).
+    pub fn from_extension(&self, extension: f64) -> Phase {
+        match self.piece {
+            LoadPiece::RampFromCurrent { t0, t1, to } => {
+                Phase { piece: LoadPiece::Linear { t0, s0: extension, t1, s1: to }, ..*self }
+            }
+            _ => *self,
+        }
     }
 
     /// The muscle-end condition at t.
@@ -121,7 +147,7 @@ impl Phase {
 }
 
 /// Phases of linear interpolation between (t, value) points, constant where two values are equal.
-fn piecewise_phases(points: &[(f64, f64)], control: Control) -> Vec<Phase> {
+pub(crate) fn piecewise_phases(points: &[(f64, f64)], control: Control) -> Vec<Phase> {
     points
         .windows(2)
         .map(|w| {
@@ -153,13 +179,13 @@ impl LoadHistory {
                 Phase::stress(t1, t2, LoadPiece::Constant(0.0)),
             ],
             LoadHistory::Cyclic { amplitude, omega, t_end } => {
-                vec![Phase::stress(0.0, t_end, LoadPiece::Cosine { amplitude, omega })]
+                vec![Phase::stress(0.0, t_end, LoadPiece::Cosine { amplitude, omega, t0: 0.0 })]
             }
             LoadHistory::Piecewise { ref points } => piecewise_phases(points, Control::Stress),
             LoadHistory::CyclicDisplacement { amplitude, omega, t_end } => vec![Phase {
                 t_start: 0.0,
                 t_end,
-                piece: LoadPiece::Cosine { amplitude, omega },
+                piece: LoadPiece::Cosine { amplitude, omega, t0: 0.0 },
                 control: Control::Displacement,
             }],
             LoadHistory::RampHoldDisplacement { extension, ramp_time, t_end } => {
@@ -170,6 +196,7 @@ impl LoadHistory {
                 piecewise_phases(&points, Control::Displacement)
             }
             LoadHistory::PiecewiseDisplacement { ref points } => piecewise_phases(points, Control::Displacement),
+            LoadHistory::Protocol { ref phases } => phases.clone(),
         }
     }
 
@@ -185,7 +212,7 @@ impl LoadHistory {
             (Control::Stress, _) => self.range().0 >= 0.0,
             (Control::Displacement, LoadPiece::Constant(_)) => true,
             (Control::Displacement, LoadPiece::Linear { s0, s1, .. }) => s1 >= s0,
-            (Control::Displacement, LoadPiece::Cosine { .. }) => false,
+            (Control::Displacement, LoadPiece::Cosine { .. } | LoadPiece::RampFromCurrent { .. }) => false,
         })
     }
 
@@ -199,6 +226,7 @@ impl LoadHistory {
             LoadHistory::Piecewise { ref points } | LoadHistory::PiecewiseDisplacement { ref points } => {
                 points.last().map_or(0.0, |p| p.0)
             }
+            LoadHistory::Protocol { ref phases } => phases.last().map_or(0.0, |p| p.t_end),
         }
     }
 
@@ -209,6 +237,17 @@ impl LoadHistory {
             LoadHistory::CyclicDisplacement { .. }
             | LoadHistory::RampHoldDisplacement { .. }
             | LoadHistory::PiecewiseDisplacement { .. } => (0.0, 0.0),
+            LoadHistory::Protocol { ref phases } => {
+                phases.iter().filter(|p| p.control == Control::Stress).fold((0.0, 0.0), |(lo, hi), p| {
+                    let (a, b) = match p.piece {
+                        LoadPiece::Constant(s) => (s, s),
+                        LoadPiece::Linear { s0, s1, .. } => (s0.min(s1), s0.max(s1)),
+                        LoadPiece::Cosine { amplitude, .. } => (amplitude.min(0.0), amplitude.max(0.0)),
+                        LoadPiece::RampFromCurrent { .. } => (lo, hi),
+                    };
+                    (lo.min(a), hi.max(b))
+                })
+            }
             LoadHistory::Constant { s_star, .. } => (s_star, s_star),
             LoadHistory::LoadUnload { s_star, .. } => (s_star.min(0.0), s_star.max(0.0)),
             LoadHistory::Cyclic { amplitude, .. } => (amplitude.min(0.0), amplitude.max(0.0)),
@@ -238,6 +277,7 @@ impl LoadHistory {
             LoadHistory::CyclicDisplacement { .. } => "cyclic-displacement",
             LoadHistory::RampHoldDisplacement { .. } => "ramp-hold-displacement",
             LoadHistory::PiecewiseDisplacement { .. } => "piecewise-displacement",
+            LoadHistory::Protocol { .. } => "protocol",
         }
     }
 }

@@ -1,5 +1,6 @@
 //! The scenario file as written (serde), and its validation into a [`Scene`].
 
+use super::load::piecewise_phases;
 use super::*;
 use serde::Deserialize;
 
@@ -52,6 +53,22 @@ struct RawLoad {
     points: Option<Vec<Vec<f64>>>,
     extension: Option<f64>,
     ramp_time: Option<f64>,
+    phases: Option<Vec<RawPhase>>,
+}
+
+/// One `[[load.phases]]` entry of a protocol.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawPhase {
+    control: String,
+    duration: f64,
+    shape: String,
+    value: Option<f64>,
+    from: Option<f64>,
+    to: Option<f64>,
+    amplitude: Option<f64>,
+    omega: Option<f64>,
+    points: Option<Vec<Vec<f64>>>,
 }
 
 #[derive(Deserialize, Default)]
@@ -229,11 +246,12 @@ impl Checker<'_> {
             "cyclic-displacement" => &["amplitude", "omega", "t_end"],
             "ramp-hold-displacement" => &["extension", "ramp_time", "t_end"],
             "piecewise-displacement" => &["points"],
+            "protocol" => &["phases"],
             _ => {
                 return Err(self.err(
                     "[load] kind",
                     format!(
-                        "\"{kind}\" is not allowed: must be \"constant\", \"load-unload\", \"cyclic\", \"piecewise\", \"cyclic-displacement\", \"ramp-hold-displacement\" or \"piecewise-displacement\""
+                        "\"{kind}\" is not allowed: must be \"constant\", \"load-unload\", \"cyclic\", \"piecewise\", \"cyclic-displacement\", \"ramp-hold-displacement\", \"piecewise-displacement\" or \"protocol\""
                     ),
                 ))
             }
@@ -248,6 +266,7 @@ impl Checker<'_> {
             ("points", raw.points.is_some()),
             ("extension", raw.extension.is_some()),
             ("ramp_time", raw.ramp_time.is_some()),
+            ("phases", raw.phases.is_some()),
         ];
         if let Some((name, _)) = present.iter().find(|(name, given)| *given && !allowed.contains(name)) {
             return Err(self.err(
@@ -296,6 +315,17 @@ impl Checker<'_> {
                     t_end: self.time("[load] t_end", self.required("[load] t_end", raw.t_end, kind)?)?,
                 }
             }
+            "protocol" => {
+                let raw_phases = raw.phases.as_ref().filter(|p| !p.is_empty()).ok_or_else(|| {
+                    self.err("[load] phases", "missing: a protocol needs at least one [[load.phases]] entry")
+                })?;
+                let mut phases = Vec::new();
+                for (i, phase) in raw_phases.iter().enumerate() {
+                    let t_start = phases.last().map_or(0.0, |p: &Phase| p.t_end);
+                    phases.extend(self.protocol_phase(phase, i, t_start, e_f)?);
+                }
+                LoadHistory::Protocol { phases }
+            }
             "ramp-hold-displacement" => {
                 let ramp_time = self.time("[load] ramp_time", self.required("[load] ramp_time", raw.ramp_time, kind)?)?;
                 let t_end = self.required("[load] t_end", raw.t_end, kind)?;
@@ -338,6 +368,112 @@ impl Checker<'_> {
                 } else {
                     LoadHistory::Piecewise { points }
                 }
+            }
+        })
+    }
+}
+
+impl Checker<'_> {
+    /// One protocol phase from t_start: its control, duration and shape (the keys each shape takes),
+    /// into the phases it runs as (a piecewise shape is one per segment).
+    fn protocol_phase(&self, raw: &RawPhase, i: usize, t_start: f64, e_f: f64) -> Result<Vec<Phase>, SceneError> {
+        let section = format!("[load.phases[{i}]]");
+        let key = |k: &str| format!("{section} {k}");
+        let control = match raw.control.as_str() {
+            "stress" => Control::Stress,
+            "displacement" => Control::Displacement,
+            other => {
+                return Err(self.err(
+                    &key("control"),
+                    format!("\"{other}\" is not allowed: must be \"stress\" or \"displacement\""),
+                ))
+            }
+        };
+        let duration = self.time(&key("duration"), raw.duration)?;
+        let t_end = t_start + duration;
+        let stress = control == Control::Stress;
+        let allowed: &[&str] = match (raw.shape.as_str(), stress) {
+            ("constant", true) => &["value"],
+            ("constant", false) => &[],
+            ("ramp", true) => &["from", "to"],
+            ("ramp", false) => &["to"],
+            ("cyclic", _) => &["amplitude", "omega"],
+            ("piecewise", _) => &["points"],
+            (other, _) => {
+                return Err(self.err(
+                    &key("shape"),
+                    format!("\"{other}\" is not allowed: must be \"constant\", \"ramp\", \"cyclic\" or \"piecewise\""),
+                ))
+            }
+        };
+        let present = [
+            ("value", raw.value),
+            ("from", raw.from),
+            ("to", raw.to),
+            ("amplitude", raw.amplitude),
+            ("omega", raw.omega),
+            ("points", raw.points.as_ref().map(|_| 0.0)),
+        ];
+        if let Some((name, _)) = present.iter().find(|(name, v)| v.is_some() && !allowed.contains(name)) {
+            let takes = if allowed.is_empty() { "nothing else".to_string() } else { allowed.join(", ") };
+            return Err(self.err(
+                &key(name),
+                format!("not used by a {} phase of shape \"{}\" (which takes {takes})", raw.control, raw.shape),
+            ));
+        }
+        let needed = |name: &str| {
+            let value = present.iter().find(|(n, _)| *n == name).and_then(|(_, v)| *v);
+            value.ok_or_else(|| self.err(&key(name), format!("missing: a phase of shape \"{}\" needs it", raw.shape)))
+        };
+        // Stresses in GPa; extensions are strains, |u| < 1 (J > 0).
+        let level = |name: &str| -> Result<f64, SceneError> {
+            let v = needed(name)?;
+            if stress {
+                self.check(&key(name), v, true, "a finite stress in GPa").map(|v| v / e_f)
+            } else {
+                self.check(&key(name), v, v.abs() < 1.0, "an extension in (-1, 1)")
+            }
+        };
+        let phase = |piece| Phase { t_start, t_end, piece, control };
+        Ok(match (raw.shape.as_str(), stress) {
+            ("constant", true) => vec![phase(LoadPiece::Constant(level("value")?))],
+            // Hold the extension reached.
+            ("constant", false) => vec![phase(LoadPiece::Constant(0.0))],
+            ("ramp", true) => {
+                let (s0, s1) = (level("from")?, level("to")?);
+                vec![phase(LoadPiece::Linear { t0: t_start, s0, t1: t_end, s1 })]
+            }
+            ("ramp", false) => vec![phase(LoadPiece::RampFromCurrent { t0: t_start, t1: t_end, to: level("to")? })],
+            ("cyclic", _) => {
+                let omega = needed("omega")?;
+                let omega = self.check(&key("omega"), omega, omega > 0.0, "a positive angular frequency")?;
+                vec![phase(LoadPiece::Cosine { amplitude: level("amplitude")?, omega, t0: t_start })]
+            }
+            _ => {
+                let table = raw.points.as_ref().expect("checked present");
+                let mut points = Vec::with_capacity(table.len());
+                for (k, p) in table.iter().enumerate() {
+                    if p.len() != 2 || !p.iter().all(|v| v.is_finite()) {
+                        return Err(self.err(&key(&format!("points[{k}]")), "must be a pair [t, value] of finite numbers"));
+                    }
+                    points.push((t_start + p[0], if stress { p[1] / e_f } else { p[1] }));
+                }
+                if points.len() < 2 || table[0][0] != 0.0 || table[table.len() - 1][0] != duration {
+                    return Err(self.err(
+                        &key("points"),
+                        format!("needs two or more [t, value] points from t = 0 to the phase's duration {duration}"),
+                    ));
+                }
+                if !stress && table[0][1] != 0.0 {
+                    return Err(self.err(
+                        &key("points[0]"),
+                        "a displacement phase's points are increments of the extension it starts from: the first is 0",
+                    ));
+                }
+                if let Some(k) = points.windows(2).position(|w| w[1].0 <= w[0].0) {
+                    return Err(self.err(&key(&format!("points[{}]", k + 1)), "times must be strictly increasing"));
+                }
+                piecewise_phases(&points, control)
             }
         })
     }
