@@ -59,7 +59,13 @@ boundary = true
             for k in 0..t.len() {
                 let u = 0.05 * (t[k] / 0.5).min(1.0);
                 // rtol 1e-6 of the extension per Newton solve, a few hundred steps.
-                assert!((e_avg[k] - u).abs() < 1e-9, "{method} {}: t={} e_avg {} u {u}", m.model.name(), t[k], e_avg[k]);
+                assert!(
+                    (e_avg[k] - u).abs() < 1e-9,
+                    "{method} {}: t={} e_avg {} u {u}",
+                    m.model.name(),
+                    t[k],
+                    e_avg[k]
+                );
                 assert_eq!(extension[k], e_avg[k]);
             }
         }

@@ -355,7 +355,13 @@ mod tests {
             let m = 2000;
             let volume: f64 = (0..=m)
                 .map(|i| {
-                    let w = if i == 0 || i == m { 1.0 } else if i % 2 == 1 { 4.0 } else { 2.0 };
+                    let w = if i == 0 || i == m {
+                        1.0
+                    } else if i % 2 == 1 {
+                        4.0
+                    } else {
+                        2.0
+                    };
                     w * phi(i as f64 / m as f64, t)
                 })
                 .sum::<f64>()

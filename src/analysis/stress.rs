@@ -35,7 +35,7 @@ fn check(name: &'static str, passed: bool, detail: String) -> Check {
 }
 
 fn tables(m: &ModelRun) -> impl Iterator<Item = &Table> {
-    [&m.fields, &m.probes, &m.averages].into_iter().flatten()
+    [&m.fields, &m.probes, &m.averages, &m.boundary].into_iter().flatten()
 }
 
 /// The values of a column over every table that has it.
@@ -118,6 +118,20 @@ fn checks(scene: &Scene, results: &Results, loose: &Results) -> Vec<Check> {
                     format!("{name}: largest rise {rise:.3e} (allowed {slack:.1e})"),
                 ));
             }
+        }
+        if let (Some(boundary), Some(_)) = (&m.boundary, load.extension_at(0.0)) {
+            // Under displacement control the volume is the prescribed extension, to the Newton
+            // tolerance (the scheme and BDF keep it exactly).
+            let (t, e) = (boundary.column("t").unwrap_or_default(), boundary.column("extension").unwrap_or_default());
+            let u: Vec<f64> = t.iter().map(|&t| load.extension_at(t).unwrap_or(f64::NAN)).collect();
+            let scale = u.iter().fold(0.0_f64, |s, v| s.max(v.abs()));
+            let worst = e.iter().zip(&u).fold(0.0_f64, |d, (e, u)| d.max((e - u).abs()));
+            let allowed = 100.0 * (rtol * scale + atol);
+            checks.push(check(
+                "extension = u(t)",
+                worst <= allowed,
+                format!("{name}: integral of phi departs from u(t) by {worst:.3e} (allowed {allowed:.1e})"),
+            ));
         }
         if m.status == Status::Completed {
             // The time integration error accumulates with the fluid moved, in and out.

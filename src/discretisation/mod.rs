@@ -651,7 +651,8 @@ mod tests {
                     let scale = perm.mobility(phi_b) / (0.5 * fv.h());
                     let flux = -scale * (law.stress(phi_0) - law.stress(phi_b));
                     // Round-off of the stress difference as written, at the stresses' own size.
-                    let cancellation = 16.0 * f64::EPSILON * law.stress(phi_0).abs().max(law.stress(phi_b).abs()) * scale;
+                    let cancellation =
+                        16.0 * f64::EPSILON * law.stress(phi_0).abs().max(law.stress(phi_b).abs()) * scale;
                     assert!(
                         (flux - q).abs() <= 1e-12 * q.abs() + cancellation,
                         "{} phi_0={phi_0} q={q}: flux {flux} at phi_b={phi_b}",

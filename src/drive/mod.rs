@@ -345,13 +345,17 @@ fn integrate_phase(
             }
         }
         let (phi_b, phi) = solver.current();
-        let (z, least) = phi.iter().enumerate().fold((0.0, phi_b), |(z, least), (i, &p)| {
-            if p < least {
-                (fv.centre(i), p)
-            } else {
-                (z, least)
-            }
-        });
+        let (z, least) =
+            phi.iter().enumerate().fold(
+                (0.0, phi_b),
+                |(z, least), (i, &p)| {
+                    if p < least {
+                        (fv.centre(i), p)
+                    } else {
+                        (z, least)
+                    }
+                },
+            );
         if least <= floor {
             return Err(Stop::OutOfRange { t, z, phi: least, floor });
         }

@@ -61,7 +61,9 @@ pub fn claim_folder(dir: &Path, scene: &Scene, force: bool) -> Result<(), WriteE
 /// What to tell a user whose run failed.
 pub fn advice(error: &crate::drive::Stop) -> &'static str {
     match error.flag_name() {
-        "INFEASIBLE_RATE" => "the prescribed shortening (or extension) is faster than the tendon can drain: slow it down",
+        "INFEASIBLE_RATE" => {
+            "the prescribed shortening (or extension) is faster than the tendon can drain: slow it down"
+        }
         "PHI_OUT_OF_RANGE" => "the load drives the tendon beyond zero porosity: reduce the compression",
         "MAX_STEPS" | "IDA_TOO_MUCH_WORK" | "CV_TOO_MUCH_WORK" => "raise [solver] max_steps, or loosen rtol/atol",
         "IDA_CONV_FAIL" | "CV_CONV_FAILURE" | "IDA_ERR_FAIL" | "CV_ERR_FAILURE" => {

@@ -49,7 +49,8 @@ mod tests {
 
     #[test]
     fn mobility_slope_matches_finite_differences() {
-        for perm in [Permeability::KozenyCarman { phi_0: 0.55 }, Permeability::Constant, Permeability::ConstantMobility] {
+        for perm in [Permeability::KozenyCarman { phi_0: 0.55 }, Permeability::Constant, Permeability::ConstantMobility]
+        {
             for &phi in &[-0.3, -0.01, 0.0, 0.02, 0.06, 0.4] {
                 let (m, dm) = perm.mobility_and_slope(phi);
                 assert!((m - perm.k(phi) / (1.0 + phi)).abs() < 1e-15);

@@ -200,6 +200,19 @@ impl LoadHistory {
         }
     }
 
+    /// The prescribed extension u(t) of a displacement-controlled kind (`None` for other kinds, and
+    /// for protocols, whose ramps start from the extension reached).
+    pub fn extension_at(&self, t: f64) -> Option<f64> {
+        match self {
+            LoadHistory::CyclicDisplacement { .. }
+            | LoadHistory::RampHoldDisplacement { .. }
+            | LoadHistory::PiecewiseDisplacement { .. } => {
+                self.phases().iter().find(|p| t <= p.t_end).map(|p| p.piece.value(t))
+            }
+            _ => None,
+        }
+    }
+
     /// Whether any phase prescribes the extension.
     pub fn has_displacement(&self) -> bool {
         self.phases().iter().any(|p| p.control == Control::Displacement)

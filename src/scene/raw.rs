@@ -327,7 +327,8 @@ impl Checker<'_> {
                 LoadHistory::Protocol { phases }
             }
             "ramp-hold-displacement" => {
-                let ramp_time = self.time("[load] ramp_time", self.required("[load] ramp_time", raw.ramp_time, kind)?)?;
+                let ramp_time =
+                    self.time("[load] ramp_time", self.required("[load] ramp_time", raw.ramp_time, kind)?)?;
                 let t_end = self.required("[load] t_end", raw.t_end, kind)?;
                 self.check("[load] t_end", t_end, t_end >= ramp_time, &format!("at least ramp_time = {ramp_time}"))?;
                 LoadHistory::RampHoldDisplacement { extension: strain("extension")?, ramp_time, t_end }
@@ -348,7 +349,9 @@ impl Checker<'_> {
                     }
                     let displacement = kind == "piecewise-displacement";
                     if displacement && p[1].abs() >= 1.0 {
-                        return Err(self.err(&key, format!("{} is not allowed: an extension must lie in (-1, 1)", p[1])));
+                        return Err(
+                            self.err(&key, format!("{} is not allowed: an extension must lie in (-1, 1)", p[1]))
+                        );
                     }
                     points.push((p[0], if displacement { p[1] } else { p[1] / e_f }));
                 }
@@ -454,7 +457,9 @@ impl Checker<'_> {
                 let mut points = Vec::with_capacity(table.len());
                 for (k, p) in table.iter().enumerate() {
                     if p.len() != 2 || !p.iter().all(|v| v.is_finite()) {
-                        return Err(self.err(&key(&format!("points[{k}]")), "must be a pair [t, value] of finite numbers"));
+                        return Err(
+                            self.err(&key(&format!("points[{k}]")), "must be a pair [t, value] of finite numbers")
+                        );
                     }
                     points.push((t_start + p[0], if stress { p[1] / e_f } else { p[1] }));
                 }
@@ -539,16 +544,32 @@ pub(super) fn parse(text: &str, file: &str, name: &str, overrides: &Overrides) -
         None => None,
     };
     if let Some(load) = &load {
-        let (lo, hi) = load.range();
+        // Each stress the load applies, with the section that applies it: a protocol names its phase.
+        let mut applied: Vec<(String, f64)> = Vec::new();
+        match raw.load.as_ref().and_then(|l| l.phases.as_ref()) {
+            Some(entries) => {
+                let mut t_start = 0.0;
+                for (i, entry) in entries.iter().enumerate() {
+                    let phases = c.protocol_phase(entry, i, t_start, material.e_f_gpa)?;
+                    t_start = phases.last().map_or(t_start, |p| p.t_end);
+                    let (lo, hi) = LoadHistory::Protocol { phases }.range();
+                    applied.extend([lo, hi].map(|s| (format!("[load.phases[{i}]]"), s)));
+                }
+            }
+            None => {
+                let (lo, hi) = load.range();
+                applied.extend([lo, hi].map(|s| ("[load]".to_string(), s)));
+            }
+        }
         for &model in &models {
             let law = model.law(&material);
-            for s in [lo, hi] {
-                match invert_stress(law.as_ref(), s) {
+            for (section, s) in &applied {
+                match invert_stress(law.as_ref(), *s) {
                     // J must stay above 1 - Phi_0: the porosity cannot become negative.
                     Ok(phi) if phi > -material.phi_0 => {}
                     Ok(phi) => {
                         return Err(c.err(
-                            "[load]",
+                            section,
                             format!(
                             "the {} law needs phi = {phi:.4} for s* = {:e} GPa, below -Phi_0 = {} (negative porosity)",
                             model.name(),
@@ -557,7 +578,7 @@ pub(super) fn parse(text: &str, file: &str, name: &str, overrides: &Overrides) -
                         ),
                         ))
                     }
-                    Err(e) => return Err(c.err("[load]", e.to_string())),
+                    Err(e) => return Err(c.err(section, e.to_string())),
                 }
             }
         }
