@@ -20,7 +20,7 @@ fn with_method(mut scene: Scene, method: &str) -> Scene {
     scene
 }
 
-fn column<'a>(table: &'a Option<Table>, name: &str) -> Vec<f64> {
+fn column(table: &Option<Table>, name: &str) -> Vec<f64> {
     table.as_ref().expect("table written").column(name).expect("column")
 }
 
