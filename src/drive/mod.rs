@@ -175,6 +175,8 @@ pub struct ModelRun {
     pub steps: Option<Table>,
     /// The muscle end at the output times (`[output] boundary`).
     pub boundary: Option<Table>,
+    /// Extremes over every internal step, if watched.
+    pub step_extremes: Option<crate::output::StepExtremes>,
     pub volume_balance: VolumeBalance,
     /// Steady-state porosity under the largest load, and that load.
     pub phi_ss: Option<f64>,
@@ -246,6 +248,7 @@ pub fn run_model(scene: &Scene, model: Model) -> ModelRun {
         averages: sampler.averages_table.take(),
         steps: sampler.steps_table.take(),
         boundary: sampler.boundary_table.take(),
+        step_extremes: sampler.step_extremes,
         volume_balance,
         phi_ss: invert_stress(law.as_ref(), load.s_star_max()).ok(),
         s_star_max: load.s_star_max(),
@@ -408,6 +411,7 @@ fn integrate_phase(
         let gained = 0.5 * dt * (q_previous.0 + q.0) + dt * dt / 12.0 * (q_previous.1 - q.1);
         walk.inflow += gained;
         walk.throughput += gained.abs();
+        sampler.watch_step(solver.current().1, walk.inflow);
         match times {
             Some(ts) => {
                 while walk.next < ts.len() && ts[walk.next] <= step.t {

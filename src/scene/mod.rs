@@ -220,6 +220,9 @@ pub struct Output {
     pub steps: bool,
     /// The muscle end at the output times: total stress, extension, inflow.
     pub boundary: bool,
+    /// Track the porosity's extremes and the volume balance at every internal step (the stress
+    /// suite's checks; not a scenario key).
+    pub watch_steps: bool,
 }
 
 /// One parameter set of `tendon laws`.

@@ -699,6 +699,7 @@ pub(super) fn parse(text: &str, file: &str, name: &str, overrides: &Overrides) -
         averages: o.averages,
         steps: o.steps,
         boundary: o.boundary,
+        watch_steps: false,
     };
     if !models.is_empty()
         && output.fields.is_empty()
