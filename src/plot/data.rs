@@ -177,6 +177,7 @@ pub(crate) struct ModelFiles {
     pub fields: Option<Vec<String>>,
     pub probes: Option<Vec<String>>,
     pub averages: Option<Vec<String>>,
+    pub boundary: Option<Vec<String>>,
 }
 
 impl ModelFiles {
@@ -188,6 +189,9 @@ impl ModelFiles {
     }
     pub fn averages_path(&self, dir: &Path) -> PathBuf {
         dir.join(format!("{}_averages.csv", self.key))
+    }
+    pub fn boundary_path(&self, dir: &Path) -> PathBuf {
+        dir.join(format!("{}_boundary.csv", self.key))
     }
 }
 
@@ -254,11 +258,12 @@ impl Survey {
                     _ => key.clone(),
                 }
             });
-            let mut m = ModelFiles { key, name, fields: None, probes: None, averages: None };
+            let mut m = ModelFiles { key, name, fields: None, probes: None, averages: None, boundary: None };
             m.fields = header(m.fields_path(dir))?;
             m.probes = header(m.probes_path(dir))?;
             m.averages = header(m.averages_path(dir))?;
-            if m.fields.is_some() || m.probes.is_some() || m.averages.is_some() {
+            m.boundary = header(m.boundary_path(dir))?;
+            if m.fields.is_some() || m.probes.is_some() || m.averages.is_some() || m.boundary.is_some() {
                 models.push(m);
             }
         }
@@ -328,6 +333,11 @@ impl Survey {
             .collect()
     }
 
+    /// Models with a boundary file (total stress, extension, inflow at the muscle end).
+    pub fn boundary_models(&self) -> Vec<&ModelFiles> {
+        self.models.iter().filter(|m| has_cols(&m.boundary, &["t", "s_total", "extension"])).collect()
+    }
+
     /// Models whose fields include R_c.
     pub fn heatmap_models(&self) -> Vec<&ModelFiles> {
         self.models.iter().filter(|m| has_cols(&m.fields, &["t", "Z", "R_c"])).collect()
@@ -343,6 +353,7 @@ impl Survey {
             Figure::StressLaws => has_cols(&self.laws, &["label", "phi", "stress"]),
             Figure::Hysteresis => !self.hysteresis_models().is_empty(),
             Figure::RcHeatmap => !self.heatmap_models().is_empty(),
+            Figure::Reaction | Figure::StressExtension => !self.boundary_models().is_empty(),
         };
         if ok {
             return Ok(());
@@ -359,6 +370,9 @@ impl Survey {
                 "a <model>_averages.csv (t,s_avg,e_avg) and that model's phi_ss and s_star_max in run.json".into()
             }
             Figure::RcHeatmap => "a <model>_fields.csv with columns t,Z,R_c".into(),
+            Figure::Reaction | Figure::StressExtension => {
+                "a <model>_boundary.csv with columns t,s_total,extension ([output] boundary = true)".into()
+            }
         })
     }
 }
@@ -401,6 +415,11 @@ impl Loader {
 
     pub fn averages(&mut self, m: &ModelFiles) -> Result<Rc<Table>, PlotError> {
         let p = m.averages_path(&self.dir);
+        self.load(p, &[])
+    }
+
+    pub fn boundary(&mut self, m: &ModelFiles) -> Result<Rc<Table>, PlotError> {
+        let p = m.boundary_path(&self.dir);
         self.load(p, &[])
     }
 

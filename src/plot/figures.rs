@@ -155,6 +155,12 @@ pub(crate) fn build(fig: Figure, survey: &Survey, loader: &mut Loader) -> Result
         Figure::StressLaws => laws(loader, true).map(|s| vec![("stress_laws".to_string(), s)]),
         Figure::Hysteresis => hysteresis(survey, loader).map(|s| vec![("hysteresis".to_string(), s)]),
         Figure::RcHeatmap => heatmaps(survey, loader),
+        Figure::Reaction => boundary_curves(survey, loader, "t", "Total stress at the muscle end", "t")
+            .map(|s| vec![("reaction".to_string(), s)]),
+        Figure::StressExtension => {
+            boundary_curves(survey, loader, "extension", "Total stress against extension", "extension u = -U(0, t)")
+                .map(|s| vec![("stress_extension".to_string(), s)])
+        }
     }
 }
 
@@ -489,6 +495,40 @@ fn laws(loader: &mut Loader, stress: bool) -> Result<Scene, PlotError> {
             series: marks,
             x_range: Some(x_data),
             y_range: Some((y_floor, y_data.1 + 0.04 * (y_data.1 - y_floor))),
+        }],
+        legend,
+        cols: 1,
+    }))
+}
+
+/// s_total from `<model>_boundary.csv` against one of its columns, a line per model (FIB solid, NH
+/// dashed): the reaction against time, or the stress-extension loop.
+fn boundary_curves(
+    survey: &Survey,
+    loader: &mut Loader,
+    x_column: &str,
+    title: &str,
+    x_label: &str,
+) -> Result<Scene, PlotError> {
+    let mut series = Vec::new();
+    let mut legend = Vec::new();
+    for (i, m) in survey.boundary_models().into_iter().enumerate() {
+        let table = loader.boundary(m)?;
+        let points = table.num(x_column)?.iter().copied().zip(table.num("s_total")?.iter().copied()).collect();
+        let (colour, dash) = (category(i), Dash::for_model(&m.key));
+        legend.push(LegendEntry::line(colour, dash, m.name.clone()));
+        series.push(Series { points, colour, dash, width: 3 });
+    }
+    let x = finite_range(series.iter().flat_map(|s| s.points.iter().map(|p| p.0)));
+    let y = finite_range(series.iter().flat_map(|s| s.points.iter().map(|p| p.1)));
+    Ok(Scene::Lines(LineFigure {
+        panels: vec![Panel {
+            title: title.to_string(),
+            x_label: x_label.to_string(),
+            y_label: "s_total / E_f".to_string(),
+            series,
+            x_range: x,
+            y_range: y,
         }],
         legend,
         cols: 1,

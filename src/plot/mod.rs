@@ -20,6 +20,8 @@
 //! | `stress-laws` | `stress_laws.<ext>` | `label,phi,stress` in `laws.csv` |
 //! | `hysteresis` | `hysteresis.<ext>` | `<model>_averages.csv`, `phi_ss` and `s_star_max` in `run.json` |
 //! | `rc-heatmap` | `rc_heatmap_<model>.<ext>` per model with `R_c` | `R_c` in `<model>_fields.csv` |
+//! | `reaction` | `reaction.<ext>` | `t,s_total` in `<model>_boundary.csv` |
+//! | `stress-extension` | `stress_extension.<ext>` | `extension,s_total` in `<model>_boundary.csv` |
 //!
 //! Conventions (the paper's): FIB solid, NH dashed, linear dotted; profile times and
 //! probe positions run light to dark. Profiles show at most 10 times, nearest to
@@ -99,11 +101,15 @@ pub enum Figure {
     Hysteresis,
     /// R_c(Z,t) as a heat map with a colour bar (paper figure 7b).
     RcHeatmap,
+    /// The total stress at the muscle end against time (the reaction under displacement control).
+    Reaction,
+    /// The total stress against the extension: the loop an experiment shows.
+    StressExtension,
 }
 
 impl Figure {
     /// Every figure, in the order they are drawn.
-    pub const ALL: [Figure; 7] = [
+    pub const ALL: [Figure; 9] = [
         Figure::Profiles,
         Figure::Probes,
         Figure::RelativePorosity,
@@ -111,6 +117,8 @@ impl Figure {
         Figure::StressLaws,
         Figure::Hysteresis,
         Figure::RcHeatmap,
+        Figure::Reaction,
+        Figure::StressExtension,
     ];
 
     /// Kebab-case name used in scenario files and on the command line.
@@ -123,6 +131,8 @@ impl Figure {
             Figure::StressLaws => "stress-laws",
             Figure::Hysteresis => "hysteresis",
             Figure::RcHeatmap => "rc-heatmap",
+            Figure::Reaction => "reaction",
+            Figure::StressExtension => "stress-extension",
         }
     }
 }

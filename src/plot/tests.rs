@@ -81,6 +81,15 @@ fn write_model(dir: &Path, key: &str, phi_ss: f64) {
     write(dir, &format!("{key}_averages.csv"), &avg);
 }
 
+/// A `<model>_boundary.csv` (`[output] boundary = true`).
+fn write_boundary(dir: &Path, key: &str) {
+    let mut boundary = String::from("t,s_total,extension,inflow\n");
+    for &t in &TIMES {
+        let _ = writeln!(boundary, "{t},{},{},0.01", 0.0246 * (1.0 + t), 0.01 * t);
+    }
+    write(dir, &format!("{key}_boundary.csv"), &boundary);
+}
+
 fn write_laws(dir: &Path) {
     let mut laws = String::from("label,law,theta_0,c_f,E_m,nu,phi_c,phi,stress,dstress,s_f,s_m,R_c\n");
     for (label, law, phi_c) in [("theta_0=0.29", "FIB", "0.0436"), ("NH nu=0.3", "NH", "")] {
@@ -111,6 +120,8 @@ fn full_run(tag: &str) -> TempDir {
     let d = TempDir::new(tag);
     write_model(&d.0, "fib", 0.0599);
     write_model(&d.0, "nh", 0.024);
+    write_boundary(&d.0, "fib");
+    write_boundary(&d.0, "nh");
     write_laws(&d.0);
     write_run_json(&d.0);
     d
@@ -188,6 +199,8 @@ fn draws_every_figure_as_svg_and_png() {
         "stress_laws",
         "hysteresis",
         "rc_heatmap_fib",
+        "reaction",
+        "stress_extension",
     ];
     for format in [Format::Svg, Format::Png] {
         let written = plot_dir(&run.0, format, None).expect("plot_dir");
