@@ -519,6 +519,48 @@ mod tests {
         }
     }
 
+    /// Central differences of the DAE residual: dr/dy + cj dr/dy', perturbing y by e and y' by cj e
+    /// together.
+    fn dae_finite_differences(fv: &mut FiniteVolume, end: MuscleEnd, cj: f64, y: &[f64], yp: &[f64]) -> Dense {
+        let n = y.len();
+        let mut fd = Dense { n, a: vec![0.0; n * n] };
+        let (mut plus, mut minus) = (vec![0.0; n], vec![0.0; n]);
+        for c in 0..n {
+            let e = 1e-8;
+            let (mut yy, mut yyp) = (y.to_vec(), yp.to_vec());
+            yy[c] += e;
+            yyp[c] += cj * e;
+            fv.residual(end, &yy, &yyp, &mut plus);
+            yy[c] -= 2.0 * e;
+            yyp[c] -= 2.0 * cj * e;
+            fv.residual(end, &yy, &yyp, &mut minus);
+            for r in 0..n {
+                fd.a[r * n + c] = (plus[r] - minus[r]) / (2.0 * e);
+            }
+        }
+        fd
+    }
+
+    /// Central differences of the ODE right-hand side. Steps of 1e-8 do not straddle the kinks of the
+    /// FIB law at the test states.
+    fn ode_finite_differences(fv: &mut FiniteVolume, phi_b: f64, end: MuscleEnd, phi: &[f64]) -> Dense {
+        let n = phi.len();
+        let mut fd = Dense { n, a: vec![0.0; n * n] };
+        let (mut plus, mut minus) = (vec![0.0; n], vec![0.0; n]);
+        for c in 0..n {
+            let e = 1e-8;
+            let mut p = phi.to_vec();
+            p[c] += e;
+            fv.rhs(phi_b, end, &p, &mut plus);
+            p[c] -= 2.0 * e;
+            fv.rhs(phi_b, end, &p, &mut minus);
+            for r in 0..n {
+                fd.a[r * n + c] = (plus[r] - minus[r]) / (2.0 * e);
+            }
+        }
+        fd
+    }
+
     #[test]
     fn ode_jacobian_matches_finite_differences() {
         for (law, perm) in laws() {
@@ -529,20 +571,7 @@ mod tests {
             for phi in states(n) {
                 let mut analytic = Dense { n, a: vec![0.0; n * n] };
                 fv.rhs_jacobian(phi_b, s_star, &phi, &mut analytic);
-                let mut fd = Dense { n, a: vec![0.0; n * n] };
-                let (mut plus, mut minus) = (vec![0.0; n], vec![0.0; n]);
-                for c in 0..n {
-                    // Steps of 1e-8 do not straddle the kinks of the FIB law at these states.
-                    let e = 1e-8;
-                    let mut p = phi.clone();
-                    p[c] += e;
-                    fv.rhs(phi_b, s_star, &p, &mut plus);
-                    p[c] -= 2.0 * e;
-                    fv.rhs(phi_b, s_star, &p, &mut minus);
-                    for r in 0..n {
-                        fd.a[r * n + c] = (plus[r] - minus[r]) / (2.0 * e);
-                    }
-                }
+                let fd = ode_finite_differences(&mut fv, phi_b, s_star.into(), &phi);
                 assert_close(&analytic, &fd, law.name());
             }
         }
@@ -562,22 +591,7 @@ mod tests {
                 let yp: Vec<f64> = (0..n).map(|i| 0.1 * i as f64).collect();
                 let mut analytic = Dense { n, a: vec![0.0; n * n] };
                 fv.residual_jacobian(s_star, cj, &y, &mut analytic);
-                let mut fd = Dense { n, a: vec![0.0; n * n] };
-                let (mut plus, mut minus) = (vec![0.0; n], vec![0.0; n]);
-                for c in 0..n {
-                    let e = 1e-8;
-                    // dr/dy + cj dr/dy': perturb y by e and y' by cj e together.
-                    let (mut yy, mut yyp) = (y.clone(), yp.clone());
-                    yy[c] += e;
-                    yyp[c] += cj * e;
-                    fv.residual(s_star, &yy, &yyp, &mut plus);
-                    yy[c] -= 2.0 * e;
-                    yyp[c] -= 2.0 * cj * e;
-                    fv.residual(s_star, &yy, &yyp, &mut minus);
-                    for r in 0..n {
-                        fd.a[r * n + c] = (plus[r] - minus[r]) / (2.0 * e);
-                    }
-                }
+                let fd = dae_finite_differences(&mut fv, s_star.into(), cj, &y, &yp);
                 assert_close(&analytic, &fd, law.name());
             }
         }
@@ -600,40 +614,13 @@ mod tests {
                     let yp: Vec<f64> = (0..n).map(|i| 0.1 * i as f64).collect();
                     let mut analytic = Dense { n, a: vec![0.0; n * n] };
                     fv.residual_jacobian(end, cj, &y, &mut analytic);
-                    let mut fd = Dense { n, a: vec![0.0; n * n] };
-                    let (mut plus, mut minus) = (vec![0.0; n], vec![0.0; n]);
-                    for c in 0..n {
-                        let e = 1e-8;
-                        let (mut yy, mut yyp) = (y.clone(), yp.clone());
-                        yy[c] += e;
-                        yyp[c] += cj * e;
-                        fv.residual(end, &yy, &yyp, &mut plus);
-                        yy[c] -= 2.0 * e;
-                        yyp[c] -= 2.0 * cj * e;
-                        fv.residual(end, &yy, &yyp, &mut minus);
-                        for r in 0..n {
-                            fd.a[r * n + c] = (plus[r] - minus[r]) / (2.0 * e);
-                        }
-                    }
+                    let fd = dae_finite_differences(&mut fv, end, cj, &y, &yp);
                     assert!(fv.take_boundary_failure().is_none());
                     assert!(analytic.a[1] != 0.0, "{}: dB/dphi_0 is written", law.name());
                     assert_close(&analytic, &fd, law.name());
                     let mut ode = Dense { n: cells, a: vec![0.0; cells * cells] };
                     fv.rhs_jacobian(f64::NAN, end, &phi, &mut ode);
-                    let mut ode_fd = Dense { n: cells, a: vec![0.0; cells * cells] };
-                    let (mut plus, mut minus) = (vec![0.0; cells], vec![0.0; cells]);
-                    for c in 0..cells {
-                        let e = 1e-8;
-                        let mut p = phi.clone();
-                        p[c] += e;
-                        fv.rhs(f64::NAN, end, &p, &mut plus);
-                        p[c] -= 2.0 * e;
-                        fv.rhs(f64::NAN, end, &p, &mut minus);
-                        for r in 0..cells {
-                            ode_fd.a[r * cells + c] = (plus[r] - minus[r]) / (2.0 * e);
-                        }
-                    }
-                    assert_close(&ode, &ode_fd, law.name());
+                    assert_close(&ode, &ode_finite_differences(&mut fv, f64::NAN, end, &phi), law.name());
                 }
             }
         }
