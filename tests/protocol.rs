@@ -6,7 +6,7 @@ use std::path::Path;
 use tendon::drive::{run, Status};
 use tendon::scene::{Overrides, Scene};
 
-fn scenario(name: &str, cells: usize) -> Scene {
+fn scenario(name: &str, cells: i64) -> Scene {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios").join(name);
     Scene::from_file(&path, &Overrides { cells: Some(cells), ..Default::default() }).unwrap()
 }
