@@ -1,6 +1,6 @@
 //! An in-memory table of numbers with named columns, and its CSV form.
 
-use std::io::Write;
+use super::write_atomic;
 use std::path::Path;
 
 /// Rows of f64 under named columns, stored row-major.
@@ -47,35 +47,22 @@ impl Table {
     pub fn write_csv(&self, path: &Path) -> std::io::Result<()> {
         write_atomic(path, |w| {
             let mut csv = csv::Writer::from_writer(w);
-            csv.write_record(&self.columns).map_err(std::io::Error::other)?;
+            csv.write_record(&self.columns).map_err(csv_io)?;
             let mut buf = Vec::with_capacity(self.columns.len());
             for row in self.rows() {
                 buf.clear();
                 buf.extend(row.iter().map(|v| format!("{v:?}")));
-                csv.write_record(&buf).map_err(std::io::Error::other)?;
+                csv.write_record(&buf).map_err(csv_io)?;
             }
             csv.flush()
         })
     }
 }
 
-/// Write a file through a temporary sibling and rename it into place, so a crash or Ctrl-C never
-/// leaves a half-written file and never destroys the previous one.
-pub fn write_atomic(
-    path: &Path,
-    fill: impl FnOnce(&mut std::io::BufWriter<std::fs::File>) -> std::io::Result<()>,
-) -> std::io::Result<()> {
-    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-    let tmp = path.with_file_name(format!(".{name}.{}.tmp", std::process::id()));
-    let result = (|| {
-        let mut w = std::io::BufWriter::new(std::fs::File::create(&tmp)?);
-        fill(&mut w)?;
-        w.flush()?;
-        w.get_ref().sync_all()?;
-        std::fs::rename(&tmp, path)
-    })();
-    if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
+/// The I/O error under a CSV error, so that a full disk is still told as one (StorageFull, ...).
+fn csv_io(e: csv::Error) -> std::io::Error {
+    match e.into_kind() {
+        csv::ErrorKind::Io(e) => e,
+        other => std::io::Error::other(format!("{other:?}")),
     }
-    result
 }
