@@ -447,7 +447,10 @@ fn run(args: RunArgs) -> Result<(), Failure> {
             }
         }
         match &m.status {
-            Status::Failed { t_reached, error: error @ tendon::sundials::Error::Interrupted { .. } } => {
+            Status::Failed {
+                t_reached,
+                error: error @ tendon::drive::Stop::Solver(tendon::sundials::Error::Interrupted { .. }),
+            } => {
                 eprintln!("{}: {error} at t = {t_reached}", m.model.name())
             }
             Status::Failed { t_reached, error } => {
@@ -467,9 +470,10 @@ fn run(args: RunArgs) -> Result<(), Failure> {
     if let Some(signal) = tendon::stop::requested() {
         let name = tendon::stop::signal_name(signal);
         let stopped = results.models.iter().find_map(|m| match &m.status {
-            Status::Failed { t_reached, error: tendon::sundials::Error::Interrupted { .. } } => {
-                Some(format!("{} at t = {t_reached}", m.model.name()))
-            }
+            Status::Failed {
+                t_reached,
+                error: tendon::drive::Stop::Solver(tendon::sundials::Error::Interrupted { .. }),
+            } => Some(format!("{} at t = {t_reached}", m.model.name())),
             _ => None,
         });
         let message = match stopped {

@@ -8,7 +8,7 @@ mod model;
 mod raw;
 
 pub use heterogeneity::{Heterogeneity, Parameters, Profile};
-pub use load::{LoadHistory, LoadPiece, Phase};
+pub use load::{Control, LoadHistory, LoadPiece, Phase};
 pub use model::{Model, ModelSpec, MODELS};
 
 use crate::discretisation::{FiniteVolume, Medium};
@@ -221,6 +221,8 @@ pub struct Output {
     pub averages: bool,
     /// One row per internal step: its size, order and where its local error estimate peaks.
     pub steps: bool,
+    /// The muscle end at the output times: total stress, extension, inflow.
+    pub boundary: bool,
     /// Track the porosity's extremes and the volume balance at every internal step (the stress
     /// suite's checks; not a scenario key).
     pub watch_steps: bool,

@@ -1,5 +1,6 @@
 //! The scenario file as written (serde), and its validation into a [`Scene`].
 
+use super::load::piecewise_phases;
 use super::*;
 use serde::Deserialize;
 
@@ -54,6 +55,24 @@ struct RawLoad {
     amplitude: Option<f64>,
     omega: Option<f64>,
     points: Option<Vec<Vec<f64>>>,
+    extension: Option<f64>,
+    ramp_time: Option<f64>,
+    phases: Option<Vec<RawPhase>>,
+}
+
+/// One `[[load.phases]]` entry of a protocol.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawPhase {
+    control: String,
+    duration: f64,
+    shape: String,
+    value: Option<f64>,
+    from: Option<f64>,
+    to: Option<f64>,
+    amplitude: Option<f64>,
+    omega: Option<f64>,
+    points: Option<Vec<Vec<f64>>>,
 }
 
 #[derive(Deserialize, Default)]
@@ -91,6 +110,8 @@ struct RawOutput {
     averages: bool,
     #[serde(default)]
     steps: bool,
+    #[serde(default)]
+    boundary: bool,
 }
 
 #[derive(Deserialize, Default)]
@@ -246,11 +267,15 @@ impl Checker<'_> {
             "load-unload" => &["s_star", "t1", "t2"],
             "cyclic" => &["amplitude", "omega", "t_end"],
             "piecewise" => &["points"],
+            "cyclic-displacement" => &["amplitude", "omega", "t_end"],
+            "ramp-hold-displacement" => &["extension", "ramp_time", "t_end"],
+            "piecewise-displacement" => &["points"],
+            "protocol" => &["phases"],
             _ => {
                 return Err(self.err(
                     "[load] kind",
                     format!(
-                        "\"{kind}\" is not allowed: must be \"constant\", \"load-unload\", \"cyclic\" or \"piecewise\""
+                        "\"{kind}\" is not allowed: must be \"constant\", \"load-unload\", \"cyclic\", \"piecewise\", \"cyclic-displacement\", \"ramp-hold-displacement\", \"piecewise-displacement\" or \"protocol\""
                     ),
                 ))
             }
@@ -263,6 +288,9 @@ impl Checker<'_> {
             ("amplitude", raw.amplitude.is_some()),
             ("omega", raw.omega.is_some()),
             ("points", raw.points.is_some()),
+            ("extension", raw.extension.is_some()),
+            ("ramp_time", raw.ramp_time.is_some()),
+            ("phases", raw.phases.is_some()),
         ];
         if let Some((name, _)) = present.iter().find(|(name, given)| *given && !allowed.contains(name)) {
             return Err(self.err(
@@ -271,6 +299,15 @@ impl Checker<'_> {
             ));
         }
         let stress = |key: &str, v: f64| self.check(key, v, true, "a finite stress in GPa").map(|v| v / e_f);
+        let strain = |key: &str| {
+            let v = match key {
+                "amplitude" => raw.amplitude,
+                _ => raw.extension,
+            };
+            let v = self.required(&format!("[load] {key}"), v, kind)?;
+            // phi = -1 is J = 0: an extension of the tendon's length or more either way is no strain.
+            self.check(&format!("[load] {key}"), v, v != 0.0 && v.abs() < 1.0, "a non-zero extension in (-1, 1)")
+        };
         Ok(match kind {
             "constant" => LoadHistory::Constant {
                 s_star: stress("[load] s_star", self.required("[load] s_star", raw.s_star, kind)?)?,
@@ -294,11 +331,37 @@ impl Checker<'_> {
                     t_end: self.time("[load] t_end", self.required("[load] t_end", raw.t_end, kind)?)?,
                 }
             }
+            "cyclic-displacement" => {
+                let omega = self.required("[load] omega", raw.omega, kind)?;
+                LoadHistory::CyclicDisplacement {
+                    amplitude: strain("amplitude")?,
+                    omega: self.check("[load] omega", omega, omega > 0.0, "a positive angular frequency")?,
+                    t_end: self.time("[load] t_end", self.required("[load] t_end", raw.t_end, kind)?)?,
+                }
+            }
+            "protocol" => {
+                let raw_phases = raw.phases.as_ref().filter(|p| !p.is_empty()).ok_or_else(|| {
+                    self.err("[load] phases", "missing: a protocol needs at least one [[load.phases]] entry")
+                })?;
+                let mut phases = Vec::new();
+                for (i, phase) in raw_phases.iter().enumerate() {
+                    let t_start = phases.last().map_or(0.0, |p: &Phase| p.t_end);
+                    phases.extend(self.protocol_phase(phase, i, t_start, e_f)?);
+                }
+                LoadHistory::Protocol { phases }
+            }
+            "ramp-hold-displacement" => {
+                let ramp_time =
+                    self.time("[load] ramp_time", self.required("[load] ramp_time", raw.ramp_time, kind)?)?;
+                let t_end = self.required("[load] t_end", raw.t_end, kind)?;
+                self.check("[load] t_end", t_end, t_end >= ramp_time, &format!("at least ramp_time = {ramp_time}"))?;
+                LoadHistory::RampHoldDisplacement { extension: strain("extension")?, ramp_time, t_end }
+            }
             _ => {
                 let table = raw
                     .points
                     .as_ref()
-                    .ok_or_else(|| self.err("[load] points", "missing: load kind \"piecewise\" needs it"))?;
+                    .ok_or_else(|| self.err("[load] points", format!("missing: load kind \"{kind}\" needs it")))?;
                 if table.len() < 2 {
                     return Err(self.err("[load] points", "needs at least two [t, s] points"));
                 }
@@ -308,7 +371,13 @@ impl Checker<'_> {
                     if p.len() != 2 || !p.iter().all(|v| v.is_finite()) {
                         return Err(self.err(&key, "must be a pair [t, s] of finite numbers"));
                     }
-                    points.push((p[0], p[1] / e_f));
+                    let displacement = kind == "piecewise-displacement";
+                    if displacement && p[1].abs() >= 1.0 {
+                        return Err(
+                            self.err(&key, format!("{} is not allowed: an extension must lie in (-1, 1)", p[1]))
+                        );
+                    }
+                    points.push((p[0], if displacement { p[1] } else { p[1] / e_f }));
                 }
                 if points[0].0 != 0.0 {
                     return Err(self.err("[load] points[0]", "the table must start at t = 0"));
@@ -316,7 +385,124 @@ impl Checker<'_> {
                 if let Some(i) = points.windows(2).position(|w| w[1].0 <= w[0].0) {
                     return Err(self.err(&format!("[load] points[{}]", i + 1), "times must be strictly increasing"));
                 }
-                LoadHistory::Piecewise { points }
+                if kind == "piecewise-displacement" {
+                    if points[0].1 != 0.0 {
+                        return Err(
+                            self.err("[load] points[0]", "the extension must start at 0: the tendon starts at rest")
+                        );
+                    }
+                    LoadHistory::PiecewiseDisplacement { points }
+                } else {
+                    LoadHistory::Piecewise { points }
+                }
+            }
+        })
+    }
+}
+
+impl Checker<'_> {
+    /// One protocol phase from t_start: its control, duration and shape (the keys each shape takes),
+    /// into the phases it runs as (a piecewise shape is one per segment).
+    fn protocol_phase(&self, raw: &RawPhase, i: usize, t_start: f64, e_f: f64) -> Result<Vec<Phase>, SceneError> {
+        let section = format!("[load.phases[{i}]]");
+        let key = |k: &str| format!("{section} {k}");
+        let control = match raw.control.as_str() {
+            "stress" => Control::Stress,
+            "displacement" => Control::Displacement,
+            other => {
+                return Err(self.err(
+                    &key("control"),
+                    format!("\"{other}\" is not allowed: must be \"stress\" or \"displacement\""),
+                ))
+            }
+        };
+        let duration = self.time(&key("duration"), raw.duration)?;
+        let t_end = t_start + duration;
+        let stress = control == Control::Stress;
+        let allowed: &[&str] = match (raw.shape.as_str(), stress) {
+            ("constant", true) => &["value"],
+            ("constant", false) => &[],
+            ("ramp", true) => &["from", "to"],
+            ("ramp", false) => &["to"],
+            ("cyclic", _) => &["amplitude", "omega"],
+            ("piecewise", _) => &["points"],
+            (other, _) => {
+                return Err(self.err(
+                    &key("shape"),
+                    format!("\"{other}\" is not allowed: must be \"constant\", \"ramp\", \"cyclic\" or \"piecewise\""),
+                ))
+            }
+        };
+        let present = [
+            ("value", raw.value),
+            ("from", raw.from),
+            ("to", raw.to),
+            ("amplitude", raw.amplitude),
+            ("omega", raw.omega),
+            ("points", raw.points.as_ref().map(|_| 0.0)),
+        ];
+        if let Some((name, _)) = present.iter().find(|(name, v)| v.is_some() && !allowed.contains(name)) {
+            let takes = if allowed.is_empty() { "nothing else".to_string() } else { allowed.join(", ") };
+            return Err(self.err(
+                &key(name),
+                format!("not used by a {} phase of shape \"{}\" (which takes {takes})", raw.control, raw.shape),
+            ));
+        }
+        let needed = |name: &str| {
+            let value = present.iter().find(|(n, _)| *n == name).and_then(|(_, v)| *v);
+            value.ok_or_else(|| self.err(&key(name), format!("missing: a phase of shape \"{}\" needs it", raw.shape)))
+        };
+        // Stresses in GPa; extensions are strains, |u| < 1 (J > 0).
+        let level = |name: &str| -> Result<f64, SceneError> {
+            let v = needed(name)?;
+            if stress {
+                self.check(&key(name), v, true, "a finite stress in GPa").map(|v| v / e_f)
+            } else {
+                self.check(&key(name), v, v.abs() < 1.0, "an extension in (-1, 1)")
+            }
+        };
+        let phase = |piece| Phase { t_start, t_end, piece, control };
+        Ok(match (raw.shape.as_str(), stress) {
+            ("constant", true) => vec![phase(LoadPiece::Constant(level("value")?))],
+            // Hold the extension reached.
+            ("constant", false) => vec![phase(LoadPiece::Constant(0.0))],
+            ("ramp", true) => {
+                let (s0, s1) = (level("from")?, level("to")?);
+                vec![phase(LoadPiece::Linear { t0: t_start, s0, t1: t_end, s1 })]
+            }
+            ("ramp", false) => vec![phase(LoadPiece::RampFromCurrent { t0: t_start, t1: t_end, to: level("to")? })],
+            ("cyclic", _) => {
+                let omega = needed("omega")?;
+                let omega = self.check(&key("omega"), omega, omega > 0.0, "a positive angular frequency")?;
+                vec![phase(LoadPiece::Cosine { amplitude: level("amplitude")?, omega, t0: t_start })]
+            }
+            _ => {
+                let table = raw.points.as_ref().expect("checked present");
+                let mut points = Vec::with_capacity(table.len());
+                for (k, p) in table.iter().enumerate() {
+                    if p.len() != 2 || !p.iter().all(|v| v.is_finite()) {
+                        return Err(
+                            self.err(&key(&format!("points[{k}]")), "must be a pair [t, value] of finite numbers")
+                        );
+                    }
+                    points.push((t_start + p[0], if stress { p[1] / e_f } else { p[1] }));
+                }
+                if points.len() < 2 || table[0][0] != 0.0 || table[table.len() - 1][0] != duration {
+                    return Err(self.err(
+                        &key("points"),
+                        format!("needs two or more [t, value] points from t = 0 to the phase's duration {duration}"),
+                    ));
+                }
+                if !stress && table[0][1] != 0.0 {
+                    return Err(self.err(
+                        &key("points[0]"),
+                        "a displacement phase's points are increments of the extension it starts from: the first is 0",
+                    ));
+                }
+                if let Some(k) = points.windows(2).position(|w| w[1].0 <= w[0].0) {
+                    return Err(self.err(&key(&format!("points[{}]", k + 1)), "times must be strictly increasing"));
+                }
+                piecewise_phases(&points, control)
             }
         })
     }
@@ -559,16 +745,32 @@ pub(super) fn parse(text: &str, file: &str, name: &str, overrides: &Overrides) -
         None => None,
     };
     if let Some(load) = &load {
-        let (lo, hi) = load.range();
+        // Each stress the load applies, with the section that applies it: a protocol names its phase.
+        let mut applied: Vec<(String, f64)> = Vec::new();
+        match raw.load.as_ref().and_then(|l| l.phases.as_ref()) {
+            Some(entries) => {
+                let mut t_start = 0.0;
+                for (i, entry) in entries.iter().enumerate() {
+                    let phases = c.protocol_phase(entry, i, t_start, material.e_f_gpa)?;
+                    t_start = phases.last().map_or(t_start, |p| p.t_end);
+                    let (lo, hi) = LoadHistory::Protocol { phases }.range();
+                    applied.extend([lo, hi].map(|s| (format!("[load.phases[{i}]]"), s)));
+                }
+            }
+            None => {
+                let (lo, hi) = load.range();
+                applied.extend([lo, hi].map(|s| ("[load]".to_string(), s)));
+            }
+        }
         for &model in &models {
             let law = model.law(&material);
-            for s in [lo, hi] {
-                match invert_stress(law.as_ref(), s) {
+            for (section, s) in &applied {
+                match invert_stress(law.as_ref(), *s) {
                     // J must stay above 1 - Phi_0: the porosity cannot become negative.
                     Ok(phi) if phi > -material.phi_0 => {}
                     Ok(phi) => {
                         return Err(c.err(
-                            "[load]",
+                            section,
                             format!(
                             "the {} law needs phi = {phi:.4} for s* = {:e} GPa, below -Phi_0 = {} (negative porosity)",
                             model.name(),
@@ -577,7 +779,7 @@ pub(super) fn parse(text: &str, file: &str, name: &str, overrides: &Overrides) -
                         ),
                         ))
                     }
-                    Err(e) => return Err(c.err("[load]", e.to_string())),
+                    Err(e) => return Err(c.err(section, e.to_string())),
                 }
             }
         }
@@ -714,10 +916,17 @@ pub(super) fn parse(text: &str, file: &str, name: &str, overrides: &Overrides) -
         probe_fields,
         averages: o.averages,
         steps: o.steps,
+        boundary: o.boundary,
         watch_steps: false,
     };
-    if !models.is_empty() && output.fields.is_empty() && output.probes.is_empty() && !output.averages && !output.steps {
-        return Err(c.err("[output]", "nothing to write: ask for fields, probes, averages or steps"));
+    if !models.is_empty()
+        && output.fields.is_empty()
+        && output.probes.is_empty()
+        && !output.averages
+        && !output.steps
+        && !output.boundary
+    {
+        return Err(c.err("[output]", "nothing to write: ask for fields, probes, averages, steps or boundary"));
     }
 
     let laws = match &raw.laws {
