@@ -295,7 +295,7 @@ impl FiniteVolume {
         }
     }
 
-    /// phi_b with m(phi_b) (s'(phi_b) - s0) = q h/2: bracketing outward from phi_0 while the face
+    /// phi_b with m(phi_b) (s'(phi_b) - s0) = q h/2: bracketing outward from G = 0 while the face
     /// flux keeps growing, then Newton safeguarded by bisection to round-off.
     fn solve_face_flux(&self, q: f64, phi_0: f64, s0: f64) -> Result<f64, BoundaryError> {
         let target = 0.5 * q * self.h;
@@ -305,8 +305,15 @@ impl FiniteVolume {
             let (s, ds) = self.law.stress_and_slope(p);
             (m * (s - s0) - target, dm * (s - s0) + m * ds)
         };
+        // G vanishes where the boundary's stress equals cell 0's: at phi_0 itself in a homogeneous
+        // tendon; in a heterogeneous one (cell 0's law is not the law at Z = 0) at the boundary law's
+        // preimage of s0, from which the branch where G increases starts.
+        let start = match &self.medium {
+            None => phi_0,
+            Some(_) => invert_stress(self.law.as_ref(), s0).map_err(BoundaryError::Unreachable)?,
+        };
         if target == 0.0 {
-            return Ok(phi_0);
+            return Ok(start);
         }
         // The physical range: J > 0, and under Kozeny-Carman a positive porosity (the mobility is zero
         // at phi = -Phi_0).
@@ -315,7 +322,7 @@ impl FiniteVolume {
             Permeability::Constant | Permeability::ConstantMobility => -1.0,
         };
         let direction = target.signum();
-        let (mut inner, mut step) = (phi_0, 1e-3 * (1.0 + phi_0.abs()));
+        let (mut inner, mut step) = (start, 1e-3 * (1.0 + start.abs()));
         let mut best = 0.0_f64;
         let outer = loop {
             let mut trial = inner + direction * step;
@@ -712,10 +719,12 @@ mod tests {
     /// (1, -dB/dphi_0) of the face-flux condition; shortening and extension, every law.
     #[test]
     fn jacobians_under_a_prescribed_inflow_match_finite_differences() {
-        for (law, perm) in laws() {
-            let cells = 10;
-            let n = cells + 1;
-            let mut fv = FiniteVolume::new(law.clone(), perm, cells);
+        let cells = 10;
+        let n = cells + 1;
+        // Homogeneous and heterogeneous grids: cell 0's law and the muscle face's permeability factor
+        // enter the face-flux condition.
+        for mut fv in grids(cells) {
+            let name = fv.law().name();
             let cj = 37.0;
             for q in [0.05, -0.02] {
                 for phi in states(cells) {
@@ -727,11 +736,11 @@ mod tests {
                     fv.residual_jacobian(end, cj, &y, &mut analytic);
                     let fd = dae_finite_differences(&mut fv, end, cj, &y, &yp);
                     assert!(fv.take_boundary_failure().is_none());
-                    assert!(analytic.a[1] != 0.0, "{}: dB/dphi_0 is written", law.name());
-                    assert_close(&analytic, &fd, law.name());
+                    assert!(analytic.a[1] != 0.0, "{}: dB/dphi_0 is written", name);
+                    assert_close(&analytic, &fd, name);
                     let mut ode = Dense { n: cells, a: vec![0.0; cells * cells] };
                     fv.rhs_jacobian(f64::NAN, end, &phi, &mut ode);
-                    assert_close(&ode, &ode_finite_differences(&mut fv, f64::NAN, end, &phi), law.name());
+                    assert_close(&ode, &ode_finite_differences(&mut fv, f64::NAN, end, &phi), name);
                 }
             }
         }
