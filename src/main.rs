@@ -65,9 +65,13 @@ is cached there, keyed by the scene's content.\n\
 Peers that cannot run (no C compiler, no SciPy) are reported as skipped."
     )]
     Bench(BenchArgs),
-    /// Draw the paper's figures from the CSVs in an output folder into DIR/figures/.
-    #[command(after_help = "Example:\n  tendon plot out/fig7_three_loads_s0.25 --format svg\n\n\
-Figures: profiles, probes, relative-porosity, diffusivity, stress-laws, hysteresis, rc-heatmap.")]
+    /// Draw the paper's figures from the CSVs in an output folder into DIR/figures/, or overlay several runs.
+    #[command(after_help = "Example:\n  tendon plot out/fig7_three_loads_s0.25 --format svg\n  \
+tendon plot out/fig7_three_loads --format svg   (a sweep folder kept with --keep all)\n  \
+tendon plot out/a out/b --out out/a_and_b\n\n\
+Figures: profiles, probes, relative-porosity, diffusivity, stress-laws, hysteresis, rc-heatmap, reaction,\n\
+stress-extension. Several runs overlay relative-porosity, hysteresis and rc-heatmap, each run named by\n\
+what differs in its run.json (s* = 0.0025 E_f). The [plot] options of the scenario in run.json apply.")]
     Plot(PlotArgs),
     /// Tabulate the stress laws of a scenario's [laws] section into laws.csv.
     #[command(after_help = "Example:\n  tendon laws scenarios/fig2_stress_laws_nu03.toml")]
@@ -300,8 +304,13 @@ struct BenchArgs {
 
 #[derive(Args)]
 struct PlotArgs {
-    /// A folder written by `tendon run` or `tendon laws`.
-    dir: PathBuf,
+    /// Folders written by `tendon run` or `tendon laws`, or a sweep folder kept with `--keep all`;
+    /// several runs are overlaid, each named by what differs in its run.json.
+    #[arg(required = true)]
+    dirs: Vec<PathBuf>,
+    /// Where the figures go (default DIR/figures/; needed with several folders).
+    #[arg(long)]
+    out: Option<PathBuf>,
     /// Image format.
     #[arg(long, default_value = "png")]
     format: tendon::plot::Format,
@@ -464,7 +473,7 @@ fn run(args: RunArgs) -> Result<(), Failure> {
         .map_err(|e| Failure::output(format!("{}; {} keeps what it held before", set.in_target(e), dir.display())))?;
     say!("wrote {} files to {}", written.len(), dir.display());
     if args.plot {
-        draw(&dir, args.format, &scene.figures)?;
+        draw(&dir, args.format, &scene.plot)?;
     }
     drop(set);
     if let Some(signal) = tendon::stop::requested() {
@@ -507,24 +516,30 @@ fn laws(args: LawsArgs) -> Result<(), Failure> {
         .map_err(|e| Failure::output(format!("cannot write {}: {e}", path.display())))?;
     say!("wrote {rows} rows for {} parameter sets to {}", laws.sets.len(), path.display());
     if args.plot {
-        draw(&dir, args.format, &scene.figures)?;
+        draw(&dir, args.format, &scene.plot)?;
     }
     Ok(())
 }
 
-/// Draw `figures` (or, when empty, every figure the folder allows).
-fn draw(dir: &Path, format: tendon::plot::Format, figures: &[tendon::plot::Figure]) -> Result<(), Failure> {
-    let only = (!figures.is_empty()).then_some(figures);
-    let written = tendon::plot::plot_dir(dir, format, only).map_err(plot_failure)?;
+/// Draw the scene's `[plot] figures` (or, when it names none, every figure the folder allows).
+fn draw(dir: &Path, format: tendon::plot::Format, options: &tendon::plot::PlotOptions) -> Result<(), Failure> {
+    let only = (!options.figures.is_empty()).then_some(options.figures.as_slice());
+    let written = tendon::plot::plot_dir(dir, format, only, Some(options)).map_err(plot_failure)?;
     say!("drew {} figures in {}", written.len(), dir.join("figures").display());
     Ok(())
 }
 
 fn plot(args: PlotArgs) -> Result<(), Failure> {
-    if !args.dir.is_dir() {
-        return Err(Failure::input(format!("{}: not a folder of results", args.dir.display())));
+    if let Some(dir) = args.dirs.iter().find(|d| !d.is_dir()) {
+        return Err(Failure::input(format!("{}: not a folder of results", dir.display())));
     }
-    draw(&args.dir, args.format, args.figures.as_deref().unwrap_or(&[]))
+    let Some(out) = args.out.clone().or_else(|| tendon::plot::default_out(&args.dirs)) else {
+        return Err(Failure::input("--out: needed to overlay several folders (where the figures go)".to_string()));
+    };
+    let written = tendon::plot::plot_runs(&args.dirs, &out, args.format, args.figures.as_deref(), None)
+        .map_err(plot_failure)?;
+    say!("drew {} figures in {}", written.len(), out.display());
+    Ok(())
 }
 
 fn compare(args: CompareArgs) -> Result<(), Failure> {

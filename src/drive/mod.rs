@@ -7,7 +7,7 @@ mod ida;
 use crate::discretisation::{BoundaryError, FiniteVolume};
 use crate::output::{Sampler, Table};
 use crate::physics::invert_stress;
-use crate::scene::{JacobianKind, Method, Model, Phase, Scene};
+use crate::scene::{JacobianKind, Method, Model, Output, Phase, Scene};
 use crate::sundials::{Error, LastStep, LinearSolverKind, NVector, Statistics, Step};
 use std::cell::RefCell;
 use std::rc::Rc;
@@ -177,6 +177,9 @@ pub struct ModelRun {
     pub boundary: Option<Table>,
     /// Extremes over every internal step, if watched.
     pub step_extremes: Option<crate::output::StepExtremes>,
+    /// The time courses at the dense times of the scene's time-course figures ([`figure_times`]):
+    /// (`probes_dense`, ...) with their tables, written beside the CSVs at `[output] times`.
+    pub dense: Vec<(&'static str, Table)>,
     pub volume_balance: VolumeBalance,
     /// Steady-state porosity under the largest load, and that load.
     pub phi_ss: Option<f64>,
@@ -208,7 +211,13 @@ pub fn run_model(scene: &Scene, model: Model) -> ModelRun {
     let law = base.law_arc();
     let make_fv = || base.clone();
     let load = scene.load.as_ref().expect("validated scenes with models have a load");
-    let mut sampler = Sampler::new(make_fv(), &scene.output, |z| (scene.law_at(model, z), scene.parameters_at(z)));
+    let local = |z| (scene.law_at(model, z), scene.parameters_at(z));
+    let mut sampler = Sampler::new(make_fv(), &scene.output, local);
+    let mut dense = figure_times(scene, &load.phases()).map(|times| {
+        // The time courses only: the fields stay at the scene's times, the step log is written once.
+        let output = Output { fields: Vec::new(), steps: false, watch_steps: false, ..scene.output.clone() };
+        Dense { sampler: Sampler::new(make_fv(), &output, local), times, next: 0 }
+    });
     let mut phases = Vec::new();
     let mut total = Statistics::default();
     let (tolerances, kernels) = (&scene.solver.tolerances, scene.solver.kernels);
@@ -235,7 +244,10 @@ pub fn run_model(scene: &Scene, model: Model) -> ModelRun {
         .map(|i| Box::new(i) as Box<dyn Integrator>),
     };
     let (status, volume_balance) = match integrator {
-        Ok(mut solver) => integrate(solver.as_mut(), load.phases(), scene, &fv, &mut sampler, &mut phases, &mut total),
+        Ok(mut solver) => {
+            let samplers = &mut Samplers { csv: &mut sampler, dense: dense.as_mut() };
+            integrate(solver.as_mut(), load.phases(), scene, &fv, samplers, &mut phases, &mut total)
+        }
         Err(error) => (Status::Failed { t_reached: 0.0, error: error.into() }, VolumeBalance::default()),
     };
     ModelRun {
@@ -250,6 +262,7 @@ pub fn run_model(scene: &Scene, model: Model) -> ModelRun {
         steps: sampler.steps_table.take(),
         boundary: sampler.boundary_table.take(),
         step_extremes: sampler.step_extremes,
+        dense: dense.map(Dense::tables).unwrap_or_default(),
         volume_balance,
         phi_ss: invert_stress(law.as_ref(), load.s_star_max()).ok(),
         s_star_max: load.s_star_max(),
@@ -292,13 +305,57 @@ struct Walk {
     phi: Vec<f64>,
 }
 
+/// Output points the scene's time-course figures are drawn from, when its `[output] times` alone
+/// would draw polylines: 400 evenly spaced over the run and the phase switches, served by dense
+/// interpolation (they never shorten a step). `None` when the scene asks for no time-course figure,
+/// records every step anyway, or has no time course to record.
+pub fn figure_times(scene: &Scene, phases: &[Phase]) -> Option<Vec<f64>> {
+    const POINTS: usize = 400;
+    let o = &scene.output;
+    let wanted = scene.plot.figures.iter().any(|f| f.is_time_course());
+    let recorded = !o.probes.is_empty() || o.averages || o.boundary;
+    let (first, last) = (phases.first()?, phases.last()?);
+    if !wanted || !recorded || o.times.is_none() {
+        return None;
+    }
+    let (a, b) = (first.t_start, last.t_end);
+    let mut times: Vec<f64> = (0..=POINTS).map(|k| a + (b - a) * k as f64 / POINTS as f64).collect();
+    times.extend(phases.iter().map(|p| p.t_start));
+    times.sort_by(f64::total_cmp);
+    times.dedup();
+    Some(times)
+}
+
+/// The sampler of a scene's figure times and how far it has been served.
+struct Dense {
+    sampler: Sampler,
+    times: Vec<f64>,
+    next: usize,
+}
+
+impl Dense {
+    fn tables(self) -> Vec<(&'static str, Table)> {
+        let s = self.sampler;
+        [("probes_dense", s.probes_table), ("averages_dense", s.averages_table), ("boundary_dense", s.boundary_table)]
+            .into_iter()
+            .filter_map(|(name, t)| Some((name, t?)))
+            .collect()
+    }
+}
+
+/// The sampler of the scene's output times, and the one of its figure times if any.
+struct Samplers<'a> {
+    csv: &'a mut Sampler,
+    dense: Option<&'a mut Dense>,
+}
+
 /// Integrate phase by phase, serving the requested times (or every step) to the sampler.
 fn integrate(
     solver: &mut dyn Integrator,
     load_phases: Vec<Phase>,
     scene: &Scene,
     fv: &FiniteVolume,
-    sampler: &mut Sampler,
+    samplers: &mut Samplers,
     reports: &mut Vec<PhaseReport>,
     total: &mut Statistics,
 ) -> (Status, VolumeBalance) {
@@ -309,7 +366,7 @@ fn integrate(
         let started = Instant::now();
         // A protocol's displacement ramp starts from the extension the run has reached.
         let phase = &phase.from_extension(walk.phi.iter().sum::<f64>() * fv.h());
-        let outcome = integrate_phase(solver, phase, k == 0, scene, fv, sampler, &mut walk);
+        let outcome = integrate_phase(solver, phase, k == 0, scene, fv, samplers, &mut walk);
         let statistics = solver.statistics().unwrap_or_default();
         total.accumulate(&statistics);
         reports.push(PhaseReport {
@@ -334,10 +391,11 @@ fn integrate_phase(
     first: bool,
     scene: &Scene,
     fv: &FiniteVolume,
-    sampler: &mut Sampler,
+    samplers: &mut Samplers,
     walk: &mut Walk,
 ) -> Result<(), Stop> {
     let times = scene.output.times.as_deref();
+    let sampler = &mut *samplers.csv;
     let max_steps = scene.solver.tolerances.max_steps;
     // Where a step that reached an infeasible or unphysical state is reported: it ends the run before
     // its outputs are served.
@@ -386,6 +444,12 @@ fn integrate_phase(
             }
             None => sampler.record(phase.t_start, phase.muscle_end(phase.t_start), phi_b, phi0),
         }
+        if let Some(d) = samplers.dense.as_deref_mut() {
+            while d.next < d.times.len() && d.times[d.next] <= phase.t_start {
+                d.sampler.record(d.times[d.next], phase.muscle_end(d.times[d.next]), phi_b, phi0);
+                d.next += 1;
+            }
+        }
     }
     let inflow_at = |solver: &mut dyn Integrator, t: f64| -> Result<(f64, f64), Error> {
         let (dphi_b, dphi_0) = solver.boundary_rates()?;
@@ -428,6 +492,14 @@ fn integrate_phase(
             None => {
                 let (phi_b, phi) = solver.current();
                 sampler.record(step.t, phase.muscle_end(step.t), phi_b, phi);
+            }
+        }
+        if let Some(d) = samplers.dense.as_deref_mut() {
+            while d.next < d.times.len() && d.times[d.next] <= step.t {
+                let t = d.times[d.next];
+                let (phi_b, phi) = solver.state_at(t)?;
+                d.sampler.record(t, phase.muscle_end(t), phi_b, phi);
+                d.next += 1;
             }
         }
         if step.reached_stop || step.t >= phase.t_end {

@@ -202,7 +202,8 @@ pub fn write_results_with(
             ("steps", &run.steps),
             ("boundary", &run.boundary),
         ];
-        for (kind, table) in tables {
+        let dense = run.dense.iter().map(|(kind, table)| (*kind, Some(table)));
+        for (kind, table) in tables.into_iter().map(|(k, t)| (k, t.as_ref())).chain(dense) {
             if let Some(table) = table {
                 let name = format!("{prefix}_{kind}.csv");
                 let path = dir.join(&name);

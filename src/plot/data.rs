@@ -122,6 +122,8 @@ pub(crate) struct ModelInfo {
 pub(crate) struct RunInfo {
     pub models: Vec<ModelInfo>,
     pub t1: Option<f64>,
+    /// The whole file: runs are told apart by what differs in it.
+    pub json: serde_json::Value,
 }
 
 impl RunInfo {
@@ -155,7 +157,22 @@ impl RunInfo {
                 None
             }
         });
-        Ok(RunInfo { models, t1 })
+        Ok(RunInfo { models, t1, json: v })
+    }
+
+    /// E_f in GPa, the stress scale.
+    pub fn e_f_gpa(&self) -> Option<f64> {
+        self.json.pointer("/material/E_f_GPa").and_then(serde_json::Value::as_f64)
+    }
+
+    /// The load's s* over E_f.
+    pub fn s_star(&self) -> Option<f64> {
+        self.json.pointer("/load/s_star").and_then(serde_json::Value::as_f64)
+    }
+
+    /// The scenario text the run was made from.
+    pub fn scenario(&self) -> Option<&str> {
+        self.json.get("scenario").and_then(serde_json::Value::as_str)
     }
 
     /// The entry for a model prefix (case-insensitive name match).
@@ -182,13 +199,23 @@ impl ModelFiles {
         dir.join(format!("{}_fields.csv", self.key))
     }
     pub fn probes_path(&self, dir: &Path) -> PathBuf {
-        dir.join(format!("{}_probes.csv", self.key))
+        self.time_course(dir, "probes")
     }
     pub fn averages_path(&self, dir: &Path) -> PathBuf {
-        dir.join(format!("{}_averages.csv", self.key))
+        self.time_course(dir, "averages")
     }
     pub fn boundary_path(&self, dir: &Path) -> PathBuf {
-        dir.join(format!("{}_boundary.csv", self.key))
+        self.time_course(dir, "boundary")
+    }
+
+    /// A time course: its `_dense` file (sampled at the figure times) when the run wrote one.
+    fn time_course(&self, dir: &Path, kind: &str) -> PathBuf {
+        let dense = dir.join(format!("{}_{kind}_dense.csv", self.key));
+        if dense.is_file() {
+            dense
+        } else {
+            dir.join(format!("{}_{kind}.csv", self.key))
+        }
     }
 }
 

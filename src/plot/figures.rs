@@ -1,9 +1,11 @@
 //! Turning tables into figures: which lines go in which panel.
 
-use super::data::{blocks, data_columns, Loader, ModelFiles, Survey, Table};
+use super::data::{blocks, data_columns, ModelFiles, Table};
+use super::options::{FigureOptions, Inset, Units};
+use super::runs::Run;
 use super::style::{
-    category, finite_range, lighter, ramp, short_number, Dash, HeatFigure, LegendEntry, LineFigure, Panel, Scene,
-    Series,
+    category, finite_range, lighter, ramp, short_number, Dash, HeatFigure, HeatPanel, LegendEntry, LineFigure, Panel,
+    Scene, Series,
 };
 use super::{Figure, PlotError};
 use crate::scene::QUANTITIES;
@@ -18,8 +20,10 @@ const COLS: usize = 3;
 const Z_TOL: f64 = 1e-9;
 /// Grey for reference lines (steady state, switch time).
 const GUIDE: RGBColor = RGBColor(150, 150, 150);
-/// Near-black for legend samples of line styles.
+/// Near-black for legend samples of line styles and the NH law.
 const INK: RGBColor = RGBColor(40, 40, 40);
+/// The paper's pink for the odd fibril fraction (figure 2, c_f = 0.85).
+const PINK: RGBColor = RGBColor(227, 119, 194);
 
 /// Panel title and axis label of a field, from the output quantities' list (unknown: its name).
 fn field_text(field: &str) -> (String, String) {
@@ -129,83 +133,182 @@ fn block_times(t: &[f64]) -> Vec<(f64, std::ops::Range<usize>)> {
     blocks(t).into_iter().filter_map(|r| t.get(r.start).map(|&v| (v, r))).collect()
 }
 
+/// The one run a single-run figure draws.
+fn single(runs: &mut [Run]) -> Result<&mut Run, PlotError> {
+    runs.first_mut().ok_or_else(|| PlotError::Parse { path: ".".into(), message: "no run folder".to_string() })
+}
+
 /// Builds the scenes of one figure kind, each with its file stem.
-pub(crate) fn build(fig: Figure, survey: &Survey, loader: &mut Loader) -> Result<Vec<(String, Scene)>, PlotError> {
+pub(crate) fn build(fig: Figure, runs: &mut [Run], o: &FigureOptions) -> Result<Vec<(String, Scene)>, PlotError> {
+    let one = |s: Scene, stem: &str| vec![(stem.to_string(), s)];
     match fig {
-        Figure::Profiles => profiles(survey, loader),
-        Figure::Probes => probes(survey, loader).map(|s| vec![("probes".to_string(), s)]),
-        Figure::RelativePorosity => {
-            relative_porosity(survey, loader).map(|s| vec![("relative_porosity".to_string(), s)])
-        }
-        Figure::Diffusivity => laws(loader, false).map(|s| vec![("diffusivity".to_string(), s)]),
-        Figure::StressLaws => laws(loader, true).map(|s| vec![("stress_laws".to_string(), s)]),
-        Figure::Hysteresis => hysteresis(survey, loader).map(|s| vec![("hysteresis".to_string(), s)]),
-        Figure::RcHeatmap => heatmaps(survey, loader),
-        Figure::Reaction => boundary_curves(survey, loader, "t", "Total stress at the muscle end", "t")
-            .map(|s| vec![("reaction".to_string(), s)]),
+        Figure::Profiles => profiles(single(runs)?, o),
+        Figure::Probes => probes(single(runs)?, o).map(|s| one(s, "probes")),
+        Figure::RelativePorosity => relative_porosity(runs, o).map(|s| one(s, "relative_porosity")),
+        Figure::Diffusivity => laws(single(runs)?, o, false).map(|s| one(s, "diffusivity")),
+        Figure::StressLaws => laws(single(runs)?, o, true).map(|s| one(s, "stress_laws")),
+        Figure::Hysteresis => hysteresis(runs, o).map(|s| one(s, "hysteresis")),
+        Figure::RcHeatmap => heatmaps(runs, o),
+        Figure::Reaction => boundary_curves(single(runs)?, o, "t", "Total stress at the muscle end", "t")
+            .map(|s| one(s, "reaction")),
         Figure::StressExtension => {
-            boundary_curves(survey, loader, "extension", "Total stress against extension", "extension u = -U(0, t)")
-                .map(|s| vec![("stress_extension".to_string(), s)])
+            boundary_curves(single(runs)?, o, "extension", "Total stress against extension", "extension u = -U(0, t)")
+                .map(|s| one(s, "stress_extension"))
         }
     }
 }
 
-fn profiles(survey: &Survey, loader: &mut Loader) -> Result<Vec<(String, Scene)>, PlotError> {
-    let mut loaded: Vec<(&ModelFiles, Rc<Table>)> = Vec::new();
-    for m in survey.profile_models() {
-        loaded.push((m, loader.fields(m)?));
+/// Fields that carry a stress (scaled by E_f when the figure is in GPa).
+fn is_stress(field: &str) -> bool {
+    matches!(field, "stress" | "P" | "s_f" | "s_m" | "s_total" | "s_avg")
+}
+
+/// The factor stresses are multiplied by and the axis symbol's unit for a figure's units.
+struct StressUnits {
+    scale: f64,
+    gpa: bool,
+}
+
+impl StressUnits {
+    fn new(o: &FigureOptions, e_f_gpa: Option<f64>) -> StressUnits {
+        match (o.units, e_f_gpa) {
+            (Units::Gpa, Some(e)) => StressUnits { scale: e, gpa: true },
+            _ => StressUnits { scale: 1.0, gpa: false },
+        }
     }
+
+    /// The value factor for a field.
+    fn of(&self, field: &str) -> f64 {
+        if is_stress(field) {
+            self.scale
+        } else {
+            1.0
+        }
+    }
+
+    /// An axis symbol: `s′/E_f` becomes `s′ (GPa)`.
+    fn symbol(&self, field: &str, symbol: &str) -> String {
+        if self.gpa && is_stress(field) {
+            format!("{} (GPa)", symbol.trim_end_matches("/E_f"))
+        } else {
+            symbol.to_string()
+        }
+    }
+}
+
+/// The E_f a figure's GPa axes use: the run's record, else the scene's.
+fn e_f(run: &Run, o: &FigureOptions) -> Option<f64> {
+    run.survey.run.as_ref().and_then(|r| r.e_f_gpa()).or(o.e_f_gpa)
+}
+
+/// `s* = 0.0025 E_f` for a run's load, when recorded.
+fn load_text(run: &Run) -> Option<String> {
+    run.survey.run.as_ref().and_then(|r| r.s_star()).map(|s| format!("s* = {} E_f", short_number(s)))
+}
+
+/// Fields shown in one panel, fibril solid and NCM dashed (paper figure 5).
+const PAIRS: [(&str, &str, &str); 2] =
+    [("s_f", "s_m", "stress: fibril s_f, NCM s_m"), ("e_f", "e_m", "strain: fibril e_f, NCM e_m")];
+
+fn profiles(run: &mut Run, o: &FigureOptions) -> Result<Vec<(String, Scene)>, PlotError> {
+    let mut loaded: Vec<(&ModelFiles, Rc<Table>)> = Vec::new();
+    for m in run.survey.profile_models() {
+        if o.shows(&m.name) {
+            loaded.push((m, run.loader.fields(m)?));
+        }
+    }
+    let units = StressUnits::new(o, run.survey.run.as_ref().and_then(|r| r.e_f_gpa()).or(o.e_f_gpa));
+    let t1 = run.survey.t1();
     let mut out = Vec::new();
     for one in &loaded {
-        let scene = profile_figure(std::slice::from_ref(one), survey.t1())?;
+        let scene = profile_figure(std::slice::from_ref(one), t1, o, &units)?;
         out.push((format!("{}_profiles", one.0.key), scene));
     }
     if loaded.len() >= 2 {
-        out.push(("profiles".to_string(), profile_figure(&loaded, survey.t1())?));
+        out.push(("profiles".to_string(), profile_figure(&loaded, t1, o, &units)?));
     }
     Ok(out)
 }
 
-fn profile_figure(models: &[(&ModelFiles, Rc<Table>)], t1: Option<f64>) -> Result<Scene, PlotError> {
+/// Profiles against Z at up to ten times. The flux leaves out t = 0: its muscle-face value there is
+/// the initial jump (s* against a tendon at rest across half a cell, 2 N s* m(0)), which grows with
+/// the mesh and is not a value of the field. With several models the flux has a panel per model.
+fn profile_figure(
+    models: &[(&ModelFiles, Rc<Table>)],
+    t1: Option<f64>,
+    o: &FigureOptions,
+    units: &StressUnits,
+) -> Result<Scene, PlotError> {
     let headers: Vec<&[String]> = models.iter().map(|(_, t)| t.columns.as_slice()).collect();
     let fields = ordered_fields(&headers);
     let mut per_model = Vec::new();
     let mut times: Vec<f64> = Vec::new();
     for (m, table) in models {
         let bt = block_times(table.num("t")?);
-        times.extend(bt.iter().map(|b| b.0));
+        times.extend(bt.iter().map(|b| b.0).filter(|&t| o.in_window(t)));
         per_model.push((*m, table, bt, table.num("Z")?));
     }
     times.sort_by(f64::total_cmp);
     times.dedup_by(|a, b| (*a - *b).abs() <= 1e-12 * b.abs().max(1.0));
     let sel: Vec<f64> = select_times(&times, t1, MAX_TIMES).into_iter().filter_map(|i| times.get(i).copied()).collect();
     let nsel = sel.len();
-    let mut panels = Vec::new();
-    for (fi, field) in fields.iter().enumerate() {
-        let (title, symbol) = field_text(field);
-        let mut series = Vec::new();
-        for (m, table, bt, z) in &per_model {
-            let Ok(v) = table.num(field) else { continue };
-            for (ti, &t) in sel.iter().enumerate() {
-                let Some((_, r)) = bt.iter().find(|(bt_t, _)| (bt_t - t).abs() <= 1e-12 * t.abs().max(1.0)) else {
-                    continue;
-                };
-                let points = r.clone().filter_map(|i| Some((*z.get(i)?, *v.get(i)?))).collect();
-                series.push(Series { points, colour: ramp(ti, nsel), dash: Dash::for_model(&m.key), width: 2 });
+    let paired = models.len() == 1;
+    let has = |f: &str| fields.iter().any(|x| x == f);
+    // (title, symbol, [(field, dash override)], models to draw, skip t = 0)
+    let mut layout: Vec<(String, String, Vec<(String, Option<Dash>)>, Vec<usize>, bool)> = Vec::new();
+    let all: Vec<usize> = (0..per_model.len()).collect();
+    for field in &fields {
+        let pair = PAIRS.iter().find(|p| paired && (p.0 == field || p.1 == field) && has(p.0) && has(p.1));
+        if let Some(&(solid, dashed, title)) = pair {
+            if field == solid {
+                let symbol = units.symbol(solid, if solid == "s_f" { "s/E_f" } else { "e" });
+                let lines = vec![(solid.to_string(), Some(Dash::Solid)), (dashed.to_string(), Some(Dash::Dashed))];
+                layout.push((title.to_string(), symbol, lines, all.clone(), false));
             }
+            continue;
         }
-        panels.push(Panel {
-            title: panel_title(fi, &title),
-            x_label: "Z".to_string(),
-            y_label: symbol,
-            series,
-            x_range: None,
-            y_range: None,
-        });
+        let (title, symbol) = field_text(field);
+        let symbol = units.symbol(field, &symbol);
+        let line = vec![(field.clone(), None)];
+        if field == "Q" && per_model.len() > 1 {
+            for (k, (m, ..)) in per_model.iter().enumerate() {
+                layout.push((format!("{title}, {}", m.name), symbol.clone(), line.clone(), vec![k], true));
+            }
+        } else {
+            layout.push((title, symbol, line, all.clone(), field == "Q"));
+        }
+    }
+    let mut panels = Vec::new();
+    for (pi, (title, symbol, lines, which, skip_zero)) in layout.into_iter().enumerate() {
+        let mut panel = Panel::new(panel_title(pi, &title), "Z", symbol);
+        for &k in &which {
+            let Some((m, table, bt, z)) = per_model.get(k) else { continue };
+            for (field, dash) in &lines {
+                let Ok(v) = table.num(field) else { continue };
+                let factor = units.of(field);
+                for (ti, &t) in sel.iter().enumerate() {
+                    if skip_zero && t == 0.0 {
+                        continue;
+                    }
+                    let Some((_, r)) = bt.iter().find(|(bt_t, _)| (bt_t - t).abs() <= 1e-12 * t.abs().max(1.0)) else {
+                        continue;
+                    };
+                    let points = r.clone().filter_map(|i| Some((*z.get(i)?, *v.get(i)? * factor))).collect();
+                    let dash = dash.unwrap_or_else(|| Dash::for_model(&m.key));
+                    panel.series.push(Series { points, colour: ramp(ti, nsel), dash, width: 2 });
+                }
+            }
+            panel.y_range = lines.first().and_then(|(f, _)| o.range(f));
+        }
+        panels.push(panel);
     }
     let mut legend = Vec::new();
     if models.len() == 1 {
         let name = models.first().map_or("", |m| m.0.name.as_str());
+        if PAIRS.iter().any(|p| has(p.0) && has(p.1)) {
+            legend.push(LegendEntry::line(INK, Dash::Solid, "fibril"));
+            legend.push(LegendEntry::line(INK, Dash::Dashed, "NCM"));
+        }
         legend.push(LegendEntry::heading(format!("{name}, t =")));
     } else {
         for (m, _) in models {
@@ -224,50 +327,62 @@ fn z_index(zs: &[f64], z: f64) -> Option<usize> {
     zs.iter().position(|&q| (q - z).abs() <= Z_TOL)
 }
 
-fn probes(survey: &Survey, loader: &mut Loader) -> Result<Scene, PlotError> {
-    let mut loaded: Vec<(&ModelFiles, Rc<Table>)> = Vec::new();
-    for m in survey.probe_models() {
-        loaded.push((m, loader.probes(m)?));
+/// One model's probe time courses of one field: a line per position in `zs`, within the window.
+fn probe_lines(table: &Table, field: &str, zs: &[f64], o: &FigureOptions) -> Result<Vec<Vec<(f64, f64)>>, PlotError> {
+    let (t, z, v) = (table.num("t")?, table.num("Z")?, table.num(field)?);
+    let mut lines: Vec<Vec<(f64, f64)>> = vec![Vec::new(); zs.len()];
+    for ((&ti, &zi), &vi) in t.iter().zip(z).zip(v) {
+        if let Some(line) = z_index(zs, zi).and_then(|k| lines.get_mut(k)).filter(|_| o.in_window(ti)) {
+            line.push((ti, vi));
+        }
     }
+    Ok(lines)
+}
+
+fn probes(run: &mut Run, o: &FigureOptions) -> Result<Scene, PlotError> {
+    let mut loaded: Vec<(&ModelFiles, Rc<Table>)> = Vec::new();
+    for m in run.survey.probe_models() {
+        if o.shows(&m.name) {
+            loaded.push((m, run.loader.probes(m)?));
+        }
+    }
+    let units = StressUnits::new(o, e_f(run, o));
     let headers: Vec<&[String]> = loaded.iter().map(|(_, t)| t.columns.as_slice()).collect();
     let fields = ordered_fields(&headers);
     let mut zs: Vec<f64> = Vec::new();
     for (_, t) in &loaded {
         for &z in t.num("Z")? {
-            if z.is_finite() && z_index(&zs, z).is_none() {
+            let wanted = o.z.as_ref().is_none_or(|w| z_index(w, z).is_some());
+            if z.is_finite() && wanted && z_index(&zs, z).is_none() {
                 zs.push(z);
             }
         }
     }
     zs.sort_by(f64::total_cmp);
     let nz = zs.len();
+    let t1 = run.survey.t1();
     let mut panels = Vec::new();
     for (fi, field) in fields.iter().enumerate() {
         let (title, symbol) = field_text(field);
-        let mut series = Vec::new();
+        let mut panel = Panel::new(panel_title(fi, &title), "t", units.symbol(field, &symbol));
+        let factor = units.of(field);
         for (m, table) in &loaded {
-            let Ok(v) = table.num(field) else { continue };
-            let (t, z) = (table.num("t")?, table.num("Z")?);
-            let mut lines: Vec<Vec<(f64, f64)>> = vec![Vec::new(); nz];
-            for ((&ti, &zi), &vi) in t.iter().zip(z).zip(v) {
-                if let Some(line) = z_index(&zs, zi).and_then(|k| lines.get_mut(k)) {
-                    line.push((ti, vi));
-                }
+            if table.num(field).is_err() {
+                continue;
             }
-            for (k, points) in lines.into_iter().enumerate() {
+            for (k, points) in probe_lines(table, field, &zs, o)?.into_iter().enumerate() {
                 if !points.is_empty() {
-                    series.push(Series { points, colour: ramp(k, nz), dash: Dash::for_model(&m.key), width: 2 });
+                    let points = points.into_iter().map(|(t, v)| (t, v * factor)).collect();
+                    panel.series.push(Series { points, colour: ramp(k, nz), dash: Dash::for_model(&m.key), width: 2 });
                 }
             }
         }
-        panels.push(Panel {
-            title: panel_title(fi, &title),
-            x_label: "t".to_string(),
-            y_label: symbol,
-            series,
-            x_range: None,
-            y_range: None,
-        });
+        panel.x_range = o.t;
+        panel.y_range = o.range(field);
+        if let Some(inset) = &o.inset {
+            panel.inset = symmetry_inset(run, &loaded, inset, field, &zs, t1, factor)?.map(Box::new);
+        }
+        panels.push(panel);
     }
     let mut legend = Vec::new();
     for (m, _) in &loaded {
@@ -277,7 +392,52 @@ fn probes(survey: &Survey, loader: &mut Loader) -> Result<Scene, PlotError> {
     for (k, z) in zs.iter().enumerate() {
         legend.push(LegendEntry::line(ramp(k, nz), Dash::Solid, short_number(*z)));
     }
+    if o.inset.as_ref().is_some_and(|i| i.mirror) {
+        legend.push(LegendEntry::heading("  inset:"));
+        legend.push(LegendEntry::line(GUIDE, Dash::Solid, "loading f(t)"));
+        legend.push(LegendEntry::line(GUIDE, Dash::Dotted, "unloading f_ss − f(t − t1)"));
+    }
     Ok(Scene::Lines(LineFigure { panels, legend, cols: COLS }))
+}
+
+/// Paper figure 6a's inset: one model's loading curves f(t) over [0, t1], and with `mirror` its
+/// unloading curves as f_ss - f(t - t1) (f_ss = s* for the stress, phi_ss for the porosity) laid over
+/// them, in greys. Fields without a steady value to mirror about get no inset.
+fn symmetry_inset(
+    run: &Run,
+    loaded: &[(&ModelFiles, Rc<Table>)],
+    inset: &Inset,
+    field: &str,
+    zs: &[f64],
+    t1: Option<f64>,
+    factor: f64,
+) -> Result<Option<Panel>, PlotError> {
+    let name = inset.model.as_deref().unwrap_or("NH");
+    let Some((m, table)) = loaded.iter().find(|(m, _)| m.name.eq_ignore_ascii_case(name)) else {
+        return Ok(None);
+    };
+    let steady = match field {
+        "stress" => run.survey.s_star_max(&m.key),
+        "phi" => run.survey.phi_ss(&m.key),
+        _ => None,
+    };
+    let (Some(steady), Some(t1)) = (steady, t1) else { return Ok(None) };
+    let window = inset.t.unwrap_or((0.0, t1));
+    let all = FigureOptions::default();
+    let mut panel = Panel::new(format!("{}", m.name), "", "");
+    let nz = zs.len();
+    for (k, line) in probe_lines(table, field, zs, &all)?.into_iter().enumerate() {
+        let grey = lighter(INK, 0.6 * k as f64 / nz.max(1) as f64);
+        let loading: Vec<(f64, f64)> = line.iter().copied().filter(|p| p.0 <= t1).map(|(t, v)| (t, v * factor)).collect();
+        panel.series.push(Series { points: loading, colour: grey, dash: Dash::Solid, width: 2 });
+        if inset.mirror {
+            let unloading =
+                line.iter().copied().filter(|p| p.0 >= t1).map(|(t, v)| (t - t1, (steady - v) * factor)).collect();
+            panel.series.push(Series { points: unloading, colour: grey, dash: Dash::Dotted, width: 3 });
+        }
+    }
+    panel.x_range = Some(window);
+    Ok(Some(panel))
 }
 
 /// Vertical guide at the load switch time, spanning `y`.
@@ -292,77 +452,105 @@ fn switch_line(t1: Option<f64>, x: Option<(f64, f64)>, y: (f64, f64)) -> Option<
     })
 }
 
-fn relative_porosity(survey: &Survey, loader: &mut Loader) -> Result<Scene, PlotError> {
-    let mut series = Vec::new();
-    let mut legend = Vec::new();
-    let mut bone_end = true;
-    for (i, m) in survey.relative_porosity_models().into_iter().enumerate() {
-        let Some(phi_ss) = survey.phi_ss(&m.key) else {
-            continue;
-        };
-        let table = if m.probes.as_ref().is_some_and(|h| h.iter().any(|c| c == "phi")) {
-            loader.probes(m)?
-        } else {
-            loader.fields(m)?
-        };
-        let (t, z, phi) = (table.num("t")?, table.num("Z")?, table.num("phi")?);
-        let zmax = finite_range(z.iter().copied()).map_or(1.0, |r| r.1);
-        let target = if z.iter().any(|&q| (q - 1.0).abs() <= Z_TOL) { 1.0 } else { zmax };
-        bone_end &= (target - 1.0).abs() <= Z_TOL;
-        let points: Vec<(f64, f64)> = t
-            .iter()
-            .zip(z)
-            .zip(phi)
-            .filter(|((_, &zz), _)| (zz - target).abs() <= Z_TOL)
-            .map(|((&tt, _), &p)| (tt, p / phi_ss))
-            .collect();
-        let colour = category(i);
-        let label = if (target - 1.0).abs() <= Z_TOL {
-            m.name.clone()
-        } else {
-            format!("{} (Z = {})", m.name, short_number(target))
-        };
-        legend.push(LegendEntry::line(colour, Dash::for_model(&m.key), label));
-        series.push(Series { points, colour, dash: Dash::for_model(&m.key), width: 3 });
+/// A line's colour: by run when several runs are overlaid, else by model.
+fn line_colour(runs: usize, run: usize, model: usize) -> RGBColor {
+    category(if runs > 1 { run } else { model })
+}
+
+/// A line's legend text: the run's label, with the model's name where several models are shown.
+fn line_label(run: &Run, model: &str, models: usize) -> String {
+    match (run.label.is_empty(), models > 1) {
+        (true, _) => model.to_string(),
+        (false, true) => format!("{model}, {}", run.label),
+        (false, false) => run.label.clone(),
     }
-    let x = finite_range(series.iter().flat_map(|s| s.points.iter().map(|p| p.0)));
-    let y = finite_range(series.iter().flat_map(|s| s.points.iter().map(|p| p.1)))
+}
+
+/// Paper figures 4a, 6b and 7c: at Z = 1 (or the `Z` option's first position), the relative porosity
+/// phi/phi_ss; with several runs also phi itself (they differ in phi_ss), and R_c where recorded.
+fn relative_porosity(runs: &mut [Run], o: &FigureOptions) -> Result<Scene, PlotError> {
+    let target = o.z.as_ref().and_then(|z| z.first().copied()).unwrap_or(1.0);
+    let nruns = runs.len();
+    let (mut abs, mut rel, mut rc) = (Vec::new(), Vec::new(), Vec::new());
+    let mut legend = Vec::new();
+    let mut at_target = true;
+    let mut t1 = None;
+    for (ri, run) in runs.iter_mut().enumerate() {
+        t1 = t1.or(run.survey.t1());
+        let models: Vec<&ModelFiles> =
+            run.survey.relative_porosity_models().into_iter().filter(|m| o.shows(&m.name)).collect();
+        let nm = models.len();
+        for (mi, m) in models.into_iter().enumerate() {
+            let Some(phi_ss) = run.survey.phi_ss(&m.key) else { continue };
+            let table = if m.probes.as_ref().is_some_and(|h| h.iter().any(|c| c == "phi")) {
+                run.loader.probes(m)?
+            } else {
+                run.loader.fields(m)?
+            };
+            let (t, z, phi) = (table.num("t")?, table.num("Z")?, table.num("phi")?);
+            let r_c = table.num("R_c").ok();
+            // The recorded position nearest the target.
+            let Some(zk) = z.iter().copied().filter(|v| v.is_finite()).min_by(|a, b| {
+                (a - target).abs().total_cmp(&(b - target).abs())
+            }) else {
+                continue;
+            };
+            at_target &= (zk - target).abs() <= Z_TOL;
+            let rows: Vec<usize> =
+                (0..t.len()).filter(|&i| (z[i] - zk).abs() <= Z_TOL && o.in_window(t[i])).collect();
+            let (colour, dash) = (line_colour(nruns, ri, mi), Dash::for_model(&m.key));
+            let line = |f: &dyn Fn(usize) -> f64| Series {
+                points: rows.iter().map(|&i| (t[i], f(i))).collect(),
+                colour,
+                dash,
+                width: 3,
+            };
+            abs.push(line(&|i| phi[i]));
+            rel.push(line(&|i| phi[i] / phi_ss));
+            if let Some(r) = r_c {
+                rc.push(line(&|i| r[i]));
+            }
+            legend.push(LegendEntry::line(colour, dash, line_label(run, &m.name, nm)));
+        }
+    }
+    let x = o.t.or_else(|| finite_range(rel.iter().flat_map(|s: &Series| s.points.iter().map(|p| p.0))));
+    let y = finite_range(rel.iter().flat_map(|s| s.points.iter().map(|p| p.1)))
         .map_or((0.0, 1.0), |(a, b)| (a.min(0.0), b.max(1.0)));
     if let Some((a, b)) = x {
-        series.insert(
+        rel.insert(
             0,
             Series { points: vec![(a, 1.0), (b, 1.0)], colour: lighter(GUIDE, 0.3), dash: Dash::Dashed, width: 2 },
         );
     }
-    if let Some(s) = switch_line(survey.t1(), x, y) {
-        series.insert(0, s);
+    if let Some(s) = switch_line(t1, x, y) {
+        rel.insert(0, s);
     }
     legend.push(LegendEntry::line(lighter(GUIDE, 0.3), Dash::Dashed, "steady state"));
-    let at = if bone_end { "Z = 1" } else { "the last probe" };
-    Ok(Scene::Lines(LineFigure {
-        panels: vec![Panel {
-            title: format!("Porosity at {at} relative to steady state"),
-            x_label: "t".to_string(),
-            y_label: "φ / φ_ss".to_string(),
-            series,
-            x_range: x,
-            y_range: None,
-        }],
-        legend,
-        cols: 1,
-    }))
+    let at = if at_target { format!("Z = {}", short_number(target)) } else { "the probe nearest".to_string() };
+    let mut panels = Vec::new();
+    if nruns > 1 || o.range("phi").is_some() {
+        let mut p = Panel::new(format!("porosity φ at {at}"), "t", "φ");
+        (p.series, p.x_range, p.y_range) = (abs, x, o.range("phi"));
+        panels.push(p);
+    }
+    let mut p = Panel::new(format!("relative porosity at {at}"), "t", "φ / φ_ss");
+    (p.series, p.x_range, p.y_range) = (rel, x, o.range("relative"));
+    panels.push(p);
+    if !rc.is_empty() {
+        let mut p = Panel::new(format!("taut fibril fraction at {at}"), "t", "R_c");
+        (p.series, p.x_range, p.y_range) = (rc, x, o.range("R_c"));
+        panels.push(p);
+    }
+    if panels.len() > 1 {
+        for (i, p) in panels.iter_mut().enumerate() {
+            p.title = panel_title(i, &p.title);
+        }
+    } else if let Some(p) = panels.first_mut() {
+        p.title = format!("Porosity at {at} relative to steady state");
+    }
+    let cols = panels.len();
+    Ok(Scene::Lines(LineFigure { panels, legend, cols }))
 }
-
-/// One law curve of laws.csv: its rows in phi order.
-struct LawCurve {
-    label: String,
-    law: String,
-    phi: Vec<f64>,
-    value: Vec<f64>,
-    stress: Vec<f64>,
-    phi_c: Option<f64>,
-}
-
 /// Linear interpolation of `ys(xs)` at `x` (xs ascending).
 fn interp(xs: &[f64], ys: &[f64], x: f64) -> Option<f64> {
     let k = xs.partition_point(|&q| q < x);
@@ -375,8 +563,17 @@ fn interp(xs: &[f64], ys: &[f64], x: f64) -> Option<f64> {
     }
 }
 
-fn laws(loader: &mut Loader, stress: bool) -> Result<Scene, PlotError> {
-    let table = loader.laws()?;
+/// One law curve of laws.csv: its rows in phi order.
+struct LawCurve {
+    label: String,
+    law: String,
+    c_f: Option<f64>,
+    phi: Vec<f64>,
+    value: Vec<f64>,
+    phi_c: Option<f64>,
+}
+
+fn law_curves(table: &Table, stress: bool) -> Result<Vec<LawCurve>, PlotError> {
     let labels = table.text("label")?;
     let law_col: Vec<String> = match table.text("law") {
         Ok(l) => l.to_vec(),
@@ -384,8 +581,7 @@ fn laws(loader: &mut Loader, stress: bool) -> Result<Scene, PlotError> {
     };
     let phi = table.num("phi")?;
     let value = table.num(if stress { "stress" } else { "dstress" })?;
-    let s = table.num("stress").ok();
-    let phi_c = table.num("phi_c").ok();
+    let (phi_c, c_f) = (table.num("phi_c").ok(), table.num("c_f").ok());
     let mut curves: Vec<LawCurve> = Vec::new();
     for i in 0..table.len {
         let (Some(label), Some(law)) = (labels.get(i), law_col.get(i)) else {
@@ -395,9 +591,9 @@ fn laws(loader: &mut Loader, stress: bool) -> Result<Scene, PlotError> {
             curves.push(LawCurve {
                 label: label.clone(),
                 law: law.clone(),
+                c_f: c_f.and_then(|c| c.get(i)).copied(),
                 phi: Vec::new(),
                 value: Vec::new(),
-                stress: Vec::new(),
                 phi_c: None,
             });
             curves.len() - 1
@@ -405,178 +601,245 @@ fn laws(loader: &mut Loader, stress: bool) -> Result<Scene, PlotError> {
         if let Some(c) = curves.get_mut(pos) {
             c.phi.push(phi.get(i).copied().unwrap_or(f64::NAN));
             c.value.push(value.get(i).copied().unwrap_or(f64::NAN));
-            c.stress.push(s.and_then(|s| s.get(i)).copied().unwrap_or(f64::NAN));
             if c.phi_c.is_none() {
                 c.phi_c = phi_c.and_then(|p| p.get(i)).copied().filter(|v| v.is_finite());
             }
         }
     }
-    let y_data = finite_range(curves.iter().flat_map(|c| c.value.iter().copied())).unwrap_or((0.0, 1.0));
-    let x_data = finite_range(curves.iter().flat_map(|c| c.phi.iter().copied())).unwrap_or((0.0, 1.0));
-    let y_floor = y_data.0.min(0.0);
-    let mut marks = Vec::new();
-    let mut lines = Vec::new();
-    let mut legend = Vec::new();
-    let mut any_mark = false;
-    for (i, c) in curves.iter().enumerate() {
-        let colour = category(i);
-        let dash = Dash::for_model(&c.law);
-        let mut pts: Vec<(f64, f64)> = c.phi.iter().copied().zip(c.value.iter().copied()).collect();
-        pts.sort_by(|a, b| a.0.total_cmp(&b.0));
-        let name = if c.label.is_empty() { c.law.clone() } else { c.label.clone() };
-        legend.push(LegendEntry::line(colour, dash, name));
-        if let Some(pc) = c.phi_c.filter(|p| *p > x_data.0 && *p < x_data.1) {
-            let shade = lighter(colour, 0.5);
-            any_mark = true;
-            if stress {
-                let (xs, ys): (Vec<f64>, Vec<f64>) = pts.iter().copied().unzip();
-                if let Some(sc) = interp(&xs, &ys, pc) {
-                    marks.push(Series {
-                        points: vec![(pc, y_floor), (pc, sc)],
-                        colour: shade,
-                        dash: Dash::Dashed,
-                        width: 2,
-                    });
-                    marks.push(Series {
-                        points: vec![(x_data.0, sc), (pc, sc)],
-                        colour: shade,
-                        dash: Dash::Dashed,
-                        width: 2,
-                    });
-                }
+    Ok(curves)
+}
+
+/// The colour of each law curve: laws without fibrils black (the paper's NH), a set whose c_f differs
+/// from the most common one pink (the paper's c_f = 0.85), the others in turn.
+fn law_colours(curves: &[LawCurve]) -> Vec<RGBColor> {
+    let usual = curves
+        .iter()
+        .filter_map(|c| c.c_f)
+        .max_by_key(|v| curves.iter().filter(|c| c.c_f == Some(*v)).count())
+        .filter(|_| curves.iter().filter(|c| c.phi_c.is_some()).count() > 1);
+    let mut next = 0;
+    curves
+        .iter()
+        .map(|c| {
+            if c.phi_c.is_none() {
+                INK
+            } else if usual.is_some() && c.c_f.is_some() && c.c_f != usual {
+                PINK
             } else {
-                marks.push(Series {
-                    points: vec![(pc, y_floor), (pc, y_data.1)],
-                    colour: shade,
-                    dash: Dash::Dashed,
-                    width: 2,
-                });
+                next += 1;
+                // Skip the categorical pink, kept for the odd c_f.
+                category(if next > 6 { next } else { next - 1 })
             }
-        }
-        lines.push(Series { points: pts, colour, dash, width: 3 });
-    }
-    if any_mark {
-        legend.push(LegendEntry::line(lighter(GUIDE, 0.2), Dash::Dashed, "φ_c = sec θ₀ − 1"));
-    }
-    marks.extend(lines);
-    let (title, y_label) = if stress {
-        ("Effective stress laws", "s′/E_f")
-    } else {
-        ("Stiffness ∂s′/∂φ (drives the diffusivity)", "(∂s′/∂φ)/E_f")
+        })
+        .collect()
+}
+
+/// Paper figures 2 and 4b: s' (or ds'/dphi) against phi per law set, phi_c = sec theta_0 - 1 marked
+/// in a lighter shade of the curve's colour (once per distinct value); `panels` groups the sets.
+fn laws(run: &mut Run, o: &FigureOptions, stress: bool) -> Result<Scene, PlotError> {
+    let table = run.loader.laws()?;
+    let curves = law_curves(&table, stress)?;
+    let colours = law_colours(&curves);
+    let units = StressUnits::new(o, e_f(run, o));
+    let field = "stress";
+    let scale = units.of(field);
+    let groups: Vec<Vec<usize>> = match &o.panels {
+        None => vec![(0..curves.len()).collect()],
+        Some(groups) => groups
+            .iter()
+            .map(|g| {
+                g.iter()
+                    .map(|label| {
+                        curves.iter().position(|c| &c.label == label).ok_or_else(|| PlotError::Parse {
+                            path: table.path.clone(),
+                            message: format!("[plot] panels: no law set labelled \"{label}\""),
+                        })
+                    })
+                    .collect::<Result<Vec<_>, _>>()
+            })
+            .collect::<Result<_, _>>()?,
     };
-    Ok(Scene::Lines(LineFigure {
-        panels: vec![Panel {
-            title: title.to_string(),
-            x_label: "φ".to_string(),
-            y_label: y_label.to_string(),
-            series: marks,
-            x_range: Some(x_data),
-            y_range: Some((y_floor, y_data.1 + 0.04 * (y_data.1 - y_floor))),
-        }],
-        legend,
-        cols: 1,
-    }))
+    let (title, y_label) = if stress {
+        ("Effective stress laws", units.symbol(field, "s′/E_f"))
+    } else {
+        ("Stiffness ∂s′/∂φ (drives the diffusivity)", units.symbol(field, "(∂s′/∂φ)/E_f"))
+    };
+    let mut panels = Vec::new();
+    let mut legend = Vec::new();
+    let mut mark_colours: Vec<RGBColor> = Vec::new();
+    for (gi, group) in groups.iter().enumerate() {
+        let values = || group.iter().filter_map(|&i| curves.get(i)).flat_map(|c| c.value.iter().map(|v| v * scale));
+        let phis = || group.iter().filter_map(|&i| curves.get(i)).flat_map(|c| c.phi.iter().copied());
+        let y_data = finite_range(values()).unwrap_or((0.0, 1.0));
+        let x_data = finite_range(phis()).unwrap_or((0.0, 1.0));
+        let y_floor = y_data.0.min(0.0);
+        let (mut marks, mut lines) = (Vec::new(), Vec::new());
+        let mut marked: Vec<f64> = Vec::new();
+        for &i in group {
+            let (Some(c), Some(&colour)) = (curves.get(i), colours.get(i)) else { continue };
+            let dash = Dash::for_model(&c.law);
+            let mut pts: Vec<(f64, f64)> = c.phi.iter().copied().zip(c.value.iter().map(|v| v * scale)).collect();
+            pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+            let name = if c.label.is_empty() { c.law.clone() } else { c.label.clone() };
+            if !legend.iter().any(|e: &LegendEntry| e.label == name) {
+                legend.push(LegendEntry::line(colour, dash, name));
+            }
+            let new_mark = c.phi_c.filter(|p| *p > x_data.0 && *p < x_data.1 && !marked.iter().any(|m| (m - p).abs() < 1e-12));
+            if let Some(pc) = new_mark {
+                marked.push(pc);
+                let shade = lighter(colour, 0.5);
+                mark_colours.push(shade);
+                let (xs, ys): (Vec<f64>, Vec<f64>) = pts.iter().copied().unzip();
+                let top = if stress { interp(&xs, &ys, pc) } else { Some(y_data.1) };
+                if let Some(sc) = top {
+                    marks.push(Series { points: vec![(pc, y_floor), (pc, sc)], colour: shade, dash: Dash::Dashed, width: 2 });
+                    if stress {
+                        let left = vec![(x_data.0, sc), (pc, sc)];
+                        marks.push(Series { points: left, colour: shade, dash: Dash::Dashed, width: 2 });
+                    }
+                }
+            }
+            lines.push(Series { points: pts, colour, dash, width: 3 });
+        }
+        marks.extend(lines);
+        let t = if groups.len() > 1 { panel_title(gi, title) } else { title.to_string() };
+        let mut p = Panel::new(t, "φ", y_label.clone());
+        p.series = marks;
+        p.x_range = Some(x_data);
+        p.y_range = o.range(field).map(|(a, b)| (a * scale, b * scale)).or(Some((y_floor, y_data.1 + 0.04 * (y_data.1 - y_floor))));
+        panels.push(p);
+    }
+    if let Some(&first) = mark_colours.first() {
+        // The swatch is the marks' colour when they share one, else grey with a note.
+        if mark_colours.iter().all(|&c| c == first) {
+            legend.push(LegendEntry::line(first, Dash::Dashed, "φ_c = sec θ₀ − 1"));
+        } else {
+            legend.push(LegendEntry::line(lighter(GUIDE, 0.2), Dash::Dashed, "φ_c = sec θ₀ − 1 (lighter shade)"));
+        }
+    }
+    let cols = panels.len();
+    Ok(Scene::Lines(LineFigure { panels, legend, cols }))
 }
 
 /// s_total from `<model>_boundary.csv` against one of its columns, a line per model (FIB solid, NH
 /// dashed): the reaction against time, or the stress-extension loop.
-fn boundary_curves(
-    survey: &Survey,
-    loader: &mut Loader,
-    x_column: &str,
-    title: &str,
-    x_label: &str,
-) -> Result<Scene, PlotError> {
+fn boundary_curves(run: &mut Run, o: &FigureOptions, x_column: &str, title: &str, x_label: &str) -> Result<Scene, PlotError> {
+    let units = StressUnits::new(o, e_f(run, o));
+    let scale = units.of("s_total");
     let mut series = Vec::new();
     let mut legend = Vec::new();
-    for (i, m) in survey.boundary_models().into_iter().enumerate() {
-        let table = loader.boundary(m)?;
-        let points = table.num(x_column)?.iter().copied().zip(table.num("s_total")?.iter().copied()).collect();
+    for (i, m) in run.survey.boundary_models().into_iter().filter(|m| o.shows(&m.name)).enumerate() {
+        let table = run.loader.boundary(m)?;
+        let (t, x, s) = (table.num("t")?, table.num(x_column)?, table.num("s_total")?);
+        let points =
+            (0..t.len().min(x.len()).min(s.len())).filter(|&k| o.in_window(t[k])).map(|k| (x[k], s[k] * scale)).collect();
         let (colour, dash) = (category(i), Dash::for_model(&m.key));
         legend.push(LegendEntry::line(colour, dash, m.name.clone()));
         series.push(Series { points, colour, dash, width: 3 });
     }
     let x = finite_range(series.iter().flat_map(|s| s.points.iter().map(|p| p.0)));
-    let y = finite_range(series.iter().flat_map(|s| s.points.iter().map(|p| p.1)));
-    Ok(Scene::Lines(LineFigure {
-        panels: vec![Panel {
-            title: title.to_string(),
-            x_label: x_label.to_string(),
-            y_label: "s_total / E_f".to_string(),
-            series,
-            x_range: x,
-            y_range: y,
-        }],
-        legend,
-        cols: 1,
-    }))
+    let y = o.range("s_total").or_else(|| finite_range(series.iter().flat_map(|s| s.points.iter().map(|p| p.1))));
+    let mut p = Panel::new(title, x_label, units.symbol("s_total", "s_total/E_f"));
+    (p.series, p.x_range, p.y_range) = (series, x, y);
+    Ok(Scene::Lines(LineFigure { panels: vec![p], legend, cols: 1 }))
 }
 
-fn hysteresis(survey: &Survey, loader: &mut Loader) -> Result<Scene, PlotError> {
-    let t1 = survey.t1();
-    let mut series = Vec::new();
-    let mut legend = Vec::new();
-    for (i, m) in survey.hysteresis_models().into_iter().enumerate() {
-        let (Some(phi_ss), Some(s_max)) = (survey.phi_ss(&m.key), survey.s_star_max(&m.key)) else {
-            continue;
+/// Loading (solid) and unloading (dashed) pieces of a run's averages, normalised (paper figure 7a).
+fn hysteresis_lines(t: &[f64], s: &[f64], e: &[f64], t1: Option<f64>, phi_ss: f64, s_max: f64, colour: RGBColor, o: &FigureOptions) -> Vec<Series> {
+    let pts: Vec<(f64, f64, f64)> = t
+        .iter()
+        .zip(s)
+        .zip(e)
+        .filter(|((&t, _), _)| o.in_window(t))
+        .map(|((&t, &s), &e)| (t, e / phi_ss, s / s_max))
+        .collect();
+    // Loading: before the switch time, or (without one) while strain grows.
+    let mut loading = Vec::with_capacity(pts.len());
+    let mut last = true;
+    for (k, p) in pts.iter().enumerate() {
+        let l = match t1 {
+            Some(t1) => p.0 <= t1,
+            None => match pts.get(k + 1) {
+                Some(q) if q.1 > p.1 => true,
+                Some(q) if q.1 < p.1 => false,
+                _ => last,
+            },
         };
-        let table = loader.averages(m)?;
-        let (t, s, e) = (table.num("t")?, table.num("s_avg")?, table.num("e_avg")?);
-        let pts: Vec<(f64, f64, f64)> =
-            t.iter().zip(s).zip(e).map(|((&t, &s), &e)| (t, e / phi_ss, s / s_max)).collect();
-        // Loading: before the switch time, or (without one) while strain grows.
-        let mut loading = Vec::with_capacity(pts.len());
-        let mut last = true;
-        for (k, p) in pts.iter().enumerate() {
-            let l = match t1 {
-                Some(t1) => p.0 <= t1,
-                None => match pts.get(k + 1) {
-                    Some(q) if q.1 > p.1 => true,
-                    Some(q) if q.1 < p.1 => false,
-                    _ => last,
-                },
-            };
-            loading.push(l);
-            last = l;
+        loading.push(l);
+        last = l;
+    }
+    let mut series = Vec::new();
+    let mut start = 0;
+    for k in 1..=pts.len() {
+        if k == pts.len() || loading.get(k) != loading.get(start) {
+            // Include the next run's first point so the pieces join up.
+            let end = (k + 1).min(pts.len());
+            let points = pts.get(start..end).unwrap_or(&[]).iter().map(|p| (p.1, p.2)).collect();
+            let dash = if loading.get(start).copied().unwrap_or(true) { Dash::Solid } else { Dash::Dashed };
+            series.push(Series { points, colour, dash, width: 3 });
+            start = k;
         }
-        let colour = category(i);
-        legend.push(LegendEntry::line(colour, Dash::Solid, m.name.clone()));
-        let mut start = 0;
-        for k in 1..=pts.len() {
-            let boundary = k == pts.len() || loading.get(k) != loading.get(start);
-            if boundary {
-                // Include the next run's first point so the runs join up.
-                let end = (k + 1).min(pts.len());
-                let points = pts.get(start..end).unwrap_or(&[]).iter().map(|p| (p.1, p.2)).collect();
-                let dash = if loading.get(start).copied().unwrap_or(true) { Dash::Solid } else { Dash::Dashed };
-                series.push(Series { points, colour, dash, width: 3 });
-                start = k;
+    }
+    series
+}
+
+/// Normalised average stress against strain; several runs get a panel per model, a line per run.
+fn hysteresis(runs: &mut [Run], o: &FigureOptions) -> Result<Scene, PlotError> {
+    let nruns = runs.len();
+    // (model name, series), one entry per panel.
+    let mut panels: Vec<(String, Vec<Series>)> = Vec::new();
+    let mut legend = Vec::new();
+    for (ri, run) in runs.iter_mut().enumerate() {
+        let t1 = run.survey.t1();
+        let models: Vec<&ModelFiles> = run.survey.hysteresis_models().into_iter().filter(|m| o.shows(&m.name)).collect();
+        let nm = models.len();
+        for (mi, m) in models.into_iter().enumerate() {
+            let (Some(phi_ss), Some(s_max)) = (run.survey.phi_ss(&m.key), run.survey.s_star_max(&m.key)) else {
+                continue;
+            };
+            let table = run.loader.averages(m)?;
+            let (t, s, e) = (table.num("t")?, table.num("s_avg")?, table.num("e_avg")?);
+            let colour = line_colour(nruns, ri, mi);
+            let lines = hysteresis_lines(t, s, e, t1, phi_ss, s_max, colour, o);
+            let panel_key = if nruns > 1 { m.name.clone() } else { String::new() };
+            match panels.iter_mut().find(|p| p.0 == panel_key) {
+                Some(p) => p.1.extend(lines),
+                None => panels.push((panel_key, lines)),
+            }
+            let label = if nruns > 1 { run.label.clone() } else { line_label(run, &m.name, nm) };
+            if !legend.iter().any(|e: &LegendEntry| e.label == label) {
+                legend.push(LegendEntry::line(colour, Dash::Solid, label));
             }
         }
     }
     legend.push(LegendEntry::heading("  "));
     legend.push(LegendEntry::line(INK, Dash::Solid, "loading"));
     legend.push(LegendEntry::line(INK, Dash::Dashed, "unloading"));
-    let x = finite_range(series.iter().flat_map(|s| s.points.iter().map(|p| p.0)))
-        .map(|(a, b)| (a.min(0.0), b.max(1.0) * 1.03));
-    let y = finite_range(series.iter().flat_map(|s| s.points.iter().map(|p| p.1)))
-        .map(|(a, b)| (a.min(0.0), b.max(1.0) * 1.03));
-    Ok(Scene::Lines(LineFigure {
-        panels: vec![Panel {
-            title: "Average stress against average strain".to_string(),
-            x_label: "e_avg / φ_ss".to_string(),
-            y_label: "s_avg / s*_max".to_string(),
-            series,
-            x_range: x,
-            y_range: y,
-        }],
-        legend,
-        cols: 1,
-    }))
+    let load = if nruns == 1 { runs.first().and_then(load_text) } else { None };
+    let many = panels.len() > 1;
+    let panels = panels
+        .into_iter()
+        .enumerate()
+        .map(|(i, (model, series))| {
+            let title = match (&load, model.is_empty()) {
+                (Some(l), _) => format!("Average stress against average strain, {l}"),
+                (None, true) => "Average stress against average strain".to_string(),
+                (None, false) => model,
+            };
+            let title = if many { panel_title(i, &title) } else { title };
+            let x = finite_range(series.iter().flat_map(|s| s.points.iter().map(|p| p.0)))
+                .map(|(a, b)| (a.min(0.0), b.max(1.0) * 1.03));
+            let y = finite_range(series.iter().flat_map(|s| s.points.iter().map(|p| p.1)))
+                .map(|(a, b)| (a.min(0.0), b.max(1.0) * 1.03));
+            let mut p = Panel::new(title, "e_avg / φ_ss", "s_avg / s*_max");
+            (p.series, p.x_range, p.y_range) = (series, o.range("e_avg").or(x), o.range("s_avg").or(y));
+            p
+        })
+        .collect::<Vec<_>>();
+    let cols = panels.len().max(1);
+    Ok(Scene::Lines(LineFigure { panels, legend, cols }))
 }
 
-/// R_c(Z, t) sampled by linear interpolation in Z within each output time,
-/// then linearly between output times (copes with any number of times).
 #[derive(Debug, Clone)]
 pub(crate) struct GridSampler {
     times: Vec<f64>,
@@ -608,37 +871,61 @@ impl GridSampler {
     }
 }
 
-fn heatmaps(survey: &Survey, loader: &mut Loader) -> Result<Vec<(String, Scene)>, PlotError> {
-    let mut out = Vec::new();
-    for m in survey.heatmap_models() {
-        let table = loader.fields(m)?;
-        let (t, z, rc) = (table.num("t")?, table.num("Z")?, table.num("R_c")?);
-        let mut sampler = GridSampler { times: Vec::new(), zs: Vec::new(), values: Vec::new() };
-        for (tv, r) in block_times(t) {
-            if !tv.is_finite() {
-                continue;
-            }
-            let mut col: Vec<(f64, f64)> =
-                r.filter_map(|i| Some((*z.get(i)?, *rc.get(i)?))).filter(|p| p.0.is_finite()).collect();
-            col.sort_by(|a, b| a.0.total_cmp(&b.0));
-            let (zs, vs): (Vec<f64>, Vec<f64>) = col.into_iter().unzip();
-            sampler.times.push(tv);
-            sampler.zs.push(zs);
-            sampler.values.push(vs);
+
+/// R_c(Z, t) of one model of one run, within the window.
+fn rc_sampler(run: &mut Run, m: &ModelFiles, o: &FigureOptions) -> Result<(GridSampler, (f64, f64)), PlotError> {
+    let table = run.loader.fields(m)?;
+    let (t, z, rc) = (table.num("t")?, table.num("Z")?, table.num("R_c")?);
+    let mut sampler = GridSampler { times: Vec::new(), zs: Vec::new(), values: Vec::new() };
+    for (tv, r) in block_times(t) {
+        if !tv.is_finite() || !o.in_window(tv) {
+            continue;
         }
-        let x_range = finite_range(sampler.times.iter().copied()).unwrap_or((0.0, 1.0));
-        let y_range = finite_range(z.iter().copied()).unwrap_or((0.0, 1.0));
+        let mut col: Vec<(f64, f64)> =
+            r.filter_map(|i| Some((*z.get(i)?, *rc.get(i)?))).filter(|p| p.0.is_finite()).collect();
+        col.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let (zs, vs): (Vec<f64>, Vec<f64>) = col.into_iter().unzip();
+        sampler.times.push(tv);
+        sampler.zs.push(zs);
+        sampler.values.push(vs);
+    }
+    let y_range = finite_range(z.iter().copied()).unwrap_or((0.0, 1.0));
+    Ok((sampler, y_range))
+}
+
+/// Paper figure 7b: a heat map of R_c(Z, t) per model, one panel per run side by side.
+fn heatmaps(runs: &mut [Run], o: &FigureOptions) -> Result<Vec<(String, Scene)>, PlotError> {
+    let mut keys: Vec<(String, String)> = Vec::new();
+    for run in runs.iter() {
+        for m in run.survey.heatmap_models() {
+            if o.shows(&m.name) && !keys.iter().any(|k| k.0 == m.key) {
+                keys.push((m.key.clone(), m.name.clone()));
+            }
+        }
+    }
+    let nruns = runs.len();
+    let mut out = Vec::new();
+    for (key, name) in keys {
+        let mut panels = Vec::new();
+        for run in runs.iter_mut() {
+            let Some(m) = run.survey.heatmap_models().into_iter().find(|m| m.key == key).cloned() else { continue };
+            let (sampler, y_range) = rc_sampler(run, &m, o)?;
+            let x_range = o.t.or_else(|| finite_range(sampler.times.iter().copied())).unwrap_or((0.0, 1.0));
+            let title = match (nruns > 1, load_text(run)) {
+                (true, _) => format!("{name}, {}", run.label),
+                (false, Some(l)) => format!("Fraction of taut fibrils R_c(Z, t), {name}, {l}"),
+                (false, None) => format!("Fraction of taut fibrils R_c(Z, t), {name}"),
+            };
+            panels.push(HeatPanel { title, x_range, y_range: o.range("Z").unwrap_or(y_range), sampler });
+        }
         out.push((
-            format!("rc_heatmap_{}", m.key),
+            format!("rc_heatmap_{key}"),
             Scene::Heat(HeatFigure {
-                title: format!("Fraction of taut fibrils R_c(Z, t), {}", m.name),
+                panels,
                 x_label: "t".to_string(),
                 y_label: "Z".to_string(),
                 bar_label: "R_c".to_string(),
-                x_range,
-                y_range,
-                value_range: (0.0, 1.0),
-                sampler,
+                value_range: o.range("R_c").unwrap_or((0.0, 1.0)),
             }),
         ));
     }

@@ -38,11 +38,14 @@
 
 mod data;
 mod figures;
+mod options;
+mod runs;
 mod style;
 #[cfg(test)]
 mod tests;
 mod work_precision;
 
+pub use options::{FigureOptions, Inset, PlotOptions, Units};
 pub use style::Dash;
 pub use work_precision::{log_log_svg, work_precision_svg, Series};
 
@@ -234,46 +237,117 @@ pub fn available_figures(dir: &Path) -> Vec<Figure> {
     Figure::ALL.into_iter().filter(|f| survey.check(*f).is_ok()).collect()
 }
 
-/// Draws figures from the run folder `dir` into `dir/figures/`.
+impl Figure {
+    /// Figures against time: a scene asking for one gets dense output times for its time courses.
+    pub fn is_time_course(self) -> bool {
+        matches!(
+            self,
+            Figure::Probes | Figure::RelativePorosity | Figure::Hysteresis | Figure::Reaction | Figure::StressExtension
+        )
+    }
+
+    /// Figures that overlay several runs (`tendon plot DIR DIR...`, a sweep folder).
+    pub fn overlays_runs(self) -> bool {
+        matches!(self, Figure::RelativePorosity | Figure::Hysteresis | Figure::RcHeatmap)
+    }
+}
+
+/// Draws figures from the run folder `dir` into `dir/figures/`, with the scene's `[plot]` options
+/// (`None`: those of the scenario recorded in its run.json).
+pub fn plot_dir(
+    dir: &Path,
+    format: Format,
+    only: Option<&[Figure]>,
+    options: Option<&PlotOptions>,
+) -> Result<Vec<PathBuf>, PlotError> {
+    plot_runs(&[dir.to_path_buf()], &dir.join("figures"), format, only, options)
+}
+
+/// The folder overlay figures go to by default: a sweep folder's `figures/`; `None` for several folders.
+pub fn default_out(dirs: &[PathBuf]) -> Option<PathBuf> {
+    match dirs {
+        [one] => Some(one.join("figures")),
+        _ => None,
+    }
+}
+
+/// Draws figures from one or several run folders (or sweep folders kept with `--keep all`) into
+/// `out_dir`. One run draws every figure its files allow; several runs draw the figures that
+/// overlay runs, each run labelled by what differs in its run.json.
 ///
-/// With `only == None` every available figure is drawn; a figure named in `only`
-/// that the folder cannot support is an error (the scenario asked for it).
-/// Each file is written to a temporary name in `figures/` and renamed into place,
-/// so a reader never sees a half-written figure. Returns the paths written.
-pub fn plot_dir(dir: &Path, format: Format, only: Option<&[Figure]>) -> Result<Vec<PathBuf>, PlotError> {
-    let survey = data::Survey::new(dir, true)?;
+/// With `only == None` every available figure is drawn; a figure named in `only` that the folders
+/// cannot support is an error (the scenario or the command line asked for it).
+/// Each file is written to a temporary name and renamed into place, so a reader never sees a
+/// half-written figure. Returns the paths written.
+pub fn plot_runs(
+    dirs: &[PathBuf],
+    out_dir: &Path,
+    format: Format,
+    only: Option<&[Figure]>,
+    options: Option<&PlotOptions>,
+) -> Result<Vec<PathBuf>, PlotError> {
+    let folders = runs::expand(dirs)?;
+    let mut runs: Vec<runs::Run> = folders.iter().map(|d| runs::Run::open(d)).collect::<Result<_, _>>()?;
+    let first = folders.first().cloned().unwrap_or_default();
+    let recorded;
+    let options = match options {
+        Some(o) => o,
+        None => {
+            recorded = recorded_options(runs.first().map(|r| &r.survey), &first)?;
+            &recorded
+        }
+    };
+    if runs.len() > 1 {
+        let infos: Vec<(PathBuf, Option<&serde_json::Value>)> =
+            runs.iter().map(|r| (r.survey.dir.clone(), r.survey.run.as_ref().map(|i| &i.json))).collect();
+        let labels = runs::labels(&infos);
+        for (r, l) in runs.iter_mut().zip(labels) {
+            r.label = l;
+        }
+    }
+    let several = runs.len() > 1;
+    let check = |f: Figure| -> Result<(), String> {
+        if several && !f.overlays_runs() {
+            return Err("a single run folder (it does not overlay runs)".to_string());
+        }
+        runs.iter().try_for_each(|r| r.survey.check(f))
+    };
     let wanted: Vec<Figure> = match only {
         Some(list) => {
             let mut v: Vec<Figure> = Vec::new();
             for f in list {
                 if !v.contains(f) {
-                    survey.check(*f).map_err(|needs| PlotError::Unavailable {
-                        figure: *f,
-                        dir: dir.to_path_buf(),
-                        needs,
-                    })?;
+                    check(*f).map_err(|needs| PlotError::Unavailable { figure: *f, dir: first.clone(), needs })?;
                     v.push(*f);
                 }
             }
             v.sort();
             v
         }
-        None => Figure::ALL.into_iter().filter(|f| survey.check(*f).is_ok()).collect(),
+        None => Figure::ALL.into_iter().filter(|f| check(*f).is_ok()).collect(),
     };
     if wanted.is_empty() {
         return Ok(Vec::new());
     }
     style::ensure_font()?;
-    let out_dir = dir.join("figures");
-    std::fs::create_dir_all(&out_dir).map_err(|source| PlotError::Io { path: out_dir.clone(), source })?;
-    let mut loader = data::Loader::new(&survey);
+    std::fs::create_dir_all(out_dir).map_err(|source| PlotError::Io { path: out_dir.to_path_buf(), source })?;
     let mut written = Vec::new();
     for fig in wanted {
-        for (stem, scene) in figures::build(fig, &survey, &mut loader)? {
+        for (stem, scene) in figures::build(fig, &mut runs, &options.of(fig))? {
             let path = out_dir.join(format!("{stem}.{}", format.extension()));
             style::write_scene(&path, format, &scene)?;
             written.push(path);
         }
     }
     Ok(written)
+}
+
+/// The `[plot]` options of the scenario a run recorded (defaults when it recorded none).
+fn recorded_options(survey: Option<&data::Survey>, dir: &Path) -> Result<PlotOptions, PlotError> {
+    let Some(text) = survey.and_then(|s| s.run.as_ref()).and_then(|r| r.scenario()) else {
+        return Ok(PlotOptions::default());
+    };
+    let parse = |message: String| PlotError::Parse { path: dir.join("run.json"), message };
+    let table: toml::Table = toml::from_str(text).map_err(|e| parse(format!("scenario: {e}")))?;
+    PlotOptions::from_toml(table.get("plot")).map_err(|(key, m)| parse(format!("scenario: {key}: {m}")))
 }

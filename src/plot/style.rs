@@ -173,6 +173,23 @@ pub(crate) struct Panel {
     pub x_range: Option<(f64, f64)>,
     /// Fixed y range; else the data's range, padded.
     pub y_range: Option<(f64, f64)>,
+    /// A smaller second axis in the panel's lower right (paper figure 6a).
+    pub inset: Option<Box<Panel>>,
+}
+
+impl Panel {
+    /// A panel without an inset.
+    pub fn new(title: impl Into<String>, x_label: impl Into<String>, y_label: impl Into<String>) -> Panel {
+        Panel {
+            title: title.into(),
+            x_label: x_label.into(),
+            y_label: y_label.into(),
+            series: Vec::new(),
+            x_range: None,
+            y_range: None,
+            inset: None,
+        }
+    }
 }
 
 /// A legend item: a line sample (or none, for a heading) and its text.
@@ -199,18 +216,24 @@ pub(crate) struct LineFigure {
     pub cols: usize,
 }
 
-/// A heat map of `values` (row 0 = top) over `x_range` x `y_range`, with colour bar.
+/// One heat map over `x_range` x `y_range`.
+#[derive(Debug, Clone)]
+pub(crate) struct HeatPanel {
+    pub title: String,
+    pub x_range: (f64, f64),
+    pub y_range: (f64, f64),
+    /// Samples value(x, y) at plot pixel centres.
+    pub sampler: super::figures::GridSampler,
+}
+
+/// Heat maps side by side (one per run) sharing one colour bar.
 #[derive(Debug, Clone)]
 pub(crate) struct HeatFigure {
-    pub title: String,
+    pub panels: Vec<HeatPanel>,
     pub x_label: String,
     pub y_label: String,
     pub bar_label: String,
-    pub x_range: (f64, f64),
-    pub y_range: (f64, f64),
     pub value_range: (f64, f64),
-    /// Samples value(x, y) at plot pixel centres.
-    pub sampler: super::figures::GridSampler,
 }
 
 /// Anything that can be drawn: the two figure shapes.
@@ -483,7 +506,72 @@ fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel, k: S
             .map_err(|e| e.to_string())?;
         }
     }
+    if let Some(inset) = &p.inset {
+        // The lower right of the plotting area, on a white ground so the main lines do not show through.
+        let (w, h) = area.dim_in_pixel();
+        let (iw, ih) = (w * 9 / 20, h * 9 / 20);
+        let (x0, y0) = (w - iw - k.u(34), h - ih - k.u(62));
+        let sub = area.margin(y0, 0, x0, 0).shrink((0, 0), (iw, ih));
+        sub.fill(&WHITE).map_err(|e| e.to_string())?;
+        draw_small_panel(&sub, inset, k)?;
+    }
     Ok(())
+}
+
+/// An inset: no title, small ticks, the same lines.
+fn draw_small_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel, k: Scale) -> Result<(), String> {
+    let pts = || p.series.iter().flat_map(|s| s.points.iter());
+    let x = p.x_range.or_else(|| finite_range(pts().map(|q| q.0))).map(nonempty).unwrap_or((0.0, 1.0));
+    let y = p.y_range.map(nonempty).or_else(|| finite_range(pts().map(|q| q.1)).map(|r| pad(r, 0.05)));
+    let y = y.unwrap_or((0.0, 1.0));
+    let (xs, ys) = (x.1 - x.0, y.1 - y.0);
+    let mut chart = ChartBuilder::on(area)
+        .margin(k.u(4))
+        .x_label_area_size(k.u(24))
+        .y_label_area_size(k.u(56))
+        .build_cartesian_2d(x.0..x.1, y.0..y.1)
+        .map_err(|e| e.to_string())?;
+    let xf = move |v: &f64| tick_label(*v, xs);
+    let yf = move |v: &f64| tick_label(*v, ys);
+    chart
+        .configure_mesh()
+        .x_labels(4)
+        .y_labels(4)
+        .label_style(k.font(TICK_PX - 4))
+        .x_label_formatter(&xf)
+        .y_label_formatter(&yf)
+        .set_all_tick_mark_size(k.u(3))
+        .disable_mesh()
+        .axis_style(k.stroke(RGBColor(60, 60, 60), 1))
+        .draw()
+        .map_err(|e| e.to_string())?;
+    for s in &p.series {
+        let width = k.u(s.width);
+        let style = s.colour.stroke_width(width);
+        let (on, off) = pattern(s.dash, width);
+        let pts = s.points.iter().copied().filter(|q| q.0.is_finite() && q.1.is_finite());
+        match s.dash {
+            Dash::Solid => chart.draw_series(LineSeries::new(pts, style)).map(|_| ()),
+            _ => chart.draw_series(DashedLineSeries::new(pts, on, off, style)).map(|_| ()),
+        }
+        .map_err(|e| e.to_string())?;
+    }
+    if !p.title.is_empty() {
+        area.draw(&Text::new(p.title.clone(), (k.i(62), k.i(6)), k.font(TICK_PX - 3).into_font().color(&BLACK)))
+            .map_err(|e| e.to_string())?;
+    }
+    Ok(())
+}
+
+/// Panels per row: the requested columns, but a last row that would leave empty slots is
+/// split into fewer, wider panels instead.
+pub(crate) fn rows_of(n: usize, cols: usize) -> Vec<usize> {
+    let cols = cols.clamp(1, n.max(1));
+    let mut rows = vec![cols; n / cols];
+    if n % cols != 0 {
+        rows.push(n % cols);
+    }
+    rows
 }
 
 impl LineFigure {
@@ -505,9 +593,11 @@ impl LineFigure {
         let (top, body) = root.split_vertically(lh);
         draw_legend(&top, &self.legend, k)?;
         let (rows, cols) = self.grid();
-        let cells = body.split_evenly((rows, cols));
-        for (p, cell) in self.panels.iter().zip(cells.iter()) {
-            draw_panel(cell, p, k)?;
+        let mut panels = self.panels.iter();
+        for (row, n) in body.split_evenly((rows, 1)).iter().zip(rows_of(self.panels.len(), cols)) {
+            for (p, cell) in panels.by_ref().take(n).zip(row.split_evenly((1, n)).iter()) {
+                draw_panel(cell, p, k)?;
+            }
         }
         Ok(())
     }
@@ -515,17 +605,28 @@ impl LineFigure {
 
 impl HeatFigure {
     fn size(&self) -> (u32, u32) {
-        (900, 620)
+        match self.panels.len() {
+            0 | 1 => (900, 620),
+            n => (150 + 560 * n as u32, 560),
+        }
     }
 
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>, k: Scale) -> Result<(), String> {
-        let err = |e: &dyn std::fmt::Display| e.to_string();
         let (w, _) = root.dim_in_pixel();
-        let (main, bar) = root.split_horizontally(w.saturating_sub(k.u(150)));
-        let (x, y) = (nonempty(self.x_range), nonempty(self.y_range));
+        let (maps, bar) = root.split_horizontally(w.saturating_sub(k.u(150)));
+        let n = self.panels.len().max(1);
+        for (p, cell) in self.panels.iter().zip(maps.split_evenly((1, n)).iter()) {
+            self.draw_map(cell, p, k)?;
+        }
+        self.draw_bar(&bar, k)
+    }
+
+    fn draw_map<DB: DrawingBackend>(&self, main: &DrawingArea<DB, Shift>, p: &HeatPanel, k: Scale) -> Result<(), String> {
+        let err = |e: &dyn std::fmt::Display| e.to_string();
+        let (x, y) = (nonempty(p.x_range), nonempty(p.y_range));
         let (xs, ys) = (x.1 - x.0, y.1 - y.0);
-        let mut chart = ChartBuilder::on(&main)
-            .caption(&self.title, k.font(TITLE_PX))
+        let mut chart = ChartBuilder::on(main)
+            .caption(&p.title, k.font(TITLE_PX))
             .margin(k.u(12))
             .margin_right(k.u(8))
             .x_label_area_size(k.u(58))
@@ -539,7 +640,7 @@ impl HeatFigure {
             let yv = y.1 - (row as f64 + 0.5) / ph.max(1) as f64 * ys;
             for col in 0..pw {
                 let xv = x.0 + (col as f64 + 0.5) / pw.max(1) as f64 * xs;
-                let c = match self.sampler.sample(xv, yv) {
+                let c = match p.sampler.sample(xv, yv) {
                     Some(v) => viridis((v - v0) / (v1 - v0)),
                     None => RGBColor(255, 255, 255),
                 };
@@ -566,10 +667,15 @@ impl HeatFigure {
             .axis_style(k.stroke(RGBColor(60, 60, 60), 1))
             .draw()
             .map_err(|e| err(&e))?;
+        Ok(())
+    }
 
-        // Colour bar: same vertical extent as the plot, ticks on the right.
+    /// Colour bar: same vertical extent as the maps, ticks on the right.
+    fn draw_bar<DB: DrawingBackend>(&self, bar: &DrawingArea<DB, Shift>, k: Scale) -> Result<(), String> {
+        let err = |e: &dyn std::fmt::Display| e.to_string();
+        let (v0, v1) = nonempty(self.value_range);
         let vs = v1 - v0;
-        let mut cb = ChartBuilder::on(&bar)
+        let mut cb = ChartBuilder::on(bar)
             .caption(" ", k.font(TITLE_PX))
             .margin(k.u(12))
             .margin_left(k.u(4))

@@ -260,8 +260,8 @@ pub struct Scene {
     pub cells: usize,
     pub solver: Solver,
     pub output: Output,
-    /// The figures `--plot` draws (empty: every figure the outputs allow).
-    pub figures: Vec<crate::plot::Figure>,
+    /// The `[plot]` table: the figures `--plot` draws and their options.
+    pub plot: crate::plot::PlotOptions,
     pub laws: Option<Laws>,
 }
 

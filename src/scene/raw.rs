@@ -19,8 +19,8 @@ struct RawScene {
     solver: RawSolver,
     #[serde(default)]
     output: RawOutput,
-    #[serde(default)]
-    plot: RawPlot,
+    /// Read by the plot module's own parser (`plot::PlotOptions::from_toml`).
+    plot: Option<toml::Value>,
     laws: Option<RawLaws>,
 }
 
@@ -112,13 +112,6 @@ struct RawOutput {
     steps: bool,
     #[serde(default)]
     boundary: bool,
-}
-
-#[derive(Deserialize, Default)]
-#[serde(deny_unknown_fields)]
-struct RawPlot {
-    #[serde(default)]
-    figures: Vec<String>,
 }
 
 #[derive(Deserialize)]
@@ -962,12 +955,8 @@ pub(super) fn parse(text: &str, file: &str, name: &str, overrides: &Overrides) -
         }
     };
 
-    let figures = raw
-        .plot
-        .figures
-        .iter()
-        .map(|name| name.parse().map_err(|e: crate::plot::PlotError| c.err("[plot] figures", e.to_string())))
-        .collect::<Result<Vec<_>, _>>()?;
+    let mut plot = crate::plot::PlotOptions::from_toml(raw.plot.as_ref()).map_err(|(key, m)| c.err(&key, m))?;
+    plot.e_f_gpa = Some(material.e_f_gpa);
     Ok(Scene {
         name: name.to_string(),
         source: text.to_string(),
@@ -978,7 +967,7 @@ pub(super) fn parse(text: &str, file: &str, name: &str, overrides: &Overrides) -
         cells,
         solver,
         output,
-        figures,
+        plot,
         laws,
     })
 }
