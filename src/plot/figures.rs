@@ -424,7 +424,7 @@ fn symmetry_inset(
     let (Some(steady), Some(t1)) = (steady, t1) else { return Ok(None) };
     let window = inset.t.unwrap_or((0.0, t1));
     let all = FigureOptions::default();
-    let mut panel = Panel::new(format!("{}", m.name), "", "");
+    let mut panel = Panel::new(format!("{}: loading, unloading mirrored", m.name), "", "");
     let nz = zs.len();
     for (k, line) in probe_lines(table, field, zs, &all)?.into_iter().enumerate() {
         let grey = lighter(INK, 0.6 * k as f64 / nz.max(1) as f64);
@@ -684,10 +684,13 @@ fn laws(run: &mut Run, o: &FigureOptions, stress: bool) -> Result<Scene, PlotErr
             if !legend.iter().any(|e: &LegendEntry| e.label == name) {
                 legend.push(LegendEntry::line(colour, dash, name));
             }
-            let new_mark = c.phi_c.filter(|p| *p > x_data.0 && *p < x_data.1 && !marked.iter().any(|m| (m - p).abs() < 1e-12));
+            let same = |a: f64, b: f64| (a - b).abs() < 1e-12;
+            let new_mark = c.phi_c.filter(|p| *p > x_data.0 && *p < x_data.1 && !marked.iter().any(|&m| same(m, *p)));
             if let Some(pc) = new_mark {
                 marked.push(pc);
-                let shade = lighter(colour, 0.5);
+                // A threshold several curves share is drawn once, in grey.
+                let sharing = group.iter().filter(|&&j| curves.get(j).and_then(|d| d.phi_c).is_some_and(|q| same(q, pc)));
+                let shade = if sharing.count() > 1 { lighter(GUIDE, 0.2) } else { lighter(colour, 0.5) };
                 mark_colours.push(shade);
                 let (xs, ys): (Vec<f64>, Vec<f64>) = pts.iter().copied().unzip();
                 let top = if stress { interp(&xs, &ys, pc) } else { Some(y_data.1) };
@@ -702,7 +705,8 @@ fn laws(run: &mut Run, o: &FigureOptions, stress: bool) -> Result<Scene, PlotErr
             lines.push(Series { points: pts, colour, dash, width: 3 });
         }
         marks.extend(lines);
-        let t = if groups.len() > 1 { panel_title(gi, title) } else { title.to_string() };
+        let t = o.titles.as_ref().and_then(|t| t.get(gi)).map_or(title, String::as_str);
+        let t = if groups.len() > 1 { panel_title(gi, t) } else { t.to_string() };
         let mut p = Panel::new(t, "φ", y_label.clone());
         p.series = marks;
         p.x_range = Some(x_data);

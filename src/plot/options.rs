@@ -11,6 +11,7 @@
 //! phi = [0, 0.004]     # an axis range, named by the quantity on that axis
 //! units = "GPa"        # stresses in GPa (E_f from run.json) instead of over E_f
 //! panels = [["theta_0 = 0.23", "theta_0 = 0.29"], ["E_m = 1e-5 E_f"]]   # law sets per panel
+//! titles = ["theta_0 varied", "E_m varied"]                             # their titles
 //! inset = { model = "NH", t = [0, 3], mirror = true }   # probes: a small second axis
 //! ```
 
@@ -47,6 +48,8 @@ pub struct FigureOptions {
     pub ranges: BTreeMap<String, (f64, f64)>,
     pub units: Units,
     pub panels: Option<Vec<Vec<String>>>,
+    /// Panel titles, in panel order (the stress laws' panels).
+    pub titles: Option<Vec<String>>,
     pub inset: Option<Inset>,
     /// E_f in GPa from the scene, for folders without a run.json (`tendon laws`).
     pub e_f_gpa: Option<f64>,
@@ -183,6 +186,7 @@ fn figure_options(table: &Table, section: &str) -> Result<FigureOptions, (String
                     }
                 }
             }
+            "titles" => o.titles = Some(strings(v, &at, "panel titles")?),
             "inset" => {
                 let t = v.as_table().ok_or_else(|| (at.clone(), "must be a table: { model, t, mirror }".to_string()))?;
                 let mut inset = Inset::default();
@@ -212,7 +216,7 @@ fn figure_options(table: &Table, section: &str) -> Result<FigureOptions, (String
                 return Err((
                     at,
                     format!(
-                        "unknown key: expected t, Z, models, units, panels, inset or an axis ({})",
+                        "unknown key: expected t, Z, models, units, panels, titles, inset or an axis ({})",
                         axis_names().join(", ")
                     ),
                 ))

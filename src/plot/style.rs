@@ -506,16 +506,18 @@ fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel, k: S
             .map_err(|e| e.to_string())?;
         }
     }
-    if let Some(inset) = &p.inset {
-        // The lower right of the plotting area, on a white ground so the main lines do not show through.
-        let (w, h) = area.dim_in_pixel();
-        let (iw, ih) = (w * 9 / 20, h * 9 / 20);
-        let (x0, y0) = (w - iw - k.u(34), h - ih - k.u(62));
-        let sub = area.margin(y0, 0, x0, 0).shrink((0, 0), (iw, ih));
-        sub.fill(&WHITE).map_err(|e| e.to_string())?;
-        draw_small_panel(&sub, inset, k)?;
-    }
     Ok(())
+}
+
+/// A panel, with its inset (if any) as a smaller axis at its right, half the height, so it hides
+/// none of the panel's lines.
+fn draw_cell<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel, k: Scale) -> Result<(), String> {
+    let Some(inset) = &p.inset else { return draw_panel(area, p, k) };
+    let (w, h) = area.dim_in_pixel();
+    let (main, side) = area.split_horizontally(w * 3 / 5);
+    draw_panel(&main, p, k)?;
+    let side = side.margin(h / 4, h / 4, 0, k.u(8));
+    draw_small_panel(&side, inset, k)
 }
 
 /// An inset: no title, small ticks, the same lines.
@@ -526,6 +528,7 @@ fn draw_small_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel
     let y = y.unwrap_or((0.0, 1.0));
     let (xs, ys) = (x.1 - x.0, y.1 - y.0);
     let mut chart = ChartBuilder::on(area)
+        .caption(&p.title, k.font(TICK_PX - 2))
         .margin(k.u(4))
         .x_label_area_size(k.u(24))
         .y_label_area_size(k.u(56))
@@ -556,10 +559,6 @@ fn draw_small_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel
         }
         .map_err(|e| e.to_string())?;
     }
-    if !p.title.is_empty() {
-        area.draw(&Text::new(p.title.clone(), (k.i(62), k.i(6)), k.font(TICK_PX - 3).into_font().color(&BLACK)))
-            .map_err(|e| e.to_string())?;
-    }
     Ok(())
 }
 
@@ -584,6 +583,8 @@ impl LineFigure {
     fn size(&self) -> (u32, u32) {
         let (rows, cols) = self.grid();
         let (w, h) = if rows * cols == 1 { SINGLE } else { (PANEL_W * cols as u32, PANEL_H * rows as u32) };
+        // A panel with an inset beside it takes half as much width again.
+        let w = if self.panels.iter().any(|p| p.inset.is_some()) { w * 3 / 2 } else { w };
         (w, h + legend_height(&self.legend, w))
     }
 
@@ -596,7 +597,7 @@ impl LineFigure {
         let mut panels = self.panels.iter();
         for (row, n) in body.split_evenly((rows, 1)).iter().zip(rows_of(self.panels.len(), cols)) {
             for (p, cell) in panels.by_ref().take(n).zip(row.split_evenly((1, n)).iter()) {
-                draw_panel(cell, p, k)?;
+                draw_cell(cell, p, k)?;
             }
         }
         Ok(())
