@@ -237,6 +237,16 @@ fn bad_input_corpus_messages() {
         (edit("s_star = 0.069", "s_star = 1e10"), vec![], Starts("DIR/scene.toml: [load]: the FIB law cannot reach s* = 3.571e9 E_f in tension: its stress is at most ")),
         (edit("s_star = 0.069", "s_star = -1e10"), vec![], Starts("DIR/scene.toml: [load]: the FIB law cannot reach s* = -3.571e9 E_f in compression: its stress is bounded below by ")),
         (edit("nu = 0.3", "nu = = 0.3"), vec![], Starts("DIR/scene.toml:4: ")),
+        // [plot]: every key validated like the rest of the scene.
+        (edit("probes = [1.0]", "probes = [1.0]\n[plot.probes]\nt = [3.0, 1.0]"), vec![], Line("DIR/scene.toml: [plot.probes] t: [3.0, 1.0] is not allowed: must be [low, high] with low < high")),
+        (edit("probes = [1.0]", "probes = [1.0]\n[plot.probes]\nZ = [2.0]"), vec![], Line("DIR/scene.toml: [plot.probes] Z: [2.0] is not allowed: must be positions in [0, 1]")),
+        (edit("probes = [1.0]", "probes = [1.0]\n[plot.probes]\nunits = \"MPa\""), vec![], Line("DIR/scene.toml: [plot.probes] units: \"MPa\" is not allowed: must be \"E_f\" or \"GPa\"")),
+        (edit("probes = [1.0]", "probes = [1.0]\n[plot.probes]\ninset = { model = \"XX\" }"), vec![], Starts("DIR/scene.toml: [plot.probes] inset.model: \"XX\" is not allowed: must be ")),
+        (edit("probes = [1.0]", "probes = [1.0]\n[plot.hysteresis]\nwidth = 2"), vec![], Starts("DIR/scene.toml: [plot.hysteresis] width: unknown key: expected t, Z, models, units, panels, titles, inset or an axis (")),
+        (edit("probes = [1.0]", "probes = [1.0]\n[plot]\nfigures = [\"pie\"]"), vec![], Starts("DIR/scene.toml: [plot] figures: unknown figure 'pie' (expected one of: profiles, ")),
+        (edit("probes = [1.0]", "probes = [1.0]\n[plot]\ncolour = 1"), vec![], Starts("DIR/scene.toml: [plot] colour: unknown key: expected figures or a figure's table")),
+        (edit("probes = [1.0]", "probes = [1.0]\n[plot.probes]\nphi = [0.1]"), vec![], Line("DIR/scene.toml: [plot.probes] phi: [0.1] is not allowed: must be [low, high] with low < high")),
+        (GOOD.into(), vec!["plot", "DIR", "DIR"], Line("--out: needed to overlay several folders (where the figures go)")),
         // Command-line values.
         (GOOD.into(), vec!["run", "SCENE", "--cells", "-1"], Line("DIR/scene.toml: [mesh] cells (from --cells): -1 is not allowed: must be an integer >= 2")),
         (GOOD.into(), vec!["run", "SCENE", "--rtol", "2"], Line("DIR/scene.toml: [solver] rtol (from --rtol): 2 is not allowed: must be a relative tolerance in (0, 1)")),

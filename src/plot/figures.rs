@@ -473,7 +473,7 @@ fn relative_porosity(runs: &mut [Run], o: &FigureOptions) -> Result<Scene, PlotE
     let nruns = runs.len();
     let (mut abs, mut rel, mut rc) = (Vec::new(), Vec::new(), Vec::new());
     let mut legend = Vec::new();
-    let mut at_target = true;
+    let mut shown: Option<f64> = None;
     let mut t1 = None;
     for (ri, run) in runs.iter_mut().enumerate() {
         t1 = t1.or(run.survey.t1());
@@ -495,7 +495,7 @@ fn relative_porosity(runs: &mut [Run], o: &FigureOptions) -> Result<Scene, PlotE
             }) else {
                 continue;
             };
-            at_target &= (zk - target).abs() <= Z_TOL;
+            shown = shown.or(Some(zk));
             let rows: Vec<usize> =
                 (0..t.len()).filter(|&i| (z[i] - zk).abs() <= Z_TOL && o.in_window(t[i])).collect();
             let (colour, dash) = (line_colour(nruns, ri, mi), Dash::for_model(&m.key));
@@ -526,7 +526,8 @@ fn relative_porosity(runs: &mut [Run], o: &FigureOptions) -> Result<Scene, PlotE
         rel.insert(0, s);
     }
     legend.push(LegendEntry::line(lighter(GUIDE, 0.3), Dash::Dashed, "steady state"));
-    let at = if at_target { format!("Z = {}", short_number(target)) } else { "the probe nearest".to_string() };
+    // The position drawn: the target, or the recorded one nearest it.
+    let at = format!("Z = {}", short_number(shown.unwrap_or(target)));
     let mut panels = Vec::new();
     if nruns > 1 || o.range("phi").is_some() {
         let mut p = Panel::new(format!("porosity φ at {at}"), "t", "φ");

@@ -203,7 +203,7 @@ fn draws_every_figure_as_svg_and_png() {
         "stress_extension",
     ];
     for format in [Format::Svg, Format::Png] {
-        let written = plot_dir(&run.0, format, None).expect("plot_dir");
+        let written = plot_dir(&run.0, format, None, None).expect("plot_dir");
         let names = file_names(&written);
         let want: Vec<String> = expected.iter().map(|s| format!("{s}.{}", format.extension())).collect();
         assert_eq!(names, want);
@@ -218,9 +218,10 @@ fn draws_every_figure_as_svg_and_png() {
                         assert_eq!((w, h), (900, 620));
                     }
                     if p.ends_with("fib_profiles.png") {
-                        // 11 fields: a 4 x 3 grid of 500 x 380 panels under a legend.
+                        // 11 fields, the fibril and NCM parts paired: 9 panels, a 3 x 3 grid of
+                        // 500 x 380 panels under a legend.
                         assert_eq!(w, 1500);
-                        assert!(h > 4 * 380, "{h}");
+                        assert!(h > 3 * 380 && h < 4 * 380, "{h}");
                     }
                 }
             }
@@ -239,12 +240,12 @@ fn draws_every_figure_as_svg_and_png() {
 #[test]
 fn redrawing_replaces_files_and_only_limits_the_set() {
     let run = full_run("only");
-    let first = plot_dir(&run.0, Format::Svg, Some(&[Figure::Hysteresis])).expect("first");
+    let first = plot_dir(&run.0, Format::Svg, Some(&[Figure::Hysteresis]), None).expect("first");
     assert_eq!(file_names(&first), vec!["hysteresis.svg"]);
-    let again = plot_dir(&run.0, Format::Png, Some(&[Figure::RcHeatmap, Figure::StressLaws, Figure::RcHeatmap]))
+    let again = plot_dir(&run.0, Format::Png, Some(&[Figure::RcHeatmap, Figure::StressLaws, Figure::RcHeatmap]), None)
         .expect("again");
     assert_eq!(file_names(&again), vec!["stress_laws.png", "rc_heatmap_fib.png"]);
-    let redo = plot_dir(&run.0, Format::Svg, Some(&[Figure::Hysteresis])).expect("redo");
+    let redo = plot_dir(&run.0, Format::Svg, Some(&[Figure::Hysteresis]), None).expect("redo");
     check_svg(&redo[0]);
 }
 
@@ -252,7 +253,7 @@ fn redrawing_replaces_files_and_only_limits_the_set() {
 fn availability_follows_the_files() {
     let empty = TempDir::new("empty");
     assert!(available_figures(&empty.0).is_empty());
-    assert!(plot_dir(&empty.0, Format::Svg, None).expect("nothing to do").is_empty());
+    assert!(plot_dir(&empty.0, Format::Svg, None, None).expect("nothing to do").is_empty());
     assert!(available_figures(&empty.0.join("missing")).is_empty());
 
     let laws = TempDir::new("laws");
@@ -263,7 +264,7 @@ fn availability_follows_the_files() {
     let nh = TempDir::new("nh");
     write_model(&nh.0, "nh", 0.024);
     assert_eq!(available_figures(&nh.0), vec![Figure::Profiles, Figure::Probes]);
-    let err = plot_dir(&nh.0, Format::Png, Some(&[Figure::RcHeatmap])).expect_err("no R_c");
+    let err = plot_dir(&nh.0, Format::Png, Some(&[Figure::RcHeatmap]), None).expect_err("no R_c");
     assert!(matches!(err, PlotError::Unavailable { figure: Figure::RcHeatmap, .. }));
     assert!(err.to_string().contains("R_c"), "{err}");
     write_run_json(&nh.0);
@@ -271,7 +272,7 @@ fn availability_follows_the_files() {
         available_figures(&nh.0),
         vec![Figure::Profiles, Figure::Probes, Figure::RelativePorosity, Figure::Hysteresis]
     );
-    let written = plot_dir(&nh.0, Format::Png, None).expect("nh figures");
+    let written = plot_dir(&nh.0, Format::Png, None, None).expect("nh figures");
     assert_eq!(file_names(&written), vec!["nh_profiles.png", "probes.png", "relative_porosity.png", "hysteresis.png"]);
 }
 
@@ -293,7 +294,7 @@ fn cyclic_linear_run_splits_hysteresis_by_direction() {
     );
     let figs = available_figures(&d.0);
     assert!(figs.contains(&Figure::Hysteresis) && !figs.contains(&Figure::RcHeatmap), "{figs:?}");
-    let written = plot_dir(&d.0, Format::Svg, None).expect("plot");
+    let written = plot_dir(&d.0, Format::Svg, None, None).expect("plot");
     assert!(file_names(&written).contains(&"linear_profiles.svg".to_string()));
     for p in &written {
         check_svg(p);
@@ -305,7 +306,7 @@ fn relative_porosity_falls_back_to_the_largest_probe() {
     let d = TempDir::new("noz1");
     write_run_json(&d.0);
     write(&d.0, "fib_probes.csv", "t,Z,phi\n0,0,0\n0,0.9,0\n1,0,0.06\n1,0.9,0.03\n2,0,0.06\n2,0.9,0.05\n");
-    let written = plot_dir(&d.0, Format::Svg, Some(&[Figure::RelativePorosity])).expect("plot");
+    let written = plot_dir(&d.0, Format::Svg, Some(&[Figure::RelativePorosity]), None).expect("plot");
     let text = std::fs::read_to_string(&written[0]).expect("svg");
     assert!(text.contains("Z = 0.9"), "legend names the probe used");
 }
@@ -314,17 +315,17 @@ fn relative_porosity_falls_back_to_the_largest_probe() {
 fn bad_inputs_name_the_file() {
     let d = TempDir::new("bad");
     write(&d.0, "fib_fields.csv", "t,Z,phi\n0,0,0\n0,1,abc\n");
-    let err = plot_dir(&d.0, Format::Svg, None).expect_err("bad number");
+    let err = plot_dir(&d.0, Format::Svg, None, None).expect_err("bad number");
     let msg = err.to_string();
     assert!(msg.contains("fib_fields.csv") && msg.contains("line 3"), "{msg}");
 
     write(&d.0, "fib_fields.csv", "t,Z,phi\n0,0,0\n0,1\n");
-    let msg = plot_dir(&d.0, Format::Svg, None).expect_err("ragged row").to_string();
+    let msg = plot_dir(&d.0, Format::Svg, None, None).expect_err("ragged row").to_string();
     assert!(msg.contains("fib_fields.csv"), "{msg}");
 
     write(&d.0, "fib_fields.csv", "t,Z,phi\n0,0,0\n");
     write(&d.0, "run.json", "{not json");
-    let err = plot_dir(&d.0, Format::Svg, None).expect_err("bad json");
+    let err = plot_dir(&d.0, Format::Svg, None, None).expect_err("bad json");
     assert!(err.to_string().contains("run.json"), "{err}");
     // Listing what can be drawn tolerates the broken file.
     assert_eq!(available_figures(&d.0), vec![Figure::Profiles]);
