@@ -286,6 +286,39 @@ pub fn plot_runs(
     only: Option<&[Figure]>,
     options: Option<&PlotOptions>,
 ) -> Result<Vec<PathBuf>, PlotError> {
+    let scenes = scenes(dirs, only, options)?;
+    if scenes.is_empty() {
+        return Ok(Vec::new());
+    }
+    style::ensure_font()?;
+    std::fs::create_dir_all(out_dir).map_err(|source| PlotError::Io { path: out_dir.to_path_buf(), source })?;
+    let mut written = Vec::new();
+    for (stem, scene) in scenes {
+        let path = out_dir.join(format!("{stem}.{}", format.extension()));
+        style::write_scene(&path, format, &scene)?;
+        written.push(path);
+    }
+    Ok(written)
+}
+
+/// What [`plot_runs`] would draw, as data: per file its panels (title, axis labels and ranges as
+/// drawn, the lines' colours) and legend, so figures can be checked without reading pixels.
+pub fn summarise(
+    dirs: &[PathBuf],
+    only: Option<&[Figure]>,
+    options: Option<&PlotOptions>,
+) -> Result<Vec<FigureSummary>, PlotError> {
+    Ok(scenes(dirs, only, options)?.into_iter().map(|(stem, scene)| style::summary(stem, &scene)).collect())
+}
+
+pub use style::{FigureSummary, PanelSummary};
+
+/// The figures of `dirs`, each with its file stem.
+fn scenes(
+    dirs: &[PathBuf],
+    only: Option<&[Figure]>,
+    options: Option<&PlotOptions>,
+) -> Result<Vec<(String, style::Scene)>, PlotError> {
     let folders = runs::expand(dirs)?;
     let mut runs: Vec<runs::Run> = folders.iter().map(|d| runs::Run::open(d)).collect::<Result<_, _>>()?;
     let first = folders.first().cloned().unwrap_or_default();
@@ -326,20 +359,11 @@ pub fn plot_runs(
         }
         None => Figure::ALL.into_iter().filter(|f| check(*f).is_ok()).collect(),
     };
-    if wanted.is_empty() {
-        return Ok(Vec::new());
-    }
-    style::ensure_font()?;
-    std::fs::create_dir_all(out_dir).map_err(|source| PlotError::Io { path: out_dir.to_path_buf(), source })?;
-    let mut written = Vec::new();
+    let mut out = Vec::new();
     for fig in wanted {
-        for (stem, scene) in figures::build(fig, &mut runs, &options.of(fig))? {
-            let path = out_dir.join(format!("{stem}.{}", format.extension()));
-            style::write_scene(&path, format, &scene)?;
-            written.push(path);
-        }
+        out.extend(figures::build(fig, &mut runs, &options.of(fig))?);
     }
-    Ok(written)
+    Ok(out)
 }
 
 /// The `[plot]` options of the scenario a run recorded (defaults when it recorded none).

@@ -449,14 +449,22 @@ fn pixel_runs(points: &[(f64, f64)], to_px: &ToPixel, min_step: f64) -> Vec<Vec<
     runs
 }
 
+impl Panel {
+    /// The axes' ranges as drawn: the fixed ones, else the data's (y padded by 5%).
+    pub fn axes(&self) -> ((f64, f64), (f64, f64)) {
+        let pts = || self.series.iter().flat_map(|s| s.points.iter());
+        let x = self.x_range.or_else(|| finite_range(pts().map(|q| q.0))).map(nonempty).unwrap_or((0.0, 1.0));
+        let y = self
+            .y_range
+            .map(nonempty)
+            .or_else(|| finite_range(pts().map(|q| q.1)).map(|r| pad(r, 0.05)))
+            .unwrap_or((0.0, 1.0));
+        (x, y)
+    }
+}
+
 fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel, k: Scale) -> Result<(), String> {
-    let pts = || p.series.iter().flat_map(|s| s.points.iter());
-    let x = p.x_range.or_else(|| finite_range(pts().map(|q| q.0))).map(nonempty).unwrap_or((0.0, 1.0));
-    let y = p
-        .y_range
-        .map(nonempty)
-        .or_else(|| finite_range(pts().map(|q| q.1)).map(|r| pad(r, 0.05)))
-        .unwrap_or((0.0, 1.0));
+    let (x, y) = p.axes();
     let (xs, ys) = (x.1 - x.0, y.1 - y.0);
     let mut chart = ChartBuilder::on(area)
         .caption(&p.title, k.font(TITLE_PX))
@@ -522,10 +530,7 @@ fn draw_cell<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel, k: Sc
 
 /// An inset: no title, small ticks, the same lines.
 fn draw_small_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel, k: Scale) -> Result<(), String> {
-    let pts = || p.series.iter().flat_map(|s| s.points.iter());
-    let x = p.x_range.or_else(|| finite_range(pts().map(|q| q.0))).map(nonempty).unwrap_or((0.0, 1.0));
-    let y = p.y_range.map(nonempty).or_else(|| finite_range(pts().map(|q| q.1)).map(|r| pad(r, 0.05)));
-    let y = y.unwrap_or((0.0, 1.0));
+    let (x, y) = p.axes();
     let (xs, ys) = (x.1 - x.0, y.1 - y.0);
     let mut chart = ChartBuilder::on(area)
         .caption(&p.title, k.font(TICK_PX - 2))
@@ -795,5 +800,72 @@ pub(crate) fn write_scene(path: &Path, format: Format, scene: &Scene) -> Result<
     match (drawing, written) {
         (Some(message), _) => Err(PlotError::Draw { path: path.to_path_buf(), message }),
         (None, written) => written.map_err(|source| PlotError::Io { path: path.to_path_buf(), source }),
+    }
+}
+
+/// One panel as data: what a reader of the figure sees, without the pixels.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PanelSummary {
+    pub title: String,
+    pub x_label: String,
+    pub y_label: String,
+    /// The axes' ranges as drawn.
+    pub x_range: (f64, f64),
+    pub y_range: (f64, f64),
+    /// Per line: its colour (`#rrggbb`) and number of points.
+    pub series: Vec<(String, usize)>,
+    pub inset: Option<Box<PanelSummary>>,
+}
+
+/// One figure file as data: its stem, panels and legend (text and swatch colour).
+#[derive(Debug, Clone, PartialEq)]
+pub struct FigureSummary {
+    pub stem: String,
+    pub panels: Vec<PanelSummary>,
+    pub legend: Vec<(String, Option<String>)>,
+}
+
+fn hex(c: RGBColor) -> String {
+    format!("#{:02x}{:02x}{:02x}", c.0, c.1, c.2)
+}
+
+fn panel_summary(p: &Panel) -> PanelSummary {
+    let (x_range, y_range) = p.axes();
+    PanelSummary {
+        title: p.title.clone(),
+        x_label: p.x_label.clone(),
+        y_label: p.y_label.clone(),
+        x_range,
+        y_range,
+        series: p.series.iter().map(|s| (hex(s.colour), s.points.len())).collect(),
+        inset: p.inset.as_deref().map(|i| Box::new(panel_summary(i))),
+    }
+}
+
+/// The data a scene draws.
+pub(crate) fn summary(stem: String, scene: &Scene) -> FigureSummary {
+    match scene {
+        Scene::Lines(f) => FigureSummary {
+            stem,
+            panels: f.panels.iter().map(panel_summary).collect(),
+            legend: f.legend.iter().map(|e| (e.label.clone(), e.key.map(|k| hex(k.0)))).collect(),
+        },
+        Scene::Heat(f) => FigureSummary {
+            stem,
+            panels: f
+                .panels
+                .iter()
+                .map(|p| PanelSummary {
+                    title: p.title.clone(),
+                    x_label: f.x_label.clone(),
+                    y_label: f.y_label.clone(),
+                    x_range: p.x_range,
+                    y_range: p.y_range,
+                    series: Vec::new(),
+                    inset: None,
+                })
+                .collect(),
+            legend: vec![(f.bar_label.clone(), None)],
+        },
     }
 }
