@@ -536,8 +536,8 @@ fn plot(args: PlotArgs) -> Result<(), Failure> {
     let Some(out) = args.out.clone().or_else(|| tendon::plot::default_out(&args.dirs)) else {
         return Err(Failure::input("--out: needed to overlay several folders (where the figures go)".to_string()));
     };
-    let written = tendon::plot::plot_runs(&args.dirs, &out, args.format, args.figures.as_deref(), None)
-        .map_err(plot_failure)?;
+    let written =
+        tendon::plot::plot_runs(&args.dirs, &out, args.format, args.figures.as_deref(), None).map_err(plot_failure)?;
     say!("drew {} figures in {}", written.len(), out.display());
     Ok(())
 }

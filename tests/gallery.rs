@@ -118,7 +118,11 @@ fn steady(law: impl Fn(f64) -> f64) -> f64 {
 fn figure_3_at_both_poisson_ratios() {
     // The paper's numbers (NOTES.md): 0.05994 for FIB, NH 0.02403 at nu = 0.3 and 0.02902 at nu = 0.
     let nh = |nu: f64| steady(|p| nh_stress(p, 0.64 + 0.36 * 0.01, nu));
-    assert!(close(nh(0.3), 0.024028, 1e-4) && close(nh(0.0), 0.02902, 1e-3) && close(steady(|p| fib_stress(p, 0.3)), 0.059944, 1e-4));
+    assert!(
+        close(nh(0.3), 0.024028, 1e-4)
+            && close(nh(0.0), 0.02902, 1e-3)
+            && close(steady(|p| fib_stress(p, 0.3)), 0.059944, 1e-4)
+    );
     for (scenario, nu) in [("fig3_loading_profiles", 0.3), ("fig3_loading_profiles_nu0", 0.0)] {
         let (phi_fib, phi_nh) = (steady(|p| fib_stress(p, nu)), nh(nu));
         let dir = run(scenario, "40");

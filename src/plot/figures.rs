@@ -149,8 +149,9 @@ pub(crate) fn build(fig: Figure, runs: &mut [Run], o: &FigureOptions) -> Result<
         Figure::StressLaws => laws(single(runs)?, o, true).map(|s| one(s, "stress_laws")),
         Figure::Hysteresis => hysteresis(runs, o).map(|s| one(s, "hysteresis")),
         Figure::RcHeatmap => heatmaps(runs, o),
-        Figure::Reaction => boundary_curves(single(runs)?, o, "t", "Total stress at the muscle end", "t")
-            .map(|s| one(s, "reaction")),
+        Figure::Reaction => {
+            boundary_curves(single(runs)?, o, "t", "Total stress at the muscle end", "t").map(|s| one(s, "reaction"))
+        }
         Figure::StressExtension => {
             boundary_curves(single(runs)?, o, "extension", "Total stress against extension", "extension u = -U(0, t)")
                 .map(|s| one(s, "stress_extension"))
@@ -230,6 +231,16 @@ fn profiles(run: &mut Run, o: &FigureOptions) -> Result<Vec<(String, Scene)>, Pl
     Ok(out)
 }
 
+/// One panel of a profile figure: which fields (with a dash that overrides the model's), of which
+/// models, and whether t = 0 is left out.
+struct PanelPlan {
+    title: String,
+    symbol: String,
+    lines: Vec<(String, Option<Dash>)>,
+    models: Vec<usize>,
+    skip_zero: bool,
+}
+
 /// Profiles against Z at up to ten times. The flux leaves out t = 0: its muscle-face value there is
 /// the initial jump (s* against a tendon at rest across half a cell, 2 N s* m(0)), which grows with
 /// the mesh and is not a value of the field. With several models the flux has a panel per model.
@@ -254,8 +265,7 @@ fn profile_figure(
     let nsel = sel.len();
     let paired = models.len() == 1;
     let has = |f: &str| fields.iter().any(|x| x == f);
-    // (title, symbol, [(field, dash override)], models to draw, skip t = 0)
-    let mut layout: Vec<(String, String, Vec<(String, Option<Dash>)>, Vec<usize>, bool)> = Vec::new();
+    let mut layout: Vec<PanelPlan> = Vec::new();
     let all: Vec<usize> = (0..per_model.len()).collect();
     for field in &fields {
         let pair = PAIRS.iter().find(|p| paired && (p.0 == field || p.1 == field) && has(p.0) && has(p.1));
@@ -263,7 +273,13 @@ fn profile_figure(
             if field == solid {
                 let symbol = units.symbol(solid, if solid == "s_f" { "s/E_f" } else { "e" });
                 let lines = vec![(solid.to_string(), Some(Dash::Solid)), (dashed.to_string(), Some(Dash::Dashed))];
-                layout.push((title.to_string(), symbol, lines, all.clone(), false));
+                layout.push(PanelPlan {
+                    title: title.to_string(),
+                    symbol,
+                    lines,
+                    models: all.clone(),
+                    skip_zero: false,
+                });
             }
             continue;
         }
@@ -272,14 +288,21 @@ fn profile_figure(
         let line = vec![(field.clone(), None)];
         if field == "Q" && per_model.len() > 1 {
             for (k, (m, ..)) in per_model.iter().enumerate() {
-                layout.push((format!("{title}, {}", m.name), symbol.clone(), line.clone(), vec![k], true));
+                let title = format!("{title}, {}", m.name);
+                layout.push(PanelPlan {
+                    title,
+                    symbol: symbol.clone(),
+                    lines: line.clone(),
+                    models: vec![k],
+                    skip_zero: true,
+                });
             }
         } else {
-            layout.push((title, symbol, line, all.clone(), field == "Q"));
+            layout.push(PanelPlan { title, symbol, lines: line, models: all.clone(), skip_zero: field == "Q" });
         }
     }
     let mut panels = Vec::new();
-    for (pi, (title, symbol, lines, which, skip_zero)) in layout.into_iter().enumerate() {
+    for (pi, PanelPlan { title, symbol, lines, models: which, skip_zero }) in layout.into_iter().enumerate() {
         let mut panel = Panel::new(panel_title(pi, &title), "Z", symbol);
         for &k in &which {
             let Some((m, table, bt, z)) = per_model.get(k) else { continue };
@@ -428,7 +451,8 @@ fn symmetry_inset(
     let nz = zs.len();
     for (k, line) in probe_lines(table, field, zs, &all)?.into_iter().enumerate() {
         let grey = lighter(INK, 0.6 * k as f64 / nz.max(1) as f64);
-        let loading: Vec<(f64, f64)> = line.iter().copied().filter(|p| p.0 <= t1).map(|(t, v)| (t, v * factor)).collect();
+        let loading: Vec<(f64, f64)> =
+            line.iter().copied().filter(|p| p.0 <= t1).map(|(t, v)| (t, v * factor)).collect();
         panel.series.push(Series { points: loading, colour: grey, dash: Dash::Solid, width: 2 });
         if inset.mirror {
             let unloading =
@@ -490,14 +514,16 @@ fn relative_porosity(runs: &mut [Run], o: &FigureOptions) -> Result<Scene, PlotE
             let (t, z, phi) = (table.num("t")?, table.num("Z")?, table.num("phi")?);
             let r_c = table.num("R_c").ok();
             // The recorded position nearest the target.
-            let Some(zk) = z.iter().copied().filter(|v| v.is_finite()).min_by(|a, b| {
-                (a - target).abs().total_cmp(&(b - target).abs())
-            }) else {
+            let Some(zk) = z
+                .iter()
+                .copied()
+                .filter(|v| v.is_finite())
+                .min_by(|a, b| (a - target).abs().total_cmp(&(b - target).abs()))
+            else {
                 continue;
             };
             shown = shown.or(Some(zk));
-            let rows: Vec<usize> =
-                (0..t.len()).filter(|&i| (z[i] - zk).abs() <= Z_TOL && o.in_window(t[i])).collect();
+            let rows: Vec<usize> = (0..t.len()).filter(|&i| (z[i] - zk).abs() <= Z_TOL && o.in_window(t[i])).collect();
             let (colour, dash) = (line_colour(nruns, ri, mi), Dash::for_model(&m.key));
             let line = |f: &dyn Fn(usize) -> f64| Series {
                 points: rows.iter().map(|&i| (t[i], f(i))).collect(),
@@ -690,13 +716,19 @@ fn laws(run: &mut Run, o: &FigureOptions, stress: bool) -> Result<Scene, PlotErr
             if let Some(pc) = new_mark {
                 marked.push(pc);
                 // A threshold several curves share is drawn once, in grey.
-                let sharing = group.iter().filter(|&&j| curves.get(j).and_then(|d| d.phi_c).is_some_and(|q| same(q, pc)));
+                let sharing =
+                    group.iter().filter(|&&j| curves.get(j).and_then(|d| d.phi_c).is_some_and(|q| same(q, pc)));
                 let shade = if sharing.count() > 1 { lighter(GUIDE, 0.2) } else { lighter(colour, 0.5) };
                 mark_colours.push(shade);
                 let (xs, ys): (Vec<f64>, Vec<f64>) = pts.iter().copied().unzip();
                 let top = if stress { interp(&xs, &ys, pc) } else { Some(y_data.1) };
                 if let Some(sc) = top {
-                    marks.push(Series { points: vec![(pc, y_floor), (pc, sc)], colour: shade, dash: Dash::Dashed, width: 2 });
+                    marks.push(Series {
+                        points: vec![(pc, y_floor), (pc, sc)],
+                        colour: shade,
+                        dash: Dash::Dashed,
+                        width: 2,
+                    });
                     if stress {
                         let left = vec![(x_data.0, sc), (pc, sc)];
                         marks.push(Series { points: left, colour: shade, dash: Dash::Dashed, width: 2 });
@@ -711,7 +743,10 @@ fn laws(run: &mut Run, o: &FigureOptions, stress: bool) -> Result<Scene, PlotErr
         let mut p = Panel::new(t, "φ", y_label.clone());
         p.series = marks;
         p.x_range = Some(x_data);
-        p.y_range = o.range(field).map(|(a, b)| (a * scale, b * scale)).or(Some((y_floor, y_data.1 + 0.04 * (y_data.1 - y_floor))));
+        p.y_range = o
+            .range(field)
+            .map(|(a, b)| (a * scale, b * scale))
+            .or(Some((y_floor, y_data.1 + 0.04 * (y_data.1 - y_floor))));
         panels.push(p);
     }
     if let Some(&first) = mark_colours.first() {
@@ -728,7 +763,13 @@ fn laws(run: &mut Run, o: &FigureOptions, stress: bool) -> Result<Scene, PlotErr
 
 /// s_total from `<model>_boundary.csv` against one of its columns, a line per model (FIB solid, NH
 /// dashed): the reaction against time, or the stress-extension loop.
-fn boundary_curves(run: &mut Run, o: &FigureOptions, x_column: &str, title: &str, x_label: &str) -> Result<Scene, PlotError> {
+fn boundary_curves(
+    run: &mut Run,
+    o: &FigureOptions,
+    x_column: &str,
+    title: &str,
+    x_label: &str,
+) -> Result<Scene, PlotError> {
     let units = StressUnits::new(o, e_f(run, o));
     let scale = units.of("s_total");
     let mut series = Vec::new();
@@ -736,8 +777,10 @@ fn boundary_curves(run: &mut Run, o: &FigureOptions, x_column: &str, title: &str
     for (i, m) in run.survey.boundary_models().into_iter().filter(|m| o.shows(&m.name)).enumerate() {
         let table = run.loader.boundary(m)?;
         let (t, x, s) = (table.num("t")?, table.num(x_column)?, table.num("s_total")?);
-        let points =
-            (0..t.len().min(x.len()).min(s.len())).filter(|&k| o.in_window(t[k])).map(|k| (x[k], s[k] * scale)).collect();
+        let points = (0..t.len().min(x.len()).min(s.len()))
+            .filter(|&k| o.in_window(t[k]))
+            .map(|k| (x[k], s[k] * scale))
+            .collect();
         let (colour, dash) = (category(i), Dash::for_model(&m.key));
         legend.push(LegendEntry::line(colour, dash, m.name.clone()));
         series.push(Series { points, colour, dash, width: 3 });
@@ -750,7 +793,14 @@ fn boundary_curves(run: &mut Run, o: &FigureOptions, x_column: &str, title: &str
 }
 
 /// Loading (solid) and unloading (dashed) pieces of a run's averages, normalised (paper figure 7a).
-fn hysteresis_lines(t: &[f64], s: &[f64], e: &[f64], t1: Option<f64>, phi_ss: f64, s_max: f64, colour: RGBColor, o: &FigureOptions) -> Vec<Series> {
+fn hysteresis_lines(
+    table: &Table,
+    t1: Option<f64>,
+    (phi_ss, s_max): (f64, f64),
+    colour: RGBColor,
+    o: &FigureOptions,
+) -> Result<Vec<Series>, PlotError> {
+    let (t, s, e) = (table.num("t")?, table.num("s_avg")?, table.num("e_avg")?);
     let pts: Vec<(f64, f64, f64)> = t
         .iter()
         .zip(s)
@@ -785,7 +835,7 @@ fn hysteresis_lines(t: &[f64], s: &[f64], e: &[f64], t1: Option<f64>, phi_ss: f6
             start = k;
         }
     }
-    series
+    Ok(series)
 }
 
 /// Normalised average stress against strain; several runs get a panel per model, a line per run.
@@ -796,16 +846,16 @@ fn hysteresis(runs: &mut [Run], o: &FigureOptions) -> Result<Scene, PlotError> {
     let mut legend = Vec::new();
     for (ri, run) in runs.iter_mut().enumerate() {
         let t1 = run.survey.t1();
-        let models: Vec<&ModelFiles> = run.survey.hysteresis_models().into_iter().filter(|m| o.shows(&m.name)).collect();
+        let models: Vec<&ModelFiles> =
+            run.survey.hysteresis_models().into_iter().filter(|m| o.shows(&m.name)).collect();
         let nm = models.len();
         for (mi, m) in models.into_iter().enumerate() {
             let (Some(phi_ss), Some(s_max)) = (run.survey.phi_ss(&m.key), run.survey.s_star_max(&m.key)) else {
                 continue;
             };
             let table = run.loader.averages(m)?;
-            let (t, s, e) = (table.num("t")?, table.num("s_avg")?, table.num("e_avg")?);
             let colour = line_colour(nruns, ri, mi);
-            let lines = hysteresis_lines(t, s, e, t1, phi_ss, s_max, colour, o);
+            let lines = hysteresis_lines(&table, t1, (phi_ss, s_max), colour, o)?;
             let panel_key = if nruns > 1 { m.name.clone() } else { String::new() };
             match panels.iter_mut().find(|p| p.0 == panel_key) {
                 Some(p) => p.1.extend(lines),
@@ -876,7 +926,6 @@ impl GridSampler {
     }
 }
 
-
 /// R_c(Z, t) of one model of one run, within the window.
 fn rc_sampler(run: &mut Run, m: &ModelFiles, o: &FigureOptions) -> Result<(GridSampler, (f64, f64)), PlotError> {
     let table = run.loader.fields(m)?;
@@ -921,7 +970,7 @@ fn heatmaps(runs: &mut [Run], o: &FigureOptions) -> Result<Vec<(String, Scene)>,
                 (false, Some(l)) => format!("Fraction of taut fibrils R_c(Z, t), {name}, {l}"),
                 (false, None) => format!("Fraction of taut fibrils R_c(Z, t), {name}"),
             };
-            panels.push(HeatPanel { title, x_range, y_range: o.range("Z").unwrap_or(y_range), sampler });
+            panels.push(HeatPanel { title, x_range, y_range, sampler });
         }
         out.push((
             format!("rc_heatmap_{key}"),

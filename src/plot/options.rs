@@ -159,7 +159,10 @@ fn figure_options(table: &Table, section: &str) -> Result<FigureOptions, (String
                 let names = strings(v, &at, "model names")?;
                 for n in &names {
                     if crate::scene::Model::from_key(n).is_none() {
-                        return Err((at, format!("\"{n}\" is not allowed: must be {}", crate::scene::Model::choices())));
+                        return Err((
+                            at,
+                            format!("\"{n}\" is not allowed: must be {}", crate::scene::Model::choices()),
+                        ));
                     }
                 }
                 o.models = Some(names);
@@ -181,14 +184,13 @@ fn figure_options(table: &Table, section: &str) -> Result<FigureOptions, (String
                 });
                 match groups {
                     Some(g) if !g.is_empty() && g.iter().all(|p| !p.is_empty()) => o.panels = Some(g),
-                    _ => {
-                        return Err((at, format!("{v} is not allowed: must be a list of lists of law-set labels")))
-                    }
+                    _ => return Err((at, format!("{v} is not allowed: must be a list of lists of law-set labels"))),
                 }
             }
             "titles" => o.titles = Some(strings(v, &at, "panel titles")?),
             "inset" => {
-                let t = v.as_table().ok_or_else(|| (at.clone(), "must be a table: { model, t, mirror }".to_string()))?;
+                let t =
+                    v.as_table().ok_or_else(|| (at.clone(), "must be a table: { model, t, mirror }".to_string()))?;
                 let mut inset = Inset::default();
                 for (k, iv) in t {
                     let ik = format!("{section} inset.{k}");

@@ -572,7 +572,7 @@ fn draw_small_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel
 pub(crate) fn rows_of(n: usize, cols: usize) -> Vec<usize> {
     let cols = cols.clamp(1, n.max(1));
     let mut rows = vec![cols; n / cols];
-    if n % cols != 0 {
+    if !n.is_multiple_of(cols) {
         rows.push(n % cols);
     }
     rows
@@ -627,7 +627,12 @@ impl HeatFigure {
         self.draw_bar(&bar, k)
     }
 
-    fn draw_map<DB: DrawingBackend>(&self, main: &DrawingArea<DB, Shift>, p: &HeatPanel, k: Scale) -> Result<(), String> {
+    fn draw_map<DB: DrawingBackend>(
+        &self,
+        main: &DrawingArea<DB, Shift>,
+        p: &HeatPanel,
+        k: Scale,
+    ) -> Result<(), String> {
         let err = |e: &dyn std::fmt::Display| e.to_string();
         let (x, y) = (nonempty(p.x_range), nonempty(p.y_range));
         let (xs, ys) = (x.1 - x.0, y.1 - y.0);
