@@ -463,37 +463,77 @@ impl Panel {
     }
 }
 
-fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel, k: Scale) -> Result<(), String> {
+/// Sizes of a panel's text and margins: a grid panel's, or an inset's.
+struct Look {
+    title_px: u32,
+    tick_px: u32,
+    ticks: usize,
+    tick_mark: u32,
+    /// Margins: top, left, right, bottom; label areas: x, y.
+    margins: (u32, u32, u32, u32),
+    label_areas: (u32, u32),
+    /// Axis titles and grid lines (an inset has neither).
+    full: bool,
+}
+
+const MAIN: Look = Look {
+    title_px: TITLE_PX,
+    tick_px: TICK_PX,
+    ticks: 6,
+    tick_mark: 5,
+    margins: (6, 8, 30, 6),
+    label_areas: (58, 96),
+    full: true,
+};
+const INSET: Look = Look {
+    title_px: TICK_PX - 2,
+    tick_px: TICK_PX - 4,
+    ticks: 4,
+    tick_mark: 3,
+    margins: (4, 4, 4, 4),
+    label_areas: (24, 56),
+    full: false,
+};
+
+fn draw_panel<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    p: &Panel,
+    k: Scale,
+    look: &Look,
+) -> Result<(), String> {
     let (x, y) = p.axes();
     let (xs, ys) = (x.1 - x.0, y.1 - y.0);
+    let (top, left, right, bottom) = look.margins;
     let mut chart = ChartBuilder::on(area)
-        .caption(&p.title, k.font(TITLE_PX))
-        .margin_top(k.u(6))
-        .margin_left(k.u(8))
-        .margin_right(k.u(30))
-        .margin_bottom(k.u(6))
-        .x_label_area_size(k.u(58))
-        .y_label_area_size(k.u(96))
+        .caption(&p.title, k.font(look.title_px))
+        .margin_top(k.u(top))
+        .margin_left(k.u(left))
+        .margin_right(k.u(right))
+        .margin_bottom(k.u(bottom))
+        .x_label_area_size(k.u(look.label_areas.0))
+        .y_label_area_size(k.u(look.label_areas.1))
         .build_cartesian_2d(x.0..x.1, y.0..y.1)
         .map_err(|e| e.to_string())?;
     let xf = move |v: &f64| tick_label(*v, xs);
     let yf = move |v: &f64| tick_label(*v, ys);
-    chart
-        .configure_mesh()
-        .x_labels(6)
-        .y_labels(6)
-        .x_desc(p.x_label.as_str())
-        .y_desc(p.y_label.as_str())
-        .label_style(k.font(TICK_PX))
-        .axis_desc_style(k.font(DESC_PX))
+    let mut mesh = chart.configure_mesh();
+    mesh.x_labels(look.ticks)
+        .y_labels(look.ticks)
+        .label_style(k.font(look.tick_px))
         .x_label_formatter(&xf)
         .y_label_formatter(&yf)
-        .set_all_tick_mark_size(k.u(5))
-        .bold_line_style(k.stroke(RGBColor(228, 228, 228), 1))
-        .light_line_style(WHITE)
-        .axis_style(k.stroke(RGBColor(60, 60, 60), 1))
-        .draw()
-        .map_err(|e| e.to_string())?;
+        .set_all_tick_mark_size(k.u(look.tick_mark))
+        .axis_style(k.stroke(RGBColor(60, 60, 60), 1));
+    if look.full {
+        mesh.x_desc(p.x_label.as_str())
+            .y_desc(p.y_label.as_str())
+            .axis_desc_style(k.font(DESC_PX))
+            .bold_line_style(k.stroke(RGBColor(228, 228, 228), 1))
+            .light_line_style(WHITE);
+    } else {
+        mesh.disable_mesh();
+    }
+    mesh.draw().map_err(|e| e.to_string())?;
     for s in &p.series {
         let width = k.u(s.width);
         let style = s.colour.stroke_width(width);
@@ -520,51 +560,12 @@ fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel, k: S
 /// A panel, with its inset (if any) as a smaller axis at its right, half the height, so it hides
 /// none of the panel's lines.
 fn draw_cell<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel, k: Scale) -> Result<(), String> {
-    let Some(inset) = &p.inset else { return draw_panel(area, p, k) };
+    let Some(inset) = &p.inset else { return draw_panel(area, p, k, &MAIN) };
     let (w, h) = area.dim_in_pixel();
     let (main, side) = area.split_horizontally(w * 3 / 5);
-    draw_panel(&main, p, k)?;
+    draw_panel(&main, p, k, &MAIN)?;
     let side = side.margin(h / 4, h / 4, 0, k.u(8));
-    draw_small_panel(&side, inset, k)
-}
-
-/// An inset: no title, small ticks, the same lines.
-fn draw_small_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel, k: Scale) -> Result<(), String> {
-    let (x, y) = p.axes();
-    let (xs, ys) = (x.1 - x.0, y.1 - y.0);
-    let mut chart = ChartBuilder::on(area)
-        .caption(&p.title, k.font(TICK_PX - 2))
-        .margin(k.u(4))
-        .x_label_area_size(k.u(24))
-        .y_label_area_size(k.u(56))
-        .build_cartesian_2d(x.0..x.1, y.0..y.1)
-        .map_err(|e| e.to_string())?;
-    let xf = move |v: &f64| tick_label(*v, xs);
-    let yf = move |v: &f64| tick_label(*v, ys);
-    chart
-        .configure_mesh()
-        .x_labels(4)
-        .y_labels(4)
-        .label_style(k.font(TICK_PX - 4))
-        .x_label_formatter(&xf)
-        .y_label_formatter(&yf)
-        .set_all_tick_mark_size(k.u(3))
-        .disable_mesh()
-        .axis_style(k.stroke(RGBColor(60, 60, 60), 1))
-        .draw()
-        .map_err(|e| e.to_string())?;
-    for s in &p.series {
-        let width = k.u(s.width);
-        let style = s.colour.stroke_width(width);
-        let (on, off) = pattern(s.dash, width);
-        let pts = s.points.iter().copied().filter(|q| q.0.is_finite() && q.1.is_finite());
-        match s.dash {
-            Dash::Solid => chart.draw_series(LineSeries::new(pts, style)).map(|_| ()),
-            _ => chart.draw_series(DashedLineSeries::new(pts, on, off, style)).map(|_| ()),
-        }
-        .map_err(|e| e.to_string())?;
-    }
-    Ok(())
+    draw_panel(&side, inset, k, &INSET)
 }
 
 /// Panels per row: the requested columns, but a last row that would leave empty slots is
