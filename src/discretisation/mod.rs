@@ -602,7 +602,7 @@ mod tests {
         let gaussian = Profile::Gaussian { base: 1.0, location: 0.4, depth: 0.6, width: 0.15 };
         let linear = Profile::Linear { at_0: 0.5, at_1: 1.5 };
         let table = Profile::Table { z: vec![0.0, 0.3, 0.7, 1.0], value: vec![1.0, 0.4, 2.0, 0.8] };
-        let constant = Profile::Constant(0.7);
+        let constant = Profile::Constant { value: 0.7 };
         let kc = Permeability::KozenyCarman { phi_0: 0.55 };
         let fib = |z: f64| -> Arc<dyn StressLaw> {
             let law = Arc::new(Fib::new(0.64 - 0.2 * z, 0.23 + 0.13 * z, 0.01, 0.3));

@@ -93,6 +93,10 @@ pub fn scene_content(scene: &Scene, reference: bool) -> Value {
             "U_sign": "U(Z,t) = -integral from Z to 1 of phi, so U <= 0 under tension and e_avg = -U(0,t)",
         },
     });
+    // Only when present, so that a homogeneous scene keeps the identity it had before profiles existed.
+    if !scene.heterogeneity.is_uniform() {
+        content["heterogeneity"] = json!(scene.heterogeneity);
+    }
     if reference {
         content["reference"] = json!(true);
     }

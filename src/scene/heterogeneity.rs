@@ -7,10 +7,13 @@ use crate::physics::{Stiffened, StressLaw};
 use std::path::Path;
 use std::sync::Arc;
 
-/// A parameter's value along the tendon, 0 <= Z <= 1.
-#[derive(Debug, Clone, PartialEq)]
+/// A parameter's value along the tendon, 0 <= Z <= 1. Serialised (in run.json and the scene's
+/// content hash) with its values, a table's rows included, so that results depend on what it is,
+/// not on a file name.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+#[serde(tag = "shape", rename_all = "lowercase")]
 pub enum Profile {
-    Constant(f64),
+    Constant { value: f64 },
     /// base (1 - depth exp(-(Z - location)^2 / (2 width^2))); a negative depth is a local increase.
     Gaussian {
         base: f64,
@@ -33,7 +36,7 @@ pub enum Profile {
 impl Profile {
     pub fn at(&self, z: f64) -> f64 {
         match self {
-            Profile::Constant(v) => *v,
+            Profile::Constant { value } => *value,
             Profile::Gaussian { base, location, depth, width } => {
                 base * (1.0 - depth * (-(z - location).powi(2) / (2.0 * width * width)).exp())
             }
@@ -53,20 +56,24 @@ impl Profile {
         match self {
             Profile::Gaussian { location, .. } => points.push(location.clamp(0.0, 1.0)),
             Profile::Table { z, .. } => points.extend(z.iter().copied().filter(|z| (0.0..=1.0).contains(z))),
-            Profile::Constant(_) | Profile::Linear { .. } => {}
+            Profile::Constant { .. } | Profile::Linear { .. } => {}
         }
         points
     }
 }
 
 /// The profiles of a scene; `None` is the `[material]` value everywhere.
-#[derive(Debug, Clone, Default, PartialEq)]
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize)]
 pub struct Heterogeneity {
     /// Multiplies every modulus of the law.
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub stiffness: Option<Profile>,
     /// Multiplies the permeability k (so the mobility k/J).
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub permeability: Option<Profile>,
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub c_f: Option<Profile>,
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub theta_0: Option<Profile>,
 }
 
@@ -151,7 +158,7 @@ fn profile(value: &toml::Value, file: &str, key: &str, dir: &Path, allowed: &All
     let number = |v: &toml::Value| v.as_float().or_else(|| v.as_integer().map(|i| i as f64));
     const SHAPES: &str = "a number or a table with shape = \"constant\", \"gaussian\", \"linear\" or \"table\"";
     let profile = match value {
-        v if number(v).is_some() => Profile::Constant(number(v).unwrap_or(f64::NAN)),
+        v if number(v).is_some() => Profile::Constant { value: number(v).unwrap_or(f64::NAN) },
         toml::Value::Table(t) => {
             let shape =
                 t.get("shape").and_then(toml::Value::as_str).ok_or_else(|| err(format!("missing shape: {SHAPES}")))?;
@@ -176,7 +183,7 @@ fn profile(value: &toml::Value, file: &str, key: &str, dir: &Path, allowed: &All
             };
             let need = |k: &str| get(k)?.ok_or_else(|| err(format!("{k}: missing: shape \"{shape}\" needs it")));
             match shape {
-                "constant" => Profile::Constant(need("value")?),
+                "constant" => Profile::Constant { value: need("value")? },
                 "gaussian" => {
                     let width = need("width")?;
                     if width <= 0.0 {
@@ -262,7 +269,7 @@ mod tests {
         let g = h.stiffness.unwrap();
         assert_eq!(g.at(0.5), 0.5);
         assert!((g.at(0.6) - (1.0 - 0.5 * (-0.5f64).exp())).abs() < 1e-15);
-        assert_eq!(h.permeability, Some(Profile::Constant(2.0)));
+        assert_eq!(h.permeability, Some(Profile::Constant { value: 2.0 }));
         assert!((h.c_f.unwrap().at(0.25) - 0.675).abs() < 1e-15);
         let table = Profile::Table { z: vec![-0.5, 0.5, 1.0], value: vec![1.0, 2.0, 4.0] };
         assert_eq!((table.at(0.0), table.at(0.5), table.at(0.75), table.at(1.0)), (1.5, 2.0, 3.0, 4.0));
