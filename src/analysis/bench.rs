@@ -5,7 +5,7 @@
 use crate::analysis::crosscheck::PATHS;
 use crate::drive::{run, Status};
 use crate::physics::Permeability;
-use crate::scene::{JacobianKind, LoadHistory, Method, Model, Quantity, Scene};
+use crate::scene::{JacobianKind, Method, Model, Quantity, Scene};
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::Instant;
@@ -212,7 +212,7 @@ pub fn peers_unsupported(scene: &Scene) -> Option<String> {
     let paper_material = (m.c_f, m.theta_0, m.nu, m.phi_0) == (0.64, 0.29, 0.3, 0.55)
         && (m.e_m - 0.01).abs() < 1e-12
         && m.permeability == Permeability::KozenyCarman { phi_0: 0.55 };
-    let paper_load = matches!(scene.load, Some(LoadHistory::LoadUnload { s_star, t1, t2 })
+    let paper_load = matches!(scene.load.as_ref().and_then(|l| l.load_unload()), Some((s_star, t1, t2))
         if (s_star - 0.069 / 2.8).abs() < 1e-12 && t1 == 3.0 && t2 == 21.0);
     (!(paper_material && paper_load))
         .then(|| "the peers implement only the paper's FIB load-unload scene (t1 = 3, t2 = 21, base parameters)".into())

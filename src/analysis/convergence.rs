@@ -5,7 +5,7 @@ use super::consolidation::consolidation_phi;
 use crate::drive::{run, ModelRun, Results, Status};
 use crate::output::Table;
 use crate::physics::Permeability;
-use crate::scene::{LoadHistory, Model, Scene};
+use crate::scene::{Model, Scene};
 
 /// A result table in the comparison module's form.
 fn as_compare_table(table: &Table, source: &str) -> compare::Table {
@@ -26,7 +26,7 @@ fn tables(m: &ModelRun) -> Vec<(&'static str, &Table)> {
 /// mobility 1/J makes the diffusivity E_T/J, and the series would then measure the model difference,
 /// not the error.)
 fn exact_phi(scene: &Scene, model: Model) -> Option<impl Fn(f64, f64) -> f64> {
-    let LoadHistory::Constant { s_star, .. } = scene.load.as_ref()? else { return None };
+    let s_star = scene.load.as_ref()?.constant_stress()?;
     let d = model.law(&scene.material).linear_modulus()?;
     if scene.material.permeability != Permeability::ConstantMobility || !scene.heterogeneity.is_uniform() {
         return None;

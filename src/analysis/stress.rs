@@ -3,7 +3,7 @@
 
 use crate::drive::{run, ModelRun, Results, Status};
 use crate::output::Table;
-use crate::scene::{LoadHistory, Scene};
+use crate::scene::Scene;
 use std::time::Instant;
 
 /// One invariant and whether it held.
@@ -121,11 +121,11 @@ fn checks(scene: &Scene, results: &Results, loose: &Results) -> Vec<Check> {
             let r_c = |phi: f64| law.components(phi).map_or(f64::NAN, |c| c.r_c);
             let (lo, hi) = values(m, "R_c").fold((r_c(phi_min), r_c(phi_max)), |(a, b), r| (a.min(r), b.max(r)));
             checks.push(check("R_c in [0, 1]", lo >= 0.0 && hi <= 1.0, format!("{name}: R_c in [{lo}, {hi}]")));
-            if let (LoadHistory::LoadUnload { t1, .. }, Some(probes)) = (load, &m.probes) {
+            if let (Some((_, t1, _)), Some(probes)) = (load.load_unload(), &m.probes) {
                 // R_c = sqrt(1 - J^-2)/sin theta_0 has an infinite slope at J = 1, so porosity noise
                 // of size atol moves it by up to sqrt(2 atol)/sin theta_0.
                 let slack = 10.0 * rtol + (20.0 * atol).sqrt() / scene.material.theta_0.sin();
-                let rise = largest_rise_while_unloading(probes, *t1);
+                let rise = largest_rise_while_unloading(probes, t1);
                 checks.push(check(
                     "R_c non-increasing while unloading",
                     rise <= slack,

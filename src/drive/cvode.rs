@@ -6,10 +6,9 @@ use super::{admissible, BoundaryFailure, ErrorScratch, Integrator, LocalErrors};
 use crate::discretisation::{BoundaryError, FiniteVolume, MuscleEnd};
 use crate::scene::{Control, LoadPiece, Phase};
 use crate::sundials::{
-    CallbackError, Cvode, Error, Kernels, LinearSolverKind, MatrixSink, NVector, Statistics, Step, Tolerances,
+    CallbackError, CallbackResult, Cvode, Error, Kernels, LinearSolverKind, MatrixSink, NVector, OdeEquations,
+    Statistics, Step, Tolerances,
 };
-use std::cell::Cell;
-use std::rc::Rc;
 
 /// phi_b for the right-hand side and its Jacobian: the inverted law under an applied stress (the
 /// grid caches the last inversion); unused, NaN, under a prescribed inflow.
@@ -21,62 +20,62 @@ fn boundary_for_rhs(fv: &mut FiniteVolume, end: MuscleEnd) -> Result<f64, Callba
     }
 }
 
+/// The scheme as an ODE in the current load phase, the boundary value eliminated.
+struct OdeForm {
+    fv: FiniteVolume,
+    /// Set by the driver at each phase start, between steps.
+    phase: Phase,
+}
+
+impl OdeEquations for OdeForm {
+    fn rhs(&mut self, t: f64, phi: &[f64], dphi: &mut [f64]) -> CallbackResult {
+        admissible(phi)?;
+        let end = self.phase.muscle_end(t);
+        let phi_b = boundary_for_rhs(&mut self.fv, end)?;
+        self.fv.rhs(phi_b, end, phi, dphi);
+        Ok(())
+    }
+
+    fn jacobian(&mut self, t: f64, phi: &[f64], jac: &mut dyn MatrixSink) -> CallbackResult {
+        admissible(phi)?;
+        let end = self.phase.muscle_end(t);
+        let phi_b = boundary_for_rhs(&mut self.fv, end)?;
+        self.fv.rhs_jacobian(phi_b, end, phi, jac);
+        Ok(())
+    }
+}
+
 pub struct CvodeIntegrator {
-    cvode: Cvode,
-    phase: Rc<Cell<Phase>>,
+    /// Owns the equations, whose grid also evaluates the right-hand side at phase starts and the
+    /// boundary value when asked.
+    cvode: Cvode<OdeForm>,
     dense: NVector,
     t_phase: f64,
     /// Whether a step was taken since the phase started (CVodeGetDky needs one).
     stepped: bool,
-    /// Evaluates the right-hand side at phase starts and the boundary value when asked.
-    fv: FiniteVolume,
     failure: BoundaryFailure,
     errors: ErrorScratch,
 }
 
 impl CvodeIntegrator {
     pub fn new(
-        make_fv: impl Fn() -> FiniteVolume,
+        fv: FiniteVolume,
         kind: LinearSolverKind,
         tolerances: &Tolerances,
         nonnegative: bool,
         kernels: Kernels,
     ) -> Result<Self, Error> {
-        let (mut rhs_fv, mut jac_fv) = (make_fv(), make_fv());
-        let phase = Rc::new(Cell::new(Phase {
-            t_start: 0.0,
-            t_end: 0.0,
-            piece: LoadPiece::Constant(0.0),
-            control: Control::Stress,
-        }));
-        let rhs_phase = phase.clone();
-        let rhs = Box::new(move |t: f64, phi: &[f64], dphi: &mut [f64]| {
-            admissible(phi)?;
-            let end = rhs_phase.get().muscle_end(t);
-            let phi_b = boundary_for_rhs(&mut rhs_fv, end)?;
-            rhs_fv.rhs(phi_b, end, phi, dphi);
-            Ok(())
-        });
-        let jac_phase = phase.clone();
-        let jacobian = Box::new(move |t: f64, phi: &[f64], jac: &mut dyn MatrixSink| {
-            admissible(phi)?;
-            let end = jac_phase.get().muscle_end(t);
-            let phi_b = boundary_for_rhs(&mut jac_fv, end)?;
-            jac_fv.rhs_jacobian(phi_b, end, phi, jac);
-            Ok(())
-        });
-        let mut cvode = Cvode::new(make_fv().cells(), rhs, jacobian, kind, tolerances, kernels)?;
+        let phase = Phase { t_start: 0.0, t_end: 0.0, piece: LoadPiece::Constant(0.0), control: Control::Stress };
+        let mut cvode = Cvode::new(fv.cells(), OdeForm { fv, phase }, kind, tolerances, kernels)?;
         if nonnegative {
             cvode.set_nonnegative()?;
         }
         let dense = cvode.new_vector()?;
         Ok(Self {
             cvode,
-            phase,
             dense,
             t_phase: 0.0,
             stepped: false,
-            fv: make_fv(),
             failure: BoundaryFailure::default(),
             errors: ErrorScratch::default(),
         })
@@ -84,7 +83,8 @@ impl CvodeIntegrator {
 
     /// The boundary value at t for cell 0 at phi_0; NaN, with the reason recorded, if there is none.
     fn phi_b(&mut self, t: f64, phi_0: f64) -> f64 {
-        match self.fv.boundary_value(self.phase.get().muscle_end(t), phi_0) {
+        let equations = self.cvode.equations();
+        match equations.fv.boundary_value(equations.phase.muscle_end(t), phi_0) {
             Ok((phi_b, _)) => phi_b,
             Err(e) => {
                 self.failure.record(t, e);
@@ -101,7 +101,7 @@ impl Integrator for CvodeIntegrator {
 
     fn start(&mut self, phase: &Phase, phi: &[f64]) -> Result<(), Error> {
         self.stepped = false;
-        self.phase.set(*phase);
+        self.cvode.equations().phase = *phase;
         self.t_phase = phase.t_start;
         self.cvode.reinit(phase.t_start, phi)?;
         self.cvode.set_stop_time(phase.t_end)
@@ -127,11 +127,11 @@ impl Integrator for CvodeIntegrator {
     }
 
     fn boundary_rates(&mut self) -> Result<(f64, f64), Error> {
-        let (t, phase) = (self.t_phase, self.phase.get());
+        let (t, phase) = (self.t_phase, self.cvode.equations().phase);
         let phi_b = self.phi_b(t, self.cvode.y()[0]);
         // Under an applied stress d phi_b/dt = (ds*/dt)/s'(phi_b); a prescribed inflow's rate does not
         // need it (the inflow is du/dt itself).
-        let dphi_b = match (phase.control, self.fv.law().dstress(phi_b)) {
+        let dphi_b = match (phase.control, self.cvode.equations().fv.law().dstress(phi_b)) {
             (Control::Stress, slope) if slope > 0.0 => phase.piece.rate(t) / slope,
             _ => 0.0,
         };
@@ -140,7 +140,8 @@ impl Integrator for CvodeIntegrator {
         if self.stepped {
             self.cvode.dky(t, 1, &mut self.dense)?;
         } else {
-            self.fv.rhs(phi_b, phase.muscle_end(t), self.cvode.y(), self.dense.as_mut_slice());
+            let phi = self.cvode.y().to_vec();
+            self.cvode.equations().fv.rhs(phi_b, phase.muscle_end(t), &phi, self.dense.as_mut_slice());
         }
         Ok((dphi_b, self.dense.as_slice()[0]))
     }

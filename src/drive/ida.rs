@@ -2,17 +2,37 @@
 
 use super::{admissible, BoundaryFailure, ErrorScratch, Integrator, LocalErrors};
 use crate::discretisation::FiniteVolume;
-use crate::scene::Phase;
-use crate::sundials::{CallbackError, Error, Ida, Kernels, LinearSolverKind, NVector, Statistics, Step, Tolerances};
-use std::cell::Cell;
-use std::rc::Rc;
+use crate::scene::{Control, LoadPiece, Phase};
+use crate::sundials::{
+    CallbackError, CallbackResult, DaeEquations, Error, Ida, Kernels, LinearSolverKind, MatrixSink, NVector,
+    Statistics, Step, Tolerances,
+};
+
+/// The scheme as a DAE in the current load phase: r_0 = phi_b - B(t, phi_0), r_i = phi_i' + div Q.
+struct DaeForm {
+    fv: FiniteVolume,
+    /// Set by the driver at each phase start, between steps.
+    phase: Phase,
+}
+
+impl DaeEquations for DaeForm {
+    fn residual(&mut self, t: f64, y: &[f64], yp: &[f64], r: &mut [f64]) -> CallbackResult {
+        admissible(y)?;
+        self.fv.residual(self.phase.muscle_end(t), y, yp, r);
+        recoverable(&mut self.fv)
+    }
+
+    fn jacobian(&mut self, t: f64, cj: f64, y: &[f64], _yp: &[f64], jac: &mut dyn MatrixSink) -> CallbackResult {
+        admissible(y)?;
+        self.fv.residual_jacobian(self.phase.muscle_end(t), cj, y, jac);
+        recoverable(&mut self.fv)
+    }
+}
 
 pub struct IdaIntegrator {
-    ida: Ida,
-    /// The current phase, shared with the residual and Jacobian closures.
-    phase: Rc<Cell<Phase>>,
-    /// Computes consistent y' at phase starts and the boundary value at output times.
-    fv: FiniteVolume,
+    /// Owns the equations, whose grid also gives consistent y' at phase starts and the boundary
+    /// value at output times.
+    ida: Ida<DaeForm>,
     failure: BoundaryFailure,
     /// The time of the last step (or the phase start).
     t: f64,
@@ -24,36 +44,17 @@ pub struct IdaIntegrator {
 
 impl IdaIntegrator {
     pub fn new(
-        make_fv: impl Fn() -> FiniteVolume,
+        fv: FiniteVolume,
         linear: LinearSolverKind,
         tolerances: &Tolerances,
         nonnegative: bool,
         kernels: Kernels,
     ) -> Result<Self, Error> {
-        let fv = make_fv();
         let n = fv.cells() + 1;
-        let phase = Rc::new(Cell::new(Phase {
-            t_start: 0.0,
-            t_end: 0.0,
-            piece: crate::scene::LoadPiece::Constant(0.0),
-            control: crate::scene::Control::Stress,
-        }));
-        let (mut res_fv, res_phase) = (make_fv(), phase.clone());
-        let residual = Box::new(move |t: f64, y: &[f64], yp: &[f64], r: &mut [f64]| {
-            admissible(y)?;
-            res_fv.residual(res_phase.get().muscle_end(t), y, yp, r);
-            recoverable(&mut res_fv)
-        });
-        let (mut jac_fv, jac_phase) = (make_fv(), phase.clone());
-        let jacobian =
-            Box::new(move |t: f64, cj: f64, y: &[f64], _yp: &[f64], jac: &mut dyn crate::sundials::MatrixSink| {
-                admissible(y)?;
-                jac_fv.residual_jacobian(jac_phase.get().muscle_end(t), cj, y, jac);
-                recoverable(&mut jac_fv)
-            });
+        let phase = Phase { t_start: 0.0, t_end: 0.0, piece: LoadPiece::Constant(0.0), control: Control::Stress };
         let mut differential = vec![true; n];
         differential[0] = false;
-        let mut ida = Ida::new(&differential, residual, jacobian, linear, tolerances, kernels)?;
+        let mut ida = Ida::new(&differential, DaeForm { fv, phase }, linear, tolerances, kernels)?;
         // phi_b = B(t, phi_0) is a function of the differential state, solved to round-off at every
         // residual and recomputed from its equation at output times (`state_at`): it carries no
         // integration error of its own. In the error test it would only make the step follow the
@@ -67,8 +68,6 @@ impl IdaIntegrator {
         let zeros = vec![0.0; n];
         Ok(Self {
             ida,
-            phase,
-            fv,
             failure: BoundaryFailure::default(),
             t: 0.0,
             dense,
@@ -85,11 +84,12 @@ impl Integrator for IdaIntegrator {
     }
 
     fn start(&mut self, phase: &Phase, phi: &[f64]) -> Result<(), Error> {
-        self.phase.set(*phase);
+        let equations = self.ida.equations();
+        equations.phase = *phase;
         self.t = phase.t_start;
         let end = phase.muscle_end(phase.t_start);
         // The exact algebraic value; IDACalcIC then only has to confirm it and the y' that goes with it.
-        let phi_b = match self.fv.boundary_value(end, phi[0]) {
+        let phi_b = match equations.fv.boundary_value(end, phi[0]) {
             Ok((phi_b, _)) => phi_b,
             Err(e) => {
                 self.failure.record(phase.t_start, e);
@@ -98,7 +98,7 @@ impl Integrator for IdaIntegrator {
         };
         self.y[0] = phi_b;
         self.y[1..].copy_from_slice(phi);
-        self.fv.rhs(phi_b, end, phi, &mut self.yp[1..]);
+        equations.fv.rhs(phi_b, end, phi, &mut self.yp[1..]);
         self.yp[0] = 0.0;
         self.ida.reinit(phase.t_start, &self.y, &self.yp)?;
         self.ida.set_stop_time(phase.t_end)?;
@@ -116,7 +116,8 @@ impl Integrator for IdaIntegrator {
         let y = self.dense.as_slice();
         // The boundary value from its own equation at the interpolated phi_0 (left out of the error
         // test, its interpolant is not held to the tolerance).
-        let phi_b = match self.fv.boundary_value(self.phase.get().muscle_end(t), y[1]) {
+        let equations = self.ida.equations();
+        let phi_b = match equations.fv.boundary_value(equations.phase.muscle_end(t), y[1]) {
             Ok((phi_b, _)) => phi_b,
             Err(e) => {
                 self.failure.record(t, e);
@@ -129,7 +130,9 @@ impl Integrator for IdaIntegrator {
     fn current(&mut self) -> (f64, &[f64]) {
         // An accepted state whose inflow is infeasible has no boundary value (the residual used the
         // closest one): NaN, recorded for the driver.
-        if let Err(e) = self.fv.boundary_value(self.phase.get().muscle_end(self.t), self.ida.y()[1]) {
+        let phi_0 = self.ida.y()[1];
+        let equations = self.ida.equations();
+        if let Err(e) = equations.fv.boundary_value(equations.phase.muscle_end(self.t), phi_0) {
             self.failure.record(self.t, e);
             return (f64::NAN, &self.ida.y()[1..]);
         }

@@ -206,28 +206,26 @@ pub fn run_model(scene: &Scene, model: Model) -> ModelRun {
     // The parameters along Z are sampled here, once; every copy shares them.
     let base = scene.finite_volume(model);
     let law = base.law_arc();
-    let make_fv = || base.clone();
     let load = scene.load.as_ref().expect("validated scenes with models have a load");
-    let mut sampler = Sampler::new(make_fv(), &scene.output, |z| (scene.law_at(model, z), scene.parameters_at(z)));
+    let mut sampler = Sampler::new(base.clone(), &scene.output, |z| (scene.law_at(model, z), scene.parameters_at(z)));
     let mut phases = Vec::new();
     let mut total = Statistics::default();
     let (tolerances, kernels) = (&scene.solver.tolerances, scene.solver.kernels);
-    let fv = make_fv();
     // Under tension the exact porosity never goes below zero (a maximum principle): enforce it, so
     // that undershoots of the size of atol cannot push cells into the slack, near-zero-diffusion state.
     let nonnegative = load.tension_only();
     let integrator: Result<Box<dyn Integrator>, Error> = match scene.solver.method {
         Method::Ida => ida::IdaIntegrator::new(
-            make_fv,
-            linear_solver(scene.solver.jacobian, || fv.dae_pattern_for(load.has_displacement())),
+            base.clone(),
+            linear_solver(scene.solver.jacobian, || base.dae_pattern_for(load.has_displacement())),
             tolerances,
             nonnegative,
             kernels,
         )
         .map(|i| Box::new(i) as Box<dyn Integrator>),
         Method::Cvode => cvode::CvodeIntegrator::new(
-            make_fv,
-            linear_solver(scene.solver.jacobian, || fv.ode_pattern()),
+            base.clone(),
+            linear_solver(scene.solver.jacobian, || base.ode_pattern()),
             tolerances,
             nonnegative,
             kernels,
@@ -235,7 +233,9 @@ pub fn run_model(scene: &Scene, model: Model) -> ModelRun {
         .map(|i| Box::new(i) as Box<dyn Integrator>),
     };
     let (status, volume_balance) = match integrator {
-        Ok(mut solver) => integrate(solver.as_mut(), load.phases(), scene, &fv, &mut sampler, &mut phases, &mut total),
+        Ok(mut solver) => {
+            integrate(solver.as_mut(), load.phases(), scene, &base, &mut sampler, &mut phases, &mut total)
+        }
         Err(error) => (Status::Failed { t_reached: 0.0, error: error.into() }, VolumeBalance::default()),
     };
     ModelRun {
@@ -295,7 +295,7 @@ struct Walk {
 /// Integrate phase by phase, serving the requested times (or every step) to the sampler.
 fn integrate(
     solver: &mut dyn Integrator,
-    load_phases: Vec<Phase>,
+    load_phases: &[Phase],
     scene: &Scene,
     fv: &FiniteVolume,
     sampler: &mut Sampler,

@@ -2,7 +2,7 @@
 
 use super::{write_atomic, Table};
 use crate::drive::{ModelRun, Results, Status};
-use crate::scene::{LoadHistory, Scene};
+use crate::scene::Scene;
 use serde_json::{json, Value};
 use std::path::{Path, PathBuf};
 
@@ -79,7 +79,7 @@ pub fn scene_content(scene: &Scene, reference: bool) -> Value {
     let mut content = json!({
         "models": scene.models.iter().map(|m| m.name()).collect::<Vec<_>>(),
         "material": m,
-        "load": scene.load.as_ref().map(|l| load_json(l, m.e_f_gpa)),
+        "load": scene.load.as_ref().map(|l| l.describe(m.e_f_gpa)),
         "mesh": {"cells": scene.cells},
         "solver": scene.solver,
         "output": {
@@ -123,29 +123,6 @@ pub fn advice(error: &crate::drive::Stop) -> &'static str {
         "IDA_TOO_MUCH_ACC" | "CV_TOO_MUCH_ACC" => "rtol/atol are below what double precision can deliver: loosen them",
         "INTERRUPTED" => "the run was stopped on request; run it again for the whole result",
         _ => "see the SUNDIALS message; try looser tolerances or a different [solver] method",
-    }
-}
-
-fn load_json(load: &LoadHistory, e_f: f64) -> Value {
-    match load {
-        LoadHistory::Constant { s_star, t_end } => {
-            json!({"kind": "constant", "s_star": s_star, "s_star_gpa": s_star * e_f, "t_end": t_end})
-        }
-        LoadHistory::LoadUnload { s_star, t1, t2 } => {
-            json!({"kind": "load-unload", "s_star": s_star, "s_star_gpa": s_star * e_f, "t1": t1, "t2": t2})
-        }
-        LoadHistory::Cyclic { amplitude, omega, t_end } => {
-            json!({"kind": "cyclic", "amplitude": amplitude, "amplitude_gpa": amplitude * e_f, "omega": omega, "t_end": t_end})
-        }
-        LoadHistory::Piecewise { points } => json!({"kind": "piecewise", "points": points}),
-        LoadHistory::CyclicDisplacement { amplitude, omega, t_end } => {
-            json!({"kind": "cyclic-displacement", "amplitude": amplitude, "omega": omega, "t_end": t_end})
-        }
-        LoadHistory::RampHoldDisplacement { extension, ramp_time, t_end } => {
-            json!({"kind": "ramp-hold-displacement", "extension": extension, "ramp_time": ramp_time, "t_end": t_end})
-        }
-        LoadHistory::PiecewiseDisplacement { points } => json!({"kind": "piecewise-displacement", "points": points}),
-        LoadHistory::Protocol { phases } => json!({"kind": "protocol", "phases": phases}),
     }
 }
 

@@ -13,7 +13,9 @@ use std::sync::Arc;
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 #[serde(tag = "shape", rename_all = "lowercase")]
 pub enum Profile {
-    Constant { value: f64 },
+    Constant {
+        value: f64,
+    },
     /// base (1 - depth exp(-(Z - location)^2 / (2 width^2))); a negative depth is a local increase.
     Gaussian {
         base: f64,

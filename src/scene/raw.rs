@@ -1,6 +1,5 @@
 //! The scenario file as written (serde), and its validation into a [`Scene`].
 
-use super::load::piecewise_phases;
 use super::*;
 use serde::Deserialize;
 
@@ -12,7 +11,7 @@ struct RawScene {
     material: RawMaterial,
     #[serde(default)]
     heterogeneity: heterogeneity::RawHeterogeneity,
-    load: Option<RawLoad>,
+    load: Option<super::load::RawLoad>,
     #[serde(default)]
     mesh: RawMesh,
     #[serde(default)]
@@ -42,37 +41,6 @@ struct RawMaterial {
     #[serde(rename = "Phi_0")]
     phi_0: Option<f64>,
     permeability: Option<String>,
-}
-
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct RawLoad {
-    kind: String,
-    s_star: Option<f64>,
-    t1: Option<f64>,
-    t2: Option<f64>,
-    t_end: Option<f64>,
-    amplitude: Option<f64>,
-    omega: Option<f64>,
-    points: Option<Vec<Vec<f64>>>,
-    extension: Option<f64>,
-    ramp_time: Option<f64>,
-    phases: Option<Vec<RawPhase>>,
-}
-
-/// One `[[load.phases]]` entry of a protocol.
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct RawPhase {
-    control: String,
-    duration: f64,
-    shape: String,
-    value: Option<f64>,
-    from: Option<f64>,
-    to: Option<f64>,
-    amplitude: Option<f64>,
-    omega: Option<f64>,
-    points: Option<Vec<Vec<f64>>>,
 }
 
 #[derive(Deserialize, Default)]
@@ -160,17 +128,19 @@ pub const MIN_PHI_0: f64 = 1e-3;
 const PHI_0_WHY: &str = "below that, the pore space leaves no room to compress and the permeability grows as Phi_0^-3";
 
 /// Errors of one file.
-struct Checker<'a> {
-    file: &'a str,
+pub(super) struct Checker<'a> {
+    pub(super) file: &'a str,
+    /// The file's text, to find the line of a key in a section read as a plain table.
+    pub(super) text: &'a str,
 }
 
 impl Checker<'_> {
-    fn err(&self, key: &str, message: impl Into<String>) -> SceneError {
+    pub(super) fn err(&self, key: &str, message: impl Into<String>) -> SceneError {
         SceneError { file: self.file.to_string(), key: key.to_string(), message: message.into() }
     }
 
     /// A number that must lie in a range; `range` says which, in the message's words.
-    fn check(&self, key: &str, value: f64, ok: bool, range: &str) -> Result<f64, SceneError> {
+    pub(super) fn check(&self, key: &str, value: f64, ok: bool, range: &str) -> Result<f64, SceneError> {
         if value.is_finite() && ok {
             Ok(value)
         } else {
@@ -178,11 +148,27 @@ impl Checker<'_> {
         }
     }
 
-    fn required(&self, key: &str, value: Option<f64>, kind: &str) -> Result<f64, SceneError> {
-        value.ok_or_else(|| self.err(key, format!("missing: load kind \"{kind}\" needs it")))
+    /// `value` (a section of the scenario at `section`, a TOML path) as `T`, with type errors in
+    /// the scenario's words.
+    pub(super) fn typed<T: serde::de::DeserializeOwned>(
+        &self,
+        value: toml::Value,
+        section: &str,
+    ) -> Result<T, SceneError> {
+        serde_path_to_error::deserialize(value).map_err(|e| {
+            let mut error = toml_error("", self.file, &e);
+            error.key = match error.key.strip_prefix('[') {
+                Some(inner) => format!("[{section}.{inner}"),
+                None => format!("[{section}] {}", error.key),
+            };
+            if let Some(line) = key_line(self.text, &error.key) {
+                error.file = format!("{}:{line}", self.file);
+            }
+            error
+        })
     }
 
-    fn time(&self, key: &str, value: f64) -> Result<f64, SceneError> {
+    pub(super) fn time(&self, key: &str, value: f64) -> Result<f64, SceneError> {
         self.check(key, value, value > 0.0, "a positive time")
     }
 
@@ -256,254 +242,6 @@ impl Checker<'_> {
             phi_0,
             permeability,
             permeability_name,
-        })
-    }
-
-    fn load(&self, raw: &RawLoad, e_f: f64) -> Result<LoadHistory, SceneError> {
-        let kind = raw.kind.as_str();
-        // Keys that belong to other kinds are mistakes: say so rather than ignore them.
-        let allowed: &[&str] = match kind {
-            "constant" => &["s_star", "t_end"],
-            "load-unload" => &["s_star", "t1", "t2"],
-            "cyclic" => &["amplitude", "omega", "t_end"],
-            "piecewise" => &["points"],
-            "cyclic-displacement" => &["amplitude", "omega", "t_end"],
-            "ramp-hold-displacement" => &["extension", "ramp_time", "t_end"],
-            "piecewise-displacement" => &["points"],
-            "protocol" => &["phases"],
-            _ => {
-                return Err(self.err(
-                    "[load] kind",
-                    format!(
-                        "\"{kind}\" is not allowed: must be \"constant\", \"load-unload\", \"cyclic\", \"piecewise\", \"cyclic-displacement\", \"ramp-hold-displacement\", \"piecewise-displacement\" or \"protocol\""
-                    ),
-                ))
-            }
-        };
-        let present = [
-            ("s_star", raw.s_star.is_some()),
-            ("t1", raw.t1.is_some()),
-            ("t2", raw.t2.is_some()),
-            ("t_end", raw.t_end.is_some()),
-            ("amplitude", raw.amplitude.is_some()),
-            ("omega", raw.omega.is_some()),
-            ("points", raw.points.is_some()),
-            ("extension", raw.extension.is_some()),
-            ("ramp_time", raw.ramp_time.is_some()),
-            ("phases", raw.phases.is_some()),
-        ];
-        if let Some((name, _)) = present.iter().find(|(name, given)| *given && !allowed.contains(name)) {
-            return Err(self.err(
-                &format!("[load] {name}"),
-                format!("not used by load kind \"{kind}\" (which takes {})", allowed.join(", ")),
-            ));
-        }
-        let stress = |key: &str, v: f64| self.check(key, v, true, "a finite stress in GPa").map(|v| v / e_f);
-        let strain = |key: &str| {
-            let v = match key {
-                "amplitude" => raw.amplitude,
-                _ => raw.extension,
-            };
-            let v = self.required(&format!("[load] {key}"), v, kind)?;
-            // phi = -1 is J = 0: an extension of the tendon's length or more either way is no strain.
-            self.check(&format!("[load] {key}"), v, v != 0.0 && v.abs() < 1.0, "a non-zero extension in (-1, 1)")
-        };
-        Ok(match kind {
-            "constant" => LoadHistory::Constant {
-                s_star: stress("[load] s_star", self.required("[load] s_star", raw.s_star, kind)?)?,
-                t_end: self.time("[load] t_end", self.required("[load] t_end", raw.t_end, kind)?)?,
-            },
-            "load-unload" => {
-                let t1 = self.time("[load] t1", self.required("[load] t1", raw.t1, kind)?)?;
-                let t2 = self.required("[load] t2", raw.t2, kind)?;
-                self.check("[load] t2", t2, t2 > t1, &format!("greater than t1 = {t1}"))?;
-                LoadHistory::LoadUnload {
-                    s_star: stress("[load] s_star", self.required("[load] s_star", raw.s_star, kind)?)?,
-                    t1,
-                    t2,
-                }
-            }
-            "cyclic" => {
-                let omega = self.required("[load] omega", raw.omega, kind)?;
-                LoadHistory::Cyclic {
-                    amplitude: stress("[load] amplitude", self.required("[load] amplitude", raw.amplitude, kind)?)?,
-                    omega: self.check("[load] omega", omega, omega > 0.0, "a positive angular frequency")?,
-                    t_end: self.time("[load] t_end", self.required("[load] t_end", raw.t_end, kind)?)?,
-                }
-            }
-            "cyclic-displacement" => {
-                let omega = self.required("[load] omega", raw.omega, kind)?;
-                LoadHistory::CyclicDisplacement {
-                    amplitude: strain("amplitude")?,
-                    omega: self.check("[load] omega", omega, omega > 0.0, "a positive angular frequency")?,
-                    t_end: self.time("[load] t_end", self.required("[load] t_end", raw.t_end, kind)?)?,
-                }
-            }
-            "protocol" => {
-                let raw_phases = raw.phases.as_ref().filter(|p| !p.is_empty()).ok_or_else(|| {
-                    self.err("[load] phases", "missing: a protocol needs at least one [[load.phases]] entry")
-                })?;
-                let mut phases = Vec::new();
-                for (i, phase) in raw_phases.iter().enumerate() {
-                    let t_start = phases.last().map_or(0.0, |p: &Phase| p.t_end);
-                    phases.extend(self.protocol_phase(phase, i, t_start, e_f)?);
-                }
-                LoadHistory::Protocol { phases }
-            }
-            "ramp-hold-displacement" => {
-                let ramp_time =
-                    self.time("[load] ramp_time", self.required("[load] ramp_time", raw.ramp_time, kind)?)?;
-                let t_end = self.required("[load] t_end", raw.t_end, kind)?;
-                self.check("[load] t_end", t_end, t_end >= ramp_time, &format!("at least ramp_time = {ramp_time}"))?;
-                LoadHistory::RampHoldDisplacement { extension: strain("extension")?, ramp_time, t_end }
-            }
-            _ => {
-                let table = raw
-                    .points
-                    .as_ref()
-                    .ok_or_else(|| self.err("[load] points", format!("missing: load kind \"{kind}\" needs it")))?;
-                if table.len() < 2 {
-                    return Err(self.err("[load] points", "needs at least two [t, s] points"));
-                }
-                let mut points = Vec::with_capacity(table.len());
-                for (i, p) in table.iter().enumerate() {
-                    let key = format!("[load] points[{i}]");
-                    if p.len() != 2 || !p.iter().all(|v| v.is_finite()) {
-                        return Err(self.err(&key, "must be a pair [t, s] of finite numbers"));
-                    }
-                    let displacement = kind == "piecewise-displacement";
-                    if displacement && p[1].abs() >= 1.0 {
-                        return Err(
-                            self.err(&key, format!("{} is not allowed: an extension must lie in (-1, 1)", p[1]))
-                        );
-                    }
-                    points.push((p[0], if displacement { p[1] } else { p[1] / e_f }));
-                }
-                if points[0].0 != 0.0 {
-                    return Err(self.err("[load] points[0]", "the table must start at t = 0"));
-                }
-                if let Some(i) = points.windows(2).position(|w| w[1].0 <= w[0].0) {
-                    return Err(self.err(&format!("[load] points[{}]", i + 1), "times must be strictly increasing"));
-                }
-                if kind == "piecewise-displacement" {
-                    if points[0].1 != 0.0 {
-                        return Err(
-                            self.err("[load] points[0]", "the extension must start at 0: the tendon starts at rest")
-                        );
-                    }
-                    LoadHistory::PiecewiseDisplacement { points }
-                } else {
-                    LoadHistory::Piecewise { points }
-                }
-            }
-        })
-    }
-}
-
-impl Checker<'_> {
-    /// One protocol phase from t_start: its control, duration and shape (the keys each shape takes),
-    /// into the phases it runs as (a piecewise shape is one per segment).
-    fn protocol_phase(&self, raw: &RawPhase, i: usize, t_start: f64, e_f: f64) -> Result<Vec<Phase>, SceneError> {
-        let section = format!("[load.phases[{i}]]");
-        let key = |k: &str| format!("{section} {k}");
-        let control = match raw.control.as_str() {
-            "stress" => Control::Stress,
-            "displacement" => Control::Displacement,
-            other => {
-                return Err(self.err(
-                    &key("control"),
-                    format!("\"{other}\" is not allowed: must be \"stress\" or \"displacement\""),
-                ))
-            }
-        };
-        let duration = self.time(&key("duration"), raw.duration)?;
-        let t_end = t_start + duration;
-        let stress = control == Control::Stress;
-        let allowed: &[&str] = match (raw.shape.as_str(), stress) {
-            ("constant", true) => &["value"],
-            ("constant", false) => &[],
-            ("ramp", true) => &["from", "to"],
-            ("ramp", false) => &["to"],
-            ("cyclic", _) => &["amplitude", "omega"],
-            ("piecewise", _) => &["points"],
-            (other, _) => {
-                return Err(self.err(
-                    &key("shape"),
-                    format!("\"{other}\" is not allowed: must be \"constant\", \"ramp\", \"cyclic\" or \"piecewise\""),
-                ))
-            }
-        };
-        let present = [
-            ("value", raw.value),
-            ("from", raw.from),
-            ("to", raw.to),
-            ("amplitude", raw.amplitude),
-            ("omega", raw.omega),
-            ("points", raw.points.as_ref().map(|_| 0.0)),
-        ];
-        if let Some((name, _)) = present.iter().find(|(name, v)| v.is_some() && !allowed.contains(name)) {
-            let takes = if allowed.is_empty() { "nothing else".to_string() } else { allowed.join(", ") };
-            return Err(self.err(
-                &key(name),
-                format!("not used by a {} phase of shape \"{}\" (which takes {takes})", raw.control, raw.shape),
-            ));
-        }
-        let needed = |name: &str| {
-            let value = present.iter().find(|(n, _)| *n == name).and_then(|(_, v)| *v);
-            value.ok_or_else(|| self.err(&key(name), format!("missing: a phase of shape \"{}\" needs it", raw.shape)))
-        };
-        // Stresses in GPa; extensions are strains, |u| < 1 (J > 0).
-        let level = |name: &str| -> Result<f64, SceneError> {
-            let v = needed(name)?;
-            if stress {
-                self.check(&key(name), v, true, "a finite stress in GPa").map(|v| v / e_f)
-            } else {
-                self.check(&key(name), v, v.abs() < 1.0, "an extension in (-1, 1)")
-            }
-        };
-        let phase = |piece| Phase { t_start, t_end, piece, control };
-        Ok(match (raw.shape.as_str(), stress) {
-            ("constant", true) => vec![phase(LoadPiece::Constant(level("value")?))],
-            // Hold the extension reached.
-            ("constant", false) => vec![phase(LoadPiece::Constant(0.0))],
-            ("ramp", true) => {
-                let (s0, s1) = (level("from")?, level("to")?);
-                vec![phase(LoadPiece::Linear { t0: t_start, s0, t1: t_end, s1 })]
-            }
-            ("ramp", false) => vec![phase(LoadPiece::RampFromCurrent { t0: t_start, t1: t_end, to: level("to")? })],
-            ("cyclic", _) => {
-                let omega = needed("omega")?;
-                let omega = self.check(&key("omega"), omega, omega > 0.0, "a positive angular frequency")?;
-                vec![phase(LoadPiece::Cosine { amplitude: level("amplitude")?, omega, t0: t_start })]
-            }
-            _ => {
-                let table = raw.points.as_ref().expect("checked present");
-                let mut points = Vec::with_capacity(table.len());
-                for (k, p) in table.iter().enumerate() {
-                    if p.len() != 2 || !p.iter().all(|v| v.is_finite()) {
-                        return Err(
-                            self.err(&key(&format!("points[{k}]")), "must be a pair [t, value] of finite numbers")
-                        );
-                    }
-                    points.push((t_start + p[0], if stress { p[1] / e_f } else { p[1] }));
-                }
-                if points.len() < 2 || table[0][0] != 0.0 || table[table.len() - 1][0] != duration {
-                    return Err(self.err(
-                        &key("points"),
-                        format!("needs two or more [t, value] points from t = 0 to the phase's duration {duration}"),
-                    ));
-                }
-                if !stress && table[0][1] != 0.0 {
-                    return Err(self.err(
-                        &key("points[0]"),
-                        "a displacement phase's points are increments of the extension it starts from: the first is 0",
-                    ));
-                }
-                if let Some(k) = points.windows(2).position(|w| w[1].0 <= w[0].0) {
-                    return Err(self.err(&key(&format!("points[{}]", k + 1)), "times must be strictly increasing"));
-                }
-                piecewise_phases(&points, control)
-            }
         })
     }
 }
@@ -613,8 +351,10 @@ fn quantities(
 fn toml_error(text: &str, file: &str, e: &serde_path_to_error::Error<toml::de::Error>) -> SceneError {
     let inner = e.inner();
     // Counted in bytes: a span need not fall on a character boundary of the text.
-    let line =
-        inner.span().map(|s| text.as_bytes()[..s.start.min(text.len())].iter().filter(|&&b| b == b'\n').count() + 1);
+    let line = inner
+        .span()
+        .filter(|_| !text.is_empty())
+        .map(|s| text.as_bytes()[..s.start.min(text.len())].iter().filter(|&&b| b == b'\n').count() + 1);
     let file = line.map_or(file.to_string(), |l| format!("{file}:{l}"));
     let message = inner.message().replace('\n', " ");
     let message = message.trim();
@@ -639,6 +379,28 @@ fn toml_error(text: &str, file: &str, e: &serde_path_to_error::Error<toml::de::E
         message.to_string()
     };
     SceneError { file, key, message }
+}
+
+/// The line of `[section] key` (or `[section[n]] key`, the n-th `[[section]]`) in `text`, by scanning
+/// the section's lines: a section read as a plain table has lost the spans toml gives serde.
+fn key_line(text: &str, key: &str) -> Option<usize> {
+    let (section, leaf) = key.strip_prefix('[')?.split_once("] ")?;
+    let leaf = leaf.split('[').next()?;
+    let (header, nth) = match section.split_once('[') {
+        Some((name, index)) => (format!("[[{name}]]"), index.trim_end_matches(']').parse().ok()?),
+        None => (format!("[{section}]"), 0),
+    };
+    let (mut occurrence, mut inside) = (0, false);
+    for (i, line) in text.lines().enumerate() {
+        let line = line.split('#').next().unwrap_or_default().trim();
+        if line.starts_with('[') {
+            inside = line == header && occurrence == nth;
+            occurrence += usize::from(line == header);
+        } else if inside && line.split('=').next().map(str::trim) == Some(leaf) {
+            return Some(i + 1);
+        }
+    }
+    None
 }
 
 /// `[section] key` from a serde path such as `laws.sets[1].E_m` (`[laws.sets[1]] E_m`), with `leaf`
@@ -712,7 +474,7 @@ fn found_words(found: &str) -> String {
 pub(super) fn parse(text: &str, file: &str, name: &str, overrides: &Overrides) -> Result<Scene, SceneError> {
     let raw: RawScene =
         serde_path_to_error::deserialize(toml::Deserializer::new(text)).map_err(|e| toml_error(text, file, &e))?;
-    let c = Checker { file };
+    let c = Checker { file, text };
     let material = c.material(&raw.material, None, "material")?;
     let heterogeneity =
         heterogeneity::parse(&raw.heterogeneity, file, Path::new(file).parent().unwrap_or(Path::new("")))?;
@@ -738,7 +500,7 @@ pub(super) fn parse(text: &str, file: &str, name: &str, overrides: &Overrides) -
     };
 
     let load = match &raw.load {
-        Some(l) => Some(c.load(l, material.e_f_gpa)?),
+        Some(l) => Some(super::load::parse(&c, l, material.e_f_gpa)?),
         None if !models.is_empty() => {
             return Err(c.err("[load]", "missing: a scene with models needs a [load] section"))
         }
@@ -746,22 +508,7 @@ pub(super) fn parse(text: &str, file: &str, name: &str, overrides: &Overrides) -
     };
     if let Some(load) = &load {
         // Each stress the load applies, with the section that applies it: a protocol names its phase.
-        let mut applied: Vec<(String, f64)> = Vec::new();
-        match raw.load.as_ref().and_then(|l| l.phases.as_ref()) {
-            Some(entries) => {
-                let mut t_start = 0.0;
-                for (i, entry) in entries.iter().enumerate() {
-                    let phases = c.protocol_phase(entry, i, t_start, material.e_f_gpa)?;
-                    t_start = phases.last().map_or(t_start, |p| p.t_end);
-                    let (lo, hi) = LoadHistory::Protocol { phases }.range();
-                    applied.extend([lo, hi].map(|s| (format!("[load.phases[{i}]]"), s)));
-                }
-            }
-            None => {
-                let (lo, hi) = load.range();
-                applied.extend([lo, hi].map(|s| ("[load]".to_string(), s)));
-            }
-        }
+        let applied = load.applied_stresses();
         for &model in &models {
             let law = model.law(&material);
             for (section, s) in &applied {
@@ -1008,7 +755,7 @@ probes = [1.0]
         let m = &s.material;
         assert_eq!((m.c_f, m.theta_0, m.nu, m.phi_0, m.e_f_gpa), (0.64, 0.29, 0.3, 0.55, 2.8));
         assert!((m.e_m - 0.01).abs() < 1e-15 && (m.e_t - 0.6436).abs() < 1e-15);
-        assert_eq!(s.load, Some(LoadHistory::LoadUnload { s_star: 0.069 / 2.8, t1: 3.0, t2: 21.0 }));
+        assert_eq!(s.load.as_ref().and_then(|l| l.load_unload()), Some((0.069 / 2.8, 3.0, 21.0)));
         assert_eq!(s.cells, DEFAULT_CELLS);
     }
 

@@ -73,12 +73,18 @@ impl<C> Shared<C> {
         unsafe { ptr::addr_of_mut!((*self.0.as_ptr()).messages).cast() }
     }
 
+    /// The data, for the owning integrator between SUNDIALS calls.
+    pub(crate) fn get_mut(&mut self) -> &mut UserData<C> {
+        // SAFETY: the allocation is live until `self` drops; `&mut self` means the owning integrator
+        // is between SUNDIALS calls (its methods take `&mut self` for every call, and the reference
+        // returned borrows it), so no trampoline or error handler is using the data meanwhile and
+        // this is the only reference to it.
+        unsafe { &mut *self.0.as_ptr() }
+    }
+
     /// [`check`] a SUNDIALS return value with this integrator's caught panic and message.
     pub(crate) fn check(&mut self, module: Module, function: &'static str, flag: c_int) -> Result<c_int, Error> {
-        // SAFETY: the allocation is live until `self` drops; `&mut self` means the owning integrator
-        // is between SUNDIALS calls (its methods take `&mut self` for every call), so no trampoline or
-        // error handler is using the data meanwhile and this is the only reference to it.
-        let data = unsafe { &mut *self.0.as_ptr() };
+        let data = self.get_mut();
         check(module, function, flag, &mut data.panicked, &mut data.messages)
     }
 }

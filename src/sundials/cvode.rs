@@ -1,5 +1,5 @@
-//! CVODE's BDF method for stiff ODEs y' = f(t, y), owned by Rust with closures as the right-hand
-//! side and Jacobian.
+//! CVODE's BDF method for stiff ODEs y' = f(t, y), owned by Rust; the equations are a value
+//! implementing [`OdeEquations`] that the integrator owns (closures work too, [`OdeClosures`]).
 
 use std::ffi::{c_int, c_void};
 use std::rc::Rc;
@@ -12,34 +12,53 @@ use super::linear::{with_sink, DirectSolver, LinearSolverKind, MatrixSink};
 use super::vector::{view, view_mut, NVector};
 use super::{weight_errors, Kernels, LastStep, Statistics, Step, Tolerances};
 
-/// f(t, y, out).
-pub type Rhs = Box<dyn FnMut(f64, &[f64], &mut [f64]) -> CallbackResult>;
-/// df/dy at (t, y), written into the sink.
-pub type OdeJacobian = Box<dyn FnMut(f64, &[f64], &mut dyn MatrixSink) -> CallbackResult>;
+/// An ODE y' = f(t, y) and its Jacobian, as CVODE needs them; owned by the [`Cvode`] that
+/// integrates it and lent out between steps ([`Cvode::equations`]), as [`super::DaeEquations`].
+pub trait OdeEquations {
+    /// f(t, y) into `out`.
+    fn rhs(&mut self, t: f64, y: &[f64], out: &mut [f64]) -> CallbackResult;
+    /// df/dy at (t, y), written into the sink.
+    fn jacobian(&mut self, t: f64, y: &[f64], sink: &mut dyn MatrixSink) -> CallbackResult;
+}
 
-struct Callbacks {
+/// A right-hand side and a Jacobian closure as [`OdeEquations`].
+pub struct OdeClosures<F, J>(pub F, pub J);
+
+impl<F, J> OdeEquations for OdeClosures<F, J>
+where
+    F: FnMut(f64, &[f64], &mut [f64]) -> CallbackResult,
+    J: FnMut(f64, &[f64], &mut dyn MatrixSink) -> CallbackResult,
+{
+    fn rhs(&mut self, t: f64, y: &[f64], out: &mut [f64]) -> CallbackResult {
+        (self.0)(t, y, out)
+    }
+
+    fn jacobian(&mut self, t: f64, y: &[f64], sink: &mut dyn MatrixSink) -> CallbackResult {
+        (self.1)(t, y, sink)
+    }
+}
+
+struct Callbacks<E> {
     n: usize,
-    rhs: Rhs,
-    jacobian: OdeJacobian,
+    equations: E,
     kind: LinearSolverKind,
 }
 
 /// A CVODE integrator (BDF, Newton iteration with a direct linear solver). Field order as in
 /// [`super::Ida`]: memory freed in `Drop`, the context last.
-pub struct Cvode {
+pub struct Cvode<E: OdeEquations> {
     mem: *mut c_void,
     linear: DirectSolver,
     y: NVector,
-    shared: Shared<Callbacks>,
+    shared: Shared<Callbacks<E>>,
     _ctx: Rc<Context>,
 }
 
-impl Cvode {
+impl<E: OdeEquations> Cvode<E> {
     /// Set up CVODE for `n` unknowns, at rest at t = 0 until [`Self::reinit`].
     pub fn new(
         n: usize,
-        rhs: Rhs,
-        jacobian: OdeJacobian,
+        equations: E,
         kind: LinearSolverKind,
         tolerances: &Tolerances,
         kernels: Kernels,
@@ -57,7 +76,7 @@ impl Cvode {
         if mem.is_null() {
             return Err(Error::Null { function: "CVodeCreate" });
         }
-        let shared = Shared::new(Callbacks { n, rhs, jacobian, kind });
+        let shared = Shared::new(Callbacks { n, equations, kind });
         let mut cv = Self { mem, linear, y, shared, _ctx: ctx };
         // SAFETY: as in `Ida::new`: live memory and objects owned by `cv`; user_data and the message
         // buffer (of the length the shim expects) are the `Shared` allocation, live as long as `cv`.
@@ -65,12 +84,12 @@ impl Cvode {
             let mem = cv.mem;
             let flag = ffi::tendon_cvode_capture_errors(mem, cv.shared.messages_ptr());
             cv.call("CVodeSetErrHandlerFn", flag)?;
-            cv.call("CVodeInit", sundials_sys::CVodeInit(mem, Some(rhs_trampoline), 0.0, cv.y.raw()))?;
+            cv.call("CVodeInit", sundials_sys::CVodeInit(mem, Some(rhs_trampoline::<E>), 0.0, cv.y.raw()))?;
             cv.call("CVodeSetUserData", sundials_sys::CVodeSetUserData(mem, cv.shared.as_ptr().cast()))?;
             cv.call("CVodeSStolerances", sundials_sys::CVodeSStolerances(mem, tolerances.rtol, tolerances.atol))?;
             let flag = sundials_sys::CVodeSetLinearSolver(mem, cv.linear.solver, cv.linear.matrix);
             cv.call("CVodeSetLinearSolver", flag)?;
-            cv.call("CVodeSetJacFn", sundials_sys::CVodeSetJacFn(mem, Some(jacobian_trampoline)))?;
+            cv.call("CVodeSetJacFn", sundials_sys::CVodeSetJacFn(mem, Some(jacobian_trampoline::<E>)))?;
             cv.call("CVodeSetMaxNumSteps", sundials_sys::CVodeSetMaxNumSteps(mem, max_steps))?;
             if let Some(k) = every {
                 cv.call("CVodeSetLSetupFrequency", sundials_sys::CVodeSetLSetupFrequency(mem, k))?;
@@ -87,6 +106,11 @@ impl Cvode {
             }
         }
         Ok(cv)
+    }
+
+    /// The equations, between steps (the next step sees what is changed here).
+    pub fn equations(&mut self) -> &mut E {
+        &mut self.shared.get_mut().callbacks.equations
     }
 
     fn call(&mut self, function: &'static str, flag: c_int) -> Result<c_int, Error> {
@@ -204,14 +228,14 @@ impl Cvode {
     }
 }
 
-impl Drop for Cvode {
+impl<E: OdeEquations> Drop for Cvode<E> {
     fn drop(&mut self) {
         // SAFETY: `mem` came from CVodeCreate and is freed once, before the objects it references.
         unsafe { sundials_sys::CVodeFree(&mut self.mem) }
     }
 }
 
-unsafe extern "C" fn rhs_trampoline(
+unsafe extern "C" fn rhs_trampoline<E: OdeEquations>(
     t: f64,
     y: sundials_sys::N_Vector,
     ydot: sundials_sys::N_Vector,
@@ -219,19 +243,19 @@ unsafe extern "C" fn rhs_trampoline(
 ) -> c_int {
     // SAFETY: user_data is the `Shared` allocation set in `Cvode::new`, alive while CVODE runs and
     // not otherwise accessed during the call; CVODE passes distinct live vectors of length n.
-    let data = &mut *(user as *mut UserData<Callbacks>);
+    let data = &mut *(user as *mut UserData<Callbacks<E>>);
     let cb = &mut data.callbacks;
     let (y, ydot) = (view(y, cb.n), view_mut(ydot, cb.n));
-    let rhs = &mut cb.rhs;
+    let equations = &mut cb.equations;
     let mut panicked = None;
-    let flag = guard(&mut panicked, || rhs(t, y, ydot));
+    let flag = guard(&mut panicked, || equations.rhs(t, y, ydot));
     if let Some(message) = panicked {
         data.panicked = Some(("right-hand side", message));
     }
     flag
 }
 
-unsafe extern "C" fn jacobian_trampoline(
+unsafe extern "C" fn jacobian_trampoline<E: OdeEquations>(
     t: f64,
     y: sundials_sys::N_Vector,
     _fy: sundials_sys::N_Vector,
@@ -242,12 +266,12 @@ unsafe extern "C" fn jacobian_trampoline(
     _t3: sundials_sys::N_Vector,
 ) -> c_int {
     // SAFETY: as in `rhs_trampoline`; `jac` is the matrix we attached, of the kind recorded.
-    let data = &mut *(user as *mut UserData<Callbacks>);
+    let data = &mut *(user as *mut UserData<Callbacks<E>>);
     let cb = &mut data.callbacks;
     let y = view(y, cb.n);
-    let jacobian = &mut cb.jacobian;
+    let equations = &mut cb.equations;
     let mut panicked = None;
-    let flag = with_sink(&cb.kind, jac, |sink| guard(&mut panicked, || jacobian(t, y, sink)));
+    let flag = with_sink(&cb.kind, jac, |sink| guard(&mut panicked, || equations.jacobian(t, y, sink)));
     if let Some(message) = panicked {
         data.panicked = Some(("jacobian", message));
     }

@@ -1,5 +1,5 @@
-//! IDA, the variable-order BDF solver for DAEs F(t, y, y') = 0, owned by Rust with closures as the
-//! residual and Jacobian.
+//! IDA, the variable-order BDF solver for DAEs F(t, y, y') = 0, owned by Rust; the equations are a
+//! value implementing [`DaeEquations`] that the integrator owns (closures work too, [`DaeClosures`]).
 
 use std::ffi::{c_int, c_void};
 use std::rc::Rc;
@@ -12,38 +12,58 @@ use super::linear::{with_sink, DirectSolver, LinearSolverKind, MatrixSink};
 use super::vector::{view, view_mut, NVector};
 use super::{weight_errors, Kernels, LastStep, Statistics, Step, Tolerances};
 
-/// F(t, y, y', out).
-pub type Residual = Box<dyn FnMut(f64, &[f64], &[f64], &mut [f64]) -> CallbackResult>;
-/// dF/dy + c_j dF/dy' at (t, c_j, y, y'), written into the sink.
-pub type DaeJacobian = Box<dyn FnMut(f64, f64, &[f64], &[f64], &mut dyn MatrixSink) -> CallbackResult>;
+/// A DAE F(t, y, y') = 0 and its Jacobian, as IDA needs them. Owned by the [`Ida`] that integrates
+/// it, which lends it out between steps ([`Ida::equations`]) so that a driver can change what the
+/// equations depend on (a load phase, say) without sharing it with them.
+pub trait DaeEquations {
+    /// F(t, y, y') into `out`.
+    fn residual(&mut self, t: f64, y: &[f64], yp: &[f64], out: &mut [f64]) -> CallbackResult;
+    /// dF/dy + c_j dF/dy' at (t, c_j, y, y'), written into the sink (the pattern of the solver kind).
+    fn jacobian(&mut self, t: f64, cj: f64, y: &[f64], yp: &[f64], sink: &mut dyn MatrixSink) -> CallbackResult;
+}
+
+/// A residual and a Jacobian closure as [`DaeEquations`].
+pub struct DaeClosures<R, J>(pub R, pub J);
+
+impl<R, J> DaeEquations for DaeClosures<R, J>
+where
+    R: FnMut(f64, &[f64], &[f64], &mut [f64]) -> CallbackResult,
+    J: FnMut(f64, f64, &[f64], &[f64], &mut dyn MatrixSink) -> CallbackResult,
+{
+    fn residual(&mut self, t: f64, y: &[f64], yp: &[f64], out: &mut [f64]) -> CallbackResult {
+        (self.0)(t, y, yp, out)
+    }
+
+    fn jacobian(&mut self, t: f64, cj: f64, y: &[f64], yp: &[f64], sink: &mut dyn MatrixSink) -> CallbackResult {
+        (self.1)(t, cj, y, yp, sink)
+    }
+}
 
 /// What the trampolines reach through `user_data`.
-struct Callbacks {
+struct Callbacks<E> {
     n: usize,
-    residual: Residual,
-    jacobian: DaeJacobian,
+    equations: E,
     kind: LinearSolverKind,
 }
 
 /// An IDA integrator. Field order matters: the memory is freed in `Drop`, then the solver, the
 /// vectors, the user data and last the context they were all made in.
-pub struct Ida {
+pub struct Ida<E: DaeEquations> {
     mem: *mut c_void,
     linear: DirectSolver,
     y: NVector,
     yp: NVector,
     _id: NVector,
-    shared: Shared<Callbacks>,
+    shared: Shared<Callbacks<E>>,
     _ctx: Rc<Context>,
 }
 
-impl Ida {
+impl<E: DaeEquations> Ida<E> {
     /// Set up IDA for `differential.len()` unknowns (`differential[i]` is false for algebraic
     /// components), at rest at t = 0 until [`Self::reinit`] gives the real initial state.
     pub fn new(
         differential: &[bool],
-        residual: Residual,
-        jacobian: DaeJacobian,
+        equations: E,
         kind: LinearSolverKind,
         tolerances: &Tolerances,
         kernels: Kernels,
@@ -63,7 +83,7 @@ impl Ida {
         if mem.is_null() {
             return Err(Error::Null { function: "IDACreate" });
         }
-        let shared = Shared::new(Callbacks { n, residual, jacobian, kind });
+        let shared = Shared::new(Callbacks { n, equations, kind });
         let mut ida = Self { mem, linear, y, yp, _id: id, shared, _ctx: ctx };
         // SAFETY: every call gets the live IDA memory and objects owned by `ida`, which outlive it
         // (`Drop` frees the memory first); user_data and the message buffer (TENDON_MESSAGE_LEN
@@ -72,7 +92,10 @@ impl Ida {
             let mem = ida.mem;
             let flag = ffi::tendon_ida_capture_errors(mem, ida.shared.messages_ptr());
             ida.call("IDASetErrHandlerFn", flag)?;
-            ida.call("IDAInit", sundials_sys::IDAInit(mem, Some(residual_trampoline), 0.0, ida.y.raw(), ida.yp.raw()))?;
+            ida.call(
+                "IDAInit",
+                sundials_sys::IDAInit(mem, Some(residual_trampoline::<E>), 0.0, ida.y.raw(), ida.yp.raw()),
+            )?;
             ida.call("IDASetUserData", sundials_sys::IDASetUserData(mem, ida.shared.as_ptr().cast()))?;
             ida.call("IDASStolerances", sundials_sys::IDASStolerances(mem, tolerances.rtol, tolerances.atol))?;
             ida.call("IDASetId", sundials_sys::IDASetId(mem, ida._id.raw()))?;
@@ -80,7 +103,7 @@ impl Ida {
                 "IDASetLinearSolver",
                 sundials_sys::IDASetLinearSolver(mem, ida.linear.solver, ida.linear.matrix),
             )?;
-            ida.call("IDASetJacFn", sundials_sys::IDASetJacFn(mem, Some(jacobian_trampoline)))?;
+            ida.call("IDASetJacFn", sundials_sys::IDASetJacFn(mem, Some(jacobian_trampoline::<E>)))?;
             ida.call("IDASetMaxNumSteps", sundials_sys::IDASetMaxNumSteps(mem, max_steps))?;
             if let Some(dcj) = tolerances.ida.delta_cj {
                 ida.call("IDASetDeltaCjLSetup", sundials_sys::IDASetDeltaCjLSetup(mem, dcj))?;
@@ -96,6 +119,11 @@ impl Ida {
             }
         }
         Ok(ida)
+    }
+
+    /// The equations, between steps (the next step sees what is changed here).
+    pub fn equations(&mut self) -> &mut E {
+        &mut self.shared.get_mut().callbacks.equations
     }
 
     /// Check a flag, attaching SUNDIALS' message and any caught panic.
@@ -244,14 +272,14 @@ impl Ida {
     }
 }
 
-impl Drop for Ida {
+impl<E: DaeEquations> Drop for Ida<E> {
     fn drop(&mut self) {
         // SAFETY: `mem` came from IDACreate and is freed once, before the objects it references.
         unsafe { sundials_sys::IDAFree(&mut self.mem) }
     }
 }
 
-unsafe extern "C" fn residual_trampoline(
+unsafe extern "C" fn residual_trampoline<E: DaeEquations>(
     t: f64,
     yy: sundials_sys::N_Vector,
     yp: sundials_sys::N_Vector,
@@ -261,12 +289,12 @@ unsafe extern "C" fn residual_trampoline(
     // SAFETY: user_data is the `Shared` allocation set in `Ida::new`, alive while IDA runs and not
     // otherwise accessed during the call; IDA passes distinct live vectors of length n and does not
     // touch them during the call.
-    let data = &mut *(user as *mut UserData<Callbacks>);
+    let data = &mut *(user as *mut UserData<Callbacks<E>>);
     let cb = &mut data.callbacks;
     let (y, yp, r) = (view(yy, cb.n), view(yp, cb.n), view_mut(rr, cb.n));
-    let residual = &mut cb.residual;
+    let equations = &mut cb.equations;
     let mut panicked = None;
-    let flag = guard(&mut panicked, || residual(t, y, yp, r));
+    let flag = guard(&mut panicked, || equations.residual(t, y, yp, r));
     if let Some(message) = panicked {
         data.panicked = Some(("residual", message));
     }
@@ -274,7 +302,7 @@ unsafe extern "C" fn residual_trampoline(
 }
 
 #[allow(clippy::too_many_arguments)]
-unsafe extern "C" fn jacobian_trampoline(
+unsafe extern "C" fn jacobian_trampoline<E: DaeEquations>(
     t: f64,
     cj: f64,
     yy: sundials_sys::N_Vector,
@@ -287,12 +315,12 @@ unsafe extern "C" fn jacobian_trampoline(
     _t3: sundials_sys::N_Vector,
 ) -> c_int {
     // SAFETY: as in `residual_trampoline`; `jac` is the matrix we attached, of the kind recorded.
-    let data = &mut *(user as *mut UserData<Callbacks>);
+    let data = &mut *(user as *mut UserData<Callbacks<E>>);
     let cb = &mut data.callbacks;
     let (y, yp) = (view(yy, cb.n), view(yp, cb.n));
-    let jacobian = &mut cb.jacobian;
+    let equations = &mut cb.equations;
     let mut panicked = None;
-    let flag = with_sink(&cb.kind, jac, |sink| guard(&mut panicked, || jacobian(t, cj, y, yp, sink)));
+    let flag = with_sink(&cb.kind, jac, |sink| guard(&mut panicked, || equations.jacobian(t, cj, y, yp, sink)));
     if let Some(message) = panicked {
         data.panicked = Some(("jacobian", message));
     }

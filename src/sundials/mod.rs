@@ -28,9 +28,9 @@ mod ffi {
 
 pub use callback::{CallbackError, CallbackResult};
 pub use context::sundials_version;
-pub use cvode::{Cvode, OdeJacobian, Rhs};
+pub use cvode::{Cvode, OdeClosures, OdeEquations};
 pub use error::Error;
-pub use ida::{DaeJacobian, Ida, Residual};
+pub use ida::{DaeClosures, DaeEquations, Ida};
 pub use linear::{LinearSolverKind, MatrixSink};
 pub use sparse::Pattern;
 pub use vector::NVector;

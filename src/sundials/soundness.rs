@@ -20,7 +20,7 @@ fn tolerances() -> Tolerances {
 const TRIDIAGONAL: LinearSolverKind = LinearSolverKind::Band { upper: 1, lower: 1 };
 
 /// y' = -y on n unknowns, from y = 1, one step taken.
-fn cvode(n: usize, kernels: Kernels) -> Cvode {
+fn cvode(n: usize, kernels: Kernels) -> Cvode<impl OdeEquations> {
     let rhs = Box::new(|_t: f64, y: &[f64], dy: &mut [f64]| {
         dy.iter_mut().zip(y).for_each(|(d, y)| *d = -y);
         Ok(())
@@ -29,14 +29,14 @@ fn cvode(n: usize, kernels: Kernels) -> Cvode {
         (0..n).for_each(|i| jac.set(i, i, -1.0));
         Ok(())
     });
-    let mut cv = Cvode::new(n, rhs, jacobian, TRIDIAGONAL, &tolerances(), kernels).unwrap();
+    let mut cv = Cvode::new(n, OdeClosures(rhs, jacobian), TRIDIAGONAL, &tolerances(), kernels).unwrap();
     cv.reinit(0.0, &vec![1.0; n]).unwrap();
     cv.step(1.0).unwrap();
     cv
 }
 
 /// y' + y = 0 as a DAE on n unknowns, from y = 1, one step taken.
-fn ida(n: usize, kernels: Kernels) -> Ida {
+fn ida(n: usize, kernels: Kernels) -> Ida<impl DaeEquations> {
     let residual = Box::new(|_t: f64, y: &[f64], yp: &[f64], r: &mut [f64]| {
         r.iter_mut().zip(y.iter().zip(yp)).for_each(|(r, (y, yp))| *r = yp + y);
         Ok(())
@@ -45,7 +45,8 @@ fn ida(n: usize, kernels: Kernels) -> Ida {
         (0..n).for_each(|i| jac.set(i, i, 1.0 + cj));
         Ok(())
     });
-    let mut ida = Ida::new(&vec![true; n], residual, jacobian, TRIDIAGONAL, &tolerances(), kernels).unwrap();
+    let mut ida =
+        Ida::new(&vec![true; n], DaeClosures(residual, jacobian), TRIDIAGONAL, &tolerances(), kernels).unwrap();
     ida.reinit(0.0, &vec![1.0; n], &vec![-1.0; n]).unwrap();
     ida.step(1.0).unwrap();
     ida
@@ -105,10 +106,18 @@ fn empty_problems_are_refused() {
     for kernels in [Kernels::Sundials, Kernels::Rust] {
         let rhs = Box::new(|_t: f64, _y: &[f64], _dy: &mut [f64]| Ok(()));
         let jacobian = Box::new(|_t: f64, _y: &[f64], _jac: &mut dyn MatrixSink| Ok(()));
-        assert_refused(Cvode::new(0, rhs, jacobian, TRIDIAGONAL, &tolerances(), kernels), "CVODE", "at least one");
+        assert_refused(
+            Cvode::new(0, OdeClosures(rhs, jacobian), TRIDIAGONAL, &tolerances(), kernels),
+            "CVODE",
+            "at least one",
+        );
         let residual = Box::new(|_t: f64, _y: &[f64], _yp: &[f64], _r: &mut [f64]| Ok(()));
         let jacobian = Box::new(|_t: f64, _cj: f64, _y: &[f64], _yp: &[f64], _jac: &mut dyn MatrixSink| Ok(()));
-        assert_refused(Ida::new(&[], residual, jacobian, TRIDIAGONAL, &tolerances(), kernels), "IDA", "at least one");
+        assert_refused(
+            Ida::new(&[], DaeClosures(residual, jacobian), TRIDIAGONAL, &tolerances(), kernels),
+            "IDA",
+            "at least one",
+        );
     }
 }
 
@@ -145,7 +154,7 @@ fn each_error_carries_only_its_own_message() {
 fn a_panicking_callback_stops_the_integrator_with_its_message() {
     let rhs = Box::new(|t: f64, _y: &[f64], _dy: &mut [f64]| if t > 0.0 { panic!("rhs at t = {t}") } else { Ok(()) });
     let jacobian = Box::new(|_t: f64, _y: &[f64], _jac: &mut dyn MatrixSink| Ok(()));
-    let mut cv = Cvode::new(2, rhs, jacobian, TRIDIAGONAL, &tolerances(), Kernels::Rust).unwrap();
+    let mut cv = Cvode::new(2, OdeClosures(rhs, jacobian), TRIDIAGONAL, &tolerances(), Kernels::Rust).unwrap();
     cv.reinit(0.0, &[1.0, 1.0]).unwrap();
     match cv.step(1.0) {
         Err(Error::Panic { callback: "right-hand side", message }) => assert!(message.starts_with("rhs at t = ")),

@@ -595,7 +595,7 @@ mod tests {
     }
 
     /// y' = -A y with A = [[2, 1], [1, 2]] as a DAE on IDA, with the given Jacobian writer.
-    fn decay(jacobian: fn(f64, &mut dyn MatrixSink)) -> crate::sundials::Ida {
+    fn decay(jacobian: fn(f64, &mut dyn MatrixSink)) -> crate::sundials::Ida<impl crate::sundials::DaeEquations> {
         use crate::sundials::{Ida, LinearSolverKind, Tolerances};
         let tolerances = Tolerances {
             rtol: 1e-10,
@@ -617,8 +617,14 @@ mod tests {
             Ok(())
         });
         let kind = LinearSolverKind::Sparse(Arc::new(Pattern::banded(2, 1, 1)));
-        let mut ida =
-            Ida::new(&[true, true], residual, jacobian, kind, &tolerances, crate::sundials::Kernels::Rust).unwrap();
+        let mut ida = Ida::new(
+            &[true, true],
+            crate::sundials::DaeClosures(residual, jacobian),
+            kind,
+            &tolerances,
+            crate::sundials::Kernels::Rust,
+        )
+        .unwrap();
         ida.reinit(0.0, &[1.0, 0.0], &[-2.0, -1.0]).unwrap();
         ida.set_stop_time(1.0).unwrap();
         ida

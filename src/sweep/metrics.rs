@@ -8,7 +8,7 @@
 
 use super::SweepError;
 use crate::drive::{ModelRun, Results};
-use crate::scene::{LoadHistory, Model, Output, Quantity, Scene};
+use crate::scene::{Model, Output, Quantity, Scene};
 use toml::{Table, Value};
 
 /// Gauss-Legendre panels per load phase (4 nodes each).
@@ -82,12 +82,7 @@ impl Metric {
             MetricKind::PeakInflow => {
                 // A load that jumps (from rest at t = 0, or at t1) drives an inflow ~ 1/sqrt(t - t_jump):
                 // its discrete peak is the mesh's, not the model's.
-                let continuous = match load {
-                    LoadHistory::Cyclic { .. } => true,
-                    LoadHistory::Piecewise { points } => points[0].1 == 0.0,
-                    _ => false,
-                };
-                if !continuous {
+                if !load.continuous() {
                     return Err(format!(
                         "peak inflow is unbounded under a load that jumps (kind \"{}\"): use a cyclic load or a piecewise one starting at 0",
                         load.kind()
