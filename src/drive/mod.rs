@@ -209,34 +209,32 @@ pub fn run_model(scene: &Scene, model: Model) -> ModelRun {
     // The parameters along Z are sampled here, once; every copy shares them.
     let base = scene.finite_volume(model);
     let law = base.law_arc();
-    let make_fv = || base.clone();
     let load = scene.load.as_ref().expect("validated scenes with models have a load");
     let local = |z| (scene.law_at(model, z), scene.parameters_at(z));
-    let mut sampler = Sampler::new(make_fv(), &scene.output, local);
+    let mut sampler = Sampler::new(base.clone(), &scene.output, local);
     let mut dense = figure_times(scene, &load.phases()).map(|times| {
         // The time courses only: the fields stay at the scene's times, the step log is written once.
         let output = Output { fields: Vec::new(), steps: false, watch_steps: false, ..scene.output.clone() };
-        Dense { sampler: Sampler::new(make_fv(), &output, local), times, next: 0 }
+        Dense { sampler: Sampler::new(base.clone(), &output, local), times, next: 0 }
     });
     let mut phases = Vec::new();
     let mut total = Statistics::default();
     let (tolerances, kernels) = (&scene.solver.tolerances, scene.solver.kernels);
-    let fv = make_fv();
     // Under tension the exact porosity never goes below zero (a maximum principle): enforce it, so
     // that undershoots of the size of atol cannot push cells into the slack, near-zero-diffusion state.
     let nonnegative = load.tension_only();
     let integrator: Result<Box<dyn Integrator>, Error> = match scene.solver.method {
         Method::Ida => ida::IdaIntegrator::new(
-            make_fv,
-            linear_solver(scene.solver.jacobian, || fv.dae_pattern_for(load.has_displacement())),
+            base.clone(),
+            linear_solver(scene.solver.jacobian, || base.dae_pattern_for(load.has_displacement())),
             tolerances,
             nonnegative,
             kernels,
         )
         .map(|i| Box::new(i) as Box<dyn Integrator>),
         Method::Cvode => cvode::CvodeIntegrator::new(
-            make_fv,
-            linear_solver(scene.solver.jacobian, || fv.ode_pattern()),
+            base.clone(),
+            linear_solver(scene.solver.jacobian, || base.ode_pattern()),
             tolerances,
             nonnegative,
             kernels,
@@ -246,7 +244,7 @@ pub fn run_model(scene: &Scene, model: Model) -> ModelRun {
     let (status, volume_balance) = match integrator {
         Ok(mut solver) => {
             let samplers = &mut Samplers { csv: &mut sampler, dense: dense.as_mut() };
-            integrate(solver.as_mut(), load.phases(), scene, &fv, samplers, &mut phases, &mut total)
+            integrate(solver.as_mut(), load.phases(), scene, &base, samplers, &mut phases, &mut total)
         }
         Err(error) => (Status::Failed { t_reached: 0.0, error: error.into() }, VolumeBalance::default()),
     };
@@ -352,7 +350,7 @@ struct Samplers<'a> {
 /// Integrate phase by phase, serving the requested times (or every step) to the sampler.
 fn integrate(
     solver: &mut dyn Integrator,
-    load_phases: Vec<Phase>,
+    load_phases: &[Phase],
     scene: &Scene,
     fv: &FiniteVolume,
     samplers: &mut Samplers,
