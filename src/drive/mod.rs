@@ -212,7 +212,7 @@ pub fn run_model(scene: &Scene, model: Model) -> ModelRun {
     let load = scene.load.as_ref().expect("validated scenes with models have a load");
     let local = |z| (scene.law_at(model, z), scene.parameters_at(z));
     let mut sampler = Sampler::new(base.clone(), &scene.output, local);
-    let mut dense = figure_times(scene, &load.phases()).map(|times| {
+    let mut dense = figure_times(scene, load.phases()).map(|times| {
         // The time courses only: the fields stay at the scene's times, the step log is written once.
         let output = Output { fields: Vec::new(), steps: false, watch_steps: false, ..scene.output.clone() };
         Dense { sampler: Sampler::new(base.clone(), &output, local), times, next: 0 }
