@@ -378,3 +378,30 @@ fn supersampled_pixels_average_down() {
         .collect();
     assert_eq!(box_filter(&big, 4, 2), vec![128, 128, 128, 20, 30, 40]);
 }
+
+/// Runs are named by what differs in their run.json, in the paper's words; derived keys (the load
+/// in GPa, E_T) are not repeated, and runs that differ in nothing are named by their folders.
+#[test]
+fn runs_are_labelled_by_what_differs() {
+    use super::runs::labels;
+    let run = |s: f64, e_m: f64, theta: f64| {
+        serde_json::json!({"load": {"kind": "load-unload", "s_star": s, "s_star_gpa": 2.8 * s, "t1": 10.0},
+                           "material": {"E_m": e_m, "E_T": 0.64 + 0.36 * e_m, "theta_0": theta, "c_f": 0.64},
+                           "mesh": {"cells": 400}})
+    };
+    let (a, b, c) = (run(0.0025, 0.01, 0.29), run(0.25, 0.01, 0.29), run(0.0025, 0.1, 0.36));
+    let dirs = [PathBuf::from("out/a"), PathBuf::from("out/b"), PathBuf::from("out/c")];
+    let two = labels(&[(dirs[0].clone(), Some(&a)), (dirs[1].clone(), Some(&b))]);
+    assert_eq!(two, ["s* = 0.0025 E_f", "s* = 0.25 E_f"]);
+    let three = labels(&[(dirs[0].clone(), Some(&a)), (dirs[1].clone(), Some(&b)), (dirs[2].clone(), Some(&c))]);
+    assert_eq!(
+        three,
+        [
+            "s* = 0.0025 E_f, E_m = 0.01 E_f, θ₀ = 0.29",
+            "s* = 0.25 E_f, E_m = 0.01 E_f, θ₀ = 0.29",
+            "s* = 0.0025 E_f, E_m = 0.1 E_f, θ₀ = 0.36"
+        ]
+    );
+    let same = labels(&[(dirs[0].clone(), Some(&a)), (dirs[2].clone(), Some(&a))]);
+    assert_eq!(same, ["a", "c"]);
+}
