@@ -7,6 +7,7 @@
 
 mod callback;
 mod context;
+mod core;
 mod cvode;
 mod error;
 mod ida;
