@@ -37,6 +37,11 @@ pub struct Medium {
     cells: Vec<Arc<dyn StressLaw>>,
     /// kappa(Z_f) at the faces f = 0..=N.
     faces: Vec<f64>,
+    /// When every cell's law is one law times the cell's stiffness a_i (no profile of the law's own
+    /// parameters): that law and a_i. A residual then evaluates the law over the grid in one call
+    /// and scales it, which gives the same numbers as the cell laws (a_i s', exactly) at the cost
+    /// of a homogeneous evaluation.
+    common: Option<(Arc<dyn StressLaw>, Vec<f64>)>,
 }
 
 impl Medium {
@@ -46,7 +51,16 @@ impl Medium {
         Self {
             cells: (0..cells).map(|i| law_at((i as f64 + 0.5) * h)).collect(),
             faces: (0..=cells).map(|f| permeability_at(f as f64 * h)).collect(),
+            common: None,
         }
+    }
+
+    /// Declare that the law at Z is `stiffness_at(Z)` times `law` ([`crate::physics::Stiffened`]),
+    /// as it is when only the stiffness and the permeability vary.
+    pub fn with_common_law(self, law: Arc<dyn StressLaw>, stiffness_at: impl Fn(f64) -> f64) -> Self {
+        let h = 1.0 / self.cells.len() as f64;
+        let stiffness = (0..self.cells.len()).map(|i| stiffness_at((i as f64 + 0.5) * h)).collect();
+        Self { common: Some((law, stiffness)), ..self }
     }
 }
 
@@ -201,11 +215,19 @@ impl FiniteVolume {
     fn update_fluxes(&mut self, phi_b: f64, end: MuscleEnd, phi: &[f64]) {
         match &self.medium {
             None => self.law.stress_and_slope_into(phi, &mut self.stress, &mut self.slope),
-            Some(medium) => {
-                for (((law, &p), s), d) in medium.cells.iter().zip(phi).zip(&mut self.stress).zip(&mut self.slope) {
-                    (*s, *d) = law.stress_and_slope(p);
+            Some(medium) => match &medium.common {
+                Some((law, stiffness)) => {
+                    law.stress_and_slope_into(phi, &mut self.stress, &mut self.slope);
+                    for ((s, d), a) in self.stress.iter_mut().zip(&mut self.slope).zip(stiffness) {
+                        (*s, *d) = (a * *s, a * *d);
+                    }
                 }
-            }
+                None => {
+                    for (((law, &p), s), d) in medium.cells.iter().zip(phi).zip(&mut self.stress).zip(&mut self.slope) {
+                        (*s, *d) = law.stress_and_slope(p);
+                    }
+                }
+            },
         }
         let h = self.h;
         self.flux[0] = match end {
@@ -616,7 +638,22 @@ mod tests {
         vec![
             FiniteVolume::heterogeneous(fib(0.0), kc, Medium::new(cells, fib, |z| linear.at(z))),
             FiniteVolume::heterogeneous(neo(0.0), kc, Medium::new(cells, neo, |z| gaussian.at(z))),
+            // Only the stiffness varies: the common law's path (one evaluation over the grid).
+            FiniteVolume::heterogeneous(
+                neo(0.0),
+                kc,
+                Medium::new(cells, neo, |z| gaussian.at(z))
+                    .with_common_law(Arc::new(Neo::new(1.0, 0.3)), |z| table.at(z)),
+            ),
             FiniteVolume::heterogeneous(nh(0.0), Permeability::Constant, Medium::new(cells, nh, |z| table.at(z))),
+            FiniteVolume::heterogeneous(
+                nh(0.0),
+                Permeability::Constant,
+                Medium::new(cells, nh, |z| table.at(z))
+                    .with_common_law(Arc::new(NeoHookean::new(NeoHookeanCoefficients::new(0.6436, 0.3))), |z| {
+                        linear.at(z)
+                    }),
+            ),
             FiniteVolume::heterogeneous(fib(0.0), kc, Medium::new(cells, fib, |z| constant.at(z))),
         ]
     }
@@ -882,5 +919,22 @@ mod tests {
         }
         // The boundary equation is the law at Z = 0.
         assert_eq!(fv.law().stress(phi_b), Fib::paper().stress(phi_b) * stiffness(0.0));
+    }
+
+    /// A medium whose laws are one law times the stiffness gives, through its common law, the
+    /// numbers the cell laws give, to the last bit (a_i s' either way).
+    #[test]
+    fn the_common_law_path_equals_the_cell_laws() {
+        let grids = heterogeneous(40);
+        // (cell laws, common law): neo, then NH.
+        for (a, b) in [(&grids[1], &grids[2]), (&grids[3], &grids[4])] {
+            let (mut a, mut b) = (a.clone(), b.clone());
+            let y: Vec<f64> = (0..41).map(|i| 0.02 + 0.001 * (i as f64).sin()).collect();
+            let yp = vec![0.01; 41];
+            let (mut ra, mut rb) = (vec![0.0; 41], vec![0.0; 41]);
+            a.residual(MuscleEnd::Stress(0.01), &y, &yp, &mut ra);
+            b.residual(MuscleEnd::Stress(0.01), &y, &yp, &mut rb);
+            assert!(ra.iter().zip(&rb).all(|(x, y)| x.to_bits() == y.to_bits()), "{ra:?} vs {rb:?}");
+        }
     }
 }

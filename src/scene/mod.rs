@@ -318,7 +318,11 @@ impl Scene {
         if self.heterogeneity.is_uniform() {
             return FiniteVolume::new(model.law(&self.material), permeability, self.cells);
         }
-        let medium = Medium::new(self.cells, |z| self.law_at(model, z), |z| self.parameters_at(z).permeability_factor);
+        let mut medium =
+            Medium::new(self.cells, |z| self.law_at(model, z), |z| self.parameters_at(z).permeability_factor);
+        if self.heterogeneity.c_f.is_none() && self.heterogeneity.theta_0.is_none() {
+            medium = medium.with_common_law(model.law(&self.material), |z| self.parameters_at(z).stiffness);
+        }
         FiniteVolume::heterogeneous(self.law_at(model, 0.0), permeability, medium)
     }
 }
