@@ -238,6 +238,13 @@ fn figure_6b_unloading_only_from_dense_output() {
     assert!(f.panels.iter().all(|p| p.x_range == (3.0, 21.0)), "{:?}", f.panels[0].x_range);
     let csv = std::fs::read_to_string(dir.join("fib_probes.csv")).unwrap();
     assert_eq!(csv.lines().count(), 1 + 6, "the CSV keeps [output] times");
+    // The dense file is part of the result's identity: 401 evenly spaced times over [0, 21] and the
+    // switch t1 = 3, which is not among them (3 = 57.14 of the 400 intervals).
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("run.json")).unwrap()).unwrap();
+    assert_eq!(json["output"]["figure_times"], 402);
+    let dense = std::fs::read_to_string(dir.join("fib_probes_dense.csv")).unwrap();
+    assert_eq!(dense.lines().count(), 1 + 402);
     // 400 dense intervals over [0, 21], of which those in [3, 21].
     let lines: Vec<usize> = f.panels[1].series.iter().map(|s| s.1).collect();
     assert!(lines.iter().all(|&n| n > 300), "{lines:?}");

@@ -304,7 +304,7 @@ struct Walk {
 }
 
 /// Output points the scene's time-course figures are drawn from, when its `[output] times` alone
-/// would draw polylines: 400 evenly spaced over the run and the phase switches, served by dense
+/// would draw polylines: 401 evenly spaced (400 intervals) over the run and the phase switches, served by dense
 /// interpolation (they never shorten a step). `None` when the scene asks for no time-course figure,
 /// records every step anyway, or has no time course to record.
 pub fn figure_times(scene: &Scene, phases: &[Phase]) -> Option<Vec<f64>> {

@@ -97,6 +97,11 @@ pub fn scene_content(scene: &Scene, reference: bool) -> Value {
     if !scene.heterogeneity.is_uniform() {
         content["heterogeneity"] = json!(scene.heterogeneity);
     }
+    // The dense time courses a time-course figure asks for are outputs too: only when written, so
+    // that other scenes keep their identity.
+    if let Some(times) = scene.load.as_ref().and_then(|l| crate::drive::figure_times(scene, l.phases())) {
+        content["output"]["figure_times"] = json!(times.len());
+    }
     if reference {
         content["reference"] = json!(true);
     }
