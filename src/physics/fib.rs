@@ -18,6 +18,8 @@ pub struct Fib {
     taut_slope: f64,
     /// taut_slope - 1, the all-taut branch's value at J = 1 over c_f.
     taut_offset: f64,
+    /// The crimped fibrils' stiffness kappa over E_f (0 in the paper; see `recruitment`).
+    kappa: f64,
 }
 
 impl Fib {
@@ -32,7 +34,15 @@ impl Fib {
             j_c: 1.0 / c,
             taut_slope: 2.0 * (1.0 - c * c * c) / (3.0 * sin2),
             taut_offset: 2.0 * (1.0 - c * c * c) / (3.0 * sin2) - 1.0,
+            kappa: 0.0,
         }
+    }
+
+    /// The law with crimped fibrils of stiffness kappa (over E_f): each carries kappa (J - 1) until
+    /// taut and keeps kappa (lambda_c - 1) beyond (the `recruitment` module's form, in closed form
+    /// here: int_1^J F dlambda = phi^2/(J sin^2 theta_0)).
+    pub fn with_crimped_stiffness(self, kappa: f64) -> Self {
+        Self { kappa, ..self }
     }
 
     /// The paper's base parameters: c_f = 0.64, theta_0 = 0.29, E_m = 0.01 E_f, nu = 0.3.
@@ -53,6 +63,25 @@ impl Fib {
 
     /// [`Self::fibrils`] given 1/J.
     fn fibrils_with(&self, phi: f64, inv_j: f64) -> (f64, f64) {
+        let (s, ds) = self.recruited_with(phi, inv_j);
+        if self.kappa == 0.0 {
+            return (s, ds);
+        }
+        let k = self.c_f * self.kappa;
+        let (c, dc) = if phi < 0.0 {
+            (phi, 1.0)
+        } else if 1.0 + phi < self.j_c {
+            // phi - int_1^J F and 1 - F(J), F = phi (2 + phi)/(J^2 sin^2 theta_0).
+            (phi - phi * phi * inv_j / self.sin2, 1.0 - phi * (2.0 + phi) * inv_j * inv_j / self.sin2)
+        } else {
+            let phi_c = self.phi_c();
+            (phi_c - phi_c * phi_c / (self.j_c * self.sin2), 0.0)
+        };
+        (s + k * c, ds + k * dc)
+    }
+
+    /// The fibrils' stress without crimped stiffness: the paper's eq. 2.31.
+    fn recruited_with(&self, phi: f64, inv_j: f64) -> (f64, f64) {
         let j = 1.0 + phi;
         if phi < 0.0 {
             (0.0, 0.0)
@@ -75,6 +104,17 @@ impl Fib {
         let w = 1.0 - self.c_f;
         let (s, ds) = self.matrix.stress_and_slope_with(phi, inv_j);
         (w * s, w * ds)
+    }
+
+    /// The taut area fraction R_c^2 = (1 - J^-2)/sin^2 theta_0 in [0, 1].
+    pub fn taut_area(&self, phi: f64) -> f64 {
+        if phi <= 0.0 {
+            0.0
+        } else if 1.0 + phi >= self.j_c {
+            1.0
+        } else {
+            (phi * (2.0 + phi) / ((1.0 + phi) * (1.0 + phi) * self.sin2)).min(1.0)
+        }
     }
 
     /// The taut fibril fraction R_c in [0, 1] (eq. 2.14).
@@ -120,6 +160,8 @@ impl StressLaw for Fib {
             e_f: s_f,
             e_m: (1.0 - self.c_f) * phi,
             r_c: self.r_c(phi),
+            taut_area: self.taut_area(phi),
+            broken: 0.0,
         })
     }
     fn phi_c(&self) -> Option<f64> {

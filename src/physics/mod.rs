@@ -8,6 +8,7 @@ mod linear;
 mod neo;
 mod neo_hookean;
 mod permeability;
+pub mod recruitment;
 mod stiffened;
 
 pub use fib::Fib;
@@ -18,7 +19,8 @@ pub use permeability::Permeability;
 pub use stiffened::Stiffened;
 
 /// The fibril and matrix parts of the stress and strain at one point (eqs. 2.30-2.31), and the taut
-/// fibril fraction R_c (eq. 2.14). Only laws with fibrils have them.
+/// fibril fraction R_c (eq. 2.14), the taut area fraction and the broken fraction. Only laws with
+/// fibrils have them.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Components {
     pub s_f: f64,
@@ -26,6 +28,10 @@ pub struct Components {
     pub e_f: f64,
     pub e_m: f64,
     pub r_c: f64,
+    /// The area fraction of fibrils taut (and intact): F(J) of [`recruitment`].
+    pub taut_area: f64,
+    /// The area fraction of fibrils broken.
+    pub broken: f64,
 }
 
 /// A nominal effective stress law s'(phi) of the solid skeleton.

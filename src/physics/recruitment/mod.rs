@@ -1,0 +1,367 @@
+//! Recruitment by a distribution of critical stretch (issue 18; Shearer 2015, Hamedzadeh et al. 2018).
+//!
+//! A fibril with crimp angle theta becomes taut at the critical stretch lambda_c = sec theta and then
+//! carries E_f (J/lambda_c - 1). With F the area fraction of fibrils with critical stretch at most
+//! lambda_c, the fibril stress over E_f is
+//!
+//!   s_f(J) = c_f int_{lambda_c <= J} (J/lambda_c - 1) dF,   ds_f/dJ = c_f int_{lambda_c <= J} dF/lambda_c,
+//!
+//! and F(J) is the taut area fraction. Integrating by parts (F = 0 at lambda_c = 1),
+//! s_f = c_f [J H(b) + (J/b - 1) F(b)] and ds_f/dJ = c_f [H(b) + F(b)/b] with b = min(J, lambda_max)
+//! and H(b) = int_1^b F/lambda^2: every term is positive, so no digits cancel as J -> 1 (the forms
+//! in dF do: J G - F with G ~ F). H comes from [`quadrature`]. The paper's law (eq. 2.31) is the
+//! case F = (1 - lambda^-2)/sin^2 theta_0 of [`paper::Paper`].
+//!
+//! Crimped fibrils may carry a small load (`crimped_stiffness` kappa, a fraction of E_f): a fibril
+//! carries kappa (J - 1) while crimped and keeps the kappa (lambda_c - 1) it had at recruitment once
+//! taut. Summed, c_f kappa [(J - 1) I - (J - b) F(b) - K(b)] with K(b) = int_1^b F dlambda and I the
+//! intact fraction, slope c_f kappa (I - F(b)) >= 0: the law stays increasing and its slope at J = 1
+//! is c_f kappa I instead of 0 (the diffusivity no longer degenerates there).
+//!
+//! Static damage breaks a fraction of the population once and for all: the first recruited (lowest
+//! lambda_c), the last, or uniformly. The intact population is F clipped to a band of [0, 1]
+//! (scaled for uniform breaking), the same formulas hold with it, and the law is still a function
+//! of J alone.
+
+mod gamma;
+mod linear_crimp;
+mod lognormal;
+mod paper;
+mod quadrature;
+mod table;
+mod triangular;
+mod uniform;
+mod weibull;
+
+use super::{Components, Fib, NeoHookeanCoefficients, StressLaw};
+use quadrature::Panels;
+use std::sync::Arc;
+
+/// The area fraction F of fibrils by critical stretch, in x = lambda_c - 1 (so that stretches near 1
+/// keep their digits).
+pub trait CriticalStretch: Send + Sync + std::fmt::Debug {
+    /// F(x), non-decreasing from F(0) = 0 to 1.
+    fn cdf(&self, x: f64) -> f64;
+    /// lambda_max - 1, where F reaches 1 (infinite for the unbounded distributions).
+    fn x_max(&self) -> f64;
+    /// Points of (0, x_max) where F is not smooth (quadrature panels end there).
+    fn kinks(&self) -> Vec<f64> {
+        Vec::new()
+    }
+    /// The width in ln x over which F changes (the panels' ratio follows it).
+    fn log_width(&self) -> f64 {
+        1.2
+    }
+}
+
+/// The Weibull and gamma shapes allowed: F behaves as x^shape at lambda_c = 1, and the panels
+/// resolve that (and a shape's steepness) with a few hundred panels at most inside these bounds.
+const MIN_SHAPE: f64 = 0.1;
+const MAX_SHAPE: f64 = 50.0;
+const SHAPE_RANGE: &str = "in [0.1, 50]";
+
+/// One row of the registry: a distribution, the keys it takes, and how it is built.
+pub struct DistributionSpec {
+    /// The `distribution` value in `[material.recruitment]`.
+    pub name: &'static str,
+    /// Its parameter keys (besides `distribution`).
+    pub keys: &'static [&'static str],
+    pub build: fn(&Given) -> Result<Arc<dyn CriticalStretch>, Invalid>,
+}
+
+/// Every distribution of `[material.recruitment]`, in the order messages list them.
+pub const DISTRIBUTIONS: [DistributionSpec; 8] = [
+    DistributionSpec { name: "paper", keys: &[], build: paper::build },
+    DistributionSpec { name: "linear-crimp", keys: &[], build: linear_crimp::build },
+    DistributionSpec { name: "uniform", keys: &["lambda_max"], build: uniform::build },
+    DistributionSpec { name: "triangular", keys: &["lambda_max", "mode"], build: triangular::build },
+    DistributionSpec { name: "weibull", keys: &["shape", "scale", "lambda_max"], build: weibull::build },
+    DistributionSpec { name: "lognormal", keys: &["shape", "scale", "lambda_max"], build: lognormal::build },
+    DistributionSpec { name: "gamma", keys: &["shape", "scale", "lambda_max"], build: gamma::build },
+    DistributionSpec { name: "table", keys: &["file"], build: table::build },
+];
+
+/// The parameters a distribution is built from: `[material.recruitment]`'s numbers, the material's
+/// theta_0 (the crimp-profile laws) and a table's rows (critical stretch, F).
+pub struct Given<'a> {
+    pub theta_0: f64,
+    pub values: &'a [(String, f64)],
+    pub rows: Option<&'a [(f64, f64)]>,
+}
+
+/// A parameter that is not allowed: its key and why.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Invalid {
+    pub key: String,
+    pub message: String,
+}
+
+impl Given<'_> {
+    fn get(&self, key: &str) -> Option<f64> {
+        self.values.iter().find(|(k, _)| k == key).map(|&(_, v)| v)
+    }
+
+    /// A key that must be given and satisfy `ok` (`range` says what is allowed).
+    fn need(&self, key: &str, ok: impl Fn(f64) -> bool, range: &str) -> Result<f64, Invalid> {
+        match self.get(key) {
+            None => Err(Invalid { key: key.into(), message: format!("missing: must be {range}") }),
+            Some(v) => check(key, v, ok, range),
+        }
+    }
+
+    /// An optional key.
+    fn optional(&self, key: &str, ok: impl Fn(f64) -> bool, range: &str) -> Result<Option<f64>, Invalid> {
+        self.get(key).map(|v| check(key, v, ok, range)).transpose()
+    }
+
+    /// The optional `lambda_max` of the distributions on [1, inf), as x_max.
+    fn truncation(&self) -> Result<f64, Invalid> {
+        Ok(self.optional("lambda_max", |v| v > 1.0, "a critical stretch above 1")?.map_or(f64::INFINITY, |l| l - 1.0))
+    }
+}
+
+fn check(key: &str, v: f64, ok: impl Fn(f64) -> bool, range: &str) -> Result<f64, Invalid> {
+    if v.is_finite() && ok(v) {
+        Ok(v)
+    } else {
+        Err(Invalid { key: key.into(), message: format!("{v} is not allowed: must be {range}") })
+    }
+}
+
+/// F of an unbounded distribution, renormalised on [0, x_max] when truncated.
+#[derive(Debug, Clone, Copy)]
+struct Truncation {
+    x_max: f64,
+    norm: f64,
+}
+
+impl Truncation {
+    fn new(cdf: impl Fn(f64) -> f64, x_max: f64) -> Self {
+        Self { x_max, norm: if x_max.is_finite() { cdf(x_max) } else { 1.0 } }
+    }
+
+    fn apply(&self, f: f64) -> f64 {
+        (f / self.norm).min(1.0)
+    }
+}
+
+/// Which fibrils a static damage breaks.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Which {
+    FirstRecruited,
+    LastRecruited,
+    Uniform,
+}
+
+impl Which {
+    pub const NAMES: [(&'static str, Which); 3] =
+        [("first-recruited", Which::FirstRecruited), ("last-recruited", Which::LastRecruited), ("uniform", Which::Uniform)];
+}
+
+/// `[material.breaking] broken = { fraction, which }`.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct Broken {
+    pub fraction: f64,
+    pub which: Which,
+}
+
+/// `[material.recruitment]` as validated: the distribution's row and its parameters.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Recruitment {
+    pub distribution: &'static str,
+    pub values: Vec<(String, f64)>,
+    /// A table's (critical stretch, F) rows; its file is in `values`' scenario text.
+    #[serde(skip)]
+    pub rows: Option<Arc<[(f64, f64)]>>,
+}
+
+impl Recruitment {
+    /// The distribution with the material's theta_0.
+    pub fn distribution(&self, theta_0: f64) -> Result<Arc<dyn CriticalStretch>, Invalid> {
+        let spec = DISTRIBUTIONS.iter().find(|d| d.name == self.distribution).ok_or_else(|| Invalid {
+            key: "distribution".into(),
+            message: format!("\"{}\" is not a registered distribution", self.distribution),
+        })?;
+        (spec.build)(&Given { theta_0, values: &self.values, rows: self.rows.as_deref() })
+    }
+}
+
+/// What the fibrils of the FIB model are beyond the paper: the recruitment law, a crimped-fibril
+/// stiffness, static damage. The default is the paper's law.
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize)]
+pub struct Fibrils {
+    pub recruitment: Option<Recruitment>,
+    /// kappa, over E_f.
+    pub crimped_stiffness: f64,
+    pub broken: Option<Broken>,
+}
+
+impl Fibrils {
+    /// The FIB law for these fibrils: the paper's closed form (eq. 2.31) when the distribution is
+    /// the paper's and nothing is broken, else the general law.
+    pub fn law(&self, c_f: f64, theta_0: f64, e_m: f64, nu: f64) -> Result<Arc<dyn StressLaw>, Invalid> {
+        let paper = self.recruitment.as_ref().is_none_or(|r| r.distribution == "paper");
+        if paper && self.broken.is_none() {
+            return Ok(Arc::new(Fib::new(c_f, theta_0, e_m, nu).with_crimped_stiffness(self.crimped_stiffness)));
+        }
+        let distribution = match &self.recruitment {
+            Some(r) => r.distribution(theta_0)?,
+            None => Arc::new(paper::Paper::new(theta_0)),
+        };
+        let population = Population::new(distribution, self.broken);
+        Ok(Arc::new(Recruited::new(c_f, NeoHookeanCoefficients::new(e_m, nu), population, self.crimped_stiffness)))
+    }
+}
+
+/// The intact fibrils: weight (clamp(F, lo, hi) - lo).
+#[derive(Debug, Clone)]
+pub struct Population {
+    distribution: Arc<dyn CriticalStretch>,
+    lo: f64,
+    hi: f64,
+    weight: f64,
+    /// The stretches where the intact band starts and ends (kinks of the intact F).
+    kinks: Vec<f64>,
+}
+
+impl Population {
+    pub fn new(distribution: Arc<dyn CriticalStretch>, broken: Option<Broken>) -> Self {
+        let (lo, hi, weight) = match broken {
+            None => (0.0, 1.0, 1.0),
+            Some(Broken { fraction, which: Which::FirstRecruited }) => (fraction, 1.0, 1.0),
+            Some(Broken { fraction, which: Which::LastRecruited }) => (0.0, 1.0 - fraction, 1.0),
+            Some(Broken { fraction, which: Which::Uniform }) => (0.0, 1.0, 1.0 - fraction),
+        };
+        let mut kinks = distribution.kinks();
+        kinks.extend([lo, hi].into_iter().filter(|&u| u > 0.0 && u < 1.0).map(|u| quantile(distribution.as_ref(), u)));
+        Self { distribution, lo, hi, weight, kinks }
+    }
+
+    /// The intact taut area fraction at x = J - 1 (0 for x <= 0).
+    fn cdf(&self, x: f64) -> f64 {
+        if x <= 0.0 {
+            return 0.0;
+        }
+        self.weight * (self.distribution.cdf(x).clamp(self.lo, self.hi) - self.lo)
+    }
+
+    /// I, the intact fraction.
+    fn intact(&self) -> f64 {
+        self.weight * (self.hi - self.lo)
+    }
+}
+
+/// The x with F(x) = u, by bisection to the last bit.
+fn quantile(d: &dyn CriticalStretch, u: f64) -> f64 {
+    let mut hi = if d.x_max().is_finite() { d.x_max() } else { 1.0 };
+    while d.x_max().is_infinite() && d.cdf(hi) < u {
+        hi *= 2.0;
+    }
+    let mut lo = 0.0;
+    for _ in 0..2000 {
+        let mid = 0.5 * (lo + hi);
+        if mid <= lo || mid >= hi {
+            break;
+        }
+        if d.cdf(mid) < u {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    hi
+}
+
+/// x beyond which an unbounded F is 1 in floating point (the truncation loses nothing).
+fn saturation(d: &dyn CriticalStretch) -> f64 {
+    if d.x_max().is_finite() {
+        return d.x_max();
+    }
+    let mut x = 1e-3;
+    while d.cdf(x) < 1.0 && x < 1e300 {
+        x *= 2.0;
+    }
+    x
+}
+
+/// The FIB law with a general recruitment (module documentation).
+#[derive(Debug, Clone)]
+pub struct Recruited {
+    c_f: f64,
+    matrix: NeoHookeanCoefficients,
+    kappa: f64,
+    population: Population,
+    panels: Panels,
+    bounded: bool,
+}
+
+impl Recruited {
+    pub fn new(c_f: f64, matrix: NeoHookeanCoefficients, population: Population, kappa: f64) -> Self {
+        let x_top = saturation(population.distribution.as_ref());
+        let ratio = (-population.distribution.log_width().min(1.2)).exp();
+        let panels = Panels::new(&|x| population.cdf(x), x_top, &population.kinks, ratio);
+        let bounded = population.distribution.x_max().is_finite();
+        Self { c_f, matrix, kappa, population, panels, bounded }
+    }
+
+    /// (s_f, ds_f/dphi, taut area fraction) at J = 1 + phi.
+    fn fibrils(&self, phi: f64) -> (f64, f64, f64) {
+        let intact = self.population.intact();
+        if phi <= 0.0 {
+            // Every fibril crimped.
+            return (self.c_f * self.kappa * intact * phi, self.c_f * self.kappa * intact, 0.0);
+        }
+        let cdf = |x: f64| self.population.cdf(x);
+        let y = phi.min(self.panels.x_top());
+        let (h, k) = self.panels.integrals(&cdf, y);
+        let f = cdf(y);
+        let (j, b) = (1.0 + phi, 1.0 + y);
+        let beyond = phi - y;
+        let mut s = j * h + beyond / b * f;
+        let mut ds = h + f / b;
+        if self.kappa != 0.0 {
+            s += self.kappa * (phi * intact - beyond * f - k);
+            ds += self.kappa * (intact - f);
+        }
+        (self.c_f * s, self.c_f * ds, f)
+    }
+}
+
+impl StressLaw for Recruited {
+    fn name(&self) -> &'static str {
+        "FIB"
+    }
+    fn stress(&self, phi: f64) -> f64 {
+        self.stress_and_slope(phi).0
+    }
+    fn dstress(&self, phi: f64) -> f64 {
+        self.stress_and_slope(phi).1
+    }
+    fn stress_and_slope(&self, phi: f64) -> (f64, f64) {
+        let (sf, dsf, _) = self.fibrils(phi);
+        let (sm, dsm) = self.matrix.stress_and_slope_with(phi, 1.0 / (1.0 + phi));
+        let w = 1.0 - self.c_f;
+        (sf + w * sm, dsf + w * dsm)
+    }
+    fn components(&self, phi: f64) -> Option<Components> {
+        let (s_f, _, taut) = self.fibrils(phi);
+        Some(Components {
+            s_f,
+            s_m: (1.0 - self.c_f) * self.matrix.stress(phi),
+            e_f: s_f,
+            e_m: (1.0 - self.c_f) * phi,
+            // The radius of the taut core were fibrils ordered outward by critical stretch, as in
+            // the paper's crimp profiles (there R_c^2 is the taut area fraction).
+            r_c: taut.sqrt(),
+            taut_area: taut,
+            broken: 1.0 - self.population.intact(),
+        })
+    }
+    fn phi_c(&self) -> Option<f64> {
+        self.bounded.then(|| self.panels.x_top())
+    }
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,37 @@
+//! Critical stretch triangular on [1, lambda_max] with its mode (the most frequent critical stretch)
+//! in [1, lambda_max].
+
+use super::{CriticalStretch, Given, Invalid};
+use std::sync::Arc;
+
+#[derive(Debug, Clone, Copy)]
+pub struct Triangular {
+    x_max: f64,
+    /// The mode, minus 1.
+    mode: f64,
+}
+
+impl CriticalStretch for Triangular {
+    fn cdf(&self, x: f64) -> f64 {
+        let (b, c) = (self.x_max, self.mode);
+        if x >= b {
+            1.0
+        } else if x <= c {
+            x * x / (b * c)
+        } else {
+            1.0 - (b - x) * (b - x) / (b * (b - c))
+        }
+    }
+    fn x_max(&self) -> f64 {
+        self.x_max
+    }
+    fn kinks(&self) -> Vec<f64> {
+        vec![self.mode]
+    }
+}
+
+pub(super) fn build(given: &Given) -> Result<Arc<dyn CriticalStretch>, Invalid> {
+    let lambda_max = given.need("lambda_max", |v| v > 1.0, "a critical stretch above 1")?;
+    let mode = given.need("mode", |v| (1.0..=lambda_max).contains(&v), &format!("in [1, lambda_max = {lambda_max}]"))?;
+    Ok(Arc::new(Triangular { x_max: lambda_max - 1.0, mode: mode - 1.0 }))
+}

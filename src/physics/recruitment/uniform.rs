@@ -1,0 +1,23 @@
+//! Critical stretch uniform on [1, lambda_max].
+
+use super::{CriticalStretch, Given, Invalid};
+use std::sync::Arc;
+
+#[derive(Debug, Clone, Copy)]
+pub struct Uniform {
+    x_max: f64,
+}
+
+impl CriticalStretch for Uniform {
+    fn cdf(&self, x: f64) -> f64 {
+        (x / self.x_max).min(1.0)
+    }
+    fn x_max(&self) -> f64 {
+        self.x_max
+    }
+}
+
+pub(super) fn build(given: &Given) -> Result<Arc<dyn CriticalStretch>, Invalid> {
+    let lambda_max = given.need("lambda_max", |v| v > 1.0, "a critical stretch above 1")?;
+    Ok(Arc::new(Uniform { x_max: lambda_max - 1.0 }))
+}
