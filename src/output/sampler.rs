@@ -161,6 +161,9 @@ impl Sampler {
                     Quantity::SM => c.s_m,
                     Quantity::EF => c.e_f,
                     Quantity::EM => c.e_m,
+                    Quantity::TautArea => c.taut_area,
+                    Quantity::Broken => c.broken,
+                    Quantity::Intact => 1.0 - c.broken,
                     _ => c.r_c,
                 }
             }

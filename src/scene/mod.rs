@@ -1,6 +1,7 @@
 //! Scenario files: the TOML schema, its validation (every key checked before any work, errors naming
 //! the file, the key and what is allowed), and the resolved, non-dimensional [`Scene`].
 
+mod fibrils;
 mod heterogeneity;
 mod load;
 pub mod memory;
@@ -60,6 +61,8 @@ pub struct Material {
     pub permeability: Permeability,
     #[serde(rename = "permeability")]
     pub permeability_name: &'static str,
+    /// The FIB model's recruitment law, crimped stiffness and damage (default: the paper's).
+    pub fibrils: crate::physics::recruitment::Fibrils,
 }
 
 /// Which integrator and linear algebra to use.
@@ -129,6 +132,9 @@ pub enum Quantity {
     PermeabilityFactor,
     CF,
     Theta0,
+    TautArea,
+    Broken,
+    Intact,
 }
 
 /// What a quantity needs of the law.
@@ -162,7 +168,7 @@ const fn spec(
 
 /// Every output quantity, in the paper's panel order (figures draw panels in this order); columns,
 /// `[output]` validation and figure panels read this list.
-pub const QUANTITIES: [QuantitySpec; 15] = [
+pub const QUANTITIES: [QuantitySpec; 18] = [
     spec(Quantity::Stress, "stress", "effective stress", "s′/E_f", Requires::Any),
     spec(Quantity::Phi, "phi", "porosity (strain)", "φ", Requires::Any),
     spec(Quantity::U, "U", "displacement", "U", Requires::Any),
@@ -178,6 +184,9 @@ pub const QUANTITIES: [QuantitySpec; 15] = [
     spec(Quantity::PermeabilityFactor, "permeability_factor", "permeability multiplier", "κ", Requires::Any),
     spec(Quantity::CF, "c_f", "fibril fraction", "c_f", Requires::Fibrils),
     spec(Quantity::Theta0, "theta_0", "crimp angle", "θ₀", Requires::Fibrils),
+    spec(Quantity::TautArea, "taut_area_fraction", "taut fibril area fraction", "F", Requires::Fibrils),
+    spec(Quantity::Broken, "broken_fraction", "broken fibril fraction", "β", Requires::Fibrils),
+    spec(Quantity::Intact, "intact_fraction", "intact fibril fraction", "1 − β", Requires::Fibrils),
 ];
 
 impl Quantity {

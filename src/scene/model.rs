@@ -2,7 +2,7 @@
 //! [`MODELS`]; scenario validation, messages, output file names, figures and checks read the table.
 
 use super::Material;
-use crate::physics::{Fib, Linear, Neo, NeoHookean, NeoHookeanCoefficients, StressLaw};
+use crate::physics::{Linear, Neo, NeoHookean, NeoHookeanCoefficients, StressLaw};
 use crate::plot::Dash;
 use std::sync::Arc;
 
@@ -26,7 +26,8 @@ pub const MODELS: [ModelSpec; 4] = [
     ModelSpec {
         name: "FIB",
         file_prefix: "fib",
-        law: |m| Arc::new(Fib::new(m.c_f, m.theta_0, m.e_m, m.nu)),
+        // Validated when the scene was read (a distribution's parameters do not depend on theta_0).
+        law: |m| m.fibrils.law(m.c_f, m.theta_0, m.e_m, m.nu).expect("fibril parameters are validated"),
         dash: Dash::Solid,
         bench_peers: true,
     },

@@ -42,6 +42,9 @@ struct RawMaterial {
     #[serde(rename = "Phi_0")]
     phi_0: Option<f64>,
     permeability: Option<String>,
+    crimped_stiffness: Option<f64>,
+    recruitment: Option<toml::Table>,
+    breaking: Option<toml::Table>,
 }
 
 #[derive(Deserialize)]
@@ -245,6 +248,13 @@ impl Checker<'_> {
             "constant-mobility" => Permeability::ConstantMobility,
             _ => Permeability::KozenyCarman { phi_0 },
         };
+        let fibrils = super::fibrils::Raw {
+            recruitment: raw.recruitment.as_ref(),
+            breaking: raw.breaking.as_ref(),
+            crimped_stiffness: raw.crimped_stiffness,
+            dir: Path::new(self.file).parent().unwrap_or(Path::new("")),
+        };
+        let fibrils = super::fibrils::parse(&fibrils, base.map(|b| &b.fibrils), section, self.file, theta_0)?;
         Ok(Material {
             e_f_gpa: e_f,
             e_m: e_m / e_f,
@@ -256,6 +266,7 @@ impl Checker<'_> {
             phi_0,
             permeability,
             permeability_name,
+            fibrils,
         })
     }
 
@@ -737,6 +748,12 @@ pub(super) fn parse(text: &str, file: &str, name: &str, overrides: &Overrides) -
         }
     };
 
+    // Fibril keys that no model uses would be silently ignored.
+    if material.fibrils != Default::default() && !models.is_empty() && !models.iter().any(|m| m.has_fibrils(&material)) {
+        let given = [("recruitment", raw.material.recruitment.is_some()), ("breaking", raw.material.breaking.is_some())];
+        let key = given.iter().find(|g| g.1).map_or("[material] crimped_stiffness".to_string(), |g| format!("[material.{}]", g.0));
+        return Err(c.err(&key, "not used: only the FIB model has fibrils, and it is not in models"));
+    }
     let load = match &raw.load {
         Some(l) => Some(c.load(l, material.e_f_gpa)?),
         None if !models.is_empty() => {

@@ -1,0 +1,153 @@
+//! `[material.recruitment]`, `[material.breaking]` and `crimped_stiffness`: the FIB model's fibrils
+//! beyond the paper (`physics::recruitment`), validated key by key.
+
+use super::SceneError;
+use crate::physics::recruitment::{Broken, Fibrils, Recruitment, Which, DISTRIBUTIONS};
+use std::path::Path;
+use std::sync::Arc;
+
+/// The sections as written, the scene's folder (tables are read relative to it), and the base a law
+/// set inherits from.
+pub(super) struct Raw<'a> {
+    pub recruitment: Option<&'a toml::Table>,
+    pub breaking: Option<&'a toml::Table>,
+    pub crimped_stiffness: Option<f64>,
+    pub dir: &'a Path,
+}
+
+fn number(v: &toml::Value) -> Option<f64> {
+    v.as_float().or_else(|| v.as_integer().map(|i| i as f64))
+}
+
+fn choices(names: impl Iterator<Item = &'static str>) -> String {
+    let names: Vec<String> = names.map(|n| format!("\"{n}\"")).collect();
+    match names.split_last() {
+        Some((last, rest)) if !rest.is_empty() => format!("{} or {last}", rest.join(", ")),
+        _ => names.join(""),
+    }
+}
+
+/// Validate the fibril keys of section `section` ("material" or a law set) with `theta_0`.
+pub(super) fn parse(
+    raw: &Raw,
+    base: Option<&Fibrils>,
+    section: &str,
+    file: &str,
+    theta_0: f64,
+) -> Result<Fibrils, SceneError> {
+    let err = |key: String, message: String| SceneError { file: file.to_string(), key, message };
+    let crimped_stiffness = match raw.crimped_stiffness {
+        Some(v) if v.is_finite() && (0.0..=1.0).contains(&v) => v,
+        Some(v) => {
+            return Err(err(
+                format!("[{section}] crimped_stiffness"),
+                format!("{v} is not allowed: must be in [0, 1] (a fraction of E_f)"),
+            ))
+        }
+        None => base.map_or(0.0, |b| b.crimped_stiffness),
+    };
+    let recruitment = match raw.recruitment {
+        Some(t) => Some(recruitment(t, &format!("[{section}.recruitment]"), file, raw.dir, theta_0)?),
+        None => base.and_then(|b| b.recruitment.clone()),
+    };
+    let broken = match raw.breaking {
+        Some(t) => breaking(t, &format!("[{section}.breaking]"), file)?,
+        None => base.and_then(|b| b.broken),
+    };
+    Ok(Fibrils { recruitment, crimped_stiffness, broken })
+}
+
+fn recruitment(t: &toml::Table, section: &str, file: &str, dir: &Path, theta_0: f64) -> Result<Recruitment, SceneError> {
+    let err = |key: &str, message: String| SceneError { file: file.to_string(), key: format!("{section} {key}"), message };
+    let all = choices(DISTRIBUTIONS.iter().map(|d| d.name));
+    let name = match t.get("distribution") {
+        None => return Err(err("distribution", format!("missing: must be {all}"))),
+        Some(v) => v.as_str().unwrap_or_default(),
+    };
+    let spec = DISTRIBUTIONS
+        .iter()
+        .find(|d| d.name == name)
+        .ok_or_else(|| err("distribution", format!("{} is not allowed: must be {all}", t["distribution"])))?;
+    let mut values = Vec::new();
+    let mut rows = None;
+    for (key, value) in t.iter().filter(|(k, _)| k.as_str() != "distribution") {
+        if !spec.keys.contains(&key.as_str()) {
+            let takes = if spec.keys.is_empty() { "no parameters".to_string() } else { spec.keys.join(", ") };
+            return Err(err(key, format!("not used by distribution \"{name}\" (which takes {takes})")));
+        }
+        if key == "file" {
+            let path = value.as_str().ok_or_else(|| err(key, format!("{value} is not allowed: must be a CSV file name")))?;
+            rows = Some(read_rows(&dir.join(path), path).map_err(|m| err(key, m))?);
+        } else {
+            let v = number(value).ok_or_else(|| err(key, format!("{value} is not allowed: must be a number")))?;
+            values.push((key.clone(), v));
+        }
+    }
+    let recruitment = Recruitment { distribution: spec.name, values, rows };
+    recruitment.distribution(theta_0).map_err(|e| err(&e.key, e.message))?;
+    Ok(recruitment)
+}
+
+/// A `critical_stretch,fraction` table (the rows' order and range are the distribution's to check).
+fn read_rows(path: &Path, name: &str) -> Result<Arc<[(f64, f64)]>, String> {
+    let mut reader = csv::ReaderBuilder::new()
+        .trim(csv::Trim::All)
+        .from_path(path)
+        .map_err(|e| format!("cannot read {name}: {e}"))?;
+    let header: Vec<String> = reader.headers().map_err(|e| format!("{name}: {e}"))?.iter().map(str::to_string).collect();
+    if header != ["critical_stretch", "fraction"] {
+        return Err(format!("{name}: the columns must be critical_stretch,fraction (found {})", header.join(",")));
+    }
+    let mut rows = Vec::new();
+    for (i, record) in reader.records().enumerate() {
+        let line = i + 2;
+        let record = record.map_err(|e| format!("{name}: line {line}: {e}"))?;
+        let cell = |k: usize| record.get(k).and_then(|c| c.parse::<f64>().ok()).filter(|v| v.is_finite());
+        let (Some(l), Some(f)) = (cell(0), cell(1)) else {
+            return Err(format!("{name}: line {line}: critical_stretch and fraction must be finite numbers"));
+        };
+        rows.push((l, f));
+    }
+    Ok(rows.into())
+}
+
+fn breaking(t: &toml::Table, section: &str, file: &str) -> Result<Option<Broken>, SceneError> {
+    let err = |key: &str, message: String| SceneError { file: file.to_string(), key: format!("{section} {key}"), message };
+    let mut broken = None;
+    for (key, value) in t {
+        match key.as_str() {
+            "broken" => {
+                let b = value.as_table().ok_or_else(|| {
+                    err(key, format!("{value} is not allowed: must be a table {{ fraction = ..., which = ... }}"))
+                })?;
+                let whiches = choices(Which::NAMES.iter().map(|w| w.0));
+                if let Some(k) = b.keys().find(|k| !["fraction", "which"].contains(&k.as_str())) {
+                    return Err(err(&format!("broken.{k}"), "unknown key: broken takes fraction and which".into()));
+                }
+                let fraction = match b.get("fraction").map(|v| (v, number(v))) {
+                    None => return Err(err("broken.fraction", "missing: must be in [0, 1)".into())),
+                    Some((_, Some(f))) if (0.0..1.0).contains(&f) => f,
+                    Some((v, _)) => return Err(err("broken.fraction", format!("{v} is not allowed: must be in [0, 1)"))),
+                };
+                let which = match b.get("which") {
+                    None => return Err(err("broken.which", format!("missing: must be {whiches}"))),
+                    Some(v) => Which::NAMES
+                        .iter()
+                        .find(|w| Some(w.0) == v.as_str())
+                        .map(|w| w.1)
+                        .ok_or_else(|| err("broken.which", format!("{v} is not allowed: must be {whiches}")))?,
+                };
+                broken = Some(Broken { fraction, which });
+            }
+            "failure_strain" => {
+                return Err(err(
+                    key,
+                    "not available: progressive breaking is not implemented; static damage is broken = { fraction, which }"
+                        .into(),
+                ))
+            }
+            _ => return Err(err(key, "unknown key: [material.breaking] takes broken".into())),
+        }
+    }
+    Ok(broken)
+}
