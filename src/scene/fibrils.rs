@@ -70,6 +70,7 @@ fn recruitment(t: &toml::Table, section: &str, file: &str, dir: &Path, theta_0: 
         .ok_or_else(|| err("distribution", format!("{} is not allowed: must be {all}", t["distribution"])))?;
     let mut values = Vec::new();
     let mut rows = None;
+    let mut table_file = String::new();
     for (key, value) in t.iter().filter(|(k, _)| k.as_str() != "distribution") {
         if !spec.keys.contains(&key.as_str()) {
             let takes = if spec.keys.is_empty() { "no parameters".to_string() } else { spec.keys.join(", ") };
@@ -78,13 +79,17 @@ fn recruitment(t: &toml::Table, section: &str, file: &str, dir: &Path, theta_0: 
         if key == "file" {
             let path = value.as_str().ok_or_else(|| err(key, format!("{value} is not allowed: must be a CSV file name")))?;
             rows = Some(read_rows(&dir.join(path), path).map_err(|m| err(key, m))?);
+            table_file = format!("{path}: ");
         } else {
             let v = number(value).ok_or_else(|| err(key, format!("{value} is not allowed: must be a number")))?;
             values.push((key.clone(), v));
         }
     }
     let recruitment = Recruitment { distribution: spec.name, values, rows };
-    recruitment.distribution(theta_0).map_err(|e| err(&e.key, e.message))?;
+    recruitment.distribution(theta_0).map_err(|e| {
+        let file = if e.key == "file" { table_file.as_str() } else { "" };
+        err(&e.key, format!("{file}{}", e.message))
+    })?;
     Ok(recruitment)
 }
 
