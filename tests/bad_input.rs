@@ -291,8 +291,16 @@ fn bad_fibril_keys_are_one_clear_line_with_status_2() {
     let with = |section: &str| GOOD.replacen("nu = 0.3", &format!("nu = 0.3\n{section}"), 1);
     let recruitment = |body: &str| with(&format!("[material.recruitment]\n{body}"));
     let cases: Vec<(&str, String, &str)> = vec![
-        ("no distribution", recruitment("shape = 2.0"), "[material.recruitment] distribution: missing: must be \"paper\""),
-        ("unknown distribution", recruitment("distribution = \"beta\""), "[material.recruitment] distribution: \"beta\" is not allowed"),
+        (
+            "no distribution",
+            recruitment("shape = 2.0"),
+            "[material.recruitment] distribution: missing: must be \"paper\"",
+        ),
+        (
+            "unknown distribution",
+            recruitment("distribution = \"beta\""),
+            "[material.recruitment] distribution: \"beta\" is not allowed",
+        ),
         (
             "another distribution's key",
             recruitment("distribution = \"uniform\"\nlambda_max = 1.05\nshape = 2.0"),
@@ -300,21 +308,77 @@ fn bad_fibril_keys_are_one_clear_line_with_status_2() {
         ),
         ("paper takes nothing", recruitment("distribution = \"paper\"\nscale = 1.1"), "which takes no parameters"),
         ("missing lambda_max", recruitment("distribution = \"uniform\""), "[material.recruitment] lambda_max: missing"),
-        ("lambda_max below 1", recruitment("distribution = \"uniform\"\nlambda_max = 0.9"), "[material.recruitment] lambda_max: 0.9 is not allowed"),
-        ("zero shape", recruitment("distribution = \"weibull\"\nshape = 0.0\nscale = 1.03"), "[material.recruitment] shape: 0 is not allowed"),
-        ("text scale", recruitment("distribution = \"gamma\"\nshape = 2.0\nscale = \"big\""), "[material.recruitment] scale: \"big\" is not allowed: must be a number"),
-        ("scale at 1", recruitment("distribution = \"lognormal\"\nshape = 0.3\nscale = 1.0"), "[material.recruitment] scale: 1 is not allowed"),
-        ("mode beyond", recruitment("distribution = \"triangular\"\nlambda_max = 1.05\nmode = 1.07"), "[material.recruitment] mode"),
+        (
+            "lambda_max below 1",
+            recruitment("distribution = \"uniform\"\nlambda_max = 0.9"),
+            "[material.recruitment] lambda_max: 0.9 is not allowed",
+        ),
+        (
+            "zero shape",
+            recruitment("distribution = \"weibull\"\nshape = 0.0\nscale = 1.03"),
+            "[material.recruitment] shape: 0 is not allowed",
+        ),
+        (
+            "text scale",
+            recruitment("distribution = \"gamma\"\nshape = 2.0\nscale = \"big\""),
+            "[material.recruitment] scale: \"big\" is not allowed: must be a number",
+        ),
+        (
+            "scale at 1",
+            recruitment("distribution = \"lognormal\"\nshape = 0.3\nscale = 1.0"),
+            "[material.recruitment] scale: 1 is not allowed",
+        ),
+        (
+            "mode beyond",
+            recruitment("distribution = \"triangular\"\nlambda_max = 1.05\nmode = 1.07"),
+            "[material.recruitment] mode",
+        ),
         ("no table file", recruitment("distribution = \"table\""), "[material.recruitment] file: missing"),
-        ("unreadable table", recruitment("distribution = \"table\"\nfile = \"none.csv\""), "[material.recruitment] file: cannot read none.csv"),
-        ("bad header", recruitment("distribution = \"table\"\nfile = \"header.csv\""), "the columns must be critical_stretch,fraction"),
-        ("table short of 1", recruitment("distribution = \"table\"\nfile = \"short.csv\""), "[material.recruitment] file: short.csv: the first row must"),
-        ("table decreasing", recruitment("distribution = \"table\"\nfile = \"down.csv\""), "[material.recruitment] file: down.csv: line 4: fraction must not decrease"),
-        ("negative crimped stiffness", GOOD.replacen("nu = 0.3", "nu = 0.3\ncrimped_stiffness = -0.1", 1), "[material] crimped_stiffness: -0.1 is not allowed"),
-        ("broken fraction 1", with("[material.breaking]\nbroken = { fraction = 1.0, which = \"uniform\" }"), "[material.breaking] broken.fraction: 1.0 is not allowed"),
-        ("broken which", with("[material.breaking]\nbroken = { fraction = 0.2, which = \"random\" }"), "[material.breaking] broken.which: \"random\" is not allowed: must be \"first-recruited\""),
-        ("broken key", with("[material.breaking]\nbroken = { fraction = 0.2, which = \"uniform\", where = 1 }"), "[material.breaking] broken.where: unknown key"),
-        ("progressive", with("[material.breaking]\nfailure_strain = 0.04"), "[material.breaking] failure_strain: not available"),
+        (
+            "unreadable table",
+            recruitment("distribution = \"table\"\nfile = \"none.csv\""),
+            "[material.recruitment] file: cannot read none.csv",
+        ),
+        (
+            "bad header",
+            recruitment("distribution = \"table\"\nfile = \"header.csv\""),
+            "the columns must be critical_stretch,fraction",
+        ),
+        (
+            "table short of 1",
+            recruitment("distribution = \"table\"\nfile = \"short.csv\""),
+            "[material.recruitment] file: short.csv: the first row must",
+        ),
+        (
+            "table decreasing",
+            recruitment("distribution = \"table\"\nfile = \"down.csv\""),
+            "[material.recruitment] file: down.csv: line 4: fraction must not decrease",
+        ),
+        (
+            "negative crimped stiffness",
+            GOOD.replacen("nu = 0.3", "nu = 0.3\ncrimped_stiffness = -0.1", 1),
+            "[material] crimped_stiffness: -0.1 is not allowed",
+        ),
+        (
+            "broken fraction 1",
+            with("[material.breaking]\nbroken = { fraction = 1.0, which = \"uniform\" }"),
+            "[material.breaking] broken.fraction: 1.0 is not allowed",
+        ),
+        (
+            "broken which",
+            with("[material.breaking]\nbroken = { fraction = 0.2, which = \"random\" }"),
+            "[material.breaking] broken.which: \"random\" is not allowed: must be \"first-recruited\"",
+        ),
+        (
+            "broken key",
+            with("[material.breaking]\nbroken = { fraction = 0.2, which = \"uniform\", where = 1 }"),
+            "[material.breaking] broken.where: unknown key",
+        ),
+        (
+            "progressive",
+            with("[material.breaking]\nfailure_strain = 0.04"),
+            "[material.breaking] failure_strain: not available",
+        ),
         (
             "no fibrils",
             recruitment("distribution = \"uniform\"\nlambda_max = 1.05").replacen("[\"FIB\"]", "[\"NH\"]", 1),
@@ -325,7 +389,8 @@ fn bad_fibril_keys_are_one_clear_line_with_status_2() {
         let dir = scratch(&format!("fibrils{k}"));
         std::fs::write(dir.join("header.csv"), "stretch,F\n1.0,0.0\n1.05,1.0\n").unwrap();
         std::fs::write(dir.join("short.csv"), "critical_stretch,fraction\n1.0,0.0\n1.05,0.9\n").unwrap();
-        std::fs::write(dir.join("down.csv"), "critical_stretch,fraction\n1.0,0.0\n1.02,0.5\n1.03,0.4\n1.05,1.0\n").unwrap();
+        std::fs::write(dir.join("down.csv"), "critical_stretch,fraction\n1.0,0.0\n1.02,0.5\n1.03,0.4\n1.05,1.0\n")
+            .unwrap();
         std::fs::write(dir.join("scene.toml"), text).unwrap();
         let (code, stderr) = tendon_in(&dir, &["run", "SCENE", "--out", "DIR/out"]);
         assert_eq!(code, 2, "{what}: exit {code}, stderr {stderr}");

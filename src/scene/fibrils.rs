@@ -57,8 +57,15 @@ pub(super) fn parse(
     Ok(Fibrils { recruitment, crimped_stiffness, broken })
 }
 
-fn recruitment(t: &toml::Table, section: &str, file: &str, dir: &Path, theta_0: f64) -> Result<Recruitment, SceneError> {
-    let err = |key: &str, message: String| SceneError { file: file.to_string(), key: format!("{section} {key}"), message };
+fn recruitment(
+    t: &toml::Table,
+    section: &str,
+    file: &str,
+    dir: &Path,
+    theta_0: f64,
+) -> Result<Recruitment, SceneError> {
+    let err =
+        |key: &str, message: String| SceneError { file: file.to_string(), key: format!("{section} {key}"), message };
     let all = choices(DISTRIBUTIONS.iter().map(|d| d.name));
     let name = match t.get("distribution") {
         None => return Err(err("distribution", format!("missing: must be {all}"))),
@@ -77,7 +84,8 @@ fn recruitment(t: &toml::Table, section: &str, file: &str, dir: &Path, theta_0: 
             return Err(err(key, format!("not used by distribution \"{name}\" (which takes {takes})")));
         }
         if key == "file" {
-            let path = value.as_str().ok_or_else(|| err(key, format!("{value} is not allowed: must be a CSV file name")))?;
+            let path =
+                value.as_str().ok_or_else(|| err(key, format!("{value} is not allowed: must be a CSV file name")))?;
             rows = Some(read_rows(&dir.join(path), path).map_err(|m| err(key, m))?);
             table_file = format!("{path}: ");
         } else {
@@ -99,7 +107,8 @@ fn read_rows(path: &Path, name: &str) -> Result<Arc<[(f64, f64)]>, String> {
         .trim(csv::Trim::All)
         .from_path(path)
         .map_err(|e| format!("cannot read {name}: {e}"))?;
-    let header: Vec<String> = reader.headers().map_err(|e| format!("{name}: {e}"))?.iter().map(str::to_string).collect();
+    let header: Vec<String> =
+        reader.headers().map_err(|e| format!("{name}: {e}"))?.iter().map(str::to_string).collect();
     if header != ["critical_stretch", "fraction"] {
         return Err(format!("{name}: the columns must be critical_stretch,fraction (found {})", header.join(",")));
     }
@@ -117,7 +126,8 @@ fn read_rows(path: &Path, name: &str) -> Result<Arc<[(f64, f64)]>, String> {
 }
 
 fn breaking(t: &toml::Table, section: &str, file: &str) -> Result<Option<Broken>, SceneError> {
-    let err = |key: &str, message: String| SceneError { file: file.to_string(), key: format!("{section} {key}"), message };
+    let err =
+        |key: &str, message: String| SceneError { file: file.to_string(), key: format!("{section} {key}"), message };
     let mut broken = None;
     for (key, value) in t {
         match key.as_str() {
@@ -132,7 +142,9 @@ fn breaking(t: &toml::Table, section: &str, file: &str) -> Result<Option<Broken>
                 let fraction = match b.get("fraction").map(|v| (v, number(v))) {
                     None => return Err(err("broken.fraction", "missing: must be in [0, 1)".into())),
                     Some((_, Some(f))) if (0.0..1.0).contains(&f) => f,
-                    Some((v, _)) => return Err(err("broken.fraction", format!("{v} is not allowed: must be in [0, 1)"))),
+                    Some((v, _)) => {
+                        return Err(err("broken.fraction", format!("{v} is not allowed: must be in [0, 1)")))
+                    }
                 };
                 let which = match b.get("which") {
                     None => return Err(err("broken.which", format!("missing: must be {whiches}"))),
@@ -144,13 +156,11 @@ fn breaking(t: &toml::Table, section: &str, file: &str) -> Result<Option<Broken>
                 };
                 broken = Some(Broken { fraction, which });
             }
-            "failure_strain" => {
-                return Err(err(
-                    key,
-                    "not available: progressive breaking is not implemented; static damage is broken = { fraction, which }"
-                        .into(),
-                ))
-            }
+            "failure_strain" => return Err(err(
+                key,
+                "not available: progressive breaking is not implemented; static damage is broken = { fraction, which }"
+                    .into(),
+            )),
             _ => return Err(err(key, "unknown key: [material.breaking] takes broken".into())),
         }
     }

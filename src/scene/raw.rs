@@ -749,9 +749,14 @@ pub(super) fn parse(text: &str, file: &str, name: &str, overrides: &Overrides) -
     };
 
     // Fibril keys that no model uses would be silently ignored.
-    if material.fibrils != Default::default() && !models.is_empty() && !models.iter().any(|m| m.has_fibrils(&material)) {
-        let given = [("recruitment", raw.material.recruitment.is_some()), ("breaking", raw.material.breaking.is_some())];
-        let key = given.iter().find(|g| g.1).map_or("[material] crimped_stiffness".to_string(), |g| format!("[material.{}]", g.0));
+    if material.fibrils != Default::default() && !models.is_empty() && !models.iter().any(|m| m.has_fibrils(&material))
+    {
+        let given =
+            [("recruitment", raw.material.recruitment.is_some()), ("breaking", raw.material.breaking.is_some())];
+        let key = given
+            .iter()
+            .find(|g| g.1)
+            .map_or("[material] crimped_stiffness".to_string(), |g| format!("[material.{}]", g.0));
         return Err(c.err(&key, "not used: only the FIB model has fibrils, and it is not in models"));
     }
     let load = match &raw.load {

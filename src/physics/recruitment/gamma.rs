@@ -135,15 +135,17 @@ mod tests {
 
     #[test]
     fn special_functions_match_closed_forms_and_tables() {
-        for x in [1e-8, 0.01, 0.7, 1.9, 2.0, 5.0, 30.0] {
-            let e: f64 = (-x as f64).exp();
+        for x in [1e-8f64, 0.01, 0.7, 1.9, 2.0, 5.0, 30.0] {
+            let e: f64 = (-x).exp();
             // A few ulps: the prefactor exp(a ln x - x - ln Gamma(a)) carries ln Gamma's 3e-15.
-            assert!((lower(1.0, x) + (-x as f64).exp_m1()).abs() < 4e-15 * lower(1.0, x), "{x}");
+            assert!((lower(1.0, x) + (-x).exp_m1()).abs() < 4e-15 * lower(1.0, x), "{x}");
             assert!((lower(2.0, x) - (1.0 - (1.0 + x) * e)).abs() < 1e-15, "{x}");
         }
         // P(2, x) for small x: x^2/2 - x^3/3 + x^4/8 - x^5/30 + ..., relative.
         let x = 1e-4;
-        assert!((lower(2.0, x) / (x * x / 2.0 - x * x * x / 3.0 + x.powi(4) / 8.0 - x.powi(5) / 30.0) - 1.0).abs() < 1e-14);
+        assert!(
+            (lower(2.0, x) / (x * x / 2.0 - x * x * x / 3.0 + x.powi(4) / 8.0 - x.powi(5) / 30.0) - 1.0).abs() < 1e-14
+        );
         assert!((ln_gamma(0.5) - std::f64::consts::PI.sqrt().ln()).abs() < 1e-15);
         assert!((ln_gamma(10.0) - 362_880f64.ln()).abs() < 1e-14);
         assert!((ln_gamma(0.1) - 2.252_712_651_734_206).abs() < 1e-14);
@@ -154,7 +156,7 @@ mod tests {
             (1.0, 0.157_299_207_050_285_13),
             (3.0, 2.209_049_699_858_544e-5),
             (6.0, 2.151_973_671_249_891_3e-17),
-            (-1.0, 1.842_700_792_949_714_9),
+            (-1.0, 1.842_700_792_949_715),
         ] {
             assert!((erfc(z) - v).abs() <= 4e-15 * v, "erfc({z}) = {} vs {v}", erfc(z));
         }

@@ -155,8 +155,11 @@ pub enum Which {
 }
 
 impl Which {
-    pub const NAMES: [(&'static str, Which); 3] =
-        [("first-recruited", Which::FirstRecruited), ("last-recruited", Which::LastRecruited), ("uniform", Which::Uniform)];
+    pub const NAMES: [(&'static str, Which); 3] = [
+        ("first-recruited", Which::FirstRecruited),
+        ("last-recruited", Which::LastRecruited),
+        ("uniform", Which::Uniform),
+    ];
 }
 
 /// `[material.breaking] broken = { fraction, which }`.

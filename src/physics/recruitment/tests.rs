@@ -12,7 +12,11 @@ fn values(pairs: &[(&str, f64)]) -> Vec<(String, f64)> {
 }
 
 fn distribution(name: &str, pairs: &[(&str, f64)]) -> Arc<dyn CriticalStretch> {
-    let r = Recruitment { distribution: DISTRIBUTIONS.iter().find(|d| d.name == name).unwrap().name, values: values(pairs), rows: None };
+    let r = Recruitment {
+        distribution: DISTRIBUTIONS.iter().find(|d| d.name == name).unwrap().name,
+        values: values(pairs),
+        rows: None,
+    };
     r.distribution(0.29).unwrap()
 }
 
@@ -72,7 +76,9 @@ fn the_papers_law_comes_out_of_the_general_code_to_round_off() {
 #[test]
 fn slopes_match_finite_differences_on_every_branch() {
     for (name, d) in every_distribution() {
-        for (broken, kappa) in [(None, 0.0), (None, 0.03), (Some(Broken { fraction: 0.3, which: Which::FirstRecruited }), 0.01)] {
+        for (broken, kappa) in
+            [(None, 0.0), (None, 0.03), (Some(Broken { fraction: 0.3, which: Which::FirstRecruited }), 0.01)]
+        {
             let law = law(d.clone(), broken, kappa);
             let mut kinks = d.kinks();
             kinks.extend(law.population.kinks.iter().copied());
@@ -85,7 +91,10 @@ fn slopes_match_finite_differences_on_every_branch() {
                 }
                 let fd = central_difference(|x| law.stress(x), phi);
                 let ds = law.dstress(phi);
-                assert!((ds - fd).abs() < 1e-7 * ds.abs().max(1e-3), "{name} {broken:?} kappa={kappa} phi={phi}: {ds} vs {fd}");
+                assert!(
+                    (ds - fd).abs() < 1e-7 * ds.abs().max(1e-3),
+                    "{name} {broken:?} kappa={kappa} phi={phi}: {ds} vs {fd}"
+                );
             }
         }
     }
@@ -101,7 +110,10 @@ fn every_law_is_strictly_increasing_with_a_positive_slope() {
                 for i in 0..4000 {
                     let phi = -0.05 + 1e-4 * i as f64;
                     let (s, ds) = law.stress_and_slope(phi);
-                    assert!(s > last && ds > 0.0, "{name} {broken:?} kappa={kappa} phi={phi}: {s} after {last}, slope {ds}");
+                    assert!(
+                        s > last && ds > 0.0,
+                        "{name} {broken:?} kappa={kappa} phi={phi}: {s} after {last}, slope {ds}"
+                    );
                     last = s;
                 }
             }
@@ -152,10 +164,19 @@ fn closed_forms_of_the_uniform_triangular_and_linear_crimp_laws() {
 fn the_unbounded_laws_match_the_density_form_of_the_integral() {
     let gamma_2_5 = 1.329_340_388_179_137; // Gamma(2.5) = 3 sqrt(pi)/4
     type Density = Box<dyn Fn(f64) -> f64>;
+    type Case<'a> = (&'a str, &'a [(&'a str, f64)], Density);
     // x f(x), the density in t = ln x.
-    let cases: Vec<(&str, &[(&str, f64)], Density)> = vec![
-        ("weibull", &[("shape", 1.7), ("scale", 1.03)], Box::new(|x: f64| 1.7 * (x / 0.03).powf(1.7) * (-(x / 0.03).powf(1.7)).exp())),
-        ("weibull", &[("shape", 0.6), ("scale", 1.02)], Box::new(|x: f64| 0.6 * (x / 0.02).powf(0.6) * (-(x / 0.02).powf(0.6)).exp())),
+    let cases: Vec<Case> = vec![
+        (
+            "weibull",
+            &[("shape", 1.7), ("scale", 1.03)],
+            Box::new(|x: f64| 1.7 * (x / 0.03).powf(1.7) * (-(x / 0.03).powf(1.7)).exp()),
+        ),
+        (
+            "weibull",
+            &[("shape", 0.6), ("scale", 1.02)],
+            Box::new(|x: f64| 0.6 * (x / 0.02).powf(0.6) * (-(x / 0.02).powf(0.6)).exp()),
+        ),
         (
             "lognormal",
             &[("shape", 0.4), ("scale", 1.025)],
@@ -164,7 +185,11 @@ fn the_unbounded_laws_match_the_density_form_of_the_integral() {
                 (-0.5 * z * z).exp() / (0.4 * (2.0 * std::f64::consts::PI).sqrt())
             }),
         ),
-        ("gamma", &[("shape", 2.5), ("scale", 1.008)], Box::new(move |x: f64| (x / 0.008).powf(2.5) * (-x / 0.008).exp() / gamma_2_5)),
+        (
+            "gamma",
+            &[("shape", 2.5), ("scale", 1.008)],
+            Box::new(move |x: f64| (x / 0.008).powf(2.5) * (-x / 0.008).exp() / gamma_2_5),
+        ),
     ];
     for (name, p, density) in &cases {
         let law = law(distribution(name, p), None, 0.0);
@@ -175,7 +200,13 @@ fn the_unbounded_laws_match_the_density_form_of_the_integral() {
             let mut exact = 0.0;
             for i in 0..=n {
                 let x = (t0 + h * i as f64).exp();
-                let w = if i == 0 || i == n { 1.0 } else if i % 2 == 1 { 4.0 } else { 2.0 };
+                let w = if i == 0 || i == n {
+                    1.0
+                } else if i % 2 == 1 {
+                    4.0
+                } else {
+                    2.0
+                };
                 exact += w * (j / (1.0 + x) - 1.0) * density(x);
             }
             exact *= C_F * h / 3.0;
@@ -184,7 +215,10 @@ fn the_unbounded_laws_match_the_density_form_of_the_integral() {
         }
     }
     // Weibull with shape 1 and gamma with shape 1 are the same exponential law (two CDF codes).
-    let (w, g) = (law(distribution("weibull", &[("shape", 1.0), ("scale", 1.02)]), None, 0.0), law(distribution("gamma", &[("shape", 1.0), ("scale", 1.02)]), None, 0.0));
+    let (w, g) = (
+        law(distribution("weibull", &[("shape", 1.0), ("scale", 1.02)]), None, 0.0),
+        law(distribution("gamma", &[("shape", 1.0), ("scale", 1.02)]), None, 0.0),
+    );
     for phi in [1e-6, 0.01, 0.1, 1.0] {
         assert!(close(w.fibrils(phi).0, g.fibrils(phi).0, 1e-14), "phi={phi}");
     }

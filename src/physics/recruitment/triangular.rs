@@ -32,6 +32,7 @@ impl CriticalStretch for Triangular {
 
 pub(super) fn build(given: &Given) -> Result<Arc<dyn CriticalStretch>, Invalid> {
     let lambda_max = given.need("lambda_max", |v| v > 1.0, "a critical stretch above 1")?;
-    let mode = given.need("mode", |v| (1.0..=lambda_max).contains(&v), &format!("in [1, lambda_max = {lambda_max}]"))?;
+    let mode =
+        given.need("mode", |v| (1.0..=lambda_max).contains(&v), &format!("in [1, lambda_max = {lambda_max}]"))?;
     Ok(Arc::new(Triangular { x_max: lambda_max - 1.0, mode: mode - 1.0 }))
 }
