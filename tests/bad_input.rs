@@ -380,6 +380,11 @@ fn bad_fibril_keys_are_one_clear_line_with_status_2() {
             "[material.breaking] failure_strain: not available",
         ),
         (
+            "broken profile above 1",
+            with("[material.breaking]\nbroken = { fraction = { shape = \"linear\", at_0 = 0.0, at_1 = 1.2 }, which = \"uniform\" }"),
+            "[material.breaking] broken.fraction: is 1.2 at Z = 1: a broken fraction must stay in [0, 1)",
+        ),
+        (
             "no fibrils",
             recruitment("distribution = \"uniform\"\nlambda_max = 1.05").replacen("[\"FIB\"]", "[\"NH\"]", 1),
             "[material.recruitment]: not used: only the FIB model has fibrils",

@@ -1,7 +1,7 @@
 //! `[material.recruitment]`, `[material.breaking]` and `crimped_stiffness`: the FIB model's fibrils
 //! beyond the paper (`physics::recruitment`), validated key by key.
 
-use super::SceneError;
+use super::{Profile, SceneError};
 use crate::physics::recruitment::{Broken, Fibrils, Recruitment, Which, DISTRIBUTIONS};
 use std::path::Path;
 use std::sync::Arc;
@@ -27,14 +27,15 @@ fn choices(names: impl Iterator<Item = &'static str>) -> String {
     }
 }
 
-/// Validate the fibril keys of section `section` ("material" or a law set) with `theta_0`.
+/// Validate the fibril keys of section `section` ("material" or a law set) with `theta_0`; a broken
+/// fraction given as a profile along Z comes back beside them (the fibrils have its value at Z = 0).
 pub(super) fn parse(
     raw: &Raw,
     base: Option<&Fibrils>,
     section: &str,
     file: &str,
     theta_0: f64,
-) -> Result<Fibrils, SceneError> {
+) -> Result<(Fibrils, Option<Profile>), SceneError> {
     let err = |key: String, message: String| SceneError { file: file.to_string(), key, message };
     let crimped_stiffness = match raw.crimped_stiffness {
         Some(v) if v.is_finite() && (0.0..=1.0).contains(&v) => v,
@@ -50,11 +51,11 @@ pub(super) fn parse(
         Some(t) => Some(recruitment(t, &format!("[{section}.recruitment]"), file, raw.dir, theta_0)?),
         None => base.and_then(|b| b.recruitment.clone()),
     };
-    let broken = match raw.breaking {
-        Some(t) => breaking(t, &format!("[{section}.breaking]"), file)?,
-        None => base.and_then(|b| b.broken),
+    let (broken, along_z) = match raw.breaking {
+        Some(t) => breaking(t, &format!("[{section}.breaking]"), file, raw.dir)?,
+        None => (base.and_then(|b| b.broken), None),
     };
-    Ok(Fibrils { recruitment, crimped_stiffness, broken })
+    Ok((Fibrils { recruitment, crimped_stiffness, broken }, along_z))
 }
 
 fn recruitment(
@@ -125,10 +126,15 @@ fn read_rows(path: &Path, name: &str) -> Result<Arc<[(f64, f64)]>, String> {
     Ok(rows.into())
 }
 
-fn breaking(t: &toml::Table, section: &str, file: &str) -> Result<Option<Broken>, SceneError> {
+fn breaking(
+    t: &toml::Table,
+    section: &str,
+    file: &str,
+    dir: &Path,
+) -> Result<(Option<Broken>, Option<Profile>), SceneError> {
     let err =
         |key: &str, message: String| SceneError { file: file.to_string(), key: format!("{section} {key}"), message };
-    let mut broken = None;
+    let (mut broken, mut along_z) = (None, None);
     for (key, value) in t {
         match key.as_str() {
             "broken" => {
@@ -139,12 +145,18 @@ fn breaking(t: &toml::Table, section: &str, file: &str) -> Result<Option<Broken>
                 if let Some(k) = b.keys().find(|k| !["fraction", "which"].contains(&k.as_str())) {
                     return Err(err(&format!("broken.{k}"), "unknown key: broken takes fraction and which".into()));
                 }
+                const RANGE: &str = "must be in [0, 1), or a profile along Z (a table with shape = ...)";
                 let fraction = match b.get("fraction").map(|v| (v, number(v))) {
-                    None => return Err(err("broken.fraction", "missing: must be in [0, 1)".into())),
+                    None => return Err(err("broken.fraction", format!("missing: {RANGE}"))),
                     Some((_, Some(f))) if (0.0..1.0).contains(&f) => f,
-                    Some((v, _)) => {
-                        return Err(err("broken.fraction", format!("{v} is not allowed: must be in [0, 1)")))
+                    Some((v @ toml::Value::Table(_), _)) => {
+                        let key = format!("{section} broken.fraction");
+                        let profile = super::heterogeneity::broken_profile(v, file, &key, dir)?;
+                        let at_0 = profile.at(0.0);
+                        along_z = Some(profile);
+                        at_0
                     }
+                    Some((v, _)) => return Err(err("broken.fraction", format!("{v} is not allowed: {RANGE}"))),
                 };
                 let which = match b.get("which") {
                     None => return Err(err("broken.which", format!("missing: must be {whiches}"))),
@@ -164,5 +176,5 @@ fn breaking(t: &toml::Table, section: &str, file: &str) -> Result<Option<Broken>
             _ => return Err(err(key, "unknown key: [material.breaking] takes broken".into())),
         }
     }
-    Ok(broken)
+    Ok((broken, along_z))
 }

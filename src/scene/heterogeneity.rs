@@ -68,6 +68,8 @@ pub struct Heterogeneity {
     pub permeability: Option<Profile>,
     pub c_f: Option<Profile>,
     pub theta_0: Option<Profile>,
+    /// The FIB model's broken fibril fraction (`[material.breaking] broken.fraction` as a profile).
+    pub broken: Option<Profile>,
 }
 
 impl Heterogeneity {
@@ -94,7 +96,11 @@ impl Heterogeneity {
             return model.law(material);
         }
         let p = self.parameters_at(material, z);
-        let law = model.law(&Material { c_f: p.c_f, theta_0: p.theta_0, ..material.clone() });
+        let mut fibrils = material.fibrils.clone();
+        if let (Some(profile), Some(broken)) = (&self.broken, fibrils.broken.as_mut()) {
+            broken.fraction = profile.at(z);
+        }
+        let law = model.law(&Material { c_f: p.c_f, theta_0: p.theta_0, fibrils, ..material.clone() });
         if p.stiffness == 1.0 {
             law
         } else {
@@ -120,6 +126,7 @@ struct Allowed {
 
 const MULTIPLIER: Allowed = Allowed { ok: |v| v > 0.0, text: "a multiplier must stay positive" };
 const C_F: Allowed = Allowed { ok: |v| v > 0.0 && v <= 1.0, text: "c_f must stay in (0, 1]" };
+const BROKEN: Allowed = Allowed { ok: |v| (0.0..1.0).contains(&v), text: "a broken fraction must stay in [0, 1)" };
 const THETA_0: Allowed =
     Allowed { ok: |v| v > 0.0 && v < std::f64::consts::FRAC_PI_2, text: "theta_0 must stay in (0, pi/2) radians" };
 
@@ -143,7 +150,13 @@ pub(super) fn parse(raw: &RawHeterogeneity, file: &str, dir: &Path) -> Result<He
         permeability: one("permeability", &raw.permeability, &MULTIPLIER)?,
         c_f: one("c_f", &raw.c_f, &C_F)?,
         theta_0: one("theta_0", &raw.theta_0, &THETA_0)?,
+        broken: None,
     })
+}
+
+/// A broken fraction along Z, in any shape of the profiles.
+pub(super) fn broken_profile(value: &toml::Value, file: &str, key: &str, dir: &Path) -> Result<Profile, SceneError> {
+    profile(value, file, key, dir, &BROKEN)
 }
 
 fn profile(value: &toml::Value, file: &str, key: &str, dir: &Path, allowed: &Allowed) -> Result<Profile, SceneError> {

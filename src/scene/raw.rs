@@ -189,7 +189,13 @@ impl Checker<'_> {
         self.check(key, value, value > 0.0, "a positive time")
     }
 
-    fn material(&self, raw: &RawMaterial, base: Option<&Material>, section: &str) -> Result<Material, SceneError> {
+    /// The material of a section, and a broken fraction's profile along Z if it was given as one.
+    fn material(
+        &self,
+        raw: &RawMaterial,
+        base: Option<&Material>,
+        section: &str,
+    ) -> Result<(Material, Option<Profile>), SceneError> {
         let key = |k: &str| format!("[{section}] {k}");
         let e_f = self.check(
             &key("E_f"),
@@ -254,8 +260,9 @@ impl Checker<'_> {
             crimped_stiffness: raw.crimped_stiffness,
             dir: Path::new(self.file).parent().unwrap_or(Path::new("")),
         };
-        let fibrils = super::fibrils::parse(&fibrils, base.map(|b| &b.fibrils), section, self.file, theta_0)?;
-        Ok(Material {
+        let (fibrils, broken_along_z) =
+            super::fibrils::parse(&fibrils, base.map(|b| &b.fibrils), section, self.file, theta_0)?;
+        let material = Material {
             e_f_gpa: e_f,
             e_m: e_m / e_f,
             e_t: e_t / e_f,
@@ -267,7 +274,8 @@ impl Checker<'_> {
             permeability,
             permeability_name,
             fibrils,
-        })
+        };
+        Ok((material, broken_along_z))
     }
 
     fn load(&self, raw: &RawLoad, e_f: f64) -> Result<LoadHistory, SceneError> {
@@ -724,9 +732,11 @@ pub(super) fn parse(text: &str, file: &str, name: &str, overrides: &Overrides) -
     let raw: RawScene =
         serde_path_to_error::deserialize(toml::Deserializer::new(text)).map_err(|e| toml_error(text, file, &e))?;
     let c = Checker { file };
-    let material = c.material(&raw.material, None, "material")?;
-    let heterogeneity =
+    let (material, broken_along_z) = c.material(&raw.material, None, "material")?;
+    let mut heterogeneity =
         heterogeneity::parse(&raw.heterogeneity, file, Path::new(file).parent().unwrap_or(Path::new("")))?;
+
+    heterogeneity.broken = broken_along_z;
 
     let models = match &raw.models {
         None if raw.laws.is_some() => Vec::new(),
@@ -974,11 +984,14 @@ pub(super) fn parse(text: &str, file: &str, name: &str, overrides: &Overrides) -
                         format!("\"{}\" is not allowed: must be {}", set.model, Model::choices()),
                     )
                 })?;
-                sets.push(LawSet {
-                    label: set.label.clone(),
-                    model,
-                    material: c.material(&set.material, Some(&material), &section)?,
-                });
+                let (set_material, along_z) = c.material(&set.material, Some(&material), &section)?;
+                if along_z.is_some() {
+                    return Err(c.err(
+                        &format!("[{section}.breaking] broken.fraction"),
+                        "a profile along Z is not allowed in a law set (a law is tabulated at one point): give a number",
+                    ));
+                }
+                sets.push(LawSet { label: set.label.clone(), model, material: set_material });
             }
             Some(Laws { phi_min, phi_max, points: points as usize, sets })
         }
