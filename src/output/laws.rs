@@ -4,7 +4,7 @@ use super::write_atomic;
 use crate::scene::Laws;
 use std::path::Path;
 
-pub const LAWS_COLUMNS: [&str; 16] = [
+pub const LAWS_COLUMNS: [&str; 15] = [
     "label",
     "law",
     "theta_0",
@@ -20,7 +20,6 @@ pub const LAWS_COLUMNS: [&str; 16] = [
     "R_c",
     "taut_area_fraction",
     "broken_fraction",
-    "recruitment",
 ];
 
 /// Tabulate phi, s', ds'/dphi and the fibril parts for every parameter set into `path` (CSV).
@@ -33,7 +32,6 @@ pub fn write_laws(laws: &Laws, path: &Path) -> std::io::Result<usize> {
             let m = &set.material;
             let law = set.model.law(m);
             let phi_c = law.phi_c();
-            let recruitment = if set.model.has_fibrils(m) { m.fibrils.describe() } else { String::new() };
             for k in 0..laws.points {
                 let phi = laws.phi_min + (laws.phi_max - laws.phi_min) * k as f64 / (laws.points - 1) as f64;
                 let (s, ds) = law.stress_and_slope(phi);
@@ -55,7 +53,6 @@ pub fn write_laws(laws: &Laws, path: &Path) -> std::io::Result<usize> {
                     opt(c.map(|c| c.r_c)),
                     opt(c.map(|c| c.taut_area)),
                     opt(c.map(|c| c.broken)),
-                    recruitment.clone(),
                 ];
                 csv.write_record(&record).map_err(std::io::Error::other)?;
                 rows += 1;

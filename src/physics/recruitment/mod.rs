@@ -201,25 +201,6 @@ pub struct Fibrils {
 }
 
 impl Fibrils {
-    /// One line for tables: `weibull shape=2 scale=1.03; crimped_stiffness=0.01; broken 0.2 first-recruited`.
-    pub fn describe(&self) -> String {
-        let mut parts = vec![match &self.recruitment {
-            None => "paper".to_string(),
-            Some(r) => std::iter::once(r.distribution.to_string())
-                .chain(r.values.iter().map(|(k, v)| format!("{k}={v}")))
-                .collect::<Vec<_>>()
-                .join(" "),
-        }];
-        if self.crimped_stiffness != 0.0 {
-            parts.push(format!("crimped_stiffness={}", self.crimped_stiffness));
-        }
-        if let Some(b) = self.broken {
-            let which = Which::NAMES.iter().find(|w| w.1 == b.which).map_or("", |w| w.0);
-            parts.push(format!("broken {} {which}", b.fraction));
-        }
-        parts.join("; ")
-    }
-
     /// The FIB law for these fibrils: the paper's closed form (eq. 2.31) when the distribution is
     /// the paper's and nothing is broken, else the general law.
     pub fn law(&self, c_f: f64, theta_0: f64, e_m: f64, nu: f64) -> Result<Arc<dyn StressLaw>, Invalid> {
