@@ -4,7 +4,6 @@
 use super::{Profile, SceneError};
 use crate::physics::recruitment::{Broken, Fibrils, Recruitment, Which, DISTRIBUTIONS};
 use std::path::Path;
-use std::sync::Arc;
 
 /// The sections as written, the scene's folder (tables are read relative to it), and the base a law
 /// set inherits from.
@@ -87,7 +86,9 @@ fn recruitment(
         if key == "file" {
             let path =
                 value.as_str().ok_or_else(|| err(key, format!("{value} is not allowed: must be a CSV file name")))?;
-            rows = Some(read_rows(&dir.join(path), path).map_err(|m| err(key, m))?);
+            // (The rows' order and range are the distribution's to check.)
+            let pairs = super::heterogeneity::read_pairs(&dir.join(path), path, ["critical_stretch", "fraction"]);
+            rows = Some(pairs.map_err(|m| err(key, m))?.into());
             table_file = format!("{path}: ");
         } else {
             let v = number(value).ok_or_else(|| err(key, format!("{value} is not allowed: must be a number")))?;
@@ -100,30 +101,6 @@ fn recruitment(
         err(&e.key, format!("{file}{}", e.message))
     })?;
     Ok(recruitment)
-}
-
-/// A `critical_stretch,fraction` table (the rows' order and range are the distribution's to check).
-fn read_rows(path: &Path, name: &str) -> Result<Arc<[(f64, f64)]>, String> {
-    let mut reader = csv::ReaderBuilder::new()
-        .trim(csv::Trim::All)
-        .from_path(path)
-        .map_err(|e| format!("cannot read {name}: {e}"))?;
-    let header: Vec<String> =
-        reader.headers().map_err(|e| format!("{name}: {e}"))?.iter().map(str::to_string).collect();
-    if header != ["critical_stretch", "fraction"] {
-        return Err(format!("{name}: the columns must be critical_stretch,fraction (found {})", header.join(",")));
-    }
-    let mut rows = Vec::new();
-    for (i, record) in reader.records().enumerate() {
-        let line = i + 2;
-        let record = record.map_err(|e| format!("{name}: line {line}: {e}"))?;
-        let cell = |k: usize| record.get(k).and_then(|c| c.parse::<f64>().ok()).filter(|v| v.is_finite());
-        let (Some(l), Some(f)) = (cell(0), cell(1)) else {
-            return Err(format!("{name}: line {line}: critical_stretch and fraction must be finite numbers"));
-        };
-        rows.push((l, f));
-    }
-    Ok(rows.into())
 }
 
 fn breaking(

@@ -232,25 +232,35 @@ fn profile(value: &toml::Value, file: &str, key: &str, dir: &Path, allowed: &All
     Ok(profile)
 }
 
-/// A `Z,value` table: at least two rows, finite, Z strictly increasing and covering [0, 1].
-fn read_table(path: &Path, name: &str) -> Result<Profile, String> {
+/// The rows of a two-column CSV file with header `columns`, every cell a finite number.
+pub(super) fn read_pairs(path: &Path, name: &str, columns: [&str; 2]) -> Result<Vec<(f64, f64)>, String> {
     let mut reader = csv::ReaderBuilder::new()
         .trim(csv::Trim::All)
         .from_path(path)
         .map_err(|e| format!("cannot read {name}: {e}"))?;
     let header: Vec<String> =
         reader.headers().map_err(|e| format!("{name}: {e}"))?.iter().map(str::to_string).collect();
-    if header != ["Z", "value"] {
-        return Err(format!("{name}: the columns must be Z,value (found {})", header.join(",")));
+    if header != columns {
+        return Err(format!("{name}: the columns must be {} (found {})", columns.join(","), header.join(",")));
     }
-    let (mut z, mut value) = (Vec::new(), Vec::new());
+    let mut rows = Vec::new();
     for (i, record) in reader.records().enumerate() {
         let line = i + 2;
         let record = record.map_err(|e| format!("{name}: line {line}: {e}"))?;
         let cell = |k: usize| record.get(k).and_then(|c| c.parse::<f64>().ok()).filter(|v| v.is_finite());
-        let (Some(zi), Some(vi)) = (cell(0), cell(1)) else {
-            return Err(format!("{name}: line {line}: Z and value must be finite numbers"));
+        let (Some(a), Some(b)) = (cell(0), cell(1)) else {
+            return Err(format!("{name}: line {line}: {} and {} must be finite numbers", columns[0], columns[1]));
         };
+        rows.push((a, b));
+    }
+    Ok(rows)
+}
+
+/// A `Z,value` table: at least two rows, finite, Z strictly increasing and covering [0, 1].
+fn read_table(path: &Path, name: &str) -> Result<Profile, String> {
+    let (mut z, mut value) = (Vec::new(), Vec::new());
+    for (i, (zi, vi)) in read_pairs(path, name, ["Z", "value"])?.into_iter().enumerate() {
+        let line = i + 2;
         if z.last().is_some_and(|&last| zi <= last) {
             return Err(format!("{name}: line {line}: Z = {zi} is not allowed: Z must be strictly increasing"));
         }

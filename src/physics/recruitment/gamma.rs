@@ -14,10 +14,7 @@ pub struct Gamma {
 
 impl CriticalStretch for Gamma {
     fn cdf(&self, x: f64) -> f64 {
-        if x >= self.truncation.x_max {
-            return 1.0;
-        }
-        self.truncation.apply(lower(self.shape, x / self.theta))
+        self.truncation.cdf(x, |x| lower(self.shape, x / self.theta))
     }
     fn x_max(&self) -> f64 {
         self.truncation.x_max

@@ -22,10 +22,7 @@ fn cdf(sigma: f64, ln_median: f64, x: f64) -> f64 {
 
 impl CriticalStretch for LogNormal {
     fn cdf(&self, x: f64) -> f64 {
-        if x >= self.truncation.x_max {
-            return 1.0;
-        }
-        self.truncation.apply(cdf(self.sigma, self.ln_median, x))
+        self.truncation.cdf(x, |x| cdf(self.sigma, self.ln_median, x))
     }
     fn x_max(&self) -> f64 {
         self.truncation.x_max

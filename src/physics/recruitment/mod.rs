@@ -140,8 +140,13 @@ impl Truncation {
         Self { x_max, norm: if x_max.is_finite() { cdf(x_max) } else { 1.0 } }
     }
 
-    fn apply(&self, f: f64) -> f64 {
-        (f / self.norm).min(1.0)
+    /// F at x: `cdf`'s, renormalised, and 1 from x_max on.
+    fn cdf(&self, x: f64, cdf: impl Fn(f64) -> f64) -> f64 {
+        if x >= self.x_max {
+            1.0
+        } else {
+            (cdf(x) / self.norm).min(1.0)
+        }
     }
 }
 

@@ -17,10 +17,7 @@ fn cdf(shape: f64, scale: f64, x: f64) -> f64 {
 
 impl CriticalStretch for Weibull {
     fn cdf(&self, x: f64) -> f64 {
-        if x >= self.truncation.x_max {
-            return 1.0;
-        }
-        self.truncation.apply(cdf(self.shape, self.scale, x))
+        self.truncation.cdf(x, |x| cdf(self.shape, self.scale, x))
     }
     fn x_max(&self) -> f64 {
         self.truncation.x_max
