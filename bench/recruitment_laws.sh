@@ -19,7 +19,7 @@ for f in scenarios/recruitment/*.toml; do
     $col["Z"] == 1 { taut[$col["t"] + 0] = $col["taut_area_fraction"]; rc[$col["t"] + 0] = $col["R_c"] }
     END {
       n = split(times, ts, " "); row = "| " name " |"
-      for (k = 1; k <= n; k++) row = row sprintf(" %.4f |", taut[ts[k]])
+      for (k = 1; k <= n; k++) row = row ((ts[k] in taut) ? sprintf(" %.4f |", taut[ts[k]]) : " - |")
       print row sprintf(" %.4f |", rc[21])
     }' "$dir/$name/fib_probes.csv"
 done
