@@ -89,3 +89,22 @@ fn a_broken_fraction_along_z_reaches_the_cell_by_cell_steady_state() {
     let intact_ss = invert_stress(&fib, s_star).unwrap();
     assert!(phi[cells] > intact_ss * 1.05, "{} vs {intact_ss}", phi[cells]);
 }
+
+/// A scene is its resolved content: the paper's scenes keep the identity they had before fibril keys
+/// existed (no `fibrils` in run.json's material), and a table's rows, not its file name, identify it.
+#[test]
+fn fibril_keys_enter_the_scene_content_only_when_given() {
+    let material = |text: &str| tendon::output::scene_content(&scene(text), false)["material"].clone();
+    assert!(material(LOAD_UNLOAD).get("fibrils").is_none());
+    let dir = std::env::temp_dir().join(format!("tendon-recruitment-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("f.csv"), "critical_stretch,fraction\n1.0,0.0\n1.02,0.4\n1.05,1.0\n").unwrap();
+    let table = material(&LOAD_UNLOAD.replacen(
+        "[load]",
+        "[material.recruitment]\ndistribution = \"table\"\nfile = \"f.csv\"\n[load]",
+        1,
+    ));
+    assert_eq!(table["fibrils"]["recruitment"]["rows"], serde_json::json!([[1.0, 0.0], [1.02, 0.4], [1.05, 1.0]]));
+    let stiff = material(&LOAD_UNLOAD.replacen("[load]", "[material]\ncrimped_stiffness = 0.01\n[load]", 1));
+    assert_eq!(stiff["fibrils"]["crimped_stiffness"], 0.01);
+}

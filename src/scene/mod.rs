@@ -61,7 +61,9 @@ pub struct Material {
     pub permeability: Permeability,
     #[serde(rename = "permeability")]
     pub permeability_name: &'static str,
-    /// The FIB model's recruitment law, crimped stiffness and damage (default: the paper's).
+    /// The FIB model's recruitment law, crimped stiffness and damage (default: the paper's). Recorded
+    /// only when not the default, so that the paper's scenes keep the identity (scene_hash) they had.
+    #[serde(skip_serializing_if = "crate::physics::recruitment::Fibrils::is_paper")]
     pub fibrils: crate::physics::recruitment::Fibrils,
 }
 

@@ -179,9 +179,13 @@ pub struct Broken {
 pub struct Recruitment {
     pub distribution: &'static str,
     pub values: Vec<(String, f64)>,
-    /// A table's (critical stretch, F) rows; its file is in `values`' scenario text.
-    #[serde(skip)]
+    /// A table's (critical stretch, F) rows (recorded: a scene is its content, not its file name).
+    #[serde(serialize_with = "rows_as_list")]
     pub rows: Option<Arc<[(f64, f64)]>>,
+}
+
+fn rows_as_list<S: serde::Serializer>(rows: &Option<Arc<[(f64, f64)]>>, s: S) -> Result<S::Ok, S::Error> {
+    serde::Serialize::serialize(&rows.as_deref(), s)
 }
 
 impl Recruitment {
@@ -206,6 +210,11 @@ pub struct Fibrils {
 }
 
 impl Fibrils {
+    /// The paper's fibrils: no recruitment section, no crimped stiffness, no damage.
+    pub fn is_paper(&self) -> bool {
+        *self == Fibrils::default()
+    }
+
     /// The FIB law for these fibrils: the paper's closed form (eq. 2.31) when the distribution is
     /// the paper's and nothing is broken, else the general law.
     pub fn law(&self, c_f: f64, theta_0: f64, e_m: f64, nu: f64) -> Result<Arc<dyn StressLaw>, Invalid> {
