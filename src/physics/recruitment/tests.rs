@@ -25,7 +25,8 @@ fn law(d: Arc<dyn CriticalStretch>, broken: Option<Broken>, kappa: f64) -> Recru
 }
 
 /// Every distribution of the registry with representative parameters (Weibull and gamma with shapes
-/// below 1, between 1 and 2 and large; truncated and not).
+/// below 1, between 1 and 2 and large, and at both ends of the allowed range, as log-normal's
+/// deviation; truncated and not).
 fn every_distribution() -> Vec<(String, Arc<dyn CriticalStretch>)> {
     let rows: Arc<[(f64, f64)]> = vec![(1.0, 0.0), (1.01, 0.1), (1.03, 0.7), (1.05, 1.0)].into();
     let table = Recruitment { distribution: "table", values: Vec::new(), rows: Some(rows) }.distribution(0.29).unwrap();
@@ -41,6 +42,12 @@ fn every_distribution() -> Vec<(String, Arc<dyn CriticalStretch>)> {
         ("lognormal", &[("shape", 0.05), ("scale", 1.03), ("lambda_max", 1.05)]),
         ("gamma", &[("shape", 2.7), ("scale", 1.008)]),
         ("gamma", &[("shape", 0.5), ("scale", 1.02), ("lambda_max", 1.1)]),
+        ("weibull", &[("shape", 50.0), ("scale", 1.001)]),
+        ("weibull", &[("shape", 0.1), ("scale", 1.05)]),
+        ("lognormal", &[("shape", 0.01), ("scale", 1.03)]),
+        ("lognormal", &[("shape", 10.0), ("scale", 1.03)]),
+        ("gamma", &[("shape", 0.1), ("scale", 1.5), ("lambda_max", 1.2)]),
+        ("gamma", &[("shape", 50.0), ("scale", 1.001)]),
     ];
     let mut all: Vec<(String, Arc<dyn CriticalStretch>)> =
         cases.iter().map(|(n, p)| (format!("{n} {p:?}"), distribution(n, p))).collect();
