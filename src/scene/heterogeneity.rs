@@ -87,6 +87,12 @@ impl Heterogeneity {
         *self == Heterogeneity::default()
     }
 
+    /// Whether only the stiffness and the permeability vary, so that every cell's law is the
+    /// `[material]` law times its stiffness (c_f, theta_0 and a broken fraction change the law itself).
+    pub fn scales_one_law(&self) -> bool {
+        self.c_f.is_none() && self.theta_0.is_none() && self.broken.is_none()
+    }
+
     /// The parameters at Z: the profiles', else the `[material]` values.
     pub fn parameters_at(&self, material: &Material, z: f64) -> Parameters {
         let at = |p: &Option<Profile>, default: f64| p.as_ref().map_or(default, |p| p.at(z));

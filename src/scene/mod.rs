@@ -331,7 +331,7 @@ impl Scene {
         }
         let mut medium =
             Medium::new(self.cells, |z| self.law_at(model, z), |z| self.parameters_at(z).permeability_factor);
-        if self.heterogeneity.c_f.is_none() && self.heterogeneity.theta_0.is_none() {
+        if self.heterogeneity.scales_one_law() {
             medium = medium.with_common_law(model.law(&self.material), |z| self.parameters_at(z).stiffness);
         }
         FiniteVolume::heterogeneous(self.law_at(model, 0.0), permeability, medium)
