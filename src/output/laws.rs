@@ -4,8 +4,23 @@ use super::write_atomic;
 use crate::scene::Laws;
 use std::path::Path;
 
-pub const LAWS_COLUMNS: [&str; 13] =
-    ["label", "law", "theta_0", "c_f", "E_m", "nu", "phi_c", "phi", "stress", "dstress", "s_f", "s_m", "R_c"];
+pub const LAWS_COLUMNS: [&str; 15] = [
+    "label",
+    "law",
+    "theta_0",
+    "c_f",
+    "E_m",
+    "nu",
+    "phi_c",
+    "phi",
+    "stress",
+    "dstress",
+    "s_f",
+    "s_m",
+    "R_c",
+    "taut_area_fraction",
+    "broken_fraction",
+];
 
 /// Tabulate phi, s', ds'/dphi and the fibril parts for every parameter set into `path` (CSV).
 pub fn write_laws(laws: &Laws, path: &Path) -> std::io::Result<usize> {
@@ -36,6 +51,8 @@ pub fn write_laws(laws: &Laws, path: &Path) -> std::io::Result<usize> {
                     opt(c.map(|c| c.s_f)),
                     opt(c.map(|c| c.s_m)),
                     opt(c.map(|c| c.r_c)),
+                    opt(c.map(|c| c.taut_area)),
+                    opt(c.map(|c| c.broken)),
                 ];
                 csv.write_record(&record).map_err(std::io::Error::other)?;
                 rows += 1;

@@ -77,12 +77,20 @@ pub struct Heterogeneity {
     pub c_f: Option<Profile>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub theta_0: Option<Profile>,
+    /// The FIB model's broken fibril fraction (`[material.breaking] broken.fraction` as a profile).
+    pub broken: Option<Profile>,
 }
 
 impl Heterogeneity {
     /// No profile at all: the homogeneous scheme, unchanged.
     pub fn is_uniform(&self) -> bool {
         *self == Heterogeneity::default()
+    }
+
+    /// Whether only the stiffness and the permeability vary, so that every cell's law is the
+    /// `[material]` law times its stiffness (c_f, theta_0 and a broken fraction change the law itself).
+    pub fn scales_one_law(&self) -> bool {
+        self.c_f.is_none() && self.theta_0.is_none() && self.broken.is_none()
     }
 
     /// The parameters at Z: the profiles', else the `[material]` values.
@@ -103,7 +111,11 @@ impl Heterogeneity {
             return model.law(material);
         }
         let p = self.parameters_at(material, z);
-        let law = model.law(&Material { c_f: p.c_f, theta_0: p.theta_0, ..material.clone() });
+        let mut fibrils = material.fibrils.clone();
+        if let (Some(profile), Some(broken)) = (&self.broken, fibrils.broken.as_mut()) {
+            broken.fraction = profile.at(z);
+        }
+        let law = model.law(&Material { c_f: p.c_f, theta_0: p.theta_0, fibrils, ..material.clone() });
         if p.stiffness == 1.0 {
             law
         } else {
@@ -129,6 +141,7 @@ struct Allowed {
 
 const MULTIPLIER: Allowed = Allowed { ok: |v| v > 0.0, text: "a multiplier must stay positive" };
 const C_F: Allowed = Allowed { ok: |v| v > 0.0 && v <= 1.0, text: "c_f must stay in (0, 1]" };
+const BROKEN: Allowed = Allowed { ok: |v| (0.0..1.0).contains(&v), text: "a broken fraction must stay in [0, 1)" };
 const THETA_0: Allowed =
     Allowed { ok: |v| v > 0.0 && v < std::f64::consts::FRAC_PI_2, text: "theta_0 must stay in (0, pi/2) radians" };
 
@@ -152,7 +165,13 @@ pub(super) fn parse(raw: &RawHeterogeneity, file: &str, dir: &Path) -> Result<He
         permeability: one("permeability", &raw.permeability, &MULTIPLIER)?,
         c_f: one("c_f", &raw.c_f, &C_F)?,
         theta_0: one("theta_0", &raw.theta_0, &THETA_0)?,
+        broken: None,
     })
+}
+
+/// A broken fraction along Z, in any shape of the profiles.
+pub(super) fn broken_profile(value: &toml::Value, file: &str, key: &str, dir: &Path) -> Result<Profile, SceneError> {
+    profile(value, file, key, dir, &BROKEN)
 }
 
 fn profile(value: &toml::Value, file: &str, key: &str, dir: &Path, allowed: &Allowed) -> Result<Profile, SceneError> {
@@ -219,25 +238,35 @@ fn profile(value: &toml::Value, file: &str, key: &str, dir: &Path, allowed: &All
     Ok(profile)
 }
 
-/// A `Z,value` table: at least two rows, finite, Z strictly increasing and covering [0, 1].
-fn read_table(path: &Path, name: &str) -> Result<Profile, String> {
+/// The rows of a two-column CSV file with header `columns`, every cell a finite number.
+pub(super) fn read_pairs(path: &Path, name: &str, columns: [&str; 2]) -> Result<Vec<(f64, f64)>, String> {
     let mut reader = csv::ReaderBuilder::new()
         .trim(csv::Trim::All)
         .from_path(path)
         .map_err(|e| format!("cannot read {name}: {e}"))?;
     let header: Vec<String> =
         reader.headers().map_err(|e| format!("{name}: {e}"))?.iter().map(str::to_string).collect();
-    if header != ["Z", "value"] {
-        return Err(format!("{name}: the columns must be Z,value (found {})", header.join(",")));
+    if header != columns {
+        return Err(format!("{name}: the columns must be {} (found {})", columns.join(","), header.join(",")));
     }
-    let (mut z, mut value) = (Vec::new(), Vec::new());
+    let mut rows = Vec::new();
     for (i, record) in reader.records().enumerate() {
         let line = i + 2;
         let record = record.map_err(|e| format!("{name}: line {line}: {e}"))?;
         let cell = |k: usize| record.get(k).and_then(|c| c.parse::<f64>().ok()).filter(|v| v.is_finite());
-        let (Some(zi), Some(vi)) = (cell(0), cell(1)) else {
-            return Err(format!("{name}: line {line}: Z and value must be finite numbers"));
+        let (Some(a), Some(b)) = (cell(0), cell(1)) else {
+            return Err(format!("{name}: line {line}: {} and {} must be finite numbers", columns[0], columns[1]));
         };
+        rows.push((a, b));
+    }
+    Ok(rows)
+}
+
+/// A `Z,value` table: at least two rows, finite, Z strictly increasing and covering [0, 1].
+fn read_table(path: &Path, name: &str) -> Result<Profile, String> {
+    let (mut z, mut value) = (Vec::new(), Vec::new());
+    for (i, (zi, vi)) in read_pairs(path, name, ["Z", "value"])?.into_iter().enumerate() {
+        let line = i + 2;
         if z.last().is_some_and(|&last| zi <= last) {
             return Err(format!("{name}: line {line}: Z = {zi} is not allowed: Z must be strictly increasing"));
         }
