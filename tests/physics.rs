@@ -50,7 +50,9 @@ fn fib(phi: f64) -> (f64, f64, f64, f64, f64) {
         let slope = 2.0 * (1.0 - THETA_0.cos().powi(3)) / (3.0 * sin2);
         (C_F * (slope * j - 1.0), C_F * slope)
     };
-    let r_c = if j <= 1.0 { 0.0 } else { ((1.0 - 1.0 / (j * j)).sqrt() / THETA_0.sin()).min(1.0) };
+    // R_c = sqrt(1 - J^-2)/sin theta_0 (eq. 2.14), with 1 - J^-2 = phi (2 + phi)/J^2 so that small phi
+    // keep their digits (1 - 1/J^2 loses ~1e-16/phi of them).
+    let r_c = if phi <= 0.0 { 0.0 } else { ((phi * (2.0 + phi)).sqrt() / (j * THETA_0.sin())).min(1.0) };
     (s_f + s_m, ds_f + ds_m, s_f, s_m, r_c)
 }
 

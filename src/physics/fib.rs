@@ -117,16 +117,11 @@ impl Fib {
         }
     }
 
-    /// The taut fibril fraction R_c in [0, 1] (eq. 2.14).
+    /// The taut fibril fraction R_c in [0, 1] (eq. 2.14), the square root of [`Self::taut_area`]:
+    /// 1 - J^-2 written as phi (2 + phi) / J^2, which keeps its digits as J -> 1 (as the fibrils
+    /// re-crimp while unloading), where 1 - 1/J^2 loses them to cancellation.
     pub fn r_c(&self, phi: f64) -> f64 {
-        let j = 1.0 + phi;
-        if j <= 1.0 {
-            0.0
-        } else if j >= self.j_c {
-            1.0
-        } else {
-            ((1.0 - 1.0 / (j * j)).sqrt() / self.sin2.sqrt()).min(1.0)
-        }
+        self.taut_area(phi).sqrt()
     }
 }
 
@@ -203,6 +198,17 @@ mod tests {
         let phi = 0.02;
         let j = 1.0 + phi;
         assert!((law.fibrils(phi).0 - k * (2.0 * j - 3.0 + 1.0 / (j * j))).abs() < 1e-14);
+    }
+
+    #[test]
+    fn r_c_keeps_its_digits_as_the_fibrils_re_crimp() {
+        // R_c = sqrt(2 phi) (1 - 3 phi / 4 + O(phi^2)) / sin theta_0: exact to round-off at phi = 1e-12.
+        let law = Fib::paper();
+        for phi in [1e-12f64, 1e-9, 1e-6] {
+            let series = (2.0 * phi).sqrt() * (1.0 - 0.75 * phi) / 0.29f64.sin();
+            let tolerance = 4e-16 + phi * phi;
+            assert!((law.r_c(phi) / series - 1.0).abs() < tolerance, "phi {phi}: {} vs {series}", law.r_c(phi));
+        }
     }
 
     #[test]
