@@ -58,11 +58,13 @@ Exit status 1 when a scene fails.")]
     /// Work-precision benchmark: every solver path over meshes and tolerances, the C CVODE and SciPy
     /// peers side by side, errors against a converged reference; table, CSV and SVG.
     #[command(
-        after_help = "Example:\n  tendon bench\n  tendon bench scenarios/fig6b_load_unload_long.toml --cells 100,400,1600 --rtol 1e-4,1e-6,1e-8 --repeat 5\n\n\
+        after_help = "Example:\n  tendon bench\n  tendon bench --optimised-peer\n  tendon bench scenarios/fig6b_load_unload_long.toml --cells 100,400,1600 --rtol 1e-4,1e-6,1e-8 --repeat 5\n\n\
 Writes bench.csv, bench_phases.csv (the counters per load phase) and work_precision_<model>.svg\n\
 into --out (default out/bench/). The reference (the finest mesh at a hundredth of the tightest rtol)\n\
 is cached there, keyed by the scene's content.\n\
-Peers that cannot run (no C compiler, no SciPy) are reported as skipped."
+Peers that cannot run (no C compiler, no SciPy, no cmake) are reported as skipped. The C program runs\n\
+against Debian's SUNDIALS and against SUNDIALS built -O3 from the sundials-sys crate's source\n\
+(target/sundials-opt/, built once by --optimised-peer)."
     )]
     Bench(BenchArgs),
     /// Draw the paper's figures from the CSVs in an output folder into DIR/figures/.
@@ -293,6 +295,10 @@ struct BenchArgs {
     /// Skip the C and SciPy peers.
     #[arg(long)]
     no_peers: bool,
+    /// Build the C peer's optimised SUNDIALS (cmake, Release -O3, from the sundials-sys crate's source)
+    /// into target/sundials-opt/ if it is not there yet; a build already there is used without this.
+    #[arg(long)]
+    optimised_peer: bool,
     /// Output folder.
     #[arg(long, default_value = "out/bench")]
     out: PathBuf,
@@ -646,7 +652,10 @@ fn bench(args: BenchArgs) -> Result<(), Failure> {
             say!("peers skipped: {reason}");
             Vec::new()
         }
-        (false, None) => b::prepare_peers(Path::new("bench/peers"), &args.out),
+        (false, None) => {
+            let optimised = b::OptimisedPeer { cache: Path::new("target/sundials-opt"), build: args.optimised_peer };
+            b::prepare_peers(Path::new("bench/peers"), &args.out, &optimised, progress)
+        }
     };
     for &model in &scene.models {
         let reference = b::reference(&scene, model, finest, tightest / 100.0, &args.out).ok_or_else(|| Failure {

@@ -30,7 +30,7 @@ fn bench_runs_on_a_tiny_grid_and_writes_its_table_csv_and_svg() {
     let rows: Vec<&str> = csv.lines().skip(1).collect();
     let ours = rows.iter().filter(|r| r.starts_with("tendon ")).count();
     assert_eq!(ours, 4 * 2 * 2 * 2, "{csv}");
-    for peer in ["C CVODE band", "SciPy BDF"] {
+    for peer in ["C CVODE band (Debian", "C CVODE band (SUNDIALS", "SciPy BDF"] {
         // A peer either ran on every configuration or was reported as skipped, never silently absent.
         let ran = rows.iter().filter(|r| r.starts_with(peer)).count();
         assert!(ran == 4 || stdout.contains(&format!("peer skipped: {peer}")), "{peer}: {ran} rows\n{stdout}");

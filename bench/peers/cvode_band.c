@@ -20,6 +20,9 @@
  * Build (SUNDIALS 6.4, Debian):
  *   cc -O2 -o cvode_band cvode_band.c -lsundials_cvode -lsundials_nvecserial \
  *      -lsundials_sunmatrixband -lsundials_sunlinsolband -lm
+ * or against SUNDIALS 7 installed under PREFIX (static libraries):
+ *   cc -O2 -I PREFIX/include -o cvode_band cvode_band.c -L PREFIX/lib -lsundials_cvode \
+ *      -lsundials_nvecserial -lsundials_sunmatrixband -lsundials_sunlinsolband -lsundials_core -lm
  */
 #include <errno.h>
 #include <math.h>
@@ -34,6 +37,15 @@
 #include <sundials/sundials_types.h>
 #include <sunlinsol/sunlinsol_band.h>
 #include <sunmatrix/sunmatrix_band.h>
+
+/* SUNDIALS 7 (the source `sundials-sys` ships, built -O3 by `tendon bench --optimised-peer`) renamed
+ * realtype and gives SUNContext_Create a communicator; the program is otherwise the same. */
+#if SUNDIALS_VERSION_MAJOR >= 7
+typedef sunrealtype realtype;
+#define PEER_COMM SUN_COMM_NULL
+#else
+#define PEER_COMM NULL
+#endif
 
 /* ---------------------------------------------------------------- model -- */
 
@@ -261,7 +273,7 @@ int main(int argc, char **argv) {
   const double phib_load = invert_stress(&M.fib, S_STAR);
 
   SUNContext ctx;
-  CHECK(SUNContext_Create(NULL, &ctx));
+  CHECK(SUNContext_Create(PEER_COMM, &ctx));
   N_Vector y = N_VNew_Serial(n, ctx);
   CHECK_PTR(y, "N_VNew_Serial");
   N_VConst(0.0, y);

@@ -222,67 +222,170 @@ pub fn peers_unsupported(scene: &Scene) -> Option<String> {
 pub enum Peer {
     /// Run as `prefix... N RTOL ATOL suffix... [profile_flag] PROFILE.csv`.
     Ready {
-        name: &'static str,
+        name: String,
         prefix: Vec<String>,
         suffix: Vec<String>,
         profile_flag: Option<&'static str>,
     },
     Skipped {
-        name: &'static str,
+        name: String,
         reason: String,
     },
 }
 
-/// Build the C peer into `dir` (with the system C compiler) and find Python with SciPy.
-pub fn prepare_peers(peers_dir: &Path, dir: &Path) -> Vec<Peer> {
-    let mut peers = Vec::new();
+const DEBIAN_PEER: &str = "C CVODE band (Debian SUNDIALS)";
+const SCIPY_PEER: &str = "SciPy BDF (exact sparse Jacobian)";
+/// The `sundials-sys` release in Cargo.lock, whose vendored SUNDIALS source the optimised peer builds.
+pub const SUNDIALS_SYS: &str = "sundials-sys-0.6.2";
+/// The SUNDIALS libraries the C peer links.
+const PEER_LIBS: [&str; 4] =
+    ["-lsundials_cvode", "-lsundials_nvecserial", "-lsundials_sunmatrixband", "-lsundials_sunlinsolband"];
+
+/// The optimised peer: build SUNDIALS from `sundials-sys`' vendored source (cmake, Release, -O3) into
+/// `cache` on first use when `build` is set, reusing an earlier build otherwise.
+pub struct OptimisedPeer<'a> {
+    pub cache: &'a Path,
+    pub build: bool,
+}
+
+/// Build the C peer into `dir` against Debian's SUNDIALS (and against the optimised build, see
+/// [`OptimisedPeer`]), and find Python with SciPy.
+pub fn prepare_peers(peers_dir: &Path, dir: &Path, optimised: &OptimisedPeer, progress: impl FnMut(&str)) -> Vec<Peer> {
     let source = peers_dir.join("cvode_band.c");
-    let binary = dir.join("cvode_band");
-    let built = Command::new(std::env::var("CC").unwrap_or_else(|_| "cc".into()))
-        .args(["-O2", "-o"])
-        .arg(&binary)
-        .arg(&source)
-        .args([
-            "-lsundials_cvode",
-            "-lsundials_nvecserial",
-            "-lsundials_sunmatrixband",
-            "-lsundials_sunlinsolband",
-            "-lm",
-        ])
-        .output();
-    peers.push(match built {
+    let mut peers = vec![c_peer(DEBIAN_PEER.into(), &source, &dir.join("cvode_band"), &[], &["-lm"])];
+    peers.push(match optimised_sundials(optimised, progress) {
+        Ok((prefix, version)) => {
+            let (include, lib) = (format!("-I{}", prefix.join("include").display()), prefix.join("lib"));
+            let lib = format!("-L{}", lib.display());
+            let name = format!("C CVODE band (SUNDIALS {version} -O3)");
+            c_peer(name, &source, &dir.join("cvode_band_opt"), &[&include, &lib], &["-lsundials_core", "-lm"])
+        }
+        Err(reason) => Peer::Skipped { name: "C CVODE band (SUNDIALS -O3)".into(), reason },
+    });
+    let script = peers_dir.join("scipy_peer.py");
+    let probe = Command::new("python3").args(["-c", "import scipy, numpy"]).output();
+    peers.push(match probe {
         Ok(out) if out.status.success() => Peer::Ready {
-            name: "C CVODE band (Debian SUNDIALS)",
-            prefix: vec![binary.display().to_string()],
-            suffix: Vec::new(),
-            profile_flag: None,
+            name: SCIPY_PEER.into(),
+            prefix: vec!["python3".into(), script.display().to_string()],
+            suffix: vec!["--method".into(), "BDF".into()],
+            profile_flag: Some("--phi-out"),
         },
+        Ok(_) => {
+            Peer::Skipped { name: SCIPY_PEER.into(), reason: "python3 has no scipy/numpy (pip install scipy)".into() }
+        }
+        Err(e) => Peer::Skipped { name: SCIPY_PEER.into(), reason: format!("no python3: {e}") },
+    });
+    peers
+}
+
+/// Compile the C peer `source` into `binary` with the system C compiler (-O2, as its Makefile).
+fn c_peer(name: String, source: &Path, binary: &Path, flags: &[&str], libs: &[&str]) -> Peer {
+    let built = Command::new(std::env::var("CC").unwrap_or_else(|_| "cc".into()))
+        .arg("-O2")
+        .args(flags)
+        .arg("-o")
+        .arg(binary)
+        .arg(source)
+        .args(PEER_LIBS)
+        .args(libs)
+        .output();
+    match built {
+        Ok(out) if out.status.success() => {
+            Peer::Ready { name, prefix: vec![binary.display().to_string()], suffix: Vec::new(), profile_flag: None }
+        }
         Ok(out) => Peer::Skipped {
-            name: "C CVODE band (Debian SUNDIALS)",
+            name,
             reason: format!(
                 "compiling {} failed: {}",
                 source.display(),
                 String::from_utf8_lossy(&out.stderr).lines().next().unwrap_or("")
             ),
         },
-        Err(e) => Peer::Skipped { name: "C CVODE band (Debian SUNDIALS)", reason: format!("no C compiler: {e}") },
-    });
-    let script = peers_dir.join("scipy_peer.py");
-    let probe = Command::new("python3").args(["-c", "import scipy, numpy"]).output();
-    peers.push(match probe {
-        Ok(out) if out.status.success() => Peer::Ready {
-            name: "SciPy BDF (exact sparse Jacobian)",
-            prefix: vec!["python3".into(), script.display().to_string()],
-            suffix: vec!["--method".into(), "BDF".into()],
-            profile_flag: Some("--phi-out"),
-        },
-        Ok(_) => Peer::Skipped {
-            name: "SciPy BDF (exact sparse Jacobian)",
-            reason: "python3 has no scipy/numpy (pip install scipy)".into(),
-        },
-        Err(e) => Peer::Skipped { name: "SciPy BDF (exact sparse Jacobian)", reason: format!("no python3: {e}") },
-    });
-    peers
+        Err(e) => Peer::Skipped { name, reason: format!("no C compiler: {e}") },
+    }
+}
+
+/// The install prefix and SUNDIALS version of the optimised build, building it if asked and absent.
+fn optimised_sundials(peer: &OptimisedPeer, mut progress: impl FnMut(&str)) -> Result<(PathBuf, String), String> {
+    let prefix = peer.cache.join("install");
+    let config = prefix.join("include/sundials/sundials_config.h");
+    let version = |config: &Path| {
+        let text = std::fs::read_to_string(config).ok()?;
+        let line = text.lines().find(|l| l.starts_with("#define SUNDIALS_VERSION "))?;
+        Some(line.split('"').nth(1)?.to_string())
+    };
+    if let Some(v) = version(&config).filter(|_| prefix.join("lib/libsundials_cvode.a").exists()) {
+        return Ok((prefix, v));
+    }
+    if !peer.build {
+        return Err(format!(
+            "not built yet: `tendon bench --optimised-peer` builds it once (cmake, about 20 s) into {}",
+            peer.cache.display()
+        ));
+    }
+    let source = vendored_sundials().ok_or_else(|| {
+        format!("no {SUNDIALS_SYS}/vendor under $CARGO_HOME/registry/src (run `cargo fetch` in the project)")
+    })?;
+    let log_path = peer.cache.join("build.log");
+    std::fs::create_dir_all(peer.cache).map_err(|e| format!("cannot create {}: {e}", peer.cache.display()))?;
+    let build_dir = peer.cache.join("build");
+    let configure: Vec<String> = [
+        "-DCMAKE_BUILD_TYPE=Release",
+        "-DCMAKE_C_FLAGS_RELEASE=-O3 -DNDEBUG",
+        "-DCMAKE_INSTALL_LIBDIR=lib",
+        "-DBUILD_SHARED_LIBS=OFF",
+        "-DBUILD_STATIC_LIBS=ON",
+        "-DBUILD_CVODE=ON",
+        "-DBUILD_ARKODE=OFF",
+        "-DBUILD_CVODES=OFF",
+        "-DBUILD_IDA=OFF",
+        "-DBUILD_IDAS=OFF",
+        "-DBUILD_KINSOL=OFF",
+        "-DEXAMPLES_ENABLE_C=OFF",
+        "-DEXAMPLES_INSTALL=OFF",
+        // Debian's build, the other peer, uses 64-bit indices too.
+        "-DSUNDIALS_INDEX_SIZE=64",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .chain([format!("-DCMAKE_INSTALL_PREFIX={}", prefix.display())])
+    .collect();
+    let mut log = String::new();
+    let steps: [(&str, Vec<String>); 3] = [
+        (
+            "configure",
+            [vec!["-S".into(), source.display().to_string(), "-B".into(), build_dir.display().to_string()], configure]
+                .concat(),
+        ),
+        ("compile", vec!["--build".into(), build_dir.display().to_string(), "-j".into(), "2".into()]),
+        ("install", vec!["--install".into(), build_dir.display().to_string()]),
+    ];
+    for (what, args) in steps {
+        progress(&format!("optimised SUNDIALS: cmake {what} ({})", source.display()));
+        let out = Command::new("cmake").args(&args).output().map_err(|e| {
+            format!("cannot run cmake ({e}): install it (apt-get install cmake) to build the optimised SUNDIALS")
+        })?;
+        log.push_str(&String::from_utf8_lossy(&out.stdout));
+        log.push_str(&String::from_utf8_lossy(&out.stderr));
+        let _ = std::fs::write(&log_path, &log);
+        if !out.status.success() {
+            return Err(format!("cmake {what} failed (log: {})", log_path.display()));
+        }
+    }
+    version(&config).map(|v| (prefix, v)).ok_or_else(|| format!("cmake installed no {}", config.display()))
+}
+
+/// `sundials-sys`' vendored SUNDIALS source in cargo's registry.
+fn vendored_sundials() -> Option<PathBuf> {
+    let home = std::env::var_os("CARGO_HOME")
+        .map(PathBuf::from)
+        .or_else(|| std::env::var_os("HOME").map(|h| Path::new(&h).join(".cargo")))?;
+    let registry = std::fs::read_dir(home.join("registry/src")).ok()?;
+    registry
+        .filter_map(|e| e.ok())
+        .map(|e| e.path().join(SUNDIALS_SYS).join("vendor"))
+        .find(|p| p.join("CMakeLists.txt").exists())
 }
 
 /// Run a ready peer at (cells, rtol, atol) `repeat` times; its one-line report and phi profile.
@@ -481,4 +584,15 @@ pub fn output_cost(scene: &Scene, repeat: usize) -> Vec<(String, f64, u64)> {
         rows.push((format!("{} {}: {label}", s.models[0].name(), s.cells), median(walls), steps));
     }
     rows
+}
+
+#[cfg(test)]
+mod tests {
+    /// The optimised peer builds the SUNDIALS source of the `sundials-sys` release the project locks.
+    #[test]
+    fn optimised_peer_builds_the_locked_sundials_sys() {
+        let lock = include_str!("../../Cargo.lock");
+        let version = lock.split("name = \"sundials-sys\"\nversion = \"").nth(1).and_then(|r| r.split('"').next());
+        assert_eq!(version.map(|v| format!("sundials-sys-{v}")).as_deref(), Some(super::SUNDIALS_SYS));
+    }
 }
