@@ -685,6 +685,26 @@ fn bench(args: BenchArgs) -> Result<(), Failure> {
             }
         }
     }
+    // The floor: each kernel of a step timed alone, at the bench's meshes and at 400 and 6,400 cells.
+    let mut floor_cells = cells.clone();
+    floor_cells.extend([400, 6400]);
+    floor_cells.sort_unstable();
+    floor_cells.dedup();
+    for &model in &scene.models {
+        let mut floors = Vec::new();
+        for &n in &floor_cells {
+            match b::floor(&scene, model, n) {
+                Ok(f) => floors.push(f),
+                Err(message) => say!("{} floor at {n} cells skipped: {message}", model.name()),
+            }
+            progress(&format!("{} floor {n} cells", model.name()));
+        }
+        for row in rows.iter_mut().filter(|r| r.model == model.name()) {
+            row.floor_per_step = floors.iter().find(|f| f.cells == row.cells).and_then(|f| f.per_step(row));
+        }
+        say!("{} floor: the kernels of one step, each timed alone (microseconds, fastest of 5 batches):", model.name());
+        say!("{}\n", b::format_floors(&floors).trim_end());
+    }
     say!("{}", b::format_rows(&rows).trim_end());
     // Time to reach the target error, per mesh: our fastest path against each peer.
     for &n in &cells {

@@ -73,12 +73,17 @@ pub(crate) struct Content {
     last_flag: Index,
     pub(crate) factors: Factors,
     // Tridiagonal factors: U's diagonal d, superdiagonals u1 and u2 (the fill, zero without
-    // exchanges), the multipliers l_k = a_{k+1,k} (-1 / d_k) and whether rows k, k + 1 were exchanged.
+    // exchanges), the multipliers l_k = a_{k+1,k} (-1 / d_k) and whether rows k, k + 1 were exchanged;
+    // for the back substitution the reciprocal pivots r_k = 1 / d_k and the scaled rows w1_k =
+    // u1_k r_k, w2_k = u2_k r_k, so that x_k = y_k r_k - x_{k+1} w1_k - x_{k+2} w2_k has no division.
     d: Vec<f64>,
     l: Vec<f64>,
     u1: Vec<f64>,
     u2: Vec<f64>,
     swap: Vec<bool>,
+    r: Vec<f64>,
+    w1: Vec<f64>,
+    w2: Vec<f64>,
     // General factors in SUNDIALS' layout: column j at band[j * ldim..], entry (i, j) at row
     // smu + i - j, smu = min(n - 1, mu + ml) leaving room for fill-in; pivot row of each column.
     ml: usize,
@@ -115,6 +120,9 @@ pub(crate) unsafe fn new(ctx: SUNContext, n: usize) -> SUNLinearSolver {
         u1: Vec::new(),
         u2: Vec::new(),
         swap: Vec::new(),
+        r: Vec::new(),
+        w1: Vec::new(),
+        w2: Vec::new(),
         ml: 0,
         smu: 0,
         ldim: 0,
@@ -165,7 +173,7 @@ unsafe extern "C" fn space(s: SUNLinearSolver, lrw: *mut std::ffi::c_long, liw: 
     // SAFETY: as in `initialize`; the out-pointers are checked for NULL.
     let Some(c) = content(s) else { return MEM_NULL };
     if !lrw.is_null() {
-        let reals = c.d.capacity() + c.l.capacity() + c.u1.capacity() + c.u2.capacity() + c.band.capacity();
+        let reals = [&c.d, &c.l, &c.u1, &c.u2, &c.r, &c.w1, &c.w2, &c.band].iter().map(|v| v.capacity()).sum::<usize>();
         *lrw = reals as std::ffi::c_long;
     }
     if !liw.is_null() {
@@ -311,7 +319,8 @@ impl Content {
             if d[k] == 0.0 {
                 return k + 1; // a zero column: bandGBTRF's zero pivot
             }
-            let lk = l[k] * (-1.0 / d[k]);
+            // bandGBTRF's multiplier -1 / d_k, exactly (negation is exact).
+            let lk = l[k] * -(1.0 / d[k]);
             l[k] = lk;
             if u1[k] != 0.0 {
                 d[k + 1] += u1[k] * lk;
@@ -323,6 +332,12 @@ impl Content {
         if n > 0 && d[n - 1] == 0.0 {
             return n;
         }
+        self.r.clear();
+        self.r.extend(d.iter().map(|&d| 1.0 / d));
+        self.w1.clear();
+        self.w1.extend(u1.iter().zip(&self.r).map(|(u, r)| u * r));
+        self.w2.clear();
+        self.w2.extend(u2.iter().zip(&self.r).map(|(u, r)| u * r));
         self.factors = if exchanged { Factors::TridiagonalPivoting } else { Factors::Thomas };
         0
     }
@@ -405,8 +420,9 @@ impl Content {
         SUCCESS
     }
 
-    /// `bandGBTRS` without exchanges for tridiagonal factors: x_{k+1} += x_k l_k forwards, then
-    /// x_k = (x_k + (-x_{k+1}) u1_k) / d_k backwards.
+    /// Without exchanges: y_{k+1} = x_{k+1} + y_k l_k forwards, then x_k = y_k r_k - x_{k+1} w1_k
+    /// backwards. The back substitution's chain from x_{k+1} to x_k is one multiply and one subtract
+    /// (`bandGBTRS` divides by d_k there); it rounds differently, by a few units of round-off per row.
     fn thomas_solve(&self, x: &mut [f64]) {
         if let Some((first, rest)) = x.split_first_mut() {
             let mut prev = *first;
@@ -415,20 +431,19 @@ impl Content {
                 prev = *xi;
             }
         }
-        if let (Some((last, head)), Some((&d_last, d))) = (x.split_last_mut(), self.d.split_last()) {
-            *last = flush_subnormal(*last / d_last);
+        if let (Some((last, head)), Some((&r_last, r))) = (x.split_last_mut(), self.r.split_last()) {
+            *last = flush_subnormal(*last * r_last);
             let mut next = *last;
-            for ((xi, &d), &u1) in head.iter_mut().rev().zip(d.iter().rev()).zip(self.u1.iter().rev()) {
-                *xi += -next * u1;
-                *xi = flush_subnormal(*xi / d);
+            for ((xi, &r), &w1) in head.iter_mut().rev().zip(r.iter().rev()).zip(self.w1.iter().rev()) {
+                *xi = flush_subnormal(*xi * r - next * w1);
                 next = *xi;
             }
         }
     }
 
-    /// `bandGBTRS` for tridiagonal factors with exchanges: forwards, exchange x_k and x_{k+1} where
-    /// the rows were, then x_{k+1} += x_k l_k; backwards x_k = ((x_k + (-x_{k+2}) u2_k) +
-    /// (-x_{k+1}) u1_k) / d_k, the column order of `bandGBTRS`.
+    /// With exchanges: forwards, exchange x_k and x_{k+1} where the rows were, then x_{k+1} += x_k l_k;
+    /// backwards x_k = (y_k r_k - x_{k+2} w2_k) - x_{k+1} w1_k, the x_{k+1} term last so that the
+    /// chain from x_{k+1} to x_k is one multiply and one subtract.
     fn tridiagonal_solve(&self, x: &mut [f64]) {
         let mut rows = x.iter_mut();
         if let Some(mut prev) = rows.next() {
@@ -446,20 +461,17 @@ impl Content {
     /// The back substitution of [`Self::tridiagonal_solve`].
     fn tridiagonal_back(&self, x: &mut [f64]) {
         let Some((last, head)) = x.split_last_mut() else { return };
-        let Some((&d_last, d)) = self.d.split_last() else { return };
-        *last = flush_subnormal(*last / d_last);
+        let Some((&r_last, r)) = self.r.split_last() else { return };
+        *last = flush_subnormal(*last * r_last);
         let (mut next, mut next2) = (*last, 0.0); // x_{k+1}, x_{k+2}
-                                                  // Row n - 2 has no fill term; rows 0..n - 2 have u2.
-        let mut rows = head.iter_mut().rev().zip(d.iter().rev()).zip(self.u1.iter().rev());
-        if let Some(((xi, &d), &u1)) = rows.next() {
-            *xi += -next * u1;
-            *xi = flush_subnormal(*xi / d);
+                                                  // Row n - 2 has no fill term; rows 0..n - 2 have w2.
+        let mut rows = head.iter_mut().rev().zip(r.iter().rev()).zip(self.w1.iter().rev());
+        if let Some(((xi, &r), &w1)) = rows.next() {
+            *xi = flush_subnormal(*xi * r - next * w1);
             (next2, next) = (next, *xi);
         }
-        for (((xi, &d), &u1), &u2) in rows.zip(self.u2.iter().rev()) {
-            *xi += -next2 * u2;
-            *xi += -next * u1;
-            *xi = flush_subnormal(*xi / d);
+        for (((xi, &r), &w1), &w2) in rows.zip(self.w2.iter().rev()) {
+            *xi = flush_subnormal((*xi * r - next2 * w2) - next * w1);
             (next2, next) = (next, *xi);
         }
     }

@@ -11,11 +11,11 @@
 //!   vector has no fused operations, which is the serial vector's default: e.g. `N_VLinearCombination`
 //!   is `z = c0 X0`, then `z = z + ci Xi` per term. They are bitwise identical to the serial vector as
 //!   IDA and CVODE use it.
-//! - Sums (dot products, norms) are accumulated left to right from 0, as in the serial vector, so
-//!   they are bitwise identical as well, and with them the integrators' step sequences: a run with
-//!   `kernels = "rust"` takes the steps of `kernels = "sundials"` and writes the same numbers. (Sums in
-//!   8 interleaved partial sums vectorise but differ at round-off; on the fig6b FIB scene that turned
-//!   3720 IDA steps into 3743 and saved 4-12% of the CPU time, not worth losing identical results.)
+//!   The fused ones make one pass over the data where the fallback makes one per term.
+//! - Sums (dot products, norms) are accumulated in [`LANES`] interleaved partial sums, which
+//!   vectorise, so they differ from the serial vector's left-to-right sums at round-off (within
+//!   the bound stated at [`sum3`]; the tests check it against SUNDIALS' sums), and the integrators'
+//!   step sequences differ from `kernels = "sundials"` as round-off moves them.
 //!   Maxima and minima are exact in any order and are taken in [`LANES`] lanes.
 //!
 //! Aliasing: SUNDIALS passes one vector as several arguments (`N_VLinearSum(a, x, b, y, x)`,
@@ -209,16 +209,82 @@ unsafe fn map2(x: N_Vector, y: N_Vector, z: N_Vector, f: impl Fn(Real, Real) -> 
     }
 }
 
-/// sum_i f(x_i), left to right from 0 (the serial vector's order).
+/// sum_i f(x_i, y_i, z_i) over the common length, in [`LANES`] interleaved partial sums (term i in
+/// lane i mod LANES) added pairwise, then the tail left to right. Each term is the serial vector's;
+/// only the order of the additions differs, and its error bound, (n / LANES + 2 log2 LANES) u
+/// sum |terms| (u = 2^-53), is below the serial loop's (n - 1) u sum |terms|.
 #[inline(always)]
-fn sum1(x: &[Real], f: impl Fn(Real) -> Real) -> Real {
-    x.iter().fold(0.0, |s, &a| s + f(a))
+fn sum3(x: &[Real], y: &[Real], z: &[Real], f: impl Fn(Real, Real, Real) -> Real) -> Real {
+    let n = x.len().min(y.len()).min(z.len());
+    let (Some(x), Some(y), Some(z)) = (x.get(..n), y.get(..n), z.get(..n)) else { return 0.0 };
+    let ((xc, xt), (yc, yt), (zc, zt)) = (x.as_chunks::<LANES>(), y.as_chunks::<LANES>(), z.as_chunks::<LANES>());
+    let mut acc = [0.0; LANES];
+    for ((a, b), c) in xc.iter().zip(yc).zip(zc) {
+        for (((s, &a), &b), &c) in acc.iter_mut().zip(a).zip(b).zip(c) {
+            *s += f(a, b, c);
+        }
+    }
+    let mut width = LANES;
+    while width > 1 {
+        width /= 2;
+        let (low, high) = acc.split_at_mut(width);
+        low.iter_mut().zip(high.iter()).for_each(|(l, &h)| *l += h);
+    }
+    xt.iter().zip(yt).zip(zt).fold(acc[0], |s, ((&a, &b), &c)| s + f(a, b, c))
 }
 
-/// sum_i f(x_i, y_i) over the common length, left to right from 0.
+/// sum_i f(x_i) (see [`sum3`]).
+#[inline(always)]
+fn sum1(x: &[Real], f: impl Fn(Real) -> Real) -> Real {
+    sum3(x, x, x, |a, _, _| f(a))
+}
+
+/// sum_i f(x_i, y_i) over the common length (see [`sum3`]).
 #[inline(always)]
 fn sum2(x: &[Real], y: &[Real], f: impl Fn(Real, Real) -> Real) -> Real {
-    x.iter().zip(y).fold(0.0, |s, (&a, &b)| s + f(a, b))
+    sum3(x, y, y, |a, b, _| f(a, b))
+}
+
+/// Element-wise work over `n` elements in blocks of [`LANES`] (the last one partial): `f(i, w)` for
+/// the block at offset i of width w. With [`load`] and [`store`] a block is read whole into
+/// registers before it is written back, which is sound for any aliasing of the arrays involved and
+/// lets the compiler vectorise the block.
+#[inline(always)]
+fn blockwise(n: usize, mut f: impl FnMut(usize, usize)) {
+    let mut i = 0;
+    while i < n {
+        let w = LANES.min(n - i);
+        f(i, w);
+        i += w;
+    }
+}
+
+/// The w <= LANES elements at p + i, zero-padded.
+///
+/// # Safety
+/// p + i .. p + i + w must be readable.
+#[inline(always)]
+unsafe fn load(p: *const Real, i: usize, w: usize) -> [Real; LANES] {
+    let mut block = [0.0; LANES];
+    if w == LANES {
+        block = p.add(i).cast::<[Real; LANES]>().read_unaligned();
+    } else {
+        ptr::copy_nonoverlapping(p.add(i), block.as_mut_ptr(), w.min(LANES));
+    }
+    block
+}
+
+/// Write the first w <= LANES elements of `block` to p + i.
+///
+/// # Safety
+/// p + i .. p + i + w must be writable, and no reference to them may be alive.
+#[inline(always)]
+unsafe fn store(p: *mut Real, i: usize, w: usize, block: [Real; LANES]) {
+    if w == LANES {
+        p.add(i).cast::<[Real; LANES]>().write_unaligned(block);
+    } else {
+        ptr::copy_nonoverlapping(block.as_ptr(), p.add(i), w.min(LANES));
+    }
 }
 
 /// `better(f(x_i), current)` folded over x from `start`, lane-wise then across lanes. For the
@@ -441,9 +507,9 @@ unsafe extern "C" fn wsqr_sum(x: N_Vector, w: N_Vector) -> Real {
     sum2(data(x), data(w), |x, w| sq(x * w))
 }
 
-/// sum over id_i > 0 of (x_i w_i)^2.
+/// sum over id_i > 0 of (x_i w_i)^2 (a masked term adds 0, as exact as skipping it).
 unsafe extern "C" fn wsqr_sum_mask(x: N_Vector, w: N_Vector, id: N_Vector) -> Real {
-    data(x).iter().zip(data(w)).zip(data(id)).fold(0.0, |s, ((&x, &w), &id)| if id > 0.0 { s + sq(x * w) } else { s })
+    sum3(data(x), data(w), data(id), |x, w, id| if id > 0.0 { sq(x * w) } else { 0.0 })
 }
 
 unsafe extern "C" fn wrms_norm(x: N_Vector, w: N_Vector) -> Real {
@@ -498,20 +564,25 @@ unsafe extern "C" fn inv_test(x: N_Vector, z: N_Vector) -> c_int {
 }
 
 /// m_i = 1 where x_i violates constraint c_i (|c| = 2: x > 0, |c| = 1: x >= 0, sign of c), else 0.
-/// Rare (IDA/CVODE call it only with constraints set), so a plain loop over raw pointers, which is
-/// sound for any aliasing of c, x and m because element i is read before it is written.
+/// IDA and CVODE call it after every Newton solve when constraints are set; branch-free, in blocks
+/// (sound for any aliasing of c, x and m: [`blockwise`]).
 unsafe extern "C" fn constr_mask(c: N_Vector, x: N_Vector, m: N_Vector) -> c_int {
     let ((cp, cn), (xp, xn), (mp, mn)) = (parts(c), parts(x), parts(m));
-    let n = cn.min(xn).min(mn);
-    let mut violated = false;
-    for i in 0..n {
-        // SAFETY: i < the length of all three arrays.
-        let (ci, xi) = (cp.add(i).read(), xp.add(i).read());
-        let test = ci != 0.0 && ((ci.abs() > 1.5 && xi * ci <= 0.0) || (ci.abs() > 0.5 && xi * ci < 0.0));
-        mp.add(i).write(if test { 1.0 } else { 0.0 });
-        violated |= test;
-    }
-    (!violated) as c_int
+    let mut violated = 0.0;
+    blockwise(cn.min(xn).min(mn), |i, w| {
+        // SAFETY: the block lies within all three arrays.
+        let (cb, xb) = (load(cp, i, w), load(xp, i, w));
+        let mut mb = [0.0; LANES];
+        for ((m, &c), &x) in mb.iter_mut().zip(&cb).zip(&xb) {
+            let (strict, loose, p) = (c.abs() > 1.5, c.abs() > 0.5, x * c);
+            *m = ((c != 0.0) & ((strict & (p <= 0.0)) | (loose & (p < 0.0)))) as u8 as Real;
+        }
+        // Padding lanes have c = 0: never violated.
+        violated += mb.iter().sum::<Real>();
+        // SAFETY: as above; no reference to m's data is alive.
+        store(mp, i, w, mb);
+    });
+    (violated == 0.0) as c_int
 }
 
 /// min over denom_i != 0 of num_i / denom_i, BIG_REAL if there is none; sequential, with the serial
@@ -560,32 +631,35 @@ unsafe fn reals_mut<'a>(n: c_int, v: *mut Real) -> Option<&'a mut [Real]> {
     count(n, v).map(|n| std::slice::from_raw_parts_mut(v, n))
 }
 
-/// z = sum c_i X_i as z = c_0 X_0, then z = z + c_i X_i for i = 1, 2, ... (the axpy of the
-/// fallback loop). The first two terms go in one pass, (c_0 x_0) + (c_1 x_1) being the same rounding,
-/// unless X_1 is z, which must see z = c_0 X_0 first.
+/// z = sum c_i X_i with the values of the fallback loop, z = c_0 X_0 then z = z + c_i X_i for i = 1,
+/// 2, ... (its axpy), in one pass over the data: per block, the partial sum stays in registers, and a
+/// term whose X_i is z itself (i >= 1) reads the partial sum, as the loop's would.
 unsafe extern "C" fn linear_combination(nvec: c_int, c: *mut Real, x: *mut N_Vector, z: N_Vector) -> c_int {
     let (Some(c), Some(x)) = (reals(nvec, c), vectors(nvec, x)) else {
         return -1;
     };
-    let mut terms = c.iter().copied().zip(x.iter().copied()).peekable();
-    let Some((c0, x0)) = terms.next() else {
+    let (Some((&c0, c)), Some((&x0, x))) = (c.split_first(), x.split_first()) else {
         return -1;
     };
-    match terms.peek() {
-        Some(&(c1, x1)) if !same(x1, z) => {
-            map2(x0, x1, z, |a, b| c0 * a + c1 * b);
-            terms.next();
+    let (zp, zn) = parts(z);
+    let n = x.iter().fold(zn.min(parts(x0).1), |n, &xi| n.min(parts(xi).1));
+    let x0p = parts(x0).0;
+    blockwise(n, |i, w| {
+        // SAFETY: every block lies within every array; z's data is written only by `store`.
+        let mut acc = load(x0p, i, w).map(|v| c0 * v);
+        for (&ci, &xi) in c.iter().zip(x) {
+            let xp = parts(xi).0;
+            let term = if xp == zp { acc } else { load(xp, i, w) };
+            acc.iter_mut().zip(term).for_each(|(a, v)| *a = *a + ci * v);
         }
-        _ => scale(c0, x0, z),
-    }
-    for (ci, xi) in terms {
-        map2(xi, z, z, |x, z| z + ci * x);
-    }
+        store(zp, i, w, acc);
+    });
     0
 }
 
-/// Z_i = a_i x + Y_i, one pass per i (x may be some Z_j, which later passes then see updated, as in
-/// the fallback loop).
+/// Z_i = a_i x + Y_i with the values of `N_VLinearSum(a_i, x, 1, Y_i, Z_i)` (a x + y, exact for
+/// a = +-1 too) in one pass over the data: per block, the terms in order, so that when x or some Y_j
+/// is some Z_i, later terms see it updated, as the fallback loop's passes do.
 unsafe extern "C" fn scale_add_multi(
     nvec: c_int,
     a: *mut Real,
@@ -596,9 +670,18 @@ unsafe extern "C" fn scale_add_multi(
     let (Some(a), Some(y), Some(z)) = (reals(nvec, a), vectors(nvec, y), vectors(nvec, z)) else {
         return -1;
     };
-    for ((&ai, &yi), &zi) in a.iter().zip(y).zip(z) {
-        linear_sum(ai, x, 1.0, yi, zi);
-    }
+    let (xp, xn) = parts(x);
+    let n = y.iter().chain(z).fold(xn, |n, &v| n.min(parts(v).1));
+    blockwise(n, |i, w| {
+        for ((&ai, &yi), &zi) in a.iter().zip(y).zip(z) {
+            // SAFETY: every block lies within every array; data is written only by `store`, after
+            // the block's loads.
+            let (xb, yb) = (load(xp, i, w), load(parts(yi).0, i, w));
+            let mut zb = [0.0; LANES];
+            zb.iter_mut().zip(xb).zip(yb).for_each(|((z, x), y)| *z = ai * x + y);
+            store(parts(zi).0, i, w, zb);
+        }
+    });
     0
 }
 
