@@ -1,14 +1,14 @@
 //! The Rust kernels (vector operations and band LU) against SUNDIALS' serial vector and
 //! `SUNLinSol_Band` on a whole run: the FIB load-unload scene of figure 6b at 100 cells and tight
-//! tolerances, by IDA and by CVODE. The Rust kernels reproduce SUNDIALS' arithmetic but for the
-//! subnormal numbers the band substitutions flush to zero; on this scene that changes no bit, so the
-//! runs take the same steps and write the same numbers (at 400 cells the flushing moves IDA's step
-//! count by about 1%). The probes are also held to the 1e-9 a run-to-run comparison would allow, to
-//! say what is checked even if exactness were given up.
+//! tolerances, by IDA and by CVODE. The Rust kernels agree with SUNDIALS' arithmetic to round-off
+//! (8-lane sums, reciprocal pivots; the unit tests bound each kernel's difference), so the runs take
+//! slightly different steps and must agree to the tolerance the runs are made at.
 
 use tendon::drive::{run, ModelRun, Status};
 use tendon::output::Table;
 use tendon::scene::{Kernels, Method, Overrides, Scene};
+
+const RTOL: f64 = 1e-8;
 
 fn scene(method: Method, kernels: Kernels) -> Scene {
     let text = r#"
@@ -60,8 +60,13 @@ fn tables(m: &ModelRun) -> [(&'static str, &Table); 3] {
     ]
 }
 
+/// The runs' step counts agree to 2% and every output to 10 rtol relative to its column's
+/// largest magnitude: the kernels differ at round-off, which moves the step sequence, and each run's
+/// own time-integration error is of the order of rtol (with `kernels = "sundials"` these outputs
+/// differ from the same run at rtol 1e-10 by up to 3.3 rtol), so two runs may differ by the sum of
+/// theirs. (They differ by 2.1 rtol at most: CVODE's FIB probes; NH by 3e-15.)
 #[test]
-fn rust_kernels_take_sundials_steps_and_write_sundials_numbers() {
+fn rust_kernels_take_sundials_steps_and_write_sundials_numbers_to_tolerance() {
     for method in [Method::Ida, Method::Cvode] {
         let sundials = run(&scene(method, Kernels::Sundials));
         let rust = run(&scene(method, Kernels::Rust));
@@ -73,19 +78,12 @@ fn rust_kernels_take_sundials_steps_and_write_sundials_numbers() {
                 "{label}: sundials {} steps, {} evaluations; rust {} steps, {} evaluations",
                 s.total.steps, s.total.rhs_evals, r.total.steps, r.total.rhs_evals
             );
-            assert_eq!(r.total, s.total, "{label}: the counters of the whole run");
-            for (p, q) in s.phases.iter().zip(&r.phases) {
-                assert_eq!(p.statistics, q.statistics, "{label}: phase from t = {}", p.t_start);
-            }
+            let (a, b) = (s.total.steps as f64, r.total.steps as f64);
+            assert!((a - b).abs() <= 0.02 * a, "{label}: {a} and {b} steps");
             for ((name, a), (_, b)) in tables(s).into_iter().zip(tables(r)) {
                 let d = max_relative_difference(a, b);
-                assert!(d <= 1e-9, "{label} {name}: relative difference {d:e}");
-                for (row_a, row_b) in a.rows().zip(b.rows()) {
-                    assert!(
-                        row_a.iter().zip(row_b).all(|(x, y)| x.to_bits() == y.to_bits()),
-                        "{label} {name}: {row_a:?} != {row_b:?}"
-                    );
-                }
+                eprintln!("{label} {name}: relative difference {d:e}");
+                assert!(d <= 10.0 * RTOL, "{label} {name}: relative difference {d:e}");
             }
         }
     }

@@ -19,13 +19,15 @@
 //! The tridiagonal factors live in vectors and their substitutions keep the running values in
 //! registers (iterators, no bounds checks); the general LU uses SUNDIALS' column band layout.
 //!
-//! All three evaluate the expressions of SUNDIALS' `bandGBTRF`/`bandGBTRS` in the same order
-//! (multipliers a_ik * (-1 / u_kk), back substitution dividing by u_kk), so the solutions are bitwise
-//! those of `SUNLinSol_Band` for finite data, with one deliberate exception: the tridiagonal
-//! substitutions flush subnormal results to zero ([`flush_subnormal`]), so solutions that decay into
-//! the subnormal range differ from SUNDIALS' by less than the smallest normal number. (They also skip
-//! the products with the structurally zero fill entries that `bandGBTRS` adds, which can only change
-//! the sign of a zero.)
+//! The factorisations evaluate the expressions of SUNDIALS' `bandGBTRF` in the same order
+//! (multipliers a_ik * (-1 / u_kk)), so the factors are bitwise `SUNLinSol_Band`'s, and the general
+//! LU's substitutions are `bandGBTRS`'s. The tridiagonal back substitution multiplies by reciprocal
+//! pivots stored at factor time, x_k = y_k r_k - x_{k+1} w1_k (- x_{k+2} w2_k) with w = u r, where
+//! `bandGBTRS` divides by u_kk: its dependency chain from row to row is a multiply and a subtract
+//! instead of a division, and the solutions agree with SUNDIALS' to round-off (the tests bound the
+//! difference by the condition number and the length). The tridiagonal substitutions also flush
+//! subnormal results to zero ([`flush_subnormal`]), which changes an entry by less than the smallest
+//! normal number.
 //!
 //! A zero pivot is reported as SUNDIALS' band solver reports it: setup returns the recoverable
 //! `SUNLS_LUFACT_FAIL` and the last flag is the 1-based column of the zero pivot, so the integrator
@@ -610,9 +612,45 @@ mod tests {
         std::slice::from_raw_parts(s::N_VGetArrayPointer(v), n).to_vec()
     }
 
-    /// Factor and solve with both solvers; the Rust solution, its factors, and the largest
-    /// relative difference from SUNDIALS' (asserted below 1e-12; in fact zero).
-    unsafe fn compare(n: usize, mu: usize, ml: usize, kind: Kind, rng: &mut Lcg) -> (Factors, f64) {
+    /// kappa_inf(A) = ||A||_inf ||A^-1||_inf, A^-1 column by column from SUNDIALS' band solver
+    /// (factored already).
+    unsafe fn condition(ctx: &Context, reference: SUNLinearSolver, am: SUNMatrix, dense: &Dense) -> f64 {
+        let n = dense.n;
+        let mut row_sums = vec![0.0; n];
+        let (e, col) = (serial(ctx, &vec![0.0; n]), serial(ctx, &vec![0.0; n]));
+        for j in 0..n {
+            let mut unit = vec![0.0; n];
+            unit[j] = 1.0;
+            std::slice::from_raw_parts_mut(s::N_VGetArrayPointer(e), n).copy_from_slice(&unit);
+            assert_eq!(s::SUNLinSolSolve(reference, am, col, e, 0.0), 0);
+            row_sums.iter_mut().zip(values(col)).for_each(|(r, v)| *r += v.abs());
+        }
+        s::N_VDestroy(e);
+        s::N_VDestroy(col);
+        let inverse = row_sums.iter().fold(0.0, |m: f64, &v| m.max(v));
+        let a = (0..n).map(|i| dense.a[i * n..(i + 1) * n].iter().map(|v| v.abs()).sum::<f64>()).fold(0.0, f64::max);
+        a * inverse
+    }
+
+    /// gamma_k = k u / (1 - k u), u = 2^-53.
+    fn gamma(k: usize) -> f64 {
+        let ku = k as f64 * f64::EPSILON / 2.0;
+        ku / (1.0 - ku)
+    }
+
+    /// How far two backward-stable solutions of A x = b may lie apart, relative to ||x||_inf: LU with
+    /// partial pivoting gives the exact solution of (A + dA) x = b with ||dA||_inf <= gamma_3n rho
+    /// ||A||_inf, rho <= 2 the growth factor of a tridiagonal matrix (Higham, *Accuracy and
+    /// Stability of Numerical Algorithms*, theorems 9.5 and 9.14), so each solution lies within
+    /// 2 gamma_3n kappa_inf(A) of x to first order, and the two within twice that. (The Rust solver
+    /// and `bandGBTRS` differ only in the back substitution: reciprocal pivots and scaled rows.)
+    fn tridiagonal_bound(n: usize, kappa: f64) -> f64 {
+        4.0 * gamma(3 * n.max(1)) * kappa
+    }
+
+    /// Factor and solve with both solvers; the Rust solution's factors, the largest difference from
+    /// SUNDIALS' relative to the largest entry, and kappa_inf(A).
+    unsafe fn compare(n: usize, mu: usize, ml: usize, kind: Kind, rng: &mut Lcg) -> (Factors, f64, f64) {
         let ctx = Context::new().unwrap();
         let (am, bm, dense) = matrices(&ctx, n, mu, ml, kind, rng);
         let rhs: Vec<f64> = (0..n).map(|_| rng.symmetric()).collect();
@@ -631,7 +669,7 @@ mod tests {
         let (xr, xs) = (values(x_ref), values(x_rust));
         let scale = xr.iter().fold(0.0, |m: f64, v| m.max(v.abs()));
         let diff = xr.iter().zip(&xs).fold(0.0, |m: f64, (a, b)| m.max((a - b).abs())) / scale.max(f64::MIN_POSITIVE);
-        assert!(diff <= 1e-12, "{what}: relative difference {diff:e}");
+        let kappa = condition(&ctx, reference, am, &dense);
         // Independently of SUNDIALS: the residual is at round-off.
         let residual = dense.residual(&xs, &rhs);
         let a_max = dense.a.iter().fold(0.0, |m: f64, v| m.max(v.abs()));
@@ -648,20 +686,20 @@ mod tests {
         s::SUNLinSolFree(rust);
         s::SUNMatDestroy(am);
         s::SUNMatDestroy(bm);
-        (factors, diff)
+        (factors, diff, kappa)
     }
 
     #[test]
-    fn tridiagonal_matrices_solve_as_sundials_band_solver_does() {
+    fn tridiagonal_solutions_agree_with_sundials_band_solver_to_the_rounding_bound() {
         let mut rng = Lcg(1);
         let mut seen = Vec::new();
         for n in [1, 2, 3, 4, 7, 50, 401] {
             for kind in [Kind::Dominant, Kind::Random, Kind::Exchanges, Kind::BoundaryRow, Kind::Tie] {
                 for _ in 0..5 {
                     // SAFETY: the helpers create, use and free their SUNDIALS objects.
-                    let (factors, diff) = unsafe { compare(n, 1, 1, kind, &mut rng) };
-                    // The factors and substitutions are SUNDIALS' own expressions: bitwise equal.
-                    assert_eq!(diff, 0.0, "n={n} {kind:?}");
+                    let (factors, diff, kappa) = unsafe { compare(n, 1, 1, kind, &mut rng) };
+                    let bound = tridiagonal_bound(n, kappa);
+                    assert!(diff <= bound, "n={n} {kind:?}: relative difference {diff:e}, bound {bound:e}");
                     if kind == Kind::Dominant {
                         assert_eq!(factors, Factors::Thomas, "n={n}: a dominant matrix needs no exchanges");
                     }
@@ -682,8 +720,9 @@ mod tests {
             for (mu, ml) in [(0, 0), (0, 1), (1, 0), (2, 1), (1, 2), (3, 2), (2, 4)] {
                 for kind in [Kind::Dominant, Kind::Random, Kind::Exchanges, Kind::BoundaryRow, Kind::Tie] {
                     // SAFETY: as above.
-                    let (factors, diff) = unsafe { compare(n, mu, ml, kind, &mut rng) };
+                    let (factors, diff, _) = unsafe { compare(n, mu, ml, kind, &mut rng) };
                     assert_eq!(factors, Factors::Band);
+                    // The general LU evaluates `bandGBTRF`/`bandGBTRS`'s expressions: bitwise equal.
                     assert_eq!(diff, 0.0, "n={n} mu={mu} ml={ml} {kind:?}");
                 }
             }
@@ -738,10 +777,10 @@ mod tests {
 
     /// Solutions that decay from row to row into the subnormal range (as Newton corrections do ahead
     /// of a loading front): SUNDIALS carries subnormals, the Rust substitutions flush them to zero of
-    /// the same sign. Entries far above the subnormal range are bitwise SUNDIALS'; near it they differ
-    /// by the flushed amounts, i.e. absolutely by less than the smallest normal number.
+    /// the same sign. Every entry agrees with SUNDIALS' to the rounding bound plus the flushed amount
+    /// (less than the smallest normal number).
     #[test]
-    fn subnormal_entries_are_flushed_and_the_rest_is_sundials() {
+    fn subnormal_entries_are_flushed_and_the_rest_agrees_with_sundials() {
         let ctx = Context::new().unwrap();
         let n = 160;
         // Rows with IDA's boundary row (one exchange) and without: both tridiagonal paths.
@@ -774,11 +813,12 @@ mod tests {
                 let (xr, xs) = (values(x_ref), values(x_rust));
                 assert!(xr.iter().any(|v| v.is_subnormal()), "the case reaches the subnormal range");
                 assert!(!xs.iter().any(|v| v.is_subnormal()), "no subnormal survives");
+                // The matrices are diagonally dominant (|a_jj| >= 1, off-diagonal 1e-3 but for the
+                // boundary row), kappa_inf below 2.1e3 either way; the bound with kappa = 1e4.
+                let scale = xr.iter().fold(0.0, |m: f64, v| m.max(v.abs()));
+                let bound = tridiagonal_bound(n as usize, 1e4) * scale + f64::MIN_POSITIVE;
                 for (i, (a, b)) in xr.iter().zip(&xs).enumerate() {
-                    if a.abs() > 1e-290 {
-                        assert_eq!(a.to_bits(), b.to_bits(), "row {i}: {a:e} vs {b:e}");
-                    }
-                    assert!((a - b).abs() < f64::MIN_POSITIVE, "row {i}: {a:e} vs {b:e}");
+                    assert!((a - b).abs() <= bound, "row {i}: {a:e} vs {b:e}");
                 }
                 for v in [b, x_ref, x_rust] {
                     s::N_VDestroy(v);

@@ -1019,9 +1019,37 @@ mod tests {
         }
     }
 
+    /// gamma_k = k u / (1 - k u), u = 2^-53 (Higham, *Accuracy and Stability of Numerical
+    /// Algorithms*, section 3.1).
+    fn gamma(k: usize) -> f64 {
+        let ku = k as f64 * f64::EPSILON / 2.0;
+        ku / (1.0 - ku)
+    }
+
+    /// Two sums of the same n computed terms t_i in different orders: each lies within
+    /// gamma_{n-1} sum |t_i| of the exact sum of the t_i (recursive summation, Higham (4.4); the
+    /// lane sum's own bound, gamma_{n/8 + 6}, is smaller), so they differ by at most
+    /// 2 gamma_{n-1} sum |t_i|, i.e. relatively by 2 gamma_{n-1} kappa with kappa = sum |t_i| / |sum t_i|
+    /// the sum's condition number.
+    fn sums_agree(serial: f64, rust: f64, terms: impl Iterator<Item = f64>, what: &str) {
+        let (n, abs_sum) = terms.fold((0, 0.0), |(n, s), t: f64| (n + 1, s + t.abs()));
+        let bound = 2.0 * gamma(n.max(1)) * abs_sum * (1.0 + gamma(n.max(1)));
+        assert!((serial - rust).abs() <= bound, "{what}: serial {serial:e}, rust {rust:e}, bound {bound:e}");
+    }
+
+    /// Norms sqrt(S / n) (or sqrt S) of sums S of n non-negative terms: the sums agree relatively to
+    /// 2 gamma_{n-1} (condition 1), which the square root halves, plus a rounding each of the
+    /// division and the root in either: relatively (gamma_n + 4u).
+    fn norms_agree(serial: f64, rust: f64, n: usize, what: &str) {
+        let bound = (gamma(n.max(1)) + 2.0 * f64::EPSILON) * serial.max(rust);
+        // (An empty vector's norm is 0 / 0 in both.)
+        let ok = (serial - rust).abs() <= bound || (n == 0 && serial.is_nan() && rust.is_nan());
+        assert!(ok, "{what}: serial {serial:e}, rust {rust:e}, bound {bound:e}");
+    }
+
     #[test]
     #[cfg_attr(miri, ignore = "calls SUNDIALS (C), which Miri cannot run; see the miri module")]
-    fn reductions_match_the_serial_vector_exactly() {
+    fn reductions_agree_with_the_serial_vector_to_their_rounding_bound() {
         let ctx = Context::new().unwrap();
         let mut rng = Lcg(7);
         for n in LENGTHS {
@@ -1030,20 +1058,25 @@ mod tests {
                 let (x, y, w) =
                     (Pair::random(&ctx, &mut rng, n), Pair::random(&ctx, &mut rng, n), Pair::random(&ctx, &mut rng, n));
                 let id = Pair::new(&ctx, &(0..n).map(|i| [1.0, 0.0, -1.0, 1.0][i % 4]).collect::<Vec<_>>());
+                let (xv, yv, wv, idv) =
+                    (Pair::values(x.serial), Pair::values(y.serial), Pair::values(w.serial), Pair::values(id.serial));
+                let products = || xv.iter().zip(&yv).map(|(a, b)| a * b);
+                let squares = || xv.iter().zip(&wv).map(|(a, b)| (a * b) * (a * b));
+                let masked = || squares().zip(&idv).map(|(t, &m)| if m > 0.0 { t } else { 0.0 });
                 let what = |op: &str| format!("{op} n={n}");
-                exact(s::N_VDotProd(x.serial, y.serial), s::N_VDotProd(x.rust, y.rust), &what("dot"));
+                sums_agree(s::N_VDotProd(x.serial, y.serial), s::N_VDotProd(x.rust, y.rust), products(), &what("dot"));
                 let sq = s::N_VWSqrSumLocal(x.serial, w.serial);
-                exact(sq, s::N_VWSqrSumLocal(x.rust, w.rust), &what("weighted square sum"));
+                sums_agree(sq, s::N_VWSqrSumLocal(x.rust, w.rust), squares(), &what("weighted square sum"));
                 let sqm = s::N_VWSqrSumMaskLocal(x.serial, w.serial, id.serial);
-                exact(sqm, s::N_VWSqrSumMaskLocal(x.rust, w.rust, id.rust), &what("masked square sum"));
+                sums_agree(sqm, s::N_VWSqrSumMaskLocal(x.rust, w.rust, id.rust), masked(), &what("masked square sum"));
                 let norm = s::N_VWrmsNorm(x.serial, w.serial);
-                exact(norm, s::N_VWrmsNorm(x.rust, w.rust), &what("wrms norm"));
-                let masked = s::N_VWrmsNormMask(x.serial, w.serial, id.serial);
-                exact(masked, s::N_VWrmsNormMask(x.rust, w.rust, id.rust), &what("masked wrms norm"));
+                norms_agree(norm, s::N_VWrmsNorm(x.rust, w.rust), n, &what("wrms norm"));
+                let masked_norm = s::N_VWrmsNormMask(x.serial, w.serial, id.serial);
+                norms_agree(masked_norm, s::N_VWrmsNormMask(x.rust, w.rust, id.rust), n, &what("masked wrms norm"));
                 let l2 = s::N_VWL2Norm(x.serial, w.serial);
-                exact(l2, s::N_VWL2Norm(x.rust, w.rust), &what("wl2 norm"));
+                norms_agree(l2, s::N_VWL2Norm(x.rust, w.rust), n, &what("wl2 norm"));
                 let l1 = s::N_VL1Norm(x.serial);
-                exact(l1, s::N_VL1Norm(x.rust), &what("l1 norm"));
+                sums_agree(l1, s::N_VL1Norm(x.rust), xv.iter().copied(), &what("l1 norm"));
                 // Extremes are exact.
                 exact(s::N_VMaxNorm(x.serial), s::N_VMaxNorm(x.rust), &what("max norm"));
                 if n > 0 {
@@ -1060,13 +1093,13 @@ mod tests {
                 );
                 // Aliased reductions.
                 let xx = s::N_VDotProd(x.serial, x.serial);
-                exact(xx, s::N_VDotProd(x.rust, x.rust), &what("dot x x"));
+                sums_agree(xx, s::N_VDotProd(x.rust, x.rust), xv.iter().map(|a| a * a), &what("dot x x"));
                 let nx = s::N_VWrmsNorm(x.serial, x.serial);
-                exact(nx, s::N_VWrmsNorm(x.rust, x.rust), &what("wrms norm x x"));
+                norms_agree(nx, s::N_VWrmsNorm(x.rust, x.rust), n, &what("wrms norm x x"));
                 // The local versions are the global ones.
-                exact(s::N_VDotProdLocal(x.serial, y.serial), s::N_VDotProdLocal(x.rust, y.rust), &what("dot local"));
+                exact(s::N_VDotProdLocal(x.rust, y.rust), s::N_VDotProd(x.rust, y.rust), &what("dot local"));
                 exact(s::N_VMaxNormLocal(x.serial), s::N_VMaxNormLocal(x.rust), &what("max norm local"));
-                exact(s::N_VL1NormLocal(x.serial), s::N_VL1NormLocal(x.rust), &what("l1 local"));
+                exact(s::N_VL1NormLocal(x.rust), s::N_VL1Norm(x.rust), &what("l1 local"));
             }
         }
     }
@@ -1175,8 +1208,10 @@ mod tests {
                         let (mut d_s, mut d_r) = (vec![0.0; nvec], vec![0.0; nvec]);
                         s::N_VDotProdMulti(nvec as c_int, x.serial, ys_s.as_mut_ptr(), d_s.as_mut_ptr());
                         s::N_VDotProdMulti(nvec as c_int, x.rust, ys_r.as_mut_ptr(), d_r.as_mut_ptr());
+                        let xv = Pair::values(x.serial);
                         for (i, (a, b)) in d_s.iter().zip(&d_r).enumerate() {
-                            exact(*a, *b, &what(&format!("dot prod multi {i}")));
+                            let terms = xv.iter().zip(Pair::values(ys_s[i])).map(|(a, b)| a * b).collect::<Vec<_>>();
+                            sums_agree(*a, *b, terms.into_iter(), &what(&format!("dot prod multi {i}")));
                         }
                         let id = Pair::new(&ctx, &(0..n).map(|i| [1.0, 0.0][i % 2]).collect::<Vec<_>>());
                         s::N_VWrmsNormVectorArray(
@@ -1191,7 +1226,7 @@ mod tests {
                             ys_r.as_mut_ptr(),
                             d_r.as_mut_ptr(),
                         );
-                        d_s.iter().zip(&d_r).for_each(|(a, b)| exact(*a, *b, &what("wrms norm array")));
+                        d_s.iter().zip(&d_r).for_each(|(a, b)| norms_agree(*a, *b, n, &what("wrms norm array")));
                         s::N_VWrmsNormMaskVectorArray(
                             nvec as c_int,
                             xs_s.as_mut_ptr(),
@@ -1206,7 +1241,7 @@ mod tests {
                             id.rust,
                             d_r.as_mut_ptr(),
                         );
-                        d_s.iter().zip(&d_r).for_each(|(a, b)| exact(*a, *b, &what("masked wrms norm array")));
+                        d_s.iter().zip(&d_r).for_each(|(a, b)| norms_agree(*a, *b, n, &what("masked wrms norm array")));
                         // Array versions of linear sum, scale and const, with Z = Y and Z = X.
                         for (a, b) in COEFFICIENTS {
                             s::N_VLinearSumVectorArray(
