@@ -251,11 +251,16 @@ fn sum2(x: &[Real], y: &[Real], f: impl Fn(Real, Real) -> Real) -> Real {
 /// lets the compiler vectorise the block.
 #[inline(always)]
 fn blockwise(n: usize, mut f: impl FnMut(usize, usize)) {
+    // Full blocks with the constant width (so that `load` and `store` compile to whole-block moves),
+    // then the tail.
+    let full = n - n % LANES;
     let mut i = 0;
-    while i < n {
-        let w = LANES.min(n - i);
-        f(i, w);
-        i += w;
+    while i < full {
+        f(i, LANES);
+        i += LANES;
+    }
+    if full < n {
+        f(full, n - full);
     }
 }
 
@@ -568,21 +573,21 @@ unsafe extern "C" fn inv_test(x: N_Vector, z: N_Vector) -> c_int {
 /// (sound for any aliasing of c, x and m: [`blockwise`]).
 unsafe extern "C" fn constr_mask(c: N_Vector, x: N_Vector, m: N_Vector) -> c_int {
     let ((cp, cn), (xp, xn), (mp, mn)) = (parts(c), parts(x), parts(m));
-    let mut violated = 0.0;
+    let mut violated = false;
     blockwise(cn.min(xn).min(mn), |i, w| {
         // SAFETY: the block lies within all three arrays.
         let (cb, xb) = (load(cp, i, w), load(xp, i, w));
-        let mut mb = [0.0; LANES];
-        for ((m, &c), &x) in mb.iter_mut().zip(&cb).zip(&xb) {
+        let mut bad = [false; LANES];
+        for ((b, &c), &x) in bad.iter_mut().zip(&cb).zip(&xb) {
             let (strict, loose, p) = (c.abs() > 1.5, c.abs() > 0.5, x * c);
-            *m = ((c != 0.0) & ((strict & (p <= 0.0)) | (loose & (p < 0.0)))) as u8 as Real;
+            *b = (c != 0.0) & ((strict & (p <= 0.0)) | (loose & (p < 0.0)));
         }
         // Padding lanes have c = 0: never violated.
-        violated += mb.iter().sum::<Real>();
+        violated |= bad.iter().fold(false, |a, &b| a | b);
         // SAFETY: as above; no reference to m's data is alive.
-        store(mp, i, w, mb);
+        store(mp, i, w, bad.map(|b| b as u8 as Real));
     });
-    (violated == 0.0) as c_int
+    (!violated) as c_int
 }
 
 /// min over denom_i != 0 of num_i / denom_i, BIG_REAL if there is none; sequential, with the serial
@@ -631,29 +636,45 @@ unsafe fn reals_mut<'a>(n: c_int, v: *mut Real) -> Option<&'a mut [Real]> {
     count(n, v).map(|n| std::slice::from_raw_parts_mut(v, n))
 }
 
+/// Terms of [`linear_combination`] per pass over the data.
+const GROUP: usize = 8;
+
 /// z = sum c_i X_i with the values of the fallback loop, z = c_0 X_0 then z = z + c_i X_i for i = 1,
-/// 2, ... (its axpy), in one pass over the data: per block, the partial sum stays in registers, and a
-/// term whose X_i is z itself (i >= 1) reads the partial sum, as the loop's would.
+/// 2, ... (its axpy), in one pass over the data for up to [`GROUP`] terms: per block, the partial
+/// sum stays in registers, and a term whose X_i is z itself (i >= 1) reads the partial sum, as the
+/// loop's would. More terms take further passes, each starting from z (1 z is z exactly).
 unsafe extern "C" fn linear_combination(nvec: c_int, c: *mut Real, x: *mut N_Vector, z: N_Vector) -> c_int {
     let (Some(c), Some(x)) = (reals(nvec, c), vectors(nvec, x)) else {
         return -1;
     };
-    let (Some((&c0, c)), Some((&x0, x))) = (c.split_first(), x.split_first()) else {
-        return -1;
-    };
     let (zp, zn) = parts(z);
-    let n = x.iter().fold(zn.min(parts(x0).1), |n, &xi| n.min(parts(xi).1));
-    let x0p = parts(x0).0;
-    blockwise(n, |i, w| {
-        // SAFETY: every block lies within every array; z's data is written only by `store`.
-        let mut acc = load(x0p, i, w).map(|v| c0 * v);
-        for (&ci, &xi) in c.iter().zip(x) {
-            let xp = parts(xi).0;
-            let term = if xp == zp { acc } else { load(xp, i, w) };
-            acc.iter_mut().zip(term).for_each(|(a, v)| *a = *a + ci * v);
+    let n = x.iter().fold(zn, |n, &xi| n.min(parts(xi).1));
+    let mut terms = [(0.0, zp.cast_const()); GROUP];
+    let mut done = 0;
+    while done < c.len() {
+        // A later pass's first term is z itself.
+        let from = usize::from(done > 0);
+        if done > 0 {
+            terms[0] = (1.0, zp.cast_const());
         }
-        store(zp, i, w, acc);
-    });
+        let group = (c.len() - done).min(GROUP - from);
+        for ((t, &ci), &xi) in terms[from..].iter_mut().zip(&c[done..]).zip(&x[done..]).take(group) {
+            *t = (ci, parts(xi).0.cast_const());
+        }
+        let Some(((c0, p0), rest)) = terms.get(..from + group).and_then(|t| t.split_first()) else {
+            return -1;
+        };
+        blockwise(n, |i, w| {
+            // SAFETY: every block lies within every array; z's data is written only by `store`.
+            let mut acc = load(*p0, i, w).map(|v| c0 * v);
+            for &(ci, p) in rest {
+                let term = if p == zp.cast_const() { acc } else { load(p, i, w) };
+                acc.iter_mut().zip(term).for_each(|(a, v)| *a = *a + ci * v);
+            }
+            store(zp, i, w, acc);
+        });
+        done += group;
+    }
     0
 }
 
