@@ -11,7 +11,6 @@
 //!   vector has no fused operations, which is the serial vector's default: e.g. `N_VLinearCombination`
 //!   is `z = c0 X0`, then `z = z + ci Xi` per term. They are bitwise identical to the serial vector as
 //!   IDA and CVODE use it.
-//!   The fused ones make one pass over the data where the fallback makes one per term.
 //! - Sums (dot products, norms) are accumulated in [`LANES`] interleaved partial sums, which
 //!   vectorise, so they differ from the serial vector's left-to-right sums at round-off (within
 //!   the bound stated at [`sum3`]; the tests check it against SUNDIALS' sums), and the integrators'
@@ -251,16 +250,12 @@ fn sum2(x: &[Real], y: &[Real], f: impl Fn(Real, Real) -> Real) -> Real {
 /// lets the compiler vectorise the block.
 #[inline(always)]
 fn blockwise(n: usize, mut f: impl FnMut(usize, usize)) {
-    // Full blocks with the constant width (so that `load` and `store` compile to whole-block moves),
-    // then the tail.
-    let full = n - n % LANES;
+    // One call site, so that `f` is inlined; `load` and `store` branch on the width.
     let mut i = 0;
-    while i < full {
-        f(i, LANES);
-        i += LANES;
-    }
-    if full < n {
-        f(full, n - full);
+    while i < n {
+        let w = LANES.min(n - i);
+        f(i, w);
+        i += w;
     }
 }
 
@@ -636,51 +631,32 @@ unsafe fn reals_mut<'a>(n: c_int, v: *mut Real) -> Option<&'a mut [Real]> {
     count(n, v).map(|n| std::slice::from_raw_parts_mut(v, n))
 }
 
-/// Terms of [`linear_combination`] per pass over the data.
-const GROUP: usize = 8;
-
-/// z = sum c_i X_i with the values of the fallback loop, z = c_0 X_0 then z = z + c_i X_i for i = 1,
-/// 2, ... (its axpy), in one pass over the data for up to [`GROUP`] terms: per block, the partial
-/// sum stays in registers, and a term whose X_i is z itself (i >= 1) reads the partial sum, as the
-/// loop's would. More terms take further passes, each starting from z (1 z is z exactly).
+/// z = sum c_i X_i as z = c_0 X_0, then z = z + c_i X_i for i = 1, 2, ... (the axpy of the
+/// fallback loop). The first two terms go in one pass, (c_0 x_0) + (c_1 x_1) being the same rounding,
+/// unless X_1 is z, which must see z = c_0 X_0 first.
 unsafe extern "C" fn linear_combination(nvec: c_int, c: *mut Real, x: *mut N_Vector, z: N_Vector) -> c_int {
     let (Some(c), Some(x)) = (reals(nvec, c), vectors(nvec, x)) else {
         return -1;
     };
-    let (zp, zn) = parts(z);
-    let n = x.iter().fold(zn, |n, &xi| n.min(parts(xi).1));
-    let mut terms = [(0.0, zp.cast_const()); GROUP];
-    let mut done = 0;
-    while done < c.len() {
-        // A later pass's first term is z itself.
-        let from = usize::from(done > 0);
-        if done > 0 {
-            terms[0] = (1.0, zp.cast_const());
+    let mut terms = c.iter().copied().zip(x.iter().copied()).peekable();
+    let Some((c0, x0)) = terms.next() else {
+        return -1;
+    };
+    match terms.peek() {
+        Some(&(c1, x1)) if !same(x1, z) => {
+            map2(x0, x1, z, |a, b| c0 * a + c1 * b);
+            terms.next();
         }
-        let group = (c.len() - done).min(GROUP - from);
-        for ((t, &ci), &xi) in terms[from..].iter_mut().zip(&c[done..]).zip(&x[done..]).take(group) {
-            *t = (ci, parts(xi).0.cast_const());
-        }
-        let Some(((c0, p0), rest)) = terms.get(..from + group).and_then(|t| t.split_first()) else {
-            return -1;
-        };
-        blockwise(n, |i, w| {
-            // SAFETY: every block lies within every array; z's data is written only by `store`.
-            let mut acc = load(*p0, i, w).map(|v| c0 * v);
-            for &(ci, p) in rest {
-                let term = if p == zp.cast_const() { acc } else { load(p, i, w) };
-                acc.iter_mut().zip(term).for_each(|(a, v)| *a = *a + ci * v);
-            }
-            store(zp, i, w, acc);
-        });
-        done += group;
+        _ => scale(c0, x0, z),
+    }
+    for (ci, xi) in terms {
+        map2(xi, z, z, |x, z| z + ci * x);
     }
     0
 }
 
-/// Z_i = a_i x + Y_i with the values of `N_VLinearSum(a_i, x, 1, Y_i, Z_i)` (a x + y, exact for
-/// a = +-1 too) in one pass over the data: per block, the terms in order, so that when x or some Y_j
-/// is some Z_i, later terms see it updated, as the fallback loop's passes do.
+/// Z_i = a_i x + Y_i, one pass per i (x may be some Z_j, which later passes then see updated, as in
+/// the fallback loop).
 unsafe extern "C" fn scale_add_multi(
     nvec: c_int,
     a: *mut Real,
@@ -691,18 +667,9 @@ unsafe extern "C" fn scale_add_multi(
     let (Some(a), Some(y), Some(z)) = (reals(nvec, a), vectors(nvec, y), vectors(nvec, z)) else {
         return -1;
     };
-    let (xp, xn) = parts(x);
-    let n = y.iter().chain(z).fold(xn, |n, &v| n.min(parts(v).1));
-    blockwise(n, |i, w| {
-        for ((&ai, &yi), &zi) in a.iter().zip(y).zip(z) {
-            // SAFETY: every block lies within every array; data is written only by `store`, after
-            // the block's loads.
-            let (xb, yb) = (load(xp, i, w), load(parts(yi).0, i, w));
-            let mut zb = [0.0; LANES];
-            zb.iter_mut().zip(xb).zip(yb).for_each(|((z, x), y)| *z = ai * x + y);
-            store(parts(zi).0, i, w, zb);
-        }
-    });
+    for ((&ai, &yi), &zi) in a.iter().zip(y).zip(z) {
+        linear_sum(ai, x, 1.0, yi, zi);
+    }
     0
 }
 
