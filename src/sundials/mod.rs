@@ -7,6 +7,7 @@
 
 mod callback;
 mod context;
+mod core;
 mod cvode;
 mod error;
 mod floor;
@@ -29,10 +30,10 @@ mod ffi {
 
 pub use callback::{CallbackError, CallbackResult};
 pub use context::sundials_version;
-pub use cvode::{Cvode, OdeJacobian, Rhs};
+pub use cvode::{Cvode, OdeClosures, OdeEquations};
 pub use error::Error;
 pub use floor::StepKernels;
-pub use ida::{DaeJacobian, Ida, Residual};
+pub use ida::{DaeClosures, DaeEquations, Ida};
 pub use linear::{LinearSolverKind, MatrixSink};
 pub use sparse::Pattern;
 pub use vector::NVector;
