@@ -35,6 +35,28 @@ fn bench_runs_on_a_tiny_grid_and_writes_its_table_csv_and_svg() {
         let ran = rows.iter().filter(|r| r.starts_with(peer)).count();
         assert!(ran == 4 || stdout.contains(&format!("peer skipped: {peer}")), "{peer}: {ran} rows\n{stdout}");
     }
+    // The floor: a table per model at the bench's meshes and at 400 and 6,400 cells, and every band
+    // run's floor per step (positive, finite), none for the sparse paths and the peers.
+    let header = csv.lines().next().unwrap().split(',').collect::<Vec<_>>();
+    let floor = header.iter().position(|&c| c == "floor_per_step").expect("a floor_per_step column");
+    for row in &rows {
+        let value = row.split(',').nth(floor).unwrap();
+        if row.starts_with("tendon ida/band,") || row.starts_with("tendon cvode/band,") {
+            let f: f64 = value.parse().unwrap_or_else(|_| panic!("{row}: floor {value:?}"));
+            assert!(f > 0.0 && f.is_finite(), "{row}");
+        } else {
+            assert!(value.is_empty(), "{row}: floor {value:?}");
+        }
+    }
+    for model in ["FIB", "NH"] {
+        let table = stdout.split(&format!("{model} floor:")).nth(1).expect("a floor table per model");
+        for cells in ["20", "40", "400", "6400"] {
+            assert!(
+                table.lines().take(6).any(|l| l.split_whitespace().next() == Some(cells)),
+                "{model} {cells}\n{table}"
+            );
+        }
+    }
     // Per phase: the counters of each run's phases add up to its totals, over contiguous phases from
     // t = 0 to t2 = 21.
     let phases = std::fs::read_to_string(out.join("bench_phases.csv")).unwrap();
