@@ -1,6 +1,7 @@
 //! Scenario files: the TOML schema, its validation (every key checked before any work, errors naming
 //! the file, the key and what is allowed), and the resolved, non-dimensional [`Scene`].
 
+mod fibrils;
 mod heterogeneity;
 mod load;
 pub mod memory;
@@ -60,6 +61,10 @@ pub struct Material {
     pub permeability: Permeability,
     #[serde(rename = "permeability")]
     pub permeability_name: &'static str,
+    /// The FIB model's recruitment law, crimped stiffness and damage (default: the paper's). Recorded
+    /// only when not the default, so that the paper's scenes keep the identity (scene_hash) they had.
+    #[serde(skip_serializing_if = "crate::physics::recruitment::Fibrils::is_paper")]
+    pub fibrils: crate::physics::recruitment::Fibrils,
 }
 
 /// Which integrator and linear algebra to use.
@@ -129,6 +134,9 @@ pub enum Quantity {
     PermeabilityFactor,
     CF,
     Theta0,
+    TautArea,
+    Broken,
+    Intact,
 }
 
 /// What a quantity needs of the law.
@@ -162,7 +170,7 @@ const fn spec(
 
 /// Every output quantity, in the paper's panel order (figures draw panels in this order); columns,
 /// `[output]` validation and figure panels read this list.
-pub const QUANTITIES: [QuantitySpec; 15] = [
+pub const QUANTITIES: [QuantitySpec; 18] = [
     spec(Quantity::Stress, "stress", "effective stress", "s′/E_f", Requires::Any),
     spec(Quantity::Phi, "phi", "porosity (strain)", "φ", Requires::Any),
     spec(Quantity::U, "U", "displacement", "U", Requires::Any),
@@ -178,6 +186,9 @@ pub const QUANTITIES: [QuantitySpec; 15] = [
     spec(Quantity::PermeabilityFactor, "permeability_factor", "permeability multiplier", "κ", Requires::Any),
     spec(Quantity::CF, "c_f", "fibril fraction", "c_f", Requires::Fibrils),
     spec(Quantity::Theta0, "theta_0", "crimp angle", "θ₀", Requires::Fibrils),
+    spec(Quantity::TautArea, "taut_area_fraction", "taut fibril area fraction", "F", Requires::Fibrils),
+    spec(Quantity::Broken, "broken_fraction", "broken fibril fraction", "β", Requires::Fibrils),
+    spec(Quantity::Intact, "intact_fraction", "intact fibril fraction", "1 − β", Requires::Fibrils),
 ];
 
 impl Quantity {
@@ -318,7 +329,11 @@ impl Scene {
         if self.heterogeneity.is_uniform() {
             return FiniteVolume::new(model.law(&self.material), permeability, self.cells);
         }
-        let medium = Medium::new(self.cells, |z| self.law_at(model, z), |z| self.parameters_at(z).permeability_factor);
+        let mut medium =
+            Medium::new(self.cells, |z| self.law_at(model, z), |z| self.parameters_at(z).permeability_factor);
+        if self.heterogeneity.scales_one_law() {
+            medium = medium.with_common_law(model.law(&self.material), |z| self.parameters_at(z).stiffness);
+        }
         FiniteVolume::heterogeneous(self.law_at(model, 0.0), permeability, medium)
     }
 }

@@ -41,6 +41,9 @@ struct RawMaterial {
     #[serde(rename = "Phi_0")]
     phi_0: Option<f64>,
     permeability: Option<String>,
+    crimped_stiffness: Option<f64>,
+    recruitment: Option<toml::Table>,
+    breaking: Option<toml::Table>,
 }
 
 #[derive(Deserialize, Default)]
@@ -172,7 +175,13 @@ impl Checker<'_> {
         self.check(key, value, value > 0.0, "a positive time")
     }
 
-    fn material(&self, raw: &RawMaterial, base: Option<&Material>, section: &str) -> Result<Material, SceneError> {
+    /// The material of a section, and a broken fraction's profile along Z if it was given as one.
+    fn material(
+        &self,
+        raw: &RawMaterial,
+        base: Option<&Material>,
+        section: &str,
+    ) -> Result<(Material, Option<Profile>), SceneError> {
         let key = |k: &str| format!("[{section}] {k}");
         let e_f = self.check(
             &key("E_f"),
@@ -231,7 +240,15 @@ impl Checker<'_> {
             "constant-mobility" => Permeability::ConstantMobility,
             _ => Permeability::KozenyCarman { phi_0 },
         };
-        Ok(Material {
+        let fibrils = super::fibrils::Raw {
+            recruitment: raw.recruitment.as_ref(),
+            breaking: raw.breaking.as_ref(),
+            crimped_stiffness: raw.crimped_stiffness,
+            dir: Path::new(self.file).parent().unwrap_or(Path::new("")),
+        };
+        let (fibrils, broken_along_z) =
+            super::fibrils::parse(&fibrils, base.map(|b| &b.fibrils), section, self.file, theta_0)?;
+        let material = Material {
             e_f_gpa: e_f,
             e_m: e_m / e_f,
             e_t: e_t / e_f,
@@ -242,7 +259,9 @@ impl Checker<'_> {
             phi_0,
             permeability,
             permeability_name,
-        })
+            fibrils,
+        };
+        Ok((material, broken_along_z))
     }
 }
 
@@ -475,9 +494,11 @@ pub(super) fn parse(text: &str, file: &str, name: &str, overrides: &Overrides) -
     let raw: RawScene =
         serde_path_to_error::deserialize(toml::Deserializer::new(text)).map_err(|e| toml_error(text, file, &e))?;
     let c = Checker { file, text };
-    let material = c.material(&raw.material, None, "material")?;
-    let heterogeneity =
+    let (material, broken_along_z) = c.material(&raw.material, None, "material")?;
+    let mut heterogeneity =
         heterogeneity::parse(&raw.heterogeneity, file, Path::new(file).parent().unwrap_or(Path::new("")))?;
+
+    heterogeneity.broken = broken_along_z;
 
     let models = match &raw.models {
         None if raw.laws.is_some() => Vec::new(),
@@ -499,6 +520,17 @@ pub(super) fn parse(text: &str, file: &str, name: &str, overrides: &Overrides) -
         }
     };
 
+    // Fibril keys that no model uses would be silently ignored.
+    if material.fibrils != Default::default() && !models.is_empty() && !models.iter().any(|m| m.has_fibrils(&material))
+    {
+        let given =
+            [("recruitment", raw.material.recruitment.is_some()), ("breaking", raw.material.breaking.is_some())];
+        let key = given
+            .iter()
+            .find(|g| g.1)
+            .map_or("[material] crimped_stiffness".to_string(), |g| format!("[material.{}]", g.0));
+        return Err(c.err(&key, "not used: only the FIB model has fibrils, and it is not in models"));
+    }
     let load = match &raw.load {
         Some(l) => Some(super::load::parse(&c, l, material.e_f_gpa)?),
         None if !models.is_empty() => {
@@ -699,11 +731,14 @@ pub(super) fn parse(text: &str, file: &str, name: &str, overrides: &Overrides) -
                         format!("\"{}\" is not allowed: must be {}", set.model, Model::choices()),
                     )
                 })?;
-                sets.push(LawSet {
-                    label: set.label.clone(),
-                    model,
-                    material: c.material(&set.material, Some(&material), &section)?,
-                });
+                let (set_material, along_z) = c.material(&set.material, Some(&material), &section)?;
+                if along_z.is_some() {
+                    return Err(c.err(
+                        &format!("[{section}.breaking] broken.fraction"),
+                        "a profile along Z is not allowed in a law set (a law is tabulated at one point): give a number",
+                    ));
+                }
+                sets.push(LawSet { label: set.label.clone(), model, material: set_material });
             }
             Some(Laws { phi_min, phi_max, points: points as usize, sets })
         }
