@@ -11,11 +11,10 @@
 //!   vector has no fused operations, which is the serial vector's default: e.g. `N_VLinearCombination`
 //!   is `z = c0 X0`, then `z = z + ci Xi` per term. They are bitwise identical to the serial vector as
 //!   IDA and CVODE use it.
-//! - Sums (dot products, norms) are accumulated left to right from 0, as in the serial vector, so
-//!   they are bitwise identical as well, and with them the integrators' step sequences: a run with
-//!   `kernels = "rust"` takes the steps of `kernels = "sundials"` and writes the same numbers. (Sums in
-//!   8 interleaved partial sums vectorise but differ at round-off; on the fig6b FIB scene that turned
-//!   3720 IDA steps into 3743 and saved 4-12% of the CPU time, not worth losing identical results.)
+//! - Sums (dot products, norms) are accumulated in [`LANES`] interleaved partial sums, which
+//!   vectorise, so they differ from the serial vector's left-to-right sums at round-off (within
+//!   the bound stated at [`sum3`]; the tests check it against SUNDIALS' sums), and the integrators'
+//!   step sequences differ from `kernels = "sundials"` as round-off moves them.
 //!   Maxima and minima are exact in any order and are taken in [`LANES`] lanes.
 //!
 //! Aliasing: SUNDIALS passes one vector as several arguments (`N_VLinearSum(a, x, b, y, x)`,
@@ -209,16 +208,83 @@ unsafe fn map2(x: N_Vector, y: N_Vector, z: N_Vector, f: impl Fn(Real, Real) -> 
     }
 }
 
-/// sum_i f(x_i), left to right from 0 (the serial vector's order).
+/// sum_i f(x_i, y_i, z_i) over the common length, in [`LANES`] interleaved partial sums (term i in
+/// lane i mod LANES) added pairwise, then the tail left to right. Each term is the serial vector's;
+/// only the order of the additions differs, and its error bound, (n / LANES + 2 log2 LANES) u
+/// sum |terms| (u = 2^-53), is below the serial loop's (n - 1) u sum |terms|.
 #[inline(always)]
-fn sum1(x: &[Real], f: impl Fn(Real) -> Real) -> Real {
-    x.iter().fold(0.0, |s, &a| s + f(a))
+fn sum3(x: &[Real], y: &[Real], z: &[Real], f: impl Fn(Real, Real, Real) -> Real) -> Real {
+    let n = x.len().min(y.len()).min(z.len());
+    let (Some(x), Some(y), Some(z)) = (x.get(..n), y.get(..n), z.get(..n)) else { return 0.0 };
+    let ((xc, xt), (yc, yt), (zc, zt)) = (x.as_chunks::<LANES>(), y.as_chunks::<LANES>(), z.as_chunks::<LANES>());
+    let mut acc = [0.0; LANES];
+    for ((a, b), c) in xc.iter().zip(yc).zip(zc) {
+        for (((s, &a), &b), &c) in acc.iter_mut().zip(a).zip(b).zip(c) {
+            *s += f(a, b, c);
+        }
+    }
+    let mut width = LANES;
+    while width > 1 {
+        width /= 2;
+        let (low, high) = acc.split_at_mut(width);
+        low.iter_mut().zip(high.iter()).for_each(|(l, &h)| *l += h);
+    }
+    xt.iter().zip(yt).zip(zt).fold(acc[0], |s, ((&a, &b), &c)| s + f(a, b, c))
 }
 
-/// sum_i f(x_i, y_i) over the common length, left to right from 0.
+/// sum_i f(x_i) (see [`sum3`]).
+#[inline(always)]
+fn sum1(x: &[Real], f: impl Fn(Real) -> Real) -> Real {
+    sum3(x, x, x, |a, _, _| f(a))
+}
+
+/// sum_i f(x_i, y_i) over the common length (see [`sum3`]).
 #[inline(always)]
 fn sum2(x: &[Real], y: &[Real], f: impl Fn(Real, Real) -> Real) -> Real {
-    x.iter().zip(y).fold(0.0, |s, (&a, &b)| s + f(a, b))
+    sum3(x, y, y, |a, b, _| f(a, b))
+}
+
+/// Element-wise work over `n` elements in blocks of [`LANES`] (the last one partial): `f(i, w)` for
+/// the block at offset i of width w. With [`load`] and [`store`] a block is read whole into
+/// registers before it is written back, which is sound for any aliasing of the arrays involved and
+/// lets the compiler vectorise the block.
+#[inline(always)]
+fn blockwise(n: usize, mut f: impl FnMut(usize, usize)) {
+    // One call site, so that `f` is inlined; `load` and `store` branch on the width.
+    let mut i = 0;
+    while i < n {
+        let w = LANES.min(n - i);
+        f(i, w);
+        i += w;
+    }
+}
+
+/// The w <= LANES elements at p + i, zero-padded.
+///
+/// # Safety
+/// p + i .. p + i + w must be readable.
+#[inline(always)]
+unsafe fn load(p: *const Real, i: usize, w: usize) -> [Real; LANES] {
+    let mut block = [0.0; LANES];
+    if w == LANES {
+        block = p.add(i).cast::<[Real; LANES]>().read_unaligned();
+    } else {
+        ptr::copy_nonoverlapping(p.add(i), block.as_mut_ptr(), w.min(LANES));
+    }
+    block
+}
+
+/// Write the first w <= LANES elements of `block` to p + i.
+///
+/// # Safety
+/// p + i .. p + i + w must be writable, and no reference to them may be alive.
+#[inline(always)]
+unsafe fn store(p: *mut Real, i: usize, w: usize, block: [Real; LANES]) {
+    if w == LANES {
+        p.add(i).cast::<[Real; LANES]>().write_unaligned(block);
+    } else {
+        ptr::copy_nonoverlapping(block.as_ptr(), p.add(i), w.min(LANES));
+    }
 }
 
 /// `better(f(x_i), current)` folded over x from `start`, lane-wise then across lanes. For the
@@ -441,9 +507,9 @@ unsafe extern "C" fn wsqr_sum(x: N_Vector, w: N_Vector) -> Real {
     sum2(data(x), data(w), |x, w| sq(x * w))
 }
 
-/// sum over id_i > 0 of (x_i w_i)^2.
+/// sum over id_i > 0 of (x_i w_i)^2 (a masked term adds 0, as exact as skipping it).
 unsafe extern "C" fn wsqr_sum_mask(x: N_Vector, w: N_Vector, id: N_Vector) -> Real {
-    data(x).iter().zip(data(w)).zip(data(id)).fold(0.0, |s, ((&x, &w), &id)| if id > 0.0 { s + sq(x * w) } else { s })
+    sum3(data(x), data(w), data(id), |x, w, id| if id > 0.0 { sq(x * w) } else { 0.0 })
 }
 
 unsafe extern "C" fn wrms_norm(x: N_Vector, w: N_Vector) -> Real {
@@ -498,19 +564,24 @@ unsafe extern "C" fn inv_test(x: N_Vector, z: N_Vector) -> c_int {
 }
 
 /// m_i = 1 where x_i violates constraint c_i (|c| = 2: x > 0, |c| = 1: x >= 0, sign of c), else 0.
-/// Rare (IDA/CVODE call it only with constraints set), so a plain loop over raw pointers, which is
-/// sound for any aliasing of c, x and m because element i is read before it is written.
+/// IDA and CVODE call it after every Newton solve when constraints are set; branch-free, in blocks
+/// (sound for any aliasing of c, x and m: [`blockwise`]).
 unsafe extern "C" fn constr_mask(c: N_Vector, x: N_Vector, m: N_Vector) -> c_int {
     let ((cp, cn), (xp, xn), (mp, mn)) = (parts(c), parts(x), parts(m));
-    let n = cn.min(xn).min(mn);
     let mut violated = false;
-    for i in 0..n {
-        // SAFETY: i < the length of all three arrays.
-        let (ci, xi) = (cp.add(i).read(), xp.add(i).read());
-        let test = ci != 0.0 && ((ci.abs() > 1.5 && xi * ci <= 0.0) || (ci.abs() > 0.5 && xi * ci < 0.0));
-        mp.add(i).write(if test { 1.0 } else { 0.0 });
-        violated |= test;
-    }
+    blockwise(cn.min(xn).min(mn), |i, w| {
+        // SAFETY: the block lies within all three arrays.
+        let (cb, xb) = (load(cp, i, w), load(xp, i, w));
+        let mut bad = [false; LANES];
+        for ((b, &c), &x) in bad.iter_mut().zip(&cb).zip(&xb) {
+            let (strict, loose, p) = (c.abs() > 1.5, c.abs() > 0.5, x * c);
+            *b = (c != 0.0) & ((strict & (p <= 0.0)) | (loose & (p < 0.0)));
+        }
+        // Padding lanes have c = 0: never violated.
+        violated |= bad.iter().fold(false, |a, &b| a | b);
+        // SAFETY: as above; no reference to m's data is alive.
+        store(mp, i, w, bad.map(|b| b as u8 as Real));
+    });
     (!violated) as c_int
 }
 
@@ -936,9 +1007,37 @@ mod tests {
         }
     }
 
+    /// gamma_k = k u / (1 - k u), u = 2^-53 (Higham, *Accuracy and Stability of Numerical
+    /// Algorithms*, section 3.1).
+    fn gamma(k: usize) -> f64 {
+        let ku = k as f64 * f64::EPSILON / 2.0;
+        ku / (1.0 - ku)
+    }
+
+    /// Two sums of the same n computed terms t_i in different orders: each lies within
+    /// gamma_{n-1} sum |t_i| of the exact sum of the t_i (recursive summation, Higham (4.4); the
+    /// lane sum's own bound, gamma_{n/8 + 6}, is smaller), so they differ by at most
+    /// 2 gamma_{n-1} sum |t_i|, i.e. relatively by 2 gamma_{n-1} kappa with kappa = sum |t_i| / |sum t_i|
+    /// the sum's condition number.
+    fn sums_agree(serial: f64, rust: f64, terms: impl Iterator<Item = f64>, what: &str) {
+        let (n, abs_sum) = terms.fold((0, 0.0), |(n, s), t: f64| (n + 1, s + t.abs()));
+        let bound = 2.0 * gamma(n.max(1)) * abs_sum * (1.0 + gamma(n.max(1)));
+        assert!((serial - rust).abs() <= bound, "{what}: serial {serial:e}, rust {rust:e}, bound {bound:e}");
+    }
+
+    /// Norms sqrt(S / n) (or sqrt S) of sums S of n non-negative terms: the sums agree relatively to
+    /// 2 gamma_{n-1} (condition 1), which the square root halves, plus a rounding each of the
+    /// division and the root in either: relatively (gamma_n + 4u).
+    fn norms_agree(serial: f64, rust: f64, n: usize, what: &str) {
+        let bound = (gamma(n.max(1)) + 2.0 * f64::EPSILON) * serial.max(rust);
+        // (An empty vector's norm is 0 / 0 in both.)
+        let ok = (serial - rust).abs() <= bound || (n == 0 && serial.is_nan() && rust.is_nan());
+        assert!(ok, "{what}: serial {serial:e}, rust {rust:e}, bound {bound:e}");
+    }
+
     #[test]
     #[cfg_attr(miri, ignore = "calls SUNDIALS (C), which Miri cannot run; see the miri module")]
-    fn reductions_match_the_serial_vector_exactly() {
+    fn reductions_agree_with_the_serial_vector_to_their_rounding_bound() {
         let ctx = Context::new().unwrap();
         let mut rng = Lcg(7);
         for n in LENGTHS {
@@ -947,20 +1046,25 @@ mod tests {
                 let (x, y, w) =
                     (Pair::random(&ctx, &mut rng, n), Pair::random(&ctx, &mut rng, n), Pair::random(&ctx, &mut rng, n));
                 let id = Pair::new(&ctx, &(0..n).map(|i| [1.0, 0.0, -1.0, 1.0][i % 4]).collect::<Vec<_>>());
+                let (xv, yv, wv, idv) =
+                    (Pair::values(x.serial), Pair::values(y.serial), Pair::values(w.serial), Pair::values(id.serial));
+                let products = || xv.iter().zip(&yv).map(|(a, b)| a * b);
+                let squares = || xv.iter().zip(&wv).map(|(a, b)| (a * b) * (a * b));
+                let masked = || squares().zip(&idv).map(|(t, &m)| if m > 0.0 { t } else { 0.0 });
                 let what = |op: &str| format!("{op} n={n}");
-                exact(s::N_VDotProd(x.serial, y.serial), s::N_VDotProd(x.rust, y.rust), &what("dot"));
+                sums_agree(s::N_VDotProd(x.serial, y.serial), s::N_VDotProd(x.rust, y.rust), products(), &what("dot"));
                 let sq = s::N_VWSqrSumLocal(x.serial, w.serial);
-                exact(sq, s::N_VWSqrSumLocal(x.rust, w.rust), &what("weighted square sum"));
+                sums_agree(sq, s::N_VWSqrSumLocal(x.rust, w.rust), squares(), &what("weighted square sum"));
                 let sqm = s::N_VWSqrSumMaskLocal(x.serial, w.serial, id.serial);
-                exact(sqm, s::N_VWSqrSumMaskLocal(x.rust, w.rust, id.rust), &what("masked square sum"));
+                sums_agree(sqm, s::N_VWSqrSumMaskLocal(x.rust, w.rust, id.rust), masked(), &what("masked square sum"));
                 let norm = s::N_VWrmsNorm(x.serial, w.serial);
-                exact(norm, s::N_VWrmsNorm(x.rust, w.rust), &what("wrms norm"));
-                let masked = s::N_VWrmsNormMask(x.serial, w.serial, id.serial);
-                exact(masked, s::N_VWrmsNormMask(x.rust, w.rust, id.rust), &what("masked wrms norm"));
+                norms_agree(norm, s::N_VWrmsNorm(x.rust, w.rust), n, &what("wrms norm"));
+                let masked_norm = s::N_VWrmsNormMask(x.serial, w.serial, id.serial);
+                norms_agree(masked_norm, s::N_VWrmsNormMask(x.rust, w.rust, id.rust), n, &what("masked wrms norm"));
                 let l2 = s::N_VWL2Norm(x.serial, w.serial);
-                exact(l2, s::N_VWL2Norm(x.rust, w.rust), &what("wl2 norm"));
+                norms_agree(l2, s::N_VWL2Norm(x.rust, w.rust), n, &what("wl2 norm"));
                 let l1 = s::N_VL1Norm(x.serial);
-                exact(l1, s::N_VL1Norm(x.rust), &what("l1 norm"));
+                sums_agree(l1, s::N_VL1Norm(x.rust), xv.iter().copied(), &what("l1 norm"));
                 // Extremes are exact.
                 exact(s::N_VMaxNorm(x.serial), s::N_VMaxNorm(x.rust), &what("max norm"));
                 if n > 0 {
@@ -977,13 +1081,13 @@ mod tests {
                 );
                 // Aliased reductions.
                 let xx = s::N_VDotProd(x.serial, x.serial);
-                exact(xx, s::N_VDotProd(x.rust, x.rust), &what("dot x x"));
+                sums_agree(xx, s::N_VDotProd(x.rust, x.rust), xv.iter().map(|a| a * a), &what("dot x x"));
                 let nx = s::N_VWrmsNorm(x.serial, x.serial);
-                exact(nx, s::N_VWrmsNorm(x.rust, x.rust), &what("wrms norm x x"));
+                norms_agree(nx, s::N_VWrmsNorm(x.rust, x.rust), n, &what("wrms norm x x"));
                 // The local versions are the global ones.
-                exact(s::N_VDotProdLocal(x.serial, y.serial), s::N_VDotProdLocal(x.rust, y.rust), &what("dot local"));
+                exact(s::N_VDotProdLocal(x.rust, y.rust), s::N_VDotProd(x.rust, y.rust), &what("dot local"));
                 exact(s::N_VMaxNormLocal(x.serial), s::N_VMaxNormLocal(x.rust), &what("max norm local"));
-                exact(s::N_VL1NormLocal(x.serial), s::N_VL1NormLocal(x.rust), &what("l1 local"));
+                exact(s::N_VL1NormLocal(x.rust), s::N_VL1Norm(x.rust), &what("l1 local"));
             }
         }
     }
@@ -1092,8 +1196,10 @@ mod tests {
                         let (mut d_s, mut d_r) = (vec![0.0; nvec], vec![0.0; nvec]);
                         s::N_VDotProdMulti(nvec as c_int, x.serial, ys_s.as_mut_ptr(), d_s.as_mut_ptr());
                         s::N_VDotProdMulti(nvec as c_int, x.rust, ys_r.as_mut_ptr(), d_r.as_mut_ptr());
+                        let xv = Pair::values(x.serial);
                         for (i, (a, b)) in d_s.iter().zip(&d_r).enumerate() {
-                            exact(*a, *b, &what(&format!("dot prod multi {i}")));
+                            let terms = xv.iter().zip(Pair::values(ys_s[i])).map(|(a, b)| a * b).collect::<Vec<_>>();
+                            sums_agree(*a, *b, terms.into_iter(), &what(&format!("dot prod multi {i}")));
                         }
                         let id = Pair::new(&ctx, &(0..n).map(|i| [1.0, 0.0][i % 2]).collect::<Vec<_>>());
                         s::N_VWrmsNormVectorArray(
@@ -1108,7 +1214,7 @@ mod tests {
                             ys_r.as_mut_ptr(),
                             d_r.as_mut_ptr(),
                         );
-                        d_s.iter().zip(&d_r).for_each(|(a, b)| exact(*a, *b, &what("wrms norm array")));
+                        d_s.iter().zip(&d_r).for_each(|(a, b)| norms_agree(*a, *b, n, &what("wrms norm array")));
                         s::N_VWrmsNormMaskVectorArray(
                             nvec as c_int,
                             xs_s.as_mut_ptr(),
@@ -1123,7 +1229,7 @@ mod tests {
                             id.rust,
                             d_r.as_mut_ptr(),
                         );
-                        d_s.iter().zip(&d_r).for_each(|(a, b)| exact(*a, *b, &what("masked wrms norm array")));
+                        d_s.iter().zip(&d_r).for_each(|(a, b)| norms_agree(*a, *b, n, &what("masked wrms norm array")));
                         // Array versions of linear sum, scale and const, with Z = Y and Z = X.
                         for (a, b) in COEFFICIENTS {
                             s::N_VLinearSumVectorArray(
