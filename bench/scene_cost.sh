@@ -3,7 +3,7 @@
 # it is (homogeneous), through the heterogeneous path with profiles that are exactly 1 (gaussian,
 # depth 0: the same physics, so the same steps), with the authors' damage at Z = 0.5 (stiffness and
 # permeability, depth 0.5, width 0.1), and displacement-controlled (scenarios/displacement/
-# stretch_and_return_fib.toml with the same material), at 400 and 1,600 cells, both methods. Each row
+# stretch_and_return_fib.toml with the same material), at 1,600 and 6,400 cells (CELLS="..." for others), both methods. Each row
 # is the median of REPEAT runs by wall time; "per step" is wall seconds over steps and "ratio" is
 # against the homogeneous row of the same mesh and method. With BASELINE (another tendon executable,
 # e.g. one built from a commit before heterogeneous materials) the homogeneous scene is also run with it.
@@ -44,7 +44,7 @@ median_of() {
 echo "load average before: $(cut -d' ' -f1-3 /proc/loadavg), $(nproc) cores"
 echo "| cells | method | scene | steps | wall s | per step (us) | ratio |"
 echo "|---:|---|---|---:|---:|---:|---:|"
-for cells in 400 1600; do
+for cells in ${CELLS:-1600 6400}; do
   for method in ida cvode; do
     {
       echo "homogeneous $(median_of "$tendon" "$dir/homogeneous.toml" "$cells" "$method")"

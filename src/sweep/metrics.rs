@@ -234,7 +234,9 @@ pub fn metrics_scene(scene: &Scene, metrics: &[Metric]) -> (Scene, Grid) {
             probe_fields.push(q);
         }
     };
-    let (mut dense, mut profiles, mut averages) = (false, false, false);
+    let (mut dense, mut averages) = (false, false);
+    // The profiles the net strain and flux integrate: only those asked for (each costs a field per time).
+    let mut profiles: Vec<Quantity> = Vec::new();
     let mut points: Vec<(f64, f64)> = Vec::new();
     for m in metrics {
         match m.kind {
@@ -254,8 +256,11 @@ pub fn metrics_scene(scene: &Scene, metrics: &[Metric]) -> (Scene, Grid) {
                 averages = true;
                 dense = true;
             }
-            MetricKind::Integral(_) => {
-                profiles = true;
+            MetricKind::Integral(which) => {
+                let q = if which == Integral::AbsPhi { Quantity::Phi } else { Quantity::Q };
+                if !profiles.contains(&q) {
+                    profiles.push(q);
+                }
                 dense = true;
             }
         }
@@ -283,7 +288,7 @@ pub fn metrics_scene(scene: &Scene, metrics: &[Metric]) -> (Scene, Grid) {
     run.models = models;
     run.output = Output {
         times: Some(grid.times.clone()),
-        fields: if profiles { vec![Quantity::Phi, Quantity::Q] } else { Vec::new() },
+        fields: profiles,
         probes,
         probe_fields,
         averages,
