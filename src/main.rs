@@ -721,68 +721,7 @@ fn bench(args: BenchArgs) -> Result<(), Failure> {
         say!("{}\n", b::format_floors(&floors).trim_end());
     }
     say!("{}", b::format_rows(&rows).trim_end());
-    // Time to reach the target error, per mesh: our fastest path against each peer.
-    for &n in &cells {
-        let curve = |solver: &str| -> Vec<&b::BenchRow> {
-            rows.iter().filter(|r| r.solver == solver && r.cells == n && r.model == "FIB").collect()
-        };
-        let mut solvers: Vec<&str> = rows.iter().filter(|r| r.model == "FIB").map(|r| r.solver.as_str()).collect();
-        solvers.dedup();
-        let timed: Vec<(&str, Option<f64>)> =
-            solvers.iter().map(|&s| (s, b::time_at_error(&curve(s), args.target))).collect();
-        let ours = timed
-            .iter()
-            .filter(|(s, _)| s.starts_with("tendon"))
-            .filter_map(|(s, t)| t.map(|t| (*s, t)))
-            .min_by(|a, b| a.1.total_cmp(&b.1));
-        let Some((best, t_best)) = ours else { continue };
-        say!("\nFIB, {n} cells, error {:.0e} in R_c(1, t_end), time interpolated along each curve: fastest {best} {t_best:.4} s", args.target);
-        for (s, t) in &timed {
-            if !s.starts_with("tendon") {
-                match t {
-                    Some(t) => say!("  {s}: {t:.4} s, {:.1}x the time of {best}", t / t_best),
-                    None => say!("  {s}: does not reach the error on this grid of tolerances"),
-                }
-            }
-        }
-        // The same question without interpolation: the cheapest run that meets the target, and what
-        // each of those runs cost per load phase.
-        let cheapest: Vec<(&str, Option<&b::BenchRow>)> =
-            solvers.iter().map(|&s| (s, b::cheapest_within(&curve(s), args.target))).collect();
-        let per_phase = |row: &b::BenchRow| {
-            for phase in &row.phases {
-                say!("        {phase}");
-            }
-        };
-        if let Some((ours, mine)) = cheapest
-            .iter()
-            .filter(|(s, _)| s.starts_with("tendon"))
-            .filter_map(|(s, c)| c.map(|c| (*s, c)))
-            .min_by(|a, b| a.1.wall_seconds.total_cmp(&b.1.wall_seconds))
-        {
-            say!(
-                "  cheapest run within {:.0e}: {ours} {:.4} s (rtol {:.0e})",
-                args.target,
-                mine.wall_seconds,
-                mine.rtol
-            );
-            per_phase(mine);
-            for (s, c) in cheapest.iter().filter(|(s, _)| !s.starts_with("tendon")) {
-                match c {
-                    Some(r) => {
-                        say!(
-                            "    {s}: {:.4} s (rtol {:.0e}), {:.1}x",
-                            r.wall_seconds,
-                            r.rtol,
-                            r.wall_seconds / mine.wall_seconds
-                        );
-                        per_phase(r);
-                    }
-                    None => say!("    {s}: no run within the target"),
-                }
-            }
-        }
-    }
+    say!("{}", b::target_report(&rows, &cells, args.target).trim_end());
     say!("\nwhat outputs cost (median of {repeat}):");
     for (label, wall, steps) in b::output_cost(&scene, repeat) {
         say!("  {label}: {wall:.4} s, {steps} steps");
@@ -793,16 +732,7 @@ fn bench(args: BenchArgs) -> Result<(), Failure> {
     b::write_phases(&rows, &phases_csv)
         .map_err(|e| Failure::output(format!("cannot write {}: {e}", phases_csv.display())))?;
     for &model in &scene.models {
-        let mut series: Vec<tendon::plot::Series> = Vec::new();
-        for r in rows.iter().filter(|r| r.model == model.name()) {
-            let label = format!("{} ({} cells)", r.solver, r.cells);
-            let error =
-                if model.has_fibrils(&scene.material) { r.error_r_c.unwrap_or(r.error_phi) } else { r.error_phi };
-            match series.iter_mut().find(|(l, _)| *l == label) {
-                Some((_, points)) => points.push((r.wall_seconds, error)),
-                None => series.push((label, vec![(r.wall_seconds, error)])),
-            }
-        }
+        let series = b::work_precision_series(&rows, model, &scene.material);
         let what =
             if model.has_fibrils(&scene.material) { "error in R_c(1, t_end)" } else { "max error in phi(Z, t_end)" };
         let svg = args.out.join(format!("work_precision_{}.svg", model.file_prefix()));

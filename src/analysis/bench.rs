@@ -731,6 +731,97 @@ pub fn output_cost(scene: &Scene, repeat: usize) -> Vec<(String, f64, u64)> {
     rows
 }
 
+/// The time each solver needs for `target` error in R_c(1, t_end), per mesh (along each curve, and
+/// the cheapest run that meets it, with its counters per load phase): tendon's fastest path against
+/// each peer, as `tendon bench` prints it.
+pub fn target_report(rows: &[BenchRow], cells: &[usize], target: f64) -> String {
+    use std::fmt::Write;
+    let mut out = String::new();
+    for &n in cells {
+        let curve = |solver: &str| -> Vec<&BenchRow> {
+            rows.iter().filter(|r| r.solver == solver && r.cells == n && r.model == "FIB").collect()
+        };
+        let mut solvers: Vec<&str> = rows.iter().filter(|r| r.model == "FIB").map(|r| r.solver.as_str()).collect();
+        solvers.dedup();
+        let timed: Vec<(&str, Option<f64>)> = solvers.iter().map(|&s| (s, time_at_error(&curve(s), target))).collect();
+        let ours = timed
+            .iter()
+            .filter(|(s, _)| s.starts_with("tendon"))
+            .filter_map(|(s, t)| t.map(|t| (*s, t)))
+            .min_by(|a, b| a.1.total_cmp(&b.1));
+        let Some((best, t_best)) = ours else { continue };
+        _ = writeln!(out, "\nFIB, {n} cells, error {:.0e} in R_c(1, t_end), time interpolated along each curve: fastest {best} {t_best:.4} s", target);
+        for (s, t) in &timed {
+            if !s.starts_with("tendon") {
+                match t {
+                    Some(t) => _ = writeln!(out, "  {s}: {t:.4} s, {:.1}x the time of {best}", t / t_best),
+                    None => _ = writeln!(out, "  {s}: does not reach the error on this grid of tolerances"),
+                }
+            }
+        }
+        // The same question without interpolation: the cheapest run that meets the target, and what
+        // each of those runs cost per load phase.
+        let cheapest: Vec<(&str, Option<&BenchRow>)> =
+            solvers.iter().map(|&s| (s, cheapest_within(&curve(s), target))).collect();
+        if let Some((ours, mine)) = cheapest
+            .iter()
+            .filter(|(s, _)| s.starts_with("tendon"))
+            .filter_map(|(s, c)| c.map(|c| (*s, c)))
+            .min_by(|a, b| a.1.wall_seconds.total_cmp(&b.1.wall_seconds))
+        {
+            _ = writeln!(
+                out,
+                "  cheapest run within {:.0e}: {ours} {:.4} s (rtol {:.0e})",
+                target, mine.wall_seconds, mine.rtol
+            );
+            per_phase(&mut out, mine);
+            for (s, c) in cheapest.iter().filter(|(s, _)| !s.starts_with("tendon")) {
+                match c {
+                    Some(r) => {
+                        _ = writeln!(
+                            out,
+                            "    {s}: {:.4} s (rtol {:.0e}), {:.1}x",
+                            r.wall_seconds,
+                            r.rtol,
+                            r.wall_seconds / mine.wall_seconds
+                        );
+                        per_phase(&mut out, r);
+                    }
+                    None => _ = writeln!(out, "    {s}: no run within the target"),
+                }
+            }
+        }
+    }
+    out
+}
+
+/// A run's counters per load phase, one line each.
+fn per_phase(out: &mut String, row: &BenchRow) {
+    use std::fmt::Write;
+    for phase in &row.phases {
+        _ = writeln!(out, "        {phase}");
+    }
+}
+
+/// (wall seconds, error) per solver and mesh for the work-precision diagram of `model`: the error
+/// in R_c(1, t_end) for a law with fibrils, else in phi.
+pub fn work_precision_series(
+    rows: &[BenchRow],
+    model: Model,
+    material: &crate::scene::Material,
+) -> Vec<crate::plot::Series> {
+    let mut series: Vec<crate::plot::Series> = Vec::new();
+    for r in rows.iter().filter(|r| r.model == model.name()) {
+        let label = format!("{} ({} cells)", r.solver, r.cells);
+        let error = if model.has_fibrils(material) { r.error_r_c.unwrap_or(r.error_phi) } else { r.error_phi };
+        match series.iter_mut().find(|(l, _)| *l == label) {
+            Some((_, points)) => points.push((r.wall_seconds, error)),
+            None => series.push((label, vec![(r.wall_seconds, error)])),
+        }
+    }
+    series
+}
+
 #[cfg(test)]
 mod tests {
     /// The optimised peer builds the SUNDIALS source of the `sundials-sys` release the project locks.
