@@ -50,11 +50,11 @@ pub(super) fn parse(
         Some(t) => Some(recruitment(t, &format!("[{section}.recruitment]"), file, raw.dir, theta_0)?),
         None => base.and_then(|b| b.recruitment.clone()),
     };
-    let (broken, along_z) = match raw.breaking {
+    let (broken, failure_strain, along_z) = match raw.breaking {
         Some(t) => breaking(t, &format!("[{section}.breaking]"), file, raw.dir)?,
-        None => (base.and_then(|b| b.broken), None),
+        None => (base.and_then(|b| b.broken), base.and_then(|b| b.failure_strain), None),
     };
-    Ok((Fibrils { recruitment, crimped_stiffness, broken }, along_z))
+    Ok((Fibrils { recruitment, crimped_stiffness, broken, failure_strain }, along_z))
 }
 
 fn recruitment(
@@ -108,10 +108,10 @@ fn breaking(
     section: &str,
     file: &str,
     dir: &Path,
-) -> Result<(Option<Broken>, Option<Profile>), SceneError> {
+) -> Result<(Option<Broken>, Option<f64>, Option<Profile>), SceneError> {
     let err =
         |key: &str, message: String| SceneError { file: file.to_string(), key: format!("{section} {key}"), message };
-    let (mut broken, mut along_z) = (None, None);
+    let (mut broken, mut failure_strain, mut along_z) = (None, None, None);
     for (key, value) in t {
         match key.as_str() {
             "broken" => {
@@ -145,13 +145,18 @@ fn breaking(
                 };
                 broken = Some(Broken { fraction, which });
             }
-            "failure_strain" => return Err(err(
-                key,
-                "not available: progressive breaking is not implemented; static damage is broken = { fraction, which }"
-                    .into(),
-            )),
-            _ => return Err(err(key, "unknown key: [material.breaking] takes broken".into())),
+            "failure_strain" => match number(value) {
+                Some(v) if v.is_finite() && v > 0.0 => failure_strain = Some(v),
+                _ => return Err(err(key, format!("{value} is not allowed: must be a finite strain > 0"))),
+            },
+            _ => return Err(err(key, "unknown key: [material.breaking] takes broken and failure_strain".into())),
         }
     }
-    Ok((broken, along_z))
+    if broken.is_some() && failure_strain.is_some() {
+        return Err(err(
+            "failure_strain",
+            "not available with broken: progressive breaking starts from the intact population".into(),
+        ));
+    }
+    Ok((broken, failure_strain, along_z))
 }

@@ -562,6 +562,21 @@ pub(super) fn parse(text: &str, file: &str, name: &str, overrides: &Overrides) -
         None => check_cells(raw.mesh.cells.unwrap_or(DEFAULT_CELLS as i64), &c, "[mesh] cells")?,
     };
     check_heterogeneity(&c, &heterogeneity, &material, &models, load.as_ref(), cells)?;
+    if material.fibrils.failure_strain.is_some() {
+        // The muscle end's history follows the applied stress alone (drive::breaking).
+        if load.as_ref().is_some_and(|l| l.has_displacement()) {
+            return Err(c.err(
+                "[material.breaking] failure_strain",
+                "not available under an applied displacement: progressive breaking needs a stress-controlled load",
+            ));
+        }
+        if !heterogeneity.is_uniform() {
+            return Err(c.err(
+                "[material.breaking] failure_strain",
+                "not available with [heterogeneity]: progressive breaking needs a homogeneous tendon",
+            ));
+        }
+    }
 
     let s = &raw.solver;
     let positive = |key: &str, v: f64| c.check(key, v, v > 0.0, "a positive number");

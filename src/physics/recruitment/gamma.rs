@@ -16,6 +16,10 @@ impl CriticalStretch for Gamma {
     fn cdf(&self, x: f64) -> f64 {
         self.truncation.cdf(x, |x| lower(self.shape, x / self.theta))
     }
+    /// u^shape e^-u / (Gamma(shape) x) with u = x/theta.
+    fn density(&self, x: f64) -> f64 {
+        self.truncation.density(x, |x| prefactor(self.shape, x / self.theta) / x)
+    }
     fn x_max(&self) -> f64 {
         self.truncation.x_max
     }

@@ -18,6 +18,15 @@ impl CriticalStretch for LinearCrimp {
         }
         ((x * (2.0 + x)).sqrt().atan() / self.theta_0).powi(2).min(1.0)
     }
+    /// 2 arcsec(lambda) / (theta_0^2 lambda sqrt(lambda^2 - 1)), with atan(s)/s -> 1 as x -> 0.
+    fn density(&self, x: f64) -> f64 {
+        if x >= self.x_max {
+            return 0.0;
+        }
+        let s = (x * (2.0 + x)).sqrt();
+        let ratio = if s == 0.0 { 1.0 } else { s.atan() / s };
+        2.0 * ratio / (self.theta_0 * self.theta_0 * (1.0 + x))
+    }
     fn x_max(&self) -> f64 {
         self.x_max
     }

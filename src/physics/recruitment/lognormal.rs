@@ -24,6 +24,14 @@ impl CriticalStretch for LogNormal {
     fn cdf(&self, x: f64) -> f64 {
         self.truncation.cdf(x, |x| cdf(self.sigma, self.ln_median, x))
     }
+    fn density(&self, x: f64) -> f64 {
+        let (sigma, mu) = (self.sigma, self.ln_median);
+        let normal = |x: f64| {
+            let z = (x.ln() - mu) / sigma;
+            (-0.5 * z * z).exp() / (x * sigma * (2.0 * std::f64::consts::PI).sqrt())
+        };
+        self.truncation.density(x, normal)
+    }
     fn x_max(&self) -> f64 {
         self.truncation.x_max
     }

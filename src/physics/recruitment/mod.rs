@@ -27,6 +27,7 @@ mod gamma;
 mod linear_crimp;
 mod lognormal;
 mod paper;
+mod progressive;
 mod quadrature;
 mod table;
 mod triangular;
@@ -34,6 +35,7 @@ mod uniform;
 mod weibull;
 
 use super::{Components, Fib, NeoHookeanCoefficients, StressLaw};
+pub use progressive::{Mode, Progressive};
 use quadrature::Panels;
 use std::sync::Arc;
 
@@ -42,6 +44,8 @@ use std::sync::Arc;
 pub trait CriticalStretch: Send + Sync + std::fmt::Debug {
     /// F(x), non-decreasing from F(0) = 0 to 1.
     fn cdf(&self, x: f64) -> f64;
+    /// The density dF/dx at 0 < x (0 beyond x_max); one-sided (from the right) at a kink.
+    fn density(&self, x: f64) -> f64;
     /// lambda_max - 1, where F reaches 1 (infinite for the unbounded distributions).
     fn x_max(&self) -> f64;
     /// Points of (0, x_max) where F is not smooth (quadrature panels end there).
@@ -148,6 +152,15 @@ impl Truncation {
             (cdf(x) / self.norm).min(1.0)
         }
     }
+
+    /// The density at x: `density`'s, renormalised, and 0 from x_max on.
+    fn density(&self, x: f64, density: impl Fn(f64) -> f64) -> f64 {
+        if x >= self.x_max {
+            0.0
+        } else {
+            density(x) / self.norm
+        }
+    }
 }
 
 /// Which fibrils a static damage breaks.
@@ -207,6 +220,9 @@ pub struct Fibrils {
     /// kappa, over E_f.
     pub crimped_stiffness: f64,
     pub broken: Option<Broken>,
+    /// eps_f of progressive breaking ([`progressive`]).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub failure_strain: Option<f64>,
 }
 
 impl Fibrils {
@@ -218,16 +234,31 @@ impl Fibrils {
     /// The FIB law for these fibrils: the paper's closed form (eq. 2.31) when the distribution is
     /// the paper's and nothing is broken, else the general law.
     pub fn law(&self, c_f: f64, theta_0: f64, e_m: f64, nu: f64) -> Result<Arc<dyn StressLaw>, Invalid> {
+        if let Some(p) = self.progressive(c_f, theta_0, e_m, nu)? {
+            return Ok(p);
+        }
         let paper = self.recruitment.as_ref().is_none_or(|r| r.distribution == "paper");
         if paper && self.broken.is_none() {
             return Ok(Arc::new(Fib::new(c_f, theta_0, e_m, nu).with_crimped_stiffness(self.crimped_stiffness)));
         }
-        let distribution = match &self.recruitment {
-            Some(r) => r.distribution(theta_0)?,
-            None => Arc::new(paper::Paper::new(theta_0)),
-        };
-        let population = Population::new(distribution, self.broken);
+        let population = Population::new(self.distribution(theta_0)?, self.broken);
         Ok(Arc::new(Recruited::new(c_f, NeoHookeanCoefficients::new(e_m, nu), population, self.crimped_stiffness)))
+    }
+
+    /// The law with progressive breaking, if these fibrils break (`failure_strain`).
+    pub fn progressive(&self, c_f: f64, theta_0: f64, e_m: f64, nu: f64) -> Result<Option<Arc<Progressive>>, Invalid> {
+        let Some(eps_f) = self.failure_strain else { return Ok(None) };
+        let distribution = self.distribution(theta_0)?;
+        let population = Population::new(distribution, None);
+        let matrix = NeoHookeanCoefficients::new(e_m, nu);
+        Ok(Some(Arc::new(Progressive::new(c_f, matrix, population, self.crimped_stiffness, eps_f))))
+    }
+
+    fn distribution(&self, theta_0: f64) -> Result<Arc<dyn CriticalStretch>, Invalid> {
+        match &self.recruitment {
+            Some(r) => r.distribution(theta_0),
+            None => Ok(Arc::new(paper::Paper::new(theta_0))),
+        }
     }
 }
 
@@ -333,6 +364,13 @@ impl Recruited {
         let y = phi.min(self.panels.x_top());
         let (h, k) = self.panels.integrals(&cdf, y);
         let f = cdf(y);
+        let (s, ds) = self.sums(phi, y, Sums { h, k, f, intact });
+        (s, ds, f)
+    }
+
+    /// (s_f, ds_f/dphi) at phi > 0 from the intact population's integrals up to y = min(phi, x_top)
+    /// (module documentation).
+    fn sums(&self, phi: f64, y: f64, Sums { h, k, f, intact }: Sums) -> (f64, f64) {
         let (j, b) = (1.0 + phi, 1.0 + y);
         let beyond = phi - y;
         let mut s = j * h + beyond / b * f;
@@ -341,8 +379,17 @@ impl Recruited {
             s += self.kappa * (phi * intact - beyond * f - k);
             ds += self.kappa * (intact - f);
         }
-        (self.c_f * s, self.c_f * ds, f)
+        (self.c_f * s, self.c_f * ds)
     }
+}
+
+/// The intact population's H(y), K(y), F(y) and intact fraction I.
+#[derive(Debug, Clone, Copy)]
+struct Sums {
+    h: f64,
+    k: f64,
+    f: f64,
+    intact: f64,
 }
 
 impl StressLaw for Recruited {

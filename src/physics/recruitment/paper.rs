@@ -25,6 +25,13 @@ impl CriticalStretch for Paper {
         let lambda = 1.0 + x;
         (x * (2.0 + x) / (lambda * lambda * self.sin2)).min(1.0)
     }
+    /// 2 lambda^-3 / sin^2 theta_0.
+    fn density(&self, x: f64) -> f64 {
+        if x >= self.x_max {
+            return 0.0;
+        }
+        2.0 / ((1.0 + x).powi(3) * self.sin2)
+    }
     fn x_max(&self) -> f64 {
         self.x_max
     }

@@ -24,6 +24,15 @@ impl CriticalStretch for Table {
         let (x0, x1, f0, f1) = (self.x[k - 1], self.x[k], self.f[k - 1], self.f[k]);
         f0 + (f1 - f0) * (x - x0) / (x1 - x0)
     }
+    /// The slope of the row interval that x lies in (the right one at a row).
+    fn density(&self, x: f64) -> f64 {
+        let n = self.x.len();
+        if x >= self.x[n - 1] || x < self.x[0] {
+            return 0.0;
+        }
+        let k = self.x.partition_point(|&xk| xk <= x).clamp(1, n - 1);
+        (self.f[k] - self.f[k - 1]) / (self.x[k] - self.x[k - 1])
+    }
     fn x_max(&self) -> f64 {
         self.x[self.x.len() - 1]
     }

@@ -22,6 +22,16 @@ impl CriticalStretch for Triangular {
             1.0 - (b - x) * (b - x) / (b * (b - c))
         }
     }
+    fn density(&self, x: f64) -> f64 {
+        let (b, c) = (self.x_max, self.mode);
+        if x >= b {
+            0.0
+        } else if x < c {
+            2.0 * x / (b * c)
+        } else {
+            2.0 * (b - x) / (b * (b - c))
+        }
+    }
     fn x_max(&self) -> f64 {
         self.x_max
     }

@@ -12,6 +12,13 @@ impl CriticalStretch for Uniform {
     fn cdf(&self, x: f64) -> f64 {
         (x / self.x_max).min(1.0)
     }
+    fn density(&self, x: f64) -> f64 {
+        if x < self.x_max {
+            1.0 / self.x_max
+        } else {
+            0.0
+        }
+    }
     fn x_max(&self) -> f64 {
         self.x_max
     }

@@ -19,6 +19,10 @@ impl CriticalStretch for Weibull {
     fn cdf(&self, x: f64) -> f64 {
         self.truncation.cdf(x, |x| cdf(self.shape, self.scale, x))
     }
+    fn density(&self, x: f64) -> f64 {
+        let (k, s) = (self.shape, self.scale);
+        self.truncation.density(x, |x| k / x * (x / s).powf(k) * (-(x / s).powf(k)).exp())
+    }
     fn x_max(&self) -> f64 {
         self.truncation.x_max
     }

@@ -1,0 +1,252 @@
+//! Progressive, irreversible fibril breaking (issue 18): a fibril of critical stretch lambda_c
+//! breaks when its own strain J/lambda_c - 1 first exceeds the failure strain eps_f.
+//!
+//! A material point that has reached the largest stretch J_max has lost exactly the fibrils with
+//! lambda_c < ell = J_max/(1 + eps_f): static damage of the first-recruited kind with the broken
+//! fraction F(ell). With x_ell = ell - 1 the intact population is F clipped below at F_ell, and its
+//! integrals follow from the undamaged ones at two points, for y > x_ell,
+//!
+//!   H_P(y) = H(y) - H(x_ell) - F_ell (y - x_ell)/(ell b),   K_P(y) = K(y) - K(x_ell) - F_ell (y - x_ell),
+//!
+//! F_P(y) = F(y) - F_ell, intact fraction 1 - F_ell (0 for y <= x_ell): the general law of the
+//! parent module with them. Nothing breaks before J_max = 1 + eps_f.
+//!
+//! # Formulation: modes and events, exact to the root-finder's tolerance
+//!
+//! A point is in one of two modes ([`Mode`]):
+//! - *frozen*: J_max is a constant between events, the law is s(J; J_max), a static-damage law
+//!   (increasing in J); its integrals at x_ell are computed once, when it freezes ([`Cut`]);
+//! - *on the envelope*: J = J_max, the law is s_env(J) = s(J; J), whose slope adds the fibrils lost
+//!   as ell grows: ds_env/dJ = ds/dJ - c_f f(x_ell) (eps_f + kappa x_ell)/(1 + eps_f) (f the density
+//!   of critical stretch; each fibril breaking carries eps_f, and kappa x_ell from its crimp).
+//!
+//! The switches are events located by SUNDIALS' root-finding: a frozen point whose J rises back to
+//! max(J_max, 1 + eps_f) enters the envelope; an envelope point whose dJ/dt falls through zero
+//! freezes with J_max = J. Within each interval between events every law is smooth, the integrator
+//! keeps its order, and the history is carried exactly but for the event times, which the root
+//! finder places within 100 ulps of t: the stress is continuous at a switch (exactly at a freeze,
+//! to that tolerance at an entry), only its slope jumps.
+//!
+//! The envelope can soften: ds_env/dJ <= 0 makes the diffusion problem ill-posed. The first
+//! porosity where that happens above 1 + eps_f ([`Progressive::fold`]) is found once, by a scan of
+//! the envelope slope at 4,096 points spaced by the distribution's quantiles, refined by bisection
+//! (a softening confined to less than 1/4,096 of the population could pass between the scan's
+//! points; the cells' own root functions are the exact slope and would still catch it).
+//!
+//! As a stress law ([`crate::physics::StressLaw`]), the value is the envelope: the law of monotone
+//! loading from rest (what `tendon laws` tabulates and the steady state under a constant load uses).
+
+use super::{Components, NeoHookeanCoefficients, Population, Recruited, Sums};
+use crate::physics::StressLaw;
+use std::sync::{Arc, OnceLock};
+
+/// Where the breaking has got to at a frozen point: J_max - 1 and, at x_ell = (J_max - 1 - eps_f) /
+/// (1 + eps_f) (the largest broken critical stretch, minus 1), F, H and K of the undamaged law.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Cut {
+    pub phi_max: f64,
+    x: f64,
+    f: f64,
+    h: f64,
+    k: f64,
+}
+
+/// A material point's history (module documentation).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Mode {
+    Frozen(Cut),
+    Envelope,
+}
+
+/// The FIB law of a general recruitment whose fibrils break at the failure strain eps_f.
+#[derive(Debug)]
+pub struct Progressive {
+    recruited: Recruited,
+    failure_strain: f64,
+    fold: OnceLock<Option<f64>>,
+}
+
+/// The scan's points (module documentation).
+const SCAN: usize = 4096;
+
+impl Progressive {
+    pub fn new(c_f: f64, matrix: NeoHookeanCoefficients, population: Population, kappa: f64, eps_f: f64) -> Self {
+        Self { recruited: Recruited::new(c_f, matrix, population, kappa), failure_strain: eps_f, fold: OnceLock::new() }
+    }
+
+    pub fn failure_strain(&self) -> f64 {
+        self.failure_strain
+    }
+
+    /// The frozen mode of a point whose largest porosity was `phi_max`.
+    pub fn frozen(&self, phi_max: f64) -> Mode {
+        let x = (phi_max - self.failure_strain) / (1.0 + self.failure_strain);
+        if x <= 0.0 {
+            return Mode::Frozen(Cut { phi_max, x, f: 0.0, h: 0.0, k: 0.0 });
+        }
+        let r = &self.recruited;
+        let xc = x.min(r.panels.x_top());
+        let cdf = |x: f64| r.population.cdf(x);
+        let (h, k) = r.panels.integrals(&cdf, xc);
+        Mode::Frozen(Cut { phi_max, x, f: cdf(xc), h, k })
+    }
+
+    /// The porosity at which a point in `mode` reaches the envelope (for an envelope point, its own).
+    pub fn threshold(&self, mode: Mode) -> Option<f64> {
+        match mode {
+            Mode::Frozen(cut) => Some(cut.phi_max.max(self.failure_strain)),
+            Mode::Envelope => None,
+        }
+    }
+
+    /// (s', ds'/dphi, taut area fraction, broken fraction) at phi in `mode`.
+    fn evaluate(&self, phi: f64, mode: Mode) -> (f64, f64, f64, f64) {
+        let r = &self.recruited;
+        let cut = match mode {
+            Mode::Frozen(cut) => cut,
+            Mode::Envelope => match self.frozen(phi) {
+                Mode::Frozen(cut) => cut,
+                Mode::Envelope => unreachable!("`frozen` is frozen"),
+            },
+        };
+        let (sm, dsm) = r.matrix.stress_and_slope_with(phi, 1.0 / (1.0 + phi));
+        let w = 1.0 - r.c_f;
+        if cut.x <= 0.0 {
+            let (sf, dsf, taut) = r.fibrils(phi);
+            return (sf + w * sm, dsf + w * dsm, taut, 0.0);
+        }
+        let intact = 1.0 - cut.f;
+        let (sf, mut dsf, taut) = if phi <= 0.0 {
+            (r.c_f * r.kappa * intact * phi, r.c_f * r.kappa * intact, 0.0)
+        } else {
+            let y = phi.min(r.panels.x_top());
+            let sums = if y <= cut.x {
+                Sums { h: 0.0, k: 0.0, f: 0.0, intact }
+            } else {
+                let cdf = |x: f64| r.population.cdf(x);
+                let (h, k) = r.panels.integrals(&cdf, y);
+                let (ell, b) = (1.0 + cut.x, 1.0 + y);
+                let f = cdf(y) - cut.f;
+                Sums { h: h - cut.h - cut.f * (y - cut.x) / (ell * b), k: k - cut.k - cut.f * (y - cut.x), f, intact }
+            };
+            let (s, ds) = r.sums(phi, y, sums);
+            (s, ds, sums.f)
+        };
+        if mode == Mode::Envelope && cut.x < r.panels.x_top() {
+            let density = r.population.distribution.density(cut.x);
+            dsf -= r.c_f * density * (self.failure_strain + r.kappa * cut.x) / (1.0 + self.failure_strain);
+        }
+        (sf + w * sm, dsf + w * dsm, taut, cut.f)
+    }
+
+    /// (s', ds'/dphi) at phi in `mode`.
+    pub fn stress_and_slope_in(&self, phi: f64, mode: Mode) -> (f64, f64) {
+        let (s, ds, _, _) = self.evaluate(phi, mode);
+        (s, ds)
+    }
+
+    /// The fibril and matrix parts, taut and broken fractions at phi in `mode`.
+    pub fn components_in(&self, phi: f64, mode: Mode) -> Components {
+        let (s, _, taut, broken) = self.evaluate(phi, mode);
+        let s_m = (1.0 - self.recruited.c_f) * self.recruited.matrix.stress(phi);
+        Components {
+            s_f: s - s_m,
+            s_m,
+            e_f: s - s_m,
+            e_m: (1.0 - self.recruited.c_f) * phi,
+            r_c: taut.sqrt(),
+            taut_area: taut,
+            broken,
+        }
+    }
+
+    /// The first porosity above eps_f where the envelope's slope is zero or below (`None`: it
+    /// never softens), found once (module documentation).
+    pub fn fold(&self) -> Option<f64> {
+        *self.fold.get_or_init(|| self.scan_fold())
+    }
+
+    fn scan_fold(&self) -> Option<f64> {
+        let eps = self.failure_strain;
+        let slope = |x: f64| self.stress_and_slope_in(eps + (1.0 + eps) * x, Mode::Envelope).1;
+        let d = self.recruited.population.distribution.as_ref();
+        let top = self.recruited.panels.x_top();
+        let levels = SCAN / 4;
+        let (mut previous, mut q_previous) = (0.0, 0.0);
+        for level in 1..=levels {
+            let q = if level == levels { top } else { super::quantile(d, level as f64 / levels as f64).min(top) };
+            for m in 1..=4 {
+                let x = q_previous + (q - q_previous) * m as f64 / 4.0;
+                if x > previous && slope(x) <= 0.0 {
+                    // Bisection to round-off between the last positive slope and this one.
+                    let (mut lo, mut hi) = (previous, x);
+                    while hi - lo > 4.0 * f64::EPSILON * hi {
+                        let mid = 0.5 * (lo + hi);
+                        if slope(mid) <= 0.0 {
+                            hi = mid;
+                        } else {
+                            lo = mid;
+                        }
+                    }
+                    return Some(eps + (1.0 + eps) * hi);
+                }
+                previous = previous.max(x);
+            }
+            q_previous = q;
+        }
+        None
+    }
+
+    /// The law of a point held in `mode` (for inversion at the muscle end).
+    pub fn in_mode(self: &Arc<Self>, mode: Mode) -> InMode {
+        InMode { law: self.clone(), mode }
+    }
+}
+
+/// [`Progressive`] in one mode, as a stress law.
+pub struct InMode {
+    law: Arc<Progressive>,
+    mode: Mode,
+}
+
+impl StressLaw for InMode {
+    fn name(&self) -> &'static str {
+        "FIB"
+    }
+    fn stress(&self, phi: f64) -> f64 {
+        self.stress_and_slope(phi).0
+    }
+    fn dstress(&self, phi: f64) -> f64 {
+        self.stress_and_slope(phi).1
+    }
+    fn stress_and_slope(&self, phi: f64) -> (f64, f64) {
+        self.law.stress_and_slope_in(phi, self.mode)
+    }
+    fn components(&self, phi: f64) -> Option<Components> {
+        Some(self.law.components_in(phi, self.mode))
+    }
+}
+
+impl StressLaw for Progressive {
+    fn name(&self) -> &'static str {
+        "FIB"
+    }
+    fn stress(&self, phi: f64) -> f64 {
+        self.stress_and_slope(phi).0
+    }
+    fn dstress(&self, phi: f64) -> f64 {
+        self.stress_and_slope(phi).1
+    }
+    fn stress_and_slope(&self, phi: f64) -> (f64, f64) {
+        self.stress_and_slope_in(phi, Mode::Envelope)
+    }
+    fn components(&self, phi: f64) -> Option<Components> {
+        Some(self.components_in(phi, Mode::Envelope))
+    }
+    fn phi_c(&self) -> Option<f64> {
+        self.recruited.phi_c()
+    }
+}
+
+#[cfg(test)]
+mod tests;
