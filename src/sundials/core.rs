@@ -45,6 +45,8 @@ pub(super) use deref_to_core;
 /// solver kind their Jacobian writes into (public only as a type parameter of [`Core`]).
 pub struct Callbacks<E> {
     pub(super) n: usize,
+    /// The number of event (root) functions, 0 for none.
+    pub(super) roots: usize,
     pub(super) equations: E,
     pub(super) kind: super::LinearSolverKind,
 }
@@ -64,6 +66,7 @@ pub(super) struct Api {
     pub get_err_weights: Named<VectorCall>,
     pub get_last_step: Named<Getter<f64>>,
     pub get_last_order: Named<Getter<c_int>>,
+    pub get_root_info: Named<unsafe extern "C" fn(*mut c_void, *mut c_int) -> c_int>,
     /// Steps, residual or right-hand side evaluations, Jacobian evaluations, linear setups,
     /// nonlinear iterations, their convergence failures, error-test failures.
     pub counters: [Named<Getter<c_long>>; 7],
@@ -211,6 +214,20 @@ impl<C> Core<C> {
             last_order: order as u32,
             last_step: h,
         })
+    }
+}
+
+impl<E> Core<Callbacks<E>> {
+    /// Which event functions had a root at the last step that ended at one: +1 rising, -1 falling,
+    /// 0 none (IDAGetRootInfo / CVodeGetRootInfo).
+    pub fn root_info(&mut self) -> Result<Vec<i32>, Error> {
+        let (name, f) = self.api.get_root_info;
+        let mut found = vec![0 as c_int; self.shared.get_mut().callbacks.roots];
+        // SAFETY: live memory; SUNDIALS writes nrtfn ints, the length `found` was made with (the
+        // count given to the root-init call).
+        let flag = unsafe { f(self.mem, found.as_mut_ptr()) };
+        self.call(name, flag)?;
+        Ok(found.into_iter().map(|d| d as i32).collect())
     }
 }
 

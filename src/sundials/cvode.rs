@@ -22,6 +22,14 @@ pub trait OdeEquations {
     fn rhs(&mut self, t: f64, y: &[f64], out: &mut [f64]) -> CallbackResult;
     /// df/dy at (t, y), written into the sink.
     fn jacobian(&mut self, t: f64, y: &[f64], sink: &mut dyn MatrixSink) -> CallbackResult;
+    /// The number of event functions, as [`super::DaeEquations::root_count`].
+    fn root_count(&self) -> usize {
+        0
+    }
+    /// The event functions g(t, y) into `out`, as [`super::DaeEquations::roots`].
+    fn roots(&mut self, _t: f64, _y: &[f64], _out: &mut [f64]) -> CallbackResult {
+        Ok(())
+    }
 }
 
 /// A right-hand side and a Jacobian closure as [`OdeEquations`].
@@ -55,6 +63,7 @@ static API: Api = Api {
     get_err_weights: named!(CVodeGetErrWeights),
     get_last_step: named!(CVodeGetLastStep),
     get_last_order: named!(CVodeGetLastOrder),
+    get_root_info: named!(CVodeGetRootInfo),
     counters: [
         named!(CVodeGetNumSteps),
         named!(CVodeGetNumRhsEvals),
@@ -98,7 +107,9 @@ impl<E: OdeEquations> Cvode<E> {
         if mem.is_null() {
             return Err(Error::Null { function: "CVodeCreate" });
         }
-        let shared = Shared::new(Callbacks { n, equations, kind });
+        let roots = equations.root_count();
+        let roots_c = to_c::<c_int, _>("CVodeRootInit", "root_count", roots)?;
+        let shared = Shared::new(Callbacks { n, roots, equations, kind });
         let mut cv = Self { core: Core::new(mem, &API, y, shared), linear, _ctx: ctx };
         // SAFETY: as in `Ida::new`: live memory and objects owned by `cv`; user_data and the message
         // buffer (of the length the shim expects) are the `Shared` allocation, live as long as `cv`.
@@ -111,6 +122,9 @@ impl<E: OdeEquations> Cvode<E> {
             let flag = sys::CVodeSetLinearSolver(mem, cv.linear.solver, cv.linear.matrix);
             cv.core.call("CVodeSetLinearSolver", flag)?;
             cv.core.call("CVodeSetJacFn", sys::CVodeSetJacFn(mem, Some(jacobian_trampoline::<E>)))?;
+            if roots > 0 {
+                cv.core.call("CVodeRootInit", sys::CVodeRootInit(mem, roots_c, Some(root_trampoline::<E>)))?;
+            }
             if let Some(k) = every {
                 cv.core.call("CVodeSetLSetupFrequency", sys::CVodeSetLSetupFrequency(mem, k))?;
                 cv.core.call("CVodeSetJacEvalFrequency", sys::CVodeSetJacEvalFrequency(mem, k))?;
@@ -139,7 +153,7 @@ impl<E: OdeEquations> Cvode<E> {
         // SAFETY: live memory; the output vector is ours and of the right size.
         let flag = unsafe { sys::CVode(self.mem(), t_out, self.y.raw(), &mut t, sys::CV_ONE_STEP as c_int) };
         let flag = self.call("CVode", flag)?;
-        Ok(Step { t, reached_stop: flag == sys::CV_TSTOP_RETURN as c_int })
+        Ok(Step { t, reached_stop: flag == sys::CV_TSTOP_RETURN as c_int, root: flag == sys::CV_ROOT_RETURN as c_int })
     }
 }
 
@@ -182,6 +196,26 @@ unsafe extern "C" fn jacobian_trampoline<E: OdeEquations>(
     let flag = with_sink(&cb.kind, jac, |sink| guard(&mut panicked, || equations.jacobian(t, y, sink)));
     if let Some(message) = panicked {
         data.panicked = Some(("jacobian", message));
+    }
+    flag
+}
+
+unsafe extern "C" fn root_trampoline<E: OdeEquations>(
+    t: f64,
+    y: sys::N_Vector,
+    gout: *mut f64,
+    user: *mut c_void,
+) -> c_int {
+    // SAFETY: as in `rhs_trampoline`; `gout` is CVODE's array of the nrtfn = `roots` values given to
+    // CVodeRootInit, distinct from `y` and untouched by CVODE during the call.
+    let data = &mut *(user as *mut UserData<Callbacks<E>>);
+    let cb = &mut data.callbacks;
+    let (y, g) = (view(y, cb.n), std::slice::from_raw_parts_mut(gout, cb.roots));
+    let equations = &mut cb.equations;
+    let mut panicked = None;
+    let flag = guard(&mut panicked, || equations.roots(t, y, g));
+    if let Some(message) = panicked {
+        data.panicked = Some(("root function", message));
     }
     flag
 }

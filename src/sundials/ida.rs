@@ -8,7 +8,7 @@ use super::callback::{guard, CallbackResult, Shared, UserData};
 use super::context::Context;
 use super::core::named;
 use super::core::{deref_to_core, Api, Callbacks, Core};
-use super::error::{Error, Module};
+use super::error::{to_c, Error, Module};
 use super::ffi;
 use super::linear::{with_sink, DirectSolver, LinearSolverKind, MatrixSink};
 use super::vector::{view, view_mut, NVector};
@@ -23,6 +23,16 @@ pub trait DaeEquations {
     fn residual(&mut self, t: f64, y: &[f64], yp: &[f64], out: &mut [f64]) -> CallbackResult;
     /// dF/dy + c_j dF/dy' at (t, c_j, y, y'), written into the sink (the pattern of the solver kind).
     fn jacobian(&mut self, t: f64, cj: f64, y: &[f64], yp: &[f64], sink: &mut dyn MatrixSink) -> CallbackResult;
+    /// The number of event functions [`Self::roots`] evaluates, fixed when the integrator is made;
+    /// 0 (the default) makes no root-finding at all.
+    fn root_count(&self) -> usize {
+        0
+    }
+    /// The event functions g(t, y, y') into `out` (`root_count` of them): a step ends where one
+    /// changes sign, located within SUNDIALS' root tolerance.
+    fn roots(&mut self, _t: f64, _y: &[f64], _yp: &[f64], _out: &mut [f64]) -> CallbackResult {
+        Ok(())
+    }
 }
 
 /// A residual and a Jacobian closure as [`DaeEquations`].
@@ -56,6 +66,7 @@ static API: Api = Api {
     get_err_weights: named!(IDAGetErrWeights),
     get_last_step: named!(IDAGetLastStep),
     get_last_order: named!(IDAGetLastOrder),
+    get_root_info: named!(IDAGetRootInfo),
     counters: [
         named!(IDAGetNumSteps),
         named!(IDAGetNumResEvals),
@@ -104,7 +115,9 @@ impl<E: DaeEquations> Ida<E> {
         if mem.is_null() {
             return Err(Error::Null { function: "IDACreate" });
         }
-        let shared = Shared::new(Callbacks { n, equations, kind });
+        let roots = equations.root_count();
+        let roots_c = to_c::<c_int, _>("IDARootInit", "root_count", roots)?;
+        let shared = Shared::new(Callbacks { n, roots, equations, kind });
         let mut ida = Self { core: Core::new(mem, &API, y, shared), linear, yp, _id: id, _ctx: ctx };
         // SAFETY: every call gets the live IDA memory and objects owned by `ida`, which outlive it
         // (`Drop` frees the memory first); user_data and the message buffer (TENDON_MESSAGE_LEN
@@ -121,6 +134,9 @@ impl<E: DaeEquations> Ida<E> {
             ida.core.call("IDASetId", sys::IDASetId(mem, ida._id.raw()))?;
             ida.core.call("IDASetLinearSolver", sys::IDASetLinearSolver(mem, ida.linear.solver, ida.linear.matrix))?;
             ida.core.call("IDASetJacFn", sys::IDASetJacFn(mem, Some(jacobian_trampoline::<E>)))?;
+            if roots > 0 {
+                ida.core.call("IDARootInit", sys::IDARootInit(mem, roots_c, Some(root_trampoline::<E>)))?;
+            }
             if let Some(dcj) = tolerances.ida.delta_cj {
                 ida.core.call("IDASetDeltaCjLSetup", sys::IDASetDeltaCjLSetup(mem, dcj))?;
             }
@@ -170,7 +186,11 @@ impl<E: DaeEquations> Ida<E> {
             sys::IDASolve(self.mem(), t_out, &mut t, self.y.raw(), self.yp.raw(), sys::IDA_ONE_STEP as c_int)
         };
         let flag = self.call("IDASolve", flag)?;
-        Ok(Step { t, reached_stop: flag == sys::IDA_TSTOP_RETURN as c_int })
+        Ok(Step {
+            t,
+            reached_stop: flag == sys::IDA_TSTOP_RETURN as c_int,
+            root: flag == sys::IDA_ROOT_RETURN as c_int,
+        })
     }
 
     pub fn yp(&self) -> &[f64] {
@@ -222,6 +242,27 @@ unsafe extern "C" fn jacobian_trampoline<E: DaeEquations>(
     let flag = with_sink(&cb.kind, jac, |sink| guard(&mut panicked, || equations.jacobian(t, cj, y, yp, sink)));
     if let Some(message) = panicked {
         data.panicked = Some(("jacobian", message));
+    }
+    flag
+}
+
+unsafe extern "C" fn root_trampoline<E: DaeEquations>(
+    t: f64,
+    yy: sys::N_Vector,
+    yp: sys::N_Vector,
+    gout: *mut f64,
+    user: *mut c_void,
+) -> c_int {
+    // SAFETY: as in `residual_trampoline`; `gout` is IDA's array of the nrtfn = `roots` values given
+    // to IDARootInit, distinct from the vectors and untouched by IDA during the call.
+    let data = &mut *(user as *mut UserData<Callbacks<E>>);
+    let cb = &mut data.callbacks;
+    let (y, yp, g) = (view(yy, cb.n), view(yp, cb.n), std::slice::from_raw_parts_mut(gout, cb.roots));
+    let equations = &mut cb.equations;
+    let mut panicked = None;
+    let flag = guard(&mut panicked, || equations.roots(t, y, yp, g));
+    if let Some(message) = panicked {
+        data.panicked = Some(("root function", message));
     }
     flag
 }

@@ -13,6 +13,8 @@ mod error;
 mod floor;
 mod ida;
 mod linear;
+#[cfg(test)]
+mod roots;
 mod rust_band;
 mod rust_band_matrix;
 mod rust_vector;
@@ -97,6 +99,8 @@ pub struct Step {
     pub t: f64,
     /// The step ended exactly at the stop time.
     pub reached_stop: bool,
+    /// The step ended at a root of the event functions (`root_info` says which).
+    pub root: bool,
 }
 
 /// The last step as the error test saw it.
