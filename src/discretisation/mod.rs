@@ -27,6 +27,10 @@
 //! a medium (a homogeneous scene) every expression is the one above with a = kappa = 1, evaluated
 //! as before, so such a scene takes the same steps and gives bitwise the same numbers.
 
+mod history;
+
+pub use history::History;
+
 use crate::physics::{invert_stress, NoPreimage, Permeability, StressLaw};
 use crate::sundials::{MatrixSink, Pattern};
 use std::sync::Arc;
@@ -125,6 +129,8 @@ pub struct FiniteVolume {
     inverted: Option<(f64, f64)>,
     /// Why the last residual or Jacobian found no boundary value (its r_0 is then NaN).
     boundary_failure: Option<BoundaryError>,
+    /// Progressive breaking's modes ([`History`]); `None` without it (every other scene).
+    history: Option<Box<History>>,
 }
 
 /// Q_f = -m((phi_{f-1} + phi_f)/2) (s_f - s_{f-1}) / h into `flux[f - 1]` for f = 1..N-1.
@@ -157,6 +163,7 @@ impl FiniteVolume {
             flux: vec![0.0; cells + 1],
             inverted: None,
             boundary_failure: None,
+            history: None,
         }
     }
 
@@ -214,7 +221,15 @@ impl FiniteVolume {
     /// Evaluate s' at every cell and the fluxes at every face (Q_N = 0).
     fn update_fluxes(&mut self, phi_b: f64, end: MuscleEnd, phi: &[f64]) {
         match &self.medium {
-            None => self.law.stress_and_slope_into(phi, &mut self.stress, &mut self.slope),
+            None => match self.history.as_deref() {
+                None => self.law.stress_and_slope_into(phi, &mut self.stress, &mut self.slope),
+                Some(h) => {
+                    let cells = phi.iter().zip(&h.cells).zip(self.stress.iter_mut().zip(&mut self.slope));
+                    for ((&p, &mode), (s, d)) in cells {
+                        (*s, *d) = h.law.stress_and_slope_in(p, mode);
+                    }
+                }
+            },
             Some(medium) => match &medium.common {
                 Some((law, stiffness)) => {
                     law.stress_and_slope_into(phi, &mut self.stress, &mut self.slope);
@@ -276,7 +291,7 @@ impl FiniteVolume {
             MuscleEnd::Stress(s_star) => s_star,
             MuscleEnd::Inflow(q) => return (q, end_rate),
         };
-        let (s0, ds0) = self.cell_law(0).stress_and_slope(phi_0);
+        let (s0, ds0) = self.cell_stress_and_slope(0, phi_0);
         let (m, dm) = self.face_mobility(0, phi_b);
         let q0 = self.muscle_flux(phi_b, s_star, s0);
         let rate = -(dm * dphi_b * (s0 - s_star) + m * (ds0 * dphi_0 - end_rate)) / (0.5 * self.h);
@@ -303,7 +318,11 @@ impl FiniteVolume {
                         return Ok((phi_b, 0.0));
                     }
                 }
-                let phi_b = invert_stress(self.law.as_ref(), s_star).map_err(BoundaryError::Unreachable)?;
+                let phi_b = match self.boundary_inverse(s_star) {
+                    Some(inverse) => inverse,
+                    None => invert_stress(self.law.as_ref(), s_star),
+                };
+                let phi_b = phi_b.map_err(BoundaryError::Unreachable)?;
                 self.inverted = Some((s_star, phi_b));
                 Ok((phi_b, 0.0))
             }

@@ -43,6 +43,16 @@ impl OdeEquations for OdeForm {
         self.fv.rhs_jacobian(phi_b, end, phi, jac);
         Ok(())
     }
+
+    fn root_count(&self) -> usize {
+        self.fv.root_count()
+    }
+
+    fn roots(&mut self, t: f64, phi: &[f64], g: &mut [f64]) -> CallbackResult {
+        let (end, rate) = (self.phase.muscle_end(t), self.phase.muscle_end_rate(t));
+        self.fv.roots(end, rate, phi, None, g);
+        Ok(())
+    }
 }
 
 pub struct CvodeIntegrator {
@@ -99,9 +109,14 @@ impl Integrator for CvodeIntegrator {
         self.cvode.set_max_step(h_max)
     }
 
-    fn start(&mut self, phase: &Phase, phi: &[f64]) -> Result<(), Error> {
+    fn start(&mut self, phase: &Phase, phi: &[f64], event: bool) -> Result<(), Error> {
         self.stepped = false;
-        self.cvode.equations().phase = *phase;
+        let equations = self.cvode.equations();
+        equations.phase = *phase;
+        let end = phase.muscle_end(phase.t_start);
+        if !event {
+            equations.fv.settle(phase.t_start, end, phase.muscle_end_rate(phase.t_start), phi);
+        }
         self.t_phase = phase.t_start;
         self.cvode.reinit(phase.t_start, phi)?;
         self.cvode.set_stop_time(phase.t_end)
@@ -131,7 +146,7 @@ impl Integrator for CvodeIntegrator {
         let phi_b = self.phi_b(t, self.cvode.y()[0]);
         // Under an applied stress d phi_b/dt = (ds*/dt)/s'(phi_b); a prescribed inflow's rate does not
         // need it (the inflow is du/dt itself).
-        let dphi_b = match (phase.control, self.cvode.equations().fv.law().dstress(phi_b)) {
+        let dphi_b = match (phase.control, self.cvode.equations().fv.boundary_slope(phi_b)) {
             (Control::Stress, slope) if slope > 0.0 => phase.piece.rate(t) / slope,
             _ => 0.0,
         };
@@ -144,6 +159,14 @@ impl Integrator for CvodeIntegrator {
             self.cvode.equations().fv.rhs(phi_b, phase.muscle_end(t), &phi, self.dense.as_mut_slice());
         }
         Ok((dphi_b, self.dense.as_slice()[0]))
+    }
+
+    fn root_info(&mut self) -> Result<Vec<i32>, Error> {
+        self.cvode.root_info()
+    }
+
+    fn grid(&mut self) -> &mut FiniteVolume {
+        &mut self.cvode.equations().fv
     }
 
     fn boundary_failure(&self) -> Option<(f64, BoundaryError)> {

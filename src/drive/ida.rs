@@ -27,6 +27,16 @@ impl DaeEquations for DaeForm {
         self.fv.residual_jacobian(self.phase.muscle_end(t), cj, y, jac);
         recoverable(&mut self.fv)
     }
+
+    fn root_count(&self) -> usize {
+        self.fv.root_count()
+    }
+
+    fn roots(&mut self, t: f64, y: &[f64], yp: &[f64], g: &mut [f64]) -> CallbackResult {
+        let (end, rate) = (self.phase.muscle_end(t), self.phase.muscle_end_rate(t));
+        self.fv.roots(end, rate, &y[1..], Some(&yp[1..]), g);
+        Ok(())
+    }
 }
 
 pub struct IdaIntegrator {
@@ -83,11 +93,14 @@ impl Integrator for IdaIntegrator {
         self.ida.set_max_step(h_max)
     }
 
-    fn start(&mut self, phase: &Phase, phi: &[f64]) -> Result<(), Error> {
+    fn start(&mut self, phase: &Phase, phi: &[f64], event: bool) -> Result<(), Error> {
         let equations = self.ida.equations();
         equations.phase = *phase;
         self.t = phase.t_start;
         let end = phase.muscle_end(phase.t_start);
+        if !event {
+            equations.fv.settle(phase.t_start, end, phase.muscle_end_rate(phase.t_start), phi);
+        }
         // The exact algebraic value; IDACalcIC then only has to confirm it and the y' that goes with it.
         let phi_b = match equations.fv.boundary_value(end, phi[0]) {
             Ok((phi_b, _)) => phi_b,
@@ -138,6 +151,14 @@ impl Integrator for IdaIntegrator {
         }
         let y = self.ida.y();
         (y[0], &y[1..])
+    }
+
+    fn root_info(&mut self) -> Result<Vec<i32>, Error> {
+        self.ida.root_info()
+    }
+
+    fn grid(&mut self) -> &mut FiniteVolume {
+        &mut self.ida.equations().fv
     }
 
     fn boundary_rates(&mut self) -> Result<(f64, f64), Error> {

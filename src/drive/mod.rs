@@ -42,8 +42,10 @@ fn admissible(phi: &[f64]) -> Result<(), crate::sundials::CallbackError> {
 pub(crate) trait Integrator {
     /// Bound the steps of the phases that follow (`None`: no bound).
     fn set_max_step(&mut self, h_max: Option<f64>) -> Result<(), Error>;
-    /// Begin a phase from the cell porosities (continuous across load jumps).
-    fn start(&mut self, phase: &Phase, phi: &[f64]) -> Result<(), Error>;
+    /// Begin a phase from the cell porosities (continuous across load jumps), or restart it after
+    /// an event (`event`: the modes the event switched stand; at a phase start they are settled
+    /// for the new load).
+    fn start(&mut self, phase: &Phase, phi: &[f64], event: bool) -> Result<(), Error>;
     /// One internal step, never past `t_stop`.
     fn step(&mut self, t_stop: f64) -> Result<Step, Error>;
     /// (phi_b, phi) interpolated at t within the last step.
@@ -56,8 +58,12 @@ pub(crate) trait Integrator {
     /// (d phi_b/dt, d phi_0/dt) at the end of the last step (or the phase start), as the integrator
     /// sees them.
     fn boundary_rates(&mut self) -> Result<(f64, f64), Error>;
-    /// Counters of the current phase.
+    /// Counters of the current phase (since the last start).
     fn statistics(&mut self) -> Result<Statistics, Error>;
+    /// Which event functions had a root at the last step (after a step that ended at one).
+    fn root_info(&mut self) -> Result<Vec<i32>, Error>;
+    /// The grid the equations evaluate (its history switches at events).
+    fn grid(&mut self) -> &mut FiniteVolume;
     /// The last step's size, order and weighted local error estimate (only for scenes that ask).
     fn local_errors(&mut self) -> Result<LocalErrors<'_>, Error>;
 }
@@ -106,6 +112,9 @@ pub struct PhaseReport {
     #[serde(flatten)]
     pub statistics: Statistics,
     pub wall_seconds: f64,
+    /// Progressive breaking's mode switches in the phase (each restarts the integrator).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub switches: Option<u64>,
 }
 
 /// Why a run stopped before its end.
@@ -117,6 +126,9 @@ pub enum Stop {
     Infeasible { t: f64, error: BoundaryError },
     /// The porosity left the physical range (J <= 0 or zero porosity, phi <= -Phi_0) at Z.
     OutOfRange { t: f64, z: f64, phi: f64, floor: f64 },
+    /// Fibril breaking softened the loading envelope at Z (its slope reached zero): the diffusion
+    /// problem is ill-posed from t on.
+    IllPosed { t: f64, z: f64 },
 }
 
 impl From<Error> for Stop {
@@ -134,6 +146,10 @@ impl std::fmt::Display for Stop {
                 f,
                 "at t = {t}, Z = {z}: phi = {phi:e} left the physical range phi > {floor} (zero porosity or J <= 0)"
             ),
+            Stop::IllPosed { t, z } => write!(
+                f,
+                "at t = {t}, Z = {z}: fibril breaking softens the tendon (the loading envelope's slope ds'/dJ reached zero): the problem is ill-posed from here on"
+            ),
         }
     }
 }
@@ -145,6 +161,7 @@ impl Stop {
             Stop::Solver(e) => e.flag_name(),
             Stop::Infeasible { .. } => "INFEASIBLE_RATE",
             Stop::OutOfRange { .. } => "PHI_OUT_OF_RANGE",
+            Stop::IllPosed { .. } => "ILL_POSED",
         }
     }
 }
@@ -301,6 +318,8 @@ struct Walk {
     inflow: f64,
     throughput: f64,
     phi: Vec<f64>,
+    /// Counters of the phase's restarts before the current one (events restart the integrator).
+    carried: Statistics,
 }
 
 /// Output points the scene's time-course figures are drawn from, when its `[output] times` alone
@@ -357,21 +376,32 @@ fn integrate(
     reports: &mut Vec<PhaseReport>,
     total: &mut Statistics,
 ) -> (Status, VolumeBalance) {
-    let mut walk =
-        Walk { next: 0, steps: 0, t_reached: 0.0, inflow: 0.0, throughput: 0.0, phi: vec![0.0; scene.cells] };
+    let mut walk = Walk {
+        next: 0,
+        steps: 0,
+        t_reached: 0.0,
+        inflow: 0.0,
+        throughput: 0.0,
+        phi: vec![0.0; scene.cells],
+        carried: Statistics::default(),
+    };
     let mut status = Status::Completed;
     for (k, phase) in load_phases.iter().enumerate() {
         let started = Instant::now();
         // A protocol's displacement ramp starts from the extension the run has reached.
         let phase = &phase.from_extension(walk.phi.iter().sum::<f64>() * fv.h());
+        let switches_before = solver.grid().history().map(|h| h.switches());
         let outcome = integrate_phase(solver, phase, k == 0, scene, fv, samplers, &mut walk);
-        let statistics = solver.statistics().unwrap_or_default();
+        let mut statistics = std::mem::take(&mut walk.carried);
+        statistics.accumulate(&solver.statistics().unwrap_or_default());
         total.accumulate(&statistics);
+        let switches = solver.grid().history().map(|h| h.switches()).zip(switches_before).map(|(a, b)| a - b);
         reports.push(PhaseReport {
             t_start: phase.t_start,
             t_end: walk.t_reached,
             statistics,
             wall_seconds: started.elapsed().as_secs_f64(),
+            switches,
         });
         walk.phi.copy_from_slice(solver.current().1);
         if let Err(error) = outcome {
@@ -428,7 +458,8 @@ fn integrate_phase(
     };
     // Before `start`: IDA's initial-condition solve takes its step scale from the bound too.
     solver.set_max_step(phase.max_step(scene.solver.tolerances.max_step))?;
-    solver.start(phase, &walk.phi).map_err(|e| explain(solver, e))?;
+    solver.start(phase, &walk.phi, false).map_err(|e| explain(solver, e))?;
+    follow_history(solver, sampler, samplers.dense.as_deref_mut())?;
     stop(solver, phase.t_start)?;
     if first {
         // The initial state: the boundary already carries the load, the interior is at rest.
@@ -500,11 +531,45 @@ fn integrate_phase(
                 d.next += 1;
             }
         }
+        if step.root {
+            // An event of progressive breaking: switch the modes, then restart from this state.
+            let found = solver.root_info()?;
+            let phi = solver.current().1.to_vec();
+            solver.grid().switch(step.t, phase.muscle_end(step.t), &phi, &found);
+            if let Some((t, z)) = solver.grid().history().and_then(|h| h.ill_posed()) {
+                return Err(Stop::IllPosed { t, z });
+            }
+            // Restart even when nothing switched (a crossing in the other direction): SUNDIALS then
+            // sets aside event functions that stay zero, as a load's flat peak leaves them. (At the
+            // phase's end the next phase's start restarts.)
+            if !(step.reached_stop || step.t >= phase.t_end) {
+                walk.carried.accumulate(&solver.statistics()?);
+                let rest = Phase { t_start: step.t, ..*phase };
+                solver.start(&rest, &phi, true).map_err(|e| explain(solver, e))?;
+                follow_history(solver, sampler, samplers.dense.as_deref_mut())?;
+            }
+        } else {
+            let phi_b = solver.current().0;
+            solver.grid().reached(phi_b);
+        }
         if step.reached_stop || step.t >= phase.t_end {
             return Ok(());
         }
         (t_previous, q_previous) = (step.t, q);
     }
+}
+
+/// Give the samplers the integrator's history (after it switched), and stop where it softened.
+fn follow_history(solver: &mut dyn Integrator, csv: &mut Sampler, dense: Option<&mut Dense>) -> Result<(), Stop> {
+    let Some(history) = solver.grid().history() else { return Ok(()) };
+    if let Some((t, z)) = history.ill_posed() {
+        return Err(Stop::IllPosed { t, z });
+    }
+    csv.set_history(Some(history));
+    if let Some(d) = dense {
+        d.sampler.set_history(Some(history));
+    }
+    Ok(())
 }
 
 #[cfg(test)]

@@ -137,13 +137,21 @@ impl Sampler {
         }
     }
 
+    /// Follow progressive breaking's modes (the integrator's, after a switch).
+    pub fn set_history(&mut self, history: Option<&crate::discretisation::History>) {
+        self.fv.set_history(history);
+    }
+
     fn wants(&self, q: Quantity) -> bool {
         self.fields.contains(&q) || (!self.probes.is_empty() && self.probe_fields.contains(&q))
     }
 
-    /// A quantity that depends on the local porosity and parameters only.
-    fn local(&self, q: Quantity, phi: f64, s_star: f64, at: &Local) -> f64 {
-        let (law, p) = (at.law.as_ref(), &at.parameters);
+    /// A quantity that depends on the local porosity and parameters only (and, with progressive
+    /// breaking, on the history of output point `point`).
+    fn local(&self, q: Quantity, phi: f64, s_star: f64, at: &Local, point: usize) -> f64 {
+        let in_mode = self.fv.history().map(|h| h.law_in_mode(h.point_mode(point)));
+        let law = in_mode.as_ref().map_or(at.law.as_ref(), |l| l as &dyn StressLaw);
+        let p = &at.parameters;
         match q {
             Quantity::Phi => phi,
             Quantity::Stress => law.stress(phi),
@@ -222,7 +230,10 @@ impl Sampler {
         if let Some(table) = &mut self.averages_table {
             // Midpoint sums over cells: e_avg = -U(0) and the fluid volume the scheme conserves.
             let cells = &self.at_points[1..=n];
-            let s_avg: f64 = phi.iter().zip(cells).map(|(&p, at)| at.law.stress(p)).sum::<f64>() * h;
+            let s_avg: f64 = match self.fv.history() {
+                Some(_) => (0..n).map(|i| self.fv.cell_stress_and_slope(i, phi[i]).0).sum::<f64>() * h,
+                None => phi.iter().zip(cells).map(|(&p, at)| at.law.stress(p)).sum::<f64>() * h,
+            };
             let e_avg: f64 = phi.iter().sum::<f64>() * h;
             table.push_row(&[t, s_avg, e_avg]);
         }
@@ -283,7 +294,13 @@ impl Sampler {
             row.push(match quantity {
                 Quantity::U => u,
                 Quantity::Q => q,
-                other => self.local(other, phi, s_star, at),
+                // With progressive breaking, each point's own value with its own history,
+                // interpolated (a point's history goes with its own porosity).
+                other if self.fv.history().is_some() && w != 0.0 => {
+                    let (a, b) = (self.phi[k], self.phi[k + 1]);
+                    (1.0 - w) * self.local(other, a, s_star, at, k) + w * self.local(other, b, s_star, at, k + 1)
+                }
+                other => self.local(other, phi, s_star, at, k),
             });
         }
         self.row = row;

@@ -150,12 +150,18 @@ pub fn invert_stress(law: &dyn StressLaw, s_star: f64) -> Result<f64, NoPreimage
     } else {
         return Ok(0.0);
     }
+    Ok(invert_stress_between(law, s_star, lo, hi))
+}
+
+/// The porosity in [lo, hi] with s'(phi) = s_star, given s'(lo) <= s_star <= s'(hi) and the law
+/// increasing on [lo, hi]: Newton safeguarded by bisection, to round-off.
+pub fn invert_stress_between(law: &dyn StressLaw, s_star: f64, mut lo: f64, mut hi: f64) -> f64 {
     let mut phi = 0.5 * (lo + hi);
     for _ in 0..200 {
         let (s, ds) = law.stress_and_slope(phi);
         let r = s - s_star;
         if r == 0.0 {
-            return Ok(phi);
+            return phi;
         }
         if r < 0.0 {
             lo = phi;
@@ -167,11 +173,11 @@ pub fn invert_stress(law: &dyn StressLaw, s_star: f64) -> Result<f64, NoPreimage
         if (next - phi).abs() <= 4.0 * f64::EPSILON * phi.abs().max(f64::MIN_POSITIVE)
             || hi - lo <= 4.0 * f64::EPSILON * hi.abs()
         {
-            return Ok(next);
+            return next;
         }
         phi = next;
     }
-    Ok(phi)
+    phi
 }
 
 /// The paper's diffusivity D = k/J ds'/dphi (eq. 2.25).

@@ -323,11 +323,25 @@ impl Scene {
         self.heterogeneity.law_at(model, &self.material, z)
     }
 
+    /// The model's law with progressive breaking, if its fibrils break (`[material.breaking]
+    /// failure_strain`; validated with a homogeneous tendon).
+    pub fn progressive(&self, model: Model) -> Option<Arc<crate::physics::recruitment::Progressive>> {
+        let m = &self.material;
+        if !model.has_fibrils(m) {
+            return None;
+        }
+        m.fibrils.progressive(m.c_f, m.theta_0, m.e_m, m.nu).expect("fibril parameters are validated")
+    }
+
     /// The discretisation of this scene for one model, its parameters sampled once.
     pub fn finite_volume(&self, model: Model) -> FiniteVolume {
         let permeability = self.material.permeability;
         if self.heterogeneity.is_uniform() {
-            return FiniteVolume::new(model.law(&self.material), permeability, self.cells);
+            let fv = FiniteVolume::new(model.law(&self.material), permeability, self.cells);
+            return match self.progressive(model) {
+                Some(law) => fv.with_history(law, self.solver.tolerances.atol),
+                None => fv,
+            };
         }
         let mut medium =
             Medium::new(self.cells, |z| self.law_at(model, z), |z| self.parameters_at(z).permeability_factor);

@@ -35,7 +35,7 @@ mod uniform;
 mod weibull;
 
 use super::{Components, Fib, NeoHookeanCoefficients, StressLaw};
-pub use progressive::{Mode, Progressive};
+pub use progressive::{InMode, Mode, Progressive};
 use quadrature::Panels;
 use std::sync::Arc;
 

@@ -1,0 +1,323 @@
+//! Progressive breaking's history on the grid (physics::recruitment::progressive): each cell's
+//! mode and the muscle end's, the event functions that switch them, and the switches.
+//!
+//! The cells carry their own J_max. The muscle end Z = 0 is a material point too: under an applied
+//! stress its stress is s*(t), and the laws are increasing in J on both branches, so its J rises
+//! exactly while s* does. Its events are therefore functions of the load alone: on the envelope it
+//! freezes where ds*/dt falls through zero (J_max = phi_b there); frozen, it rejoins the envelope
+//! where s*(t) regains the stress of its threshold. (Progressive breaking is refused under an
+//! applied displacement, where the boundary value follows the face flux instead.)
+//!
+//! A frozen point that has broken fibrils rejoins the envelope at phi_max + delta, delta the
+//! absolute tolerance of the integration: right after a freeze at a flat maximum, phi - phi_max
+//! stays within round-off (or the integration error) of zero for a while, and an event function
+//! that hovers at zero fires again and again. Porosities are not resolved closer than the absolute
+//! tolerance anyway; the broken fraction it can miss is f(x_ell) delta/(1 + eps_f) (f the density of
+//! critical stretch), and the stress jumps by as little when such a point does rejoin. The first
+//! crossing of 1 + eps_f has no such plateau and is located exactly.
+//!
+//! Event functions, 2N + 2 of them, each changing sign at its event:
+//! - 0..N, cell i: frozen, phi_i - (its threshold above); on the envelope, d phi_i/dt;
+//! - N..2N, cell i on the envelope: its envelope slope (softening; 1 when frozen);
+//! - 2N, the muscle end: frozen, s* - s'(its threshold); on the envelope, ds*/dt;
+//! - 2N + 1, the muscle end on the envelope: s'(fold) - s*, the load reaching the envelope's first
+//!   zero slope (1 when frozen or when the envelope never softens).
+
+use super::{FiniteVolume, MuscleEnd};
+use crate::physics::recruitment::{Mode, Progressive};
+use crate::physics::StressLaw;
+use std::sync::Arc;
+
+/// The modes of the cells and the muscle end, and what the events found.
+#[derive(Debug, Clone)]
+pub struct History {
+    pub(super) law: Arc<Progressive>,
+    pub(super) cells: Vec<Mode>,
+    pub(super) boundary: Mode,
+    /// The largest boundary value reached (J_max - 1 of the muscle end while on the envelope).
+    boundary_max: f64,
+    /// Where an envelope first reached a zero slope: (t, Z).
+    ill_posed: Option<(f64, f64)>,
+    /// Mode switches so far.
+    switches: u64,
+    /// d phi_i/dt, for the event functions of CVODE (which has no y').
+    rates: Vec<f64>,
+    /// How far past its largest porosity a frozen point must go to rejoin the envelope once it has
+    /// broken fibrils (module documentation).
+    hysteresis: f64,
+}
+
+impl History {
+    /// Every point at rest and intact.
+    pub fn new(law: Arc<Progressive>, cells: usize, hysteresis: f64) -> Self {
+        let rest = law.frozen(0.0);
+        Self {
+            law,
+            cells: vec![rest; cells],
+            boundary: rest,
+            boundary_max: 0.0,
+            ill_posed: None,
+            switches: 0,
+            rates: vec![0.0; cells],
+            hysteresis,
+        }
+    }
+
+    /// The porosity at which a frozen point rejoins the envelope: 1 + eps_f at first, its largest
+    /// porosity plus the hysteresis once past it.
+    fn threshold(&self, mode: Mode) -> Option<f64> {
+        let eps = self.law.failure_strain();
+        self.law.threshold(mode).map(|t| if t > eps { t + self.hysteresis } else { t })
+    }
+
+    pub fn law(&self) -> &Progressive {
+        &self.law
+    }
+
+    /// The mode of output point k: the muscle end (k = 0), cell k - 1, or the bone wall (the last cell's).
+    pub fn point_mode(&self, k: usize) -> Mode {
+        match k {
+            0 => self.boundary,
+            k => self.cells[(k - 1).min(self.cells.len() - 1)],
+        }
+    }
+
+    /// The law of a point in `mode`, as a stress law.
+    pub fn law_in_mode(&self, mode: Mode) -> crate::physics::recruitment::InMode {
+        self.law.in_mode(mode)
+    }
+
+    /// Where the problem became ill-posed, if it did: (t, Z).
+    pub fn ill_posed(&self) -> Option<(f64, f64)> {
+        self.ill_posed
+    }
+
+    pub fn switches(&self) -> u64 {
+        self.switches
+    }
+
+    fn soften(&mut self, t: f64, z: f64) {
+        self.ill_posed.get_or_insert((t, z));
+    }
+
+    /// The stress at which the frozen muscle end rejoins the envelope.
+    fn boundary_threshold(&self) -> Option<f64> {
+        self.threshold(self.boundary).map(|phi| self.law.stress_and_slope_in(phi, self.boundary).0)
+    }
+
+    /// s'(fold): the largest stress the envelope reaches before it first softens.
+    fn fold_stress(&self) -> Option<f64> {
+        self.law.fold().map(|phi| self.law.stress(phi))
+    }
+
+    /// Put the muscle end in the mode its load gives at t (a phase start: the load may jump), and
+    /// enter an envelope point whose slope is positive (else record the softening).
+    fn settle_boundary(&mut self, t: f64, s_star: f64, rate: f64) {
+        match self.boundary {
+            Mode::Envelope => {
+                // A load that jumped below the largest stress reached (not the rounding of a
+                // continuous one), or that falls.
+                let at_max = self.law.stress(self.boundary_max);
+                if rate < 0.0 || s_star < at_max * (1.0 - 1e-12) {
+                    self.boundary = self.law.frozen(self.boundary_max);
+                    self.switches += 1;
+                }
+            }
+            Mode::Frozen(_) => {
+                let threshold = self.boundary_threshold().unwrap_or(f64::INFINITY);
+                if s_star > threshold || (s_star == threshold && rate > 0.0) {
+                    self.boundary = Mode::Envelope;
+                    self.switches += 1;
+                }
+            }
+        }
+        if self.boundary == Mode::Envelope && self.fold_stress().is_some_and(|s| s_star >= s) {
+            self.soften(t, 0.0);
+        }
+    }
+
+    /// A cell that rises at or past its threshold enters the envelope; one on it that falls freezes.
+    fn settle_cell(&mut self, i: usize, t: f64, z: f64, phi: f64, rate: f64) {
+        match self.cells[i] {
+            Mode::Envelope if rate < 0.0 => {
+                self.cells[i] = self.law.frozen(phi);
+                self.switches += 1;
+            }
+            Mode::Frozen(_) if phi >= self.threshold(self.cells[i]).unwrap_or(f64::INFINITY) && rate > 0.0 => {
+                self.enter(i, t, z, phi);
+            }
+            _ => {}
+        }
+    }
+
+    fn enter(&mut self, i: usize, t: f64, z: f64, phi: f64) {
+        self.cells[i] = Mode::Envelope;
+        self.switches += 1;
+        if self.law.stress_and_slope_in(phi, Mode::Envelope).1 <= 0.0 {
+            self.soften(t, z);
+        }
+    }
+}
+
+impl FiniteVolume {
+    /// Progressive breaking with `law`, every point intact at rest; `hysteresis` as [`History`]'s.
+    pub fn with_history(mut self, law: Arc<Progressive>, hysteresis: f64) -> Self {
+        self.history = Some(Box::new(History::new(law, self.cells, hysteresis)));
+        self
+    }
+
+    pub fn history(&self) -> Option<&History> {
+        self.history.as_deref()
+    }
+
+    /// Take over another grid's history (a sampler following the integrator's).
+    pub fn set_history(&mut self, history: Option<&History>) {
+        self.history = history.map(|h| Box::new(h.clone()));
+        self.inverted = None;
+    }
+
+    /// The number of event functions (module documentation); 0 without breaking.
+    pub fn root_count(&self) -> usize {
+        self.history.as_ref().map_or(0, |_| 2 * self.cells + 2)
+    }
+
+    /// The event functions at (t, phi) under `end` with the load's rate `end_rate`; `rates` are
+    /// d phi_i/dt (IDA's y'), computed from the scheme when `None` (CVODE).
+    pub fn roots(&mut self, end: MuscleEnd, end_rate: f64, phi: &[f64], rates: Option<&[f64]>, g: &mut [f64]) {
+        let n = self.cells;
+        let computed = match (rates, self.history.as_deref_mut()) {
+            (_, None) => return,
+            (Some(_), _) => None,
+            (None, Some(h)) => {
+                // The scheme's rates with the history in place.
+                let mut scratch = std::mem::take(&mut h.rates);
+                let phi_b = self.boundary_value(end, phi[0]).map_or(f64::NAN, |b| b.0);
+                self.rhs(phi_b, end, phi, &mut scratch);
+                Some(scratch)
+            }
+        };
+        let mut history = self.history.take().expect("matched above");
+        let rates = rates.or(computed.as_deref()).expect("given or computed");
+        let law = &history.law;
+        for i in 0..n {
+            let mode = history.cells[i];
+            (g[i], g[n + i]) = match history.threshold(mode) {
+                Some(threshold) => (phi[i] - threshold, 1.0),
+                None => (rates[i], law.stress_and_slope_in(phi[i], Mode::Envelope).1),
+            };
+        }
+        let s_star = match end {
+            MuscleEnd::Stress(s) => s,
+            MuscleEnd::Inflow(_) => unreachable!("progressive breaking is refused under an applied displacement"),
+        };
+        (g[2 * n], g[2 * n + 1]) = match history.boundary {
+            Mode::Frozen(_) => (s_star - history.boundary_threshold().unwrap_or(f64::INFINITY), 1.0),
+            Mode::Envelope => (end_rate, history.fold_stress().map_or(1.0, |s| s - s_star)),
+        };
+        if let Some(scratch) = computed {
+            history.rates = scratch;
+        }
+        self.history = Some(history);
+    }
+
+    /// Switch the modes whose event functions had a root at t (`found`, from the root info: +1
+    /// rising, -1 falling). Only the crossing that defines each event counts: a frozen point's
+    /// function rising, an envelope point's rate or slope falling (the other crossing is round-off
+    /// about a flat maximum, just after a freeze).
+    pub fn switch(&mut self, t: f64, end: MuscleEnd, phi: &[f64], found: &[i32]) {
+        let phi_b = self.boundary_value(end, phi[0]).map_or(f64::NAN, |b| b.0);
+        let centres: Vec<f64> = (0..self.cells).map(|i| self.centre(i)).collect();
+        let Some(history) = self.history.as_deref_mut() else { return };
+        let n = centres.len();
+        for i in 0..n {
+            match (history.cells[i], found[i]) {
+                (Mode::Frozen(_), 1) => history.enter(i, t, centres[i], phi[i]),
+                (Mode::Envelope, -1) => {
+                    history.cells[i] = history.law.frozen(phi[i]);
+                    history.switches += 1;
+                }
+                _ => {}
+            }
+        }
+        if let Some(i) = (0..n).find(|&i| found[n + i] == -1 && history.cells[i] == Mode::Envelope) {
+            history.soften(t, centres[i]);
+        }
+        history.boundary_max = history.boundary_max.max(phi_b);
+        match (history.boundary, found[2 * n]) {
+            (Mode::Frozen(_), 1) => {
+                history.boundary = Mode::Envelope;
+                history.switches += 1;
+            }
+            (Mode::Envelope, -1) => {
+                history.boundary = history.law.frozen(phi_b);
+                history.switches += 1;
+            }
+            _ => {}
+        }
+        if found[2 * n + 1] == -1 && history.boundary == Mode::Envelope {
+            history.soften(t, 0.0);
+        }
+        self.inverted = None;
+    }
+
+    /// At a (re)start at t: the muscle end in the mode its load gives, then every cell in the mode
+    /// its rate gives (the rates do not depend on the modes: the stress is continuous across them).
+    pub fn settle(&mut self, t: f64, end: MuscleEnd, end_rate: f64, phi: &[f64]) {
+        let s_star = match end {
+            MuscleEnd::Stress(s) => s,
+            MuscleEnd::Inflow(_) => return,
+        };
+        let Some(history) = self.history.as_deref_mut() else { return };
+        history.settle_boundary(t, s_star, end_rate);
+        self.inverted = None;
+        let phi_b = self.boundary_value(end, phi[0]).map_or(f64::NAN, |b| b.0);
+        let mut rates = vec![0.0; self.cells];
+        self.rhs(phi_b, end, phi, &mut rates);
+        let centres: Vec<f64> = (0..self.cells).map(|i| self.centre(i)).collect();
+        let Some(history) = self.history.as_deref_mut() else { return };
+        history.boundary_max = history.boundary_max.max(phi_b);
+        for (i, (&p, &rate)) in phi.iter().zip(&rates).enumerate() {
+            history.settle_cell(i, t, centres[i], p, rate);
+        }
+    }
+
+    /// Note the boundary value an accepted step reached (the muscle end's J_max on the envelope).
+    pub fn reached(&mut self, phi_b: f64) {
+        if let Some(h) = self.history.as_deref_mut() {
+            if h.boundary == Mode::Envelope {
+                h.boundary_max = h.boundary_max.max(phi_b);
+            }
+        }
+    }
+
+    /// ds'/dphi at the muscle end, with its history.
+    pub fn boundary_slope(&self, phi_b: f64) -> f64 {
+        match &self.history {
+            Some(h) => h.law.stress_and_slope_in(phi_b, h.boundary).1,
+            None => self.law.dstress(phi_b),
+        }
+    }
+
+    /// s' and ds'/dphi of cell i at phi, with its history.
+    pub fn cell_stress_and_slope(&self, i: usize, phi: f64) -> (f64, f64) {
+        match &self.history {
+            Some(h) => h.law.stress_and_slope_in(phi, h.cells[i]),
+            None => self.cell_law(i).stress_and_slope(phi),
+        }
+    }
+
+    /// phi_b with s'(phi_b) = s* for the muscle end's mode: a frozen law is increasing; the envelope
+    /// is inverted below its fold (at and past it, the fold itself: the event there stops the run).
+    pub(super) fn boundary_inverse(&self, s_star: f64) -> Option<Result<f64, crate::physics::NoPreimage>> {
+        let h = self.history.as_deref()?;
+        let law = h.law.clone();
+        Some(match (h.boundary, law.fold()) {
+            (Mode::Envelope, Some(fold)) if s_star > 0.0 => Ok(if s_star >= law.stress(fold) {
+                fold
+            } else {
+                crate::physics::invert_stress_between(law.as_ref(), s_star, 0.0, fold)
+            }),
+            (mode, _) => crate::physics::invert_stress(&law.in_mode(mode), s_star),
+        })
+    }
+}
