@@ -121,7 +121,9 @@ pub fn advice(error: &crate::drive::Stop) -> &'static str {
             "the prescribed shortening (or extension) is faster than the tendon can drain: slow it down"
         }
         "PHI_OUT_OF_RANGE" => "the load drives the tendon beyond zero porosity: reduce the compression",
-        "ILL_POSED" => "beyond this load the fibrils break faster than they stiffen: lower the load or raise failure_strain",
+        "ILL_POSED" => {
+            "beyond this load the fibrils break faster than they stiffen: lower the load or raise failure_strain"
+        }
         "MAX_STEPS" | "IDA_TOO_MUCH_WORK" | "CV_TOO_MUCH_WORK" => "raise [solver] max_steps, or loosen rtol/atol",
         "IDA_CONV_FAIL" | "CV_CONV_FAILURE" | "IDA_ERR_FAIL" | "CV_ERR_FAILURE" => {
             "loosen rtol/atol or use more cells; check the load is reachable"

@@ -284,3 +284,25 @@ fn crimped_fibrils_carry_kappa_times_the_strain_until_taut() {
         assert!(close(a.0 - b.0, C_F * extra, 1e-11), "phi={phi}: {} vs {}", a.0 - b.0, C_F * extra);
     }
 }
+
+/// The density (progressive breaking's envelope slope needs it) is the derivative of F: a central
+/// difference at the population's quartiles and median, away from the kinks.
+#[test]
+fn every_density_is_the_derivative_of_its_distribution() {
+    for (name, d) in every_distribution() {
+        for u in [0.25, 0.5, 0.75] {
+            let x = quantile(d.as_ref(), u);
+            let kinks = d.kinks();
+            let h = 1e-6 * x;
+            if kinks.iter().any(|&k| (k - x).abs() < 2.0 * h) {
+                continue;
+            }
+            let fd = (d.cdf(x + h) - d.cdf(x - h)) / (2.0 * h);
+            assert!(close(d.density(x), fd, 1e-6), "{name} u={u} x={x}: {} vs {fd}", d.density(x));
+        }
+        // No density beyond the support.
+        if d.x_max().is_finite() {
+            assert_eq!(d.density(d.x_max() * (1.0 + 1e-12)), 0.0, "{name}");
+        }
+    }
+}

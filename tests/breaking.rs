@@ -1,0 +1,146 @@
+//! Progressive fibril breaking in whole runs, against independent truths: the broken fraction never
+//! decreases and is at least the closed-form F of the largest strain written; a failure strain never
+//! reached is the unbroken run; a softening load stops (exit 1) at the closed-form time and place.
+
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+use std::process::Command;
+use tendon::drive::{Status, Stop};
+use tendon::scene::{Overrides, Scene};
+
+fn scene(text: &str) -> Scene {
+    let dir = std::env::temp_dir().join(format!("tendon-breaking-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file: PathBuf = dir.join("scene.toml");
+    Scene::from_toml(text, &file.display().to_string(), "breaking", &Overrides::default())
+        .unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// scenarios/recruitment/cyclic_overload_breaking.toml on a coarser mesh and a shorter span.
+fn cyclic(breaking: &str, method: &str) -> String {
+    let times: Vec<String> = (0..=24).map(|k| format!("{}", k as f64 * 0.25)).collect();
+    format!(
+        "models = [\"FIB\"]\n[material.recruitment]\ndistribution = \"triangular\"\nlambda_max = 1.08\nmode = 1.08\n{breaking}\n\
+         [load]\nkind = \"cyclic\"\namplitude = 0.015\nomega = 3.141592653589793\nt_end = 6.0\n[mesh]\ncells = 40\n\
+         [solver]\nmethod = \"{method}\"\n[output]\ntimes = [{}]\nfields = [\"phi\", \"broken_fraction\", \"intact_fraction\"]\n",
+        times.join(", ")
+    )
+}
+
+/// Triangular critical stretch on [1, 1.08] with its mode at 1.08: F(x) = x^2 / 0.08^2.
+fn triangular_cdf(x: f64) -> f64 {
+    (x.max(0.0) / 0.08).min(1.0).powi(2)
+}
+
+#[test]
+fn the_broken_fraction_never_decreases_and_follows_the_largest_strain() {
+    let eps = 0.03;
+    for method in ["ida", "cvode"] {
+        let results = tendon::run(&scene(&cyclic("[material.breaking]\nfailure_strain = 0.03", method)));
+        assert!(results.completed(), "{method}: {:?}", results.models[0].status);
+        let run = &results.models[0];
+        let fields = run.fields.as_ref().unwrap();
+        let (z, phi, broken, intact) = (
+            fields.column("Z").unwrap(),
+            fields.column("phi").unwrap(),
+            fields.column("broken_fraction").unwrap(),
+            fields.column("intact_fraction").unwrap(),
+        );
+        // Rows in time order; per point: the running maximum of phi written so far and the last
+        // broken fraction.
+        let mut points: BTreeMap<u64, (f64, f64)> = BTreeMap::new();
+        for k in 0..z.len() {
+            let (phi_max, last) = points.entry(z[k].to_bits()).or_insert((0.0, 0.0));
+            assert!(broken[k] >= *last, "{method}: Z = {} broke back from {last} to {}", z[k], broken[k]);
+            *phi_max = phi_max.max(phi[k]);
+            // Fibrils with lambda_c < J_max/(1 + eps) are broken, J_max at least the largest written.
+            let lower = triangular_cdf((*phi_max - eps) / (1.0 + eps));
+            assert!(broken[k] >= lower - 1e-6, "{method}: Z = {}: {} < {lower}", z[k], broken[k]);
+            assert_eq!(broken[k] + intact[k], 1.0);
+            *last = broken[k];
+        }
+        // At the muscle end the peak strain is the envelope's inverse of the peak stress: reached at
+        // t = 1 and every other peak, so the bound is attained there.
+        let (_, at_muscle) = points[&0f64.to_bits()];
+        let peak = triangular_cdf(
+            (phi.iter().zip(&z).filter(|p| *p.1 == 0.0).map(|p| *p.0).fold(0.0, f64::max) - eps) / (1.0 + eps),
+        );
+        assert!((at_muscle - peak).abs() < 1e-6 && at_muscle > 0.25, "{method}: {at_muscle} vs {peak}");
+        // Broken near the muscle end, barely at the bone end by t = 6.
+        assert!(points[&1f64.to_bits()].1 < 0.01 * at_muscle, "{method}");
+        assert!(run.phases.iter().map(|p| p.switches.unwrap()).sum::<u64>() > 40, "{method}");
+    }
+}
+
+#[test]
+fn a_failure_strain_never_reached_is_the_unbroken_run() {
+    let unbroken = tendon::run(&scene(&cyclic("", "ida")));
+    let never = tendon::run(&scene(&cyclic("[material.breaking]\nfailure_strain = 1000.0", "ida")));
+    let (a, b) = (&unbroken.models[0], &never.models[0]);
+    assert!(unbroken.completed() && never.completed());
+    assert_eq!(a.total.steps, b.total.steps);
+    assert_eq!(b.phases[0].switches, Some(0));
+    let (x, y) = (a.fields.as_ref().unwrap().column("phi").unwrap(), b.fields.as_ref().unwrap().column("phi").unwrap());
+    assert!(x.iter().zip(&y).all(|(p, q)| p.to_bits() == q.to_bits()));
+    assert!(b.fields.as_ref().unwrap().column("broken_fraction").unwrap().iter().all(|&f| f == 0.0));
+}
+
+/// Uniform critical stretch on [1, l]: beyond l the envelope's slope is
+/// c_f/(l - 1) [ln(l (1 + eps)/J) - eps/(1 + eps)] + ds_m/dJ; its zero J* by bisection, and the
+/// envelope's stress there, c_f/(l - 1) [J ln(l/lo) - (l - lo)] + s_m(J) with lo = J/(1 + eps).
+fn uniform_fold_stress(l: f64, eps: f64) -> f64 {
+    let (c_f, e_m, nu) = (0.64, 0.01, 0.3);
+    let (c1, d1, w) = (e_m / (4.0 * (1.0 + nu)), e_m / (6.0 * (1.0 - 2.0 * nu)), 2.0 * (1.0 - c_f));
+    let slope = |j: f64| {
+        c_f / (l - 1.0) * ((l * (1.0 + eps) / j).ln() - eps / (1.0 + eps)) + w * (c1 * (1.0 + 1.0 / (j * j)) + d1)
+    };
+    let (mut a, mut b) = (l, l * (1.0 + eps));
+    for _ in 0..200 {
+        let m = 0.5 * (a + b);
+        if slope(m) > 0.0 {
+            a = m;
+        } else {
+            b = m;
+        }
+    }
+    let lo = b / (1.0 + eps);
+    c_f / (l - 1.0) * (b * (l / lo).ln() - (l - lo)) + w * (c1 * (b - 1.0 / b) + d1 * (b - 1.0))
+}
+
+#[test]
+fn a_softening_envelope_stops_the_run_where_and_when_the_closed_form_says() {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenarios/recruitment/softening_stops.toml");
+    // The ramp s* = 0.01 GPa t (E_f = 2.8 GPa) reaches the fold's stress at the muscle end first.
+    let t_star = uniform_fold_stress(1.06, 0.02) * 2.8 / 0.01;
+    for method in ["ida", "cvode"] {
+        let overrides = Overrides { method: Some(method.into()), cells: Some(40), ..Overrides::default() };
+        let results = tendon::run(&Scene::from_file(&path, &overrides).unwrap());
+        match &results.models[0].status {
+            Status::Failed { t_reached, error: Stop::IllPosed { t, z } } => {
+                assert!(
+                    (t - t_star).abs() < 1e-10 && *t_reached == *t && *z == 0.0,
+                    "{method}: {t} vs {t_star}, Z = {z}"
+                );
+            }
+            other => panic!("{method}: {other:?}"),
+        }
+        // The outputs before it are kept, none after.
+        let times = results.models[0].fields.as_ref().unwrap().column("t").unwrap();
+        assert!(times.contains(&0.5) && times.iter().all(|&t| t < t_star), "{method}");
+    }
+    // From the command line: exit status 1, one line saying where and when, the data written.
+    let out = std::env::temp_dir().join(format!("tendon-breaking-cli-{}", std::process::id()));
+    let output = Command::new(env!("CARGO_BIN_EXE_tendon"))
+        .args(["run", path.to_str().unwrap(), "--cells", "40", "--force", "--out", out.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert_eq!(output.status.code(), Some(1));
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    let expected = format!("at t = {:.6}", t_star);
+    assert!(
+        stderr.contains(&expected[..expected.len() - 1]) && stderr.contains("Z = 0: fibril breaking softens"),
+        "{stderr}"
+    );
+    assert!(out.join("fib_fields.csv").exists() && out.join("run.json").exists());
+    std::fs::remove_dir_all(&out).ok();
+}
