@@ -385,9 +385,19 @@ fn bad_fibril_keys_are_one_clear_line_with_status_2() {
             "[material.breaking] broken.where: unknown key",
         ),
         (
-            "progressive",
-            with("[material.breaking]\nfailure_strain = 0.04"),
-            "[material.breaking] failure_strain: not available",
+            "failure strain not positive",
+            with("[material.breaking]\nfailure_strain = 0.0"),
+            "[material.breaking] failure_strain: 0.0 is not allowed: must be a finite strain > 0",
+        ),
+        (
+            "progressive with static damage",
+            with("[material.breaking]\nfailure_strain = 0.04\nbroken = { fraction = 0.2, which = \"uniform\" }"),
+            "[material.breaking] failure_strain: not available with broken",
+        ),
+        (
+            "progressive with a profile",
+            with("[material.breaking]\nfailure_strain = 0.04\n[heterogeneity]\nstiffness = 0.5"),
+            "[material.breaking] failure_strain: not available with [heterogeneity]",
         ),
         (
             "broken profile above 1",

@@ -103,12 +103,11 @@ fn recruitment(
     Ok(recruitment)
 }
 
-fn breaking(
-    t: &toml::Table,
-    section: &str,
-    file: &str,
-    dir: &Path,
-) -> Result<(Option<Broken>, Option<f64>, Option<Profile>), SceneError> {
+/// `[material.breaking]` as validated: static damage, progressive breaking's failure strain, and a
+/// broken fraction along Z.
+type Breaking = (Option<Broken>, Option<f64>, Option<Profile>);
+
+fn breaking(t: &toml::Table, section: &str, file: &str, dir: &Path) -> Result<Breaking, SceneError> {
     let err =
         |key: &str, message: String| SceneError { file: file.to_string(), key: format!("{section} {key}"), message };
     let (mut broken, mut failure_strain, mut along_z) = (None, None, None);

@@ -220,14 +220,14 @@ impl<C> Core<C> {
 impl<E> Core<Callbacks<E>> {
     /// Which event functions had a root at the last step that ended at one: +1 rising, -1 falling,
     /// 0 none (IDAGetRootInfo / CVodeGetRootInfo).
-    pub fn root_info(&mut self) -> Result<Vec<i32>, Error> {
+    pub fn root_info(&mut self) -> Result<Vec<c_int>, Error> {
         let (name, f) = self.api.get_root_info;
         let mut found = vec![0 as c_int; self.shared.get_mut().callbacks.roots];
         // SAFETY: live memory; SUNDIALS writes nrtfn ints, the length `found` was made with (the
         // count given to the root-init call).
         let flag = unsafe { f(self.mem, found.as_mut_ptr()) };
         self.call(name, flag)?;
-        Ok(found.into_iter().map(|d| d as i32).collect())
+        Ok(found)
     }
 }
 
