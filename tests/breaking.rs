@@ -109,7 +109,7 @@ fn uniform_fold_stress(l: f64, eps: f64) -> f64 {
 
 #[test]
 fn a_softening_envelope_stops_the_run_where_and_when_the_closed_form_says() {
-    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenarios/recruitment/softening_stops.toml");
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenarios/recruitment/ill_posed/softening_stops.toml");
     // The ramp s* = 0.01 GPa t (E_f = 2.8 GPa) reaches the fold's stress at the muscle end first.
     let t_star = uniform_fold_stress(1.06, 0.02) * 2.8 / 0.01;
     for method in ["ida", "cvode"] {
