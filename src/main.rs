@@ -3,6 +3,7 @@
 use clap::{Args, Parser, Subcommand};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+use tendon::analysis::convergence;
 use tendon::drive::{self, Status};
 use tendon::output;
 use tendon::scene::{Overrides, Scene};
@@ -193,8 +194,9 @@ struct RunArgs {
     /// Replace another scene's results in the output folder (as a whole: none of its files stay).
     #[arg(long)]
     force: bool,
-    /// Reference run: solve at N and 2N cells and at rtol and rtol/100, write the 2N, rtol/100
-    /// solution with an error estimate `<q>_err` beside every output column.
+    /// Reference run: solve at N/8, N/4, N/2 and N cells (N a multiple of 8) and at rtol and 10 rtol,
+    /// write the Richardson-extrapolated solution at the N-cell points with an error bar `<q>_err`
+    /// beside every output column (e.g. --reference --cells 1600 --rtol 1e-10 --atol 1e-13).
     #[arg(long)]
     reference: bool,
     /// Draw the scene's figures ([plot] figures) into OUT/figures/ after the run.
@@ -411,6 +413,9 @@ fn run(args: RunArgs) -> Result<(), Failure> {
             args.scenario.display()
         )));
     }
+    if let Some(why) = args.reference.then(|| convergence::reference_cells_invalid(scene.cells)).flatten() {
+        return Err(Failure::input(format!("{}: --cells / [mesh] cells: {why}", args.scenario.display())));
+    }
     // From here on SIGINT and SIGTERM stop the solve and write what it computed.
     tendon::stop::install().map_err(|e| Failure::output(format!("cannot handle signals: {e}")))?;
     let dir = out_dir(&args.out, &scene);
@@ -418,34 +423,34 @@ fn run(args: RunArgs) -> Result<(), Failure> {
     let mut set = output::ResultSet::claim(&dir, &content, &output::content_hash(&content), args.force)
         .map_err(Failure::output)?;
     let (results, extra) = if args.reference {
-        let (results, estimates) = tendon::analysis::convergence::reference(&scene, progress);
+        let (results, estimates) = convergence::reference(&scene, progress);
         for e in &estimates {
             say!(
-                "{:<6} {:<9} {:<8} estimated max error {:.2e} (space {:.2e}, time {:.2e})",
+                "{:<6} {:<9} {:<8} estimated max error {:.2e} (space {:.2e}, time {:.2e}; {} of {} points extrapolated)",
                 e.model,
                 e.file,
                 e.column,
                 e.max_estimate,
                 e.max_space,
-                e.max_time
+                e.max_time,
+                e.extrapolated,
+                e.points
             );
         }
-        let note = "reference run: the solution at 2N cells and rtol/100; <q>_err = |u(2N) - u(N)|/3 + |u(rtol) - u(rtol/100)|";
+        let meshes = convergence::reference_meshes(scene.cells);
         (
             results,
-            serde_json::json!({"reference": {"note": note, "cells_written": 2 * scene.cells, "error_estimates": estimates}}),
+            serde_json::json!({"reference": {"note": convergence::REFERENCE_NOTE, "meshes": meshes, "cells_written": scene.cells, "error_estimates": estimates}}),
         )
     } else {
         (drive::run(&scene), serde_json::Value::Null)
     };
-    // A reference run writes (and counts) its 2N-cell, rtol/100 solution.
-    let cells_written = if args.reference { 2 * scene.cells } else { scene.cells };
     for m in &results.models {
         let s = &m.total;
         say!(
             "{:<6} {} cells: {} steps, {} residual evals, {} Jacobian evals, {} linear setups, {:.3} s",
             m.model.name(),
-            cells_written,
+            scene.cells,
             s.steps,
             s.rhs_evals,
             s.jac_evals,

@@ -498,6 +498,18 @@ fn reference_without_times_exits_2_and_leaves_no_folder() {
 }
 
 #[test]
+fn reference_on_a_mesh_that_cannot_be_halved_three_times_exits_2() {
+    let dir = scratch("reference-cells");
+    let file = write_scene(&dir, "s", &scene(r#"["FIB"]"#, 50, ""));
+    let out = dir.join("out");
+    let o = run(&file, &out, &["--reference"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("[mesh] cells") && stderr(&o).contains("multiple of 8"), "{}", stderr(&o));
+    assert_eq!(stderr(&o).trim().lines().count(), 1, "{}", stderr(&o));
+    assert!(!out.exists());
+}
+
+#[test]
 fn out_naming_a_file_is_one_clear_line() {
     let dir = scratch("dev-null");
     let file = write_scene(&dir, "s", &scene(r#"["FIB"]"#, 50, ""));

@@ -85,7 +85,8 @@ fn tolerance_refinement_converges_in_time() {
 
 #[test]
 fn reference_error_estimate_bounds_the_true_error() {
-    let scene = linear_scene(50, 1e-6);
+    // Meshes 20, 40, 80 and 160 at rtol 1e-6 (and 1e-5 for the time error).
+    let scene = linear_scene(160, 1e-6);
     let (results, estimates) = tendon::analysis::convergence::reference(&scene, |_| {});
     let m = &results.models[0];
     assert_eq!(m.status, Status::Completed);
@@ -94,24 +95,25 @@ fn reference_error_estimate_bounds_the_true_error() {
     assert_eq!(fields.columns, ["t", "Z", "phi", "phi_err"]);
     let (t, z) = (fields.column("t").unwrap(), fields.column("Z").unwrap());
     let (phi, err) = (fields.column("phi").unwrap(), fields.column("phi_err").unwrap());
-    // The solution written is the 2N = 100 cell one.
-    assert_eq!(phi.len(), 4 * (100 + 2));
+    // The solution written is at the finest mesh's points.
+    assert_eq!(phi.len(), 4 * (160 + 2));
     let truth: Vec<f64> =
         (0..phi.len()).map(|k| (phi[k] - consolidation_phi(z[k], t[k], scene.material.e_t, phi_star)).abs()).collect();
     let worst_true = truth.iter().copied().fold(0.0, f64::max);
     let worst_estimate = err.iter().copied().fold(0.0, f64::max);
-    // Pointwise, near the error's sign changes and in the half cell at the muscle the estimate can
-    // fall short by about 1% of the largest error (measured: 0.9%): a 2% floor covers those points.
-    let unbounded = (0..phi.len()).filter(|&k| truth[k] > err[k] + 2e-2 * worst_true).count();
+    // Pointwise, near the error's sign changes in Z, the bar can fall short by a sliver of the
+    // column's largest bar (measured: 0.3%): a 1% floor covers those points.
+    let unbounded = (0..phi.len()).filter(|&k| truth[k] > err[k] + 1e-2 * worst_estimate).count();
     eprintln!("reference: true max error {worst_true:e}, estimated {worst_estimate:e}, {unbounded} points unbounded");
     assert!(worst_true <= worst_estimate, "true {worst_true:e} > estimate {worst_estimate:e}");
-    assert!(
-        worst_estimate < 5.0 * worst_true,
-        "the estimate is not wildly pessimistic: {worst_estimate:e} vs {worst_true:e}"
-    );
     assert_eq!(unbounded, 0, "{unbounded} of {} points not bounded", phi.len());
+    // The extrapolated solution is closer than the finest mesh's own (measured: 3x, at rtol 1e-6).
+    let (mesh_error, _) = errors(&scene);
+    eprintln!("the 160-cell solution's own error: {mesh_error:e} phi*");
+    assert!(worst_true < mesh_error * phi_star / 2.0, "{worst_true:e} against {mesh_error:e} phi*");
     let e = estimates.iter().find(|e| e.file == "fields" && e.column == "phi").unwrap();
     assert_eq!(e.max_estimate, worst_estimate);
+    assert!(e.extrapolated > 0);
 }
 
 #[test]
@@ -150,4 +152,44 @@ fn converge_calls_the_series_exact_only_for_linear_diffusion() {
     assert!(!rows.is_empty());
     assert!(rows.iter().all(|r| r.against == "finest"), "constant permeability is not linear diffusion");
     assert!(rows.iter().all(|r| r.cells < 400), "the finest mesh is the reference, not a row");
+}
+
+/// On the paper's FIB load-unload scene, where the observed order is about 1.8, the reference run's
+/// bars at 200 cells (meshes 25 to 200) cover the error against the continuum value from an
+/// independent Richardson extrapolation of 400, 800 and 1,600 cells, at every probe and time.
+#[test]
+fn reference_bars_cover_the_fib_error_against_finer_meshes() {
+    let scene = |cells: i64| {
+        let overrides = Overrides { cells: Some(cells), rtol: Some(1e-10), atol: Some(1e-13), ..Default::default() };
+        let mut s =
+            Scene::from_file(std::path::Path::new("scenarios/fig6b_load_unload_long.toml"), &overrides).unwrap();
+        s.models.truncate(1);
+        s.output.averages = false;
+        s
+    };
+    let (results, _) = tendon::analysis::convergence::reference(&scene(200), |_| {});
+    let probes = results.models[0].probes.clone().unwrap();
+    let fine: Vec<_> = [400, 800, 1600].map(|n| run(&scene(n)).models.remove(0).probes.unwrap()).into();
+    let mut worst: f64 = 0.0;
+    for q in ["phi", "stress", "R_c"] {
+        let (value, bar) = (probes.column(q).unwrap(), probes.column(&format!("{q}_err")).unwrap());
+        let u: Vec<Vec<f64>> = fine.iter().map(|t| t.column(q).unwrap()).collect();
+        for k in 0..value.len() {
+            let (d1, d2) = (u[1][k] - u[0][k], u[2][k] - u[1][k]);
+            let r = d1 / d2;
+            // The continuum value, and a quarter of its correction as its own uncertainty (at
+            // R_c(1, 21) the correction is 4e-8, its error 3e-10 against 3,200 and 6,400 cells).
+            let (truth, slack) = if (2.0..=8.0).contains(&r) {
+                (u[2][k] + d2 / (r - 1.0), 0.25 * (d2 / (r - 1.0)).abs())
+            } else {
+                (u[2][k], 2.0 * d2.abs())
+            };
+            let error = (value[k] - truth).abs();
+            assert!(error <= bar[k] + slack, "{q} at row {k}: error {error:e} > bar {:e} + {slack:e}", bar[k]);
+            if bar[k] > 0.0 {
+                worst = worst.max(error / bar[k]);
+            }
+        }
+    }
+    eprintln!("largest error / bar: {worst:.3}");
 }

@@ -175,13 +175,69 @@ pub struct ErrorEstimate {
     pub file: &'static str,
     pub column: String,
     pub max_estimate: f64,
+    /// The largest space part of the estimate, and the largest time part.
     pub max_space: f64,
     pub max_time: f64,
+    /// How many of the column's points were extrapolated (the others keep the finest mesh's value).
+    pub extrapolated: usize,
+    pub points: usize,
 }
 
-/// Roache's safety factor for Richardson estimates from two meshes (the grid convergence index):
-/// the observed order is assumed, not measured, so the estimate is widened by a quarter.
-const SAFETY: f64 = 1.25;
+/// The ratios of successive mesh differences accepted as convergence: observed orders from 1 to 3
+/// (the scheme's is 2; the FIB law's kinks make it about 1.8 on the paper's scene). Outside, the
+/// differences are noise or not yet asymptotic, and the point is not extrapolated.
+const RATIOS: std::ops::RangeInclusive<f64> = 2.0..=8.0;
+
+/// One point of a reference run: its value (extrapolated, or the finest mesh's) and the space and
+/// time parts of its error bar.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PointEstimate {
+    pub value: f64,
+    pub space: f64,
+    pub time: f64,
+    pub extrapolated: bool,
+}
+
+/// How much each refinement is assumed to shrink the error at least, of the meshes and of their
+/// extrapolations. Measured on the paper's FIB load-unload scene: 3.4 for the meshes, 1.8 for the
+/// extrapolations just after unloading (where the observed order still creeps up), far more
+/// elsewhere.
+const REDUCTION: f64 = 1.5;
+
+/// The estimate at one point from the values `u` on meshes N/8, N/4, N/2, N (same rtol) and a bound
+/// `tau` on each of their time errors.
+///
+/// Richardson with the observed ratio r = (u_{k-1} - u_{k-2}) / (u_k - u_{k-1}) of successive
+/// differences: E = u_k + (u_k - u_{k-1}) / (r - 1), from the three coarser meshes (E_a) and the
+/// three finer (E_b). The one assumption: each refinement shrinks the error at least by
+/// q = [`REDUCTION`], of the extrapolations (|e_a| >= q |e_b|) as of the meshes. Then
+/// |E_a - E_b| >= (q - 1) |e_b| less the time errors' share: with time errors up to tau on every mesh
+/// E moves by at most S(r) tau, S(r) = 1 + 4 r / (r - 1)^2 (the sum of |dE/du_i|), so the bar is
+/// (|E_a - E_b| + (S(r_a) + S(r_b)) tau) / (q - 1) + S(r_b) tau. Without extrapolation (a ratio
+/// outside [`RATIOS`]) the finest value is kept with the bar (|u_N - u_{N/2}| + 2 tau) / (q - 1) + tau,
+/// by the same argument. Of the two, the smaller bar is taken.
+pub fn extrapolate(u: [f64; 4], tau: f64) -> PointEstimate {
+    let d = [u[1] - u[0], u[2] - u[1], u[3] - u[2]];
+    let q = REDUCTION - 1.0;
+    let finest = PointEstimate { value: u[3], space: d[2].abs() / q, time: 2.0 * tau / q + tau, extrapolated: false };
+    let (ra, rb) = (d[0] / d[1], d[1] / d[2]);
+    if !(RATIOS.contains(&ra) && RATIOS.contains(&rb)) {
+        return finest;
+    }
+    let (ea, eb) = (u[2] + d[1] / (ra - 1.0), u[3] + d[2] / (rb - 1.0));
+    let s = |r: f64| 1.0 + 4.0 * r / ((r - 1.0) * (r - 1.0));
+    let richardson = PointEstimate {
+        value: eb,
+        space: (ea - eb).abs() / q,
+        time: (s(ra) + s(rb)) * tau / q + s(rb) * tau,
+        extrapolated: true,
+    };
+    if richardson.space + richardson.time < finest.space + finest.time {
+        richardson
+    } else {
+        finest
+    }
+}
 
 /// `coarse`'s column `q` at the points of `fine`: both are fields tables with the same times in the
 /// same order, each time a block of rows with Z ascending.
@@ -218,95 +274,186 @@ fn quadratic_profiles(coarse: &Table, fine: &Table, q: &str) -> Vec<Option<f64>>
     out
 }
 
-/// A reference run: the scene at N cells and rtol/100 (A), 2N cells and rtol (B), 2N cells and rtol/100
-/// (C). C is returned with, beside every output column q, a column `q_err` estimating its error:
-/// 1.25 |C - A| / 3 (Richardson for the scheme's second order in space, with Roache's safety factor)
-/// plus |B - C| (the error of the rtol run, which bounds that of the rtol/100 run).
-pub fn reference(scene: &Scene, mut progress: impl FnMut(&str)) -> (Results, Vec<ErrorEstimate>) {
-    let variant = |cells: usize, rtol: f64| {
+/// What a reference run did, for run.json.
+pub const REFERENCE_NOTE: &str = "reference run: meshes N/8, N/4, N/2, N at rtol and N/8, N at 10 rtol (N = cells_written); \
+<q> = Richardson with the observed ratio of mesh differences, pointwise, from the three finer meshes (or the N-cell value where \
+a ratio is outside 2..8, orders 1 to 3); <q>_err = 2 |E(N/8..N/2) - E(N/4..N)| + the time errors' share (or 2 |u(N) - u(N/2)| + \
+5 tau), tau = the larger difference to the 10 rtol run; assumes each refinement shrinks the error by at least 1.5; the dense \
+time courses are the N-cell run's";
+
+/// The meshes of a reference run at `cells` (the finest), coarsest first.
+pub fn reference_meshes(cells: usize) -> [usize; 4] {
+    [cells / 8, cells / 4, cells / 2, cells]
+}
+
+/// Why a mesh cannot be a reference run's finest, if it cannot: it is halved three times.
+pub fn reference_cells_invalid(cells: usize) -> Option<String> {
+    (!cells.is_multiple_of(8) || cells < 16)
+        .then(|| format!("{cells}: a reference run halves the mesh three times: a multiple of 8, at least 16"))
+}
+
+/// A reference run at the scene's N cells, rtol and atol (see [`extrapolate`]): the scene on the
+/// meshes N/8, N/4, N/2 and N, and on N/8 and N at 10 rtol and 10 atol, whose differences to the
+/// rtol runs bound the time error of every mesh (the time error of a run at least halves when the
+/// tolerances shrink tenfold, and is about the same on every mesh: the larger of the two is taken
+/// for all). The runs go in parallel. Returned: the N-cell run with every output column q
+/// extrapolated and beside it `q_err`, the error bar (the fields' coarse profiles are taken at the
+/// fine points by quadratic interpolation in Z, whose O(h^3) error stays below the O(h^1.8)
+/// being estimated; the dense time courses stay the N-cell run's).
+pub fn reference(scene: &Scene, progress: impl Fn(&str) + Sync) -> (Results, Vec<ErrorEstimate>) {
+    use rayon::prelude::*;
+    let variant = |cells: usize, loose: bool| {
         let mut s = scene.clone();
         s.cells = cells;
-        s.solver.tolerances.rtol = rtol;
-        s.solver.tolerances.atol = scene.solver.tolerances.atol * rtol / scene.solver.tolerances.rtol;
+        if loose {
+            s.solver.tolerances.rtol *= 10.0;
+            s.solver.tolerances.atol *= 10.0;
+        }
         s
     };
-    let (n, rtol) = (scene.cells, scene.solver.tolerances.rtol);
-    let a = run(&variant(n, rtol / 100.0));
-    progress(&format!("{n} cells, rtol {:e}", rtol / 100.0));
-    let b = run(&variant(2 * n, rtol));
-    progress(&format!("{} cells, rtol {rtol:e}", 2 * n));
-    let mut c = run(&variant(2 * n, rtol / 100.0));
-    progress(&format!("{} cells, rtol {:e}", 2 * n, rtol / 100.0));
+    let meshes = reference_meshes(scene.cells);
+    // The costliest first, so that two threads finish together.
+    let variants = [(3, false), (3, true), (2, false), (1, false), (0, false), (0, true)];
+    let jobs: Vec<(usize, bool, Model)> =
+        variants.iter().flat_map(|&(k, loose)| scene.models.iter().map(move |&m| (k, loose, m))).collect();
+    let mut runs: Vec<((usize, bool, Model), ModelRun)> = jobs
+        .into_par_iter()
+        .map(|(k, loose, model)| {
+            let m = crate::drive::run_model(&variant(meshes[k], loose), model);
+            let rtol = scene.solver.tolerances.rtol * if loose { 10.0 } else { 1.0 };
+            progress(&format!("{} {} cells, rtol {rtol:e}", model.name(), meshes[k]));
+            ((k, loose, model), m)
+        })
+        .collect();
+    let mut take = |k: usize, loose: bool, model: Model| {
+        let i = runs.iter().position(|(key, _)| *key == (k, loose, model)).expect("every variant ran");
+        runs.swap_remove(i).1
+    };
     let mut estimates = Vec::new();
-    for k in 0..c.models.len() {
-        let (ma, mb) = (&a.models[k], &b.models[k]);
-        let mc = &mut c.models[k];
-        if [&ma.status, &mb.status, &mc.status].iter().any(|s| **s != Status::Completed) {
-            continue;
+    let mut finest_runs = Vec::new();
+    for &model in &scene.models {
+        let mut fine = take(3, false, model);
+        let others = [take(0, false, model), take(1, false, model), take(2, false, model)];
+        let loose = [take(0, true, model), take(3, true, model)];
+        if others.iter().chain(&loose).chain([&fine]).all(|m| m.status == Status::Completed) {
+            estimates.extend(estimate_model(&mut fine, &others, &loose));
         }
-        let model = mc.model.name();
-        let slots = [
-            ("fields", &mut mc.fields, &ma.fields, &mb.fields),
-            ("probes", &mut mc.probes, &ma.probes, &mb.probes),
-            ("averages", &mut mc.averages, &ma.averages, &mb.averages),
-        ];
-        for (file, tc, ta, tb) in slots {
-            let (Some(tc), Some(ta), Some(tb)) = (tc.as_mut(), ta.as_ref(), tb.as_ref()) else { continue };
-            let (ca, cb, cc) = (as_compare_table(ta, "A"), as_compare_table(tb, "B"), as_compare_table(tc, "C"));
-            let t = tc.column("t").unwrap_or_default();
-            let z = tc.column("Z");
-            let quantities: Vec<String> = tc.columns.iter().filter(|c| *c != "t" && *c != "Z").cloned().collect();
-            let mut with_errors = Table::new(
-                tc.columns
-                    .iter()
-                    .flat_map(
-                        |c| if c == "t" || c == "Z" { vec![c.clone()] } else { vec![c.clone(), format!("{c}_err")] },
-                    )
-                    .collect(),
-            );
-            let mut columns_err = Vec::new();
-            for q in &quantities {
-                let values = cc.column(q).unwrap_or(&[]).to_vec();
-                // Fields: the coarse profile at the fine points by quadratic interpolation in Z, whose
-                // O(h^3) error stays below the O(h^2) discretisation error being estimated (linear
-                // interpolation would be of the same order and spoil the estimate).
-                let at_a = if file == "fields" {
-                    quadratic_profiles(ta, tc, q)
-                } else {
-                    compare::resample(&ca, &t, z.as_deref(), q).unwrap_or_default()
-                };
-                let at_b = compare::resample(&cb, &t, z.as_deref(), q).unwrap_or_default();
-                let space: Vec<f64> = values
-                    .iter()
-                    .zip(&at_a)
-                    .map(|(v, a)| a.map_or(f64::NAN, |a| SAFETY * (v - a).abs() / 3.0))
-                    .collect();
-                let time: Vec<f64> =
-                    values.iter().zip(&at_b).map(|(v, b)| b.map_or(f64::NAN, |b| (v - b).abs())).collect();
-                let max = |v: &[f64]| v.iter().copied().fold(0.0, f64::max);
-                let total: Vec<f64> = space.iter().zip(&time).map(|(s, t)| s + t).collect();
-                estimates.push(ErrorEstimate {
-                    model,
-                    file,
-                    column: q.clone(),
-                    max_estimate: max(&total),
-                    max_space: max(&space),
-                    max_time: max(&time),
-                });
-                columns_err.push((values, total));
-            }
-            let mut row = Vec::new();
-            for (i, r) in tc.rows().enumerate() {
-                row.clear();
-                row.extend_from_slice(&r[..tc.columns.len() - quantities.len()]);
-                for (values, err) in &columns_err {
-                    row.push(values[i]);
-                    row.push(err[i]);
-                }
-                with_errors.push_row(&row);
-            }
-            *tc = with_errors;
-        }
+        finest_runs.push(fine);
     }
-    (c, estimates)
+    (Results { models: finest_runs }, estimates)
+}
+
+/// Replace the finest run's tables by the estimates from the coarser runs (N/8, N/4, N/2) and the
+/// looser ones (N/8 and N at 10 rtol); the largest estimate of every column.
+fn estimate_model(fine: &mut ModelRun, coarse: &[ModelRun; 3], loose: &[ModelRun; 2]) -> Vec<ErrorEstimate> {
+    let model = fine.model.name();
+    let mut estimates = Vec::new();
+    let pick = |m: &ModelRun, file: &str| match file {
+        "fields" => m.fields.clone(),
+        "probes" => m.probes.clone(),
+        _ => m.averages.clone(),
+    };
+    for file in ["fields", "probes", "averages"] {
+        let slot = match file {
+            "fields" => &mut fine.fields,
+            "probes" => &mut fine.probes,
+            _ => &mut fine.averages,
+        };
+        let Some(tf) = slot.as_mut() else { continue };
+        let (Some(tables), Some(loose_tables)) = (
+            coarse.iter().map(|m| pick(m, file)).collect::<Option<Vec<Table>>>(),
+            loose.iter().map(|m| pick(m, file)).collect::<Option<Vec<Table>>>(),
+        ) else {
+            continue;
+        };
+        let t = tf.column("t").unwrap_or_default();
+        let z = tf.column("Z");
+        // Another table's column q at this table's points.
+        let at_fine = |other: &Table, q: &str| -> Vec<Option<f64>> {
+            if file == "fields" {
+                quadratic_profiles(other, tf, q)
+            } else {
+                compare::resample(&as_compare_table(other, "other"), &t, z.as_deref(), q).unwrap_or_default()
+            }
+        };
+        let quantities: Vec<String> = tf.columns.iter().filter(|c| *c != "t" && *c != "Z").cloned().collect();
+        let mut columns = Vec::new();
+        for q in &quantities {
+            let values = tf.column(q).unwrap_or_default();
+            let coarse_values: Vec<Vec<Option<f64>>> = tables.iter().map(|c| at_fine(c, q)).collect();
+            let loose_values: Vec<Vec<Option<f64>>> = loose_tables.iter().map(|c| at_fine(c, q)).collect();
+            let points: Vec<PointEstimate> = (0..values.len())
+                .map(|i| {
+                    let get = |v: &[Option<f64>]| v.get(i).copied().flatten().unwrap_or(f64::NAN);
+                    let u = [get(&coarse_values[0]), get(&coarse_values[1]), get(&coarse_values[2]), values[i]];
+                    let tau = (get(&loose_values[0]) - u[0]).abs().max((get(&loose_values[1]) - u[3]).abs());
+                    extrapolate(u, tau)
+                })
+                .collect();
+            let max = |f: fn(&PointEstimate) -> f64| points.iter().map(f).fold(0.0, f64::max);
+            estimates.push(ErrorEstimate {
+                model,
+                file,
+                column: q.clone(),
+                max_estimate: max(|p| p.space + p.time),
+                max_space: max(|p| p.space),
+                max_time: max(|p| p.time),
+                extrapolated: points.iter().filter(|p| p.extrapolated).count(),
+                points: points.len(),
+            });
+            columns.push(points);
+        }
+        let mut with_errors = Table::new(
+            tf.columns
+                .iter()
+                .flat_map(|c| if c == "t" || c == "Z" { vec![c.clone()] } else { vec![c.clone(), format!("{c}_err")] })
+                .collect(),
+        );
+        let keys = tf.columns.len() - quantities.len();
+        let mut row = Vec::new();
+        for (i, r) in tf.rows().enumerate() {
+            row.clear();
+            row.extend_from_slice(&r[..keys]);
+            for points in &columns {
+                row.push(points[i].value);
+                row.push(points[i].space + points[i].time);
+            }
+            with_errors.push_row(&row);
+        }
+        *tf = with_errors;
+    }
+    estimates
+}
+
+#[cfg(test)]
+mod tests {
+    use super::extrapolate;
+
+    /// u(h) = u* + C h^p + D h^q on meshes h, h/2, h/4, h/8: the extrapolation recovers u* to the
+    /// second term's share, and the bar covers the error.
+    #[test]
+    fn extrapolation_with_the_observed_order_recovers_the_limit() {
+        let (limit, c, p, d, q) = (0.25, 3e-3, 1.8, -1e-3, 2.8);
+        let u = [0.08, 0.04, 0.02, 0.01].map(|h: f64| limit + c * h.powf(p) + d * h.powf(q));
+        let e = extrapolate(u, 0.0);
+        assert!(e.extrapolated);
+        let error = (e.value - limit).abs();
+        assert!(error < 2e-2 * (u[3] - limit).abs(), "{error:e} against the finest mesh's {:e}", u[3] - limit);
+        assert!(error <= e.space && e.time == 0.0, "{error:e} > {:e}", e.space);
+        // Pure power law: exact.
+        let u = [0.08, 0.04, 0.02, 0.01].map(|h: f64| limit + c * h.powf(p));
+        assert!((extrapolate(u, 0.0).value - limit).abs() < 1e-16);
+    }
+
+    /// Differences that do not shrink like a power of h (noise) are not extrapolated: the finest
+    /// value stays, with twice its last difference and the time share as the bar.
+    #[test]
+    fn noise_is_not_extrapolated() {
+        let e = extrapolate([1.0, 1.0 + 1e-9, 1.0 - 1e-9, 1.0], 1e-10);
+        assert!(!e.extrapolated);
+        assert_eq!(e.value, 1.0);
+        assert!((e.space - 2e-9).abs() < 1e-15 && (e.time - 5e-10).abs() < 1e-20, "{e:?}");
+        let e = extrapolate([2.0; 4], 0.0);
+        assert_eq!((e.value, e.space, e.time, e.extrapolated), (2.0, 0.0, 0.0, false));
+    }
 }
