@@ -57,12 +57,14 @@ while unloading, the fluid volume balance within the tolerance, the two toleranc
 Exit status 1 when a scene fails.")]
     Stress(StressArgs),
     /// Work-precision benchmark: every solver path over meshes and tolerances, the C CVODE and SciPy
-    /// peers side by side, errors against a converged reference; table, CSV and SVG.
+    /// peers side by side, total and time-integration errors; table, CSV and SVG.
     #[command(
         after_help = "Example:\n  tendon bench\n  tendon bench --optimised-peer\n  tendon bench scenarios/fig6b_load_unload_long.toml --cells 100,400,1600 --rtol 1e-4,1e-6,1e-8 --repeat 5\n\n\
-Writes bench.csv, bench_phases.csv (the counters per load phase) and work_precision_<model>.svg\n\
-into --out (default out/bench/). The reference (the finest mesh at a hundredth of the tightest rtol)\n\
-is cached there, keyed by the scene's content.\n\
+Writes bench.csv, bench_phases.csv (the counters per load phase), work_precision_<model>.svg (the\n\
+total error, against the continuum value: a reference run, Richardson from the finest mesh and its\n\
+halvings at a hundredth of the tightest rtol) and work_precision_<model>_time.svg (the time-integration\n\
+error, against the same mesh at a hundredth of the tightest rtol) into --out (default out/bench/).\n\
+The references are cached there, keyed by the scene's content.\n\
 Peers that cannot run (no C compiler, no SciPy, no cmake) are reported as skipped. The C program runs\n\
 against Debian's SUNDIALS and against SUNDIALS built -O3 from the sundials-sys crate's source\n\
 (target/sundials-opt/, built once by --optimised-peer)."
@@ -678,11 +680,27 @@ fn bench(args: BenchArgs) -> Result<(), Failure> {
         }
     };
     for &model in &scene.models {
-        let reference = b::reference(&scene, model, finest, tightest / 100.0, &args.out).ok_or_else(|| Failure {
-            code: EXIT_SOLVER,
-            message: format!("the {} reference run failed", model.name()),
-        })?;
-        rows.extend(b::bench_paths(&scene, model, &cells, &args.rtol, repeat, &reference, progress));
+        let failed = |what: &str| Failure { code: EXIT_SOLVER, message: format!("the {} {what} failed", model.name()) };
+        let continuum = b::continuum(&scene, model, finest, tightest / 100.0, &args.out)
+            .ok_or_else(|| failed("continuum reference run"))?;
+        progress(&format!("{} continuum reference", model.name()));
+        let meshes = cells
+            .iter()
+            .map(|&n| {
+                b::reference(&scene, model, n, tightest / 100.0, &args.out).ok_or_else(|| failed("reference run"))
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        say!(
+            "{} continuum (reference run at {} cells, rtol {:e}): R_c(1, t_end) = {} +- {}, phi within {}",
+            model.name(),
+            continuum.cells,
+            continuum.rtol,
+            continuum.r_c_end.map_or("-".into(), |v| format!("{v:.10}")),
+            continuum.r_c_end_err.map_or("-".into(), |v| format!("{v:.1e}")),
+            continuum.phi_err.map_or("-".into(), |v| format!("{v:.1e}"))
+        );
+        let references = b::References { continuum: &continuum, meshes: &meshes };
+        rows.extend(b::bench_paths(&scene, model, &cells, &args.rtol, repeat, &references, progress));
         if !model.spec().bench_peers {
             continue;
         }
@@ -694,7 +712,7 @@ fn bench(args: BenchArgs) -> Result<(), Failure> {
                     for &n in &cells {
                         for &rtol in &args.rtol {
                             let spec = (prefix.as_slice(), suffix.as_slice(), *profile_flag);
-                            match b::bench_peer(name, spec, n, rtol, rtol * ratio, repeat, &reference, &args.out) {
+                            match b::bench_peer(name, spec, n, rtol, rtol * ratio, repeat, &references, &args.out) {
                                 Ok(row) => rows.push(row),
                                 Err(message) => say!("peer run skipped: {message}"),
                             }
@@ -726,7 +744,10 @@ fn bench(args: BenchArgs) -> Result<(), Failure> {
         say!("{}\n", b::format_floors(&floors).trim_end());
     }
     say!("{}", b::format_rows(&rows).trim_end());
-    say!("{}", b::target_report(&rows, &cells, args.target).trim_end());
+    for measure in b::Measure::ALL {
+        say!("\nby the {}:", measure.describe());
+        say!("{}", b::target_report(&rows, &cells, args.target, measure).trim_end());
+    }
     say!("\nwhat outputs cost (median of {repeat}):");
     for (label, wall, steps) in b::output_cost(&scene, repeat) {
         say!("  {label}: {wall:.4} s, {steps} steps");
@@ -736,11 +757,15 @@ fn bench(args: BenchArgs) -> Result<(), Failure> {
     let phases_csv = args.out.join("bench_phases.csv");
     b::write_phases(&rows, &phases_csv)
         .map_err(|e| Failure::output(format!("cannot write {}: {e}", phases_csv.display())))?;
-    for &model in &scene.models {
-        let series = b::work_precision_series(&rows, model, &scene.material);
-        let what =
-            if model.has_fibrils(&scene.material) { "error in R_c(1, t_end)" } else { "max error in phi(Z, t_end)" };
-        let svg = args.out.join(format!("work_precision_{}.svg", model.file_prefix()));
+    for (&model, measure) in scene.models.iter().flat_map(|m| b::Measure::ALL.map(|measure| (m, measure))) {
+        let series = b::work_precision_series(&rows, model, &scene.material, measure);
+        let what = match (model.has_fibrils(&scene.material), measure) {
+            (true, b::Measure::Total) => "error in R_c(1, t_end) against the continuum",
+            (true, b::Measure::Time) => "time error in R_c(1, t_end) (same mesh, tight rtol)",
+            (false, b::Measure::Total) => "max error in phi(Z, t_end) against the continuum",
+            (false, b::Measure::Time) => "max time error in phi(Z, t_end) (same mesh, tight rtol)",
+        };
+        let svg = args.out.join(format!("work_precision_{}{}.svg", model.file_prefix(), measure.file_suffix()));
         tendon::plot::work_precision_svg(&svg, &format!("{}: {}", model.name(), scene.name), what, &series)
             .map_err(Failure::output)?;
     }

@@ -77,11 +77,20 @@ fn bench_runs_on_a_tiny_grid_and_writes_its_table_csv_and_svg() {
         let svg = std::fs::read_to_string(out.join(format!("work_precision_{model}.svg"))).unwrap();
         assert!(svg.contains("<svg") && svg.trim_end().ends_with("</svg>"));
     }
-    // The reference is cached: a second run reuses it.
-    let cached = std::fs::read_dir(&out)
-        .unwrap()
-        .filter(|e| e.as_ref().unwrap().file_name().to_string_lossy().starts_with("reference-"))
-        .count();
-    assert_eq!(cached, 2);
+    // Both error measures, each with its diagram.
+    for model in ["fib", "nh"] {
+        let svg = std::fs::read_to_string(out.join(format!("work_precision_{model}_time.svg"))).unwrap();
+        assert!(svg.contains("<svg") && svg.trim_end().ends_with("</svg>"));
+    }
+    assert!(stdout.contains("by the total error") && stdout.contains("by the time-integration error"), "{stdout}");
+    // The references are cached, one per model and mesh and a continuum one per model: a second
+    // run reuses them.
+    let cached = |kind: &str| {
+        std::fs::read_dir(&out)
+            .unwrap()
+            .filter(|e| e.as_ref().unwrap().file_name().to_string_lossy().starts_with(kind))
+            .count()
+    };
+    assert_eq!((cached("reference-"), cached("continuum-")), (4, 2));
     let _ = std::fs::remove_dir_all(&out);
 }

@@ -3,7 +3,7 @@
 //! converged reference, and the time ratios at equal error.
 
 use crate::analysis::crosscheck::PATHS;
-use crate::drive::{run, Status};
+use crate::drive::{run, ModelRun, Status};
 use crate::physics::Permeability;
 use crate::scene::{JacobianKind, Method, Model, Quantity, Scene};
 use std::path::{Path, PathBuf};
@@ -24,12 +24,15 @@ pub struct BenchRow {
     pub rhs_evals: u64,
     pub jac_evals: u64,
     pub lin_setups: u64,
-    /// max |phi(Z, t) - reference| over the cell centres at the end of every load phase (peers: the
-    /// final time only).
+    /// The total error: max |phi(Z, t) - continuum| over the cell centres at the end of every load
+    /// phase (peers: the final time only), against [`continuum`].
     pub error_phi: f64,
-    /// |R_c(1, t_end) - reference| (FIB only).
+    /// |R_c(1, t_end) - continuum| (FIB only).
     pub error_r_c: Option<f64>,
     pub nonlin_iters: u64,
+    /// The time-integration error: the same against the same mesh at a very tight tolerance.
+    pub time_error_phi: f64,
+    pub time_error_r_c: Option<f64>,
     /// What the run's counters cost per step at the kernels' floor ([`Floor::per_step`]), seconds.
     pub floor_per_step: Option<f64>,
     /// The same counters per load phase (written to bench_phases.csv).
@@ -58,8 +61,8 @@ impl std::fmt::Display for PhaseCounts {
     }
 }
 
-/// The converged reference: profiles at cell centres at the end of every load phase, and R_c(1) at
-/// the final time.
+/// A reference: profiles at cell centres at the end of every load phase, and R_c(1) at the final
+/// time, of one mesh at a very tight tolerance ([`reference`]) or of the continuum ([`continuum`]).
 #[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct Reference {
     pub cells: usize,
@@ -68,6 +71,32 @@ pub struct Reference {
     /// One profile per phase end, the last at the final time.
     pub phi: Vec<Vec<f64>>,
     pub r_c_end: Option<f64>,
+    /// The continuum's error bars: the largest over the profiles, and R_c(1)'s.
+    pub phi_err: Option<f64>,
+    pub r_c_end_err: Option<f64>,
+}
+
+/// The two references a run is measured against.
+pub struct References<'a> {
+    pub continuum: &'a Reference,
+    /// One per mesh, at the run's mesh.
+    pub meshes: &'a [Reference],
+}
+
+impl References<'_> {
+    /// (total error in phi, in R_c(1); time-integration error in phi, in R_c(1)) of a run on `cells`
+    /// with profiles `phi` at `z` and R_c(1) `r_c`.
+    fn errors(
+        &self,
+        cells: usize,
+        z: &[f64],
+        phi: &[Vec<f64>],
+        r_c: Option<f64>,
+    ) -> (f64, Option<f64>, f64, Option<f64>) {
+        let mesh = self.meshes.iter().find(|r| r.cells == cells).expect("a reference for every mesh");
+        let diff = |r: &Reference| r_c.zip(r.r_c_end).map(|(a, b)| (a - b).abs());
+        (self.continuum.error_phi(z, phi), diff(self.continuum), mesh.error_phi(z, phi), diff(mesh))
+    }
 }
 
 impl Reference {
@@ -126,12 +155,7 @@ fn run_once(scene: &Scene) -> Option<Outcome> {
     if m.status != Status::Completed {
         return None;
     }
-    let fields = m.fields?;
-    let (z, phi) = (fields.column("Z")?, fields.column("phi")?);
-    // Each time is a block of N + 2 points; keep the cell centres (drop Z = 0 and Z = 1).
-    let block = scene.cells + 2;
-    let profiles = phi.chunks(block).map(|b| b[1..block - 1].to_vec()).collect();
-    let r_c_end = m.probes.and_then(|p| p.column("R_c")).and_then(|c| c.last().copied());
+    let (z, profiles, r_c_end) = profiles(&m, scene.cells)?;
     let phases = m
         .phases
         .iter()
@@ -144,22 +168,71 @@ fn run_once(scene: &Scene) -> Option<Outcome> {
             lin_setups: p.statistics.lin_setups,
         })
         .collect();
-    Some(Outcome { z: z[1..block - 1].to_vec(), phi: profiles, r_c_end, wall, stats: m.total, phases })
+    Some(Outcome { z, phi: profiles, r_c_end, wall, stats: m.total, phases })
 }
 
-/// The reference for `model`: from the cache in `dir` when its key matches, else computed (IDA, band)
-/// at `cells` and `rtol` and cached.
-pub fn reference(scene: &Scene, model: Model, cells: usize, rtol: f64, dir: &Path) -> Option<Reference> {
+/// Z at the cell centres, the phi profiles there at the output times, and R_c(1) at the last.
+type Profiles = (Vec<f64>, Vec<Vec<f64>>, Option<f64>);
+
+/// The [`Profiles`] of a run of [`bench_scene`] on `cells` cells; with `suffix` "_err", their error
+/// bars instead.
+fn profiles_of(m: &ModelRun, cells: usize, suffix: &str) -> Option<Profiles> {
+    let fields = m.fields.as_ref()?;
+    let (z, phi) = (fields.column("Z")?, fields.column(&format!("phi{suffix}"))?);
+    // Each time is a block of N + 2 points; keep the cell centres (drop Z = 0 and Z = 1).
+    let block = cells + 2;
+    let profiles = phi.chunks(block).map(|b| b[1..block - 1].to_vec()).collect();
+    let r_c_end = m.probes.as_ref().and_then(|p| p.column(&format!("R_c{suffix}"))).and_then(|c| c.last().copied());
+    Some((z[1..block - 1].to_vec(), profiles, r_c_end))
+}
+
+fn profiles(m: &ModelRun, cells: usize) -> Option<Profiles> {
+    profiles_of(m, cells, "")
+}
+
+/// The reference `kind` for `model` at `cells` and `rtol`: from the cache in `dir` when its key
+/// matches, else computed by `compute` (on the bench scene, IDA, band) and cached.
+fn cached(
+    kind: &str,
+    scene: &Scene,
+    model: Model,
+    (cells, rtol): (usize, f64),
+    dir: &Path,
+    compute: impl FnOnce(&Scene) -> Option<Reference>,
+) -> Option<Reference> {
     let atol = rtol * scene.solver.tolerances.atol / scene.solver.tolerances.rtol;
     let key = format!("{}\n{}\n{cells}\n{rtol:e}\n{atol:e}", scene.source, model.name());
-    let path = dir.join(format!("reference-{}-{:016x}.json", model.file_prefix(), crate::output::fnv1a(&key)));
+    let path = dir.join(format!("{kind}-{}-{:016x}.json", model.file_prefix(), crate::output::fnv1a(&key)));
     if let Some(cached) = std::fs::read_to_string(&path).ok().and_then(|t| serde_json::from_str(&t).ok()) {
         return Some(cached);
     }
-    let outcome = run_once(&bench_scene(scene, model, cells, rtol, atol, (Method::Ida, JacobianKind::Band)))?;
-    let r = Reference { cells, rtol, z: outcome.z, phi: outcome.phi, r_c_end: outcome.r_c_end };
+    let r = compute(&bench_scene(scene, model, cells, rtol, atol, (Method::Ida, JacobianKind::Band)))?;
     let _ = crate::output::write_atomic(&path, |w| serde_json::to_writer(w, &r).map_err(std::io::Error::other));
     Some(r)
+}
+
+/// The time-integration reference for `model` on `cells` cells: the same mesh at `rtol` (cached).
+pub fn reference(scene: &Scene, model: Model, cells: usize, rtol: f64, dir: &Path) -> Option<Reference> {
+    cached("reference", scene, model, (cells, rtol), dir, |s| {
+        let outcome = run_once(s)?;
+        let (z, phi, r_c_end) = (outcome.z, outcome.phi, outcome.r_c_end);
+        Some(Reference { cells, rtol, z, phi, r_c_end, phi_err: None, r_c_end_err: None })
+    })
+}
+
+/// The continuum reference for `model`: a reference run ([`crate::analysis::convergence::reference`],
+/// Richardson with the observed order from meshes cells/8 to `cells`, which is made a multiple of 8)
+/// at `rtol` (cached).
+pub fn continuum(scene: &Scene, model: Model, cells: usize, rtol: f64, dir: &Path) -> Option<Reference> {
+    let cells = cells.div_ceil(8).max(2) * 8;
+    cached("continuum", scene, model, (cells, rtol), dir, |s| {
+        let (results, _) = crate::analysis::convergence::reference(s, |_| {});
+        let m = results.models.first().filter(|m| m.status == Status::Completed)?;
+        let (z, phi, r_c_end) = profiles(m, cells)?;
+        let (_, bars, r_c_end_err) = profiles_of(m, cells, "_err")?;
+        let phi_err = Some(bars.iter().flatten().copied().fold(0.0, f64::max));
+        Some(Reference { cells, rtol, z, phi, r_c_end, phi_err, r_c_end_err })
+    })
 }
 
 fn median(mut v: Vec<f64>) -> f64 {
@@ -174,7 +247,7 @@ pub fn bench_paths(
     cells: &[usize],
     rtols: &[f64],
     repeat: usize,
-    reference: &Reference,
+    references: &References,
     mut progress: impl FnMut(&str),
 ) -> Vec<BenchRow> {
     let atol_ratio = scene.solver.tolerances.atol / scene.solver.tolerances.rtol;
@@ -187,6 +260,8 @@ pub fn bench_paths(
                 let label = format!("{}/{}", path.0.name(), path.1.name());
                 progress(&format!("{label} {} {n} cells rtol {rtol:e}", model.name()));
                 let Some(first) = outcomes.first() else { continue };
+                let (error_phi, error_r_c, time_error_phi, time_error_r_c) =
+                    references.errors(n, &first.z, &first.phi, first.r_c_end);
                 rows.push(BenchRow {
                     solver: format!("tendon {label}"),
                     model: model.name(),
@@ -198,9 +273,11 @@ pub fn bench_paths(
                     rhs_evals: first.stats.rhs_evals,
                     jac_evals: first.stats.jac_evals,
                     lin_setups: first.stats.lin_setups,
-                    error_phi: reference.error_phi(&first.z, &first.phi),
-                    error_r_c: first.r_c_end.zip(reference.r_c_end).map(|(a, b)| (a - b).abs()),
+                    error_phi,
+                    error_r_c,
                     nonlin_iters: first.stats.nonlin_iters,
+                    time_error_phi,
+                    time_error_r_c,
                     floor_per_step: None,
                     phases: first.phases.clone(),
                 });
@@ -528,7 +605,7 @@ pub fn bench_peer(
     rtol: f64,
     atol: f64,
     repeat: usize,
-    reference: &Reference,
+    references: &References,
     scratch: &Path,
 ) -> Result<BenchRow, String> {
     let profile = scratch.join(format!("peer-{}-{cells}-{rtol:e}.csv", crate::output::fnv1a(name)));
@@ -547,6 +624,8 @@ pub fn bench_peer(
     }
     let (z, phi) = read_profile(&profile).ok_or_else(|| format!("{name}: unreadable profile {}", profile.display()))?;
     let int = |key: &str| field(&last, key).map_or(0, |v| v as u64);
+    let (error_phi, error_r_c, time_error_phi, time_error_r_c) =
+        references.errors(cells, &z, &[phi], field(&last, "rc1"));
     Ok(BenchRow {
         solver: name.to_string(),
         model: "FIB",
@@ -558,9 +637,11 @@ pub fn bench_peer(
         rhs_evals: int("rhs"),
         jac_evals: int("jac"),
         lin_setups: int("setups"),
-        error_phi: reference.error_phi(&z, &[phi]),
-        error_r_c: field(&last, "rc1").zip(reference.r_c_end).map(|(a, b)| (a - b).abs()),
+        error_phi,
+        error_r_c,
         nonlin_iters: 0,
+        time_error_phi,
+        time_error_r_c,
         floor_per_step: None,
         phases: phase_counts(&last).ok_or_else(|| format!("{name}: no phases in {last:?}"))?,
     })
@@ -601,11 +682,56 @@ fn read_profile(path: &Path) -> Option<(Vec<f64>, Vec<f64>)> {
     Some((z, phi))
 }
 
+/// Which error a comparison uses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Measure {
+    /// Against the continuum value: what a user of the result gets.
+    Total,
+    /// Against the same mesh at a very tight tolerance: what an integrator comparison needs.
+    Time,
+}
+
+impl Measure {
+    pub const ALL: [Measure; 2] = [Measure::Total, Measure::Time];
+
+    /// The row's error in R_c(1, t_end) and in phi by this measure.
+    pub fn r_c(self, row: &BenchRow) -> Option<f64> {
+        match self {
+            Measure::Total => row.error_r_c,
+            Measure::Time => row.time_error_r_c,
+        }
+    }
+
+    pub fn phi(self, row: &BenchRow) -> f64 {
+        match self {
+            Measure::Total => row.error_phi,
+            Measure::Time => row.time_error_phi,
+        }
+    }
+
+    pub fn describe(self) -> &'static str {
+        match self {
+            Measure::Total => "total error (against the continuum value)",
+            Measure::Time => "time-integration error (against the same mesh at a hundredth of the tightest rtol)",
+        }
+    }
+
+    /// The suffix of its work-precision diagram's file name.
+    pub fn file_suffix(self) -> &'static str {
+        match self {
+            Measure::Total => "",
+            Measure::Time => "_time",
+        }
+    }
+}
+
 /// The time a curve needs for `error`, interpolating log(time) against log(error) between the two
 /// runs that bracket it; `None` outside the curve's range.
-pub fn time_at_error(rows: &[&BenchRow], error: f64) -> Option<f64> {
-    let mut pts: Vec<(f64, f64)> =
-        rows.iter().filter_map(|r| r.error_r_c.filter(|e| *e > 0.0).map(|e| (e.ln(), r.wall_seconds.ln()))).collect();
+pub fn time_at_error(rows: &[&BenchRow], error: f64, measure: Measure) -> Option<f64> {
+    let mut pts: Vec<(f64, f64)> = rows
+        .iter()
+        .filter_map(|r| measure.r_c(r).filter(|e| *e > 0.0).map(|e| (e.ln(), r.wall_seconds.ln())))
+        .collect();
     pts.sort_by(|a, b| a.0.total_cmp(&b.0));
     let x = error.ln();
     pts.windows(2).find(|w| w[0].0 <= x && x <= w[1].0).map(|w| {
@@ -615,17 +741,17 @@ pub fn time_at_error(rows: &[&BenchRow], error: f64) -> Option<f64> {
 }
 
 /// The cheapest run of a curve whose error in R_c(1, t_end) is at most `error`.
-pub fn cheapest_within<'a>(rows: &[&'a BenchRow], error: f64) -> Option<&'a BenchRow> {
+pub fn cheapest_within<'a>(rows: &[&'a BenchRow], error: f64, measure: Measure) -> Option<&'a BenchRow> {
     rows.iter()
         .copied()
-        .filter(|r| r.error_r_c.is_some_and(|e| e <= error))
+        .filter(|r| measure.r_c(r).is_some_and(|e| e <= error))
         .min_by(|a, b| a.wall_seconds.total_cmp(&b.wall_seconds))
 }
 
 /// Rows as an aligned table.
 pub fn format_rows(rows: &[BenchRow]) -> String {
     let mut out = format!(
-        "{:<36} {:<5} {:>6} {:>7} {:>9} {:>7} {:>7} {:>5} {:>6} {:>10} {:>10} {:>7}\n",
+        "{:<36} {:<5} {:>6} {:>7} {:>9} {:>7} {:>7} {:>5} {:>6} {:>10} {:>10} {:>10} {:>10} {:>7}\n",
         "solver",
         "model",
         "cells",
@@ -637,11 +763,13 @@ pub fn format_rows(rows: &[BenchRow]) -> String {
         "setups",
         "err phi",
         "err R_c(1)",
+        "t.err phi",
+        "t.err R_c",
         "x floor"
     );
     for r in rows {
         out.push_str(&format!(
-            "{:<36} {:<5} {:>6} {:>7.0e} {:>9.4} {:>7} {:>7} {:>5} {:>6} {:>10.2e} {:>10} {:>7}\n",
+            "{:<36} {:<5} {:>6} {:>7.0e} {:>9.4} {:>7} {:>7} {:>5} {:>6} {:>10.2e} {:>10} {:>10.2e} {:>10} {:>7}\n",
             r.solver,
             r.model,
             r.cells,
@@ -653,6 +781,8 @@ pub fn format_rows(rows: &[BenchRow]) -> String {
             r.lin_setups,
             r.error_phi,
             r.error_r_c.map_or("-".into(), |e| format!("{e:.2e}")),
+            r.time_error_phi,
+            r.time_error_r_c.map_or("-".into(), |e| format!("{e:.2e}")),
             r.floor_per_step.map_or("-".into(), |f| format!("{:.2}", r.wall_seconds / r.steps.max(1) as f64 / f))
         ));
     }
@@ -734,7 +864,7 @@ pub fn output_cost(scene: &Scene, repeat: usize) -> Vec<(String, f64, u64)> {
 /// The time each solver needs for `target` error in R_c(1, t_end), per mesh (along each curve, and
 /// the cheapest run that meets it, with its counters per load phase): tendon's fastest path against
 /// each peer, as `tendon bench` prints it.
-pub fn target_report(rows: &[BenchRow], cells: &[usize], target: f64) -> String {
+pub fn target_report(rows: &[BenchRow], cells: &[usize], target: f64, measure: Measure) -> String {
     use std::fmt::Write;
     let mut out = String::new();
     for &n in cells {
@@ -743,14 +873,16 @@ pub fn target_report(rows: &[BenchRow], cells: &[usize], target: f64) -> String 
         };
         let mut solvers: Vec<&str> = rows.iter().filter(|r| r.model == "FIB").map(|r| r.solver.as_str()).collect();
         solvers.dedup();
-        let timed: Vec<(&str, Option<f64>)> = solvers.iter().map(|&s| (s, time_at_error(&curve(s), target))).collect();
+        let timed: Vec<(&str, Option<f64>)> =
+            solvers.iter().map(|&s| (s, time_at_error(&curve(s), target, measure))).collect();
         let ours = timed
             .iter()
             .filter(|(s, _)| s.starts_with("tendon"))
             .filter_map(|(s, t)| t.map(|t| (*s, t)))
             .min_by(|a, b| a.1.total_cmp(&b.1));
         let Some((best, t_best)) = ours else { continue };
-        _ = writeln!(out, "\nFIB, {n} cells, error {:.0e} in R_c(1, t_end), time interpolated along each curve: fastest {best} {t_best:.4} s", target);
+        let what = if measure == Measure::Total { "error" } else { "time error" };
+        _ = writeln!(out, "\nFIB, {n} cells, {what} {:.0e} in R_c(1, t_end), time interpolated along each curve: fastest {best} {t_best:.4} s", target);
         for (s, t) in &timed {
             if !s.starts_with("tendon") {
                 match t {
@@ -762,7 +894,7 @@ pub fn target_report(rows: &[BenchRow], cells: &[usize], target: f64) -> String 
         // The same question without interpolation: the cheapest run that meets the target, and what
         // each of those runs cost per load phase.
         let cheapest: Vec<(&str, Option<&BenchRow>)> =
-            solvers.iter().map(|&s| (s, cheapest_within(&curve(s), target))).collect();
+            solvers.iter().map(|&s| (s, cheapest_within(&curve(s), target, measure))).collect();
         if let Some((ours, mine)) = cheapest
             .iter()
             .filter(|(s, _)| s.starts_with("tendon"))
@@ -803,17 +935,18 @@ fn per_phase(out: &mut String, row: &BenchRow) {
     }
 }
 
-/// (wall seconds, error) per solver and mesh for the work-precision diagram of `model`: the error
-/// in R_c(1, t_end) for a law with fibrils, else in phi.
+/// (wall seconds, error) per solver and mesh for the work-precision diagram of `model` by `measure`:
+/// the error in R_c(1, t_end) for a law with fibrils, else in phi.
 pub fn work_precision_series(
     rows: &[BenchRow],
     model: Model,
     material: &crate::scene::Material,
+    measure: Measure,
 ) -> Vec<crate::plot::Series> {
     let mut series: Vec<crate::plot::Series> = Vec::new();
     for r in rows.iter().filter(|r| r.model == model.name()) {
         let label = format!("{} ({} cells)", r.solver, r.cells);
-        let error = if model.has_fibrils(material) { r.error_r_c.unwrap_or(r.error_phi) } else { r.error_phi };
+        let error = if model.has_fibrils(material) { measure.r_c(r).unwrap_or(measure.phi(r)) } else { measure.phi(r) };
         match series.iter_mut().find(|(l, _)| *l == label) {
             Some((_, points)) => points.push((r.wall_seconds, error)),
             None => series.push((label, vec![(r.wall_seconds, error)])),
