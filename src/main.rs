@@ -445,7 +445,10 @@ fn run(args: RunArgs) -> Result<(), Failure> {
             serde_json::json!({"reference": {"note": convergence::REFERENCE_NOTE, "meshes": meshes, "cells_written": scene.cells, "error_estimates": estimates}}),
         )
     } else {
-        (drive::run(&scene), serde_json::Value::Null)
+        // The models are independent: on two threads (the same results, in the scene's order).
+        use rayon::prelude::*;
+        let models = scene.models.par_iter().map(|&m| drive::run_model(&scene, m)).collect();
+        (drive::Results { models }, serde_json::Value::Null)
     };
     for m in &results.models {
         let s = &m.total;
