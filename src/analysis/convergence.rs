@@ -1,4 +1,7 @@
-//! Convergence studies over meshes and tolerances, and reference runs that state their own accuracy.
+//! Convergence studies over meshes and tolerances, and reference runs that state their own accuracy:
+//! Richardson extrapolation with the observed order from four meshes, each point's error bar from the
+//! difference of two extrapolations and the time errors of an rtol pair ([`extrapolate`],
+//! [`reference`]).
 
 use super::compare::{self, CompareOptions};
 use super::consolidation::consolidation_phi;
