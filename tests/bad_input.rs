@@ -242,7 +242,7 @@ fn bad_input_corpus_messages() {
         (edit("probes = [1.0]", "probes = [1.0]\n[plot.probes]\nZ = [2.0]"), vec![], Line("DIR/scene.toml: [plot.probes] Z: [2.0] is not allowed: must be positions in [0, 1]")),
         (edit("probes = [1.0]", "probes = [1.0]\n[plot.probes]\nunits = \"MPa\""), vec![], Line("DIR/scene.toml: [plot.probes] units: \"MPa\" is not allowed: must be \"E_f\" or \"GPa\"")),
         (edit("probes = [1.0]", "probes = [1.0]\n[plot.probes]\ninset = { model = \"XX\" }"), vec![], Starts("DIR/scene.toml: [plot.probes] inset.model: \"XX\" is not allowed: must be ")),
-        (edit("probes = [1.0]", "probes = [1.0]\n[plot.hysteresis]\nwidth = 2"), vec![], Starts("DIR/scene.toml: [plot.hysteresis] width: unknown key: expected t, Z, models, units, panels, titles, inset or an axis (")),
+        (edit("probes = [1.0]", "probes = [1.0]\n[plot.hysteresis]\nwidth = 2"), vec![], Starts("DIR/scene.toml: [plot.hysteresis] width: unknown key: expected t, Z, models, units, panels, titles, inset, runs or an axis (")),
         (edit("probes = [1.0]", "probes = [1.0]\n[plot]\nfigures = [\"pie\"]"), vec![], Starts("DIR/scene.toml: [plot] figures: unknown figure 'pie' (expected one of: profiles, ")),
         (edit("probes = [1.0]", "probes = [1.0]\n[plot]\ncolour = 1"), vec![], Starts("DIR/scene.toml: [plot] colour: unknown key: expected figures or a figure's table")),
         (edit("probes = [1.0]", "probes = [1.0]\n[plot.probes]\nphi = [0.1]"), vec![], Line("DIR/scene.toml: [plot.probes] phi: [0.1] is not allowed: must be [low, high] with low < high")),

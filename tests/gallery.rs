@@ -99,10 +99,15 @@ fn fib_stress(phi: f64, nu: f64) -> f64 {
 
 /// The porosity where a rising law reaches s* (bisection).
 fn steady(law: impl Fn(f64) -> f64) -> f64 {
+    steady_at(law, S_STAR)
+}
+
+/// The porosity where a rising law reaches `s_star` (bisection).
+fn steady_at(law: impl Fn(f64) -> f64, s_star: f64) -> f64 {
     let (mut a, mut b) = (0.0, 0.5);
     for _ in 0..200 {
         let m = 0.5 * (a + b);
-        if law(m) < S_STAR {
+        if law(m) < s_star {
             a = m
         } else {
             b = m
@@ -277,9 +282,62 @@ fn figure_7_from_one_sweep() {
     let r = figure(&all, "relative_porosity");
     assert_eq!(r.panels.len(), 3, "phi, phi/phi_ss and R_c at Z = 1");
     assert!(r.panels.iter().all(|p| p.x_range == (10.0, 20.0)), "unloading only");
+    // The sweep's own [plot] zooms (a) to 0 <= phi <= phi_ss(s* = 0.0025 E_f), as the paper does.
+    let (low, high) = r.panels[0].y_range;
+    assert!(low == 0.0 && close(high, steady_at(|p| fib_stress(p, 0.3), 0.0025), 3e-3), "{:?}", r.panels[0]);
     // FIB only, one line per load (and the steady-state guide in the relative panel).
     assert_eq!(r.panels.iter().map(|p| p.series.len()).collect::<Vec<_>>(), [3, 4, 3]);
     for f in &all {
         in_gallery("fig7_three_loads", f);
     }
+}
+
+/// A sweep's own `[plot]` chooses the runs a figure overlays; the legend then names only those, and
+/// a run the sweep does not have is refused before anything runs.
+#[test]
+fn a_sweep_chooses_the_runs_a_figure_overlays() {
+    let out = scratch("sweep-runs");
+    let base = format!("{ROOT}/scenarios/fig7_three_loads_s0.25.toml");
+    let write = |name: &str, runs: &str| {
+        let file = out.join(name);
+        let text = format!(
+            "base = {base:?}\n[vary]\n\"load.s_star\" = [0.007, 0.07, 0.7]\n\"mesh.cells\" = [40]\n\
+             [metrics]\nR_c_end = {{ field = \"R_c\", Z = 1.0, t = 20.0 }}\n[plot]\nfigures = [\"hysteresis\"]\n[plot.hysteresis]\nruns = {runs}\n"
+        );
+        std::fs::write(&file, text).unwrap();
+        file
+    };
+    let kept = out.join("kept");
+    tendon(&["sweep", write("two.toml", "[0, 2]").to_str().unwrap(), "--keep", "all", "--out", kept.to_str().unwrap()]);
+    let all = summarise(&[kept], None, None).unwrap();
+    assert_eq!(stems(&all), ["hysteresis"], "the sweep's figures only");
+    let legend: Vec<&str> = figure(&all, "hysteresis").legend.iter().map(|l| l.0.as_str()).collect();
+    assert!(legend.contains(&"s* = 0.0025 E_f") && legend.contains(&"s* = 0.25 E_f"), "{legend:?}");
+    assert!(!legend.contains(&"s* = 0.025 E_f"), "run 1 is not asked for: {legend:?}");
+
+    let bad = write("bad.toml", "[0, 3]");
+    let run = Command::new(env!("CARGO_BIN_EXE_tendon"))
+        .args(["sweep", bad.to_str().unwrap(), "--out", out.join("bad").to_str().unwrap()])
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert_eq!(run.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("[plot.hysteresis] runs: 3 is not allowed: the sweep's scenes are 0 to 2"), "{stderr}");
+    assert!(!out.join("bad").exists(), "nothing ran");
+}
+
+/// The broken fibril fraction over (Z, t): the static damaged band's profile (30% broken in the
+/// band, damaged_band.csv) is the top of the colour bar, over the whole run and the whole tendon.
+#[test]
+fn broken_fraction_heat_map_spans_the_damage() {
+    let dir = run("recruitment/static_damaged_band", "40");
+    let all = summarise(&[dir], Some(&["broken-heatmap".parse().unwrap()]), None).unwrap();
+    let heat = figure(&all, "broken_heatmap_fib");
+    assert_eq!(heat.panels.len(), 1);
+    let p = &heat.panels[0];
+    assert!(p.title.starts_with("Broken fibril fraction (Z, t), FIB"), "{}", p.title);
+    assert_eq!((p.x_range, p.y_range), ((0.0, 21.0), (0.0, 1.0)));
+    assert_eq!(heat.legend[0].0, "broken_fraction");
+    let (low, high) = heat.colour_bar.unwrap();
+    assert!(low == 0.0 && close(high, 0.3, 1e-12), "{:?}", heat.colour_bar);
 }

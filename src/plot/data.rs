@@ -360,9 +360,9 @@ impl Survey {
         self.models.iter().filter(|m| has_cols(&m.boundary, &["t", "s_total", "extension"])).collect()
     }
 
-    /// Models whose fields include R_c.
-    pub fn heatmap_models(&self) -> Vec<&ModelFiles> {
-        self.models.iter().filter(|m| has_cols(&m.fields, &["t", "Z", "R_c"])).collect()
+    /// Models whose fields include `field` (a heat map's quantity).
+    pub fn heatmap_models(&self, field: &str) -> Vec<&ModelFiles> {
+        self.models.iter().filter(|m| has_cols(&m.fields, &["t", "Z", field])).collect()
     }
 
     /// Ok if `fig` can be drawn, else a description of what is missing.
@@ -374,7 +374,7 @@ impl Survey {
             Figure::Diffusivity => has_cols(&self.laws, &["label", "phi", "dstress"]),
             Figure::StressLaws => has_cols(&self.laws, &["label", "phi", "stress"]),
             Figure::Hysteresis => !self.hysteresis_models().is_empty(),
-            Figure::RcHeatmap => !self.heatmap_models().is_empty(),
+            Figure::RcHeatmap | Figure::BrokenHeatmap => !self.heatmap_models(fig.heatmap_field()).is_empty(),
             Figure::Reaction | Figure::StressExtension => !self.boundary_models().is_empty(),
         };
         if ok {
@@ -391,7 +391,9 @@ impl Survey {
             Figure::Hysteresis => {
                 "a <model>_averages.csv (t,s_avg,e_avg) and that model's phi_ss and s_star_max in run.json".into()
             }
-            Figure::RcHeatmap => "a <model>_fields.csv with columns t,Z,R_c".into(),
+            Figure::RcHeatmap | Figure::BrokenHeatmap => {
+                format!("a <model>_fields.csv with columns t,Z,{}", fig.heatmap_field())
+            }
             Figure::Reaction | Figure::StressExtension => {
                 "a <model>_boundary.csv with columns t,s_total,extension ([output] boundary = true)".into()
             }

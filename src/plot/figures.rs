@@ -148,7 +148,7 @@ pub(crate) fn build(fig: Figure, runs: &mut [Run], o: &FigureOptions) -> Result<
         Figure::Diffusivity => laws(single(runs)?, o, false).map(|s| one(s, "diffusivity")),
         Figure::StressLaws => laws(single(runs)?, o, true).map(|s| one(s, "stress_laws")),
         Figure::Hysteresis => hysteresis(runs, o).map(|s| one(s, "hysteresis")),
-        Figure::RcHeatmap => heatmaps(runs, o),
+        Figure::RcHeatmap | Figure::BrokenHeatmap => heatmaps(fig, runs, o),
         Figure::Reaction => {
             boundary_curves(single(runs)?, o, "t", "Total stress at the muscle end", "t").map(|s| one(s, "reaction"))
         }
@@ -926,17 +926,22 @@ impl GridSampler {
     }
 }
 
-/// R_c(Z, t) of one model of one run, within the window.
-fn rc_sampler(run: &mut Run, m: &ModelFiles, o: &FigureOptions) -> Result<(GridSampler, (f64, f64)), PlotError> {
+/// `field`(Z, t) of one model of one run, within the window, and the Z range.
+fn field_sampler(
+    run: &mut Run,
+    m: &ModelFiles,
+    field: &str,
+    o: &FigureOptions,
+) -> Result<(GridSampler, (f64, f64)), PlotError> {
     let table = run.loader.fields(m)?;
-    let (t, z, rc) = (table.num("t")?, table.num("Z")?, table.num("R_c")?);
+    let (t, z, values) = (table.num("t")?, table.num("Z")?, table.num(field)?);
     let mut sampler = GridSampler { times: Vec::new(), zs: Vec::new(), values: Vec::new() };
     for (tv, r) in block_times(t) {
         if !tv.is_finite() || !o.in_window(tv) {
             continue;
         }
         let mut col: Vec<(f64, f64)> =
-            r.filter_map(|i| Some((*z.get(i)?, *rc.get(i)?))).filter(|p| p.0.is_finite()).collect();
+            r.filter_map(|i| Some((*z.get(i)?, *values.get(i)?))).filter(|p| p.0.is_finite()).collect();
         col.sort_by(|a, b| a.0.total_cmp(&b.0));
         let (zs, vs): (Vec<f64>, Vec<f64>) = col.into_iter().unzip();
         sampler.times.push(tv);
@@ -947,11 +952,18 @@ fn rc_sampler(run: &mut Run, m: &ModelFiles, o: &FigureOptions) -> Result<(GridS
     Ok((sampler, y_range))
 }
 
-/// Paper figure 7b: a heat map of R_c(Z, t) per model, one panel per run side by side.
-fn heatmaps(runs: &mut [Run], o: &FigureOptions) -> Result<Vec<(String, Scene)>, PlotError> {
+/// Paper figure 7b, and the broken fraction of fibril breaking: a heat map of the figure's field over
+/// (Z, t) per model, one panel per run side by side. R_c's colour bar spans [0, 1]; the broken
+/// fraction's spans 0 to its largest value (a few per cent may break).
+fn heatmaps(fig: Figure, runs: &mut [Run], o: &FigureOptions) -> Result<Vec<(String, Scene)>, PlotError> {
+    let field = fig.heatmap_field();
+    let what = match fig {
+        Figure::RcHeatmap => "Fraction of taut fibrils R_c(Z, t)",
+        _ => "Broken fibril fraction (Z, t)",
+    };
     let mut keys: Vec<(String, String)> = Vec::new();
     for run in runs.iter() {
-        for m in run.survey.heatmap_models() {
+        for m in run.survey.heatmap_models(field) {
             if o.shows(&m.name) && !keys.iter().any(|k| k.0 == m.key) {
                 keys.push((m.key.clone(), m.name.clone()));
             }
@@ -961,25 +973,33 @@ fn heatmaps(runs: &mut [Run], o: &FigureOptions) -> Result<Vec<(String, Scene)>,
     let mut out = Vec::new();
     for (key, name) in keys {
         let mut panels = Vec::new();
+        let mut top: f64 = 0.0;
         for run in runs.iter_mut() {
-            let Some(m) = run.survey.heatmap_models().into_iter().find(|m| m.key == key).cloned() else { continue };
-            let (sampler, y_range) = rc_sampler(run, &m, o)?;
+            let Some(m) = run.survey.heatmap_models(field).into_iter().find(|m| m.key == key).cloned() else {
+                continue;
+            };
+            let (sampler, y_range) = field_sampler(run, &m, field, o)?;
+            top = top.max(finite_range(sampler.values.iter().flatten().copied()).map_or(0.0, |v| v.1));
             let x_range = o.t.or_else(|| finite_range(sampler.times.iter().copied())).unwrap_or((0.0, 1.0));
             let title = match (nruns > 1, load_text(run)) {
                 (true, _) => format!("{name}, {}", run.label),
-                (false, Some(l)) => format!("Fraction of taut fibrils R_c(Z, t), {name}, {l}"),
-                (false, None) => format!("Fraction of taut fibrils R_c(Z, t), {name}"),
+                (false, Some(l)) => format!("{what}, {name}, {l}"),
+                (false, None) => format!("{what}, {name}"),
             };
             panels.push(HeatPanel { title, x_range, y_range, sampler });
         }
+        let default_range = match fig {
+            Figure::RcHeatmap => (0.0, 1.0),
+            _ => (0.0, if top > 0.0 { top } else { 1.0 }),
+        };
         out.push((
-            format!("rc_heatmap_{key}"),
+            format!("{}_{key}", fig.name().replace('-', "_")),
             Scene::Heat(HeatFigure {
                 panels,
                 x_label: "t".to_string(),
                 y_label: "Z".to_string(),
-                bar_label: "R_c".to_string(),
-                value_range: o.range("R_c").unwrap_or((0.0, 1.0)),
+                bar_label: field.to_string(),
+                value_range: o.range(field).unwrap_or(default_range),
             }),
         ));
     }

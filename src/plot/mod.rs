@@ -21,6 +21,7 @@
 //! | `stress-laws` | `stress_laws.<ext>` | `label,phi,stress` in `laws.csv` |
 //! | `hysteresis` | `hysteresis.<ext>` | `<model>_averages.csv`, `phi_ss` and `s_star_max` in `run.json` |
 //! | `rc-heatmap` | `rc_heatmap_<model>.<ext>` per model with `R_c` | `R_c` in `<model>_fields.csv` |
+//! | `broken-heatmap` | `broken_heatmap_<model>.<ext>` per model with `broken_fraction` | `broken_fraction` in `<model>_fields.csv` |
 //! | `reaction` | `reaction.<ext>` | `t,s_total` in `<model>_boundary.csv` |
 //! | `stress-extension` | `stress_extension.<ext>` | `extension,s_total` in `<model>_boundary.csv` |
 //!
@@ -106,6 +107,8 @@ pub enum Figure {
     Hysteresis,
     /// R_c(Z,t) as a heat map with a colour bar (paper figure 7b).
     RcHeatmap,
+    /// The broken fibril fraction over (Z, t) as a heat map (fibril breaking).
+    BrokenHeatmap,
     /// The total stress at the muscle end against time (the reaction under displacement control).
     Reaction,
     /// The total stress against the extension: the loop an experiment shows.
@@ -114,7 +117,7 @@ pub enum Figure {
 
 impl Figure {
     /// Every figure, in the order they are drawn.
-    pub const ALL: [Figure; 9] = [
+    pub const ALL: [Figure; 10] = [
         Figure::Profiles,
         Figure::Probes,
         Figure::RelativePorosity,
@@ -122,6 +125,7 @@ impl Figure {
         Figure::StressLaws,
         Figure::Hysteresis,
         Figure::RcHeatmap,
+        Figure::BrokenHeatmap,
         Figure::Reaction,
         Figure::StressExtension,
     ];
@@ -136,6 +140,7 @@ impl Figure {
             Figure::StressLaws => "stress-laws",
             Figure::Hysteresis => "hysteresis",
             Figure::RcHeatmap => "rc-heatmap",
+            Figure::BrokenHeatmap => "broken-heatmap",
             Figure::Reaction => "reaction",
             Figure::StressExtension => "stress-extension",
         }
@@ -248,7 +253,16 @@ impl Figure {
 
     /// Figures that overlay several runs (`tendon plot DIR DIR...`, a sweep folder).
     pub fn overlays_runs(self) -> bool {
-        matches!(self, Figure::RelativePorosity | Figure::Hysteresis | Figure::RcHeatmap)
+        matches!(self, Figure::RelativePorosity | Figure::Hysteresis | Figure::RcHeatmap | Figure::BrokenHeatmap)
+    }
+
+    /// The field a heat map shows (empty for other figures).
+    pub fn heatmap_field(self) -> &'static str {
+        match self {
+            Figure::RcHeatmap => "R_c",
+            Figure::BrokenHeatmap => "broken_fraction",
+            _ => "",
+        }
     }
 }
 
@@ -313,23 +327,9 @@ pub fn summarise(
 
 pub use style::{FigureSummary, PanelSummary};
 
-/// The figures of `dirs`, each with its file stem.
-fn scenes(
-    dirs: &[PathBuf],
-    only: Option<&[Figure]>,
-    options: Option<&PlotOptions>,
-) -> Result<Vec<(String, style::Scene)>, PlotError> {
-    let folders = runs::expand(dirs)?;
-    let mut runs: Vec<runs::Run> = folders.iter().map(|d| runs::Run::open(d)).collect::<Result<_, _>>()?;
-    let first = folders.first().cloned().unwrap_or_default();
-    let recorded;
-    let options = match options {
-        Some(o) => o,
-        None => {
-            recorded = recorded_options(runs.first().map(|r| &r.survey), &first)?;
-            &recorded
-        }
-    };
+/// The runs of `folders`, each labelled by what differs between them when there are several.
+fn open_runs(folders: &[(usize, PathBuf)]) -> Result<Vec<runs::Run>, PlotError> {
+    let mut runs: Vec<runs::Run> = folders.iter().map(|(i, d)| runs::Run::open(*i, d)).collect::<Result<_, _>>()?;
     if runs.len() > 1 {
         let infos: Vec<(PathBuf, Option<&serde_json::Value>)> =
             runs.iter().map(|r| (r.survey.dir.clone(), r.survey.run.as_ref().map(|i| &i.json))).collect();
@@ -338,9 +338,53 @@ fn scenes(
             r.label = l;
         }
     }
-    let several = runs.len() > 1;
+    Ok(runs)
+}
+
+/// The figures of `dirs`, each with its file stem.
+fn scenes(
+    dirs: &[PathBuf],
+    only: Option<&[Figure]>,
+    options: Option<&PlotOptions>,
+) -> Result<Vec<(String, style::Scene)>, PlotError> {
+    let folders = runs::expand(dirs)?;
+    let mut all = open_runs(&folders)?;
+    let first = folders.first().map(|f| f.1.clone()).unwrap_or_default();
+    // No options given: the sweep's own `[plot]`, else the scenario's the first run recorded.
+    let sweep = match (options, dirs) {
+        (None, [one]) if one.join("sweep.json").is_file() => sweep_options(one)?,
+        _ => None,
+    };
+    // A sweep's `figures` are what its folder draws when the command line names none.
+    let from_sweep = sweep.as_ref().map(|o| o.figures.clone()).filter(|f| !f.is_empty());
+    let only = only.or(from_sweep.as_deref());
+    let recorded = match (options, sweep) {
+        (Some(_), _) => PlotOptions::default(),
+        (None, Some(o)) => o,
+        (None, None) => recorded_options(all.first().map(|r| &r.survey), &first)?,
+    };
+    let options = options.unwrap_or(&recorded);
+    // A figure's runs: those its `runs` option names, else all of them.
+    let chosen = |f: Figure| -> Result<Option<Vec<(usize, PathBuf)>>, PlotError> {
+        let Some(wanted) = options.of(f).runs else { return Ok(None) };
+        let picked: Vec<(usize, PathBuf)> = folders.iter().filter(|(i, _)| wanted.contains(i)).cloned().collect();
+        if picked.len() < wanted.len() {
+            let have: Vec<String> = folders.iter().map(|(i, _)| i.to_string()).collect();
+            return Err(PlotError::Unavailable {
+                figure: f,
+                dir: first.clone(),
+                needs: format!("the runs {wanted:?} of [plot.{f}] runs (the folders have runs {})", have.join(", ")),
+            });
+        }
+        Ok(Some(picked))
+    };
     let check = |f: Figure| -> Result<(), String> {
-        if several && !f.overlays_runs() {
+        let picked = chosen(f).map_err(|e| e.to_string())?;
+        let runs: Vec<&runs::Run> = match &picked {
+            Some(p) => all.iter().filter(|r| p.iter().any(|(i, _)| *i == r.index)).collect(),
+            None => all.iter().collect(),
+        };
+        if runs.len() > 1 && !f.overlays_runs() {
             return Err("a single run folder (it does not overlay runs)".to_string());
         }
         runs.iter().try_for_each(|r| r.survey.check(f))
@@ -350,6 +394,7 @@ fn scenes(
             let mut v: Vec<Figure> = Vec::new();
             for f in list {
                 if !v.contains(f) {
+                    chosen(*f)?;
                     check(*f).map_err(|needs| PlotError::Unavailable { figure: *f, dir: first.clone(), needs })?;
                     v.push(*f);
                 }
@@ -361,9 +406,25 @@ fn scenes(
     };
     let mut out = Vec::new();
     for fig in wanted {
-        out.extend(figures::build(fig, &mut runs, &options.of(fig))?);
+        let o = options.of(fig);
+        match chosen(fig)? {
+            // Opened again so that the labels name what differs among the runs shown.
+            Some(picked) => out.extend(figures::build(fig, &mut open_runs(&picked)?, &o)?),
+            None => out.extend(figures::build(fig, &mut all, &o)?),
+        }
     }
     Ok(out)
+}
+
+/// The `[plot]` table a sweep file gave, as its folder's sweep.json recorded it (`None` if none).
+fn sweep_options(dir: &Path) -> Result<Option<PlotOptions>, PlotError> {
+    let path = dir.join("sweep.json");
+    let parse = |message: String| PlotError::Parse { path: path.clone(), message };
+    let text = std::fs::read_to_string(&path).map_err(|source| PlotError::Io { path: path.clone(), source })?;
+    let json: serde_json::Value = serde_json::from_str(&text).map_err(|e| parse(e.to_string()))?;
+    let Some(plot) = json.get("plot").and_then(|p| p.as_str()) else { return Ok(None) };
+    let table: toml::Table = toml::from_str(plot).map_err(|e| parse(format!("plot: {e}")))?;
+    PlotOptions::from_toml(table.get("plot")).map(Some).map_err(|(key, m)| parse(format!("plot: {key}: {m}")))
 }
 
 /// The `[plot]` options of the scenario a run recorded (defaults when it recorded none).

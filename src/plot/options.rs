@@ -13,7 +13,12 @@
 //! panels = [["theta_0 = 0.23", "theta_0 = 0.29"], ["E_m = 1e-5 E_f"]]   # law sets per panel
 //! titles = ["theta_0 varied", "E_m varied"]                             # their titles
 //! inset = { model = "NH", t = [0, 3], mirror = true }   # probes: a small second axis
+//! runs = [0, 2]        # overlays: which runs (a sweep's scene indices; folders by position from 0)
 //! ```
+//!
+//! A sweep file may carry a `[plot]` table of its own: `tendon plot` on the sweep's folder (kept with
+//! `--keep all`) uses it instead of the base scenario's, so the overlays have options (figure 7c's
+//! porosity zoom) that the single-load figures drawn from the base scene do not.
 
 use super::Figure;
 use std::collections::BTreeMap;
@@ -51,6 +56,8 @@ pub struct FigureOptions {
     /// Panel titles, in panel order (the stress laws' panels).
     pub titles: Option<Vec<String>>,
     pub inset: Option<Inset>,
+    /// The runs an overlay shows: scene indices of a sweep folder, else positions among the folders.
+    pub runs: Option<Vec<usize>>,
     /// E_f in GPa from the scene, for folders without a run.json (`tendon laws`).
     pub e_f_gpa: Option<f64>,
 }
@@ -64,6 +71,11 @@ impl FigureOptions {
     /// Whether a model (by name or file prefix) is shown.
     pub fn shows(&self, model: &str) -> bool {
         self.models.as_ref().is_none_or(|m| m.iter().any(|n| n.eq_ignore_ascii_case(model)))
+    }
+
+    /// Whether the run with this index is shown.
+    pub fn shows_run(&self, index: usize) -> bool {
+        self.runs.as_ref().is_none_or(|r| r.contains(&index))
     }
 
     /// Whether a time lies in the window.
@@ -188,6 +200,15 @@ fn figure_options(table: &Table, section: &str) -> Result<FigureOptions, (String
                 }
             }
             "titles" => o.titles = Some(strings(v, &at, "panel titles")?),
+            "runs" => {
+                let runs = v.as_array().and_then(|a| {
+                    a.iter().map(|i| i.as_integer().and_then(|i| usize::try_from(i).ok())).collect::<Option<Vec<_>>>()
+                });
+                match runs {
+                    Some(r) if !r.is_empty() => o.runs = Some(r),
+                    _ => return Err((at, format!("{v} is not allowed: must be a list of run indices (0, 1, ...)"))),
+                }
+            }
             "inset" => {
                 let t =
                     v.as_table().ok_or_else(|| (at.clone(), "must be a table: { model, t, mirror }".to_string()))?;
@@ -218,7 +239,7 @@ fn figure_options(table: &Table, section: &str) -> Result<FigureOptions, (String
                 return Err((
                     at,
                     format!(
-                        "unknown key: expected t, Z, models, units, panels, titles, inset or an axis ({})",
+                        "unknown key: expected t, Z, models, units, panels, titles, inset, runs or an axis ({})",
                         axis_names().join(", ")
                     ),
                 ))

@@ -8,6 +8,8 @@ use std::path::{Path, PathBuf};
 
 /// One result folder, read lazily.
 pub(crate) struct Run {
+    /// Its scene index in a sweep folder, else its position among the folders given.
+    pub index: usize,
     pub survey: Survey,
     pub loader: Loader,
     /// What distinguishes this run from the others in the figure (empty for a single run).
@@ -15,28 +17,29 @@ pub(crate) struct Run {
 }
 
 impl Run {
-    pub fn open(dir: &Path) -> Result<Run, PlotError> {
+    pub fn open(index: usize, dir: &Path) -> Result<Run, PlotError> {
         let survey = Survey::new(dir, true)?;
         let loader = Loader::new(&survey);
-        Ok(Run { survey, loader, label: String::new() })
+        Ok(Run { index, survey, loader, label: String::new() })
     }
 }
 
-/// The run folders behind `dirs`: a folder with `run.json` is one run; a sweep folder kept with
-/// `--keep all` stands for its `scenes/<index>/` folders, in index order.
-pub(crate) fn expand(dirs: &[PathBuf]) -> Result<Vec<PathBuf>, PlotError> {
+/// The run folders behind `dirs`, each with its index: a folder with `run.json` is one run (its
+/// position among `dirs`); a sweep folder kept with `--keep all` stands for its `scenes/<index>/`
+/// folders, in index order.
+pub(crate) fn expand(dirs: &[PathBuf]) -> Result<Vec<(usize, PathBuf)>, PlotError> {
     let mut out = Vec::new();
-    for dir in dirs {
+    for (position, dir) in dirs.iter().enumerate() {
         let scenes = dir.join("scenes");
         if dir.join("run.json").is_file() || !scenes.is_dir() {
-            out.push(dir.clone());
+            out.push((position, dir.clone()));
             continue;
         }
         let entries = std::fs::read_dir(&scenes).map_err(|source| PlotError::Io { path: scenes.clone(), source })?;
-        let mut found: Vec<(u64, PathBuf)> = entries
+        let mut found: Vec<(usize, PathBuf)> = entries
             .filter_map(Result::ok)
             .filter_map(|e| {
-                let index = e.file_name().to_str()?.parse::<u64>().ok()?;
+                let index = e.file_name().to_str()?.parse::<usize>().ok()?;
                 e.path().join("run.json").is_file().then(|| (index, e.path()))
             })
             .collect();
@@ -47,7 +50,7 @@ pub(crate) fn expand(dirs: &[PathBuf]) -> Result<Vec<PathBuf>, PlotError> {
             });
         }
         found.sort();
-        out.extend(found.into_iter().map(|f| f.1));
+        out.extend(found);
     }
     Ok(out)
 }

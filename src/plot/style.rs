@@ -829,6 +829,8 @@ pub struct FigureSummary {
     pub stem: String,
     pub panels: Vec<PanelSummary>,
     pub legend: Vec<(String, Option<String>)>,
+    /// A heat map's colour bar: the values its ends stand for.
+    pub colour_bar: Option<(f64, f64)>,
 }
 
 fn hex(c: RGBColor) -> String {
@@ -855,6 +857,7 @@ pub(crate) fn summary(stem: String, scene: &Scene) -> FigureSummary {
             stem,
             panels: f.panels.iter().map(panel_summary).collect(),
             legend: f.legend.iter().map(|e| (e.label.clone(), e.key.map(|k| hex(k.0)))).collect(),
+            colour_bar: None,
         },
         Scene::Heat(f) => FigureSummary {
             stem,
@@ -872,6 +875,7 @@ pub(crate) fn summary(stem: String, scene: &Scene) -> FigureSummary {
                 })
                 .collect(),
             legend: vec![(f.bar_label.clone(), None)],
+            colour_bar: Some(f.value_range),
         },
     }
 }

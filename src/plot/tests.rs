@@ -52,7 +52,7 @@ fn write_model(dir: &Path, key: &str, phi_ss: f64) {
     let fib = key == "fib";
     let mut fields = String::from("t,Z,phi,stress,U,P,Q");
     if fib {
-        fields.push_str(",s_f,s_m,e_f,e_m,R_c");
+        fields.push_str(",s_f,s_m,e_f,e_m,R_c,broken_fraction");
     }
     fields.push_str(",D\n");
     let mut probes = String::from("t,Z,phi,stress\n");
@@ -65,7 +65,7 @@ fn write_model(dir: &Path, key: &str, phi_ss: f64) {
             let rc = (p / phi_ss).clamp(0.0, 1.0);
             let _ = write!(fields, "{t},{z},{p},{s},{},{},{}", -p * (1.0 - z), s - 0.0246, -p);
             if fib {
-                let _ = write!(fields, ",{},{},{},{},{rc}", 0.99 * s, 0.01 * s, 0.99 * s, 0.36 * p);
+                let _ = write!(fields, ",{},{},{},{},{rc},{}", 0.99 * s, 0.01 * s, 0.99 * s, 0.36 * p, 0.1 * rc);
             }
             let _ = writeln!(fields, ",{}", 0.5 + p);
             e_avg += p / ZS.len() as f64;
@@ -199,6 +199,7 @@ fn draws_every_figure_as_svg_and_png() {
         "stress_laws",
         "hysteresis",
         "rc_heatmap_fib",
+        "broken_heatmap_fib",
         "reaction",
         "stress_extension",
     ];
@@ -214,14 +215,14 @@ fn draws_every_figure_as_svg_and_png() {
                 Format::Png => {
                     let (w, h) = check_png(p);
                     assert!(w >= 800 && h >= 400, "{p:?} is {w}x{h}");
-                    if p.ends_with("rc_heatmap_fib.png") {
+                    if p.ends_with("rc_heatmap_fib.png") || p.ends_with("broken_heatmap_fib.png") {
                         assert_eq!((w, h), (900, 620));
                     }
                     if p.ends_with("fib_profiles.png") {
-                        // 11 fields, the fibril and NCM parts paired: 9 panels, a 3 x 3 grid of
-                        // 500 x 380 panels under a legend.
+                        // 12 fields, the fibril and NCM parts paired: 10 panels, a 3-column grid
+                        // of 500 x 380 panels (the fourth row one wide panel) under a legend.
                         assert_eq!(w, 1500);
-                        assert!(h > 3 * 380 && h < 4 * 380, "{h}");
+                        assert!(h > 4 * 380 && h < 5 * 380, "{h}");
                     }
                 }
             }

@@ -84,6 +84,9 @@ pub struct Report {
     pub rows: Vec<Row>,
     pub failures: Vec<Json>,
     pub missing: Vec<usize>,
+    /// The sweep file's `[plot]` table as TOML (`tendon plot` on the folder draws with it).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub plot: Option<String>,
 }
 
 /// Counts and times of a run, for its summary line and the benchmark.
@@ -384,6 +387,7 @@ pub fn run(sweep: &Sweep, options: &Options) -> Result<(Report, Summary), RunErr
         sweep_file: sweep.file.display().to_string(),
         base: sweep.base.display().to_string(),
         plan: hex(&format!("{:?}\n{:?}\n{}", sweep.columns, sweep.metrics, hashes.join("\n"))),
+        plot: sweep.plot.clone(),
         columns: sweep.columns.clone(),
         metrics: sweep.metrics.iter().map(|m| m.name.clone()).collect(),
         keep: if options.keep_all { "all" } else { "metrics" }.into(),

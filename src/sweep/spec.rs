@@ -31,6 +31,8 @@ pub struct Sweep {
     pub columns: Vec<String>,
     pub metrics: Vec<Metric>,
     pub scenes: Vec<Planned>,
+    /// The `[plot]` table for figures overlaying the sweep's scenes, as TOML (validated).
+    pub plot: Option<String>,
 }
 
 /// splitmix64 (Steele, Lea & Flood 2014): a fixed generator, so a seed gives the same sample in
@@ -195,8 +197,8 @@ pub fn read(path: &Path) -> Result<Sweep, SweepError> {
     let text = std::fs::read_to_string(path).map_err(|e| r.err("", format!("cannot read: {e}")))?;
     let top: Table = toml::from_str(&text).map_err(|e| r.err("", e.message().replace('\n', " ")))?;
     for key in top.keys() {
-        if !["base", "vary", "zip", "sample", "metrics"].contains(&key.as_str()) {
-            return Err(r.err(key, "unknown key: a sweep file has base, [vary], [zip], [sample] and [metrics]"));
+        if !["base", "vary", "zip", "sample", "metrics", "plot"].contains(&key.as_str()) {
+            return Err(r.err(key, "unknown key: a sweep file has base, [vary], [zip], [sample], [metrics] and [plot]"));
         }
     }
     let file = std::path::absolute(path).map_err(|e| r.err("", format!("cannot resolve the path: {e}")))?;
@@ -351,7 +353,25 @@ pub fn read(path: &Path) -> Result<Sweep, SweepError> {
         scenes.push(Planned { index, values, scene });
     }
     let base = std::path::absolute(&base).unwrap_or(base);
-    Ok(Sweep { file, base, columns, metrics, scenes })
+    let plot = match top.get("plot") {
+        None => None,
+        Some(table) => {
+            let options = crate::plot::PlotOptions::from_toml(Some(table)).map_err(|(key, m)| r.err(&key, m))?;
+            for (figure, o) in &options.per_figure {
+                if let Some(i) = o.runs.iter().flatten().find(|i| **i >= scenes.len()) {
+                    let key = format!("[plot.{figure}] runs");
+                    return Err(r.err(
+                        &key,
+                        format!("{i} is not allowed: the sweep's scenes are 0 to {}", scenes.len().saturating_sub(1)),
+                    ));
+                }
+            }
+            let mut wrapped = Table::new();
+            wrapped.insert("plot".to_string(), table.clone());
+            Some(toml::to_string(&wrapped).map_err(|e| r.err("plot", e.to_string()))?)
+        }
+    };
+    Ok(Sweep { file, base, columns, metrics, scenes, plot })
 }
 
 #[cfg(test)]
