@@ -26,8 +26,7 @@ cp "$tmp/fig2_stress_laws_nu0/figures/stress_laws.svg" docs/figures/fig2_stress_
 cp "$tmp/fig4b_dstress_vs_phi/figures/diffusivity.svg" docs/figures/fig4b_dstress_vs_phi-diffusivity.svg
 # Figure 7: one sweep over the three loads, every scene kept, overlaid.
 rm -rf "$tmp/fig7_three_loads"
-"$tendon" sweep scenarios/sweeps/fig7_three_loads.toml --keep all --out "$tmp/fig7_three_loads" >/dev/null
-"$tendon" plot "$tmp/fig7_three_loads" --format svg >/dev/null
+"$tendon" sweep scenarios/sweeps/fig7_three_loads.toml --keep all --plot --format svg --out "$tmp/fig7_three_loads" >/dev/null
 for f in hysteresis rc_heatmap_fib relative_porosity; do
     cp "$tmp/fig7_three_loads/figures/$f.svg" "docs/figures/fig7_three_loads-$f.svg"
 done

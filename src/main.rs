@@ -85,6 +85,7 @@ scenario in run.json apply; on a sweep folder, those of the sweep file's [plot] 
         args_conflicts_with_subcommands = true,
         subcommand_negates_reqs = true,
         after_help = "Examples:\n  tendon sweep scenarios/sweeps/fig7_three_loads.toml --jobs 2\n  \
+tendon sweep scenarios/sweeps/fig7_three_loads.toml --keep all --plot --format svg   (figure 7)\n  \
 tendon sweep scenarios/sweeps/lhs_1000.toml --sbatch --array-size 20 --time 00:30:00 > lhs.sh && sbatch lhs.sh\n  \
 tendon sweep merge out/lhs_1000\n\n\
 Writes DIR/sweep.csv (one row per scene: index, the varied keys, status, steps, wall_seconds, the\n\
@@ -146,9 +147,13 @@ struct SweepArgs {
     /// CPUs per task for --sbatch (the task runs that many threads).
     #[arg(long, requires = "sbatch", default_value_t = 1)]
     cpus_per_task: usize,
-    /// Draw the metrics against the varied key (a sweep over one key) into DIR/figures/sweep.svg.
+    /// Draw the metrics against the varied key (a sweep over one key) into DIR/figures/sweep.svg, and
+    /// the sweep file's [plot] figures overlaying its scenes (with --keep all) into DIR/figures/.
     #[arg(long)]
     plot: bool,
+    /// Image format of the [plot] figures.
+    #[arg(long, default_value = "png")]
+    format: tendon::plot::Format,
 }
 
 #[derive(Args)]
@@ -786,11 +791,15 @@ fn sweep(args: SweepArgs) -> Result<(), Failure> {
         );
         return Ok(());
     }
-    if args.plot && plan.columns.len() != 1 {
+    let keep_all = matches!(args.keep, Keep::All);
+    // The overlays of the sweep's [plot] need every scene's folder.
+    let overlays = args.plot && plan.plot.is_some() && keep_all;
+    if args.plot && plan.columns.len() != 1 && !overlays {
         return Err(Failure::input(format!(
-            "--plot: draws a sweep over one key; {} varies {}",
+            "--plot: draws a sweep over one key, or with --keep all the figures of its [plot]; {} varies {}{}",
             file.display(),
-            plan.columns.join(", ")
+            plan.columns.join(", "),
+            if plan.plot.is_some() { "" } else { " and has no [plot]" }
         )));
     }
     let shard = match args.shard {
@@ -809,7 +818,7 @@ fn sweep(args: SweepArgs) -> Result<(), Failure> {
         out: out.clone(),
         jobs,
         shard,
-        keep_all: matches!(args.keep, Keep::All),
+        keep_all,
         progress: std::io::stderr().is_terminal() && std::env::var_os("CI").is_none(),
     };
     let (report, summary) = sw::run(&plan, &options).map_err(sweep_failure)?;
@@ -833,11 +842,20 @@ fn sweep(args: SweepArgs) -> Result<(), Failure> {
     );
     let table = if shard.is_some() { "shards/" } else { "sweep.csv" };
     say!("wrote {}", out.join(table).display());
-    if args.plot {
+    if args.plot && plan.columns.len() == 1 {
         let svg = out.join("figures").join("sweep.svg");
         sw::figure::draw(&report, &format!("{stem}: metrics against {}", plan.columns.join(", ")), &svg)
             .map_err(Failure::output)?;
         say!("drew {}", svg.display());
+    }
+    if args.plot && plan.plot.is_some() && !keep_all {
+        say!("the [plot] figures overlay the scenes' own results: add --keep all to draw them");
+    }
+    if overlays && shard.is_none() {
+        let figures = out.join("figures");
+        let written = tendon::plot::plot_runs(std::slice::from_ref(&out), &figures, args.format, None, None)
+            .map_err(plot_failure)?;
+        say!("drew {} figures in {}", written.len(), figures.display());
     }
     sweep_outcome(&report, &[])
 }

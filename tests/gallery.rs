@@ -262,9 +262,12 @@ fn figure_7_from_one_sweep() {
     let out = scratch("fig7");
     let sweep = format!("{ROOT}/scenarios/sweeps/fig7_three_loads.toml");
     let kept = out.join("sweep");
-    tendon(&["sweep", &sweep, "--keep", "all", "--out", kept.to_str().unwrap()]);
-    let all = summarise(&[kept], None, None).unwrap();
+    tendon(&["sweep", &sweep, "--keep", "all", "--plot", "--format", "svg", "--out", kept.to_str().unwrap()]);
+    let all = summarise(std::slice::from_ref(&kept), None, None).unwrap();
     assert_eq!(stems(&all), ["relative_porosity", "hysteresis", "rc_heatmap_fib"]);
+    for f in &all {
+        assert!(kept.join("figures").join(format!("{}.svg", f.stem)).is_file(), "one command draws {}", f.stem);
+    }
     let names = ["s* = 0.0025 E_f", "s* = 0.025 E_f", "s* = 0.25 E_f"];
     let h = figure(&all, "hysteresis");
     assert_eq!(titles(h), ["(a) FIB", "(b) NH"]);
