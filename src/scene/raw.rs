@@ -483,17 +483,9 @@ fn found_words(found: &str) -> String {
     }
 }
 
-pub(super) fn parse(text: &str, file: &str, name: &str, overrides: &Overrides) -> Result<Scene, SceneError> {
-    let raw: RawScene =
-        serde_path_to_error::deserialize(toml::Deserializer::new(text)).map_err(|e| toml_error(text, file, &e))?;
-    let c = Checker { file, text };
-    let (material, broken_along_z) = c.material(&raw.material, None, "material")?;
-    let mut heterogeneity =
-        heterogeneity::parse(&raw.heterogeneity, file, Path::new(file).parent().unwrap_or(Path::new("")))?;
-
-    heterogeneity.broken = broken_along_z;
-
-    let models = match &raw.models {
+/// `models`: the list, each model once (empty only in a scene that tabulates laws).
+fn models(c: &Checker, raw: &RawScene) -> Result<Vec<Model>, SceneError> {
+    Ok(match &raw.models {
         None if raw.laws.is_some() => Vec::new(),
         None => return Err(c.err("models", "missing: list the models to run, e.g. models = [\"FIB\", \"NH\"]")),
         Some(list) if list.is_empty() && raw.laws.is_none() => {
@@ -511,59 +503,52 @@ pub(super) fn parse(text: &str, file: &str, name: &str, overrides: &Overrides) -
             }
             models
         }
-    };
+    })
+}
 
-    // Fibril keys that no model uses would be silently ignored.
-    if material.fibrils != Default::default() && !models.is_empty() && !models.iter().any(|m| m.has_fibrils(&material))
-    {
-        let given =
-            [("recruitment", raw.material.recruitment.is_some()), ("breaking", raw.material.breaking.is_some())];
-        let key = given
-            .iter()
-            .find(|g| g.1)
-            .map_or("[material] crimped_stiffness".to_string(), |g| format!("[material.{}]", g.0));
-        return Err(c.err(&key, "not used: only the FIB model has fibrils, and it is not in models"));
+/// Fibril keys that no model uses would be silently ignored.
+fn check_fibrils_used(c: &Checker, raw: &RawMaterial, material: &Material, models: &[Model]) -> Result<(), SceneError> {
+    if material.fibrils == Default::default() || models.is_empty() || models.iter().any(|m| m.has_fibrils(material)) {
+        return Ok(());
     }
-    let load = match &raw.load {
-        Some(l) => Some(super::load::parse(&c, l, material.e_f_gpa)?),
-        None if !models.is_empty() => {
-            return Err(c.err("[load]", "missing: a scene with models needs a [load] section"))
-        }
-        None => None,
-    };
-    if let Some(load) = &load {
-        // Each stress the load applies, with the section that applies it: a protocol names its phase.
-        let applied = load.applied_stresses();
-        for &model in &models {
-            let law = model.law(&material);
-            for (section, s) in &applied {
-                match invert_stress(law.as_ref(), *s) {
-                    // J must stay above 1 - Phi_0: the porosity cannot become negative.
-                    Ok(phi) if phi > -material.phi_0 => {}
-                    Ok(phi) => {
-                        return Err(c.err(
-                            section,
-                            format!(
+    let given = [("recruitment", raw.recruitment.is_some()), ("breaking", raw.breaking.is_some())];
+    let key = given
+        .iter()
+        .find(|g| g.1)
+        .map_or("[material] crimped_stiffness".to_string(), |g| format!("[material.{}]", g.0));
+    Err(c.err(&key, "not used: only the FIB model has fibrils, and it is not in models"))
+}
+
+/// Every stress the load applies is reached by each model's law at a non-negative porosity.
+fn check_reachable(c: &Checker, load: &LoadHistory, models: &[Model], material: &Material) -> Result<(), SceneError> {
+    // Each stress the load applies, with the section that applies it: a protocol names its phase.
+    let applied = load.applied_stresses();
+    for &model in models {
+        let law = model.law(material);
+        for (section, s) in &applied {
+            match invert_stress(law.as_ref(), *s) {
+                // J must stay above 1 - Phi_0: the porosity cannot become negative.
+                Ok(phi) if phi > -material.phi_0 => {}
+                Ok(phi) => {
+                    return Err(c.err(
+                        section,
+                        format!(
                             "the {} law needs phi = {phi:.4} for s* = {:e} GPa, below -Phi_0 = {} (negative porosity)",
                             model.name(),
                             s * material.e_f_gpa,
                             -material.phi_0
                         ),
-                        ))
-                    }
-                    Err(e) => return Err(c.err(section, e.to_string())),
+                    ))
                 }
+                Err(e) => return Err(c.err(section, e.to_string())),
             }
         }
     }
+    Ok(())
+}
 
-    let cells = match overrides.cells {
-        Some(n) => check_cells(n, &c, "[mesh] cells (from --cells)")?,
-        None => check_cells(raw.mesh.cells.unwrap_or(DEFAULT_CELLS as i64), &c, "[mesh] cells")?,
-    };
-    check_heterogeneity(&c, &heterogeneity, &material, &models, load.as_ref(), cells)?;
-
-    let s = &raw.solver;
+/// `[solver]`, with the command line's overrides; each method's own options only.
+fn solver(c: &Checker, s: &RawSolver, overrides: &Overrides) -> Result<Solver, SceneError> {
     let positive = |key: &str, v: f64| c.check(key, v, v > 0.0, "a positive number");
     // A relative tolerance of 1 or more asks for no accuracy at all.
     let fraction = |key: &str, v: f64| c.check(key, v, v > 0.0 && v < 1.0, "a relative tolerance in (0, 1)");
@@ -636,7 +621,7 @@ pub(super) fn parse(text: &str, file: &str, name: &str, overrides: &Overrides) -
             format!("{owner} option, not used by method \"{}\": remove it or set method = \"{name}\"", method.name()),
         ));
     }
-    let solver = Solver {
+    Ok(Solver {
         method,
         jacobian,
         kernels,
@@ -650,10 +635,11 @@ pub(super) fn parse(text: &str, file: &str, name: &str, overrides: &Overrides) -
             cvode: crate::sundials::CvodeOptions { jacobian_every: Some(jacobian_every) },
             ida: crate::sundials::IdaOptions { delta_cj: Some(delta_cj) },
         },
-    };
+    })
+}
 
-    let o = &raw.output;
-    let t_end = load.as_ref().map_or(0.0, |l| l.t_end());
+/// `[output]`: times within the load's span `t_end`, probes in [0, 1], quantities the models have.
+fn output(c: &Checker, o: &RawOutput, t_end: f64, models: &[Model], material: &Material) -> Result<Output, SceneError> {
     if let Some(times) = &o.times {
         if times.is_empty() {
             return Err(
@@ -676,9 +662,9 @@ pub(super) fn parse(text: &str, file: &str, name: &str, overrides: &Overrides) -
     if let Some(z) = o.probes.iter().enumerate().find_map(|(i, z)| o.probes[..i].contains(z).then_some(z)) {
         return Err(c.err("[output] probes", format!("{z} is listed twice")));
     }
-    let fields = quantities(&o.fields, "[output] fields", &c, &models, &material)?;
+    let fields = quantities(&o.fields, "[output] fields", c, models, material)?;
     let probe_fields = match &o.probe_fields {
-        Some(names) => quantities(names, "[output] probe_fields", &c, &models, &material)?,
+        Some(names) => quantities(names, "[output] probe_fields", c, models, material)?,
         None => vec![Quantity::Phi],
     };
     let output = Output {
@@ -700,8 +686,12 @@ pub(super) fn parse(text: &str, file: &str, name: &str, overrides: &Overrides) -
     {
         return Err(c.err("[output]", "nothing to write: ask for fields, probes, averages, steps or boundary"));
     }
+    Ok(output)
+}
 
-    let laws = match &raw.laws {
+/// `[laws]`: the porosity range and the law sets, each material over the scene's.
+fn laws(c: &Checker, laws: &Option<RawLaws>, material: &Material) -> Result<Option<Laws>, SceneError> {
+    Ok(match laws {
         None => None,
         Some(l) => {
             let phi_min = l.phi_min.unwrap_or(0.0);
@@ -724,7 +714,7 @@ pub(super) fn parse(text: &str, file: &str, name: &str, overrides: &Overrides) -
                         format!("\"{}\" is not allowed: must be {}", set.model, Model::choices()),
                     )
                 })?;
-                let (set_material, along_z) = c.material(&set.material, Some(&material), &section)?;
+                let (set_material, along_z) = c.material(&set.material, Some(material), &section)?;
                 if along_z.is_some() {
                     return Err(c.err(
                         &format!("[{section}.breaking] broken.fraction"),
@@ -735,7 +725,45 @@ pub(super) fn parse(text: &str, file: &str, name: &str, overrides: &Overrides) -
             }
             Some(Laws { phi_min, phi_max, points: points as usize, sets })
         }
+    })
+}
+
+pub(super) fn parse(text: &str, file: &str, name: &str, overrides: &Overrides) -> Result<Scene, SceneError> {
+    let raw: RawScene =
+        serde_path_to_error::deserialize(toml::Deserializer::new(text)).map_err(|e| toml_error(text, file, &e))?;
+    let c = Checker { file, text };
+    let (material, broken_along_z) = c.material(&raw.material, None, "material")?;
+    let mut heterogeneity =
+        heterogeneity::parse(&raw.heterogeneity, file, Path::new(file).parent().unwrap_or(Path::new("")))?;
+
+    heterogeneity.broken = broken_along_z;
+
+    let models = models(&c, &raw)?;
+
+    check_fibrils_used(&c, &raw.material, &material, &models)?;
+    let load = match &raw.load {
+        Some(l) => Some(super::load::parse(&c, l, material.e_f_gpa)?),
+        None if !models.is_empty() => {
+            return Err(c.err("[load]", "missing: a scene with models needs a [load] section"))
+        }
+        None => None,
     };
+    if let Some(load) = &load {
+        check_reachable(&c, load, &models, &material)?;
+    }
+
+    let cells = match overrides.cells {
+        Some(n) => check_cells(n, &c, "[mesh] cells (from --cells)")?,
+        None => check_cells(raw.mesh.cells.unwrap_or(DEFAULT_CELLS as i64), &c, "[mesh] cells")?,
+    };
+    check_heterogeneity(&c, &heterogeneity, &material, &models, load.as_ref(), cells)?;
+
+    let solver = solver(&c, &raw.solver, overrides)?;
+
+    let t_end = load.as_ref().map_or(0.0, |l| l.t_end());
+    let output = output(&c, &raw.output, t_end, &models, &material)?;
+
+    let laws = laws(&c, &raw.laws, &material)?;
 
     let mut plot = crate::plot::PlotOptions::from_toml(raw.plot.as_ref()).map_err(|(key, m)| c.err(&key, m))?;
     plot.e_f_gpa = Some(material.e_f_gpa);
