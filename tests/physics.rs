@@ -475,8 +475,8 @@ fn unreachable_load_is_explained() {
     }
 }
 
-/// A law that implements only what `StressLaw` requires gets the trait's defaults: both values at
-/// once, the batch evaluation, and no fibril parts.
+/// A law that implements only what `StressLaw` requires gets the trait's defaults: each value
+/// alone, the batch evaluation, and no fibril parts.
 #[test]
 fn stress_law_defaults_evaluate_the_law() {
     use tendon::physics::StressLaw;
@@ -485,11 +485,8 @@ fn stress_law_defaults_evaluate_the_law() {
         fn name(&self) -> &'static str {
             "cubic"
         }
-        fn stress(&self, phi: f64) -> f64 {
-            phi + phi.powi(3)
-        }
-        fn dstress(&self, phi: f64) -> f64 {
-            1.0 + 3.0 * phi * phi
+        fn stress_and_slope(&self, phi: f64) -> (f64, f64) {
+            (phi + phi.powi(3), 1.0 + 3.0 * phi * phi)
         }
     }
     let phi = [-0.5, 0.0, 0.1, 2.0];
@@ -497,6 +494,6 @@ fn stress_law_defaults_evaluate_the_law() {
     Cubic.stress_and_slope_into(&phi, &mut s, &mut d);
     assert_eq!(s, [-0.625, 0.0, 0.1 + 0.1f64.powi(3), 10.0]);
     assert_eq!(d, [1.75, 1.0, 1.0 + 3.0 * 0.1 * 0.1, 13.0]);
-    assert_eq!(Cubic.stress_and_slope(2.0), (10.0, 13.0));
+    assert_eq!((Cubic.stress(2.0), Cubic.dstress(2.0)), (10.0, 13.0));
     assert!(Cubic.components(0.1).is_none());
 }

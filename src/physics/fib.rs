@@ -129,23 +129,12 @@ impl StressLaw for Fib {
     fn name(&self) -> &'static str {
         "FIB"
     }
-    fn stress(&self, phi: f64) -> f64 {
-        self.stress_and_slope(phi).0
-    }
-    fn dstress(&self, phi: f64) -> f64 {
-        self.stress_and_slope(phi).1
-    }
     fn stress_and_slope(&self, phi: f64) -> (f64, f64) {
         // One division per evaluation: the residual calls this at every cell.
         let inv_j = 1.0 / (1.0 + phi);
         let (sf, dsf) = self.fibrils_with(phi, inv_j);
         let (sm, dsm) = self.matrix_part_with(phi, inv_j);
         (sf + sm, dsf + dsm)
-    }
-    fn stress_and_slope_into(&self, phi: &[f64], stress: &mut [f64], slope: &mut [f64]) {
-        for ((&p, s), d) in phi.iter().zip(stress.iter_mut()).zip(slope.iter_mut()) {
-            (*s, *d) = self.stress_and_slope(p);
-        }
     }
     fn components(&self, phi: f64) -> Option<Components> {
         let s_f = self.fibrils(phi).0;

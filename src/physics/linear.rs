@@ -21,16 +21,8 @@ impl StressLaw for Linear {
     fn name(&self) -> &'static str {
         "linear"
     }
-    fn stress(&self, phi: f64) -> f64 {
-        self.modulus * phi
-    }
-    fn dstress(&self, _phi: f64) -> f64 {
-        self.modulus
-    }
-    fn stress_and_slope_into(&self, phi: &[f64], stress: &mut [f64], slope: &mut [f64]) {
-        for ((&p, s), d) in phi.iter().zip(stress.iter_mut()).zip(slope.iter_mut()) {
-            (*s, *d) = self.stress_and_slope(p);
-        }
+    fn stress_and_slope(&self, phi: f64) -> (f64, f64) {
+        (self.modulus * phi, self.modulus)
     }
     fn linear_modulus(&self) -> Option<f64> {
         Some(self.modulus)

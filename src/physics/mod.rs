@@ -42,17 +42,20 @@ pub struct Components {
 pub trait StressLaw: Send + Sync {
     /// The model name used in scenario files and output file names ("FIB", "NH", "linear", "neo").
     fn name(&self) -> &'static str;
+    /// s'(phi) and ds'/dphi at once: what a law defines (the two share work, and the residual and
+    /// Jacobian want both at every cell).
+    fn stress_and_slope(&self, phi: f64) -> (f64, f64);
     /// s'(phi).
-    fn stress(&self, phi: f64) -> f64;
+    fn stress(&self, phi: f64) -> f64 {
+        self.stress_and_slope(phi).0
+    }
     /// ds'/dphi.
-    fn dstress(&self, phi: f64) -> f64;
-    /// Both at once, for the residual and Jacobian (laws may share work between the two).
-    fn stress_and_slope(&self, phi: f64) -> (f64, f64) {
-        (self.stress(phi), self.dstress(phi))
+    fn dstress(&self, phi: f64) -> f64 {
+        self.stress_and_slope(phi).1
     }
     /// [`Self::stress_and_slope`] at every `phi[i]` into `stress[i]`, `slope[i]` (over the common
-    /// length): one dynamic call per grid instead of one per cell. Implementations loop over their
-    /// own (inlined) law so that the loop vectorises; the values are those of `stress_and_slope`.
+    /// length): one dynamic call per grid instead of one per cell. This default is compiled for each
+    /// law, so the loop calls that law's own `stress_and_slope` statically (inlined, vectorised).
     fn stress_and_slope_into(&self, phi: &[f64], stress: &mut [f64], slope: &mut [f64]) {
         for ((&p, s), d) in phi.iter().zip(stress.iter_mut()).zip(slope.iter_mut()) {
             (*s, *d) = self.stress_and_slope(p);

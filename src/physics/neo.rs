@@ -22,12 +22,6 @@ impl StressLaw for Neo {
     fn name(&self) -> &'static str {
         "neo"
     }
-    fn stress(&self, phi: f64) -> f64 {
-        self.stress_and_slope(phi).0
-    }
-    fn dstress(&self, phi: f64) -> f64 {
-        self.stress_and_slope(phi).1
-    }
     /// J - 1/J = phi (2 + phi)/J and J + 1/J - 2 = phi^2/J, free of cancellation at small strain.
     fn stress_and_slope(&self, phi: f64) -> (f64, f64) {
         let inv_j = 1.0 / (1.0 + phi);
@@ -95,11 +89,8 @@ mod tests {
         fn name(&self) -> &'static str {
             "bare neo"
         }
-        fn stress(&self, phi: f64) -> f64 {
-            self.0.stress(phi)
-        }
-        fn dstress(&self, phi: f64) -> f64 {
-            self.0.dstress(phi)
+        fn stress_and_slope(&self, phi: f64) -> (f64, f64) {
+            self.0.stress_and_slope(phi)
         }
     }
 }

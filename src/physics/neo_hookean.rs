@@ -62,11 +62,6 @@ impl StressLaw for NeoHookean {
     fn stress_and_slope(&self, phi: f64) -> (f64, f64) {
         self.coefficients.stress_and_slope(phi)
     }
-    fn stress_and_slope_into(&self, phi: &[f64], stress: &mut [f64], slope: &mut [f64]) {
-        for ((&p, s), d) in phi.iter().zip(stress.iter_mut()).zip(slope.iter_mut()) {
-            (*s, *d) = self.stress_and_slope(p);
-        }
-    }
 }
 
 #[cfg(test)]
