@@ -74,9 +74,10 @@ against Debian's SUNDIALS and against SUNDIALS built -O3 from the sundials-sys c
     #[command(after_help = "Example:\n  tendon plot out/fig7_three_loads_s0.25 --format svg\n  \
 tendon plot out/fig7_three_loads --format svg   (a sweep folder kept with --keep all)\n  \
 tendon plot out/a out/b --out out/a_and_b\n\n\
-Figures: profiles, probes, relative-porosity, diffusivity, stress-laws, hysteresis, rc-heatmap, reaction,\n\
-stress-extension. Several runs overlay relative-porosity, hysteresis and rc-heatmap, each run named by\n\
-what differs in its run.json (s* = 0.0025 E_f). The [plot] options of the scenario in run.json apply.")]
+Figures: profiles, probes, relative-porosity, diffusivity, stress-laws, hysteresis, rc-heatmap,\n\
+broken-heatmap, reaction, stress-extension. Several runs overlay relative-porosity, hysteresis and the\n\
+heat maps, each run named by what differs in its run.json (s* = 0.0025 E_f). The [plot] options of the\n\
+scenario in run.json apply; on a sweep folder, those of the sweep file's [plot] if it has one.")]
     Plot(PlotArgs),
     /// Tabulate the stress laws of a scenario's [laws] section into laws.csv.
     #[command(after_help = "Example:\n  tendon laws scenarios/fig2_stress_laws_nu03.toml")]
@@ -87,6 +88,7 @@ what differs in its run.json (s* = 0.0025 E_f). The [plot] options of the scenar
         args_conflicts_with_subcommands = true,
         subcommand_negates_reqs = true,
         after_help = "Examples:\n  tendon sweep scenarios/sweeps/fig7_three_loads.toml --jobs 2\n  \
+tendon sweep scenarios/sweeps/fig7_three_loads.toml --keep all --plot --format svg   (figure 7)\n  \
 tendon sweep scenarios/sweeps/lhs_1000.toml --sbatch --array-size 20 --time 00:30:00 > lhs.sh && sbatch lhs.sh\n  \
 tendon sweep merge out/lhs_1000\n\n\
 Writes DIR/sweep.csv (one row per scene: index, the varied keys, status, steps, wall_seconds, the\n\
@@ -148,9 +150,13 @@ struct SweepArgs {
     /// CPUs per task for --sbatch (the task runs that many threads).
     #[arg(long, requires = "sbatch", default_value_t = 1)]
     cpus_per_task: usize,
-    /// Draw the metrics against the varied key (a sweep over one key) into DIR/figures/sweep.svg.
+    /// Draw the metrics against the varied key (a sweep over one key) into DIR/figures/sweep.svg, and
+    /// the sweep file's [plot] figures overlaying its scenes (with --keep all) into DIR/figures/.
     #[arg(long)]
     plot: bool,
+    /// Image format of the [plot] figures.
+    #[arg(long, default_value = "png")]
+    format: tendon::plot::Format,
 }
 
 #[derive(Args)]
@@ -818,11 +824,15 @@ fn sweep(args: SweepArgs) -> Result<(), Failure> {
         );
         return Ok(());
     }
-    if args.plot && plan.columns.len() != 1 {
+    let keep_all = matches!(args.keep, Keep::All);
+    // The overlays of the sweep's [plot] need every scene's folder.
+    let overlays = args.plot && plan.plot.is_some() && keep_all;
+    if args.plot && plan.columns.len() != 1 && !overlays {
         return Err(Failure::input(format!(
-            "--plot: draws a sweep over one key; {} varies {}",
+            "--plot: draws a sweep over one key, or with --keep all the figures of its [plot]; {} varies {}{}",
             file.display(),
-            plan.columns.join(", ")
+            plan.columns.join(", "),
+            if plan.plot.is_some() { "" } else { " and has no [plot]" }
         )));
     }
     let shard = match args.shard {
@@ -841,7 +851,7 @@ fn sweep(args: SweepArgs) -> Result<(), Failure> {
         out: out.clone(),
         jobs,
         shard,
-        keep_all: matches!(args.keep, Keep::All),
+        keep_all,
         progress: std::io::stderr().is_terminal() && std::env::var_os("CI").is_none(),
     };
     let (report, summary) = sw::run(&plan, &options).map_err(sweep_failure)?;
@@ -865,11 +875,20 @@ fn sweep(args: SweepArgs) -> Result<(), Failure> {
     );
     let table = if shard.is_some() { "shards/" } else { "sweep.csv" };
     say!("wrote {}", out.join(table).display());
-    if args.plot {
+    if args.plot && plan.columns.len() == 1 {
         let svg = out.join("figures").join("sweep.svg");
         sw::figure::draw(&report, &format!("{stem}: metrics against {}", plan.columns.join(", ")), &svg)
             .map_err(Failure::output)?;
         say!("drew {}", svg.display());
+    }
+    if args.plot && plan.plot.is_some() && !keep_all {
+        say!("the [plot] figures overlay the scenes' own results: add --keep all to draw them");
+    }
+    if overlays && shard.is_none() {
+        let figures = out.join("figures");
+        let written = tendon::plot::plot_runs(std::slice::from_ref(&out), &figures, args.format, None, None)
+            .map_err(plot_failure)?;
+        say!("drew {} figures in {}", written.len(), figures.display());
     }
     sweep_outcome(&report, &[])
 }
