@@ -430,8 +430,13 @@ fn run(args: RunArgs) -> Result<(), Failure> {
     let content = output::scene_content(&scene, args.reference);
     let mut set = output::ResultSet::claim(&dir, &content, &output::content_hash(&content), args.force)
         .map_err(Failure::output)?;
+    let mut reference_failed = false;
     let (results, extra) = if args.reference {
-        let (results, estimates) = convergence::reference(&scene, progress);
+        let (results, estimates, failed) = convergence::reference(&scene, progress);
+        for run in &failed {
+            eprintln!("reference: the run of {run} failed: that model has no error estimate");
+        }
+        reference_failed = !failed.is_empty();
         for e in &estimates {
             say!(
                 "{:<6} {:<9} {:<8} estimated max error {:.2e} (space {:.2e}, time {:.2e}; {} of {} points extrapolated)",
@@ -513,13 +518,21 @@ fn run(args: RunArgs) -> Result<(), Failure> {
         };
         return Err(Failure { code: tendon::stop::exit_status(signal), message });
     }
-    if results.completed() {
-        Ok(())
-    } else {
+    if !results.completed() {
         Err(Failure {
             code: EXIT_SOLVER,
             message: format!("the run did not complete; what was computed is in {}", dir.display()),
         })
+    } else if reference_failed {
+        Err(Failure {
+            code: EXIT_SOLVER,
+            message: format!(
+                "the reference is incomplete (a run failed, above); what was computed is in {}",
+                dir.display()
+            ),
+        })
+    } else {
+        Ok(())
     }
 }
 

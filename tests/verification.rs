@@ -87,7 +87,8 @@ fn tolerance_refinement_converges_in_time() {
 fn reference_error_estimate_bounds_the_true_error() {
     // Meshes 20, 40, 80 and 160 at rtol 1e-6 (and 1e-5 for the time error).
     let scene = linear_scene(160, 1e-6);
-    let (results, estimates) = tendon::analysis::convergence::reference(&scene, |_| {});
+    let (results, estimates, failed) = tendon::analysis::convergence::reference(&scene, |_| {});
+    assert!(failed.is_empty(), "{failed:?}");
     let m = &results.models[0];
     assert_eq!(m.status, Status::Completed);
     let phi_star = m.phi_ss.unwrap();
@@ -167,7 +168,8 @@ fn reference_bars_cover_the_fib_error_against_finer_meshes() {
         s.output.averages = false;
         s
     };
-    let (results, _) = tendon::analysis::convergence::reference(&scene(200), |_| {});
+    let (results, _, failed) = tendon::analysis::convergence::reference(&scene(200), |_| {});
+    assert!(failed.is_empty(), "{failed:?}");
     let probes = results.models[0].probes.clone().unwrap();
     let fine: Vec<_> = [400, 800, 1600].map(|n| run(&scene(n)).models.remove(0).probes.unwrap()).into();
     let mut worst: f64 = 0.0;

@@ -226,7 +226,10 @@ pub fn reference(scene: &Scene, model: Model, cells: usize, rtol: f64, dir: &Pat
 pub fn continuum(scene: &Scene, model: Model, cells: usize, rtol: f64, dir: &Path) -> Option<Reference> {
     let cells = cells.div_ceil(8).max(2) * 8;
     cached("continuum", scene, model, (cells, rtol), dir, |s| {
-        let (results, _) = crate::analysis::convergence::reference(s, |_| {});
+        let (results, _, failed) = crate::analysis::convergence::reference(s, |_| {});
+        if !failed.is_empty() {
+            return None;
+        }
         let m = results.models.first().filter(|m| m.status == Status::Completed)?;
         let (z, phi, r_c_end) = profiles(m, cells)?;
         let (_, bars, r_c_end_err) = profiles_of(m, cells, "_err")?;

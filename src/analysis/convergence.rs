@@ -302,8 +302,9 @@ pub fn reference_cells_invalid(cells: usize) -> Option<String> {
 /// for all). The runs go in parallel. Returned: the N-cell run with every output column q
 /// extrapolated and beside it `q_err`, the error bar (the fields' coarse profiles are taken at the
 /// fine points by quadratic interpolation in Z, whose O(h^3) error stays below the O(h^1.8)
-/// being estimated; the dense time courses stay the N-cell run's).
-pub fn reference(scene: &Scene, progress: impl Fn(&str) + Sync) -> (Results, Vec<ErrorEstimate>) {
+/// being estimated; the dense time courses stay the N-cell run's). Also returned: the runs that
+/// failed (model, cells, rtol), whose models have no estimate.
+pub fn reference(scene: &Scene, progress: impl Fn(&str) + Sync) -> (Results, Vec<ErrorEstimate>, Vec<String>) {
     use rayon::prelude::*;
     let variant = |cells: usize, loose: bool| {
         let mut s = scene.clone();
@@ -319,12 +320,12 @@ pub fn reference(scene: &Scene, progress: impl Fn(&str) + Sync) -> (Results, Vec
     let variants = [(3, false), (3, true), (2, false), (1, false), (0, false), (0, true)];
     let jobs: Vec<(usize, bool, Model)> =
         variants.iter().flat_map(|&(k, loose)| scene.models.iter().map(move |&m| (k, loose, m))).collect();
+    let rtol = |loose: bool| scene.solver.tolerances.rtol * if loose { 10.0 } else { 1.0 };
     let mut runs: Vec<((usize, bool, Model), ModelRun)> = jobs
         .into_par_iter()
         .map(|(k, loose, model)| {
             let m = crate::drive::run_model(&variant(meshes[k], loose), model);
-            let rtol = scene.solver.tolerances.rtol * if loose { 10.0 } else { 1.0 };
-            progress(&format!("{} {} cells, rtol {rtol:e}", model.name(), meshes[k]));
+            progress(&format!("{} {} cells, rtol {:e}", model.name(), meshes[k], rtol(loose)));
             ((k, loose, model), m)
         })
         .collect();
@@ -333,17 +334,26 @@ pub fn reference(scene: &Scene, progress: impl Fn(&str) + Sync) -> (Results, Vec
         runs.swap_remove(i).1
     };
     let mut estimates = Vec::new();
+    let mut failed = Vec::new();
     let mut finest_runs = Vec::new();
     for &model in &scene.models {
         let mut fine = take(3, false, model);
         let others = [take(0, false, model), take(1, false, model), take(2, false, model)];
         let loose = [take(0, true, model), take(3, true, model)];
-        if others.iter().chain(&loose).chain([&fine]).all(|m| m.status == Status::Completed) {
+        let runs = [(0, false, &others[0]), (1, false, &others[1]), (2, false, &others[2]), (0, true, &loose[0])];
+        let mut complete = fine.status == Status::Completed;
+        for (k, is_loose, m) in runs.into_iter().chain([(3, true, &loose[1])]) {
+            if m.status != Status::Completed {
+                complete = false;
+                failed.push(format!("{} at {} cells, rtol {:e}", model.name(), meshes[k], rtol(is_loose)));
+            }
+        }
+        if complete {
             estimates.extend(estimate_model(&mut fine, &others, &loose));
         }
         finest_runs.push(fine);
     }
-    (Results { models: finest_runs }, estimates)
+    (Results { models: finest_runs }, estimates, failed)
 }
 
 /// Replace the finest run's tables by the estimates from the coarser runs (N/8, N/4, N/2) and the
