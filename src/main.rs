@@ -3,6 +3,7 @@
 use clap::{Args, Parser, Subcommand};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+use tendon::analysis::convergence;
 use tendon::drive::{self, Status};
 use tendon::output;
 use tendon::scene::{Overrides, Scene};
@@ -56,12 +57,14 @@ while unloading, the fluid volume balance within the tolerance, the two toleranc
 Exit status 1 when a scene fails.")]
     Stress(StressArgs),
     /// Work-precision benchmark: every solver path over meshes and tolerances, the C CVODE and SciPy
-    /// peers side by side, errors against a converged reference; table, CSV and SVG.
+    /// peers side by side, total and time-integration errors; table, CSV and SVG.
     #[command(
         after_help = "Example:\n  tendon bench\n  tendon bench --optimised-peer\n  tendon bench scenarios/fig6b_load_unload_long.toml --cells 100,400,1600 --rtol 1e-4,1e-6,1e-8 --repeat 5\n\n\
-Writes bench.csv, bench_phases.csv (the counters per load phase) and work_precision_<model>.svg\n\
-into --out (default out/bench/). The reference (the finest mesh at a hundredth of the tightest rtol)\n\
-is cached there, keyed by the scene's content.\n\
+Writes bench.csv, bench_phases.csv (the counters per load phase), work_precision_<model>.svg (the\n\
+total error, against the continuum value: a reference run, Richardson from the finest mesh and its\n\
+halvings at a hundredth of the tightest rtol) and work_precision_<model>_time.svg (the time-integration\n\
+error, against the same mesh at a hundredth of the tightest rtol) into --out (default out/bench/).\n\
+The references are cached there, keyed by the scene's content.\n\
 Peers that cannot run (no C compiler, no SciPy, no cmake) are reported as skipped. The C program runs\n\
 against Debian's SUNDIALS and against SUNDIALS built -O3 from the sundials-sys crate's source\n\
 (target/sundials-opt/, built once by --optimised-peer)."
@@ -71,9 +74,10 @@ against Debian's SUNDIALS and against SUNDIALS built -O3 from the sundials-sys c
     #[command(after_help = "Example:\n  tendon plot out/fig7_three_loads_s0.25 --format svg\n  \
 tendon plot out/fig7_three_loads --format svg   (a sweep folder kept with --keep all)\n  \
 tendon plot out/a out/b --out out/a_and_b\n\n\
-Figures: profiles, probes, relative-porosity, diffusivity, stress-laws, hysteresis, rc-heatmap, reaction,\n\
-stress-extension. Several runs overlay relative-porosity, hysteresis and rc-heatmap, each run named by\n\
-what differs in its run.json (s* = 0.0025 E_f). The [plot] options of the scenario in run.json apply.")]
+Figures: profiles, probes, relative-porosity, diffusivity, stress-laws, hysteresis, rc-heatmap,\n\
+broken-heatmap, reaction, stress-extension. Several runs overlay relative-porosity, hysteresis and the\n\
+heat maps, each run named by what differs in its run.json (s* = 0.0025 E_f). The [plot] options of the\n\
+scenario in run.json apply; on a sweep folder, those of the sweep file's [plot] if it has one.")]
     Plot(PlotArgs),
     /// Tabulate the stress laws of a scenario's [laws] section into laws.csv.
     #[command(after_help = "Example:\n  tendon laws scenarios/fig2_stress_laws_nu03.toml")]
@@ -84,6 +88,7 @@ what differs in its run.json (s* = 0.0025 E_f). The [plot] options of the scenar
         args_conflicts_with_subcommands = true,
         subcommand_negates_reqs = true,
         after_help = "Examples:\n  tendon sweep scenarios/sweeps/fig7_three_loads.toml --jobs 2\n  \
+tendon sweep scenarios/sweeps/fig7_three_loads.toml --keep all --plot --format svg   (figure 7)\n  \
 tendon sweep scenarios/sweeps/lhs_1000.toml --sbatch --array-size 20 --time 00:30:00 > lhs.sh && sbatch lhs.sh\n  \
 tendon sweep merge out/lhs_1000\n\n\
 Writes DIR/sweep.csv (one row per scene: index, the varied keys, status, steps, wall_seconds, the\n\
@@ -145,9 +150,13 @@ struct SweepArgs {
     /// CPUs per task for --sbatch (the task runs that many threads).
     #[arg(long, requires = "sbatch", default_value_t = 1)]
     cpus_per_task: usize,
-    /// Draw the metrics against the varied key (a sweep over one key) into DIR/figures/sweep.svg.
+    /// Draw the metrics against the varied key (a sweep over one key) into DIR/figures/sweep.svg, and
+    /// the sweep file's [plot] figures overlaying its scenes (with --keep all) into DIR/figures/.
     #[arg(long)]
     plot: bool,
+    /// Image format of the [plot] figures.
+    #[arg(long, default_value = "png")]
+    format: tendon::plot::Format,
 }
 
 #[derive(Args)]
@@ -193,8 +202,9 @@ struct RunArgs {
     /// Replace another scene's results in the output folder (as a whole: none of its files stay).
     #[arg(long)]
     force: bool,
-    /// Reference run: solve at N and 2N cells and at rtol and rtol/100, write the 2N, rtol/100
-    /// solution with an error estimate `<q>_err` beside every output column.
+    /// Reference run: solve at N/8, N/4, N/2 and N cells (N a multiple of 8) and at rtol and 10 rtol,
+    /// write the Richardson-extrapolated solution at the N-cell points with an error bar `<q>_err`
+    /// beside every output column (e.g. --reference --cells 1600 --rtol 1e-10 --atol 1e-13).
     #[arg(long)]
     reference: bool,
     /// Draw the scene's figures ([plot] figures) into OUT/figures/ after the run.
@@ -411,41 +421,52 @@ fn run(args: RunArgs) -> Result<(), Failure> {
             args.scenario.display()
         )));
     }
+    if let Some(why) = args.reference.then(|| convergence::reference_cells_invalid(scene.cells)).flatten() {
+        return Err(Failure::input(format!("{}: --cells / [mesh] cells: {why}", args.scenario.display())));
+    }
     // From here on SIGINT and SIGTERM stop the solve and write what it computed.
     tendon::stop::install().map_err(|e| Failure::output(format!("cannot handle signals: {e}")))?;
     let dir = out_dir(&args.out, &scene);
     let content = output::scene_content(&scene, args.reference);
     let mut set = output::ResultSet::claim(&dir, &content, &output::content_hash(&content), args.force)
         .map_err(Failure::output)?;
+    let mut reference_failed = false;
     let (results, extra) = if args.reference {
-        let (results, estimates) = tendon::analysis::convergence::reference(&scene, progress);
+        let (results, estimates, failed) = convergence::reference(&scene, progress);
+        for run in &failed {
+            eprintln!("reference: the run of {run} failed: that model has no error estimate");
+        }
+        reference_failed = !failed.is_empty();
         for e in &estimates {
             say!(
-                "{:<6} {:<9} {:<8} estimated max error {:.2e} (space {:.2e}, time {:.2e})",
+                "{:<6} {:<9} {:<8} estimated max error {:.2e} (space {:.2e}, time {:.2e}; {} of {} points extrapolated)",
                 e.model,
                 e.file,
                 e.column,
                 e.max_estimate,
                 e.max_space,
-                e.max_time
+                e.max_time,
+                e.extrapolated,
+                e.points
             );
         }
-        let note = "reference run: the solution at 2N cells and rtol/100; <q>_err = |u(2N) - u(N)|/3 + |u(rtol) - u(rtol/100)|";
+        let meshes = convergence::reference_meshes(scene.cells);
         (
             results,
-            serde_json::json!({"reference": {"note": note, "cells_written": 2 * scene.cells, "error_estimates": estimates}}),
+            serde_json::json!({"reference": {"note": convergence::REFERENCE_NOTE, "meshes": meshes, "cells_written": scene.cells, "error_estimates": estimates}}),
         )
     } else {
-        (drive::run(&scene), serde_json::Value::Null)
+        // The models are independent: on two threads (the same results, in the scene's order).
+        use rayon::prelude::*;
+        let models = scene.models.par_iter().map(|&m| drive::run_model(&scene, m)).collect();
+        (drive::Results { models }, serde_json::Value::Null)
     };
-    // A reference run writes (and counts) its 2N-cell, rtol/100 solution.
-    let cells_written = if args.reference { 2 * scene.cells } else { scene.cells };
     for m in &results.models {
         let s = &m.total;
         say!(
             "{:<6} {} cells: {} steps, {} residual evals, {} Jacobian evals, {} linear setups, {:.3} s",
             m.model.name(),
-            cells_written,
+            scene.cells,
             s.steps,
             s.rhs_evals,
             s.jac_evals,
@@ -497,13 +518,21 @@ fn run(args: RunArgs) -> Result<(), Failure> {
         };
         return Err(Failure { code: tendon::stop::exit_status(signal), message });
     }
-    if results.completed() {
-        Ok(())
-    } else {
+    if !results.completed() {
         Err(Failure {
             code: EXIT_SOLVER,
             message: format!("the run did not complete; what was computed is in {}", dir.display()),
         })
+    } else if reference_failed {
+        Err(Failure {
+            code: EXIT_SOLVER,
+            message: format!(
+                "the reference is incomplete (a run failed, above); what was computed is in {}",
+                dir.display()
+            ),
+        })
+    } else {
+        Ok(())
     }
 }
 
@@ -673,11 +702,27 @@ fn bench(args: BenchArgs) -> Result<(), Failure> {
         }
     };
     for &model in &scene.models {
-        let reference = b::reference(&scene, model, finest, tightest / 100.0, &args.out).ok_or_else(|| Failure {
-            code: EXIT_SOLVER,
-            message: format!("the {} reference run failed", model.name()),
-        })?;
-        rows.extend(b::bench_paths(&scene, model, &cells, &args.rtol, repeat, &reference, progress));
+        let failed = |what: &str| Failure { code: EXIT_SOLVER, message: format!("the {} {what} failed", model.name()) };
+        let continuum = b::continuum(&scene, model, finest, tightest / 100.0, &args.out)
+            .ok_or_else(|| failed("continuum reference run"))?;
+        progress(&format!("{} continuum reference", model.name()));
+        let meshes = cells
+            .iter()
+            .map(|&n| {
+                b::reference(&scene, model, n, tightest / 100.0, &args.out).ok_or_else(|| failed("reference run"))
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        say!(
+            "{} continuum (reference run at {} cells, rtol {:e}): R_c(1, t_end) = {} +- {}, phi within {}",
+            model.name(),
+            continuum.cells,
+            continuum.rtol,
+            continuum.r_c_end.map_or("-".into(), |v| format!("{v:.10}")),
+            continuum.r_c_end_err.map_or("-".into(), |v| format!("{v:.1e}")),
+            continuum.phi_err.map_or("-".into(), |v| format!("{v:.1e}"))
+        );
+        let references = b::References { continuum: &continuum, meshes: &meshes };
+        rows.extend(b::bench_paths(&scene, model, &cells, &args.rtol, repeat, &references, progress));
         if !model.spec().bench_peers {
             continue;
         }
@@ -689,7 +734,7 @@ fn bench(args: BenchArgs) -> Result<(), Failure> {
                     for &n in &cells {
                         for &rtol in &args.rtol {
                             let spec = (prefix.as_slice(), suffix.as_slice(), *profile_flag);
-                            match b::bench_peer(name, spec, n, rtol, rtol * ratio, repeat, &reference, &args.out) {
+                            match b::bench_peer(name, spec, n, rtol, rtol * ratio, repeat, &references, &args.out) {
                                 Ok(row) => rows.push(row),
                                 Err(message) => say!("peer run skipped: {message}"),
                             }
@@ -721,7 +766,10 @@ fn bench(args: BenchArgs) -> Result<(), Failure> {
         say!("{}\n", b::format_floors(&floors).trim_end());
     }
     say!("{}", b::format_rows(&rows).trim_end());
-    say!("{}", b::target_report(&rows, &cells, args.target).trim_end());
+    for measure in b::Measure::ALL {
+        say!("\nby the {}:", measure.describe());
+        say!("{}", b::target_report(&rows, &cells, args.target, measure).trim_end());
+    }
     say!("\nwhat outputs cost (median of {repeat}):");
     for (label, wall, steps) in b::output_cost(&scene, repeat) {
         say!("  {label}: {wall:.4} s, {steps} steps");
@@ -731,11 +779,15 @@ fn bench(args: BenchArgs) -> Result<(), Failure> {
     let phases_csv = args.out.join("bench_phases.csv");
     b::write_phases(&rows, &phases_csv)
         .map_err(|e| Failure::output(format!("cannot write {}: {e}", phases_csv.display())))?;
-    for &model in &scene.models {
-        let series = b::work_precision_series(&rows, model, &scene.material);
-        let what =
-            if model.has_fibrils(&scene.material) { "error in R_c(1, t_end)" } else { "max error in phi(Z, t_end)" };
-        let svg = args.out.join(format!("work_precision_{}.svg", model.file_prefix()));
+    for (&model, measure) in scene.models.iter().flat_map(|m| b::Measure::ALL.map(|measure| (m, measure))) {
+        let series = b::work_precision_series(&rows, model, &scene.material, measure);
+        let what = match (model.has_fibrils(&scene.material), measure) {
+            (true, b::Measure::Total) => "error in R_c(1, t_end) against the continuum",
+            (true, b::Measure::Time) => "time error in R_c(1, t_end) (same mesh, tight rtol)",
+            (false, b::Measure::Total) => "max error in phi(Z, t_end) against the continuum",
+            (false, b::Measure::Time) => "max time error in phi(Z, t_end) (same mesh, tight rtol)",
+        };
+        let svg = args.out.join(format!("work_precision_{}{}.svg", model.file_prefix(), measure.file_suffix()));
         tendon::plot::work_precision_svg(&svg, &format!("{}: {}", model.name(), scene.name), what, &series)
             .map_err(Failure::output)?;
     }
@@ -785,11 +837,15 @@ fn sweep(args: SweepArgs) -> Result<(), Failure> {
         );
         return Ok(());
     }
-    if args.plot && plan.columns.len() != 1 {
+    let keep_all = matches!(args.keep, Keep::All);
+    // The overlays of the sweep's [plot] need every scene's folder.
+    let overlays = args.plot && plan.plot.is_some() && keep_all;
+    if args.plot && plan.columns.len() != 1 && !overlays {
         return Err(Failure::input(format!(
-            "--plot: draws a sweep over one key; {} varies {}",
+            "--plot: draws a sweep over one key, or with --keep all the figures of its [plot]; {} varies {}{}",
             file.display(),
-            plan.columns.join(", ")
+            plan.columns.join(", "),
+            if plan.plot.is_some() { "" } else { " and has no [plot]" }
         )));
     }
     let shard = match args.shard {
@@ -808,7 +864,7 @@ fn sweep(args: SweepArgs) -> Result<(), Failure> {
         out: out.clone(),
         jobs,
         shard,
-        keep_all: matches!(args.keep, Keep::All),
+        keep_all,
         progress: std::io::stderr().is_terminal() && std::env::var_os("CI").is_none(),
     };
     let (report, summary) = sw::run(&plan, &options).map_err(sweep_failure)?;
@@ -832,11 +888,20 @@ fn sweep(args: SweepArgs) -> Result<(), Failure> {
     );
     let table = if shard.is_some() { "shards/" } else { "sweep.csv" };
     say!("wrote {}", out.join(table).display());
-    if args.plot {
+    if args.plot && plan.columns.len() == 1 {
         let svg = out.join("figures").join("sweep.svg");
         sw::figure::draw(&report, &format!("{stem}: metrics against {}", plan.columns.join(", ")), &svg)
             .map_err(Failure::output)?;
         say!("drew {}", svg.display());
+    }
+    if args.plot && plan.plot.is_some() && !keep_all {
+        say!("the [plot] figures overlay the scenes' own results: add --keep all to draw them");
+    }
+    if overlays && shard.is_none() {
+        let figures = out.join("figures");
+        let written = tendon::plot::plot_runs(std::slice::from_ref(&out), &figures, args.format, None, None)
+            .map_err(plot_failure)?;
+        say!("drew {} figures in {}", written.len(), figures.display());
     }
     sweep_outcome(&report, &[])
 }
