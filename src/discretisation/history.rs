@@ -25,7 +25,6 @@
 
 use super::{FiniteVolume, MuscleEnd};
 use crate::physics::recruitment::{Mode, Progressive};
-use crate::physics::StressLaw;
 use std::sync::Arc;
 
 /// The modes of the cells and the muscle end, and what the events found.
@@ -107,7 +106,7 @@ impl History {
 
     /// s'(fold): the largest stress the envelope reaches before it first softens.
     fn fold_stress(&self) -> Option<f64> {
-        self.law.fold().map(|phi| self.law.stress(phi))
+        self.law.fold().map(|phi| self.law.envelope_stress(phi))
     }
 
     /// Put the muscle end in the mode its load gives at t (a phase start: the load may jump), and
@@ -117,7 +116,7 @@ impl History {
             Mode::Envelope => {
                 // A load that jumped below the largest stress reached (not the rounding of a
                 // continuous one), or that falls.
-                let at_max = self.law.stress(self.boundary_max);
+                let at_max = self.law.envelope_stress(self.boundary_max);
                 if rate < 0.0 || s_star < at_max * (1.0 - 1e-12) {
                     self.boundary = self.law.frozen(self.boundary_max);
                     self.switches += 1;
@@ -312,10 +311,10 @@ impl FiniteVolume {
         let h = self.history.as_deref()?;
         let law = h.law.clone();
         Some(match (h.boundary, law.fold()) {
-            (Mode::Envelope, Some(fold)) if s_star > 0.0 => Ok(if s_star >= law.stress(fold) {
+            (Mode::Envelope, Some(fold)) if s_star > 0.0 => Ok(if s_star >= law.envelope_stress(fold) {
                 fold
             } else {
-                crate::physics::invert_stress_between(law.as_ref(), s_star, 0.0, fold)
+                crate::physics::invert_stress_between(&law.in_mode(Mode::Envelope), s_star, 0.0, fold)
             }),
             (mode, _) => crate::physics::invert_stress(&law.in_mode(mode), s_star),
         })

@@ -235,7 +235,7 @@ impl Fibrils {
     /// the paper's and nothing is broken, else the general law.
     pub fn law(&self, c_f: f64, theta_0: f64, e_m: f64, nu: f64) -> Result<Arc<dyn StressLaw>, Invalid> {
         if let Some(p) = self.progressive(c_f, theta_0, e_m, nu)? {
-            return Ok(p);
+            return Ok(Arc::new(p.in_mode(Mode::Envelope)));
         }
         let paper = self.recruitment.as_ref().is_none_or(|r| r.distribution == "paper");
         if paper && self.broken.is_none() {

@@ -33,8 +33,9 @@
 //! (a softening confined to less than 1/4,096 of the population could pass between the scan's
 //! points; the cells' own root functions are the exact slope and would still catch it).
 //!
-//! As a stress law ([`crate::physics::StressLaw`]), the value is the envelope: the law of monotone
-//! loading from rest (what `tendon laws` tabulates and the steady state under a constant load uses).
+//! As a stress law ([`crate::physics::StressLaw`]) the law is [`InMode`], in one mode; the FIB
+//! model's law is the envelope's, the law of monotone loading from rest (what `tendon laws`
+//! tabulates and the steady state under a constant load uses).
 
 use super::{Components, NeoHookeanCoefficients, Population, Recruited, Sums};
 use crate::physics::StressLaw;
@@ -166,6 +167,11 @@ impl Progressive {
         *self.fold.get_or_init(|| self.scan_fold())
     }
 
+    /// s_env(phi).
+    pub fn envelope_stress(&self, phi: f64) -> f64 {
+        self.stress_and_slope_in(phi, Mode::Envelope).0
+    }
+
     fn scan_fold(&self) -> Option<f64> {
         let eps = self.failure_strain;
         let slope = |x: f64| self.stress_and_slope_in(eps + (1.0 + eps) * x, Mode::Envelope).1;
@@ -225,26 +231,8 @@ impl StressLaw for InMode {
     fn components(&self, phi: f64) -> Option<Components> {
         Some(self.law.components_in(phi, self.mode))
     }
-}
-
-impl StressLaw for Progressive {
-    fn name(&self) -> &'static str {
-        "FIB"
-    }
-    fn stress(&self, phi: f64) -> f64 {
-        self.stress_and_slope(phi).0
-    }
-    fn dstress(&self, phi: f64) -> f64 {
-        self.stress_and_slope(phi).1
-    }
-    fn stress_and_slope(&self, phi: f64) -> (f64, f64) {
-        self.stress_and_slope_in(phi, Mode::Envelope)
-    }
-    fn components(&self, phi: f64) -> Option<Components> {
-        Some(self.components_in(phi, Mode::Envelope))
-    }
     fn phi_c(&self) -> Option<f64> {
-        self.recruited.phi_c()
+        self.law.recruited.phi_c()
     }
 }
 
