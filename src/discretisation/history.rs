@@ -320,3 +320,67 @@ impl FiniteVolume {
         })
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::physics::recruitment::{Fibrils, Recruitment};
+    use crate::physics::Permeability;
+
+    /// Four cells of uniform recruitment on [1, 1.06] breaking at eps_f = 0.02.
+    fn grid() -> FiniteVolume {
+        let recruitment =
+            Recruitment { distribution: "uniform", values: vec![("lambda_max".into(), 1.06)], rows: None };
+        let fibrils = Fibrils { recruitment: Some(recruitment), failure_strain: Some(0.02), ..Fibrils::default() };
+        let law = fibrils.progressive(0.64, 0.29, 0.01, 0.3).unwrap().unwrap();
+        let envelope: Arc<dyn crate::physics::StressLaw> = Arc::new(law.in_mode(Mode::Envelope));
+        FiniteVolume::new(envelope, Permeability::KozenyCarman { phi_0: 0.55 }, 4).with_history(law, 1e-9)
+    }
+
+    /// The uniform envelope's slope below lambda_max: c_f/(l - 1) [ln(1 + eps) - eps/(1 + eps)] plus
+    /// the matrix's 2 (1 - c_f) [C_1 (1 + J^-2) + D_1].
+    fn envelope_slope(phi: f64) -> f64 {
+        let j: f64 = 1.0 + phi;
+        let (c1, d1) = (0.01 / 5.2, 0.01 / 2.4);
+        0.64 / 0.06 * (1.02f64.ln() - 0.02 / 1.02) + 0.72 * (c1 * (1.0 + 1.0 / (j * j)) + d1)
+    }
+
+    #[test]
+    fn event_functions_and_switches_follow_the_modes() {
+        let mut fv = grid();
+        let phi = [0.05, 0.03, 0.01, 0.0];
+        let s_star = 0.0024;
+        let end = MuscleEnd::Stress(s_star);
+        let mut g = vec![f64::NAN; fv.root_count()];
+        assert_eq!(g.len(), 10);
+        fv.roots(end, 1.0, &phi, None, &mut g);
+        // At rest every point is frozen with its threshold at eps_f.
+        let law = fv.history().unwrap().law().stress_and_slope_in(0.02, Mode::Envelope).0;
+        for i in 0..4 {
+            assert!((g[i] - (phi[i] - 0.02)).abs() < 1e-17 && g[4 + i] == 1.0, "cell {i}: {g:?}");
+        }
+        assert!((g[8] - (s_star - law)).abs() < 1e-18 && g[9] == 1.0, "{g:?}");
+        // Cell 0 crosses its threshold (rising): it enters the envelope; its functions become its
+        // rate (the scheme's) and its envelope slope.
+        fv.switch(0.5, end, &phi, &[1, 0, 0, 0, 0, 0, 0, 0, 0, 0]);
+        assert_eq!(fv.history().unwrap().cells[0], Mode::Envelope);
+        fv.roots(end, 1.0, &phi, None, &mut g);
+        let phi_b = fv.boundary_value(end, phi[0]).unwrap().0;
+        let mut rates = [0.0; 4];
+        fv.rhs(phi_b, end, &phi, &mut rates);
+        assert_eq!(g[0], rates[0]);
+        assert!((g[4] - envelope_slope(0.05)).abs() < 1e-14, "{} vs {}", g[4], envelope_slope(0.05));
+        // A crossing in the other direction switches nothing; its slope falling through zero is the
+        // softening, at cell 0's centre.
+        fv.switch(0.6, end, &phi, &[0, -1, 0, 0, 0, 0, 0, 0, 0, 0]);
+        assert!(matches!(fv.history().unwrap().cells[1], Mode::Frozen(_)));
+        assert_eq!(fv.history().unwrap().ill_posed(), None);
+        fv.switch(0.7, end, &phi, &[0, 0, 0, 0, -1, 0, 0, 0, 0, 0]);
+        assert_eq!(fv.history().unwrap().ill_posed(), Some((0.7, 0.125)));
+        // Its rate falling through zero freezes it at its porosity: broken F((J - 1 - eps)/(1 + eps)).
+        fv.switch(0.8, end, &phi, &[-1, 0, 0, 0, 0, 0, 0, 0, 0, 0]);
+        let mode = fv.history().unwrap().cells[0];
+        let broken = fv.history().unwrap().law().components_in(0.04, mode).broken;
+        assert!((broken - 0.03 / 1.02 / 0.06).abs() < 1e-15, "{broken}");
+    }
+}
