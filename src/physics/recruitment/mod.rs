@@ -396,12 +396,6 @@ impl StressLaw for Recruited {
     fn name(&self) -> &'static str {
         "FIB"
     }
-    fn stress(&self, phi: f64) -> f64 {
-        self.stress_and_slope(phi).0
-    }
-    fn dstress(&self, phi: f64) -> f64 {
-        self.stress_and_slope(phi).1
-    }
     fn stress_and_slope(&self, phi: f64) -> (f64, f64) {
         let (sf, dsf, _) = self.fibrils(phi);
         let (sm, dsm) = self.matrix.stress_and_slope_with(phi, 1.0 / (1.0 + phi));
