@@ -490,7 +490,7 @@ fn run(args: RunArgs) -> Result<(), Failure> {
                 eprintln!("{}: {error} at t = {t_reached}", m.model.name())
             }
             Status::Failed { t_reached, error } => {
-                eprintln!("{}: solver failed at t = {t_reached}: {error} ({})", m.model.name(), output::advice(error))
+                eprintln!("{}", output::failure_line(m.model.name(), *t_reached, error))
             }
             Status::Completed => {}
         }

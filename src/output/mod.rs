@@ -12,4 +12,6 @@ pub use folder::ResultSet;
 pub use laws::{write_laws, LAWS_COLUMNS};
 pub use sampler::{Sampler, StepExtremes, STEP_COLUMNS};
 pub use table::Table;
-pub use write::{advice, content_hash, fnv1a, scene_content, write_results, write_results_with, WriteError};
+pub use write::{
+    advice, content_hash, failure_line, fnv1a, scene_content, write_results, write_results_with, WriteError,
+};

@@ -114,6 +114,17 @@ pub fn content_hash(content: &Value) -> String {
     format!("{:016x}", fnv1a(&content.to_string()))
 }
 
+/// The line that reports a model's failed run, on the command line and in a sweep's table: a solver
+/// failure at the time reached; any other stop with its own time and place (they are in its message).
+pub fn failure_line(model: &str, t_reached: f64, error: &crate::drive::Stop) -> String {
+    match error {
+        crate::drive::Stop::Solver(_) => {
+            format!("{model}: solver failed at t = {t_reached}: {error} ({})", advice(error))
+        }
+        _ => format!("{model}: stopped {error} ({})", advice(error)),
+    }
+}
+
 /// What to tell a user whose run failed.
 pub fn advice(error: &crate::drive::Stop) -> &'static str {
     match error.flag_name() {

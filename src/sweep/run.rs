@@ -156,11 +156,9 @@ fn run_scene(sweep: &Sweep, planned: &super::Planned, hash: &str, keep: &[PathBu
     let solve: f64 = results.models.iter().flat_map(|m| &m.phases).map(|p| p.wall_seconds).sum();
     let setup = running.elapsed().as_secs_f64() - solve;
     let mut message = results.models.iter().find_map(|m| match &m.status {
-        crate::drive::Status::Failed { t_reached, error } => Some(format!(
-            "{}: solver failed at t = {t_reached}: {error} ({})",
-            m.model.name(),
-            crate::output::advice(error)
-        )),
+        crate::drive::Status::Failed { t_reached, error } => {
+            Some(crate::output::failure_line(m.model.name(), *t_reached, error))
+        }
         crate::drive::Status::Completed => None,
     });
     let reducing = Instant::now();
