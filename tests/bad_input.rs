@@ -1,6 +1,8 @@
 //! Bad input gets one clear line naming the file and key, exit status 2, and no panic; a solver
 //! failure keeps what was computed and exits 1.
 
+mod common;
+
 use std::path::PathBuf;
 use std::process::Command;
 
@@ -21,10 +23,7 @@ probes = [1.0]
 "#;
 
 fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("tendon-bad-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+    common::scratch("bad", name)
 }
 
 fn run_text(name: &str, text: &str) -> (i32, String, PathBuf) {

@@ -2,6 +2,8 @@
 //! decreases and is at least the closed-form F of the largest strain written; a failure strain never
 //! reached is the unbroken run; a softening load stops (exit 1) at the closed-form time and place.
 
+mod common;
+
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 use std::process::Command;
@@ -9,11 +11,7 @@ use tendon::drive::{Status, Stop};
 use tendon::scene::{Overrides, Scene};
 
 fn scene(text: &str) -> Scene {
-    let dir = std::env::temp_dir().join(format!("tendon-breaking-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let file: PathBuf = dir.join("scene.toml");
-    Scene::from_toml(text, &file.display().to_string(), "breaking", &Overrides::default())
-        .unwrap_or_else(|e| panic!("{e}"))
+    common::scene("breaking", text)
 }
 
 /// scenarios/recruitment/cyclic_overload_breaking.toml on a coarser mesh and a shorter span.

@@ -3,13 +3,15 @@
 //! stress-controlled run it must reproduce, and the uniform state a held extension relaxes to. Also the
 //! near-zero-diffusion limit of the algebraic boundary (issue 17, item 0).
 
+mod common;
+
 use tendon::analysis::consolidation::constant_flux_phi;
 use tendon::drive::{run, run_model, ModelRun, Status, Stop};
 use tendon::output::Table;
-use tendon::scene::{Model, Overrides, Scene};
+use tendon::scene::{Model, Scene};
 
 fn scene(text: &str) -> Scene {
-    Scene::from_toml(text, "test.toml", "test", &Overrides::default()).unwrap()
+    common::scene("displacement", text)
 }
 
 fn with_method(mut scene: Scene, method: &str) -> Scene {

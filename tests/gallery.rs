@@ -3,6 +3,8 @@
 //! against the paper's captions and closed-form values. Runs use coarse meshes where the checks do
 //! not depend on the mesh; each gallery file must exist and carry the panel titles drawn here.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use tendon::plot::{summarise, FigureSummary, PanelSummary};
@@ -13,16 +15,10 @@ const ROOT: &str = env!("CARGO_MANIFEST_DIR");
 const S_STAR: f64 = 0.069 / 2.8;
 
 fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("tendon-gallery-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+    common::scratch("gallery", name)
 }
 
-fn tendon(args: &[&str]) {
-    let out = Command::new(env!("CARGO_BIN_EXE_tendon")).args(args).output().unwrap();
-    assert!(out.status.success(), "{args:?}: {}", String::from_utf8_lossy(&out.stderr));
-}
+use common::tendon_ok as tendon;
 
 /// Runs a shipped scenario (on `cells` cells) and returns its folder.
 fn run(scenario: &str, cells: &str) -> PathBuf {

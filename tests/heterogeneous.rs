@@ -2,6 +2,8 @@
 //! law, second-order convergence on smooth profiles, the volume balance, all four solver paths, and
 //! the shipped scenarios of `scenarios/heterogeneous/`.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 use tendon::analysis::crosscheck::crosscheck;
 use tendon::physics::{Fib, Linear, Neo, NeoHookean, NeoHookeanCoefficients, StressLaw};
@@ -9,16 +11,15 @@ use tendon::scene::{Overrides, Quantity, Scene};
 
 /// A folder for the profile table, which scenes name relative to their own file.
 fn folder() -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("tendon-heterogeneous-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = common::scene_dir("heterogeneous");
     std::fs::write(dir.join("profile.csv"), "Z,value\n0,1.2\n0.25,0.6\n0.6,0.9\n1,1.4\n").unwrap();
     dir
 }
 
+/// A scene read from [`folder`], where the profile its tables name is.
 fn scene(text: &str) -> Scene {
-    let file = folder().join("scene.toml");
-    Scene::from_toml(text, &file.display().to_string(), "heterogeneous", &Overrides::default())
-        .unwrap_or_else(|e| panic!("{e}"))
+    folder();
+    common::scene("heterogeneous", text)
 }
 
 /// A profile as scenario text and as the formula it stands for.

@@ -1,11 +1,13 @@
 //! The paper's numbers and the scheme's conservation, through the library.
 
+mod common;
+
 use tendon::drive::{run, ModelRun, Status};
 use tendon::physics::{invert_stress, Fib};
-use tendon::scene::{Overrides, Scene};
+use tendon::scene::Scene;
 
 fn scene(text: &str) -> Scene {
-    Scene::from_toml(text, "inline.toml", "inline", &Overrides::default()).expect("valid scene")
+    common::scene("paper", text)
 }
 
 fn model<'a>(runs: &'a [ModelRun], name: &str) -> &'a ModelRun {

@@ -2,12 +2,14 @@
 //! converged value from an independent program, the closed forms of NOTES.md written out here again,
 //! exact identities between output columns, and the scheme's observed order of convergence.
 
+mod common;
+
 use tendon::drive::{run, ModelRun, Status};
 use tendon::physics::Permeability;
-use tendon::scene::{Overrides, Scene};
+use tendon::scene::Scene;
 
 fn scene(text: &str) -> Scene {
-    Scene::from_toml(text, "physics.toml", "physics", &Overrides::default()).expect("valid scene")
+    common::scene("physics", text)
 }
 
 fn completed(runs: &[ModelRun], name: &str) -> ModelRun {

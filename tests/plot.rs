@@ -1,11 +1,8 @@
 //! Every figure kind renders from a small real run as a valid, non-empty SVG and PNG.
 
-use std::process::Command;
+mod common;
 
-fn tendon(args: &[&str]) {
-    let out = Command::new(env!("CARGO_BIN_EXE_tendon")).args(args).output().unwrap();
-    assert!(out.status.success(), "{args:?}: {}", String::from_utf8_lossy(&out.stderr));
-}
+use common::tendon_ok as tendon;
 
 #[test]
 fn every_figure_kind_renders_from_a_small_run() {

@@ -2,16 +2,13 @@
 //! default law bit for bit, and a broken fraction along Z gives every cell its own law (the
 //! cell-by-cell inverted steady state, from the paper's closed form).
 
-use std::path::PathBuf;
+mod common;
+
 use tendon::physics::{invert_stress, Fib, StressLaw as _};
-use tendon::scene::{Overrides, Scene};
+use tendon::scene::Scene;
 
 fn scene(text: &str) -> Scene {
-    let dir = std::env::temp_dir().join(format!("tendon-recruitment-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let file: PathBuf = dir.join("scene.toml");
-    Scene::from_toml(text, &file.display().to_string(), "recruitment", &Overrides::default())
-        .unwrap_or_else(|e| panic!("{e}"))
+    common::scene("recruitment", text)
 }
 
 const LOAD_UNLOAD: &str = r#"models = ["FIB"]
@@ -96,8 +93,7 @@ fn a_broken_fraction_along_z_reaches_the_cell_by_cell_steady_state() {
 fn fibril_keys_enter_the_scene_content_only_when_given() {
     let material = |text: &str| tendon::output::scene_content(&scene(text), false)["material"].clone();
     assert!(material(LOAD_UNLOAD).get("fibrils").is_none());
-    let dir = std::env::temp_dir().join(format!("tendon-recruitment-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = common::scene_dir("recruitment");
     std::fs::write(dir.join("f.csv"), "critical_stretch,fraction\n1.0,0.0\n1.02,0.4\n1.05,1.0\n").unwrap();
     let table = material(&LOAD_UNLOAD.replacen(
         "[load]",

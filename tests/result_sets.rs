@@ -3,6 +3,8 @@
 //! runs' files, and what dead runs left behind is removed by the next run. Also the checks made
 //! before the solve: a writable folder, a mesh that fits in memory.
 
+mod common;
+
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Output, Stdio};
@@ -36,10 +38,7 @@ fn long_scene() -> String {
 }
 
 fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("tendon-sets-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+    common::scratch("sets", name)
 }
 
 fn write_scene(dir: &Path, name: &str, text: &str) -> PathBuf {

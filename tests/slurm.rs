@@ -5,13 +5,13 @@
 //! Needs root and the packages (`.ci/run` installs them). In CI a missing piece fails the test; outside
 //! CI, without slurm-wlm, it is skipped with the reason printed.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::{Duration, Instant};
 
-fn tendon() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_tendon"))
-}
+use common::tendon;
 
 fn cluster_script() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/slurm/cluster.sh")

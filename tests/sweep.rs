@@ -1,20 +1,16 @@
 //! Sweeps: the metrics against the exact solution of the linear limit, the expansion and its table,
 //! resuming, shards and their merge, and bad sweep files.
 
+mod common;
+
 use std::path::{Path, PathBuf};
-use std::process::Command;
 use tendon::analysis::consolidation::{consolidation_phi, consolidation_volume};
 use tendon::sweep::{self, Options};
 
-fn tendon() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_tendon"))
-}
+use common::tendon;
 
 fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("tendon-sweep-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+    common::scratch("sweep", name)
 }
 
 /// The linear law with constant permeability at phi* = 1e-6 is linear diffusion with D = E_T (the

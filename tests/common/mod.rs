@@ -1,0 +1,40 @@
+//! Helpers shared by the integration tests; each test binary uses some of them.
+#![allow(dead_code)]
+
+use std::path::PathBuf;
+use std::process::Command;
+use tendon::scene::{Overrides, Scene};
+
+/// The tendon executable of this build.
+pub fn tendon() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_tendon"))
+}
+
+/// Runs tendon with `args`, which must succeed (its stderr is the panic message otherwise).
+pub fn tendon_ok(args: &[&str]) {
+    let out = tendon().args(args).output().unwrap();
+    assert!(out.status.success(), "{args:?}: {}", String::from_utf8_lossy(&out.stderr));
+}
+
+/// A fresh, empty folder `tendon-<tag>-<pid>-<name>` under the system temp dir.
+pub fn scratch(tag: &str, name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("tendon-{tag}-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// The folder `tendon-<tag>-<pid>` under the system temp dir (created, kept), where [`scene`] reads
+/// its scenes from: files a scene names are looked for there.
+pub fn scene_dir(tag: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("tendon-{tag}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// A scene from TOML text, as if read from `scene_dir(tag)/scene.toml`; an invalid one panics with
+/// its message.
+pub fn scene(tag: &str, text: &str) -> Scene {
+    let file = scene_dir(tag).join("scene.toml");
+    Scene::from_toml(text, &file.display().to_string(), tag, &Overrides::default()).unwrap_or_else(|e| panic!("{e}"))
+}
