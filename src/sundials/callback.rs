@@ -48,6 +48,23 @@ pub(crate) struct UserData<C> {
     pub(crate) messages: [c_char; MESSAGE_LEN],
 }
 
+impl<C> UserData<C> {
+    /// One callback, `what` naming it in the error: `body` runs its work under [`guard`] with the
+    /// panic slot it is given, and a panic caught there is kept for the integrator to report.
+    pub(crate) fn call(
+        &mut self,
+        what: &'static str,
+        body: impl FnOnce(&mut C, &mut Option<String>) -> c_int,
+    ) -> c_int {
+        let mut panicked = None;
+        let flag = body(&mut self.callbacks, &mut panicked);
+        if let Some(message) = panicked {
+            self.panicked = Some((what, message));
+        }
+        flag
+    }
+}
+
 /// The heap allocation behind `user_data`, made by `Box::into_raw` and held only as this pointer:
 /// SUNDIALS keeps a copy of it, and a `Box` (whose every use asserts unique access) would
 /// invalidate that copy under Rust's aliasing rules the first time it was touched. Every access goes

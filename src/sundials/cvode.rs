@@ -166,15 +166,9 @@ unsafe extern "C" fn rhs_trampoline<E: OdeEquations>(
     // SAFETY: user_data is the `Shared` allocation set in `Cvode::new`, alive while CVODE runs and
     // not otherwise accessed during the call; CVODE passes distinct live vectors of length n.
     let data = &mut *(user as *mut UserData<Callbacks<E>>);
-    let cb = &mut data.callbacks;
-    let (y, ydot) = (view(y, cb.n), view_mut(ydot, cb.n));
-    let equations = &mut cb.equations;
-    let mut panicked = None;
-    let flag = guard(&mut panicked, || equations.rhs(t, y, ydot));
-    if let Some(message) = panicked {
-        data.panicked = Some(("right-hand side", message));
-    }
-    flag
+    let n = data.callbacks.n;
+    let (y, ydot) = (view(y, n), view_mut(ydot, n));
+    data.call("right-hand side", |cb, panicked| guard(panicked, || cb.equations.rhs(t, y, ydot)))
 }
 
 unsafe extern "C" fn jacobian_trampoline<E: OdeEquations>(
@@ -189,15 +183,11 @@ unsafe extern "C" fn jacobian_trampoline<E: OdeEquations>(
 ) -> c_int {
     // SAFETY: as in `rhs_trampoline`; `jac` is the matrix we attached, of the kind recorded.
     let data = &mut *(user as *mut UserData<Callbacks<E>>);
-    let cb = &mut data.callbacks;
-    let y = view(y, cb.n);
-    let equations = &mut cb.equations;
-    let mut panicked = None;
-    let flag = with_sink(&cb.kind, jac, |sink| guard(&mut panicked, || equations.jacobian(t, y, sink)));
-    if let Some(message) = panicked {
-        data.panicked = Some(("jacobian", message));
-    }
-    flag
+    let y = view(y, data.callbacks.n);
+    data.call("jacobian", |cb, panicked| {
+        let equations = &mut cb.equations;
+        with_sink(&cb.kind, jac, |sink| guard(panicked, || equations.jacobian(t, y, sink)))
+    })
 }
 
 unsafe extern "C" fn root_trampoline<E: OdeEquations>(
@@ -209,13 +199,6 @@ unsafe extern "C" fn root_trampoline<E: OdeEquations>(
     // SAFETY: as in `rhs_trampoline`; `gout` is CVODE's array of the nrtfn = `roots` values given to
     // CVodeRootInit, distinct from `y` and untouched by CVODE during the call.
     let data = &mut *(user as *mut UserData<Callbacks<E>>);
-    let cb = &mut data.callbacks;
-    let (y, g) = (view(y, cb.n), std::slice::from_raw_parts_mut(gout, cb.roots));
-    let equations = &mut cb.equations;
-    let mut panicked = None;
-    let flag = guard(&mut panicked, || equations.roots(t, y, g));
-    if let Some(message) = panicked {
-        data.panicked = Some(("root function", message));
-    }
-    flag
+    let (y, g) = (view(y, data.callbacks.n), std::slice::from_raw_parts_mut(gout, data.callbacks.roots));
+    data.call("root function", |cb, panicked| guard(panicked, || cb.equations.roots(t, y, g)))
 }

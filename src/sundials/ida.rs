@@ -209,15 +209,9 @@ unsafe extern "C" fn residual_trampoline<E: DaeEquations>(
     // otherwise accessed during the call; IDA passes distinct live vectors of length n and does not
     // touch them during the call.
     let data = &mut *(user as *mut UserData<Callbacks<E>>);
-    let cb = &mut data.callbacks;
-    let (y, yp, r) = (view(yy, cb.n), view(yp, cb.n), view_mut(rr, cb.n));
-    let equations = &mut cb.equations;
-    let mut panicked = None;
-    let flag = guard(&mut panicked, || equations.residual(t, y, yp, r));
-    if let Some(message) = panicked {
-        data.panicked = Some(("residual", message));
-    }
-    flag
+    let n = data.callbacks.n;
+    let (y, yp, r) = (view(yy, n), view(yp, n), view_mut(rr, n));
+    data.call("residual", |cb, panicked| guard(panicked, || cb.equations.residual(t, y, yp, r)))
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -235,15 +229,12 @@ unsafe extern "C" fn jacobian_trampoline<E: DaeEquations>(
 ) -> c_int {
     // SAFETY: as in `residual_trampoline`; `jac` is the matrix we attached, of the kind recorded.
     let data = &mut *(user as *mut UserData<Callbacks<E>>);
-    let cb = &mut data.callbacks;
-    let (y, yp) = (view(yy, cb.n), view(yp, cb.n));
-    let equations = &mut cb.equations;
-    let mut panicked = None;
-    let flag = with_sink(&cb.kind, jac, |sink| guard(&mut panicked, || equations.jacobian(t, cj, y, yp, sink)));
-    if let Some(message) = panicked {
-        data.panicked = Some(("jacobian", message));
-    }
-    flag
+    let n = data.callbacks.n;
+    let (y, yp) = (view(yy, n), view(yp, n));
+    data.call("jacobian", |cb, panicked| {
+        let equations = &mut cb.equations;
+        with_sink(&cb.kind, jac, |sink| guard(panicked, || equations.jacobian(t, cj, y, yp, sink)))
+    })
 }
 
 unsafe extern "C" fn root_trampoline<E: DaeEquations>(
@@ -256,13 +247,7 @@ unsafe extern "C" fn root_trampoline<E: DaeEquations>(
     // SAFETY: as in `residual_trampoline`; `gout` is IDA's array of the nrtfn = `roots` values given
     // to IDARootInit, distinct from the vectors and untouched by IDA during the call.
     let data = &mut *(user as *mut UserData<Callbacks<E>>);
-    let cb = &mut data.callbacks;
-    let (y, yp, g) = (view(yy, cb.n), view(yp, cb.n), std::slice::from_raw_parts_mut(gout, cb.roots));
-    let equations = &mut cb.equations;
-    let mut panicked = None;
-    let flag = guard(&mut panicked, || equations.roots(t, y, yp, g));
-    if let Some(message) = panicked {
-        data.panicked = Some(("root function", message));
-    }
-    flag
+    let n = data.callbacks.n;
+    let (y, yp, g) = (view(yy, n), view(yp, n), std::slice::from_raw_parts_mut(gout, data.callbacks.roots));
+    data.call("root function", |cb, panicked| guard(panicked, || cb.equations.roots(t, y, yp, g)))
 }
