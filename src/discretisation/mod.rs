@@ -838,9 +838,15 @@ mod tests {
         let phi_0 = 0.02;
         let outflow = |p: f64| perm.mobility(p) * (law.stress(phi_0) - law.stress(p)) / (0.5 * fv.h());
         let most = (1..100_000).map(|i| outflow(phi_0 - 0.55 * i as f64 / 100_000.0)).fold(0.0, f64::max);
-        match fv.boundary_value(MuscleEnd::Inflow(-1.01 * most), phi_0) {
-            Err(BoundaryError::Infeasible { limit, .. }) => {
-                assert!(limit.abs() <= most * 1.0001, "limit {limit} vs scanned {most}")
+        let q = -1.01 * most;
+        match fv.boundary_value(MuscleEnd::Inflow(q), phi_0) {
+            Err(e @ BoundaryError::Infeasible { limit, .. }) => {
+                assert!(limit.abs() <= most * 1.0001, "limit {limit} vs scanned {most}");
+                // The message names the direction, the rate asked for and the limit.
+                let message = e.to_string();
+                let (rate, at_most) = (format!("du/dt = {q:e}"), format!("at most {:e}", limit.abs()));
+                assert!(message.contains("shortening") && message.contains(&rate), "{message}");
+                assert!(message.contains(&at_most), "{message}");
             }
             other => panic!("expected an infeasible rate, got {other:?}"),
         }
