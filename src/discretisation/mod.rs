@@ -841,7 +841,8 @@ mod tests {
         let q = -1.01 * most;
         match fv.boundary_value(MuscleEnd::Inflow(q), phi_0) {
             Err(e @ BoundaryError::Infeasible { limit, .. }) => {
-                assert!(limit.abs() <= most * 1.0001, "limit {limit} vs scanned {most}");
+                // The turnover is found to round-off, the scan to its spacing: they agree to 1e-4.
+                assert!(limit < 0.0 && (-limit - most).abs() <= 1e-4 * most, "limit {limit} vs scanned {most}");
                 // The message names the direction, the rate asked for and the limit.
                 let message = e.to_string();
                 let (rate, at_most) = (format!("du/dt = {q:e}"), format!("at most {:e}", limit.abs()));
@@ -851,6 +852,33 @@ mod tests {
             other => panic!("expected an infeasible rate, got {other:?}"),
         }
         assert!(fv.boundary_value(MuscleEnd::Inflow(-0.99 * most), phi_0).is_ok());
+    }
+
+    /// A face flux that never turns over: the linear law with a mobility of 1 has G(p) = E (p - phi_0),
+    /// increasing down to J = 0, so the boundary value is phi_0 + q h / (2E) in closed form for every
+    /// outflow up to E (1 + phi_0) / (h/2), the flux at J = 0, and a faster one is refused with about
+    /// that flux as the limit and J = 0 as the closest boundary value.
+    #[test]
+    fn the_outflow_is_limited_at_j_zero_when_the_face_flux_never_turns_over() {
+        use crate::physics::Linear;
+        let (e, phi_0) = (0.6, 0.02);
+        let mut fv = FiniteVolume::new(Arc::new(Linear::new(e)), Permeability::ConstantMobility, 40);
+        let most = e * (1.0 + phi_0) / (0.5 * fv.h());
+        for fraction in [1e-3, 0.5, 0.99, 0.999999] {
+            let q = -fraction * most;
+            let (phi_b, _) = fv.boundary_value(MuscleEnd::Inflow(q), phi_0).unwrap();
+            let exact = phi_0 + q * 0.5 * fv.h() / e;
+            assert!((phi_b - exact).abs() < 1e-14, "q = {q}: phi_b {phi_b} vs {exact}");
+        }
+        match fv.boundary_value(MuscleEnd::Inflow(-1.01 * most), phi_0) {
+            // The bracket stops within 2^-22 of J = 0 (after 30 doublings of its step): the limit is
+            // the flux there, an outflow just short of the closed form.
+            Err(BoundaryError::Infeasible { limit, closest, .. }) => {
+                assert!(limit < 0.0 && -limit <= most && -limit > (1.0 - 1e-6) * most, "limit {limit} vs -{most}");
+                assert!(closest > -1.0 && closest < -1.0 + 1e-6, "closest {closest}");
+            }
+            other => panic!("expected an infeasible rate, got {other:?}"),
+        }
     }
 
     /// The inflow's rate is its derivative along the ODE: Q_0 at (phi + e phi', phi_b(t + e), s*(t + e)).
