@@ -61,7 +61,7 @@ fn the_broken_fraction_never_decreases_and_follows_the_largest_strain() {
         // t = 1 and every other peak, so the bound is attained there.
         let (_, at_muscle) = points[&0f64.to_bits()];
         let peak = triangular_cdf(
-            (phi.iter().zip(&z).filter(|p| *p.1 == 0.0).map(|p| *p.0).fold(0.0, f64::max) - eps) / (1.0 + eps),
+            (phi.iter().zip(z).filter(|p| *p.1 == 0.0).map(|p| *p.0).fold(0.0, f64::max) - eps) / (1.0 + eps),
         );
         assert!((at_muscle - peak).abs() < 1e-6 && at_muscle > 0.25, "{method}: {at_muscle} vs {peak}");
         // Broken near the muscle end, barely at the bone end by t = 6.
@@ -79,7 +79,7 @@ fn a_failure_strain_never_reached_is_the_unbroken_run() {
     assert_eq!(a.total.steps, b.total.steps);
     assert_eq!(b.phases[0].switches, Some(0));
     let (x, y) = (a.fields.as_ref().unwrap().column("phi").unwrap(), b.fields.as_ref().unwrap().column("phi").unwrap());
-    assert!(x.iter().zip(&y).all(|(p, q)| p.to_bits() == q.to_bits()));
+    assert!(x.iter().zip(y).all(|(p, q)| p.to_bits() == q.to_bits()));
     assert!(b.fields.as_ref().unwrap().column("broken_fraction").unwrap().iter().all(|&f| f == 0.0));
 }
 

@@ -23,7 +23,7 @@ fn with_method(mut scene: Scene, method: &str) -> Scene {
 }
 
 fn column(table: &Option<Table>, name: &str) -> Vec<f64> {
-    table.as_ref().expect("table written").column(name).expect("column")
+    table.as_ref().expect("table written").column(name).expect("column").to_vec()
 }
 
 fn completed(m: &ModelRun) {

@@ -121,7 +121,7 @@ fn smooth_profiles_converge_at_second_order() {
         s.solver.tolerances.atol = 1e-13;
         let results = tendon::run(&s);
         assert!(results.completed());
-        results.models.iter().map(|m| m.probes.as_ref().unwrap().column("phi").unwrap()).collect()
+        results.models.iter().map(|m| m.probes.as_ref().unwrap().column("phi").unwrap().to_vec()).collect()
     };
     let (coarse, middle, fine) = (probe_phi(100), probe_phi(200), probe_phi(400));
     for (k, model) in base.models.iter().enumerate() {

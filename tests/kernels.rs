@@ -39,13 +39,13 @@ averages = true
 
 /// The largest difference between two tables, relative to each column's largest magnitude.
 fn max_relative_difference(a: &Table, b: &Table) -> f64 {
-    assert_eq!(a.columns, b.columns);
+    assert_eq!(a.columns(), b.columns());
     assert_eq!(a.len(), b.len());
     let mut worst: f64 = 0.0;
-    for column in &a.columns {
+    for column in a.columns() {
         let (x, y) = (a.column(column).unwrap(), b.column(column).unwrap());
         let scale = x.iter().fold(f64::MIN_POSITIVE, |m, v| m.max(v.abs()));
-        for (p, q) in x.iter().zip(&y) {
+        for (p, q) in x.iter().zip(y) {
             worst = worst.max((p - q).abs() / scale);
         }
     }

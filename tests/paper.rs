@@ -19,8 +19,8 @@ fn model<'a>(runs: &'a [ModelRun], name: &str) -> &'a ModelRun {
 /// The probe value of `column` at (t, Z).
 fn probe(m: &ModelRun, t: f64, z: f64, column: &str) -> f64 {
     let table = m.probes.as_ref().expect("probes written");
-    let k = table.columns.iter().position(|c| c == column).expect("column present");
-    table.rows().find(|r| r[0] == t && r[1] == z).map(|r| r[k]).expect("row present")
+    let (times, at, values) = (table.column("t").unwrap(), table.column("Z").unwrap(), table.column(column).unwrap());
+    (0..values.len()).find(|&i| times[i] == t && at[i] == z).map(|i| values[i]).expect("row present")
 }
 
 /// Loaded long enough, the porosity is the inverted stress law everywhere (FIB 0.0599437, NH with

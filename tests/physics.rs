@@ -176,7 +176,7 @@ struct Block {
 
 fn blocks(m: &ModelRun, names: &[&str]) -> Vec<Block> {
     let table = m.fields.as_ref().expect("fields written");
-    let index: Vec<usize> = names.iter().map(|n| table.columns.iter().position(|c| c == n).expect(n)).collect();
+    let index: Vec<usize> = names.iter().map(|n| table.columns().iter().position(|c| c == n).expect(n)).collect();
     let mut out: Vec<Block> = Vec::new();
     for r in table.rows() {
         if out.last().is_none_or(|b| b.t != r[0]) {
@@ -291,7 +291,10 @@ fn fib_converges_at_second_order_in_space() {
             "[solver]\nrtol = 1e-10\natol = 1e-13\n[output]\ntimes = [0.05, 0.1, 0.25, 0.5, 1.0]\n\
              probes = [0.0, 0.25, 0.5, 0.75, 1.0]\naverages = true\n",
         );
-        (m.probes.as_ref().unwrap().column("phi").unwrap(), m.averages.as_ref().unwrap().column("e_avg").unwrap())
+        (
+            m.probes.as_ref().unwrap().column("phi").unwrap().to_vec(),
+            m.averages.as_ref().unwrap().column("e_avg").unwrap().to_vec(),
+        )
     };
     let (coarse, medium, fine) = (at(200), at(400), at(800));
     let max_difference = |a: &[f64], b: &[f64]| {

@@ -32,10 +32,10 @@ fn sparse_and_band_jacobians_give_the_same_load_unload_run() {
     for name in ["FIB", "NH"] {
         let (b, s) = (completed(&band_runs, name, "band"), completed(&sparse_runs, name, "sparse"));
         let (bp, sp) = (b.probes.as_ref().expect("probes"), s.probes.as_ref().expect("probes"));
-        assert_eq!(bp.columns, sp.columns);
+        assert_eq!(bp.columns(), sp.columns());
         assert_eq!(bp.len(), sp.len());
         assert_eq!(bp.len(), 12 * 3, "every output time at every probe");
-        let column = |name: &str| bp.columns.iter().position(|c| c == name);
+        let column = |name: &str| bp.columns().iter().position(|c| c == name);
         let (t, z, phi) = (column("t").unwrap(), column("Z").unwrap(), column("phi").unwrap());
         // The taut fraction is a fibril quantity: NH has none.
         let r_c = column("R_c");

@@ -72,9 +72,9 @@ fn matches_the_consolidation_series_with_second_order_convergence() {
 #[test]
 fn tolerance_refinement_converges_in_time() {
     // At fixed mesh, the difference to a much tighter run shrinks as rtol shrinks.
-    let reference = run(&linear_scene(100, 1e-11)).models.remove(0).fields.unwrap().column("phi").unwrap();
+    let reference = run(&linear_scene(100, 1e-11)).models.remove(0).fields.unwrap().column("phi").unwrap().to_vec();
     let diff = |rtol: f64| {
-        let phi = run(&linear_scene(100, rtol)).models.remove(0).fields.unwrap().column("phi").unwrap();
+        let phi = run(&linear_scene(100, rtol)).models.remove(0).fields.unwrap().column("phi").unwrap().to_vec();
         phi.iter().zip(&reference).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max) / 1e-6
     };
     let (loose, tight) = (diff(1e-5), diff(1e-8));
@@ -93,7 +93,7 @@ fn reference_error_estimate_bounds_the_true_error() {
     assert_eq!(m.status, Status::Completed);
     let phi_star = m.phi_ss.unwrap();
     let fields = m.fields.as_ref().unwrap();
-    assert_eq!(fields.columns, ["t", "Z", "phi", "phi_err"]);
+    assert_eq!(fields.columns(), ["t", "Z", "phi", "phi_err"]);
     let (t, z) = (fields.column("t").unwrap(), fields.column("Z").unwrap());
     let (phi, err) = (fields.column("phi").unwrap(), fields.column("phi_err").unwrap());
     // The solution written is at the finest mesh's points.
@@ -175,7 +175,7 @@ fn reference_bars_cover_the_fib_error_against_finer_meshes() {
     let mut worst: f64 = 0.0;
     for q in ["phi", "stress", "R_c"] {
         let (value, bar) = (probes.column(q).unwrap(), probes.column(&format!("{q}_err")).unwrap());
-        let u: Vec<Vec<f64>> = fine.iter().map(|t| t.column(q).unwrap()).collect();
+        let u: Vec<Vec<f64>> = fine.iter().map(|t| t.column(q).unwrap().to_vec()).collect();
         for k in 0..value.len() {
             let (d1, d2) = (u[1][k] - u[0][k], u[2][k] - u[1][k]);
             let r = d1 / d2;

@@ -674,15 +674,11 @@ fn field(line: &str, key: &str) -> Option<f64> {
     line.split_whitespace().find_map(|kv| kv.strip_prefix(key)?.strip_prefix('=')?.parse().ok())
 }
 
+/// A peer's final profile, from the `Z,phi` file that `bench/peers` write.
 fn read_profile(path: &Path) -> Option<(Vec<f64>, Vec<f64>)> {
-    let mut reader = csv::Reader::from_path(path).ok()?;
-    let (mut z, mut phi) = (Vec::new(), Vec::new());
-    for record in reader.records() {
-        let r = record.ok()?;
-        z.push(r.get(0)?.trim().parse().ok()?);
-        phi.push(r.get(1)?.trim().parse().ok()?);
-    }
-    Some((z, phi))
+    let table = crate::output::Table::from_path(path, &[]).ok()?;
+    let numbers = |name| table.numbers(name, crate::output::table::Empty::IsError).ok().map(<[f64]>::to_vec);
+    Some((numbers("Z")?, numbers("phi")?))
 }
 
 /// Which error a comparison uses.

@@ -11,9 +11,8 @@ use crate::physics::Permeability;
 use crate::scene::{Model, Scene};
 
 /// A result table in the comparison module's form.
-fn as_compare_table(table: &Table, source: &str) -> compare::Table {
-    let columns = table.columns.iter().map(|c| (c.clone(), table.column(c).unwrap_or_default())).collect();
-    compare::Table::from_columns(source, columns).expect("result tables have unique, finite key columns")
+fn as_compare_table(table: &Table, source: &str) -> compare::KeyedTable {
+    compare::KeyedTable::new(table.clone().named(source)).expect("result tables have unique, finite key columns")
 }
 
 /// The tables of one model's run, with their file kind.
@@ -386,10 +385,10 @@ fn estimate_model(fine: &mut ModelRun, coarse: &[ModelRun; 3], loose: &[ModelRun
             if file == "fields" {
                 quadratic_profiles(other, tf, q)
             } else {
-                compare::resample(&as_compare_table(other, "other"), &t, z.as_deref(), q).unwrap_or_default()
+                compare::resample(&as_compare_table(other, "other"), t, z, q).unwrap_or_default()
             }
         };
-        let quantities: Vec<String> = tf.columns.iter().filter(|c| *c != "t" && *c != "Z").cloned().collect();
+        let quantities: Vec<String> = tf.columns().iter().filter(|c| *c != "t" && *c != "Z").cloned().collect();
         let mut columns = Vec::new();
         for q in &quantities {
             let values = tf.column(q).unwrap_or_default();
@@ -417,16 +416,16 @@ fn estimate_model(fine: &mut ModelRun, coarse: &[ModelRun; 3], loose: &[ModelRun
             columns.push(points);
         }
         let mut with_errors = Table::new(
-            tf.columns
+            tf.columns()
                 .iter()
                 .flat_map(|c| if c == "t" || c == "Z" { vec![c.clone()] } else { vec![c.clone(), format!("{c}_err")] })
                 .collect(),
         );
-        let keys = tf.columns.len() - quantities.len();
+        let keys: Vec<&[f64]> = (0..tf.columns().len() - quantities.len()).filter_map(|k| tf.column_at(k)).collect();
         let mut row = Vec::new();
-        for (i, r) in tf.rows().enumerate() {
+        for i in 0..tf.len() {
             row.clear();
-            row.extend_from_slice(&r[..keys]);
+            row.extend(keys.iter().map(|k| k[i]));
             for points in &columns {
                 row.push(points[i].value);
                 row.push(points[i].space + points[i].time);

@@ -98,19 +98,20 @@ pub fn crosscheck(scene: &Scene, factor: f64, tol: Option<f64>, mut progress: im
 
 /// (column, max |a - b|, max |a|) for every quantity column (not t, Z) of two tables of one shape.
 fn column_differences(a: &Table, b: &Table) -> Vec<(String, f64, f64)> {
-    a.columns
+    a.columns()
         .iter()
         .enumerate()
         .filter(|(_, c)| *c != "t" && *c != "Z")
         .map(|(k, c)| {
             let (mut diff, mut scale) = (0.0_f64, 0.0_f64);
-            if a.len() != b.len() {
+            let (Some(ca), Some(cb)) = (a.column_at(k), b.column_at(k)) else { return (c.clone(), f64::INFINITY, 0.0) };
+            if ca.len() != cb.len() {
                 diff = f64::INFINITY;
             }
-            for (ra, rb) in a.rows().zip(b.rows()) {
-                diff = diff.max((ra[k] - rb[k]).abs());
-                scale = scale.max(ra[k].abs());
-                if !(ra[k].is_finite() && rb[k].is_finite()) {
+            for (x, y) in ca.iter().zip(cb) {
+                diff = diff.max((x - y).abs());
+                scale = scale.max(x.abs());
+                if !(x.is_finite() && y.is_finite()) {
                     diff = f64::INFINITY;
                 }
             }

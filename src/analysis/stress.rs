@@ -40,7 +40,7 @@ fn tables(m: &ModelRun) -> impl Iterator<Item = &Table> {
 
 /// The values of a column over every table that has it.
 fn values<'a>(m: &'a ModelRun, column: &'a str) -> impl Iterator<Item = f64> + 'a {
-    tables(m).filter_map(move |t| t.column(column)).flatten()
+    tables(m).filter_map(move |t| t.column(column)).flatten().copied()
 }
 
 /// Largest rise of R_c at any probe between successive output times after `t1` (unloading).
@@ -98,8 +98,10 @@ fn checks(scene: &Scene, results: &Results, loose: &Results) -> Vec<Check> {
                 check("completed", false, format!("{name}: stopped at t = {t_reached}: {error}"))
             }
         });
-        let non_finite =
-            tables(m).flat_map(|t| t.rows().flatten().copied().collect::<Vec<_>>()).filter(|v| !v.is_finite()).count();
+        let non_finite = tables(m)
+            .flat_map(|t| (0..t.columns().len()).filter_map(|k| t.column_at(k)).flatten())
+            .filter(|v| !v.is_finite())
+            .count();
         checks.push(check("finite", non_finite == 0, format!("{name}: {non_finite} non-finite values")));
         // Over the output times and every internal step (every cell and the wall value there).
         let extremes = m.step_extremes.expect("the suite watches every step");
@@ -177,7 +179,7 @@ fn checks(scene: &Scene, results: &Results, loose: &Results) -> Vec<Check> {
         }
         let (Some(pa), Some(pb)) = (a.column("phi"), b.column("phi")) else { continue };
         let scale = pa.iter().fold(0.0_f64, |s, v| s.max(v.abs()));
-        let diff = pa.iter().zip(&pb).fold(0.0_f64, |d, (x, y)| d.max((x - y).abs()));
+        let diff = pa.iter().zip(pb).fold(0.0_f64, |d, (x, y)| d.max((x - y).abs()));
         let allowed = 100.0 * (10.0 * rtol * scale + 10.0 * atol);
         checks.push(check(
             "two tolerances agree",

@@ -4,7 +4,7 @@ mod atomic;
 mod folder;
 mod laws;
 mod sampler;
-mod table;
+pub mod table;
 mod write;
 
 pub use atomic::{remove_dead_leftovers, write_atomic};

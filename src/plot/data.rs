@@ -1,100 +1,51 @@
 //! Reading the run folder: CSV tables, `run.json`, and which files exist.
 
 use super::{Figure, PlotError};
+use crate::output::table::{BadCell, ColumnError, Empty, ReadError};
+pub(crate) use crate::output::Table;
 use std::collections::HashMap;
 use std::ops::Range;
 use std::path::{Path, PathBuf};
 use std::rc::Rc;
 
-/// A CSV file held column-major: numeric columns as f64 (empty cell = NaN),
-/// and the few text columns the caller names as strings.
-#[derive(Debug, Clone)]
-pub(crate) struct Table {
-    pub path: PathBuf,
-    pub columns: Vec<String>,
-    numbers: Vec<Vec<f64>>,
-    texts: Vec<Option<Vec<String>>>,
-    pub len: usize,
+/// How the figures read a run's tables: a column that is missing or holds a cell that is not a
+/// number is an error naming the file; an empty cell is a missing value (NaN), as `laws.csv` writes
+/// the parts a law does not have.
+pub(crate) trait Columns {
+    /// A numeric column.
+    fn num(&self, name: &str) -> Result<&[f64], PlotError>;
+    /// A column read as text (named when the table was loaded).
+    fn labels(&self, name: &str) -> Result<&[String], PlotError>;
 }
 
-impl Table {
-    /// Reads `path`; columns listed in `text_columns` are kept as strings.
-    pub fn read(path: &Path, text_columns: &[&str]) -> Result<Table, PlotError> {
-        let parse_err = |message: String| PlotError::Parse { path: path.to_path_buf(), message };
-        let mut reader =
-            csv::ReaderBuilder::new().trim(csv::Trim::All).from_path(path).map_err(|e| csv_error(path, e))?;
-        let columns: Vec<String> =
-            reader.headers().map_err(|e| csv_error(path, e))?.iter().map(str::to_string).collect();
-        let is_text: Vec<bool> = columns.iter().map(|c| text_columns.contains(&c.as_str())).collect();
-        let mut numbers = vec![Vec::new(); columns.len()];
-        let mut texts: Vec<Option<Vec<String>>> =
-            is_text.iter().map(|&t| if t { Some(Vec::new()) } else { None }).collect();
-        let mut record = csv::StringRecord::new();
-        let mut len = 0;
-        loop {
-            match reader.read_record(&mut record) {
-                Ok(true) => {}
-                Ok(false) => break,
-                Err(e) => return Err(csv_error(path, e)),
-            }
-            let line = record.position().map_or(0, |p| p.line());
-            for (i, cell) in record.iter().enumerate() {
-                if let Some(Some(col)) = texts.get_mut(i) {
-                    col.push(cell.to_string());
-                } else if let Some(col) = numbers.get_mut(i) {
-                    let v = if cell.is_empty() {
-                        f64::NAN
-                    } else {
-                        cell.parse::<f64>().map_err(|_| {
-                            parse_err(format!(
-                                "line {line}: column '{}': '{cell}' is not a number",
-                                columns.get(i).map_or("?", String::as_str)
-                            ))
-                        })?
-                    };
-                    col.push(v);
-                }
-            }
-            len += 1;
-        }
-        Ok(Table { path: path.to_path_buf(), columns, numbers, texts, len })
+impl Columns for Table {
+    fn num(&self, name: &str) -> Result<&[f64], PlotError> {
+        let message = match self.numbers(name, Empty::IsNan) {
+            Ok(values) => return Ok(values),
+            Err(ColumnError::Missing { .. }) => format!("no numeric column '{name}'"),
+            Err(ColumnError::Duplicate { .. }) => format!("column '{name}' appears more than once"),
+            Err(ColumnError::NotANumber { cell, .. }) => not_a_number(name, &cell),
+        };
+        Err(PlotError::Parse { path: self.source().into(), message })
     }
 
-    fn index(&self, name: &str) -> Option<usize> {
-        self.columns.iter().position(|c| c == name)
-    }
-
-    /// A numeric column, or a parse error naming the file if absent.
-    pub fn num(&self, name: &str) -> Result<&[f64], PlotError> {
-        self.index(name)
-            .and_then(|i| self.numbers.get(i))
-            .filter(|_| !self.is_text(name))
-            .map(Vec::as_slice)
-            .ok_or_else(|| PlotError::Parse { path: self.path.clone(), message: format!("no numeric column '{name}'") })
-    }
-
-    /// A text column, or a parse error naming the file if absent.
-    pub fn text(&self, name: &str) -> Result<&[String], PlotError> {
-        self.index(name)
-            .and_then(|i| self.texts.get(i))
-            .and_then(Option::as_ref)
-            .map(Vec::as_slice)
-            .ok_or_else(|| PlotError::Parse { path: self.path.clone(), message: format!("no column '{name}'") })
-    }
-
-    fn is_text(&self, name: &str) -> bool {
-        self.index(name).and_then(|i| self.texts.get(i)).is_some_and(Option::is_some)
+    fn labels(&self, name: &str) -> Result<&[String], PlotError> {
+        self.text(name)
+            .ok_or_else(|| PlotError::Parse { path: self.source().into(), message: format!("no column '{name}'") })
     }
 }
 
-fn csv_error(path: &Path, e: csv::Error) -> PlotError {
-    if let csv::ErrorKind::Io(_) = e.kind() {
-        if let csv::ErrorKind::Io(io) = e.into_kind() {
-            return PlotError::Io { path: path.to_path_buf(), source: io };
-        }
-        return PlotError::Parse { path: path.to_path_buf(), message: "read error".to_string() };
-    }
-    PlotError::Parse { path: path.to_path_buf(), message: e.to_string() }
+fn not_a_number(column: &str, cell: &BadCell) -> String {
+    format!("line {}: column '{column}': '{}' is not a number", cell.line, cell.text)
+}
+
+fn read_error(path: &Path, e: ReadError) -> PlotError {
+    let message = match e {
+        ReadError::Unreadable { source, .. } => return PlotError::Io { path: path.to_path_buf(), source },
+        ReadError::Malformed { line: Some(line), message, .. } => format!("line {line}: {message}"),
+        ReadError::Malformed { line: None, message, .. } => message,
+    };
+    PlotError::Parse { path: path.to_path_buf(), message }
 }
 
 /// Consecutive row ranges sharing one value (rows grouped by `t`).
@@ -402,9 +353,7 @@ impl Survey {
 }
 
 fn read_header(path: &Path) -> Result<Vec<String>, PlotError> {
-    let mut reader = csv::ReaderBuilder::new().trim(csv::Trim::All).from_path(path).map_err(|e| csv_error(path, e))?;
-    let h = reader.headers().map_err(|e| csv_error(path, e))?;
-    Ok(h.iter().map(str::to_string).collect())
+    Table::read_header(path).map_err(|e| read_error(path, e))
 }
 
 /// Reads each table at most once per `plot_dir` call (fields files can be large).
@@ -422,7 +371,12 @@ impl Loader {
         if let Some(t) = self.cache.get(&path) {
             return Ok(Rc::clone(t));
         }
-        let t = Rc::new(Table::read(&path, text)?);
+        let t = Rc::new(Table::from_path(&path, text).map_err(|e| read_error(&path, e))?);
+        // Strict at once, for every column: a figure leaves out a panel whose column is absent, never
+        // one whose file is damaged.
+        if let Some((column, cell)) = t.first_bad_cell(text, Empty::IsNan) {
+            return Err(PlotError::Parse { path, message: not_a_number(column, cell) });
+        }
         self.cache.insert(path, Rc::clone(&t));
         Ok(t)
     }

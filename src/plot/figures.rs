@@ -1,6 +1,6 @@
 //! Turning tables into figures: which lines go in which panel.
 
-use super::data::{blocks, data_columns, ModelFiles, Table};
+use super::data::{blocks, data_columns, Columns, ModelFiles, Table};
 use super::options::{FigureOptions, Inset, Units};
 use super::runs::Run;
 use super::style::{
@@ -250,7 +250,7 @@ fn profile_figure(
     o: &FigureOptions,
     units: &StressUnits,
 ) -> Result<Scene, PlotError> {
-    let headers: Vec<&[String]> = models.iter().map(|(_, t)| t.columns.as_slice()).collect();
+    let headers: Vec<&[String]> = models.iter().map(|(_, t)| t.columns()).collect();
     let fields = ordered_fields(&headers);
     let mut per_model = Vec::new();
     let mut times: Vec<f64> = Vec::new();
@@ -370,7 +370,7 @@ fn probes(run: &mut Run, o: &FigureOptions) -> Result<Scene, PlotError> {
         }
     }
     let units = StressUnits::new(o, e_f(run, o));
-    let headers: Vec<&[String]> = loaded.iter().map(|(_, t)| t.columns.as_slice()).collect();
+    let headers: Vec<&[String]> = loaded.iter().map(|(_, t)| t.columns()).collect();
     let fields = ordered_fields(&headers);
     let mut zs: Vec<f64> = Vec::new();
     for (_, t) in &loaded {
@@ -601,16 +601,16 @@ struct LawCurve {
 }
 
 fn law_curves(table: &Table, stress: bool) -> Result<Vec<LawCurve>, PlotError> {
-    let labels = table.text("label")?;
-    let law_col: Vec<String> = match table.text("law") {
+    let labels = table.labels("label")?;
+    let law_col: Vec<String> = match table.labels("law") {
         Ok(l) => l.to_vec(),
-        Err(_) => vec![String::new(); table.len],
+        Err(_) => vec![String::new(); table.len()],
     };
     let phi = table.num("phi")?;
     let value = table.num(if stress { "stress" } else { "dstress" })?;
     let (phi_c, c_f) = (table.num("phi_c").ok(), table.num("c_f").ok());
     let mut curves: Vec<LawCurve> = Vec::new();
-    for i in 0..table.len {
+    for i in 0..table.len() {
         let (Some(label), Some(law)) = (labels.get(i), law_col.get(i)) else {
             continue;
         };
@@ -678,7 +678,7 @@ fn laws(run: &mut Run, o: &FigureOptions, stress: bool) -> Result<Scene, PlotErr
                 g.iter()
                     .map(|label| {
                         curves.iter().position(|c| &c.label == label).ok_or_else(|| PlotError::Parse {
-                            path: table.path.clone(),
+                            path: table.source().into(),
                             message: format!("[plot] panels: no law set labelled \"{label}\""),
                         })
                     })

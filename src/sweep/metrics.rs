@@ -301,13 +301,13 @@ pub fn metrics_scene(scene: &Scene, metrics: &[Metric]) -> (Scene, Grid) {
 /// makes the integral of phi the volume the scheme conserves).
 fn profile_integrals(run: &ModelRun, column: &str, cells: usize) -> Option<Vec<f64>> {
     let fields = run.fields.as_ref()?;
-    let k = fields.columns.iter().position(|c| c == column)?;
+    let values = fields.column(column)?;
     let h = 1.0 / cells as f64;
     // Blocks of cells + 2 rows per time: Z = 0, the cell centres, Z = 1.
     let mut sums = vec![0.0; fields.len() / (cells + 2)];
-    for (i, row) in fields.rows().enumerate() {
+    for (i, v) in values.iter().enumerate() {
         if (1..=cells).contains(&(i % (cells + 2))) {
-            sums[i / (cells + 2)] += row[k].abs();
+            sums[i / (cells + 2)] += v.abs();
         }
     }
     Some(sums.into_iter().map(|s| s * h).collect())
@@ -316,8 +316,8 @@ fn profile_integrals(run: &ModelRun, column: &str, cells: usize) -> Option<Vec<f
 /// The probe series of `field` at z: (t, value) in time order.
 fn probe_series(run: &ModelRun, field: Quantity, z: f64) -> Option<Vec<(f64, f64)>> {
     let probes = run.probes.as_ref()?;
-    let k = probes.columns.iter().position(|c| c == field.name())?;
-    Some(probes.rows().filter(|r| r[1] == z).map(|r| (r[0], r[k])).collect())
+    let (t, at, values) = (probes.column("t")?, probes.column("Z")?, probes.column(field.name())?);
+    Some((0..values.len()).filter(|&i| at[i] == z).map(|i| (t[i], values[i])).collect())
 }
 
 /// Evaluate every metric from the results of [`metrics_scene`]'s scene (`None` where a model did not

@@ -1,11 +1,16 @@
 //! Evaluating the other table at the reference points: linear in `Z` within a time, linear in `t`
 //! between the two bracketing times, never extrapolated.
 
-use super::{CompareError, Table, KEY_MATCH_REL, TIME_COLUMN, Z_COLUMN};
+use super::{CompareError, KeyedTable, KEY_MATCH_REL, TIME_COLUMN, Z_COLUMN};
 
 /// The other table's `column` evaluated at the points (t, Z) by the same interpolation as
 /// [`compare_tables`]; `None` where a point lies outside the other table's range.
-pub fn resample(other: &Table, t: &[f64], z: Option<&[f64]>, column: &str) -> Result<Vec<Option<f64>>, CompareError> {
+pub fn resample(
+    other: &KeyedTable,
+    t: &[f64],
+    z: Option<&[f64]>,
+    column: &str,
+) -> Result<Vec<Option<f64>>, CompareError> {
     let values = other.quantity(column)?;
     let index = OtherIndex::new(other);
     Ok(t.iter()
@@ -33,7 +38,7 @@ pub(super) struct OtherIndex {
 impl OtherIndex {
     /// Sort rows by `(t, Z)`; repeated `(t, Z)` rows (a restarted run writing
     /// a time twice) keep the one written last.
-    pub(super) fn new(table: &Table) -> OtherIndex {
+    pub(super) fn new(table: &KeyedTable) -> OtherIndex {
         let t = table.key(TIME_COLUMN).unwrap_or(&[]);
         let z = table.key(Z_COLUMN);
         let z_of = |row: usize| z.map_or(0.0, |z| z[row]);

@@ -26,7 +26,7 @@ mod report;
 mod tests;
 
 pub use interpolate::resample;
-pub use read::Table;
+pub use read::KeyedTable;
 pub use report::format_report;
 
 use interpolate::OtherIndex;
@@ -294,28 +294,32 @@ fn is_key(name: &str) -> bool {
 
 /// Read both files and compare them: see [`compare_tables`].
 pub fn compare_files(reference: &Path, other: &Path, opts: &CompareOptions) -> Result<Comparison, CompareError> {
-    let reference = Table::from_path(reference)?;
-    let other = Table::from_path(other)?;
+    let reference = KeyedTable::from_path(reference)?;
+    let other = KeyedTable::from_path(other)?;
     compare_tables(&reference, &other, opts)
 }
 
 /// Evaluate `other` at each `(t, Z)` point of `reference` and collect the
 /// error of each compared quantity.
-pub fn compare_tables(reference: &Table, other: &Table, opts: &CompareOptions) -> Result<Comparison, CompareError> {
+pub fn compare_tables(
+    reference: &KeyedTable,
+    other: &KeyedTable,
+    opts: &CompareOptions,
+) -> Result<Comparison, CompareError> {
     if let Some(tol) = opts.tol.filter(|tol| !(tol.is_finite() && *tol >= 0.0)) {
         return Err(CompareError::InvalidOptions(format!("tolerance must be a finite number >= 0, got {tol}")));
     }
     match (reference.has_z(), other.has_z()) {
         (true, false) => {
             return Err(CompareError::ZColumnMismatch {
-                with_z: reference.source.clone(),
-                without_z: other.source.clone(),
+                with_z: reference.source().to_string(),
+                without_z: other.source().to_string(),
             })
         }
         (false, true) => {
             return Err(CompareError::ZColumnMismatch {
-                with_z: other.source.clone(),
-                without_z: reference.source.clone(),
+                with_z: other.source().to_string(),
+                without_z: reference.source().to_string(),
             })
         }
         _ => {}
@@ -351,8 +355,8 @@ pub fn compare_tables(reference: &Table, other: &Table, opts: &CompareOptions) -
     }
     if points == 0 {
         return Err(CompareError::NoOverlap {
-            reference: reference.source.clone(),
-            other: other.source.clone(),
+            reference: reference.source().to_string(),
+            other: other.source().to_string(),
             skipped,
         });
     }
@@ -362,8 +366,8 @@ pub fn compare_tables(reference: &Table, other: &Table, opts: &CompareOptions) -
         .map(|(column, acc)| acc.finish(column, reference_t, reference_z, points))
         .collect();
     Ok(Comparison {
-        reference: reference.source.clone(),
-        other: other.source.clone(),
+        reference: reference.source().to_string(),
+        other: other.source().to_string(),
         columns,
         points,
         skipped,
@@ -381,15 +385,15 @@ pub fn compare_tables(reference: &Table, other: &Table, opts: &CompareOptions) -
 /// The quantities to compare (the requested ones, or every quantity of the
 /// reference that the other file has), and those the other file lacks.
 fn column_selection(
-    reference: &Table,
-    other: &Table,
+    reference: &KeyedTable,
+    other: &KeyedTable,
     opts: &CompareOptions,
 ) -> Result<(Vec<String>, Vec<String>), CompareError> {
     let mut wanted: Vec<String> = Vec::new();
     match &opts.columns {
         None => {
-            for name in reference.column_names() {
-                let quantity = !is_key(name) && reference.find(name).is_some_and(|c| !c.is_text());
+            for name in reference.columns().iter().map(String::as_str) {
+                let quantity = !is_key(name) && reference.column(name).is_some() && !reference.is_text(name);
                 if quantity && !wanted.iter().any(|n| n == name) {
                     wanted.push(name.to_string());
                 }
@@ -402,10 +406,10 @@ fn column_selection(
                         "`{name}` is a key column, not a quantity to compare"
                     )));
                 }
-                if reference.find(name).is_none() {
+                if reference.column(name).is_none() {
                     return Err(CompareError::MissingColumn {
                         column: name.to_string(),
-                        file: reference.source.clone(),
+                        file: reference.source().to_string(),
                     });
                 }
                 if !wanted.iter().any(|n| n == name) {
@@ -417,13 +421,17 @@ fn column_selection(
             }
         }
     }
-    let (names, missing): (Vec<String>, Vec<String>) = wanted.into_iter().partition(|name| other.find(name).is_some());
+    let (names, missing): (Vec<String>, Vec<String>) =
+        wanted.into_iter().partition(|name| other.column(name).is_some());
     if names.is_empty() {
         return Err(match (&opts.columns, missing.first()) {
             (Some(_), Some(column)) => {
-                CompareError::MissingColumn { column: column.clone(), file: other.source.clone() }
+                CompareError::MissingColumn { column: column.clone(), file: other.source().to_string() }
             }
-            _ => CompareError::NoCommonColumns { reference: reference.source.clone(), other: other.source.clone() },
+            _ => CompareError::NoCommonColumns {
+                reference: reference.source().to_string(),
+                other: other.source().to_string(),
+            },
         });
     }
     Ok((names, missing))

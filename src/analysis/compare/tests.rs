@@ -25,7 +25,7 @@ fn covering(start: f64, step: f64, hi: f64) -> Vec<f64> {
 }
 
 /// A fields table `t, Z, phi` on the tensor grid.
-fn field_table(source: &str, ts: &[f64], zs: &[f64], f: impl Fn(f64, f64) -> f64) -> Table {
+fn field_table(source: &str, ts: &[f64], zs: &[f64], f: impl Fn(f64, f64) -> f64) -> KeyedTable {
     let (mut t, mut z, mut phi) = (Vec::new(), Vec::new(), Vec::new());
     for &ti in ts {
         for &zj in zs {
@@ -34,7 +34,7 @@ fn field_table(source: &str, ts: &[f64], zs: &[f64], f: impl Fn(f64, f64) -> f64
             phi.push(f(ti, zj));
         }
     }
-    Table::from_columns(source, vec![("t".into(), t), ("Z".into(), z), ("phi".into(), phi)]).expect("valid table")
+    KeyedTable::from_columns(source, vec![("t".into(), t), ("Z".into(), z), ("phi".into(), phi)]).expect("valid table")
 }
 
 /// Reference grid: t = i/10 (11 times), Z = j/20 (21 points), exact decimals.
@@ -44,8 +44,8 @@ fn reference_grid() -> (Vec<f64>, Vec<f64>) {
     (ts, zs)
 }
 
-fn table_from_text(source: &str, text: &str) -> Result<Table, CompareError> {
-    Table::read_csv(text.as_bytes(), source)
+fn table_from_text(source: &str, text: &str) -> Result<KeyedTable, CompareError> {
+    KeyedTable::read_csv(text.as_bytes(), source)
 }
 
 fn compare_text(reference: &str, other: &str, opts: &CompareOptions) -> Result<Comparison, CompareError> {
@@ -133,7 +133,7 @@ fn averages_files_interpolate_in_time_only() {
     let column = |ts: &[f64], f: fn(f64) -> f64| ts.iter().map(|&t| f(t)).collect::<Vec<_>>();
     let linear = |t: f64| 3.0 - 2.0 * t;
     let decay = |t: f64| (-t).exp();
-    let reference = Table::from_columns(
+    let reference = KeyedTable::from_columns(
         "ref",
         vec![
             ("t".into(), reference_t.clone()),
@@ -144,7 +144,7 @@ fn averages_files_interpolate_in_time_only() {
     .unwrap();
     let mut bumped = column(&other_t, decay);
     let k = other_t.iter().position(|&t| t > 0.5).unwrap();
-    let other = Table::from_columns(
+    let other = KeyedTable::from_columns(
         "other",
         vec![("t".into(), other_t.clone()), ("R_c".into(), bumped.clone()), ("s_avg".into(), column(&other_t, linear))],
     )
@@ -163,7 +163,7 @@ fn averages_files_interpolate_in_time_only() {
     // A spike on the other file's node just after t = 0.5, seen by the
     // reference point t = 0.5 through the interpolation weight.
     bumped[k] += 1e-3;
-    let other = Table::from_columns("other", vec![("t".into(), other_t.clone()), ("R_c".into(), bumped)]).unwrap();
+    let other = KeyedTable::from_columns("other", vec![("t".into(), other_t.clone()), ("R_c".into(), bumped)]).unwrap();
     let opts = CompareOptions { columns: Some(vec!["R_c".into()]), tol: None, ..Default::default() };
     let r_c = only(&compare_tables(&reference, &other, &opts).unwrap(), "R_c");
     let weight = (0.5 - other_t[k - 1]) / (other_t[k] - other_t[k - 1]);
@@ -494,7 +494,7 @@ fn error_malformed_rows_and_duplicate_columns() {
     assert!(matches!(error, CompareError::Malformed { line: Some(2), .. }));
     let error = compare_text(REFERENCE_CSV, "t,Z,phi,phi\n0,0,1,2\n", &CompareOptions::default()).unwrap_err();
     assert!(matches!(error, CompareError::DuplicateColumn { .. }), "{error}");
-    let error = Table::from_columns("mem", vec![("t".into(), vec![0.0]), ("phi".into(), vec![])]).unwrap_err();
+    let error = KeyedTable::from_columns("mem", vec![("t".into(), vec![0.0]), ("phi".into(), vec![])]).unwrap_err();
     assert!(error.to_string().contains("`phi`"), "{error}");
 }
 

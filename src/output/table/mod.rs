@@ -1,0 +1,212 @@
+//! The one table type: numbers under named columns, held column-wise; its CSV form written at
+//! full precision ([`Table::write_csv`]) and read back leniently ([`Table::read_csv`], in `read`).
+//!
+//! Invariants: every column holds [`Table::len`] values; a table that was read also keeps, per
+//! row, the source line it came from and, per column, what its cells were (numbers, empty cells,
+//! text), so that a cell that is not a number is reported, by line, only when its column is used.
+
+mod read;
+
+pub use read::ReadError;
+
+use super::write_atomic;
+use std::path::Path;
+
+/// The first cell of a column that is not a number: its line and text (empty for an empty cell).
+#[derive(Debug, Clone, PartialEq)]
+pub struct BadCell {
+    pub line: u64,
+    pub text: String,
+}
+
+/// What reading found in one column's cells (all numbers for a table built in memory).
+#[derive(Debug, Clone, PartialEq, Default)]
+struct Cells {
+    numbers: usize,
+    /// The first empty cell, and the first non-empty cell that is not a number.
+    empty: Option<BadCell>,
+    text: Option<BadCell>,
+    /// The cells as written, kept for the columns the reader was asked to keep as text.
+    strings: Option<Vec<String>>,
+}
+
+/// A column asked for by name that cannot serve as numbers.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ColumnError {
+    Missing { column: String },
+    Duplicate { column: String },
+    NotANumber { column: String, cell: BadCell },
+}
+
+/// Whether an empty cell may stand for a missing value (NaN) in a column of numbers.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Empty {
+    IsNan,
+    IsError,
+}
+
+/// Rows of f64 under named columns (module documentation).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Table {
+    source: String,
+    names: Vec<String>,
+    values: Vec<Vec<f64>>,
+    cells: Vec<Cells>,
+    /// Source line of each row; empty for a table built in memory (row i is then line i + 2, where
+    /// its CSV form puts it).
+    lines: Vec<u64>,
+}
+
+impl Table {
+    pub fn new(columns: Vec<String>) -> Self {
+        let n = columns.len();
+        Self { names: columns, values: vec![Vec::new(); n], cells: vec![Cells::default(); n], ..Self::default() }
+    }
+
+    /// A table from in-memory columns (name, values); `source` names it in messages.
+    pub fn from_columns(source: &str, columns: Vec<(String, Vec<f64>)>) -> Result<Table, ReadError> {
+        let rows = columns.first().map_or(0, |(_, v)| v.len());
+        if let Some((name, values)) = columns.iter().find(|(_, v)| v.len() != rows) {
+            return Err(ReadError::Malformed {
+                file: source.to_string(),
+                line: None,
+                message: format!("column `{name}` has {} values, the first column {rows}", values.len()),
+            });
+        }
+        let (names, values): (Vec<String>, Vec<Vec<f64>>) =
+            columns.into_iter().map(|(name, values)| (name.trim().to_string(), values)).unzip();
+        let mut table = Table::new(names);
+        for (cells, v) in table.cells.iter_mut().zip(&values) {
+            cells.numbers = v.len();
+        }
+        table.values = values;
+        table.source = source.to_string();
+        Ok(table)
+    }
+
+    /// The same table, named `source` in messages.
+    pub fn named(mut self, source: &str) -> Table {
+        self.source = source.to_string();
+        self
+    }
+
+    pub fn push_row(&mut self, row: &[f64]) {
+        debug_assert_eq!(row.len(), self.names.len());
+        for ((column, cells), &v) in self.values.iter_mut().zip(&mut self.cells).zip(row) {
+            column.push(v);
+            cells.numbers += 1;
+        }
+    }
+
+    pub fn len(&self) -> usize {
+        self.values.first().map_or(0, Vec::len)
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// The column names, in file order.
+    pub fn columns(&self) -> &[String] {
+        &self.names
+    }
+
+    /// Where the table came from (a file's path, or the name given to [`Table::from_columns`]).
+    pub fn source(&self) -> &str {
+        &self.source
+    }
+
+    /// The source line of row `row`.
+    pub fn line(&self, row: usize) -> u64 {
+        self.lines.get(row).copied().unwrap_or(row as u64 + 2)
+    }
+
+    fn index(&self, name: &str) -> Option<usize> {
+        self.names.iter().position(|c| c == name)
+    }
+
+    /// The values of the first column called `name`; a cell that was not a number reads as NaN.
+    pub fn column(&self, name: &str) -> Option<&[f64]> {
+        self.index(name).map(|k| self.values[k].as_slice())
+    }
+
+    /// The values of column `k` (in file order).
+    pub fn column_at(&self, k: usize) -> Option<&[f64]> {
+        self.values.get(k).map(Vec::as_slice)
+    }
+
+    /// Each row, copied out (the table is held column-wise).
+    pub fn rows(&self) -> impl Iterator<Item = Vec<f64>> + '_ {
+        (0..self.len()).map(|i| self.values.iter().map(|c| c[i]).collect())
+    }
+
+    /// Every value, column by column.
+    pub fn values(&self) -> impl Iterator<Item = f64> + '_ {
+        self.values.iter().flatten().copied()
+    }
+
+    /// A column that serves as numbers: present, not duplicated, every cell a number (an empty one
+    /// as `empty` says).
+    pub fn numbers(&self, name: &str, empty: Empty) -> Result<&[f64], ColumnError> {
+        let k = self.index(name).ok_or_else(|| ColumnError::Missing { column: name.to_string() })?;
+        if self.names.iter().filter(|c| *c == name).count() > 1 {
+            return Err(ColumnError::Duplicate { column: name.to_string() });
+        }
+        if let Some(cell) = self.first_bad(k, empty) {
+            return Err(ColumnError::NotANumber { column: name.to_string(), cell: cell.clone() });
+        }
+        Ok(&self.values[k])
+    }
+
+    fn first_bad(&self, k: usize, empty: Empty) -> Option<&BadCell> {
+        let c = &self.cells[k];
+        let empty = c.empty.as_ref().filter(|_| empty == Empty::IsError);
+        match (empty, c.text.as_ref()) {
+            (Some(a), Some(b)) => Some(if a.line <= b.line { a } else { b }),
+            (a, b) => a.or(b),
+        }
+    }
+
+    /// The first cell, by line, that is not a number in any column but those named in `except`.
+    pub fn first_bad_cell(&self, except: &[&str], empty: Empty) -> Option<(&str, &BadCell)> {
+        (0..self.names.len())
+            .filter(|&k| !except.contains(&self.names[k].as_str()))
+            .filter_map(|k| Some((self.names[k].as_str(), self.first_bad(k, empty)?)))
+            .min_by_key(|(_, cell)| cell.line)
+    }
+
+    /// The cells of a column the reader kept as text.
+    pub fn text(&self, name: &str) -> Option<&[String]> {
+        self.index(name).and_then(|k| self.cells[k].strings.as_deref())
+    }
+
+    /// Whether column `name` is a label or a note, never a quantity: some cell is not a number and
+    /// none is.
+    pub fn is_text(&self, name: &str) -> bool {
+        self.index(name).is_some_and(|k| self.cells[k].numbers == 0 && self.first_bad(k, Empty::IsError).is_some())
+    }
+
+    /// Write as CSV with full precision (shortest round-trip form, so values read back exactly),
+    /// atomically: into a temporary file beside `path`, then renamed over it.
+    pub fn write_csv(&self, path: &Path) -> std::io::Result<()> {
+        write_atomic(path, |w| {
+            let mut csv = csv::Writer::from_writer(w);
+            csv.write_record(&self.names).map_err(csv_io)?;
+            let mut buf = Vec::with_capacity(self.names.len());
+            for i in 0..self.len() {
+                buf.clear();
+                buf.extend(self.values.iter().map(|c| format!("{:?}", c[i])));
+                csv.write_record(&buf).map_err(csv_io)?;
+            }
+            csv.flush()
+        })
+    }
+}
+
+/// The I/O error under a CSV error, so that a full disk is still told as one (StorageFull, ...).
+fn csv_io(e: csv::Error) -> std::io::Error {
+    match e.into_kind() {
+        csv::ErrorKind::Io(e) => e,
+        other => std::io::Error::other(format!("{other:?}")),
+    }
+}
