@@ -15,6 +15,23 @@ pub fn write_atomic(
     path: &Path,
     fill: impl FnOnce(&mut std::io::BufWriter<std::fs::File>) -> std::io::Result<()>,
 ) -> std::io::Result<()> {
+    write_through_temporary(path, true, fill)
+}
+
+/// [`write_atomic`] without the fsync, for a file that is only a cache: a file torn by a power cut
+/// does not parse and is made again, and a millisecond a file is saved.
+pub fn write_atomic_unsynced(
+    path: &Path,
+    fill: impl FnOnce(&mut std::io::BufWriter<std::fs::File>) -> std::io::Result<()>,
+) -> std::io::Result<()> {
+    write_through_temporary(path, false, fill)
+}
+
+fn write_through_temporary(
+    path: &Path,
+    sync: bool,
+    fill: impl FnOnce(&mut std::io::BufWriter<std::fs::File>) -> std::io::Result<()>,
+) -> std::io::Result<()> {
     let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
     remove_dead_leftovers(dir);
     let tmp = temp_path(path);
@@ -22,7 +39,9 @@ pub fn write_atomic(
         let mut w = std::io::BufWriter::new(std::fs::File::create(&tmp)?);
         fill(&mut w)?;
         w.flush()?;
-        w.get_ref().sync_all()?;
+        if sync {
+            w.get_ref().sync_all()?;
+        }
         std::fs::rename(&tmp, path)
     })();
     if result.is_err() {

@@ -7,7 +7,7 @@ mod sampler;
 pub mod table;
 mod write;
 
-pub use atomic::{remove_dead_leftovers, write_atomic};
+pub use atomic::{remove_dead_leftovers, write_atomic, write_atomic_unsynced};
 pub use folder::ResultSet;
 pub use laws::{write_laws, LAWS_COLUMNS};
 pub use sampler::{Sampler, StepExtremes, STEP_COLUMNS};

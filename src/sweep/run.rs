@@ -8,7 +8,7 @@
 
 use super::metrics::{evaluate, metrics_scene};
 use super::{Shard, Sweep};
-use crate::output::write_atomic;
+use crate::output::{write_atomic, write_atomic_unsynced};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use serde_json::Value as Json;
@@ -200,13 +200,9 @@ fn read_outcome(path: &Path, hash: &str) -> Option<Outcome> {
     (outcome.hash == hash).then_some(outcome)
 }
 
-/// A scene's outcome: through a temporary file and a rename like every output, but without the
-/// fsync (a millisecond a scene): a file torn by a power cut does not parse, and its scene reruns.
+/// A scene's outcome, a cache: unsynced (a torn file does not parse, and its scene reruns).
 fn write_outcome(path: &Path, outcome: &Outcome) -> Result<(), RunError> {
-    let tmp = path.with_extension(format!("json.{}.tmp", std::process::id()));
-    let text = serde_json::to_string_pretty(outcome).map_err(|e| RunError::Output(e.to_string()))?;
-    std::fs::write(&tmp, text)
-        .and_then(|_| std::fs::rename(&tmp, path))
+    write_atomic_unsynced(path, |w| serde_json::to_writer_pretty(&mut *w, outcome).map_err(std::io::Error::other))
         .map_err(|e| RunError::Output(format!("cannot write {}: {e}", path.display())))
 }
 
