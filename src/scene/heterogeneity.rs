@@ -3,6 +3,8 @@
 //! constant, a gaussian (Godard, Moulton & Waters 2025's local damage), a linear gradient or a table.
 
 use super::{Material, Model, SceneError};
+use crate::output::table::ReadError;
+use crate::output::Table;
 use crate::physics::{Stiffened, StressLaw};
 use std::path::Path;
 use std::sync::Arc;
@@ -240,26 +242,21 @@ fn profile(value: &toml::Value, file: &str, key: &str, dir: &Path, allowed: &All
 
 /// The rows of a two-column CSV file with header `columns`, every cell a finite number.
 pub(super) fn read_pairs(path: &Path, name: &str, columns: [&str; 2]) -> Result<Vec<(f64, f64)>, String> {
-    let mut reader = csv::ReaderBuilder::new()
-        .trim(csv::Trim::All)
-        .from_path(path)
-        .map_err(|e| format!("cannot read {name}: {e}"))?;
-    let header: Vec<String> =
-        reader.headers().map_err(|e| format!("{name}: {e}"))?.iter().map(str::to_string).collect();
-    if header != columns {
-        return Err(format!("{name}: the columns must be {} (found {})", columns.join(","), header.join(",")));
+    let table = Table::from_path(path, &[]).map_err(|e| match e {
+        ReadError::Unreadable { source, .. } => format!("cannot read {name}: {source}"),
+        ReadError::Malformed { line: Some(line), message, .. } => format!("{name}: line {line}: {message}"),
+        ReadError::Malformed { message, .. } => format!("{name}: {message}"),
+    })?;
+    if table.columns() != columns {
+        return Err(format!("{name}: the columns must be {} (found {})", columns.join(","), table.columns().join(",")));
     }
-    let mut rows = Vec::new();
-    for (i, record) in reader.records().enumerate() {
-        let line = i + 2;
-        let record = record.map_err(|e| format!("{name}: line {line}: {e}"))?;
-        let cell = |k: usize| record.get(k).and_then(|c| c.parse::<f64>().ok()).filter(|v| v.is_finite());
-        let (Some(a), Some(b)) = (cell(0), cell(1)) else {
-            return Err(format!("{name}: line {line}: {} and {} must be finite numbers", columns[0], columns[1]));
-        };
-        rows.push((a, b));
+    let (a, b) = (table.column_at(0).unwrap_or_default(), table.column_at(1).unwrap_or_default());
+    match (0..table.len()).find(|&i| !(a[i].is_finite() && b[i].is_finite())) {
+        Some(i) => {
+            Err(format!("{name}: line {}: {} and {} must be finite numbers", table.line(i), columns[0], columns[1]))
+        }
+        None => Ok(a.iter().copied().zip(b.iter().copied()).collect()),
     }
-    Ok(rows)
 }
 
 /// A `Z,value` table: at least two rows, finite, Z strictly increasing and covering [0, 1].
