@@ -879,6 +879,17 @@ mod tests {
             }
             other => panic!("expected an infeasible rate, got {other:?}"),
         }
+        // A first cell already at J = 1e-12: the bracket halves its way to J = 0 itself, and the
+        // limit is the flux there, E (1 + phi_0) / (h/2) (to the digits 1 + phi_0 keeps, 1e-4).
+        let phi_0 = -1.0 + 1e-12;
+        let most = e * (1.0 + phi_0) / (0.5 * fv.h());
+        match fv.boundary_value(MuscleEnd::Inflow(-2.0 * most), phi_0) {
+            Err(BoundaryError::Infeasible { limit, closest, .. }) => {
+                assert!((limit + most).abs() < 1e-3 * most, "limit {limit} vs -{most}");
+                assert!(closest >= -1.0 && closest < phi_0, "closest {closest}");
+            }
+            other => panic!("expected an infeasible rate, got {other:?}"),
+        }
     }
 
     /// The inflow's rate is its derivative along the ODE: Q_0 at (phi + e phi', phi_b(t + e), s*(t + e)).
