@@ -220,6 +220,27 @@ pub(crate) mod tests {
         }
     }
 
+    /// A law claims a linear modulus E (which makes `converge` call the consolidation series exact)
+    /// exactly when its stress is E phi: the linear law's secant is its modulus at every strain, and
+    /// the others' secants differ between strains, so they claim none.
+    #[test]
+    fn only_a_linear_law_claims_a_linear_modulus() {
+        let laws: Vec<Box<dyn StressLaw>> = vec![
+            Box::new(Fib::paper()),
+            Box::new(NeoHookean::new(NeoHookeanCoefficients::new(0.6436, 0.3))),
+            Box::new(Linear::new(0.6436)),
+            Box::new(Neo::new(0.6436, 0.3)),
+        ];
+        for law in &laws {
+            let secants: Vec<f64> = [-0.02, 0.01, 0.05].iter().map(|&phi| law.stress(phi) / phi).collect();
+            let linear = secants.iter().all(|s| (s - secants[0]).abs() <= 1e-14 * secants[0].abs());
+            match law.linear_modulus() {
+                Some(e) => assert!(linear && (e - secants[0]).abs() <= 1e-14 * e, "{}: E = {e}", law.name()),
+                None => assert!(!linear, "{} is linear but claims no modulus", law.name()),
+            }
+        }
+    }
+
     #[test]
     fn batch_evaluation_is_the_pointwise_one() {
         let laws: Vec<Box<dyn StressLaw>> = vec![
