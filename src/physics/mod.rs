@@ -241,6 +241,33 @@ pub(crate) mod tests {
         }
     }
 
+    /// s' = tanh(phi): increasing but bounded by 1 in tension, so a load of 2 has no preimage.
+    struct Saturating;
+
+    impl StressLaw for Saturating {
+        fn name(&self) -> &'static str {
+            "saturating"
+        }
+        fn stress_and_slope(&self, phi: f64) -> (f64, f64) {
+            (phi.tanh(), 1.0 / phi.cosh().powi(2))
+        }
+    }
+
+    /// A tension the law never reaches is refused (not searched for ever), with the largest stress
+    /// found, which is the bound 1 to round-off.
+    #[test]
+    fn a_load_beyond_a_bounded_law_has_no_preimage() {
+        match invert_stress(&Saturating, 2.0) {
+            Err(NoPreimage { bound: StressBound::Above { stress, phi }, .. }) => {
+                assert!((stress - 1.0).abs() <= f64::EPSILON && stress == phi.tanh(), "{stress} at {phi}")
+            }
+            other => panic!("expected no preimage, got {other:?}"),
+        }
+        // Below the bound it is found.
+        let phi = invert_stress(&Saturating, 0.999).unwrap();
+        assert!((phi - 0.999f64.atanh()).abs() < 1e-12, "{phi}");
+    }
+
     #[test]
     fn batch_evaluation_is_the_pointwise_one() {
         let laws: Vec<Box<dyn StressLaw>> = vec![
