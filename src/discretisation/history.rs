@@ -52,7 +52,7 @@ impl History {
         let rest = law.frozen(0.0);
         Self {
             law,
-            cells: vec![rest; cells],
+            cells: vec![rest.clone(); cells],
             boundary: rest,
             boundary_max: 0.0,
             ill_posed: None,
@@ -64,9 +64,11 @@ impl History {
 
     /// The porosity at which a frozen point rejoins the envelope: 1 + eps_f at first, its largest
     /// porosity plus the hysteresis once past it.
-    fn threshold(&self, mode: Mode) -> Option<f64> {
+    fn threshold(&self, mode: &Mode) -> Option<f64> {
         let eps = self.law.failure_strain();
-        self.law.threshold(mode).map(|t| if t > eps { t + self.hysteresis } else { t })
+        // (A distribution of failure strain from 0 starts breaking at once: its first threshold is
+        // the margin too, so that no event function sits at zero at rest.)
+        self.law.threshold(mode).map(|t| if t > eps || eps == 0.0 { t + self.hysteresis } else { t })
     }
 
     pub fn law(&self) -> &Progressive {
@@ -74,16 +76,16 @@ impl History {
     }
 
     /// The mode of output point k: the muscle end (k = 0), cell k - 1, or the bone wall (the last cell's).
-    pub fn point_mode(&self, k: usize) -> Mode {
+    pub fn point_mode(&self, k: usize) -> &Mode {
         match k {
-            0 => self.boundary,
-            k => self.cells[(k - 1).min(self.cells.len() - 1)],
+            0 => &self.boundary,
+            k => &self.cells[(k - 1).min(self.cells.len() - 1)],
         }
     }
 
     /// The law of a point in `mode`, as a stress law.
-    pub fn law_in_mode(&self, mode: Mode) -> crate::physics::recruitment::InMode {
-        self.law.in_mode(mode)
+    pub fn law_in_mode(&self, mode: &Mode) -> crate::physics::recruitment::InMode {
+        self.law.in_mode(mode.clone())
     }
 
     /// Where the problem became ill-posed, if it did: (t, Z).
@@ -101,7 +103,7 @@ impl History {
 
     /// The stress at which the frozen muscle end rejoins the envelope.
     fn boundary_threshold(&self) -> Option<f64> {
-        self.threshold(self.boundary).map(|phi| self.law.stress_and_slope_in(phi, self.boundary).0)
+        self.threshold(&self.boundary).map(|phi| self.law.stress_and_slope_in(phi, &self.boundary).0)
     }
 
     /// s'(fold): the largest stress the envelope reaches before it first softens.
@@ -142,7 +144,7 @@ impl History {
                 self.cells[i] = self.law.frozen(phi);
                 self.switches += 1;
             }
-            Mode::Frozen(_) if phi >= self.threshold(self.cells[i]).unwrap_or(f64::INFINITY) && rate > 0.0 => {
+            Mode::Frozen(_) if phi >= self.threshold(&self.cells[i]).unwrap_or(f64::INFINITY) && rate > 0.0 => {
                 self.enter(i, t, z, phi);
             }
             _ => {}
@@ -152,7 +154,7 @@ impl History {
     fn enter(&mut self, i: usize, t: f64, z: f64, phi: f64) {
         self.cells[i] = Mode::Envelope;
         self.switches += 1;
-        if self.law.stress_and_slope_in(phi, Mode::Envelope).1 <= 0.0 {
+        if self.law.stress_and_slope_in(phi, &Mode::Envelope).1 <= 0.0 {
             self.soften(t, z);
         }
     }
@@ -199,10 +201,9 @@ impl FiniteVolume {
         let rates = rates.or(computed.as_deref()).expect("given or computed");
         let law = &history.law;
         for i in 0..n {
-            let mode = history.cells[i];
-            (g[i], g[n + i]) = match history.threshold(mode) {
+            (g[i], g[n + i]) = match history.threshold(&history.cells[i]) {
                 Some(threshold) => (phi[i] - threshold, 1.0),
-                None => (rates[i], law.stress_and_slope_in(phi[i], Mode::Envelope).1),
+                None => (rates[i], law.stress_and_slope_in(phi[i], &Mode::Envelope).1),
             };
         }
         let s_star = match end {
@@ -229,7 +230,7 @@ impl FiniteVolume {
         let Some(history) = self.history.as_deref_mut() else { return };
         let n = centres.len();
         for i in 0..n {
-            match (history.cells[i], found[i]) {
+            match (&history.cells[i], found[i]) {
                 (Mode::Frozen(_), 1) => history.enter(i, t, centres[i], phi[i]),
                 (Mode::Envelope, -1) => {
                     history.cells[i] = history.law.frozen(phi[i]);
@@ -242,7 +243,7 @@ impl FiniteVolume {
             history.soften(t, centres[i]);
         }
         history.boundary_max = history.boundary_max.max(phi_b);
-        match (history.boundary, found[2 * n]) {
+        match (&history.boundary, found[2 * n]) {
             (Mode::Frozen(_), 1) => {
                 history.boundary = Mode::Envelope;
                 history.switches += 1;
@@ -292,7 +293,7 @@ impl FiniteVolume {
     /// ds'/dphi at the muscle end, with its history.
     pub fn boundary_slope(&self, phi_b: f64) -> f64 {
         match &self.history {
-            Some(h) => h.law.stress_and_slope_in(phi_b, h.boundary).1,
+            Some(h) => h.law.stress_and_slope_in(phi_b, &h.boundary).1,
             None => self.law.dstress(phi_b),
         }
     }
@@ -300,7 +301,7 @@ impl FiniteVolume {
     /// s' and ds'/dphi of cell i at phi, with its history.
     pub fn cell_stress_and_slope(&self, i: usize, phi: f64) -> (f64, f64) {
         match &self.history {
-            Some(h) => h.law.stress_and_slope_in(phi, h.cells[i]),
+            Some(h) => h.law.stress_and_slope_in(phi, &h.cells[i]),
             None => self.cell_law(i).stress_and_slope(phi),
         }
     }
@@ -310,13 +311,13 @@ impl FiniteVolume {
     pub(super) fn boundary_inverse(&self, s_star: f64) -> Option<Result<f64, crate::physics::NoPreimage>> {
         let h = self.history.as_deref()?;
         let law = h.law.clone();
-        Some(match (h.boundary, law.fold()) {
+        Some(match (&h.boundary, law.fold()) {
             (Mode::Envelope, Some(fold)) if s_star > 0.0 => Ok(if s_star >= law.envelope_stress(fold) {
                 fold
             } else {
                 crate::physics::invert_stress_between(&law.in_mode(Mode::Envelope), s_star, 0.0, fold)
             }),
-            (mode, _) => crate::physics::invert_stress(&law.in_mode(mode), s_star),
+            (mode, _) => crate::physics::invert_stress(&law.in_mode(mode.clone()), s_star),
         })
     }
 }
@@ -324,14 +325,18 @@ impl FiniteVolume {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::physics::recruitment::{Fibrils, Recruitment};
+    use crate::physics::recruitment::{FailureStrain, Fibrils, Recruitment};
     use crate::physics::Permeability;
 
     /// Four cells of uniform recruitment on [1, 1.06] breaking at eps_f = 0.02.
     fn grid() -> FiniteVolume {
         let recruitment =
             Recruitment { distribution: "uniform", values: vec![("lambda_max".into(), 1.06)], rows: None };
-        let fibrils = Fibrils { recruitment: Some(recruitment), failure_strain: Some(0.02), ..Fibrils::default() };
+        let fibrils = Fibrils {
+            recruitment: Some(recruitment),
+            failure_strain: Some(FailureStrain::Value(0.02)),
+            ..Fibrils::default()
+        };
         let law = fibrils.progressive(0.64, 0.29, 0.01, 0.3).unwrap().unwrap();
         let envelope: Arc<dyn crate::physics::StressLaw> = Arc::new(law.in_mode(Mode::Envelope));
         FiniteVolume::new(envelope, Permeability::KozenyCarman { phi_0: 0.55 }, 4).with_history(law, 1e-9)
@@ -355,7 +360,7 @@ mod tests {
         assert_eq!(g.len(), 10);
         fv.roots(end, 1.0, &phi, None, &mut g);
         // At rest every point is frozen with its threshold at eps_f.
-        let law = fv.history().unwrap().law().stress_and_slope_in(0.02, Mode::Envelope).0;
+        let law = fv.history().unwrap().law().stress_and_slope_in(0.02, &Mode::Envelope).0;
         for i in 0..4 {
             assert!((g[i] - (phi[i] - 0.02)).abs() < 1e-17 && g[4 + i] == 1.0, "cell {i}: {g:?}");
         }
@@ -379,8 +384,8 @@ mod tests {
         assert_eq!(fv.history().unwrap().ill_posed(), Some((0.7, 0.125)));
         // Its rate falling through zero freezes it at its porosity: broken F((J - 1 - eps)/(1 + eps)).
         fv.switch(0.8, end, &phi, &[-1, 0, 0, 0, 0, 0, 0, 0, 0, 0]);
-        let mode = fv.history().unwrap().cells[0];
-        let broken = fv.history().unwrap().law().components_in(0.04, mode).broken;
+        let mode = fv.history().unwrap().cells[0].clone();
+        let broken = fv.history().unwrap().law().components_in(0.04, &mode).broken;
         assert!((broken - 0.03 / 1.02 / 0.06).abs() < 1e-15, "{broken}");
     }
 }

@@ -225,7 +225,7 @@ impl FiniteVolume {
                 None => self.law.stress_and_slope_into(phi, &mut self.stress, &mut self.slope),
                 Some(h) => {
                     let cells = phi.iter().zip(&h.cells).zip(self.stress.iter_mut().zip(&mut self.slope));
-                    for ((&p, &mode), (s, d)) in cells {
+                    for ((&p, mode), (s, d)) in cells {
                         (*s, *d) = h.law.stress_and_slope_in(p, mode);
                     }
                 }

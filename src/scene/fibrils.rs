@@ -2,7 +2,9 @@
 //! beyond the paper (`physics::recruitment`), validated key by key.
 
 use super::{Profile, SceneError};
-use crate::physics::recruitment::{Broken, Fibrils, Recruitment, Which, DISTRIBUTIONS};
+use crate::physics::recruitment::{
+    Broken, FailureStrain, Fibrils, Recruitment, Variable, Which, CRITICAL_STRETCH, DISTRIBUTIONS, FAILURE_STRAIN,
+};
 use std::path::Path;
 
 /// The sections as written, the scene's folder (tables are read relative to it), and the base a law
@@ -52,7 +54,7 @@ pub(super) fn parse(
     };
     let (broken, failure_strain, along_z) = match raw.breaking {
         Some(t) => breaking(t, &format!("[{section}.breaking]"), file, raw.dir)?,
-        None => (base.and_then(|b| b.broken), base.and_then(|b| b.failure_strain), None),
+        None => (base.and_then(|b| b.broken), base.and_then(|b| b.failure_strain.clone()), None),
     };
     Ok((Fibrils { recruitment, crimped_stiffness, broken, failure_strain }, along_z))
 }
@@ -64,30 +66,46 @@ fn recruitment(
     dir: &Path,
     theta_0: f64,
 ) -> Result<Recruitment, SceneError> {
+    distribution(t, &format!("{section} "), file, dir, &CRITICAL_STRETCH, |r| r.distribution(theta_0).map(|_| ()))
+}
+
+/// A distribution of `variable` (`[material.recruitment]`, or a failure strain's table), checked by
+/// building it (`build`); `section` prefixes its keys in messages.
+fn distribution(
+    t: &toml::Table,
+    section: &str,
+    file: &str,
+    dir: &Path,
+    variable: &Variable,
+    build: impl Fn(&Recruitment) -> Result<(), crate::physics::recruitment::Invalid>,
+) -> Result<Recruitment, SceneError> {
     let err =
-        |key: &str, message: String| SceneError { file: file.to_string(), key: format!("{section} {key}"), message };
-    let all = choices(DISTRIBUTIONS.iter().map(|d| d.name));
+        |key: &str, message: String| SceneError { file: file.to_string(), key: format!("{section}{key}"), message };
+    let offered = || DISTRIBUTIONS.iter().filter(|d| d.of_strain || variable.crimp);
+    let all = choices(offered().map(|d| d.name));
     let name = match t.get("distribution") {
         None => return Err(err("distribution", format!("missing: must be {all}"))),
         Some(v) => v.as_str().unwrap_or_default(),
     };
-    let spec = DISTRIBUTIONS
-        .iter()
+    let spec = offered()
         .find(|d| d.name == name)
         .ok_or_else(|| err("distribution", format!("{} is not allowed: must be {all}", t["distribution"])))?;
+    // The support's upper end is `lambda_max` for a critical stretch, `max` for a strain.
+    let keys: Vec<&str> =
+        spec.keys.iter().map(|&k| if k == CRITICAL_STRETCH.max_key { variable.max_key } else { k }).collect();
     let mut values = Vec::new();
     let mut rows = None;
     let mut table_file = String::new();
     for (key, value) in t.iter().filter(|(k, _)| k.as_str() != "distribution") {
-        if !spec.keys.contains(&key.as_str()) {
-            let takes = if spec.keys.is_empty() { "no parameters".to_string() } else { spec.keys.join(", ") };
+        if !keys.contains(&key.as_str()) {
+            let takes = if keys.is_empty() { "no parameters".to_string() } else { keys.join(", ") };
             return Err(err(key, format!("not used by distribution \"{name}\" (which takes {takes})")));
         }
         if key == "file" {
             let path =
                 value.as_str().ok_or_else(|| err(key, format!("{value} is not allowed: must be a CSV file name")))?;
             // (The rows' order and range are the distribution's to check.)
-            let pairs = super::heterogeneity::read_pairs(&dir.join(path), path, ["critical_stretch", "fraction"]);
+            let pairs = super::heterogeneity::read_pairs(&dir.join(path), path, [variable.column, "fraction"]);
             rows = Some(pairs.map_err(|m| err(key, m))?.into());
             table_file = format!("{path}: ");
         } else {
@@ -96,7 +114,7 @@ fn recruitment(
         }
     }
     let recruitment = Recruitment { distribution: spec.name, values, rows };
-    recruitment.distribution(theta_0).map_err(|e| {
+    build(&recruitment).map_err(|e| {
         let file = if e.key == "file" { table_file.as_str() } else { "" };
         err(&e.key, format!("{file}{}", e.message))
     })?;
@@ -105,7 +123,7 @@ fn recruitment(
 
 /// `[material.breaking]` as validated: static damage, progressive breaking's failure strain, and a
 /// broken fraction along Z.
-type Breaking = (Option<Broken>, Option<f64>, Option<Profile>);
+type Breaking = (Option<Broken>, Option<FailureStrain>, Option<Profile>);
 
 fn breaking(t: &toml::Table, section: &str, file: &str, dir: &Path) -> Result<Breaking, SceneError> {
     let err =
@@ -144,9 +162,20 @@ fn breaking(t: &toml::Table, section: &str, file: &str, dir: &Path) -> Result<Br
                 };
                 broken = Some(Broken { fraction, which });
             }
-            "failure_strain" => match number(value) {
-                Some(v) if v.is_finite() && v > 0.0 => failure_strain = Some(v),
-                _ => return Err(err(key, format!("{value} is not allowed: must be a finite strain > 0"))),
+            "failure_strain" => match (number(value), value.as_table()) {
+                (Some(v), _) if v.is_finite() && v > 0.0 => failure_strain = Some(FailureStrain::Value(v)),
+                (_, Some(t)) => {
+                    let section = format!("{section} failure_strain.");
+                    let build = |r: &Recruitment| r.failure_strain().map(|_| ());
+                    let d = distribution(t, &section, file, dir, &FAILURE_STRAIN, build)?;
+                    failure_strain = Some(FailureStrain::Distribution(d));
+                }
+                _ => {
+                    return Err(err(
+                        key,
+                        format!("{value} is not allowed: must be a finite strain > 0 or a distribution of it (a table with distribution = ...)"),
+                    ))
+                }
             },
             _ => return Err(err(key, "unknown key: [material.breaking] takes broken and failure_strain".into())),
         }

@@ -30,7 +30,7 @@ impl CriticalStretch for Gamma {
 
 pub(super) fn build(given: &Given) -> Result<Arc<dyn CriticalStretch>, Invalid> {
     let shape = given.need("shape", |v| (super::MIN_SHAPE..=super::MAX_SHAPE).contains(&v), super::SHAPE_RANGE)?;
-    let theta = given.need("scale", |v| v > 1.0, "a critical stretch above 1")? - 1.0;
+    let theta = given.need_x("scale")?;
     let x_max = given.truncation()?;
     Ok(Arc::new(Gamma { shape, theta, truncation: Truncation::new(|x| lower(shape, x / theta), x_max) }))
 }

@@ -43,7 +43,7 @@ impl CriticalStretch for LogNormal {
 pub(super) fn build(given: &Given) -> Result<Arc<dyn CriticalStretch>, Invalid> {
     let sigma =
         given.need("shape", |v| (0.01..=10.0).contains(&v), "in [0.01, 10] (the deviation of ln(lambda_c - 1))")?;
-    let ln_median = (given.need("scale", |v| v > 1.0, "a critical stretch above 1")? - 1.0).ln();
+    let ln_median = given.need_x("scale")?.ln();
     let x_max = given.truncation()?;
     Ok(Arc::new(LogNormal { sigma, ln_median, truncation: Truncation::new(|x| cdf(sigma, ln_median, x), x_max) }))
 }

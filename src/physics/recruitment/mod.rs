@@ -48,6 +48,10 @@ pub trait CriticalStretch: Send + Sync + std::fmt::Debug {
     fn density(&self, x: f64) -> f64;
     /// lambda_max - 1, where F reaches 1 (infinite for the unbounded distributions).
     fn x_max(&self) -> f64;
+    /// The largest x with F(x) = 0 (where the support starts).
+    fn x_min(&self) -> f64 {
+        0.0
+    }
     /// Points of (0, x_max) where F is not smooth (quadrature panels end there).
     fn kinks(&self) -> Vec<f64> {
         Vec::new()
@@ -70,28 +74,77 @@ pub struct DistributionSpec {
     pub name: &'static str,
     /// Its parameter keys (besides `distribution`).
     pub keys: &'static [&'static str],
+    /// Whether it is also offered as a distribution of failure strain (not the crimp-profile laws,
+    /// which are built from theta_0).
+    pub of_strain: bool,
     pub build: fn(&Given) -> Result<Arc<dyn CriticalStretch>, Invalid>,
 }
 
 /// Every distribution of `[material.recruitment]`, in the order messages list them.
 pub const DISTRIBUTIONS: [DistributionSpec; 8] = [
-    DistributionSpec { name: "paper", keys: &[], build: paper::build },
-    DistributionSpec { name: "linear-crimp", keys: &[], build: linear_crimp::build },
-    DistributionSpec { name: "uniform", keys: &["lambda_max"], build: uniform::build },
-    DistributionSpec { name: "triangular", keys: &["lambda_max", "mode"], build: triangular::build },
-    DistributionSpec { name: "weibull", keys: &["shape", "scale", "lambda_max"], build: weibull::build },
-    DistributionSpec { name: "lognormal", keys: &["shape", "scale", "lambda_max"], build: lognormal::build },
-    DistributionSpec { name: "gamma", keys: &["shape", "scale", "lambda_max"], build: gamma::build },
-    DistributionSpec { name: "table", keys: &["file"], build: table::build },
+    DistributionSpec { name: "paper", keys: &[], of_strain: false, build: paper::build },
+    DistributionSpec { name: "linear-crimp", keys: &[], of_strain: false, build: linear_crimp::build },
+    DistributionSpec { name: "uniform", keys: &["lambda_max"], of_strain: true, build: uniform::build },
+    DistributionSpec { name: "triangular", keys: &["lambda_max", "mode"], of_strain: true, build: triangular::build },
+    DistributionSpec {
+        name: "weibull",
+        keys: &["shape", "scale", "lambda_max"],
+        of_strain: true,
+        build: weibull::build,
+    },
+    DistributionSpec {
+        name: "lognormal",
+        keys: &["shape", "scale", "lambda_max"],
+        of_strain: true,
+        build: lognormal::build,
+    },
+    DistributionSpec { name: "gamma", keys: &["shape", "scale", "lambda_max"], of_strain: true, build: gamma::build },
+    DistributionSpec { name: "table", keys: &["file"], of_strain: true, build: table::build },
 ];
 
 /// The parameters a distribution is built from: `[material.recruitment]`'s numbers, the material's
-/// theta_0 (the crimp-profile laws) and a table's rows (critical stretch, F).
+/// theta_0 (the crimp-profile laws) and a table's rows (critical stretch, F); or the same of a
+/// failure strain's distribution (`variable`).
 pub struct Given<'a> {
     pub theta_0: f64,
     pub values: &'a [(String, f64)],
     pub rows: Option<&'a [(f64, f64)]>,
+    pub variable: &'a Variable,
 }
+
+/// What a distribution is of, as its parameters are written: a critical stretch lambda_c (x =
+/// lambda_c - 1), or a failure strain (x itself).
+#[derive(Debug)]
+pub struct Variable {
+    /// Subtracted from a written value to give x.
+    pub offset: f64,
+    /// Whether the crimp-profile laws (built from theta_0) are distributions of it.
+    pub crimp: bool,
+    /// The key of the support's upper end.
+    pub max_key: &'static str,
+    /// A table's first column, and how messages name a value and several.
+    pub column: &'static str,
+    pub one: &'static str,
+    pub many: &'static str,
+}
+
+pub const CRITICAL_STRETCH: Variable = Variable {
+    offset: 1.0,
+    crimp: true,
+    max_key: "lambda_max",
+    column: "critical_stretch",
+    one: "a critical stretch above 1",
+    many: "critical stretches",
+};
+
+pub const FAILURE_STRAIN: Variable = Variable {
+    offset: 0.0,
+    crimp: false,
+    max_key: "max",
+    column: "failure_strain",
+    one: "a strain above 0",
+    many: "failure strains",
+};
 
 /// A parameter that is not allowed: its key and why.
 #[derive(Debug, Clone, PartialEq)]
@@ -118,9 +171,18 @@ impl Given<'_> {
         self.get(key).map(|v| check(key, v, ok, range)).transpose()
     }
 
-    /// The optional `lambda_max` of the distributions on [1, inf), as x_max.
+    /// A key that must be a value of the variable above its least (a critical stretch above 1),
+    /// as x.
+    fn need_x(&self, key: &str) -> Result<f64, Invalid> {
+        let offset = self.variable.offset;
+        Ok(self.need(key, |v| v > offset, self.variable.one)? - offset)
+    }
+
+    /// The optional upper end (`lambda_max`) of the distributions on [1, inf), as x_max.
     fn truncation(&self) -> Result<f64, Invalid> {
-        Ok(self.optional("lambda_max", |v| v > 1.0, "a critical stretch above 1")?.map_or(f64::INFINITY, |l| l - 1.0))
+        let offset = self.variable.offset;
+        let x_max = self.optional(self.variable.max_key, |v| v > offset, self.variable.one)?;
+        Ok(x_max.map_or(f64::INFINITY, |l| l - offset))
     }
 }
 
@@ -204,12 +266,33 @@ fn rows_as_list<S: serde::Serializer>(rows: &Option<Arc<[(f64, f64)]>>, s: S) ->
 impl Recruitment {
     /// The distribution with the material's theta_0.
     pub fn distribution(&self, theta_0: f64) -> Result<Arc<dyn CriticalStretch>, Invalid> {
-        let spec = DISTRIBUTIONS.iter().find(|d| d.name == self.distribution).ok_or_else(|| Invalid {
-            key: "distribution".into(),
-            message: format!("\"{}\" is not a registered distribution", self.distribution),
-        })?;
-        (spec.build)(&Given { theta_0, values: &self.values, rows: self.rows.as_deref() })
+        self.build(theta_0, &CRITICAL_STRETCH)
     }
+
+    /// The distribution of failure strain these parameters (written as strains) give.
+    pub fn failure_strain(&self) -> Result<Arc<dyn CriticalStretch>, Invalid> {
+        self.build(f64::NAN, &FAILURE_STRAIN)
+    }
+
+    fn build(&self, theta_0: f64, variable: &Variable) -> Result<Arc<dyn CriticalStretch>, Invalid> {
+        let spec = DISTRIBUTIONS
+            .iter()
+            .find(|d| d.name == self.distribution && (d.of_strain || variable.crimp))
+            .ok_or_else(|| Invalid {
+                key: "distribution".into(),
+                message: format!("\"{}\" is not a registered distribution", self.distribution),
+            })?;
+        (spec.build)(&Given { theta_0, values: &self.values, rows: self.rows.as_deref(), variable })
+    }
+}
+
+/// `[material.breaking] failure_strain`: one value, or a distribution of it (independent of the
+/// critical stretch).
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+#[serde(untagged)]
+pub enum FailureStrain {
+    Value(f64),
+    Distribution(Recruitment),
 }
 
 /// What the fibrils of the FIB model are beyond the paper: the recruitment law, a crimped-fibril
@@ -222,7 +305,7 @@ pub struct Fibrils {
     pub broken: Option<Broken>,
     /// eps_f of progressive breaking ([`progressive`]).
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub failure_strain: Option<f64>,
+    pub failure_strain: Option<FailureStrain>,
 }
 
 impl Fibrils {
@@ -247,11 +330,17 @@ impl Fibrils {
 
     /// The law with progressive breaking, if these fibrils break (`failure_strain`).
     pub fn progressive(&self, c_f: f64, theta_0: f64, e_m: f64, nu: f64) -> Result<Option<Arc<Progressive>>, Invalid> {
-        let Some(eps_f) = self.failure_strain else { return Ok(None) };
+        let Some(failure_strain) = &self.failure_strain else { return Ok(None) };
         let distribution = self.distribution(theta_0)?;
         let population = Population::new(distribution, None);
         let matrix = NeoHookeanCoefficients::new(e_m, nu);
-        Ok(Some(Arc::new(Progressive::new(c_f, matrix, population, self.crimped_stiffness, eps_f))))
+        let kappa = self.crimped_stiffness;
+        Ok(Some(Arc::new(match failure_strain {
+            FailureStrain::Value(eps_f) => Progressive::new(c_f, matrix, population, kappa, *eps_f),
+            FailureStrain::Distribution(d) => {
+                Progressive::distributed(c_f, matrix, population, kappa, d.failure_strain()?)
+            }
+        })))
     }
 
     fn distribution(&self, theta_0: f64) -> Result<Arc<dyn CriticalStretch>, Invalid> {

@@ -37,33 +37,41 @@
 //! model's law is the envelope's, the law of monotone loading from rest (what `tendon laws`
 //! tabulates and the steady state under a constant load uses).
 
-use super::{Components, NeoHookeanCoefficients, Population, Recruited, Sums};
+mod distributed;
+
+use super::{Components, CriticalStretch, NeoHookeanCoefficients, Population, Recruited, Sums};
 use crate::physics::StressLaw;
+use distributed::Distributed;
 use std::sync::{Arc, OnceLock};
 
 /// Where the breaking has got to at a frozen point: J_max - 1 and, at x_ell = (J_max - 1 - eps_f) /
-/// (1 + eps_f) (the largest broken critical stretch, minus 1), F, H and K of the undamaged law.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// (1 + eps_f) (the largest broken critical stretch, minus 1), F, H and K of the undamaged law; for a
+/// distributed failure strain (eps_f its least value), the broken moments instead.
+#[derive(Debug, Clone, PartialEq)]
 pub struct Cut {
     pub phi_max: f64,
     x: f64,
     f: f64,
     h: f64,
     k: f64,
+    broken: Option<Arc<distributed::Table>>,
 }
 
 /// A material point's history (module documentation).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub enum Mode {
     Frozen(Cut),
     Envelope,
 }
 
-/// The FIB law of a general recruitment whose fibrils break at the failure strain eps_f.
+/// The FIB law of a general recruitment whose fibrils break at the failure strain eps_f, or at a
+/// failure strain of distribution G ([`distributed`]).
 #[derive(Debug)]
 pub struct Progressive {
     recruited: Recruited,
+    /// eps_f, or G's least value.
     failure_strain: f64,
+    distributed: Option<Distributed>,
     fold: OnceLock<Option<f64>>,
 }
 
@@ -72,9 +80,24 @@ const SCAN: usize = 4096;
 
 impl Progressive {
     pub fn new(c_f: f64, matrix: NeoHookeanCoefficients, population: Population, kappa: f64, eps_f: f64) -> Self {
-        Self { recruited: Recruited::new(c_f, matrix, population, kappa), failure_strain: eps_f, fold: OnceLock::new() }
+        let recruited = Recruited::new(c_f, matrix, population, kappa);
+        Self { recruited, failure_strain: eps_f, distributed: None, fold: OnceLock::new() }
     }
 
+    /// The law whose failure strain has the distribution `g` (in the strain itself).
+    pub fn distributed(
+        c_f: f64,
+        matrix: NeoHookeanCoefficients,
+        population: Population,
+        kappa: f64,
+        g: Arc<dyn CriticalStretch>,
+    ) -> Self {
+        let distributed = Distributed::new(g);
+        let recruited = Recruited::new(c_f, matrix, population, kappa);
+        Self { recruited, failure_strain: distributed.onset, distributed: Some(distributed), fold: OnceLock::new() }
+    }
+
+    /// The least failure strain: nothing breaks below J = 1 + it.
     pub fn failure_strain(&self) -> f64 {
         self.failure_strain
     }
@@ -83,17 +106,21 @@ impl Progressive {
     pub fn frozen(&self, phi_max: f64) -> Mode {
         let x = (phi_max - self.failure_strain) / (1.0 + self.failure_strain);
         if x <= 0.0 {
-            return Mode::Frozen(Cut { phi_max, x, f: 0.0, h: 0.0, k: 0.0 });
+            return Mode::Frozen(Cut { phi_max, x, f: 0.0, h: 0.0, k: 0.0, broken: None });
         }
         let r = &self.recruited;
         let xc = x.min(r.panels.x_top());
+        if let Some(d) = &self.distributed {
+            let table = Arc::new(d.table(&r.population, phi_max, xc));
+            return Mode::Frozen(Cut { phi_max, x, f: 0.0, h: 0.0, k: 0.0, broken: Some(table) });
+        }
         let cdf = |x: f64| r.population.cdf(x);
         let (h, k) = r.panels.integrals(&cdf, xc);
-        Mode::Frozen(Cut { phi_max, x, f: cdf(xc), h, k })
+        Mode::Frozen(Cut { phi_max, x, f: cdf(xc), h, k, broken: None })
     }
 
     /// The porosity at which a point in `mode` reaches the envelope (for an envelope point, its own).
-    pub fn threshold(&self, mode: Mode) -> Option<f64> {
+    pub fn threshold(&self, mode: &Mode) -> Option<f64> {
         match mode {
             Mode::Frozen(cut) => Some(cut.phi_max.max(self.failure_strain)),
             Mode::Envelope => None,
@@ -101,10 +128,13 @@ impl Progressive {
     }
 
     /// (s', ds'/dphi, taut area fraction, broken fraction) at phi in `mode`.
-    fn evaluate(&self, phi: f64, mode: Mode) -> (f64, f64, f64, f64) {
+    fn evaluate(&self, phi: f64, mode: &Mode) -> (f64, f64, f64, f64) {
+        if let Some(d) = &self.distributed {
+            return self.evaluate_distributed(d, phi, mode);
+        }
         let r = &self.recruited;
         let cut = match mode {
-            Mode::Frozen(cut) => cut,
+            Mode::Frozen(cut) => cut.clone(),
             Mode::Envelope => match self.frozen(phi) {
                 Mode::Frozen(cut) => cut,
                 Mode::Envelope => unreachable!("`frozen` is frozen"),
@@ -133,7 +163,7 @@ impl Progressive {
             let (s, ds) = r.sums(phi, y, sums);
             (s, ds, sums.f)
         };
-        if mode == Mode::Envelope && cut.x < r.panels.x_top() {
+        if *mode == Mode::Envelope && cut.x < r.panels.x_top() {
             let density = r.population.distribution.density(cut.x);
             dsf -= r.c_f * density * (self.failure_strain + r.kappa * cut.x) / (1.0 + self.failure_strain);
         }
@@ -141,13 +171,13 @@ impl Progressive {
     }
 
     /// (s', ds'/dphi) at phi in `mode`.
-    pub fn stress_and_slope_in(&self, phi: f64, mode: Mode) -> (f64, f64) {
+    pub fn stress_and_slope_in(&self, phi: f64, mode: &Mode) -> (f64, f64) {
         let (s, ds, _, _) = self.evaluate(phi, mode);
         (s, ds)
     }
 
     /// The fibril and matrix parts, taut and broken fractions at phi in `mode`.
-    pub fn components_in(&self, phi: f64, mode: Mode) -> Components {
+    pub fn components_in(&self, phi: f64, mode: &Mode) -> Components {
         let (s, _, taut, broken) = self.evaluate(phi, mode);
         let s_m = (1.0 - self.recruited.c_f) * self.recruited.matrix.stress(phi);
         Components {
@@ -169,44 +199,87 @@ impl Progressive {
 
     /// s_env(phi).
     pub fn envelope_stress(&self, phi: f64) -> f64 {
-        self.stress_and_slope_in(phi, Mode::Envelope).0
+        self.stress_and_slope_in(phi, &Mode::Envelope).0
     }
 
+    /// The fold over the critical stretch's quantiles x (phi = eps_f + (1 + eps_f) x, the least
+    /// failure strain's cut at x), then, for a distributed failure strain, over its quantiles e
+    /// beyond (phi = (1 + x_top)(1 + e) - 1: the cut of strain e at the top of the population).
     fn scan_fold(&self) -> Option<f64> {
         let eps = self.failure_strain;
-        let slope = |x: f64| self.stress_and_slope_in(eps + (1.0 + eps) * x, Mode::Envelope).1;
+        let slope = |phi: f64| self.stress_and_slope_in(phi, &Mode::Envelope).1;
         let d = self.recruited.population.distribution.as_ref();
         let top = self.recruited.panels.x_top();
-        let levels = SCAN / 4;
-        let (mut previous, mut q_previous) = (0.0, 0.0);
-        for level in 1..=levels {
-            let q = if level == levels { top } else { super::quantile(d, level as f64 / levels as f64).min(top) };
-            for m in 1..=4 {
-                let x = q_previous + (q - q_previous) * m as f64 / 4.0;
-                if x > previous && slope(x) <= 0.0 {
-                    // Bisection to round-off between the last positive slope and this one.
-                    let (mut lo, mut hi) = (previous, x);
-                    while hi - lo > 4.0 * f64::EPSILON * hi {
-                        let mid = 0.5 * (lo + hi);
-                        if slope(mid) <= 0.0 {
-                            hi = mid;
-                        } else {
-                            lo = mid;
-                        }
-                    }
-                    return Some(eps + (1.0 + eps) * hi);
-                }
-                previous = previous.max(x);
-            }
-            q_previous = q;
+        let x = first_nonpositive(d, top, |x| slope(eps + (1.0 + eps) * x));
+        if let Some(x) = x {
+            return Some(eps + (1.0 + eps) * x);
         }
-        None
+        let g = self.distributed.as_ref()?.law();
+        let e = first_nonpositive(g, super::saturation(g), |e| slope((1.0 + top) * (1.0 + e) - 1.0))?;
+        Some((1.0 + top) * (1.0 + e) - 1.0)
     }
 
     /// The law of a point held in `mode` (for inversion at the muscle end).
     pub fn in_mode(self: &Arc<Self>, mode: Mode) -> InMode {
         InMode { law: self.clone(), mode }
     }
+
+    /// [`Self::evaluate`] with a distributed failure strain: the undamaged law less the broken
+    /// population's part, c_f [(J - J_max) m1 + me + kappa ((J - 1)(m0_total - m0) + mu)] with the
+    /// moments up to y = min(phi, x_top) ([`distributed`]); on the envelope J_max = J, every broken
+    /// fibril is taut, and the slope also loses c_f D (the fibrils breaking as J_max rises).
+    fn evaluate_distributed(&self, d: &Distributed, phi: f64, mode: &Mode) -> (f64, f64, f64, f64) {
+        let r = &self.recruited;
+        let (sf, dsf, taut) = r.fibrils(phi);
+        let (sm, dsm) = r.matrix.stress_and_slope_with(phi, 1.0 / (1.0 + phi));
+        let w = 1.0 - r.c_f;
+        let eps = self.failure_strain;
+        let (sb, dsb, taut_b, broken) = match mode {
+            Mode::Frozen(Cut { phi_max, broken: Some(table), .. }) => {
+                let [m0, m1, mu, me] = d.up_to(&r.population, *phi_max, table, phi.min(r.panels.x_top()));
+                let total = Distributed::broken(table);
+                let kappa = r.kappa * (phi * (total - m0) + mu);
+                ((phi - phi_max) * m1 + me + kappa, m1 + r.kappa * (total - m0), m0, total)
+            }
+            Mode::Frozen(_) => (0.0, 0.0, 0.0, 0.0),
+            Mode::Envelope if phi <= eps => (0.0, 0.0, 0.0, 0.0),
+            Mode::Envelope => {
+                let top = ((phi - eps) / (1.0 + eps)).min(r.panels.x_top());
+                let [m0, m1, mu, me, slope] = d.totals(&r.population, phi, r.kappa, top);
+                (me + r.kappa * mu, m1 + slope, m0, m0)
+            }
+        };
+        (sf - r.c_f * sb + w * sm, dsf - r.c_f * dsb + w * dsm, taut - taut_b, broken)
+    }
+}
+
+/// The first x in (0, top] where `slope` is zero or below, by a scan over the quantiles of `d` and
+/// bisection to round-off (module documentation).
+fn first_nonpositive(d: &dyn CriticalStretch, top: f64, slope: impl Fn(f64) -> f64) -> Option<f64> {
+    let levels = SCAN / 4;
+    let (mut previous, mut q_previous) = (0.0, 0.0);
+    for level in 1..=levels {
+        let q = if level == levels { top } else { super::quantile(d, level as f64 / levels as f64).min(top) };
+        for m in 1..=4 {
+            let x = q_previous + (q - q_previous) * m as f64 / 4.0;
+            if x > previous && slope(x) <= 0.0 {
+                // Bisection to round-off between the last positive slope and this one.
+                let (mut lo, mut hi) = (previous, x);
+                while hi - lo > 4.0 * f64::EPSILON * hi {
+                    let mid = 0.5 * (lo + hi);
+                    if slope(mid) <= 0.0 {
+                        hi = mid;
+                    } else {
+                        lo = mid;
+                    }
+                }
+                return Some(hi);
+            }
+            previous = previous.max(x);
+        }
+        q_previous = q;
+    }
+    None
 }
 
 /// [`Progressive`] in one mode, as a stress law.
@@ -226,10 +299,10 @@ impl StressLaw for InMode {
         self.stress_and_slope(phi).1
     }
     fn stress_and_slope(&self, phi: f64) -> (f64, f64) {
-        self.law.stress_and_slope_in(phi, self.mode)
+        self.law.stress_and_slope_in(phi, &self.mode)
     }
     fn components(&self, phi: f64) -> Option<Components> {
-        Some(self.law.components_in(phi, self.mode))
+        Some(self.law.components_in(phi, &self.mode))
     }
     fn phi_c(&self) -> Option<f64> {
         self.law.recruited.phi_c()

@@ -18,7 +18,7 @@ const POINTS: usize = 20;
 
 /// Nodes and weights of the POINTS-point Gauss-Legendre rule on [-1, 1] (Newton on P_n from the
 /// Chebyshev guesses, to round-off).
-fn rule() -> &'static [(f64, f64); POINTS] {
+pub(super) fn rule() -> &'static [(f64, f64); POINTS] {
     static RULE: OnceLock<[(f64, f64); POINTS]> = OnceLock::new();
     RULE.get_or_init(|| {
         let n = POINTS;

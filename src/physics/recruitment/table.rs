@@ -39,6 +39,9 @@ impl CriticalStretch for Table {
     fn kinks(&self) -> Vec<f64> {
         self.x.clone()
     }
+    fn x_min(&self) -> f64 {
+        self.x[self.f.iter().rposition(|&f| f == 0.0).unwrap_or(0)]
+    }
 }
 
 /// Rows already read (the scene reads the file): at least two, stretches from 1 strictly
@@ -52,18 +55,19 @@ pub(super) fn build(given: &Given) -> Result<Arc<dyn CriticalStretch>, Invalid> 
     for (i, pair) in rows.windows(2).enumerate() {
         let row = i + 3; // the header is line 1
         if pair[1].0 <= pair[0].0 {
-            return Err(bad(format!("line {row}: critical stretches must be strictly increasing")));
+            return Err(bad(format!("line {row}: {} must be strictly increasing", given.variable.many)));
         }
         if pair[1].1 < pair[0].1 {
             return Err(bad(format!("line {row}: fraction must not decrease")));
         }
     }
     let (first, last) = (rows[0], rows[rows.len() - 1]);
-    if first.0 < 1.0 || first.1 != 0.0 || last.1 != 1.0 {
+    let (column, offset) = (given.variable.column, given.variable.offset);
+    if first.0 < offset || first.1 != 0.0 || last.1 != 1.0 {
         return Err(bad(format!(
-            "the first row must have critical_stretch >= 1 and fraction 0, the last fraction 1 (found {},{} and {},{})",
+            "the first row must have {column} >= {offset} and fraction 0, the last fraction 1 (found {},{} and {},{})",
             first.0, first.1, last.0, last.1
         )));
     }
-    Ok(Arc::new(Table { x: rows.iter().map(|r| r.0 - 1.0).collect(), f: rows.iter().map(|r| r.1).collect() }))
+    Ok(Arc::new(Table { x: rows.iter().map(|r| r.0 - offset).collect(), f: rows.iter().map(|r| r.1).collect() }))
 }

@@ -41,8 +41,8 @@ impl CriticalStretch for Triangular {
 }
 
 pub(super) fn build(given: &Given) -> Result<Arc<dyn CriticalStretch>, Invalid> {
-    let lambda_max = given.need("lambda_max", |v| v > 1.0, "a critical stretch above 1")?;
-    let mode =
-        given.need("mode", |v| (1.0..=lambda_max).contains(&v), &format!("in [1, lambda_max = {lambda_max}]"))?;
-    Ok(Arc::new(Triangular { x_max: lambda_max - 1.0, mode: mode - 1.0 }))
+    let (key, offset) = (given.variable.max_key, given.variable.offset);
+    let top = given.need(key, |v| v > offset, given.variable.one)?;
+    let mode = given.need("mode", |v| (offset..=top).contains(&v), &format!("in [{offset}, {key} = {top}]"))?;
+    Ok(Arc::new(Triangular { x_max: top - offset, mode: mode - offset }))
 }

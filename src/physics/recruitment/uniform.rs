@@ -25,6 +25,5 @@ impl CriticalStretch for Uniform {
 }
 
 pub(super) fn build(given: &Given) -> Result<Arc<dyn CriticalStretch>, Invalid> {
-    let lambda_max = given.need("lambda_max", |v| v > 1.0, "a critical stretch above 1")?;
-    Ok(Arc::new(Uniform { x_max: lambda_max - 1.0 }))
+    Ok(Arc::new(Uniform { x_max: given.need_x(given.variable.max_key)? }))
 }

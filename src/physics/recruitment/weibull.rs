@@ -33,7 +33,7 @@ impl CriticalStretch for Weibull {
 
 pub(super) fn build(given: &Given) -> Result<Arc<dyn CriticalStretch>, Invalid> {
     let shape = given.need("shape", |v| (super::MIN_SHAPE..=super::MAX_SHAPE).contains(&v), super::SHAPE_RANGE)?;
-    let scale = given.need("scale", |v| v > 1.0, "a critical stretch above 1")? - 1.0;
+    let scale = given.need_x("scale")?;
     let x_max = given.truncation()?;
     Ok(Arc::new(Weibull { shape, scale, truncation: Truncation::new(|x| cdf(shape, scale, x), x_max) }))
 }

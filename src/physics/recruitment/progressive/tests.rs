@@ -57,10 +57,10 @@ fn frozen_and_envelope_laws_match_the_uniform_closed_forms() {
         for phi in [-0.01, 0.0, 0.005, 0.02, 0.031, 0.05, 0.065, 0.1] {
             let j = 1.0 + phi;
             let expected = uniform_fibrils(j, lo, l) + matrix(j).0;
-            let (s, _) = law.stress_and_slope_in(phi, frozen);
+            let (s, _) = law.stress_and_slope_in(phi, &frozen);
             // Both forms subtract terms of c_f/(l - 1) J ln(b/lo) ~ 0.3: 30 of their ulps.
             assert!(close(s, expected, 2e-15), "phi_max={phi_max} phi={phi}: {s} vs {expected}");
-            let broken = law.components_in(phi, frozen).broken;
+            let broken = law.components_in(phi, &frozen).broken;
             let expected_broken = ((lo - 1.0) / (l - 1.0)).clamp(0.0, 1.0);
             // (lo - 1 from lo loses 4 bits.)
             assert!(close(broken, expected_broken, 1e-14), "{broken} vs {expected_broken}");
@@ -68,7 +68,7 @@ fn frozen_and_envelope_laws_match_the_uniform_closed_forms() {
     }
     for phi in [0.0, 0.01, 0.02, 0.03, 0.05, 0.06, 0.07, 0.08, 0.09, 0.1] {
         let j = 1.0 + phi;
-        let (s, _) = law.stress_and_slope_in(phi, Mode::Envelope);
+        let (s, _) = law.stress_and_slope_in(phi, &Mode::Envelope);
         let expected = uniform_fibrils(j, j / (1.0 + eps), l) + matrix(j).0;
         assert!(close(s, expected, 2e-15), "envelope phi={phi}: {s} vs {expected}");
         // On [1 + eps, l] the fibril part is linear: c_f J/(l - 1) [ln(1 + eps) - eps/(1 + eps)].
@@ -103,7 +103,7 @@ fn the_envelope_slope_and_its_fold_match_the_closed_form() {
     for phi in [0.061, 0.065, 0.07, 0.075] {
         let j = 1.0 + phi;
         let expected = C_F / (l - 1.0) * ((l * (1.0 + eps) / j).ln() - eps / (1.0 + eps)) + matrix(j).1;
-        let slope = law.stress_and_slope_in(phi, Mode::Envelope).1;
+        let slope = law.stress_and_slope_in(phi, &Mode::Envelope).1;
         assert!(close(slope, expected, 1e-13), "phi={phi}: {slope} vs {expected}");
     }
     let fold = law.fold().expect("uniform recruitment with a small matrix softens beyond lambda_max");
@@ -143,15 +143,15 @@ fn slopes_are_the_derivatives_of_the_stresses_in_both_modes() {
             let law = progressive(d.clone(), kappa, 0.015);
             // Points off the kinks (lambda_c = 1, the rows, lambda_max, the cut).
             for phi in [0.004, 0.013, 0.022, 0.027, 0.036, 0.044, 0.057, 0.083] {
-                let env = central_difference(|p| law.stress_and_slope_in(p, Mode::Envelope).0, phi);
-                let slope = law.stress_and_slope_in(phi, Mode::Envelope).1;
+                let env = central_difference(|p| law.stress_and_slope_in(p, &Mode::Envelope).0, phi);
+                let slope = law.stress_and_slope_in(phi, &Mode::Envelope).1;
                 assert!(
                     close(slope, env, 1e-7 * env.abs().max(1e-3)),
                     "case {n} kappa {kappa} env phi={phi}: {slope} vs {env}"
                 );
                 let frozen = law.frozen(0.041);
-                let fd = central_difference(|p| law.stress_and_slope_in(p, frozen).0, phi);
-                let slope = law.stress_and_slope_in(phi, frozen).1;
+                let fd = central_difference(|p| law.stress_and_slope_in(p, &frozen).0, phi);
+                let slope = law.stress_and_slope_in(phi, &frozen).1;
                 assert!(
                     close(slope, fd, 1e-7 * fd.abs().max(1e-3)),
                     "case {n} kappa {kappa} frozen phi={phi}: {slope} vs {fd}"
@@ -160,8 +160,8 @@ fn slopes_are_the_derivatives_of_the_stresses_in_both_modes() {
             // A point frozen at phi_max has the envelope's stress there: continuous at a freeze.
             for phi_max in [0.01, 0.03, 0.05] {
                 let (a, b) = (
-                    law.stress_and_slope_in(phi_max, law.frozen(phi_max)),
-                    law.stress_and_slope_in(phi_max, Mode::Envelope),
+                    law.stress_and_slope_in(phi_max, &law.frozen(phi_max)),
+                    law.stress_and_slope_in(phi_max, &Mode::Envelope),
                 );
                 assert!(close(a.0, b.0, 1e-17), "case {n}: {a:?} {b:?}");
                 // Frozen, the law is stiffer than the envelope (nothing more breaks).
@@ -183,12 +183,245 @@ fn a_failure_strain_never_reached_is_the_undamaged_law() {
         let law = progressive(Arc::new(paper::Paper::new(0.29)), kappa, 1e6);
         for phi in [-0.1f64, 0.0, 1e-9, 0.01, 0.04, 0.2] {
             for mode in [Mode::Envelope, law.frozen(phi.max(0.0))] {
-                let (a, b) = (law.stress_and_slope_in(phi, mode), undamaged.stress_and_slope(phi));
+                let (a, b) = (law.stress_and_slope_in(phi, &mode), undamaged.stress_and_slope(phi));
                 assert_eq!((a.0.to_bits(), a.1.to_bits()), (b.0.to_bits(), b.1.to_bits()), "phi={phi}");
-                assert_eq!(law.components_in(phi, mode).broken, 0.0);
+                assert_eq!(law.components_in(phi, &mode).broken, 0.0);
             }
         }
         // It does soften at J = 1 + 10^6, where each fibril breaking drops a stress of 10^6 E_f.
         assert!(law.fold().is_some_and(|f| f >= 1e6));
     }
+}
+
+/// A distribution of failure strain (in the strain itself) from its parameters.
+fn strain(name: &str, pairs: &[(&str, f64)], rows: Option<Vec<(f64, f64)>>) -> Arc<dyn super::super::CriticalStretch> {
+    let values = pairs.iter().map(|&(k, v)| (k.to_string(), v)).collect();
+    let name = DISTRIBUTIONS.iter().find(|d| d.name == name).unwrap().name;
+    Recruitment { distribution: name, values, rows: rows.map(Into::into) }.failure_strain().unwrap()
+}
+
+fn distributed(
+    f: Arc<dyn super::super::CriticalStretch>,
+    g: Arc<dyn super::super::CriticalStretch>,
+    kappa: f64,
+) -> Arc<Progressive> {
+    let matrix = NeoHookeanCoefficients::new(E_M, NU);
+    Arc::new(Progressive::distributed(C_F, matrix, Population::new(f, None), kappa, g))
+}
+
+/// Pairs (critical stretch, failure strain) of distributions, smooth and with kinks, bounded and not.
+fn distributed_cases() -> Vec<(String, Arc<dyn super::super::CriticalStretch>, Arc<dyn super::super::CriticalStretch>)>
+{
+    let weibull = Recruitment {
+        distribution: "weibull",
+        values: vec![("shape".into(), 2.0), ("scale".into(), 1.03)],
+        rows: None,
+    }
+    .distribution(0.29)
+    .unwrap();
+    let triangular = Recruitment {
+        distribution: "triangular",
+        values: vec![("lambda_max".into(), 1.08), ("mode".into(), 1.08)],
+        rows: None,
+    }
+    .distribution(0.29)
+    .unwrap();
+    vec![
+        ("uniform F, weibull G".into(), uniform(1.06), strain("weibull", &[("shape", 3.0), ("scale", 0.03)], None)),
+        ("uniform F, uniform G".into(), uniform(1.06), strain("uniform", &[("max", 0.05)], None)),
+        ("weibull F, gamma G".into(), weibull, strain("gamma", &[("shape", 4.0), ("scale", 0.008)], None)),
+        (
+            "triangular F, table G".into(),
+            triangular.clone(),
+            strain("table", &[], Some(vec![(0.01, 0.0), (0.02, 0.3), (0.04, 1.0)])),
+        ),
+        (
+            "triangular F, lognormal G".into(),
+            triangular,
+            strain("lognormal", &[("shape", 0.3), ("scale", 0.03), ("max", 0.06)], None),
+        ),
+    ]
+}
+
+/// int_a^b h by composite Simpson on n (even) intervals: independent of the law's panels. The ends
+/// are taken a hair inside (a density jumps at its support's end, and is one-sided there).
+fn simpson(h: impl Fn(f64) -> f64, a: f64, b: f64, n: usize) -> f64 {
+    if b <= a {
+        return 0.0;
+    }
+    let h = |x: f64| h(x.clamp(a + 1e-12 * (b - a), b - 1e-12 * (b - a)));
+    let dx = (b - a) / n as f64;
+    let inner: f64 = (1..n).map(|i| if i % 2 == 1 { 4.0 } else { 2.0 } * h(a + i as f64 * dx)).sum();
+    (h(a) + h(b) + inner) * dx / 3.0
+}
+
+/// The frozen law from its definition: each fibril of critical stretch 1 + u intact with
+/// probability 1 - G((phi_max - u)/(1 + u)), carrying J/(1 + u) - 1 when taut, kappa (J - 1) while
+/// crimped and kappa u once taut; by Simpson over u on pieces split at `kinks` (the distributions').
+/// Returns (s', intact fraction).
+fn frozen_by_definition(
+    f: &dyn super::super::CriticalStretch,
+    g: &dyn super::super::CriticalStretch,
+    kappa: f64,
+    phi: f64,
+    phi_max: f64,
+    kinks: &[f64],
+) -> (f64, f64) {
+    // (G is 0 at negative strains: the fibrils not stretched to their critical stretch.)
+    let intact = |u: f64| 1.0 - g.cdf(((phi_max - u) / (1.0 + u)).max(0.0));
+    let top = if f.x_max().is_finite() { f.x_max() } else { 0.5 };
+    let y = phi.clamp(0.0, top);
+    let mut ends: Vec<f64> = vec![0.0, y, top];
+    ends.extend(kinks.iter().copied().filter(|&k| k > 0.0 && k < top));
+    ends.sort_by(f64::total_cmp);
+    let pieces = |h: &dyn Fn(f64) -> f64, lo: f64, hi: f64| -> f64 {
+        ends.windows(2).map(|w| simpson(h, w[0].max(lo), w[1].min(hi), 20_000)).sum()
+    };
+    let taut = |u: f64| ((1.0 + phi) / (1.0 + u) - 1.0 + kappa * u) * intact(u) * f.density(u);
+    let crimped = |u: f64| kappa * phi * intact(u) * f.density(u);
+    let s_f = pieces(&taut, 0.0, y) + pieces(&crimped, y, top);
+    let all = pieces(&|u| intact(u) * f.density(u), 0.0, top);
+    (C_F * s_f + matrix(1.0 + phi).0, all)
+}
+
+#[test]
+fn the_distributed_frozen_law_is_its_definition() {
+    for (name, f, g) in distributed_cases() {
+        let mut kinks = f.kinks();
+        kinks.push(0.01 / 1.01);
+        for kappa in [0.0, 0.02] {
+            let law = distributed(f.clone(), g.clone(), kappa);
+            for phi_max in [0.015, 0.035, 0.06, 0.09] {
+                let frozen = law.frozen(phi_max);
+                // G's kinks, mapped to critical stretch: (phi_max - e)/(1 + e).
+                let mut kinks = kinks.clone();
+                kinks.extend(g.kinks().iter().chain([g.x_max(), 0.0].iter()).map(|&e| (phi_max - e) / (1.0 + e)));
+                for phi in [-0.01, 0.004, 0.012, phi_max * 0.7, phi_max, phi_max + 0.003] {
+                    let (expected, intact) = frozen_by_definition(f.as_ref(), g.as_ref(), kappa, phi, phi_max, &kinks);
+                    let (s, _) = law.stress_and_slope_in(phi, &frozen);
+                    // Simpson's error on 20,000 intervals a piece (the densities' kinks are piece
+                    // ends): below 1e-12 of the stress.
+                    assert!(
+                        close(s, expected, 1e-12 * expected.abs().max(1e-6)),
+                        "{name} kappa {kappa} phi_max {phi_max} phi {phi}: {s} vs {expected}"
+                    );
+                    let broken = law.components_in(phi, &frozen).broken;
+                    assert!(
+                        close(broken, 1.0 - intact, 1e-12),
+                        "{name} {phi_max}: broken {broken} vs {}",
+                        1.0 - intact
+                    );
+                }
+                // On the envelope at phi_max, the frozen law's value.
+                let env = law.stress_and_slope_in(phi_max, &Mode::Envelope);
+                let at = law.stress_and_slope_in(phi_max, &frozen);
+                assert!(close(env.0, at.0, 1e-15), "{name}: {env:?} vs {at:?}");
+                // Frozen, nothing more breaks: stiffer than the envelope.
+                assert!(at.1 >= env.1, "{name}: {env:?} vs {at:?}");
+            }
+        }
+    }
+}
+
+#[test]
+fn distributed_slopes_are_the_derivatives_in_j_and_j_max() {
+    for (name, f, g) in distributed_cases() {
+        for kappa in [0.0, 0.02] {
+            let law = distributed(f.clone(), g.clone(), kappa);
+            for phi in [0.013, 0.027, 0.044, 0.057, 0.083] {
+                let env = central_difference(|p| law.stress_and_slope_in(p, &Mode::Envelope).0, phi);
+                let slope = law.stress_and_slope_in(phi, &Mode::Envelope).1;
+                assert!(
+                    close(slope, env, 1e-7 * env.abs().max(1e-3)),
+                    "{name} kappa {kappa} env phi={phi}: {slope} vs {env}"
+                );
+                // ds_env/dJ = ds/dJ + ds/dJ_max at J = J_max: the frozen slope, and the difference
+                // of frozen laws in J_max.
+                let frozen = law.frozen(phi);
+                let in_j = law.stress_and_slope_in(phi, &frozen).1;
+                let fd_j = central_difference(|p| law.stress_and_slope_in(p, &frozen).0, phi * 0.999);
+                let at_999 = law.stress_and_slope_in(phi * 0.999, &frozen).1;
+                assert!(close(at_999, fd_j, 1e-7 * fd_j.abs().max(1e-3)), "{name} frozen: {at_999} vs {fd_j}");
+                let in_j_max = central_difference(|m| law.stress_and_slope_in(phi, &law.frozen(m)).0, phi);
+                assert!(
+                    close(slope, in_j + in_j_max, 1e-7 * slope.abs().max(1e-3)),
+                    "{name} kappa {kappa} phi={phi}: {slope} vs {in_j} + {in_j_max}"
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn the_distributed_frozen_law_increases_and_breaking_only_grows_with_j_max() {
+    for (name, f, g) in distributed_cases() {
+        let law = distributed(f.clone(), g.clone(), 0.0);
+        let mut broken_before = 0.0;
+        for k in 1..=40 {
+            let phi_max = 0.0025 * k as f64;
+            let frozen = law.frozen(phi_max);
+            let broken = law.components_in(0.0, &frozen).broken;
+            assert!(broken >= broken_before, "{name}: {broken} < {broken_before} at phi_max {phi_max}");
+            broken_before = broken;
+            let mut last = f64::NEG_INFINITY;
+            for i in 0..=200 {
+                let phi = -0.01 + i as f64 * (phi_max + 0.02) / 200.0;
+                let (s, ds) = law.stress_and_slope_in(phi, &frozen);
+                assert!(s > last && ds > 0.0, "{name} phi_max {phi_max} phi {phi}: {s} <= {last} or slope {ds}");
+                last = s;
+            }
+        }
+    }
+}
+
+/// G uniform on [eps - w, eps + w] (a table) tends to the single failure strain eps. Only the
+/// fibrils of critical stretch in [J_max/(1 + eps + w), J_max/(1 + eps - w)] can differ, a fraction
+/// at most f_max J_max 2w/(1 + eps - w)^2, each carrying at most J (1 + eps + w)/J_max - 1 (+ kappa
+/// times its x): the stresses differ by at most c_f times their product.
+#[test]
+fn a_narrow_distribution_of_failure_strain_tends_to_the_single_value() {
+    let (l, eps, kappa) = (1.06, 0.02, 0.02);
+    let single = Arc::new(Progressive::new(
+        C_F,
+        NeoHookeanCoefficients::new(E_M, NU),
+        Population::new(uniform(l), None),
+        kappa,
+        eps,
+    ));
+    let mut slope_errors = Vec::new();
+    for w in [4e-3, 1e-3, 2.5e-4] {
+        let g = strain("table", &[], Some(vec![(eps - w, 0.0), (eps + w, 1.0)]));
+        let law = distributed(uniform(l), g, kappa);
+        for phi_max in [0.03, 0.05, 0.07] {
+            let j_max = 1.0 + phi_max;
+            let band = (1.0 / (l - 1.0)) * j_max * 2.0 * w / (1.0 + eps - w).powi(2);
+            for phi in [0.0, 0.02, 0.04, phi_max] {
+                let j = 1.0 + phi;
+                let carried = (j * (1.0 + eps + w) / j_max - 1.0).max(0.0) + kappa * (l - 1.0);
+                let bound = C_F * band * carried + 1e-15;
+                let (a, b) = (
+                    law.stress_and_slope_in(phi, &law.frozen(phi_max)).0,
+                    single.stress_and_slope_in(phi, &single.frozen(phi_max)).0,
+                );
+                assert!((a - b).abs() <= bound, "w {w} phi_max {phi_max} phi {phi}: {a} vs {b}, bound {bound}");
+            }
+            let (a, b) = (
+                law.stress_and_slope_in(phi_max, &Mode::Envelope),
+                single.stress_and_slope_in(phi_max, &Mode::Envelope),
+            );
+            let bound = C_F * band * ((1.0 + eps + w) - 1.0 + kappa * (l - 1.0));
+            assert!((a.0 - b.0).abs() <= bound, "w {w} envelope {phi_max}: {a:?} vs {b:?}");
+            slope_errors.push((a.1 - b.1).abs() / b.1.abs());
+        }
+    }
+    // The envelope slope's error falls with the width (at least threefold for each fourfold).
+    for k in 0..3 {
+        assert!(slope_errors[k + 3] < slope_errors[k] / 3.0 + 1e-12, "{slope_errors:?}");
+        assert!(slope_errors[k + 6] < 1e-3, "{slope_errors:?}");
+    }
+    // The fold, too: the narrow law softens next to the single value's closed-form fold.
+    let g = strain("table", &[], Some(vec![(eps - 2.5e-4, 0.0), (eps + 2.5e-4, 1.0)]));
+    let fold = distributed(uniform(l), g, 0.0).fold().unwrap();
+    let expected = uniform_fold(l, eps);
+    assert!((fold - expected).abs() < 1e-3, "{fold} vs {expected}");
 }
