@@ -389,6 +389,31 @@ fn bad_fibril_keys_are_one_clear_line_with_status_2() {
             "[material.breaking] failure_strain: 0.0 is not allowed: must be a finite strain > 0",
         ),
         (
+            "failure strain a crimp-profile law",
+            with("[material.breaking]\nfailure_strain = { distribution = \"paper\" }"),
+            "[material.breaking] failure_strain.distribution: \"paper\" is not allowed: must be \"uniform\", \"triangular\", \"weibull\", \"lognormal\", \"gamma\" or \"table\"",
+        ),
+        (
+            "failure strain's lambda_max",
+            with("[material.breaking]\nfailure_strain = { distribution = \"uniform\", lambda_max = 1.05 }"),
+            "[material.breaking] failure_strain.lambda_max: not used by distribution \"uniform\" (which takes max)",
+        ),
+        (
+            "failure strain's scale a stretch",
+            with("[material.breaking]\nfailure_strain = { distribution = \"weibull\", shape = 4.0, scale = -0.03 }"),
+            "[material.breaking] failure_strain.scale: -0.03 is not allowed: must be a strain above 0",
+        ),
+        (
+            "failure strain's mode above max",
+            with("[material.breaking]\nfailure_strain = { distribution = \"triangular\", max = 0.05, mode = 0.06 }"),
+            "[material.breaking] failure_strain.mode: 0.06 is not allowed: must be in [0, max = 0.05]",
+        ),
+        (
+            "failure strain's table in stretches",
+            with("[material.breaking]\nfailure_strain = { distribution = \"table\", file = \"short.csv\" }"),
+            "[material.breaking] failure_strain.file: short.csv: the columns must be failure_strain,fraction (found critical_stretch,fraction)",
+        ),
+        (
             "progressive with static damage",
             with("[material.breaking]\nfailure_strain = 0.04\nbroken = { fraction = 0.2, which = \"uniform\" }"),
             "[material.breaking] failure_strain: not available with broken",

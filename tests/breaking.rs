@@ -70,6 +70,58 @@ fn the_broken_fraction_never_decreases_and_follows_the_largest_strain() {
     }
 }
 
+/// int_a^b h by composite Simpson on 20,000 intervals.
+fn simpson(h: impl Fn(f64) -> f64, a: f64, b: f64) -> f64 {
+    let n = 20_000;
+    let dx = (b - a) / n as f64;
+    let inner: f64 = (1..n).map(|i| if i % 2 == 1 { 4.0 } else { 2.0 } * h(a + i as f64 * dx)).sum();
+    (h(a) + h(b) + inner) * dx / 3.0
+}
+
+/// The broken fraction at J_max = 1 + phi_max from its definition, for the triangular critical
+/// stretch (density 2x/0.08^2 on [0, 0.08]) and failure strains Weibull(4, 0.035), independent of
+/// it: int G((phi_max - x)/(1 + x)) dF(x) over the stretched fibrils x < phi_max.
+fn weibull_broken(phi_max: f64) -> f64 {
+    let g = |e: f64| if e <= 0.0 { 0.0 } else { -(-(e / 0.035).powi(4)).exp_m1() };
+    simpson(|x| g((phi_max - x) / (1.0 + x)) * 2.0 * x / 0.0064, 0.0, phi_max.clamp(0.0, 0.08))
+}
+
+#[test]
+fn a_distributed_failure_strain_breaks_monotonically_by_its_definition() {
+    let breaking = "[material.breaking]\nfailure_strain = { distribution = \"weibull\", shape = 4.0, scale = 0.035 }";
+    for method in ["ida", "cvode"] {
+        let results = tendon::run(&scene(&cyclic(breaking, method)));
+        assert!(results.completed(), "{method}: {:?}", results.models[0].status);
+        let run = &results.models[0];
+        let fields = run.fields.as_ref().unwrap();
+        let (z, phi, broken, intact) = (
+            fields.column("Z").unwrap(),
+            fields.column("phi").unwrap(),
+            fields.column("broken_fraction").unwrap(),
+            fields.column("intact_fraction").unwrap(),
+        );
+        let mut points: BTreeMap<u64, (f64, f64)> = BTreeMap::new();
+        for k in 0..z.len() {
+            let (phi_max, last) = points.entry(z[k].to_bits()).or_insert((0.0, 0.0));
+            assert!(broken[k] >= *last, "{method}: Z = {} broke back from {last} to {}", z[k], broken[k]);
+            *phi_max = phi_max.max(phi[k]);
+            // J_max is at least the largest phi written, and the broken fraction increases with it.
+            let lower = weibull_broken(*phi_max);
+            assert!(broken[k] >= lower - 1e-6, "{method}: Z = {}: {} < {lower}", z[k], broken[k]);
+            assert_eq!(broken[k] + intact[k], 1.0);
+            *last = broken[k];
+        }
+        // The muscle end reaches its largest strain at the load's peaks, written at t = 1, 3, 5.
+        let (_, at_muscle) = points[&0f64.to_bits()];
+        let peak = phi.iter().zip(&z).filter(|p| *p.1 == 0.0).map(|p| *p.0).fold(0.0, f64::max);
+        let expected = weibull_broken(peak);
+        assert!((at_muscle - expected).abs() < 1e-6 && at_muscle > 0.2, "{method}: {at_muscle} vs {expected}");
+        // Breaking starts at once: even the bone end has lost some by t = 6, far less than Z = 0.
+        let at_bone = points[&1f64.to_bits()].1;
+        assert!(at_bone > 0.0 && at_bone < 0.05 * at_muscle, "{method}: {at_bone}");
+    }
+}
+
 #[test]
 fn a_failure_strain_never_reached_is_the_unbroken_run() {
     let unbroken = tendon::run(&scene(&cyclic("", "ida")));
@@ -141,4 +193,38 @@ fn a_softening_envelope_stops_the_run_where_and_when_the_closed_form_says() {
     );
     assert!(out.join("fib_fields.csv").exists() && out.join("run.json").exists());
     std::fs::remove_dir_all(&out).ok();
+}
+
+/// softening_stops.toml with the failure strain uniform on [0.02 - w, 0.02 + w] (a table) instead of
+/// 0.02: it too stops at Z = 0, near the single value's closed-form time. Only the fibrils of
+/// critical stretch within J [1/(1.02 + w), 1/(1.02 - w)] can break differently, a fraction at most
+/// J 2w/(1.02 - w)^2/(l - 1) each carrying at most 0.02 + w: the envelopes, so their largest
+/// stresses (the fold's), differ by at most c_f times that, and the ramp takes 280 time units per
+/// unit stress (E_f = 2.8 GPa, 0.01 GPa per unit time).
+#[test]
+fn a_narrow_distributed_failure_strain_stops_where_the_single_value_does() {
+    let w: f64 = 2.5e-4;
+    std::fs::write(
+        common::scene_dir("breaking").join("narrow_failure.csv"),
+        format!("failure_strain,fraction\n{},0\n{},1\n", 0.02 - w, 0.02 + w),
+    )
+    .unwrap();
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenarios/recruitment/ill_posed/softening_stops.toml");
+    let text = std::fs::read_to_string(path).unwrap().replace(
+        "failure_strain = 0.02",
+        "failure_strain = { distribution = \"table\", file = \"narrow_failure.csv\" }",
+    );
+    let text = text.replace("cells = 100", "cells = 40");
+    let t_star = uniform_fold_stress(1.06, 0.02) * 2.8 / 0.01;
+    let j = 1.07;
+    let bound = 280.0 * 0.64 * (j * 2.0 * w / (1.02 - w).powi(2) / 0.06) * (0.02 + w);
+    for method in ["ida", "cvode"] {
+        let results = tendon::run(&scene(&text.replace("[load]", &format!("[solver]\nmethod = \"{method}\"\n[load]"))));
+        match &results.models[0].status {
+            Status::Failed { error: Stop::IllPosed { t, z }, .. } => {
+                assert!((t - t_star).abs() <= bound && *z == 0.0, "{method}: {t} vs {t_star} (bound {bound}), Z = {z}");
+            }
+            other => panic!("{method}: {other:?}"),
+        }
+    }
 }

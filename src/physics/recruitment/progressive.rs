@@ -11,14 +11,22 @@
 //! F_P(y) = F(y) - F_ell, intact fraction 1 - F_ell (0 for y <= x_ell): the general law of the
 //! parent module with them. Nothing breaks before J_max = 1 + eps_f.
 //!
+//! With a distributed failure strain (G, independent of lambda_c) the point keeps, of the fibrils
+//! of critical stretch lambda, the fraction 1 - G(J_max/lambda - 1): the law is the undamaged one
+//! less the broken population's part, from its moments ([`distributed`]); eps_f below is then G's
+//! least value (0 for the unbounded laws: breaking starts at once), and the envelope's slope loses
+//! c_f int (e + kappa x) g(e) dF/lambda (e = J/lambda - 1, g the density of G) instead of the one
+//! term above. A single value is exactly the code path above (its outputs unchanged).
+//!
 //! # Formulation: modes and events, exact to the root-finder's tolerance
 //!
 //! A point is in one of two modes ([`Mode`]):
 //! - *frozen*: J_max is a constant between events, the law is s(J; J_max), a static-damage law
 //!   (increasing in J); its integrals at x_ell are computed once, when it freezes ([`Cut`]);
 //! - *on the envelope*: J = J_max, the law is s_env(J) = s(J; J), whose slope adds the fibrils lost
-//!   as ell grows: ds_env/dJ = ds/dJ - c_f f(x_ell) (eps_f + kappa x_ell)/(1 + eps_f) (f the density
-//!   of critical stretch; each fibril breaking carries eps_f, and kappa x_ell from its crimp).
+//!   as ell grows: ds_env/dJ = ds/dJ + ds/dJ_max = ds/dJ - c_f f(x_ell) (eps_f + kappa x_ell)/(1 +
+//!   eps_f) (f the density of critical stretch; each fibril breaking carries eps_f, and kappa x_ell
+//!   from its crimp).
 //!
 //! The switches are events located by SUNDIALS' root-finding: a frozen point whose J rises back to
 //! max(J_max, 1 + eps_f) enters the envelope; an envelope point whose dJ/dt falls through zero
@@ -29,7 +37,8 @@
 //!
 //! The envelope can soften: ds_env/dJ <= 0 makes the diffusion problem ill-posed. The first
 //! porosity where that happens above 1 + eps_f ([`Progressive::fold`]) is found once, by a scan of
-//! the envelope slope at 4,096 points spaced by the distribution's quantiles, refined by bisection
+//! the envelope slope at 4,096 points spaced by the distribution's quantiles (for a distributed
+//! failure strain, then 4,096 more beyond, by G's quantiles), refined by bisection
 //! (a softening confined to less than 1/4,096 of the population could pass between the scan's
 //! points; the cells' own root functions are the exact slope and would still catch it).
 //!

@@ -9,18 +9,24 @@
 //!
 //! up to y (a frozen point compressed below U) or in full, and on the envelope the slope term
 //! D = int (e + kappa u) g(e(u)) f(u)/(1 + u) du (g, f the densities; G has no atom, so the ends of
-//! [0, U] add nothing). They are Gauss sums on panels ending at F's kinks and G's (mapped to u),
-//! graded geometrically toward u = 0 (where F starts, ratio from F's width) and in e toward e_0
-//! (where G starts, ratio from G's width), as in [`super::super::quadrature`]; the grading stops
-//! where what is left is below 1e-17 of a lower bound of m0 (G(e(u)) F(u) at 64 points: G(e(u))
-//! decreases in u). A frozen point keeps the cumulative moments at the panel ends ([`Table`]); an
-//! evaluation adds one Gauss rule on the partial panel.
+//! [0, U] add nothing): ds_env/dJ = ds/dJ + ds/dJ_max, the second term -c_f D.
+//!
+//! The moments are Kronrod sums on panels that start at F's kinks and G's (mapped to u), then
+//! adaptively: the panel of largest error estimate (Kronrod 15 against its Gauss 7) is halved until
+//! the estimates sum to 1e-13 of the totals. Unlike the fixed panels of the undamaged law
+//! ([`super::super::quadrature`]) the panels depend on J_max (the integrand does), so the envelope is
+//! a smooth function of J only to the quadrature's error, some (200 x 1e-13)^1.5 ~ 1e-16 of the
+//! moments (the tests check the slopes against finite differences of the stresses). A singular density
+//! at an end (F or G as x^k, k < 1) costs halvings toward it, bounded by `MAX_PANELS`. A frozen
+//! point keeps the cumulative moments at its panel ends ([`Table`], built once when it freezes); an
+//! evaluation adds one Kronrod rule on the partial panel.
 
 use super::super::{CriticalStretch, Population};
 use std::sync::Arc;
 
-/// A bound on the panels of one evaluation (a singular density at an end costs some 60 halvings).
-const MAX_PANELS: usize = 400;
+/// A bound on the panels of one evaluation (a density singular as x^-0.4 at an end costs some 100
+/// halvings; only a density near x^-1 would reach it, and lose digits there).
+const MAX_PANELS: usize = 1000;
 
 /// The Gauss-Kronrod 7-15 pair on [-1, 1] (Piessens et al., QUADPACK): the nodes >= 0 from the
 /// outside in, the odd ones the Gauss nodes.

@@ -209,9 +209,10 @@ fn distributed(
     Arc::new(Progressive::distributed(C_F, matrix, Population::new(f, None), kappa, g))
 }
 
+type Distribution = Arc<dyn super::super::CriticalStretch>;
+
 /// Pairs (critical stretch, failure strain) of distributions, smooth and with kinks, bounded and not.
-fn distributed_cases() -> Vec<(String, Arc<dyn super::super::CriticalStretch>, Arc<dyn super::super::CriticalStretch>)>
-{
+fn distributed_cases() -> Vec<(String, Distribution, Distribution)> {
     let weibull = Recruitment {
         distribution: "weibull",
         values: vec![("shape".into(), 2.0), ("scale".into(), 1.03)],
