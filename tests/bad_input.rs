@@ -419,9 +419,12 @@ fn bad_fibril_keys_are_one_clear_line_with_status_2() {
             "[material.breaking] failure_strain: not available with broken",
         ),
         (
-            "progressive with a profile",
-            with("[material.breaking]\nfailure_strain = 0.04\n[heterogeneity]\nstiffness = 0.5"),
-            "[material.breaking] failure_strain: not available with [heterogeneity]",
+            "progressive under a displacement",
+            with("[material.breaking]\nfailure_strain = 0.04").replace(
+                "kind = \"load-unload\"\ns_star = 0.069\nt1 = 3.0\nt2 = 6.0",
+                "kind = \"ramp-hold-displacement\"\nextension = 0.01\nramp_time = 0.1\nt_end = 6.0",
+            ),
+            "[material.breaking] failure_strain: not available under an applied displacement",
         ),
         (
             "broken profile above 1",

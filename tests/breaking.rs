@@ -228,3 +228,83 @@ fn a_narrow_distributed_failure_strain_stops_where_the_single_value_does() {
         }
     }
 }
+
+/// The triangular envelope (critical stretch triangular on [1, 1.08], mode 1.08, eps_f = 0.03) in
+/// closed form for 1 + eps_f <= J <= 1.08: the fibrils lo = J/(1 + eps_f) <= lambda <= J, density
+/// 2 (lambda - 1)/0.08^2, each carrying J/lambda - 1:
+/// c_f 2/0.08^2 [(J + 1) lambda - J ln lambda - lambda^2/2] from lo to J, plus the matrix's
+/// 2 (1 - c_f) [C_1 (J - 1/J) + D_1 (J - 1)] (NOTES.md).
+fn triangular_envelope(phi: f64) -> f64 {
+    let (c_f, e_m, nu, eps) = (0.64, 0.01, 0.3, 0.03);
+    let j = 1.0 + phi;
+    let lo = (j / (1.0 + eps)).max(1.0);
+    let antiderivative = |l: f64| (j + 1.0) * l - j * l.ln() - l * l / 2.0;
+    let fibrils = if j > 1.0 { c_f * 2.0 / 0.0064 * (antiderivative(j) - antiderivative(lo)) } else { 0.0 };
+    let (c1, d1) = (e_m / (4.0 * (1.0 + nu)), e_m / (6.0 * (1.0 - 2.0 * nu)));
+    fibrils + 2.0 * (1.0 - c_f) * (c1 * (j - 1.0 / j) + d1 * (j - 1.0))
+}
+
+/// scenarios/recruitment/weak_band_breaking.toml: at the steady state (t = 100) each cell carries
+/// s*, so a(Z) s_env(phi) = s* with a the stiffness profile: phi is the closed-form envelope's
+/// inverse there, and the broken fraction F((phi - eps_f)/(1 + eps_f)); the most broken cell is the
+/// weakest.
+#[test]
+fn breaking_in_a_weak_band_follows_the_local_steady_state() {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenarios/recruitment/weak_band_breaking.toml");
+    for method in ["ida", "cvode"] {
+        let overrides = Overrides { method: Some(method.into()), cells: Some(40), ..Overrides::default() };
+        let results = tendon::run(&Scene::from_file(&path, &overrides).unwrap());
+        assert!(results.completed(), "{method}: {:?}", results.models[0].status);
+        let fields = results.models[0].fields.as_ref().unwrap();
+        let (t, z, phi, broken) = (
+            fields.column("t").unwrap(),
+            fields.column("Z").unwrap(),
+            fields.column("phi").unwrap(),
+            fields.column("broken_fraction").unwrap(),
+        );
+        let s_star = 0.008 / 2.8;
+        let mut weakest = (0.0, 0.0);
+        for k in (0..z.len()).filter(|&k| t[k] == 100.0) {
+            // The last cell's value is written at Z = 1 (its centre is 1 - h/2).
+            let zc = z[k].min(1.0 - 0.5 / 40.0);
+            let a = 1.0 - 0.3 * (-(zc - 0.5f64).powi(2) / (2.0 * 0.01)).exp();
+            let (mut lo, mut hi) = (0.03, 0.08);
+            for _ in 0..100 {
+                let mid = 0.5 * (lo + hi);
+                if a * triangular_envelope(mid) < s_star {
+                    lo = mid;
+                } else {
+                    hi = mid;
+                }
+            }
+            // The hold of 99 time units leaves the stress within 1e-10 of s*; what is left is the
+            // integration's error, within rtol |phi| = 5e-8 (rtol 1e-6), and F's slope (at most
+            // 2 x 0.05/0.08^2/1.03 = 15) times that in the broken fraction.
+            assert!((phi[k] - lo).abs() < 1e-7, "{method}: Z = {}: phi {} vs {lo}", z[k], phi[k]);
+            let expected = triangular_cdf((lo - 0.03) / 1.03);
+            assert!((broken[k] - expected).abs() < 1.5e-6, "{method}: Z = {}: {} vs {expected}", z[k], broken[k]);
+            if broken[k] > weakest.1 {
+                weakest = (z[k], broken[k]);
+            }
+        }
+        assert!((weakest.0 - 0.5f64).abs() < 0.02 && weakest.1 > 2.0 * broken[z.len() - 1], "{method}: {weakest:?}");
+    }
+}
+
+/// A tendon uniform in c_f, written as a profile, takes the heterogeneous path (a law and a history
+/// per cell): the same run as the homogeneous one to round-off.
+#[test]
+fn a_uniform_profile_breaks_as_the_homogeneous_tendon() {
+    let breaking = "[material.breaking]\nfailure_strain = 0.03";
+    let homogeneous = tendon::run(&scene(&cyclic(breaking, "ida")));
+    let profiled = tendon::run(&scene(&cyclic(&format!("{breaking}\n[heterogeneity]\nc_f = 0.64"), "ida")));
+    assert!(homogeneous.completed() && profiled.completed());
+    let (a, b) = (homogeneous.models[0].fields.as_ref().unwrap(), profiled.models[0].fields.as_ref().unwrap());
+    for column in ["phi", "broken_fraction"] {
+        let (x, y) = (a.column(column).unwrap(), b.column(column).unwrap());
+        assert_eq!(x.len(), y.len());
+        let worst = x.iter().zip(&y).map(|(p, q)| (p - q).abs()).fold(0.0, f64::max);
+        assert!(worst <= 1e-14, "{column}: {worst}");
+    }
+    assert_eq!(homogeneous.models[0].phases[0].switches, profiled.models[0].phases[0].switches);
+}

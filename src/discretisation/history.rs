@@ -30,7 +30,11 @@ use std::sync::Arc;
 /// The modes of the cells and the muscle end, and what the events found.
 #[derive(Debug, Clone)]
 pub struct History {
+    /// The muscle end's law (the law at Z = 0).
     pub(super) law: Arc<Progressive>,
+    /// Each cell's law (its parameters at its centre; all the same in a homogeneous tendon, and the
+    /// same failure strain everywhere).
+    pub(super) cell_laws: Vec<Arc<Progressive>>,
     pub(super) cells: Vec<Mode>,
     pub(super) boundary: Mode,
     /// The largest boundary value reached (J_max - 1 of the muscle end while on the envelope).
@@ -47,11 +51,13 @@ pub struct History {
 }
 
 impl History {
-    /// Every point at rest and intact.
-    pub fn new(law: Arc<Progressive>, cells: usize, hysteresis: f64) -> Self {
+    /// Every point at rest and intact; `law` the muscle end's, `cell_laws` the cells'.
+    pub fn new(law: Arc<Progressive>, cell_laws: Vec<Arc<Progressive>>, hysteresis: f64) -> Self {
         let rest = law.frozen(0.0);
+        let cells = cell_laws.len();
         Self {
             law,
+            cell_laws,
             cells: vec![rest.clone(); cells],
             boundary: rest,
             boundary_max: 0.0,
@@ -83,9 +89,13 @@ impl History {
         }
     }
 
-    /// The law of a point in `mode`, as a stress law.
-    pub fn law_in_mode(&self, mode: &Mode) -> crate::physics::recruitment::InMode {
-        self.law.in_mode(mode.clone())
+    /// The law of output point k in its mode, as a stress law (k as in [`Self::point_mode`]).
+    pub fn point_law(&self, k: usize) -> crate::physics::recruitment::InMode {
+        let law = match k {
+            0 => &self.law,
+            k => &self.cell_laws[(k - 1).min(self.cells.len() - 1)],
+        };
+        law.in_mode(self.point_mode(k).clone())
     }
 
     /// Where the problem became ill-posed, if it did: (t, Z).
@@ -141,7 +151,7 @@ impl History {
     fn settle_cell(&mut self, i: usize, t: f64, z: f64, phi: f64, rate: f64) {
         match self.cells[i] {
             Mode::Envelope if rate < 0.0 => {
-                self.cells[i] = self.law.frozen(phi);
+                self.cells[i] = self.cell_laws[i].frozen(phi);
                 self.switches += 1;
             }
             Mode::Frozen(_) if phi >= self.threshold(&self.cells[i]).unwrap_or(f64::INFINITY) && rate > 0.0 => {
@@ -154,7 +164,7 @@ impl History {
     fn enter(&mut self, i: usize, t: f64, z: f64, phi: f64) {
         self.cells[i] = Mode::Envelope;
         self.switches += 1;
-        if self.law.stress_and_slope_in(phi, &Mode::Envelope).1 <= 0.0 {
+        if self.cell_laws[i].stress_and_slope_in(phi, &Mode::Envelope).1 <= 0.0 {
             self.soften(t, z);
         }
     }
@@ -162,8 +172,21 @@ impl History {
 
 impl FiniteVolume {
     /// Progressive breaking with `law`, every point intact at rest; `hysteresis` as [`History`]'s.
-    pub fn with_history(mut self, law: Arc<Progressive>, hysteresis: f64) -> Self {
-        self.history = Some(Box::new(History::new(law, self.cells, hysteresis)));
+    pub fn with_history(self, law: Arc<Progressive>, hysteresis: f64) -> Self {
+        let cells = vec![law.clone(); self.cells];
+        self.with_cell_histories(law, cells, hysteresis)
+    }
+
+    /// Progressive breaking in a heterogeneous tendon: `law` at the muscle end, `cell_laws` in the
+    /// cells (they replace the medium's laws; its face factors stay).
+    pub fn with_cell_histories(
+        mut self,
+        law: Arc<Progressive>,
+        cell_laws: Vec<Arc<Progressive>>,
+        hysteresis: f64,
+    ) -> Self {
+        assert_eq!(cell_laws.len(), self.cells, "a law per cell");
+        self.history = Some(Box::new(History::new(law, cell_laws, hysteresis)));
         self
     }
 
@@ -199,11 +222,10 @@ impl FiniteVolume {
         };
         let mut history = self.history.take().expect("matched above");
         let rates = rates.or(computed.as_deref()).expect("given or computed");
-        let law = &history.law;
         for i in 0..n {
             (g[i], g[n + i]) = match history.threshold(&history.cells[i]) {
                 Some(threshold) => (phi[i] - threshold, 1.0),
-                None => (rates[i], law.stress_and_slope_in(phi[i], &Mode::Envelope).1),
+                None => (rates[i], history.cell_laws[i].stress_and_slope_in(phi[i], &Mode::Envelope).1),
             };
         }
         let s_star = match end {
@@ -233,7 +255,7 @@ impl FiniteVolume {
             match (&history.cells[i], found[i]) {
                 (Mode::Frozen(_), 1) => history.enter(i, t, centres[i], phi[i]),
                 (Mode::Envelope, -1) => {
-                    history.cells[i] = history.law.frozen(phi[i]);
+                    history.cells[i] = history.cell_laws[i].frozen(phi[i]);
                     history.switches += 1;
                 }
                 _ => {}
@@ -301,7 +323,7 @@ impl FiniteVolume {
     /// s' and ds'/dphi of cell i at phi, with its history.
     pub fn cell_stress_and_slope(&self, i: usize, phi: f64) -> (f64, f64) {
         match &self.history {
-            Some(h) => h.law.stress_and_slope_in(phi, &h.cells[i]),
+            Some(h) => h.cell_laws[i].stress_and_slope_in(phi, &h.cells[i]),
             None => self.cell_law(i).stress_and_slope(phi),
         }
     }

@@ -220,17 +220,17 @@ impl FiniteVolume {
 
     /// Evaluate s' at every cell and the fluxes at every face (Q_N = 0).
     fn update_fluxes(&mut self, phi_b: f64, end: MuscleEnd, phi: &[f64]) {
-        match &self.medium {
-            None => match self.history.as_deref() {
-                None => self.law.stress_and_slope_into(phi, &mut self.stress, &mut self.slope),
-                Some(h) => {
-                    let cells = phi.iter().zip(&h.cells).zip(self.stress.iter_mut().zip(&mut self.slope));
-                    for ((&p, mode), (s, d)) in cells {
-                        (*s, *d) = h.law.stress_and_slope_in(p, mode);
-                    }
+        match (&self.medium, self.history.as_deref()) {
+            // With progressive breaking each cell's law and mode (a heterogeneous tendon's too).
+            (_, Some(h)) => {
+                let cells =
+                    phi.iter().zip(h.cells.iter().zip(&h.cell_laws)).zip(self.stress.iter_mut().zip(&mut self.slope));
+                for ((&p, (mode, law)), (s, d)) in cells {
+                    (*s, *d) = law.stress_and_slope_in(p, mode);
                 }
-            },
-            Some(medium) => match &medium.common {
+            }
+            (None, None) => self.law.stress_and_slope_into(phi, &mut self.stress, &mut self.slope),
+            (Some(medium), None) => match &medium.common {
                 Some((law, stiffness)) => {
                     law.stress_and_slope_into(phi, &mut self.stress, &mut self.slope);
                     for ((s, d), a) in self.stress.iter_mut().zip(&mut self.slope).zip(stiffness) {

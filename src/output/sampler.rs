@@ -149,7 +149,7 @@ impl Sampler {
     /// A quantity that depends on the local porosity and parameters only (and, with progressive
     /// breaking, on the history of output point `point`).
     fn local(&self, q: Quantity, phi: f64, s_star: f64, at: &Local, point: usize) -> f64 {
-        let in_mode = self.fv.history().map(|h| h.law_in_mode(h.point_mode(point)));
+        let in_mode = self.fv.history().map(|h| h.point_law(point));
         let law = in_mode.as_ref().map_or(at.law.as_ref(), |l| l as &dyn StressLaw);
         let p = &at.parameters;
         match q {

@@ -324,13 +324,25 @@ impl Scene {
     }
 
     /// The model's law with progressive breaking, if its fibrils break (`[material.breaking]
-    /// failure_strain`; validated with a homogeneous tendon).
+    /// failure_strain`).
     pub fn progressive(&self, model: Model) -> Option<Arc<crate::physics::recruitment::Progressive>> {
         let m = &self.material;
         if !model.has_fibrils(m) {
             return None;
         }
         m.fibrils.progressive(m.c_f, m.theta_0, m.e_m, m.nu).expect("fibril parameters are validated")
+    }
+
+    /// [`Self::progressive`] with the parameters at Z (c_f, theta_0 and the stiffness multiplier of
+    /// `[heterogeneity]`; validated at the profiles' extremes, and the law is built as
+    /// `[material]`'s).
+    fn progressive_at(&self, model: Model, z: f64) -> Option<Arc<crate::physics::recruitment::Progressive>> {
+        let m = &self.material;
+        self.progressive(model)?;
+        let p = self.parameters_at(z);
+        let law = m.fibrils.progressive(p.c_f, p.theta_0, m.e_m, m.nu).expect("fibril parameters are validated")?;
+        let law = Arc::try_unwrap(law).expect("a new law");
+        Some(Arc::new(law.with_stiffness(p.stiffness)))
     }
 
     /// The discretisation of this scene for one model, its parameters sampled once.
@@ -348,7 +360,19 @@ impl Scene {
         if self.heterogeneity.scales_one_law() {
             medium = medium.with_common_law(model.law(&self.material), |z| self.parameters_at(z).stiffness);
         }
-        FiniteVolume::heterogeneous(self.law_at(model, 0.0), permeability, medium)
+        let fv = FiniteVolume::heterogeneous(self.law_at(model, 0.0), permeability, medium);
+        match self.progressive_at(model, 0.0) {
+            Some(law) => {
+                let h = 1.0 / self.cells as f64;
+                let cells = (0..self.cells).map(|i| self.progressive_at(model, (i as f64 + 0.5) * h));
+                fv.with_cell_histories(
+                    law,
+                    cells.map(|l| l.expect("as at Z = 0")).collect(),
+                    self.solver.tolerances.atol,
+                )
+            }
+            None => fv,
+        }
     }
 }
 

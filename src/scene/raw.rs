@@ -765,12 +765,6 @@ pub(super) fn parse(text: &str, file: &str, name: &str, overrides: &Overrides) -
                 "not available under an applied displacement: progressive breaking needs a stress-controlled load",
             ));
         }
-        if !heterogeneity.is_uniform() {
-            return Err(c.err(
-                "[material.breaking] failure_strain",
-                "not available with [heterogeneity]: progressive breaking needs a homogeneous tendon",
-            ));
-        }
     }
 
     let solver = solver(&c, &raw.solver, overrides)?;

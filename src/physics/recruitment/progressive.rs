@@ -81,6 +81,8 @@ pub struct Progressive {
     /// eps_f, or G's least value.
     failure_strain: f64,
     distributed: Option<Distributed>,
+    /// A stiffness multiplier along Z ([`crate::physics::Stiffened`]'s), 1 in a homogeneous tendon.
+    stiffness: f64,
     fold: OnceLock<Option<f64>>,
 }
 
@@ -90,7 +92,7 @@ const SCAN: usize = 4096;
 impl Progressive {
     pub fn new(c_f: f64, matrix: NeoHookeanCoefficients, population: Population, kappa: f64, eps_f: f64) -> Self {
         let recruited = Recruited::new(c_f, matrix, population, kappa);
-        Self { recruited, failure_strain: eps_f, distributed: None, fold: OnceLock::new() }
+        Self { recruited, failure_strain: eps_f, distributed: None, stiffness: 1.0, fold: OnceLock::new() }
     }
 
     /// The law whose failure strain has the distribution `g` (in the strain itself).
@@ -103,7 +105,14 @@ impl Progressive {
     ) -> Self {
         let distributed = Distributed::new(g);
         let recruited = Recruited::new(c_f, matrix, population, kappa);
-        Self { recruited, failure_strain: distributed.onset, distributed: Some(distributed), fold: OnceLock::new() }
+        let failure_strain = distributed.onset;
+        Self { recruited, failure_strain, distributed: Some(distributed), stiffness: 1.0, fold: OnceLock::new() }
+    }
+
+    /// The law with every modulus times `a` (stresses times a; strains, fractions and the fold
+    /// unchanged).
+    pub fn with_stiffness(self, a: f64) -> Self {
+        Self { stiffness: a, ..self }
     }
 
     /// The least failure strain: nothing breaks below J = 1 + it.
@@ -182,7 +191,7 @@ impl Progressive {
     /// (s', ds'/dphi) at phi in `mode`.
     pub fn stress_and_slope_in(&self, phi: f64, mode: &Mode) -> (f64, f64) {
         let (s, ds, _, _) = self.evaluate(phi, mode);
-        (s, ds)
+        (self.stiffness * s, self.stiffness * ds)
     }
 
     /// The fibril and matrix parts, taut and broken fractions at phi in `mode`.
@@ -190,8 +199,8 @@ impl Progressive {
         let (s, _, taut, broken) = self.evaluate(phi, mode);
         let s_m = (1.0 - self.recruited.c_f) * self.recruited.matrix.stress(phi);
         Components {
-            s_f: s - s_m,
-            s_m,
+            s_f: self.stiffness * (s - s_m),
+            s_m: self.stiffness * s_m,
             e_f: s - s_m,
             e_m: (1.0 - self.recruited.c_f) * phi,
             r_c: taut.sqrt(),
