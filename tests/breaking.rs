@@ -113,7 +113,7 @@ fn a_distributed_failure_strain_breaks_monotonically_by_its_definition() {
         }
         // The muscle end reaches its largest strain at the load's peaks, written at t = 1, 3, 5.
         let (_, at_muscle) = points[&0f64.to_bits()];
-        let peak = phi.iter().zip(&z).filter(|p| *p.1 == 0.0).map(|p| *p.0).fold(0.0, f64::max);
+        let peak = phi.iter().zip(z).filter(|p| *p.1 == 0.0).map(|p| *p.0).fold(0.0, f64::max);
         let expected = weibull_broken(peak);
         assert!((at_muscle - expected).abs() < 1e-6 && at_muscle > 0.2, "{method}: {at_muscle} vs {expected}");
         // Breaking starts at once: even the bone end has lost some by t = 6, far less than Z = 0.
@@ -303,7 +303,7 @@ fn a_uniform_profile_breaks_as_the_homogeneous_tendon() {
     for column in ["phi", "broken_fraction"] {
         let (x, y) = (a.column(column).unwrap(), b.column(column).unwrap());
         assert_eq!(x.len(), y.len());
-        let worst = x.iter().zip(&y).map(|(p, q)| (p - q).abs()).fold(0.0, f64::max);
+        let worst = x.iter().zip(y).map(|(p, q)| (p - q).abs()).fold(0.0, f64::max);
         assert!(worst <= 1e-14, "{column}: {worst}");
     }
     assert_eq!(homogeneous.models[0].phases[0].switches, profiled.models[0].phases[0].switches);
