@@ -30,43 +30,49 @@ fn triangular_cdf(x: f64) -> f64 {
     (x.max(0.0) / 0.08).min(1.0).powi(2)
 }
 
+/// The cyclic scene with `breaking` on `method`, checked at every row written (in time order): the
+/// broken fraction never decreases, is at least `broken_at` the largest phi written so far (J_max is
+/// at least that, and the broken fraction increases with J_max) and adds up with the intact fraction
+/// to 1. Returns, per output point, the largest phi written and the last broken fraction, and the
+/// run's mode switches.
+fn broken_by_point(breaking: &str, method: &str, broken_at: impl Fn(f64) -> f64) -> (BTreeMap<u64, (f64, f64)>, u64) {
+    let results = tendon::run(&scene(&cyclic(breaking, method)));
+    assert!(results.completed(), "{method}: {:?}", results.models[0].status);
+    let run = &results.models[0];
+    let fields = run.fields.as_ref().unwrap();
+    let (z, phi, broken, intact) = (
+        fields.column("Z").unwrap(),
+        fields.column("phi").unwrap(),
+        fields.column("broken_fraction").unwrap(),
+        fields.column("intact_fraction").unwrap(),
+    );
+    let mut points: BTreeMap<u64, (f64, f64)> = BTreeMap::new();
+    for k in 0..z.len() {
+        let (phi_max, last) = points.entry(z[k].to_bits()).or_insert((0.0, 0.0));
+        assert!(broken[k] >= *last, "{method}: Z = {} broke back from {last} to {}", z[k], broken[k]);
+        *phi_max = phi_max.max(phi[k]);
+        let lower = broken_at(*phi_max);
+        assert!(broken[k] >= lower - 1e-6, "{method}: Z = {}: {} < {lower}", z[k], broken[k]);
+        assert_eq!(broken[k] + intact[k], 1.0);
+        *last = broken[k];
+    }
+    (points, run.phases.iter().map(|p| p.switches.unwrap()).sum())
+}
+
 #[test]
 fn the_broken_fraction_never_decreases_and_follows_the_largest_strain() {
     let eps = 0.03;
     for method in ["ida", "cvode"] {
-        let results = tendon::run(&scene(&cyclic("[material.breaking]\nfailure_strain = 0.03", method)));
-        assert!(results.completed(), "{method}: {:?}", results.models[0].status);
-        let run = &results.models[0];
-        let fields = run.fields.as_ref().unwrap();
-        let (z, phi, broken, intact) = (
-            fields.column("Z").unwrap(),
-            fields.column("phi").unwrap(),
-            fields.column("broken_fraction").unwrap(),
-            fields.column("intact_fraction").unwrap(),
-        );
-        // Rows in time order; per point: the running maximum of phi written so far and the last
-        // broken fraction.
-        let mut points: BTreeMap<u64, (f64, f64)> = BTreeMap::new();
-        for k in 0..z.len() {
-            let (phi_max, last) = points.entry(z[k].to_bits()).or_insert((0.0, 0.0));
-            assert!(broken[k] >= *last, "{method}: Z = {} broke back from {last} to {}", z[k], broken[k]);
-            *phi_max = phi_max.max(phi[k]);
-            // Fibrils with lambda_c < J_max/(1 + eps) are broken, J_max at least the largest written.
-            let lower = triangular_cdf((*phi_max - eps) / (1.0 + eps));
-            assert!(broken[k] >= lower - 1e-6, "{method}: Z = {}: {} < {lower}", z[k], broken[k]);
-            assert_eq!(broken[k] + intact[k], 1.0);
-            *last = broken[k];
-        }
+        // Fibrils with lambda_c < J_max/(1 + eps) are broken.
+        let broken_at = |phi_max: f64| triangular_cdf((phi_max - eps) / (1.0 + eps));
+        let (points, switches) = broken_by_point("[material.breaking]\nfailure_strain = 0.03", method, broken_at);
         // At the muscle end the peak strain is the envelope's inverse of the peak stress: reached at
         // t = 1 and every other peak, so the bound is attained there.
-        let (_, at_muscle) = points[&0f64.to_bits()];
-        let peak = triangular_cdf(
-            (phi.iter().zip(z).filter(|p| *p.1 == 0.0).map(|p| *p.0).fold(0.0, f64::max) - eps) / (1.0 + eps),
-        );
-        assert!((at_muscle - peak).abs() < 1e-6 && at_muscle > 0.25, "{method}: {at_muscle} vs {peak}");
+        let (peak, at_muscle) = points[&0f64.to_bits()];
+        assert!((at_muscle - broken_at(peak)).abs() < 1e-6 && at_muscle > 0.25, "{method}: {at_muscle} vs {peak}");
         // Broken near the muscle end, barely at the bone end by t = 6.
         assert!(points[&1f64.to_bits()].1 < 0.01 * at_muscle, "{method}");
-        assert!(run.phases.iter().map(|p| p.switches.unwrap()).sum::<u64>() > 40, "{method}");
+        assert!(switches > 40, "{method}");
     }
 }
 
@@ -90,30 +96,9 @@ fn weibull_broken(phi_max: f64) -> f64 {
 fn a_distributed_failure_strain_breaks_monotonically_by_its_definition() {
     let breaking = "[material.breaking]\nfailure_strain = { distribution = \"weibull\", shape = 4.0, scale = 0.035 }";
     for method in ["ida", "cvode"] {
-        let results = tendon::run(&scene(&cyclic(breaking, method)));
-        assert!(results.completed(), "{method}: {:?}", results.models[0].status);
-        let run = &results.models[0];
-        let fields = run.fields.as_ref().unwrap();
-        let (z, phi, broken, intact) = (
-            fields.column("Z").unwrap(),
-            fields.column("phi").unwrap(),
-            fields.column("broken_fraction").unwrap(),
-            fields.column("intact_fraction").unwrap(),
-        );
-        let mut points: BTreeMap<u64, (f64, f64)> = BTreeMap::new();
-        for k in 0..z.len() {
-            let (phi_max, last) = points.entry(z[k].to_bits()).or_insert((0.0, 0.0));
-            assert!(broken[k] >= *last, "{method}: Z = {} broke back from {last} to {}", z[k], broken[k]);
-            *phi_max = phi_max.max(phi[k]);
-            // J_max is at least the largest phi written, and the broken fraction increases with it.
-            let lower = weibull_broken(*phi_max);
-            assert!(broken[k] >= lower - 1e-6, "{method}: Z = {}: {} < {lower}", z[k], broken[k]);
-            assert_eq!(broken[k] + intact[k], 1.0);
-            *last = broken[k];
-        }
+        let (points, _) = broken_by_point(breaking, method, weibull_broken);
         // The muscle end reaches its largest strain at the load's peaks, written at t = 1, 3, 5.
-        let (_, at_muscle) = points[&0f64.to_bits()];
-        let peak = phi.iter().zip(z).filter(|p| *p.1 == 0.0).map(|p| *p.0).fold(0.0, f64::max);
+        let (peak, at_muscle) = points[&0f64.to_bits()];
         let expected = weibull_broken(peak);
         assert!((at_muscle - expected).abs() < 1e-6 && at_muscle > 0.2, "{method}: {at_muscle} vs {expected}");
         // Breaking starts at once: even the bone end has lost some by t = 6, far less than Z = 0.

@@ -213,20 +213,12 @@ type Distribution = Arc<dyn super::super::CriticalStretch>;
 
 /// Pairs (critical stretch, failure strain) of distributions, smooth and with kinks, bounded and not.
 fn distributed_cases() -> Vec<(String, Distribution, Distribution)> {
-    let weibull = Recruitment {
-        distribution: "weibull",
-        values: vec![("shape".into(), 2.0), ("scale".into(), 1.03)],
-        rows: None,
-    }
-    .distribution(0.29)
-    .unwrap();
-    let triangular = Recruitment {
-        distribution: "triangular",
-        values: vec![("lambda_max".into(), 1.08), ("mode".into(), 1.08)],
-        rows: None,
-    }
-    .distribution(0.29)
-    .unwrap();
+    let stretch = |name: &'static str, pairs: &[(&str, f64)]| {
+        let values = pairs.iter().map(|&(k, v)| (k.to_string(), v)).collect();
+        Recruitment { distribution: name, values, rows: None }.distribution(0.29).unwrap()
+    };
+    let weibull = stretch("weibull", &[("shape", 2.0), ("scale", 1.03)]);
+    let triangular = stretch("triangular", &[("lambda_max", 1.08), ("mode", 1.08)]);
     vec![
         ("uniform F, weibull G".into(), uniform(1.06), strain("weibull", &[("shape", 3.0), ("scale", 0.03)], None)),
         ("uniform F, uniform G".into(), uniform(1.06), strain("uniform", &[("max", 0.05)], None)),
