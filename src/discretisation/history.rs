@@ -1,7 +1,8 @@
 //! Progressive breaking's history on the grid (physics::recruitment::progressive): each cell's
 //! mode and the muscle end's, the event functions that switch them, and the switches.
 //!
-//! The cells carry their own J_max. The muscle end Z = 0 is a material point too: under an applied
+//! The cells carry their own J_max (and, in a heterogeneous tendon, their own law: the parameters
+//! at their centres; the muscle end has the law at Z = 0). The muscle end Z = 0 is a material point too: under an applied
 //! stress its stress is s*(t), and the laws are increasing in J on both branches, so its J rises
 //! exactly while s* does. Its events are therefore functions of the load alone: on the envelope it
 //! freezes where ds*/dt falls through zero (J_max = phi_b there); frozen, it rejoins the envelope
