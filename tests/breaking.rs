@@ -293,3 +293,29 @@ fn a_uniform_profile_breaks_as_the_homogeneous_tendon() {
     }
     assert_eq!(homogeneous.models[0].phases[0].switches, profiled.models[0].phases[0].switches);
 }
+
+/// softening_stops.toml's law in a tendon 30% weaker about Z = 0.5, under a held stress the envelope
+/// bears at full stiffness: s* below the fold's stress s_fold (closed form), so only cells with
+/// a(Z) s_fold < s* can soften, |Z - 0.5| < 0.1 sqrt(2 ln(0.3/(1 - s*/s_fold))). The run stops there
+/// (exit 1), not at the muscle end.
+#[test]
+fn a_weak_band_softens_first_where_the_local_fold_is_below_the_load() {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenarios/recruitment/ill_posed/softening_stops.toml");
+    let text = std::fs::read_to_string(path)
+        .unwrap()
+        .replace("cells = 100", "cells = 40\n[heterogeneity]\nstiffness = { shape = \"gaussian\", location = 0.5, depth = 0.3, width = 0.1 }")
+        .replace("points = [[0.0, 0.0], [1.0, 0.01]]", "points = [[0.0, 0.0], [1.0, 0.0065], [20.0, 0.0065]]");
+    let s_fold = uniform_fold_stress(1.06, 0.02);
+    let s_star = 0.0065 / 2.8;
+    assert!(s_star < s_fold);
+    let half_width = 0.1 * (2.0 * (0.3 / (1.0 - s_star / s_fold)).ln()).sqrt();
+    for method in ["ida", "cvode"] {
+        let results = tendon::run(&scene(&text.replace("[load]", &format!("[solver]\nmethod = \"{method}\"\n[load]"))));
+        match &results.models[0].status {
+            Status::Failed { error: Stop::IllPosed { z, .. }, .. } => {
+                assert!((z - 0.5).abs() < half_width, "{method}: Z = {z}, band half-width {half_width}");
+            }
+            other => panic!("{method}: {other:?}"),
+        }
+    }
+}
