@@ -319,3 +319,31 @@ fn a_weak_band_softens_first_where_the_local_fold_is_below_the_load() {
         }
     }
 }
+
+/// The steady state a run reports (run.json's phi_ss) lies on the envelope's increasing branch: under a
+/// load just below the fold's stress it is the closed form's preimage between lambda_max and J*; under
+/// a load beyond it there is none (the envelope takes that stress again only far past the fold, at
+/// phi = 0.69, through an ill-posed problem).
+#[test]
+fn the_steady_state_is_on_the_increasing_branch_of_the_envelope() {
+    let (c_f, e_m, nu, l, eps) = (0.64, 0.01, 0.3, 1.06, 0.02);
+    let (c1, d1, w) = (e_m / (4.0 * (1.0 + nu)), e_m / (6.0 * (1.0 - 2.0 * nu)), 2.0 * (1.0 - c_f));
+    // The envelope's stress for J in [lambda_max, J*] (every fibril taut, those below J/(1 + eps) broken).
+    let stress = |j: f64| {
+        let lo = j / (1.0 + eps);
+        c_f / (l - 1.0) * (j * (l / lo).ln() - (l - lo)) + w * (c1 * (j - 1.0 / j) + d1 * (j - 1.0))
+    };
+    let fold = uniform_fold_stress(l, eps);
+    let scene_at = |s_max_gpa: f64| {
+        scene(&format!(
+            "models = [\"FIB\"]\n[material.recruitment]\ndistribution = \"uniform\"\nlambda_max = 1.06\n\
+             [material.breaking]\nfailure_strain = 0.02\n[load]\nkind = \"piecewise\"\n\
+             points = [[0.0, 0.0], [1.0, {s_max_gpa}]]\n[mesh]\ncells = 20\n[output]\nprobes = [0.0]\n"
+        ))
+    };
+    let s = 0.5 * (stress(l) + fold);
+    let steady = |s: &Scene| s.phi_ss(s.models[0]);
+    let phi_ss = steady(&scene_at(s * 2.8)).expect("below the fold");
+    assert!(phi_ss > l - 1.0 && (stress(1.0 + phi_ss) - s).abs() < 1e-12, "{phi_ss}: {} vs {s}", stress(1.0 + phi_ss));
+    assert_eq!(steady(&scene_at(0.01)), None, "0.01 GPa is beyond the fold's {fold} E_f");
+}

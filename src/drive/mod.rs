@@ -6,7 +6,7 @@ mod ida;
 
 use crate::discretisation::{BoundaryError, FiniteVolume};
 use crate::output::{Sampler, Table};
-use crate::physics::invert_stress;
+use crate::physics::steady_state;
 use crate::scene::{JacobianKind, Method, Model, Output, Phase, Scene};
 use crate::sundials::{Error, LastStep, LinearSolverKind, NVector, Statistics, Step};
 use std::cell::RefCell;
@@ -279,7 +279,7 @@ pub fn run_model(scene: &Scene, model: Model) -> ModelRun {
         step_extremes: sampler.step_extremes,
         dense: dense.map(Dense::tables).unwrap_or_default(),
         volume_balance,
-        phi_ss: invert_stress(law.as_ref(), load.s_star_max()).ok(),
+        phi_ss: steady_state(law.as_ref(), load.s_star_max()),
         s_star_max: load.s_star_max(),
     }
 }

@@ -74,6 +74,12 @@ pub trait StressLaw: Send + Sync {
     fn inverse(&self, _s: f64) -> Option<f64> {
         None
     }
+    /// The first porosity above 0 where ds'/dphi falls to zero, for a law that softens (fibril
+    /// breaking's loading envelope): beyond it the law has no single inverse, and the diffusion
+    /// problem is ill-posed. `None`: increasing throughout.
+    fn softens_at(&self) -> Option<f64> {
+        None
+    }
     /// E in s' = E phi, for a law that is linear (then the model is linear diffusion but for the
     /// mobility, see `analysis::consolidation`).
     fn linear_modulus(&self) -> Option<f64> {
@@ -181,6 +187,18 @@ pub fn invert_stress_between(law: &dyn StressLaw, s_star: f64, mut lo: f64, mut 
         phi = next;
     }
     phi
+}
+
+/// The steady state under a constant load s*: the porosity of [`invert_stress`] on the law's
+/// increasing branch. `None` where there is none: a law that softens below s* reaches no steady
+/// state (its run stops as ill-posed first).
+pub fn steady_state(law: &dyn StressLaw, s_star: f64) -> Option<f64> {
+    match law.softens_at() {
+        Some(fold) if s_star > 0.0 => {
+            (law.stress(fold) >= s_star).then(|| invert_stress_between(law, s_star, 0.0, fold))
+        }
+        _ => invert_stress(law, s_star).ok(),
+    }
 }
 
 /// The paper's diffusivity D = k/J ds'/dphi (eq. 2.25).

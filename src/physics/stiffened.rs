@@ -46,6 +46,9 @@ impl StressLaw for Stiffened {
     fn linear_modulus(&self) -> Option<f64> {
         self.law.linear_modulus().map(|e| self.factor * e)
     }
+    fn softens_at(&self) -> Option<f64> {
+        self.law.softens_at()
+    }
 }
 
 #[cfg(test)]

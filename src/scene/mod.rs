@@ -13,7 +13,7 @@ pub use load::{Control, LoadHistory, LoadPiece, Phase};
 pub use model::{Model, ModelSpec, MODELS};
 
 use crate::discretisation::{FiniteVolume, Medium};
-use crate::physics::{invert_stress, Permeability, StressLaw};
+use crate::physics::{invert_stress, steady_state, Permeability, StressLaw};
 use std::path::Path;
 use std::sync::Arc;
 
@@ -310,7 +310,7 @@ impl Scene {
     /// with the parameters at Z = 0.
     pub fn phi_ss(&self, model: Model) -> Option<f64> {
         let s = self.load.as_ref()?.s_star_max();
-        invert_stress(self.law_at(model, 0.0).as_ref(), s).ok()
+        steady_state(self.law_at(model, 0.0).as_ref(), s)
     }
 
     /// The material parameters at Z.

@@ -325,6 +325,12 @@ impl StressLaw for InMode {
     fn phi_c(&self) -> Option<f64> {
         self.law.recruited.phi_c()
     }
+    fn softens_at(&self) -> Option<f64> {
+        match self.mode {
+            Mode::Envelope => self.law.fold(),
+            Mode::Frozen(_) => None,
+        }
+    }
 }
 
 #[cfg(test)]
