@@ -30,43 +30,80 @@ fn triangular_cdf(x: f64) -> f64 {
     (x.max(0.0) / 0.08).min(1.0).powi(2)
 }
 
+/// The cyclic scene with `breaking` on `method`, checked at every row written (in time order): the
+/// broken fraction never decreases, is at least `broken_at` the largest phi written so far (J_max is
+/// at least that, and the broken fraction increases with J_max) and adds up with the intact fraction
+/// to 1. Returns, per output point, the largest phi written and the last broken fraction, and the
+/// run's mode switches.
+fn broken_by_point(breaking: &str, method: &str, broken_at: impl Fn(f64) -> f64) -> (BTreeMap<u64, (f64, f64)>, u64) {
+    let results = tendon::run(&scene(&cyclic(breaking, method)));
+    assert!(results.completed(), "{method}: {:?}", results.models[0].status);
+    let run = &results.models[0];
+    let fields = run.fields.as_ref().unwrap();
+    let (z, phi, broken, intact) = (
+        fields.column("Z").unwrap(),
+        fields.column("phi").unwrap(),
+        fields.column("broken_fraction").unwrap(),
+        fields.column("intact_fraction").unwrap(),
+    );
+    let mut points: BTreeMap<u64, (f64, f64)> = BTreeMap::new();
+    for k in 0..z.len() {
+        let (phi_max, last) = points.entry(z[k].to_bits()).or_insert((0.0, 0.0));
+        assert!(broken[k] >= *last, "{method}: Z = {} broke back from {last} to {}", z[k], broken[k]);
+        *phi_max = phi_max.max(phi[k]);
+        let lower = broken_at(*phi_max);
+        assert!(broken[k] >= lower - 1e-6, "{method}: Z = {}: {} < {lower}", z[k], broken[k]);
+        assert_eq!(broken[k] + intact[k], 1.0);
+        *last = broken[k];
+    }
+    (points, run.phases.iter().map(|p| p.switches.unwrap()).sum())
+}
+
 #[test]
 fn the_broken_fraction_never_decreases_and_follows_the_largest_strain() {
     let eps = 0.03;
     for method in ["ida", "cvode"] {
-        let results = tendon::run(&scene(&cyclic("[material.breaking]\nfailure_strain = 0.03", method)));
-        assert!(results.completed(), "{method}: {:?}", results.models[0].status);
-        let run = &results.models[0];
-        let fields = run.fields.as_ref().unwrap();
-        let (z, phi, broken, intact) = (
-            fields.column("Z").unwrap(),
-            fields.column("phi").unwrap(),
-            fields.column("broken_fraction").unwrap(),
-            fields.column("intact_fraction").unwrap(),
-        );
-        // Rows in time order; per point: the running maximum of phi written so far and the last
-        // broken fraction.
-        let mut points: BTreeMap<u64, (f64, f64)> = BTreeMap::new();
-        for k in 0..z.len() {
-            let (phi_max, last) = points.entry(z[k].to_bits()).or_insert((0.0, 0.0));
-            assert!(broken[k] >= *last, "{method}: Z = {} broke back from {last} to {}", z[k], broken[k]);
-            *phi_max = phi_max.max(phi[k]);
-            // Fibrils with lambda_c < J_max/(1 + eps) are broken, J_max at least the largest written.
-            let lower = triangular_cdf((*phi_max - eps) / (1.0 + eps));
-            assert!(broken[k] >= lower - 1e-6, "{method}: Z = {}: {} < {lower}", z[k], broken[k]);
-            assert_eq!(broken[k] + intact[k], 1.0);
-            *last = broken[k];
-        }
+        // Fibrils with lambda_c < J_max/(1 + eps) are broken.
+        let broken_at = |phi_max: f64| triangular_cdf((phi_max - eps) / (1.0 + eps));
+        let (points, switches) = broken_by_point("[material.breaking]\nfailure_strain = 0.03", method, broken_at);
         // At the muscle end the peak strain is the envelope's inverse of the peak stress: reached at
         // t = 1 and every other peak, so the bound is attained there.
-        let (_, at_muscle) = points[&0f64.to_bits()];
-        let peak = triangular_cdf(
-            (phi.iter().zip(z).filter(|p| *p.1 == 0.0).map(|p| *p.0).fold(0.0, f64::max) - eps) / (1.0 + eps),
-        );
-        assert!((at_muscle - peak).abs() < 1e-6 && at_muscle > 0.25, "{method}: {at_muscle} vs {peak}");
+        let (peak, at_muscle) = points[&0f64.to_bits()];
+        assert!((at_muscle - broken_at(peak)).abs() < 1e-6 && at_muscle > 0.25, "{method}: {at_muscle} vs {peak}");
         // Broken near the muscle end, barely at the bone end by t = 6.
         assert!(points[&1f64.to_bits()].1 < 0.01 * at_muscle, "{method}");
-        assert!(run.phases.iter().map(|p| p.switches.unwrap()).sum::<u64>() > 40, "{method}");
+        assert!(switches > 40, "{method}");
+    }
+}
+
+/// int_a^b h by composite Simpson on 20,000 intervals.
+fn simpson(h: impl Fn(f64) -> f64, a: f64, b: f64) -> f64 {
+    let n = 20_000;
+    let dx = (b - a) / n as f64;
+    let inner: f64 = (1..n).map(|i| if i % 2 == 1 { 4.0 } else { 2.0 } * h(a + i as f64 * dx)).sum();
+    (h(a) + h(b) + inner) * dx / 3.0
+}
+
+/// The broken fraction at J_max = 1 + phi_max from its definition, for the triangular critical
+/// stretch (density 2x/0.08^2 on [0, 0.08]) and failure strains Weibull(4, 0.035), independent of
+/// it: int G((phi_max - x)/(1 + x)) dF(x) over the stretched fibrils x < phi_max.
+fn weibull_broken(phi_max: f64) -> f64 {
+    let g = |e: f64| if e <= 0.0 { 0.0 } else { -(-(e / 0.035).powi(4)).exp_m1() };
+    simpson(|x| g((phi_max - x) / (1.0 + x)) * 2.0 * x / 0.0064, 0.0, phi_max.clamp(0.0, 0.08))
+}
+
+#[test]
+fn a_distributed_failure_strain_breaks_monotonically_by_its_definition() {
+    let breaking = "[material.breaking]\nfailure_strain = { distribution = \"weibull\", shape = 4.0, scale = 0.035 }";
+    for method in ["ida", "cvode"] {
+        let (points, _) = broken_by_point(breaking, method, weibull_broken);
+        // The muscle end reaches its largest strain at the load's peaks, written at t = 1, 3, 5.
+        let (peak, at_muscle) = points[&0f64.to_bits()];
+        let expected = weibull_broken(peak);
+        assert!((at_muscle - expected).abs() < 1e-6 && at_muscle > 0.2, "{method}: {at_muscle} vs {expected}");
+        // Breaking starts at once: even the bone end has lost some by t = 6, far less than Z = 0.
+        let at_bone = points[&1f64.to_bits()].1;
+        assert!(at_bone > 0.0 && at_bone < 0.05 * at_muscle, "{method}: {at_bone}");
     }
 }
 
@@ -141,4 +178,172 @@ fn a_softening_envelope_stops_the_run_where_and_when_the_closed_form_says() {
     );
     assert!(out.join("fib_fields.csv").exists() && out.join("run.json").exists());
     std::fs::remove_dir_all(&out).ok();
+}
+
+/// softening_stops.toml with the failure strain uniform on [0.02 - w, 0.02 + w] (a table) instead of
+/// 0.02: it too stops at Z = 0, near the single value's closed-form time. Only the fibrils of
+/// critical stretch within J [1/(1.02 + w), 1/(1.02 - w)] can break differently, a fraction at most
+/// J 2w/(1.02 - w)^2/(l - 1) each carrying at most 0.02 + w: the envelopes, so their largest
+/// stresses (the fold's), differ by at most c_f times that, and the ramp takes 280 time units per
+/// unit stress (E_f = 2.8 GPa, 0.01 GPa per unit time).
+#[test]
+fn a_narrow_distributed_failure_strain_stops_where_the_single_value_does() {
+    let w: f64 = 2.5e-4;
+    std::fs::write(
+        common::scene_dir("breaking").join("narrow_failure.csv"),
+        format!("failure_strain,fraction\n{},0\n{},1\n", 0.02 - w, 0.02 + w),
+    )
+    .unwrap();
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenarios/recruitment/ill_posed/softening_stops.toml");
+    let text = std::fs::read_to_string(path).unwrap().replace(
+        "failure_strain = 0.02",
+        "failure_strain = { distribution = \"table\", file = \"narrow_failure.csv\" }",
+    );
+    let text = text.replace("cells = 100", "cells = 40");
+    let t_star = uniform_fold_stress(1.06, 0.02) * 2.8 / 0.01;
+    let j = 1.07;
+    let bound = 280.0 * 0.64 * (j * 2.0 * w / (1.02 - w).powi(2) / 0.06) * (0.02 + w);
+    for method in ["ida", "cvode"] {
+        let results = tendon::run(&scene(&text.replace("[load]", &format!("[solver]\nmethod = \"{method}\"\n[load]"))));
+        match &results.models[0].status {
+            Status::Failed { error: Stop::IllPosed { t, z }, .. } => {
+                assert!((t - t_star).abs() <= bound && *z == 0.0, "{method}: {t} vs {t_star} (bound {bound}), Z = {z}");
+            }
+            other => panic!("{method}: {other:?}"),
+        }
+    }
+}
+
+/// The triangular envelope (critical stretch triangular on [1, 1.08], mode 1.08, eps_f = 0.03) in
+/// closed form for 1 + eps_f <= J <= 1.08: the fibrils lo = J/(1 + eps_f) <= lambda <= J, density
+/// 2 (lambda - 1)/0.08^2, each carrying J/lambda - 1:
+/// c_f 2/0.08^2 [(J + 1) lambda - J ln lambda - lambda^2/2] from lo to J, plus the matrix's
+/// 2 (1 - c_f) [C_1 (J - 1/J) + D_1 (J - 1)] (NOTES.md).
+fn triangular_envelope(phi: f64) -> f64 {
+    let (c_f, e_m, nu, eps) = (0.64, 0.01, 0.3, 0.03);
+    let j = 1.0 + phi;
+    let lo = (j / (1.0 + eps)).max(1.0);
+    let antiderivative = |l: f64| (j + 1.0) * l - j * l.ln() - l * l / 2.0;
+    let fibrils = if j > 1.0 { c_f * 2.0 / 0.0064 * (antiderivative(j) - antiderivative(lo)) } else { 0.0 };
+    let (c1, d1) = (e_m / (4.0 * (1.0 + nu)), e_m / (6.0 * (1.0 - 2.0 * nu)));
+    fibrils + 2.0 * (1.0 - c_f) * (c1 * (j - 1.0 / j) + d1 * (j - 1.0))
+}
+
+/// scenarios/recruitment/weak_band_breaking.toml: at the steady state (t = 100) each cell carries
+/// s*, so a(Z) s_env(phi) = s* with a the stiffness profile: phi is the closed-form envelope's
+/// inverse there, and the broken fraction F((phi - eps_f)/(1 + eps_f)); the most broken cell is the
+/// weakest.
+#[test]
+fn breaking_in_a_weak_band_follows_the_local_steady_state() {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenarios/recruitment/weak_band_breaking.toml");
+    for method in ["ida", "cvode"] {
+        let overrides = Overrides { method: Some(method.into()), cells: Some(40), ..Overrides::default() };
+        let results = tendon::run(&Scene::from_file(&path, &overrides).unwrap());
+        assert!(results.completed(), "{method}: {:?}", results.models[0].status);
+        let fields = results.models[0].fields.as_ref().unwrap();
+        let (t, z, phi, broken) = (
+            fields.column("t").unwrap(),
+            fields.column("Z").unwrap(),
+            fields.column("phi").unwrap(),
+            fields.column("broken_fraction").unwrap(),
+        );
+        let s_star = 0.008 / 2.8;
+        let mut weakest = (0.0, 0.0);
+        for k in (0..z.len()).filter(|&k| t[k] == 100.0) {
+            // The last cell's value is written at Z = 1 (its centre is 1 - h/2).
+            let zc = z[k].min(1.0 - 0.5 / 40.0);
+            let a = 1.0 - 0.3 * (-(zc - 0.5f64).powi(2) / (2.0 * 0.01)).exp();
+            let (mut lo, mut hi) = (0.03, 0.08);
+            for _ in 0..100 {
+                let mid = 0.5 * (lo + hi);
+                if a * triangular_envelope(mid) < s_star {
+                    lo = mid;
+                } else {
+                    hi = mid;
+                }
+            }
+            // The hold of 99 time units leaves the stress within 1e-10 of s*; what is left is the
+            // integration's error, within rtol |phi| = 5e-8 (rtol 1e-6), and F's slope (at most
+            // 2 x 0.05/0.08^2/1.03 = 15) times that in the broken fraction.
+            assert!((phi[k] - lo).abs() < 1e-7, "{method}: Z = {}: phi {} vs {lo}", z[k], phi[k]);
+            let expected = triangular_cdf((lo - 0.03) / 1.03);
+            assert!((broken[k] - expected).abs() < 1.5e-6, "{method}: Z = {}: {} vs {expected}", z[k], broken[k]);
+            if broken[k] > weakest.1 {
+                weakest = (z[k], broken[k]);
+            }
+        }
+        assert!((weakest.0 - 0.5f64).abs() < 0.02 && weakest.1 > 2.0 * broken[z.len() - 1], "{method}: {weakest:?}");
+    }
+}
+
+/// A tendon uniform in c_f, written as a profile, takes the heterogeneous path (a law and a history
+/// per cell): the same run as the homogeneous one to round-off.
+#[test]
+fn a_uniform_profile_breaks_as_the_homogeneous_tendon() {
+    let breaking = "[material.breaking]\nfailure_strain = 0.03";
+    let homogeneous = tendon::run(&scene(&cyclic(breaking, "ida")));
+    let profiled = tendon::run(&scene(&cyclic(&format!("{breaking}\n[heterogeneity]\nc_f = 0.64"), "ida")));
+    assert!(homogeneous.completed() && profiled.completed());
+    let (a, b) = (homogeneous.models[0].fields.as_ref().unwrap(), profiled.models[0].fields.as_ref().unwrap());
+    for column in ["phi", "broken_fraction"] {
+        let (x, y) = (a.column(column).unwrap(), b.column(column).unwrap());
+        assert_eq!(x.len(), y.len());
+        let worst = x.iter().zip(y).map(|(p, q)| (p - q).abs()).fold(0.0, f64::max);
+        assert!(worst <= 1e-14, "{column}: {worst}");
+    }
+    assert_eq!(homogeneous.models[0].phases[0].switches, profiled.models[0].phases[0].switches);
+}
+
+/// softening_stops.toml's law in a tendon 30% weaker about Z = 0.5, under a held stress the envelope
+/// bears at full stiffness: s* below the fold's stress s_fold (closed form), so only cells with
+/// a(Z) s_fold < s* can soften, |Z - 0.5| < 0.1 sqrt(2 ln(0.3/(1 - s*/s_fold))). The run stops there
+/// (exit 1), not at the muscle end.
+#[test]
+fn a_weak_band_softens_first_where_the_local_fold_is_below_the_load() {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenarios/recruitment/ill_posed/softening_stops.toml");
+    let text = std::fs::read_to_string(path)
+        .unwrap()
+        .replace("cells = 100", "cells = 40\n[heterogeneity]\nstiffness = { shape = \"gaussian\", location = 0.5, depth = 0.3, width = 0.1 }")
+        .replace("points = [[0.0, 0.0], [1.0, 0.01]]", "points = [[0.0, 0.0], [1.0, 0.0065], [20.0, 0.0065]]");
+    let s_fold = uniform_fold_stress(1.06, 0.02);
+    let s_star = 0.0065 / 2.8;
+    assert!(s_star < s_fold);
+    let half_width = 0.1 * (2.0 * (0.3 / (1.0 - s_star / s_fold)).ln()).sqrt();
+    for method in ["ida", "cvode"] {
+        let results = tendon::run(&scene(&text.replace("[load]", &format!("[solver]\nmethod = \"{method}\"\n[load]"))));
+        match &results.models[0].status {
+            Status::Failed { error: Stop::IllPosed { z, .. }, .. } => {
+                assert!((z - 0.5).abs() < half_width, "{method}: Z = {z}, band half-width {half_width}");
+            }
+            other => panic!("{method}: {other:?}"),
+        }
+    }
+}
+
+/// The steady state a run reports (run.json's phi_ss) lies on the envelope's increasing branch: under a
+/// load just below the fold's stress it is the closed form's preimage between lambda_max and J*; under
+/// a load beyond it there is none (the envelope takes that stress again only far past the fold, at
+/// phi = 0.69, through an ill-posed problem).
+#[test]
+fn the_steady_state_is_on_the_increasing_branch_of_the_envelope() {
+    let (c_f, e_m, nu, l, eps) = (0.64, 0.01, 0.3, 1.06, 0.02);
+    let (c1, d1, w) = (e_m / (4.0 * (1.0 + nu)), e_m / (6.0 * (1.0 - 2.0 * nu)), 2.0 * (1.0 - c_f));
+    // The envelope's stress for J in [lambda_max, J*] (every fibril taut, those below J/(1 + eps) broken).
+    let stress = |j: f64| {
+        let lo = j / (1.0 + eps);
+        c_f / (l - 1.0) * (j * (l / lo).ln() - (l - lo)) + w * (c1 * (j - 1.0 / j) + d1 * (j - 1.0))
+    };
+    let fold = uniform_fold_stress(l, eps);
+    let scene_at = |s_max_gpa: f64| {
+        scene(&format!(
+            "models = [\"FIB\"]\n[material.recruitment]\ndistribution = \"uniform\"\nlambda_max = 1.06\n\
+             [material.breaking]\nfailure_strain = 0.02\n[load]\nkind = \"piecewise\"\n\
+             points = [[0.0, 0.0], [1.0, {s_max_gpa}]]\n[mesh]\ncells = 20\n[output]\nprobes = [0.0]\n"
+        ))
+    };
+    let s = 0.5 * (stress(l) + fold);
+    let steady = |s: &Scene| s.phi_ss(s.models[0]);
+    let phi_ss = steady(&scene_at(s * 2.8)).expect("below the fold");
+    assert!(phi_ss > l - 1.0 && (stress(1.0 + phi_ss) - s).abs() < 1e-12, "{phi_ss}: {} vs {s}", stress(1.0 + phi_ss));
+    assert_eq!(steady(&scene_at(0.01)), None, "0.01 GPa is beyond the fold's {fold} E_f");
 }
