@@ -120,10 +120,15 @@ fn a_failure_strain_never_reached_is_the_unbroken_run() {
     assert!(b.fields.as_ref().unwrap().column("broken_fraction").unwrap().iter().all(|&f| f == 0.0));
 }
 
+/// The envelope's stress at its fold ([`uniform_fold`]).
+fn uniform_fold_stress(l: f64, eps: f64) -> f64 {
+    uniform_fold(l, eps).1
+}
+
 /// Uniform critical stretch on [1, l]: beyond l the envelope's slope is
 /// c_f/(l - 1) [ln(l (1 + eps)/J) - eps/(1 + eps)] + ds_m/dJ; its zero J* by bisection, and the
 /// envelope's stress there, c_f/(l - 1) [J ln(l/lo) - (l - lo)] + s_m(J) with lo = J/(1 + eps).
-fn uniform_fold_stress(l: f64, eps: f64) -> f64 {
+fn uniform_fold(l: f64, eps: f64) -> (f64, f64) {
     let (c_f, e_m, nu) = (0.64, 0.01, 0.3);
     let (c1, d1, w) = (e_m / (4.0 * (1.0 + nu)), e_m / (6.0 * (1.0 - 2.0 * nu)), 2.0 * (1.0 - c_f));
     let slope = |j: f64| {
@@ -139,7 +144,7 @@ fn uniform_fold_stress(l: f64, eps: f64) -> f64 {
         }
     }
     let lo = b / (1.0 + eps);
-    c_f / (l - 1.0) * (b * (l / lo).ln() - (l - lo)) + w * (c1 * (b - 1.0 / b) + d1 * (b - 1.0))
+    (b, c_f / (l - 1.0) * (b * (l / lo).ln() - (l - lo)) + w * (c1 * (b - 1.0 / b) + d1 * (b - 1.0)))
 }
 
 #[test]
@@ -333,17 +338,28 @@ fn the_steady_state_is_on_the_increasing_branch_of_the_envelope() {
         let lo = j / (1.0 + eps);
         c_f / (l - 1.0) * (j * (l / lo).ln() - (l - lo)) + w * (c1 * (j - 1.0 / j) + d1 * (j - 1.0))
     };
-    let fold = uniform_fold_stress(l, eps);
-    let scene_at = |s_max_gpa: f64| {
-        scene(&format!(
-            "models = [\"FIB\"]\n[material.recruitment]\ndistribution = \"uniform\"\nlambda_max = 1.06\n\
-             [material.breaking]\nfailure_strain = 0.02\n[load]\nkind = \"piecewise\"\n\
-             points = [[0.0, 0.0], [1.0, {s_max_gpa}]]\n[mesh]\ncells = 20\n[output]\nprobes = [0.0]\n"
-        ))
-    };
-    let s = 0.5 * (stress(l) + fold);
-    let steady = |s: &Scene| s.phi_ss(s.models[0]);
-    let phi_ss = steady(&scene_at(s * 2.8)).expect("below the fold");
-    assert!(phi_ss > l - 1.0 && (stress(1.0 + phi_ss) - s).abs() < 1e-12, "{phi_ss}: {} vs {s}", stress(1.0 + phi_ss));
-    assert_eq!(steady(&scene_at(0.01)), None, "0.01 GPa is beyond the fold's {fold} E_f");
+    let (j_star, fold) = uniform_fold(l, eps);
+    // With a stiffness factor a at the muscle end the stresses scale by a, the fold's porosity stays.
+    for a in [1.0, 0.5] {
+        let scene_at = |s_max_gpa: f64| {
+            scene(&format!(
+                "models = [\"FIB\"]\n[material.recruitment]\ndistribution = \"uniform\"\nlambda_max = 1.06\n\
+                 [material.breaking]\nfailure_strain = 0.02\n[heterogeneity]\nstiffness = {a}\n[load]\n\
+                 kind = \"piecewise\"\npoints = [[0.0, 0.0], [1.0, {s_max_gpa}]]\n[mesh]\ncells = 20\n\
+                 [output]\nprobes = [0.0]\n"
+            ))
+        };
+        let law = scene_at(0.001).law_at(tendon::scene::Model::parse("FIB").unwrap(), 0.0);
+        let phi_fold = law.softens_at().expect("the envelope softens");
+        assert!((phi_fold - (j_star - 1.0)).abs() < 1e-12, "a = {a}: fold at {phi_fold}, closed form {}", j_star - 1.0);
+        let s = 0.5 * (stress(l) + fold);
+        let steady = |s: &Scene| s.phi_ss(s.models[0]);
+        let phi_ss = steady(&scene_at(a * s * 2.8)).expect("below the fold");
+        assert!(
+            phi_ss > l - 1.0 && (stress(1.0 + phi_ss) - s).abs() < 1e-12,
+            "a = {a}, {phi_ss}: {} vs {s}",
+            stress(1.0 + phi_ss)
+        );
+        assert_eq!(steady(&scene_at(a * 0.01)), None, "a = {a}: {a} x 0.01 GPa is beyond the fold's {a} x {fold} E_f");
+    }
 }
