@@ -286,6 +286,17 @@ pub(crate) mod tests {
         assert!((phi - 0.999f64.atanh()).abs() < 1e-12, "{phi}");
     }
 
+    /// Newton alone diverges on tanh from beyond |phi| = 1.09 (its step overshoots, further each
+    /// time); from the middle of a wide bracket the safeguard's bisections bring it in, and the root
+    /// is found to round-off.
+    #[test]
+    fn the_inversion_is_safeguarded_where_newton_alone_diverges() {
+        for (root, lo, hi) in [(0.3, -8.0, 20.0), (-0.45, -30.0, 6.0), (1.5, 0.0, 40.0), (0.02, -3.0, 3.5)] {
+            let phi = invert_stress_between(&Saturating, f64::tanh(root), lo, hi);
+            assert!((phi - root).abs() <= 4.0 * f64::EPSILON * root.abs().max(1.0), "{phi} vs {root} in [{lo}, {hi}]");
+        }
+    }
+
     #[test]
     fn batch_evaluation_is_the_pointwise_one() {
         let laws: Vec<Box<dyn StressLaw>> = vec![
