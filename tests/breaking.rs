@@ -361,5 +361,10 @@ fn the_steady_state_is_on_the_increasing_branch_of_the_envelope() {
             stress(1.0 + phi_ss)
         );
         assert_eq!(steady(&scene_at(a * 0.01)), None, "a = {a}: {a} x 0.01 GPa is beyond the fold's {a} x {fold} E_f");
+        // In compression (J < 1) every fibril is slack and none breaks: the matrix's neo-Hookean law.
+        let matrix = |j: f64| w * (c1 * (j - 1.0 / j) + d1 * (j - 1.0));
+        let s = -0.002;
+        let phi = steady(&scene_at(a * s * 2.8)).expect("compression has a steady state");
+        assert!(phi < 0.0 && (matrix(1.0 + phi) - s).abs() < 1e-15, "a = {a}, {phi}: {} vs {s}", matrix(1.0 + phi));
     }
 }

@@ -259,6 +259,26 @@ pub(crate) mod tests {
         }
     }
 
+    /// A law whose slope stays positive (scanned over -0.5 < phi < 2) claims no softening point, and
+    /// its steady state is its inverse.
+    #[test]
+    fn an_increasing_law_does_not_soften() {
+        let laws: Vec<Box<dyn StressLaw>> = vec![
+            Box::new(Fib::paper()),
+            Box::new(NeoHookean::new(NeoHookeanCoefficients::new(0.6436, 0.3))),
+            Box::new(Linear::new(0.6436)),
+            Box::new(Neo::new(0.6436, 0.3)),
+        ];
+        for law in &laws {
+            assert!((0..=2500).all(|i| law.dstress(-0.5 + 0.001 * i as f64) > 0.0), "{}", law.name());
+            assert_eq!(law.softens_at(), None, "{}", law.name());
+            for s in [-0.01, 0.02, 0.5] {
+                let phi = steady_state(law.as_ref(), s).expect("a preimage");
+                assert!((law.stress(phi) - s).abs() <= 1e-14, "{}: s'({phi}) vs {s}", law.name());
+            }
+        }
+    }
+
     /// s' = tanh(phi): increasing but bounded by 1 in tension, so a load of 2 has no preimage.
     struct Saturating;
 
