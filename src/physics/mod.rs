@@ -216,15 +216,19 @@ pub(crate) mod tests {
         (f(x + h) - f(x - h)) / (2.0 * h)
     }
 
-    #[test]
-    fn inversion_round_trips_for_every_law() {
-        let laws: Vec<Box<dyn StressLaw>> = vec![
+    /// Every registered law at the paper's parameters.
+    fn shipped_laws() -> Vec<Box<dyn StressLaw>> {
+        vec![
             Box::new(Fib::paper()),
             Box::new(NeoHookean::new(NeoHookeanCoefficients::new(0.6436, 0.3))),
             Box::new(Linear::new(0.6436)),
             Box::new(Neo::new(0.6436, 0.3)),
-        ];
-        for law in &laws {
+        ]
+    }
+
+    #[test]
+    fn inversion_round_trips_for_every_law() {
+        for law in &shipped_laws() {
             for &s in &[-0.01, -1e-4, 0.0, 1e-8, 1e-4, 0.0025, 0.014, 0.024642857142857144, 0.25, 0.5] {
                 let phi = invert_stress(law.as_ref(), s).unwrap();
                 let back = law.stress(phi);
@@ -243,13 +247,7 @@ pub(crate) mod tests {
     /// the others' secants differ between strains, so they claim none.
     #[test]
     fn only_a_linear_law_claims_a_linear_modulus() {
-        let laws: Vec<Box<dyn StressLaw>> = vec![
-            Box::new(Fib::paper()),
-            Box::new(NeoHookean::new(NeoHookeanCoefficients::new(0.6436, 0.3))),
-            Box::new(Linear::new(0.6436)),
-            Box::new(Neo::new(0.6436, 0.3)),
-        ];
-        for law in &laws {
+        for law in &shipped_laws() {
             let secants: Vec<f64> = [-0.02, 0.01, 0.05].iter().map(|&phi| law.stress(phi) / phi).collect();
             let linear = secants.iter().all(|s| (s - secants[0]).abs() <= 1e-14 * secants[0].abs());
             match law.linear_modulus() {
@@ -263,13 +261,7 @@ pub(crate) mod tests {
     /// its steady state is its inverse.
     #[test]
     fn an_increasing_law_does_not_soften() {
-        let laws: Vec<Box<dyn StressLaw>> = vec![
-            Box::new(Fib::paper()),
-            Box::new(NeoHookean::new(NeoHookeanCoefficients::new(0.6436, 0.3))),
-            Box::new(Linear::new(0.6436)),
-            Box::new(Neo::new(0.6436, 0.3)),
-        ];
-        for law in &laws {
+        for law in &shipped_laws() {
             assert!((0..=2500).all(|i| law.dstress(-0.5 + 0.001 * i as f64) > 0.0), "{}", law.name());
             assert_eq!(law.softens_at(), None, "{}", law.name());
             for s in [-0.01, 0.02, 0.5] {
