@@ -77,6 +77,21 @@ pub struct Tolerances {
     pub ida: IdaOptions,
 }
 
+/// Tight error control for the wrapper's own tests, on problems whose solution is known.
+#[cfg(test)]
+pub(crate) fn test_tolerances() -> Tolerances {
+    Tolerances {
+        rtol: 1e-10,
+        atol: 1e-12,
+        max_steps: 10_000,
+        max_order: None,
+        initial_step: None,
+        max_step: None,
+        cvode: CvodeOptions::default(),
+        ida: IdaOptions::default(),
+    }
+}
+
 /// Options only CVODE has.
 #[derive(Debug, Clone, Default, PartialEq, serde::Serialize)]
 pub struct CvodeOptions {

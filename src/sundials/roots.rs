@@ -3,19 +3,6 @@
 
 use super::*;
 
-fn tolerances() -> Tolerances {
-    Tolerances {
-        rtol: 1e-10,
-        atol: 1e-12,
-        max_steps: 10_000,
-        max_order: None,
-        initial_step: None,
-        max_step: None,
-        cvode: CvodeOptions::default(),
-        ida: IdaOptions::default(),
-    }
-}
-
 const ONE: LinearSolverKind = LinearSolverKind::Band { upper: 0, lower: 0 };
 
 /// y' = -y with two event functions; `panic_at` makes the root function panic past that time.
@@ -87,7 +74,7 @@ fn check(found: &[(f64, Vec<i32>)], direction: i32, what: &str) {
 
 #[test]
 fn cvode_stops_at_each_root_and_says_which() {
-    let mut cv = Cvode::new(1, Decay { panic_at: f64::INFINITY }, ONE, &tolerances(), Kernels::Rust).unwrap();
+    let mut cv = Cvode::new(1, Decay { panic_at: f64::INFINITY }, ONE, &test_tolerances(), Kernels::Rust).unwrap();
     cv.reinit(0.0, &[1.0]).unwrap();
     cv.set_stop_time(1.0).unwrap();
     let found = events(|| {
@@ -99,7 +86,7 @@ fn cvode_stops_at_each_root_and_says_which() {
 
 #[test]
 fn ida_stops_at_each_root_with_y_prime_in_the_event_function() {
-    let mut ida = Ida::new(&[true], Decay { panic_at: f64::INFINITY }, ONE, &tolerances(), Kernels::Rust).unwrap();
+    let mut ida = Ida::new(&[true], Decay { panic_at: f64::INFINITY }, ONE, &test_tolerances(), Kernels::Rust).unwrap();
     ida.reinit(0.0, &[1.0], &[-1.0]).unwrap();
     ida.set_stop_time(1.0).unwrap();
     let found = events(|| {
@@ -111,9 +98,9 @@ fn ida_stops_at_each_root_with_y_prime_in_the_event_function() {
 
 #[test]
 fn a_panicking_root_function_stops_the_integrator_with_its_message() {
-    let mut cv = Cvode::new(1, Decay { panic_at: 0.1 }, ONE, &tolerances(), Kernels::Rust).unwrap();
+    let mut cv = Cvode::new(1, Decay { panic_at: 0.1 }, ONE, &test_tolerances(), Kernels::Rust).unwrap();
     cv.reinit(0.0, &[1.0]).unwrap();
-    let mut ida = Ida::new(&[true], Decay { panic_at: 0.1 }, ONE, &tolerances(), Kernels::Rust).unwrap();
+    let mut ida = Ida::new(&[true], Decay { panic_at: 0.1 }, ONE, &test_tolerances(), Kernels::Rust).unwrap();
     ida.reinit(0.0, &[1.0], &[-1.0]).unwrap();
     let outcomes =
         [(0..100).try_for_each(|_| cv.step(1.0).map(drop)), (0..100).try_for_each(|_| ida.step(1.0).map(drop))];

@@ -596,17 +596,8 @@ mod tests {
 
     /// y' = -A y with A = [[2, 1], [1, 2]] as a DAE on IDA, with the given Jacobian writer.
     fn decay(jacobian: fn(f64, &mut dyn MatrixSink)) -> crate::sundials::Ida<impl crate::sundials::DaeEquations> {
-        use crate::sundials::{Ida, LinearSolverKind, Tolerances};
-        let tolerances = Tolerances {
-            rtol: 1e-10,
-            atol: 1e-12,
-            max_steps: 10_000,
-            max_order: None,
-            initial_step: None,
-            max_step: None,
-            cvode: Default::default(),
-            ida: Default::default(),
-        };
+        use crate::sundials::{Ida, LinearSolverKind};
+        let tolerances = crate::sundials::test_tolerances();
         let residual = Box::new(|_t: f64, y: &[f64], yp: &[f64], r: &mut [f64]| {
             r[0] = yp[0] + 2.0 * y[0] + y[1];
             r[1] = yp[1] + y[0] + 2.0 * y[1];
