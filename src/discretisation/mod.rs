@@ -892,6 +892,63 @@ mod tests {
         }
     }
 
+    /// s'(phi) = tanh(phi - c) + tanh(c): increasing everywhere, with its inflection at phi = c.
+    struct ShiftedSaturating(f64);
+
+    impl StressLaw for ShiftedSaturating {
+        fn name(&self) -> &'static str {
+            "shifted-saturating"
+        }
+        fn stress_and_slope(&self, phi: f64) -> (f64, f64) {
+            ((phi - self.0).tanh() + self.0.tanh(), 1.0 / (phi - self.0).cosh().powi(2))
+        }
+    }
+
+    /// With a mobility of 1, G(p) = s'(p) - s'(phi_0) - q h/2, so the boundary value is the closed
+    /// form c + atanh(q h/2 + s'(phi_0) - tanh c). Its root sits near the inflection c, far from
+    /// phi_0 = 0: the bracket's doubling steps end with a bracket some c/2 wide, whose middle is well
+    /// beyond |p - c| = 1.09, where Newton alone on tanh overshoots further each step. The safeguard's
+    /// bisections bring it in, and the root is found to round-off.
+    #[test]
+    fn the_face_flux_solve_is_safeguarded_where_newton_alone_diverges() {
+        for (c, offset) in [(20.0, 0.1), (20.0, -0.3), (45.0, 0.02), (7.0, 0.25)] {
+            let law = ShiftedSaturating(c);
+            let mut fv = FiniteVolume::new(Arc::new(ShiftedSaturating(c)), Permeability::ConstantMobility, 10);
+            let root: f64 = c + offset;
+            let q = (law.stress(root) - law.stress(0.0)) / (0.5 * fv.h());
+            let (phi_b, _) = fv.boundary_value(MuscleEnd::Inflow(q), 0.0).unwrap();
+            let exact = c + (0.5 * q * fv.h() + law.stress(0.0) - c.tanh()).atanh();
+            // atanh near 0 loses nothing; the bound is the round-off of a porosity of size c.
+            assert!((phi_b - exact).abs() <= 8.0 * f64::EPSILON * c, "c = {c}: phi_b {phi_b} vs {exact}");
+            assert!((phi_b - root).abs() <= 1e-13 * c, "c = {c}: phi_b {phi_b} vs {root}");
+        }
+    }
+
+    /// A stress beyond a bounded law (here s' < 1 + tanh c) has no boundary value: the residual's
+    /// algebraic row is NaN, and the reason is kept, once, for the integrator to ask (IDA then retries
+    /// a smaller step rather than taking the NaN). The cells' rows are still those of the state.
+    #[test]
+    fn an_unreachable_stress_is_kept_as_the_boundary_failure() {
+        let c = 0.5;
+        let mut fv = FiniteVolume::new(Arc::new(ShiftedSaturating(c)), Permeability::ConstantMobility, 4);
+        let (y, yp) = (vec![0.1, 0.1, 0.05, 0.02, 0.0], vec![0.0; 5]);
+        let mut r = vec![0.0; 5];
+        fv.residual(MuscleEnd::Stress(0.3), &y, &yp, &mut r);
+        assert!(r.iter().all(|v| v.is_finite()) && fv.take_boundary_failure().is_none());
+        fv.residual(MuscleEnd::Stress(1.0 + c.tanh() + 0.5), &y, &yp, &mut r);
+        assert!(r[0].is_nan() && r[1..].iter().all(|v| v.is_finite()), "{r:?}");
+        match fv.take_boundary_failure() {
+            Some(BoundaryError::Unreachable(NoPreimage {
+                bound: crate::physics::StressBound::Above { stress, .. },
+                ..
+            })) => {
+                assert!((stress - (1.0 + c.tanh())).abs() < 1e-12, "{stress}")
+            }
+            other => panic!("expected an unreachable stress, got {other:?}"),
+        }
+        assert!(fv.take_boundary_failure().is_none(), "the failure is taken once");
+    }
+
     /// The inflow's rate is its derivative along the ODE: Q_0 at (phi + e phi', phi_b(t + e), s*(t + e)).
     #[test]
     fn inflow_rate_is_the_time_derivative_along_the_ode() {
