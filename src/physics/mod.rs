@@ -226,6 +226,15 @@ pub(crate) mod tests {
         ]
     }
 
+    /// A law names itself in messages (`NoPreimage`) as scenario files name it; a stiffened law by
+    /// the law it scales.
+    #[test]
+    fn laws_are_named_as_scenarios_name_them() {
+        let names: Vec<&str> = shipped_laws().iter().map(|law| law.name()).collect();
+        assert_eq!(names, ["FIB", "NH", "linear", "neo"]);
+        assert_eq!(Stiffened::new(std::sync::Arc::new(Neo::new(0.6436, 0.3)), 0.5).name(), "neo");
+    }
+
     #[test]
     fn inversion_round_trips_for_every_law() {
         for law in &shipped_laws() {
