@@ -71,6 +71,9 @@ mod tests {
             );
             assert!((law.stress(phi) - (c.s_f + c.s_m)).abs() < 1e-17);
         }
+        // Scaling the moduli moves no strain: all fibrils are taut beyond sec theta_0 - 1 still.
+        let phi_c = StressLaw::phi_c(&law).unwrap();
+        assert!((phi_c - (1.0 / 0.29f64.cos() - 1.0)).abs() < 1e-15, "{phi_c}");
         // neo with M -> a M (and L with it), through the analytic inverse.
         let neo = Stiffened::new(Arc::new(Neo::new(1.0, 0.3)), a);
         let phi = invert_stress(&neo, 0.05).unwrap();
