@@ -54,7 +54,7 @@ impl StressLaw for Stiffened {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::physics::{invert_stress, Fib, Neo};
+    use crate::physics::{invert_stress, steady_state, Fib, Linear, Neo};
 
     #[test]
     fn scaling_the_moduli_scales_the_stress() {
@@ -76,7 +76,39 @@ mod tests {
         assert!((phi_c - (1.0 / 0.29f64.cos() - 1.0)).abs() < 1e-15, "{phi_c}");
         // neo with M -> a M (and L with it), through the analytic inverse.
         let neo = Stiffened::new(Arc::new(Neo::new(1.0, 0.3)), a);
-        let phi = invert_stress(&neo, 0.05).unwrap();
+        let phi = neo.inverse(0.05).expect("neo's closed-form inverse, scaled");
         assert!((Neo::new(a, 0.3).stress(phi) - 0.05).abs() < 1e-16, "{phi}");
+        assert_eq!(invert_stress(&neo, 0.05).unwrap(), phi);
+        // The linear law scaled is linear with the scaled modulus; a scaled neo law is not linear.
+        assert_eq!(Stiffened::new(Arc::new(Linear::new(0.6)), a).linear_modulus(), Some(0.6 * a));
+        assert_eq!(neo.linear_modulus(), None);
+    }
+
+    /// s' = phi - 5 phi^2 turns over at phi = 0.1, where s' = 0.05.
+    struct Folding;
+
+    impl StressLaw for Folding {
+        fn name(&self) -> &'static str {
+            "folding"
+        }
+        fn stress_and_slope(&self, phi: f64) -> (f64, f64) {
+            (phi - 5.0 * phi * phi, 1.0 - 10.0 * phi)
+        }
+        fn softens_at(&self) -> Option<f64> {
+            Some(0.1)
+        }
+    }
+
+    /// Scaling the moduli scales the stress at the fold but not where it is: a load of a x 0.05 is
+    /// reached at the fold and no larger one at all; an increasing law scaled still does not soften.
+    #[test]
+    fn scaling_keeps_the_fold_where_it_is() {
+        let a = 0.4;
+        let law = Stiffened::new(Arc::new(Folding), a);
+        assert_eq!(law.softens_at(), Some(0.1));
+        let phi = steady_state(&law, 0.5 * a * 0.05).unwrap();
+        assert!((phi - (1.0 - 0.5f64.sqrt()) / 10.0).abs() < 1e-15, "{phi}");
+        assert_eq!(steady_state(&law, 1.001 * a * 0.05), None);
+        assert_eq!(Stiffened::new(Arc::new(Fib::paper()), a).softens_at(), None);
     }
 }
