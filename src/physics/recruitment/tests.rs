@@ -306,3 +306,22 @@ fn every_density_is_the_derivative_of_its_distribution() {
         }
     }
 }
+
+/// `lambda_max` truncates an unbounded distribution: F reaches 1 there and not before, and without
+/// it the support has no end.
+#[test]
+fn lambda_max_ends_an_unbounded_distribution() {
+    for (name, pairs) in [
+        ("weibull", &[("shape", 0.6), ("scale", 1.02)][..]),
+        ("lognormal", &[("shape", 0.4), ("scale", 1.03)][..]),
+        ("gamma", &[("shape", 0.5), ("scale", 1.02)][..]),
+    ] {
+        assert_eq!(distribution(name, pairs).x_max(), f64::INFINITY, "{name}");
+        let lambda_max = 1.08;
+        let truncated = distribution(name, &[pairs, &[("lambda_max", lambda_max)]].concat());
+        let x_max = truncated.x_max();
+        assert!((x_max - (lambda_max - 1.0)).abs() < 1e-15, "{name}: x_max {x_max}");
+        assert_eq!(truncated.cdf(x_max), 1.0, "{name}");
+        assert!(truncated.cdf(0.99 * x_max) < 1.0, "{name}");
+    }
+}
