@@ -325,3 +325,45 @@ fn lambda_max_ends_an_unbounded_distribution() {
         assert!(truncated.cdf(0.99 * x_max) < 1.0, "{name}");
     }
 }
+
+/// The scene's fibrils give the law they describe: the paper's closed form (eq. 2.31) when nothing
+/// differs from the paper, named or not, and the general law of the distribution otherwise (here
+/// the uniform one's closed form).
+#[test]
+fn the_scenes_fibrils_give_the_law_they_describe() {
+    let uniform = Recruitment { distribution: "uniform", values: values(&[("lambda_max", 1.06)]), rows: None };
+    let paper = Recruitment { distribution: "paper", values: Vec::new(), rows: None };
+    let closed_form = Fib::new(C_F, 0.29, 0.01, 0.3);
+    for fibrils in [Fibrils::default(), Fibrils { recruitment: Some(paper), ..Fibrils::default() }] {
+        let law = fibrils.law(C_F, 0.29, 0.01, 0.3).unwrap();
+        for phi in [-0.01, 0.02, 0.05] {
+            assert_eq!(law.stress(phi).to_bits(), closed_form.stress(phi).to_bits(), "{fibrils:?} phi={phi}");
+        }
+    }
+    assert!(Fibrils::default().is_paper());
+    let general = Fibrils { recruitment: Some(uniform), ..Fibrils::default() };
+    assert!(!general.is_paper() && !Fibrils { crimped_stiffness: 0.01, ..Fibrils::default() }.is_paper());
+    let law = general.law(C_F, 0.29, 0.01, 0.3).unwrap();
+    for phi in [0.003f64, 0.02, 0.045] {
+        let s_f = law.components(phi).unwrap().s_f;
+        let exact = C_F * ((1.0 + phi) * phi.ln_1p() - phi) / 0.06;
+        assert!(close(s_f, exact, 1e-12), "phi={phi}: {s_f} vs {exact}");
+    }
+}
+
+/// A parameter outside its range, or not finite, is refused with its key and the range allowed.
+#[test]
+fn a_parameter_out_of_range_is_refused_with_the_range() {
+    for shape in [0.05, 51.0, f64::NAN, f64::INFINITY] {
+        let r =
+            Recruitment { distribution: "weibull", values: values(&[("shape", shape), ("scale", 1.03)]), rows: None };
+        let e = r.distribution(0.29).unwrap_err();
+        assert!(e.key == "shape" && e.message.contains("must be in [0.1, 50]"), "{shape}: {e:?}");
+    }
+    // A critical stretch must exceed 1: as the end of a bounded support and as a truncation.
+    for (name, pairs) in [("uniform", &[][..]), ("weibull", &[("shape", 2.0), ("scale", 1.03)][..])] {
+        let r =
+            Recruitment { distribution: name, values: values(&[pairs, &[("lambda_max", 1.0)]].concat()), rows: None };
+        assert_eq!(r.distribution(0.29).unwrap_err().key, "lambda_max", "{name}");
+    }
+}
