@@ -367,3 +367,17 @@ fn a_parameter_out_of_range_is_refused_with_the_range() {
         assert_eq!(r.distribution(0.29).unwrap_err().key, "lambda_max", "{name}");
     }
 }
+
+/// The quantile is the inverse of F, to the last bits: against Weibull's closed form
+/// x = X (-ln(1 - u))^(1/k), with quantiles both below and far beyond x = 1 (where the search's
+/// first bracket ends).
+#[test]
+fn the_quantile_inverts_the_distribution() {
+    let (k, scale) = (2.0f64, 1.5);
+    let d = distribution("weibull", &[("shape", k), ("scale", 1.0 + scale)]);
+    for u in [1e-6f64, 0.1, 0.5, 0.9, 0.999] {
+        let exact = scale * (-(-u).ln_1p()).powf(1.0 / k);
+        let x = quantile(d.as_ref(), u);
+        assert!(close(x, exact, 1e-14), "u={u}: {x} vs {exact}");
+    }
+}
