@@ -344,6 +344,7 @@ fn the_scenes_fibrils_give_the_law_they_describe() {
     let general = Fibrils { recruitment: Some(uniform), ..Fibrils::default() };
     assert!(!general.is_paper() && !Fibrils { crimped_stiffness: 0.01, ..Fibrils::default() }.is_paper());
     let law = general.law(C_F, 0.29, 0.01, 0.3).unwrap();
+    assert_eq!(law.name(), "FIB", "the general law is still the FIB model");
     for phi in [0.003f64, 0.02, 0.045] {
         let s_f = law.components(phi).unwrap().s_f;
         let exact = C_F * ((1.0 + phi) * phi.ln_1p() - phi) / 0.06;
