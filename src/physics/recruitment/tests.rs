@@ -382,3 +382,18 @@ fn the_quantile_inverts_the_distribution() {
         assert!(close(x, exact, 1e-14), "u={u}: {x} vs {exact}");
     }
 }
+
+/// The parts of the general law: the matrix's share (1 - c_f) of the stress and the strain is that
+/// of the paper's law (the fibrils' distribution does not enter it), and the parts add up to s'.
+#[test]
+fn the_general_laws_parts_add_up_and_its_matrix_is_the_papers() {
+    let paper = Fib::new(C_F, 0.29, 0.01, 0.3);
+    for (name, d) in every_distribution() {
+        let law = law(d, None, 0.0);
+        for phi in [-0.02, 0.01, 0.04, 0.1] {
+            let (c, p) = (law.components(phi).unwrap(), paper.components(phi).unwrap());
+            assert!(close(c.s_m, p.s_m, 1e-15) && c.e_m == p.e_m, "{name} phi={phi}: {c:?} vs {p:?}");
+            assert!(close(c.s_f + c.s_m, law.stress(phi), 1e-15), "{name} phi={phi}");
+        }
+    }
+}
