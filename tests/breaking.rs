@@ -368,3 +368,67 @@ fn the_steady_state_is_on_the_increasing_branch_of_the_envelope() {
         assert!(phi < 0.0 && (matrix(1.0 + phi) - s).abs() < 1e-15, "a = {a}, {phi}: {} vs {s}", matrix(1.0 + phi));
     }
 }
+
+/// The cyclic scene's tendon under a load-unload step, s* = 0.015 GPa (below the envelope's fold
+/// stress, 0.0177 GPa in closed form) held until t1 = 60, then removed. Both jumps are phase starts,
+/// where the modes are settled from the load: the muscle end enters the envelope at once (s* is past
+/// the stress of 1 + eps_f), and at t1 every cell, falling, freezes at the J_max it reached. So at
+/// the end of the hold every point sits at the closed-form envelope's inverse phi* of s* with
+/// F((phi* - eps_f)/(1 + eps_f)) broken; after the unloading that fraction stays broken (nothing
+/// heals) while phi falls back towards 0, which the muscle end takes at once.
+#[test]
+fn a_held_step_breaks_to_the_steady_state_and_the_unloading_keeps_it() {
+    let s_star = 0.015 / 2.8;
+    let (mut lo, mut hi) = (0.03, 0.0867);
+    for _ in 0..100 {
+        let mid = 0.5 * (lo + hi);
+        if triangular_envelope(mid) < s_star {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    let expected = triangular_cdf((lo - 0.03) / 1.03);
+    let text = cyclic("[material.breaking]\nfailure_strain = 0.03", "ida").replace(
+        "kind = \"cyclic\"\namplitude = 0.015\nomega = 3.141592653589793\nt_end = 6.0",
+        "kind = \"load-unload\"\ns_star = 0.015\nt1 = 60.0\nt2 = 100.0",
+    );
+    let text = text.split("times = [").next().unwrap().to_string()
+        + "times = [0.0, 1.0, 5.0, 59.0, 60.5, 61.0, 65.0, 80.0, 100.0]\n\
+           fields = [\"phi\", \"broken_fraction\", \"intact_fraction\"]\n";
+    for method in ["ida", "cvode"] {
+        let results = tendon::run(&scene(&text.replace("method = \"ida\"", &format!("method = \"{method}\""))));
+        assert!(results.completed(), "{method}: {:?}", results.models[0].status);
+        let fields = results.models[0].fields.as_ref().unwrap();
+        let (t, z, phi, broken) = (
+            fields.column("t").unwrap(),
+            fields.column("Z").unwrap(),
+            fields.column("phi").unwrap(),
+            fields.column("broken_fraction").unwrap(),
+        );
+        // Per point, the last (phi, broken fraction) written after t1.
+        let mut unloading: BTreeMap<u64, (f64, f64)> = BTreeMap::new();
+        for k in 0..z.len() {
+            let at = format!("{method}: t = {}, Z = {}", t[k], z[k]);
+            if t[k] == 59.0 {
+                // 59 time units of hold leave phi within 1e-9 of phi*; the integration's error is
+                // within rtol |phi| (rtol 1e-6), and F's slope (15 at most) times that in the fraction.
+                assert!((phi[k] - lo).abs() < 1e-7, "{at}: phi {} vs {lo}", phi[k]);
+                assert!((broken[k] - expected).abs() < 1.5e-6, "{at}: broken {} vs {expected}", broken[k]);
+            } else if t[k] > 60.0 {
+                assert!((broken[k] - expected).abs() < 1.5e-6, "{at}: broken {} vs {expected}", broken[k]);
+                if z[k] == 0.0 {
+                    assert_eq!(phi[k], 0.0, "{at}");
+                }
+                if let Some(&(before, frozen)) = unloading.get(&z[k].to_bits()) {
+                    assert!(phi[k] < before || z[k] == 0.0, "{at}: phi rose from {before} to {}", phi[k]);
+                    assert_eq!(broken[k], frozen, "{at}: the broken fraction changed while frozen");
+                }
+                unloading.insert(z[k].to_bits(), (phi[k], broken[k]));
+            }
+        }
+        // Far from recovered at t2: the unloaded tendon's diffusivity has collapsed.
+        assert_eq!(unloading.len(), 42, "{method}");
+        assert!(unloading[&1f64.to_bits()].0 > 0.01, "{method}: {:?}", unloading[&1f64.to_bits()]);
+    }
+}
