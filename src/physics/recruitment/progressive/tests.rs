@@ -418,3 +418,37 @@ fn a_narrow_distribution_of_failure_strain_tends_to_the_single_value() {
     let expected = uniform_fold(l, eps);
     assert!((fold - expected).abs() < 1e-3, "{fold} vs {expected}");
 }
+
+/// Critical stretch uniform on [1, l] and failure strain uniform on [0, a]: past J = l every fibril
+/// is taut, and with e = J/lambda - 1 the envelope's fibrils carry
+/// s_f = c_f J/(l - 1) int e (1 - e/a)/(1 + e)^2 de from e_lo = J/l - 1 to min(J - 1, a), so
+/// ds_env/dJ = [s_f - c_f l e_lo (1 - e_lo/a)/(l - 1)]/J + ds_m/dJ (the fibrils at e_lo breaking).
+/// Its first zero lies past the scan over the critical stretch: found by the scan over G.
+#[test]
+fn a_distributed_failure_strain_folds_past_the_population_where_the_closed_form_does() {
+    let (l, a) = (1.06, 0.05);
+    let law = distributed(uniform(l), strain("uniform", &[("max", a)], None), 0.0);
+    let antiderivative = |e: f64| (1.0 + e).ln() + 1.0 / (1.0 + e) - (e - 2.0 * (1.0 + e).ln() - 1.0 / (1.0 + e)) / a;
+    let slope = |j: f64| {
+        let e_lo = j / l - 1.0;
+        let s_f = C_F * j / (l - 1.0) * (antiderivative((j - 1.0).min(a)) - antiderivative(e_lo));
+        (s_f - C_F * l * e_lo * (1.0 - e_lo / a) / (l - 1.0)) / j + matrix(j).1
+    };
+    let (mut lo, mut hi) = (l, l * (1.0 + a / 2.0));
+    assert!(slope(lo) > 0.0 && slope(hi) < 0.0);
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if slope(mid) > 0.0 {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    // Past the first scan's range: G starts at 0, so that range ends at x_top = l - 1.
+    let fold = law.fold().expect("softens");
+    assert!(fold > l - 1.0 && close(fold, hi - 1.0, 1e-13), "{fold} vs {}", hi - 1.0);
+    for phi in [0.0601, 0.061, 0.065, 0.08] {
+        let (ds, expected) = (law.stress_and_slope_in(phi, &Mode::Envelope).1, slope(1.0 + phi));
+        assert!(close(ds, expected, 1e-12), "phi {phi}: {ds} vs {expected}");
+    }
+}
