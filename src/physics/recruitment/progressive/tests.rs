@@ -141,8 +141,9 @@ fn slopes_are_the_derivatives_of_the_stresses_in_both_modes() {
     for (n, d) in cases.into_iter().enumerate() {
         for kappa in [0.0, 0.02] {
             let law = progressive(d.clone(), kappa, 0.015);
-            // Points off the kinks (lambda_c = 1, the rows, lambda_max, the cut).
-            for phi in [0.004, 0.013, 0.022, 0.027, 0.036, 0.044, 0.057, 0.083] {
+            // Points off the kinks (lambda_c = 1, the rows, lambda_max, the cut), and in compression,
+            // where a broken point's crimped fibrils are those left intact.
+            for phi in [-0.01, 0.004, 0.013, 0.022, 0.027, 0.036, 0.044, 0.057, 0.083] {
                 let env = central_difference(|p| law.stress_and_slope_in(p, &Mode::Envelope).0, phi);
                 let slope = law.stress_and_slope_in(phi, &Mode::Envelope).1;
                 assert!(
