@@ -429,6 +429,73 @@ fn a_held_step_breaks_to_the_steady_state_and_the_unloading_keeps_it() {
         }
         // Far from recovered at t2: the unloaded tendon's diffusivity has collapsed.
         assert_eq!(unloading.len(), 42, "{method}");
+        // Each of the 41 points (the muscle end and 40 cells) enters the envelope once under the load
+        // and freezes once, at t1 at the latest (a cell may freeze at its steady state, within
+        // round-off of phi*, and never go past it again).
+        let switches: u64 = results.models[0].phases.iter().map(|p| p.switches.unwrap()).sum();
+        assert_eq!(switches, 82, "{method}");
         assert!(unloading[&1f64.to_bits()].0 > 0.01, "{method}: {:?}", unloading[&1f64.to_bits()]);
+    }
+}
+
+/// The triangular frozen law (the envelope's fibrils, [`triangular_envelope`], with those below
+/// lo = J_max/(1 + eps_f) broken) at phi, for a point whose largest porosity was phi_max.
+fn triangular_frozen(phi: f64, phi_max: f64) -> f64 {
+    let (c_f, e_m, nu) = (0.64, 0.01, 0.3);
+    let j = 1.0 + phi;
+    let (lo, hi) = (((1.0 + phi_max) / 1.03).max(1.0), j.min(1.08));
+    let antiderivative = |l: f64| (j + 1.0) * l - j * l.ln() - l * l / 2.0;
+    let fibrils = if hi > lo { c_f * 2.0 / 0.0064 * (antiderivative(hi) - antiderivative(lo)) } else { 0.0 };
+    let (c1, d1) = (e_m / (4.0 * (1.0 + nu)), e_m / (6.0 * (1.0 - 2.0 * nu)));
+    fibrils + 2.0 * (1.0 - c_f) * (c1 * (j - 1.0 / j) + d1 * (j - 1.0))
+}
+
+/// The root of an increasing `f` on [lo, hi], by bisection.
+fn bisect(f: impl Fn(f64) -> f64, (mut lo, mut hi): (f64, f64)) -> f64 {
+    for _ in 0..100 {
+        let mid = 0.5 * (lo + hi);
+        if f(mid) < 0.0 {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    lo
+}
+
+/// The muscle end under a protocol: s* ramped to 0.015 GPa over [0, 1] on the envelope, then dropped
+/// to 0.005 GPa at a phase start. At t = 1 it is at the closed-form envelope's inverse phi* of the
+/// peak; after the drop it freezes with J_max = 1 + phi* (the largest it reached during the ramp, not
+/// at an event), so it keeps F((phi* - eps_f)/(1 + eps_f)) broken and sits at the closed-form frozen
+/// law's inverse of 0.005 GPa.
+#[test]
+fn a_dropped_load_freezes_the_muscle_end_at_the_largest_strain_it_reached() {
+    let peak = bisect(|phi| triangular_envelope(phi) - 0.015 / 2.8, (0.03, 0.0867));
+    let held = bisect(|phi| triangular_frozen(phi, peak) - 0.005 / 2.8, (0.0, peak));
+    let broken = triangular_cdf((peak - 0.03) / 1.03);
+    let protocol = "kind = \"protocol\"\n[[load.phases]]\ncontrol = \"stress\"\nduration = 1.0\nshape = \"ramp\"\n\
+                    from = 0.0\nto = 0.015\n[[load.phases]]\ncontrol = \"stress\"\nduration = 3.0\nshape = \"constant\"\n\
+                    value = 0.005";
+    for method in ["ida", "cvode"] {
+        let text = cyclic("[material.breaking]\nfailure_strain = 0.03", method)
+            .replace("kind = \"cyclic\"\namplitude = 0.015\nomega = 3.141592653589793\nt_end = 6.0", protocol);
+        let text = text.split("times = [").next().unwrap().to_string()
+            + "times = [0.0, 0.5, 1.0, 1.5, 2.0, 4.0]\nfields = [\"phi\", \"broken_fraction\", \"intact_fraction\"]\n";
+        let results = tendon::run(&scene(&text));
+        assert!(results.completed(), "{method}: {:?}", results.models[0].status);
+        let fields = results.models[0].fields.as_ref().unwrap();
+        let (t, z, phi, fraction) = (
+            fields.column("t").unwrap(),
+            fields.column("Z").unwrap(),
+            fields.column("phi").unwrap(),
+            fields.column("broken_fraction").unwrap(),
+        );
+        for k in (0..z.len()).filter(|&k| z[k] == 0.0 && t[k] >= 1.0) {
+            // The boundary value is the load's inverse, to the inversion's round-off.
+            let expected = if t[k] == 1.0 { peak } else { held };
+            assert!((phi[k] - expected).abs() < 1e-12, "{method}: t = {}: phi_b {} vs {expected}", t[k], phi[k]);
+            // (F's slope, 15 at most, times that.)
+            assert!((fraction[k] - broken).abs() < 1.5e-11, "{method}: t = {}: {} vs {broken}", t[k], fraction[k]);
+        }
     }
 }
