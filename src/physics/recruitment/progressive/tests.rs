@@ -333,9 +333,13 @@ fn distributed_slopes_are_the_derivatives_in_j_and_j_max() {
                 // of frozen laws in J_max.
                 let frozen = law.frozen(phi);
                 let in_j = law.stress_and_slope_in(phi, &frozen).1;
-                let fd_j = central_difference(|p| law.stress_and_slope_in(p, &frozen).0, phi * 0.999);
-                let at_999 = law.stress_and_slope_in(phi * 0.999, &frozen).1;
-                assert!(close(at_999, fd_j, 1e-7 * fd_j.abs().max(1e-3)), "{name} frozen: {at_999} vs {fd_j}");
+                // Below J_max too, where broken fibrils are still crimped (u > phi) and their crimp
+                // no longer counts.
+                for below in [phi * 0.999, phi * 0.5] {
+                    let fd_j = central_difference(|p| law.stress_and_slope_in(p, &frozen).0, below);
+                    let at = law.stress_and_slope_in(below, &frozen).1;
+                    assert!(close(at, fd_j, 1e-7 * fd_j.abs().max(1e-3)), "{name} frozen at {below}: {at} vs {fd_j}");
+                }
                 let in_j_max = central_difference(|m| law.stress_and_slope_in(phi, &law.frozen(m)).0, phi);
                 assert!(
                     close(slope, in_j + in_j_max, 1e-7 * slope.abs().max(1e-3)),
