@@ -56,7 +56,16 @@ fn broken_by_point(breaking: &str, method: &str, broken_at: impl Fn(f64) -> f64)
         assert_eq!(broken[k] + intact[k], 1.0);
         *last = broken[k];
     }
-    (points, run.phases.iter().map(|p| p.switches.unwrap()).sum())
+    // The fluid that entered through the muscle face (Q_0 from the laws in their modes; its rule also
+    // takes dQ_0/dt, through d phi_b/dt = (ds*/dt)/s'(phi_b)) is the volume gained, to the
+    // integration's error: each switch restarts the integration, whose local errors are held to the
+    // tolerance anew, so the global error can grow by about a tolerance a restart (CVODE's does: 2.7e-6
+    // at rtol 1e-6 over 153 switches, 2.6e-9 at rtol 1e-9).
+    let switches: u64 = run.phases.iter().map(|p| p.switches.unwrap()).sum();
+    let (b, tolerances) = (run.volume_balance, &scene(&cyclic(breaking, method)).solver.tolerances);
+    let allowed = (1 + switches) as f64 * (tolerances.rtol * b.throughput + tolerances.atol);
+    assert!(b.throughput > 0.01 && b.error.abs() < allowed, "{method}: {b:?}, allowed {allowed:e}");
+    (points, switches)
 }
 
 #[test]

@@ -482,8 +482,10 @@ fn integrate_phase(
     }
     let inflow_at = |solver: &mut dyn Integrator, t: f64| -> Result<(f64, f64), Error> {
         let (dphi_b, dphi_0) = solver.boundary_rates()?;
-        let (phi_b, phi) = solver.current();
-        Ok(fv.inflow_and_rate(phi_b, dphi_b, phase.muscle_end(t), phase.muscle_end_rate(t), phi[0], dphi_0))
+        let (phi_b, phi_0) = (solver.current().0, solver.current().1[0]);
+        // The integrator's grid: its laws carry the history of progressive breaking.
+        let grid = solver.grid();
+        Ok(grid.inflow_and_rate(phi_b, dphi_b, phase.muscle_end(t), phase.muscle_end_rate(t), phi_0, dphi_0))
     };
     let (mut t_previous, mut q_previous) = (phase.t_start, inflow_at(solver, phase.t_start)?);
     loop {
@@ -503,7 +505,7 @@ fn integrate_phase(
             let (phi_b, phi) = solver.current();
             sampler.record_step(step.t, last, peak, phi_b, phi);
         }
-        let q = inflow_at(solver, step.t)?;
+        let mut q = inflow_at(solver, step.t)?;
         let dt = step.t - t_previous;
         let gained = 0.5 * dt * (q_previous.0 + q.0) + dt * dt / 12.0 * (q_previous.1 - q.1);
         walk.inflow += gained;
@@ -547,6 +549,9 @@ fn integrate_phase(
                 let rest = Phase { t_start: step.t, ..*phase };
                 solver.start(&rest, &phi, true).map_err(|e| explain(solver, e))?;
                 follow_history(solver, sampler, samplers.dense.as_deref_mut())?;
+                // The next step's inflow rule starts from the rate in the new modes: dQ_0/dt jumps
+                // with the slope of s' at a switch.
+                q = inflow_at(solver, step.t)?;
             }
         } else {
             let phi_b = solver.current().0;
