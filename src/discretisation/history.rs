@@ -411,4 +411,21 @@ mod tests {
         let broken = fv.history().unwrap().law().components_in(0.04, &mode).broken;
         assert!((broken - 0.03 / 1.02 / 0.06).abs() < 1e-15, "{broken}");
     }
+
+    /// The muscle end's slope ds'/dphi (CVODE's d phi_b/dt = (ds*/dt)/s'(phi_b)) is its mode's: at
+    /// rest the intact law's, c_f/(l - 1) ln J plus the matrix's below lambda_max; on the envelope
+    /// the envelope's.
+    #[test]
+    fn the_boundary_slope_is_the_muscle_ends_mode() {
+        let mut fv = grid();
+        let j: f64 = 1.01;
+        let (c1, d1) = (0.01 / 5.2, 0.01 / 2.4);
+        let intact = 0.64 / 0.06 * j.ln() + 0.72 * (c1 * (1.0 + 1.0 / (j * j)) + d1);
+        assert!((fv.boundary_slope(0.01) - intact).abs() < 1e-14, "{} vs {intact}", fv.boundary_slope(0.01));
+        let end = MuscleEnd::Stress(0.0024);
+        fv.switch(0.5, end, &[0.05, 0.03, 0.01, 0.0], &[0, 0, 0, 0, 0, 0, 0, 0, 1, 0]);
+        assert_eq!(fv.history().unwrap().boundary, Mode::Envelope);
+        let slope = fv.boundary_slope(0.04);
+        assert!((slope - envelope_slope(0.04)).abs() < 1e-14, "{slope} vs {}", envelope_slope(0.04));
+    }
 }
