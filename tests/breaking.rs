@@ -255,11 +255,12 @@ fn breaking_in_a_weak_band_follows_the_local_steady_state() {
         let results = tendon::run(&Scene::from_file(&path, &overrides).unwrap());
         assert!(results.completed(), "{method}: {:?}", results.models[0].status);
         let fields = results.models[0].fields.as_ref().unwrap();
-        let (t, z, phi, broken) = (
+        let (t, z, phi, broken, stress) = (
             fields.column("t").unwrap(),
             fields.column("Z").unwrap(),
             fields.column("phi").unwrap(),
             fields.column("broken_fraction").unwrap(),
+            fields.column("stress").unwrap(),
         );
         let s_star = 0.008 / 2.8;
         let mut weakest = (0.0, 0.0);
@@ -282,6 +283,9 @@ fn breaking_in_a_weak_band_follows_the_local_steady_state() {
             assert!((phi[k] - lo).abs() < 1e-7, "{method}: Z = {}: phi {} vs {lo}", z[k], phi[k]);
             let expected = triangular_cdf((lo - 0.03) / 1.03);
             assert!((broken[k] - expected).abs() < 1.5e-6, "{method}: Z = {}: {} vs {expected}", z[k], broken[k]);
+            // Each point's stress is its own law's (its stiffness) in its own mode: s* at the steady
+            // state, to the envelope's slope (below 0.5) times phi's error.
+            assert!((stress[k] - s_star).abs() < 5e-8, "{method}: Z = {}: s' {} vs {s_star}", z[k], stress[k]);
             if broken[k] > weakest.1 {
                 weakest = (z[k], broken[k]);
             }
