@@ -252,7 +252,7 @@ fn simpson(h: impl Fn(f64) -> f64, a: f64, b: f64, n: usize) -> f64 {
 /// The frozen law from its definition: each fibril of critical stretch 1 + u intact with
 /// probability 1 - G((phi_max - u)/(1 + u)), carrying J/(1 + u) - 1 when taut, kappa (J - 1) while
 /// crimped and kappa u once taut; by Simpson over u on pieces split at `kinks` (the distributions').
-/// Returns (s', intact fraction).
+/// Returns (s', intact fraction, intact taut fraction).
 fn frozen_by_definition(
     f: &dyn super::super::CriticalStretch,
     g: &dyn super::super::CriticalStretch,
@@ -260,7 +260,7 @@ fn frozen_by_definition(
     phi: f64,
     phi_max: f64,
     kinks: &[f64],
-) -> (f64, f64) {
+) -> (f64, f64, f64) {
     // (G is 0 at negative strains: the fibrils not stretched to their critical stretch.)
     let intact = |u: f64| 1.0 - g.cdf(((phi_max - u) / (1.0 + u)).max(0.0));
     let top = if f.x_max().is_finite() { f.x_max() } else { 0.5 };
@@ -275,7 +275,8 @@ fn frozen_by_definition(
     let crimped = |u: f64| kappa * phi * intact(u) * f.density(u);
     let s_f = pieces(&taut, 0.0, y) + pieces(&crimped, y, top);
     let all = pieces(&|u| intact(u) * f.density(u), 0.0, top);
-    (C_F * s_f + matrix(1.0 + phi).0, all)
+    let taut_fraction = pieces(&|u| intact(u) * f.density(u), 0.0, y);
+    (C_F * s_f + matrix(1.0 + phi).0, all, taut_fraction)
 }
 
 #[test]
@@ -291,7 +292,8 @@ fn the_distributed_frozen_law_is_its_definition() {
                 let mut kinks = kinks.clone();
                 kinks.extend(g.kinks().iter().chain([g.x_max(), 0.0].iter()).map(|&e| (phi_max - e) / (1.0 + e)));
                 for phi in [-0.01, 0.004, 0.012, phi_max * 0.7, phi_max, phi_max + 0.003] {
-                    let (expected, intact) = frozen_by_definition(f.as_ref(), g.as_ref(), kappa, phi, phi_max, &kinks);
+                    let (expected, intact, taut) =
+                        frozen_by_definition(f.as_ref(), g.as_ref(), kappa, phi, phi_max, &kinks);
                     let (s, _) = law.stress_and_slope_in(phi, &frozen);
                     // Simpson's error on 20,000 intervals a piece (the densities' kinks are piece
                     // ends): below 1e-12 of the stress.
@@ -299,12 +301,14 @@ fn the_distributed_frozen_law_is_its_definition() {
                         close(s, expected, 1e-12 * expected.abs().max(1e-6)),
                         "{name} kappa {kappa} phi_max {phi_max} phi {phi}: {s} vs {expected}"
                     );
-                    let broken = law.components_in(phi, &frozen).broken;
+                    let c = law.components_in(phi, &frozen);
                     assert!(
-                        close(broken, 1.0 - intact, 1e-12),
-                        "{name} {phi_max}: broken {broken} vs {}",
+                        close(c.broken, 1.0 - intact, 1e-12),
+                        "{name} {phi_max}: broken {} vs {}",
+                        c.broken,
                         1.0 - intact
                     );
+                    assert!(close(c.taut_area, taut, 1e-12), "{name} {phi_max} {phi}: taut {} vs {taut}", c.taut_area);
                 }
                 // On the envelope at phi_max, the frozen law's value.
                 let env = law.stress_and_slope_in(phi_max, &Mode::Envelope);
@@ -456,4 +460,21 @@ fn a_distributed_failure_strain_folds_past_the_population_where_the_closed_form_
         let (ds, expected) = (law.stress_and_slope_in(phi, &Mode::Envelope).1, slope(1.0 + phi));
         assert!(close(ds, expected, 1e-12), "phi {phi}: {ds} vs {expected}");
     }
+}
+
+/// A narrow band holding 96% of the fibrils (critical stretch in [1.031, 1.0311]) softens the
+/// envelope only while it breaks: there the loss c_f f eps_f/(1 + eps_f) ~ 120 outweighs every
+/// stiffness, before and after it the slope is positive. The fold is where the band starts to break,
+/// phi = eps_f + (1 + eps_f) 0.031, a window of 1e-4 in phi that the scan finds only through the
+/// distribution's quantiles.
+#[test]
+fn a_narrow_softening_window_is_found_through_the_quantiles() {
+    let rows: Arc<[(f64, f64)]> = vec![(1.0, 0.0), (1.031, 0.02), (1.0311, 0.98), (1.06, 1.0)].into();
+    let table = Recruitment { distribution: "table", values: Vec::new(), rows: Some(rows) };
+    let law = progressive(table.distribution(0.29).unwrap(), 0.0, 0.02);
+    let expected = 0.02 + 1.02 * 0.031;
+    let fold = law.fold().expect("the band softens the envelope");
+    assert!(close(fold, expected, 1e-12), "{fold} vs {expected}");
+    // Past the band the envelope stiffens again.
+    assert!(law.stress_and_slope_in(0.02 + 1.02 * 0.0312, &Mode::Envelope).1 > 0.0);
 }
