@@ -77,6 +77,23 @@ fn frozen_and_envelope_laws_match_the_uniform_closed_forms() {
             assert!(close(s - matrix(j).0, linear, 2e-15), "{s} {linear}");
         }
     }
+    // The parts, in a tendon of stiffness a = 0.5: s_f and s_m scale with a, the strains e_f = s_f/a
+    // and e_m = (1 - c_f) phi do not.
+    let a = 0.5;
+    let scaled =
+        Progressive::new(C_F, NeoHookeanCoefficients::new(E_M, NU), Population::new(uniform(l), None), 0.0, eps)
+            .with_stiffness(a);
+    let frozen = scaled.frozen(0.05);
+    for phi in [-0.01, 0.02, 0.04, 0.07] {
+        let j = 1.0 + phi;
+        for (mode, lo) in [(&frozen, 1.05 / (1.0 + eps)), (&Mode::Envelope, j / (1.0 + eps))] {
+            let c = scaled.components_in(phi, mode);
+            let (s_f, s_m) = (uniform_fibrils(j, lo, l), matrix(j).0);
+            assert!(close(c.s_f, a * s_f, 1e-15) && close(c.e_f, s_f, 2e-15), "phi={phi}: {c:?} vs {s_f}");
+            assert!(close(c.s_m, a * s_m, 1e-17), "phi={phi}: {} vs {}", c.s_m, a * s_m);
+            assert!(close(c.e_m, (1.0 - C_F) * phi, 1e-17), "phi={phi}: {}", c.e_m);
+        }
+    }
 }
 
 /// The envelope's slope for uniform recruitment beyond lambda_max, c_f/(l - 1) [ln(l (1 + eps)/J) -
