@@ -126,6 +126,20 @@ fn the_envelope_slope_and_its_fold_match_the_closed_form() {
     let fold = law.fold().expect("uniform recruitment with a small matrix softens beyond lambda_max");
     let expected = uniform_fold(l, eps);
     assert!(close(fold, expected, 1e-13), "{fold} vs {expected}");
+    // As a stress law (what the scheme and the outputs call): the envelope's stress and slope, named
+    // as the FIB model, softening at the fold; frozen, it never softens.
+    let envelope = law.in_mode(Mode::Envelope);
+    for phi in [0.04, 0.07] {
+        let j = 1.0 + phi;
+        let stress = uniform_fibrils(j, j / (1.0 + eps), l) + matrix(j).0;
+        assert!(close(envelope.stress(phi), stress, 2e-15) && close(law.envelope_stress(phi), stress, 2e-15));
+        // Below lambda_max the fibrils' part is linear in J (above), beyond it the closed form above.
+        let top = if j < l { 1.0 + eps } else { l * (1.0 + eps) / j };
+        let slope = C_F / (l - 1.0) * (top.ln() - eps / (1.0 + eps)) + matrix(j).1;
+        assert!(close(envelope.dstress(phi), slope, 1e-13), "phi={phi}: {} vs {slope}", envelope.dstress(phi));
+    }
+    assert_eq!((envelope.name(), envelope.softens_at()), ("FIB", Some(fold)));
+    assert_eq!(law.in_mode(law.frozen(0.05)).softens_at(), None);
     // A stiff matrix keeps the envelope increasing: no fold.
     let stiff = Arc::new(Progressive::new(
         C_F,
