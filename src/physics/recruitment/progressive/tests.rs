@@ -139,6 +139,11 @@ fn the_envelope_slope_and_its_fold_match_the_closed_form() {
         assert!(close(envelope.dstress(phi), slope, 1e-13), "phi={phi}: {} vs {slope}", envelope.dstress(phi));
     }
     assert_eq!((envelope.name(), envelope.softens_at()), ("FIB", Some(fold)));
+    let parts = envelope.components(0.04).expect("fibril parts");
+    assert!(close(parts.s_f, uniform_fibrils(1.04, 1.04 / (1.0 + eps), l), 2e-15), "{parts:?}");
+    // The critical porosity is the recruitment's: sec theta_0 - 1 for the paper's fibrils.
+    let paper = progressive(Arc::new(paper::Paper::new(0.29)), 0.0, eps).in_mode(Mode::Envelope);
+    assert!(paper.phi_c().is_some_and(|p| close(p, 1.0 / 0.29f64.cos() - 1.0, 1e-15)), "{:?}", paper.phi_c());
     assert_eq!(law.in_mode(law.frozen(0.05)).softens_at(), None);
     // A stiff matrix keeps the envelope increasing: no fold.
     let stiff = Arc::new(Progressive::new(
