@@ -81,7 +81,10 @@ fn the_broken_fraction_never_decreases_and_follows_the_largest_strain() {
         assert!((at_muscle - broken_at(peak)).abs() < 1e-6 && at_muscle > 0.25, "{method}: {at_muscle} vs {peak}");
         // Broken near the muscle end, barely at the bone end by t = 6.
         assert!(points[&1f64.to_bits()].1 < 0.01 * at_muscle, "{method}");
-        assert!(switches > 40, "{method}");
+        // Each of the 41 points switches at most twice a load period (it rejoins the envelope as the load
+        // rises past its last peak and freezes as it falls), three periods by t = 6: no event fires
+        // again at a flat maximum.
+        assert!(switches > 40 && switches <= 41 * 2 * 3, "{method}: {switches}");
     }
 }
 
@@ -388,7 +391,8 @@ fn the_steady_state_is_on_the_increasing_branch_of_the_envelope() {
 /// the stress of 1 + eps_f), and at t1 every cell, falling, freezes at the J_max it reached. So at
 /// the end of the hold every point sits at the closed-form envelope's inverse phi* of s* with
 /// F((phi* - eps_f)/(1 + eps_f)) broken; after the unloading that fraction stays broken (nothing
-/// heals) while phi falls back towards 0, which the muscle end takes at once.
+/// heals) while phi falls back towards 0, which the muscle end takes at once. A step of 0.02 GPa, past
+/// the fold's stress, stops the run at once.
 #[test]
 fn a_held_step_breaks_to_the_steady_state_and_the_unloading_keeps_it() {
     let s_star = 0.015 / 2.8;
@@ -410,7 +414,13 @@ fn a_held_step_breaks_to_the_steady_state_and_the_unloading_keeps_it() {
         + "times = [0.0, 1.0, 5.0, 59.0, 60.5, 61.0, 65.0, 80.0, 100.0]\n\
            fields = [\"phi\", \"broken_fraction\", \"intact_fraction\"]\n";
     for method in ["ida", "cvode"] {
-        let results = tendon::run(&scene(&text.replace("method = \"ida\"", &format!("method = \"{method}\""))));
+        let text = text.replace("method = \"ida\"", &format!("method = \"{method}\""));
+        // A step past the fold's stress puts the muscle end beyond it at once: ill-posed at t = 0, Z = 0.
+        match &tendon::run(&scene(&text.replace("s_star = 0.015", "s_star = 0.02"))).models[0].status {
+            Status::Failed { error: Stop::IllPosed { t, z }, .. } => assert_eq!((*t, *z), (0.0, 0.0), "{method}"),
+            other => panic!("{method}: {other:?}"),
+        }
+        let results = tendon::run(&scene(&text));
         assert!(results.completed(), "{method}: {:?}", results.models[0].status);
         let fields = results.models[0].fields.as_ref().unwrap();
         let (t, z, phi, broken) = (
