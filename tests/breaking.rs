@@ -486,20 +486,29 @@ fn bisect(f: impl Fn(f64) -> f64, (mut lo, mut hi): (f64, f64)) -> f64 {
     lo
 }
 
-/// The muscle end under a protocol: s* ramped to 0.015 GPa over [0, 1] on the envelope, then dropped
-/// to 0.005 GPa at a phase start. At t = 1 it is at the closed-form envelope's inverse phi* of the
-/// peak; after the drop it freezes with J_max = 1 + phi* (the largest it reached during the ramp, not
-/// at an event), so it keeps F((phi* - eps_f)/(1 + eps_f)) broken and sits at the closed-form frozen
-/// law's inverse of 0.005 GPa.
+/// The muscle end under a protocol: s* ramped to 0.015 GPa over [0, 1] on the envelope, then, from a
+/// phase start, dropped to 0.005 GPa at once or ramped down to it over [1, 2]. At t = 1 it is at the
+/// closed-form envelope's inverse phi* of the peak; once the load falls it is frozen with
+/// J_max = 1 + phi* (the largest it reached during the ramp, not at an event), so it keeps
+/// F((phi* - eps_f)/(1 + eps_f)) broken, and under 0.005 GPa it sits at the closed-form frozen law's
+/// inverse.
 #[test]
 fn a_dropped_load_freezes_the_muscle_end_at_the_largest_strain_it_reached() {
     let peak = bisect(|phi| triangular_envelope(phi) - 0.015 / 2.8, (0.03, 0.0867));
     let held = bisect(|phi| triangular_frozen(phi, peak) - 0.005 / 2.8, (0.0, peak));
     let broken = triangular_cdf((peak - 0.03) / 1.03);
-    let protocol = "kind = \"protocol\"\n[[load.phases]]\ncontrol = \"stress\"\nduration = 1.0\nshape = \"ramp\"\n\
-                    from = 0.0\nto = 0.015\n[[load.phases]]\ncontrol = \"stress\"\nduration = 3.0\nshape = \"constant\"\n\
-                    value = 0.005";
-    for method in ["ida", "cvode"] {
+    let phase = |shape: &str, duration: f64| {
+        format!("[[load.phases]]\ncontrol = \"stress\"\nduration = {duration}\nshape = \"{shape}\"\n")
+    };
+    let up = phase("ramp", 1.0) + "from = 0.0\nto = 0.015\n";
+    let dropped = format!("kind = \"protocol\"\n{up}{}value = 0.005", phase("constant", 3.0));
+    let ramped_down = format!(
+        "kind = \"protocol\"\n{up}{}from = 0.015\nto = 0.005\n{}value = 0.005",
+        phase("ramp", 1.0),
+        phase("constant", 2.0)
+    );
+    for (protocol, method) in [(&dropped, "ida"), (&dropped, "cvode"), (&ramped_down, "ida"), (&ramped_down, "cvode")] {
+        let held_from = if protocol == &dropped { 1.5 } else { 2.0 };
         let text = cyclic("[material.breaking]\nfailure_strain = 0.03", method)
             .replace("kind = \"cyclic\"\namplitude = 0.015\nomega = 3.141592653589793\nt_end = 6.0", protocol);
         let text = text.split("times = [").next().unwrap().to_string()
@@ -515,8 +524,10 @@ fn a_dropped_load_freezes_the_muscle_end_at_the_largest_strain_it_reached() {
         );
         for k in (0..z.len()).filter(|&k| z[k] == 0.0 && t[k] >= 1.0) {
             // The boundary value is the load's inverse, to the inversion's round-off.
-            let expected = if t[k] == 1.0 { peak } else { held };
-            assert!((phi[k] - expected).abs() < 1e-12, "{method}: t = {}: phi_b {} vs {expected}", t[k], phi[k]);
+            if t[k] == 1.0 || t[k] >= held_from {
+                let expected = if t[k] == 1.0 { peak } else { held };
+                assert!((phi[k] - expected).abs() < 1e-12, "{method}: t = {}: phi_b {} vs {expected}", t[k], phi[k]);
+            }
             // (F's slope, 15 at most, times that.)
             assert!((fraction[k] - broken).abs() < 1.5e-11, "{method}: t = {}: {} vs {broken}", t[k], fraction[k]);
         }
