@@ -395,16 +395,7 @@ fn the_steady_state_is_on_the_increasing_branch_of_the_envelope() {
 /// the fold's stress, stops the run at once.
 #[test]
 fn a_held_step_breaks_to_the_steady_state_and_the_unloading_keeps_it() {
-    let s_star = 0.015 / 2.8;
-    let (mut lo, mut hi) = (0.03, 0.0867);
-    for _ in 0..100 {
-        let mid = 0.5 * (lo + hi);
-        if triangular_envelope(mid) < s_star {
-            lo = mid;
-        } else {
-            hi = mid;
-        }
-    }
+    let lo = bisect(|phi| triangular_envelope(phi) - 0.015 / 2.8, (0.03, 0.0867));
     let expected = triangular_cdf((lo - 0.03) / 1.03);
     let text = cyclic("[material.breaking]\nfailure_strain = 0.03", "ida").replace(
         "kind = \"cyclic\"\namplitude = 0.015\nomega = 3.141592653589793\nt_end = 6.0",
