@@ -482,7 +482,8 @@ fn integrate_phase(
     }
     let inflow_at = |solver: &mut dyn Integrator, t: f64| -> Result<(f64, f64), Error> {
         let (dphi_b, dphi_0) = solver.boundary_rates()?;
-        let (phi_b, phi_0) = (solver.current().0, solver.current().1[0]);
+        let (phi_b, phi) = solver.current();
+        let phi_0 = phi[0];
         // The integrator's grid: its laws carry the history of progressive breaking.
         let grid = solver.grid();
         Ok(grid.inflow_and_rate(phi_b, dphi_b, phase.muscle_end(t), phase.muscle_end_rate(t), phi_0, dphi_0))
