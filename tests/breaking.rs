@@ -271,15 +271,7 @@ fn breaking_in_a_weak_band_follows_the_local_steady_state() {
             // The last cell's value is written at Z = 1 (its centre is 1 - h/2).
             let zc = z[k].min(1.0 - 0.5 / 40.0);
             let a = 1.0 - 0.3 * (-(zc - 0.5f64).powi(2) / (2.0 * 0.01)).exp();
-            let (mut lo, mut hi) = (0.03, 0.08);
-            for _ in 0..100 {
-                let mid = 0.5 * (lo + hi);
-                if a * triangular_envelope(mid) < s_star {
-                    lo = mid;
-                } else {
-                    hi = mid;
-                }
-            }
+            let lo = bisect(|phi| a * triangular_envelope(phi) - s_star, (0.03, 0.08));
             // The hold of 99 time units leaves the stress within 1e-10 of s*; what is left is the
             // integration's error, within rtol |phi| = 5e-8 (rtol 1e-6), and F's slope (at most
             // 2 x 0.05/0.08^2/1.03 = 15) times that in the broken fraction.
