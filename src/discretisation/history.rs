@@ -412,6 +412,45 @@ mod tests {
         assert!((broken - 0.03 / 1.02 / 0.06).abs() < 1e-15, "{broken}");
     }
 
+    /// A frozen cell that has broken rejoins the envelope only past phi_max + delta (delta = 1e-9
+    /// here), and only while it rises: at a (re)start, a rising cell below that stays frozen (on the
+    /// envelope it would heal: fewer fibrils are broken there below phi_max), one above it enters,
+    /// one above it that falls stays frozen. An intact point's threshold is eps_f itself.
+    #[test]
+    fn a_frozen_cell_rejoins_the_envelope_past_its_largest_porosity_and_the_hysteresis() {
+        let mut fv = grid();
+        let end = MuscleEnd::Stress(0.0024);
+        let mut phi = [0.05, 0.03, 0.01, 0.0];
+        fv.switch(0.5, end, &phi, &[1, 0, 0, 0, 0, 0, 0, 0, 0, 0]);
+        fv.switch(0.8, end, &phi, &[-1, 0, 0, 0, 0, 0, 0, 0, 0, 0]);
+        let mut g = vec![f64::NAN; fv.root_count()];
+        fv.roots(end, 1.0, &phi, None, &mut g);
+        assert!((g[0] + 1e-9).abs() < 1e-17, "{}", g[0]);
+        assert!((g[1] - (0.03 - 0.02)).abs() < 1e-17, "{}", g[1]);
+        // A load whose boundary value, 0.06, lies above cell 0: the cell fills.
+        let law = fv.history().unwrap().law().clone();
+        let load = MuscleEnd::Stress(law.stress_and_slope_in(0.06, &Mode::Envelope).0);
+        let frozen = |fv: &FiniteVolume| matches!(fv.history().unwrap().cells[0], Mode::Frozen(_));
+        for (phi_0, enters) in [(0.04, false), (0.05 + 5e-10, false), (0.05 + 2e-9, true)] {
+            let mut fv = fv.clone();
+            phi[0] = phi_0;
+            let mut rates = [0.0; 4];
+            let phi_b = fv.boundary_value(load, phi_0).unwrap().0;
+            fv.rhs(phi_b, load, &phi, &mut rates);
+            assert!(rates[0] > 0.0, "{rates:?}");
+            fv.settle(1.0, load, 0.0, &phi);
+            assert_eq!(frozen(&fv), !enters, "phi_0 = {phi_0}");
+        }
+        // Past the threshold but falling (unloaded, its neighbours at rest): it stays frozen.
+        let (unloaded, phi) = (MuscleEnd::Stress(0.0), [0.05 + 2e-9, 0.0, 0.0, 0.0]);
+        let mut falling = fv.clone();
+        let mut rates = [0.0; 4];
+        falling.rhs(0.0, unloaded, &phi, &mut rates);
+        assert!(rates[0] < 0.0, "{rates:?}");
+        falling.settle(1.0, unloaded, 0.0, &phi);
+        assert!(frozen(&falling));
+    }
+
     /// The muscle end's slope ds'/dphi (CVODE's d phi_b/dt = (ds*/dt)/s'(phi_b)) is its mode's: at
     /// rest the intact law's, c_f/(l - 1) ln J plus the matrix's below lambda_max; on the envelope
     /// the envelope's.
