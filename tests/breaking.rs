@@ -395,7 +395,7 @@ fn a_held_step_breaks_to_the_steady_state_and_the_unloading_keeps_it() {
     );
     let text = text.split("times = [").next().unwrap().to_string()
         + "times = [0.0, 1.0, 5.0, 59.0, 60.5, 61.0, 65.0, 80.0, 100.0]\n\
-           fields = [\"phi\", \"broken_fraction\", \"intact_fraction\"]\n";
+           fields = [\"phi\", \"broken_fraction\", \"intact_fraction\"]\naverages = true\n";
     for method in ["ida", "cvode"] {
         let text = text.replace("method = \"ida\"", &format!("method = \"{method}\""));
         // A step past the fold's stress puts the muscle end beyond it at once: ill-posed at t = 0, Z = 0.
@@ -433,6 +433,14 @@ fn a_held_step_breaks_to_the_steady_state_and_the_unloading_keeps_it() {
                 unloading.insert(z[k].to_bits(), (phi[k], broken[k]));
             }
         }
+        // At the steady state the stress is s* everywhere, each cell's on its own branch: its average
+        // is s*, and the strain's is phi*.
+        let averages = results.models[0].averages.as_ref().unwrap();
+        let (t, s_avg, e_avg) =
+            (averages.column("t").unwrap(), averages.column("s_avg").unwrap(), averages.column("e_avg").unwrap());
+        let k = t.iter().position(|&t| t == 59.0).unwrap();
+        assert!((s_avg[k] - 0.015 / 2.8).abs() < 1e-8, "{method}: s_avg {} vs {}", s_avg[k], 0.015 / 2.8);
+        assert!((e_avg[k] - lo).abs() < 1e-7, "{method}: e_avg {} vs {lo}", e_avg[k]);
         // Far from recovered at t2: the unloaded tendon's diffusivity has collapsed.
         assert_eq!(unloading.len(), 42, "{method}");
         // Each of the 41 points (the muscle end and 40 cells) enters the envelope once under the load

@@ -310,3 +310,24 @@ fn differing_keys(run_json: &Value, content: &Value) -> Vec<String> {
         .map(|(key, _)| key.clone())
         .collect()
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A run's own files are run.json, the figures, what the old set listed and the models' tables
+    /// (`<prefix>_<anything>.csv`); everything else is the user's and is carried into the new set.
+    #[test]
+    fn result_files_are_the_runs_own_and_the_rest_is_the_users() {
+        let listed = vec!["steps.log".to_string()];
+        for name in ["run.json", "figures", "steps.log", "fib_fields.csv", "nh_probes.csv", "fib_.csv"] {
+            assert!(is_result_file(name, &listed), "{name}");
+        }
+        for name in
+            ["notes.txt", "laws.csv", "converge.csv", "fib_notes.txt", "fibrous.csv", "nh.csv", "FIB_fields.csv"]
+        {
+            assert!(!is_result_file(name, &listed), "{name}");
+        }
+        assert!(!is_result_file("steps.log", &[]));
+    }
+}

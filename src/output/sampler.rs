@@ -309,7 +309,43 @@ impl Sampler {
 
 #[cfg(test)]
 mod tests {
-    use super::wall_value;
+    use super::*;
+    use crate::physics::{Linear, Permeability};
+
+    /// The step extremes over three steps on five cells (h = 0.2): phi's extremes over the cells and
+    /// the wall value (the zero-slope quadratic last + (last - before)/8, unlimited here), the largest
+    /// |h sum phi - inflow|, and the count; from zeros, the state at rest.
+    #[test]
+    fn step_extremes_take_every_cell_the_wall_and_the_worst_balance() {
+        let law: Arc<dyn StressLaw> = Arc::new(Linear::new(1.0));
+        let fv = FiniteVolume::new(law.clone(), Permeability::Constant, 5);
+        let output = Output { watch_steps: true, ..Output::default() };
+        let parameters = Parameters { stiffness: 1.0, permeability_factor: 1.0, c_f: 0.0, theta_0: 0.0 };
+        let mut sampler = Sampler::new(fv, &output, |_| (law.clone(), parameters));
+        let rest = StepExtremes { phi_min: 0.0, phi_max: 0.0, balance_error: 0.0, steps: 0 };
+        assert_eq!(sampler.step_extremes, Some(rest));
+        // Start from an empty range, so that the first step sets both ends.
+        sampler.step_extremes = Some(StepExtremes { phi_min: 1.0, phi_max: -1.0, ..rest });
+        let close = |x: StepExtremes, expected: (f64, f64, f64, u64)| {
+            let got = (x.phi_min, x.phi_max, x.balance_error, x.steps);
+            assert!(
+                (got.0 - expected.0).abs() < 1e-15
+                    && (got.1 - expected.1).abs() < 1e-15
+                    && (got.2 - expected.2).abs() < 1e-15
+                    && got.3 == expected.3,
+                "{got:?} vs {expected:?}"
+            );
+        };
+        // The wall, 0.1 - 0.1/8, is the least; volume 0.2 x 1.5 against 0.2 entered.
+        sampler.watch_step(&[0.5, 0.4, 0.3, 0.2, 0.1], 0.2);
+        close(sampler.step_extremes.unwrap(), (0.0875, 0.5, 0.1, 1));
+        // The wall, 0.6 + 0.1/8, is the most; volume 0.3 against 0.6.
+        sampler.watch_step(&[-0.2, 0.1, 0.5, 0.5, 0.6], 0.6);
+        close(sampler.step_extremes.unwrap(), (-0.2, 0.6125, 0.3, 2));
+        // Back at rest: only the count changes.
+        sampler.watch_step(&[0.0; 5], 0.0);
+        close(sampler.step_extremes.unwrap(), (-0.2, 0.6125, 0.3, 3));
+    }
 
     /// A smooth profile with zero slope at the wall, cos(pi (1 - Z)) + 2: the quadratic is exact for
     /// the even part up to Z^2, so the wall error falls like h^4 (as long as nothing is limited).
