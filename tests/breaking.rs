@@ -20,7 +20,8 @@ fn cyclic(breaking: &str, method: &str) -> String {
     format!(
         "models = [\"FIB\"]\n[material.recruitment]\ndistribution = \"triangular\"\nlambda_max = 1.08\nmode = 1.08\n{breaking}\n\
          [load]\nkind = \"cyclic\"\namplitude = 0.015\nomega = 3.141592653589793\nt_end = 6.0\n[mesh]\ncells = 40\n\
-         [solver]\nmethod = \"{method}\"\n[output]\ntimes = [{}]\nfields = [\"phi\", \"broken_fraction\", \"intact_fraction\"]\n",
+         [solver]\nmethod = \"{method}\"\n[output]\ntimes = [{}]\nfields = [\"phi\", \"broken_fraction\", \"intact_fraction\", \"stress\"]\n\
+         probes = [0.3, 0.61]\nprobe_fields = [\"broken_fraction\", \"stress\"]\n",
         times.join(", ")
     )
 }
@@ -55,6 +56,29 @@ fn broken_by_point(breaking: &str, method: &str, broken_at: impl Fn(f64) -> f64)
         assert!(broken[k] >= lower - 1e-6, "{method}: Z = {}: {} < {lower}", z[k], broken[k]);
         assert_eq!(broken[k] + intact[k], 1.0);
         *last = broken[k];
+    }
+    // A probe is the linear interpolation of the bracketing points' own values (each point with its
+    // own history), Z = 0.3 halfway between the centres 0.2875 and 0.3125, Z = 0.61 at 9/10 of the
+    // way from 0.5875 to 0.6125.
+    let (probes, stress) = (run.probes.as_ref().unwrap(), fields.column("stress").unwrap());
+    let (pt, pz) = (probes.column("t").unwrap(), probes.column("Z").unwrap());
+    let (p_broken, p_stress) = (probes.column("broken_fraction").unwrap(), probes.column("stress").unwrap());
+    let t = fields.column("t").unwrap();
+    assert_eq!(pt.len(), 2 * 25, "{method}");
+    for j in 0..pt.len() {
+        let (left, w) = if pz[j] == 0.3 { (0.2875, 0.5) } else { (0.5875, 0.9) };
+        let at = |point: f64| (0..t.len()).find(|&k| t[k] == pt[j] && (z[k] - point).abs() < 1e-12).unwrap();
+        let (a, b) = (at(left), at(left + 0.025));
+        for (probe, field, name) in [(p_broken, broken, "broken"), (p_stress, stress, "stress")] {
+            let expected = (1.0 - w) * field[a] + w * field[b];
+            assert!(
+                (probe[j] - expected).abs() <= 1e-14 * expected.abs().max(1e-3),
+                "{method}: t = {}, Z = {}: probe {name} {} vs {expected}",
+                pt[j],
+                pz[j],
+                probe[j]
+            );
+        }
     }
     // The fluid that entered through the muscle face (Q_0 from the laws in their modes; its rule also
     // takes dQ_0/dt, through d phi_b/dt = (ds*/dt)/s'(phi_b)) is the volume gained, to the

@@ -456,6 +456,21 @@ fn a_read_only_folder_is_found_before_the_solve() {
     assert!(String::from_utf8_lossy(&o.stdout).is_empty());
 }
 
+/// An --out below a file: the folder's own error (not found is the only error that makes a folder).
+#[test]
+fn an_out_below_a_file_is_refused_with_the_folders_error() {
+    let dir = scratch("below-a-file");
+    let file = write_scene(&dir, "s", &long_scene());
+    std::fs::write(dir.join("plain"), "mine").unwrap();
+    let out = dir.join("plain/out");
+    let o = run(&file, &out, &[]);
+    assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+    let expected = format!("cannot write {}: Not a directory", out.display());
+    assert!(stderr(&o).contains(&expected), "{}", stderr(&o));
+    assert_eq!(std::fs::read_to_string(dir.join("plain")).unwrap(), "mine");
+    assert!(String::from_utf8_lossy(&o.stdout).is_empty());
+}
+
 /// `tendon ARGS...` through a shell that sets a limit first.
 fn limited(limit: &str, args: &[&str]) -> Output {
     Command::new("sh")
