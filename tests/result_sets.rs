@@ -471,6 +471,76 @@ fn an_out_below_a_file_is_refused_with_the_folders_error() {
     assert!(String::from_utf8_lossy(&o.stdout).is_empty());
 }
 
+/// A disk with one block left, which the lock file takes: the staging folder (an entry, no block)
+/// can be made, its one byte cannot be written, and that is found before the solve.
+#[test]
+fn a_disk_already_full_is_found_before_the_solve() {
+    let dir = scratch("already-full");
+    let Some(mounted) = mount_tmpfs(&dir, "size=8k") else { return };
+    let file = write_scene(&dir, "s", &long_scene());
+    std::fs::write(mounted.0.join("filler"), vec![0u8; 4096]).unwrap();
+    let o = run(&file, &mounted.0.join("out"), &[]);
+    assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+    let expected = format!("cannot write {}: No space left on device", mounted.0.join("out").display());
+    assert!(stderr(&o).contains(&expected), "{}", stderr(&o));
+    assert!(String::from_utf8_lossy(&o.stdout).is_empty(), "solved first: {}", String::from_utf8_lossy(&o.stdout));
+    assert!(!mounted.0.join("out").exists(), "{}", stderr(&o));
+}
+
+/// `tendon run` with renameat2's RENAME_EXCHANGE (flag 2) refused with `errno`, as a file system
+/// without the exchange refuses it (EINVAL) or a kernel older than 3.15 (ENOSYS): a seccomp filter
+/// set by Debian's python3-seccomp before exec. None where that package is missing.
+fn run_without_exchange(scene: &Path, out: &Path, errno: &str) -> Option<Output> {
+    let filter = format!(
+        "import errno, os, sys, seccomp\n\
+         f = seccomp.SyscallFilter(seccomp.ALLOW)\n\
+         f.add_rule(seccomp.ERRNO(errno.{errno}), 'renameat2', seccomp.Arg(4, seccomp.MASKED_EQ, 2, 2))\n\
+         f.load()\n\
+         os.execv(sys.argv[1], sys.argv[1:])"
+    );
+    let o = Command::new("/usr/bin/python3")
+        .args(["-c", &filter, env!("CARGO_BIN_EXE_tendon"), "run", scene.to_str().unwrap()])
+        .args(["--out", out.to_str().unwrap()])
+        .output()
+        .unwrap();
+    if String::from_utf8_lossy(&o.stderr).contains("No module named 'seccomp'") {
+        assert!(std::env::var_os("CI").is_none(), "CI installs python3-seccomp");
+        println!("skipped: no python3-seccomp");
+        return None;
+    }
+    Some(o)
+}
+
+/// Without the exchange (EINVAL, ENOSYS) the earlier set is moved aside, the new one renamed in and
+/// the old removed: the folder holds the new set whole, the user's file, and nothing left beside
+/// it. Any other error of the exchange is reported (status 3) and the earlier set kept.
+#[test]
+fn without_the_atomic_exchange_the_set_is_still_replaced_whole() {
+    let dir = scratch("no-exchange");
+    let first = write_scene(&dir, "first", &scene(r#"["FIB"]"#, 50, r#"fields = ["phi"]"#));
+    let out = dir.join("out");
+    assert_eq!(run(&first, &out, &[]).status.code(), Some(0));
+    std::fs::write(out.join("notes.txt"), "mine").unwrap();
+    let before = contents(&out);
+    let Some(refused) = run_without_exchange(&first, &out, "EIO") else { return };
+    assert_eq!(refused.status.code(), Some(3), "{}", stderr(&refused));
+    assert!(stderr(&refused).contains("Input/output error"), "{}", stderr(&refused));
+    assert_eq!(contents(&out), before);
+    assert!(leftovers(&dir).is_empty(), "{:?}", leftovers(&dir));
+    for errno in ["EINVAL", "ENOSYS"] {
+        let o = run_without_exchange(&first, &out, errno).unwrap();
+        assert_eq!(o.status.code(), Some(0), "{errno}: {}", stderr(&o));
+        assert_whole(&out);
+        assert_eq!(std::fs::read_to_string(out.join("notes.txt")).unwrap(), "mine");
+        // The same scene gives the same tables (run.json differs in its timings).
+        let tables =
+            |c: BTreeMap<String, Vec<u8>>| c.into_iter().filter(|(n, _)| n.ends_with(".csv")).collect::<Vec<_>>();
+        assert!(tables(contents(&out)) == tables(before.clone()), "{errno}: other tables");
+        assert!(contents(&out).keys().eq(before.keys()), "{errno}: {:?}", contents(&out).keys());
+        assert!(leftovers(&dir).is_empty(), "{errno}: {:?}", leftovers(&dir));
+    }
+}
+
 /// `tendon ARGS...` through a shell that sets a limit first.
 fn limited(limit: &str, args: &[&str]) -> Output {
     Command::new("sh")
