@@ -210,3 +210,32 @@ fn csv_io(e: csv::Error) -> std::io::Error {
         other => std::io::Error::other(format!("{other:?}")),
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A table built in memory: empty until a row is pushed; every pushed value a number; `named`
+    /// changes only the name messages give.
+    #[test]
+    fn a_table_in_memory_counts_its_rows_and_keeps_its_name() {
+        let mut table = Table::new(vec!["t".into(), "phi".into()]);
+        assert!(table.is_empty() && table.len() == 0);
+        table.push_row(&[0.0, 0.5]);
+        assert!(!table.is_empty() && table.len() == 1);
+        let named = table.clone().named("run/fib_fields.csv");
+        assert_eq!(named.source(), "run/fib_fields.csv");
+        assert_eq!((named.columns(), named.column("phi")), (table.columns(), Some(&[0.5][..])));
+    }
+
+    /// A column read as text (words only) is text until a number is pushed under it; one that holds a
+    /// number already stays a quantity.
+    #[test]
+    fn a_pushed_number_makes_a_text_column_a_quantity() {
+        let mut table = Table::read_csv("label,mixed\nfoo,bar\nbaz,3\n".as_bytes(), "t.csv", &[]).unwrap();
+        assert!(table.is_text("label") && !table.is_text("mixed"));
+        table.push_row(&[2.0, 4.0]);
+        assert!(!table.is_text("label") && !table.is_text("mixed"));
+        assert_eq!(table.column("label").unwrap()[2], 2.0);
+    }
+}
