@@ -398,6 +398,58 @@ fn leftovers_of_dead_runs_are_removed_and_a_live_runs_kept() {
     assert_whole(&out);
 }
 
+/// A first run beside a dead run's staging folder: the folder is removed (not taken for a set), and
+/// the run writes its own.
+#[test]
+fn a_dead_runs_staging_beside_a_new_target_is_removed() {
+    let dir = scratch("stale-first");
+    let file = write_scene(&dir, "s", &scene(r#"["FIB"]"#, 50, ""));
+    let dead_staging = dir.join(".out.staging-4999999");
+    std::fs::create_dir(&dead_staging).unwrap();
+    std::fs::write(dead_staging.join("fib_fields.csv"), "t,Z,phi\n").unwrap();
+    let o = run(&file, &dir.join("out"), &[]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(!dead_staging.exists());
+    assert_whole(&dir.join("out"));
+}
+
+/// An existing folder with no run.json and only the user's files is free: the run uses it and
+/// keeps them. One whose run.json cannot be read (here a folder) is refused with that error.
+#[test]
+fn an_existing_folder_is_free_unless_it_holds_results() {
+    let dir = scratch("existing");
+    let file = write_scene(&dir, "s", &scene(r#"["FIB"]"#, 50, ""));
+    let out = dir.join("out");
+    std::fs::create_dir(&out).unwrap();
+    assert_eq!(run(&file, &out, &[]).status.code(), Some(0));
+    std::fs::remove_dir_all(&out).unwrap();
+    std::fs::create_dir(&out).unwrap();
+    std::fs::write(out.join("notes.txt"), "mine").unwrap();
+    let o = run(&file, &out, &[]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert_whole(&out);
+    assert_eq!(std::fs::read_to_string(out.join("notes.txt")).unwrap(), "mine");
+    let unreadable = dir.join("unreadable");
+    std::fs::create_dir_all(unreadable.join("run.json")).unwrap();
+    let o = run(&file, &unreadable, &[]);
+    assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+    let expected = format!("cannot write {}: Is a directory", unreadable.join("run.json").display());
+    assert!(stderr(&o).contains(&expected), "{}", stderr(&o));
+}
+
+/// A refusal names the keys in which the scenes differ, and only those: the same models on another
+/// mesh differ in the mesh alone.
+#[test]
+fn a_refusal_names_only_the_keys_that_differ() {
+    let dir = scratch("differs");
+    let first = write_scene(&dir, "first", &scene(r#"["FIB", "NH"]"#, 50, ""));
+    let out = dir.join("out");
+    assert_eq!(run(&first, &out, &[]).status.code(), Some(0));
+    let o = run(&first, &out, &["--cells", "60"]);
+    assert_eq!(o.status.code(), Some(3));
+    assert!(stderr(&o).contains(", different in mesh); choose another --out"), "{}", stderr(&o));
+}
+
 /// Mount a tmpfs of `options` at `dir/disk`; None (with the reason printed) where that is not possible.
 fn mount_tmpfs(dir: &Path, options: &str) -> Option<Mounted> {
     let disk = dir.join("disk");

@@ -238,4 +238,36 @@ mod tests {
         assert!(!table.is_text("label") && !table.is_text("mixed"));
         assert_eq!(table.column("label").unwrap()[2], 2.0);
     }
+
+    /// A table built in memory gives its rows the lines its CSV form puts them on (the header is line
+    /// 1), and its values column by column.
+    #[test]
+    fn a_table_in_memory_has_its_csv_lines_and_its_values_by_column() {
+        let mut table = Table::new(vec!["t".into(), "phi".into()]);
+        table.push_row(&[0.0, 0.5]);
+        table.push_row(&[1.0, 0.25]);
+        assert_eq!((table.line(0), table.line(1)), (2, 3));
+        assert_eq!(table.values().collect::<Vec<_>>(), [0.0, 1.0, 0.5, 0.25]);
+        let read = Table::read_csv("# a comment\nt,phi\n\n0.0,0.5\n1.0,0.25\n".as_bytes(), "t.csv", &[]).unwrap();
+        assert_eq!((read.line(0), read.line(1)), (4, 5));
+    }
+
+    /// A column with an empty cell and a word is reported at whichever comes first, by line (an empty
+    /// cell only where empty cells are errors).
+    #[test]
+    fn the_first_bad_cell_by_line_is_reported() {
+        for (text, line, cell) in [("x,y\n,1\nfoo,2\n", 2, ""), ("x,y\nfoo,1\n,2\n", 2, "foo")] {
+            let table = Table::read_csv(text.as_bytes(), "t.csv", &[]).unwrap();
+            let expected = BadCell { line, text: cell.to_string() };
+            assert_eq!(
+                table.numbers("x", Empty::IsError),
+                Err(ColumnError::NotANumber { column: "x".into(), cell: expected }),
+                "{text:?}"
+            );
+            assert_eq!(table.first_bad_cell(&[], Empty::IsError).map(|(c, b)| (c, b.line)), Some(("x", line)));
+        }
+        let table = Table::read_csv("x,y\n,1\nfoo,2\n".as_bytes(), "t.csv", &[]).unwrap();
+        let word = BadCell { line: 3, text: "foo".into() };
+        assert_eq!(table.numbers("x", Empty::IsNan), Err(ColumnError::NotANumber { column: "x".into(), cell: word }));
+    }
 }
