@@ -132,7 +132,12 @@ fn a_solver_failure_keeps_what_was_computed() {
     assert_eq!(model["flag"], "MAX_STEPS");
     let t_reached = model["t_reached"].as_f64().unwrap();
     assert!(t_reached > 1e-6 && t_reached < 1.0, "t_reached {t_reached}");
-    assert!(model["advice"].as_str().unwrap().contains("max_steps"));
+    let advice = model["advice"].as_str().unwrap();
+    assert!(advice.contains("max_steps"));
+    // One line says where and why, with the advice.
+    let line = stderr.lines().find(|l| l.contains("solver failed")).unwrap_or_default();
+    assert!(line.starts_with(&format!("FIB: solver failed at t = {t_reached}: ")), "{stderr}");
+    assert!(line.ends_with(&format!("({advice})")), "{stderr}");
     // The rows before the failure are there: t = 0 and t = 1e-6, not the later ones.
     let probes = std::fs::read_to_string(dir.join("out/fib_probes.csv")).unwrap();
     let times: Vec<&str> = probes.lines().skip(1).map(|l| l.split(',').next().unwrap()).collect();

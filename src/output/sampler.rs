@@ -380,6 +380,10 @@ mod tests {
         // Compression mirrors it, and a profile rising towards the wall is never limited.
         assert_eq!(wall_value(-last, -before), -w);
         assert_eq!(wall_value(before, last), before + (before - last) / 8.0);
+        // Nor is one that moves away from zero however steep it is: rising from below zero, falling
+        // from above it.
+        assert_eq!(wall_value(1e-3, -0.1), 1e-3 + 0.101 / 8.0);
+        assert_eq!(wall_value(-1e-3, 0.1), -1e-3 - 0.101 / 8.0);
         // A last centre at exactly zero (the front not yet there) gives zero, whatever is behind it.
         assert_eq!((wall_value(0.0, 1e-300), wall_value(0.0, -1e-3)), (0.0, 0.0));
         // Values whose product underflows (the cells ahead of the front decay into subnormals).

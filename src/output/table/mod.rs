@@ -239,6 +239,14 @@ mod tests {
         assert_eq!(table.column("label").unwrap()[2], 2.0);
     }
 
+    /// The columns the reader was asked to keep as text give their cells as written; the others none.
+    #[test]
+    fn text_columns_keep_their_cells_as_written() {
+        let table = Table::read_csv("label,x\n foo ,1\n2.50,2\n".as_bytes(), "t.csv", &["label"]).unwrap();
+        assert_eq!(table.text("label"), Some(&["foo".to_string(), "2.50".to_string()][..]));
+        assert_eq!((table.text("x"), table.text("y")), (None, None));
+    }
+
     /// A table built in memory gives its rows the lines its CSV form puts them on (the header is line
     /// 1), and its values column by column.
     #[test]
