@@ -192,11 +192,12 @@ fn a_softening_envelope_stops_the_run_where_and_when_the_closed_form_says() {
         let overrides = Overrides { method: Some(method.into()), cells: Some(40), ..Overrides::default() };
         let results = tendon::run(&Scene::from_file(&path, &overrides).unwrap());
         match &results.models[0].status {
-            Status::Failed { t_reached, error: Stop::IllPosed { t, z } } => {
+            Status::Failed { t_reached, error: error @ Stop::IllPosed { t, z } } => {
                 assert!(
                     (t - t_star).abs() < 1e-10 && *t_reached == *t && *z == 0.0,
                     "{method}: {t} vs {t_star}, Z = {z}"
                 );
+                assert!(tendon::output::advice(error).contains("lower the load or raise failure_strain"), "{method}");
             }
             other => panic!("{method}: {other:?}"),
         }

@@ -230,6 +230,9 @@ boundary = true
             "{method}: stopped for another reason: {error}"
         );
         assert!(*t_reached >= 1.0 && *t_reached < 1.001, "{method}: stopped at {t_reached}");
+        // The advice names the remedy for this stop.
+        let remedy = if matches!(error, Stop::Infeasible { .. }) { "slow it down" } else { "reduce the compression" };
+        assert!(tendon::output::advice(error).contains(remedy), "{method}: {}", tendon::output::advice(error));
         assert_eq!(column(&m.boundary, "t"), vec![0.0, 0.5, 1.0], "{method}: the data up to the stop is kept");
     }
 }
