@@ -171,6 +171,7 @@ fn stop_while_solving(name: &str, status: i32) {
     for model in json["models"].as_array().unwrap() {
         assert_eq!(model["status"], "interrupted", "{model}");
         assert_eq!(model["flag"], "INTERRUPTED");
+        assert!(model["advice"].as_str().unwrap().contains("run it again for the whole result"), "{model}");
         assert!(model["message"].as_str().unwrap().contains(name));
         let t_reached = model["t_reached"].as_f64().unwrap();
         assert!((0.0..21.0).contains(&t_reached), "{t_reached}");
