@@ -428,7 +428,7 @@ mod tests {
         assert!((g[0] + 1e-9).abs() < 1e-17, "{}", g[0]);
         assert!((g[1] - (0.03 - 0.02)).abs() < 1e-17, "{}", g[1]);
         // A load whose boundary value, 0.06, lies above cell 0: the cell fills.
-        let law = fv.history().unwrap().law().clone();
+        let law = fv.history().unwrap().law();
         let load = MuscleEnd::Stress(law.stress_and_slope_in(0.06, &Mode::Envelope).0);
         let frozen = |fv: &FiniteVolume| matches!(fv.history().unwrap().cells[0], Mode::Frozen(_));
         for (phi_0, enters) in [(0.04, false), (0.05 + 5e-10, false), (0.05 + 2e-9, true)] {

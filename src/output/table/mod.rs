@@ -220,7 +220,7 @@ mod tests {
     #[test]
     fn a_table_in_memory_counts_its_rows_and_keeps_its_name() {
         let mut table = Table::new(vec!["t".into(), "phi".into()]);
-        assert!(table.is_empty() && table.len() == 0);
+        assert_eq!((table.is_empty(), table.len()), (true, 0));
         table.push_row(&[0.0, 0.5]);
         assert!(!table.is_empty() && table.len() == 1);
         let named = table.clone().named("run/fib_fields.csv");
