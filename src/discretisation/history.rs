@@ -410,6 +410,13 @@ mod tests {
         let mode = fv.history().unwrap().cells[0].clone();
         let broken = fv.history().unwrap().law().components_in(0.04, &mode).broken;
         assert!((broken - 0.03 / 1.02 / 0.06).abs() < 1e-15, "{broken}");
+        // Two switches so far (cell 0 in, then out); the muscle end's crossings count as theirs.
+        assert_eq!(fv.history().unwrap().switches(), 2);
+        fv.switch(0.9, end, &phi, &[0, 0, 0, 0, 0, 0, 0, 0, 1, 0]);
+        assert_eq!((fv.history().unwrap().boundary.clone(), fv.history().unwrap().switches()), (Mode::Envelope, 3));
+        fv.switch(1.0, end, &phi, &[0, 0, 0, 0, 0, 0, 0, 0, -1, 0]);
+        assert!(matches!(fv.history().unwrap().boundary, Mode::Frozen(_)));
+        assert_eq!(fv.history().unwrap().switches(), 4);
     }
 
     /// A frozen cell that has broken rejoins the envelope only past phi_max + delta (delta = 1e-9
