@@ -586,10 +586,12 @@ fn without_the_atomic_exchange_the_set_is_still_replaced_whole() {
         assert_whole(&out);
         assert_eq!(std::fs::read_to_string(out.join("notes.txt")).unwrap(), "mine");
         // The same scene gives the same tables (run.json differs in its timings).
-        let tables =
-            |c: BTreeMap<String, Vec<u8>>| c.into_iter().filter(|(n, _)| n.ends_with(".csv")).collect::<Vec<_>>();
-        assert!(tables(contents(&out)) == tables(before.clone()), "{errno}: other tables");
-        assert!(contents(&out).keys().eq(before.keys()), "{errno}: {:?}", contents(&out).keys());
+        let now = contents(&out);
+        fn tables(c: &BTreeMap<String, Vec<u8>>) -> Vec<(&String, &Vec<u8>)> {
+            c.iter().filter(|(n, _)| n.ends_with(".csv")).collect()
+        }
+        assert!(tables(&now) == tables(&before), "{errno}: other tables");
+        assert!(now.keys().eq(before.keys()), "{errno}: {:?}", now.keys());
         assert!(leftovers(&dir).is_empty(), "{errno}: {:?}", leftovers(&dir));
     }
 }
