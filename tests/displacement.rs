@@ -274,3 +274,65 @@ times = [21.0]
         assert!(ida <= 1.5 * ida_reference, "E_m = {e_m} GPa: IDA {ida} steps, {ida_reference} at 2.8e-6");
     }
 }
+
+/// A shortening of the linear law (constant mobility: linear diffusion) that drains the tendon past
+/// zero porosity stops where the constant-flux series puts phi(0, t) = -Phi_0: at Z = 0, in the step
+/// that crosses that time, with the data so far and the advice to reduce the
+/// compression.
+#[test]
+fn a_shortening_past_zero_porosity_stops_when_the_series_reaches_it() {
+    for method in ["ida", "cvode"] {
+        let s = with_method(
+            scene(
+                r#"
+models = ["linear"]
+[material]
+permeability = "constant-mobility"
+[load]
+kind = "ramp-hold-displacement"
+extension = -0.7
+ramp_time = 1.0
+t_end = 1.0
+[mesh]
+cells = 200
+[solver]
+rtol = 1e-9
+atol = 1e-14
+max_step = 1e-3
+[output]
+times = [0.0, 0.1, 0.2, 0.9, 1.0]
+boundary = true
+"#,
+            ),
+            method,
+        );
+        let (d, floor) = (s.material.e_t, -s.material.phi_0);
+        // phi(0, t) falls monotonically: bisect the series for the time it reaches the floor.
+        let (mut lo, mut hi) = (1e-3, 1.0);
+        assert!(constant_flux_phi(0.0, lo, d, -0.7) > floor && constant_flux_phi(0.0, hi, d, -0.7) < floor);
+        for _ in 0..60 {
+            let mid = 0.5 * (lo + hi);
+            if constant_flux_phi(0.0, mid, d, -0.7) > floor {
+                lo = mid
+            } else {
+                hi = mid
+            }
+        }
+        let t_c = 0.5 * (lo + hi);
+        let m = run_model(&s, Model::parse("linear").unwrap());
+        let Status::Failed { t_reached, error } = &m.status else { panic!("{method}: the run completed") };
+        let Stop::OutOfRange { t, z, phi, floor: reported } = error else {
+            panic!("{method}: stopped for another reason: {error}")
+        };
+        assert_eq!((*z, *reported), (0.0, floor), "{method}");
+        // The stop is at the end of the step that crosses the series' time (to the mesh's error, about
+        // 1e-5 in phi at 200 cells, 1e-5 in time), and the time reached is that step's start.
+        assert!(*t_reached <= *t && t - t_reached <= 1e-3 * (1.0 + 1e-9), "{method}: {t_reached} and {t}");
+        assert!(*t > t_c - 1e-4 && *t_reached < t_c + 1e-4, "{method}: the step [{t_reached}, {t}] misses {t_c}");
+        assert!(*phi <= floor && *phi > floor - 2e-3, "{method}: phi = {phi}");
+        assert_eq!(error.flag_name(), "PHI_OUT_OF_RANGE");
+        let advice = tendon::output::advice(error);
+        assert!(advice.contains("reduce the compression"), "{method}: {advice}");
+        assert_eq!(column(&m.boundary, "t"), vec![0.0, 0.1, 0.2], "{method}: the data up to the stop is kept");
+    }
+}
