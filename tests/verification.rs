@@ -195,3 +195,39 @@ fn reference_bars_cover_the_fib_error_against_finer_meshes() {
     }
     eprintln!("largest error / bar: {worst:.3}");
 }
+
+/// Tolerances below what double precision delivers (rtol 1e-20, atol 1e-30 on phi* = 1e-3 / E) are
+/// refused by SUNDIALS itself on the first steps (its too-much-accuracy test, uround ||y||_wrms > 1):
+/// the run fails with that flag and the advice to loosen them, and never reports a result.
+#[test]
+fn tolerances_below_double_precision_fail_with_that_advice() {
+    for (method, flag) in [("ida", "IDA_TOO_MUCH_ACC"), ("cvode", "CV_TOO_MUCH_ACC")] {
+        let text = format!(
+            r#"
+models = ["linear"]
+[material]
+permeability = "constant-mobility"
+[load]
+kind = "constant"
+s_star = 0.001
+t_end = 1.0
+[mesh]
+cells = 20
+[solver]
+method = "{method}"
+rtol = 1e-20
+atol = 1e-30
+[output]
+times = [0.5, 1.0]
+fields = ["phi"]
+"#
+        );
+        let scene = Scene::from_toml(&text, "accuracy.toml", "accuracy", &Overrides::default()).unwrap();
+        let m = run(&scene).models.remove(0);
+        let Status::Failed { t_reached, error } = &m.status else { panic!("{method}: the run completed") };
+        assert_eq!(error.flag_name(), flag, "{method}: {error}");
+        assert!(*t_reached < 0.5, "{method}: failed at {t_reached}");
+        let advice = tendon::output::advice(error);
+        assert!(advice.contains("below what double precision can deliver"), "{method}: {advice}");
+    }
+}
