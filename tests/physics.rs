@@ -160,7 +160,7 @@ rtol = 1e-8
 atol = 1e-11
 [output]
 times = [0.25, 1.0, 2.5, 3.5, 6.0]
-fields = ["phi", "stress", "U", "P", "s_f", "s_m", "e_f", "e_m", "R_c", "D"]
+fields = ["phi", "stress", "U", "P", "s_f", "s_m", "e_f", "e_m", "R_c", "D", "taut_area_fraction"]
 averages = true
 "#
     )))
@@ -204,7 +204,7 @@ fn local_quantities_are_their_definitions() {
         let m = completed(&runs, name);
         let fibrils = name == "FIB";
         let names: &[&str] = if fibrils {
-            &["phi", "stress", "P", "D", "s_f", "s_m", "e_f", "e_m", "R_c"]
+            &["phi", "stress", "P", "D", "s_f", "s_m", "e_f", "e_m", "R_c", "taut_area_fraction"]
         } else {
             &["phi", "stress", "P", "D"]
         };
@@ -234,6 +234,8 @@ fn local_quantities_are_their_definitions() {
                     assert_eq!(value(6), value(4), "{at}: e_f = s_f (over E_f)");
                     assert!((value(7) - (1.0 - C_F) * phi).abs() <= 1e-16, "{at}: e_m {} vs (1 - c_f) phi", value(7));
                     assert!((value(8) - r_c).abs() <= 1e-12, "{at}: R_c {} vs {r_c}", value(8));
+                    // The taut area fraction is R_c^2 (eq. 2.14).
+                    assert!((value(9) - r_c * r_c).abs() <= 1e-12, "{at}: taut area {} vs R_c^2", value(9));
                 }
             }
             // The muscle boundary: s'(phi(0, t)) = s*(t), so P(0, t) = 0. IDA's Newton iteration

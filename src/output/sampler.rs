@@ -191,8 +191,8 @@ impl Sampler {
         self.phi[n + 1] = wall_value(phi[n - 1], phi[n - 2]);
         if self.wants(Quantity::U) {
             // U(Z) = -int_Z^1 phi with the cell averages: exact at faces, half a cell at centres.
+            // U(1) = 0: the last entry is never written.
             let mut tail = 0.0;
-            self.u[n + 1] = 0.0;
             for i in (0..n).rev() {
                 self.u[i + 1] = -(tail + 0.5 * h * phi[i]);
                 tail += h * phi[i];
