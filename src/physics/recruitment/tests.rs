@@ -300,9 +300,10 @@ fn every_density_is_the_derivative_of_its_distribution() {
             let fd = (d.cdf(x + h) - d.cdf(x - h)) / (2.0 * h);
             assert!(close(d.density(x), fd, 1e-6), "{name} u={u} x={x}: {} vs {fd}", d.density(x));
         }
-        // No density beyond the support.
+        // No density beyond the support, nor at its end (one-sided from the right).
         if d.x_max().is_finite() {
             assert_eq!(d.density(d.x_max() * (1.0 + 1e-12)), 0.0, "{name}");
+            assert_eq!(d.density(d.x_max()), 0.0, "{name}");
         }
     }
 }
@@ -396,4 +397,34 @@ fn the_general_laws_parts_add_up_and_its_matrix_is_the_papers() {
             assert!(close(c.s_f + c.s_m, law.stress(phi), 1e-15), "{name} phi={phi}");
         }
     }
+}
+
+fn table(rows: &[(f64, f64)]) -> Result<Arc<dyn CriticalStretch>, Invalid> {
+    Recruitment { distribution: "table", values: Vec::new(), rows: Some(rows.to_vec().into()) }.distribution(0.29)
+}
+
+/// A table is its rows: F interpolated linearly between them (0 before the first, 1 after the last),
+/// the density each interval's slope (the right one at a row, 0 outside the rows), x_max the last
+/// row's stretch - 1 and x_min the last stretch - 1 where F is still 0; a bad row is named by its
+/// line in the file (the header is line 1).
+#[test]
+fn a_table_is_its_rows() {
+    let d = table(&[(1.0, 0.0), (1.02, 0.5), (1.05, 1.0)]).unwrap();
+    for (x, f) in [(-0.01, 0.0), (0.0, 0.0), (0.01, 0.25), (0.02, 0.5), (0.035, 0.75), (0.05, 1.0), (0.07, 1.0)] {
+        assert!((d.cdf(x) - f).abs() < 1e-15, "F({x}) = {} vs {f}", d.cdf(x));
+    }
+    // The rows as the table holds them (1.02 - 1 is not 0.02 in floating point).
+    let rows = d.kinks();
+    for (x, density) in
+        [(-1e-9, 0.0), (rows[0], 25.0), (0.01, 25.0), (rows[1], 50.0 / 3.0), (0.0499, 50.0 / 3.0), (rows[2], 0.0)]
+    {
+        assert!((d.density(x) - density).abs() < 1e-12, "f({x}) = {} vs {density}", d.density(x));
+    }
+    assert!((d.x_max() - 0.05).abs() < 1e-15 && d.x_min() == 0.0, "{} {}", d.x_max(), d.x_min());
+    let late = table(&[(1.0, 0.0), (1.01, 0.0), (1.03, 0.6), (1.05, 1.0)]).unwrap();
+    assert!((late.x_min() - 0.01).abs() < 1e-15, "x_min {}", late.x_min());
+    let error = table(&[(1.0, 0.0), (1.02, 0.5), (1.01, 0.7), (1.05, 1.0)]).unwrap_err();
+    assert!(error.message.starts_with("line 4: "), "{}", error.message);
+    let error = table(&[(1.0, 0.0), (1.02, 0.5), (1.03, 0.4), (1.05, 1.0)]).unwrap_err();
+    assert!(error.message.starts_with("line 4: fraction must not decrease"), "{}", error.message);
 }
