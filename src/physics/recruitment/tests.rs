@@ -427,4 +427,13 @@ fn a_table_is_its_rows() {
     assert!(error.message.starts_with("line 4: "), "{}", error.message);
     let error = table(&[(1.0, 0.0), (1.02, 0.5), (1.03, 0.4), (1.05, 1.0)]).unwrap_err();
     assert!(error.message.starts_with("line 4: fraction must not decrease"), "{}", error.message);
+    // Each end condition on its own: a stretch below 1, a first fraction above 0, a last below 1.
+    for rows in [
+        [(0.99, 0.0), (1.02, 0.5), (1.05, 1.0)],
+        [(1.0, 0.1), (1.02, 0.5), (1.05, 1.0)],
+        [(1.0, 0.0), (1.02, 0.5), (1.05, 0.9)],
+    ] {
+        let error = table(&rows).unwrap_err();
+        assert!(error.message.starts_with("the first row must have"), "{rows:?}: {}", error.message);
+    }
 }
