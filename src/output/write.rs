@@ -239,3 +239,34 @@ pub fn write_results_with(
     written.push(path);
     Ok(written)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::drive::Stop;
+    use crate::sundials::Error;
+
+    fn flag(name: &str) -> Stop {
+        Stop::Solver(Error::Flag { function: "IDASolve", flag: -4, name: name.into(), message: String::new() })
+    }
+
+    /// Repeated convergence or error-test failures (SUNDIALS' names, checked against its own in
+    /// `sundials::error`) are advised as such, with the failure line's form; an unknown flag points to
+    /// SUNDIALS' message.
+    #[test]
+    fn convergence_failures_get_their_advice() {
+        for name in ["IDA_CONV_FAIL", "CV_CONV_FAILURE", "IDA_ERR_FAIL", "CV_ERR_FAILURE"] {
+            assert_eq!(
+                advice(&flag(name)),
+                "loosen rtol/atol or use more cells; check the load is reachable",
+                "{name}"
+            );
+        }
+        assert_eq!(
+            failure_line("FIB", 0.5, &flag("IDA_CONV_FAIL")),
+            "FIB: solver failed at t = 0.5: IDASolve failed with IDA_CONV_FAIL \
+             (loosen rtol/atol or use more cells; check the load is reachable)"
+        );
+        assert!(advice(&flag("IDA_LINESEARCH_FAIL")).starts_with("see the SUNDIALS message"));
+    }
+}

@@ -167,6 +167,24 @@ mod tests {
         assert_eq!(take_message(&mut buffer).len(), MESSAGE_LEN);
     }
 
+    /// The names the driver's advice table matches (`output::advice`) are SUNDIALS' own names for
+    /// the flags of ida.h and cvode.h (values from those headers).
+    #[test]
+    fn the_advised_flags_are_named_as_sundials_names_them() {
+        for (module, flag, name) in [
+            (Module::Ida, -1, "IDA_TOO_MUCH_WORK"),
+            (Module::Ida, -2, "IDA_TOO_MUCH_ACC"),
+            (Module::Ida, -3, "IDA_ERR_FAIL"),
+            (Module::Ida, -4, "IDA_CONV_FAIL"),
+            (Module::Cvode, -1, "CV_TOO_MUCH_WORK"),
+            (Module::Cvode, -2, "CV_TOO_MUCH_ACC"),
+            (Module::Cvode, -3, "CV_ERR_FAILURE"),
+            (Module::Cvode, -4, "CV_CONV_FAILURE"),
+        ] {
+            assert_eq!(flag_name(module, flag), name);
+        }
+    }
+
     #[test]
     fn conversions_refuse_what_does_not_fit() {
         assert_eq!(to_c::<c_int, usize>("f", "n", 7), Ok(7));
