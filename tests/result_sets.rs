@@ -581,8 +581,12 @@ fn without_the_atomic_exchange_the_set_is_still_replaced_whole() {
     assert_eq!(contents(&out), before);
     assert!(leftovers(&dir).is_empty(), "{:?}", leftovers(&dir));
     for errno in ["EINVAL", "ENOSYS"] {
-        let o = run_without_exchange(&first, &out, errno).unwrap();
+        let (o, moved) = moved_into(&dir, || run_without_exchange(&first, &out, errno).unwrap());
         assert_eq!(o.status.code(), Some(0), "{errno}: {}", stderr(&o));
+        // The earlier set went aside under the name a later run looks for, should this one be killed
+        // between the two renames (`.out.old-<pid>`, put back when the target is missing).
+        let aside = moved.iter().filter(|n| n.strip_prefix(".out.old-").is_some_and(|p| p.parse::<u32>().is_ok()));
+        assert_eq!(aside.count(), 1, "{errno}: moved into the parent: {moved:?}");
         assert_whole(&out);
         assert_eq!(std::fs::read_to_string(out.join("notes.txt")).unwrap(), "mine");
         // The same scene gives the same tables (run.json differs in its timings).
@@ -594,6 +598,22 @@ fn without_the_atomic_exchange_the_set_is_still_replaced_whole() {
         assert!(now.keys().eq(before.keys()), "{errno}: {:?}", now.keys());
         assert!(leftovers(&dir).is_empty(), "{errno}: {:?}", leftovers(&dir));
     }
+}
+
+/// What `f` returns, and the names moved into `dir` while it ran (inotify's IN_MOVED_TO).
+fn moved_into<T>(dir: &Path, f: impl FnOnce() -> T) -> (T, Vec<String>) {
+    use rustix::fs::inotify;
+    let fd = inotify::init(inotify::CreateFlags::NONBLOCK | inotify::CreateFlags::CLOEXEC).unwrap();
+    inotify::add_watch(&fd, dir, inotify::WatchFlags::MOVED_TO).unwrap();
+    let value = f();
+    let mut buffer = [std::mem::MaybeUninit::uninit(); 1 << 14];
+    let mut events = inotify::Reader::new(&fd, &mut buffer);
+    let mut names = Vec::new();
+    // Non-blocking: the read fails (EAGAIN) once every event is taken.
+    while let Ok(event) = events.next() {
+        names.extend(event.file_name().map(|n| n.to_string_lossy().into_owned()));
+    }
+    (value, names)
 }
 
 /// `tendon ARGS...` through a shell that sets a limit first.
