@@ -363,7 +363,11 @@ fn a_parameter_out_of_range_is_refused_with_the_range() {
         assert!(e.key == "shape" && e.message.contains("must be in [0.1, 50]"), "{shape}: {e:?}");
     }
     // A critical stretch must exceed 1: as the end of a bounded support and as a truncation.
-    for (name, pairs) in [("uniform", &[][..]), ("weibull", &[("shape", 2.0), ("scale", 1.03)][..])] {
+    for (name, pairs) in [
+        ("uniform", &[][..]),
+        ("triangular", &[("mode", 1.0)][..]),
+        ("weibull", &[("shape", 2.0), ("scale", 1.03)][..]),
+    ] {
         let r =
             Recruitment { distribution: name, values: values(&[pairs, &[("lambda_max", 1.0)]].concat()), rows: None };
         assert_eq!(r.distribution(0.29).unwrap_err().key, "lambda_max", "{name}");
