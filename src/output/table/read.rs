@@ -203,3 +203,110 @@ impl<'a> LineCounter<'a> {
         self.line
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::error::Error;
+
+    fn read(text: &str) -> Table {
+        Table::read_csv(text.as_bytes(), "t.csv", &[]).unwrap()
+    }
+
+    fn malformed(text: &str) -> (Option<u64>, String) {
+        match Table::read_csv(text.as_bytes(), "t.csv", &[]).unwrap_err() {
+            ReadError::Malformed { file, line, message } => {
+                assert_eq!(file, "t.csv");
+                (line, message)
+            }
+            other => panic!("{other}"),
+        }
+    }
+
+    /// What the documentation tolerates, each on its own: a byte-order mark, whitespace, blank and
+    /// comment lines, numpy's commented header, empty trailing columns, Fortran exponents, NaN and Inf.
+    #[test]
+    fn files_written_by_other_programs_read_as_their_numbers() {
+        let table = read("\u{feff} t , phi \r\n\r\n# a comment\n 0 , 1.5D-01 \n1,2d0,,\n2,NaN\n3,-inf\n");
+        assert_eq!(table.columns(), ["t", "phi"]);
+        assert_eq!(table.column("t").unwrap(), [0.0, 1.0, 2.0, 3.0]);
+        let phi = table.column("phi").unwrap();
+        assert_eq!((phi[0], phi[1], phi[3]), (0.15, 2.0, f64::NEG_INFINITY));
+        assert!(phi[2].is_nan());
+        assert_eq!((0..4).map(|r| table.line(r)).collect::<Vec<_>>(), [4, 5, 6, 7]);
+        assert_eq!(table.numbers("phi", crate::output::table::Empty::IsError).map(<[f64]>::len), Ok(4));
+        // numpy.savetxt's header is a comment; a plain header after it wins.
+        let numpy = read("# t,phi\n0,0.5\n1,0.25\n");
+        assert_eq!(
+            (numpy.columns(), numpy.column("phi").unwrap()),
+            (&["t".to_string(), "phi".into()][..], &[0.5, 0.25][..])
+        );
+        assert_eq!(numpy.line(0), 2);
+        let plain = read("# x,y\nt,phi\n0,0.5\n");
+        assert_eq!((plain.columns(), plain.len()), (&["t".to_string(), "phi".into()][..], 1));
+        // A commented header followed by words is not a header: the words are.
+        let words = read("# x,y\na,b\n0,1\n");
+        assert_eq!((words.columns(), words.len()), (&["a".to_string(), "b".into()][..], 1));
+        // No header at all: no columns. A word in a number column reads as NaN, counted as text.
+        assert!(read("").columns().is_empty() && read("# only a comment\n\n").columns().is_empty());
+        let word = read("x\n1\nfoo\n");
+        assert!(word.column("x").unwrap()[1].is_nan() && !word.is_text("x"));
+    }
+
+    /// A column with an empty header is dropped, and its cells with it.
+    #[test]
+    fn an_unnamed_column_is_dropped() {
+        let table = read("t,,phi\n0,9,0.5\n1,,0.25\n");
+        assert_eq!(table.columns(), ["t", "phi"]);
+        assert_eq!(table.column("phi").unwrap(), [0.5, 0.25]);
+        assert_eq!(table.values().count(), 4);
+    }
+
+    /// Rows that do not fit the header are refused with their line (counted over blank lines and CRLF
+    /// endings, the header being line 1): more non-empty fields, or a named column left out.
+    #[test]
+    fn rows_that_do_not_fit_the_header_are_refused_with_their_line() {
+        let (line, message) = malformed("t,phi\r\n\r\n0,1\r\n1,2,3\r\n");
+        assert_eq!((line, message.as_str()), (Some(4), "3 fields, but the header has 2 columns"));
+        let (line, message) = malformed("t,phi,D\n0,1,2\n\n\n1,2\n");
+        assert_eq!((line, message.as_str()), (Some(5), "2 fields, but the header has 3 columns (`D` is missing)"));
+        // An unnamed column may be left out; empty trailing fields are not extra ones.
+        assert_eq!(read("t,phi,\n0,1\n1,2,\n").len(), 2);
+        // Invalid UTF-8 is the csv crate's error, with the line it is on.
+        let bad = Table::read_csv(&b"t,phi\n0,1\n1,\xff\n"[..], "t.csv", &[]).unwrap_err();
+        assert!(matches!(bad, ReadError::Malformed { line: Some(3), .. }), "{bad}");
+        assert!(bad.to_string().starts_with("t.csv: line 3: "), "{bad}");
+        assert!(bad.source().is_none());
+    }
+
+    /// A file that cannot be opened names itself and keeps the I/O error as its source; a file on disk
+    /// reads as its text does, and `read_header` gives the names alone.
+    #[test]
+    fn files_are_read_from_disk_and_an_unreadable_one_is_named() {
+        let dir = std::env::temp_dir().join(format!("tendon-read-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let file = dir.join("run.csv");
+        std::fs::write(&file, "# written by hand\nt,phi\n0,0.5\n1,x\n").unwrap();
+        let table = Table::from_path(&file, &["phi"]);
+        let header = Table::read_header(&file);
+        let missing = Table::from_path(&dir.join("absent.csv"), &[]).unwrap_err();
+        let missing_header = Table::read_header(&dir.join("absent.csv")).unwrap_err();
+        std::fs::remove_dir_all(&dir).unwrap();
+        let table = table.unwrap();
+        assert_eq!(table.source(), file.display().to_string());
+        assert_eq!(
+            (table.column("t").unwrap(), table.text("phi").unwrap()),
+            (&[0.0, 1.0][..], &["0.5".to_string(), "x".into()][..])
+        );
+        assert_eq!(header.unwrap(), ["t", "phi"]);
+        for error in [missing, missing_header] {
+            assert!(matches!(error, ReadError::Unreadable { .. }), "{error}");
+            let message = error.to_string();
+            assert!(message.starts_with(&format!("{}: cannot read: ", dir.join("absent.csv").display())), "{message}");
+            let source = error.source().expect("the I/O error");
+            assert_eq!(source.downcast_ref::<std::io::Error>().map(|e| e.kind()), Some(std::io::ErrorKind::NotFound));
+        }
+        let without_line = ReadError::Malformed { file: "t.csv".into(), line: None, message: "bad".into() };
+        assert_eq!(without_line.to_string(), "t.csv: bad");
+    }
+}
