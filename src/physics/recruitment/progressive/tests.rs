@@ -514,3 +514,15 @@ fn a_narrow_softening_window_is_found_through_the_quantiles() {
     // Past the band the envelope stiffens again.
     assert!(law.stress_and_slope_in(0.02 + 1.02 * 0.0312, &Mode::Envelope).1 > 0.0);
 }
+
+/// The fold is bisected to round-off, not to a tolerance: across narrow and wide populations it lies
+/// within 1e-15 of the closed form's root (both slopes round at some 2e-16 in phi), small folds
+/// included, where a tolerance relative to 1/phi rather than phi would leave 1e-14 to 2e-13.
+#[test]
+fn the_fold_is_found_to_round_off_for_narrow_and_wide_populations() {
+    for (l, eps) in [(1.003, 0.001), (1.01, 0.005), (1.02, 0.01), (1.04, 0.03), (1.06, 0.02), (1.1, 0.05)] {
+        let fold = progressive(uniform(l), 0.0, eps).fold().expect("a small matrix softens beyond lambda_max");
+        let expected = uniform_fold(l, eps);
+        assert!((fold - expected).abs() <= 1e-15, "lambda_max {l}, eps_f {eps}: {fold} vs {expected}");
+    }
+}
