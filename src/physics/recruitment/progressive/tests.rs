@@ -526,3 +526,32 @@ fn the_fold_is_found_to_round_off_for_narrow_and_wide_populations() {
         assert!((fold - expected).abs() <= 1e-15, "lambda_max {l}, eps_f {eps}: {fold} vs {expected}");
     }
 }
+
+/// A failure strain whose density is singular at 0 (Weibull of shape 1/2, g ~ e^-1/2) makes the
+/// broken measure's integrand singular at u = phi_max, and early in the breaking the broken fraction
+/// is small (down to 4e-7 here): the panels are refined until their error is 1e-13 *of the broken
+/// fraction*, not of 1. The reference takes u = phi_max - t^2, which makes the integrand smooth in t,
+/// by Simpson's rule (independent of the law's panels).
+#[test]
+fn a_small_broken_fraction_is_integrated_to_its_own_relative_accuracy() {
+    let l = 1.06;
+    for scale in [0.1, 1.0] {
+        let g = strain("weibull", &[("shape", 0.5), ("scale", scale)], None);
+        let law = distributed(uniform(l), g.clone(), 0.0);
+        for phi_max in [1e-5f64, 1e-4, 1e-3, 1e-2] {
+            // The broken fraction int_0^phi_max G((phi_max - u)/(1 + u)) du/(l - 1).
+            let h = |t: f64| g.cdf(t * t / (1.0 + phi_max - t * t)) * 2.0 * t / (l - 1.0);
+            let (n, top) = (4000, phi_max.sqrt());
+            let dt = top / n as f64;
+            let inner: f64 = (1..n).map(|i| if i % 2 == 1 { 4.0 } else { 2.0 } * h(i as f64 * dt)).sum();
+            let expected = (h(0.0) + h(top) + inner) * dt / 3.0;
+            for mode in [law.frozen(phi_max), Mode::Envelope] {
+                let broken = law.components_in(phi_max, &mode).broken;
+                assert!(
+                    close(broken, expected, 1e-13 * expected),
+                    "scale {scale}, phi_max {phi_max}, {mode:?}: {broken} vs {expected}"
+                );
+            }
+        }
+    }
+}
