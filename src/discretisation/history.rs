@@ -458,6 +458,32 @@ mod tests {
         assert!(frozen(&falling));
     }
 
+    /// On the envelope the muscle end is the envelope's inverse on its rising branch: in compression
+    /// (slack fibrils, phi < 0) and below the fold's stress a porosity below the fold whose stress is
+    /// the load; at or past the fold's stress, the fold itself (where the run stops as ill-posed),
+    /// never a root beyond it, where the envelope softens or stiffens again; unloaded, 0.
+    #[test]
+    fn the_muscle_ends_inverse_on_the_envelope_keeps_to_its_rising_branch() {
+        let mut fv = grid();
+        let phi = [0.05, 0.03, 0.01, 0.0];
+        fv.switch(0.9, MuscleEnd::Stress(0.0024), &phi, &[0, 0, 0, 0, 0, 0, 0, 0, 1, 0]);
+        assert_eq!(fv.history().unwrap().boundary, Mode::Envelope);
+        let law = fv.history().unwrap().law();
+        let fold = law.fold().expect("a small matrix softens beyond lambda_max");
+        let peak = law.envelope_stress(fold);
+        for s_star in [-0.001, 0.2 * peak, 0.9 * peak, 0.999 * peak] {
+            let phi_b = fv.boundary_inverse(s_star).unwrap().unwrap();
+            assert!(phi_b < fold && (phi_b < 0.0) == (s_star < 0.0), "s* = {s_star}: {phi_b}");
+            let stress = law.envelope_stress(phi_b);
+            assert!((stress - s_star).abs() <= 1e-14 * s_star.abs(), "s* = {s_star}: {stress} at {phi_b}");
+        }
+        for s_star in [peak, 1.5 * peak] {
+            assert_eq!(fv.boundary_inverse(s_star).unwrap().unwrap(), fold, "s* = {s_star}");
+        }
+        // No load, no strain: exactly the reference state.
+        assert_eq!(fv.boundary_inverse(0.0).unwrap().unwrap(), 0.0);
+    }
+
     /// The muscle end's slope ds'/dphi (CVODE's d phi_b/dt = (ds*/dt)/s'(phi_b)) is its mode's: at
     /// rest the intact law's, c_f/(l - 1) ln J plus the matrix's below lambda_max; on the envelope
     /// the envelope's.
