@@ -277,8 +277,7 @@ times = [21.0]
 
 /// A shortening of the linear law (constant mobility: linear diffusion) that drains the tendon past
 /// zero porosity stops where the constant-flux series puts phi(0, t) = -Phi_0: at Z = 0, in the step
-/// that crosses that time, with the data so far and the advice to reduce the
-/// compression.
+/// that crosses that time, with the data so far and the advice to reduce the compression.
 #[test]
 fn a_shortening_past_zero_porosity_stops_when_the_series_reaches_it() {
     for method in ["ida", "cvode"] {
