@@ -30,6 +30,12 @@ fn completed(m: &ModelRun) {
     assert_eq!(m.status, Status::Completed, "{} did not complete", m.model.name());
 }
 
+/// The time reached and the stop of a run that must have failed.
+fn failed<'a>(m: &'a ModelRun, method: &str) -> (f64, &'a Stop) {
+    let Status::Failed { t_reached, error } = &m.status else { panic!("{method}: the run completed") };
+    (*t_reached, error)
+}
+
 const TIMES: &str = "[0.0, 0.05, 0.1, 0.2, 0.4, 0.6, 0.8, 1.0, 1.5, 2.0]";
 
 /// Under displacement control the integral of phi is u(t) at every output time, to the Newton
@@ -224,12 +230,12 @@ boundary = true
             method,
         );
         let m = run_model(&s, Model::parse("FIB").unwrap());
-        let Status::Failed { t_reached, error } = &m.status else { panic!("{method}: the run completed") };
+        let (t_reached, error) = failed(&m, method);
         assert!(
             matches!(error, Stop::Infeasible { .. } | Stop::OutOfRange { .. }),
             "{method}: stopped for another reason: {error}"
         );
-        assert!(*t_reached >= 1.0 && *t_reached < 1.001, "{method}: stopped at {t_reached}");
+        assert!((1.0..1.001).contains(&t_reached), "{method}: stopped at {t_reached}");
         // The advice names the remedy for this stop.
         let remedy = if matches!(error, Stop::Infeasible { .. }) { "slow it down" } else { "reduce the compression" };
         assert!(tendon::output::advice(error).contains(remedy), "{method}: {}", tendon::output::advice(error));
@@ -319,15 +325,15 @@ boundary = true
         }
         let t_c = 0.5 * (lo + hi);
         let m = run_model(&s, Model::parse("linear").unwrap());
-        let Status::Failed { t_reached, error } = &m.status else { panic!("{method}: the run completed") };
+        let (t_reached, error) = failed(&m, method);
         let Stop::OutOfRange { t, z, phi, floor: reported } = error else {
             panic!("{method}: stopped for another reason: {error}")
         };
         assert_eq!((*z, *reported), (0.0, floor), "{method}");
         // The stop is at the end of the step that crosses the series' time (to the mesh's error, about
         // 1e-5 in phi at 200 cells, 1e-5 in time), and the time reached is that step's start.
-        assert!(*t_reached <= *t && t - t_reached <= 1e-3 * (1.0 + 1e-9), "{method}: {t_reached} and {t}");
-        assert!(*t > t_c - 1e-4 && *t_reached < t_c + 1e-4, "{method}: the step [{t_reached}, {t}] misses {t_c}");
+        assert!(t_reached <= *t && t - t_reached <= 1e-3 * (1.0 + 1e-9), "{method}: {t_reached} and {t}");
+        assert!(*t > t_c - 1e-4 && t_reached < t_c + 1e-4, "{method}: the step [{t_reached}, {t}] misses {t_c}");
         assert!(*phi <= floor && *phi > floor - 2e-3, "{method}: phi = {phi}");
         assert_eq!(error.flag_name(), "PHI_OUT_OF_RANGE");
         let advice = tendon::output::advice(error);
