@@ -34,9 +34,10 @@
 //!
 //! // The results as one set: written into a staging folder, swapped into place by one rename.
 //! let dir = std::env::temp_dir().join("tendon-doc-example");
-//! let content = tendon::output::scene_content(&scene, false);
+//! let options = tendon::drive::RunOptions::default();
+//! let content = tendon::output::scene_content(&scene, &options, false);
 //! let mut set = tendon::output::ResultSet::claim(&dir, &content, &tendon::output::content_hash(&content), true)?;
-//! tendon::output::write_results(set.staging(), &scene, &results)?;
+//! tendon::output::write_results(set.staging(), &scene, &options, &results)?;
 //! set.commit()?;
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
@@ -47,10 +48,12 @@ pub mod drive;
 pub mod output;
 pub mod physics;
 pub mod plot;
+pub mod scenario;
 pub mod scene;
 pub mod stop;
 pub mod sundials;
 pub mod sweep;
+pub mod table;
 
 pub use drive::{run, Results};
 pub use scene::Scene;

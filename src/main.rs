@@ -4,8 +4,9 @@ use clap::{Args, Parser, Subcommand};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use tendon::analysis::convergence;
-use tendon::drive::{self, Status};
+use tendon::drive::{self, Cancel, FailureKind, Status};
 use tendon::output;
+use tendon::scenario::Scenario;
 use tendon::scene::{Overrides, Scene};
 
 /// Exit statuses, documented in the README.
@@ -408,7 +409,8 @@ fn out_dir(out: &Option<PathBuf>, scene: &Scene) -> PathBuf {
 }
 
 fn run(args: RunArgs) -> Result<(), Failure> {
-    let scene = Scene::from_file(&args.scenario, &args.solver.overrides()).map_err(Failure::input)?;
+    let scenario = Scenario::from_file(&args.scenario, &args.solver.overrides()).map_err(Failure::input)?;
+    let scene = &scenario.scene;
     if scene.models.is_empty() {
         return Err(Failure::input(format!(
             "{}: models: this scenario has no models to run (it tabulates laws: use `tendon laws`)",
@@ -425,14 +427,16 @@ fn run(args: RunArgs) -> Result<(), Failure> {
         return Err(Failure::input(format!("{}: --cells / [mesh] cells: {why}", args.scenario.display())));
     }
     // From here on SIGINT and SIGTERM stop the solve and write what it computed.
-    tendon::stop::install().map_err(|e| Failure::output(format!("cannot handle signals: {e}")))?;
-    let dir = out_dir(&args.out, &scene);
-    let content = output::scene_content(&scene, args.reference);
+    let cancel = Cancel::new();
+    tendon::stop::install(&cancel).map_err(|e| Failure::output(format!("cannot handle signals: {e}")))?;
+    let options = scenario.run_options(cancel.clone());
+    let dir = out_dir(&args.out, scene);
+    let content = output::scene_content(scene, &options, args.reference);
     let mut set = output::ResultSet::claim(&dir, &content, &output::content_hash(&content), args.force)
         .map_err(Failure::output)?;
     let mut reference_failed = false;
     let (results, extra) = if args.reference {
-        let (results, estimates, failed) = convergence::reference(&scene, progress);
+        let (results, estimates, failed) = convergence::reference(scene, &options, progress);
         for run in &failed {
             eprintln!("reference: the run of {run} failed: that model has no error estimate");
         }
@@ -458,7 +462,7 @@ fn run(args: RunArgs) -> Result<(), Failure> {
     } else {
         // The models are independent: on two threads (the same results, in the scene's order).
         use rayon::prelude::*;
-        let models = scene.models.par_iter().map(|&m| drive::run_model(&scene, m)).collect();
+        let models = scene.models.par_iter().map(|&m| drive::run_model(scene, m, &options)).collect();
         (drive::Results { models }, serde_json::Value::Null)
     };
     for m in &results.models {
@@ -482,34 +486,24 @@ fn run(args: RunArgs) -> Result<(), Failure> {
                 );
             }
         }
-        match &m.status {
-            Status::Failed {
-                t_reached,
-                error: error @ tendon::drive::Stop::Solver(tendon::sundials::Error::Interrupted { .. }),
-            } => {
-                eprintln!("{}: {error} at t = {t_reached}", m.model.name())
-            }
-            Status::Failed { t_reached, error } => {
-                eprintln!("{}", output::failure_line(m.model.name(), *t_reached, error))
-            }
-            Status::Completed => {}
+        if let Status::Failed { t_reached, error } = &m.status {
+            eprintln!("{}", error.report(m.model.name(), *t_reached))
         }
     }
-    let written = output::write_results_with(set.staging(), &scene, &results, extra)
+    let written = output::write_results_with(set.staging(), scene, &options, &results, extra)
         .and_then(|written| set.commit().map(|()| written))
         .map_err(|e| Failure::output(format!("{}; {} keeps what it held before", set.in_target(e), dir.display())))?;
     say!("wrote {} files to {}", written.len(), dir.display());
     if args.plot {
-        draw(&dir, args.format, &scene.plot)?;
+        draw(&dir, args.format, &scenario.plot)?;
     }
     drop(set);
-    if let Some(signal) = tendon::stop::requested() {
-        let name = tendon::stop::signal_name(signal);
+    if let Some(signal) = cancel.requested() {
+        let name = drive::signal_name(signal);
         let stopped = results.models.iter().find_map(|m| match &m.status {
-            Status::Failed {
-                t_reached,
-                error: tendon::drive::Stop::Solver(tendon::sundials::Error::Interrupted { .. }),
-            } => Some(format!("{} at t = {t_reached}", m.model.name())),
+            Status::Failed { t_reached, error } if error.kind() == FailureKind::Interrupted => {
+                Some(format!("{} at t = {t_reached}", m.model.name()))
+            }
             _ => None,
         });
         let message = match stopped {
@@ -537,21 +531,22 @@ fn run(args: RunArgs) -> Result<(), Failure> {
 }
 
 fn laws(args: LawsArgs) -> Result<(), Failure> {
-    let scene = Scene::from_file(&args.scenario, &Overrides::default()).map_err(Failure::input)?;
+    let scenario = Scenario::from_file(&args.scenario, &Overrides::default()).map_err(Failure::input)?;
+    let scene = &scenario.scene;
     let Some(laws) = &scene.laws else {
         return Err(Failure::input(format!(
             "{}: [laws]: missing: this scenario has no [laws] section to tabulate",
             args.scenario.display()
         )));
     };
-    let dir = out_dir(&args.out, &scene);
+    let dir = out_dir(&args.out, scene);
     std::fs::create_dir_all(&dir).map_err(|e| Failure::output(format!("cannot create {}: {e}", dir.display())))?;
     let path = dir.join("laws.csv");
     let rows = output::write_laws(laws, &path)
         .map_err(|e| Failure::output(format!("cannot write {}: {e}", path.display())))?;
     say!("wrote {rows} rows for {} parameter sets to {}", laws.sets.len(), path.display());
     if args.plot {
-        draw(&dir, args.format, &scene.plot)?;
+        draw(&dir, args.format, &scenario.plot)?;
     }
     Ok(())
 }
@@ -618,7 +613,7 @@ fn fits_in_memory(scene: &Scene, file: &Path, cells: &[usize]) -> Result<(), Fai
 
 fn converge(args: ConvergeArgs) -> Result<(), Failure> {
     let overrides = Overrides { atol: args.atol, ..Default::default() };
-    let scene = Scene::from_file(&args.scenario, &overrides).map_err(Failure::input)?;
+    let scene = Scenario::from_file(&args.scenario, &overrides).map_err(Failure::input)?.scene;
     if scene.models.is_empty() {
         return Err(Failure::input(format!("{}: models: nothing to run", args.scenario.display())));
     }
@@ -652,7 +647,7 @@ fn stress(args: StressArgs) -> Result<(), Failure> {
     }
     let mut reports = Vec::new();
     for file in &files {
-        let mut scene = Scene::from_file(file, &Overrides::default()).map_err(Failure::input)?;
+        let mut scene = Scenario::from_file(file, &Overrides::default()).map_err(Failure::input)?.scene;
         if let Some(cap) = args.max_cells {
             scene.cells = scene.cells.min(cap as usize);
         }
@@ -670,7 +665,7 @@ fn stress(args: StressArgs) -> Result<(), Failure> {
 
 fn bench(args: BenchArgs) -> Result<(), Failure> {
     use tendon::analysis::bench::{self as b, Peer};
-    let scene = Scene::from_file(&args.scenario, &Overrides::default()).map_err(Failure::input)?;
+    let scene = Scenario::from_file(&args.scenario, &Overrides::default()).map_err(Failure::input)?.scene;
     if scene.models.is_empty() {
         return Err(Failure::input(format!("{}: models: nothing to run", args.scenario.display())));
     }
@@ -937,7 +932,7 @@ fn sweep_outcome(report: &tendon::sweep::Report, absent_shards: &[usize]) -> Res
 }
 
 fn crosscheck(args: CrosscheckArgs) -> Result<(), Failure> {
-    let scene = Scene::from_file(&args.scenario, &args.solver.overrides()).map_err(Failure::input)?;
+    let scene = Scenario::from_file(&args.scenario, &args.solver.overrides()).map_err(Failure::input)?.scene;
     if scene.models.is_empty() {
         return Err(Failure::input(format!("{}: models: nothing to run", args.scenario.display())));
     }

@@ -197,7 +197,7 @@ fn a_softening_envelope_stops_the_run_where_and_when_the_closed_form_says() {
                     (t - t_star).abs() < 1e-10 && *t_reached == *t && *z == 0.0,
                     "{method}: {t} vs {t_star}, Z = {z}"
                 );
-                assert!(tendon::output::advice(error).contains("lower the load or raise failure_strain"), "{method}");
+                assert!(error.advice().contains("lower the load or raise failure_strain"), "{method}");
             }
             other => panic!("{method}: {other:?}"),
         }

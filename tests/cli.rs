@@ -141,7 +141,7 @@ steps = true
             serde_json::from_str(&std::fs::read_to_string(out.join("run.json")).unwrap()).unwrap();
         let steps = json["models"][0]["statistics"]["steps"].as_u64().unwrap() as usize;
         let (header, rows) = read_csv(&out.join("fib_steps.csv"));
-        assert_eq!(header, tendon::output::STEP_COLUMNS);
+        assert_eq!(header, tendon::drive::STEP_COLUMNS);
         assert_eq!(rows.len(), steps, "{method}: a row per step of both phases");
         let mut t_previous = 0.0;
         for row in &rows {

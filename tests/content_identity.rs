@@ -6,7 +6,8 @@
 
 use std::path::{Path, PathBuf};
 use tendon::output::{content_hash, scene_content};
-use tendon::scene::{Overrides, Scene};
+use tendon::scenario::Scenario;
+use tendon::scene::Overrides;
 use toml::Value;
 
 /// `from` copied into `to`, so that table files named relative to a scenario still resolve.
@@ -116,8 +117,9 @@ fn get_mut<'a>(mut value: &'a mut Value, path: &[PathStep]) -> &'a mut Value {
 }
 
 fn hash(file: &Path) -> Option<String> {
-    let scene = Scene::from_file(file, &Overrides::default()).ok()?;
-    Some(content_hash(&scene_content(&scene, false)))
+    let scenario = Scenario::from_file(file, &Overrides::default()).ok()?;
+    let options = scenario.run_options(Default::default());
+    Some(content_hash(&scene_content(&scenario.scene, &options, false)))
 }
 
 #[test]

@@ -7,8 +7,8 @@ mod common;
 
 use tendon::analysis::consolidation::constant_flux_phi;
 use tendon::drive::{run, run_model, ModelRun, Status, Stop};
-use tendon::output::Table;
 use tendon::scene::{Model, Scene};
+use tendon::table::Table;
 
 fn scene(text: &str) -> Scene {
     common::scene("displacement", text)
@@ -108,7 +108,7 @@ fields = ["phi"]
             )),
             method,
         );
-        let m = run_model(&s, Model::parse("linear").unwrap());
+        let m = run_model(&s, Model::parse("linear").unwrap(), &Default::default());
         completed(&m);
         let d = s.material.e_t;
         let (t, z, phi) = (column(&m.fields, "t"), column(&m.fields, "Z"), column(&m.fields, "phi"));
@@ -141,7 +141,7 @@ fn stress_and_displacement_control_agree_on_each_others_histories() {
         let s = scene(&format!(
             "models = [\"NH\"]\n[load]\n{load}\n[mesh]\ncells = 100\n[solver]\nrtol = 1e-9\natol = 1e-12\n[output]\ntimes = {times_toml}\n{probes}\n"
         ));
-        let m = run_model(&s, Model::parse("NH").unwrap());
+        let m = run_model(&s, Model::parse("NH").unwrap(), &Default::default());
         completed(&m);
         m
     };
@@ -229,7 +229,7 @@ boundary = true
             ),
             method,
         );
-        let m = run_model(&s, Model::parse("FIB").unwrap());
+        let m = run_model(&s, Model::parse("FIB").unwrap(), &Default::default());
         let (t_reached, error) = failed(&m, method);
         assert!(
             matches!(error, Stop::Infeasible { .. } | Stop::OutOfRange { .. }),
@@ -238,7 +238,7 @@ boundary = true
         assert!((1.0..1.001).contains(&t_reached), "{method}: stopped at {t_reached}");
         // The advice names the remedy for this stop.
         let remedy = if matches!(error, Stop::Infeasible { .. }) { "slow it down" } else { "reduce the compression" };
-        assert!(tendon::output::advice(error).contains(remedy), "{method}: {}", tendon::output::advice(error));
+        assert!(error.advice().contains(remedy), "{method}: {}", error.advice());
         assert_eq!(column(&m.boundary, "t"), vec![0.0, 0.5, 1.0], "{method}: the data up to the stop is kept");
     }
 }
@@ -269,7 +269,7 @@ times = [21.0]
             )),
             method,
         );
-        let m = run_model(&s, Model::parse("FIB").unwrap());
+        let m = run_model(&s, Model::parse("FIB").unwrap(), &Default::default());
         completed(&m);
         m.total.steps as f64
     };
@@ -324,7 +324,7 @@ boundary = true
             }
         }
         let t_c = 0.5 * (lo + hi);
-        let m = run_model(&s, Model::parse("linear").unwrap());
+        let m = run_model(&s, Model::parse("linear").unwrap(), &Default::default());
         let (t_reached, error) = failed(&m, method);
         let Stop::OutOfRange { t, z, phi, floor: reported } = error else {
             panic!("{method}: stopped for another reason: {error}")
@@ -336,7 +336,7 @@ boundary = true
         assert!(*t > t_c - 1e-4 && t_reached < t_c + 1e-4, "{method}: the step [{t_reached}, {t}] misses {t_c}");
         assert!(*phi <= floor && *phi > floor - 2e-3, "{method}: phi = {phi}");
         assert_eq!(error.flag_name(), "PHI_OUT_OF_RANGE");
-        let advice = tendon::output::advice(error);
+        let advice = error.advice();
         assert!(advice.contains("reduce the compression"), "{method}: {advice}");
         assert_eq!(column(&m.boundary, "t"), vec![0.0, 0.1, 0.2], "{method}: the data up to the stop is kept");
     }

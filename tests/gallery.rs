@@ -38,8 +38,8 @@ fn laws(scenario: &str) -> PathBuf {
 /// folder has none: the scene's options are read from the scenario file).
 fn figures(dir: &Path, scenario: &str) -> Vec<FigureSummary> {
     let text = std::fs::read_to_string(format!("{ROOT}/scenarios/{scenario}.toml")).unwrap();
-    let scene = tendon::scene::Scene::from_toml(&text, scenario, scenario, &Default::default()).unwrap();
-    summarise(&[dir.to_path_buf()], Some(&scene.plot.figures), Some(&scene.plot)).unwrap()
+    let plot = tendon::scenario::Scenario::from_toml(&text, scenario, scenario, &Default::default()).unwrap().plot;
+    summarise(&[dir.to_path_buf()], Some(&plot.figures), Some(&plot)).unwrap()
 }
 
 fn figure<'a>(all: &'a [FigureSummary], stem: &str) -> &'a FigureSummary {

@@ -5,8 +5,8 @@
 //! slightly different steps and must agree to the tolerance the runs are made at.
 
 use tendon::drive::{run, ModelRun, Status};
-use tendon::output::Table;
 use tendon::scene::{Kernels, Method, Overrides, Scene};
+use tendon::table::Table;
 
 const RTOL: f64 = 1e-8;
 

@@ -18,7 +18,7 @@ fn creep_recovery_as_a_protocol_is_the_load_unload_scene_bitwise() {
     for (a, b) in protocol.models.iter().zip(&load_unload.models) {
         assert_eq!(a.status, Status::Completed);
         let (pa, pb) = (a.probes.as_ref().unwrap(), b.probes.as_ref().unwrap());
-        let bits = |t: &tendon::output::Table| t.values().map(f64::to_bits).collect::<Vec<_>>();
+        let bits = |t: &tendon::table::Table| t.values().map(f64::to_bits).collect::<Vec<_>>();
         assert_eq!(bits(pa), bits(pb), "{}: probes differ", a.model.name());
         assert_eq!(a.total.steps, b.total.steps);
     }

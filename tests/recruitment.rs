@@ -91,7 +91,8 @@ fn a_broken_fraction_along_z_reaches_the_cell_by_cell_steady_state() {
 /// existed (no `fibrils` in run.json's material), and a table's rows, not its file name, identify it.
 #[test]
 fn fibril_keys_enter_the_scene_content_only_when_given() {
-    let material = |text: &str| tendon::output::scene_content(&scene(text), false)["material"].clone();
+    let material =
+        |text: &str| tendon::output::scene_content(&scene(text), &Default::default(), false)["material"].clone();
     assert!(material(LOAD_UNLOAD).get("fibrils").is_none());
     let dir = common::scene_dir("recruitment");
     std::fs::write(dir.join("f.csv"), "critical_stretch,fraction\n1.0,0.0\n1.02,0.4\n1.05,1.0\n").unwrap();

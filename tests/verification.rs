@@ -87,7 +87,7 @@ fn tolerance_refinement_converges_in_time() {
 fn reference_error_estimate_bounds_the_true_error() {
     // Meshes 20, 40, 80 and 160 at rtol 1e-6 (and 1e-5 for the time error).
     let scene = linear_scene(160, 1e-6);
-    let (results, estimates, failed) = tendon::analysis::convergence::reference(&scene, |_| {});
+    let (results, estimates, failed) = tendon::analysis::convergence::reference(&scene, &Default::default(), |_| {});
     assert!(failed.is_empty(), "{failed:?}");
     let m = &results.models[0];
     assert_eq!(m.status, Status::Completed);
@@ -168,7 +168,7 @@ fn reference_bars_cover_the_fib_error_against_finer_meshes() {
         s.output.averages = false;
         s
     };
-    let (results, _, failed) = tendon::analysis::convergence::reference(&scene(200), |_| {});
+    let (results, _, failed) = tendon::analysis::convergence::reference(&scene(200), &Default::default(), |_| {});
     assert!(failed.is_empty(), "{failed:?}");
     let probes = results.models[0].probes.clone().unwrap();
     let fine: Vec<_> = [400, 800, 1600].map(|n| run(&scene(n)).models.remove(0).probes.unwrap()).into();
@@ -227,7 +227,7 @@ fields = ["phi"]
         let Status::Failed { t_reached, error } = &m.status else { panic!("{method}: the run completed") };
         assert_eq!(error.flag_name(), flag, "{method}: {error}");
         assert!(*t_reached < 0.5, "{method}: failed at {t_reached}");
-        let advice = tendon::output::advice(error);
+        let advice = error.advice();
         assert!(advice.contains("below what double precision can deliver"), "{method}: {advice}");
     }
 }

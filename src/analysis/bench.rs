@@ -207,7 +207,7 @@ fn cached(
         return Some(cached);
     }
     let r = compute(&bench_scene(scene, model, cells, rtol, atol, (Method::Ida, JacobianKind::Band)))?;
-    let _ = crate::output::write_atomic(&path, |w| serde_json::to_writer(w, &r).map_err(std::io::Error::other));
+    let _ = crate::table::write_atomic(&path, |w| serde_json::to_writer(w, &r).map_err(std::io::Error::other));
     Some(r)
 }
 
@@ -226,7 +226,7 @@ pub fn reference(scene: &Scene, model: Model, cells: usize, rtol: f64, dir: &Pat
 pub fn continuum(scene: &Scene, model: Model, cells: usize, rtol: f64, dir: &Path) -> Option<Reference> {
     let cells = cells.div_ceil(8).max(2) * 8;
     cached("continuum", scene, model, (cells, rtol), dir, |s| {
-        let (results, _, failed) = crate::analysis::convergence::reference(s, |_| {});
+        let (results, _, failed) = crate::analysis::convergence::reference(s, &Default::default(), |_| {});
         if !failed.is_empty() {
             return None;
         }
@@ -352,7 +352,7 @@ pub fn floor(scene: &Scene, model: Model, cells: usize) -> Result<Floor, String>
     use crate::discretisation::MuscleEnd;
     let mut s = scene.clone();
     s.cells = cells;
-    let mut fv = s.finite_volume(model);
+    let mut fv = crate::drive::finite_volume(&s, model);
     let s_star = scene.load.as_ref().map_or(0.0, |l| l.s_star_max());
     let end = MuscleEnd::Stress(s_star);
     let phi_b = fv.boundary_value(end, 0.0).map_err(|e| format!("floor: {e}"))?.0;
@@ -676,8 +676,8 @@ fn field(line: &str, key: &str) -> Option<f64> {
 
 /// A peer's final profile, from the `Z,phi` file that `bench/peers` write.
 fn read_profile(path: &Path) -> Option<(Vec<f64>, Vec<f64>)> {
-    let table = crate::output::Table::from_path(path, &[]).ok()?;
-    let numbers = |name| table.numbers(name, crate::output::table::Empty::IsError).ok().map(<[f64]>::to_vec);
+    let table = crate::table::Table::from_path(path, &[]).ok()?;
+    let numbers = |name| table.numbers(name, crate::table::Empty::IsError).ok().map(<[f64]>::to_vec);
     Some((numbers("Z")?, numbers("phi")?))
 }
 
@@ -789,7 +789,7 @@ pub fn format_rows(rows: &[BenchRow]) -> String {
 }
 
 pub fn write_rows(rows: &[BenchRow], path: &Path) -> std::io::Result<()> {
-    crate::output::write_atomic(path, |w| {
+    crate::table::write_atomic(path, |w| {
         let mut csv = csv::Writer::from_writer(w);
         for r in rows {
             csv.serialize(r).map_err(std::io::Error::other)?;
@@ -800,7 +800,7 @@ pub fn write_rows(rows: &[BenchRow], path: &Path) -> std::io::Result<()> {
 
 /// One line per load phase of every row: solver, model, cells, rtol, then the phase's counters.
 pub fn write_phases(rows: &[BenchRow], path: &Path) -> std::io::Result<()> {
-    crate::output::write_atomic(path, |w| {
+    crate::table::write_atomic(path, |w| {
         let mut csv = csv::Writer::from_writer(w);
         let header =
             ["solver", "model", "cells", "rtol", "t_start", "t_end", "steps", "rhs_evals", "jac_evals", "lin_setups"];

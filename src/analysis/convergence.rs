@@ -5,10 +5,10 @@
 
 use super::compare::{self, CompareOptions};
 use super::consolidation::consolidation_phi;
-use crate::drive::{run, ModelRun, Results, Status};
-use crate::output::Table;
+use crate::drive::{run, ModelRun, Results, RunOptions, Status};
 use crate::physics::Permeability;
 use crate::scene::{Model, Scene};
+use crate::table::Table;
 
 /// A result table in the comparison module's form.
 fn as_compare_table(table: &Table, source: &str) -> compare::KeyedTable {
@@ -161,7 +161,7 @@ pub fn format_rows(rows: &[ErrorRow]) -> String {
 
 /// Write convergence rows as CSV.
 pub fn write_rows(rows: &[ErrorRow], path: &std::path::Path) -> std::io::Result<()> {
-    crate::output::write_atomic(path, |w| {
+    crate::table::write_atomic(path, |w| {
         let mut csv = csv::Writer::from_writer(w);
         for r in rows {
             csv.serialize(r).map_err(std::io::Error::other)?;
@@ -303,7 +303,11 @@ pub fn reference_cells_invalid(cells: usize) -> Option<String> {
 /// fine points by quadratic interpolation in Z, whose O(h^3) error stays below the O(h^1.8)
 /// being estimated; the dense time courses stay the N-cell run's). Also returned: the runs that
 /// failed (model, cells, rtol), whose models have no estimate.
-pub fn reference(scene: &Scene, progress: impl Fn(&str) + Sync) -> (Results, Vec<ErrorEstimate>, Vec<String>) {
+pub fn reference(
+    scene: &Scene,
+    options: &RunOptions,
+    progress: impl Fn(&str) + Sync,
+) -> (Results, Vec<ErrorEstimate>, Vec<String>) {
     use rayon::prelude::*;
     let variant = |cells: usize, loose: bool| {
         let mut s = scene.clone();
@@ -323,7 +327,7 @@ pub fn reference(scene: &Scene, progress: impl Fn(&str) + Sync) -> (Results, Vec
     let mut runs: Vec<((usize, bool, Model), ModelRun)> = jobs
         .into_par_iter()
         .map(|(k, loose, model)| {
-            let m = crate::drive::run_model(&variant(meshes[k], loose), model);
+            let m = crate::drive::run_model(&variant(meshes[k], loose), model, options);
             progress(&format!("{} {} cells, rtol {:e}", model.name(), meshes[k], rtol(loose)));
             ((k, loose, model), m)
         })

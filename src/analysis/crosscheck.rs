@@ -1,8 +1,8 @@
 //! Solve one scene by every solver path (IDA/CVODE x band/sparse) and measure how far apart they are.
 
 use crate::drive::{run, Results, Status};
-use crate::output::Table;
 use crate::scene::{JacobianKind, Method, Scene};
+use crate::table::Table;
 
 /// Every path the crate offers.
 pub const PATHS: [(Method, JacobianKind); 4] = [

@@ -2,8 +2,8 @@
 //! result must satisfy.
 
 use crate::drive::{run, ModelRun, Results, Status};
-use crate::output::Table;
 use crate::scene::Scene;
+use crate::table::Table;
 use std::time::Instant;
 
 /// One invariant and whether it held.

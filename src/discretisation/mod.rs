@@ -639,41 +639,43 @@ mod tests {
     /// constant), for the stiffness and for the permeability.
     fn heterogeneous(cells: usize) -> Vec<FiniteVolume> {
         use crate::physics::{Neo, Stiffened};
-        use crate::scene::Profile;
-        let gaussian = Profile::Gaussian { base: 1.0, location: 0.4, depth: 0.6, width: 0.15 };
-        let linear = Profile::Linear { at_0: 0.5, at_1: 1.5 };
-        let table = Profile::Table { z: vec![0.0, 0.3, 0.7, 1.0], value: vec![1.0, 0.4, 2.0, 0.8] };
-        let constant = Profile::Constant { value: 0.7 };
+        // The profile shapes a scene can give (gaussian dip, linear, piecewise-linear table, constant).
+        let gaussian = |z: f64| 1.0 - 0.6 * (-(z - 0.4f64).powi(2) / (2.0 * 0.15 * 0.15)).exp();
+        let linear = |z: f64| 0.5 + z;
+        let table = |z: f64| {
+            let (zs, vs) = ([0.0, 0.3, 0.7, 1.0], [1.0, 0.4, 2.0, 0.8]);
+            let k = zs.windows(2).position(|w| z <= w[1]).unwrap_or(2);
+            vs[k] + (vs[k + 1] - vs[k]) * (z - zs[k]) / (zs[k + 1] - zs[k])
+        };
+        let constant = |_: f64| 0.7;
         let kc = Permeability::KozenyCarman { phi_0: 0.55 };
         let fib = |z: f64| -> Arc<dyn StressLaw> {
             let law = Arc::new(Fib::new(0.64 - 0.2 * z, 0.23 + 0.13 * z, 0.01, 0.3));
-            Arc::new(Stiffened::new(law, gaussian.at(z)))
+            Arc::new(Stiffened::new(law, gaussian(z)))
         };
-        let neo =
-            |z: f64| -> Arc<dyn StressLaw> { Arc::new(Stiffened::new(Arc::new(Neo::new(1.0, 0.3)), table.at(z))) };
+        let neo = |z: f64| -> Arc<dyn StressLaw> { Arc::new(Stiffened::new(Arc::new(Neo::new(1.0, 0.3)), table(z))) };
         let nh = |z: f64| -> Arc<dyn StressLaw> {
-            Arc::new(Stiffened::new(Arc::new(NeoHookean::new(NeoHookeanCoefficients::new(0.6436, 0.3))), linear.at(z)))
+            Arc::new(Stiffened::new(Arc::new(NeoHookean::new(NeoHookeanCoefficients::new(0.6436, 0.3))), linear(z)))
         };
         vec![
-            FiniteVolume::heterogeneous(fib(0.0), kc, Medium::new(cells, fib, |z| linear.at(z))),
-            FiniteVolume::heterogeneous(neo(0.0), kc, Medium::new(cells, neo, |z| gaussian.at(z))),
+            FiniteVolume::heterogeneous(fib(0.0), kc, Medium::new(cells, fib, linear)),
+            FiniteVolume::heterogeneous(neo(0.0), kc, Medium::new(cells, neo, gaussian)),
             // Only the stiffness varies: the common law's path (one evaluation over the grid).
             FiniteVolume::heterogeneous(
                 neo(0.0),
                 kc,
-                Medium::new(cells, neo, |z| gaussian.at(z))
-                    .with_common_law(Arc::new(Neo::new(1.0, 0.3)), |z| table.at(z)),
+                Medium::new(cells, neo, gaussian).with_common_law(Arc::new(Neo::new(1.0, 0.3)), table),
             ),
-            FiniteVolume::heterogeneous(nh(0.0), Permeability::Constant, Medium::new(cells, nh, |z| table.at(z))),
+            FiniteVolume::heterogeneous(nh(0.0), Permeability::Constant, Medium::new(cells, nh, table)),
             FiniteVolume::heterogeneous(
                 nh(0.0),
                 Permeability::Constant,
-                Medium::new(cells, nh, |z| table.at(z))
+                Medium::new(cells, nh, table)
                     .with_common_law(Arc::new(NeoHookean::new(NeoHookeanCoefficients::new(0.6436, 0.3))), |z| {
-                        linear.at(z)
+                        linear(z)
                     }),
             ),
-            FiniteVolume::heterogeneous(fib(0.0), kc, Medium::new(cells, fib, |z| constant.at(z))),
+            FiniteVolume::heterogeneous(fib(0.0), kc, Medium::new(cells, fib, constant)),
         ]
     }
 

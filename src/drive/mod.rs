@@ -1,14 +1,23 @@
 //! Drivers: a model's run as phases between load discontinuities, each started from consistent
 //! initial conditions, with output served by dense interpolation (output times never shorten steps).
 
+mod cancel;
 mod cvode;
+mod failure;
+mod grid;
 mod ida;
+mod sampler;
+
+pub use cancel::{signal_name, Cancel};
+pub use failure::{FailureKind, Stop};
+pub use grid::finite_volume;
+pub use sampler::{Sampler, StepExtremes, STEP_COLUMNS};
 
 use crate::discretisation::{BoundaryError, FiniteVolume};
-use crate::output::{Sampler, Table};
 use crate::physics::steady_state;
 use crate::scene::{JacobianKind, Method, Model, Output, Phase, Scene};
 use crate::sundials::{Error, LastStep, LinearSolverKind, NVector, Statistics, Step};
+use crate::table::Table;
 use std::cell::RefCell;
 use std::rc::Rc;
 use std::sync::Arc;
@@ -117,55 +126,6 @@ pub struct PhaseReport {
     pub switches: Option<u64>,
 }
 
-/// Why a run stopped before its end.
-#[derive(Debug, Clone, PartialEq)]
-pub enum Stop {
-    /// SUNDIALS gave up.
-    Solver(Error),
-    /// The prescribed displacement rate cannot be delivered through the muscle face (at Z = 0).
-    Infeasible { t: f64, error: BoundaryError },
-    /// The porosity left the physical range (J <= 0 or zero porosity, phi <= -Phi_0) at Z.
-    OutOfRange { t: f64, z: f64, phi: f64, floor: f64 },
-    /// Fibril breaking softened the loading envelope at Z (its slope reached zero): the diffusion
-    /// problem is ill-posed from t on.
-    IllPosed { t: f64, z: f64 },
-}
-
-impl From<Error> for Stop {
-    fn from(error: Error) -> Self {
-        Stop::Solver(error)
-    }
-}
-
-impl std::fmt::Display for Stop {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            Stop::Solver(e) => e.fmt(f),
-            Stop::Infeasible { t, error } => write!(f, "at t = {t}, Z = 0: {error}"),
-            Stop::OutOfRange { t, z, phi, floor } => write!(
-                f,
-                "at t = {t}, Z = {z}: phi = {phi:e} left the physical range phi > {floor} (zero porosity or J <= 0)"
-            ),
-            Stop::IllPosed { t, z } => write!(
-                f,
-                "at t = {t}, Z = {z}: fibril breaking softens the tendon (the loading envelope's slope ds'/dJ reached zero): the problem is ill-posed from here on"
-            ),
-        }
-    }
-}
-
-impl Stop {
-    /// A short label recorded in run.json (SUNDIALS' flag name for solver failures).
-    pub fn flag_name(&self) -> &str {
-        match self {
-            Stop::Solver(e) => e.flag_name(),
-            Stop::Infeasible { .. } => "INFEASIBLE_RATE",
-            Stop::OutOfRange { .. } => "PHI_OUT_OF_RANGE",
-            Stop::IllPosed { .. } => "ILL_POSED",
-        }
-    }
-}
-
 /// How a model's run ended.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Status {
@@ -193,7 +153,7 @@ pub struct ModelRun {
     /// The muscle end at the output times (`[output] boundary`).
     pub boundary: Option<Table>,
     /// Extremes over every internal step, if watched.
-    pub step_extremes: Option<crate::output::StepExtremes>,
+    pub step_extremes: Option<StepExtremes>,
     /// The time courses at the dense times of the scene's time-course figures ([`figure_times`]):
     /// (`probes_dense`, ...) with their tables, written beside the CSVs at `[output] times`.
     pub dense: Vec<(&'static str, Table)>,
@@ -215,21 +175,36 @@ impl Results {
     }
 }
 
-/// Run every model of the scene (a scene without a load has nothing to run).
+/// How to run a scene, beyond what the scene says.
+#[derive(Debug, Clone, Default)]
+pub struct RunOptions {
+    /// Also record the time courses at the scene's [`figure_times`], for time-course figures.
+    pub figure_courses: bool,
+    /// Stop between steps once this is set.
+    pub cancel: Cancel,
+}
+
+/// Run every model of the scene with the default options (a scene without a load has nothing to
+/// run).
 pub fn run(scene: &Scene) -> Results {
-    Results { models: scene.models.iter().map(|&m| run_model(scene, m)).collect() }
+    run_with(scene, &RunOptions::default())
+}
+
+/// Run every model of the scene.
+pub fn run_with(scene: &Scene, options: &RunOptions) -> Results {
+    Results { models: scene.models.iter().map(|&m| run_model(scene, m, options)).collect() }
 }
 
 /// Run one model of the scene; a solver failure ends the run but keeps what was computed.
-pub fn run_model(scene: &Scene, model: Model) -> ModelRun {
+pub fn run_model(scene: &Scene, model: Model, options: &RunOptions) -> ModelRun {
     let started = Instant::now();
     // The parameters along Z are sampled here, once; every copy shares them.
-    let base = scene.finite_volume(model);
+    let base = finite_volume(scene, model);
     let law = base.law_arc();
     let load = scene.load.as_ref().expect("validated scenes with models have a load");
     let local = |z| (scene.law_at(model, z), scene.parameters_at(z));
     let mut sampler = Sampler::new(base.clone(), &scene.output, local);
-    let mut dense = figure_times(scene, load.phases()).map(|times| {
+    let mut dense = figure_times(scene, options).map(|times| {
         // The time courses only: the fields stay at the scene's times, the step log is written once.
         let output = Output { fields: Vec::new(), steps: false, watch_steps: false, ..scene.output.clone() };
         Dense { sampler: Sampler::new(base.clone(), &output, local), times, next: 0 }
@@ -261,7 +236,8 @@ pub fn run_model(scene: &Scene, model: Model) -> ModelRun {
     let (status, volume_balance) = match integrator {
         Ok(mut solver) => {
             let samplers = &mut Samplers { csv: &mut sampler, dense: dense.as_mut() };
-            integrate(solver.as_mut(), load.phases(), scene, &base, samplers, &mut phases, &mut total)
+            let walk = Walk::new(scene.cells, options.cancel.clone());
+            integrate(solver.as_mut(), load.phases(), scene, &base, samplers, walk, (&mut phases, &mut total))
         }
         Err(error) => (Status::Failed { t_reached: 0.0, error: error.into() }, VolumeBalance::default()),
     };
@@ -320,19 +296,28 @@ struct Walk {
     phi: Vec<f64>,
     /// Counters of the phase's restarts before the current one (events restart the integrator).
     carried: Statistics,
+    /// Polled between steps.
+    cancel: Cancel,
+}
+
+impl Walk {
+    fn new(cells: usize, cancel: Cancel) -> Self {
+        let (inflow, throughput, carried) = (0.0, 0.0, Statistics::default());
+        Walk { next: 0, steps: 0, t_reached: 0.0, inflow, throughput, phi: vec![0.0; cells], carried, cancel }
+    }
 }
 
 /// Output points the scene's time-course figures are drawn from, when its `[output] times` alone
 /// would draw polylines: 401 evenly spaced (400 intervals) over the run and the phase switches, served by dense
 /// interpolation (they never shorten a step). `None` when the scene asks for no time-course figure,
 /// records every step anyway, or has no time course to record.
-pub fn figure_times(scene: &Scene, phases: &[Phase]) -> Option<Vec<f64>> {
+pub fn figure_times(scene: &Scene, options: &RunOptions) -> Option<Vec<f64>> {
     const POINTS: usize = 400;
     let o = &scene.output;
-    let wanted = scene.plot.figures.iter().any(|f| f.is_time_course());
     let recorded = !o.probes.is_empty() || o.averages || o.boundary;
+    let phases = scene.load.as_ref()?.phases();
     let (first, last) = (phases.first()?, phases.last()?);
-    if !wanted || !recorded || o.times.is_none() {
+    if !options.figure_courses || !recorded || o.times.is_none() {
         return None;
     }
     let (a, b) = (first.t_start, last.t_end);
@@ -373,18 +358,9 @@ fn integrate(
     scene: &Scene,
     fv: &FiniteVolume,
     samplers: &mut Samplers,
-    reports: &mut Vec<PhaseReport>,
-    total: &mut Statistics,
+    mut walk: Walk,
+    (reports, total): (&mut Vec<PhaseReport>, &mut Statistics),
 ) -> (Status, VolumeBalance) {
-    let mut walk = Walk {
-        next: 0,
-        steps: 0,
-        t_reached: 0.0,
-        inflow: 0.0,
-        throughput: 0.0,
-        phi: vec![0.0; scene.cells],
-        carried: Statistics::default(),
-    };
     let mut status = Status::Completed;
     for (k, phase) in load_phases.iter().enumerate() {
         let started = Instant::now();
@@ -490,11 +466,11 @@ fn integrate_phase(
     };
     let (mut t_previous, mut q_previous) = (phase.t_start, inflow_at(solver, phase.t_start)?);
     loop {
-        if let Some(signal) = crate::stop::requested() {
-            return Err(Error::Interrupted { signal }.into());
+        if let Some(signal) = walk.cancel.requested() {
+            return Err(Stop::Interrupted { signal });
         }
         if walk.steps == max_steps {
-            return Err(Error::StepLimit { limit: max_steps }.into());
+            return Err(Stop::StepLimit { limit: max_steps });
         }
         walk.steps += 1;
         let step = solver.step(phase.t_end).map_err(|e| explain(solver, e))?;

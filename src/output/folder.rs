@@ -9,9 +9,9 @@
 //! only the new ones. Files in the target that no run writes (the user's, `laws.csv`, `converge.csv`)
 //! are hard-linked into the new set, so they survive the swap.
 
-use super::atomic::{alive, remove_dead_leftovers, temp_owner};
 use super::WriteError;
 use crate::scene::Model;
+use crate::table::atomic::{alive, remove_dead_leftovers, temp_owner};
 use serde_json::Value;
 use std::fs::File;
 use std::io::Write;

@@ -1,7 +1,7 @@
 //! The stress-law tables of `tendon laws` (the paper's figure 2 and the ds'/dphi figure).
 
-use super::write_atomic;
 use crate::scene::Laws;
+use crate::table::write_atomic;
 use std::path::Path;
 
 pub const LAWS_COLUMNS: [&str; 15] = [

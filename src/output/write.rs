@@ -1,8 +1,8 @@
 //! Writing a run's results into its output folder: the CSVs and run.json, each atomically.
 
-use super::{write_atomic, Table};
-use crate::drive::{ModelRun, Results, Status};
+use crate::drive::{FailureKind, ModelRun, Results, RunOptions, Status};
 use crate::scene::Scene;
+use crate::table::{write_atomic, Table};
 use serde_json::{json, Value};
 use std::path::{Path, PathBuf};
 
@@ -73,8 +73,9 @@ pub fn fnv1a(text: &str) -> u64 {
 
 /// What a run's results depend on, resolved (after defaults and command-line overrides): the
 /// models, material, load, mesh, solver and outputs, and whether it is a reference run (which writes
-/// other columns). run.json records these keys; not the file name, comments or figures.
-pub fn scene_content(scene: &Scene, reference: bool) -> Value {
+/// other columns), and the dense time courses the run `options` ask for. run.json records these
+/// keys; not the file name, comments or figures.
+pub fn scene_content(scene: &Scene, options: &RunOptions, reference: bool) -> Value {
     let m = &scene.material;
     let mut content = json!({
         "models": scene.models.iter().map(|m| m.name()).collect::<Vec<_>>(),
@@ -99,7 +100,7 @@ pub fn scene_content(scene: &Scene, reference: bool) -> Value {
     }
     // The dense time courses a time-course figure asks for are outputs too: only when written, so
     // that other scenes keep their identity.
-    if let Some(times) = scene.load.as_ref().and_then(|l| crate::drive::figure_times(scene, l.phases())) {
+    if let Some(times) = crate::drive::figure_times(scene, options) {
         content["output"]["figure_times"] = json!(times.len());
     }
     if reference {
@@ -112,37 +113,6 @@ pub fn scene_content(scene: &Scene, reference: bool) -> Value {
 /// in run.json as `scene_hash`.
 pub fn content_hash(content: &Value) -> String {
     format!("{:016x}", fnv1a(&content.to_string()))
-}
-
-/// The line that reports a model's failed run, on the command line and in a sweep's table: a solver
-/// failure at the time reached; any other stop with its own time and place (they are in its message).
-pub fn failure_line(model: &str, t_reached: f64, error: &crate::drive::Stop) -> String {
-    match error {
-        crate::drive::Stop::Solver(_) => {
-            format!("{model}: solver failed at t = {t_reached}: {error} ({})", advice(error))
-        }
-        _ => format!("{model}: stopped {error} ({})", advice(error)),
-    }
-}
-
-/// What to tell a user whose run failed.
-pub fn advice(error: &crate::drive::Stop) -> &'static str {
-    match error.flag_name() {
-        "INFEASIBLE_RATE" => {
-            "the prescribed shortening (or extension) is faster than the tendon can drain: slow it down"
-        }
-        "PHI_OUT_OF_RANGE" => "the load drives the tendon beyond zero porosity: reduce the compression",
-        "ILL_POSED" => {
-            "beyond this load the fibrils break faster than they stiffen: lower the load or raise failure_strain"
-        }
-        "MAX_STEPS" | "IDA_TOO_MUCH_WORK" | "CV_TOO_MUCH_WORK" => "raise [solver] max_steps, or loosen rtol/atol",
-        "IDA_CONV_FAIL" | "CV_CONV_FAILURE" | "IDA_ERR_FAIL" | "CV_ERR_FAILURE" => {
-            "loosen rtol/atol or use more cells; check the load is reachable"
-        }
-        "IDA_TOO_MUCH_ACC" | "CV_TOO_MUCH_ACC" => "rtol/atol are below what double precision can deliver: loosen them",
-        "INTERRUPTED" => "the run was stopped on request; run it again for the whole result",
-        _ => "see the SUNDIALS message; try looser tolerances or a different [solver] method",
-    }
 }
 
 fn model_json(run: &ModelRun, files: &[String]) -> Value {
@@ -161,7 +131,7 @@ fn model_json(run: &ModelRun, files: &[String]) -> Value {
         v["t_reached"] = json!(t_reached);
         v["flag"] = json!(error.flag_name());
         v["message"] = json!(error.to_string());
-        v["advice"] = json!(advice(error));
+        v["advice"] = json!(error.advice());
     }
     v
 }
@@ -170,23 +140,27 @@ fn model_json(run: &ModelRun, files: &[String]) -> Value {
 fn status_name(status: &Status) -> &'static str {
     match status {
         Status::Completed => "completed",
-        Status::Failed { error: crate::drive::Stop::Solver(crate::sundials::Error::Interrupted { .. }), .. } => {
-            "interrupted"
-        }
+        Status::Failed { error, .. } if error.kind() == FailureKind::Interrupted => "interrupted",
         Status::Failed { .. } => "failed",
     }
 }
 
 /// Write every table of every model and run.json into `dir` (a [`super::ResultSet`]'s staging
-/// folder); returns the paths.
-pub fn write_results(dir: &Path, scene: &Scene, results: &Results) -> Result<Vec<PathBuf>, WriteError> {
-    write_results_with(dir, scene, results, Value::Null)
+/// folder), the results of running `scene` with `options`; returns the paths.
+pub fn write_results(
+    dir: &Path,
+    scene: &Scene,
+    options: &RunOptions,
+    results: &Results,
+) -> Result<Vec<PathBuf>, WriteError> {
+    write_results_with(dir, scene, options, results, Value::Null)
 }
 
 /// As [`write_results`], with `extra` (a JSON object) merged into run.json.
 pub fn write_results_with(
     dir: &Path,
     scene: &Scene,
+    options: &RunOptions,
     results: &Results,
     extra: Value,
 ) -> Result<Vec<PathBuf>, WriteError> {
@@ -215,7 +189,7 @@ pub fn write_results_with(
         models.push(model_json(run, &files));
     }
     let (runtime, headers) = crate::sundials::sundials_version();
-    let mut run_json = scene_content(scene, extra.get("reference").is_some());
+    let mut run_json = scene_content(scene, options, extra.get("reference").is_some());
     let status = results.models.iter().map(|m| status_name(&m.status)).find(|s| *s != "completed");
     let more = json!({
         "scene": scene.name,
@@ -238,35 +212,4 @@ pub fn write_results_with(
         .map_err(io(&path))?;
     written.push(path);
     Ok(written)
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::drive::Stop;
-    use crate::sundials::Error;
-
-    fn flag(name: &str) -> Stop {
-        Stop::Solver(Error::Flag { function: "IDASolve", flag: -4, name: name.into(), message: String::new() })
-    }
-
-    /// Repeated convergence or error-test failures (SUNDIALS' names, checked against its own in
-    /// `sundials::error`) are advised as such, with the failure line's form; an unknown flag points to
-    /// SUNDIALS' message.
-    #[test]
-    fn convergence_failures_get_their_advice() {
-        for name in ["IDA_CONV_FAIL", "CV_CONV_FAILURE", "IDA_ERR_FAIL", "CV_ERR_FAILURE"] {
-            assert_eq!(
-                advice(&flag(name)),
-                "loosen rtol/atol or use more cells; check the load is reachable",
-                "{name}"
-            );
-        }
-        assert_eq!(
-            failure_line("FIB", 0.5, &flag("IDA_CONV_FAIL")),
-            "FIB: solver failed at t = 0.5: IDASolve failed with IDA_CONV_FAIL \
-             (loosen rtol/atol or use more cells; check the load is reachable)"
-        );
-        assert!(advice(&flag("IDA_LINESEARCH_FAIL")).starts_with("see the SUNDIALS message"));
-    }
 }

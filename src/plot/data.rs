@@ -1,8 +1,8 @@
 //! Reading the run folder: CSV tables, `run.json`, and which files exist.
 
 use super::{Figure, PlotError};
-use crate::output::table::{BadCell, ColumnError, Empty, ReadError};
-pub(crate) use crate::output::Table;
+pub(crate) use crate::table::Table;
+use crate::table::{BadCell, ColumnError, Empty, ReadError};
 use std::collections::HashMap;
 use std::ops::Range;
 use std::path::{Path, PathBuf};

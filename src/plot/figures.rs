@@ -4,8 +4,8 @@ use super::data::{blocks, data_columns, Columns, ModelFiles, Table};
 use super::options::{FigureOptions, Inset, Units};
 use super::runs::Run;
 use super::style::{
-    category, finite_range, lighter, ramp, short_number, Dash, HeatFigure, HeatPanel, LegendEntry, LineFigure, Panel,
-    Scene, Series,
+    category, finite_range, lighter, model_dash, ramp, short_number, Dash, HeatFigure, HeatPanel, LegendEntry,
+    LineFigure, Panel, Scene, Series,
 };
 use super::{Figure, PlotError};
 use crate::scene::QUANTITIES;
@@ -317,7 +317,7 @@ fn profile_figure(
                         continue;
                     };
                     let points = r.clone().filter_map(|i| Some((*z.get(i)?, *v.get(i)? * factor))).collect();
-                    let dash = dash.unwrap_or_else(|| Dash::for_model(&m.key));
+                    let dash = dash.unwrap_or_else(|| model_dash(&m.key));
                     panel.series.push(Series { points, colour: ramp(ti, nsel), dash, width: 2 });
                 }
             }
@@ -335,7 +335,7 @@ fn profile_figure(
         legend.push(LegendEntry::heading(format!("{name}, t =")));
     } else {
         for (m, _) in models {
-            legend.push(LegendEntry::line(INK, Dash::for_model(&m.key), m.name.clone()));
+            legend.push(LegendEntry::line(INK, model_dash(&m.key), m.name.clone()));
         }
         legend.push(LegendEntry::heading("  t ="));
     }
@@ -396,7 +396,7 @@ fn probes(run: &mut Run, o: &FigureOptions) -> Result<Scene, PlotError> {
             for (k, points) in probe_lines(table, field, &zs, o)?.into_iter().enumerate() {
                 if !points.is_empty() {
                     let points = points.into_iter().map(|(t, v)| (t, v * factor)).collect();
-                    panel.series.push(Series { points, colour: ramp(k, nz), dash: Dash::for_model(&m.key), width: 2 });
+                    panel.series.push(Series { points, colour: ramp(k, nz), dash: model_dash(&m.key), width: 2 });
                 }
             }
         }
@@ -409,7 +409,7 @@ fn probes(run: &mut Run, o: &FigureOptions) -> Result<Scene, PlotError> {
     }
     let mut legend = Vec::new();
     for (m, _) in &loaded {
-        legend.push(LegendEntry::line(INK, Dash::for_model(&m.key), m.name.clone()));
+        legend.push(LegendEntry::line(INK, model_dash(&m.key), m.name.clone()));
     }
     legend.push(LegendEntry::heading("  Z ="));
     for (k, z) in zs.iter().enumerate() {
@@ -524,7 +524,7 @@ fn relative_porosity(runs: &mut [Run], o: &FigureOptions) -> Result<Scene, PlotE
             };
             shown = shown.or(Some(zk));
             let rows: Vec<usize> = (0..t.len()).filter(|&i| (z[i] - zk).abs() <= Z_TOL && o.in_window(t[i])).collect();
-            let (colour, dash) = (line_colour(nruns, ri, mi), Dash::for_model(&m.key));
+            let (colour, dash) = (line_colour(nruns, ri, mi), model_dash(&m.key));
             let line = |f: &dyn Fn(usize) -> f64| Series {
                 points: rows.iter().map(|&i| (t[i], f(i))).collect(),
                 colour,
@@ -704,7 +704,7 @@ fn laws(run: &mut Run, o: &FigureOptions, stress: bool) -> Result<Scene, PlotErr
         let mut marked: Vec<f64> = Vec::new();
         for &i in group {
             let (Some(c), Some(&colour)) = (curves.get(i), colours.get(i)) else { continue };
-            let dash = Dash::for_model(&c.law);
+            let dash = model_dash(&c.law);
             let mut pts: Vec<(f64, f64)> = c.phi.iter().copied().zip(c.value.iter().map(|v| v * scale)).collect();
             pts.sort_by(|a, b| a.0.total_cmp(&b.0));
             let name = if c.label.is_empty() { c.law.clone() } else { c.label.clone() };
@@ -781,7 +781,7 @@ fn boundary_curves(
             .filter(|&k| o.in_window(t[k]))
             .map(|k| (x[k], s[k] * scale))
             .collect();
-        let (colour, dash) = (category(i), Dash::for_model(&m.key));
+        let (colour, dash) = (category(i), model_dash(&m.key));
         legend.push(LegendEntry::line(colour, dash, m.name.clone()));
         series.push(Series { points, colour, dash, width: 3 });
     }

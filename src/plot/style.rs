@@ -136,21 +136,12 @@ pub(crate) fn lighter(c: RGBColor, f: f64) -> RGBColor {
     RGBColor(m(c.0), m(c.1), m(c.2))
 }
 
-/// Line pattern; models and load phases are told apart by it.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Dash {
-    Solid,
-    Dashed,
-    Dotted,
-    Long,
-}
+pub use crate::scene::Dash;
 
-impl Dash {
-    /// The model registry's pattern for a model's name or file prefix (the paper's convention: FIB
-    /// solid, NH dashed); long dashes for models the registry does not know.
-    pub fn for_model(key: &str) -> Dash {
-        crate::scene::Model::from_key(key).map_or(Dash::Long, |m| m.spec().dash)
-    }
+/// The model registry's pattern for a model's name or file prefix (the paper's convention: FIB
+/// solid, NH dashed); long dashes for models the registry does not know.
+pub(crate) fn model_dash(key: &str) -> Dash {
+    crate::scene::Model::from_key(key).map_or(Dash::Long, |m| m.spec().dash)
 }
 
 /// A polyline; non-finite points split it into pieces.
@@ -786,7 +777,7 @@ fn render_png(out: &mut impl std::io::Write, (w, h): (u32, u32), scene: &Scene) 
 pub(crate) fn write_scene(path: &Path, format: Format, scene: &Scene) -> Result<(), PlotError> {
     // Drawing errors are kept apart from the writer's I/O errors, to be reported as such.
     let mut drawing = None;
-    let written = crate::output::write_atomic(path, |w| {
+    let written = crate::table::write_atomic(path, |w| {
         let drawn = match format {
             Format::Svg => {
                 let mut svg = String::new();

@@ -3,9 +3,9 @@
 //! constant, a gaussian (Godard, Moulton & Waters 2025's local damage), a linear gradient or a table.
 
 use super::{Material, Model, SceneError};
-use crate::output::table::ReadError;
-use crate::output::Table;
 use crate::physics::{Stiffened, StressLaw};
+use crate::table::ReadError;
+use crate::table::Table;
 use std::path::Path;
 use std::sync::Arc;
 

@@ -13,12 +13,17 @@ pub const BYTES_PER_CELL: u64 = 1024;
 /// which are known in advance when the output times are (with every internal step they grow with
 /// the steps, which cannot be known).
 pub fn bytes_needed(scene: &Scene) -> u64 {
+    // Saturating: a product too large for u64 is too large for any machine, and must not wrap to a
+    // small one that passes.
+    let product = |factors: &[u64]| factors.iter().fold(1u64, |p, &f| p.saturating_mul(f));
     let cells = scene.cells as u64;
     let out = &scene.output;
     let rows = out.times.as_ref().map_or(1, |t| t.len() as u64);
-    let fields = if out.fields.is_empty() { 0 } else { rows * (cells + 2) * (2 + out.fields.len() as u64) };
-    let probes = rows * out.probes.len() as u64 * (2 + out.probe_fields.len() as u64);
-    let tables = scene.models.len() as u64 * (fields + probes) * 8;
+    let columns = |n: usize| 2u64.saturating_add(n as u64);
+    let fields =
+        if out.fields.is_empty() { 0 } else { product(&[rows, cells.saturating_add(2), columns(out.fields.len())]) };
+    let probes = product(&[rows, out.probes.len() as u64, columns(out.probe_fields.len())]);
+    let tables = product(&[scene.models.len() as u64, fields.saturating_add(probes), 8]);
     cells.saturating_mul(BYTES_PER_CELL).saturating_add(tables)
 }
 

@@ -10,9 +10,8 @@ mod raw;
 
 pub use heterogeneity::{Heterogeneity, Parameters, Profile};
 pub use load::{Control, LoadHistory, LoadPiece, Phase};
-pub use model::{Model, ModelSpec, MODELS};
+pub use model::{Dash, Model, ModelSpec, MODELS};
 
-use crate::discretisation::{FiniteVolume, Medium};
 use crate::physics::{invert_stress, steady_state, Permeability, StressLaw};
 use std::path::Path;
 use std::sync::Arc;
@@ -271,8 +270,6 @@ pub struct Scene {
     pub cells: usize,
     pub solver: Solver,
     pub output: Output,
-    /// The `[plot]` table: the figures `--plot` draws and their options.
-    pub plot: crate::plot::PlotOptions,
     pub laws: Option<Laws>,
 }
 
@@ -336,43 +333,13 @@ impl Scene {
     /// [`Self::progressive`] with the parameters at Z (c_f, theta_0 and the stiffness multiplier of
     /// `[heterogeneity]`; validated at the profiles' extremes, and the law is built as
     /// `[material]`'s).
-    fn progressive_at(&self, model: Model, z: f64) -> Option<Arc<crate::physics::recruitment::Progressive>> {
+    pub fn progressive_at(&self, model: Model, z: f64) -> Option<Arc<crate::physics::recruitment::Progressive>> {
         let m = &self.material;
         self.progressive(model)?;
         let p = self.parameters_at(z);
         let law = m.fibrils.progressive(p.c_f, p.theta_0, m.e_m, m.nu).expect("fibril parameters are validated")?;
         let law = Arc::try_unwrap(law).expect("a new law");
         Some(Arc::new(law.with_stiffness(p.stiffness)))
-    }
-
-    /// The discretisation of this scene for one model, its parameters sampled once.
-    pub fn finite_volume(&self, model: Model) -> FiniteVolume {
-        let permeability = self.material.permeability;
-        if self.heterogeneity.is_uniform() {
-            let fv = FiniteVolume::new(model.law(&self.material), permeability, self.cells);
-            return match self.progressive(model) {
-                Some(law) => fv.with_history(law, self.solver.tolerances.atol),
-                None => fv,
-            };
-        }
-        let mut medium =
-            Medium::new(self.cells, |z| self.law_at(model, z), |z| self.parameters_at(z).permeability_factor);
-        if self.heterogeneity.scales_one_law() {
-            medium = medium.with_common_law(model.law(&self.material), |z| self.parameters_at(z).stiffness);
-        }
-        let fv = FiniteVolume::heterogeneous(self.law_at(model, 0.0), permeability, medium);
-        match self.progressive_at(model, 0.0) {
-            Some(law) => {
-                let h = 1.0 / self.cells as f64;
-                let cells = (0..self.cells).map(|i| self.progressive_at(model, (i as f64 + 0.5) * h));
-                fv.with_cell_histories(
-                    law,
-                    cells.map(|l| l.expect("as at Z = 0")).collect(),
-                    self.solver.tolerances.atol,
-                )
-            }
-            None => fv,
-        }
     }
 }
 

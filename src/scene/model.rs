@@ -3,8 +3,16 @@
 
 use super::Material;
 use crate::physics::{Linear, Neo, NeoHookean, NeoHookeanCoefficients, StressLaw};
-use crate::plot::Dash;
 use std::sync::Arc;
+
+/// Line pattern in figures; models and load phases are told apart by it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Dash {
+    Solid,
+    Dashed,
+    Dotted,
+    Long,
+}
 
 /// What the rest of the tool needs to know about one law.
 #[derive(Debug)]

@@ -18,8 +18,10 @@ struct RawScene {
     solver: RawSolver,
     #[serde(default)]
     output: RawOutput,
-    /// Read by the plot module's own parser (`plot::PlotOptions::from_toml`).
-    plot: Option<toml::Value>,
+    /// The figures' section: read by the layer that draws them (`scenario::Scenario`), accepted
+    /// here so that a scene can be read from a whole scenario file.
+    #[serde(rename = "plot")]
+    _plot: Option<serde::de::IgnoredAny>,
     laws: Option<RawLaws>,
 }
 
@@ -774,8 +776,6 @@ pub(super) fn parse(text: &str, file: &str, name: &str, overrides: &Overrides) -
 
     let laws = laws(&c, &raw.laws, &material)?;
 
-    let mut plot = crate::plot::PlotOptions::from_toml(raw.plot.as_ref()).map_err(|(key, m)| c.err(&key, m))?;
-    plot.e_f_gpa = Some(material.e_f_gpa);
     Ok(Scene {
         name: name.to_string(),
         source: text.to_string(),
@@ -786,7 +786,6 @@ pub(super) fn parse(text: &str, file: &str, name: &str, overrides: &Overrides) -
         cells,
         solver,
         output,
-        plot,
         laws,
     })
 }

@@ -7,6 +7,8 @@ use std::ffi::{c_char, c_int, CStr};
 pub enum Module {
     Ida,
     Cvode,
+    /// SUNDIALS' matrix and linear solver routines, whose flags have no names.
+    Matrix,
 }
 
 /// A failed SUNDIALS call.
@@ -14,6 +16,8 @@ pub enum Module {
 pub enum Error {
     /// A SUNDIALS function returned a failure flag.
     Flag {
+        /// The integrator whose function failed (flag values overlap between them).
+        module: Module,
         /// The SUNDIALS function that failed.
         function: &'static str,
         /// Its return value and the flag's name (e.g. `IDA_CONV_FAIL`).
@@ -30,11 +34,21 @@ pub enum Error {
     Argument { function: &'static str, message: String },
     /// A Rust callback panicked; the panic was caught at the FFI boundary.
     Panic { callback: &'static str, message: String },
-    /// The run took `[solver] max_steps` internal steps without reaching its end (counted by the
-    /// driver: in one-step mode SUNDIALS' own limit applies per call, i.e. never).
-    StepLimit { limit: u64 },
-    /// The driver stopped between steps because the process received `signal` (SIGINT, SIGTERM).
-    Interrupted { signal: i32 },
+}
+
+/// What a failure flag says about the integration, mapped once from IDA's and CVODE's flags.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FlagKind {
+    /// The integrator took its own limit of steps within one call (`*_TOO_MUCH_WORK`).
+    TooMuchWork,
+    /// The tolerances ask for more than double precision can deliver (`*_TOO_MUCH_ACC`).
+    TooMuchAccuracy,
+    /// Repeated local error test failures (`IDA_ERR_FAIL`, `CV_ERR_FAILURE`).
+    ErrorTest,
+    /// Repeated nonlinear convergence failures (`IDA_CONV_FAIL`, `CV_CONV_FAILURE`).
+    Convergence,
+    /// Any other failure: bad input, a failed setup or callback, memory.
+    Other,
 }
 
 impl std::fmt::Display for Error {
@@ -47,8 +61,6 @@ impl std::fmt::Display for Error {
             Error::Null { function } => write!(f, "{function} returned NULL"),
             Error::Argument { function, message } => write!(f, "{function}: {message}"),
             Error::Panic { callback, message } => write!(f, "the {callback} callback panicked: {message}"),
-            Error::StepLimit { limit } => write!(f, "took the limit of {limit} internal steps ([solver] max_steps)"),
-            Error::Interrupted { signal } => write!(f, "stopped by {}", crate::stop::signal_name(*signal)),
         }
     }
 }
@@ -63,8 +75,19 @@ impl Error {
             Error::Null { .. } => "NULL",
             Error::Argument { .. } => "BAD_ARGUMENT",
             Error::Panic { .. } => "PANIC",
-            Error::StepLimit { .. } => "MAX_STEPS",
-            Error::Interrupted { .. } => "INTERRUPTED",
+        }
+    }
+
+    /// What the failure says about the integration.
+    pub fn kind(&self) -> FlagKind {
+        use sundials_sys as s;
+        let Error::Flag { module, flag, .. } = self else { return FlagKind::Other };
+        match (module, *flag) {
+            (Module::Ida, s::IDA_TOO_MUCH_WORK) | (Module::Cvode, s::CV_TOO_MUCH_WORK) => FlagKind::TooMuchWork,
+            (Module::Ida, s::IDA_TOO_MUCH_ACC) | (Module::Cvode, s::CV_TOO_MUCH_ACC) => FlagKind::TooMuchAccuracy,
+            (Module::Ida, s::IDA_ERR_FAIL) | (Module::Cvode, s::CV_ERR_FAILURE) => FlagKind::ErrorTest,
+            (Module::Ida, s::IDA_CONV_FAIL) | (Module::Cvode, s::CV_CONV_FAILURE) => FlagKind::Convergence,
+            _ => FlagKind::Other,
         }
     }
 }
@@ -82,6 +105,7 @@ pub(crate) fn flag_name(module: Module, flag: c_int) -> String {
         let ptr: *mut c_char = match module {
             Module::Ida => sundials_sys::IDAGetReturnFlagName(flag as _),
             Module::Cvode => sundials_sys::CVodeGetReturnFlagName(flag as _),
+            Module::Matrix => return format!("flag {flag}"),
         };
         if ptr.is_null() {
             return format!("flag {flag}");
@@ -139,7 +163,7 @@ pub(crate) fn check(
     if let Some((callback, message)) = panicked.take() {
         return Err(Error::Panic { callback, message });
     }
-    Err(Error::Flag { function, flag, name: flag_name(module, flag), message })
+    Err(Error::Flag { module, function, flag, name: flag_name(module, flag), message })
 }
 
 #[cfg(test)]
@@ -167,22 +191,28 @@ mod tests {
         assert_eq!(take_message(&mut buffer).len(), MESSAGE_LEN);
     }
 
-    /// The names the driver's advice table matches (`output::advice`) are SUNDIALS' own names for
-    /// the flags of ida.h and cvode.h (values from those headers).
+    /// The flags the kinds are mapped from are the ones SUNDIALS names so, with the values of ida.h
+    /// and cvode.h; the same values of the other module, and any other flag, are kinds of their own.
     #[test]
-    fn the_advised_flags_are_named_as_sundials_names_them() {
-        for (module, flag, name) in [
-            (Module::Ida, -1, "IDA_TOO_MUCH_WORK"),
-            (Module::Ida, -2, "IDA_TOO_MUCH_ACC"),
-            (Module::Ida, -3, "IDA_ERR_FAIL"),
-            (Module::Ida, -4, "IDA_CONV_FAIL"),
-            (Module::Cvode, -1, "CV_TOO_MUCH_WORK"),
-            (Module::Cvode, -2, "CV_TOO_MUCH_ACC"),
-            (Module::Cvode, -3, "CV_ERR_FAILURE"),
-            (Module::Cvode, -4, "CV_CONV_FAILURE"),
+    fn flags_map_to_their_kinds_as_sundials_names_them() {
+        for (module, flag, name, kind) in [
+            (Module::Ida, -1, "IDA_TOO_MUCH_WORK", FlagKind::TooMuchWork),
+            (Module::Ida, -2, "IDA_TOO_MUCH_ACC", FlagKind::TooMuchAccuracy),
+            (Module::Ida, -3, "IDA_ERR_FAIL", FlagKind::ErrorTest),
+            (Module::Ida, -4, "IDA_CONV_FAIL", FlagKind::Convergence),
+            (Module::Ida, -6, "IDA_LSETUP_FAIL", FlagKind::Other),
+            (Module::Cvode, -1, "CV_TOO_MUCH_WORK", FlagKind::TooMuchWork),
+            (Module::Cvode, -2, "CV_TOO_MUCH_ACC", FlagKind::TooMuchAccuracy),
+            (Module::Cvode, -3, "CV_ERR_FAILURE", FlagKind::ErrorTest),
+            (Module::Cvode, -4, "CV_CONV_FAILURE", FlagKind::Convergence),
+            (Module::Cvode, -6, "CV_LSETUP_FAIL", FlagKind::Other),
         ] {
             assert_eq!(flag_name(module, flag), name);
+            let mut panicked = None;
+            let e = check(module, "f", flag, &mut panicked, &mut [0; MESSAGE_LEN]).unwrap_err();
+            assert_eq!(e.kind(), kind, "{name}");
         }
+        assert_eq!(Error::Null { function: "f" }.kind(), FlagKind::Other);
     }
 
     #[test]

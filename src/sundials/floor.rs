@@ -4,7 +4,7 @@
 //! live here.
 
 use super::context::Context;
-use super::error::Error;
+use super::error::{Error, Module};
 use super::linear::{BandMut, DirectSolver, LinearSolverKind, MatrixSink};
 use super::vector::NVector;
 use super::Kernels;
@@ -126,7 +126,13 @@ impl StepKernels {
 fn checked(function: &'static str, flag: i32) -> Result<(), Error> {
     match flag {
         0 => Ok(()),
-        flag => Err(Error::Flag { function, flag, name: format!("flag {flag}"), message: String::new() }),
+        flag => Err(Error::Flag {
+            module: Module::Matrix,
+            function,
+            flag,
+            name: super::error::flag_name(Module::Matrix, flag),
+            message: String::new(),
+        }),
     }
 }
 

@@ -240,8 +240,6 @@ impl MatrixSink for BandMut<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::discretisation::FiniteVolume;
-    use crate::physics::{Fib, NeoHookean, NeoHookeanCoefficients, Permeability, StressLaw};
 
     /// An n x n band or sparse SUNDIALS matrix read back as a dense row-major array, straight from
     /// SUNDIALS' storage (not through the sinks under test).
@@ -302,46 +300,48 @@ mod tests {
         assert!(nonzero >= 3 * n - 3, "{what}: only {nonzero} nonzero entries");
     }
 
+    /// The tridiagonal entries of an n x n matrix, less `skipped`, each with its own value (so that
+    /// an entry stored at the wrong place cannot match).
+    fn tridiagonal(n: usize, skipped: Option<(usize, usize)>) -> Vec<(usize, usize, f64)> {
+        let mut entries = Vec::new();
+        for i in 0..n {
+            for j in i.saturating_sub(1)..n.min(i + 2) {
+                if Some((i, j)) != skipped {
+                    entries.push((i, j, 1.0 + 7.0 * i as f64 + 0.3 * j as f64 - 2.0 * (i == j) as u8 as f64));
+                }
+            }
+        }
+        entries
+    }
+
+    /// The shapes the discretisation hands SUNDIALS: the DAE's (N + 1) x (N + 1) band without its
+    /// (0, 1) entry under stress control, and the ODE's N x N tridiagonal.
     #[test]
     fn band_and_sparse_jacobians_are_equal_entry_by_entry() {
         let ctx = Context::new().unwrap();
-        let laws: Vec<(std::sync::Arc<dyn StressLaw>, Permeability)> = vec![
-            (Arc::new(Fib::paper()), Permeability::KozenyCarman { phi_0: 0.55 }),
-            (Arc::new(NeoHookean::new(NeoHookeanCoefficients::new(0.6436, 0.3))), Permeability::Constant),
-        ];
         let cells = 40;
         let band_kind = LinearSolverKind::Band { upper: 1, lower: 1 };
-        for (law, permeability) in laws {
-            let mut fv = FiniteVolume::new(law, permeability, cells);
-            let dae_kind = LinearSolverKind::Sparse(Arc::new(fv.dae_pattern()));
-            let ode_kind = LinearSolverKind::Sparse(Arc::new(fv.ode_pattern()));
-            let (dae_template, ode_template) = (
-                NVector::new(&ctx, &[0.0; 41], Kernels::Rust).unwrap(),
-                NVector::new(&ctx, &[0.0; 40], Kernels::Rust).unwrap(),
-            );
-            let dae_band = DirectSolver::new(&ctx, &band_kind, &dae_template, cells + 1, Kernels::Rust).unwrap();
-            let dae_sparse = DirectSolver::new(&ctx, &dae_kind, &dae_template, cells + 1, Kernels::Rust).unwrap();
-            let ode_band = DirectSolver::new(&ctx, &band_kind, &ode_template, cells, Kernels::Rust).unwrap();
-            let ode_sparse = DirectSolver::new(&ctx, &ode_kind, &ode_template, cells, Kernels::Rust).unwrap();
-            // Two states in a row, so the second fill starts from a matrix SUNMatZero cleared.
-            for (k, (s_star, cj)) in [(0.02, 37.0), (0.069, 2.5e3)].into_iter().enumerate() {
-                let phi: Vec<f64> =
-                    (0..cells).map(|i| 0.03 + 0.02 * (i as f64 * 1.7 + k as f64).sin() - 0.001 * i as f64).collect();
-                let mut y = vec![0.065];
-                y.extend(&phi);
-                for (kind, solver) in [(&band_kind, &dae_band), (&dae_kind, &dae_sparse)] {
-                    evaluate(kind, solver, |sink| fv.residual_jacobian(s_star, cj, &y, sink));
+        for (n, skipped) in [(cells + 1, Some((0, 1))), (cells, None)] {
+            let entries = tridiagonal(n, skipped);
+            let sparse_kind =
+                LinearSolverKind::Sparse(Arc::new(Pattern::from_entries(n, entries.iter().map(|&(i, j, _)| (i, j)))));
+            let template = NVector::new(&ctx, &vec![0.0; n], Kernels::Rust).unwrap();
+            let band = DirectSolver::new(&ctx, &band_kind, &template, n, Kernels::Rust).unwrap();
+            let sparse = DirectSolver::new(&ctx, &sparse_kind, &template, n, Kernels::Rust).unwrap();
+            // Two fills in a row, so the second starts from a matrix SUNMatZero cleared.
+            for scale in [1.0, -3.5] {
+                for (kind, solver) in [(&band_kind, &band), (&sparse_kind, &sparse)] {
+                    evaluate(kind, solver, |sink| {
+                        for &(i, j, v) in &entries {
+                            sink.set(i, j, scale * v);
+                        }
+                    });
                 }
-                for (kind, solver) in [(&band_kind, &ode_band), (&ode_kind, &ode_sparse)] {
-                    evaluate(kind, solver, |sink| fv.rhs_jacobian(0.06, s_star, &phi, sink));
-                }
-                // SAFETY: all four matrices are live, of the sizes given, and not in use.
-                unsafe {
-                    let n = cells + 1;
-                    let what = format!("{} DAE, state {k}", fv.law().name());
-                    assert_same(&to_dense(dae_band.matrix, n), &to_dense(dae_sparse.matrix, n), n, &what);
-                    let what = format!("{} ODE, state {k}", fv.law().name());
-                    assert_same(&to_dense(ode_band.matrix, cells), &to_dense(ode_sparse.matrix, cells), cells, &what);
+                // SAFETY: both matrices are live, of size n, and not in use.
+                let (b, s) = unsafe { (to_dense(band.matrix, n), to_dense(sparse.matrix, n)) };
+                assert_same(&b, &s, n, &format!("n = {n}, scale {scale}"));
+                for &(i, j, v) in &entries {
+                    assert_eq!(b[i * n + j], scale * v, "entry ({i}, {j})");
                 }
             }
         }

@@ -33,7 +33,7 @@ mod ffi {
 pub use callback::{CallbackError, CallbackResult};
 pub use context::sundials_version;
 pub use cvode::{Cvode, OdeClosures, OdeEquations};
-pub use error::Error;
+pub use error::{Error, FlagKind, Module};
 pub use floor::StepKernels;
 pub use ida::{DaeClosures, DaeEquations, Ida};
 pub use linear::{LinearSolverKind, MatrixSink};

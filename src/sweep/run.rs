@@ -8,7 +8,7 @@
 
 use super::metrics::{evaluate, metrics_scene};
 use super::{Shard, Sweep};
-use crate::output::{write_atomic, write_atomic_unsynced};
+use crate::table::{write_atomic, write_atomic_unsynced};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use serde_json::Value as Json;
@@ -129,9 +129,9 @@ fn hex(text: &str) -> String {
 
 /// The key of a scene's outcome: everything that decides it (the scene's resolved content as a
 /// result set identifies it, the metrics, the output mode and the tool version).
-fn scene_hash(sweep: &Sweep, scene: &crate::scene::Scene, keep_all: bool) -> String {
+fn scene_hash(sweep: &Sweep, planned: &super::Planned, keep_all: bool) -> String {
     crate::output::content_hash(&serde_json::json!({
-        "scene": crate::output::scene_content(scene, false),
+        "scene": crate::output::scene_content(&planned.scene, &planned.options, false),
         "metrics": format!("{:?}", sweep.metrics),
         "keep": keep_all,
         "tendon_version": env!("CARGO_PKG_VERSION"),
@@ -156,22 +156,20 @@ fn run_scene(sweep: &Sweep, planned: &super::Planned, hash: &str, keep: &[PathBu
     let solve: f64 = results.models.iter().flat_map(|m| &m.phases).map(|p| p.wall_seconds).sum();
     let setup = running.elapsed().as_secs_f64() - solve;
     let mut message = results.models.iter().find_map(|m| match &m.status {
-        crate::drive::Status::Failed { t_reached, error } => {
-            Some(crate::output::failure_line(m.model.name(), *t_reached, error))
-        }
+        crate::drive::Status::Failed { t_reached, error } => Some(error.report(m.model.name(), *t_reached)),
         crate::drive::Status::Completed => None,
     });
     let reducing = Instant::now();
     let metrics = evaluate(&sweep.metrics, &scene, &results, &grid);
     let metrics_seconds = choosing + reducing.elapsed().as_secs_f64();
     if message.is_none() && !keep.is_empty() {
-        let full = crate::drive::run(&planned.scene);
-        let content = crate::output::scene_content(&planned.scene, false);
+        let full = crate::drive::run_with(&planned.scene, &planned.options);
+        let content = crate::output::scene_content(&planned.scene, &planned.options, false);
         let hash = crate::output::content_hash(&content);
         for dir in keep {
             let _one = VERSION_READ.lock().unwrap_or_else(|e| e.into_inner());
             let written = crate::output::ResultSet::claim(dir, &content, &hash, false).and_then(|mut set| {
-                crate::output::write_results(set.staging(), &planned.scene, &full)?;
+                crate::output::write_results(set.staging(), &planned.scene, &planned.options, &full)?;
                 set.commit()
             });
             if let Err(e) = written {
@@ -265,7 +263,7 @@ pub fn run(sweep: &Sweep, options: &Options) -> Result<(Report, Summary), RunErr
     claim(&options.out, sweep)?;
     let results_dir = options.out.join("results");
     create(&results_dir)?;
-    let hashes: Vec<String> = sweep.scenes.iter().map(|p| scene_hash(sweep, &p.scene, options.keep_all)).collect();
+    let hashes: Vec<String> = sweep.scenes.iter().map(|p| scene_hash(sweep, p, options.keep_all)).collect();
     // Distinct scenes in index order, each with every index that holds it.
     let mut units: Vec<(usize, Vec<usize>)> = Vec::new();
     for (i, h) in hashes.iter().enumerate() {

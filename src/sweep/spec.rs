@@ -7,17 +7,21 @@
 
 use super::metrics::Metric;
 use super::SweepError;
+use crate::drive::{Cancel, RunOptions};
+use crate::scenario::Scenario;
 use crate::scene::{Overrides, Scene};
 use std::path::{Path, PathBuf};
 use toml::{Table, Value};
 
-/// One scene of the sweep: its index, the varied values (in [`Sweep::columns`] order) and the scene
-/// (whose `source` is the scenario text it was validated from).
+/// One scene of the sweep: its index, the varied values (in [`Sweep::columns`] order), the scene
+/// (whose `source` is the scenario text it was validated from) and how its usual output is run (the
+/// time courses its own `[plot]` asks for).
 #[derive(Debug, Clone)]
 pub struct Planned {
     pub index: usize,
     pub values: Vec<Value>,
     pub scene: Scene,
+    pub options: RunOptions,
 }
 
 /// An expanded, validated sweep.
@@ -333,7 +337,7 @@ pub fn read(path: &Path) -> Result<Sweep, SweepError> {
         let scene_text = toml::to_string(&table).map_err(|e| scene_err("", e.to_string()))?;
         let named = |c: &String, v: &Value| format!("{c} = {v}");
         let described = || columns.iter().zip(&values).map(|(c, v)| named(c, v)).collect::<Vec<_>>().join(", ");
-        let scene = Scene::from_toml(&scene_text, &base_label, &format!("{stem}_{index}"), &Overrides::default())
+        let scenario = Scenario::from_toml(&scene_text, &base_label, &format!("{stem}_{index}"), &Overrides::default())
             .map_err(|e| {
                 let at = error_path(&e.key);
                 let key = match columns.iter().position(|c| *c == at) {
@@ -344,13 +348,14 @@ pub fn read(path: &Path) -> Result<Sweep, SweepError> {
                 let file = e.file.split(':').next().unwrap_or(&e.file).to_string();
                 scene_err(&key, format!("in {file}: {where_}{}", e.message))
             })?;
+        let (options, scene) = (scenario.run_options(Cancel::default()), scenario.scene);
         if scene.models.is_empty() {
             return Err(scene_err("models", "the scene has no models to run".into()));
         }
         for m in &metrics {
             m.check(&scene).map_err(|message| scene_err(&format!("[metrics] {}", m.name), message))?;
         }
-        scenes.push(Planned { index, values, scene });
+        scenes.push(Planned { index, values, scene, options });
     }
     let base = std::path::absolute(&base).unwrap_or(base);
     let plot = match top.get("plot") {

@@ -1,8 +1,8 @@
 //! The tables a comparison reads: [`Table`]s checked to be keyed by `t` (and `Z` if present).
 
 use super::{CompareError, NonFinite, TIME_COLUMN, Z_COLUMN};
-use crate::output::table::{ColumnError, Empty, ReadError};
-use crate::output::Table;
+use crate::table::Table;
+use crate::table::{ColumnError, Empty, ReadError};
 use std::ops::Deref;
 use std::path::Path;
 

@@ -1,10 +1,10 @@
 //! Derived quantities at output times: only those the scene asks for are computed.
 
-use super::Table;
 use crate::discretisation::{FiniteVolume, MuscleEnd};
 use crate::physics::StressLaw;
 use crate::scene::{Output, Parameters, Quantity};
 use crate::sundials::LastStep;
+use crate::table::Table;
 use std::sync::Arc;
 
 /// The law and the parameters at one output position (sampled once).

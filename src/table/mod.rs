@@ -5,11 +5,12 @@
 //! row, the source line it came from and, per column, what its cells were (numbers, empty cells,
 //! text), so that a cell that is not a number is reported, by line, only when its column is used.
 
+pub mod atomic;
 mod read;
 
 pub use read::ReadError;
 
-use super::write_atomic;
+pub use atomic::{write_atomic, write_atomic_unsynced};
 use std::path::Path;
 
 /// The first cell of a column that is not a number: its line and text (empty for an empty cell).

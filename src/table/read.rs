@@ -234,7 +234,7 @@ mod tests {
         assert_eq!((phi[0], phi[1], phi[3]), (0.15, 2.0, f64::NEG_INFINITY));
         assert!(phi[2].is_nan());
         assert_eq!((0..4).map(|r| table.line(r)).collect::<Vec<_>>(), [4, 5, 6, 7]);
-        assert_eq!(table.numbers("phi", crate::output::table::Empty::IsError).map(<[f64]>::len), Ok(4));
+        assert_eq!(table.numbers("phi", crate::table::Empty::IsError).map(<[f64]>::len), Ok(4));
         // numpy.savetxt's header is a comment; a plain header after it wins.
         let numpy = read("# t,phi\n0,0.5\n1,0.25\n");
         assert_eq!(

@@ -1,0 +1,196 @@
+//! Why a run stopped before its end, what kind of failure that is, and what to tell the user.
+
+use super::cancel::signal_name;
+use crate::discretisation::BoundaryError;
+use crate::sundials::{Error, FlagKind};
+
+/// Why a run stopped before its end.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Stop {
+    /// SUNDIALS gave up.
+    Solver(Error),
+    /// The run took `limit` internal steps without reaching its end (counted by the driver: in
+    /// one-step mode SUNDIALS' own limit applies per call, i.e. never).
+    StepLimit { limit: u64 },
+    /// The run's [`super::Cancel`] handle was set (by `signal`) and the run stopped between steps.
+    Interrupted { signal: i32 },
+    /// The prescribed displacement rate cannot be delivered through the muscle face (at Z = 0).
+    Infeasible { t: f64, error: BoundaryError },
+    /// The porosity left the physical range (J <= 0 or zero porosity, phi <= -Phi_0) at Z.
+    OutOfRange { t: f64, z: f64, phi: f64, floor: f64 },
+    /// Fibril breaking softened the loading envelope at Z (its slope reached zero): the diffusion
+    /// problem is ill-posed from t on.
+    IllPosed { t: f64, z: f64 },
+}
+
+/// The kinds of [`Stop`], each with its advice: every decision about a failure (its advice, its
+/// status in run.json, whether it was a request) is made on its kind.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FailureKind {
+    /// SUNDIALS' own step limit within one call.
+    TooMuchWork,
+    /// The driver's step limit (`[solver] max_steps`).
+    StepLimit,
+    TooMuchAccuracy,
+    ErrorTest,
+    Convergence,
+    /// Any other SUNDIALS failure.
+    Solver,
+    Interrupted,
+    Infeasible,
+    OutOfRange,
+    IllPosed,
+}
+
+impl FailureKind {
+    /// What to tell a user whose run failed so.
+    pub fn advice(self) -> &'static str {
+        match self {
+            FailureKind::Infeasible => {
+                "the prescribed shortening (or extension) is faster than the tendon can drain: slow it down"
+            }
+            FailureKind::OutOfRange => "the load drives the tendon beyond zero porosity: reduce the compression",
+            FailureKind::IllPosed => {
+                "beyond this load the fibrils break faster than they stiffen: lower the load or raise failure_strain"
+            }
+            FailureKind::StepLimit | FailureKind::TooMuchWork => "raise [solver] max_steps, or loosen rtol/atol",
+            FailureKind::Convergence | FailureKind::ErrorTest => {
+                "loosen rtol/atol or use more cells; check the load is reachable"
+            }
+            FailureKind::TooMuchAccuracy => "rtol/atol are below what double precision can deliver: loosen them",
+            FailureKind::Interrupted => "the run was stopped on request; run it again for the whole result",
+            FailureKind::Solver => "see the SUNDIALS message; try looser tolerances or a different [solver] method",
+        }
+    }
+}
+
+impl From<Error> for Stop {
+    fn from(error: Error) -> Self {
+        Stop::Solver(error)
+    }
+}
+
+impl std::fmt::Display for Stop {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Stop::Solver(e) => e.fmt(f),
+            Stop::StepLimit { limit } => write!(f, "took the limit of {limit} internal steps ([solver] max_steps)"),
+            Stop::Interrupted { signal } => write!(f, "stopped by {}", signal_name(*signal)),
+            Stop::Infeasible { t, error } => write!(f, "at t = {t}, Z = 0: {error}"),
+            Stop::OutOfRange { t, z, phi, floor } => write!(
+                f,
+                "at t = {t}, Z = {z}: phi = {phi:e} left the physical range phi > {floor} (zero porosity or J <= 0)"
+            ),
+            Stop::IllPosed { t, z } => write!(
+                f,
+                "at t = {t}, Z = {z}: fibril breaking softens the tendon (the loading envelope's slope ds'/dJ reached zero): the problem is ill-posed from here on"
+            ),
+        }
+    }
+}
+
+impl std::error::Error for Stop {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        match self {
+            Stop::Solver(e) => Some(e),
+            _ => None,
+        }
+    }
+}
+
+impl Stop {
+    /// What kind of failure this is.
+    pub fn kind(&self) -> FailureKind {
+        match self {
+            Stop::Solver(e) => match e.kind() {
+                FlagKind::TooMuchWork => FailureKind::TooMuchWork,
+                FlagKind::TooMuchAccuracy => FailureKind::TooMuchAccuracy,
+                FlagKind::ErrorTest => FailureKind::ErrorTest,
+                FlagKind::Convergence => FailureKind::Convergence,
+                FlagKind::Other => FailureKind::Solver,
+            },
+            Stop::StepLimit { .. } => FailureKind::StepLimit,
+            Stop::Interrupted { .. } => FailureKind::Interrupted,
+            Stop::Infeasible { .. } => FailureKind::Infeasible,
+            Stop::OutOfRange { .. } => FailureKind::OutOfRange,
+            Stop::IllPosed { .. } => FailureKind::IllPosed,
+        }
+    }
+
+    /// What to tell the user.
+    pub fn advice(&self) -> &'static str {
+        self.kind().advice()
+    }
+
+    /// A short label recorded in run.json (SUNDIALS' flag name for solver failures).
+    pub fn flag_name(&self) -> &str {
+        match self {
+            Stop::Solver(e) => e.flag_name(),
+            Stop::StepLimit { .. } => "MAX_STEPS",
+            Stop::Interrupted { .. } => "INTERRUPTED",
+            Stop::Infeasible { .. } => "INFEASIBLE_RATE",
+            Stop::OutOfRange { .. } => "PHI_OUT_OF_RANGE",
+            Stop::IllPosed { .. } => "ILL_POSED",
+        }
+    }
+
+    /// The line that reports `model`'s failed run, on the command line and in a sweep's table: a
+    /// solver failure at the time reached; any other stop with its own time and place (they are in
+    /// its message); an interruption without advice.
+    pub fn report(&self, model: &str, t_reached: f64) -> String {
+        match self.kind() {
+            FailureKind::Interrupted => format!("{model}: {self} at t = {t_reached}"),
+            FailureKind::Infeasible | FailureKind::OutOfRange | FailureKind::IllPosed => {
+                format!("{model}: stopped {self} ({})", self.advice())
+            }
+            _ => format!("{model}: solver failed at t = {t_reached}: {self} ({})", self.advice()),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sundials::Module;
+
+    fn flag(module: Module, flag: i32, name: &str) -> Stop {
+        let (function, name, message) = ("IDASolve", name.into(), String::new());
+        Stop::Solver(Error::Flag { module, function, flag, name, message })
+    }
+
+    /// Repeated convergence or error-test failures (the flags of ida.h and cvode.h) are advised as
+    /// such, with the failure line's form; an unknown flag points to SUNDIALS' message.
+    #[test]
+    fn convergence_failures_get_their_advice() {
+        for (module, value, name) in [
+            (Module::Ida, -4, "IDA_CONV_FAIL"),
+            (Module::Cvode, -4, "CV_CONV_FAILURE"),
+            (Module::Ida, -3, "IDA_ERR_FAIL"),
+            (Module::Cvode, -3, "CV_ERR_FAILURE"),
+        ] {
+            let stop = flag(module, value, name);
+            assert_eq!(stop.advice(), "loosen rtol/atol or use more cells; check the load is reachable", "{name}");
+        }
+        assert_eq!(
+            flag(Module::Ida, -4, "IDA_CONV_FAIL").report("FIB", 0.5),
+            "FIB: solver failed at t = 0.5: IDASolve failed with IDA_CONV_FAIL \
+             (loosen rtol/atol or use more cells; check the load is reachable)"
+        );
+        assert!(flag(Module::Ida, -12, "IDA_LINESEARCH_FAIL").advice().starts_with("see the SUNDIALS message"));
+    }
+
+    #[test]
+    fn the_driver_s_own_stops_are_reported_in_their_words() {
+        let limit = Stop::StepLimit { limit: 10 };
+        assert_eq!(limit.kind(), FailureKind::StepLimit);
+        assert_eq!(limit.flag_name(), "MAX_STEPS");
+        assert!(limit
+            .report("NH", 2.0)
+            .ends_with("([solver] max_steps) (raise [solver] max_steps, or loosen rtol/atol)"));
+        let stop = Stop::Interrupted { signal: 2 };
+        assert_eq!(stop.report("FIB", 1.5), "FIB: stopped by SIGINT at t = 1.5");
+        assert_eq!(stop.flag_name(), "INTERRUPTED");
+        let ill = Stop::IllPosed { t: 3.0, z: 0.25 };
+        assert!(ill.report("FIB", 3.0).starts_with("FIB: stopped at t = 3, Z = 0.25: fibril breaking"));
+    }
+}

@@ -1,0 +1,45 @@
+//! A scenario file as the command line reads it: the [`Scene`] the library runs, and the figures
+//! `--plot` draws from its results (`[plot]`), which the scene layer leaves to this one.
+
+use crate::drive::{Cancel, RunOptions};
+use crate::plot::PlotOptions;
+use crate::scene::{Overrides, Scene, SceneError};
+use std::path::Path;
+
+/// A validated scenario: its scene and its figure requests.
+#[derive(Debug, Clone)]
+pub struct Scenario {
+    pub scene: Scene,
+    /// The `[plot]` table: the figures `--plot` draws and their options.
+    pub plot: PlotOptions,
+}
+
+impl Scenario {
+    /// Read and validate a scenario file, with command-line overrides applied before validation.
+    pub fn from_file(path: &Path, overrides: &Overrides) -> Result<Self, SceneError> {
+        let scene = Scene::from_file(path, overrides)?;
+        Self::with_figures(scene, &path.display().to_string())
+    }
+
+    /// Parse and validate scenario text; `file` names it in errors, `name` becomes [`Scene::name`].
+    pub fn from_toml(text: &str, file: &str, name: &str, overrides: &Overrides) -> Result<Self, SceneError> {
+        Self::with_figures(Scene::from_toml(text, file, name, overrides)?, file)
+    }
+
+    /// The scene's `[plot]` table, read from the text the scene was read from.
+    fn with_figures(scene: Scene, file: &str) -> Result<Self, SceneError> {
+        let err = |key: String, message: String| SceneError { file: file.to_string(), key, message };
+        // The scene's text has parsed as TOML already.
+        let table: toml::Table =
+            scene.source.parse().map_err(|e: toml::de::Error| err(String::new(), e.to_string()))?;
+        let mut plot = PlotOptions::from_toml(table.get("plot")).map_err(|(key, m)| err(key, m))?;
+        plot.e_f_gpa = Some(scene.material.e_f_gpa);
+        Ok(Scenario { scene, plot })
+    }
+
+    /// How to run the scene so that its figures can be drawn: dense time courses when a
+    /// time-course figure is asked for.
+    pub fn run_options(&self, cancel: Cancel) -> RunOptions {
+        RunOptions { figure_courses: self.plot.figures.iter().any(|f| f.is_time_course()), cancel }
+    }
+}
