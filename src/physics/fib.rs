@@ -215,8 +215,8 @@ mod tests {
         assert!((law.r_c(law.phi_c() * (1.0 - 1e-12)) - 1.0).abs() < 1e-6);
     }
 
-    /// NOTES.md: phi_ss(FIB) = 0.059944 for s* = 0.069 GPa; s'(phi_c) about 0.0143; phi_c grows 153%
-    /// as theta_0 goes 0.23 -> 0.36.
+    /// docs/model.md, *Numbers checked against the paper*: phi_ss(FIB) = 0.059944 for s* = 0.069 GPa;
+    /// s'(phi_c) about 0.0143; phi_c grows 153% as theta_0 goes 0.23 -> 0.36.
     #[test]
     fn paper_numbers() {
         let law = Fib::paper();

@@ -66,7 +66,7 @@ mod tests {
             let (m, l) = (law.m, law.l);
             for &s in &[-3.0, -0.2, -1e-6, 0.0, 1e-9, 0.01, 0.2, 1.0, 5.0] {
                 let phi = law.inverse(s).unwrap();
-                // NOTES.md: J = [(s + L) + sqrt((s + L)^2 + (M + L)(M - L))]/(M + L).
+                // docs/model.md, *The neo law*: J = [(s + L) + sqrt((s + L)^2 + (M + L)(M - L))]/(M + L).
                 let j = ((s + l) + ((s + l) * (s + l) + (m + l) * (m - l)).sqrt()) / (m + l);
                 // (The closed form in J cancels digits of s + L as J -> 0: a tolerance of its size.)
                 assert!(

@@ -79,7 +79,8 @@ mod tests {
         assert_eq!(law.stress(0.0), 0.0);
     }
 
-    /// NOTES.md: inverting the NH law for s* = 0.069 GPa gives 0.02403 at nu = 0.3 and 0.02902 at nu = 0.
+    /// docs/model.md, *Numbers checked against the paper*: inverting the NH law for s* = 0.069 GPa
+    /// gives 0.02403 at nu = 0.3 and 0.02902 at nu = 0.
     #[test]
     fn steady_states_match_the_paper() {
         let e_t = 0.64 + 0.36 * 0.01;

@@ -116,7 +116,7 @@ pub struct Solver {
     pub tolerances: crate::sundials::Tolerances,
 }
 
-/// A derived quantity that can be written (NOTES.md names).
+/// A derived quantity that can be written (named as in docs/model.md, *Derived quantities*).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Quantity {
     Phi,

@@ -109,7 +109,7 @@ pub const DEFAULT_ATOL: f64 = 1e-9;
 pub const DEFAULT_MAX_STEPS: u64 = 1_000_000;
 /// CVODE's Jacobian age limit in steps. The tridiagonal Jacobian costs about what a right-hand side
 /// does, and a fresh one keeps Newton converging at the FIB front: against SUNDIALS' 20/51 the
-/// figure 6b scene takes a third fewer steps and half the evaluations (README, *Performance*).
+/// figure 6b scene takes a third fewer steps and half the evaluations (docs/performance.md, *Solver settings*).
 pub const DEFAULT_JACOBIAN_EVERY: u32 = 3;
 /// IDA's c_j change that triggers a new Jacobian, for the same reason (SUNDIALS' default is 0.25).
 pub const DEFAULT_DELTA_CJ: f64 = 0.01;

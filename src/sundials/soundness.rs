@@ -1,6 +1,6 @@
 //! Regression tests of the wrapper's safety checks: what safe code can hand the integrators is
-//! refused with an error instead of reaching SUNDIALS. The FFI halves run under valgrind (README,
-//! *Testing*), which also sees what the plain runs cannot: a write past a vector or a use after free.
+//! refused with an error instead of reaching SUNDIALS. The FFI halves run under valgrind (docs/testing.md,
+//! *Miri and valgrind*), which also sees what the plain runs cannot: a write past a vector or a use after free.
 
 use super::*;
 

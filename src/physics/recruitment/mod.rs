@@ -1,4 +1,5 @@
-//! Recruitment by a distribution of critical stretch (issue 18; Shearer 2015, Hamedzadeh et al. 2018).
+//! Recruitment by a distribution of critical stretch (Shearer 2015, Hamedzadeh et al. 2018; docs/model.md,
+//! *The recruitment family*).
 //!
 //! A fibril with crimp angle theta becomes taut at the critical stretch lambda_c = sec theta and then
 //! carries E_f (J/lambda_c - 1). With F the area fraction of fibrils with critical stretch at most

@@ -1,5 +1,6 @@
-//! Progressive, irreversible fibril breaking (issue 18): a fibril of critical stretch lambda_c
-//! breaks when its own strain J/lambda_c - 1 first exceeds the failure strain eps_f.
+//! Progressive, irreversible fibril breaking (docs/model.md, *Progressive breaking*): a fibril of
+//! critical stretch lambda_c breaks when its own strain J/lambda_c - 1 first exceeds the failure
+//! strain eps_f.
 //!
 //! A material point that has reached the largest stretch J_max has lost exactly the fibrils with
 //! lambda_c < ell = J_max/(1 + eps_f): static damage of the first-recruited kind with the broken

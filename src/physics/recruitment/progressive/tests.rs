@@ -26,7 +26,7 @@ fn uniform(lambda_max: f64) -> Arc<dyn super::super::CriticalStretch> {
     r.distribution(0.29).unwrap()
 }
 
-/// The matrix part 2 (1 - c_f) [C_1 (J - 1/J) + D_1 (J - 1)] and its slope, from NOTES.md.
+/// The matrix part 2 (1 - c_f) [C_1 (J - 1/J) + D_1 (J - 1)] and its slope, from docs/model.md (*The FIB law*).
 fn matrix(j: f64) -> (f64, f64) {
     let (c1, d1) = (E_M / (4.0 * (1.0 + NU)), E_M / (6.0 * (1.0 - 2.0 * NU)));
     let w = 2.0 * (1.0 - C_F);
