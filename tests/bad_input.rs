@@ -189,7 +189,7 @@ fn tendon_in(dir: &std::path::Path, args: &[&str]) -> (i32, String) {
     (out.status.code().unwrap_or(-1), stderr)
 }
 
-/// The corpus of bad inputs (issue 12 and the cases above), each with its one-line message and exit
+/// The corpus of bad inputs, with the cases above, each with its one-line message and exit
 /// status 2, and nothing written.
 #[test]
 fn bad_input_corpus_messages() {

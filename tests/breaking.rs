@@ -260,7 +260,7 @@ fn a_narrow_distributed_failure_strain_stops_where_the_single_value_does() {
 /// closed form for 1 + eps_f <= J <= 1.08: the fibrils lo = J/(1 + eps_f) <= lambda <= J, density
 /// 2 (lambda - 1)/0.08^2, each carrying J/lambda - 1:
 /// c_f 2/0.08^2 [(J + 1) lambda - J ln lambda - lambda^2/2] from lo to J, plus the matrix's
-/// 2 (1 - c_f) [C_1 (J - 1/J) + D_1 (J - 1)] (NOTES.md).
+/// 2 (1 - c_f) [C_1 (J - 1/J) + D_1 (J - 1)] (docs/model.md, *The FIB law*).
 fn triangular_envelope(phi: f64) -> f64 {
     let (c_f, e_m, nu, eps) = (0.64, 0.01, 0.3, 0.03);
     let j = 1.0 + phi;

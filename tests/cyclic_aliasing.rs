@@ -1,6 +1,6 @@
 //! A cyclic load must be seen by the integrator whatever the step sequence. IDA's first step is a
 //! thousandth of the phase, so over 1000 periods it is one whole period: without a step bound every
-//! step lands where s* = 0 and the run reports an unloaded tendon (issue 12). The check is physical,
+//! step lands where s* = 0 and the run reports an unloaded tendon. The check is physical,
 //! not a comparison of the code with itself: at the load's peaks the boundary porosity is the inverted
 //! law's phi_ss(A), and the porosity inside lies between 0 and that quasi-static bound (a maximum
 //! principle of the diffusion problem) and well above 0 near the muscle.

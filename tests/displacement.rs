@@ -1,7 +1,7 @@
 //! Displacement control at the muscle end, checked against what holds independently of the solver:
 //! the volume the prescribed extension puts in, the exact constant-flux consolidation series, the
 //! stress-controlled run it must reproduce, and the uniform state a held extension relaxes to. Also the
-//! near-zero-diffusion limit of the algebraic boundary (issue 17, item 0).
+//! near-zero-diffusion limit of the algebraic boundary.
 
 mod common;
 
@@ -243,7 +243,7 @@ boundary = true
     }
 }
 
-/// Issue 17, item 0: with the boundary row in porosity units IDA's step count no longer depends on
+/// With the boundary row in porosity units IDA's step count no longer depends on
 /// E_m (at most 1.5x CVODE's and 1.5x its own at E_m = 2.8e-6 GPa; it was 46x CVODE's at 1e-12 GPa).
 #[test]
 fn ida_steps_do_not_grow_as_the_matrix_modulus_vanishes() {

@@ -72,13 +72,13 @@ fn in_gallery(scenario: &str, f: &FigureSummary) {
     }
 }
 
-/// The NH law at J = 1 + phi (NOTES.md), E = E_T over E_f.
+/// The NH law at J = 1 + phi (docs/model.md), E = E_T over E_f.
 fn nh_stress(phi: f64, e: f64, nu: f64) -> f64 {
     let (c1, d1, j) = (e / (4.0 * (1.0 + nu)), e / (6.0 * (1.0 - 2.0 * nu)), 1.0 + phi);
     2.0 * c1 * (j - 1.0 / j) + 2.0 * d1 * (j - 1.0)
 }
 
-/// The FIB law of NOTES.md at the paper's base parameters (c_f = 0.64, theta_0 = 0.29, E_m = 0.01 E_f).
+/// The FIB law of docs/model.md at the paper's base parameters (c_f = 0.64, theta_0 = 0.29, E_m = 0.01 E_f).
 fn fib_stress(phi: f64, nu: f64) -> f64 {
     let (c_f, theta, j) = (0.64, 0.29f64, 1.0 + phi);
     let s_m = (1.0 - c_f) * nh_stress(phi, 0.01, nu);
@@ -117,7 +117,7 @@ fn steady_at(law: impl Fn(f64) -> f64, s_star: f64) -> f64 {
 /// output on (the boundary condition), whatever the mesh.
 #[test]
 fn figure_3_at_both_poisson_ratios() {
-    // The paper's numbers (NOTES.md): 0.05994 for FIB, NH 0.02403 at nu = 0.3 and 0.02902 at nu = 0.
+    // The paper's numbers (docs/model.md): 0.05994 for FIB, NH 0.02403 at nu = 0.3 and 0.02902 at nu = 0.
     let nh = |nu: f64| steady(|p| nh_stress(p, 0.64 + 0.36 * 0.01, nu));
     assert!(
         close(nh(0.3), 0.024028, 1e-4)

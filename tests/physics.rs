@@ -1,5 +1,5 @@
 //! Tests that catch wrong physics, each against something the code under test did not produce: a
-//! converged value from an independent program, the closed forms of NOTES.md written out here again,
+//! converged value from an independent program, the closed forms of docs/model.md written out here again,
 //! exact identities between output columns, and the scheme's observed order of convergence.
 
 mod common;
@@ -27,7 +27,7 @@ fn fib_loading(cells: usize, rest: &str) -> ModelRun {
     completed(&runs, "FIB")
 }
 
-/// The paper's base parameters (NOTES.md), over E_f.
+/// The paper's base parameters (docs/model.md), over E_f.
 const C_F: f64 = 0.64;
 const THETA_0: f64 = 0.29;
 const NU: f64 = 0.3;
@@ -35,7 +35,7 @@ const E_M: f64 = 0.01;
 const PHI_0: f64 = 0.55;
 const S_STAR: f64 = 0.069 / 2.8;
 
-/// The FIB law of NOTES.md written out again, independent of `tendon::physics`: (s', ds'/dphi, s_f,
+/// The FIB law of docs/model.md written out again, independent of `tendon::physics`: (s', ds'/dphi, s_f,
 /// s_m, R_c). The toe is evaluated as written there (2J - 3 + J^-2), which loses digits at small
 /// strain: the comparisons below allow for that.
 fn fib(phi: f64) -> (f64, f64, f64, f64, f64) {
@@ -311,7 +311,7 @@ fn fib_converges_at_second_order_in_space() {
     }
 }
 
-/// The scheme of NOTES.md written out at a state crossing every FIB branch: interior fluxes with the
+/// The scheme of docs/model.md written out at a state crossing every FIB branch: interior fluxes with the
 /// mobility at the mean of the two cells, the muscle face half a cell from phi_b, no flux at the bone.
 #[test]
 fn fluxes_are_the_schemes_closed_form() {
@@ -343,7 +343,7 @@ fn fluxes_are_the_schemes_closed_form() {
     }
 }
 
-/// The stress laws against NOTES.md's closed forms (written out above), on every FIB branch and in
+/// The stress laws against docs/model.md's closed forms (written out above), on every FIB branch and in
 /// compression: s', ds'/dphi, the fibril and matrix parts and R_c, also through the batch evaluation.
 #[test]
 fn stress_laws_are_their_closed_forms() {
@@ -422,7 +422,7 @@ fn step_log_has_a_row_per_step() {
     assert!(share.iter().all(|&s| s > 0.0 && s <= 1.0 + 1e-12));
 }
 
-/// `tendon laws` tabulates the laws as NOTES.md writes them, and says how many rows it wrote.
+/// `tendon laws` tabulates the laws as docs/model.md writes them, and says how many rows it wrote.
 #[test]
 fn laws_table_is_the_closed_forms() {
     let scene = scene(

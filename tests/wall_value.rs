@@ -1,7 +1,7 @@
 //! The porosity written at the bone wall Z = 1 is extrapolated from the cell centres; it must stay in
 //! the physical range the cells are in. With a nearly absent matrix (E_m = 1e-4 GPa) the loading
 //! front arrives at Z = 1 steeply, and the unlimited zero-slope quadratic wrote phi(1) = -6e-6 while
-//! every cell was >= 0 (issue 12).
+//! every cell was >= 0.
 
 use tendon::scene::{Overrides, Scene};
 
