@@ -135,10 +135,11 @@ fn dead_links(doc: &Path) -> Vec<String> {
         let name = doc.strip_prefix(ROOT).unwrap_or(doc).display().to_string();
         if !path.exists() {
             dead.push(format!("{name}: {target} (no such file)"));
-        } else if !anchor.is_empty() && path.extension().is_some_and(|x| x == "md") {
-            if !anchors(&read(&path)).contains(anchor) {
-                dead.push(format!("{name}: {target} (no such heading)"));
-            }
+        } else if !anchor.is_empty()
+            && path.extension().is_some_and(|x| x == "md")
+            && !anchors(&read(&path)).contains(anchor)
+        {
+            dead.push(format!("{name}: {target} (no such heading)"));
         }
     }
     dead
@@ -238,9 +239,8 @@ fn long_flags(text: &str) -> BTreeSet<String> {
 
 /// Whether `text` mentions `flag` itself (not only a longer flag it begins).
 fn mentions(text: &str, flag: &str) -> bool {
-    text.match_indices(flag).any(|(i, _)| {
-        !text[i + flag.len()..].starts_with(|c: char| c.is_ascii_alphanumeric() || c == '-' || c == '_')
-    })
+    text.match_indices(flag)
+        .any(|(i, _)| !text[i + flag.len()..].starts_with(|c: char| c.is_ascii_alphanumeric() || c == '-' || c == '_'))
 }
 
 #[test]
@@ -389,7 +389,8 @@ fn listed(message: &str, marker: &str) -> Vec<String> {
 }
 
 /// A valid scene, with `extra` appended (or prepended when it has no section of its own).
-const BASE: &str = "models = [\"FIB\"]\n[load]\nkind = \"constant\"\ns_star = 0.01\nt_end = 1.0\n[output]\nprobes = [1.0]\n";
+const BASE: &str =
+    "models = [\"FIB\"]\n[load]\nkind = \"constant\"\ns_star = 0.01\nt_end = 1.0\n[output]\nprobes = [1.0]\n";
 
 fn with(extra: &str) -> String {
     format!("{BASE}{extra}\n")
@@ -559,11 +560,21 @@ fn every_scenario_key_is_in_the_scenario_reference() {
 
 #[test]
 fn the_key_check_sees_a_missing_key() {
-    let doc = Doc { name: "test", text: "## Profiles along Z\n`shape` `depth`\n## Next\n`material.E_f` `heterogeneity.stiffness` `laws.sets.label` `plot.<figure>.t` `probes`\n".into() };
-    for documented in ["material.E_f", "laws.sets.E_f", "heterogeneity.stiffness.depth", "plot.probes.t", "laws.sets.label"] {
+    let text = "## Profiles along Z\n`shape` `depth`\n## Next\n\
+                `material.E_f` `heterogeneity.stiffness` `laws.sets.label` `plot.<figure>.t` `probes`\n";
+    let doc = Doc { name: "test", text: text.into() };
+    for documented in
+        ["material.E_f", "laws.sets.E_f", "heterogeneity.stiffness.depth", "plot.probes.t", "laws.sets.label"]
+    {
         assert!(undocumented(&doc, documented).is_empty(), "{documented}");
     }
-    for missing in ["material.E_m", "heterogeneity.stiffness.width", "heterogeneity.c_f.depth", "plot.probes.Z", "plot.hysteresis.t"] {
+    for missing in [
+        "material.E_m",
+        "heterogeneity.stiffness.width",
+        "heterogeneity.c_f.depth",
+        "plot.probes.Z",
+        "plot.hysteresis.t",
+    ] {
         assert!(!undocumented(&doc, missing).is_empty(), "{missing}");
     }
     assert_eq!(listed("must be \"ida\" or \"cvode\"", "must be "), ["ida", "cvode"]);
