@@ -619,3 +619,18 @@ fn the_scenario_examples_are_valid_scenarios() {
     }
     assert!(count >= 3, "{count} examples");
 }
+
+/// The README's library example is the crate's doctest (which `cargo test --doc` runs), so that it
+/// cannot fall behind the library: the lines of `src/lib.rs`'s example, less its hidden lines.
+#[test]
+fn the_readme_s_library_example_is_the_crate_s_doctest() {
+    let readme = read(&Path::new(ROOT).join("README.md"));
+    let example = readme.split("```rust\n").nth(1).and_then(|rest| rest.split("\n```").next());
+    let lib = read(&Path::new(ROOT).join("src/lib.rs"));
+    let doc: Vec<&str> =
+        lib.lines().filter_map(|l| l.strip_prefix("//!")).map(|l| l.strip_prefix(' ').unwrap_or(l)).collect();
+    let start = doc.iter().position(|l| *l == "```").expect("src/lib.rs has an example") + 1;
+    let end = start + doc[start..].iter().position(|l| *l == "```").expect("the example ends");
+    let doctest: Vec<&str> = doc[start..end].iter().copied().filter(|l| !l.starts_with("# ")).collect();
+    assert_eq!(example, Some(doctest.join("\n").as_str()), "README.md's ```rust block and src/lib.rs's example differ");
+}
