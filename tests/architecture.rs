@@ -122,7 +122,8 @@ fn no_module_uses_one_of_its_own_layer_or_above() {
     let files: Vec<(PathBuf, String)> = paths
         .iter()
         .map(|p| (p.strip_prefix(&src).unwrap().to_path_buf(), std::fs::read_to_string(p).unwrap()))
-        .filter(|(relative, _)| !["lib.rs", "main.rs"].contains(&relative.to_str().unwrap()))
+        // The crate root, and the command line (`src/bin/`), which sits on top of every layer.
+        .filter(|(relative, _)| relative != Path::new("lib.rs") && !relative.starts_with("bin"))
         .collect();
     // Every top-level module is in a layer, and every layer's module exists.
     let mut top: Vec<String> = files.iter().filter_map(|(r, _)| module_path(r).first().cloned()).collect();

@@ -16,7 +16,8 @@ use std::io::Read;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
-use tendon::scene::{Overrides, Scene};
+use tendon::scenario::Scenario;
+use tendon::scene::Overrides;
 
 const ROOT: &str = env!("CARGO_MANIFEST_DIR");
 
@@ -369,7 +370,7 @@ fn undocumented(doc: &Doc, path: &str) -> Vec<String> {
 /// The error message of scenario text that must not parse.
 fn refused(text: &str) -> String {
     let file = format!("{ROOT}/scenarios/probe.toml");
-    match Scene::from_toml(text, &file, "probe", &Overrides::default()) {
+    match Scenario::from_toml(text, &file, "probe", &Overrides::default()) {
         Ok(_) => panic!("accepted:\n{text}"),
         Err(e) => e.message,
     }
@@ -611,7 +612,7 @@ fn the_scenario_examples_are_valid_scenarios() {
     for doc in ["README.md", "docs/scenarios.md"] {
         for block in scenario_examples(doc) {
             let file = format!("{ROOT}/scenarios/example.toml");
-            if let Err(e) = Scene::from_toml(&block, &file, "example", &Overrides::default()) {
+            if let Err(e) = Scenario::from_toml(&block, &file, "example", &Overrides::default()) {
                 panic!("{doc}: an example is not a valid scenario: {e}\n{block}");
             }
             count += 1;

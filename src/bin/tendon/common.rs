@@ -1,0 +1,99 @@
+//! What the commands share: failures with their exit status, checks of flag values, the output
+//! folder, progress on a terminal, drawing a folder's figures.
+
+use std::path::{Path, PathBuf};
+use tendon::scene::Scene;
+
+/// Exit statuses, documented in the README.
+pub const EXIT_SOLVER: u8 = 1;
+
+pub const EXIT_INPUT: u8 = 2;
+
+pub const EXIT_OUTPUT: u8 = 3;
+
+/// A failure of the command, with its exit status.
+pub struct Failure {
+    pub code: u8,
+    pub message: String,
+}
+
+impl Failure {
+    pub fn input(e: impl std::fmt::Display) -> Self {
+        Self { code: EXIT_INPUT, message: e.to_string() }
+    }
+    pub fn output(e: impl std::fmt::Display) -> Self {
+        Self { code: EXIT_OUTPUT, message: e.to_string() }
+    }
+}
+
+/// The meshes of `--cells`: each at least 2 cells, and at least `distinct` different ones.
+pub fn meshes(cells: &[i64], distinct: usize, why: &str) -> Result<Vec<usize>, Failure> {
+    if let Some(n) = cells.iter().find(|&&n| n < 2) {
+        return Err(Failure::input(format!("--cells: {n} is not allowed: every mesh needs at least 2 cells")));
+    }
+    let meshes: Vec<usize> = cells.iter().map(|&n| n as usize).collect();
+    let mut different = meshes.clone();
+    different.sort_unstable();
+    different.dedup();
+    if different.len() < distinct {
+        return Err(Failure::input(format!(
+            "--cells: {} is not allowed: give at least {distinct} different meshes ({why})",
+            cells.iter().map(|n| n.to_string()).collect::<Vec<_>>().join(",")
+        )));
+    }
+    Ok(meshes)
+}
+
+/// Relative tolerances of `--rtol`: each in (0, 1), at least one.
+pub fn rtols(values: &[f64]) -> Result<(), Failure> {
+    match values.iter().find(|r| !(**r > 0.0 && **r < 1.0)) {
+        Some(r) => Err(Failure::input(format!("--rtol: {r} is not allowed: a relative tolerance must be in (0, 1)"))),
+        None if values.is_empty() => Err(Failure::input("--rtol: empty: give at least one relative tolerance")),
+        None => Ok(()),
+    }
+}
+
+/// A command-line number that must be positive and finite.
+pub fn positive(flag: &str, value: f64, what: &str) -> Result<f64, Failure> {
+    if value.is_finite() && value > 0.0 {
+        Ok(value)
+    } else {
+        Err(Failure::input(format!("{flag}: {value} is not allowed: must be a positive, finite {what}")))
+    }
+}
+
+/// Plot errors: a missing or malformed input is bad input (2), a failed write an output error (3).
+pub fn plot_failure(e: tendon::plot::PlotError) -> Failure {
+    use tendon::plot::PlotError;
+    match e {
+        PlotError::Io { .. } | PlotError::Draw { .. } => Failure::output(e),
+        PlotError::Parse { .. } | PlotError::Unavailable { .. } | PlotError::UnknownName { .. } => Failure::input(e),
+    }
+}
+
+pub fn out_dir(out: &Option<PathBuf>, scene: &Scene) -> PathBuf {
+    out.clone().unwrap_or_else(|| Path::new("out").join(&scene.name))
+}
+
+/// Progress for long commands: on a terminal only, so pipes and CI stay quiet.
+pub fn progress(message: &str) {
+    use std::io::IsTerminal;
+    if std::io::stderr().is_terminal() {
+        eprintln!("  done: {message}");
+    }
+}
+
+/// Refuse meshes of a study that would not fit in memory (before anything is allocated).
+pub fn fits_in_memory(scene: &Scene, file: &Path, cells: &[usize]) -> Result<(), Failure> {
+    let mut largest = scene.clone();
+    largest.cells = cells.iter().copied().max().unwrap_or(scene.cells);
+    tendon::scene::memory::check(&largest, &file.display().to_string(), true).map_err(Failure::input)
+}
+
+/// Draw the scene's `[plot] figures` (or, when it names none, every figure the folder allows).
+pub fn draw(dir: &Path, format: tendon::plot::Format, options: &tendon::plot::PlotOptions) -> Result<(), Failure> {
+    let only = (!options.figures.is_empty()).then_some(options.figures.as_slice());
+    let written = tendon::plot::plot_dir(dir, format, only, Some(options)).map_err(plot_failure)?;
+    say!("drew {} figures in {}", written.len(), dir.join("figures").display());
+    Ok(())
+}

@@ -1,0 +1,74 @@
+//! The `tendon` command line: a thin layer over the library. This file parses the arguments and
+//! dispatches to a module per command; each command's failure carries its exit status.
+
+/// Print a line to stdout; a closed pipe (e.g. `| head`) must not stop a run before it writes its files.
+macro_rules! say {
+    ($($arg:tt)*) => {{
+        use std::io::Write;
+        let _ = writeln!(std::io::stdout().lock(), $($arg)*);
+    }};
+}
+
+mod args;
+mod bench;
+mod common;
+mod compare;
+mod converge;
+mod crosscheck;
+mod laws;
+mod plot;
+mod run;
+mod stress;
+mod sweep;
+
+use args::{Cli, Command};
+use clap::Parser;
+use common::{EXIT_INPUT, EXIT_OUTPUT};
+use std::process::ExitCode;
+
+fn main() -> ExitCode {
+    // Panics are caught below and reported in one line; the default hook would print a backtrace hint.
+    std::panic::set_hook(Box::new(|_| {}));
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) if !e.use_stderr() => e.exit(),
+        Err(e) => {
+            // clap's own error in one line, with the status of every other bad input.
+            let text = e.render().to_string();
+            let first = text.lines().next().unwrap_or_default().trim_start_matches("error: ");
+            eprintln!("tendon: {first} (see --help)");
+            return ExitCode::from(EXIT_INPUT);
+        }
+    };
+    if let Err(e) = tendon::stop::catch_file_size_signal() {
+        eprintln!("tendon: cannot handle SIGXFSZ: {e}");
+        return ExitCode::from(EXIT_OUTPUT);
+    }
+    let outcome = std::panic::catch_unwind(|| match cli.command {
+        Command::Run(args) => run::run(args),
+        Command::Laws(args) => laws::laws(args),
+        Command::Compare(args) => compare::compare(args),
+        Command::Plot(args) => plot::plot(args),
+        Command::Crosscheck(args) => crosscheck::crosscheck(args),
+        Command::Converge(args) => converge::converge(args),
+        Command::Stress(args) => stress::stress(args),
+        Command::Bench(args) => bench::bench(args),
+        Command::Sweep(args) => sweep::sweep(args),
+    });
+    match outcome {
+        Ok(Ok(())) => ExitCode::SUCCESS,
+        Ok(Err(failure)) => {
+            eprintln!("tendon: {}", failure.message);
+            ExitCode::from(failure.code)
+        }
+        Err(payload) => {
+            let message = payload
+                .downcast_ref::<&str>()
+                .map(|s| s.to_string())
+                .or_else(|| payload.downcast_ref::<String>().cloned())
+                .unwrap_or_default();
+            eprintln!("tendon: internal error: {message} (please report this)");
+            ExitCode::from(101)
+        }
+    }
+}

@@ -1,0 +1,17 @@
+//! `tendon plot`.
+
+use crate::args::PlotArgs;
+use crate::common::*;
+
+pub fn plot(args: PlotArgs) -> Result<(), Failure> {
+    if let Some(dir) = args.dirs.iter().find(|d| !d.is_dir()) {
+        return Err(Failure::input(format!("{}: not a folder of results", dir.display())));
+    }
+    let Some(out) = args.out.clone().or_else(|| tendon::plot::default_out(&args.dirs)) else {
+        return Err(Failure::input("--out: needed to overlay several folders (where the figures go)".to_string()));
+    };
+    let written =
+        tendon::plot::plot_runs(&args.dirs, &out, args.format, args.figures.as_deref(), None).map_err(plot_failure)?;
+    say!("drew {} figures in {}", written.len(), out.display());
+    Ok(())
+}

@@ -1,0 +1,130 @@
+//! `tendon run`.
+
+use crate::args::RunArgs;
+use crate::common::*;
+use tendon::analysis::convergence;
+use tendon::drive::{self, Cancel, FailureKind, Status};
+use tendon::output;
+use tendon::scenario::Scenario;
+
+pub fn run(args: RunArgs) -> Result<(), Failure> {
+    let scenario = Scenario::from_file(&args.scenario, &args.solver.overrides()).map_err(Failure::input)?;
+    let scene = &scenario.scene;
+    if scene.models.is_empty() {
+        return Err(Failure::input(format!(
+            "{}: models: this scenario has no models to run (it tabulates laws: use `tendon laws`)",
+            args.scenario.display()
+        )));
+    }
+    if args.reference && scene.output.times.is_none() {
+        return Err(Failure::input(format!(
+            "{}: [output] times: --reference compares runs at the same output times: list them",
+            args.scenario.display()
+        )));
+    }
+    if let Some(why) = args.reference.then(|| convergence::reference_cells_invalid(scene.cells)).flatten() {
+        return Err(Failure::input(format!("{}: --cells / [mesh] cells: {why}", args.scenario.display())));
+    }
+    // From here on SIGINT and SIGTERM stop the solve and write what it computed.
+    let cancel = Cancel::new();
+    tendon::stop::install(&cancel).map_err(|e| Failure::output(format!("cannot handle signals: {e}")))?;
+    let options = scenario.run_options(cancel.clone());
+    let dir = out_dir(&args.out, scene);
+    let content = output::scene_content(scene, &options, args.reference);
+    let mut set = output::ResultSet::claim(&dir, &content, &output::content_hash(&content), args.force)
+        .map_err(Failure::output)?;
+    let mut reference_failed = false;
+    let (results, extra) = if args.reference {
+        let (results, estimates, failed) = convergence::reference(scene, &options, progress);
+        for run in &failed {
+            eprintln!("reference: the run of {run} failed: that model has no error estimate");
+        }
+        reference_failed = !failed.is_empty();
+        for e in &estimates {
+            say!(
+                "{:<6} {:<9} {:<8} estimated max error {:.2e} (space {:.2e}, time {:.2e}; {} of {} points extrapolated)",
+                e.model,
+                e.file,
+                e.column,
+                e.max_estimate,
+                e.max_space,
+                e.max_time,
+                e.extrapolated,
+                e.points
+            );
+        }
+        let meshes = convergence::reference_meshes(scene.cells);
+        (
+            results,
+            serde_json::json!({"reference": {"note": convergence::REFERENCE_NOTE, "meshes": meshes, "cells_written": scene.cells, "error_estimates": estimates}}),
+        )
+    } else {
+        // The models are independent: on two threads (the same results, in the scene's order).
+        use rayon::prelude::*;
+        let models = scene.models.par_iter().map(|&m| drive::run_model(scene, m, &options)).collect();
+        (drive::Results { models }, serde_json::Value::Null)
+    };
+    for m in &results.models {
+        let s = &m.total;
+        say!(
+            "{:<6} {} cells: {} steps, {} residual evals, {} Jacobian evals, {} linear setups, {:.3} s",
+            m.model.name(),
+            scene.cells,
+            s.steps,
+            s.rhs_evals,
+            s.jac_evals,
+            s.lin_setups,
+            m.wall_seconds
+        );
+        if m.phases.len() > 1 {
+            for p in &m.phases {
+                let s = &p.statistics;
+                say!(
+                    "         phase t = {}..{}: {} steps, {} residual evals, {} Jacobian evals, {} setups, {} Newton iterations ({} failed), {} error-test failures, last order {} step {:.2e}, {:.3} s",
+                    p.t_start, p.t_end, s.steps, s.rhs_evals, s.jac_evals, s.lin_setups, s.nonlin_iters, s.nonlin_conv_fails, s.err_test_fails, s.last_order, s.last_step, p.wall_seconds
+                );
+            }
+        }
+        if let Status::Failed { t_reached, error } = &m.status {
+            eprintln!("{}", error.report(m.model.name(), *t_reached))
+        }
+    }
+    let written = output::write_results_with(set.staging(), scene, &options, &results, extra)
+        .and_then(|written| set.commit().map(|()| written))
+        .map_err(|e| Failure::output(format!("{}; {} keeps what it held before", set.in_target(e), dir.display())))?;
+    say!("wrote {} files to {}", written.len(), dir.display());
+    if args.plot {
+        draw(&dir, args.format, &scenario.plot)?;
+    }
+    drop(set);
+    if let Some(signal) = cancel.requested() {
+        let name = drive::signal_name(signal);
+        let stopped = results.models.iter().find_map(|m| match &m.status {
+            Status::Failed { t_reached, error } if error.kind() == FailureKind::Interrupted => {
+                Some(format!("{} at t = {t_reached}", m.model.name()))
+            }
+            _ => None,
+        });
+        let message = match stopped {
+            Some(at) => format!("stopped by {name} ({at}); what was computed is in {}", dir.display()),
+            None => format!("{name} arrived after the solve; the results in {} are complete", dir.display()),
+        };
+        return Err(Failure { code: tendon::stop::exit_status(signal), message });
+    }
+    if !results.completed() {
+        Err(Failure {
+            code: EXIT_SOLVER,
+            message: format!("the run did not complete; what was computed is in {}", dir.display()),
+        })
+    } else if reference_failed {
+        Err(Failure {
+            code: EXIT_SOLVER,
+            message: format!(
+                "the reference is incomplete (a run failed, above); what was computed is in {}",
+                dir.display()
+            ),
+        })
+    } else {
+        Ok(())
+    }
+}
