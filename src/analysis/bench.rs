@@ -374,8 +374,10 @@ pub fn floor(scene: &Scene, model: Model, cells: usize) -> Result<Floor, String>
     });
     let setup_ida = time_kernel(|| fail_ida = ida.setup(None).and(fail_ida.clone()));
     let setup_cvode = time_kernel(|| fail_cvode = cvode.setup(Some(1e-3)).and(fail_cvode.clone()));
-    let solve = time_kernel(|| fail_cvode = cvode.solve().and(fail_cvode.clone()));
+    let mut fail_solve = Ok(());
+    let solve = time_kernel(|| fail_solve = cvode.solve().and(fail_solve.clone()));
     fail_ida.and(fail_cvode).map_err(err)?;
+    fail_solve.map_err(|e| format!("floor: {e}"))?;
     let step_vectors = time_kernel(|| cvode.step_vectors());
     let iteration_vectors = time_kernel(|| cvode.iteration_vectors());
     Ok(Floor {

@@ -13,11 +13,47 @@ use sundials_sys::{N_Vector, SUNMatrix};
 /// The order of the step whose vector operations [`StepKernels::step_vectors`] makes.
 const ORDER: usize = 2;
 
+/// Why [`StepKernels::solve`] did not solve.
+#[derive(Debug, Clone, PartialEq)]
+pub enum SolveError {
+    /// There are no factors to solve with: no [`StepKernels::setup`] has succeeded since the kernels
+    /// were made, since the last failed one, or since [`StepKernels::jacobian`] overwrote the matrix
+    /// (where SUNDIALS' band LU keeps its factors). The solve is refused before SUNDIALS sees it:
+    /// `SUNLinSol_Band` would read its pivot array uninitialised.
+    NotFactorised,
+    /// SUNDIALS' solve failed.
+    Sundials(Error),
+}
+
+impl std::fmt::Display for SolveError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            SolveError::NotFactorised => {
+                write!(f, "SUNLinSolSolve: not factorised (no successful setup since the matrix was last filled)")
+            }
+            SolveError::Sundials(e) => e.fmt(f),
+        }
+    }
+}
+
+impl std::error::Error for SolveError {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        match self {
+            SolveError::NotFactorised => None,
+            SolveError::Sundials(e) => Some(e),
+        }
+    }
+}
+
 /// A band matrix (mu = ml = 1) and its solver, a saved copy of the Jacobian (as CVODE keeps one),
 /// and the vectors of one step.
 pub struct StepKernels {
     solver: DirectSolver,
     saved: SUNMatrix,
+    /// The solver holds the factors of the last setup, which succeeded, and the matrix has not been
+    /// written since (with `Kernels::Sundials` the factors and pivots are SUNDIALS' band LU's, made
+    /// in place): what [`Self::solve`] needs.
+    factorised: bool,
     /// y, ycor, delta, res, ftemp, acor, ewt, tempv, constraints, then zn[0..=ORDER].
     v: Vec<NVector>,
 }
@@ -34,7 +70,7 @@ impl StepKernels {
         if saved.is_null() {
             return Err(Error::Null { function: "SUNMatClone" });
         }
-        let mut k = Self { solver, saved, v };
+        let mut k = Self { solver, saved, factorised: false, v };
         k.v[8].as_mut_slice().fill(1.0); // constraints >= 0, as the integrators set them
         Ok(k)
     }
@@ -43,8 +79,10 @@ impl StepKernels {
         self.v[i].raw()
     }
 
-    /// What a Jacobian evaluation does with the matrix: zero it, `fill` it, save a copy.
+    /// What a Jacobian evaluation does with the matrix: zero it, `fill` it, save a copy. The last
+    /// factors are gone (SUNDIALS' band LU kept them in the matrix): solves need a new setup.
     pub fn jacobian(&mut self, fill: impl FnOnce(&mut dyn MatrixSink)) -> Result<(), Error> {
+        self.factorised = false;
         // SAFETY: the matrix is live and only reached through this borrow during the call.
         unsafe {
             sundials_sys::SUNMatZero(self.solver.matrix);
@@ -56,26 +94,39 @@ impl StepKernels {
     }
 
     /// A linear-solver setup: with `gamma`, CVODE's (A = I - gamma J from the saved J, then the
-    /// factorisation), without, IDA's (the factorisation of the matrix as filled).
+    /// factorisation), without, IDA's (the factorisation of the matrix as filled). A failed setup
+    /// leaves no factors.
     pub fn setup(&mut self, gamma: Option<f64>) -> Result<(), Error> {
-        // SAFETY: both matrices are live, of one shape, owned by self.
-        let flag = unsafe {
-            if let Some(gamma) = gamma {
-                sundials_sys::SUNMatCopy(self.saved, self.solver.matrix);
-                sundials_sys::SUNMatScaleAddI(-gamma, self.solver.matrix);
-            }
-            sundials_sys::SUNLinSolSetup(self.solver.solver, self.solver.matrix)
-        };
-        checked("SUNLinSolSetup", flag)
+        self.factorised = false;
+        if let Some(gamma) = gamma {
+            // SAFETY: both matrices are live band matrices of one shape, owned by self and not
+            // borrowed.
+            let flag = unsafe { sundials_sys::SUNMatCopy(self.saved, self.solver.matrix) };
+            checked("SUNMatCopy", flag)?;
+            // SAFETY: the solver's matrix is live, owned by self and not borrowed.
+            let flag = unsafe { sundials_sys::SUNMatScaleAddI(-gamma, self.solver.matrix) };
+            checked("SUNMatScaleAddI", flag)?;
+        }
+        // SAFETY: the solver and its matrix are live and were made for each other (`DirectSolver`).
+        let flag = unsafe { sundials_sys::SUNLinSolSetup(self.solver.solver, self.solver.matrix) };
+        checked("SUNLinSolSetup", flag)?;
+        self.factorised = true;
+        Ok(())
     }
 
-    /// One linear solve, delta = A^-1 res, with the last factors.
-    pub fn solve(&mut self) -> Result<(), Error> {
-        // SAFETY: factored by `setup`; delta and res are live vectors of the matrix's size.
+    /// One linear solve, delta = A^-1 res, with the last factors; refused without them
+    /// ([`SolveError::NotFactorised`]) on either kernel.
+    pub fn solve(&mut self) -> Result<(), SolveError> {
+        if !self.factorised {
+            return Err(SolveError::NotFactorised);
+        }
+        // SAFETY: the last setup succeeded and nothing has written the matrix since, so the factors
+        // (and SUNDIALS' pivot array) are initialised; delta and res are live vectors of the
+        // matrix's size.
         let flag = unsafe {
             sundials_sys::SUNLinSolSolve(self.solver.solver, self.solver.matrix, self.raw(2), self.raw(3), 0.0)
         };
-        checked("SUNLinSolSolve", flag)
+        checked("SUNLinSolSolve", flag).map_err(SolveError::Sundials)
     }
 
     /// The vector operations of one CVODE step of order 2 outside its Newton iterations, as
@@ -134,5 +185,86 @@ impl Drop for StepKernels {
     fn drop(&mut self) {
         // SAFETY: the clone made in `new`, freed once (the solver and vectors free themselves).
         unsafe { sundials_sys::SUNMatDestroy(self.saved) };
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const KERNELS: [Kernels; 2] = [Kernels::Sundials, Kernels::Rust];
+
+    /// A tridiagonal n x n matrix, dense and row-major, whose first row needs a row exchange (a_00
+    /// small against a_10, like IDA's boundary row), so that its LU factors are far from the matrix.
+    fn tridiagonal(n: usize) -> Vec<f64> {
+        let mut a = vec![0.0; n * n];
+        for i in 0..n {
+            a[i * n + i] = 4.0 + 0.1 * i as f64;
+            if i + 1 < n {
+                a[i * n + i + 1] = -1.0 + 0.05 * i as f64;
+                a[(i + 1) * n + i] = 1.5 - 0.03 * i as f64;
+            }
+        }
+        a[0] = 0.01;
+        a[n] = 3.0;
+        a
+    }
+
+    /// Write the band of the dense `a` into a Jacobian evaluation.
+    fn fill(a: &[f64], n: usize) -> impl FnOnce(&mut dyn MatrixSink) + '_ {
+        move |jac| {
+            for i in 0..n {
+                for j in i.saturating_sub(1)..n.min(i + 2) {
+                    jac.set(i, j, a[i * n + j]);
+                }
+            }
+        }
+    }
+
+    /// Solve A x = b with the last factors: res = b, then delta.
+    fn solve(k: &mut StepKernels, b: &[f64]) -> Result<Vec<f64>, SolveError> {
+        k.v[3].as_mut_slice().copy_from_slice(b);
+        k.solve()?;
+        Ok(k.v[2].as_slice().to_vec())
+    }
+
+    /// Safe code cannot make either kernel solve without factors: not before the first setup, not
+    /// after a failed one (IDA's or CVODE's), not after a Jacobian evaluation overwrote the matrix.
+    #[test]
+    fn a_solve_without_factors_is_refused_on_both_kernels() {
+        let n = 6;
+        let good = tridiagonal(n);
+        // Column 2 of J is zero: J is singular (IDA's setup fails at that column).
+        let mut singular = good.clone();
+        for i in 1..4 {
+            singular[i * n + 2] = 0.0;
+        }
+        // Column 2 of J is e_2 / gamma: I - gamma J has a zero column (CVODE's setup fails).
+        let gamma = 0.125;
+        let mut singular_cvode = good.clone();
+        for i in 1..4 {
+            singular_cvode[i * n + 2] = if i == 2 { 1.0 / gamma } else { 0.0 };
+        }
+        let b = vec![1.0; n];
+        for kernels in KERNELS {
+            let mut k = StepKernels::new(&vec![0.0; n], kernels).unwrap();
+            assert_eq!(solve(&mut k, &b), Err(SolveError::NotFactorised), "{kernels:?}: before any setup");
+            k.jacobian(fill(&singular, n)).unwrap();
+            assert!(matches!(k.setup(None), Err(Error::Flag { flag: 808, .. })), "{kernels:?}: singular J");
+            assert_eq!(solve(&mut k, &b), Err(SolveError::NotFactorised), "{kernels:?}: after IDA's failed setup");
+            // A good setup makes the solve possible; a failed one after it takes that back.
+            k.jacobian(fill(&good, n)).unwrap();
+            k.setup(None).unwrap();
+            assert!(solve(&mut k, &b).is_ok(), "{kernels:?}: after a good setup");
+            k.jacobian(fill(&singular_cvode, n)).unwrap();
+            assert!(matches!(k.setup(Some(gamma)), Err(Error::Flag { flag: 808, .. })), "{kernels:?}");
+            assert_eq!(solve(&mut k, &b), Err(SolveError::NotFactorised), "{kernels:?}: after CVODE's failed setup");
+            // A Jacobian evaluation overwrites the matrix that holds SUNDIALS' factors.
+            k.jacobian(fill(&good, n)).unwrap();
+            k.setup(Some(gamma)).unwrap();
+            k.jacobian(fill(&good, n)).unwrap();
+            assert_eq!(solve(&mut k, &b), Err(SolveError::NotFactorised), "{kernels:?}: after a new Jacobian");
+        }
+        assert!(SolveError::NotFactorised.to_string().contains("not factorised"));
     }
 }

@@ -34,7 +34,7 @@ pub use callback::{CallbackError, CallbackResult};
 pub use context::sundials_version;
 pub use cvode::{Cvode, OdeClosures, OdeEquations};
 pub use error::Error;
-pub use floor::StepKernels;
+pub use floor::{SolveError, StepKernels};
 pub use ida::{DaeClosures, DaeEquations, Ida};
 pub use linear::{LinearSolverKind, MatrixSink};
 pub use sparse::Pattern;
