@@ -301,7 +301,9 @@ pub struct Floor {
     /// IDA's Jacobian (dr/dy + c_j dr/dy') and CVODE's (d rhs / d phi), zeroed, filled and saved.
     pub jacobian_ida: f64,
     pub jacobian_cvode: f64,
-    /// IDA's setup (the factorisation) and CVODE's (I - gamma J, then the factorisation).
+    /// IDA's setup (a fresh copy of the Jacobian as evaluated, then its factorisation) and CVODE's
+    /// (the copy made I - gamma J, then the factorisation): every timed setup factors the same
+    /// unfactored matrix on both kernels, the copy timed with it ([`crate::sundials::StepKernels::setup`]).
     pub setup_ida: f64,
     pub setup_cvode: f64,
     pub solve: f64,

@@ -94,15 +94,17 @@ impl StepKernels {
     }
 
     /// A linear-solver setup: with `gamma`, CVODE's (A = I - gamma J from the saved J, then the
-    /// factorisation), without, IDA's (the factorisation of the matrix as filled). A failed setup
-    /// leaves no factors.
+    /// factorisation), without, IDA's (the factorisation of J as filled). Either kernel factors a
+    /// fresh copy of the saved J, made in this call (so a timed setup includes the copy, by the
+    /// kernel's own matrix operations as CVODE's setup makes it, on both kernels): SUNDIALS' band LU
+    /// overwrites the matrix with its factors, so setting up the matrix as it stands would factor the
+    /// last factors. A failed setup leaves no factors.
     pub fn setup(&mut self, gamma: Option<f64>) -> Result<(), Error> {
         self.factorised = false;
+        // SAFETY: both matrices are live band matrices of one shape, owned by self and not borrowed.
+        let flag = unsafe { sundials_sys::SUNMatCopy(self.saved, self.solver.matrix) };
+        checked("SUNMatCopy", flag)?;
         if let Some(gamma) = gamma {
-            // SAFETY: both matrices are live band matrices of one shape, owned by self and not
-            // borrowed.
-            let flag = unsafe { sundials_sys::SUNMatCopy(self.saved, self.solver.matrix) };
-            checked("SUNMatCopy", flag)?;
             // SAFETY: the solver's matrix is live, owned by self and not borrowed.
             let flag = unsafe { sundials_sys::SUNMatScaleAddI(-gamma, self.solver.matrix) };
             checked("SUNMatScaleAddI", flag)?;
@@ -221,6 +223,12 @@ mod tests {
         }
     }
 
+    /// A x, dense.
+    fn times(a: &[f64], x: &[f64]) -> Vec<f64> {
+        let n = x.len();
+        (0..n).map(|i| (0..n).map(|j| a[i * n + j] * x[j]).sum()).collect()
+    }
+
     /// Solve A x = b with the last factors: res = b, then delta.
     fn solve(k: &mut StepKernels, b: &[f64]) -> Result<Vec<f64>, SolveError> {
         k.v[3].as_mut_slice().copy_from_slice(b);
@@ -266,5 +274,36 @@ mod tests {
             assert_eq!(solve(&mut k, &b), Err(SolveError::NotFactorised), "{kernels:?}: after a new Jacobian");
         }
         assert!(SolveError::NotFactorised.to_string().contains("not factorised"));
+    }
+
+    /// Every setup factors the Jacobian as evaluated (IDA's) or I - gamma J of it (CVODE's), however
+    /// often it is repeated, on both kernels: the solutions against x from A x computed here.
+    #[test]
+    fn repeated_setups_factor_the_same_matrix_on_both_kernels() {
+        let n = 9;
+        let j = tridiagonal(n);
+        let x: Vec<f64> = (0..n).map(|i| 1.0 + 0.25 * i as f64 - 0.1 * (i * i) as f64).collect();
+        let scale = x.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+        for kernels in KERNELS {
+            for gamma in [None, Some(0.125)] {
+                let a: Vec<f64> = match gamma {
+                    None => j.clone(),
+                    Some(g) => (0..n * n).map(|k| f64::from(u8::from(k / n == k % n)) - g * j[k]).collect(),
+                };
+                let b = times(&a, &x);
+                let mut k = StepKernels::new(&vec![0.0; n], kernels).unwrap();
+                k.jacobian(fill(&j, n)).unwrap();
+                for round in 0..3 {
+                    k.setup(gamma).unwrap();
+                    let got = solve(&mut k, &b).unwrap();
+                    let error = got.iter().zip(&x).fold(0.0_f64, |m, (g, x)| m.max((g - x).abs()));
+                    assert!(
+                        error <= 1e-12 * scale,
+                        "{kernels:?}, gamma {gamma:?}, setup {}: max error {error:e} in {got:?}",
+                        round + 1
+                    );
+                }
+            }
+        }
     }
 }
