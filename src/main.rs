@@ -650,13 +650,19 @@ fn stress(args: StressArgs) -> Result<(), Failure> {
     if let Some(cap) = args.max_cells.filter(|&n| n < 2) {
         return Err(Failure::input(format!("--max-cells: {cap} is not allowed: a mesh needs at least 2 cells")));
     }
-    let mut reports = Vec::new();
+    // Every scene is read and checked before any runs (a laws-only scenario has nothing to run).
+    let mut scenes = Vec::new();
     for file in &files {
         let mut scene = Scene::from_file(file, &Overrides::default()).map_err(Failure::input)?;
+        tendon::analysis::stress::runnable(&scene).map_err(|e| Failure::input(format!("{}: {e}", file.display())))?;
         if let Some(cap) = args.max_cells {
             scene.cells = scene.cells.min(cap as usize);
         }
-        let report = tendon::analysis::stress::stress_scene(&scene);
+        scenes.push(scene);
+    }
+    let mut reports = Vec::new();
+    for scene in &scenes {
+        let report = tendon::analysis::stress::stress_scene(scene);
         progress(&format!("{} {}", report.scene, if report.passed() { "pass" } else { "FAIL" }));
         reports.push(report);
     }

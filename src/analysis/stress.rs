@@ -65,9 +65,30 @@ fn largest_rise_while_unloading(probes: &Table, t1: f64) -> f64 {
     rise
 }
 
-/// Run `scene` (and again at ten times its tolerances) and check every invariant.
+/// Whether `scene` can be stress-tested: a laws-only scenario (for `tendon laws`) has no models to
+/// run and no load to check them under. The error is a scenario error's message, without the file.
+pub fn runnable(scene: &Scene) -> Result<(), String> {
+    if scene.models.is_empty() || scene.load.is_none() {
+        return Err("models: this scenario has no models to run (it tabulates laws: use `tendon laws`); the stress \
+                    suite runs every scene of its folder"
+            .to_string());
+    }
+    Ok(())
+}
+
+/// Run `scene` (and again at ten times its tolerances) and check every invariant. A scene that is
+/// not [`runnable`] is not run: its report is that one failed check.
 pub fn stress_scene(scene: &Scene) -> SceneReport {
     let started = Instant::now();
+    if let Err(message) = runnable(scene) {
+        return SceneReport {
+            scene: scene.name.clone(),
+            cells: scene.cells,
+            checks: vec![check("runnable", false, message)],
+            steps: 0,
+            wall_seconds: started.elapsed().as_secs_f64(),
+        };
+    }
     let mut scene = scene.clone();
     scene.output.watch_steps = true;
     let scene = &scene;
@@ -88,7 +109,7 @@ pub fn stress_scene(scene: &Scene) -> SceneReport {
 
 fn checks(scene: &Scene, results: &Results, loose: &Results) -> Vec<Check> {
     let (rtol, atol) = (scene.solver.tolerances.rtol, scene.solver.tolerances.atol);
-    let load = scene.load.as_ref().expect("stress scenes have a load");
+    let load = scene.load.as_ref().expect("stress_scene runs only runnable scenes, which have a load");
     let mut checks = Vec::new();
     for m in &results.models {
         let name = m.model.name();
@@ -209,4 +230,27 @@ pub fn format_reports(reports: &[SceneReport]) -> String {
         }
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::Overrides;
+
+    fn scenario(name: &str) -> Scene {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios").join(name);
+        Scene::from_file(&path, &Overrides::default()).unwrap()
+    }
+
+    /// A laws-only scene handed to the library is reported as not runnable (it used to panic).
+    #[test]
+    fn a_laws_only_scene_is_reported_not_run() {
+        let laws = scenario("fig2_stress_laws_nu0.toml");
+        assert!(laws.models.is_empty() && laws.load.is_none(), "the case: a laws-only scenario");
+        assert!(runnable(&laws).unwrap_err().contains("tendon laws"));
+        let report = stress_scene(&laws);
+        assert!(!report.passed());
+        assert_eq!((report.checks.len(), report.checks[0].name, report.steps), (1, "runnable", 0));
+        assert_eq!(runnable(&scenario("stress/load_1e-4_constant.toml")), Ok(()));
+    }
 }
