@@ -301,7 +301,9 @@ pub struct Floor {
     /// IDA's Jacobian (dr/dy + c_j dr/dy') and CVODE's (d rhs / d phi), zeroed, filled and saved.
     pub jacobian_ida: f64,
     pub jacobian_cvode: f64,
-    /// IDA's setup (the factorisation) and CVODE's (I - gamma J, then the factorisation).
+    /// IDA's setup (a fresh copy of the Jacobian as evaluated, then its factorisation) and CVODE's
+    /// (the copy made I - gamma J, then the factorisation): every timed setup factors the same
+    /// unfactored matrix on both kernels, the copy timed with it ([`crate::sundials::StepKernels::setup`]).
     pub setup_ida: f64,
     pub setup_cvode: f64,
     pub solve: f64,
@@ -374,8 +376,10 @@ pub fn floor(scene: &Scene, model: Model, cells: usize) -> Result<Floor, String>
     });
     let setup_ida = time_kernel(|| fail_ida = ida.setup(None).and(fail_ida.clone()));
     let setup_cvode = time_kernel(|| fail_cvode = cvode.setup(Some(1e-3)).and(fail_cvode.clone()));
-    let solve = time_kernel(|| fail_cvode = cvode.solve().and(fail_cvode.clone()));
+    let mut fail_solve = Ok(());
+    let solve = time_kernel(|| fail_solve = cvode.solve().and(fail_solve.clone()));
     fail_ida.and(fail_cvode).map_err(err)?;
+    fail_solve.map_err(|e| format!("floor: {e}"))?;
     let step_vectors = time_kernel(|| cvode.step_vectors());
     let iteration_vectors = time_kernel(|| cvode.iteration_vectors());
     Ok(Floor {
