@@ -1,6 +1,6 @@
 #!/bin/sh
 # Redraws docs/figures/ from the shipped scenarios with the tool itself (run from the repository
-# root after `cargo build --release`; about half a minute). tests/gallery.rs checks the result.
+# root after `cargo build --release`; about half a minute). tests/it/gallery.rs checks the result.
 set -eu
 tendon=${TENDON:-target/release/tendon}
 tmp=${TMPDIR:-/tmp}/tendon-gallery

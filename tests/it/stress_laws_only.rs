@@ -3,7 +3,7 @@
 //! any scene runs; it used to run the scenes before it and then end with "internal error: stress
 //! scenes have a load" (status 101).
 
-mod common;
+use crate::common;
 
 use common::{scratch, tendon};
 use std::path::{Path, PathBuf};

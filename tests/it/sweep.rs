@@ -1,7 +1,7 @@
 //! Sweeps: the metrics against the exact solution of the linear limit, the expansion and its table,
 //! resuming, shards and their merge, and bad sweep files.
 
-mod common;
+use crate::common;
 
 use std::path::{Path, PathBuf};
 use tendon::analysis::consolidation::{consolidation_phi, consolidation_volume};

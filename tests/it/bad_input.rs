@@ -1,7 +1,7 @@
 //! Bad input gets one clear line naming the file and key, exit status 2, and no panic; a solver
 //! failure keeps what was computed and exits 1.
 
-mod common;
+use crate::common;
 
 use std::path::PathBuf;
 use std::process::Command;

@@ -2,7 +2,7 @@
 //! decreases and is at least the closed-form F of the largest strain written; a failure strain never
 //! reached is the unbroken run; a softening load stops (exit 1) at the closed-form time and place.
 
-mod common;
+use crate::common;
 
 use std::collections::BTreeMap;
 use std::path::PathBuf;

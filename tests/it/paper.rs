@@ -1,6 +1,6 @@
 //! The paper's numbers and the scheme's conservation, through the library.
 
-mod common;
+use crate::common;
 
 use tendon::drive::{run, ModelRun, Status};
 use tendon::physics::{invert_stress, Fib};

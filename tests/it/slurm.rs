@@ -5,7 +5,7 @@
 //! Needs root and the packages (`.ci/run` installs them). In CI a missing piece fails the test; outside
 //! CI, without slurm-wlm, it is skipped with the reason printed.
 
-mod common;
+use crate::common;
 
 use std::path::{Path, PathBuf};
 use std::process::Command;

@@ -3,7 +3,7 @@
 //! runs' files, and what dead runs left behind is removed by the next run. Also the checks made
 //! before the solve: a writable folder, a mesh that fits in memory.
 
-mod common;
+use crate::common;
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};

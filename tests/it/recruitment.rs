@@ -2,7 +2,7 @@
 //! default law bit for bit, and a broken fraction along Z gives every cell its own law (the
 //! cell-by-cell inverted steady state, from the paper's closed form).
 
-mod common;
+use crate::common;
 
 use tendon::physics::{invert_stress, Fib, StressLaw as _};
 use tendon::scene::Scene;

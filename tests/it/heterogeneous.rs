@@ -2,7 +2,7 @@
 //! law, second-order convergence on smooth profiles, the volume balance, all four solver paths, and
 //! the shipped scenarios of `scenarios/heterogeneous/`.
 
-mod common;
+use crate::common;
 
 use std::path::{Path, PathBuf};
 use tendon::analysis::crosscheck::crosscheck;
@@ -158,7 +158,7 @@ fn all_four_paths_agree_on_heterogeneous_scenes() {
         s.cells = 100;
         (s.solver.tolerances.rtol, s.solver.tolerances.atol) = (1e-8, 1e-11);
         // R_c = sqrt(1 - J^-2)/sin theta_0 turns porosity noise at J = 1 into sqrt(atol): compared at
-        // the probes (as in tests/crosscheck.rs), the fields in phi and s'.
+        // the probes (as in tests/it/crosscheck.rs), the fields in phi and s'.
         s.output.fields = vec![Quantity::Phi, Quantity::Stress];
         let check = crosscheck(&s, 10.0, None, |_| {});
         assert!(check.runs.iter().all(|r| r.results.completed()), "{file}");

@@ -3,7 +3,7 @@
 //! stress-controlled run it must reproduce, and the uniform state a held extension relaxes to. Also the
 //! near-zero-diffusion limit of the algebraic boundary.
 
-mod common;
+use crate::common;
 
 use tendon::analysis::consolidation::constant_flux_phi;
 use tendon::drive::{run, run_model, ModelRun, Status, Stop};

@@ -2,7 +2,7 @@
 //! converged value from an independent program, the closed forms of docs/model.md written out here again,
 //! exact identities between output columns, and the scheme's observed order of convergence.
 
-mod common;
+use crate::common;
 
 use tendon::drive::{run, ModelRun, Status};
 use tendon::physics::Permeability;

@@ -1,6 +1,6 @@
 //! Every figure kind renders from a small real run as a valid, non-empty SVG and PNG.
 
-mod common;
+use crate::common;
 
 use common::tendon_ok as tendon;
 

@@ -3,7 +3,7 @@
 //! against the paper's captions and closed-form values. Runs use coarse meshes where the checks do
 //! not depend on the mesh; each gallery file must exist and carry the panel titles drawn here.
 
-mod common;
+use crate::common;
 
 use std::path::{Path, PathBuf};
 use std::process::Command;

@@ -1,0 +1,32 @@
+//! The integration tests, one test crate (linked once), a module per suite; each module's doc says
+//! what it checks against what.
+
+mod architecture;
+mod bad_input;
+mod bench;
+mod breaking;
+mod cli;
+mod common;
+mod compare;
+mod content_identity;
+mod crosscheck;
+mod cyclic_aliasing;
+mod displacement;
+mod docs;
+mod gallery;
+mod heterogeneous;
+mod kernels;
+mod paper;
+mod physics;
+mod plot;
+mod protocol;
+mod recruitment;
+mod result_sets;
+mod scenario_props;
+mod slurm;
+mod sparse;
+mod stress;
+mod stress_laws_only;
+mod sweep;
+mod verification;
+mod wall_value;
