@@ -7,7 +7,8 @@ use tendon::scenario::Scenario;
 use tendon::scene::Overrides;
 
 pub fn bench(args: BenchArgs) -> Result<(), Failure> {
-    use tendon::analysis::bench::{self as b, Peer};
+    use crate::peers::{self, Peer};
+    use tendon::analysis::bench as b;
     let scene = Scenario::from_file(&args.scenario, &Overrides::default()).map_err(Failure::input)?.scene;
     if scene.models.is_empty() {
         return Err(Failure::input(format!("{}: models: nothing to run", args.scenario.display())));
@@ -35,8 +36,9 @@ pub fn bench(args: BenchArgs) -> Result<(), Failure> {
             Vec::new()
         }
         (false, None) => {
-            let optimised = b::OptimisedPeer { cache: Path::new("target/sundials-opt"), build: args.optimised_peer };
-            b::prepare_peers(Path::new("bench/peers"), &args.out, &optimised, progress)
+            let optimised =
+                peers::OptimisedPeer { cache: Path::new("target/sundials-opt"), build: args.optimised_peer };
+            peers::prepare_peers(Path::new("bench/peers"), &args.out, &optimised, progress)
         }
     };
     for &model in &scene.models {
@@ -72,7 +74,7 @@ pub fn bench(args: BenchArgs) -> Result<(), Failure> {
                     for &n in &cells {
                         for &rtol in &args.rtol {
                             let spec = (prefix.as_slice(), suffix.as_slice(), *profile_flag);
-                            match b::bench_peer(name, spec, n, rtol, rtol * ratio, repeat, &references, &args.out) {
+                            match peers::bench_peer(name, spec, n, rtol, rtol * ratio, repeat, &references, &args.out) {
                                 Ok(row) => rows.push(row),
                                 Err(message) => say!("peer run skipped: {message}"),
                             }

@@ -16,6 +16,7 @@ mod compare;
 mod converge;
 mod crosscheck;
 mod laws;
+mod peers;
 mod plot;
 mod run;
 mod stress;
