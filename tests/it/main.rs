@@ -15,6 +15,7 @@ mod displacement;
 mod docs;
 mod gallery;
 mod heterogeneous;
+mod independent;
 mod kernels;
 mod paper;
 mod physics;
