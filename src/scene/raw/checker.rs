@@ -1,0 +1,159 @@
+//! Checking values with messages that name the file and the key.
+
+use super::*;
+
+pub(crate) const THETA_0_WHY: &str = "below that, the fibril law's crimp terms lose their digits to round-off";
+
+pub(crate) const PHI_0_WHY: &str =
+    "below that, the pore space leaves no room to compress and the permeability grows as Phi_0^-3";
+
+/// Errors of one file.
+pub(crate) struct Checker<'a> {
+    pub(crate) file: &'a str,
+    /// The file's text, to find the line of a key in a section read as a plain table.
+    pub(crate) text: &'a str,
+}
+
+impl Checker<'_> {
+    pub(crate) fn err(&self, key: &str, message: impl Into<String>) -> SceneError {
+        SceneError { file: self.file.to_string(), key: key.to_string(), message: message.into() }
+    }
+
+    /// A number that must lie in a range; `range` says which, in the message's words.
+    pub(crate) fn check(&self, key: &str, value: f64, ok: bool, range: &str) -> Result<f64, SceneError> {
+        if value.is_finite() && ok {
+            Ok(value)
+        } else {
+            Err(self.err(key, format!("{} is not allowed: must be {range}", number(value))))
+        }
+    }
+
+    /// `value` (a section of the scenario at `section`, a TOML path) as `T`, with type errors in
+    /// the scenario's words.
+    pub(crate) fn typed<T: serde::de::DeserializeOwned>(
+        &self,
+        value: toml::Value,
+        section: &str,
+    ) -> Result<T, SceneError> {
+        serde_path_to_error::deserialize(value).map_err(|e| {
+            let mut error = toml_error("", self.file, &e);
+            error.key = match error.key.strip_prefix('[') {
+                Some(inner) => format!("[{section}.{inner}"),
+                None => format!("[{section}] {}", error.key),
+            };
+            if let Some(line) = key_line(self.text, &error.key) {
+                error.file = format!("{}:{line}", self.file);
+            }
+            error
+        })
+    }
+
+    pub(crate) fn time(&self, key: &str, value: f64) -> Result<f64, SceneError> {
+        self.check(key, value, value > 0.0, "a positive time")
+    }
+
+    /// The material of a section, and a broken fraction's profile along Z if it was given as one.
+    pub(super) fn material(
+        &self,
+        raw: &RawMaterial,
+        base: Option<&Material>,
+        section: &str,
+    ) -> Result<(Material, Option<Profile>), SceneError> {
+        let key = |k: &str| format!("[{section}] {k}");
+        let e_f = self.check(
+            &key("E_f"),
+            raw.e_f.or(base.map(|b| b.e_f_gpa)).unwrap_or(2.8),
+            raw.e_f.is_none_or(|v| v > 0.0),
+            "a positive modulus in GPa",
+        )?;
+        let default_e_m = base.map_or(0.01 * e_f, |b| b.e_m * b.e_f_gpa);
+        let e_m = raw.e_m.unwrap_or(default_e_m);
+        self.check(&key("E_m"), e_m, e_m > 0.0, "a positive modulus in GPa")?;
+        let c_f = raw.c_f.or(base.map(|b| b.c_f)).unwrap_or(0.64);
+        self.check(&key("c_f"), c_f, (0.0..=1.0).contains(&c_f), "in [0, 1]")?;
+        let theta_0 = raw.theta_0.or(base.map(|b| b.theta_0)).unwrap_or(0.29);
+        self.check(
+            &key("theta_0"),
+            theta_0,
+            (MIN_THETA_0..std::f64::consts::FRAC_PI_2).contains(&theta_0),
+            &format!("in [{MIN_THETA_0}, pi/2) radians ({THETA_0_WHY})"),
+        )?;
+        let nu = raw.nu.or(base.map(|b| b.nu)).unwrap_or(0.3);
+        self.check(&key("nu"), nu, (0.0..0.5).contains(&nu), "in [0, 0.5)")?;
+        let phi_0 = raw.phi_0.or(base.map(|b| b.phi_0)).unwrap_or(0.55);
+        self.check(
+            &key("Phi_0"),
+            phi_0,
+            (MIN_PHI_0..1.0).contains(&phi_0),
+            &format!("in [{MIN_PHI_0}, 1) ({PHI_0_WHY})"),
+        )?;
+        // E_T follows the set's own c_f and E_m unless given (a base's explicit E_T is not inherited
+        // by a set that changes c_f or E_m, to keep E_T = c_f E_f + (1 - c_f) E_m consistent).
+        let e_t = match raw.e_t {
+            Some(v) => self.check(&key("E_T"), v, v > 0.0, "a positive modulus in GPa")?,
+            None if raw.c_f.is_none() && raw.e_m.is_none() && base.is_some() => base.map_or(0.0, |b| b.e_t * b.e_f_gpa),
+            None => c_f * e_f + (1.0 - c_f) * e_m,
+        };
+        // The neo law's modulus; by default E_T, so that neo and NH start with the same stiffness.
+        let m = match raw.m {
+            Some(v) => self.check(&key("M"), v, v > 0.0, "a positive modulus in GPa")?,
+            None => base.map_or(e_t, |b| b.m * b.e_f_gpa),
+        };
+        let permeability_name = match raw.permeability.as_deref().or(base.map(|b| b.permeability_name)) {
+            None | Some("kozeny-carman") => "kozeny-carman",
+            Some("constant") => "constant",
+            Some("constant-mobility") => "constant-mobility",
+            Some(other) => {
+                return Err(self.err(
+                    &key("permeability"),
+                    format!(
+                        "\"{other}\" is not allowed: must be \"kozeny-carman\", \"constant\" or \"constant-mobility\""
+                    ),
+                ))
+            }
+        };
+        let permeability = match permeability_name {
+            "constant" => Permeability::Constant,
+            "constant-mobility" => Permeability::ConstantMobility,
+            _ => Permeability::KozenyCarman { phi_0 },
+        };
+        let fibrils = super::fibrils::Raw {
+            recruitment: raw.recruitment.as_ref(),
+            breaking: raw.breaking.as_ref(),
+            crimped_stiffness: raw.crimped_stiffness,
+            dir: Path::new(self.file).parent().unwrap_or(Path::new("")),
+        };
+        let (fibrils, broken_along_z) =
+            super::fibrils::parse(&fibrils, base.map(|b| &b.fibrils), section, self.file, theta_0)?;
+        let material = Material {
+            e_f_gpa: e_f,
+            e_m: e_m / e_f,
+            e_t: e_t / e_f,
+            m: m / e_f,
+            c_f,
+            theta_0,
+            nu,
+            phi_0,
+            permeability,
+            permeability_name,
+            fibrils,
+        };
+        Ok((material, broken_along_z))
+    }
+}
+
+/// A number as a user would write it: 1e-300, not three hundred zeros.
+pub(crate) fn number(value: f64) -> String {
+    if value != 0.0 && value.is_finite() && !(1e-4..1e15).contains(&value.abs()) {
+        format!("{value:e}")
+    } else {
+        value.to_string()
+    }
+}
+
+pub(crate) fn check_cells(cells: i64, c: &Checker, key: &str) -> Result<usize, SceneError> {
+    if cells < 2 {
+        return Err(c.err(key, format!("{cells} is not allowed: must be an integer >= 2")));
+    }
+    Ok(cells as usize)
+}
