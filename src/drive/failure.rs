@@ -98,6 +98,12 @@ impl std::error::Error for Stop {
     }
 }
 
+impl crate::exit::Classified for Stop {
+    fn class(&self) -> crate::exit::ErrorClass {
+        crate::exit::ErrorClass::Solver
+    }
+}
+
 impl Stop {
     /// What kind of failure this is.
     pub fn kind(&self) -> FailureKind {

@@ -62,6 +62,14 @@ impl std::fmt::Display for WriteError {
 
 impl std::error::Error for WriteError {}
 
+/// Every failure to claim or write a result set is an output error (exit status 3), a busy or
+/// occupied folder included: the scene itself was fine.
+impl crate::exit::Classified for WriteError {
+    fn class(&self) -> crate::exit::ErrorClass {
+        crate::exit::ErrorClass::Output
+    }
+}
+
 fn io(path: &Path) -> impl FnOnce(std::io::Error) -> WriteError + '_ {
     move |error| WriteError::Io { path: path.to_path_buf(), error }
 }

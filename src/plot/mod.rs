@@ -236,6 +236,18 @@ impl std::error::Error for PlotError {
     }
 }
 
+/// A missing or malformed input is bad input; a failed write is an output error.
+impl crate::exit::Classified for PlotError {
+    fn class(&self) -> crate::exit::ErrorClass {
+        match self {
+            PlotError::Io { .. } | PlotError::Draw { .. } => crate::exit::ErrorClass::Output,
+            PlotError::Parse { .. } | PlotError::Unavailable { .. } | PlotError::UnknownName { .. } => {
+                crate::exit::ErrorClass::Input
+            }
+        }
+    }
+}
+
 /// Figures that the files in `dir` allow (unreadable files count as absent).
 pub fn available_figures(dir: &Path) -> Vec<Figure> {
     let survey = data::Survey::new(dir, false).unwrap_or_else(|_| data::Survey::empty(dir));

@@ -36,6 +36,12 @@ impl std::fmt::Display for SceneError {
 
 impl std::error::Error for SceneError {}
 
+impl crate::exit::Classified for SceneError {
+    fn class(&self) -> crate::exit::ErrorClass {
+        crate::exit::ErrorClass::Input
+    }
+}
+
 /// Material parameters, moduli non-dimensional (over E_f), as the physics uses them.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Material {

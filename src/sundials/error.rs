@@ -67,6 +67,12 @@ impl std::fmt::Display for Error {
 
 impl std::error::Error for Error {}
 
+impl crate::exit::Classified for Error {
+    fn class(&self) -> crate::exit::ErrorClass {
+        crate::exit::ErrorClass::Solver
+    }
+}
+
 impl Error {
     /// The flag's name, or a short label for the non-flag errors; recorded in run.json.
     pub fn flag_name(&self) -> &str {

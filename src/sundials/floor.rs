@@ -45,6 +45,12 @@ impl std::error::Error for SolveError {
     }
 }
 
+impl crate::exit::Classified for SolveError {
+    fn class(&self) -> crate::exit::ErrorClass {
+        crate::exit::ErrorClass::Solver
+    }
+}
+
 /// A band matrix (mu = ml = 1) and its solver, a saved copy of the Jacobian (as CVODE keeps one),
 /// and the vectors of one step.
 pub struct StepKernels {

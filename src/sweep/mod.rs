@@ -40,3 +40,9 @@ impl std::fmt::Display for SweepError {
 }
 
 impl std::error::Error for SweepError {}
+
+impl crate::exit::Classified for SweepError {
+    fn class(&self) -> crate::exit::ErrorClass {
+        crate::exit::ErrorClass::Input
+    }
+}

@@ -123,6 +123,17 @@ impl std::fmt::Display for RunError {
     }
 }
 
+impl std::error::Error for RunError {}
+
+impl crate::exit::Classified for RunError {
+    fn class(&self) -> crate::exit::ErrorClass {
+        match self {
+            RunError::Output(_) => crate::exit::ErrorClass::Output,
+            RunError::Input(_) => crate::exit::ErrorClass::Input,
+        }
+    }
+}
+
 fn hex(text: &str) -> String {
     format!("{:016x}", crate::output::fnv1a(text))
 }

@@ -32,6 +32,12 @@ impl std::error::Error for ReadError {
     }
 }
 
+impl crate::exit::Classified for ReadError {
+    fn class(&self) -> crate::exit::ErrorClass {
+        crate::exit::ErrorClass::Input
+    }
+}
+
 impl Table {
     /// Read a CSV file; the columns named in `text_columns` also keep their cells as strings.
     pub fn from_path(path: &Path, text_columns: &[&str]) -> Result<Table, ReadError> {

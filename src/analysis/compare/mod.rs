@@ -288,6 +288,12 @@ impl Error for CompareError {
     }
 }
 
+impl crate::exit::Classified for CompareError {
+    fn class(&self) -> crate::exit::ErrorClass {
+        crate::exit::ErrorClass::Input
+    }
+}
+
 fn is_key(name: &str) -> bool {
     name == TIME_COLUMN || name == Z_COLUMN
 }

@@ -9,7 +9,7 @@ use tendon::scene::Overrides;
 pub fn bench(args: BenchArgs) -> Result<(), Failure> {
     use crate::peers::{self, Peer};
     use tendon::analysis::bench as b;
-    let scene = Scenario::from_file(&args.scenario, &Overrides::default()).map_err(Failure::input)?.scene;
+    let scene = Scenario::from_file(&args.scenario, &Overrides::default()).map_err(Failure::of)?.scene;
     if scene.models.is_empty() {
         return Err(Failure::input(format!("{}: models: nothing to run", args.scenario.display())));
     }
@@ -129,7 +129,7 @@ pub fn bench(args: BenchArgs) -> Result<(), Failure> {
         };
         let svg = args.out.join(format!("work_precision_{}{}.svg", model.file_prefix(), measure.file_suffix()));
         tendon::plot::work_precision_svg(&svg, &format!("{}: {}", model.name(), scene.name), what, &series)
-            .map_err(Failure::output)?;
+            .map_err(Failure::of)?;
     }
     say!(
         "\nwrote {}, {} and work_precision_*.svg (command: tendon bench {})",

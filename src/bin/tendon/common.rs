@@ -2,14 +2,15 @@
 //! folder, progress on a terminal, drawing a folder's figures.
 
 use std::path::{Path, PathBuf};
+use tendon::exit::{Classified, ErrorClass};
 use tendon::scene::Scene;
 
-/// Exit statuses, documented in the README.
-pub const EXIT_SOLVER: u8 = 1;
+/// Exit statuses, documented in the README: the library's classes of errors.
+pub const EXIT_SOLVER: u8 = ErrorClass::Solver.exit_status();
 
-pub const EXIT_INPUT: u8 = 2;
+pub const EXIT_INPUT: u8 = ErrorClass::Input.exit_status();
 
-pub const EXIT_OUTPUT: u8 = 3;
+pub const EXIT_OUTPUT: u8 = ErrorClass::Output.exit_status();
 
 /// A failure of the command, with its exit status.
 pub struct Failure {
@@ -18,6 +19,11 @@ pub struct Failure {
 }
 
 impl Failure {
+    /// A library error, with the status of its class.
+    pub fn of(e: impl Classified) -> Self {
+        Self { code: e.class().exit_status(), message: e.to_string() }
+    }
+    /// The command line's own refusal of a flag or argument.
     pub fn input(e: impl std::fmt::Display) -> Self {
         Self { code: EXIT_INPUT, message: e.to_string() }
     }
@@ -62,15 +68,6 @@ pub fn positive(flag: &str, value: f64, what: &str) -> Result<f64, Failure> {
     }
 }
 
-/// Plot errors: a missing or malformed input is bad input (2), a failed write an output error (3).
-pub fn plot_failure(e: tendon::plot::PlotError) -> Failure {
-    use tendon::plot::PlotError;
-    match e {
-        PlotError::Io { .. } | PlotError::Draw { .. } => Failure::output(e),
-        PlotError::Parse { .. } | PlotError::Unavailable { .. } | PlotError::UnknownName { .. } => Failure::input(e),
-    }
-}
-
 pub fn out_dir(out: &Option<PathBuf>, scene: &Scene) -> PathBuf {
     out.clone().unwrap_or_else(|| Path::new("out").join(&scene.name))
 }
@@ -87,13 +84,13 @@ pub fn progress(message: &str) {
 pub fn fits_in_memory(scene: &Scene, file: &Path, cells: &[usize]) -> Result<(), Failure> {
     let mut largest = scene.clone();
     largest.cells = cells.iter().copied().max().unwrap_or(scene.cells);
-    tendon::scene::memory::check(&largest, &file.display().to_string(), true).map_err(Failure::input)
+    tendon::scene::memory::check(&largest, &file.display().to_string(), true).map_err(Failure::of)
 }
 
 /// Draw the scene's `[plot] figures` (or, when it names none, every figure the folder allows).
 pub fn draw(dir: &Path, format: tendon::plot::Format, options: &tendon::plot::PlotOptions) -> Result<(), Failure> {
     let only = (!options.figures.is_empty()).then_some(options.figures.as_slice());
-    let written = tendon::plot::plot_dir(dir, format, only, Some(options)).map_err(plot_failure)?;
+    let written = tendon::plot::plot_dir(dir, format, only, Some(options)).map_err(Failure::of)?;
     say!("drew {} figures in {}", written.len(), dir.join("figures").display());
     Ok(())
 }

@@ -6,7 +6,7 @@ use crate::common::*;
 pub fn compare(args: CompareArgs) -> Result<(), Failure> {
     use tendon::analysis::compare::{compare_files, format_report, CompareOptions};
     let opts = CompareOptions { columns: args.columns, tol: args.tol, allow_partial: args.allow_partial };
-    let comparison = compare_files(&args.reference, &args.other, &opts).map_err(Failure::input)?;
+    let comparison = compare_files(&args.reference, &args.other, &opts).map_err(Failure::of)?;
     say!("{}", format_report(&comparison).trim_end());
     let failures = comparison.failures();
     match failures.first() {

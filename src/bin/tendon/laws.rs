@@ -7,7 +7,7 @@ use tendon::scenario::Scenario;
 use tendon::scene::Overrides;
 
 pub fn laws(args: LawsArgs) -> Result<(), Failure> {
-    let scenario = Scenario::from_file(&args.scenario, &Overrides::default()).map_err(Failure::input)?;
+    let scenario = Scenario::from_file(&args.scenario, &Overrides::default()).map_err(Failure::of)?;
     let scene = &scenario.scene;
     let Some(laws) = &scene.laws else {
         return Err(Failure::input(format!(

@@ -11,7 +11,7 @@ pub fn plot(args: PlotArgs) -> Result<(), Failure> {
         return Err(Failure::input("--out: needed to overlay several folders (where the figures go)".to_string()));
     };
     let written =
-        tendon::plot::plot_runs(&args.dirs, &out, args.format, args.figures.as_deref(), None).map_err(plot_failure)?;
+        tendon::plot::plot_runs(&args.dirs, &out, args.format, args.figures.as_deref(), None).map_err(Failure::of)?;
     say!("drew {} figures in {}", written.len(), out.display());
     Ok(())
 }

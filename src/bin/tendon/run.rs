@@ -8,7 +8,7 @@ use tendon::output;
 use tendon::scenario::Scenario;
 
 pub fn run(args: RunArgs) -> Result<(), Failure> {
-    let scenario = Scenario::from_file(&args.scenario, &args.solver.overrides()).map_err(Failure::input)?;
+    let scenario = Scenario::from_file(&args.scenario, &args.solver.overrides()).map_err(Failure::of)?;
     let scene = &scenario.scene;
     if scene.models.is_empty() {
         return Err(Failure::input(format!(
@@ -31,8 +31,8 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
     let options = scenario.run_options(cancel.clone());
     let dir = out_dir(&args.out, scene);
     let content = output::scene_content(scene, &options, args.reference);
-    let mut set = output::ResultSet::claim(&dir, &content, &output::content_hash(&content), args.force)
-        .map_err(Failure::output)?;
+    let mut set =
+        output::ResultSet::claim(&dir, &content, &output::content_hash(&content), args.force).map_err(Failure::of)?;
     let mut reference_failed = false;
     let (results, extra) = if args.reference {
         let (results, estimates, failed) = convergence::reference(scene, &options, progress);

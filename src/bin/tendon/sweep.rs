@@ -7,13 +7,13 @@ use std::path::Path;
 pub fn sweep(args: SweepArgs) -> Result<(), Failure> {
     use tendon::sweep::{self as sw, slurm};
     if let Some(SweepAction::Merge { dir }) = args.action {
-        let (report, absent) = sw::merge(&dir).map_err(sweep_failure)?;
+        let (report, absent) = sw::merge(&dir).map_err(Failure::of)?;
         say!("merged {} of {} scenes into {}", report.rows.len(), report.scenes.len(), dir.join("sweep.csv").display());
         return sweep_outcome(&report, &absent);
     }
     let file = args.sweep.expect("clap requires the sweep file");
     let read_started = std::time::Instant::now();
-    let plan = sw::read(&file).map_err(Failure::input)?;
+    let plan = sw::read(&file).map_err(Failure::of)?;
     let read_seconds = read_started.elapsed().as_secs_f64();
     let stem = file.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "sweep".into());
     let out = args.out.clone().unwrap_or_else(|| Path::new("out").join(&stem));
@@ -71,7 +71,7 @@ pub fn sweep(args: SweepArgs) -> Result<(), Failure> {
         keep_all,
         progress: std::io::stderr().is_terminal() && std::env::var_os("CI").is_none(),
     };
-    let (report, summary) = sw::run(&plan, &options).map_err(sweep_failure)?;
+    let (report, summary) = sw::run(&plan, &options).map_err(Failure::of)?;
     let per_scene = |seconds: f64| 1e3 * seconds / summary.ran.max(1) as f64;
     say!(
         "{} scenes{}: {} run, {} reused, {} failed; {:.2} s on {jobs} threads",
@@ -104,17 +104,10 @@ pub fn sweep(args: SweepArgs) -> Result<(), Failure> {
     if overlays && shard.is_none() {
         let figures = out.join("figures");
         let written = tendon::plot::plot_runs(std::slice::from_ref(&out), &figures, args.format, None, None)
-            .map_err(plot_failure)?;
+            .map_err(Failure::of)?;
         say!("drew {} figures in {}", written.len(), figures.display());
     }
     sweep_outcome(&report, &[])
-}
-
-fn sweep_failure(e: tendon::sweep::run::RunError) -> Failure {
-    match e {
-        tendon::sweep::run::RunError::Input(m) => Failure::input(m),
-        tendon::sweep::run::RunError::Output(m) => Failure::output(m),
-    }
 }
 
 /// Exit status 1 when a scene failed or is missing; each named on standard error.
