@@ -1,6 +1,6 @@
 //! Reading the run folder: CSV tables, `run.json`, and which files exist.
 
-use super::{Figure, PlotError};
+use super::PlotError;
 pub(crate) use crate::table::Table;
 use crate::table::{BadCell, ColumnError, Empty, ReadError};
 use std::collections::HashMap;
@@ -316,39 +316,9 @@ impl Survey {
         self.models.iter().filter(|m| has_cols(&m.fields, &["t", "Z", field])).collect()
     }
 
-    /// Ok if `fig` can be drawn, else a description of what is missing.
-    pub fn check(&self, fig: Figure) -> Result<(), String> {
-        let ok = match fig {
-            Figure::Profiles => !self.profile_models().is_empty(),
-            Figure::Probes => !self.probe_models().is_empty(),
-            Figure::RelativePorosity => !self.relative_porosity_models().is_empty(),
-            Figure::Diffusivity => has_cols(&self.laws, &["label", "phi", "dstress"]),
-            Figure::StressLaws => has_cols(&self.laws, &["label", "phi", "stress"]),
-            Figure::Hysteresis => !self.hysteresis_models().is_empty(),
-            Figure::RcHeatmap | Figure::BrokenHeatmap => !self.heatmap_models(fig.heatmap_field()).is_empty(),
-            Figure::Reaction | Figure::StressExtension => !self.boundary_models().is_empty(),
-        };
-        if ok {
-            return Ok(());
-        }
-        Err(match fig {
-            Figure::Profiles => "a <model>_fields.csv with columns t,Z and a field".into(),
-            Figure::Probes => "a <model>_probes.csv with columns t,Z and a field".into(),
-            Figure::RelativePorosity => {
-                "phi in <model>_probes.csv or <model>_fields.csv, and that model's phi_ss in run.json".into()
-            }
-            Figure::Diffusivity => "laws.csv with columns label,phi,dstress".into(),
-            Figure::StressLaws => "laws.csv with columns label,phi,stress".into(),
-            Figure::Hysteresis => {
-                "a <model>_averages.csv (t,s_avg,e_avg) and that model's phi_ss and s_star_max in run.json".into()
-            }
-            Figure::RcHeatmap | Figure::BrokenHeatmap => {
-                format!("a <model>_fields.csv with columns t,Z,{}", fig.heatmap_field())
-            }
-            Figure::Reaction | Figure::StressExtension => {
-                "a <model>_boundary.csv with columns t,s_total,extension ([output] boundary = true)".into()
-            }
-        })
+    /// Whether `laws.csv` has these columns.
+    pub fn laws_with(&self, cols: &[&str]) -> bool {
+        has_cols(&self.laws, cols)
     }
 }
 

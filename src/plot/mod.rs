@@ -36,6 +36,12 @@
 //! PNGs need no system fonts; SVGs name the `sans-serif` family. PNGs are drawn
 //! at twice the size and averaged down, because the bitmap backend does not
 //! anti-alias lines. Heat maps are embedded in SVGs as a PNG image.
+//!
+//! # Layout
+//! Each figure is one row of the registry, `FIGURES` in `figures/mod.rs`: its name, whether it is a
+//! time course, overlays runs or is a heat map, what it needs from the folder, its builder and its
+//! axis keys. The builders live in `figures/` by family; `style/` draws scenes (primitives, line
+//! layout and legends, heat maps) and writes the files; `data` and `runs` read the folders.
 
 mod data;
 mod figures;
@@ -46,6 +52,7 @@ mod style;
 mod tests;
 mod work_precision;
 
+pub use figures::{figure_names, figures_help, Figure};
 pub use options::{FigureOptions, Inset, PlotOptions, Units};
 pub use style::Dash;
 pub use work_precision::{log_log_svg, work_precision_svg, Series};
@@ -87,81 +94,6 @@ impl FromStr for Format {
             "png" => Ok(Format::Png),
             _ => Err(PlotError::UnknownName { kind: "format", name: s.to_string(), expected: "svg, png".to_string() }),
         }
-    }
-}
-
-/// One kind of figure; a kind may write several files (one per model).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
-pub enum Figure {
-    /// Fields against Z at selected times (paper figures 3 and 5).
-    Profiles,
-    /// Probe time courses, one line per probe Z (paper figure 6a).
-    Probes,
-    /// phi(Z=1,t)/phi_ss per model (paper figures 4a and 6b).
-    RelativePorosity,
-    /// ds'/dphi against phi per law, from `laws.csv` (paper figure 4b).
-    Diffusivity,
-    /// s' against phi per law with phi_c marked (paper figure 2).
-    StressLaws,
-    /// Normalised average stress against average strain (paper figure 7a).
-    Hysteresis,
-    /// R_c(Z,t) as a heat map with a colour bar (paper figure 7b).
-    RcHeatmap,
-    /// The broken fibril fraction over (Z, t) as a heat map (fibril breaking).
-    BrokenHeatmap,
-    /// The total stress at the muscle end against time (the reaction under displacement control).
-    Reaction,
-    /// The total stress against the extension: the loop an experiment shows.
-    StressExtension,
-}
-
-impl Figure {
-    /// Every figure, in the order they are drawn.
-    pub const ALL: [Figure; 10] = [
-        Figure::Profiles,
-        Figure::Probes,
-        Figure::RelativePorosity,
-        Figure::Diffusivity,
-        Figure::StressLaws,
-        Figure::Hysteresis,
-        Figure::RcHeatmap,
-        Figure::BrokenHeatmap,
-        Figure::Reaction,
-        Figure::StressExtension,
-    ];
-
-    /// Kebab-case name used in scenario files and on the command line.
-    pub fn name(self) -> &'static str {
-        match self {
-            Figure::Profiles => "profiles",
-            Figure::Probes => "probes",
-            Figure::RelativePorosity => "relative-porosity",
-            Figure::Diffusivity => "diffusivity",
-            Figure::StressLaws => "stress-laws",
-            Figure::Hysteresis => "hysteresis",
-            Figure::RcHeatmap => "rc-heatmap",
-            Figure::BrokenHeatmap => "broken-heatmap",
-            Figure::Reaction => "reaction",
-            Figure::StressExtension => "stress-extension",
-        }
-    }
-}
-
-impl fmt::Display for Figure {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.name())
-    }
-}
-
-impl FromStr for Figure {
-    type Err = PlotError;
-    fn from_str(s: &str) -> Result<Self, Self::Err> {
-        let key = s.trim().to_ascii_lowercase().replace('_', "-");
-        Figure::ALL.into_iter().find(|f| f.name() == key).ok_or_else(|| PlotError::UnknownName {
-            kind: "figure",
-            name: s.to_string(),
-            expected: Figure::ALL.map(Figure::name).join(", "),
-        })
     }
 }
 
@@ -239,31 +171,7 @@ impl std::error::Error for PlotError {
 /// Figures that the files in `dir` allow (unreadable files count as absent).
 pub fn available_figures(dir: &Path) -> Vec<Figure> {
     let survey = data::Survey::new(dir, false).unwrap_or_else(|_| data::Survey::empty(dir));
-    Figure::ALL.into_iter().filter(|f| survey.check(*f).is_ok()).collect()
-}
-
-impl Figure {
-    /// Figures against time: a scene asking for one gets dense output times for its time courses.
-    pub fn is_time_course(self) -> bool {
-        matches!(
-            self,
-            Figure::Probes | Figure::RelativePorosity | Figure::Hysteresis | Figure::Reaction | Figure::StressExtension
-        )
-    }
-
-    /// Figures that overlay several runs (`tendon plot DIR DIR...`, a sweep folder).
-    pub fn overlays_runs(self) -> bool {
-        matches!(self, Figure::RelativePorosity | Figure::Hysteresis | Figure::RcHeatmap | Figure::BrokenHeatmap)
-    }
-
-    /// The field a heat map shows (empty for other figures).
-    pub fn heatmap_field(self) -> &'static str {
-        match self {
-            Figure::RcHeatmap => "R_c",
-            Figure::BrokenHeatmap => "broken_fraction",
-            _ => "",
-        }
-    }
+    Figure::all().filter(|f| f.check(&survey).is_ok()).collect()
 }
 
 /// Draws figures from the run folder `dir` into `dir/figures/`, with the scene's `[plot]` options
@@ -387,7 +295,7 @@ fn scenes(
         if runs.len() > 1 && !f.overlays_runs() {
             return Err("a single run folder (it does not overlay runs)".to_string());
         }
-        runs.iter().try_for_each(|r| r.survey.check(f))
+        runs.iter().try_for_each(|r| f.check(&r.survey))
     };
     let wanted: Vec<Figure> = match only {
         Some(list) => {
@@ -402,15 +310,15 @@ fn scenes(
             v.sort();
             v
         }
-        None => Figure::ALL.into_iter().filter(|f| check(*f).is_ok()).collect(),
+        None => Figure::all().filter(|f| check(*f).is_ok()).collect(),
     };
     let mut out = Vec::new();
     for fig in wanted {
         let o = options.of(fig);
         match chosen(fig)? {
             // Opened again so that the labels name what differs among the runs shown.
-            Some(picked) => out.extend(figures::build(fig, &mut open_runs(&picked)?, &o)?),
-            None => out.extend(figures::build(fig, &mut all, &o)?),
+            Some(picked) => out.extend(fig.build(&mut open_runs(&picked)?, &o)?),
+            None => out.extend(fig.build(&mut all, &o)?),
         }
     }
     Ok(out)

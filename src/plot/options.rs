@@ -152,9 +152,16 @@ fn strings(v: &toml::Value, key: &str, what: &str) -> Result<Vec<String>, (Strin
         .ok_or_else(|| (key.to_string(), format!("{v} is not allowed: must be a list of {what}")))
 }
 
-/// The names an axis range may take: the output quantities, and `relative` (phi / phi_ss).
+/// The names an axis range may take: the output quantities, then the figures' own axes (`relative`
+/// for phi / phi_ss, ...), in the registry's order.
 fn axis_names() -> Vec<&'static str> {
-    crate::scene::QUANTITIES.iter().map(|q| q.name).chain(["relative", "s_avg", "e_avg", "s_total"]).collect()
+    let mut names: Vec<&'static str> = crate::scene::QUANTITIES.iter().map(|q| q.name).collect();
+    for axis in Figure::all().flat_map(|f| f.spec().axes) {
+        if !names.contains(axis) {
+            names.push(axis);
+        }
+    }
+    names
 }
 
 fn figure_options(table: &Table, section: &str) -> Result<FigureOptions, (String, String)> {

@@ -2,7 +2,7 @@
 
 use super::figures::select_times;
 use super::style::{box_filter, short_number, tick_label};
-use super::{available_figures, plot_dir, Figure, Format, PlotError};
+use super::{available_figures, figures_help, plot_dir, Figure, Format, PlotError, PlotOptions};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -127,6 +127,16 @@ fn full_run(tag: &str) -> TempDir {
     d
 }
 
+/// A figure of the registry, by name.
+fn fig(name: &str) -> Figure {
+    name.parse().expect("a registered figure")
+}
+
+/// Names of figures, to compare with the expected ones.
+fn names(figures: &[Figure]) -> Vec<&'static str> {
+    figures.iter().map(|f| f.name()).collect()
+}
+
 fn file_names(paths: &[PathBuf]) -> Vec<String> {
     paths.iter().filter_map(|p| p.file_name().map(|n| n.to_string_lossy().into_owned())).collect()
 }
@@ -185,29 +195,31 @@ fn check_png(path: &Path) -> (u32, u32) {
     dims
 }
 
+/// Every figure of the registry draws from a full folder, in both formats; drawing all of them writes
+/// each figure's files in the registry's order.
 #[test]
 fn draws_every_figure_as_svg_and_png() {
     let run = full_run("all");
-    assert_eq!(available_figures(&run.0), Figure::ALL.to_vec());
-    let expected = [
-        "fib_profiles",
-        "nh_profiles",
-        "profiles",
-        "probes",
-        "relative_porosity",
-        "diffusivity",
-        "stress_laws",
-        "hysteresis",
-        "rc_heatmap_fib",
-        "broken_heatmap_fib",
-        "reaction",
-        "stress_extension",
-    ];
+    assert_eq!(available_figures(&run.0), Figure::all().collect::<Vec<_>>());
     for format in [Format::Svg, Format::Png] {
+        let mut each = Vec::new();
+        for f in Figure::all() {
+            let alone = plot_dir(&run.0, format, Some(&[f]), None).unwrap_or_else(|e| panic!("{f}: {e}"));
+            assert!(!alone.is_empty(), "{f} drew nothing");
+            each.extend(alone);
+        }
         let written = plot_dir(&run.0, format, None, None).expect("plot_dir");
-        let names = file_names(&written);
-        let want: Vec<String> = expected.iter().map(|s| format!("{s}.{}", format.extension())).collect();
-        assert_eq!(names, want);
+        assert_eq!(written, each);
+        let mut stems = file_names(&written);
+        stems.sort();
+        stems.dedup();
+        assert_eq!(stems.len(), written.len(), "two figures wrote one file: {written:?}");
+        let ext = format.extension();
+        let profiles = plot_dir(&run.0, format, Some(&[fig("profiles")]), None).expect("profiles");
+        assert_eq!(
+            file_names(&profiles),
+            [format!("fib_profiles.{ext}"), format!("nh_profiles.{ext}"), format!("profiles.{ext}")]
+        );
         for p in &written {
             assert_eq!(p.parent(), Some(run.0.join("figures").as_path()));
             match format {
@@ -241,12 +253,12 @@ fn draws_every_figure_as_svg_and_png() {
 #[test]
 fn redrawing_replaces_files_and_only_limits_the_set() {
     let run = full_run("only");
-    let first = plot_dir(&run.0, Format::Svg, Some(&[Figure::Hysteresis]), None).expect("first");
+    let first = plot_dir(&run.0, Format::Svg, Some(&[fig("hysteresis")]), None).expect("first");
     assert_eq!(file_names(&first), vec!["hysteresis.svg"]);
-    let again = plot_dir(&run.0, Format::Png, Some(&[Figure::RcHeatmap, Figure::StressLaws, Figure::RcHeatmap]), None)
+    let again = plot_dir(&run.0, Format::Png, Some(&[fig("rc-heatmap"), fig("stress-laws"), fig("rc-heatmap")]), None)
         .expect("again");
     assert_eq!(file_names(&again), vec!["stress_laws.png", "rc_heatmap_fib.png"]);
-    let redo = plot_dir(&run.0, Format::Svg, Some(&[Figure::Hysteresis]), None).expect("redo");
+    let redo = plot_dir(&run.0, Format::Svg, Some(&[fig("hysteresis")]), None).expect("redo");
     check_svg(&redo[0]);
 }
 
@@ -259,20 +271,17 @@ fn availability_follows_the_files() {
 
     let laws = TempDir::new("laws");
     write_laws(&laws.0);
-    assert_eq!(available_figures(&laws.0), vec![Figure::Diffusivity, Figure::StressLaws]);
+    assert_eq!(names(&available_figures(&laws.0)), ["diffusivity", "stress-laws"]);
 
     // NH alone: no R_c, and without run.json no normalisations.
     let nh = TempDir::new("nh");
     write_model(&nh.0, "nh", 0.024);
-    assert_eq!(available_figures(&nh.0), vec![Figure::Profiles, Figure::Probes]);
-    let err = plot_dir(&nh.0, Format::Png, Some(&[Figure::RcHeatmap]), None).expect_err("no R_c");
-    assert!(matches!(err, PlotError::Unavailable { figure: Figure::RcHeatmap, .. }));
+    assert_eq!(names(&available_figures(&nh.0)), ["profiles", "probes"]);
+    let err = plot_dir(&nh.0, Format::Png, Some(&[fig("rc-heatmap")]), None).expect_err("no R_c");
+    assert!(matches!(err, PlotError::Unavailable { figure, .. } if figure == fig("rc-heatmap")));
     assert!(err.to_string().contains("R_c"), "{err}");
     write_run_json(&nh.0);
-    assert_eq!(
-        available_figures(&nh.0),
-        vec![Figure::Profiles, Figure::Probes, Figure::RelativePorosity, Figure::Hysteresis]
-    );
+    assert_eq!(names(&available_figures(&nh.0)), ["profiles", "probes", "relative-porosity", "hysteresis"]);
     let written = plot_dir(&nh.0, Format::Png, None, None).expect("nh figures");
     assert_eq!(file_names(&written), vec!["nh_profiles.png", "probes.png", "relative_porosity.png", "hysteresis.png"]);
 }
@@ -294,7 +303,7 @@ fn cyclic_linear_run_splits_hysteresis_by_direction() {
             "load": {"kind": "cyclic", "amplitude": 0.02, "omega": 1.0, "t_end": 5.0}}"#,
     );
     let figs = available_figures(&d.0);
-    assert!(figs.contains(&Figure::Hysteresis) && !figs.contains(&Figure::RcHeatmap), "{figs:?}");
+    assert!(figs.contains(&fig("hysteresis")) && !figs.contains(&fig("rc-heatmap")), "{figs:?}");
     let written = plot_dir(&d.0, Format::Svg, None, None).expect("plot");
     assert!(file_names(&written).contains(&"linear_profiles.svg".to_string()));
     for p in &written {
@@ -307,7 +316,7 @@ fn relative_porosity_falls_back_to_the_largest_probe() {
     let d = TempDir::new("noz1");
     write_run_json(&d.0);
     write(&d.0, "fib_probes.csv", "t,Z,phi\n0,0,0\n0,0.9,0\n1,0,0.06\n1,0.9,0.03\n2,0,0.06\n2,0.9,0.05\n");
-    let written = plot_dir(&d.0, Format::Svg, Some(&[Figure::RelativePorosity]), None).expect("plot");
+    let written = plot_dir(&d.0, Format::Svg, Some(&[fig("relative-porosity")]), None).expect("plot");
     let text = std::fs::read_to_string(&written[0]).expect("svg");
     assert!(text.contains("Z = 0.9"), "legend names the probe used");
 }
@@ -329,15 +338,15 @@ fn bad_inputs_name_the_file() {
     let err = plot_dir(&d.0, Format::Svg, None, None).expect_err("bad json");
     assert!(err.to_string().contains("run.json"), "{err}");
     // Listing what can be drawn tolerates the broken file.
-    assert_eq!(available_figures(&d.0), vec![Figure::Profiles]);
+    assert_eq!(names(&available_figures(&d.0)), ["profiles"]);
 }
 
 #[test]
 fn figure_names_round_trip() {
-    for f in Figure::ALL {
+    for f in Figure::all() {
         assert_eq!(f.to_string().parse::<Figure>().expect("parse"), f);
     }
-    assert_eq!("RC_heatmap".parse::<Figure>().expect("lenient"), Figure::RcHeatmap);
+    assert_eq!("RC_heatmap".parse::<Figure>().expect("lenient"), fig("rc-heatmap"));
     let err = "heat".parse::<Figure>().expect_err("unknown");
     assert!(err.to_string().contains("rc-heatmap"), "{err}");
     assert_eq!("PNG".parse::<Format>().expect("format"), Format::Png);
@@ -405,4 +414,33 @@ fn runs_are_labelled_by_what_differs() {
     );
     let same = labels(&[(dirs[0].clone(), Some(&a)), (dirs[2].clone(), Some(&a))]);
     assert_eq!(same, ["a", "c"]);
+}
+
+/// The registry's rows: names unique and in drawing order, the help naming each figure (and those
+/// that overlay runs), every row's axes accepted as `[plot.<figure>]` ranges, heat maps with a field.
+#[test]
+fn the_registry_is_read_everywhere() {
+    let all: Vec<Figure> = Figure::all().collect();
+    for (i, a) in all.iter().enumerate() {
+        for b in &all[i + 1..] {
+            assert!(a.name() != b.name() && a < b, "{a} / {b}");
+        }
+    }
+    let help = figures_help();
+    assert!(help.lines().all(|l| l.chars().count() <= 100), "{help}");
+    let help = help.replace('\n', " ");
+    for f in &all {
+        assert!(help.contains(&format!(" {f},")) || help.contains(&format!(" {f}.")), "help lacks {f}: {help}");
+        let spec = f.spec();
+        assert_eq!(spec.heat_map.is_some(), !f.heatmap_field().is_empty(), "{f}");
+        for axis in spec.axes {
+            let table: toml::Value = toml::from_str(&format!("[{f}]\n{axis} = [0, 1]")).expect("toml");
+            let o = PlotOptions::from_toml(Some(&table)).unwrap_or_else(|e| panic!("{f}: {axis}: {e:?}"));
+            assert_eq!(o.of(*f).range(axis), Some((0.0, 1.0)), "{f}: {axis}");
+        }
+    }
+    let overlays = help.split("Several runs overlay ").nth(1).and_then(|t| t.split(", each run").next());
+    let overlays = overlays.expect("the help names the overlays").replace(" and ", ", ");
+    let listed: Vec<&str> = overlays.split(", ").collect();
+    assert_eq!(listed, all.iter().filter(|f| f.overlays_runs()).map(|f| f.name()).collect::<Vec<_>>());
 }

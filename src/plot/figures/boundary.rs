@@ -5,11 +5,23 @@ use super::super::options::FigureOptions;
 use super::super::runs::Run;
 use super::super::style::{category, finite_range, model_dash, LegendEntry, LineFigure, Panel, Scene, Series};
 use super::super::PlotError;
-use super::common::{e_f, StressUnits};
+use super::common::{e_f, single, StressUnits};
+use super::{one, Figure, Scenes};
+
+/// The total stress at the muscle end against time (the reaction under displacement control).
+pub(super) fn reaction(fig: Figure, runs: &mut [Run], o: &FigureOptions) -> Scenes {
+    Ok(one(fig, boundary_curves(single(runs)?, o, "t", "Total stress at the muscle end", "t")?))
+}
+
+/// The total stress against the extension: the loop an experiment shows.
+pub(super) fn stress_extension(fig: Figure, runs: &mut [Run], o: &FigureOptions) -> Scenes {
+    let title = "Total stress against extension";
+    Ok(one(fig, boundary_curves(single(runs)?, o, "extension", title, "extension u = -U(0, t)")?))
+}
 
 /// s_total from `<model>_boundary.csv` against one of its columns, a line per model (FIB solid, NH
 /// dashed): the reaction against time, or the stress-extension loop.
-pub(super) fn boundary_curves(
+fn boundary_curves(
     run: &mut Run,
     o: &FigureOptions,
     x_column: &str,

@@ -1,12 +1,30 @@
 //! Heat maps of a field over (Z, t), one panel per run (paper figure 7b; the broken fibril fraction).
 
-use super::super::data::{Columns, ModelFiles};
+use super::super::data::{Columns, ModelFiles, Survey};
 use super::super::options::FigureOptions;
 use super::super::runs::Run;
 use super::super::style::{finite_range, HeatFigure, HeatPanel, Scene};
-use super::super::{Figure, PlotError};
+use super::super::PlotError;
 use super::common::{block_times, interp, load_text};
+use super::{Figure, Scenes};
 
+/// What a heat map shows: a field of `<model>_fields.csv` over (Z, t).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct HeatMap {
+    /// The field (a column of the fields file), also the colour bar's label.
+    pub field: &'static str,
+    /// The panel title's words before the model's name.
+    pub title: &'static str,
+    /// The colour bar's range; `None`: from 0 to the largest value.
+    pub range: Option<(f64, f64)>,
+}
+
+/// Whether some model's fields file has the heat map's field.
+pub(super) fn available(fig: Figure, survey: &Survey) -> bool {
+    fig.spec().heat_map.is_some_and(|h| !survey.heatmap_models(h.field).is_empty())
+}
+
+/// Values of a field on the (t, Z) grid of the fields file, sampled between its points.
 #[derive(Debug, Clone)]
 pub(crate) struct GridSampler {
     times: Vec<f64>,
@@ -67,12 +85,8 @@ fn field_sampler(
 /// Paper figure 7b, and the broken fraction of fibril breaking: a heat map of the figure's field over
 /// (Z, t) per model, one panel per run side by side. R_c's colour bar spans [0, 1]; the broken
 /// fraction's spans 0 to its largest value (a few per cent may break).
-pub(super) fn heatmaps(fig: Figure, runs: &mut [Run], o: &FigureOptions) -> Result<Vec<(String, Scene)>, PlotError> {
-    let field = fig.heatmap_field();
-    let what = match fig {
-        Figure::RcHeatmap => "Fraction of taut fibrils R_c(Z, t)",
-        _ => "Broken fibril fraction (Z, t)",
-    };
+pub(super) fn heat_maps(fig: Figure, runs: &mut [Run], o: &FigureOptions) -> Scenes {
+    let Some(HeatMap { field, title: what, range }) = fig.spec().heat_map else { return Ok(Vec::new()) };
     let mut keys: Vec<(String, String)> = Vec::new();
     for run in runs.iter() {
         for m in run.survey.heatmap_models(field) {
@@ -100,12 +114,9 @@ pub(super) fn heatmaps(fig: Figure, runs: &mut [Run], o: &FigureOptions) -> Resu
             };
             panels.push(HeatPanel { title, x_range, y_range, sampler });
         }
-        let default_range = match fig {
-            Figure::RcHeatmap => (0.0, 1.0),
-            _ => (0.0, if top > 0.0 { top } else { 1.0 }),
-        };
+        let default_range = range.unwrap_or((0.0, if top > 0.0 { top } else { 1.0 }));
         out.push((
-            format!("{}_{key}", fig.name().replace('-', "_")),
+            format!("{}_{key}", fig.stem()),
             Scene::Heat(HeatFigure {
                 panels,
                 x_label: "t".to_string(),

@@ -7,7 +7,8 @@ use super::super::style::{
     category, finite_range, lighter, model_dash, Dash, LegendEntry, LineFigure, Panel, Scene, Series,
 };
 use super::super::PlotError;
-use super::common::{e_f, interp, panel_title, StressUnits, GUIDE, INK};
+use super::common::{e_f, interp, panel_title, single, StressUnits, GUIDE, INK};
+use super::{one, Figure, Scenes};
 use plotters::style::RGBColor;
 
 /// The paper's pink for the odd fibril fraction (figure 2, c_f = 0.85).
@@ -84,9 +85,19 @@ fn law_colours(curves: &[LawCurve]) -> Vec<RGBColor> {
         .collect()
 }
 
+/// Paper figure 4b: the stiffness ds'/dphi of each law set against phi.
+pub(super) fn diffusivity(fig: Figure, runs: &mut [Run], o: &FigureOptions) -> Scenes {
+    Ok(one(fig, laws(single(runs)?, o, false)?))
+}
+
+/// Paper figure 2: the effective stress s' of each law set against phi.
+pub(super) fn stress_laws(fig: Figure, runs: &mut [Run], o: &FigureOptions) -> Scenes {
+    Ok(one(fig, laws(single(runs)?, o, true)?))
+}
+
 /// Paper figures 2 and 4b: s' (or ds'/dphi) against phi per law set, phi_c = sec theta_0 - 1 marked
 /// in a lighter shade of the curve's colour (once per distinct value); `panels` groups the sets.
-pub(super) fn laws(run: &mut Run, o: &FigureOptions, stress: bool) -> Result<Scene, PlotError> {
+fn laws(run: &mut Run, o: &FigureOptions, stress: bool) -> Result<Scene, PlotError> {
     let table = run.loader.laws()?;
     let curves = law_curves(&table, stress)?;
     let colours = law_colours(&curves);

@@ -6,7 +6,8 @@ use super::super::options::FigureOptions;
 use super::super::runs::Run;
 use super::super::style::{model_dash, ramp, short_number, Dash, LegendEntry, LineFigure, Panel, Scene, Series};
 use super::super::PlotError;
-use super::common::{block_times, field_text, ordered_fields, panel_title, StressUnits, COLS, INK};
+use super::common::{block_times, field_text, ordered_fields, panel_title, single, StressUnits, COLS, INK};
+use super::{Figure, Scenes};
 use std::rc::Rc;
 
 /// At most this many profile times, so lines stay distinguishable.
@@ -87,7 +88,9 @@ pub(crate) fn select_times(times: &[f64], t1: Option<f64>, max: usize) -> Vec<us
 const PAIRS: [(&str, &str, &str); 2] =
     [("s_f", "s_m", "stress: fibril s_f, NCM s_m"), ("e_f", "e_m", "strain: fibril e_f, NCM e_m")];
 
-pub(super) fn profiles(run: &mut Run, o: &FigureOptions) -> Result<Vec<(String, Scene)>, PlotError> {
+/// A figure per model, and one overlaying the models when there are several.
+pub(super) fn profiles(fig: Figure, runs: &mut [Run], o: &FigureOptions) -> Scenes {
+    let run = single(runs)?;
     let mut loaded: Vec<(&ModelFiles, Rc<Table>)> = Vec::new();
     for m in run.survey.profile_models() {
         if o.shows(&m.name) {
@@ -99,10 +102,10 @@ pub(super) fn profiles(run: &mut Run, o: &FigureOptions) -> Result<Vec<(String, 
     let mut out = Vec::new();
     for one in &loaded {
         let scene = profile_figure(std::slice::from_ref(one), t1, o, &units)?;
-        out.push((format!("{}_profiles", one.0.key), scene));
+        out.push((format!("{}_{}", one.0.key, fig.stem()), scene));
     }
     if loaded.len() >= 2 {
-        out.push(("profiles".to_string(), profile_figure(&loaded, t1, o, &units)?));
+        out.push((fig.stem(), profile_figure(&loaded, t1, o, &units)?));
     }
     Ok(out)
 }

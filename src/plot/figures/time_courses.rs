@@ -9,7 +9,10 @@ use super::super::style::{
     Series,
 };
 use super::super::PlotError;
-use super::common::{e_f, field_text, load_text, ordered_fields, panel_title, StressUnits, COLS, GUIDE, INK, Z_TOL};
+use super::common::{
+    e_f, field_text, load_text, ordered_fields, panel_title, single, StressUnits, COLS, GUIDE, INK, Z_TOL,
+};
+use super::{one, Figure, Scenes};
 use plotters::style::RGBColor;
 use std::rc::Rc;
 
@@ -30,7 +33,8 @@ fn probe_lines(table: &Table, field: &str, zs: &[f64], o: &FigureOptions) -> Res
     Ok(lines)
 }
 
-pub(super) fn probes(run: &mut Run, o: &FigureOptions) -> Result<Scene, PlotError> {
+pub(super) fn probes(fig: Figure, runs: &mut [Run], o: &FigureOptions) -> Scenes {
+    let run = single(runs)?;
     let mut loaded: Vec<(&ModelFiles, Rc<Table>)> = Vec::new();
     for m in run.survey.probe_models() {
         if o.shows(&m.name) {
@@ -88,7 +92,7 @@ pub(super) fn probes(run: &mut Run, o: &FigureOptions) -> Result<Scene, PlotErro
         legend.push(LegendEntry::line(GUIDE, Dash::Solid, "loading f(t)"));
         legend.push(LegendEntry::line(GUIDE, Dash::Dotted, "unloading f_ss − f(t − t1)"));
     }
-    Ok(Scene::Lines(LineFigure { panels, legend, cols: COLS }))
+    Ok(one(fig, Scene::Lines(LineFigure { panels, legend, cols: COLS })))
 }
 
 /// Paper figure 6a's inset: one model's loading curves f(t) over [0, t1], and with `mirror` its
@@ -160,7 +164,7 @@ fn line_label(run: &Run, model: &str, models: usize) -> String {
 
 /// Paper figures 4a, 6b and 7c: at Z = 1 (or the `Z` option's first position), the relative porosity
 /// phi/phi_ss; with several runs also phi itself (they differ in phi_ss), and R_c where recorded.
-pub(super) fn relative_porosity(runs: &mut [Run], o: &FigureOptions) -> Result<Scene, PlotError> {
+pub(super) fn relative_porosity(fig: Figure, runs: &mut [Run], o: &FigureOptions) -> Scenes {
     let target = o.z.as_ref().and_then(|z| z.first().copied()).unwrap_or(1.0);
     let nruns = runs.len();
     let (mut abs, mut rel, mut rc) = (Vec::new(), Vec::new(), Vec::new());
@@ -244,7 +248,7 @@ pub(super) fn relative_porosity(runs: &mut [Run], o: &FigureOptions) -> Result<S
         p.title = format!("Porosity at {at} relative to steady state");
     }
     let cols = panels.len();
-    Ok(Scene::Lines(LineFigure { panels, legend, cols }))
+    Ok(one(fig, Scene::Lines(LineFigure { panels, legend, cols })))
 }
 
 /// Loading (solid) and unloading (dashed) pieces of a run's averages, normalised (paper figure 7a).
@@ -294,7 +298,7 @@ fn hysteresis_lines(
 }
 
 /// Normalised average stress against strain; several runs get a panel per model, a line per run.
-pub(super) fn hysteresis(runs: &mut [Run], o: &FigureOptions) -> Result<Scene, PlotError> {
+pub(super) fn hysteresis(fig: Figure, runs: &mut [Run], o: &FigureOptions) -> Scenes {
     let nruns = runs.len();
     // (model name, series), one entry per panel.
     let mut panels: Vec<(String, Vec<Series>)> = Vec::new();
@@ -347,5 +351,5 @@ pub(super) fn hysteresis(runs: &mut [Run], o: &FigureOptions) -> Result<Scene, P
         })
         .collect::<Vec<_>>();
     let cols = panels.len().max(1);
-    Ok(Scene::Lines(LineFigure { panels, legend, cols }))
+    Ok(one(fig, Scene::Lines(LineFigure { panels, legend, cols })))
 }
