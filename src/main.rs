@@ -72,13 +72,9 @@ against Debian's SUNDIALS and against SUNDIALS built -O3 from the sundials-sys c
     )]
     Bench(BenchArgs),
     /// Draw the paper's figures from the CSVs in an output folder into DIR/figures/, or overlay several runs.
-    #[command(after_help = "Example:\n  tendon plot out/fig7_three_loads_s0.25 --format svg\n  \
+    #[command(after_help = format!("Example:\n  tendon plot out/fig7_three_loads_s0.25 --format svg\n  \
 tendon plot out/fig7_three_loads --format svg   (a sweep folder kept with --keep all)\n  \
-tendon plot out/a out/b --out out/a_and_b\n\n\
-Figures: profiles, probes, relative-porosity, diffusivity, stress-laws, hysteresis, rc-heatmap,\n\
-broken-heatmap, reaction, stress-extension. Several runs overlay relative-porosity, hysteresis and the\n\
-heat maps, each run named by what differs in its run.json (s* = 0.0025 E_f). The [plot] options of the\n\
-scenario in run.json apply; on a sweep folder, those of the sweep file's [plot] if it has one.")]
+tendon plot out/a out/b --out out/a_and_b\n\n{}", tendon::plot::figures_help()))]
     Plot(PlotArgs),
     /// Tabulate the stress laws of a scenario's [laws] section into laws.csv.
     #[command(after_help = "Example:\n  tendon laws scenarios/fig2_stress_laws_nu03.toml")]
