@@ -1,7 +1,7 @@
 //! Convergence studies over meshes and tolerances, and reference runs that state their own accuracy:
 //! Richardson extrapolation with the observed order from four meshes, each point's error bar from the
 //! difference of two extrapolations and the time errors of an rtol pair ([`extrapolate`],
-//! [`reference`]).
+//! [`reference`](fn@reference)).
 
 use super::compare::{self, CompareOptions};
 use super::consolidation::consolidation_phi;
@@ -212,11 +212,11 @@ const REDUCTION: f64 = 1.5;
 /// Richardson with the observed ratio r = (u_{k-1} - u_{k-2}) / (u_k - u_{k-1}) of successive
 /// differences: E = u_k + (u_k - u_{k-1}) / (r - 1), from the three coarser meshes (E_a) and the
 /// three finer (E_b). The one assumption: each refinement shrinks the error at least by
-/// q = [`REDUCTION`], of the extrapolations (|e_a| >= q |e_b|) as of the meshes. Then
+/// q = `REDUCTION`, of the extrapolations (|e_a| >= q |e_b|) as of the meshes. Then
 /// |E_a - E_b| >= (q - 1) |e_b| less the time errors' share: with time errors up to tau on every mesh
 /// E moves by at most S(r) tau, S(r) = 1 + 4 r / (r - 1)^2 (the sum of |dE/du_i|), so the bar is
 /// (|E_a - E_b| + (S(r_a) + S(r_b)) tau) / (q - 1) + S(r_b) tau. Without extrapolation (a ratio
-/// outside [`RATIOS`]) the finest value is kept with the bar (|u_N - u_{N/2}| + 2 tau) / (q - 1) + tau,
+/// outside `RATIOS`) the finest value is kept with the bar (|u_N - u_{N/2}| + 2 tau) / (q - 1) + tau,
 /// by the same argument. Of the two, the smaller bar is taken.
 pub fn extrapolate(u: [f64; 4], tau: f64) -> PointEstimate {
     let d = [u[1] - u[0], u[2] - u[1], u[3] - u[2]];

@@ -67,7 +67,7 @@ impl std::fmt::Display for PhaseCounts {
 }
 
 /// A reference: profiles at cell centres at the end of every load phase, and R_c(1) at the final
-/// time, of one mesh at a very tight tolerance ([`reference`]) or of the continuum ([`continuum`]).
+/// time, of one mesh at a very tight tolerance ([`reference`](fn@reference)) or of the continuum ([`continuum`]).
 #[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct Reference {
     pub cells: usize,

@@ -4,7 +4,7 @@
 use super::{CompareError, KeyedTable, KEY_MATCH_REL, TIME_COLUMN, Z_COLUMN};
 
 /// The other table's `column` evaluated at the points (t, Z) by the same interpolation as
-/// [`compare_tables`]; `None` where a point lies outside the other table's range.
+/// `compare_tables`; `None` where a point lies outside the other table's range.
 pub fn resample(
     other: &KeyedTable,
     t: &[f64],

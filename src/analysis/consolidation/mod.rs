@@ -20,7 +20,7 @@ use std::f64::consts::{FRAC_2_SQRT_PI, PI};
 /// Dimensionless time `D t` below which the image series is used.
 ///
 /// At `D t = 1/pi` both forms need the same few terms for a tail below
-/// [`TAIL_TOL`]: the images decay like `exp(-k^2 / (D t))`, about 4 terms,
+/// `TAIL_TOL`: the images decay like `exp(-k^2 / (D t))`, about 4 terms,
 /// and the modes like `exp(-((2n+1) pi / 2)^2 D t)`, about 4 modes. There
 /// `phi(1, t)/phi_star` is about 0.42, so neither form loses accuracy to
 /// cancellation: `phi` is not small for the modes, and `1 - phi` is not small
