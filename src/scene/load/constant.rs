@@ -3,7 +3,7 @@
 use super::{Kind, KindReader, LoadKind, LoadPiece, Phase};
 use serde_json::{json, Value};
 
-pub(super) const KIND: Kind = Kind { name: "constant", keys: &["s_star", "t_end"], parse };
+pub(super) const KIND: Kind = Kind { name: "constant", keys: super::fields_of::<Raw>, parse };
 
 #[derive(serde::Deserialize)]
 struct Raw {

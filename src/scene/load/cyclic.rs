@@ -4,10 +4,10 @@
 use super::{Control, Kind, KindReader, LoadKind, LoadPiece, Phase};
 use serde_json::{json, Value};
 
-const KEYS: &[&str] = &["amplitude", "omega", "t_end"];
-pub(super) const KIND: Kind = Kind { name: "cyclic", keys: KEYS, parse: |r| parse(r, Control::Stress) };
+pub(super) const KIND: Kind =
+    Kind { name: "cyclic", keys: super::fields_of::<Raw>, parse: |r| parse(r, Control::Stress) };
 pub(super) const DISPLACEMENT_KIND: Kind =
-    Kind { name: "cyclic-displacement", keys: KEYS, parse: |r| parse(r, Control::Displacement) };
+    Kind { name: "cyclic-displacement", keys: super::fields_of::<Raw>, parse: |r| parse(r, Control::Displacement) };
 
 #[derive(serde::Deserialize)]
 struct Raw {

@@ -4,7 +4,7 @@
 use super::{Kind, KindReader, LoadKind, LoadPiece, Phase};
 use serde_json::{json, Value};
 
-pub(super) const KIND: Kind = Kind { name: "load-unload", keys: &["s_star", "t1", "t2"], parse };
+pub(super) const KIND: Kind = Kind { name: "load-unload", keys: super::fields_of::<Raw>, parse };
 
 #[derive(serde::Deserialize)]
 struct Raw {

@@ -41,8 +41,38 @@ pub trait LoadKind: std::fmt::Debug + Send + Sync {
 /// One row of the registry: a kind's scenario name, the `[load]` keys it takes, and its parser.
 pub struct Kind {
     pub name: &'static str,
-    pub keys: &'static [&'static str],
+    /// The keys the kind reads: the fields of its raw struct, where they are written once.
+    pub keys: fn() -> &'static [&'static str],
     parse: fn(&KindReader) -> Result<Arc<dyn LoadKind>, SceneError>,
+}
+
+/// The field names of a struct's derived `Deserialize`, which hands them to `deserialize_struct`:
+/// asked of a probe that records them and reads nothing.
+pub(crate) fn fields_of<T: DeserializeOwned>() -> &'static [&'static str] {
+    use serde::de::{Error, Visitor};
+    struct Probe<'a>(&'a mut &'static [&'static str]);
+    impl<'de> serde::Deserializer<'de> for Probe<'_> {
+        type Error = serde::de::value::Error;
+        fn deserialize_any<V: Visitor<'de>>(self, _: V) -> Result<V::Value, Self::Error> {
+            Err(Error::custom("not a struct"))
+        }
+        fn deserialize_struct<V: Visitor<'de>>(
+            self,
+            _: &'static str,
+            fields: &'static [&'static str],
+            _: V,
+        ) -> Result<V::Value, Self::Error> {
+            *self.0 = fields;
+            Err(Error::custom("fields read"))
+        }
+        serde::forward_to_deserialize_any! {
+            bool i8 i16 i32 i64 i128 u8 u16 u32 u64 u128 f32 f64 char str string bytes byte_buf option
+            unit unit_struct newtype_struct seq tuple tuple_struct map enum identifier ignored_any
+        }
+    }
+    let mut fields: &'static [&'static str] = &[];
+    let _ = T::deserialize(Probe(&mut fields));
+    fields
 }
 
 /// Every load kind, in the order the scenario documentation lists them.
@@ -130,10 +160,11 @@ pub(super) fn parse(checker: &Checker, raw: &RawLoad, e_f: f64) -> Result<LoadHi
     };
     let table = &raw.keys;
     // Keys that belong to other kinds are mistakes: say so rather than ignore them.
-    if let Some(name) = table.keys().find(|k| !row.keys.contains(&k.as_str())) {
+    let keys = (row.keys)();
+    if let Some(name) = table.keys().find(|k| !keys.contains(&k.as_str())) {
         return Err(checker.err(
             &format!("[load] {name}"),
-            format!("not used by load kind \"{kind}\" (which takes {})", row.keys.join(", ")),
+            format!("not used by load kind \"{kind}\" (which takes {})", keys.join(", ")),
         ));
     }
     let reader = KindReader { checker, kind: row.name, table, e_f };
@@ -425,6 +456,25 @@ impl Phase {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A kind's keys are its raw struct's fields, renamed ones by their scenario names; each kind
+    /// reads at least one.
+    #[test]
+    fn the_keys_of_a_kind_are_its_raw_fields() {
+        #[derive(serde::Deserialize)]
+        #[allow(dead_code)]
+        struct Raw {
+            a: Option<f64>,
+            #[serde(rename = "t_end")]
+            end: f64,
+        }
+        assert_eq!(fields_of::<Raw>(), ["a", "t_end"]);
+        assert_eq!(fields_of::<f64>(), [] as [&str; 0], "not a struct: no fields");
+        for kind in KINDS {
+            assert!(!(kind.keys)().is_empty(), "{}", kind.name);
+        }
+        assert_eq!((KINDS[1].keys)(), ["s_star", "t1", "t2"], "load-unload");
+    }
 
     /// The load of a `[load]` section given as TOML text.
     pub(super) fn load(text: &str) -> Result<LoadHistory, SceneError> {

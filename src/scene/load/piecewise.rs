@@ -4,7 +4,7 @@ use super::{piecewise_phases, Control, Kind, KindReader, LoadKind, Phase};
 use crate::scene::SceneError;
 use serde_json::{json, Value};
 
-pub(super) const KIND: Kind = Kind { name: "piecewise", keys: &["points"], parse };
+pub(super) const KIND: Kind = Kind { name: "piecewise", keys: super::fields_of::<Raw>, parse };
 
 #[derive(serde::Deserialize)]
 pub(super) struct Raw {

@@ -5,7 +5,7 @@ use super::piecewise::{points, Raw};
 use super::{piecewise_phases, Control, Kind, KindReader, LoadKind, Phase};
 use serde_json::{json, Value};
 
-pub(super) const KIND: Kind = Kind { name: "piecewise-displacement", keys: &["points"], parse };
+pub(super) const KIND: Kind = Kind { name: "piecewise-displacement", keys: super::fields_of::<Raw>, parse };
 
 /// Linear interpolation of (t, u) points from (0, 0), times strictly increasing.
 #[derive(Debug)]

@@ -6,7 +6,7 @@ use crate::scene::raw::Checker;
 use crate::scene::SceneError;
 use serde_json::{json, Value};
 
-pub(super) const KIND: Kind = Kind { name: "protocol", keys: &["phases"], parse };
+pub(super) const KIND: Kind = Kind { name: "protocol", keys: super::fields_of::<Raw>, parse };
 
 #[derive(serde::Deserialize)]
 struct Raw {

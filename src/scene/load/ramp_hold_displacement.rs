@@ -4,8 +4,7 @@
 use super::{piecewise_phases, Control, Kind, KindReader, LoadKind, Phase};
 use serde_json::{json, Value};
 
-pub(super) const KIND: Kind =
-    Kind { name: "ramp-hold-displacement", keys: &["extension", "ramp_time", "t_end"], parse };
+pub(super) const KIND: Kind = Kind { name: "ramp-hold-displacement", keys: super::fields_of::<Raw>, parse };
 
 #[derive(serde::Deserialize)]
 struct Raw {
