@@ -31,7 +31,7 @@ mod history;
 
 pub use history::History;
 
-use crate::physics::{invert_stress, NoPreimage, Permeability, StressLaw};
+use crate::physics::{invert_stress, root, NoPreimage, Permeability, StressLaw};
 use crate::sundials::{MatrixSink, Pattern};
 use std::sync::Arc;
 
@@ -337,7 +337,7 @@ impl FiniteVolume {
     }
 
     /// phi_b with m(phi_b) (s'(phi_b) - s0) = q h/2: bracketing outward from G = 0 while the face
-    /// flux keeps growing, then Newton safeguarded by bisection to round-off.
+    /// flux keeps growing, then Newton safeguarded by bisection to round-off ([`root`]).
     fn solve_face_flux(&self, q: f64, phi_0: f64, s0: f64) -> Result<f64, BoundaryError> {
         let target = 0.5 * q * self.h;
         // g(p) = G(p) - target with G'(p) = dm (s - s0) + m ds.
@@ -409,29 +409,9 @@ impl FiniteVolume {
                 return Err(BoundaryError::Infeasible { inflow: q, limit: 2.0 * best / self.h, closest: inner });
             }
         };
-        let (mut lo, mut hi) = if inner < outer { (inner, outer) } else { (outer, inner) };
-        let mut p = 0.5 * (lo + hi);
-        for _ in 0..200 {
-            let (value, slope) = g(p);
-            if value == 0.0 {
-                return Ok(p);
-            }
-            // G increases on the bracket in either direction.
-            if value < 0.0 {
-                lo = p;
-            } else {
-                hi = p;
-            }
-            let newton = p - value / slope;
-            let next = if slope > 0.0 && newton > lo && newton < hi { newton } else { 0.5 * (lo + hi) };
-            if (next - p).abs() <= 4.0 * f64::EPSILON * p.abs().max(f64::MIN_POSITIVE)
-                || hi - lo <= 4.0 * f64::EPSILON * hi.abs().max(lo.abs())
-            {
-                return Ok(next);
-            }
-            p = next;
-        }
-        Ok(p)
+        // G increases on the bracket in either direction.
+        let (lo, hi) = if inner < outer { (inner, outer) } else { (outer, inner) };
+        Ok(root::newton_bisection(g, lo, hi).x)
     }
 
     /// The fluxes of the last evaluation, at faces 0..=N.

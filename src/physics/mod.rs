@@ -9,6 +9,7 @@ mod neo;
 mod neo_hookean;
 mod permeability;
 pub mod recruitment;
+pub mod root;
 mod stiffened;
 
 pub use fib::Fib;
@@ -163,30 +164,13 @@ pub fn invert_stress(law: &dyn StressLaw, s_star: f64) -> Result<f64, NoPreimage
 }
 
 /// The porosity in [lo, hi] with s'(phi) = s_star, given s'(lo) <= s_star <= s'(hi) and the law
-/// increasing on [lo, hi]: Newton safeguarded by bisection, to round-off.
-pub fn invert_stress_between(law: &dyn StressLaw, s_star: f64, mut lo: f64, mut hi: f64) -> f64 {
-    let mut phi = 0.5 * (lo + hi);
-    for _ in 0..200 {
+/// increasing on [lo, hi]: Newton safeguarded by bisection, to round-off ([`root`]).
+pub fn invert_stress_between(law: &dyn StressLaw, s_star: f64, lo: f64, hi: f64) -> f64 {
+    let residual = |phi: f64| {
         let (s, ds) = law.stress_and_slope(phi);
-        let r = s - s_star;
-        if r == 0.0 {
-            return phi;
-        }
-        if r < 0.0 {
-            lo = phi;
-        } else {
-            hi = phi;
-        }
-        let newton = phi - r / ds;
-        let next = if ds > 0.0 && newton > lo && newton < hi { newton } else { 0.5 * (lo + hi) };
-        if (next - phi).abs() <= 4.0 * f64::EPSILON * phi.abs().max(f64::MIN_POSITIVE)
-            || hi - lo <= 4.0 * f64::EPSILON * hi.abs()
-        {
-            return next;
-        }
-        phi = next;
-    }
-    phi
+        (s - s_star, ds)
+    };
+    root::newton_bisection(residual, lo, hi).x
 }
 
 /// The steady state under a constant load s*: the porosity of [`invert_stress`] on the law's

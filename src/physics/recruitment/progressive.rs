@@ -282,17 +282,9 @@ fn first_nonpositive(d: &dyn CriticalStretch, top: f64, slope: impl Fn(f64) -> f
         for m in 1..=4 {
             let x = q_previous + (q - q_previous) * m as f64 / 4.0;
             if x > previous && slope(x) <= 0.0 {
-                // Bisection to round-off between the last positive slope and this one.
-                let (mut lo, mut hi) = (previous, x);
-                while hi - lo > 4.0 * f64::EPSILON * hi {
-                    let mid = 0.5 * (lo + hi);
-                    if slope(mid) <= 0.0 {
-                        hi = mid;
-                    } else {
-                        lo = mid;
-                    }
-                }
-                return Some(hi);
+                // Bisection to round-off between the last positive slope and this one: the least
+                // point with -slope >= 0.
+                return Some(crate::physics::root::bisection(|x| -slope(x), previous, x).hi);
             }
             previous = previous.max(x);
         }
