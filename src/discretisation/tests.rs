@@ -66,7 +66,7 @@ fn heterogeneous(cells: usize) -> Vec<FiniteVolume> {
             nh(0.0),
             Permeability::Constant,
             Medium::new(cells, nh, table)
-                .with_common_law(Arc::new(NeoHookean::new(NeoHookeanCoefficients::new(0.6436, 0.3))), |z| linear(z)),
+                .with_common_law(Arc::new(NeoHookean::new(NeoHookeanCoefficients::new(0.6436, 0.3))), linear),
         ),
         FiniteVolume::heterogeneous(fib(0.0), kc, Medium::new(cells, fib, constant)),
     ]
