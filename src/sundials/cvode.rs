@@ -77,7 +77,7 @@ static API: Api = Api {
 };
 
 /// A CVODE integrator (BDF, Newton iteration with a direct linear solver); it dereferences to the
-/// [`Core`] it shares with IDA. Field order as in [`super::Ida`]: the core frees the memory first,
+/// `Core` it shares with IDA. Field order as in [`super::Ida`]: the core frees the memory first,
 /// the context drops last.
 pub struct Cvode<E: OdeEquations> {
     core: Core<Callbacks<E>>,
@@ -147,7 +147,7 @@ impl<E: OdeEquations> Cvode<E> {
         self.call("CVodeReInit", flag).map(drop)
     }
 
-    /// One internal step towards `t_out` (CV_ONE_STEP); the new state is in [`Self::y`].
+    /// One internal step towards `t_out` (CV_ONE_STEP); the new state is in `y`.
     pub fn step(&mut self, t_out: f64) -> Result<Step, Error> {
         let mut t = 0.0;
         // SAFETY: live memory; the output vector is ours and of the right size.

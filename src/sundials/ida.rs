@@ -79,7 +79,7 @@ static API: Api = Api {
     free: sys::IDAFree,
 };
 
-/// An IDA integrator; it dereferences to the [`Core`] it shares with CVODE (dense output, local
+/// An IDA integrator; it dereferences to the `Core` it shares with CVODE (dense output, local
 /// errors, counters, step bounds). Field order matters: the core frees the memory first, then its
 /// state vector and user data; then the solver, the other vectors and last the context.
 pub struct Ida<E: DaeEquations> {
@@ -178,7 +178,7 @@ impl<E: DaeEquations> Ida<E> {
         self.call("IDASetSuppressAlg", flag).map(drop)
     }
 
-    /// Take one internal step towards `t_out` (IDA_ONE_STEP); the new state is in [`Self::y`].
+    /// Take one internal step towards `t_out` (IDA_ONE_STEP); the new state is in `y`.
     pub fn step(&mut self, t_out: f64) -> Result<Step, Error> {
         let mut t = 0.0;
         // SAFETY: live memory; output vectors are ours and of the right size.

@@ -10,8 +10,8 @@
 //! and F(J) is the taut area fraction. Integrating by parts (F = 0 at lambda_c = 1),
 //! s_f = c_f [J H(b) + (J/b - 1) F(b)] and ds_f/dJ = c_f [H(b) + F(b)/b] with b = min(J, lambda_max)
 //! and H(b) = int_1^b F/lambda^2: every term is positive, so no digits cancel as J -> 1 (the forms
-//! in dF do: J G - F with G ~ F). H comes from [`quadrature`]. The paper's law (eq. 2.31) is the
-//! case F = (1 - lambda^-2)/sin^2 theta_0 of [`paper::Paper`].
+//! in dF do: J G - F with G ~ F). H comes from `quadrature`. The paper's law (eq. 2.31) is the
+//! case F = (1 - lambda^-2)/sin^2 theta_0 of `paper::Paper`.
 //!
 //! Crimped fibrils may carry a small load (`crimped_stiffness` kappa, a fraction of E_f): a fibril
 //! carries kappa (J - 1) while crimped and keeps the kappa (lambda_c - 1) it had at recruitment once
@@ -304,7 +304,7 @@ pub struct Fibrils {
     /// kappa, over E_f.
     pub crimped_stiffness: f64,
     pub broken: Option<Broken>,
-    /// eps_f of progressive breaking ([`progressive`]).
+    /// eps_f of progressive breaking (`progressive`).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub failure_strain: Option<FailureStrain>,
 }

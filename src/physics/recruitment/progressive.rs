@@ -75,7 +75,7 @@ pub enum Mode {
 }
 
 /// The FIB law of a general recruitment whose fibrils break at the failure strain eps_f, or at a
-/// failure strain of distribution G ([`distributed`]).
+/// failure strain of distribution G (`distributed`).
 #[derive(Debug)]
 pub struct Progressive {
     recruited: Recruited,

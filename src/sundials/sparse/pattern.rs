@@ -4,7 +4,7 @@ use faer::sparse::SymbolicSparseColMatRef;
 
 /// The positions of the structurally nonzero entries of an n x n matrix, column by column (CSC).
 ///
-/// Invariants, established by the constructors and relied on by [`SparseMut`] and the solver:
+/// Invariants, established by the constructors and relied on by `SparseMut` and the solver:
 /// - `col_ptrs.len() == n + 1`, `col_ptrs[0] == 0`, `col_ptrs` is non-decreasing and
 ///   `col_ptrs[n] == row_indices.len()`;
 /// - the rows of column j are `row_indices[col_ptrs[j]..col_ptrs[j + 1]]`, each `< n`, strictly
