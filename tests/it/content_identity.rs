@@ -154,3 +154,18 @@ fn every_scenario_value_changes_the_scene_identity() {
     // Most perturbations are valid scenes; a handful would mean the walk above lost its way.
     assert!(2 * checked > tried, "only {checked} of {tried} perturbed scenes were valid");
 }
+
+/// Shipped scenes keep their identity: the hashes run.json recorded for them before the library's
+/// layers were rearranged (written by that version's `tendon run`). A new key, law, default or
+/// output that changed every scene's identity would make every earlier result set look foreign.
+#[test]
+fn shipped_scenes_keep_their_identity() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
+    for (scene, recorded) in [
+        ("fig6b_load_unload_long.toml", "cc37dca177bf05b8"),
+        ("fig6a_load_unload.toml", "bdb3ad97b4f2d9ef"),
+        ("heterogeneous/permeability_damage_z0.5.toml", "e865d8d7db80ba64"),
+    ] {
+        assert_eq!(hash(&root.join(scene)).as_deref(), Some(recorded), "{scene}");
+    }
+}
