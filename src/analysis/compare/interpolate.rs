@@ -33,11 +33,13 @@ pub(super) struct OtherIndex {
     slices: Vec<TimeSlice>,
     has_z: bool,
     t_span: f64,
+    /// The smallest and largest `Z` over every time (0, 0 without `Z`).
+    z_range: (f64, f64),
 }
 
 impl OtherIndex {
-    /// Sort rows by `(t, Z)`; repeated `(t, Z)` rows (a restarted run writing
-    /// a time twice) keep the one written last.
+    /// Sort rows by `(t, Z)`; repeated `(t, Z)` rows keep the one written last
+    /// ([`super::compare_tables`] refuses them before; [`resample`] reads result tables).
     pub(super) fn new(table: &KeyedTable) -> OtherIndex {
         let t = table.key(TIME_COLUMN).unwrap_or(&[]);
         let z = table.key(Z_COLUMN);
@@ -67,7 +69,28 @@ impl OtherIndex {
             (Some(first), Some(last)) => last.t - first.t,
             _ => 0.0,
         };
-        OtherIndex { slices, has_z: z.is_some(), t_span }
+        let z_range = slices
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), s| (lo.min(s.z[0]), hi.max(s.z[s.z.len() - 1])));
+        OtherIndex { slices, has_z: z.is_some(), t_span, z_range }
+    }
+
+    /// Whether `(t, Z)` lies within the other table's overall `t` range and `Z` range (over all its
+    /// times): a point there without a [`OtherIndex::stencil`] falls in a gap, where the rows of
+    /// the bracketing times do not reach its `Z`.
+    pub(super) fn covers(&self, t: f64, z: Option<f64>) -> bool {
+        let (Some(first), Some(last)) = (self.slices.first(), self.slices.last()) else {
+            return false;
+        };
+        let within = |x: f64, lo: f64, hi: f64| {
+            let slack = KEY_MATCH_REL * lo.abs().max(hi.abs()).max(hi - lo);
+            x >= lo - slack && x <= hi + slack
+        };
+        within(t, first.t, last.t)
+            && match z {
+                Some(z) if self.has_z => within(z, self.z_range.0, self.z_range.1),
+                _ => true,
+            }
     }
 
     /// Rows and weights giving the other table's value at `(t, Z)`, or `None`

@@ -91,10 +91,14 @@ pub struct Comparison {
     pub columns: Vec<ColumnError>,
     /// Reference points at which the other file was evaluated.
     pub points: usize,
-    /// Reference points outside the other file's `t` or `Z` range.
+    /// Reference points not compared: outside the other file's `t` or `Z` range, or in its gaps.
     pub skipped: usize,
-    /// Reference times with skipped points, and how many points each, in time order.
+    /// Reference times with skipped points outside the other file's range, and how many points
+    /// each, in time order.
     pub missing_times: Vec<(f64, usize)>,
+    /// Skipped points inside the other file's `t` and `Z` range, where its rows at the bracketing
+    /// times do not reach their `Z`: per reference time, in time order.
+    pub in_gaps: Vec<Gap>,
     /// Quantities of the reference (or requested) that the other file lacks.
     pub missing_columns: Vec<String>,
     /// Compared columns, of either file, holding a value that is not finite.
@@ -103,6 +107,15 @@ pub struct Comparison {
     pub tol: Option<f64>,
     /// Whether missing points and quantities are allowed ([`CompareOptions::allow_partial`]).
     pub allow_partial: bool,
+}
+
+/// Reference points of one time that fall in a gap of the other file.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Gap {
+    pub t: f64,
+    /// The smallest and largest `Z` of those points.
+    pub z: (f64, f64),
+    pub points: usize,
 }
 
 /// The first value that is not finite in a compared column.
@@ -153,22 +166,50 @@ impl Comparison {
         /// Times listed before the rest are only counted.
         const SHOWN: usize = 8;
         let mut gaps = Vec::new();
-        if self.skipped > 0 {
+        let total = self.skipped + self.points;
+        let in_gaps: usize = self.in_gaps.iter().map(|g| g.points).sum();
+        let outside = self.skipped - in_gaps;
+        let points = |n: usize| format!("{n} point{}", if n == 1 { "" } else { "s" });
+        if outside > 0 {
             let mut times: Vec<String> = self
                 .missing_times
                 .iter()
                 .take(SHOWN)
-                .map(|&(t, n)| format!("{} ({n} point{})", report::general(t), if n == 1 { "" } else { "s" }))
+                .map(|&(t, n)| format!("{} ({})", report::general(t), points(n)))
                 .collect();
             if self.missing_times.len() > SHOWN {
                 times.push(format!("and {} more times", self.missing_times.len() - SHOWN));
             }
             gaps.push(format!(
                 "{} of {} reference points are missing from {} (outside its t or Z range): t = {}",
-                self.skipped,
-                self.skipped + self.points,
+                outside,
+                total,
                 self.other,
                 times.join(", ")
+            ));
+        }
+        if in_gaps > 0 {
+            let mut at: Vec<String> = self
+                .in_gaps
+                .iter()
+                .take(SHOWN)
+                .map(|g| {
+                    let z = if g.z.0 == g.z.1 {
+                        format!("Z = {}", report::general(g.z.0))
+                    } else {
+                        format!("Z in [{}, {}]", report::general(g.z.0), report::general(g.z.1))
+                    };
+                    format!("t = {}, {z} ({})", report::general(g.t), points(g.points))
+                })
+                .collect();
+            if self.in_gaps.len() > SHOWN {
+                at.push(format!("and {} more times", self.in_gaps.len() - SHOWN));
+            }
+            gaps.push(format!(
+                "{in_gaps} of {total} reference points fall in gaps of {} (inside its t and Z range, \
+                 but its rows at the nearest times do not reach that Z): {}",
+                self.other,
+                at.join("; ")
             ));
         }
         if !self.missing_columns.is_empty() {
@@ -227,6 +268,8 @@ pub enum CompareError {
     DuplicateColumn { column: String, file: String },
     /// A compared or key cell is not a number (keys must also be finite).
     NonNumeric { file: String, line: u64, column: String, value: String },
+    /// Two rows of a file at the same key (`t`, or `t` and `Z`): which one counts is not known.
+    DuplicateKey { file: String, first_line: u64, second_line: u64, t: f64, z: Option<f64> },
     /// One file has a `Z` column and the other does not.
     ZColumnMismatch { with_z: String, without_z: String },
     /// No quantity is present in both files.
@@ -260,6 +303,13 @@ impl fmt::Display for CompareError {
                 "{file}, line {line}, column `{column}`: `{value}` is not a {}",
                 if is_key(column) { "finite number" } else { "number" }
             ),
+            Self::DuplicateKey { file, first_line, second_line, t, z } => {
+                write!(f, "{file}, lines {first_line} and {second_line}: two rows at t = {t}")?;
+                if let Some(z) = z {
+                    write!(f, ", Z = {z}")?;
+                }
+                write!(f, " (each key may appear once: remove one of them)")
+            }
             Self::ZColumnMismatch { with_z, without_z } => write!(
                 f,
                 "{with_z} has a `{Z_COLUMN}` column but {without_z} does not: \
@@ -330,6 +380,9 @@ pub fn compare_tables(
         }
         _ => {}
     }
+    for table in [reference, other] {
+        table.unique_keys()?;
+    }
     let (names, missing_columns) = column_selection(reference, other, opts)?;
     let mut quantities = Vec::with_capacity(names.len());
     let mut non_finite = Vec::new();
@@ -344,10 +397,22 @@ pub fn compare_tables(
     let mut stats = vec![Accumulator::default(); names.len()];
     let (mut points, mut skipped) = (0, 0);
     let mut missing_times: Vec<(f64, usize)> = Vec::new();
+    let mut in_gaps: Vec<Gap> = Vec::new();
     for (row, &t) in reference_t.iter().enumerate() {
         let z = reference_z.map(|zs| zs[row]);
         let Some(stencil) = index.stencil(t, z) else {
             skipped += 1;
+            if index.covers(t, z) {
+                let z = z.unwrap_or(0.0);
+                match in_gaps.iter_mut().find(|gap| gap.t == t) {
+                    Some(gap) => {
+                        gap.z = (gap.z.0.min(z), gap.z.1.max(z));
+                        gap.points += 1;
+                    }
+                    None => in_gaps.push(Gap { t, z: (z, z), points: 1 }),
+                }
+                continue;
+            }
             match missing_times.iter_mut().find(|(time, _)| *time == t) {
                 Some((_, n)) => *n += 1,
                 None => missing_times.push((t, 1)),
@@ -380,6 +445,10 @@ pub fn compare_tables(
         missing_times: {
             missing_times.sort_by(|a, b| a.0.total_cmp(&b.0));
             missing_times
+        },
+        in_gaps: {
+            in_gaps.sort_by(|a, b| a.t.total_cmp(&b.t));
+            in_gaps
         },
         missing_columns,
         non_finite,

@@ -1,6 +1,6 @@
 //! The tables a comparison reads: [`Table`]s checked to be keyed by `t` (and `Z` if present).
 
-use super::{CompareError, NonFinite, TIME_COLUMN, Z_COLUMN};
+use super::{CompareError, NonFinite, KEY_MATCH_REL, TIME_COLUMN, Z_COLUMN};
 use crate::table::Table;
 use crate::table::{ColumnError, Empty, ReadError};
 use std::ops::Deref;
@@ -83,6 +83,60 @@ impl KeyedTable {
             value: values[row],
             count: values.iter().filter(|v| !v.is_finite()).count(),
         })
+    }
+
+    /// Refuse two rows at the same key (`t`, and `Z` when the table has it): keys that match as
+    /// the comparison matches them (within [`KEY_MATCH_REL`] of the larger key and the column's
+    /// span), so that no row silently hides another. The error names the first such pair.
+    pub(super) fn unique_keys(&self) -> Result<(), CompareError> {
+        let t = self.key(TIME_COLUMN).unwrap_or(&[]);
+        let z = self.key(Z_COLUMN);
+        let span = |v: &[f64]| {
+            let (lo, hi) = v.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &x| (lo.min(x), hi.max(x)));
+            if lo <= hi {
+                hi - lo
+            } else {
+                0.0
+            }
+        };
+        let same = |a: f64, b: f64, span: f64| (a - b).abs() <= KEY_MATCH_REL * a.abs().max(b.abs()).max(span);
+        let (t_span, z_span) = (span(t), z.map_or(0.0, span));
+        let mut order: Vec<usize> = (0..t.len()).collect();
+        order.sort_by(|&a, &b| t[a].total_cmp(&t[b]).then(a.cmp(&b)));
+        // Runs of matching times, each then checked for matching positions.
+        let mut start = 0;
+        let mut duplicate: Option<(usize, usize)> = None;
+        while start < order.len() {
+            let mut end = start + 1;
+            while end < order.len() && same(t[order[end - 1]], t[order[end]], t_span) {
+                end += 1;
+            }
+            let mut run = order[start..end].to_vec();
+            let pair = match z {
+                None => (run.len() > 1).then(|| (run[0], run[1])),
+                Some(z) => {
+                    run.sort_by(|&a, &b| z[a].total_cmp(&z[b]).then(a.cmp(&b)));
+                    run.windows(2).find(|w| same(z[w[0]], z[w[1]], z_span)).map(|w| (w[0], w[1]))
+                }
+            };
+            if let Some((a, b)) = pair {
+                let pair = (a.min(b), a.max(b));
+                if duplicate.is_none_or(|d| pair.1 < d.1) {
+                    duplicate = Some(pair);
+                }
+            }
+            start = end;
+        }
+        match duplicate {
+            None => Ok(()),
+            Some((first, second)) => Err(CompareError::DuplicateKey {
+                file: self.source().to_string(),
+                first_line: self.line(first),
+                second_line: self.line(second),
+                t: t[first],
+                z: z.map(|z| z[first]),
+            }),
+        }
     }
 
     /// Whether this is a fields/probe table (keyed by `t` and `Z`).

@@ -10,7 +10,14 @@ pub fn format_report(comparison: &Comparison) -> String {
         comparison.reference, comparison.other, comparison.points
     ));
     if comparison.skipped > 0 {
-        out.push_str(&format!("; {} skipped (outside the other file's t or Z range)", comparison.skipped));
+        let in_gaps: usize = comparison.in_gaps.iter().map(|g| g.points).sum();
+        let outside = comparison.skipped - in_gaps;
+        let why = match (outside, in_gaps) {
+            (_, 0) => "outside the other file's t or Z range".to_string(),
+            (0, _) => "in gaps of the other file".to_string(),
+            (outside, in_gaps) => format!("{outside} outside the other file's t or Z range, {in_gaps} in its gaps"),
+        };
+        out.push_str(&format!("; {} skipped ({why})", comparison.skipped));
     }
     out.push('\n');
     out.push_str("error = other - reference; max rel = max abs / max |reference|; RMS over the points\n\n");

@@ -285,12 +285,71 @@ fn nearly_equal_times_count_as_the_same_time() {
 }
 
 #[test]
-fn row_order_is_free_and_repeated_rows_keep_the_last() {
-    // Other is shuffled and writes t = 1 twice (a restart): the later wins.
-    let other = "t,Z,phi,stress\n1,1,9,9\n0,1,0.2,20\n1,0,0.3,30\n\
-        0,0,0.1,10\n1,1,0.4,40\n";
+fn row_order_is_free() {
+    let other = "t,Z,phi,stress\n0,1,0.2,20\n1,0,0.3,30\n0,0,0.1,10\n1,1,0.4,40\n";
     let result = compare_text(REFERENCE_CSV, other, &CompareOptions::default()).unwrap();
     assert_eq!(result.max_abs(), 0.0);
+}
+
+#[test]
+fn duplicate_keys_in_either_file_are_refused_with_both_lines() {
+    // The issue's reproducer: phi = 0.5 beside 1.8e-15 at the same (t, Z) passed at 1e-12, the
+    // last row winning.
+    let reference = "t,Z,phi\n0,0,0\n0,1,1.8e-15\n";
+    let doubled = "t,Z,phi\n0,0,0\n0,1,0.5\n0,1,1.8e-15\n";
+    let opts = CompareOptions { tol: Some(1e-12), ..Default::default() };
+    let error = compare_text(reference, doubled, &opts).unwrap_err();
+    assert_eq!(
+        error.to_string(),
+        "other.csv, lines 3 and 4: two rows at t = 0, Z = 1 (each key may appear once: remove one of them)"
+    );
+    let error = compare_text(doubled, reference, &opts).unwrap_err();
+    assert!(
+        matches!(&error, CompareError::DuplicateKey { file, first_line: 3, second_line: 4, .. } if file == "ref.csv")
+    );
+    // Without Z the key is t alone; rows apart in the file, and keys equal to the matching precision.
+    let error = compare_text("t,R_c\n0,1\n1,2\n", "t,R_c\n0,1\n1,2\n0.0,5\n", &opts).unwrap_err();
+    assert_eq!(
+        error.to_string(),
+        "other.csv, lines 2 and 4: two rows at t = 0 (each key may appear once: remove one of them)"
+    );
+    let near = format!("t,R_c\n0,1\n0.3,2\n{},5\n", 0.1 + 0.2);
+    assert!(matches!(compare_text("t,R_c\n0,1\n", &near, &opts), Err(CompareError::DuplicateKey { .. })));
+    // The same Z at other times, or the same time at other Z, is no duplicate.
+    assert!(compare_text(REFERENCE_CSV, REFERENCE_CSV, &opts).unwrap().passes());
+}
+
+#[test]
+fn a_time_between_two_output_times_is_interpolated_not_missing() {
+    // Other has t = 0, 1, 3 and the reference t = 2: interpolated between 1 and 3, by design.
+    let result = compare_text("t,R_c\n2,2\n", "t,R_c\n0,0\n1,1\n3,3\n", &CompareOptions::default()).unwrap();
+    assert_eq!((result.points, result.skipped), (1, 0));
+    assert_eq!(result.max_abs(), 0.0);
+}
+
+#[test]
+fn points_inside_the_other_range_that_it_does_not_reach_are_gaps() {
+    // Other's rows at t = 1 stop at Z = 0.5 though its other times reach Z = 1: the reference
+    // points (1, 1) and (0.5, 1) (bracketed by t = 1) lie inside its t and Z range, in a gap.
+    let reference = "t,Z,phi\n0,0,0\n0,1,1\n0.5,0.8,1\n0.5,1,1\n1,1,1\n2,1,1\n5,1,1\n";
+    let other = "t,Z,phi\n0,0,0\n0,1,1\n1,0,0\n1,0.5,0.5\n2,0,0\n2,1,1\n";
+    let result = compare_text(reference, other, &CompareOptions::default()).unwrap();
+    assert_eq!((result.points, result.skipped), (3, 4));
+    assert_eq!(result.missing_times, [(5.0, 1)]);
+    assert_eq!(result.in_gaps, [Gap { t: 0.5, z: (0.8, 1.0), points: 2 }, Gap { t: 1.0, z: (1.0, 1.0), points: 1 }]);
+    assert_eq!(
+        result.failures(),
+        [
+            "1 of 7 reference points are missing from other.csv (outside its t or Z range): t = 5 (1 point)",
+            "3 of 7 reference points fall in gaps of other.csv (inside its t and Z range, but its rows at \
+             the nearest times do not reach that Z): t = 0.5, Z in [0.8, 1] (2 points); t = 1, Z = 1 (1 point)"
+        ]
+    );
+    let report = format_report(&result);
+    assert!(report.contains("4 skipped (1 outside the other file's t or Z range, 3 in its gaps)"), "{report}");
+    // Gaps are missing points: allowed with the rest by a partial comparison.
+    let opts = CompareOptions { allow_partial: true, ..Default::default() };
+    assert!(compare_text(reference, other, &opts).unwrap().passes());
 }
 
 #[test]

@@ -43,11 +43,16 @@ pub fn scene(tag: &str, text: &str) -> Scene {
 /// is killed and the test fails (a hang fails rather than stalls CI). Its output is returned whatever
 /// its exit status.
 pub fn tendon_within(args: &[&str], limit: std::time::Duration) -> std::process::Output {
+    tendon_within_in(std::path::Path::new(env!("CARGO_MANIFEST_DIR")), args, limit)
+}
+
+/// [`tendon_within`], run from the folder `dir`.
+pub fn tendon_within_in(dir: &std::path::Path, args: &[&str], limit: std::time::Duration) -> std::process::Output {
     use std::io::Read;
     use std::process::Stdio;
     let mut child = tendon()
         .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .current_dir(dir)
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
