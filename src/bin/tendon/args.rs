@@ -146,16 +146,19 @@ pub struct SweepArgs {
     pub format: tendon::plot::Format,
 }
 
+// Numeric flags take `allow_hyphen_values`, not `allow_negative_numbers`: clap's test of a negative
+// number refuses a signed exponent (`-1e-6`), which then read as an unknown argument; the value now
+// reaches the flag's parser and validator, which name the flag.
 #[derive(Args)]
 pub struct SolverFlags {
     /// Number of cells (overrides [mesh] cells).
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_hyphen_values = true)]
     pub cells: Option<i64>,
     /// Relative tolerance (overrides [solver] rtol).
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_hyphen_values = true)]
     pub rtol: Option<f64>,
     /// Absolute tolerance (overrides [solver] atol).
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_hyphen_values = true)]
     pub atol: Option<f64>,
     /// Integrator: ida or cvode (overrides [solver] method).
     #[arg(long)]
@@ -212,7 +215,7 @@ pub struct CompareArgs {
     #[arg(long, value_delimiter = ',')]
     pub columns: Option<Vec<String>>,
     /// Fail (exit 1) when any column's max absolute error exceeds this.
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_hyphen_values = true)]
     pub tol: Option<f64>,
     /// List reference points and columns missing from OTHER without failing on them.
     #[arg(long)]
@@ -241,10 +244,10 @@ pub struct CrosscheckArgs {
     #[command(flatten)]
     pub solver: SolverFlags,
     /// Allowed difference as a multiple of rtol * max|value| + atol.
-    #[arg(long, default_value_t = 10.0, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = 10.0, allow_hyphen_values = true)]
     pub factor: f64,
     /// Allowed absolute difference (replaces the factor rule).
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_hyphen_values = true)]
     pub tol: Option<f64>,
 }
 
@@ -259,7 +262,7 @@ pub struct ConvergeArgs {
     #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
     pub rtol: Option<Vec<f64>>,
     /// Absolute tolerance (overrides [solver] atol).
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_hyphen_values = true)]
     pub atol: Option<f64>,
     /// Output folder for converge.csv (default out/<scenario file stem>/).
     #[arg(long)]
@@ -272,7 +275,7 @@ pub struct StressArgs {
     #[arg(default_value = "scenarios/stress")]
     pub dir: PathBuf,
     /// Cap every scene's mesh at this many cells (for a quicker pass).
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_hyphen_values = true)]
     pub max_cells: Option<i64>,
 }
 
@@ -288,10 +291,10 @@ pub struct BenchArgs {
     #[arg(long, value_delimiter = ',', default_value = "1e-4,1e-5,1e-6,1e-7,1e-8", allow_hyphen_values = true)]
     pub rtol: Vec<f64>,
     /// Repeats per configuration (the median time is reported).
-    #[arg(long, default_value_t = 3, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = 3, allow_hyphen_values = true)]
     pub repeat: i64,
     /// The error in R_c(1, t_end) at which times are compared.
-    #[arg(long, default_value_t = 1e-6, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = 1e-6, allow_hyphen_values = true)]
     pub target: f64,
     /// Skip the C and SciPy peers.
     #[arg(long)]
