@@ -1,5 +1,5 @@
 //! Hostile flag values on the command line: negative numbers reach their validators (and get their
-//! own one-line message), exit status 2.
+//! own one-line message), and a missing argument is named; exit status 2 for each.
 
 use crate::common::tendon_within;
 use std::time::Duration;
@@ -31,5 +31,20 @@ fn negative_numbers_reach_their_validators() {
         assert!(stderr.contains(expected), "{args:?}: {stderr}");
         let flag = args.iter().rev().nth(1).unwrap();
         assert!(stderr.contains(flag), "{args:?} does not name {flag}: {stderr}");
+    }
+}
+
+#[test]
+fn a_missing_argument_is_named() {
+    for (args, missing) in [
+        (&["run"][..], "<SCENARIO>"),
+        (&["laws"][..], "<SCENARIO>"),
+        (&["compare", "ref.csv"][..], "<OTHER>"),
+        (&["sweep"][..], "<SWEEP>"),
+    ] {
+        let (code, stderr) = refused(args);
+        assert_eq!(code, 2, "{args:?}: {stderr}");
+        assert_eq!(stderr.trim_end().lines().count(), 1, "{args:?}: {stderr}");
+        assert!(stderr.contains(missing), "{args:?} does not name {missing}: {stderr}");
     }
 }

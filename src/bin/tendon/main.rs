@@ -27,6 +27,19 @@ use clap::Parser;
 use common::{EXIT_INPUT, EXIT_OUTPUT};
 use std::process::ExitCode;
 
+/// The first line of a clap error; one ending in a colon ("the following required arguments were not
+/// provided:") takes the indented lines below it, so the missing argument is named.
+fn first_line(text: &str) -> String {
+    let mut lines = text.lines();
+    let first = lines.next().unwrap_or_default().trim_start_matches("error: ").trim_end();
+    if !first.ends_with(':') {
+        return first.to_string();
+    }
+    let listed: Vec<&str> =
+        lines.take_while(|l| l.starts_with(char::is_whitespace) && !l.trim().is_empty()).map(str::trim).collect();
+    format!("{first} {}", listed.join(", "))
+}
+
 fn main() -> ExitCode {
     // Panics are caught below and reported in one line; the default hook would print a backtrace hint.
     std::panic::set_hook(Box::new(|_| {}));
@@ -36,8 +49,7 @@ fn main() -> ExitCode {
         Err(e) => {
             // clap's own error in one line, with the status of every other bad input.
             let text = e.render().to_string();
-            let first = text.lines().next().unwrap_or_default().trim_start_matches("error: ");
-            eprintln!("tendon: {first} (see --help)");
+            eprintln!("tendon: {} (see --help)", first_line(&text));
             return ExitCode::from(EXIT_INPUT);
         }
     };
