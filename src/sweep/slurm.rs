@@ -75,17 +75,68 @@ pub struct ScriptOptions<'a> {
     pub name: &'a str,
 }
 
-/// Single-quote a path for the shell.
+/// `text` single-quoted for the shell: every byte arrives as it is (spaces, quotes, `$`, backticks,
+/// newlines), a single quote as `'\''`.
+pub fn shell_quoted(text: &str) -> String {
+    format!("'{}'", text.replace('\'', r"'\''"))
+}
+
 fn quoted(p: &Path) -> String {
-    format!("'{}'", p.display().to_string().replace('\'', r"'\''"))
+    shell_quoted(&p.display().to_string())
+}
+
+/// A path sbatch reads literally in an `#SBATCH` line: no whitespace, quotes, `%`, backslash or
+/// newline (sbatch splits and unquotes directives itself, and a newline would end the line).
+fn plain_for_directive(p: &Path) -> bool {
+    p.to_str().is_some_and(|s| s.chars().all(|c| c.is_ascii_alphanumeric() || "/._+,:@=-~".contains(c)))
+}
+
+/// A job name fit for an `#SBATCH` line: other characters become `_`.
+fn job_name(name: &str) -> String {
+    name.chars().map(|c| if c.is_ascii_alphanumeric() || "._-".contains(c) { c } else { '_' }).collect()
+}
+
+/// Check a SLURM time limit (`man sbatch`, `--time`): "minutes", "minutes:seconds",
+/// "hours:minutes:seconds", "days-hours", "days-hours:minutes" or "days-hours:minutes:seconds",
+/// each field digits.
+pub fn check_time(time: &str) -> Result<(), String> {
+    let digits = |f: &str| !f.is_empty() && f.len() <= 9 && f.bytes().all(|b| b.is_ascii_digit());
+    let ok = match time.split_once('-') {
+        Some((days, rest)) => digits(days) && (1..=3).contains(&rest.split(':').count()) && rest.split(':').all(digits),
+        None => (1..=3).contains(&time.split(':').count()) && time.split(':').all(digits),
+    };
+    if ok {
+        Ok(())
+    } else {
+        Err(format!(
+            "--time: \"{}\" is not allowed: give a SLURM time limit, minutes, minutes:seconds, \
+             hours:minutes:seconds, days-hours, days-hours:minutes or days-hours:minutes:seconds (e.g. 01:30:00)",
+            time.escape_debug()
+        ))
+    }
 }
 
 /// An `sbatch` script: an array of `array_size` tasks, each running its shard of the sweep into the
 /// output folder, the first also submitting the merge as a job that starts when the array has ended
-/// (however its tasks ended, so the merge reports what is missing).
+/// (however its tasks ended, so the merge reports what is missing). Every path is quoted for the
+/// shell; the tasks' log path goes in an `#SBATCH` line only when sbatch reads it literally, else
+/// each task sends its output there itself. `time` must have passed [`check_time`].
 pub fn sbatch_script(o: &ScriptOptions) -> String {
     let (exe, sweep, out) = (quoted(o.executable), quoted(o.sweep), quoted(o.out));
     let logs = o.out.join("slurm");
+    let name = job_name(o.name);
+    let (directive, redirect) = if plain_for_directive(&logs) {
+        (format!("#SBATCH --output={}/task-%A_%a.out\n", logs.display()), String::new())
+    } else {
+        (
+            String::new(),
+            "# The output folder's path cannot be written in an #SBATCH line: each task sends its output there.\n\
+             exec >>\"$OUT/slurm/task-${SLURM_ARRAY_JOB_ID}_${SLURM_ARRAY_TASK_ID}.out\" 2>&1\n"
+                .to_string(),
+        )
+    };
+    // sbatch reads `%` in --output as a pattern: `%%` is a literal one.
+    let merge_log = shell_quoted(&format!("{}/merge-%j.out", logs.display().to_string().replace('%', "%%")));
     format!(
         r#"#!/bin/bash
 # A tendon sweep as a SLURM job array: {name}, {array} shards.
@@ -94,25 +145,21 @@ pub fn sbatch_script(o: &ScriptOptions) -> String {
 #SBATCH --array=1-{array}
 #SBATCH --time={time}
 #SBATCH --cpus-per-task={cpus}
-#SBATCH --output={logs}/task-%A_%a.out
-set -euo pipefail
+{directive}set -euo pipefail
 TENDON={exe}
 SWEEP={sweep}
 OUT={out}
-# The first task queues the merge, to start once every task of this array has ended.
+{redirect}# The first task queues the merge, to start once every task of this array has ended.
 if [ "$SLURM_ARRAY_TASK_ID" = "$SLURM_ARRAY_TASK_MIN" ]; then
-  sbatch --job-name=tendon-{name}-merge --dependency=afterany:"$SLURM_ARRAY_JOB_ID" --time={time} \
-    --output={logs}/merge-%j.out --wrap "$(printf '%q ' "$TENDON" sweep merge "$OUT")"
+  sbatch --job-name=tendon-{name}-merge --dependency=afterany:"$SLURM_ARRAY_JOB_ID" --time={time}     --output={merge_log} --wrap "$(printf '%q ' "$TENDON" sweep merge "$OUT")"
 fi
 # The shard comes from SLURM_ARRAY_TASK_ID and SLURM_ARRAY_TASK_COUNT.
 exec "$TENDON" sweep "$SWEEP" --out "$OUT" --jobs "${{SLURM_CPUS_PER_TASK:-1}}"
 "#,
-        name = o.name,
         array = o.array_size,
         version = env!("CARGO_PKG_VERSION"),
         time = o.time,
         cpus = o.cpus_per_task,
-        logs = logs.display(),
     )
 }
 
@@ -140,6 +187,28 @@ mod tests {
         }
         assert!(owners.iter().all(|&o| o == 1), "{owners:?}");
         assert_eq!(sizes, vec![3, 3, 2, 2]);
+    }
+
+    #[test]
+    fn time_limits_follow_sbatch_formats() {
+        for good in ["0", "30", "30:00", "01:30:00", "2-0", "2-12", "2-12:30", "2-12:30:00"] {
+            assert_eq!(check_time(good), Ok(()), "{good}");
+        }
+        for bad in ["", "1h", "1:2:3:4", "-1", "1-", "1-2:3:4:5", "01:00:00\n#SBATCH --x", "1 0", "1:", "infinite"] {
+            let message = check_time(bad).unwrap_err();
+            assert!(message.starts_with("--time: ") && !message.contains('\n'), "{message}");
+        }
+    }
+
+    #[test]
+    fn quoted_strings_reach_bash_intact() {
+        let hostile = "a b 'c' \"d\" $HOME `id` $(id) \\ \n e\t%";
+        let out = std::process::Command::new("bash")
+            .args(["-c", &format!("printf '%s' {}", shell_quoted(hostile))])
+            .output()
+            .expect("bash runs");
+        assert_eq!(String::from_utf8_lossy(&out.stdout), hostile);
+        assert_eq!(job_name("lhs 1000\n#x"), "lhs_1000__x");
     }
 
     #[test]

@@ -24,6 +24,7 @@ mod plot;
 mod protocol;
 mod recruitment;
 mod result_sets;
+mod sbatch;
 mod scenario_props;
 mod slurm;
 mod sparse;

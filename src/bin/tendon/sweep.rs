@@ -11,6 +11,15 @@ pub fn sweep(args: SweepArgs) -> Result<(), Failure> {
         say!("merged {} of {} scenes into {}", report.rows.len(), report.scenes.len(), dir.join("sweep.csv").display());
         return sweep_outcome(&report, &absent);
     }
+    if args.sbatch {
+        if args.array_size == Some(0) {
+            return Err(Failure::input("--array-size: 0 is not allowed: give at least 1 array task"));
+        }
+        if args.cpus_per_task == 0 {
+            return Err(Failure::input("--cpus-per-task: 0 is not allowed: give at least 1 CPU per task"));
+        }
+        slurm::check_time(&args.time).map_err(Failure::input)?;
+    }
     let file = args.sweep.expect("clap requires the sweep file");
     let read_started = std::time::Instant::now();
     let plan = sw::read(&file).map_err(Failure::of)?;
