@@ -21,8 +21,9 @@ pub enum Command {
     #[command(
         after_help = "Example:\n  tendon compare out/ref/fib_probes.csv my_solver_probes.csv --columns phi,R_c --tol 1e-6\n\n\
 Fails (exit 1) when a column's max abs error exceeds --tol, when a compared value is NaN or inf in\n\
-either file, or when OTHER lacks reference points (times, Z outside its range) or columns of the\n\
-reference (unless --allow-partial: then they are listed only). Exit 2 when a file cannot be read."
+either file, or when OTHER lacks reference points (outside its t or Z range, or in its gaps) or\n\
+columns of the reference (unless --allow-partial: then they are listed only). Exit 2 when a file\n\
+cannot be read or has two rows at the same t (or t and Z)."
     )]
     Compare(CompareArgs),
     /// Solve a scene by every solver path (IDA/CVODE x band/sparse) and print how far apart they are.
