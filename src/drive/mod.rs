@@ -302,8 +302,16 @@ struct Walk {
 
 impl Walk {
     fn new(cells: usize, cancel: Cancel) -> Self {
-        let (inflow, throughput, carried) = (0.0, 0.0, Statistics::default());
-        Walk { next: 0, steps: 0, t_reached: 0.0, inflow, throughput, phi: vec![0.0; cells], carried, cancel }
+        Walk {
+            next: 0,
+            steps: 0,
+            t_reached: 0.0,
+            inflow: 0.0,
+            throughput: 0.0,
+            phi: vec![0.0; cells],
+            carried: Statistics::default(),
+            cancel,
+        }
     }
 }
 

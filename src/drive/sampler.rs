@@ -152,28 +152,11 @@ impl Sampler {
         let in_mode = self.fv.history().map(|h| h.point_law(point));
         let law = in_mode.as_ref().map_or(at.law.as_ref(), |l| l as &dyn StressLaw);
         let p = &at.parameters;
-        // Both matches are exhaustive, so that a new quantity cannot compile without its evaluation.
-        // The arms that cannot be reached give NaN, a visible gap, never another quantity's value.
-        let fibril = |c: &crate::physics::Components| match q {
-            Quantity::SF => c.s_f,
-            Quantity::SM => c.s_m,
-            Quantity::EF => c.e_f,
-            Quantity::EM => c.e_m,
-            Quantity::RC => c.r_c,
-            Quantity::TautArea => c.taut_area,
-            Quantity::Broken => c.broken,
-            Quantity::Intact => 1.0 - c.broken,
-            Quantity::Phi
-            | Quantity::Stress
-            | Quantity::U
-            | Quantity::P
-            | Quantity::Q
-            | Quantity::D
-            | Quantity::Stiffness
-            | Quantity::PermeabilityFactor
-            | Quantity::CF
-            | Quantity::Theta0 => f64::NAN,
-        };
+        // Exhaustive, so that a new quantity cannot compile without its evaluation. The fibril
+        // quantities of a law without fibrils, and U and Q (interpolated between the cells by
+        // `record`, never evaluated at a point), give NaN: a visible gap, never another's value.
+        let fibril =
+            |value: fn(&crate::physics::Components) -> f64| law.components(phi).as_ref().map_or(f64::NAN, value);
         match q {
             Quantity::Phi => phi,
             Quantity::Stress => law.stress(phi),
@@ -183,17 +166,15 @@ impl Sampler {
             Quantity::PermeabilityFactor => p.permeability_factor,
             Quantity::CF => p.c_f,
             Quantity::Theta0 => p.theta_0,
-            // Interpolated between the cells by `record`, never evaluated at a point.
             Quantity::U | Quantity::Q => f64::NAN,
-            // Only laws with fibrils have them: the scene leaves the columns out for the others.
-            Quantity::SF
-            | Quantity::SM
-            | Quantity::EF
-            | Quantity::EM
-            | Quantity::RC
-            | Quantity::TautArea
-            | Quantity::Broken
-            | Quantity::Intact => law.components(phi).as_ref().map_or(f64::NAN, fibril),
+            Quantity::SF => fibril(|c| c.s_f),
+            Quantity::SM => fibril(|c| c.s_m),
+            Quantity::EF => fibril(|c| c.e_f),
+            Quantity::EM => fibril(|c| c.e_m),
+            Quantity::RC => fibril(|c| c.r_c),
+            Quantity::TautArea => fibril(|c| c.taut_area),
+            Quantity::Broken => fibril(|c| c.broken),
+            Quantity::Intact => fibril(|c| 1.0 - c.broken),
         }
     }
 

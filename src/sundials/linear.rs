@@ -307,7 +307,8 @@ mod tests {
         for i in 0..n {
             for j in i.saturating_sub(1)..n.min(i + 2) {
                 if Some((i, j)) != skipped {
-                    entries.push((i, j, 1.0 + 7.0 * i as f64 + 0.3 * j as f64 - 2.0 * (i == j) as u8 as f64));
+                    let value = 1.0 + 7.0 * i as f64 + 0.3 * j as f64;
+                    entries.push((i, j, if i == j { -value } else { value }));
                 }
             }
         }

@@ -61,8 +61,10 @@ fn references(source: &str, path: &[String], known: &BTreeMap<String, usize>) ->
         while let Some(at) = rest.find("super::") {
             let preceded = rest[..at].chars().next_back().is_some_and(|c| c.is_alphanumeric() || c == '_');
             let chain = &rest[at..];
-            let supers =
-                chain.matches("super::").count().min(chain.split("super::").take_while(|s| s.is_empty()).count());
+            let mut supers = 0;
+            while chain["super::".len() * supers..].starts_with("super::") {
+                supers += 1;
+            }
             if !preceded && supers >= path.len() {
                 let after = &chain["super::".len() * supers..];
                 let name: String = after.chars().take_while(|c| c.is_alphanumeric() || *c == '_').collect();
