@@ -19,6 +19,7 @@ use std::time::{Duration, Instant};
 use tendon::scenario::Scenario;
 use tendon::scene::Overrides;
 
+mod commands;
 mod keys;
 
 const ROOT: &str = env!("CARGO_MANIFEST_DIR");
