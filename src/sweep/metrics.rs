@@ -127,14 +127,14 @@ pub fn parse(table: &Table, file: &str) -> Result<Vec<Metric>, SweepError> {
                 None => Err(err(format!("missing {k} ({what})"))),
             }
         };
-        let model =
-            match t.get("model") {
-                None => None,
-                Some(Value::String(s)) => Some(Model::parse(s).ok_or_else(|| {
-                    err(format!("model \"{s}\" is not allowed: must be \"FIB\", \"NH\" or \"linear\""))
-                })?),
-                Some(other) => return Err(err(format!("model = {other} is not allowed: must be a model's name"))),
-            };
+        let model = match t.get("model") {
+            None => None,
+            Some(Value::String(s)) => Some(
+                Model::parse(s)
+                    .ok_or_else(|| err(format!("model \"{s}\" is not allowed: must be {}", Model::choices())))?,
+            ),
+            Some(other) => return Err(err(format!("model = {other} is not allowed: must be a model's name"))),
+        };
         let allowed = |keys: &[&str]| -> Result<(), SweepError> {
             match t.keys().find(|k| !keys.contains(&k.as_str()) && k.as_str() != "model") {
                 Some(k) => Err(err(format!("unknown key {k}: this metric takes {}", keys.join(", ")))),
@@ -389,6 +389,19 @@ mod tests {
         let exact = 5f64.exp() - 2f64.exp();
         let error = (fine.iter().map(|&(t, w)| w * t.exp()).sum::<f64>() - exact).abs() / exact;
         assert!(error < 1e-13, "{error:e}");
+    }
+
+    #[test]
+    fn a_metric_takes_every_registered_model_and_names_them_all_when_refused() {
+        let table = |model: &str| -> Table {
+            format!("m = {{ field = \"phi\", Z = 1.0, t = 1.0, model = \"{model}\" }}").parse().unwrap()
+        };
+        for model in Model::all() {
+            assert!(parse(&table(model.name()), "s.toml").is_ok(), "{}", model.name());
+        }
+        let message = parse(&table("fib"), "s.toml").unwrap_err().message;
+        assert_eq!(message, format!("model \"fib\" is not allowed: must be {}", Model::choices()));
+        assert!(Model::all().all(|m| message.contains(&format!("\"{}\"", m.name()))), "{message}");
     }
 
     #[test]

@@ -37,8 +37,8 @@ FACTOR * (rtol * max|column| + atol), or --tol. Exit status 1 when a difference 
     /// output against the finest mesh, or against the exact solution when there is one.
     #[command(
         after_help = "Example:\n  tendon converge scenarios/fig6b_load_unload_long.toml --cells 50,100,200,400,800,1600 --rtol 1e-8\n\n\
-The exact solution (the consolidation series) is used for the linear law with constant permeability\n\
-under a constant load. Writes converge.csv into --out (default out/<stem>/)."
+The exact solution (the consolidation series) is used for the linear law with constant mobility\n\
+(permeability = \"constant-mobility\") under a constant load. Writes converge.csv into --out (default out/<stem>/)."
     )]
     Converge(ConvergeArgs),
     /// Run the stress suite (scenarios/stress/ by default) and print a pass/fail table of invariants.
