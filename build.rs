@@ -20,7 +20,7 @@ fn main() {
 
     let include = env::var("SUNDIALS_INCLUDE_DIR").unwrap_or_else(|_| "/usr/include".into());
     let include = PathBuf::from(include);
-    for header in ["ida/ida.h", "cvode/cvode.h", "sundials/sundials_config.h", "sunmatrix/sunmatrix_band.h"] {
+    for header in ["idas/idas.h", "cvodes/cvodes.h", "sundials/sundials_config.h", "sunmatrix/sunmatrix_band.h"] {
         if !include.join(header).exists() {
             fail(&format!("SUNDIALS header {} not found", include.join(header).display()));
         }

@@ -5,8 +5,8 @@
 
 #include <sundials/sundials_config.h>
 #include <sundials/sundials_version.h>
-#include <ida/ida.h>
-#include <cvode/cvode.h>
+#include <idas/idas.h>
+#include <cvodes/cvodes.h>
 
 int tendon_context_create(SUNContext *ctx) {
 #if SUNDIALS_VERSION_MAJOR >= 7

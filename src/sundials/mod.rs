@@ -2,6 +2,10 @@
 //! The only unsafe code of the crate: owned SUNDIALS objects (context, vectors, matrices, linear
 //! solvers, IDA and CVODE) with Rust closures as residuals, right-hand sides and Jacobians.
 //!
+//! IDA and CVODE are linked from IDAS and CVODES, their supersets with sensitivity analysis, which
+//! export the same functions (so a binary links one of each pair, never both); a run without
+//! sensitivities takes the same steps on either.
+//!
 //! Closures reach C through `user_data` trampolines that catch panics; every failing return flag
 //! becomes an [`Error`] naming the flag.
 
