@@ -23,27 +23,28 @@ impl From<f64> for MuscleEnd {
 }
 
 /// Why the muscle-end condition has no boundary value.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum BoundaryError {
     /// The law cannot reach the applied stress.
-    Unreachable(NoPreimage),
+    #[error("{0}")]
+    Unreachable(#[source] NoPreimage),
     /// Fluid cannot cross the muscle face at the prescribed rate: the face flux from cell 0 is at most
     /// `limit` in that direction (the mobility vanishes with the porosity, or the flux turns over).
     /// `closest` is the boundary value that comes nearest (where the face flux turns over).
+    #[error(
+        "the prescribed {} rate du/dt = {inflow:e} is infeasible: the permeability lets at most {:e} through the muscle face",
+        direction(*inflow),
+        limit.abs()
+    )]
     Infeasible { inflow: f64, limit: f64, closest: f64 },
 }
 
-impl std::fmt::Display for BoundaryError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            BoundaryError::Unreachable(e) => e.fmt(f),
-            BoundaryError::Infeasible { inflow, limit, .. } => write!(
-                f,
-                "the prescribed {} rate du/dt = {inflow:e} is infeasible: the permeability lets at most {:e} through the muscle face",
-                if *inflow < 0.0 { "shortening" } else { "extension" },
-                limit.abs()
-            ),
-        }
+/// The direction of a prescribed displacement rate, in words.
+fn direction(inflow: f64) -> &'static str {
+    if inflow < 0.0 {
+        "shortening"
+    } else {
+        "extension"
     }
 }
 

@@ -5,21 +5,33 @@ use crate::discretisation::BoundaryError;
 use crate::sundials::{Error, FlagKind};
 
 /// Why a run stopped before its end.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum Stop {
     /// SUNDIALS gave up.
-    Solver(Error),
+    #[error("{0}")]
+    Solver(#[from] Error),
     /// The run took `limit` internal steps without reaching its end (counted by the driver: in
     /// one-step mode SUNDIALS' own limit applies per call, i.e. never).
+    #[error("took the limit of {limit} internal steps ([solver] max_steps)")]
     StepLimit { limit: u64 },
     /// The run's [`super::Cancel`] handle was set (by `signal`) and the run stopped between steps.
+    #[error("stopped by {}", signal_name(*signal))]
     Interrupted { signal: i32 },
     /// The prescribed displacement rate cannot be delivered through the muscle face (at Z = 0).
-    Infeasible { t: f64, error: BoundaryError },
+    #[error("at t = {t}, Z = 0: {error}")]
+    Infeasible {
+        t: f64,
+        #[source]
+        error: BoundaryError,
+    },
     /// The porosity left the physical range (J <= 0 or zero porosity, phi <= -Phi_0) at Z.
+    #[error("at t = {t}, Z = {z}: phi = {phi:e} left the physical range phi > {floor} (zero porosity or J <= 0)")]
     OutOfRange { t: f64, z: f64, phi: f64, floor: f64 },
     /// Fibril breaking softened the loading envelope at Z (its slope reached zero): the diffusion
     /// problem is ill-posed from t on.
+    #[error(
+        "at t = {t}, Z = {z}: fibril breaking softens the tendon (the loading envelope's slope ds'/dJ reached zero): the problem is ill-posed from here on"
+    )]
     IllPosed { t: f64, z: f64 },
 }
 
@@ -60,40 +72,6 @@ impl FailureKind {
             FailureKind::TooMuchAccuracy => "rtol/atol are below what double precision can deliver: loosen them",
             FailureKind::Interrupted => "the run was stopped on request; run it again for the whole result",
             FailureKind::Solver => "see the SUNDIALS message; try looser tolerances or a different [solver] method",
-        }
-    }
-}
-
-impl From<Error> for Stop {
-    fn from(error: Error) -> Self {
-        Stop::Solver(error)
-    }
-}
-
-impl std::fmt::Display for Stop {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            Stop::Solver(e) => e.fmt(f),
-            Stop::StepLimit { limit } => write!(f, "took the limit of {limit} internal steps ([solver] max_steps)"),
-            Stop::Interrupted { signal } => write!(f, "stopped by {}", signal_name(*signal)),
-            Stop::Infeasible { t, error } => write!(f, "at t = {t}, Z = 0: {error}"),
-            Stop::OutOfRange { t, z, phi, floor } => write!(
-                f,
-                "at t = {t}, Z = {z}: phi = {phi:e} left the physical range phi > {floor} (zero porosity or J <= 0)"
-            ),
-            Stop::IllPosed { t, z } => write!(
-                f,
-                "at t = {t}, Z = {z}: fibril breaking softens the tendon (the loading envelope's slope ds'/dJ reached zero): the problem is ill-posed from here on"
-            ),
-        }
-    }
-}
-
-impl std::error::Error for Stop {
-    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
-        match self {
-            Stop::Solver(e) => Some(e),
-            _ => None,
         }
     }
 }
@@ -198,5 +176,34 @@ mod tests {
         assert_eq!(stop.flag_name(), "INTERRUPTED");
         let ill = Stop::IllPosed { t: 3.0, z: 0.25 };
         assert!(ill.report("FIB", 3.0).starts_with("FIB: stopped at t = 3, Z = 0.25: fibril breaking"));
+    }
+
+    /// Every message in a chain, the error's own first, walking `source()`.
+    fn chain(error: &dyn std::error::Error) -> Vec<String> {
+        std::iter::successors(Some(error), |e| e.source()).map(|e| e.to_string()).collect()
+    }
+
+    /// A solver stop reaches the SUNDIALS error it wraps through `source()`, and an infeasible
+    /// boundary reaches the law's missing preimage; each message contains the one below it.
+    #[test]
+    fn wrapped_errors_are_reachable_through_source() {
+        let stop = flag(Module::Ida, -4, "IDA_CONV_FAIL");
+        let inner = std::error::Error::source(&stop).and_then(|e| e.downcast_ref::<Error>());
+        assert!(matches!(inner, Some(Error::Flag { flag: -4, .. })), "{inner:?}");
+        assert_eq!(chain(&stop), ["IDASolve failed with IDA_CONV_FAIL"; 2]);
+
+        let missing = crate::physics::NoPreimage {
+            law: "NH",
+            s_star: 2.0,
+            bound: crate::physics::StressBound::Below { stress: -1.0 },
+        };
+        let stop = Stop::Infeasible { t: 0.5, error: BoundaryError::Unreachable(missing.clone()) };
+        let messages = chain(&stop);
+        assert_eq!(messages.len(), 3, "{messages:?}");
+        let deepest = std::error::Error::source(&stop).and_then(|e| e.source());
+        assert_eq!(deepest.and_then(|e| e.downcast_ref::<crate::physics::NoPreimage>()), Some(&missing));
+        assert!(messages[0].starts_with("at t = 0.5, Z = 0: "), "{}", messages[0]);
+        assert!(messages.windows(2).all(|w| w[0].ends_with(&w[1])), "{messages:?}");
+        assert_eq!(messages[2], missing.to_string());
     }
 }

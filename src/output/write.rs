@@ -7,9 +7,14 @@ use serde_json::{json, Value};
 use std::path::{Path, PathBuf};
 
 /// Why results could not be written.
-#[derive(Debug)]
+#[derive(Debug, thiserror::Error)]
 pub enum WriteError {
     /// The folder holds another scene's results and `force` was not given.
+    #[error(
+        "{} holds the results of another scene (\"{other}\"{}); choose another --out or pass --force to replace them",
+        dir.display(),
+        if differs.is_empty() { String::new() } else { format!(", different in {}", differs.join(", ")) }
+    )]
     Occupied {
         dir: PathBuf,
         other: String,
@@ -17,50 +22,31 @@ pub enum WriteError {
         differs: Vec<String>,
     },
     /// Another run holds the folder's lock.
-    Busy {
-        dir: PathBuf,
-        pid: Option<u32>,
-    },
+    #[error(
+        "{} is being written by another tendon run{}; wait for it to end or choose another --out",
+        dir.display(),
+        pid.map_or_else(String::new, |p| format!(" (pid {p})"))
+    )]
+    Busy { dir: PathBuf, pid: Option<u32> },
     /// The folder cannot take a result set (not a folder, a mount point, holds other folders).
-    Unusable {
-        dir: PathBuf,
-        why: String,
-    },
+    #[error("cannot write results to {}: {why}", dir.display())]
+    Unusable { dir: PathBuf, why: String },
+    #[error("cannot write {}: {error}{}", path.display(), hint(error))]
     Io {
         path: PathBuf,
+        #[source]
         error: std::io::Error,
     },
 }
 
-impl std::fmt::Display for WriteError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            WriteError::Occupied { dir, other, differs } => {
-                write!(f, "{} holds the results of another scene (\"{other}\"", dir.display())?;
-                if !differs.is_empty() {
-                    write!(f, ", different in {}", differs.join(", "))?;
-                }
-                write!(f, "); choose another --out or pass --force to replace them")
-            }
-            WriteError::Busy { dir, pid } => {
-                let by =
-                    pid.map_or_else(|| "another tendon run".to_string(), |p| format!("another tendon run (pid {p})"));
-                write!(f, "{} is being written by {by}; wait for it to end or choose another --out", dir.display())
-            }
-            WriteError::Unusable { dir, why } => write!(f, "cannot write results to {}: {why}", dir.display()),
-            WriteError::Io { path, error } => {
-                write!(f, "cannot write {}: {error}", path.display())?;
-                match error.kind() {
-                    std::io::ErrorKind::StorageFull => write!(f, " (the disk is full)"),
-                    std::io::ErrorKind::FileTooLarge => write!(f, " (the file size limit, ulimit -f)"),
-                    _ => Ok(()),
-                }
-            }
-        }
+/// The plain reason behind the I/O errors whose system message does not name it.
+fn hint(error: &std::io::Error) -> &'static str {
+    match error.kind() {
+        std::io::ErrorKind::StorageFull => " (the disk is full)",
+        std::io::ErrorKind::FileTooLarge => " (the file size limit, ulimit -f)",
+        _ => "",
     }
 }
-
-impl std::error::Error for WriteError {}
 
 /// Every failure to claim or write a result set is an output error (exit status 3), a busy or
 /// occupied folder included: the scene itself was fine.

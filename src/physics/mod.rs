@@ -89,7 +89,8 @@ pub trait StressLaw: Send + Sync {
 }
 
 /// Why a load has no porosity under a stress law.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("the {law} law cannot reach s* = {s_star:.3e} E_f in {}", beyond(.bound))]
 pub struct NoPreimage {
     pub law: &'static str,
     pub s_star: f64,
@@ -105,19 +106,14 @@ pub enum StressBound {
     Below { stress: f64 },
 }
 
-impl std::fmt::Display for NoPreimage {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self.bound {
-            StressBound::Above { stress, phi } => write!(
-                f,
-                "the {} law cannot reach s* = {:.3e} E_f in tension: its stress is at most {stress:.3e} E_f up to phi = {phi:.3e}",
-                self.law, self.s_star
-            ),
-            StressBound::Below { stress } => write!(
-                f,
-                "the {} law cannot reach s* = {:.3e} E_f in compression: its stress is bounded below by {stress:.3e} E_f (J > 0)",
-                self.law, self.s_star
-            ),
+/// The side a [`NoPreimage`]'s stress lies beyond, and how far the law's stress goes there.
+fn beyond(bound: &StressBound) -> String {
+    match *bound {
+        StressBound::Above { stress, phi } => {
+            format!("tension: its stress is at most {stress:.3e} E_f up to phi = {phi:.3e}")
+        }
+        StressBound::Below { stress } => {
+            format!("compression: its stress is bounded below by {stress:.3e} E_f (J > 0)")
         }
     }
 }

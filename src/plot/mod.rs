@@ -98,9 +98,10 @@ impl FromStr for Format {
 }
 
 /// Why a figure could not be drawn; file errors name the file.
-#[derive(Debug)]
+#[derive(Debug, thiserror::Error)]
 pub enum PlotError {
     /// Reading or writing a file failed.
+    #[error("{}: {source}", path.display())]
     Io {
         /// The file concerned.
         path: PathBuf,
@@ -108,6 +109,7 @@ pub enum PlotError {
         source: std::io::Error,
     },
     /// A CSV or JSON input is malformed.
+    #[error("{}: {message}", path.display())]
     Parse {
         /// The file concerned.
         path: PathBuf,
@@ -115,6 +117,7 @@ pub enum PlotError {
         message: String,
     },
     /// A requested figure lacks an input in the folder.
+    #[error("{}: cannot draw figure {figure}: needs {needs}", dir.display())]
     Unavailable {
         /// The figure asked for.
         figure: Figure,
@@ -124,6 +127,7 @@ pub enum PlotError {
         needs: String,
     },
     /// The drawing library failed while rendering a file.
+    #[error("{}: drawing failed: {message}", path.display())]
     Draw {
         /// The figure file being drawn.
         path: PathBuf,
@@ -131,6 +135,7 @@ pub enum PlotError {
         message: String,
     },
     /// A figure or format name did not parse.
+    #[error("unknown {kind} '{name}' (expected one of: {expected})")]
     UnknownName {
         /// "figure" or "format".
         kind: &'static str,
@@ -139,33 +144,6 @@ pub enum PlotError {
         /// The accepted names.
         expected: String,
     },
-}
-
-impl fmt::Display for PlotError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            PlotError::Io { path, source } => write!(f, "{}: {source}", path.display()),
-            PlotError::Parse { path, message } => write!(f, "{}: {message}", path.display()),
-            PlotError::Unavailable { figure, dir, needs } => {
-                write!(f, "{}: cannot draw figure {figure}: needs {needs}", dir.display())
-            }
-            PlotError::Draw { path, message } => {
-                write!(f, "{}: drawing failed: {message}", path.display())
-            }
-            PlotError::UnknownName { kind, name, expected } => {
-                write!(f, "unknown {kind} '{name}' (expected one of: {expected})")
-            }
-        }
-    }
-}
-
-impl std::error::Error for PlotError {
-    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
-        match self {
-            PlotError::Io { source, .. } => Some(source),
-            _ => None,
-        }
-    }
 }
 
 /// A missing or malformed input is bad input; a failed write is an output error.

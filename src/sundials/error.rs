@@ -12,9 +12,10 @@ pub enum Module {
 }
 
 /// A failed SUNDIALS call.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum Error {
     /// A SUNDIALS function returned a failure flag.
+    #[error("{function} failed with {name}{}", if message.is_empty() { String::new() } else { format!(": {message}") })]
     Flag {
         /// The integrator whose function failed (flag values overlap between them).
         module: Module,
@@ -27,12 +28,15 @@ pub enum Error {
         message: String,
     },
     /// A constructor returned NULL (out of memory or bad arguments).
+    #[error("{function} returned NULL")]
     Null { function: &'static str },
     /// An argument SUNDIALS must not be handed, refused before the call: a vector of another kind,
     /// length or context than the integrator's, an empty problem, a length that does not fit
     /// SUNDIALS' index type.
+    #[error("{function}: {message}")]
     Argument { function: &'static str, message: String },
     /// A Rust callback panicked; the panic was caught at the FFI boundary.
+    #[error("the {callback} callback panicked: {message}")]
     Panic { callback: &'static str, message: String },
 }
 
@@ -50,22 +54,6 @@ pub enum FlagKind {
     /// Any other failure: bad input, a failed setup or callback, memory.
     Other,
 }
-
-impl std::fmt::Display for Error {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            Error::Flag { function, name, message, .. } if message.is_empty() => {
-                write!(f, "{function} failed with {name}")
-            }
-            Error::Flag { function, name, message, .. } => write!(f, "{function} failed with {name}: {message}"),
-            Error::Null { function } => write!(f, "{function} returned NULL"),
-            Error::Argument { function, message } => write!(f, "{function}: {message}"),
-            Error::Panic { callback, message } => write!(f, "the {callback} callback panicked: {message}"),
-        }
-    }
-}
-
-impl std::error::Error for Error {}
 
 impl crate::exit::Classified for Error {
     fn class(&self) -> crate::exit::ErrorClass {

@@ -14,35 +14,17 @@ use sundials_sys::{N_Vector, SUNMatrix};
 const ORDER: usize = 2;
 
 /// Why [`StepKernels::solve`] did not solve.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum SolveError {
     /// There are no factors to solve with: no [`StepKernels::setup`] has succeeded since the kernels
     /// were made, since the last failed one, or since [`StepKernels::jacobian`] overwrote the matrix
     /// (where SUNDIALS' band LU keeps its factors). The solve is refused before SUNDIALS sees it:
     /// `SUNLinSol_Band` would read its pivot array uninitialised.
+    #[error("SUNLinSolSolve: not factorised (no successful setup since the matrix was last filled)")]
     NotFactorised,
     /// SUNDIALS' solve failed.
-    Sundials(Error),
-}
-
-impl std::fmt::Display for SolveError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            SolveError::NotFactorised => {
-                write!(f, "SUNLinSolSolve: not factorised (no successful setup since the matrix was last filled)")
-            }
-            SolveError::Sundials(e) => e.fmt(f),
-        }
-    }
-}
-
-impl std::error::Error for SolveError {
-    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
-        match self {
-            SolveError::NotFactorised => None,
-            SolveError::Sundials(e) => Some(e),
-        }
-    }
+    #[error("{0}")]
+    Sundials(#[source] Error),
 }
 
 impl crate::exit::Classified for SolveError {

@@ -18,7 +18,8 @@ pub use spec::{read, Planned, Sweep};
 
 /// A sweep file that cannot be run: the file, the key (a path or a section), the scene when it is
 /// one scene's values that fail, and what is wrong.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{file}{}: {message}", place(.key, *.scene))]
 pub struct SweepError {
     pub file: String,
     pub key: String,
@@ -26,20 +27,11 @@ pub struct SweepError {
     pub message: String,
 }
 
-impl std::fmt::Display for SweepError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "{}", self.file)?;
-        if !self.key.is_empty() {
-            write!(f, ": {}", self.key)?;
-        }
-        if let Some(i) = self.scene {
-            write!(f, ": scene {i}")?;
-        }
-        write!(f, ": {}", self.message)
-    }
+/// The key and the scene of a [`SweepError`], each after ": " where there is one.
+fn place(key: &str, scene: Option<usize>) -> String {
+    let key = if key.is_empty() { String::new() } else { format!(": {key}") };
+    key + &scene.map_or_else(String::new, |i| format!(": scene {i}"))
 }
-
-impl std::error::Error for SweepError {}
 
 impl crate::exit::Classified for SweepError {
     fn class(&self) -> crate::exit::ErrorClass {

@@ -106,30 +106,41 @@ pub struct Summary {
     pub write_seconds: f64,
 }
 
-/// Why a sweep's results could not be written or read.
-#[derive(Debug)]
+/// Why a sweep's results could not be written or read: a failed write, a folder that holds other
+/// results or missing threads are output errors (exit status 3); shards that cannot be merged are
+/// bad input (exit status 2).
+#[derive(Debug, thiserror::Error)]
 pub enum RunError {
-    /// Exit status 3.
-    Output(String),
-    /// Exit status 2: `merge` found nothing to merge or shards of different sweeps.
-    Input(String),
+    #[error("cannot write {}: {source}", path.display())]
+    Write { path: PathBuf, source: std::io::Error },
+    #[error("cannot create {}: {source}", dir.display())]
+    Create { dir: PathBuf, source: std::io::Error },
+    #[error("cannot start {jobs} threads: {source}")]
+    Threads { jobs: usize, source: rayon::ThreadPoolBuildError },
+    /// The output folder holds results that are not this sweep's.
+    #[error("{0}")]
+    Occupied(String),
+    #[error("{}: no shards to merge ({source})", dir.display())]
+    NoShards { dir: PathBuf, source: std::io::Error },
+    #[error("{}: {source}", path.display())]
+    Unreadable { path: PathBuf, source: std::io::Error },
+    #[error("{}: not a shard's report: {source}", path.display())]
+    NotAReport { path: PathBuf, source: serde_json::Error },
+    /// No shard reports, or shards of different sweeps.
+    #[error("{0}")]
+    Unmergeable(String),
 }
-
-impl std::fmt::Display for RunError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            RunError::Output(m) | RunError::Input(m) => f.write_str(m),
-        }
-    }
-}
-
-impl std::error::Error for RunError {}
 
 impl crate::exit::Classified for RunError {
     fn class(&self) -> crate::exit::ErrorClass {
         match self {
-            RunError::Output(_) => crate::exit::ErrorClass::Output,
-            RunError::Input(_) => crate::exit::ErrorClass::Input,
+            RunError::Write { .. } | RunError::Create { .. } | RunError::Threads { .. } | RunError::Occupied(_) => {
+                crate::exit::ErrorClass::Output
+            }
+            RunError::NoShards { .. }
+            | RunError::Unreadable { .. }
+            | RunError::NotAReport { .. }
+            | RunError::Unmergeable(_) => crate::exit::ErrorClass::Input,
         }
     }
 }
@@ -212,16 +223,16 @@ fn read_outcome(path: &Path, hash: &str) -> Option<Outcome> {
 /// A scene's outcome, a cache: unsynced (a torn file does not parse, and its scene reruns).
 fn write_outcome(path: &Path, outcome: &Outcome) -> Result<(), RunError> {
     write_atomic_unsynced(path, |w| serde_json::to_writer_pretty(&mut *w, outcome).map_err(std::io::Error::other))
-        .map_err(|e| RunError::Output(format!("cannot write {}: {e}", path.display())))
+        .map_err(|source| RunError::Write { path: path.to_path_buf(), source })
 }
 
 fn write_json(path: &Path, value: &impl Serialize) -> Result<(), RunError> {
     write_atomic(path, |w| serde_json::to_writer_pretty(&mut *w, value).map_err(std::io::Error::other))
-        .map_err(|e| RunError::Output(format!("cannot write {}: {e}", path.display())))
+        .map_err(|source| RunError::Write { path: path.to_path_buf(), source })
 }
 
 fn create(dir: &Path) -> Result<(), RunError> {
-    std::fs::create_dir_all(dir).map_err(|e| RunError::Output(format!("cannot create {}: {e}", dir.display())))
+    std::fs::create_dir_all(dir).map_err(|source| RunError::Create { dir: dir.to_path_buf(), source })
 }
 
 fn progress_bar(len: usize, show: bool) -> indicatif::ProgressBar {
@@ -242,7 +253,7 @@ fn progress_bar(len: usize, show: bool) -> indicatif::ProgressBar {
 /// would be overwritten.
 fn claim(dir: &Path, sweep: &Sweep) -> Result<(), RunError> {
     if dir.join("run.json").exists() {
-        return Err(RunError::Output(format!(
+        return Err(RunError::Occupied(format!(
             "{} holds a scene's results (run.json); choose another --out",
             dir.display()
         )));
@@ -257,7 +268,7 @@ fn claim(dir: &Path, sweep: &Sweep) -> Result<(), RunError> {
         let other = serde_json::from_str::<Json>(&text).ok().and_then(|v| v["sweep_file"].as_str().map(String::from));
         let this = sweep.file.display().to_string();
         if other.as_deref() != Some(this.as_str()) {
-            return Err(RunError::Output(format!(
+            return Err(RunError::Occupied(format!(
                 "{} holds the results of the sweep {}; choose another --out",
                 dir.display(),
                 other.unwrap_or_else(|| "unknown".into())
@@ -303,7 +314,7 @@ pub fn run(sweep: &Sweep, options: &Options) -> Result<(Report, Summary), RunErr
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(options.jobs.max(1))
         .build()
-        .map_err(|e| RunError::Output(format!("cannot start {} threads: {e}", options.jobs)))?;
+        .map_err(|source| RunError::Threads { jobs: options.jobs, source })?;
     let todo: Vec<&(usize, Vec<usize>)> = mine.iter().filter(|(f, i)| cached(*f, i).is_none()).collect();
     let bar = progress_bar(todo.len(), options.progress);
     let failed = std::sync::atomic::AtomicUsize::new(0);
@@ -469,7 +480,7 @@ fn write_table(report: &Report, path: &Path) -> Result<(), RunError> {
         }
         csv.flush()
     })
-    .map_err(|e| RunError::Output(format!("cannot write {}: {e}", path.display())))
+    .map_err(|source| RunError::Write { path: path.to_path_buf(), source })
 }
 
 /// Gather the shards in `dir/shards/` into `dir/sweep.csv` and `dir/sweep.json`; the report lists
@@ -478,25 +489,25 @@ fn write_table(report: &Report, path: &Path) -> Result<(), RunError> {
 pub fn merge(dir: &Path) -> Result<(Report, Vec<usize>), RunError> {
     let shards = dir.join("shards");
     let mut files: Vec<PathBuf> = std::fs::read_dir(&shards)
-        .map_err(|e| RunError::Input(format!("{}: no shards to merge ({e})", shards.display())))?
+        .map_err(|source| RunError::NoShards { dir: shards.clone(), source })?
         .filter_map(|e| e.ok().map(|e| e.path()))
         .filter(|p| p.extension().is_some_and(|x| x == "json"))
         .collect();
     files.sort();
     let mut reports = Vec::new();
     for f in &files {
-        let text = std::fs::read_to_string(f).map_err(|e| RunError::Input(format!("{}: {e}", f.display())))?;
-        let r: Report = serde_json::from_str(&text)
-            .map_err(|e| RunError::Input(format!("{}: not a shard's report: {e}", f.display())))?;
+        let text = std::fs::read_to_string(f).map_err(|source| RunError::Unreadable { path: f.clone(), source })?;
+        let r: Report =
+            serde_json::from_str(&text).map_err(|source| RunError::NotAReport { path: f.clone(), source })?;
         reports.push(r);
     }
     let Some(first) = reports.first() else {
-        return Err(RunError::Input(format!("{}: no shard reports (shard-K-of-N.json)", shards.display())));
+        return Err(RunError::Unmergeable(format!("{}: no shard reports (shard-K-of-N.json)", shards.display())));
     };
     let n = first.shard.map_or(1, |s| s.n);
     for (r, f) in reports.iter().zip(&files) {
         if r.plan != first.plan || r.shard.map(|s| s.n) != Some(n) {
-            return Err(RunError::Input(format!(
+            return Err(RunError::Unmergeable(format!(
                 "{}: a shard of another sweep (or another number of shards) than {}",
                 f.display(),
                 files[0].display()

@@ -1,35 +1,17 @@
 //! Reading a table from CSV written by this tool or by other programs (MATLAB, Python, C, Fortran).
 
 use super::{BadCell, Cells, Table};
-use std::fmt;
 use std::fs::File;
 use std::io::Read;
 use std::path::Path;
 
 /// A table that could not be read at all.
-#[derive(Debug)]
+#[derive(Debug, thiserror::Error)]
 pub enum ReadError {
+    #[error("{file}: cannot read: {source}")]
     Unreadable { file: String, source: std::io::Error },
+    #[error("{file}: {}{message}", line.map_or_else(String::new, |line| format!("line {line}: ")))]
     Malformed { file: String, line: Option<u64>, message: String },
-}
-
-impl fmt::Display for ReadError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            Self::Unreadable { file, source } => write!(f, "{file}: cannot read: {source}"),
-            Self::Malformed { file, line: Some(line), message } => write!(f, "{file}: line {line}: {message}"),
-            Self::Malformed { file, line: None, message } => write!(f, "{file}: {message}"),
-        }
-    }
-}
-
-impl std::error::Error for ReadError {
-    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
-        match self {
-            Self::Unreadable { source, .. } => Some(source),
-            Self::Malformed { .. } => None,
-        }
-    }
 }
 
 impl crate::exit::Classified for ReadError {

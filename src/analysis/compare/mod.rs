@@ -30,7 +30,6 @@ pub use read::KeyedTable;
 pub use report::format_report;
 
 use interpolate::OtherIndex;
-use std::error::Error;
 use std::fmt;
 use std::path::Path;
 
@@ -254,88 +253,64 @@ fn exceeds(a: f64, b: f64) -> bool {
 }
 
 /// Why a comparison could not be made.
-#[derive(Debug)]
+#[derive(Debug, thiserror::Error)]
 pub enum CompareError {
     /// The file could not be opened or read.
+    #[error("cannot read {file}: {source}")]
     Unreadable { file: String, source: std::io::Error },
     /// Not valid CSV, or a row does not fit the header.
+    #[error("{file}{}: {message}", line.map_or_else(String::new, |line| format!(", line {line}")))]
     Malformed { file: String, line: Option<u64>, message: String },
     /// The header has no `t` column.
+    #[error(
+        "{file}: {}",
+        if found.is_empty() {
+            format!("no header row with a `{TIME_COLUMN}` column")
+        } else {
+            format!("no `{TIME_COLUMN}` column in the header (columns: {})", found.join(", "))
+        }
+    )]
     MissingTimeColumn { file: String, found: Vec<String> },
     /// A requested quantity is not in one of the files.
+    #[error("column `{column}` is not in {file}")]
     MissingColumn { column: String, file: String },
     /// A compared or key column appears twice in the header.
+    #[error("{file}: column `{column}` appears more than once")]
     DuplicateColumn { column: String, file: String },
     /// A compared or key cell is not a number (keys must also be finite).
+    #[error(
+        "{file}, line {line}, column `{column}`: `{value}` is not a {}",
+        if is_key(column) { "finite number" } else { "number" }
+    )]
     NonNumeric { file: String, line: u64, column: String, value: String },
     /// Two rows of a file at the same key (`t`, or `t` and `Z`): which one counts is not known.
+    #[error(
+        "{file}, lines {first_line} and {second_line}: two rows at t = {t}{} (each key may appear once: remove one of them)",
+        z.map_or_else(String::new, |z| format!(", Z = {z}"))
+    )]
     DuplicateKey { file: String, first_line: u64, second_line: u64, t: f64, z: Option<f64> },
     /// One file has a `Z` column and the other does not.
+    #[error(
+        "{with_z} has a `{Z_COLUMN}` column but {without_z} does not: \
+         compare fields with fields and averages with averages"
+    )]
     ZColumnMismatch { with_z: String, without_z: String },
     /// No quantity is present in both files.
+    #[error("{reference} and {other} have no numeric quantity column in common")]
     NoCommonColumns { reference: String, other: String },
     /// Every reference point is outside the other file's range.
+    #[error(
+        "{}",
+        if *skipped == 0 {
+            format!("{reference} has no data rows to compare")
+        } else {
+            format!("no point of {reference} lies within the t/Z range of {other} ({skipped} points skipped)")
+        }
+    )]
     NoOverlap { reference: String, other: String, skipped: usize },
     /// Unusable options (bad tolerance, empty column list, a key column requested).
+    #[error("invalid options: {0}")]
     InvalidOptions(String),
-}
-
-impl fmt::Display for CompareError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            Self::Unreadable { file, source } => write!(f, "cannot read {file}: {source}"),
-            Self::Malformed { file, line: Some(line), message } => write!(f, "{file}, line {line}: {message}"),
-            Self::Malformed { file, line: None, message } => write!(f, "{file}: {message}"),
-            Self::MissingTimeColumn { file, found } if found.is_empty() => {
-                write!(f, "{file}: no header row with a `{TIME_COLUMN}` column")
-            }
-            Self::MissingTimeColumn { file, found } => {
-                write!(f, "{file}: no `{TIME_COLUMN}` column in the header (columns: {})", found.join(", "))
-            }
-            Self::MissingColumn { column, file } => {
-                write!(f, "column `{column}` is not in {file}")
-            }
-            Self::DuplicateColumn { column, file } => {
-                write!(f, "{file}: column `{column}` appears more than once")
-            }
-            Self::NonNumeric { file, line, column, value } => write!(
-                f,
-                "{file}, line {line}, column `{column}`: `{value}` is not a {}",
-                if is_key(column) { "finite number" } else { "number" }
-            ),
-            Self::DuplicateKey { file, first_line, second_line, t, z } => {
-                write!(f, "{file}, lines {first_line} and {second_line}: two rows at t = {t}")?;
-                if let Some(z) = z {
-                    write!(f, ", Z = {z}")?;
-                }
-                write!(f, " (each key may appear once: remove one of them)")
-            }
-            Self::ZColumnMismatch { with_z, without_z } => write!(
-                f,
-                "{with_z} has a `{Z_COLUMN}` column but {without_z} does not: \
-                 compare fields with fields and averages with averages"
-            ),
-            Self::NoCommonColumns { reference, other } => {
-                write!(f, "{reference} and {other} have no numeric quantity column in common")
-            }
-            Self::NoOverlap { reference, skipped: 0, .. } => write!(f, "{reference} has no data rows to compare"),
-            Self::NoOverlap { reference, other, skipped } => write!(
-                f,
-                "no point of {reference} lies within the t/Z range of {other} \
-                 ({skipped} points skipped)"
-            ),
-            Self::InvalidOptions(message) => write!(f, "invalid options: {message}"),
-        }
-    }
-}
-
-impl Error for CompareError {
-    fn source(&self) -> Option<&(dyn Error + 'static)> {
-        match self {
-            Self::Unreadable { source, .. } => Some(source),
-            _ => None,
-        }
-    }
 }
 
 impl crate::exit::Classified for CompareError {

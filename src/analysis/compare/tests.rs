@@ -411,7 +411,7 @@ fn compares_files_on_disk() {
     let error = missing.unwrap_err();
     assert!(matches!(error, CompareError::Unreadable { .. }));
     assert!(error.to_string().contains("absent.csv"), "{error}");
-    assert!(error.source().is_some());
+    assert!(std::error::Error::source(&error).is_some());
 }
 
 #[test]
