@@ -2,7 +2,7 @@
 
 use crate::discretisation::{FiniteVolume, MuscleEnd};
 use crate::physics::StressLaw;
-use crate::scene::{Output, Parameters, Quantity};
+use crate::scene::{Evaluation, Output, Parameters, Point, Quantity, QuantitySpec};
 use crate::sundials::LastStep;
 use crate::table::Table;
 use std::sync::Arc;
@@ -27,8 +27,8 @@ pub struct StepExtremes {
 /// Evaluates the requested fields, probes and averages of one model at a state and appends rows.
 pub struct Sampler {
     fv: FiniteVolume,
-    fields: Vec<Quantity>,
-    probe_fields: Vec<Quantity>,
+    fields: Vec<&'static QuantitySpec>,
+    probe_fields: Vec<&'static QuantitySpec>,
     probes: Vec<f64>,
     /// Output points: Z = 0, the cell centres, Z = 1.
     z: Vec<f64>,
@@ -56,8 +56,8 @@ pub const BOUNDARY_COLUMNS: [&str; 4] = ["t", "s_total", "extension", "inflow"];
 /// that point and its three neighbours on either side.
 pub const STEP_COLUMNS: [&str; 6] = ["t", "h", "order", "Z_err", "phi_err", "err_share"];
 
-fn columns(quantities: &[Quantity]) -> Vec<String> {
-    ["t", "Z"].into_iter().map(String::from).chain(quantities.iter().map(|q| q.name().to_string())).collect()
+fn columns(quantities: &[&QuantitySpec]) -> Vec<String> {
+    ["t", "Z"].into_iter().map(String::from).chain(quantities.iter().map(|q| q.name.to_string())).collect()
 }
 
 /// phi at the bone wall Z = 1 from the last two cell centres: the zero-slope quadratic through them
@@ -88,8 +88,8 @@ impl Sampler {
     /// gives the law and the parameters at a position Z.
     pub fn new(fv: FiniteVolume, output: &Output, local: impl Fn(f64) -> (Arc<dyn StressLaw>, Parameters)) -> Self {
         let has_fibrils = fv.law().components(0.0).is_some();
-        let keep = |qs: &[Quantity]| -> Vec<Quantity> {
-            qs.iter().copied().filter(|q| has_fibrils || !q.needs_fibrils()).collect()
+        let keep = |qs: &[Quantity]| -> Vec<&'static QuantitySpec> {
+            qs.iter().filter(|q| has_fibrils || !q.needs_fibrils()).map(|q| q.spec()).collect()
         };
         let fields = keep(&output.fields);
         let probe_fields = keep(&output.probe_fields);
@@ -142,40 +142,18 @@ impl Sampler {
         self.fv.set_history(history);
     }
 
-    fn wants(&self, q: Quantity) -> bool {
-        self.fields.contains(&q) || (!self.probes.is_empty() && self.probe_fields.contains(&q))
+    /// Whether a requested quantity is evaluated as `of` tells.
+    fn wants(&self, of: fn(&Evaluation) -> bool) -> bool {
+        let any = |qs: &[&QuantitySpec]| qs.iter().any(|q| of(&q.evaluation));
+        any(&self.fields) || (!self.probes.is_empty() && any(&self.probe_fields))
     }
 
     /// A quantity that depends on the local porosity and parameters only (and, with progressive
     /// breaking, on the history of output point `point`).
-    fn local(&self, q: Quantity, phi: f64, s_star: f64, at: &Local, point: usize) -> f64 {
+    fn local(&self, evaluate: fn(&Point) -> f64, phi: f64, s_star: f64, at: &Local, point: usize) -> f64 {
         let in_mode = self.fv.history().map(|h| h.point_law(point));
         let law = in_mode.as_ref().map_or(at.law.as_ref(), |l| l as &dyn StressLaw);
-        let p = &at.parameters;
-        // Exhaustive, so that a new quantity cannot compile without its evaluation. The fibril
-        // quantities of a law without fibrils, and U and Q (interpolated between the cells by
-        // `record`, never evaluated at a point), give NaN: a visible gap, never another's value.
-        let fibril =
-            |value: fn(&crate::physics::Components) -> f64| law.components(phi).as_ref().map_or(f64::NAN, value);
-        match q {
-            Quantity::Phi => phi,
-            Quantity::Stress => law.stress(phi),
-            Quantity::P => law.stress(phi) - s_star,
-            Quantity::D => p.permeability_factor * crate::physics::diffusivity(law, self.fv.permeability(), phi),
-            Quantity::Stiffness => p.stiffness,
-            Quantity::PermeabilityFactor => p.permeability_factor,
-            Quantity::CF => p.c_f,
-            Quantity::Theta0 => p.theta_0,
-            Quantity::U | Quantity::Q => f64::NAN,
-            Quantity::SF => fibril(|c| c.s_f),
-            Quantity::SM => fibril(|c| c.s_m),
-            Quantity::EF => fibril(|c| c.e_f),
-            Quantity::EM => fibril(|c| c.e_m),
-            Quantity::RC => fibril(|c| c.r_c),
-            Quantity::TautArea => fibril(|c| c.taut_area),
-            Quantity::Broken => fibril(|c| c.broken),
-            Quantity::Intact => fibril(|c| 1.0 - c.broken),
-        }
+        evaluate(&Point { phi, law, parameters: &at.parameters, permeability: self.fv.permeability(), s_star })
     }
 
     /// Record the state (boundary value phi_b, cell porosities phi) at time t under the muscle-end
@@ -189,7 +167,7 @@ impl Sampler {
         self.phi[0] = phi_b;
         self.phi[1..=n].copy_from_slice(phi);
         self.phi[n + 1] = wall_value(phi[n - 1], phi[n - 2]);
-        if self.wants(Quantity::U) {
+        if self.wants(|e| matches!(e, Evaluation::Displacement)) {
             // U(Z) = -int_Z^1 phi with the cell averages: exact at faces, half a cell at centres.
             // U(1) = 0: the last entry is never written.
             let mut tail = 0.0;
@@ -199,7 +177,7 @@ impl Sampler {
             }
             self.u[0] = -tail;
         }
-        if self.wants(Quantity::Q) {
+        if self.wants(|e| matches!(e, Evaluation::Flux)) {
             self.fv.rhs(phi_b, end, phi, &mut self.dphi);
             let flux = self.fv.fluxes();
             self.q[0] = flux[0];
@@ -290,17 +268,17 @@ impl Sampler {
         row.clear();
         row.push(t);
         row.push(z);
-        for &quantity in quantities {
-            row.push(match quantity {
-                Quantity::U => u,
-                Quantity::Q => q,
+        for quantity in quantities {
+            row.push(match quantity.evaluation {
+                Evaluation::Displacement => u,
+                Evaluation::Flux => q,
                 // With progressive breaking, each point's own value with its own history,
                 // interpolated (a point's history goes with its own porosity).
-                other if self.fv.history().is_some() && w != 0.0 => {
+                Evaluation::Local(f) if self.fv.history().is_some() && w != 0.0 => {
                     let (a, b) = (self.phi[k], self.phi[k + 1]);
-                    (1.0 - w) * self.local(other, a, s_star, at, k) + w * self.local(other, b, s_star, at, k + 1)
+                    (1.0 - w) * self.local(f, a, s_star, at, k) + w * self.local(f, b, s_star, at, k + 1)
                 }
-                other => self.local(other, phi, s_star, at, k),
+                Evaluation::Local(f) => self.local(f, phi, s_star, at, k),
             });
         }
         self.row = row;

@@ -12,7 +12,7 @@ pub use heterogeneity::{Heterogeneity, Parameters, Profile};
 pub use load::{Control, LoadHistory, LoadPiece, Phase};
 pub use model::{Dash, Model, ModelSpec, MODELS};
 
-use crate::physics::{invert_stress, steady_state, Permeability, StressLaw};
+use crate::physics::{diffusivity, invert_stress, steady_state, Components, Permeability, StressLaw};
 use std::path::Path;
 use std::sync::Arc;
 
@@ -152,7 +152,8 @@ pub enum Requires {
     Fibrils,
 }
 
-/// One output quantity: its column name, its figure panel's title and axis label, and what it needs.
+/// One output quantity: its column name, its figure panel's title and axis label, what it needs and
+/// how it is evaluated.
 #[derive(Debug)]
 pub struct QuantitySpec {
     pub quantity: Quantity,
@@ -161,6 +162,38 @@ pub struct QuantitySpec {
     pub title: &'static str,
     pub symbol: &'static str,
     pub requires: Requires,
+    pub evaluation: Evaluation,
+}
+
+/// How the sampler evaluates a quantity.
+#[derive(Debug, Clone, Copy)]
+pub enum Evaluation {
+    /// From the state at one output point alone.
+    Local(fn(&Point) -> f64),
+    /// The displacement U, integrated over the cells once per output time.
+    Displacement,
+    /// The fluid flux Q, from the face fluxes once per output time.
+    Flux,
+}
+
+/// The state at one output point, all an [`Evaluation::Local`] quantity may read.
+pub struct Point<'a> {
+    pub phi: f64,
+    /// The law there (with progressive breaking, in the point's own mode).
+    pub law: &'a dyn StressLaw,
+    pub parameters: &'a Parameters,
+    /// The permeability law, before the point's `permeability_factor`.
+    pub permeability: Permeability,
+    /// The total stress, uniform in Z.
+    pub s_star: f64,
+}
+
+impl Point<'_> {
+    /// A part of the fibril decomposition; NaN for a law without fibrils: a visible gap, never
+    /// another quantity's value.
+    fn fibril(&self, part: fn(&Components) -> f64) -> f64 {
+        self.law.components(self.phi).as_ref().map_or(f64::NAN, part)
+    }
 }
 
 const fn spec(
@@ -169,31 +202,41 @@ const fn spec(
     title: &'static str,
     symbol: &'static str,
     requires: Requires,
+    evaluation: Evaluation,
 ) -> QuantitySpec {
-    QuantitySpec { quantity, name, title, symbol, requires }
+    QuantitySpec { quantity, name, title, symbol, requires, evaluation }
 }
 
+use Evaluation::Local;
+use Requires::{Any, Fibrils};
+
 /// Every output quantity, in the paper's panel order (figures draw panels in this order); columns,
-/// `[output]` validation and figure panels read this list.
+/// `[output]` validation, figure panels and the sampler read this list.
+#[rustfmt::skip]
 pub const QUANTITIES: [QuantitySpec; 18] = [
-    spec(Quantity::Stress, "stress", "effective stress", "s′/E_f", Requires::Any),
-    spec(Quantity::Phi, "phi", "porosity (strain)", "φ", Requires::Any),
-    spec(Quantity::U, "U", "displacement", "U", Requires::Any),
-    spec(Quantity::P, "P", "pressure", "P/E_f", Requires::Any),
-    spec(Quantity::Q, "Q", "fluid flux", "Q", Requires::Any),
-    spec(Quantity::SF, "s_f", "fibril stress", "s_f/E_f", Requires::Fibrils),
-    spec(Quantity::SM, "s_m", "matrix (NCM) stress", "s_m/E_f", Requires::Fibrils),
-    spec(Quantity::EF, "e_f", "fibril strain", "e_f", Requires::Fibrils),
-    spec(Quantity::EM, "e_m", "matrix (NCM) strain", "e_m", Requires::Fibrils),
-    spec(Quantity::RC, "R_c", "taut fibril fraction", "R_c", Requires::Fibrils),
-    spec(Quantity::D, "D", "diffusivity", "D", Requires::Any),
-    spec(Quantity::Stiffness, "stiffness", "stiffness multiplier", "a", Requires::Any),
-    spec(Quantity::PermeabilityFactor, "permeability_factor", "permeability multiplier", "κ", Requires::Any),
-    spec(Quantity::CF, "c_f", "fibril fraction", "c_f", Requires::Fibrils),
-    spec(Quantity::Theta0, "theta_0", "crimp angle", "θ₀", Requires::Fibrils),
-    spec(Quantity::TautArea, "taut_area_fraction", "taut fibril area fraction", "F", Requires::Fibrils),
-    spec(Quantity::Broken, "broken_fraction", "broken fibril fraction", "β", Requires::Fibrils),
-    spec(Quantity::Intact, "intact_fraction", "intact fibril fraction", "1 − β", Requires::Fibrils),
+    spec(Quantity::Stress, "stress", "effective stress", "s′/E_f", Any, Local(|p| p.law.stress(p.phi))),
+    spec(Quantity::Phi, "phi", "porosity (strain)", "φ", Any, Local(|p| p.phi)),
+    spec(Quantity::U, "U", "displacement", "U", Any, Evaluation::Displacement),
+    spec(Quantity::P, "P", "pressure", "P/E_f", Any, Local(|p| p.law.stress(p.phi) - p.s_star)),
+    spec(Quantity::Q, "Q", "fluid flux", "Q", Any, Evaluation::Flux),
+    spec(Quantity::SF, "s_f", "fibril stress", "s_f/E_f", Fibrils, Local(|p| p.fibril(|c| c.s_f))),
+    spec(Quantity::SM, "s_m", "matrix (NCM) stress", "s_m/E_f", Fibrils, Local(|p| p.fibril(|c| c.s_m))),
+    spec(Quantity::EF, "e_f", "fibril strain", "e_f", Fibrils, Local(|p| p.fibril(|c| c.e_f))),
+    spec(Quantity::EM, "e_m", "matrix (NCM) strain", "e_m", Fibrils, Local(|p| p.fibril(|c| c.e_m))),
+    spec(Quantity::RC, "R_c", "taut fibril fraction", "R_c", Fibrils, Local(|p| p.fibril(|c| c.r_c))),
+    spec(Quantity::D, "D", "diffusivity", "D", Any,
+        Local(|p| p.parameters.permeability_factor * diffusivity(p.law, p.permeability, p.phi))),
+    spec(Quantity::Stiffness, "stiffness", "stiffness multiplier", "a", Any, Local(|p| p.parameters.stiffness)),
+    spec(Quantity::PermeabilityFactor, "permeability_factor", "permeability multiplier", "κ", Any,
+        Local(|p| p.parameters.permeability_factor)),
+    spec(Quantity::CF, "c_f", "fibril fraction", "c_f", Fibrils, Local(|p| p.parameters.c_f)),
+    spec(Quantity::Theta0, "theta_0", "crimp angle", "θ₀", Fibrils, Local(|p| p.parameters.theta_0)),
+    spec(Quantity::TautArea, "taut_area_fraction", "taut fibril area fraction", "F", Fibrils,
+        Local(|p| p.fibril(|c| c.taut_area))),
+    spec(Quantity::Broken, "broken_fraction", "broken fibril fraction", "β", Fibrils,
+        Local(|p| p.fibril(|c| c.broken))),
+    spec(Quantity::Intact, "intact_fraction", "intact fibril fraction", "1 − β", Fibrils,
+        Local(|p| p.fibril(|c| 1.0 - c.broken))),
 ];
 
 impl Quantity {
@@ -358,4 +401,42 @@ pub struct Overrides {
     pub atol: Option<f64>,
     pub method: Option<String>,
     pub jacobian: Option<String>,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The rows' evaluations at a point of the linear law s' = E phi (no fibrils) with the constant
+    /// permeability (mobility 1/J), against the closed forms; the fibril parts are NaN there.
+    #[test]
+    fn local_quantities_evaluate_their_closed_forms() {
+        let (e, phi, s_star) = (3.0, 0.2, 0.5);
+        let law = crate::physics::Linear::new(e);
+        let parameters = Parameters { stiffness: 1.5, permeability_factor: 0.25, c_f: 0.6, theta_0: 0.3 };
+        let point = Point { phi, law: &law, parameters: &parameters, permeability: Permeability::Constant, s_star };
+        let expected = |q: Quantity| match q {
+            Quantity::Phi => Some(phi),
+            Quantity::Stress => Some(e * phi),
+            Quantity::P => Some(e * phi - s_star),
+            Quantity::D => Some(0.25 * e / (1.0 + phi)),
+            Quantity::Stiffness => Some(1.5),
+            Quantity::PermeabilityFactor => Some(0.25),
+            Quantity::CF => Some(0.6),
+            Quantity::Theta0 => Some(0.3),
+            _ => None,
+        };
+        for row in &QUANTITIES {
+            match (row.evaluation, expected(row.quantity)) {
+                (Evaluation::Local(f), Some(value)) => {
+                    assert!((f(&point) - value).abs() <= 1e-15 * value.abs(), "{}: {}", row.name, f(&point))
+                }
+                (Evaluation::Local(f), None) => {
+                    assert!(row.requires == Requires::Fibrils && f(&point).is_nan(), "{}", row.name)
+                }
+                (Evaluation::Displacement, _) => assert_eq!(row.quantity, Quantity::U),
+                (Evaluation::Flux, _) => assert_eq!(row.quantity, Quantity::Q),
+            }
+        }
+    }
 }
