@@ -65,26 +65,7 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
         (drive::Results { models }, serde_json::Value::Null)
     };
     for m in &results.models {
-        let s = &m.total;
-        say!(
-            "{:<6} {} cells: {} steps, {} residual evals, {} Jacobian evals, {} linear setups, {:.3} s",
-            m.model.name(),
-            scene.cells,
-            s.steps,
-            s.rhs_evals,
-            s.jac_evals,
-            s.lin_setups,
-            m.wall_seconds
-        );
-        if m.phases.len() > 1 {
-            for p in &m.phases {
-                let s = &p.statistics;
-                say!(
-                    "         phase t = {}..{}: {} steps, {} residual evals, {} Jacobian evals, {} setups, {} Newton iterations ({} failed), {} error-test failures, last order {} step {:.2e}, {:.3} s",
-                    p.t_start, p.t_end, s.steps, s.rhs_evals, s.jac_evals, s.lin_setups, s.nonlin_iters, s.nonlin_conv_fails, s.err_test_fails, s.last_order, s.last_step, p.wall_seconds
-                );
-            }
-        }
+        say!("{}", output::model_report(m, scene.cells));
         if let Status::Failed { t_reached, error } = &m.status {
             eprintln!("{}", error.report(m.model.name(), *t_reached))
         }
