@@ -73,9 +73,10 @@ pub struct Material {
 }
 
 /// Which integrator and linear algebra to use.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Method {
+    #[default]
     Ida,
     Cvode,
 }
@@ -100,10 +101,11 @@ impl JacobianKind {
     }
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum JacobianKind {
     /// SUNDIALS' band matrix and band LU.
+    #[default]
     Band,
     /// SUNDIALS' CSC sparse matrix, factored by faer's sparse LU.
     Sparse,
@@ -112,7 +114,8 @@ pub enum JacobianKind {
 /// Whose vector operations and band LU the integrators use: `[solver] kernels`.
 pub use crate::sundials::Kernels;
 
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+/// `[solver]`; its default is a scenario's without one.
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize)]
 pub struct Solver {
     pub method: Method,
     pub jacobian: JacobianKind,
@@ -406,6 +409,15 @@ pub struct Overrides {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A scenario without `[solver]` gets the solver options' defaults.
+    #[test]
+    fn a_scene_without_solver_options_has_the_defaults() {
+        let text =
+            "models = [\"FIB\"]\n[load]\nkind = \"constant\"\ns_star = 0.069\nt_end = 1.0\n[output]\naverages = true\n";
+        let scene = Scene::from_toml(text, "defaults.toml", "defaults", &Overrides::default()).unwrap();
+        assert_eq!(scene.solver, Solver::default());
+    }
 
     /// The rows' evaluations at a point of the linear law s' = E phi (no fibrils) with the constant
     /// permeability (mobility 1/J), against the closed forms; the fibril parts are NaN there.

@@ -62,7 +62,7 @@ pub enum Kernels {
 
 /// Error control and step limits common to IDA and CVODE, then each method's own options: an
 /// integrator reads only its own (a scene that gives one method's option to the other is refused
-/// when it is read, naming the key).
+/// when it is read, naming the key). The defaults are a scenario's (docs/scenarios.md, `[solver]`).
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Tolerances {
     pub rtol: f64,
@@ -77,35 +77,58 @@ pub struct Tolerances {
     pub ida: IdaOptions,
 }
 
-/// Tight error control for the wrapper's own tests, on problems whose solution is known.
-#[cfg(test)]
-pub(crate) fn test_tolerances() -> Tolerances {
-    Tolerances {
-        rtol: 1e-10,
-        atol: 1e-12,
-        max_steps: 10_000,
-        max_order: None,
-        initial_step: None,
-        max_step: None,
-        cvode: CvodeOptions::default(),
-        ida: IdaOptions::default(),
+impl Default for Tolerances {
+    /// rtol 1e-6, atol 1e-9 (in porosity units), a million steps; the order, the first and the
+    /// largest step left to SUNDIALS.
+    fn default() -> Self {
+        Tolerances {
+            rtol: 1e-6,
+            atol: 1e-9,
+            max_steps: 1_000_000,
+            max_order: None,
+            initial_step: None,
+            max_step: None,
+            cvode: CvodeOptions::default(),
+            ida: IdaOptions::default(),
+        }
     }
 }
 
+/// Tight error control for the wrapper's own tests, on problems whose solution is known.
+#[cfg(test)]
+pub(crate) fn test_tolerances() -> Tolerances {
+    Tolerances { rtol: 1e-10, atol: 1e-12, max_steps: 10_000, ..Tolerances::default() }
+}
+
 /// Options only CVODE has.
-#[derive(Debug, Clone, Default, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct CvodeOptions {
     /// A new Jacobian and linear-solver setup at least every this many steps
     /// (`CVodeSetLSetupFrequency` and `CVodeSetJacEvalFrequency`); None keeps SUNDIALS' 20 and 51.
     pub jacobian_every: Option<u32>,
 }
 
+impl Default for CvodeOptions {
+    /// Every 3 steps: the tridiagonal Jacobian costs about what a right-hand side does, and a fresh
+    /// one keeps Newton converging at the FIB front (docs/performance.md, *Solver settings*).
+    fn default() -> Self {
+        CvodeOptions { jacobian_every: Some(3) }
+    }
+}
+
 /// Options only IDA has.
-#[derive(Debug, Clone, Default, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct IdaOptions {
     /// A new Jacobian and setup whenever c_j = alpha / h has changed by more than this fraction
     /// since the last one (`IDASetDeltaCjLSetup`); None keeps SUNDIALS' 0.25.
     pub delta_cj: Option<f64>,
+}
+
+impl Default for IdaOptions {
+    /// 1%, for the same reason as [`CvodeOptions::default`].
+    fn default() -> Self {
+        IdaOptions { delta_cj: Some(0.01) }
+    }
 }
 
 /// The result of one internal step.

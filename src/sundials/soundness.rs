@@ -5,16 +5,7 @@
 use super::*;
 
 fn tolerances() -> Tolerances {
-    Tolerances {
-        rtol: 1e-8,
-        atol: 1e-10,
-        max_steps: 1000,
-        max_order: None,
-        initial_step: None,
-        max_step: None,
-        cvode: CvodeOptions::default(),
-        ida: IdaOptions::default(),
-    }
+    Tolerances { rtol: 1e-8, atol: 1e-10, max_steps: 1000, ..Tolerances::default() }
 }
 
 const TRIDIAGONAL: LinearSolverKind = LinearSolverKind::Band { upper: 1, lower: 1 };
