@@ -36,9 +36,11 @@
 //! let dir = std::env::temp_dir().join("tendon-doc-example");
 //! let options = tendon::drive::RunOptions::default();
 //! let content = tendon::output::scene_content(&scene, &options, false);
-//! let mut set = tendon::output::ResultSet::claim(&dir, &content, &tendon::output::content_hash(&content), true)?;
+//! let hash = tendon::output::content_hash(&content);
+//! let writes = tendon::output::planned_files(&scene, &options);
+//! let mut set = tendon::output::ResultSet::claim(&dir, &content, &hash, &writes, true)?;
 //! tendon::output::write_results(set.staging(), &scene, &options, &results)?;
-//! set.commit()?;
+//! set.commit(results.completed())?;
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 

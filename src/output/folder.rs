@@ -6,11 +6,14 @@
 //! which proves the place writable before any work. The run writes into the staging folder;
 //! [`ResultSet::commit`] swaps it with the target in one rename (Linux's `RENAME_EXCHANGE`) and then
 //! removes the earlier set. Until that rename the target keeps its earlier results, whole; after it,
-//! only the new ones. Files in the target that no run writes (the user's, `laws.csv`, `converge.csv`)
-//! are hard-linked into the new set, so they survive the swap.
+//! only the new ones.
+//!
+//! The tool owns only what it wrote: run.json, the files the earlier run.json lists and the figures
+//! listed in `figures/.tendon-figures`. Everything else in the folder is the user's and is
+//! hard-linked into the new set; a user's file at a name the run writes is refused before the solve.
+//! An incomplete set of the same scene as a complete earlier one goes beside it instead.
 
 use super::WriteError;
-use crate::scene::Model;
 use crate::table::atomic::{alive, remove_dead_leftovers, temp_owner};
 use serde_json::Value;
 use std::fs::File;
@@ -26,20 +29,53 @@ pub struct ResultSet {
     /// The target, absolute (symbolic links resolved: the set replaces what they point to).
     target: PathBuf,
     staging: PathBuf,
-    /// The old set's files, from its run.json: they are not carried into the new set.
-    listed: Vec<String>,
+    earlier: Earlier,
     _lock: File,
     committed: bool,
+}
+
+/// What the target held before the run.
+#[derive(Default)]
+struct Earlier {
+    /// The earlier set's own files, from its run.json: replaced with the set, never carried.
+    listed: Vec<String>,
+    /// Whether it is a run of the same content.
+    same_scene: bool,
+    /// Whether that run completed.
+    complete: bool,
+}
+
+impl Earlier {
+    /// Whether an incomplete new set would replace a complete set of the same scene.
+    fn keeps_its_place(&self) -> bool {
+        self.same_scene && self.complete
+    }
 }
 
 /// The folder a run's figures go in, part of its result set.
 const FIGURES: &str = "figures";
 
+/// The list of the figures tendon drew, in their folder (one file name a line).
+pub const DRAWN: &str = ".tendon-figures";
+
 /// Whether `name` in a result folder is a run's own file (replaced with the set, never carried).
 fn is_result_file(name: &str, listed: &[String]) -> bool {
-    let table =
-        |m: Model| name.strip_prefix(m.file_prefix()).is_some_and(|r| r.starts_with('_') && r.ends_with(".csv"));
-    name == "run.json" || name == FIGURES || listed.iter().any(|l| l == name) || Model::all().any(table)
+    name == "run.json" || listed.iter().any(|l| l == name)
+}
+
+/// The figures tendon drew into the folder `figures` (none when it has no list).
+pub fn drawn(figures: &Path) -> Vec<String> {
+    std::fs::read_to_string(figures.join(DRAWN)).map(|t| t.lines().map(String::from).collect()).unwrap_or_default()
+}
+
+/// Add `names` to the list of figures drawn into the folder `figures`.
+pub fn record_drawn(figures: &Path, names: &[String]) -> std::io::Result<()> {
+    let mut all = drawn(figures);
+    all.extend(names.iter().cloned());
+    all.sort();
+    all.dedup();
+    all.retain(|n| figures.join(n).is_file());
+    crate::table::write_atomic(&figures.join(DRAWN), |w| all.iter().try_for_each(|n| writeln!(w, "{n}")))
 }
 
 fn io(path: &Path) -> impl FnOnce(std::io::Error) -> WriteError + '_ {
@@ -62,7 +98,9 @@ impl ResultSet {
     /// Claim `dir` for a run whose resolved content is `content` (hash `hash`, see
     /// [`super::content_hash`]): lock it, clean up after dead runs, check that it is free for this
     /// scene (or `force`), and make the staging folder.
-    pub fn claim(dir: &Path, content: &Value, hash: &str, force: bool) -> Result<Self, WriteError> {
+    /// `writes` names the files the run may write: a file of that name that no earlier run listed is
+    /// the user's, and the claim is refused (even with `force`) rather than overwrite it.
+    pub fn claim(dir: &Path, content: &Value, hash: &str, writes: &[String], force: bool) -> Result<Self, WriteError> {
         let unusable = |why: String| WriteError::Unusable { dir: dir.to_path_buf(), why };
         let target = match std::fs::metadata(dir) {
             Ok(m) if !m.is_dir() => return Err(unusable("it is not a folder (--out names a folder)".into())),
@@ -97,14 +135,15 @@ impl ResultSet {
                     .into(),
             ));
         }
-        let listed = if exists { check_previous(dir, &target, content, hash, force)? } else { Vec::new() };
+        let earlier =
+            if exists { check_previous(dir, &target, content, hash, writes, force)? } else { Earlier::default() };
         let staging = parent.join(format!(".{name}.staging-{}", std::process::id()));
         if staging.exists() {
             // A dead run's with our pid (pids are reused).
             std::fs::remove_dir_all(&staging).map_err(io(&staging))?;
         }
         std::fs::create_dir(&staging).map_err(io(dir))?;
-        let set = Self { shown: dir.to_path_buf(), target, staging, listed, _lock: lock, committed: false };
+        let set = Self { shown: dir.to_path_buf(), target, staging, earlier, _lock: lock, committed: false };
         set.check_writable()?;
         Ok(set)
     }
@@ -139,10 +178,17 @@ impl ResultSet {
         }
     }
 
-    /// Swap the staging folder into place in one rename, then remove the earlier set. Files of the
-    /// target that no run writes are carried over first.
-    pub fn commit(&mut self) -> Result<(), WriteError> {
-        let parent = self.target.parent().expect("claimed targets have a parent");
+    /// Swap the staging folder into place in one rename, then remove the earlier set; the user's
+    /// files of the target are carried over first. An incomplete set (`complete` false) of the same
+    /// scene as a complete earlier set goes beside the target instead, as `<name>.partial-<k>`.
+    /// Returns the folder that holds the new set.
+    pub fn commit(&mut self, complete: bool) -> Result<PathBuf, WriteError> {
+        let parent = self.target.parent().expect("claimed targets have a parent").to_path_buf();
+        if !complete && self.earlier.keeps_its_place() && self.target.exists() {
+            let beside = self.put_beside(&parent)?;
+            self.committed = true;
+            return Ok(self.shown.with_file_name(beside.file_name().expect("named")));
+        }
         if self.target.exists() {
             self.carry_over()?;
             File::open(&self.staging).and_then(|d| d.sync_all()).map_err(io(&self.shown))?;
@@ -176,27 +222,93 @@ impl ResultSet {
             self.committed = true;
         }
         // The swap is done: a failed flush of the parent's entry cannot undo it.
-        let _ = File::open(parent).and_then(|d| d.sync_all());
-        Ok(())
+        let _ = File::open(&parent).and_then(|d| d.sync_all());
+        Ok(self.shown.clone())
+    }
+
+    /// Rename the staging folder to the first free `<name>.partial-<k>` beside the target.
+    fn put_beside(&self, parent: &Path) -> Result<PathBuf, WriteError> {
+        for k in 1.. {
+            let beside = parent.join(format!("{}.partial-{k}", self.name()));
+            let renamed = rustix::fs::renameat_with(
+                rustix::fs::CWD,
+                &self.staging,
+                rustix::fs::CWD,
+                &beside,
+                rustix::fs::RenameFlags::NOREPLACE,
+            );
+            match renamed {
+                Ok(()) => return Ok(beside),
+                Err(e) if e == rustix::io::Errno::EXIST => continue,
+                // Without the flag: a plain rename onto a name that is free now.
+                Err(e) if (e == rustix::io::Errno::INVAL || e == rustix::io::Errno::NOSYS) && !beside.exists() => {
+                    return std::fs::rename(&self.staging, &beside).map(|()| beside.clone()).map_err(io(&beside));
+                }
+                Err(e) if e == rustix::io::Errno::INVAL || e == rustix::io::Errno::NOSYS => continue,
+                Err(e) => return Err(io(&beside)(e.into())),
+            }
+        }
+        unreachable!("some partial-<k> is free")
     }
 
     fn name(&self) -> String {
         self.target.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default()
     }
 
-    /// Hard-link (or copy, where links are not possible) the target's files that no run writes into
-    /// the staging folder.
+    /// Hard-link the target's files that the tool does not own into the staging folder, and the
+    /// figures it drew when the earlier set is a complete one of the same scene (a rerun keeps them
+    /// until it redraws them).
     fn carry_over(&self) -> Result<(), WriteError> {
         for entry in std::fs::read_dir(&self.target).map_err(io(&self.shown))?.flatten() {
             let name = entry.file_name().to_string_lossy().into_owned();
-            let new = self.staging.join(entry.file_name());
-            if is_result_file(&name, &self.listed) || temp_owner(&name).is_some() || new.exists() {
-                continue;
+            if name == FIGURES && entry.path().is_dir() {
+                self.carry_figures(&entry.path())?;
+            } else if !is_result_file(&name, &self.earlier.listed) && temp_owner(&name).is_none() {
+                self.link(&entry.path(), &self.staging.join(&name))?;
             }
-            let old = entry.path();
-            std::fs::hard_link(&old, &new).or_else(|_| std::fs::copy(&old, &new).map(|_| ())).map_err(io(&old))?;
         }
         Ok(())
+    }
+
+    fn carry_figures(&self, figures: &Path) -> Result<(), WriteError> {
+        let drawn = drawn(figures);
+        let into = self.staging.join(FIGURES);
+        let mut kept = Vec::new();
+        for entry in std::fs::read_dir(figures).map_err(io(figures))?.flatten() {
+            let name = entry.file_name().to_string_lossy().into_owned();
+            let ours = drawn.contains(&name);
+            if name == DRAWN || temp_owner(&name).is_some() || (ours && !self.earlier.keeps_its_place()) {
+                continue;
+            }
+            std::fs::create_dir_all(&into).map_err(io(&into))?;
+            self.link(&entry.path(), &into.join(&name))?;
+            if ours {
+                kept.push(name);
+            }
+        }
+        if !kept.is_empty() {
+            record_drawn(&into, &kept).map_err(io(&into.join(DRAWN)))?;
+        }
+        Ok(())
+    }
+
+    /// Hard-link `old` (a folder: its tree) at `new`, copying where links are not possible. A
+    /// name the new set already has stops the commit: the user's file is never replaced.
+    fn link(&self, old: &Path, new: &Path) -> Result<(), WriteError> {
+        if new.exists() {
+            return Err(WriteError::Unusable {
+                dir: self.shown.clone(),
+                why: format!("the run wrote {}, which is the user's file in it: move it", new.display()),
+            });
+        }
+        if old.is_dir() {
+            std::fs::create_dir(new).map_err(io(new))?;
+            for entry in std::fs::read_dir(old).map_err(io(old))?.flatten() {
+                self.link(&entry.path(), &new.join(entry.file_name()))?;
+            }
+            return Ok(());
+        }
+        std::fs::hard_link(old, new).or_else(|_| std::fs::copy(old, new).map(|_| ())).map_err(io(old))
     }
 }
 
@@ -247,15 +359,16 @@ fn remove_dead_staging(parent: &Path, name: &str, target: &Path) {
 }
 
 /// Check that an existing target is free for a run of `content`: empty, this scene's results, or
-/// (with `force`) another scene's; never a folder holding folders a run does not write. Returns the
-/// earlier set's file names.
+/// (with `force`) another scene's; never a folder holding folders a run does not write, nor a user's
+/// file at a name the run `writes`. Returns what the earlier set was.
 fn check_previous(
     dir: &Path,
     target: &Path,
     content: &Value,
     hash: &str,
+    writes: &[String],
     force: bool,
-) -> Result<Vec<String>, WriteError> {
+) -> Result<Earlier, WriteError> {
     let run_json = target.join("run.json");
     let previous_json: Option<Value> = match std::fs::read_to_string(&run_json) {
         Ok(text) => Some(serde_json::from_str(&text).unwrap_or(Value::Null)),
@@ -264,6 +377,7 @@ fn check_previous(
     };
     let (listed, previous_hash) = previous_json.as_ref().map(previous).unwrap_or_default();
     let mut results = Vec::new();
+    let mut users = Vec::new();
     for entry in std::fs::read_dir(target).map_err(io(dir))?.flatten() {
         let name = entry.file_name().to_string_lossy().into_owned();
         let kind = entry.file_type().map_err(io(dir))?;
@@ -273,12 +387,28 @@ fn check_previous(
                 why: format!("it holds the folder {name}/, which no run writes: choose another --out"),
             });
         }
-        if is_result_file(&name, &listed) && name != FIGURES {
+        if is_result_file(&name, &listed) {
             results.push(name);
+        } else if writes.contains(&name) {
+            users.push(name);
         }
     }
-    if force || results.is_empty() || previous_hash == Some(hash) {
-        return Ok(listed);
+    if !users.is_empty() {
+        return Err(WriteError::Unusable {
+            dir: dir.to_path_buf(),
+            why: format!(
+                "it holds {}, which this run writes and no earlier run listed as its own: move it or choose another --out",
+                users.join(", ")
+            ),
+        });
+    }
+    let earlier = Earlier {
+        listed,
+        same_scene: previous_hash == Some(hash),
+        complete: previous_json.as_ref().and_then(|v| v.get("status")) == Some(&Value::from("completed")),
+    };
+    if force || results.is_empty() || earlier.same_scene {
+        return Ok(earlier);
     }
     Err(WriteError::Occupied {
         dir: dir.to_path_buf(),
@@ -315,19 +445,51 @@ fn differing_keys(run_json: &Value, content: &Value) -> Vec<String> {
 mod tests {
     use super::*;
 
-    /// A run's own files are run.json, the figures, what the old set listed and the models' tables
-    /// (`<prefix>_<anything>.csv`); everything else is the user's and is carried into the new set.
+    /// A run's own files are run.json and what the earlier set listed; everything else is the
+    /// user's and is carried into the new set, names like a model's tables included.
     #[test]
     fn result_files_are_the_runs_own_and_the_rest_is_the_users() {
-        let listed = vec!["steps.log".to_string()];
-        for name in ["run.json", "figures", "steps.log", "fib_fields.csv", "nh_probes.csv", "fib_.csv"] {
+        let listed = vec!["steps.log".to_string(), "fib_fields.csv".to_string()];
+        for name in ["run.json", "steps.log", "fib_fields.csv"] {
             assert!(is_result_file(name, &listed), "{name}");
         }
-        for name in
-            ["notes.txt", "laws.csv", "converge.csv", "fib_notes.txt", "fibrous.csv", "nh.csv", "FIB_fields.csv"]
-        {
+        for name in ["notes.txt", "laws.csv", "fib_my_analysis.csv", "nh_probes.csv", "figures"] {
             assert!(!is_result_file(name, &listed), "{name}");
         }
         assert!(!is_result_file("steps.log", &[]));
+    }
+
+    /// A failed rerun of the same scene goes beside the complete set; a forced run of other content
+    /// replaces it even when it failed (its user asked for that content).
+    #[test]
+    fn an_incomplete_set_of_the_same_scene_goes_beside_a_complete_one() {
+        let root = std::env::temp_dir().join(format!("tendon-folder-unit-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&root);
+        std::fs::create_dir_all(&root).unwrap();
+        let dir = root.join("out");
+        let content = serde_json::json!({"models": []});
+        let write = |set: &ResultSet, hash: &str, status: &str| {
+            let json = serde_json::json!({"scene_hash": hash, "status": status, "models": [{"files": ["fib_x.csv"]}]});
+            std::fs::write(set.staging().join("run.json"), json.to_string()).unwrap();
+            std::fs::write(set.staging().join("fib_x.csv"), status).unwrap();
+        };
+        let writes = ["run.json".to_string(), "fib_x.csv".to_string()];
+        let mut set = ResultSet::claim(&dir, &content, "a", &writes, false).unwrap();
+        write(&set, "a", "completed");
+        assert_eq!(set.commit(true).unwrap(), dir);
+        drop(set);
+        for k in 1..=2 {
+            let mut set = ResultSet::claim(&dir, &content, "a", &writes, false).unwrap();
+            write(&set, "a", "failed");
+            assert_eq!(set.commit(false).unwrap(), root.join(format!("out.partial-{k}")));
+            assert_eq!(std::fs::read_to_string(dir.join("fib_x.csv")).unwrap(), "completed");
+            assert_eq!(std::fs::read_to_string(root.join(format!("out.partial-{k}/fib_x.csv"))).unwrap(), "failed");
+        }
+        let mut set = ResultSet::claim(&dir, &content, "b", &writes, true).unwrap();
+        write(&set, "b", "failed");
+        assert_eq!(set.commit(false).unwrap(), dir);
+        assert_eq!(std::fs::read_to_string(dir.join("fib_x.csv")).unwrap(), "failed");
+        drop(set);
+        std::fs::remove_dir_all(&root).unwrap();
     }
 }

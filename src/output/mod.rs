@@ -4,6 +4,6 @@ mod folder;
 mod laws;
 mod write;
 
-pub use folder::ResultSet;
+pub use folder::{record_drawn, ResultSet, DRAWN};
 pub use laws::{write_laws, LAWS_COLUMNS};
-pub use write::{content_hash, fnv1a, scene_content, write_results, write_results_with, WriteError};
+pub use write::{content_hash, fnv1a, planned_files, scene_content, write_results, write_results_with, WriteError};

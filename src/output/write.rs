@@ -117,6 +117,28 @@ pub fn scene_content(scene: &Scene, options: &RunOptions, reference: bool) -> Va
     content
 }
 
+/// The names of the files a run of `scene` with `options` may write (a model whose columns a file
+/// lacks does not write it), run.json included.
+pub fn planned_files(scene: &Scene, options: &RunOptions) -> Vec<String> {
+    let o = &scene.output;
+    let dense = crate::drive::figure_times(scene, options).is_some();
+    let kinds = [
+        ("fields", !o.fields.is_empty()),
+        ("probes", !o.probes.is_empty()),
+        ("averages", o.averages),
+        ("steps", o.steps),
+        ("boundary", o.boundary),
+        ("probes_dense", dense),
+        ("averages_dense", dense),
+        ("boundary_dense", dense),
+    ];
+    let mut names = vec!["run.json".to_string()];
+    for model in &scene.models {
+        names.extend(kinds.iter().filter(|k| k.1).map(|(kind, _)| format!("{}_{kind}.csv", model.file_prefix())));
+    }
+    names
+}
+
 /// The identity of a scene's results: the hash of its resolved content (16 hex digits), recorded
 /// in run.json as `scene_hash`.
 pub fn content_hash(content: &Value) -> String {

@@ -232,6 +232,11 @@ pub fn plot_runs(
         style::write_scene(&path, format, &scene)?;
         written.push(path);
     }
+    // What tendon drew is its own: a rerun of another scene removes it, a user's file beside it stays.
+    let names: Vec<String> =
+        written.iter().filter_map(|p| p.file_name()).map(|n| n.to_string_lossy().into_owned()).collect();
+    crate::output::record_drawn(out_dir, &names)
+        .map_err(|source| PlotError::Io { path: out_dir.join(crate::output::DRAWN), source })?;
     Ok(written)
 }
 

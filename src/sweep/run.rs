@@ -177,18 +177,22 @@ fn run_scene(sweep: &Sweep, planned: &super::Planned, hash: &str, keep: &[PathBu
         let full = crate::drive::run_with(&planned.scene, &planned.options);
         let content = crate::output::scene_content(&planned.scene, &planned.options, false);
         let hash = crate::output::content_hash(&content);
+        let writes = crate::output::planned_files(&planned.scene, &planned.options);
+        let mut kept = Vec::new();
         for dir in keep {
             let _one = VERSION_READ.lock().unwrap_or_else(|e| e.into_inner());
-            let written = crate::output::ResultSet::claim(dir, &content, &hash, false).and_then(|mut set| {
+            let written = crate::output::ResultSet::claim(dir, &content, &hash, &writes, false).and_then(|mut set| {
                 crate::output::write_results(set.staging(), &planned.scene, &planned.options, &full)?;
-                set.commit()
+                set.commit(full.completed())
             });
-            if let Err(e) = written {
-                message = Some(format!("cannot keep the scene's output: {e}"));
+            match written {
+                Ok(place) => kept.push(place),
+                Err(e) => message = Some(format!("cannot keep the scene's output: {e}")),
             }
         }
         if !full.completed() {
-            message = Some(format!("the full run did not complete; what was computed is in {}", keep[0].display()));
+            let place = kept.first().map_or_else(|| keep[0].display().to_string(), |p| p.display().to_string());
+            message = Some(format!("the full run did not complete; what was computed is in {place}"));
         }
     }
     Outcome {

@@ -190,7 +190,8 @@ pub struct RunArgs {
     pub out: Option<PathBuf>,
     #[command(flatten)]
     pub solver: SolverFlags,
-    /// Replace another scene's results in the output folder (as a whole: none of its files stay).
+    /// Replace another scene's results in the output folder (as a whole: none of its own files stay;
+    /// files tendon did not write are kept).
     #[arg(long)]
     pub force: bool,
     /// Reference run: solve at N/8, N/4, N/2 and N cells (N a multiple of 8) and at rtol and 10 rtol,

@@ -31,8 +31,9 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
     let options = scenario.run_options(cancel.clone());
     let dir = out_dir(&args.out, scene);
     let content = output::scene_content(scene, &options, args.reference);
-    let mut set =
-        output::ResultSet::claim(&dir, &content, &output::content_hash(&content), args.force).map_err(Failure::of)?;
+    let writes = output::planned_files(scene, &options);
+    let mut set = output::ResultSet::claim(&dir, &content, &output::content_hash(&content), &writes, args.force)
+        .map_err(Failure::of)?;
     let mut reference_failed = false;
     let (results, extra) = if args.reference {
         let (results, estimates, failed) = convergence::reference(scene, &options, progress);
@@ -89,10 +90,14 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
             eprintln!("{}", error.report(m.model.name(), *t_reached))
         }
     }
-    let written = output::write_results_with(set.staging(), scene, &options, &results, extra)
-        .and_then(|written| set.commit().map(|()| written))
+    let (written, place) = output::write_results_with(set.staging(), scene, &options, &results, extra)
+        .and_then(|written| set.commit(results.completed()).map(|place| (written, place)))
         .map_err(|e| Failure::output(format!("{}; {} keeps what it held before", set.in_target(e), dir.display())))?;
-    say!("wrote {} files to {}", written.len(), dir.display());
+    say!("wrote {} files to {}", written.len(), place.display());
+    // An incomplete rerun of a complete set went beside it: say so, and where.
+    let beside = (place != dir).then(|| format!(" ({} keeps its complete set of this scene)", dir.display()));
+    let beside = beside.unwrap_or_default();
+    let dir = place;
     if args.plot {
         draw(&dir, args.format, &scenario.plot)?;
     }
@@ -106,7 +111,7 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
             _ => None,
         });
         let message = match stopped {
-            Some(at) => format!("stopped by {name} ({at}); what was computed is in {}", dir.display()),
+            Some(at) => format!("stopped by {name} ({at}); what was computed is in {}{beside}", dir.display()),
             None => format!("{name} arrived after the solve; the results in {} are complete", dir.display()),
         };
         return Err(Failure { code: tendon::stop::exit_status(signal), message });
@@ -114,7 +119,7 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
     if !results.completed() {
         Err(Failure {
             code: EXIT_SOLVER,
-            message: format!("the run did not complete; what was computed is in {}", dir.display()),
+            message: format!("the run did not complete; what was computed is in {}{beside}", dir.display()),
         })
     } else if reference_failed {
         Err(Failure {

@@ -11,6 +11,7 @@ use std::process::{Child, Command, Output, Stdio};
 use std::time::Duration;
 
 mod faults;
+mod ownership;
 
 /// A scene of the paper (figure 6b's load) with probes and averages.
 fn scene(models: &str, cells: usize, extra_output: &str) -> String {
