@@ -30,10 +30,12 @@ fn run_text(name: &str, text: &str) -> (i32, String, PathBuf) {
     let dir = scratch(name);
     let file = dir.join("scene.toml");
     std::fs::write(&file, text).unwrap();
-    let out = Command::new(env!("CARGO_BIN_EXE_tendon"))
-        .args(["run", file.to_str().unwrap(), "--out", dir.join("out").to_str().unwrap()])
-        .output()
-        .unwrap();
+    let out = crate::common::limited(Command::new(env!("CARGO_BIN_EXE_tendon")).args([
+        "run",
+        file.to_str().unwrap(),
+        "--out",
+        dir.join("out").to_str().unwrap(),
+    ]));
     (out.status.code().unwrap_or(-1), String::from_utf8_lossy(&out.stderr).into_owned(), dir)
 }
 
@@ -110,7 +112,8 @@ fn every_bad_input_is_one_clear_line_with_status_2() {
         assert_eq!(code, 2, "{what}: {stderr}");
         assert!(stderr.contains("[load] points") && stderr.contains(expected), "{what}: {stderr}");
     }
-    let missing = Command::new(env!("CARGO_BIN_EXE_tendon")).args(["run", "/nonexistent/scene.toml"]).output().unwrap();
+    let missing =
+        crate::common::limited(Command::new(env!("CARGO_BIN_EXE_tendon")).args(["run", "/nonexistent/scene.toml"]));
     assert_eq!(missing.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&missing.stderr).contains("/nonexistent/scene.toml: cannot read"));
 }
@@ -153,17 +156,22 @@ fn another_scenes_results_are_not_overwritten() {
     std::fs::write(&other, GOOD.replace("cells = 50", "cells = 60")).unwrap();
     let out = dir.join("out");
     let before = std::fs::read_to_string(out.join("run.json")).unwrap();
-    let second = Command::new(env!("CARGO_BIN_EXE_tendon"))
-        .args(["run", other.to_str().unwrap(), "--out", out.to_str().unwrap()])
-        .output()
-        .unwrap();
+    let second = crate::common::limited(Command::new(env!("CARGO_BIN_EXE_tendon")).args([
+        "run",
+        other.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]));
     assert_eq!(second.status.code(), Some(3));
     assert!(String::from_utf8_lossy(&second.stderr).contains("--force"));
     assert_eq!(std::fs::read_to_string(out.join("run.json")).unwrap(), before);
-    let forced = Command::new(env!("CARGO_BIN_EXE_tendon"))
-        .args(["run", other.to_str().unwrap(), "--out", out.to_str().unwrap(), "--force"])
-        .output()
-        .unwrap();
+    let forced = crate::common::limited(Command::new(env!("CARGO_BIN_EXE_tendon")).args([
+        "run",
+        other.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--force",
+    ]));
     assert_eq!(forced.status.code(), Some(0));
     // No temporary files are left behind.
     assert!(std::fs::read_dir(&out).unwrap().all(|e| !e.unwrap().file_name().to_string_lossy().ends_with(".tmp")));
@@ -184,7 +192,7 @@ fn tendon_in(dir: &std::path::Path, args: &[&str]) -> (i32, String) {
         .iter()
         .map(|a| a.replace("SCENE", scene.to_str().unwrap()).replace("DIR", dir.to_str().unwrap()))
         .collect();
-    let out = Command::new(env!("CARGO_BIN_EXE_tendon")).args(&args).current_dir(dir).output().unwrap();
+    let out = crate::common::limited(Command::new(env!("CARGO_BIN_EXE_tendon")).args(&args).current_dir(dir));
     let stderr = String::from_utf8_lossy(&out.stderr).replace(dir.to_str().unwrap(), "DIR");
     (out.status.code().unwrap_or(-1), stderr)
 }

@@ -7,9 +7,8 @@ fn bench_runs_on_a_tiny_grid_and_writes_its_table_csv_and_svg() {
     let out = std::env::temp_dir().join(format!("tendon-bench-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&out);
     let scene = concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/fig6b_load_unload_long.toml");
-    let run = Command::new(env!("CARGO_BIN_EXE_tendon"))
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .args([
+    let run = crate::common::limited(
+        Command::new(env!("CARGO_BIN_EXE_tendon")).current_dir(env!("CARGO_MANIFEST_DIR")).args([
             "bench",
             scene,
             "--cells",
@@ -20,9 +19,8 @@ fn bench_runs_on_a_tiny_grid_and_writes_its_table_csv_and_svg() {
             "1",
             "--out",
             out.to_str().unwrap(),
-        ])
-        .output()
-        .unwrap();
+        ]),
+    );
     let stdout = String::from_utf8_lossy(&run.stdout);
     assert!(run.status.success(), "{stdout}\n{}", String::from_utf8_lossy(&run.stderr));
     // Four paths x two meshes x two tolerances for each of the two models, plus what the peers gave.

@@ -207,10 +207,15 @@ fn a_softening_envelope_stops_the_run_where_and_when_the_closed_form_says() {
     }
     // From the command line: exit status 1, one line saying where and when, the data written.
     let out = std::env::temp_dir().join(format!("tendon-breaking-cli-{}", std::process::id()));
-    let output = Command::new(env!("CARGO_BIN_EXE_tendon"))
-        .args(["run", path.to_str().unwrap(), "--cells", "40", "--force", "--out", out.to_str().unwrap()])
-        .output()
-        .unwrap();
+    let output = crate::common::limited(Command::new(env!("CARGO_BIN_EXE_tendon")).args([
+        "run",
+        path.to_str().unwrap(),
+        "--cells",
+        "40",
+        "--force",
+        "--out",
+        out.to_str().unwrap(),
+    ]));
     assert_eq!(output.status.code(), Some(1));
     let stderr = String::from_utf8_lossy(&output.stderr);
     let expected = format!("at t = {:.6}", t_star);

@@ -40,7 +40,7 @@ fn every_scenario_runs_and_follows_the_contract() {
         let scene = Scene::from_file(&file, &Overrides::default()).unwrap();
         let out = scratch(&scene.name);
         let command = if scene.models.is_empty() { "laws" } else { "run" };
-        let status = tendon().arg(command).arg(&file).arg("--out").arg(&out).output().unwrap();
+        let status = crate::common::limited(tendon().arg(command).arg(&file).arg("--out").arg(&out));
         assert!(status.status.success(), "{}: {}", file.display(), String::from_utf8_lossy(&status.stderr));
         if let Some(laws) = &scene.laws {
             let mut reader = csv::Reader::from_path(out.join("laws.csv")).unwrap();
@@ -135,7 +135,8 @@ steps = true
         std::fs::create_dir_all(&out).unwrap();
         let file = out.join("scene.toml");
         std::fs::write(&file, text).unwrap();
-        let status = tendon().arg("run").arg(&file).args(["--method", method, "--out"]).arg(&out).output().unwrap();
+        let status =
+            crate::common::limited(tendon().arg("run").arg(&file).args(["--method", method, "--out"]).arg(&out));
         assert!(status.status.success(), "{method}: {}", String::from_utf8_lossy(&status.stderr));
         let json: serde_json::Value =
             serde_json::from_str(&std::fs::read_to_string(out.join("run.json")).unwrap()).unwrap();

@@ -315,10 +315,12 @@ fn a_sweep_chooses_the_runs_a_figure_overlays() {
     assert!(!legend.contains(&"s* = 0.025 E_f"), "run 1 is not asked for: {legend:?}");
 
     let bad = write("bad.toml", "[0, 3]");
-    let run = Command::new(env!("CARGO_BIN_EXE_tendon"))
-        .args(["sweep", bad.to_str().unwrap(), "--out", out.join("bad").to_str().unwrap()])
-        .output()
-        .unwrap();
+    let run = crate::common::limited(Command::new(env!("CARGO_BIN_EXE_tendon")).args([
+        "sweep",
+        bad.to_str().unwrap(),
+        "--out",
+        out.join("bad").to_str().unwrap(),
+    ]));
     let stderr = String::from_utf8_lossy(&run.stderr);
     assert_eq!(run.status.code(), Some(2), "{stderr}");
     assert!(stderr.contains("[plot.hysteresis] runs: 3 is not allowed: the sweep's scenes are 0 to 2"), "{stderr}");

@@ -99,15 +99,21 @@ fn the_printed_job_script_runs_on_slurm_and_its_merge_equals_a_local_run() {
     )
     .unwrap();
     let local = dir.join("local");
-    let run = tendon().arg("sweep").arg(&sweep).arg("--out").arg(&local).args(["--jobs", "2"]).output().unwrap();
+    let run = crate::common::limited(tendon().arg("sweep").arg(&sweep).arg("--out").arg(&local).args(["--jobs", "2"]));
     assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
 
     let on_slurm = dir.join("slurm");
-    let printed = tendon()
-        .current_dir(&dir)
-        .args(["sweep", "small.toml", "--out", "slurm", "--sbatch", "--array-size", "3", "--time", "00:05:00"])
-        .output()
-        .unwrap();
+    let printed = crate::common::limited(tendon().current_dir(&dir).args([
+        "sweep",
+        "small.toml",
+        "--out",
+        "slurm",
+        "--sbatch",
+        "--array-size",
+        "3",
+        "--time",
+        "00:05:00",
+    ]));
     assert!(printed.status.success(), "{}", String::from_utf8_lossy(&printed.stderr));
     let script = dir.join("job.sh");
     std::fs::write(&script, &printed.stdout).unwrap();

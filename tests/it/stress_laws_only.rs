@@ -7,8 +7,8 @@ use crate::common;
 
 use common::{scratch, tendon};
 use std::path::{Path, PathBuf};
-use std::process::{ExitStatus, Stdio};
-use std::time::{Duration, Instant};
+use std::process::ExitStatus;
+use std::time::Duration;
 
 /// Far above what these runs take (a refusal is a parse; the runnable scene is 20 cells).
 const TIME_LIMIT: Duration = Duration::from_secs(120);
@@ -18,30 +18,10 @@ fn scenario(name: &str) -> PathBuf {
 }
 
 /// `tendon stress` with `args`, killed and failed if it outlives [`TIME_LIMIT`]: its status, stdout
-/// and stderr (through files in `dir`, so that a chatty child cannot block on a full pipe).
-fn stress(dir: &Path, args: &[&Path]) -> (ExitStatus, String, String) {
-    let (out, err) = (dir.join("stdout.txt"), dir.join("stderr.txt"));
-    let mut child = tendon()
-        .arg("stress")
-        .args(args)
-        .stdin(Stdio::null())
-        .stdout(std::fs::File::create(&out).unwrap())
-        .stderr(std::fs::File::create(&err).unwrap())
-        .spawn()
-        .unwrap();
-    let started = Instant::now();
-    let status = loop {
-        if let Some(status) = child.try_wait().unwrap() {
-            break status;
-        }
-        if started.elapsed() > TIME_LIMIT {
-            let _ = child.kill();
-            let _ = child.wait();
-            panic!("tendon stress {args:?} still running after {TIME_LIMIT:?}: killed");
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    };
-    (status, std::fs::read_to_string(out).unwrap(), std::fs::read_to_string(err).unwrap())
+/// and stderr.
+fn stress(args: &[&Path]) -> (ExitStatus, String, String) {
+    let o = common::output_within(tendon().arg("stress").args(args), TIME_LIMIT);
+    (o.status, String::from_utf8_lossy(&o.stdout).into_owned(), String::from_utf8_lossy(&o.stderr).into_owned())
 }
 
 /// A folder `name` holding copies of `files` (scenario paths relative to scenarios/) under new names.
@@ -69,7 +49,7 @@ fn assert_refused(status: ExitStatus, stdout: &str, stderr: &str, file: &str) {
 #[test]
 fn a_laws_only_scenario_is_refused_as_bad_input() {
     let root = folder("alone", &[("fig2_stress_laws_nu0.toml", "fig2_stress_laws_nu0.toml")]);
-    let (status, stdout, stderr) = stress(&root, &[&root.join("scenes")]);
+    let (status, stdout, stderr) = stress(&[&root.join("scenes")]);
     assert_refused(status, &stdout, &stderr, "fig2_stress_laws_nu0.toml");
 }
 
@@ -80,7 +60,7 @@ fn a_laws_only_scenario_is_refused_before_any_scene_runs() {
         "after",
         &[("stress/load_1e-4_constant.toml", "a_load.toml"), ("fig2_stress_laws_nu0.toml", "b_laws.toml")],
     );
-    let (status, stdout, stderr) = stress(&root, &[&root.join("scenes"), Path::new("--max-cells"), Path::new("20")]);
+    let (status, stdout, stderr) = stress(&[&root.join("scenes"), Path::new("--max-cells"), Path::new("20")]);
     assert_refused(status, &stdout, &stderr, "b_laws.toml");
 }
 
@@ -89,7 +69,7 @@ fn a_laws_only_scenario_is_refused_before_any_scene_runs() {
 #[test]
 fn the_runnable_scene_alone_is_run() {
     let root = folder("control", &[("stress/load_1e-4_constant.toml", "a_load.toml")]);
-    let (status, stdout, stderr) = stress(&root, &[&root.join("scenes"), Path::new("--max-cells"), Path::new("20")]);
+    let (status, stdout, stderr) = stress(&[&root.join("scenes"), Path::new("--max-cells"), Path::new("20")]);
     assert!(status.success(), "status {status}; stderr:\n{stderr}");
     assert!(stdout.lines().any(|l| l.starts_with("a_load") && l.contains(" 20 ")), "the table:\n{stdout}");
 }
@@ -97,7 +77,6 @@ fn the_runnable_scene_alone_is_run() {
 /// The example of the report: the scenarios/ folder itself starts with the figure 2 laws.
 #[test]
 fn the_scenarios_folder_itself_is_refused() {
-    let root = scratch("stress-laws-only", "scenarios");
-    let (status, stdout, stderr) = stress(&root, &[&Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios")]);
+    let (status, stdout, stderr) = stress(&[&Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios")]);
     assert_refused(status, &stdout, &stderr, "fig2_stress_laws_nu0.toml");
 }

@@ -180,7 +180,8 @@ fn the_table_has_a_row_per_scene_in_product_order_and_a_rerun_reuses_every_outco
     let dir = scratch("table");
     let file = write_sweep(&dir, SMALL_BASE, SMALL_SWEEP);
     let out = dir.join("out");
-    let first = tendon().args(["sweep"]).arg(&file).arg("--out").arg(&out).args(["--jobs", "2"]).output().unwrap();
+    let first =
+        crate::common::limited(tendon().args(["sweep"]).arg(&file).arg("--out").arg(&out).args(["--jobs", "2"]));
     assert!(first.status.success(), "{}", String::from_utf8_lossy(&first.stderr));
     let stdout = String::from_utf8_lossy(&first.stdout);
     assert!(stdout.contains("12 scenes: 12 run, 0 reused, 0 failed"), "{stdout}");
@@ -222,14 +223,14 @@ fn the_table_has_a_row_per_scene_in_product_order_and_a_rerun_reuses_every_outco
     assert!(!out.join("scenes").exists());
 
     let (_, old) = without_wall(&out.join("sweep.csv"));
-    let again = tendon().args(["sweep"]).arg(&file).arg("--out").arg(&out).output().unwrap();
+    let again = crate::common::limited(tendon().args(["sweep"]).arg(&file).arg("--out").arg(&out));
     assert!(again.status.success());
     assert!(String::from_utf8_lossy(&again.stdout).contains("12 scenes: 0 run, 12 reused"));
     assert_eq!(without_wall(&out.join("sweep.csv")).1, old);
     // A value added at the end of the slowest key: the old scenes keep their indices, only the new run.
     let more = SMALL_SWEEP.replace("[0.01, 0.069]", "[0.01, 0.069, 0.03]");
     let file = write_sweep(&dir, SMALL_BASE, &more);
-    let third = tendon().args(["sweep"]).arg(&file).arg("--out").arg(&out).output().unwrap();
+    let third = crate::common::limited(tendon().args(["sweep"]).arg(&file).arg("--out").arg(&out));
     assert!(String::from_utf8_lossy(&third.stdout).contains("18 scenes: 6 run, 12 reused"));
     let (_, grown) = without_wall(&out.join("sweep.csv"));
     assert_eq!(grown.len(), 18);
@@ -241,28 +242,29 @@ fn shards_cover_the_sweep_and_their_merge_equals_the_whole_run() {
     let dir = scratch("shards");
     let file = write_sweep(&dir, SMALL_BASE, SMALL_SWEEP);
     let (whole, sharded) = (dir.join("whole"), dir.join("sharded"));
-    assert!(tendon().arg("sweep").arg(&file).arg("--out").arg(&whole).output().unwrap().status.success());
+    assert!(crate::common::limited(tendon().arg("sweep").arg(&file).arg("--out").arg(&whole)).status.success());
     // Shard 2 from the SLURM array environment, shards 1 and 3 from --shard.
     for k in [1, 3] {
-        let run = tendon().arg("sweep").arg(&file).arg("--out").arg(&sharded).arg(format!("--shard={k}/3")).output();
-        assert!(run.unwrap().status.success());
+        let run =
+            common::limited(tendon().arg("sweep").arg(&file).arg("--out").arg(&sharded).arg(format!("--shard={k}/3")));
+        assert!(run.status.success());
     }
-    let partial = tendon().args(["sweep", "merge"]).arg(&sharded).output().unwrap();
+    let partial = crate::common::limited(tendon().args(["sweep", "merge"]).arg(&sharded));
     assert_eq!(partial.status.code(), Some(1), "a missing shard is reported");
     let said = String::from_utf8_lossy(&partial.stderr);
     assert!(said.contains("shards that wrote nothing: 2") && said.contains("missing scenes: 1, 4, 7, 10"), "{said}");
-    let task = tendon()
-        .arg("sweep")
-        .arg(&file)
-        .arg("--out")
-        .arg(&sharded)
-        .env("SLURM_ARRAY_TASK_ID", "6")
-        .env("SLURM_ARRAY_TASK_MIN", "5")
-        .env("SLURM_ARRAY_TASK_MAX", "7")
-        .output()
-        .unwrap();
+    let task = crate::common::limited(
+        tendon()
+            .arg("sweep")
+            .arg(&file)
+            .arg("--out")
+            .arg(&sharded)
+            .env("SLURM_ARRAY_TASK_ID", "6")
+            .env("SLURM_ARRAY_TASK_MIN", "5")
+            .env("SLURM_ARRAY_TASK_MAX", "7"),
+    );
     assert!(String::from_utf8_lossy(&task.stdout).contains("4 scenes (shard 2/3)"));
-    let merged = tendon().args(["sweep", "merge"]).arg(&sharded).output().unwrap();
+    let merged = crate::common::limited(tendon().args(["sweep", "merge"]).arg(&sharded));
     assert!(merged.status.success(), "{}", String::from_utf8_lossy(&merged.stderr));
     assert_eq!(without_wall(&sharded.join("sweep.csv")), without_wall(&whole.join("sweep.csv")));
 }
@@ -277,7 +279,7 @@ fn keep_all_writes_each_scenes_usual_output() {
         "[vary]\n\"load.s_star\" = [0.01, 0.069]\n[metrics]\nR_c_end = { field = \"R_c\", Z = 1.0, t = 3.0 }\n",
     );
     let out = dir.join("out");
-    let run = tendon().arg("sweep").arg(&file).arg("--out").arg(&out).args(["--keep", "all"]).output().unwrap();
+    let run = crate::common::limited(tendon().arg("sweep").arg(&file).arg("--out").arg(&out).args(["--keep", "all"]));
     assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
     let (header, rows) = read_table(&out.join("sweep.csv"));
     assert_eq!(rows.len(), 2);
@@ -330,7 +332,7 @@ fn bad_sweeps_name_the_file_the_path_and_the_scene_and_exit_2_before_running() {
     for (k, (sweep, expected)) in cases.iter().enumerate() {
         let file = write_sweep(&dir, SMALL_BASE, sweep);
         let out = dir.join(format!("out{k}"));
-        let run = tendon().arg("sweep").arg(&file).arg("--out").arg(&out).output().unwrap();
+        let run = crate::common::limited(tendon().arg("sweep").arg(&file).arg("--out").arg(&out));
         let stderr = String::from_utf8_lossy(&run.stderr);
         assert_eq!(run.status.code(), Some(2), "{sweep}: {stderr}");
         assert_eq!(stderr.lines().count(), 1, "{stderr}");
@@ -350,9 +352,9 @@ fn a_folder_holding_another_sweeps_results_is_refused_and_kept() {
     let other = dir.join("other.toml");
     std::fs::copy(&first, &other).unwrap();
     let out = dir.join("out");
-    assert!(tendon().arg("sweep").arg(&first).arg("--out").arg(&out).output().unwrap().status.success());
+    assert!(crate::common::limited(tendon().arg("sweep").arg(&first).arg("--out").arg(&out)).status.success());
     let table = std::fs::read(out.join("sweep.csv")).unwrap();
-    let refused = tendon().arg("sweep").arg(&other).arg("--out").arg(&out).output().unwrap();
+    let refused = crate::common::limited(tendon().arg("sweep").arg(&other).arg("--out").arg(&out));
     assert_eq!(refused.status.code(), Some(3));
     assert!(String::from_utf8_lossy(&refused.stderr).contains("holds the results of the sweep"));
     assert_eq!(std::fs::read(out.join("sweep.csv")).unwrap(), table);

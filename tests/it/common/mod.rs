@@ -1,8 +1,10 @@
 //! Helpers shared by the integration tests; each test binary uses some of them.
 #![allow(dead_code)]
 
-use std::path::PathBuf;
-use std::process::Command;
+use std::io::Read;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Output, Stdio};
+use std::time::{Duration, Instant};
 use tendon::scene::{Overrides, Scene};
 
 /// The tendon executable of this build.
@@ -12,7 +14,7 @@ pub fn tendon() -> Command {
 
 /// Runs tendon with `args`, which must succeed (its stderr is the panic message otherwise).
 pub fn tendon_ok(args: &[&str]) {
-    let out = tendon().args(args).output().unwrap();
+    let out = limited(tendon().args(args));
     assert!(out.status.success(), "{args:?}: {}", String::from_utf8_lossy(&out.stderr));
 }
 
@@ -39,44 +41,73 @@ pub fn scene(tag: &str, text: &str) -> Scene {
     Scene::from_toml(text, &file.display().to_string(), tag, &Overrides::default()).unwrap_or_else(|e| panic!("{e}"))
 }
 
+/// How long a test's run of the executable may take unless the test says otherwise: a run still
+/// going after it is killed and the test fails (a hang fails rather than stalls CI).
+pub const LIMIT: Duration = Duration::from_secs(300);
+
 /// Runs tendon with `args` under a time limit, from the crate root: a run still going after `limit`
-/// is killed and the test fails (a hang fails rather than stalls CI). Its output is returned whatever
-/// its exit status.
-pub fn tendon_within(args: &[&str], limit: std::time::Duration) -> std::process::Output {
-    tendon_within_in(std::path::Path::new(env!("CARGO_MANIFEST_DIR")), args, limit)
+/// is killed and the test fails. Its output is returned whatever its exit status.
+pub fn tendon_within(args: &[&str], limit: Duration) -> Output {
+    tendon_within_in(Path::new(env!("CARGO_MANIFEST_DIR")), args, limit)
 }
 
 /// [`tendon_within`], run from the folder `dir`.
-pub fn tendon_within_in(dir: &std::path::Path, args: &[&str], limit: std::time::Duration) -> std::process::Output {
-    use std::io::Read;
-    use std::process::Stdio;
-    let mut child = tendon()
-        .args(args)
-        .current_dir(dir)
+pub fn tendon_within_in(dir: &Path, args: &[&str], limit: Duration) -> Output {
+    output_within(tendon().args(args).current_dir(dir), limit)
+}
+
+/// `command`'s output under [`LIMIT`].
+pub fn limited(command: &mut Command) -> Output {
+    output_within(command, LIMIT)
+}
+
+/// Runs `command` (the executable, or a shell or wrapper that runs it) with its output piped: a run
+/// still going after `limit` is killed and the test fails. Its output whatever its exit status.
+pub fn output_within(command: &mut Command, limit: Duration) -> Output {
+    let child = command
+        .stdin(Stdio::null())
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
-        .unwrap_or_else(|e| panic!("{args:?}: cannot start tendon: {e}"));
+        .unwrap_or_else(|e| panic!("{command:?}: cannot start: {e}"));
+    wait_within(child, limit, &format!("{command:?}"))
+}
+
+/// Waits for `child` (its stdout and stderr piped, or not captured) for at most `limit`, then kills it
+/// and fails the test naming it `what`. Its output whatever its exit status.
+pub fn wait_within(mut child: Child, limit: Duration, what: &str) -> Output {
     // Drained on threads, so that a full pipe never blocks the child.
-    let drain = |mut pipe: Box<dyn Read + Send>| {
+    let drain = |pipe: Option<Box<dyn Read + Send>>| {
         std::thread::spawn(move || {
             let mut bytes = Vec::new();
-            pipe.read_to_end(&mut bytes).map(|_| bytes).unwrap_or_default()
+            pipe.map(|mut p| p.read_to_end(&mut bytes));
+            bytes
         })
     };
-    let stdout = drain(Box::new(child.stdout.take().expect("piped")));
-    let stderr = drain(Box::new(child.stderr.take().expect("piped")));
-    let deadline = std::time::Instant::now() + limit;
+    let stdout = drain(child.stdout.take().map(|p| Box::new(p) as Box<dyn Read + Send>));
+    let stderr = drain(child.stderr.take().map(|p| Box::new(p) as Box<dyn Read + Send>));
+    let deadline = Instant::now() + limit;
     let status = loop {
-        if let Some(status) = child.try_wait().expect("wait on tendon") {
+        if let Some(status) = child.try_wait().expect("wait on the child") {
             break status;
         }
-        if std::time::Instant::now() > deadline {
+        if Instant::now() > deadline {
             let _ = child.kill();
             let _ = child.wait();
-            panic!("{args:?}: still running after {limit:?}, killed");
+            panic!("{what}: still running after {limit:?}, killed");
         }
-        std::thread::sleep(std::time::Duration::from_millis(5));
+        std::thread::sleep(Duration::from_millis(5));
     };
-    std::process::Output { status, stdout: stdout.join().unwrap(), stderr: stderr.join().unwrap() }
+    Output { status, stdout: stdout.join().unwrap(), stderr: stderr.join().unwrap() }
+}
+
+/// The limit really ends a process that runs too long, and fails the test at once.
+#[test]
+fn the_time_limit_kills_a_process_that_runs_too_long() {
+    let started = Instant::now();
+    let failed = std::panic::catch_unwind(|| output_within(Command::new("sleep").arg("30"), Duration::from_secs(1)));
+    let message = failed.expect_err("a 30 s sleep passed a 1 s limit");
+    let message = message.downcast_ref::<String>().expect("a formatted panic message");
+    assert!(message.contains("still running after 1s, killed"), "{message}");
+    assert!(started.elapsed() < Duration::from_secs(10), "the limit waited {:?}", started.elapsed());
 }

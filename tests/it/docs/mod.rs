@@ -12,10 +12,8 @@
 //! law set (`laws.sets`: the `[material]` keys).
 
 use std::collections::BTreeSet;
-use std::io::Read;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
-use std::time::{Duration, Instant};
+use std::time::Duration;
 use tendon::scenario::Scenario;
 use tendon::scene::Overrides;
 
@@ -187,31 +185,9 @@ fn the_link_check_sees_dead_links_and_headings() {
 
 /// `tendon ARGS` with a time limit: its standard output (it must succeed).
 fn tendon(args: &[&str]) -> String {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_tendon"))
-        .args(args)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
-    let mut stdout = child.stdout.take().unwrap();
-    let reader = std::thread::spawn(move || {
-        let mut text = String::new();
-        stdout.read_to_string(&mut text).map(|_| text)
-    });
-    let deadline = Instant::now() + Duration::from_secs(60);
-    let status = loop {
-        if let Some(status) = child.try_wait().unwrap() {
-            break status;
-        }
-        if Instant::now() > deadline {
-            let _ = child.kill();
-            let _ = child.wait();
-            panic!("tendon {args:?} took more than 60 s");
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    };
-    assert!(status.success(), "tendon {args:?}: {status}");
-    reader.join().unwrap().unwrap()
+    let o = crate::common::output_within(crate::common::tendon().args(args), Duration::from_secs(60));
+    assert!(o.status.success(), "tendon {args:?}: {}", o.status);
+    String::from_utf8(o.stdout).unwrap()
 }
 
 /// The subcommands a `--help` text lists under `Commands:` (without `help`).

@@ -76,11 +76,11 @@ fn run_without_exchange(scene: &Path, out: &Path, errno: &str) -> Option<Output>
          f.load()\n\
          os.execv(sys.argv[1], sys.argv[1:])"
     );
-    let o = Command::new("/usr/bin/python3")
-        .args(["-c", &filter, env!("CARGO_BIN_EXE_tendon"), "run", scene.to_str().unwrap()])
-        .args(["--out", out.to_str().unwrap()])
-        .output()
-        .unwrap();
+    let o = common::limited(
+        Command::new("/usr/bin/python3")
+            .args(["-c", &filter, env!("CARGO_BIN_EXE_tendon"), "run", scene.to_str().unwrap()])
+            .args(["--out", out.to_str().unwrap()]),
+    );
     if String::from_utf8_lossy(&o.stderr).contains("No module named 'seccomp'") {
         assert!(std::env::var_os("CI").is_none(), "CI installs python3-seccomp");
         println!("skipped: no python3-seccomp");
@@ -143,11 +143,11 @@ fn moved_into<T>(dir: &Path, f: impl FnOnce() -> T) -> (T, Vec<String>) {
 
 /// `tendon ARGS...` through a shell that sets a limit first.
 fn limited(limit: &str, args: &[&str]) -> Output {
-    Command::new("sh")
-        .args(["-c", &format!(r#"{limit} && exec "$0" "$@""#), env!("CARGO_BIN_EXE_tendon")])
-        .args(args)
-        .output()
-        .unwrap()
+    common::limited(
+        Command::new("sh")
+            .args(["-c", &format!(r#"{limit} && exec "$0" "$@""#), env!("CARGO_BIN_EXE_tendon")])
+            .args(args),
+    )
 }
 
 #[test]
@@ -204,7 +204,7 @@ fn out_naming_a_file_is_one_clear_line() {
         "tendon: cannot write results to /dev/null: it is not a folder (--out names a folder)"
     );
     // The current folder cannot be swapped away under the shell that runs the command.
-    let o = tendon(&["run", file.to_str().unwrap(), "--out", "."]).current_dir(&dir).output().unwrap();
+    let o = common::limited(tendon(&["run", file.to_str().unwrap(), "--out", "."]).current_dir(&dir));
     assert_eq!(o.status.code(), Some(3));
     assert!(stderr(&o).contains("current folder"), "{}", stderr(&o));
     assert!(file.exists() && std::fs::read_dir(&dir).unwrap().count() == 1, "nothing written beside the scene");

@@ -59,7 +59,7 @@ fn tendon(args: &[&str]) -> Command {
 fn run(scene: &Path, out: &Path, more: &[&str]) -> Output {
     let mut args = vec!["run", scene.to_str().unwrap(), "--out", out.to_str().unwrap()];
     args.extend_from_slice(more);
-    tendon(&args).output().unwrap()
+    common::limited(&mut tendon(&args))
 }
 
 fn stderr(o: &Output) -> String {
@@ -123,14 +123,20 @@ fn assert_whole(out: &Path) {
 }
 
 /// Wait until a path beside or in the target appears (the run has claimed the folder, or is
-/// writing), or the child has ended. True when it appeared.
+/// writing), or the child has ended. True when it appeared; a child that does neither within
+/// [`common::LIMIT`] is killed and the test fails.
 fn wait_for(child: &mut Child, appeared: impl Fn() -> bool) -> bool {
+    let deadline = std::time::Instant::now() + common::LIMIT;
     loop {
         if appeared() {
             return true;
         }
         if child.try_wait().unwrap().is_some() {
             return false;
+        }
+        if std::time::Instant::now() > deadline {
+            let _ = child.kill();
+            panic!("tendon run: neither wrote nor ended within {:?}, killed", common::LIMIT);
         }
         std::thread::sleep(Duration::from_millis(1));
     }
@@ -150,6 +156,11 @@ fn spawn(scene: &Path, out: &Path, more: &[&str]) -> Child {
     tendon(&args).stdout(Stdio::piped()).stderr(Stdio::piped()).spawn().unwrap()
 }
 
+/// A spawned run's output once it ends, within [`common::LIMIT`].
+fn finish(child: Child) -> Output {
+    common::wait_within(child, common::LIMIT, "tendon run")
+}
+
 fn signal(child: &Child, name: &str) {
     let status = Command::new("kill").args([&format!("-{name}"), &child.id().to_string()]).status().unwrap();
     assert!(status.success());
@@ -164,7 +175,7 @@ fn stop_while_solving(name: &str, status: i32) {
     let mut child = spawn(&file, &out, &[]);
     assert!(wait_for(&mut child, || staging_of(&dir, "out").is_some()), "the run ended before it was signalled");
     signal(&child, name);
-    let o = child.wait_with_output().unwrap();
+    let o = finish(child);
     assert_eq!(o.status.code(), Some(status), "{}", stderr(&o));
     assert!(stderr(&o).contains(&format!("stopped by {name}")), "{}", stderr(&o));
     assert_whole(&out);
@@ -233,7 +244,7 @@ fn a_kill_while_writing_leaves_the_earlier_set_whole_and_the_next_run_removes_th
         staging_of(&dir, "out").is_some_and(|s| walk(&s).iter().any(|p| p.to_string_lossy().contains("fields")))
     });
     signal(&child, "KILL");
-    let o = child.wait_with_output().unwrap();
+    let o = finish(child);
     assert!(writing, "the run ended before writing: {}", stderr(&o));
     // The kill lands before the swap (the earlier set, untouched) or after it (the new set, whole).
     let after = contents(&out);
@@ -257,7 +268,7 @@ fn sigint_while_writing_finishes_the_set_and_exits_130() {
         staging_of(&dir, "out").is_some_and(|s| walk(&s).iter().any(|p| p.to_string_lossy().contains("fields")))
     });
     signal(&child, "INT");
-    let o = child.wait_with_output().unwrap();
+    let o = finish(child);
     assert!(writing, "the run ended before writing: {}", stderr(&o));
     assert_eq!(o.status.code(), Some(130), "{}", stderr(&o));
     assert!(stderr(&o).contains("are complete"), "{}", stderr(&o));
@@ -282,7 +293,7 @@ fn a_kill_while_solving_leaves_the_target_untouched() {
     let mut child = spawn(&long, &out, &["--force"]);
     assert!(wait_for(&mut child, || staging_of(&dir, "out").is_some()));
     signal(&child, "KILL");
-    child.wait().unwrap();
+    finish(child);
     assert_eq!(contents(&out), before);
     assert!(staging_of(&dir, "out").is_some(), "a killed run cannot clean up");
     assert_eq!(run(&small, &out, &[]).status.code(), Some(0));
@@ -300,7 +311,7 @@ fn a_second_run_into_a_busy_folder_fails_at_once_with_status_3() {
     let second = run(&other, &out, &[]);
     let still_running = first.try_wait().unwrap().is_none();
     signal(&first, "INT");
-    let first = first.wait_with_output().unwrap();
+    let first = finish(first);
     assert!(still_running, "the first run ended before the second started");
     assert_eq!(second.status.code(), Some(3), "{}", stderr(&second));
     assert!(stderr(&second).contains(&format!("being written by another tendon run (pid {})", first_pid(&dir))));
@@ -341,7 +352,7 @@ fn force_over_another_scene_replaces_the_set_as_a_whole_and_keeps_the_users_file
     assert!(!out.join("figures").exists());
     assert_eq!(std::fs::read_to_string(out.join("notes.txt")).unwrap(), "mine");
     // `tendon plot` draws only what the new set allows: no profiles from an old fields file.
-    let plotted = tendon(&["plot", out.to_str().unwrap(), "--format", "svg"]).output().unwrap();
+    let plotted = common::limited(&mut tendon(&["plot", out.to_str().unwrap(), "--format", "svg"]));
     assert_eq!(plotted.status.code(), Some(0), "{}", stderr(&plotted));
     assert!(!out.join("figures/profiles.svg").exists());
     assert!(leftovers(&dir).is_empty(), "{:?}", leftovers(&dir));

@@ -110,7 +110,7 @@ fn sigint_during_a_rerun_of_the_same_scene_keeps_the_complete_set_and_puts_the_p
     let mut child = spawn(&file, &out, &[]);
     assert!(wait_for(&mut child, || staging_of(&dir, "out").is_some()), "the run ended before it was signalled");
     signal(&child, "INT");
-    let o = child.wait_with_output().unwrap();
+    let o = finish(child);
     assert_eq!(o.status.code(), Some(130), "{}", stderr(&o));
     assert_eq!(tree(&out), before, "the complete set was touched");
     assert_kept(&out, &mine);
@@ -124,7 +124,7 @@ fn sigint_during_a_rerun_of_the_same_scene_keeps_the_complete_set_and_puts_the_p
     let mut child = spawn(&file, &out, &[]);
     assert!(wait_for(&mut child, || staging_of(&dir, "out").is_some()));
     signal(&child, "INT");
-    let o = child.wait_with_output().unwrap();
+    let o = finish(child);
     assert_eq!(o.status.code(), Some(130), "{}", stderr(&o));
     assert!(dir.join("out.partial-2").join("run.json").is_file(), "{}", stderr(&o));
     assert_eq!(tree(&out), before);
