@@ -34,6 +34,25 @@ impl Scenario {
             scene.source.parse().map_err(|e: toml::de::Error| err(String::new(), e.to_string()))?;
         let mut plot = PlotOptions::from_toml(table.get("plot")).map_err(|(key, m)| err(key, m))?;
         plot.e_f_gpa = Some(scene.material.e_f_gpa);
+        // A run's figures are drawn after its solve: what they need is checked before it.
+        if !scene.models.is_empty() {
+            if let Some((f, what)) = plot.figures.iter().find_map(|f| f.lacking(&scene.output).map(|w| (f, w))) {
+                return Err(err(
+                    "[plot] figures".into(),
+                    format!("\"{f}\" needs {what}, which this scene does not ask for: add it or leave the figure out"),
+                ));
+            }
+        }
+        for (figure, options) in plot.per_figure.iter().filter(|(f, _)| f.draws_runs() && !scene.models.is_empty()) {
+            let Some(models) = &options.models else { continue };
+            if let Some(name) = models.iter().find(|n| !scene.models.iter().any(|m| m.name().eq_ignore_ascii_case(n))) {
+                let run: Vec<&str> = scene.models.iter().map(|m| m.name()).collect();
+                return Err(err(
+                    format!("[plot.{figure}] models"),
+                    format!("\"{name}\" is not a model this scene runs (models = {run:?})"),
+                ));
+            }
+        }
         Ok(Scenario { scene, plot })
     }
 

@@ -1,6 +1,7 @@
 //! Scenario files: the TOML schema, its validation (every key checked before any work, errors naming
 //! the file, the key and what is allowed), and the resolved, non-dimensional [`Scene`].
 
+mod checks;
 mod fibrils;
 mod heterogeneity;
 mod load;
@@ -300,6 +301,7 @@ impl Scene {
     /// A scene whose run would not fit in memory is refused here, before anything is allocated.
     pub fn from_toml(text: &str, file: &str, name: &str, overrides: &Overrides) -> Result<Self, SceneError> {
         let scene = raw::parse(text, file, name, overrides)?;
+        checks::check(&scene, file)?;
         memory::check(&scene, file, overrides.cells.is_some())?;
         Ok(scene)
     }

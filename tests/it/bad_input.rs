@@ -211,6 +211,10 @@ fn bad_input_corpus_messages() {
         assert!(GOOD.contains(from), "the template has no {from}");
         GOOD.replacen(from, to, 1)
     };
+    // A laws scene: its `[laws]` keys, a FIB set "a" and a second set.
+    let laws = |keys: &str, second: &str| {
+        format!("[laws]\n{keys}\n[[laws.sets]]\nlabel = \"a\"\nmodel = \"FIB\"\n[[laws.sets]]\n{second}\n")
+    };
     // (scene text, arguments, expected message)
     let cases: Vec<(String, Vec<&str>, Expect)> = vec![
         (edit("cells = 50", "cells = \"fifty\""), vec![], Line("DIR/scene.toml:11: [mesh] cells: expected a positive integer, found the string \"fifty\"")),
@@ -258,6 +262,17 @@ fn bad_input_corpus_messages() {
         (edit("probes = [1.0]", "probes = [1.0]\n[plot]\nfigures = [\"pie\"]"), vec![], Starts("DIR/scene.toml: [plot] figures: unknown figure 'pie' (expected one of: profiles, ")),
         (edit("probes = [1.0]", "probes = [1.0]\n[plot]\ncolour = 1"), vec![], Starts("DIR/scene.toml: [plot] colour: unknown key: expected figures or a figure's table")),
         (edit("probes = [1.0]", "probes = [1.0]\n[plot.probes]\nphi = [0.1]"), vec![], Line("DIR/scene.toml: [plot.probes] phi: [0.1] is not allowed: must be [low, high] with low < high")),
+        // What the scene alone shows to be impossible or ignored, before the solve.
+        (edit("probes = [1.0]", "probes = [1.0]\n[plot]\nfigures = [\"profiles\"]"), vec![], Line("DIR/scene.toml: [plot] figures: \"profiles\" needs [output] fields, which this scene does not ask for: add it or leave the figure out")),
+        (edit("probes = [1.0]", "probes = [1.0]\n[plot]\nfigures = [\"reaction\"]"), vec![], Line("DIR/scene.toml: [plot] figures: \"reaction\" needs [output] boundary = true, which this scene does not ask for: add it or leave the figure out")),
+        (edit("kind = \"load-unload\"\ns_star = 0.069\nt1 = 3.0\nt2 = 6.0", "kind = \"ramp-hold-displacement\"\nextension = -0.6\nramp_time = 1.0\nt_end = 6.0"), vec![], Line("DIR/scene.toml: [load] extension: -0.6 is not allowed: must be greater than -Phi_0 = -0.55 (the extension is the integral of phi, and phi > -Phi_0 keeps the porosity positive)")),
+        (edit("probes = [1.0]", "probes = []\nprobe_fields = [\"phi\"]\nfields = [\"phi\"]"), vec![], Line("DIR/scene.toml: [output] probe_fields: given without probe positions ([output] probes is empty or missing), so no probes file would be written: list the positions or leave probe_fields out")),
+        (edit("probes = [1.0]", "probes = [1.0]\nprobe_fields = []"), vec![], Line("DIR/scene.toml: [output] probe_fields: empty, so the probes at [output] probes would write nothing: name the quantities (e.g. [\"phi\"]) or leave the key out for phi")),
+        (edit("probes = [1.0]", "probes = [1.0]\n[plot.probes]\nmodels = [\"linear\"]"), vec![], Line("DIR/scene.toml: [plot.probes] models: \"linear\" is not a model this scene runs (models = [\"FIB\"])")),
+        (laws("phi_min = -0.6", "label = \"b\"\nmodel = \"NH\""), vec!["laws", "SCENE", "--out", "DIR/out"], Line("DIR/scene.toml: [laws] phi_min: -0.6 is not allowed: must be greater than -Phi_0 = -0.55 (set \"a\"): below it the porosity is negative")),
+        (laws("", "label = \"a\"\nmodel = \"NH\""), vec!["laws", "SCENE", "--out", "DIR/out"], Line("DIR/scene.toml: [laws.sets[1]] label: \"a\" is the label of [laws.sets[0]] too: each set's rows are told apart by it")),
+        (laws("", "label = \"b\"\nmodel = \"NH\"\n[laws.sets.recruitment]\ndistribution = \"uniform\"\nlambda_max = 1.05"), vec!["laws", "SCENE", "--out", "DIR/out"], Line("DIR/scene.toml: [laws.sets[1]] recruitment: not used: the NH law has no fibrils (only FIB has)")),
+        (laws("", "label = \"b\"\nmodel = \"NH\""), vec!["run", "SCENE", "--out", "DIR/out"], Line("DIR/scene.toml: models: this scenario has no models to run (it tabulates laws: use `tendon laws`)")),
         (GOOD.into(), vec!["plot", "DIR", "DIR"], Line("--out: needed to overlay several folders (where the figures go)")),
         // Command-line values.
         (GOOD.into(), vec!["run", "SCENE", "--cells", "-1"], Line("DIR/scene.toml: [mesh] cells (from --cells): -1 is not allowed: must be an integer >= 2")),

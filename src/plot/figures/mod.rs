@@ -22,6 +22,7 @@ use super::options::FigureOptions;
 use super::runs::Run;
 use super::style::Scene;
 use super::PlotError;
+use crate::scene::{Output, Quantity};
 use std::fmt;
 use std::str::FromStr;
 
@@ -42,6 +43,9 @@ pub(crate) struct FigureSpec {
     pub available: fn(Figure, &Survey) -> bool,
     /// ... and what that is, for the message when it does not.
     pub needs: &'static str,
+    /// What a scene must ask `[output]` for so that its run writes what the figure needs, and the
+    /// test of it (`None`: the figure reads laws.csv, which `tendon laws` writes).
+    pub asks: Option<(&'static str, fn(&Output) -> bool)>,
     /// Draws the figure from its runs (one, unless it overlays runs).
     pub build: fn(Figure, &mut [Run], &FigureOptions) -> Scenes,
     /// Axis-range keys of `[plot.<name>]` beyond the output quantities' names, which are keys too.
@@ -58,6 +62,7 @@ pub(crate) static FIGURES: &[FigureSpec] = &[
         heat_map: None,
         available: |_, s| !s.profile_models().is_empty(),
         needs: "a <model>_fields.csv with columns t,Z and a field",
+        asks: Some(("[output] fields", |o| !o.fields.is_empty())),
         build: profiles::profiles,
         axes: &[],
     },
@@ -69,6 +74,7 @@ pub(crate) static FIGURES: &[FigureSpec] = &[
         heat_map: None,
         available: |_, s| !s.probe_models().is_empty(),
         needs: "a <model>_probes.csv with columns t,Z and a field",
+        asks: Some(("[output] probes", |o| !o.probes.is_empty())),
         build: time_courses::probes,
         axes: &[],
     },
@@ -80,6 +86,9 @@ pub(crate) static FIGURES: &[FigureSpec] = &[
         heat_map: None,
         available: |_, s| !s.relative_porosity_models().is_empty(),
         needs: "phi in <model>_probes.csv or <model>_fields.csv, and that model's phi_ss in run.json",
+        asks: Some(("phi in [output] probe_fields (with probes) or fields", |o| {
+            (!o.probes.is_empty() && o.probe_fields.contains(&Quantity::Phi)) || o.fields.contains(&Quantity::Phi)
+        })),
         build: time_courses::relative_porosity,
         axes: &["relative"],
     },
@@ -91,6 +100,7 @@ pub(crate) static FIGURES: &[FigureSpec] = &[
         heat_map: None,
         available: |_, s| s.laws_with(&["label", "phi", "dstress"]),
         needs: "laws.csv with columns label,phi,dstress",
+        asks: None,
         build: laws::diffusivity,
         axes: &[],
     },
@@ -102,6 +112,7 @@ pub(crate) static FIGURES: &[FigureSpec] = &[
         heat_map: None,
         available: |_, s| s.laws_with(&["label", "phi", "stress"]),
         needs: "laws.csv with columns label,phi,stress",
+        asks: None,
         build: laws::stress_laws,
         axes: &[],
     },
@@ -113,6 +124,7 @@ pub(crate) static FIGURES: &[FigureSpec] = &[
         heat_map: None,
         available: |_, s| !s.hysteresis_models().is_empty(),
         needs: "a <model>_averages.csv (t,s_avg,e_avg) and that model's phi_ss and s_star_max in run.json",
+        asks: Some(("[output] averages = true", |o| o.averages)),
         build: time_courses::hysteresis,
         axes: &["s_avg", "e_avg"],
     },
@@ -124,6 +136,7 @@ pub(crate) static FIGURES: &[FigureSpec] = &[
         heat_map: Some(HeatMap { field: "R_c", title: "Fraction of taut fibrils R_c(Z, t)", range: Some((0.0, 1.0)) }),
         available: heat_maps::available,
         needs: "a <model>_fields.csv with columns t,Z,R_c",
+        asks: Some(("R_c in [output] fields", |o| o.fields.contains(&Quantity::RC))),
         build: heat_maps::heat_maps,
         axes: &[],
     },
@@ -135,6 +148,7 @@ pub(crate) static FIGURES: &[FigureSpec] = &[
         heat_map: Some(HeatMap { field: "broken_fraction", title: "Broken fibril fraction (Z, t)", range: None }),
         available: heat_maps::available,
         needs: "a <model>_fields.csv with columns t,Z,broken_fraction",
+        asks: Some(("broken_fraction in [output] fields", |o| o.fields.contains(&Quantity::Broken))),
         build: heat_maps::heat_maps,
         axes: &[],
     },
@@ -146,6 +160,7 @@ pub(crate) static FIGURES: &[FigureSpec] = &[
         heat_map: None,
         available: |_, s| !s.boundary_models().is_empty(),
         needs: "a <model>_boundary.csv with columns t,s_total,extension ([output] boundary = true)",
+        asks: Some(("[output] boundary = true", |o| o.boundary)),
         build: boundary::reaction,
         axes: &["s_total"],
     },
@@ -157,6 +172,7 @@ pub(crate) static FIGURES: &[FigureSpec] = &[
         heat_map: None,
         available: |_, s| !s.boundary_models().is_empty(),
         needs: "a <model>_boundary.csv with columns t,s_total,extension ([output] boundary = true)",
+        asks: Some(("[output] boundary = true", |o| o.boundary)),
         build: boundary::stress_extension,
         axes: &["s_total"],
     },
@@ -175,6 +191,17 @@ impl Figure {
     /// Kebab-case name used in scenario files and on the command line.
     pub fn name(self) -> &'static str {
         self.0.name
+    }
+
+    /// Whether the figure is drawn from a run's results (not from laws.csv).
+    pub fn draws_runs(self) -> bool {
+        self.0.asks.is_some()
+    }
+
+    /// What a scene's `[output]` lacks for its run to write what this figure needs (`None`: it asks
+    /// for that, or the figure does not draw a run).
+    pub fn lacking(self, output: &Output) -> Option<&'static str> {
+        self.0.asks.filter(|(_, asked)| !asked(output)).map(|(what, _)| what)
     }
 
     /// Figures against time: a scene asking for one gets dense output times for its time courses.
