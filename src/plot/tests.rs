@@ -240,12 +240,12 @@ fn draws_every_figure_as_svg_and_png() {
             }
         }
     }
-    // Temporary files were renamed away.
+    // Temporary files were renamed away; the list of what was drawn stays.
     let left: Vec<String> = std::fs::read_dir(run.0.join("figures"))
         .expect("figures dir")
         .filter_map(Result::ok)
         .map(|e| e.file_name().to_string_lossy().into_owned())
-        .filter(|n| n.starts_with('.'))
+        .filter(|n| n.starts_with('.') && n != crate::output::DRAWN)
         .collect();
     assert!(left.is_empty(), "{left:?}");
 }
