@@ -84,21 +84,20 @@ impl RunInfo {
         let v: serde_json::Value = serde_json::from_str(&text)
             .map_err(|e| PlotError::Parse { path: path.to_path_buf(), message: e.to_string() })?;
         let num = |v: &serde_json::Value, k: &str| v.get(k).and_then(serde_json::Value::as_f64);
-        let models = v
-            .get("models")
-            .and_then(serde_json::Value::as_array)
-            .map(|arr| {
-                arr.iter()
-                    .filter_map(|m| {
-                        Some(ModelInfo {
-                            name: m.get("name")?.as_str()?.to_string(),
-                            phi_ss: num(m, "phi_ss").filter(|x| x.is_finite() && *x != 0.0),
-                            s_star_max: num(m, "s_star_max").filter(|x| x.is_finite() && *x != 0.0),
-                        })
-                    })
-                    .collect()
+        let Some(listed) = v.get("models").and_then(serde_json::Value::as_array) else {
+            let message = "no \"models\" list: not the run.json of a tendon run".to_string();
+            return Err(PlotError::Parse { path: path.to_path_buf(), message });
+        };
+        let models = listed
+            .iter()
+            .filter_map(|m| {
+                Some(ModelInfo {
+                    name: m.get("name")?.as_str()?.to_string(),
+                    phi_ss: num(m, "phi_ss").filter(|x| x.is_finite() && *x != 0.0),
+                    s_star_max: num(m, "s_star_max").filter(|x| x.is_finite() && *x != 0.0),
+                })
             })
-            .unwrap_or_default();
+            .collect();
         let t1 = v.get("load").and_then(|l| {
             let kind = l.get("kind").and_then(serde_json::Value::as_str);
             // Only load-unload has a single switch time worth splitting at.
@@ -221,6 +220,11 @@ impl Survey {
                 return Ok(None);
             }
             match read_header(&path) {
+                // An empty table is a damaged one: drawing without it would drop its model silently.
+                Ok(h) if h.is_empty() && strict => Err(PlotError::Parse {
+                    path,
+                    message: "empty: not even a header row (remove it or run again)".into(),
+                }),
                 Ok(h) => Ok(Some(h)),
                 Err(e) if strict => Err(e),
                 Err(_) => Ok(None),

@@ -321,6 +321,36 @@ fn plot_of_corrupt_files_exits_2() {
     }
 }
 
+/// `plot` on a folder it cannot draw from says why, in one line, with exit status 2: an empty
+/// folder, an empty model table, a run.json without models, a sweep folder kept without its scenes.
+#[test]
+fn plot_of_a_folder_with_nothing_to_draw_exits_2() {
+    let cases: [(&str, &[(&str, &str)], &str); 4] = [
+        ("empty", &[], "DIR: nothing to draw: no result tables, run.json or laws.csv a figure is drawn from"),
+        (
+            "empty-table",
+            &[("run.json", r#"{"models": [{"name": "FIB"}]}"#), ("fib_probes_dense.csv", ""), ("fib_probes.csv", "t,Z,phi\n0,1,0\n")],
+            "DIR/fib_probes_dense.csv: empty: not even a header row (remove it or run again)",
+        ),
+        ("no-models", &[("run.json", "{}"), ("fib_probes.csv", "t,Z,phi\n0,1,0\n")], "DIR/run.json: no \"models\" list: not the run.json of a tendon run"),
+        (
+            "sweep",
+            &[("sweep.json", "{}"), ("sweep.csv", "index,status\n0,completed\n")],
+            "DIR: a sweep folder without per-scene results (scenes/): rerun the sweep with --keep all to draw its scenes",
+        ),
+    ];
+    for (name, files, expected) in cases {
+        let dir = scratch(&format!("plot-nothing-{name}"));
+        for (file, text) in files {
+            std::fs::write(dir.join(file), text).unwrap();
+        }
+        let (code, stderr) = tendon_in(&dir, &["plot", "DIR"]);
+        assert_eq!(code, 2, "{name}: {stderr}");
+        assert_eq!(stderr.trim_end(), format!("tendon: {expected}"), "{name}");
+        assert!(!dir.join("figures").exists(), "{name}: nothing drawn");
+    }
+}
+
 /// `[material.recruitment]`, `[material.breaking]` and `crimped_stiffness`: every key checked, one line
 /// naming it, exit 2.
 #[test]

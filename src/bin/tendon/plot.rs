@@ -12,6 +12,17 @@ pub fn plot(args: PlotArgs) -> Result<(), Failure> {
     };
     let written =
         tendon::plot::plot_runs(&args.dirs, &out, args.format, args.figures.as_deref(), None).map_err(Failure::of)?;
+    if written.is_empty() {
+        let dir = &args.dirs[0];
+        return Err(Failure::input(if dir.join("sweep.json").is_file() {
+            format!(
+                "{}: a sweep folder without per-scene results (scenes/): rerun the sweep with --keep all to draw its scenes",
+                dir.display()
+            )
+        } else {
+            format!("{}: nothing to draw: no result tables, run.json or laws.csv a figure is drawn from", dir.display())
+        }));
+    }
     say!("drew {} figures in {}", written.len(), out.display());
     Ok(())
 }
