@@ -325,7 +325,9 @@ fn plot_of_corrupt_files_exits_2() {
 /// folder, an empty model table, a run.json without models, a sweep folder kept without its scenes.
 #[test]
 fn plot_of_a_folder_with_nothing_to_draw_exits_2() {
-    let cases: [(&str, &[(&str, &str)], &str); 4] = [
+    // (case, files as (name, text), expected line)
+    type Files<'a> = &'a [(&'a str, &'a str)];
+    let cases: [(&str, Files, &str); 4] = [
         ("empty", &[], "DIR: nothing to draw: no result tables, run.json or laws.csv a figure is drawn from"),
         (
             "empty-table",

@@ -29,6 +29,9 @@ use std::str::FromStr;
 /// The files a figure draws: each one's stem (the name without extension) and scene.
 pub(crate) type Scenes = Result<Vec<(String, Scene)>, PlotError>;
 
+/// Whether a scene's `[output]` asks for what a figure needs.
+pub(crate) type Asked = fn(&Output) -> bool;
+
 /// Everything the tool knows about one figure.
 pub(crate) struct FigureSpec {
     /// Kebab-case name in scenario files (`[plot] figures`, `[plot.<name>]`) and on the command line.
@@ -45,7 +48,7 @@ pub(crate) struct FigureSpec {
     pub needs: &'static str,
     /// What a scene must ask `[output]` for so that its run writes what the figure needs, and the
     /// test of it (`None`: the figure reads laws.csv, which `tendon laws` writes).
-    pub asks: Option<(&'static str, fn(&Output) -> bool)>,
+    pub asks: Option<(&'static str, Asked)>,
     /// Draws the figure from its runs (one, unless it overlays runs).
     pub build: fn(Figure, &mut [Run], &FigureOptions) -> Scenes,
     /// Axis-range keys of `[plot.<name>]` beyond the output quantities' names, which are keys too.
