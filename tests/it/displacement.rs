@@ -281,9 +281,10 @@ times = [21.0]
     }
 }
 
-/// A shortening of the linear law (constant mobility: linear diffusion) that drains the tendon past
-/// zero porosity stops where the constant-flux series puts phi(0, t) = -Phi_0: at Z = 0, in the step
-/// that crosses that time, with the data so far and the advice to reduce the compression.
+/// A shortening of the linear law (constant mobility: linear diffusion) that drains the muscle end
+/// past zero porosity (too fast for the flux to spread: the extension asked for, -0.42, is above
+/// -Phi_0) stops where the constant-flux series puts phi(0, t) = -Phi_0: at Z = 0, in the step that
+/// crosses that time, with the data so far and the advice to reduce the compression.
 #[test]
 fn a_shortening_past_zero_porosity_stops_when_the_series_reaches_it() {
     for method in ["ida", "cvode"] {
@@ -295,9 +296,9 @@ models = ["linear"]
 permeability = "constant-mobility"
 [load]
 kind = "ramp-hold-displacement"
-extension = -0.7
-ramp_time = 1.0
-t_end = 1.0
+extension = -0.42
+ramp_time = 0.6
+t_end = 0.6
 [mesh]
 cells = 200
 [solver]
@@ -305,7 +306,7 @@ rtol = 1e-9
 atol = 1e-14
 max_step = 1e-3
 [output]
-times = [0.0, 0.1, 0.2, 0.9, 1.0]
+times = [0.0, 0.1, 0.2, 0.5, 0.6]
 boundary = true
 "#,
             ),
@@ -313,7 +314,7 @@ boundary = true
         );
         let (d, floor) = (s.material.e_t, -s.material.phi_0);
         // phi(0, t) falls monotonically: bisect the series for the time it reaches the floor.
-        let (mut lo, mut hi) = (1e-3, 1.0);
+        let (mut lo, mut hi) = (1e-3, 0.6);
         assert!(constant_flux_phi(0.0, lo, d, -0.7) > floor && constant_flux_phi(0.0, hi, d, -0.7) < floor);
         for _ in 0..60 {
             let mid = 0.5 * (lo + hi);
