@@ -30,10 +30,12 @@ fn run_text(name: &str, text: &str) -> (i32, String, PathBuf) {
     let dir = scratch(name);
     let file = dir.join("scene.toml");
     std::fs::write(&file, text).unwrap();
-    let out = Command::new(env!("CARGO_BIN_EXE_tendon"))
-        .args(["run", file.to_str().unwrap(), "--out", dir.join("out").to_str().unwrap()])
-        .output()
-        .unwrap();
+    let out = crate::common::limited(Command::new(env!("CARGO_BIN_EXE_tendon")).args([
+        "run",
+        file.to_str().unwrap(),
+        "--out",
+        dir.join("out").to_str().unwrap(),
+    ]));
     (out.status.code().unwrap_or(-1), String::from_utf8_lossy(&out.stderr).into_owned(), dir)
 }
 
@@ -110,7 +112,8 @@ fn every_bad_input_is_one_clear_line_with_status_2() {
         assert_eq!(code, 2, "{what}: {stderr}");
         assert!(stderr.contains("[load] points") && stderr.contains(expected), "{what}: {stderr}");
     }
-    let missing = Command::new(env!("CARGO_BIN_EXE_tendon")).args(["run", "/nonexistent/scene.toml"]).output().unwrap();
+    let missing =
+        crate::common::limited(Command::new(env!("CARGO_BIN_EXE_tendon")).args(["run", "/nonexistent/scene.toml"]));
     assert_eq!(missing.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&missing.stderr).contains("/nonexistent/scene.toml: cannot read"));
 }
@@ -153,17 +156,22 @@ fn another_scenes_results_are_not_overwritten() {
     std::fs::write(&other, GOOD.replace("cells = 50", "cells = 60")).unwrap();
     let out = dir.join("out");
     let before = std::fs::read_to_string(out.join("run.json")).unwrap();
-    let second = Command::new(env!("CARGO_BIN_EXE_tendon"))
-        .args(["run", other.to_str().unwrap(), "--out", out.to_str().unwrap()])
-        .output()
-        .unwrap();
+    let second = crate::common::limited(Command::new(env!("CARGO_BIN_EXE_tendon")).args([
+        "run",
+        other.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]));
     assert_eq!(second.status.code(), Some(3));
     assert!(String::from_utf8_lossy(&second.stderr).contains("--force"));
     assert_eq!(std::fs::read_to_string(out.join("run.json")).unwrap(), before);
-    let forced = Command::new(env!("CARGO_BIN_EXE_tendon"))
-        .args(["run", other.to_str().unwrap(), "--out", out.to_str().unwrap(), "--force"])
-        .output()
-        .unwrap();
+    let forced = crate::common::limited(Command::new(env!("CARGO_BIN_EXE_tendon")).args([
+        "run",
+        other.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--force",
+    ]));
     assert_eq!(forced.status.code(), Some(0));
     // No temporary files are left behind.
     assert!(std::fs::read_dir(&out).unwrap().all(|e| !e.unwrap().file_name().to_string_lossy().ends_with(".tmp")));
@@ -184,7 +192,7 @@ fn tendon_in(dir: &std::path::Path, args: &[&str]) -> (i32, String) {
         .iter()
         .map(|a| a.replace("SCENE", scene.to_str().unwrap()).replace("DIR", dir.to_str().unwrap()))
         .collect();
-    let out = Command::new(env!("CARGO_BIN_EXE_tendon")).args(&args).current_dir(dir).output().unwrap();
+    let out = crate::common::limited(Command::new(env!("CARGO_BIN_EXE_tendon")).args(&args).current_dir(dir));
     let stderr = String::from_utf8_lossy(&out.stderr).replace(dir.to_str().unwrap(), "DIR");
     (out.status.code().unwrap_or(-1), stderr)
 }
@@ -202,6 +210,10 @@ fn bad_input_corpus_messages() {
     let edit = |from: &str, to: &str| {
         assert!(GOOD.contains(from), "the template has no {from}");
         GOOD.replacen(from, to, 1)
+    };
+    // A laws scene: its `[laws]` keys, a FIB set "a" and a second set.
+    let laws = |keys: &str, second: &str| {
+        format!("[laws]\n{keys}\n[[laws.sets]]\nlabel = \"a\"\nmodel = \"FIB\"\n[[laws.sets]]\n{second}\n")
     };
     // (scene text, arguments, expected message)
     let cases: Vec<(String, Vec<&str>, Expect)> = vec![
@@ -250,6 +262,17 @@ fn bad_input_corpus_messages() {
         (edit("probes = [1.0]", "probes = [1.0]\n[plot]\nfigures = [\"pie\"]"), vec![], Starts("DIR/scene.toml: [plot] figures: unknown figure 'pie' (expected one of: profiles, ")),
         (edit("probes = [1.0]", "probes = [1.0]\n[plot]\ncolour = 1"), vec![], Starts("DIR/scene.toml: [plot] colour: unknown key: expected figures or a figure's table")),
         (edit("probes = [1.0]", "probes = [1.0]\n[plot.probes]\nphi = [0.1]"), vec![], Line("DIR/scene.toml: [plot.probes] phi: [0.1] is not allowed: must be [low, high] with low < high")),
+        // What the scene alone shows to be impossible or ignored, before the solve.
+        (edit("probes = [1.0]", "probes = [1.0]\n[plot]\nfigures = [\"profiles\"]"), vec![], Line("DIR/scene.toml: [plot] figures: \"profiles\" needs [output] fields, which this scene does not ask for: add it or leave the figure out")),
+        (edit("probes = [1.0]", "probes = [1.0]\n[plot]\nfigures = [\"reaction\"]"), vec![], Line("DIR/scene.toml: [plot] figures: \"reaction\" needs [output] boundary = true, which this scene does not ask for: add it or leave the figure out")),
+        (edit("kind = \"load-unload\"\ns_star = 0.069\nt1 = 3.0\nt2 = 6.0", "kind = \"ramp-hold-displacement\"\nextension = -0.6\nramp_time = 1.0\nt_end = 6.0"), vec![], Line("DIR/scene.toml: [load] extension: -0.6 is not allowed: must be greater than -Phi_0 = -0.55 (the extension is the integral of phi, and phi > -Phi_0 keeps the porosity positive)")),
+        (edit("probes = [1.0]", "probes = []\nprobe_fields = [\"phi\"]\nfields = [\"phi\"]"), vec![], Line("DIR/scene.toml: [output] probe_fields: given without probe positions ([output] probes is empty or missing), so no probes file would be written: list the positions or leave probe_fields out")),
+        (edit("probes = [1.0]", "probes = [1.0]\nprobe_fields = []"), vec![], Line("DIR/scene.toml: [output] probe_fields: empty, so the probes at [output] probes would write nothing: name the quantities (e.g. [\"phi\"]) or leave the key out for phi")),
+        (edit("probes = [1.0]", "probes = [1.0]\n[plot.probes]\nmodels = [\"linear\"]"), vec![], Line("DIR/scene.toml: [plot.probes] models: \"linear\" is not a model this scene runs (models = [\"FIB\"])")),
+        (laws("phi_min = -0.6", "label = \"b\"\nmodel = \"NH\""), vec!["laws", "SCENE", "--out", "DIR/out"], Line("DIR/scene.toml: [laws] phi_min: -0.6 is not allowed: must be greater than -Phi_0 = -0.55 (set \"a\"): below it the porosity is negative")),
+        (laws("", "label = \"a\"\nmodel = \"NH\""), vec!["laws", "SCENE", "--out", "DIR/out"], Line("DIR/scene.toml: [laws.sets[1]] label: \"a\" is the label of [laws.sets[0]] too: each set's rows are told apart by it")),
+        (laws("", "label = \"b\"\nmodel = \"NH\"\n[laws.sets.recruitment]\ndistribution = \"uniform\"\nlambda_max = 1.05"), vec!["laws", "SCENE", "--out", "DIR/out"], Line("DIR/scene.toml: [laws.sets[1]] recruitment: not used: the NH law has no fibrils (only FIB has)")),
+        (laws("", "label = \"b\"\nmodel = \"NH\""), vec!["run", "SCENE", "--out", "DIR/out"], Line("DIR/scene.toml: models: this scenario has no models to run (it tabulates laws: use `tendon laws`)")),
         (GOOD.into(), vec!["plot", "DIR", "DIR"], Line("--out: needed to overlay several folders (where the figures go)")),
         // Command-line values.
         (GOOD.into(), vec!["run", "SCENE", "--cells", "-1"], Line("DIR/scene.toml: [mesh] cells (from --cells): -1 is not allowed: must be an integer >= 2")),
@@ -295,6 +318,38 @@ fn plot_of_corrupt_files_exits_2() {
         assert_eq!(code, 2, "{file}: {stderr}");
         assert!(stderr.starts_with(&format!("tendon: {expected}")), "{file}: {stderr}");
         assert_eq!(stderr.trim_end().lines().count(), 1, "{stderr:?}");
+    }
+}
+
+/// `plot` on a folder it cannot draw from says why, in one line, with exit status 2: an empty
+/// folder, an empty model table, a run.json without models, a sweep folder kept without its scenes.
+#[test]
+fn plot_of_a_folder_with_nothing_to_draw_exits_2() {
+    // (case, files as (name, text), expected line)
+    type Files<'a> = &'a [(&'a str, &'a str)];
+    let cases: [(&str, Files, &str); 4] = [
+        ("empty", &[], "DIR: nothing to draw: no result tables, run.json or laws.csv a figure is drawn from"),
+        (
+            "empty-table",
+            &[("run.json", r#"{"models": [{"name": "FIB"}]}"#), ("fib_probes_dense.csv", ""), ("fib_probes.csv", "t,Z,phi\n0,1,0\n")],
+            "DIR/fib_probes_dense.csv: empty: not even a header row (remove it or run again)",
+        ),
+        ("no-models", &[("run.json", "{}"), ("fib_probes.csv", "t,Z,phi\n0,1,0\n")], "DIR/run.json: no \"models\" list: not the run.json of a tendon run"),
+        (
+            "sweep",
+            &[("sweep.json", "{}"), ("sweep.csv", "index,status\n0,completed\n")],
+            "DIR: a sweep folder without per-scene results (scenes/): rerun the sweep with --keep all to draw its scenes",
+        ),
+    ];
+    for (name, files, expected) in cases {
+        let dir = scratch(&format!("plot-nothing-{name}"));
+        for (file, text) in files {
+            std::fs::write(dir.join(file), text).unwrap();
+        }
+        let (code, stderr) = tendon_in(&dir, &["plot", "DIR"]);
+        assert_eq!(code, 2, "{name}: {stderr}");
+        assert_eq!(stderr.trim_end(), format!("tendon: {expected}"), "{name}");
+        assert!(!dir.join("figures").exists(), "{name}: nothing drawn");
     }
 }
 
