@@ -44,7 +44,7 @@ pub struct History {
     ill_posed: Option<(f64, f64)>,
     /// Mode switches so far.
     switches: u64,
-    /// d phi_i/dt, for the event functions of CVODE (which has no y').
+    /// Scratch for the scheme's d phi_i/dt in the event functions.
     rates: Vec<f64>,
     /// How far past its largest porosity a frozen point must go to rejoin the envelope once it has
     /// broken fibrils (module documentation).
@@ -206,23 +206,18 @@ impl FiniteVolume {
         self.history.as_ref().map_or(0, |_| 2 * self.cells + 2)
     }
 
-    /// The event functions at (t, phi) under `end` with the load's rate `end_rate`; `rates` are
-    /// d phi_i/dt (IDA's y'), computed from the scheme when `None` (CVODE).
-    pub fn roots(&mut self, end: MuscleEnd, end_rate: f64, phi: &[f64], rates: Option<&[f64]>, g: &mut [f64]) {
+    /// The event functions at (t, phi) under `end` with the load's rate `end_rate`. An envelope
+    /// cell's rate is the scheme's d phi_i/dt at phi, a continuous function of the state, in both
+    /// integrators: IDA's own y' jumps at a restart (its order-1 interpolant holds the step's mean
+    /// rate), so near a steady state, where the rate is round-off about zero, it changed sign right
+    /// after every restart and each step ended on a root that switched nothing.
+    pub fn roots(&mut self, end: MuscleEnd, end_rate: f64, phi: &[f64], g: &mut [f64]) {
         let n = self.cells;
-        let computed = match (rates, self.history.as_deref_mut()) {
-            (_, None) => return,
-            (Some(_), _) => None,
-            (None, Some(h)) => {
-                // The scheme's rates with the history in place.
-                let mut scratch = std::mem::take(&mut h.rates);
-                let phi_b = self.boundary_value(end, phi[0]).map_or(f64::NAN, |b| b.0);
-                self.rhs(phi_b, end, phi, &mut scratch);
-                Some(scratch)
-            }
-        };
-        let mut history = self.history.take().expect("matched above");
-        let rates = rates.or(computed.as_deref()).expect("given or computed");
+        let Some(h) = self.history.as_deref_mut() else { return };
+        let mut rates = std::mem::take(&mut h.rates);
+        let phi_b = self.boundary_value(end, phi[0]).map_or(f64::NAN, |b| b.0);
+        self.rhs(phi_b, end, phi, &mut rates);
+        let mut history = self.history.take().expect("checked above");
         for i in 0..n {
             (g[i], g[n + i]) = match history.threshold(&history.cells[i]) {
                 Some(threshold) => (phi[i] - threshold, 1.0),
@@ -237,10 +232,32 @@ impl FiniteVolume {
             Mode::Frozen(_) => (s_star - history.boundary_threshold().unwrap_or(f64::INFINITY), 1.0),
             Mode::Envelope => (end_rate, history.fold_stress().map_or(1.0, |s| s - s_star)),
         };
-        if let Some(scratch) = computed {
-            history.rates = scratch;
-        }
+        history.rates = rates;
         self.history = Some(history);
+    }
+
+    /// Where event function k sits and what it watches in the current modes (module
+    /// documentation): (Z, description), for messages.
+    pub fn event(&self, k: usize) -> (f64, String) {
+        let n = self.cells;
+        let Some(history) = self.history.as_deref() else { return (f64::NAN, format!("event function {k}")) };
+        let frozen = |mode: &Mode| matches!(mode, Mode::Frozen(_));
+        match k {
+            k if k < n => {
+                let what = if frozen(&history.cells[k]) {
+                    "frozen, its porosity reaching its threshold"
+                } else {
+                    "on the envelope, its rate d phi/dt falling through zero"
+                };
+                (self.centre(k), format!("cell {k}: {what}"))
+            }
+            k if k < 2 * n => (self.centre(k - n), format!("cell {}: its envelope slope reaching zero", k - n)),
+            k if k == 2 * n && frozen(&history.boundary) => {
+                (0.0, "the muscle end: frozen, the load regaining its threshold stress".into())
+            }
+            k if k == 2 * n => (0.0, "the muscle end: on the envelope, the load's rate falling through zero".into()),
+            _ => (0.0, "the muscle end: the load reaching the envelope's fold".into()),
+        }
     }
 
     /// Switch the modes whose event functions had a root at t (`found`, from the root info: +1
@@ -381,7 +398,7 @@ mod tests {
         let end = MuscleEnd::Stress(s_star);
         let mut g = vec![f64::NAN; fv.root_count()];
         assert_eq!(g.len(), 10);
-        fv.roots(end, 1.0, &phi, None, &mut g);
+        fv.roots(end, 1.0, &phi, &mut g);
         // At rest every point is frozen with its threshold at eps_f.
         let law = fv.history().unwrap().law().stress_and_slope_in(0.02, &Mode::Envelope).0;
         for i in 0..4 {
@@ -392,7 +409,7 @@ mod tests {
         // rate (the scheme's) and its envelope slope.
         fv.switch(0.5, end, &phi, &[1, 0, 0, 0, 0, 0, 0, 0, 0, 0]);
         assert_eq!(fv.history().unwrap().cells[0], Mode::Envelope);
-        fv.roots(end, 1.0, &phi, None, &mut g);
+        fv.roots(end, 1.0, &phi, &mut g);
         let phi_b = fv.boundary_value(end, phi[0]).unwrap().0;
         let mut rates = [0.0; 4];
         fv.rhs(phi_b, end, &phi, &mut rates);
@@ -431,7 +448,7 @@ mod tests {
         fv.switch(0.5, end, &phi, &[1, 0, 0, 0, 0, 0, 0, 0, 0, 0]);
         fv.switch(0.8, end, &phi, &[-1, 0, 0, 0, 0, 0, 0, 0, 0, 0]);
         let mut g = vec![f64::NAN; fv.root_count()];
-        fv.roots(end, 1.0, &phi, None, &mut g);
+        fv.roots(end, 1.0, &phi, &mut g);
         assert!((g[0] + 1e-9).abs() < 1e-17, "{}", g[0]);
         assert!((g[1] - (0.03 - 0.02)).abs() < 1e-17, "{}", g[1]);
         // A load whose boundary value, 0.06, lies above cell 0: the cell fills.

@@ -50,7 +50,7 @@ impl OdeEquations for OdeForm {
 
     fn roots(&mut self, t: f64, phi: &[f64], g: &mut [f64]) -> CallbackResult {
         let (end, rate) = (self.phase.muscle_end(t), self.phase.muscle_end_rate(t));
-        self.fv.roots(end, rate, phi, None, g);
+        self.fv.roots(end, rate, phi, g);
         Ok(())
     }
 }

@@ -21,6 +21,10 @@ pub enum Stop {
     /// Fibril breaking softened the loading envelope at Z (its slope reached zero): the diffusion
     /// problem is ill-posed from t on.
     IllPosed { t: f64, z: f64 },
+    /// `restarts` steps since the last mode switch ended on roots that switched nothing, the last
+    /// of them of the event function at Z (`event` says which): it hovers at zero and the run
+    /// would make no progress.
+    EventStall { t: f64, z: f64, event: String, restarts: u64 },
 }
 
 /// The kinds of [`Stop`], each with its advice: every decision about a failure (its advice, its
@@ -40,6 +44,7 @@ pub enum FailureKind {
     Infeasible,
     OutOfRange,
     IllPosed,
+    EventStall,
 }
 
 impl FailureKind {
@@ -52,6 +57,9 @@ impl FailureKind {
             FailureKind::OutOfRange => "the load drives the tendon beyond zero porosity: reduce the compression",
             FailureKind::IllPosed => {
                 "beyond this load the fibrils break faster than they stiffen: lower the load or raise failure_strain"
+            }
+            FailureKind::EventStall => {
+                "an event function hovers at zero without switching anything: try the other [solver] method, or another atol"
             }
             FailureKind::StepLimit | FailureKind::TooMuchWork => "raise [solver] max_steps, or loosen rtol/atol",
             FailureKind::Convergence | FailureKind::ErrorTest => {
@@ -84,6 +92,10 @@ impl std::fmt::Display for Stop {
             Stop::IllPosed { t, z } => write!(
                 f,
                 "at t = {t}, Z = {z}: fibril breaking softens the tendon (the loading envelope's slope ds'/dJ reached zero): the problem is ill-posed from here on"
+            ),
+            Stop::EventStall { t, z, event, restarts } => write!(
+                f,
+                "at t = {t}, Z = {z}: {restarts} steps since the last switch ended on events that switched nothing, the last of {event}"
             ),
         }
     }
@@ -120,6 +132,7 @@ impl Stop {
             Stop::Infeasible { .. } => FailureKind::Infeasible,
             Stop::OutOfRange { .. } => FailureKind::OutOfRange,
             Stop::IllPosed { .. } => FailureKind::IllPosed,
+            Stop::EventStall { .. } => FailureKind::EventStall,
         }
     }
 
@@ -137,6 +150,7 @@ impl Stop {
             Stop::Infeasible { .. } => "INFEASIBLE_RATE",
             Stop::OutOfRange { .. } => "PHI_OUT_OF_RANGE",
             Stop::IllPosed { .. } => "ILL_POSED",
+            Stop::EventStall { .. } => "EVENT_STALL",
         }
     }
 
@@ -146,7 +160,7 @@ impl Stop {
     pub fn report(&self, model: &str, t_reached: f64) -> String {
         match self.kind() {
             FailureKind::Interrupted => format!("{model}: {self} at t = {t_reached}"),
-            FailureKind::Infeasible | FailureKind::OutOfRange | FailureKind::IllPosed => {
+            FailureKind::Infeasible | FailureKind::OutOfRange | FailureKind::IllPosed | FailureKind::EventStall => {
                 format!("{model}: stopped {self} ({})", self.advice())
             }
             _ => format!("{model}: solver failed at t = {t_reached}: {self} ({})", self.advice()),
@@ -198,5 +212,11 @@ mod tests {
         assert_eq!(stop.flag_name(), "INTERRUPTED");
         let ill = Stop::IllPosed { t: 3.0, z: 0.25 };
         assert!(ill.report("FIB", 3.0).starts_with("FIB: stopped at t = 3, Z = 0.25: fibril breaking"));
+        let event = "cell 1: on the envelope, its rate d phi/dt falling through zero".to_string();
+        let stall = Stop::EventStall { t: 65.5, z: 0.0375, event, restarts: 100 };
+        assert_eq!(stall.flag_name(), "EVENT_STALL");
+        assert!(stall.report("FIB", 65.5).starts_with(
+            "FIB: stopped at t = 65.5, Z = 0.0375: 100 steps since the last switch ended on events that switched nothing, the last of cell 1: on the envelope"
+        ));
     }
 }

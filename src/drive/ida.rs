@@ -32,9 +32,9 @@ impl DaeEquations for DaeForm {
         self.fv.root_count()
     }
 
-    fn roots(&mut self, t: f64, y: &[f64], yp: &[f64], g: &mut [f64]) -> CallbackResult {
+    fn roots(&mut self, t: f64, y: &[f64], _yp: &[f64], g: &mut [f64]) -> CallbackResult {
         let (end, rate) = (self.phase.muscle_end(t), self.phase.muscle_end_rate(t));
-        self.fv.roots(end, rate, &y[1..], Some(&yp[1..]), g);
+        self.fv.roots(end, rate, &y[1..], g);
         Ok(())
     }
 }

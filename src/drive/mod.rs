@@ -473,6 +473,8 @@ fn integrate_phase(
         Ok(grid.inflow_and_rate(phi_b, dphi_b, phase.muscle_end(t), phase.muscle_end_rate(t), phi_0, dphi_0))
     };
     let (mut t_previous, mut q_previous) = (phase.t_start, inflow_at(solver, phase.t_start)?);
+    // Restarts on events that switched nothing since the last switch (see IDLE_RESTARTS).
+    let mut idle = 0;
     loop {
         if let Some(signal) = walk.cancel.requested() {
             return Err(Stop::Interrupted { signal });
@@ -522,9 +524,16 @@ fn integrate_phase(
             // An event of progressive breaking: switch the modes, then restart from this state.
             let found = solver.root_info()?;
             let phi = solver.current().1.to_vec();
+            let switches = solver.grid().history().map(|h| h.switches());
             solver.grid().switch(step.t, phase.muscle_end(step.t), &phi, &found);
             if let Some((t, z)) = solver.grid().history().and_then(|h| h.ill_posed()) {
                 return Err(Stop::IllPosed { t, z });
+            }
+            idle = if solver.grid().history().map(|h| h.switches()) == switches { idle + 1 } else { 0 };
+            if idle == IDLE_RESTARTS {
+                let k = found.iter().position(|&f| f != 0).unwrap_or(0);
+                let (z, event) = solver.grid().event(k);
+                return Err(Stop::EventStall { t: step.t, z, event, restarts: idle });
             }
             // Restart even when nothing switched (a crossing in the other direction): SUNDIALS then
             // sets aside event functions that stay zero, as a load's flat peak leaves them. (At the
@@ -549,6 +558,11 @@ fn integrate_phase(
     }
 }
 
+/// Restarts on events that switch nothing, since the last switch, at which a run stops: such roots
+/// are round-off about a flat maximum just after a freeze, a few in a row at most, while an event
+/// function that hovers at zero would end every step on one and the run would make no progress.
+const IDLE_RESTARTS: u64 = 100;
+
 /// Give the samplers the integrator's history (after it switched), and stop where it softened.
 fn follow_history(solver: &mut dyn Integrator, csv: &mut Sampler, dense: Option<&mut Dense>) -> Result<(), Stop> {
     let Some(history) = solver.grid().history() else { return Ok(()) };
@@ -568,6 +582,100 @@ mod tests {
 
     fn errors(boundary: f64, cells: &[f64]) -> LocalErrors<'_> {
         LocalErrors { step: LastStep { h: 1e-3, order: 2 }, boundary, cells }
+    }
+
+    /// A real integrator whose every step claims a root of cell 0's event function falling, the
+    /// crossing a frozen cell ignores: an event function hovering at zero, as IDA's y' once did.
+    struct Hovering(Box<dyn Integrator>);
+
+    impl Integrator for Hovering {
+        fn set_max_step(&mut self, h_max: Option<f64>) -> Result<(), Error> {
+            self.0.set_max_step(h_max)
+        }
+        fn start(&mut self, phase: &Phase, phi: &[f64], event: bool) -> Result<(), Error> {
+            self.0.start(phase, phi, event)
+        }
+        fn step(&mut self, t_stop: f64) -> Result<Step, Error> {
+            Ok(Step { root: true, ..self.0.step(t_stop)? })
+        }
+        fn state_at(&mut self, t: f64) -> Result<(f64, &[f64]), Error> {
+            self.0.state_at(t)
+        }
+        fn current(&mut self) -> (f64, &[f64]) {
+            self.0.current()
+        }
+        fn boundary_failure(&self) -> Option<(f64, BoundaryError)> {
+            self.0.boundary_failure()
+        }
+        fn boundary_rates(&mut self) -> Result<(f64, f64), Error> {
+            self.0.boundary_rates()
+        }
+        fn statistics(&mut self) -> Result<Statistics, Error> {
+            self.0.statistics()
+        }
+        fn root_info(&mut self) -> Result<Vec<i32>, Error> {
+            let mut found = vec![0; self.0.grid().root_count()];
+            found[0] = -1;
+            Ok(found)
+        }
+        fn grid(&mut self) -> &mut FiniteVolume {
+            self.0.grid()
+        }
+        fn local_errors(&mut self) -> Result<LocalErrors<'_>, Error> {
+            self.0.local_errors()
+        }
+    }
+
+    /// Steps that end on roots switching nothing stop the run after IDLE_RESTARTS of them, naming
+    /// the cell (its centre) and its event, well before max_steps.
+    #[test]
+    fn restarts_that_switch_nothing_stop_the_run_naming_the_cell_and_the_event() {
+        let text = r#"
+            models = ["FIB"]
+            [material.recruitment]
+            distribution = "uniform"
+            lambda_max = 1.06
+            [material.breaking]
+            failure_strain = 0.02
+            [load]
+            kind = "piecewise"
+            points = [[0.0, 0.0], [1.0, 0.008], [10.0, 0.008]]
+            [mesh]
+            cells = 8
+            [solver]
+            method = "cvode"
+            [output]
+            probes = [0.5]
+            probe_fields = ["phi"]
+        "#;
+        let scene = Scene::from_toml(text, "hover.toml", "hover", &crate::scene::Overrides::default()).unwrap();
+        let (model, load) = (scene.models[0], scene.load.as_ref().unwrap());
+        let base = finite_volume(&scene, model);
+        let inner = cvode::CvodeIntegrator::new(
+            base.clone(),
+            linear_solver(scene.solver.jacobian, || base.ode_pattern()),
+            &scene.solver.tolerances,
+            true,
+            scene.solver.kernels,
+        )
+        .unwrap();
+        let mut solver = Hovering(Box::new(inner));
+        let local = |z| (scene.law_at(model, z), scene.parameters_at(z));
+        let mut sampler = Sampler::new(base.clone(), &scene.output, local);
+        let samplers = &mut Samplers { csv: &mut sampler, dense: None };
+        let walk = Walk::new(scene.cells, Cancel::default());
+        let (mut phases, mut total) = (Vec::new(), Statistics::default());
+        let (status, _) =
+            integrate(&mut solver, load.phases(), &scene, &base, samplers, walk, (&mut phases, &mut total));
+        match status {
+            Status::Failed { t_reached, error: Stop::EventStall { t, z, event, restarts } } => {
+                assert_eq!((restarts, z, t), (IDLE_RESTARTS, base.centre(0), t_reached));
+                assert!(t > 0.0 && t < 1.0, "{t}");
+                assert!(event.starts_with("cell 0: frozen"), "{event}");
+            }
+            other => panic!("{other:?}"),
+        }
+        assert_eq!(total.steps, IDLE_RESTARTS);
     }
 
     #[test]

@@ -549,3 +549,34 @@ fn a_dropped_load_freezes_the_muscle_end_at_the_largest_strain_it_reached() {
         }
     }
 }
+
+/// scenarios/recruitment/weak_band_breaking.toml with its band narrowed to width 0.0707 on 40 cells:
+/// near the steady state IDA once ended every step on a root of an envelope cell's rate hovering at
+/// zero and stalled at t = 65.3. It completes on both integrators within a time limit, and their
+/// probes agree to a few times the global error rtol/atol allow.
+#[test]
+fn a_narrow_weak_band_completes_on_ida_and_agrees_with_cvode() {
+    let dir = common::scratch("breaking", "narrow-band");
+    let text = std::fs::read_to_string(
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenarios/recruitment/weak_band_breaking.toml"),
+    )
+    .unwrap()
+    .replace("width = 0.1 }", "width = 0.0707 }");
+    assert!(text.contains("width = 0.0707"));
+    let file = dir.join("narrow.toml");
+    std::fs::write(&file, text).unwrap();
+    let limit = std::time::Duration::from_secs(60);
+    let mut probes = Vec::new();
+    for method in ["ida", "cvode"] {
+        let out = dir.join(method);
+        let args = ["run", file.to_str().unwrap(), "--cells", "40", "--method", method, "--out", out.to_str().unwrap()];
+        let run = common::tendon_within(&args, limit);
+        assert!(run.status.success(), "{method}: {}", String::from_utf8_lossy(&run.stderr));
+        probes.push(out.join("fib_probes.csv").display().to_string());
+    }
+    for (column, tol) in [("phi", "2e-6"), ("broken_fraction", "1e-5")] {
+        let args = ["compare", &probes[1], &probes[0], "--columns", column, "--tol", tol];
+        let compared = common::tendon_within(&args, limit);
+        assert!(compared.status.success(), "{column}: {}", String::from_utf8_lossy(&compared.stdout));
+    }
+}
