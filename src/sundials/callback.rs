@@ -40,6 +40,17 @@ pub(crate) fn guard(panicked: &mut Option<String>, body: impl FnOnce() -> Callba
     }
 }
 
+/// Event functions as the root finder is given them: cbrt(g), with g's sign and zeros. SUNDIALS
+/// detects a sign change by glo * ghi < 0, which underflows to zero (and misses the crossing) once
+/// |glo ghi| falls below the least subnormal, 5e-324, e.g. g = phi - eps_f from -1e-150 to 1e-175;
+/// the cube roots' product stays above 1e-215. The roots are where g's are, and SUNDIALS places them
+/// to its tolerance in t whatever the values' scale.
+pub(crate) fn for_root_finder(g: &mut [f64]) {
+    for v in g {
+        *v = v.cbrt();
+    }
+}
+
 /// What C reaches through one integrator's `user_data` and error handler: its callbacks, the panic
 /// a trampoline caught, and the buffer the shim's error handler writes SUNDIALS' messages into.
 pub(crate) struct UserData<C> {

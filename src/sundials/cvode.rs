@@ -4,7 +4,7 @@
 use std::ffi::{c_int, c_void};
 use std::rc::Rc;
 
-use super::callback::{guard, CallbackResult, Shared, UserData};
+use super::callback::{for_root_finder, guard, CallbackResult, Shared, UserData};
 use super::context::Context;
 use super::core::named;
 use super::core::{deref_to_core, Api, Callbacks, Core};
@@ -200,5 +200,11 @@ unsafe extern "C" fn root_trampoline<E: OdeEquations>(
     // CVodeRootInit, distinct from `y` and untouched by CVODE during the call.
     let data = &mut *(user as *mut UserData<Callbacks<E>>);
     let (y, g) = (view(y, data.callbacks.n), std::slice::from_raw_parts_mut(gout, data.callbacks.roots));
-    data.call("root function", |cb, panicked| guard(panicked, || cb.equations.roots(t, y, g)))
+    data.call("root function", |cb, panicked| {
+        guard(panicked, || {
+            cb.equations.roots(t, y, g)?;
+            for_root_finder(g);
+            Ok(())
+        })
+    })
 }

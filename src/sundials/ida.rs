@@ -4,7 +4,7 @@
 use std::ffi::{c_int, c_void};
 use std::rc::Rc;
 
-use super::callback::{guard, CallbackResult, Shared, UserData};
+use super::callback::{for_root_finder, guard, CallbackResult, Shared, UserData};
 use super::context::Context;
 use super::core::named;
 use super::core::{deref_to_core, Api, Callbacks, Core};
@@ -249,5 +249,11 @@ unsafe extern "C" fn root_trampoline<E: DaeEquations>(
     let data = &mut *(user as *mut UserData<Callbacks<E>>);
     let n = data.callbacks.n;
     let (y, yp, g) = (view(yy, n), view(yp, n), std::slice::from_raw_parts_mut(gout, data.callbacks.roots));
-    data.call("root function", |cb, panicked| guard(panicked, || cb.equations.roots(t, y, yp, g)))
+    data.call("root function", |cb, panicked| {
+        guard(panicked, || {
+            cb.equations.roots(t, y, yp, g)?;
+            for_root_finder(g);
+            Ok(())
+        })
+    })
 }

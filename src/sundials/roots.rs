@@ -5,9 +5,17 @@ use super::*;
 
 const ONE: LinearSolverKind = LinearSolverKind::Band { upper: 0, lower: 0 };
 
-/// y' = -y with two event functions; `panic_at` makes the root function panic past that time.
+/// y' = -y with two event functions, the first times `scale`; `panic_at` makes the root function
+/// panic past that time.
 struct Decay {
     panic_at: f64,
+    scale: f64,
+}
+
+impl Decay {
+    fn new() -> Self {
+        Decay { panic_at: f64::INFINITY, scale: 1.0 }
+    }
 }
 
 impl OdeEquations for Decay {
@@ -24,7 +32,7 @@ impl OdeEquations for Decay {
     }
     fn roots(&mut self, t: f64, y: &[f64], out: &mut [f64]) -> CallbackResult {
         assert!(t < self.panic_at, "root function at t = {t}");
-        out[0] = y[0] - 0.5;
+        out[0] = self.scale * (y[0] - 0.5);
         out[1] = t - 0.3;
         Ok(())
     }
@@ -44,7 +52,7 @@ impl DaeEquations for Decay {
     }
     fn roots(&mut self, t: f64, _y: &[f64], yp: &[f64], out: &mut [f64]) -> CallbackResult {
         assert!(t < self.panic_at, "root function at t = {t}");
-        out[0] = yp[0] + 0.5;
+        out[0] = self.scale * (yp[0] + 0.5);
         out[1] = t - 0.3;
         Ok(())
     }
@@ -74,7 +82,7 @@ fn check(found: &[(f64, Vec<i32>)], direction: i32, what: &str) {
 
 #[test]
 fn cvode_stops_at_each_root_and_says_which() {
-    let mut cv = Cvode::new(1, Decay { panic_at: f64::INFINITY }, ONE, &test_tolerances(), Kernels::Rust).unwrap();
+    let mut cv = Cvode::new(1, Decay::new(), ONE, &test_tolerances(), Kernels::Rust).unwrap();
     cv.reinit(0.0, &[1.0]).unwrap();
     cv.set_stop_time(1.0).unwrap();
     let found = events(|| {
@@ -86,7 +94,31 @@ fn cvode_stops_at_each_root_and_says_which() {
 
 #[test]
 fn ida_stops_at_each_root_with_y_prime_in_the_event_function() {
-    let mut ida = Ida::new(&[true], Decay { panic_at: f64::INFINITY }, ONE, &test_tolerances(), Kernels::Rust).unwrap();
+    let mut ida = Ida::new(&[true], Decay::new(), ONE, &test_tolerances(), Kernels::Rust).unwrap();
+    ida.reinit(0.0, &[1.0], &[-1.0]).unwrap();
+    ida.set_stop_time(1.0).unwrap();
+    let found = events(|| {
+        let s = ida.step(1.0)?;
+        Ok((s, if s.root { ida.root_info()? } else { Vec::new() }))
+    });
+    check(&found, 1, "IDA");
+}
+
+/// An event function of size 1e-200 (as phi - eps_f with eps_f = 1e-200 at rest): the product of
+/// its values on either side of the root underflows, yet the crossing is found where it is.
+#[test]
+fn tiny_event_functions_are_located_as_unit_ones() {
+    let tiny = Decay { scale: 1e-200, ..Decay::new() };
+    let mut cv = Cvode::new(1, tiny, ONE, &test_tolerances(), Kernels::Rust).unwrap();
+    cv.reinit(0.0, &[1.0]).unwrap();
+    cv.set_stop_time(1.0).unwrap();
+    let found = events(|| {
+        let s = cv.step(1.0)?;
+        Ok((s, if s.root { cv.root_info()? } else { Vec::new() }))
+    });
+    check(&found, -1, "CVODE");
+    let tiny = Decay { scale: 1e-200, ..Decay::new() };
+    let mut ida = Ida::new(&[true], tiny, ONE, &test_tolerances(), Kernels::Rust).unwrap();
     ida.reinit(0.0, &[1.0], &[-1.0]).unwrap();
     ida.set_stop_time(1.0).unwrap();
     let found = events(|| {
@@ -98,9 +130,11 @@ fn ida_stops_at_each_root_with_y_prime_in_the_event_function() {
 
 #[test]
 fn a_panicking_root_function_stops_the_integrator_with_its_message() {
-    let mut cv = Cvode::new(1, Decay { panic_at: 0.1 }, ONE, &test_tolerances(), Kernels::Rust).unwrap();
+    let mut cv =
+        Cvode::new(1, Decay { panic_at: 0.1, ..Decay::new() }, ONE, &test_tolerances(), Kernels::Rust).unwrap();
     cv.reinit(0.0, &[1.0]).unwrap();
-    let mut ida = Ida::new(&[true], Decay { panic_at: 0.1 }, ONE, &test_tolerances(), Kernels::Rust).unwrap();
+    let mut ida =
+        Ida::new(&[true], Decay { panic_at: 0.1, ..Decay::new() }, ONE, &test_tolerances(), Kernels::Rust).unwrap();
     ida.reinit(0.0, &[1.0], &[-1.0]).unwrap();
     let outcomes =
         [(0..100).try_for_each(|_| cv.step(1.0).map(drop)), (0..100).try_for_each(|_| ida.step(1.0).map(drop))];

@@ -580,3 +580,40 @@ fn a_narrow_weak_band_completes_on_ida_and_agrees_with_cvode() {
         assert!(compared.status.success(), "{column}: {}", String::from_utf8_lossy(&compared.stdout));
     }
 }
+
+/// Failure strains far below any strain the run resolves break as 1e-140 does: the interior cells'
+/// event functions phi - eps_f, from -eps_f at rest, cross zero where the product SUNDIALS tests the
+/// sign change by underflows (below 1e-150 it once left the interior intact: R_c = 1, nothing
+/// broken). Under s* = 0.069 every fibril breaks; phi agrees with 1e-140's to 1e-6 (relative), on
+/// both integrators.
+#[test]
+fn tiny_failure_strains_break_as_the_small_ones_do() {
+    let text = |eps: &str, method: &str| {
+        format!(
+            "models = [\"FIB\"]\n[material.breaking]\nfailure_strain = {eps}\n\
+             [load]\nkind = \"load-unload\"\ns_star = 0.069\nt1 = 3.0\nt2 = 21.0\n[mesh]\ncells = 20\n\
+             [solver]\nmethod = \"{method}\"\n[output]\ntimes = [1.0, 3.0]\nprobes = [0.5]\n\
+             probe_fields = [\"phi\", \"broken_fraction\", \"R_c\"]\n"
+        )
+    };
+    let probes = |eps: &str, method: &str| {
+        let results = tendon::run(&scene(&text(eps, method)));
+        let run = &results.models[0];
+        assert_eq!(run.status, Status::Completed, "{eps} on {method}");
+        let table = run.probes.as_ref().unwrap();
+        let column = |name: &str| table.column(name).unwrap().to_vec();
+        (column("phi"), column("broken_fraction"), column("R_c"))
+    };
+    for method in ["ida", "cvode"] {
+        let (phi_small, broken_small, _) = probes("1e-140", method);
+        assert!(broken_small.iter().all(|&b| (b - 1.0).abs() < 1e-12), "{broken_small:?}");
+        for eps in ["1e-150", "1e-155", "1e-200", "1e-308", "5e-324"] {
+            let (phi, broken, r_c) = probes(eps, method);
+            assert_eq!(broken, broken_small, "{eps} on {method}");
+            assert!(r_c.iter().all(|&r| r == 0.0), "{eps} on {method}: {r_c:?}");
+            for (a, b) in phi.iter().zip(&phi_small) {
+                assert!((a - b).abs() <= 1e-6 * b, "{eps} on {method}: phi {a} against {b}");
+            }
+        }
+    }
+}
