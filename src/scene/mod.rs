@@ -7,6 +7,7 @@ mod load;
 pub mod memory;
 mod model;
 mod raw;
+mod scales;
 
 pub use heterogeneity::{Heterogeneity, Parameters, Profile};
 pub use load::{Control, LoadHistory, LoadPiece, Phase};
@@ -119,6 +120,9 @@ pub struct Solver {
     pub kernels: Kernels,
     #[serde(flatten)]
     pub tolerances: crate::sundials::Tolerances,
+    /// The key atol was given by (`None`: the default, fitted to the scene's porosity scale).
+    #[serde(skip)]
+    pub atol_key: Option<&'static str>,
 }
 
 /// A derived quantity that can be written (named as in docs/model.md, *Derived quantities*).
@@ -299,7 +303,8 @@ impl Scene {
     /// Parse and validate scenario text; `file` names it in errors, `name` becomes [`Scene::name`].
     /// A scene whose run would not fit in memory is refused here, before anything is allocated.
     pub fn from_toml(text: &str, file: &str, name: &str, overrides: &Overrides) -> Result<Self, SceneError> {
-        let scene = raw::parse(text, file, name, overrides)?;
+        let mut scene = raw::parse(text, file, name, overrides)?;
+        scales::fit_atol(&mut scene, file)?;
         memory::check(&scene, file, overrides.cells.is_some())?;
         Ok(scene)
     }

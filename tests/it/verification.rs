@@ -10,6 +10,11 @@ use tendon::scene::{Overrides, Scene};
 /// The linear law at phi* = 1e-6 (the relative errors below do not depend on the load: the problem is
 /// linear) with the given permeability.
 fn linear_scene_with(permeability: &str, s_star: f64, cells: usize, rtol: f64) -> Scene {
+    linear_scene_atol(permeability, s_star, cells, rtol, "atol = 1e-18")
+}
+
+/// [`linear_scene_with`] with the `[solver]` line `atol` ("" for the default).
+fn linear_scene_atol(permeability: &str, s_star: f64, cells: usize, rtol: f64, atol: &str) -> Scene {
     let text = format!(
         r#"
 models = ["linear"]
@@ -23,7 +28,7 @@ t_end = 1.0
 cells = {cells}
 [solver]
 rtol = {rtol:?}
-atol = 1e-18
+{atol}
 [output]
 times = [0.1, 0.2, 0.5, 1.0]
 fields = ["phi"]
@@ -67,6 +72,30 @@ fn matches_the_consolidation_series_with_second_order_convergence() {
     let order = (e200 / e400).log2();
     eprintln!("errors / phi*: 200 cells {e200:e}, 400 cells {e400:e} (Z = 1: {end400:e}), order {order:.3}");
     assert!((1.8..2.3).contains(&order), "observed order {order} ({e200:e} -> {e400:e})");
+}
+
+/// A load of 1e-12 GPa (phi* about 1e-12) without an atol: the default is fitted to the scene's
+/// porosity scale, so the run matches the series as closely, relative to phi*, as at phi* = 1e-6
+/// with atol = 1e-18 (with atol = 1e-9 it was 9-19% off); an atol given at that scale is refused.
+#[test]
+fn a_tiny_load_matches_the_series_at_the_default_atol() {
+    let tiny = linear_scene_atol("constant-mobility", 1e-12, 100, 1e-6, "");
+    let phi_star =
+        tendon::physics::steady_state(tiny.law_at(tiny.models[0], 0.0).as_ref(), 1e-12 / tiny.material.e_f_gpa);
+    assert!(tiny.solver.tolerances.atol <= 1e-6 * phi_star.unwrap(), "{}", tiny.solver.tolerances.atol);
+    let (inner, end) = errors(&tiny);
+    let (inner_ref, end_ref) = errors(&linear_scene_with("constant-mobility", 1e-6 * 0.6436 * 2.8, 100, 1e-6));
+    eprintln!("errors / phi*: 1e-12 GPa {inner:e} (Z = 1: {end:e}); phi* = 1e-6 {inner_ref:e} ({end_ref:e})");
+    assert!(inner < 1e-3 && end < 1e-3, "{inner:e}, {end:e}");
+    assert!(
+        inner < 2.0 * inner_ref && end < 2.0 * end_ref,
+        "{inner:e} against {inner_ref:e}, {end:e} against {end_ref:e}"
+    );
+    let text = "models = [\"linear\"]\n[load]\nkind = \"constant\"\ns_star = 1e-12\nt_end = 1.0\n\
+                [solver]\natol = 1e-9\n[output]\nprobes = [1.0]\n";
+    let refused = Scene::from_toml(text, "tiny.toml", "tiny", &Overrides::default()).unwrap_err();
+    assert_eq!(refused.key, "[solver] atol");
+    assert!(refused.message.contains("not below the scene's porosity scale"), "{refused}");
 }
 
 #[test]

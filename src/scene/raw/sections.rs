@@ -169,9 +169,10 @@ pub(super) fn solver(c: &Checker, s: &RawSolver, overrides: &Overrides) -> Resul
         Some(v) => fraction("[solver] rtol (from --rtol)", v)?,
         None => fraction("[solver] rtol", s.rtol.unwrap_or(DEFAULT_RTOL))?,
     };
-    let atol = match overrides.atol {
-        Some(v) => positive("[solver] atol (from --atol)", v)?,
-        None => positive("[solver] atol", s.atol.unwrap_or(DEFAULT_ATOL))?,
+    let (atol, atol_key) = match (overrides.atol, s.atol) {
+        (Some(v), _) => (positive("[solver] atol (from --atol)", v)?, Some("[solver] atol (from --atol)")),
+        (None, Some(v)) => (positive("[solver] atol", v)?, Some("[solver] atol")),
+        (None, None) => (DEFAULT_ATOL, None),
     };
     let method = match overrides.method.as_deref().or(s.method.as_deref()) {
         None | Some("ida") => Method::Ida,
@@ -235,6 +236,7 @@ pub(super) fn solver(c: &Checker, s: &RawSolver, overrides: &Overrides) -> Resul
         ));
     }
     Ok(Solver {
+        atol_key,
         method,
         jacobian,
         kernels,
