@@ -2,6 +2,7 @@
 
 use super::cancel::signal_name;
 use crate::discretisation::BoundaryError;
+use crate::scene::number;
 use crate::sundials::{Error, FlagKind};
 
 /// Why a run stopped before its end.
@@ -84,18 +85,24 @@ impl std::fmt::Display for Stop {
             Stop::Solver(e) => e.fmt(f),
             Stop::StepLimit { limit } => write!(f, "took the limit of {limit} internal steps ([solver] max_steps)"),
             Stop::Interrupted { signal } => write!(f, "stopped by {}", signal_name(*signal)),
-            Stop::Infeasible { t, error } => write!(f, "at t = {t}, Z = 0: {error}"),
+            Stop::Infeasible { t, error } => write!(f, "at t = {}, Z = 0: {error}", number(*t)),
             Stop::OutOfRange { t, z, phi, floor } => write!(
                 f,
-                "at t = {t}, Z = {z}: phi = {phi:e} left the physical range phi > {floor} (zero porosity or J <= 0)"
+                "at t = {}, Z = {}: phi = {phi:e} left the physical range phi > {floor} (zero porosity or J <= 0)",
+                number(*t),
+                number(*z)
             ),
             Stop::IllPosed { t, z } => write!(
                 f,
-                "at t = {t}, Z = {z}: fibril breaking softens the tendon (the loading envelope's slope ds'/dJ reached zero): the problem is ill-posed from here on"
+                "at t = {}, Z = {}: fibril breaking softens the tendon (the loading envelope's slope ds'/dJ reached zero): the problem is ill-posed from here on",
+                number(*t),
+                number(*z)
             ),
             Stop::EventStall { t, z, event, restarts } => write!(
                 f,
-                "at t = {t}, Z = {z}: {restarts} steps since the last switch ended on events that switched nothing, the last of {event}"
+                "at t = {}, Z = {}: {restarts} steps since the last switch ended on events that switched nothing, the last of {event}",
+                number(*t),
+                number(*z)
             ),
         }
     }
@@ -159,11 +166,11 @@ impl Stop {
     /// its message); an interruption without advice.
     pub fn report(&self, model: &str, t_reached: f64) -> String {
         match self.kind() {
-            FailureKind::Interrupted => format!("{model}: {self} at t = {t_reached}"),
+            FailureKind::Interrupted => format!("{model}: {self} at t = {}", number(t_reached)),
             FailureKind::Infeasible | FailureKind::OutOfRange | FailureKind::IllPosed | FailureKind::EventStall => {
                 format!("{model}: stopped {self} ({})", self.advice())
             }
-            _ => format!("{model}: solver failed at t = {t_reached}: {self} ({})", self.advice()),
+            _ => format!("{model}: solver failed at t = {}: {self} ({})", number(t_reached), self.advice()),
         }
     }
 }

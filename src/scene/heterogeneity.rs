@@ -141,7 +141,13 @@ struct Allowed {
     text: &'static str,
 }
 
-const MULTIPLIER: Allowed = Allowed { ok: |v| v > 0.0, text: "a multiplier must stay positive" };
+/// A multiplier scales the diffusivity and so divides the diffusion time: above 1e12 that time, and
+/// the steps that resolve it, fall toward the rounding of t itself (a factor of 1e18 stalls at t = 3
+/// with steps below its ulp), and the porosity toward the tolerances.
+const MULTIPLIER: Allowed = Allowed {
+    ok: |v| v > 0.0 && v <= 1e12,
+    text: "a multiplier must stay in (0, 1e12] (a diffusion time t can resolve)",
+};
 const C_F: Allowed = Allowed { ok: |v| v > 0.0 && v <= 1.0, text: "c_f must stay in (0, 1]" };
 const BROKEN: Allowed = Allowed { ok: |v| (0.0..1.0).contains(&v), text: "a broken fraction must stay in [0, 1)" };
 const THETA_0: Allowed =
@@ -209,8 +215,13 @@ fn profile(value: &toml::Value, file: &str, key: &str, dir: &Path, allowed: &All
                 "constant" => Profile::Constant { value: need("value")? },
                 "gaussian" => {
                     let width = need("width")?;
-                    if width <= 0.0 {
-                        return Err(err(format!("width: {width} is not allowed: must be positive")));
+                    // Narrower than a cell of a million: no mesh resolves it (and 2 width^2 underflows
+                    // below 1e-154).
+                    if width < 1e-6 {
+                        return Err(err(format!(
+                            "width: {} is not allowed: must be at least 1e-6",
+                            super::number(width)
+                        )));
                     }
                     Profile::Gaussian {
                         base: get("base")?.unwrap_or(1.0),
@@ -234,7 +245,12 @@ fn profile(value: &toml::Value, file: &str, key: &str, dir: &Path, allowed: &All
     for z in profile.extremal_points() {
         let v = profile.at(z);
         if !(v.is_finite() && (allowed.ok)(v)) {
-            return Err(err(format!("is {v} at Z = {z}: {} over the tendon (0 <= Z <= 1)", allowed.text)));
+            return Err(err(format!(
+                "is {} at Z = {}: {} over the tendon (0 <= Z <= 1)",
+                super::number(v),
+                super::number(z),
+                allowed.text
+            )));
         }
     }
     Ok(profile)
@@ -309,7 +325,17 @@ mod tests {
         let e =
             parse_one("stiffness = { shape = \"gaussian\", location = 0.3, depth = 1.2, width = 0.1 }").unwrap_err();
         assert_eq!(e.key, "[heterogeneity] stiffness");
-        assert!(e.message.contains("at Z = 0.3") && e.message.contains("positive"), "{e}");
+        assert!(e.message.contains("at Z = 0.3") && e.message.contains("(0, 1e12]"), "{e}");
+        // Above 1e12 (module constant MULTIPLIER), in the shortest form; a gaussian narrower than 1e-6.
+        let e = parse_one("stiffness = 1e300").unwrap_err();
+        assert!(e.message.starts_with("is 1e300 at Z = 0: a multiplier must stay in (0, 1e12]"), "{e}");
+        assert!(parse_one("permeability = 1e12").is_ok());
+        let e =
+            parse_one("stiffness = { shape = \"gaussian\", location = 0.5, depth = 0.3, width = 1e-300 }").unwrap_err();
+        assert_eq!(
+            (e.key.as_str(), e.message.as_str()),
+            ("[heterogeneity] stiffness", "width: 1e-300 is not allowed: must be at least 1e-6")
+        );
         // A centre outside the tendon: the nearer end is the minimum (1 - 1.2 exp(-0.5) > 0 there).
         assert!(parse_one("stiffness = { shape = \"gaussian\", location = 1.1, depth = 1.2, width = 0.1 }").is_ok());
         let e = parse_one("c_f = { shape = \"linear\", at_0 = 0.7, at_1 = 1.2 }").unwrap_err();

@@ -7,6 +7,7 @@ mod load;
 pub mod memory;
 mod model;
 mod raw;
+pub use raw::number;
 mod scales;
 
 pub use heterogeneity::{Heterogeneity, Parameters, Profile};

@@ -7,7 +7,7 @@
 //! and is refused, as is one not below the distance from rest to zero porosity (Phi_0).
 
 use super::raw::DEFAULT_ATOL;
-use super::{Control, LoadPiece, Scene, SceneError};
+use super::{number, Control, LoadPiece, Scene, SceneError};
 use crate::physics::steady_state;
 
 /// The largest |phi| the load aims at: the steady states of its least and largest stress for every
@@ -42,22 +42,23 @@ pub fn fit_atol(scene: &mut Scene, file: &str) -> Result<(), SceneError> {
     };
     let floor = scene.material.phi_0.min(1.0);
     let reason = if atol >= floor {
-        format!("not below Phi_0 = {floor}, the distance from rest to zero porosity")
+        format!("not below Phi_0 = {}, the distance from rest to zero porosity", number(floor))
     } else if scale > 0.0 && atol >= scale {
         format!(
-            "not below the scene's porosity scale {scale:e} (the largest |phi| its loads reach): every porosity would be within the error allowed"
+            "not below the scene's porosity scale {} (the largest |phi| its loads reach): every porosity would be within the error allowed",
+            number(scale)
         )
     } else {
         return Ok(());
     };
     let hint = if scale > 0.0 {
-        format!("; e.g. rtol x scale = {:e}, or leave atol out", rtol * scale)
+        format!("; e.g. rtol x scale = {}, or leave atol out", number(rtol * scale))
     } else {
         String::new()
     };
     Err(SceneError {
         file: file.to_string(),
         key: key.to_string(),
-        message: format!("{atol:e} is {reason}: must be below it{hint}"),
+        message: format!("{} is {reason}: must be below it{hint}", number(atol)),
     })
 }

@@ -6,6 +6,7 @@ use tendon::analysis::convergence;
 use tendon::drive::{self, Cancel, FailureKind, Status};
 use tendon::output;
 use tendon::scenario::Scenario;
+use tendon::scene::number;
 
 pub fn run(args: RunArgs) -> Result<(), Failure> {
     let scenario = Scenario::from_file(&args.scenario, &args.solver.overrides()).map_err(Failure::of)?;
@@ -81,7 +82,7 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
                 let s = &p.statistics;
                 say!(
                     "         phase t = {}..{}: {} steps, {} residual evals, {} Jacobian evals, {} setups, {} Newton iterations ({} failed), {} error-test failures, last order {} step {:.2e}, {:.3} s",
-                    p.t_start, p.t_end, s.steps, s.rhs_evals, s.jac_evals, s.lin_setups, s.nonlin_iters, s.nonlin_conv_fails, s.err_test_fails, s.last_order, s.last_step, p.wall_seconds
+                    number(p.t_start), number(p.t_end), s.steps, s.rhs_evals, s.jac_evals, s.lin_setups, s.nonlin_iters, s.nonlin_conv_fails, s.err_test_fails, s.last_order, s.last_step, p.wall_seconds
                 );
             }
         }
@@ -101,7 +102,7 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
         let name = drive::signal_name(signal);
         let stopped = results.models.iter().find_map(|m| match &m.status {
             Status::Failed { t_reached, error } if error.kind() == FailureKind::Interrupted => {
-                Some(format!("{} at t = {t_reached}", m.model.name()))
+                Some(format!("{} at t = {}", m.model.name(), number(*t_reached)))
             }
             _ => None,
         });

@@ -143,7 +143,7 @@ impl Checker<'_> {
 }
 
 /// A number as a user would write it: 1e-300, not three hundred zeros.
-pub(crate) fn number(value: f64) -> String {
+pub fn number(value: f64) -> String {
     if value != 0.0 && value.is_finite() && !(1e-4..1e15).contains(&value.abs()) {
         format!("{value:e}")
     } else {

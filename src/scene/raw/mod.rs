@@ -8,6 +8,7 @@ mod checker;
 mod messages;
 mod sections;
 
+pub use checker::number;
 pub(crate) use checker::Checker;
 use checker::*;
 use messages::*;
