@@ -98,6 +98,10 @@ pub fn spaced(a: f64, b: f64, n: usize, log: bool) -> Vec<f64> {
         .collect()
 }
 
+/// The most scenes a sweep expands to: every one is built and validated before any runs, so a
+/// product or a sample larger than this is refused before anything is allocated for it.
+pub const MAX_SCENES: usize = 100_000;
+
 struct Reader<'a> {
     file: &'a str,
 }
@@ -136,6 +140,13 @@ impl Reader<'_> {
         Ok((a, b, n))
     }
 
+    fn at_most_max_scenes(&self, key: &str, n: usize) -> Result<(), SweepError> {
+        if n <= MAX_SCENES {
+            return Ok(());
+        }
+        Err(self.err(key, format!("{n} points are not allowed: a sweep runs at most {MAX_SCENES} scenes")))
+    }
+
     fn positive_range(&self, key: &str, a: f64, b: f64) -> Result<(), SweepError> {
         if a > 0.0 && b > 0.0 {
             Ok(())
@@ -151,6 +162,7 @@ impl Reader<'_> {
             Value::Table(t) if t.len() == 1 && (t.contains_key("linspace") || t.contains_key("logspace")) => {
                 let log = t.contains_key("logspace");
                 let (a, b, n) = self.bounds(key, t.values().next().expect("one entry"), true)?;
+                self.at_most_max_scenes(key, n)?;
                 if log {
                     self.positive_range(key, a, b)?;
                 }
@@ -262,7 +274,11 @@ pub fn read(path: &Path) -> Result<Sweep, SweepError> {
     }
     if !sample.is_empty() {
         let n = match sample.remove("n") {
-            Some(v) => r.count("[sample] n", &v, 1)?,
+            Some(v) => {
+                let n = r.count("[sample] n", &v, 1)?;
+                r.at_most_max_scenes("[sample] n", n)?;
+                n
+            }
             None => return Err(r.err("[sample] n", "missing: the number of sample points")),
         };
         let seed = match sample.remove("seed") {
@@ -312,7 +328,19 @@ pub fn read(path: &Path) -> Result<Sweep, SweepError> {
     }
 
     // The Cartesian product of the factors, the first varying slowest.
-    let total: usize = factors.iter().map(Vec::len).product();
+    let total = factors
+        .iter()
+        .try_fold(1usize, |p, f| p.checked_mul(f.len()).filter(|&p| p <= MAX_SCENES))
+        .ok_or_else(|| {
+            let sizes: Vec<String> = factors.iter().map(|f| f.len().to_string()).collect();
+            r.err(
+                "[vary]",
+                format!(
+                    "the product of {} values is more than a sweep runs, at most {MAX_SCENES} scenes",
+                    sizes.join(" x ")
+                ),
+            )
+        })?;
     let stem = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "sweep".into());
     let base_label = base.display().to_string();
     let mut scenes = Vec::with_capacity(total);

@@ -13,6 +13,7 @@ mod crosscheck;
 mod cyclic_aliasing;
 mod displacement;
 mod docs;
+mod edges;
 mod flags;
 mod gallery;
 mod heterogeneous;

@@ -1,0 +1,102 @@
+//! Parameters at the edges of their ranges: each is refused before any work with exit 2, one line
+//! naming the file, the key and the limit, in the shortest form of its numbers.
+
+use crate::common::{scratch, tendon_within_in};
+use std::time::Duration;
+
+const BASE: &str = r#"models = ["FIB"]
+[load]
+kind = "load-unload"
+s_star = 0.069
+t1 = 3.0
+t2 = 6.0
+[mesh]
+cells = 20
+[output]
+times = [1.0, 6.0]
+probes = [1.0]
+"#;
+
+/// Runs `tendon <command> <file> --out out` on `text` written to `name` in a fresh folder named after
+/// `case`, under a time limit; (status, stderr).
+fn tendon_on(case: &str, command: &str, name: &str, text: &str) -> (i32, String) {
+    let folder: String = case.chars().map(|c| if c.is_ascii_alphanumeric() { c } else { '_' }).collect();
+    let dir = scratch("edges", &folder);
+    std::fs::write(dir.join(name), text).unwrap();
+    std::fs::write(dir.join("base.toml"), BASE).unwrap();
+    let out = tendon_within_in(&dir, &[command, name, "--out", "out"], Duration::from_secs(60));
+    (out.status.code().unwrap_or(-1), String::from_utf8_lossy(&out.stderr).into_owned())
+}
+
+#[test]
+fn values_at_the_edges_are_refused_with_their_limit() {
+    // (what, command, file text, message fragments)
+    let sweep = |body: &str| {
+        format!("base = \"base.toml\"\n{body}\n[metrics]\nphi = {{ field = \"phi\", Z = 1.0, t = 6.0 }}\n")
+    };
+    let cases: Vec<(&str, &str, String, Vec<&str>)> = vec![
+        ("atol = 1", "run", format!("{BASE}[solver]\natol = 1.0\n"), vec!["[solver] atol: 1 is not below Phi_0 = 0.55"]),
+        (
+            "atol at the porosity scale",
+            "run",
+            BASE.replace("s_star = 0.069", "s_star = 1e-12") + "[solver]\natol = 1e-9\n",
+            vec!["[solver] atol: 1e-9 is not below the scene's porosity scale"],
+        ),
+        ("rtol = 1", "run", format!("{BASE}[solver]\nrtol = 1.0\n"), vec!["[solver] rtol", "(0, 1)"]),
+        (
+            "gaussian width 1e-300",
+            "run",
+            format!("{BASE}[heterogeneity]\nstiffness = {{ shape = \"gaussian\", location = 0.5, depth = 0.3, width = 1e-300 }}\n"),
+            vec!["[heterogeneity] stiffness: width: 1e-300 is not allowed: must be at least 1e-6"],
+        ),
+        (
+            "stiffness factor 1e300",
+            "run",
+            format!("{BASE}[heterogeneity]\nstiffness = 1e300\n"),
+            vec!["[heterogeneity] stiffness: is 1e300 at Z = 0", "(0, 1e12]"],
+        ),
+        (
+            "a [vary] product of 1e9",
+            "sweep",
+            sweep("[vary]\n\"load.s_star\" = { linspace = [0.01, 0.1, 1000] }\n\"load.t1\" = { linspace = [1.0, 2.0, 1000] }\n\"load.t2\" = { linspace = [6.0, 7.0, 1000] }"),
+            vec!["[vary]", "1000 x 1000 x 1000", "at most 100000 scenes"],
+        ),
+        (
+            "linspace of 1e9 points",
+            "sweep",
+            sweep("[vary]\n\"load.s_star\" = { linspace = [0.01, 0.1, 1000000000] }"),
+            vec!["[vary] load.s_star", "1000000000 points are not allowed", "at most 100000 scenes"],
+        ),
+        (
+            "[sample] n = 1e12",
+            "sweep",
+            sweep("[sample]\nn = 1000000000000\n\"material.c_f\" = [0.5, 0.85]"),
+            vec!["[sample] n", "at most 100000 scenes"],
+        ),
+    ];
+    for (what, command, text, fragments) in cases {
+        let name = if command == "sweep" { "sweep.toml" } else { "scene.toml" };
+        let (status, stderr) = tendon_on(what, command, name, &text);
+        assert_eq!(status, 2, "{what}: {stderr}");
+        assert_eq!(stderr.trim_end().lines().count(), 1, "{what}: {stderr}");
+        for fragment in fragments {
+            assert!(stderr.contains(fragment), "{what}: {fragment:?} not in {stderr}");
+        }
+    }
+}
+
+/// A run that fails at a tiny time prints it in the shortest form (`max_step = 1e-300` once printed
+/// 300 zeros), and exits 1.
+#[test]
+fn a_failure_at_a_tiny_time_prints_it_shortest() {
+    let (status, stderr) = tendon_on(
+        "tiny max_step",
+        "run",
+        "scene.toml",
+        &format!("{BASE}[solver]\nmax_step = 1e-300\nmax_steps = 100\n"),
+    );
+    assert_eq!(status, 1, "{stderr}");
+    let line = stderr.lines().find(|l| l.starts_with("FIB: solver failed at t = ")).expect(&stderr);
+    let t = line["FIB: solver failed at t = ".len()..].split(':').next().unwrap();
+    assert!(t.contains("e-29") && t.len() < 30, "{line}");
+}
