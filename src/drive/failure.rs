@@ -2,6 +2,7 @@
 
 use super::cancel::signal_name;
 use crate::discretisation::BoundaryError;
+use crate::scene::number;
 use crate::sundials::{Error, FlagKind};
 
 /// Why a run stopped before its end.
@@ -18,21 +19,36 @@ pub enum Stop {
     #[error("stopped by {}", signal_name(*signal))]
     Interrupted { signal: i32 },
     /// The prescribed displacement rate cannot be delivered through the muscle face (at Z = 0).
-    #[error("at t = {t}, Z = 0: {error}")]
+    #[error("at t = {}, Z = 0: {error}", number(*t))]
     Infeasible {
         t: f64,
         #[source]
         error: BoundaryError,
     },
     /// The porosity left the physical range (J <= 0 or zero porosity, phi <= -Phi_0) at Z.
-    #[error("at t = {t}, Z = {z}: phi = {phi:e} left the physical range phi > {floor} (zero porosity or J <= 0)")]
+    #[error(
+        "at t = {}, Z = {}: phi = {phi:e} left the physical range phi > {floor} (zero porosity or J <= 0)",
+        number(*t),
+        number(*z)
+    )]
     OutOfRange { t: f64, z: f64, phi: f64, floor: f64 },
     /// Fibril breaking softened the loading envelope at Z (its slope reached zero): the diffusion
     /// problem is ill-posed from t on.
     #[error(
-        "at t = {t}, Z = {z}: fibril breaking softens the tendon (the loading envelope's slope ds'/dJ reached zero): the problem is ill-posed from here on"
+        "at t = {}, Z = {}: fibril breaking softens the tendon (the loading envelope's slope ds'/dJ reached zero): the problem is ill-posed from here on",
+        number(*t),
+        number(*z)
     )]
     IllPosed { t: f64, z: f64 },
+    /// `restarts` steps since the last mode switch ended on roots that switched nothing, the last
+    /// of them of the event function at Z (`event` says which): it hovers at zero and the run
+    /// would make no progress.
+    #[error(
+        "at t = {}, Z = {}: {restarts} steps since the last switch ended on events that switched nothing, the last of {event}",
+        number(*t),
+        number(*z)
+    )]
+    EventStall { t: f64, z: f64, event: String, restarts: u64 },
 }
 
 /// The kinds of [`Stop`], each with its advice: every decision about a failure (its advice, its
@@ -52,6 +68,7 @@ pub enum FailureKind {
     Infeasible,
     OutOfRange,
     IllPosed,
+    EventStall,
 }
 
 impl FailureKind {
@@ -64,6 +81,9 @@ impl FailureKind {
             FailureKind::OutOfRange => "the load drives the tendon beyond zero porosity: reduce the compression",
             FailureKind::IllPosed => {
                 "beyond this load the fibrils break faster than they stiffen: lower the load or raise failure_strain"
+            }
+            FailureKind::EventStall => {
+                "an event function hovers at zero without switching anything: try the other [solver] method, or another atol"
             }
             FailureKind::StepLimit | FailureKind::TooMuchWork => "raise [solver] max_steps, or loosen rtol/atol",
             FailureKind::Convergence | FailureKind::ErrorTest => {
@@ -98,6 +118,7 @@ impl Stop {
             Stop::Infeasible { .. } => FailureKind::Infeasible,
             Stop::OutOfRange { .. } => FailureKind::OutOfRange,
             Stop::IllPosed { .. } => FailureKind::IllPosed,
+            Stop::EventStall { .. } => FailureKind::EventStall,
         }
     }
 
@@ -115,6 +136,7 @@ impl Stop {
             Stop::Infeasible { .. } => "INFEASIBLE_RATE",
             Stop::OutOfRange { .. } => "PHI_OUT_OF_RANGE",
             Stop::IllPosed { .. } => "ILL_POSED",
+            Stop::EventStall { .. } => "EVENT_STALL",
         }
     }
 
@@ -123,11 +145,11 @@ impl Stop {
     /// its message); an interruption without advice.
     pub fn report(&self, model: &str, t_reached: f64) -> String {
         match self.kind() {
-            FailureKind::Interrupted => format!("{model}: {self} at t = {t_reached}"),
-            FailureKind::Infeasible | FailureKind::OutOfRange | FailureKind::IllPosed => {
+            FailureKind::Interrupted => format!("{model}: {self} at t = {}", number(t_reached)),
+            FailureKind::Infeasible | FailureKind::OutOfRange | FailureKind::IllPosed | FailureKind::EventStall => {
                 format!("{model}: stopped {self} ({})", self.advice())
             }
-            _ => format!("{model}: solver failed at t = {t_reached}: {self} ({})", self.advice()),
+            _ => format!("{model}: solver failed at t = {}: {self} ({})", number(t_reached), self.advice()),
         }
     }
 }
@@ -176,6 +198,12 @@ mod tests {
         assert_eq!(stop.flag_name(), "INTERRUPTED");
         let ill = Stop::IllPosed { t: 3.0, z: 0.25 };
         assert!(ill.report("FIB", 3.0).starts_with("FIB: stopped at t = 3, Z = 0.25: fibril breaking"));
+        let event = "cell 1: on the envelope, its rate d phi/dt falling through zero".to_string();
+        let stall = Stop::EventStall { t: 65.5, z: 0.0375, event, restarts: 100 };
+        assert_eq!(stall.flag_name(), "EVENT_STALL");
+        assert!(stall.report("FIB", 65.5).starts_with(
+            "FIB: stopped at t = 65.5, Z = 0.0375: 100 steps since the last switch ended on events that switched nothing, the last of cell 1: on the envelope"
+        ));
     }
 
     /// Every message in a chain, the error's own first, walking `source()`.

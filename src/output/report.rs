@@ -2,6 +2,7 @@
 //! phase's when there are several).
 
 use crate::drive::ModelRun;
+use crate::scene::number;
 
 /// The lines reporting `run` on `cells` cells, without a final newline: the model's totals, then
 /// one line per phase if the run had more than one. A failure is reported apart, on stderr, by
@@ -22,7 +23,7 @@ pub fn model_report(run: &ModelRun, cells: usize) -> String {
             let s = &p.statistics;
             format!(
                 "         phase t = {}..{}: {} steps, {} residual evals, {} Jacobian evals, {} setups, {} Newton iterations ({} failed), {} error-test failures, last order {} step {:.2e}, {:.3} s",
-                p.t_start, p.t_end, s.steps, s.rhs_evals, s.jac_evals, s.lin_setups, s.nonlin_iters, s.nonlin_conv_fails, s.err_test_fails, s.last_order, s.last_step, p.wall_seconds
+                number(p.t_start), number(p.t_end), s.steps, s.rhs_evals, s.jac_evals, s.lin_setups, s.nonlin_iters, s.nonlin_conv_fails, s.err_test_fails, s.last_order, s.last_step, p.wall_seconds
             )
         }));
     }

@@ -6,6 +6,7 @@ use tendon::analysis::convergence;
 use tendon::drive::{self, Cancel, FailureKind, Status};
 use tendon::output;
 use tendon::scenario::Scenario;
+use tendon::scene::number;
 
 pub fn run(args: RunArgs) -> Result<(), Failure> {
     let scenario = Scenario::from_file(&args.scenario, &args.solver.overrides()).map_err(Failure::of)?;
@@ -87,7 +88,7 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
         let name = drive::signal_name(signal);
         let stopped = results.models.iter().find_map(|m| match &m.status {
             Status::Failed { t_reached, error } if error.kind() == FailureKind::Interrupted => {
-                Some(format!("{} at t = {t_reached}", m.model.name()))
+                Some(format!("{} at t = {}", m.model.name(), number(*t_reached)))
             }
             _ => None,
         });
