@@ -55,6 +55,7 @@ pub mod stop;
 pub mod sundials;
 pub mod sweep;
 pub mod table;
+pub mod toml_read;
 
 pub use drive::{run, Results};
 pub use scene::Scene;
