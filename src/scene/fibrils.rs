@@ -5,27 +5,29 @@ use super::{Profile, SceneError};
 use crate::physics::recruitment::{
     Broken, FailureStrain, Fibrils, Recruitment, Variable, Which, CRITICAL_STRETCH, DISTRIBUTIONS, FAILURE_STRAIN,
 };
+use crate::toml_read::Node;
 use std::path::Path;
 
 /// The sections as written, the scene's folder (tables are read relative to it), and the base a law
 /// set inherits from.
 pub(super) struct Raw<'a> {
-    pub recruitment: Option<&'a toml::Table>,
-    pub breaking: Option<&'a toml::Table>,
+    pub recruitment: Option<&'a Node>,
+    pub breaking: Option<&'a Node>,
     pub crimped_stiffness: Option<f64>,
     pub dir: &'a Path,
 }
 
-fn number(v: &toml::Value) -> Option<f64> {
-    v.as_float().or_else(|| v.as_integer().map(|i| i as f64))
+fn choices(names: impl Iterator<Item = &'static str>) -> String {
+    crate::toml_read::alternatives(&names.collect::<Vec<_>>())
 }
 
-fn choices(names: impl Iterator<Item = &'static str>) -> String {
-    let names: Vec<String> = names.map(|n| format!("\"{n}\"")).collect();
-    match names.split_last() {
-        Some((last, rest)) if !rest.is_empty() => format!("{} or {last}", rest.join(", ")),
-        _ => names.join(""),
-    }
+/// A table's entries; a section that is not a table has none of its keys.
+fn entries<'a>(t: &'a Node, section: &str, file: &str) -> Result<&'a [(String, Node)], SceneError> {
+    t.entries().ok_or_else(|| SceneError {
+        file: file.to_string(),
+        key: section.trim_end_matches([' ', '.']).to_string(),
+        message: format!("expected a table, found {}", t.found()),
+    })
 }
 
 /// Validate the fibril keys of section `section` ("material" or a law set) with `theta_0`; a broken
@@ -59,20 +61,14 @@ pub(super) fn parse(
     Ok((Fibrils { recruitment, crimped_stiffness, broken, failure_strain }, along_z))
 }
 
-fn recruitment(
-    t: &toml::Table,
-    section: &str,
-    file: &str,
-    dir: &Path,
-    theta_0: f64,
-) -> Result<Recruitment, SceneError> {
+fn recruitment(t: &Node, section: &str, file: &str, dir: &Path, theta_0: f64) -> Result<Recruitment, SceneError> {
     distribution(t, &format!("{section} "), file, dir, &CRITICAL_STRETCH, |r| r.distribution(theta_0).map(|_| ()))
 }
 
 /// A distribution of `variable` (`[material.recruitment]`, or a failure strain's table), checked by
 /// building it (`build`); `section` prefixes its keys in messages.
 fn distribution(
-    t: &toml::Table,
+    t: &Node,
     section: &str,
     file: &str,
     dir: &Path,
@@ -87,16 +83,17 @@ fn distribution(
         None => return Err(err("distribution", format!("missing: must be {all}"))),
         Some(v) => v.as_str().unwrap_or_default(),
     };
-    let spec = offered()
-        .find(|d| d.name == name)
-        .ok_or_else(|| err("distribution", format!("{} is not allowed: must be {all}", t["distribution"])))?;
+    let spec = offered().find(|d| d.name == name).ok_or_else(|| {
+        let written = t.get("distribution").map(Node::written).unwrap_or_default();
+        err("distribution", format!("{written} is not allowed: must be {all}"))
+    })?;
     // The support's upper end is `lambda_max` for a critical stretch, `max` for a strain.
     let keys: Vec<&str> =
         spec.keys.iter().map(|&k| if k == CRITICAL_STRETCH.max_key { variable.max_key } else { k }).collect();
     let mut values = Vec::new();
     let mut rows = None;
     let mut table_file = String::new();
-    for (key, value) in t.iter().filter(|(k, _)| k.as_str() != "distribution") {
+    for (key, value) in entries(t, section, file)?.iter().filter(|(k, _)| k.as_str() != "distribution") {
         if !keys.contains(&key.as_str()) {
             let takes = if keys.is_empty() { "no parameters".to_string() } else { keys.join(", ") };
             return Err(err(key, format!("not used by distribution \"{name}\" (which takes {takes})")));
@@ -109,7 +106,7 @@ fn distribution(
             rows = Some(pairs.map_err(|m| err(key, m))?.into());
             table_file = format!("{path}: ");
         } else {
-            let v = number(value).ok_or_else(|| err(key, format!("{value} is not allowed: must be a number")))?;
+            let v = value.as_number().ok_or_else(|| err(key, format!("{value} is not allowed: must be a number")))?;
             values.push((key.clone(), v));
         }
     }
@@ -125,25 +122,25 @@ fn distribution(
 /// broken fraction along Z.
 type Breaking = (Option<Broken>, Option<FailureStrain>, Option<Profile>);
 
-fn breaking(t: &toml::Table, section: &str, file: &str, dir: &Path) -> Result<Breaking, SceneError> {
+fn breaking(t: &Node, section: &str, file: &str, dir: &Path) -> Result<Breaking, SceneError> {
     let err =
         |key: &str, message: String| SceneError { file: file.to_string(), key: format!("{section} {key}"), message };
     let (mut broken, mut failure_strain, mut along_z) = (None, None, None);
-    for (key, value) in t {
+    for (key, value) in entries(t, section, file)? {
         match key.as_str() {
             "broken" => {
-                let b = value.as_table().ok_or_else(|| {
+                let b = value.entries().ok_or_else(|| {
                     err(key, format!("{value} is not allowed: must be a table {{ fraction = ..., which = ... }}"))
                 })?;
                 let whiches = choices(Which::NAMES.iter().map(|w| w.0));
-                if let Some(k) = b.keys().find(|k| !["fraction", "which"].contains(&k.as_str())) {
+                if let Some((k, _)) = b.iter().find(|(k, _)| !["fraction", "which"].contains(&k.as_str())) {
                     return Err(err(&format!("broken.{k}"), "unknown key: broken takes fraction and which".into()));
                 }
                 const RANGE: &str = "must be in [0, 1), or a profile along Z (a table with shape = ...)";
-                let fraction = match b.get("fraction").map(|v| (v, number(v))) {
+                let fraction = match value.get("fraction").map(|v| (v, v.as_number())) {
                     None => return Err(err("broken.fraction", format!("missing: {RANGE}"))),
                     Some((_, Some(f))) if (0.0..1.0).contains(&f) => f,
-                    Some((v @ toml::Value::Table(_), _)) => {
+                    Some((v, _)) if v.entries().is_some() => {
                         let key = format!("{section} broken.fraction");
                         let profile = super::heterogeneity::broken_profile(v, file, &key, dir)?;
                         let at_0 = profile.at(0.0);
@@ -152,7 +149,7 @@ fn breaking(t: &toml::Table, section: &str, file: &str, dir: &Path) -> Result<Br
                     }
                     Some((v, _)) => return Err(err("broken.fraction", format!("{v} is not allowed: {RANGE}"))),
                 };
-                let which = match b.get("which") {
+                let which = match value.get("which") {
                     None => return Err(err("broken.which", format!("missing: must be {whiches}"))),
                     Some(v) => Which::NAMES
                         .iter()
@@ -162,12 +159,12 @@ fn breaking(t: &toml::Table, section: &str, file: &str, dir: &Path) -> Result<Br
                 };
                 broken = Some(Broken { fraction, which });
             }
-            "failure_strain" => match (number(value), value.as_table()) {
+            "failure_strain" => match (value.as_number(), value.entries()) {
                 (Some(v), _) if v.is_finite() && v > 0.0 => failure_strain = Some(FailureStrain::Value(v)),
-                (_, Some(t)) => {
+                (_, Some(_)) => {
                     let section = format!("{section} failure_strain.");
                     let build = |r: &Recruitment| r.failure_strain().map(|_| ());
-                    let d = distribution(t, &section, file, dir, &FAILURE_STRAIN, build)?;
+                    let d = distribution(value, &section, file, dir, &FAILURE_STRAIN, build)?;
                     failure_strain = Some(FailureStrain::Distribution(d));
                 }
                 _ => {

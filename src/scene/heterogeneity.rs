@@ -2,10 +2,12 @@
 //! multiplier of the permeability, and the FIB parameters c_f and theta_0 as values; each a
 //! constant, a gaussian (Godard, Moulton & Waters 2025's local damage), a linear gradient or a table.
 
+use super::raw::Checker;
 use super::{Material, Model, SceneError};
 use crate::physics::{Stiffened, StressLaw};
 use crate::table::ReadError;
 use crate::table::Table;
+use crate::toml_read::Node;
 use std::path::Path;
 use std::sync::Arc;
 
@@ -147,44 +149,50 @@ const BROKEN: Allowed = Allowed { ok: |v| (0.0..1.0).contains(&v), text: "a brok
 const THETA_0: Allowed =
     Allowed { ok: |v| v > 0.0 && v < std::f64::consts::FRAC_PI_2, text: "theta_0 must stay in (0, pi/2) radians" };
 
-/// The `[heterogeneity]` section as written.
+/// The `[heterogeneity]` keys: each a profile along Z, walked from the tree by [`parse`] (a
+/// number, or a table whose keys depend on its shape).
 #[derive(serde::Deserialize, Default)]
 #[serde(deny_unknown_fields)]
 pub(super) struct RawHeterogeneity {
-    stiffness: Option<toml::Value>,
-    permeability: Option<toml::Value>,
-    c_f: Option<toml::Value>,
-    theta_0: Option<toml::Value>,
+    #[serde(rename = "stiffness")]
+    _stiffness: Option<serde::de::IgnoredAny>,
+    #[serde(rename = "permeability")]
+    _permeability: Option<serde::de::IgnoredAny>,
+    #[serde(rename = "c_f")]
+    _c_f: Option<serde::de::IgnoredAny>,
+    #[serde(rename = "theta_0")]
+    _theta_0: Option<serde::de::IgnoredAny>,
 }
 
-/// Validate the section; table files are read relative to `dir` (the scenario's folder).
-pub(super) fn parse(raw: &RawHeterogeneity, file: &str, dir: &Path) -> Result<Heterogeneity, SceneError> {
-    let one = |name: &str, value: &Option<toml::Value>, allowed: &Allowed| {
-        value.as_ref().map(|v| profile(v, file, &format!("[heterogeneity] {name}"), dir, allowed)).transpose()
+/// Validate the section (its keys checked by [`RawHeterogeneity`]); table files are read relative
+/// to `dir` (the scenario's folder).
+pub(super) fn parse(c: &Checker, section: Option<&Node>, dir: &Path) -> Result<Heterogeneity, SceneError> {
+    let one = |name: &str, allowed: &Allowed| {
+        let value = section.and_then(|s| s.get(name));
+        value.map(|v| profile(v, c.file, &format!("[heterogeneity] {name}"), dir, allowed)).transpose()
     };
     Ok(Heterogeneity {
-        stiffness: one("stiffness", &raw.stiffness, &MULTIPLIER)?,
-        permeability: one("permeability", &raw.permeability, &MULTIPLIER)?,
-        c_f: one("c_f", &raw.c_f, &C_F)?,
-        theta_0: one("theta_0", &raw.theta_0, &THETA_0)?,
+        stiffness: one("stiffness", &MULTIPLIER)?,
+        permeability: one("permeability", &MULTIPLIER)?,
+        c_f: one("c_f", &C_F)?,
+        theta_0: one("theta_0", &THETA_0)?,
         broken: None,
     })
 }
 
 /// A broken fraction along Z, in any shape of the profiles.
-pub(super) fn broken_profile(value: &toml::Value, file: &str, key: &str, dir: &Path) -> Result<Profile, SceneError> {
+pub(super) fn broken_profile(value: &Node, file: &str, key: &str, dir: &Path) -> Result<Profile, SceneError> {
     profile(value, file, key, dir, &BROKEN)
 }
 
-fn profile(value: &toml::Value, file: &str, key: &str, dir: &Path, allowed: &Allowed) -> Result<Profile, SceneError> {
+fn profile(value: &Node, file: &str, key: &str, dir: &Path, allowed: &Allowed) -> Result<Profile, SceneError> {
     let err = |message: String| SceneError { file: file.to_string(), key: key.to_string(), message };
-    let number = |v: &toml::Value| v.as_float().or_else(|| v.as_integer().map(|i| i as f64));
     const SHAPES: &str = "a number or a table with shape = \"constant\", \"gaussian\", \"linear\" or \"table\"";
-    let profile = match value {
-        v if number(v).is_some() => Profile::Constant { value: number(v).unwrap_or(f64::NAN) },
-        toml::Value::Table(t) => {
-            let shape =
-                t.get("shape").and_then(toml::Value::as_str).ok_or_else(|| err(format!("missing shape: {SHAPES}")))?;
+    let profile = match (value.as_number(), value.entries()) {
+        (Some(v), _) => Profile::Constant { value: v },
+        (_, Some(entries)) => {
+            let t = value;
+            let shape = t.get("shape").and_then(Node::as_str).ok_or_else(|| err(format!("missing shape: {SHAPES}")))?;
             let keys: &[&str] = match shape {
                 "constant" => &["value"],
                 "gaussian" => &["location", "depth", "width", "base"],
@@ -192,13 +200,13 @@ fn profile(value: &toml::Value, file: &str, key: &str, dir: &Path, allowed: &All
                 "table" => &["file"],
                 other => return Err(err(format!("shape \"{other}\" is not allowed: must be {SHAPES}"))),
             };
-            if let Some(k) = t.keys().find(|k| k.as_str() != "shape" && !keys.contains(&k.as_str())) {
+            if let Some((k, _)) = entries.iter().find(|(k, _)| k.as_str() != "shape" && !keys.contains(&k.as_str())) {
                 return Err(err(format!("{k}: not used by shape \"{shape}\" (which takes {})", keys.join(", "))));
             }
             let get = |k: &str| -> Result<Option<f64>, SceneError> {
                 match t.get(k) {
                     None => Ok(None),
-                    Some(v) => match number(v) {
+                    Some(v) => match v.as_number() {
                         Some(x) if x.is_finite() => Ok(Some(x)),
                         _ => Err(err(format!("{k}: {v} is not allowed: must be a finite number"))),
                     },
@@ -221,14 +229,14 @@ fn profile(value: &toml::Value, file: &str, key: &str, dir: &Path, allowed: &All
                 }
                 "linear" => Profile::Linear { at_0: need("at_0")?, at_1: need("at_1")? },
                 _ => {
-                    let name = t.get("file").and_then(toml::Value::as_str).ok_or_else(|| {
+                    let name = t.get("file").and_then(Node::as_str).ok_or_else(|| {
                         err("file: missing: shape \"table\" needs a CSV file (columns Z,value)".to_string())
                     })?;
                     read_table(&dir.join(name), name).map_err(err)?
                 }
             }
         }
-        other => return Err(err(format!("{other} is not allowed: must be {SHAPES}"))),
+        _ => return Err(err(format!("{value} is not allowed: must be {SHAPES}"))),
     };
     // The extreme values over the tendon sit at these points: checking them checks every Z.
     for z in profile.extremal_points() {
@@ -282,9 +290,12 @@ fn read_table(path: &Path, name: &str) -> Result<Profile, String> {
 mod tests {
     use super::*;
 
+    fn parse_in(text: &str, file: &str, dir: &Path) -> Result<Heterogeneity, SceneError> {
+        parse(&Checker { file }, Some(&crate::toml_read::parse(text).unwrap()), dir)
+    }
+
     fn parse_one(text: &str) -> Result<Heterogeneity, SceneError> {
-        let raw: RawHeterogeneity = toml::from_str(text).unwrap();
-        parse(&raw, "test.toml", &std::env::temp_dir())
+        parse_in(text, "test.toml", &std::env::temp_dir())
     }
 
     #[test]
@@ -330,8 +341,7 @@ mod tests {
         std::fs::create_dir_all(&dir).unwrap();
         let check = |body: &str| {
             std::fs::write(dir.join("p.csv"), body).unwrap();
-            let raw: RawHeterogeneity = toml::from_str("theta_0 = { shape = \"table\", file = \"p.csv\" }").unwrap();
-            parse(&raw, "s.toml", &dir)
+            parse_in("theta_0 = { shape = \"table\", file = \"p.csv\" }", "s.toml", &dir)
         };
         let ok = check("Z,value\n0,0.23\n0.5,0.3\n1,0.36\n").unwrap();
         assert!((ok.theta_0.unwrap().at(0.75) - 0.33).abs() < 1e-15);
@@ -345,8 +355,8 @@ mod tests {
             let e = check(body).unwrap_err();
             assert!(e.to_string().contains(what), "{what}: {e}");
         }
-        let raw: RawHeterogeneity = toml::from_str("c_f = { shape = \"table\", file = \"missing.csv\" }").unwrap();
-        assert!(parse(&raw, "s.toml", &dir).unwrap_err().message.contains("cannot read missing.csv"));
+        let e = parse_in("c_f = { shape = \"table\", file = \"missing.csv\" }", "s.toml", &dir).unwrap_err();
+        assert!(e.message.contains("cannot read missing.csv"));
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }

@@ -65,15 +65,26 @@ pub struct Material {
     #[serde(skip)]
     pub permeability: Permeability,
     #[serde(rename = "permeability")]
-    pub permeability_name: &'static str,
+    pub permeability_law: PermeabilityLaw,
     /// The FIB model's recruitment law, crimped stiffness and damage (default: the paper's). Recorded
     /// only when not the default, so that the paper's scenes keep the identity (scene_hash) they had.
     #[serde(skip_serializing_if = "crate::physics::recruitment::Fibrils::is_paper")]
     pub fibrils: crate::physics::recruitment::Fibrils,
 }
 
-/// Which integrator and linear algebra to use.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+/// `[material] permeability`: which law the permeability follows.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum PermeabilityLaw {
+    /// (phi/Phi_0 + 1)^3, the paper's.
+    #[default]
+    KozenyCarman,
+    Constant,
+    ConstantMobility,
+}
+
+/// Which integrator to use: `[solver] method`, `--method`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "lowercase")]
 pub enum Method {
     Ida,
@@ -100,7 +111,8 @@ impl JacobianKind {
     }
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+/// The Jacobian's storage and linear solver: `[solver] jacobian`, `--jacobian`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "lowercase")]
 pub enum JacobianKind {
     /// SUNDIALS' band matrix and band LU.
@@ -356,6 +368,6 @@ pub struct Overrides {
     pub cells: Option<i64>,
     pub rtol: Option<f64>,
     pub atol: Option<f64>,
-    pub method: Option<String>,
-    pub jacobian: Option<String>,
+    pub method: Option<Method>,
+    pub jacobian: Option<JacobianKind>,
 }

@@ -49,7 +49,7 @@ fn weight_errors(errors: &mut NVector, weights: &NVector) {
 }
 
 /// Whose vector operations and band linear solver an integrator uses.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Kernels {
     /// Vectors, the band matrix operations and the band LU written in Rust (`rust_vector`,

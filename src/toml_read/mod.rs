@@ -11,7 +11,7 @@
 mod de;
 mod error;
 
-pub use error::{Error, Problem};
+pub use error::{alternatives, Error, Problem};
 
 use std::fmt;
 
@@ -335,9 +335,18 @@ impl Node {
 
     /// The same table without the entries `keys` (a section read in two parts).
     pub fn without(&self, keys: &[&str]) -> Node {
+        self.filtered(|k| !keys.contains(&k))
+    }
+
+    /// The same table with only the entries `keys`.
+    pub fn only(&self, keys: &[&str]) -> Node {
+        self.filtered(|k| keys.contains(&k))
+    }
+
+    fn filtered(&self, keep: impl Fn(&str) -> bool) -> Node {
         let mut node = self.clone();
         if let Value::Table(entries) = &mut node.value {
-            entries.retain(|(k, _)| !keys.contains(&k.as_str()));
+            entries.retain(|(k, _)| keep(k));
         }
         node
     }

@@ -189,7 +189,11 @@ fn a_softening_envelope_stops_the_run_where_and_when_the_closed_form_says() {
     // The ramp s* = 0.01 GPa t (E_f = 2.8 GPa) reaches the fold's stress at the muscle end first.
     let t_star = uniform_fold_stress(1.06, 0.02) * 2.8 / 0.01;
     for method in ["ida", "cvode"] {
-        let overrides = Overrides { method: Some(method.into()), cells: Some(40), ..Overrides::default() };
+        let overrides = Overrides {
+            method: clap::ValueEnum::from_str(method, false).ok(),
+            cells: Some(40),
+            ..Overrides::default()
+        };
         let results = tendon::run(&Scene::from_file(&path, &overrides).unwrap());
         match &results.models[0].status {
             Status::Failed { t_reached, error: error @ Stop::IllPosed { t, z } } => {
@@ -279,7 +283,11 @@ fn triangular_envelope(phi: f64) -> f64 {
 fn breaking_in_a_weak_band_follows_the_local_steady_state() {
     let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenarios/recruitment/weak_band_breaking.toml");
     for method in ["ida", "cvode"] {
-        let overrides = Overrides { method: Some(method.into()), cells: Some(40), ..Overrides::default() };
+        let overrides = Overrides {
+            method: clap::ValueEnum::from_str(method, false).ok(),
+            cells: Some(40),
+            ..Overrides::default()
+        };
         let results = tendon::run(&Scene::from_file(&path, &overrides).unwrap());
         assert!(results.completed(), "{method}: {:?}", results.models[0].status);
         let fields = results.models[0].fields.as_ref().unwrap();

@@ -11,7 +11,7 @@ fn fig6b(jacobian: &str) -> Scene {
         cells: Some(100),
         rtol: Some(1e-8),
         atol: Some(1e-11),
-        jacobian: Some(jacobian.into()),
+        jacobian: clap::ValueEnum::from_str(jacobian, false).ok(),
         ..Default::default()
     };
     Scene::from_file(&file, &overrides).expect("valid scene")

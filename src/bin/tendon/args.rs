@@ -2,7 +2,7 @@
 
 use clap::{Args, Parser, Subcommand};
 use std::path::PathBuf;
-use tendon::scene::Overrides;
+use tendon::scene::{JacobianKind, Method, Overrides};
 
 #[derive(Parser)]
 #[command(name = "tendon", version, about = "Non-linear poroelastic tendon model (FIB and NH) on SUNDIALS IDA/CVODE")]
@@ -161,23 +161,17 @@ pub struct SolverFlags {
     /// Absolute tolerance (overrides [solver] atol).
     #[arg(long, allow_hyphen_values = true)]
     pub atol: Option<f64>,
-    /// Integrator: ida or cvode (overrides [solver] method).
-    #[arg(long)]
-    pub method: Option<String>,
-    /// Jacobian storage and linear solver: band or sparse (overrides [solver] jacobian).
-    #[arg(long)]
-    pub jacobian: Option<String>,
+    /// Integrator (overrides [solver] method).
+    #[arg(long, value_enum)]
+    pub method: Option<Method>,
+    /// Jacobian storage and linear solver (overrides [solver] jacobian).
+    #[arg(long, value_enum)]
+    pub jacobian: Option<JacobianKind>,
 }
 
 impl SolverFlags {
     pub fn overrides(&self) -> Overrides {
-        Overrides {
-            cells: self.cells,
-            rtol: self.rtol,
-            atol: self.atol,
-            method: self.method.clone(),
-            jacobian: self.jacobian.clone(),
-        }
+        Overrides { cells: self.cells, rtol: self.rtol, atol: self.atol, method: self.method, jacobian: self.jacobian }
     }
 }
 

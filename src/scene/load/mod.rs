@@ -16,6 +16,7 @@ mod ramp_hold_displacement;
 use super::raw::Checker;
 use super::SceneError;
 use crate::discretisation::MuscleEnd;
+use crate::toml_read::Node;
 use serde::de::DeserializeOwned;
 use std::sync::Arc;
 
@@ -91,7 +92,8 @@ pub const KINDS: &[Kind] = &[
 pub(super) struct KindReader<'a> {
     checker: &'a Checker<'a>,
     kind: &'static str,
-    table: &'a toml::Table,
+    /// The section without `kind`.
+    table: &'a Node,
     /// E_f in GPa: scenario stresses are divided by it.
     e_f: f64,
 }
@@ -99,7 +101,7 @@ pub(super) struct KindReader<'a> {
 impl KindReader<'_> {
     /// The table as the kind's own raw struct (types checked, in the scenario's words).
     fn typed<T: DeserializeOwned>(&self) -> Result<T, SceneError> {
-        self.checker.typed(toml::Value::Table(self.table.clone()), "load")
+        self.checker.read(self.table)
     }
 
     fn err(&self, key: &str, message: impl Into<String>) -> SceneError {
@@ -140,34 +142,33 @@ impl KindReader<'_> {
     }
 }
 
-/// A `[load]` section: its kind, and the keys that kind reads.
+/// A `[load]` section's kind; the other keys are the kind's.
 #[derive(serde::Deserialize)]
-pub(super) struct RawLoad {
+struct RawLoad {
     kind: String,
-    #[serde(flatten)]
-    keys: toml::Table,
 }
 
 /// The load history of a `[load]` section: its kind's keys checked, then parsed by its kind.
-pub(super) fn parse(checker: &Checker, raw: &RawLoad, e_f: f64) -> Result<LoadHistory, SceneError> {
+pub(super) fn parse(checker: &Checker, node: &Node, e_f: f64) -> Result<LoadHistory, SceneError> {
+    let raw: RawLoad = checker.read(&node.only(&["kind"]))?;
     let kind = raw.kind.as_str();
     let Some(row) = KINDS.iter().find(|k| k.name == kind) else {
-        let names: Vec<String> = KINDS.iter().map(|k| format!("\"{}\"", k.name)).collect();
-        let (last, rest) = names.split_last().expect("KINDS is not empty");
-        return Err(
-            checker.err("[load] kind", format!("\"{kind}\" is not allowed: must be {} or {last}", rest.join(", ")))
-        );
+        let names: Vec<&str> = KINDS.iter().map(|k| k.name).collect();
+        return Err(checker.err(
+            "[load] kind",
+            format!("\"{kind}\" is not allowed: must be {}", crate::toml_read::alternatives(&names)),
+        ));
     };
-    let table = &raw.keys;
+    let table = node.without(&["kind"]);
     // Keys that belong to other kinds are mistakes: say so rather than ignore them.
     let keys = (row.keys)();
-    if let Some(name) = table.keys().find(|k| !keys.contains(&k.as_str())) {
+    if let Some((name, _)) = table.entries().unwrap_or_default().iter().find(|(k, _)| !keys.contains(&k.as_str())) {
         return Err(checker.err(
             &format!("[load] {name}"),
             format!("not used by load kind \"{kind}\" (which takes {})", keys.join(", ")),
         ));
     }
-    let reader = KindReader { checker, kind: row.name, table, e_f };
+    let reader = KindReader { checker, kind: row.name, table: &table, e_f };
     let kind = (row.parse)(&reader)?;
     Ok(LoadHistory { name: row.name, phases: kind.phases(), kind })
 }
@@ -478,7 +479,8 @@ mod tests {
 
     /// The load of a `[load]` section given as TOML text.
     pub(super) fn load(text: &str) -> Result<LoadHistory, SceneError> {
-        parse(&Checker { file: "test.toml", text }, &toml::from_str(text).unwrap(), 1.0)
+        let root = crate::toml_read::parse(&format!("[load]\n{text}")).unwrap();
+        parse(&Checker { file: "test.toml" }, root.get("load").unwrap(), 1.0)
     }
 
     #[test]
@@ -529,10 +531,10 @@ mod tests {
             (e.key.as_str(), e.message.as_str()),
             ("[load] s_star", "expected a number, found the string \"big\"")
         );
-        // Found by scanning the section (its spans are lost once it is read as a plain table).
+        // The line of a kind's key, from the tree the whole file was read into.
         let text = "models = [\"FIB\"]\n[load]\nkind = \"constant\"\nt_end = 1.0\n\ns_star = []";
-        let raw: RawLoad = toml::from_str::<toml::Table>(text).unwrap()["load"].clone().try_into().unwrap();
-        let e = parse(&Checker { file: "test.toml", text }, &raw, 1.0).unwrap_err();
+        let root = crate::toml_read::parse(text).unwrap();
+        let e = parse(&Checker { file: "test.toml" }, root.get("load").unwrap(), 1.0).unwrap_err();
         assert_eq!((e.file.as_str(), e.key.as_str()), ("test.toml:6", "[load] s_star"));
     }
 }

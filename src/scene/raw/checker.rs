@@ -10,8 +10,6 @@ pub(crate) const PHI_0_WHY: &str =
 /// Errors of one file.
 pub(crate) struct Checker<'a> {
     pub(crate) file: &'a str,
-    /// The file's text, to find the line of a key in a section read as a plain table.
-    pub(crate) text: &'a str,
 }
 
 impl Checker<'_> {
@@ -28,24 +26,15 @@ impl Checker<'_> {
         }
     }
 
-    /// `value` (a section of the scenario at `section`, a TOML path) as `T`, with type errors in
-    /// the scenario's words.
-    pub(crate) fn typed<T: serde::de::DeserializeOwned>(
-        &self,
-        value: toml::Value,
-        section: &str,
-    ) -> Result<T, SceneError> {
-        serde_path_to_error::deserialize(value).map_err(|e| {
-            let mut error = toml_error("", self.file, &e);
-            error.key = match error.key.strip_prefix('[') {
-                Some(inner) => format!("[{section}.{inner}"),
-                None => format!("[{section}] {}", error.key),
-            };
-            if let Some(line) = key_line(self.text, &error.key) {
-                error.file = format!("{}:{line}", self.file);
-            }
-            error
-        })
+    /// A reading error as one line: the file and its line, the key, the problem.
+    pub(crate) fn located(&self, e: crate::toml_read::Error) -> SceneError {
+        let file = e.line.map_or(self.file.to_string(), |line| format!("{}:{line}", self.file));
+        SceneError { file, key: e.path.to_string(), message: e.problem.to_string() }
+    }
+
+    /// A section of the scenario as `T`, type errors naming the key and its line.
+    pub(crate) fn read<T: serde::de::DeserializeOwned>(&self, node: &Node) -> Result<T, SceneError> {
+        node.read().map_err(|e| self.located(e))
     }
 
     pub(crate) fn time(&self, key: &str, value: f64) -> Result<f64, SceneError> {
@@ -56,6 +45,7 @@ impl Checker<'_> {
     pub(super) fn material(
         &self,
         raw: &RawMaterial,
+        node: Option<&Node>,
         base: Option<&Material>,
         section: &str,
     ) -> Result<(Material, Option<Profile>), SceneError> {
@@ -99,27 +89,15 @@ impl Checker<'_> {
             Some(v) => self.check(&key("M"), v, v > 0.0, "a positive modulus in GPa")?,
             None => base.map_or(e_t, |b| b.m * b.e_f_gpa),
         };
-        let permeability_name = match raw.permeability.as_deref().or(base.map(|b| b.permeability_name)) {
-            None | Some("kozeny-carman") => "kozeny-carman",
-            Some("constant") => "constant",
-            Some("constant-mobility") => "constant-mobility",
-            Some(other) => {
-                return Err(self.err(
-                    &key("permeability"),
-                    format!(
-                        "\"{other}\" is not allowed: must be \"kozeny-carman\", \"constant\" or \"constant-mobility\""
-                    ),
-                ))
-            }
-        };
-        let permeability = match permeability_name {
-            "constant" => Permeability::Constant,
-            "constant-mobility" => Permeability::ConstantMobility,
-            _ => Permeability::KozenyCarman { phi_0 },
+        let permeability_law = raw.permeability.or(base.map(|b| b.permeability_law)).unwrap_or_default();
+        let permeability = match permeability_law {
+            PermeabilityLaw::Constant => Permeability::Constant,
+            PermeabilityLaw::ConstantMobility => Permeability::ConstantMobility,
+            PermeabilityLaw::KozenyCarman => Permeability::KozenyCarman { phi_0 },
         };
         let fibrils = super::fibrils::Raw {
-            recruitment: raw.recruitment.as_ref(),
-            breaking: raw.breaking.as_ref(),
+            recruitment: node.and_then(|n| n.get("recruitment")),
+            breaking: node.and_then(|n| n.get("breaking")),
             crimped_stiffness: raw.crimped_stiffness,
             dir: Path::new(self.file).parent().unwrap_or(Path::new("")),
         };
@@ -135,7 +113,7 @@ impl Checker<'_> {
             nu,
             phi_0,
             permeability,
-            permeability_name,
+            permeability_law,
             fibrils,
         };
         Ok((material, broken_along_z))

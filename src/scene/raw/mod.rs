@@ -1,17 +1,17 @@
-//! The scenario file as written (serde), and its validation into a [`Scene`]: the sections' checks
-//! (`sections`), the checker that names file and key (`checker`), serde's messages in the
-//! scenario's words (`messages`).
+//! The scenario file as written (serde over the tree of `toml_read`, which names the key and its
+//! line), and its validation into a [`Scene`]: the sections' checks (`sections`) and the checker
+//! that names file and key (`checker`).
 
 use super::*;
 
 mod checker;
-mod messages;
 mod sections;
 
+use crate::toml_read::Node;
 pub(crate) use checker::Checker;
 use checker::*;
-use messages::*;
 use sections::*;
+use serde::de::IgnoredAny;
 use serde::Deserialize;
 
 #[derive(Deserialize)]
@@ -20,9 +20,12 @@ struct RawScene {
     models: Option<Vec<String>>,
     #[serde(default)]
     material: RawMaterial,
-    #[serde(default)]
-    heterogeneity: heterogeneity::RawHeterogeneity,
-    load: Option<super::load::RawLoad>,
+    /// Profiles, read from the tree by `heterogeneity::parse`.
+    #[serde(rename = "heterogeneity", default)]
+    _heterogeneity: heterogeneity::RawHeterogeneity,
+    /// Read from the tree by its kind (`load::parse`).
+    #[serde(rename = "load")]
+    _load: Option<IgnoredAny>,
     #[serde(default)]
     mesh: RawMesh,
     #[serde(default)]
@@ -32,7 +35,7 @@ struct RawScene {
     /// The figures' section: read by the layer that draws them (`scenario::Scenario`), accepted
     /// here so that a scene can be read from a whole scenario file.
     #[serde(rename = "plot")]
-    _plot: Option<serde::de::IgnoredAny>,
+    _plot: Option<IgnoredAny>,
     laws: Option<RawLaws>,
 }
 
@@ -53,10 +56,12 @@ struct RawMaterial {
     nu: Option<f64>,
     #[serde(rename = "Phi_0")]
     phi_0: Option<f64>,
-    permeability: Option<String>,
+    permeability: Option<PermeabilityLaw>,
     crimped_stiffness: Option<f64>,
-    recruitment: Option<toml::Table>,
-    breaking: Option<toml::Table>,
+    /// Walked from the tree by `fibrils::parse` (its keys depend on the distribution).
+    recruitment: Option<IgnoredAny>,
+    /// Walked from the tree by `fibrils::parse`.
+    breaking: Option<IgnoredAny>,
 }
 
 #[derive(Deserialize, Default)]
@@ -68,9 +73,9 @@ struct RawMesh {
 #[derive(Deserialize, Default)]
 #[serde(deny_unknown_fields)]
 struct RawSolver {
-    method: Option<String>,
-    jacobian: Option<String>,
-    kernels: Option<String>,
+    method: Option<Method>,
+    jacobian: Option<JacobianKind>,
+    kernels: Option<Kernels>,
     rtol: Option<f64>,
     atol: Option<f64>,
     max_order: Option<i64>,
@@ -104,16 +109,16 @@ struct RawLaws {
     phi_min: Option<f64>,
     phi_max: Option<f64>,
     points: Option<i64>,
-    sets: Vec<RawLawSet>,
+    /// Each a label, a model and a material: read from the tree (`sections::laws`).
+    #[serde(rename = "sets")]
+    _sets: Vec<IgnoredAny>,
 }
 
+/// A law set's own keys; the rest of its table is a [`RawMaterial`].
 #[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
 struct RawLawSet {
     label: String,
     model: String,
-    #[serde(flatten)]
-    material: RawMaterial,
 }
 
 pub const DEFAULT_CELLS: usize = 400;
@@ -141,19 +146,19 @@ pub const MIN_THETA_0: f64 = 1e-3;
 pub const MIN_PHI_0: f64 = 1e-3;
 
 pub(super) fn parse(text: &str, file: &str, name: &str, overrides: &Overrides) -> Result<Scene, SceneError> {
-    let raw: RawScene =
-        serde_path_to_error::deserialize(toml::Deserializer::new(text)).map_err(|e| toml_error(text, file, &e))?;
-    let c = Checker { file, text };
-    let (material, broken_along_z) = c.material(&raw.material, None, "material")?;
-    let mut heterogeneity =
-        heterogeneity::parse(&raw.heterogeneity, file, Path::new(file).parent().unwrap_or(Path::new("")))?;
+    let c = Checker { file };
+    let root = crate::toml_read::parse(text).map_err(|e| c.located(e))?;
+    let raw: RawScene = c.read(&root)?;
+    let (material, broken_along_z) = c.material(&raw.material, root.get("material"), None, "material")?;
+    let dir = Path::new(file).parent().unwrap_or(Path::new(""));
+    let mut heterogeneity = heterogeneity::parse(&c, root.get("heterogeneity"), dir)?;
 
     heterogeneity.broken = broken_along_z;
 
     let models = models(&c, &raw)?;
 
     check_fibrils_used(&c, &raw.material, &material, &models)?;
-    let load = match &raw.load {
+    let load = match root.get("load") {
         Some(l) => Some(super::load::parse(&c, l, material.e_f_gpa)?),
         None if !models.is_empty() => {
             return Err(c.err("[load]", "missing: a scene with models needs a [load] section"))
@@ -184,7 +189,7 @@ pub(super) fn parse(text: &str, file: &str, name: &str, overrides: &Overrides) -
     let t_end = load.as_ref().map_or(0.0, |l| l.t_end());
     let output = output(&c, &raw.output, t_end, &models, &material)?;
 
-    let laws = laws(&c, &raw.laws, &material)?;
+    let laws = laws(&c, &raw.laws, root.get("laws"), &material)?;
 
     Ok(Scene {
         name: name.to_string(),
@@ -257,7 +262,7 @@ probes = [1.0]
         let cvode = parse_str(&format!("{GOOD}[solver]\nmethod = \"cvode\"\njacobian_every = 7\n")).unwrap();
         assert_eq!(cvode.solver.tolerances.cvode.jacobian_every, Some(7));
         let text = format!("{GOOD}[solver]\ndelta_cj = 0.25\n");
-        let o = Overrides { method: Some("cvode".into()), ..Default::default() };
+        let o = Overrides { method: Some(Method::Cvode), ..Default::default() };
         let e = parse(&text, "f", "n", &o).unwrap_err();
         assert_eq!(
             e.to_string(),

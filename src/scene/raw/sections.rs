@@ -173,31 +173,9 @@ pub(super) fn solver(c: &Checker, s: &RawSolver, overrides: &Overrides) -> Resul
         Some(v) => positive("[solver] atol (from --atol)", v)?,
         None => positive("[solver] atol", s.atol.unwrap_or(DEFAULT_ATOL))?,
     };
-    let method = match overrides.method.as_deref().or(s.method.as_deref()) {
-        None | Some("ida") => Method::Ida,
-        Some("cvode") => Method::Cvode,
-        Some(other) => {
-            return Err(c.err("[solver] method", format!("\"{other}\" is not allowed: must be \"ida\" or \"cvode\"")))
-        }
-    };
-    let jacobian = match overrides.jacobian.as_deref().or(s.jacobian.as_deref()) {
-        None | Some("band") => JacobianKind::Band,
-        Some("sparse") => JacobianKind::Sparse,
-        Some(other) => {
-            return Err(
-                c.err("[solver] jacobian", format!("\"{other}\" is not allowed: must be \"band\" or \"sparse\""))
-            )
-        }
-    };
-    let kernels = match s.kernels.as_deref() {
-        None | Some("rust") => Kernels::Rust,
-        Some("sundials") => Kernels::Sundials,
-        Some(other) => {
-            return Err(
-                c.err("[solver] kernels", format!("\"{other}\" is not allowed: must be \"rust\" or \"sundials\""))
-            )
-        }
-    };
+    let method = overrides.method.or(s.method).unwrap_or(Method::Ida);
+    let jacobian = overrides.jacobian.or(s.jacobian).unwrap_or(JacobianKind::Band);
+    let kernels = s.kernels.unwrap_or_default();
     let max_order = match s.max_order {
         None => None,
         Some(k) if (1..=5).contains(&k) => Some(k as u32),
@@ -308,41 +286,46 @@ pub(super) fn output(
     Ok(output)
 }
 
-/// `[laws]`: the porosity range and the law sets, each material over the scene's.
-pub(super) fn laws(c: &Checker, laws: &Option<RawLaws>, material: &Material) -> Result<Option<Laws>, SceneError> {
-    Ok(match laws {
-        None => None,
-        Some(l) => {
-            let phi_min = l.phi_min.unwrap_or(0.0);
-            let phi_max = l.phi_max.unwrap_or(0.08);
-            c.check("[laws] phi_min", phi_min, phi_min > -1.0, "greater than -1 (J > 0)")?;
-            c.check("[laws] phi_max", phi_max, phi_max > phi_min, &format!("greater than phi_min = {phi_min}"))?;
-            let points = l.points.unwrap_or(401);
-            if points < 2 {
-                return Err(c.err("[laws] points", format!("{points} is not allowed: must be an integer >= 2")));
-            }
-            if l.sets.is_empty() {
-                return Err(c.err("[laws] sets", "empty: give at least one [[laws.sets]] with a label and a model"));
-            }
-            let mut sets = Vec::new();
-            for (i, set) in l.sets.iter().enumerate() {
-                let section = format!("laws.sets[{i}]");
-                let model = Model::parse(&set.model).ok_or_else(|| {
-                    c.err(
-                        &format!("[{section}] model"),
-                        format!("\"{}\" is not allowed: must be {}", set.model, Model::choices()),
-                    )
-                })?;
-                let (set_material, along_z) = c.material(&set.material, Some(material), &section)?;
-                if along_z.is_some() {
-                    return Err(c.err(
-                        &format!("[{section}.breaking] broken.fraction"),
-                        "a profile along Z is not allowed in a law set (a law is tabulated at one point): give a number",
-                    ));
-                }
-                sets.push(LawSet { label: set.label.clone(), model, material: set_material });
-            }
-            Some(Laws { phi_min, phi_max, points: points as usize, sets })
+/// `[laws]`: the porosity range and the law sets (`node`'s), each material over the scene's.
+pub(super) fn laws(
+    c: &Checker,
+    laws: &Option<RawLaws>,
+    node: Option<&Node>,
+    material: &Material,
+) -> Result<Option<Laws>, SceneError> {
+    let (Some(l), Some(node)) = (laws, node) else { return Ok(None) };
+    let phi_min = l.phi_min.unwrap_or(0.0);
+    let phi_max = l.phi_max.unwrap_or(0.08);
+    c.check("[laws] phi_min", phi_min, phi_min > -1.0, "greater than -1 (J > 0)")?;
+    c.check("[laws] phi_max", phi_max, phi_max > phi_min, &format!("greater than phi_min = {phi_min}"))?;
+    let points = l.points.unwrap_or(401);
+    if points < 2 {
+        return Err(c.err("[laws] points", format!("{points} is not allowed: must be an integer >= 2")));
+    }
+    let set_nodes = node.get("sets").and_then(Node::as_array).unwrap_or_default();
+    if set_nodes.is_empty() {
+        return Err(c.err("[laws] sets", "empty: give at least one [[laws.sets]] with a label and a model"));
+    }
+    let mut sets = Vec::new();
+    for (i, set_node) in set_nodes.iter().enumerate() {
+        let section = format!("laws.sets[{i}]");
+        const OWN: [&str; 2] = ["label", "model"];
+        let set: RawLawSet = c.read(&set_node.only(&OWN))?;
+        let raw_material: RawMaterial = c.read(&set_node.without(&OWN))?;
+        let model = Model::parse(&set.model).ok_or_else(|| {
+            c.err(
+                &format!("[{section}] model"),
+                format!("\"{}\" is not allowed: must be {}", set.model, Model::choices()),
+            )
+        })?;
+        let (set_material, along_z) = c.material(&raw_material, Some(set_node), Some(material), &section)?;
+        if along_z.is_some() {
+            return Err(c.err(
+                &format!("[{section}.breaking] broken.fraction"),
+                "a profile along Z is not allowed in a law set (a law is tabulated at one point): give a number",
+            ));
         }
-    })
+        sets.push(LawSet { label: set.label, model, material: set_material });
+    }
+    Ok(Some(Laws { phi_min, phi_max, points: points as usize, sets }))
 }
