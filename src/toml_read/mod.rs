@@ -211,7 +211,7 @@ fn syntax(builder: &Builder, e: &toml_edit::TomlError) -> Error {
     let patched_builder = Builder { text: &patched, lines: Lines::new(&patched) };
     let root = patched_builder.item(document.as_item(), Path::default(), None).expect("the root is a table");
     if let Some(node) = root.at_offset(span.start) {
-        let what = if number.contains(['.', 'e', 'E']) { "a finite number" } else { "an integer within ±2^63" };
+        let what = if number.contains(['.', 'e', 'E']) { "a finite number" } else { "an integer in [-2^63, 2^63)" };
         error.path = node.path.clone();
         error.problem = Problem::Custom(format!("{number} is not allowed: must be {what}"));
     }

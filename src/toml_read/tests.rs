@@ -76,7 +76,7 @@ fn numbers_that_do_not_fit_name_their_key() {
     let e = parse("[mesh]\n# a comment\ncells = 18446744073709551616\n").unwrap_err();
     assert_eq!(
         e.to_string(),
-        "line 3: [mesh] cells: 18446744073709551616 is not allowed: must be an integer within ±2^63"
+        "line 3: [mesh] cells: 18446744073709551616 is not allowed: must be an integer in [-2^63, 2^63)"
     );
     let e = parse("[material]\nnu = 0.3\nE_m = 1e400").unwrap_err();
     assert_eq!(e.to_string(), "line 3: [material] E_m: 1e400 is not allowed: must be a finite number");

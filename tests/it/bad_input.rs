@@ -22,6 +22,9 @@ times = [1.0, 6.0]
 probes = [1.0]
 "#;
 
+/// A protocol for the load-unload of `GOOD`, with a misspelt key in its second phase.
+const PROTOCOL: &str = "kind = \"protocol\"\n[[load.phases]]\ncontrol = \"stress\"\nduration = 3.0\nshape = \"constant\"\nvalue = 0.069\n[[load.phases]]\ncontrol = \"stress\"\nduration = 3.0\nshape = \"constant\"\nvaleu = 0.0";
+
 fn scratch(name: &str) -> PathBuf {
     common::scratch("bad", name)
 }
@@ -229,7 +232,16 @@ fn bad_input_corpus_messages() {
         (edit("cells = 50", "cells = 50\n[solver]\nrtol = 0.0"), vec![], Line("DIR/scene.toml: [solver] rtol: 0 is not allowed: must be a relative tolerance in (0, 1)")),
         (edit("cells = 50", "cells = 50\n[solver]\nrtol = 2.0"), vec![], Line("DIR/scene.toml: [solver] rtol: 2 is not allowed: must be a relative tolerance in (0, 1)")),
         (edit("cells = 50", "cells = 50\n[solver]\natol = -1e-9"), vec![], Line("DIR/scene.toml: [solver] atol: -1e-9 is not allowed: must be a positive number")),
-        (edit("cells = 50", "cells = 50\n[solver]\nmethod = \"rk4\""), vec![], Line("DIR/scene.toml: [solver] method: \"rk4\" is not allowed: must be \"ida\" or \"cvode\"")),
+        (edit("cells = 50", "cells = 50\n[solver]\nmethod = \"rk4\""), vec![], Line("DIR/scene.toml:13: [solver] method: \"rk4\" is not allowed: must be \"ida\" or \"cvode\"")),
+        // Lines of nested keys, of list elements and of a protocol's phases, from the parse itself.
+        (edit("probes = [1.0]", "probes = [1.0]\n[laws]\n[[laws.sets]]\nlabel = \"a\"\nmodel = \"FIB\"\n[[laws.sets]]\nlabel = \"b\"\nmodel = \"NH\"\n\nE_m = \"soft\""), vec![], Line("DIR/scene.toml:23: [laws.sets[1]] E_m: expected a number, found the string \"soft\"")),
+        (edit("probes = [1.0]", "probes = [1.0]\n[laws]\n[[laws.sets]]\nlabel = \"a\"\nmodel = \"FIB\"\n[[laws.sets]]\nmodel = \"NH\""), vec![], Line("DIR/scene.toml:19: [laws.sets[1]] label: missing")),
+        (edit("kind = \"load-unload\"\ns_star = 0.069\nt1 = 3.0\nt2 = 6.0", PROTOCOL), vec![], Line("DIR/scene.toml:16: [load.phases[1]] valeu: unknown key: allowed here: control, duration, shape, value, from, to, amplitude, omega, points")),
+        (edit("kind = \"load-unload\"\ns_star = 0.069\nt1 = 3.0\nt2 = 6.0", &PROTOCOL.replace("duration = 3.0\nshape = \"constant\"\nvaleu", "duration = [3.0]\nshape = \"constant\"\nvalue")), vec![], Line("DIR/scene.toml:14: [load.phases[1]] duration: expected a number, found a list")),
+        // Values the TOML parser refuses name their key; a date-time is not a table.
+        (edit("cells = 50", "cells = 18446744073709551616"), vec![], Line("DIR/scene.toml:11: [mesh] cells: 18446744073709551616 is not allowed: must be an integer in [-2^63, 2^63)")),
+        (edit("nu = 0.3", "E_m = 1e400"), vec![], Line("DIR/scene.toml:4: [material] E_m: 1e400 is not allowed: must be a finite number")),
+        (edit("nu = 0.3", "nu = 1979-05-27T07:32:00Z"), vec![], Line("DIR/scene.toml:4: [material] nu: expected a number, found the date-time 1979-05-27T07:32:00Z")),
         (edit("cells = 50", "cells = 50\n[solver]\ndelta_cj = 1.0"), vec![], Line("DIR/scene.toml: [solver] delta_cj: 1 is not allowed: must be a fraction in [0, 1)")),
         (edit("probes = [1.0]", "probes = [1.5]"), vec![], Line("DIR/scene.toml: [output] probes: 1.5 is not allowed: probe positions must lie in [0, 1]")),
         (edit("probes = [1.0]", "probes = [1.0, 0.5, 1.0]"), vec![], Line("DIR/scene.toml: [output] probes: 1 is listed twice")),
