@@ -29,10 +29,9 @@ impl Scenario {
     /// The scene's `[plot]` table, read from the text the scene was read from.
     fn with_figures(scene: Scene, file: &str) -> Result<Self, SceneError> {
         let err = |key: String, message: String| SceneError { file: file.to_string(), key, message };
-        // The scene's text has parsed as TOML already.
-        let table: toml::Table =
-            scene.source.parse().map_err(|e: toml::de::Error| err(String::new(), e.to_string()))?;
-        let mut plot = PlotOptions::from_toml(table.get("plot")).map_err(|(key, m)| err(key, m))?;
+        // The scene's text has parsed already.
+        let root = crate::toml_read::parse(&scene.source).map_err(|e| err(String::new(), e.to_string()))?;
+        let mut plot = PlotOptions::from_node(root.get("plot")).map_err(|(key, m)| err(key, m))?;
         plot.e_f_gpa = Some(scene.material.e_f_gpa);
         Ok(Scenario { scene, plot })
     }

@@ -343,8 +343,8 @@ fn sweep_options(dir: &Path) -> Result<Option<PlotOptions>, PlotError> {
     let text = std::fs::read_to_string(&path).map_err(|source| PlotError::Io { path: path.clone(), source })?;
     let json: serde_json::Value = serde_json::from_str(&text).map_err(|e| parse(e.to_string()))?;
     let Some(plot) = json.get("plot").and_then(|p| p.as_str()) else { return Ok(None) };
-    let table: toml::Table = toml::from_str(plot).map_err(|e| parse(format!("plot: {e}")))?;
-    PlotOptions::from_toml(table.get("plot")).map(Some).map_err(|(key, m)| parse(format!("plot: {key}: {m}")))
+    let root = crate::toml_read::parse(plot).map_err(|e| parse(format!("plot: {e}")))?;
+    PlotOptions::from_node(root.get("plot")).map(Some).map_err(|(key, m)| parse(format!("plot: {key}: {m}")))
 }
 
 /// The `[plot]` options of the scenario a run recorded (defaults when it recorded none).
@@ -353,6 +353,6 @@ fn recorded_options(survey: Option<&data::Survey>, dir: &Path) -> Result<PlotOpt
         return Ok(PlotOptions::default());
     };
     let parse = |message: String| PlotError::Parse { path: dir.join("run.json"), message };
-    let table: toml::Table = toml::from_str(text).map_err(|e| parse(format!("scenario: {e}")))?;
-    PlotOptions::from_toml(table.get("plot")).map_err(|(key, m)| parse(format!("scenario: {key}: {m}")))
+    let root = crate::toml_read::parse(text).map_err(|e| parse(format!("scenario: {e}")))?;
+    PlotOptions::from_node(root.get("plot")).map_err(|(key, m)| parse(format!("scenario: {key}: {m}")))
 }

@@ -21,6 +21,7 @@
 //! porosity zoom) that the single-load figures drawn from the base scene do not.
 
 use super::Figure;
+use crate::toml_read::Node;
 use std::collections::BTreeMap;
 
 /// How stresses are shown.
@@ -103,10 +104,10 @@ impl PlotOptions {
     }
 
     /// Reads a `[plot]` table; an error is (key, message), the key as `[plot.<figure>] <key>`.
-    pub fn from_toml(table: Option<&toml::Value>) -> Result<PlotOptions, (String, String)> {
+    pub fn from_node(table: Option<&Node>) -> Result<PlotOptions, (String, String)> {
         let mut out = PlotOptions::default();
         let Some(value) = table else { return Ok(out) };
-        let table = value.as_table().ok_or_else(|| ("[plot]".to_string(), "must be a table".to_string()))?;
+        let table = value.entries().ok_or_else(|| ("[plot]".to_string(), "must be a table".to_string()))?;
         for (key, v) in table {
             if key == "figures" {
                 let at = "[plot] figures".to_string();
@@ -121,37 +122,34 @@ impl PlotOptions {
                 (format!("[plot] {key}"), format!("unknown key: expected figures or a figure's table ({e})"))
             })?;
             let section = format!("[plot.{}]", figure.name());
-            let t = v.as_table().ok_or_else(|| (section.clone(), "must be a table of options".to_string()))?;
+            let t = v.entries().ok_or_else(|| (section.clone(), "must be a table of options".to_string()))?;
             out.per_figure.insert(figure, figure_options(t, &section)?);
         }
         Ok(out)
     }
 }
 
-type Table = toml::map::Map<String, toml::Value>;
-
-fn number(v: &toml::Value) -> Option<f64> {
-    v.as_float().or_else(|| v.as_integer().map(|i| i as f64)).filter(|x| x.is_finite())
+fn number(v: &Node) -> Option<f64> {
+    v.as_number().filter(|x| x.is_finite())
 }
 
-fn numbers(v: &toml::Value) -> Option<Vec<f64>> {
+fn numbers(v: &Node) -> Option<Vec<f64>> {
     v.as_array()?.iter().map(number).collect()
 }
 
 /// `[a, b]` with a < b.
-fn window(v: &toml::Value, key: &str) -> Result<(f64, f64), (String, String)> {
+fn window(v: &Node, key: &str) -> Result<(f64, f64), (String, String)> {
     match numbers(v).as_deref() {
         Some(&[a, b]) if a < b => Ok((a, b)),
         _ => Err((key.to_string(), format!("{v} is not allowed: must be [low, high] with low < high"))),
     }
 }
 
-fn strings(v: &toml::Value, key: &str, what: &str) -> Result<Vec<String>, (String, String)> {
+fn strings(v: &Node, key: &str, what: &str) -> Result<Vec<String>, (String, String)> {
     v.as_array()
         .and_then(|a| a.iter().map(|s| s.as_str().map(str::to_string)).collect::<Option<Vec<_>>>())
         .ok_or_else(|| (key.to_string(), format!("{v} is not allowed: must be a list of {what}")))
 }
-
 /// The names an axis range may take: the output quantities, then the figures' own axes (`relative`
 /// for phi / phi_ss, ...), in the registry's order.
 fn axis_names() -> Vec<&'static str> {
@@ -164,7 +162,7 @@ fn axis_names() -> Vec<&'static str> {
     names
 }
 
-fn figure_options(table: &Table, section: &str) -> Result<FigureOptions, (String, String)> {
+fn figure_options(table: &[(String, Node)], section: &str) -> Result<FigureOptions, (String, String)> {
     let mut o = FigureOptions::default();
     for (key, v) in table {
         let at = format!("{section} {key}");
@@ -217,8 +215,7 @@ fn figure_options(table: &Table, section: &str) -> Result<FigureOptions, (String
                 }
             }
             "inset" => {
-                let t =
-                    v.as_table().ok_or_else(|| (at.clone(), "must be a table: { model, t, mirror }".to_string()))?;
+                let t = v.entries().ok_or_else(|| (at.clone(), "must be a table: { model, t, mirror }".to_string()))?;
                 let mut inset = Inset::default();
                 for (k, iv) in t {
                     let ik = format!("{section} inset.{k}");

@@ -434,8 +434,8 @@ fn the_registry_is_read_everywhere() {
         let spec = f.spec();
         assert_eq!(spec.heat_map.is_some(), !f.heatmap_field().is_empty(), "{f}");
         for axis in spec.axes {
-            let table: toml::Value = toml::from_str(&format!("[{f}]\n{axis} = [0, 1]")).expect("toml");
-            let o = PlotOptions::from_toml(Some(&table)).unwrap_or_else(|e| panic!("{f}: {axis}: {e:?}"));
+            let table = crate::toml_read::parse(&format!("[{f}]\n{axis} = [0, 1]")).expect("toml");
+            let o = PlotOptions::from_node(Some(&table)).unwrap_or_else(|e| panic!("{f}: {axis}: {e:?}"));
             assert_eq!(o.of(*f).range(axis), Some((0.0, 1.0)), "{f}: {axis}");
         }
     }

@@ -361,7 +361,11 @@ pub fn read(path: &Path) -> Result<Sweep, SweepError> {
     let plot = match top.get("plot") {
         None => None,
         Some(table) => {
-            let options = crate::plot::PlotOptions::from_toml(Some(table)).map_err(|(key, m)| r.err(&key, m))?;
+            let mut wrapped = Table::new();
+            wrapped.insert("plot".to_string(), table.clone());
+            let text = toml::to_string(&wrapped).map_err(|e| r.err("plot", e.to_string()))?;
+            let root = crate::toml_read::parse(&text).map_err(|e| r.err("plot", e.to_string()))?;
+            let options = crate::plot::PlotOptions::from_node(root.get("plot")).map_err(|(key, m)| r.err(&key, m))?;
             for (figure, o) in &options.per_figure {
                 if let Some(i) = o.runs.iter().flatten().find(|i| **i >= scenes.len()) {
                     let key = format!("[plot.{figure}] runs");
@@ -371,9 +375,7 @@ pub fn read(path: &Path) -> Result<Sweep, SweepError> {
                     ));
                 }
             }
-            let mut wrapped = Table::new();
-            wrapped.insert("plot".to_string(), table.clone());
-            Some(toml::to_string(&wrapped).map_err(|e| r.err("plot", e.to_string()))?)
+            Some(text)
         }
     };
     Ok(Sweep { file, base, columns, metrics, scenes, plot })
