@@ -77,6 +77,7 @@ fn distribution(
 ) -> Result<Recruitment, SceneError> {
     let err =
         |key: &str, message: String| SceneError { file: file.to_string(), key: format!("{section}{key}"), message };
+    let entries = entries(t, section, file)?;
     let offered = || DISTRIBUTIONS.iter().filter(|d| d.of_strain || variable.crimp);
     let all = choices(offered().map(|d| d.name));
     let name = match t.get("distribution") {
@@ -93,7 +94,7 @@ fn distribution(
     let mut values = Vec::new();
     let mut rows = None;
     let mut table_file = String::new();
-    for (key, value) in entries(t, section, file)?.iter().filter(|(k, _)| k.as_str() != "distribution") {
+    for (key, value) in entries.iter().filter(|(k, _)| k.as_str() != "distribution") {
         if !keys.contains(&key.as_str()) {
             let takes = if keys.is_empty() { "no parameters".to_string() } else { keys.join(", ") };
             return Err(err(key, format!("not used by distribution \"{name}\" (which takes {takes})")));

@@ -197,8 +197,10 @@ fn syntax(builder: &Builder, e: &toml_edit::TomlError) -> Error {
     let message = e.message().trim().replace('\n', " ");
     let line = builder.lines.of(e.span());
     let mut error = Error { path: Path::default(), line, problem: Problem::Syntax(message.clone()), located: true };
-    let Some(span) = e.span() else { return error };
-    let number_end = builder.text[span.start..]
+    let Some((span, rest)) = e.span().and_then(|s| Some((s.clone(), builder.text.get(s.start..)?))) else {
+        return error;
+    };
+    let number_end = rest
         .find(|c: char| !(c.is_ascii_alphanumeric() || "+-._".contains(c)))
         .map_or(builder.text.len(), |n| span.start + n);
     let number = &builder.text[span.start..number_end];
