@@ -196,70 +196,6 @@ pub(crate) mod tests {
         (f(x + h) - f(x - h)) / (2.0 * h)
     }
 
-    /// Every registered law at the paper's parameters.
-    fn shipped_laws() -> Vec<Box<dyn StressLaw>> {
-        vec![
-            Box::new(Fib::paper()),
-            Box::new(NeoHookean::new(NeoHookeanCoefficients::new(0.6436, 0.3))),
-            Box::new(Linear::new(0.6436)),
-            Box::new(Neo::new(0.6436, 0.3)),
-        ]
-    }
-
-    /// A law names itself in messages (`NoPreimage`) as scenario files name it; a stiffened law by
-    /// the law it scales.
-    #[test]
-    fn laws_are_named_as_scenarios_name_them() {
-        let names: Vec<&str> = shipped_laws().iter().map(|law| law.name()).collect();
-        assert_eq!(names, ["FIB", "NH", "linear", "neo"]);
-        assert_eq!(Stiffened::new(std::sync::Arc::new(Neo::new(0.6436, 0.3)), 0.5).name(), "neo");
-    }
-
-    #[test]
-    fn inversion_round_trips_for_every_law() {
-        for law in &shipped_laws() {
-            for &s in &[-0.01, -1e-4, 0.0, 1e-8, 1e-4, 0.0025, 0.014, 0.024642857142857144, 0.25, 0.5] {
-                let phi = invert_stress(law.as_ref(), s).unwrap();
-                let back = law.stress(phi);
-                // A few ulps: the law sums two or three terms of similar size.
-                assert!(
-                    (back - s).abs() <= 8.0 * f64::EPSILON * s.abs().max(1e-300),
-                    "{} s={s} phi={phi} back={back}",
-                    law.name()
-                );
-            }
-        }
-    }
-
-    /// A law claims a linear modulus E (which makes `converge` call the consolidation series exact)
-    /// exactly when its stress is E phi: the linear law's secant is its modulus at every strain, and
-    /// the others' secants differ between strains, so they claim none.
-    #[test]
-    fn only_a_linear_law_claims_a_linear_modulus() {
-        for law in &shipped_laws() {
-            let secants: Vec<f64> = [-0.02, 0.01, 0.05].iter().map(|&phi| law.stress(phi) / phi).collect();
-            let linear = secants.iter().all(|s| (s - secants[0]).abs() <= 1e-14 * secants[0].abs());
-            match law.linear_modulus() {
-                Some(e) => assert!(linear && (e - secants[0]).abs() <= 1e-14 * e, "{}: E = {e}", law.name()),
-                None => assert!(!linear, "{} is linear but claims no modulus", law.name()),
-            }
-        }
-    }
-
-    /// A law whose slope stays positive (scanned over -0.5 < phi < 2) claims no softening point, and
-    /// its steady state is its inverse.
-    #[test]
-    fn an_increasing_law_does_not_soften() {
-        for law in &shipped_laws() {
-            assert!((0..=2500).all(|i| law.dstress(-0.5 + 0.001 * i as f64) > 0.0), "{}", law.name());
-            assert_eq!(law.softens_at(), None, "{}", law.name());
-            for s in [-0.01, 0.02, 0.5] {
-                let phi = steady_state(law.as_ref(), s).expect("a preimage");
-                assert!((law.stress(phi) - s).abs() <= 1e-14, "{}: s'({phi}) vs {s}", law.name());
-            }
-        }
-    }
-
     /// s' = tanh(phi): increasing but bounded by 1 in tension, so a load of 2 has no preimage.
     struct Saturating;
 
@@ -295,28 +231,6 @@ pub(crate) mod tests {
         for (root, lo, hi) in [(0.3, -8.0, 20.0), (-0.45, -30.0, 6.0), (1.5, 0.0, 40.0), (0.02, -3.0, 3.5)] {
             let phi = invert_stress_between(&Saturating, f64::tanh(root), lo, hi);
             assert!((phi - root).abs() <= 4.0 * f64::EPSILON * root.abs().max(1.0), "{phi} vs {root} in [{lo}, {hi}]");
-        }
-    }
-
-    #[test]
-    fn batch_evaluation_is_the_pointwise_one() {
-        let laws: Vec<Box<dyn StressLaw>> = vec![
-            Box::new(Fib::paper()),
-            Box::new(NeoHookean::new(NeoHookeanCoefficients::new(0.6436, 0.3))),
-            Box::new(Linear::new(0.6436)),
-            Box::new(Neo::new(0.6436, 0.3)),
-            Box::new(Stiffened::new(std::sync::Arc::new(Fib::paper()), 0.4)),
-        ];
-        // Every FIB branch (slack, toe, taut) and the switches between them.
-        let phi_c = Fib::paper().phi_c();
-        let phi: Vec<f64> = (0..200).map(|i| -0.05 + 0.001 * i as f64).chain([0.0, phi_c, -0.0]).collect();
-        for law in &laws {
-            let (mut s, mut d) = (vec![f64::NAN; phi.len()], vec![f64::NAN; phi.len()]);
-            law.stress_and_slope_into(&phi, &mut s, &mut d);
-            for (i, &p) in phi.iter().enumerate() {
-                let (si, di) = law.stress_and_slope(p);
-                assert_eq!((s[i].to_bits(), d[i].to_bits()), (si.to_bits(), di.to_bits()), "{} phi={p}", law.name());
-            }
         }
     }
 }

@@ -13,7 +13,7 @@ mod scales;
 
 pub use heterogeneity::{Heterogeneity, Parameters, Profile};
 pub use load::{Control, LoadHistory, LoadPiece, Phase};
-pub use model::{Dash, Model, ModelSpec, MODELS};
+pub use model::{law_parameters, Dash, LawParameter, LawParameters, Model, ModelSpec, MODELS};
 
 use crate::physics::{diffusivity, invert_stress, steady_state, Components, Permeability, StressLaw};
 use std::path::Path;
@@ -57,9 +57,10 @@ pub struct Material {
     /// E_T / E_f.
     #[serde(rename = "E_T")]
     pub e_t: f64,
-    /// M / E_f, the `neo` law's modulus.
-    #[serde(rename = "M")]
-    pub m: f64,
+    /// The numbers the laws of the registry take beyond these (e.g. the `neo` law's modulus M, over
+    /// E_f), recorded beside them.
+    #[serde(flatten)]
+    pub law_parameters: LawParameters,
     pub c_f: f64,
     pub theta_0: f64,
     pub nu: f64,

@@ -1,6 +1,7 @@
 //! Checking values with messages that name the file and the key.
 
 use super::*;
+use crate::toml_read::Problem;
 
 pub(crate) const THETA_0_WHY: &str = "below that, the fibril law's crimp terms lose their digits to round-off";
 
@@ -44,12 +45,12 @@ impl Checker<'_> {
     /// The material of a section, and a broken fraction's profile along Z if it was given as one.
     pub(super) fn material(
         &self,
-        raw: &RawMaterial,
         node: Option<&Node>,
         base: Option<&Material>,
         section: &str,
     ) -> Result<(Material, Option<Profile>), SceneError> {
         let key = |k: &str| format!("[{section}] {k}");
+        let raw = self.raw_material(node)?;
         let e_f = self.check(
             &key("E_f"),
             raw.e_f.or(base.map(|b| b.e_f_gpa)).unwrap_or(2.8),
@@ -84,11 +85,6 @@ impl Checker<'_> {
             None if raw.c_f.is_none() && raw.e_m.is_none() && base.is_some() => base.map_or(0.0, |b| b.e_t * b.e_f_gpa),
             None => c_f * e_f + (1.0 - c_f) * e_m,
         };
-        // The neo law's modulus; by default E_T, so that neo and NH start with the same stiffness.
-        let m = match raw.m {
-            Some(v) => self.check(&key("M"), v, v > 0.0, "a positive modulus in GPa")?,
-            None => base.map_or(e_t, |b| b.m * b.e_f_gpa),
-        };
         let permeability_law = raw.permeability.or(base.map(|b| b.permeability_law)).unwrap_or_default();
         let permeability = match permeability_law {
             PermeabilityLaw::Constant => Permeability::Constant,
@@ -107,7 +103,7 @@ impl Checker<'_> {
             e_f_gpa: e_f,
             e_m: e_m / e_f,
             e_t: e_t / e_f,
-            m: m / e_f,
+            law_parameters: LawParameters::default(),
             c_f,
             theta_0,
             nu,
@@ -116,8 +112,64 @@ impl Checker<'_> {
             permeability_law,
             fibrils,
         };
-        Ok((material, broken_along_z))
+        let law_parameters = self.law_parameters(node, base, &material, section)?;
+        Ok((Material { law_parameters, ..material }, broken_along_z))
     }
+
+    /// A section's material keys but the law parameters, as written.
+    pub(super) fn raw_material(&self, node: Option<&Node>) -> Result<RawMaterial, SceneError> {
+        let Some(node) = node else { return Ok(RawMaterial::default()) };
+        let keys: Vec<&str> = law_parameters().map(|p| p.key).collect();
+        node.without(&keys).read().map_err(|mut e| {
+            // The keys the section takes include the law parameters, read apart.
+            if let Problem::UnknownField { allowed, .. } = &mut e.problem {
+                *allowed = material_keys(allowed);
+            }
+            self.located(e)
+        })
+    }
+
+    /// The registered law parameters of a section: as given (checked, in kept units), else as the
+    /// base material has them, else their defaults for `material`.
+    fn law_parameters(
+        &self,
+        node: Option<&Node>,
+        base: Option<&Material>,
+        material: &Material,
+        section: &str,
+    ) -> Result<LawParameters, SceneError> {
+        let mut values = LawParameters::default();
+        for p in law_parameters() {
+            let scale = if p.modulus { material.e_f_gpa } else { 1.0 };
+            match node.and_then(|n| n.get(p.key)) {
+                Some(written) => {
+                    let key = format!("[{section}] {}", p.key);
+                    let v: f64 = self.read(written)?;
+                    let v = self.check(&key, v, (p.allowed.0)(v), p.allowed.1)?;
+                    values.set(p, v / scale, true);
+                }
+                None => match base {
+                    Some(b) => {
+                        let base_scale = if p.modulus { b.e_f_gpa } else { 1.0 };
+                        values.set(p, b.law_parameters.value(p, b) * base_scale / scale, b.law_parameters.given(p));
+                    }
+                    None => values.set(p, (p.default)(material), false),
+                },
+            }
+        }
+        Ok(values)
+    }
+}
+
+/// `fixed`, the keys of a material's serde struct, and the law parameters' keys: what a material
+/// section takes, as a message lists it (made once, and kept for the process's life).
+fn material_keys(fixed: &'static [&'static str]) -> &'static [&'static str] {
+    static KEYS: std::sync::OnceLock<&'static [&'static str]> = std::sync::OnceLock::new();
+    KEYS.get_or_init(|| {
+        let mut keys: Vec<&'static str> = fixed.to_vec();
+        keys.extend(law_parameters().map(|p| p.key));
+        Box::leak(keys.into_boxed_slice())
+    })
 }
 
 /// A number as a user would write it: 1e-300, not three hundred zeros.

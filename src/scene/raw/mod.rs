@@ -7,8 +7,8 @@ use super::*;
 mod checker;
 mod sections;
 
-pub use checker::number;
 use crate::toml_read::Node;
+pub use checker::number;
 pub(crate) use checker::Checker;
 use checker::*;
 use sections::*;
@@ -19,8 +19,9 @@ use serde::Deserialize;
 #[serde(deny_unknown_fields)]
 struct RawScene {
     models: Option<Vec<String>>,
-    #[serde(default)]
-    material: RawMaterial,
+    /// Read from the tree apart from its law parameters (`material`).
+    #[serde(rename = "material")]
+    _material: Option<IgnoredAny>,
     /// Profiles, read from the tree by `heterogeneity::parse`.
     #[serde(rename = "heterogeneity", default)]
     _heterogeneity: heterogeneity::RawHeterogeneity,
@@ -50,8 +51,6 @@ struct RawMaterial {
     e_m: Option<f64>,
     #[serde(rename = "E_T")]
     e_t: Option<f64>,
-    #[serde(rename = "M")]
-    m: Option<f64>,
     c_f: Option<f64>,
     theta_0: Option<f64>,
     nu: Option<f64>,
@@ -150,7 +149,7 @@ pub(super) fn parse(text: &str, file: &str, name: &str, overrides: &Overrides) -
     let c = Checker { file };
     let root = crate::toml_read::parse(text).map_err(|e| c.located(e))?;
     let raw: RawScene = c.read(&root)?;
-    let (material, broken_along_z) = c.material(&raw.material, root.get("material"), None, "material")?;
+    let (material, broken_along_z) = c.material(root.get("material"), None, "material")?;
     let dir = Path::new(file).parent().unwrap_or(Path::new(""));
     let mut heterogeneity = heterogeneity::parse(&c, root.get("heterogeneity"), dir)?;
 
@@ -158,7 +157,7 @@ pub(super) fn parse(text: &str, file: &str, name: &str, overrides: &Overrides) -
 
     let models = models(&c, &raw)?;
 
-    check_fibrils_used(&c, &raw.material, &material, &models)?;
+    check_fibrils_used(&c, &c.raw_material(root.get("material"))?, &material, &models)?;
     let load = match root.get("load") {
         Some(l) => Some(super::load::parse(&c, l, material.e_f_gpa)?),
         None if !models.is_empty() => {

@@ -313,14 +313,13 @@ pub(super) fn laws(
         let section = format!("laws.sets[{i}]");
         const OWN: [&str; 2] = ["label", "model"];
         let set: RawLawSet = c.read(&set_node.only(&OWN))?;
-        let raw_material: RawMaterial = c.read(&set_node.without(&OWN))?;
         let model = Model::parse(&set.model).ok_or_else(|| {
             c.err(
                 &format!("[{section}] model"),
                 format!("\"{}\" is not allowed: must be {}", set.model, Model::choices()),
             )
         })?;
-        let (set_material, along_z) = c.material(&raw_material, Some(set_node), Some(material), &section)?;
+        let (set_material, along_z) = c.material(Some(&set_node.without(&OWN)), Some(material), &section)?;
         if along_z.is_some() {
             return Err(c.err(
                 &format!("[{section}.breaking] broken.fraction"),
