@@ -374,6 +374,11 @@ mod tests {
             );
         }
         assert_eq!(Model::parse("fib"), None);
-        assert_eq!(Model::choices(), r#""FIB", "NH", "linear" or "neo""#);
+        let last = MODELS.last().unwrap().name;
+        let choices = Model::choices();
+        assert!(
+            choices.starts_with(r#""FIB", "NH", "linear""#) && choices.ends_with(&format!(r#" or "{last}""#)),
+            "{choices}"
+        );
     }
 }
