@@ -3,16 +3,16 @@
 //! that write nothing, law sets that clash or carry keys their law ignores).
 
 use super::{Control, LoadPiece, Scene, SceneError};
+use crate::toml_read::Node;
 
-/// Refuse what the scene asks for but could not do, naming the key.
-pub(super) fn check(scene: &Scene, file: &str) -> Result<(), SceneError> {
+/// Refuse what the scene asks for but could not do, naming the key; which keys were written is read
+/// from the scenario's tree `root`.
+pub(super) fn check(scene: &Scene, root: &Node, file: &str) -> Result<(), SceneError> {
     let err = |key: &str, message: String| SceneError { file: file.to_string(), key: key.to_string(), message };
-    // The text has parsed as TOML already; presence of keys is read from it.
-    let table: toml::Table = scene.source.parse().unwrap_or_default();
-    let section = |name: &str| table.get(name).and_then(toml::Value::as_table);
+    let section = |name: &str| root.get(name);
     extension(scene).map_err(|(key, m)| err(key, m))?;
     let output = section("output");
-    let given = |key: &str| output.is_some_and(|o| o.contains_key(key));
+    let given = |key: &str| output.is_some_and(|o| o.get(key).is_some());
     if scene.output.probes.is_empty() && given("probe_fields") && !scene.output.probe_fields.is_empty() {
         return Err(err(
             "[output] probe_fields",
@@ -26,7 +26,7 @@ pub(super) fn check(scene: &Scene, file: &str) -> Result<(), SceneError> {
         ));
     }
     if let Some(laws) = &scene.laws {
-        let sets = section("laws").and_then(|l| l.get("sets")).and_then(toml::Value::as_array);
+        let sets = section("laws").and_then(|l| l.get("sets")).and_then(Node::as_array);
         for (i, set) in laws.sets.iter().enumerate() {
             let at = format!("[laws.sets[{i}]]");
             let limit = -set.material.phi_0;
@@ -48,10 +48,10 @@ pub(super) fn check(scene: &Scene, file: &str) -> Result<(), SceneError> {
                     ),
                 ));
             }
-            let raw = sets.and_then(|s| s.get(i)).and_then(toml::Value::as_table);
+            let written = sets.and_then(|s| s.get(i));
             let fibril_key = ["recruitment", "breaking", "crimped_stiffness"]
                 .into_iter()
-                .find(|k| raw.is_some_and(|r| r.contains_key(*k)));
+                .find(|k| written.is_some_and(|r| r.get(k).is_some()));
             if let Some(key) = fibril_key.filter(|_| !set.model.has_fibrils(&set.material)) {
                 return Err(err(
                     &format!("{at} {key}"),

@@ -365,7 +365,6 @@ impl Scene {
     /// A scene whose run would not fit in memory is refused here, before anything is allocated.
     pub fn from_toml(text: &str, file: &str, name: &str, overrides: &Overrides) -> Result<Self, SceneError> {
         let mut scene = raw::parse(text, file, name, overrides)?;
-        checks::check(&scene, file)?;
         scales::fit_atol(&mut scene, file)?;
         memory::check(&scene, file, overrides.cells.is_some())?;
         Ok(scene)

@@ -191,7 +191,7 @@ pub(super) fn parse(text: &str, file: &str, name: &str, overrides: &Overrides) -
 
     let laws = laws(&c, &raw.laws, root.get("laws"), &material)?;
 
-    Ok(Scene {
+    let scene = Scene {
         name: name.to_string(),
         source: text.to_string(),
         models,
@@ -202,7 +202,9 @@ pub(super) fn parse(text: &str, file: &str, name: &str, overrides: &Overrides) -
         solver,
         output,
         laws,
-    })
+    };
+    super::checks::check(&scene, &root, file)?;
+    Ok(scene)
 }
 
 #[cfg(test)]
