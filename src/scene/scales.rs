@@ -6,7 +6,6 @@
 //! as the paper's; an atol given that is not below the scale allows an error as large as the answer
 //! and is refused, as is one not below the distance from rest to zero porosity (Phi_0).
 
-use super::raw::DEFAULT_ATOL;
 use super::{number, Control, LoadPiece, Scene, SceneError};
 use crate::physics::steady_state;
 
@@ -36,7 +35,7 @@ pub fn fit_atol(scene: &mut Scene, file: &str) -> Result<(), SceneError> {
     let (rtol, atol) = (solver.tolerances.rtol, solver.tolerances.atol);
     let Some(key) = solver.atol_key else {
         if scale > 0.0 {
-            solver.tolerances.atol = DEFAULT_ATOL.min(rtol * scale);
+            solver.tolerances.atol = crate::sundials::Tolerances::default().atol.min(rtol * scale);
         }
         return Ok(());
     };

@@ -114,7 +114,8 @@ pub struct CvodeOptions {
 
 impl Default for CvodeOptions {
     /// Every 3 steps: the tridiagonal Jacobian costs about what a right-hand side does, and a fresh
-    /// one keeps Newton converging at the FIB front (docs/performance.md, *Solver settings*).
+    /// one keeps Newton converging at the FIB front; against SUNDIALS' 20/51 the figure 6b scene takes
+    /// a third fewer steps and half the evaluations (docs/performance.md, *Solver settings*).
     fn default() -> Self {
         CvodeOptions { jacobian_every: Some(3) }
     }
@@ -129,7 +130,7 @@ pub struct IdaOptions {
 }
 
 impl Default for IdaOptions {
-    /// 1%, for the same reason as [`CvodeOptions::default`].
+    /// 1%, for the same reason as [`CvodeOptions::default`] (SUNDIALS' own is 25%).
     fn default() -> Self {
         IdaOptions { delta_cj: Some(0.01) }
     }

@@ -123,20 +123,6 @@ struct RawLawSet {
 
 pub const DEFAULT_CELLS: usize = 400;
 
-pub const DEFAULT_RTOL: f64 = 1e-6;
-
-pub const DEFAULT_ATOL: f64 = 1e-9;
-
-pub const DEFAULT_MAX_STEPS: u64 = 1_000_000;
-
-/// CVODE's Jacobian age limit in steps. The tridiagonal Jacobian costs about what a right-hand side
-/// does, and a fresh one keeps Newton converging at the FIB front: against SUNDIALS' 20/51 the
-/// figure 6b scene takes a third fewer steps and half the evaluations (docs/performance.md, *Solver settings*).
-pub const DEFAULT_JACOBIAN_EVERY: u32 = 3;
-
-/// IDA's c_j change that triggers a new Jacobian, for the same reason (SUNDIALS' default is 0.25).
-pub const DEFAULT_DELTA_CJ: f64 = 0.01;
-
 /// The least crimp angle: the FIB law divides 1 - cos^3 theta_0 by sin^2 theta_0, and below this
 /// both lose their digits to round-off (theta_0 = 0, straight fibrils, is a law with a kink at J = 1).
 pub const MIN_THETA_0: f64 = 1e-3;

@@ -163,19 +163,20 @@ pub(super) fn check_reachable(
 /// `[solver]`, with the command line's overrides; each method's own options only.
 pub(super) fn solver(c: &Checker, s: &RawSolver, overrides: &Overrides) -> Result<Solver, SceneError> {
     let positive = |key: &str, v: f64| c.check(key, v, v > 0.0, "a positive number");
+    let defaults = crate::sundials::Tolerances::default();
     // A relative tolerance of 1 or more asks for no accuracy at all.
     let fraction = |key: &str, v: f64| c.check(key, v, v > 0.0 && v < 1.0, "a relative tolerance in (0, 1)");
     let rtol = match overrides.rtol {
         Some(v) => fraction("[solver] rtol (from --rtol)", v)?,
-        None => fraction("[solver] rtol", s.rtol.unwrap_or(DEFAULT_RTOL))?,
+        None => fraction("[solver] rtol", s.rtol.unwrap_or(defaults.rtol))?,
     };
     let (atol, atol_key) = match (overrides.atol, s.atol) {
         (Some(v), _) => (positive("[solver] atol (from --atol)", v)?, Some("[solver] atol (from --atol)")),
         (None, Some(v)) => (positive("[solver] atol", v)?, Some("[solver] atol")),
-        (None, None) => (DEFAULT_ATOL, None),
+        (None, None) => (defaults.atol, None),
     };
-    let method = overrides.method.or(s.method).unwrap_or(Method::Ida);
-    let jacobian = overrides.jacobian.or(s.jacobian).unwrap_or(JacobianKind::Band);
+    let method = overrides.method.or(s.method).unwrap_or_default();
+    let jacobian = overrides.jacobian.or(s.jacobian).unwrap_or_default();
     let kernels = s.kernels.unwrap_or_default();
     let max_order = match s.max_order {
         None => None,
@@ -183,15 +184,15 @@ pub(super) fn solver(c: &Checker, s: &RawSolver, overrides: &Overrides) -> Resul
         Some(k) => return Err(c.err("[solver] max_order", format!("{k} is not allowed: must be an integer in 1..=5"))),
     };
     let max_steps = match s.max_steps {
-        None => DEFAULT_MAX_STEPS,
+        None => defaults.max_steps,
         Some(k) if k > 0 => k as u64,
         Some(k) => return Err(c.err("[solver] max_steps", format!("{k} is not allowed: must be a positive integer"))),
     };
     let initial_step = s.initial_step.map(|v| positive("[solver] initial_step", v)).transpose()?;
     let max_step = s.max_step.map(|v| positive("[solver] max_step", v)).transpose()?;
     let jacobian_every = match s.jacobian_every {
-        None => DEFAULT_JACOBIAN_EVERY,
-        Some(k) if (1..=1_000_000).contains(&k) => k as u32,
+        None => defaults.cvode.jacobian_every,
+        Some(k) if (1..=1_000_000).contains(&k) => Some(k as u32),
         Some(k) => {
             return Err(
                 c.err("[solver] jacobian_every", format!("{k} is not allowed: must be an integer in 1..=1000000"))
@@ -199,8 +200,8 @@ pub(super) fn solver(c: &Checker, s: &RawSolver, overrides: &Overrides) -> Resul
         }
     };
     let delta_cj = match s.delta_cj {
-        None => DEFAULT_DELTA_CJ,
-        Some(v) => c.check("[solver] delta_cj", v, (0.0..1.0).contains(&v), "a fraction in [0, 1)")?,
+        None => defaults.ida.delta_cj,
+        Some(v) => Some(c.check("[solver] delta_cj", v, (0.0..1.0).contains(&v), "a fraction in [0, 1)")?),
     };
     // Each integrator reads only its own options: one given to the other method would be ignored.
     let foreign = match method {
@@ -225,8 +226,8 @@ pub(super) fn solver(c: &Checker, s: &RawSolver, overrides: &Overrides) -> Resul
             max_order,
             initial_step,
             max_step,
-            cvode: crate::sundials::CvodeOptions { jacobian_every: Some(jacobian_every) },
-            ida: crate::sundials::IdaOptions { delta_cj: Some(delta_cj) },
+            cvode: crate::sundials::CvodeOptions { jacobian_every },
+            ida: crate::sundials::IdaOptions { delta_cj },
         },
     })
 }
