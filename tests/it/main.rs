@@ -32,5 +32,6 @@ mod sparse;
 mod stress;
 mod stress_laws_only;
 mod sweep;
+mod sweep_props;
 mod verification;
 mod wall_value;

@@ -46,7 +46,7 @@ fn names_key_or_line(e: &SceneError) -> bool {
 }
 
 /// TOML values of every type, including the awkward numbers.
-fn value() -> impl Strategy<Value = String> {
+pub(crate) fn value() -> impl Strategy<Value = String> {
     let leaf = prop_oneof![
         any::<i64>().prop_map(|v| v.to_string()),
         any::<f64>().prop_map(|v| format!("{v:e}")),
