@@ -5,8 +5,7 @@
 use super::raw::Checker;
 use super::{Material, Model, SceneError};
 use crate::physics::{Stiffened, StressLaw};
-use crate::table::ReadError;
-use crate::table::Table;
+use crate::table::{ReadError, Table, DATA_FILE_CAP};
 use crate::toml_read::Node;
 use std::path::Path;
 use std::sync::Arc;
@@ -266,7 +265,7 @@ fn profile(value: &Node, file: &str, key: &str, dir: &Path, allowed: &Allowed) -
 
 /// The rows of a two-column CSV file with header `columns`, every cell a finite number.
 pub(super) fn read_pairs(path: &Path, name: &str, columns: [&str; 2]) -> Result<Vec<(f64, f64)>, String> {
-    let table = Table::from_path(path, &[]).map_err(|e| match e {
+    let table = Table::from_path_capped(path, DATA_FILE_CAP).map_err(|e| match e {
         ReadError::Unreadable { source, .. } => format!("cannot read {name}: {source}"),
         ReadError::Malformed { line: Some(line), message, .. } => format!("{name}: line {line}: {message}"),
         ReadError::Malformed { message, .. } => format!("{name}: {message}"),

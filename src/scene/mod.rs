@@ -348,7 +348,7 @@ impl Scene {
     /// Read and validate a scenario file, with command-line overrides applied before validation.
     pub fn from_file(path: &Path, overrides: &Overrides) -> Result<Self, SceneError> {
         let file = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| SceneError {
+        let text = crate::table::read_to_string_capped(path, crate::table::DATA_FILE_CAP).map_err(|e| SceneError {
             file: file.clone(),
             key: String::new(),
             message: format!("cannot read: {e}"),

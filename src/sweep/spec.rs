@@ -10,6 +10,7 @@ use super::SweepError;
 use crate::drive::{Cancel, RunOptions};
 use crate::scenario::Scenario;
 use crate::scene::{Overrides, Scene};
+use crate::table::{read_to_string_capped, DATA_FILE_CAP};
 use std::path::{Path, PathBuf};
 use toml::{Table, Value};
 
@@ -210,7 +211,7 @@ fn error_path(key: &str) -> String {
 pub fn read(path: &Path) -> Result<Sweep, SweepError> {
     let label = path.display().to_string();
     let r = Reader { file: &label };
-    let text = std::fs::read_to_string(path).map_err(|e| r.err("", format!("cannot read: {e}")))?;
+    let text = read_to_string_capped(path, DATA_FILE_CAP).map_err(|e| r.err("", format!("cannot read: {e}")))?;
     let top: Table = toml::from_str(&text).map_err(|e| r.err("", e.message().replace('\n', " ")))?;
     for key in top.keys() {
         if !["base", "vary", "zip", "sample", "metrics", "plot"].contains(&key.as_str()) {
@@ -226,8 +227,8 @@ pub fn read(path: &Path) -> Result<Sweep, SweepError> {
         }
     };
     let base = file.parent().unwrap_or(Path::new("/")).join(&base_name);
-    let base_text =
-        std::fs::read_to_string(&base).map_err(|e| r.err("base", format!("cannot read {}: {e}", base.display())))?;
+    let base_text = read_to_string_capped(&base, DATA_FILE_CAP)
+        .map_err(|e| r.err("base", format!("cannot read {}: {e}", base.display())))?;
     let base_table: Table = toml::from_str(&base_text)
         .map_err(|e| r.err("base", format!("{}: {}", base.display(), e.message().replace('\n', " "))))?;
 

@@ -8,7 +8,7 @@
 pub mod atomic;
 mod read;
 
-pub use read::ReadError;
+pub use read::{read_capped, read_to_string_capped, ReadError, DATA_FILE_CAP};
 
 pub use atomic::{write_atomic, write_atomic_unsynced};
 use std::path::Path;

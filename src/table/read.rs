@@ -14,10 +14,26 @@ pub enum ReadError {
     Malformed { file: String, line: Option<u64>, message: String },
 }
 
-impl crate::exit::Classified for ReadError {
-    fn class(&self) -> crate::exit::ErrorClass {
-        crate::exit::ErrorClass::Input
+/// The size cap on a data file a scene names (a table of a few million rows fits well within it);
+/// it stops a file like `/dev/zero` from being read until memory runs out.
+pub const DATA_FILE_CAP: u64 = 256 << 20;
+
+/// The bytes of the file at `path`, refused once they exceed `cap` (only `cap + 1` are ever read);
+/// the refusal is an error of kind `InvalidData` whose text names the cap.
+pub fn read_capped(path: &Path, cap: u64) -> std::io::Result<Vec<u8>> {
+    let mut data = Vec::new();
+    File::open(path)?.take(cap.saturating_add(1)).read_to_end(&mut data)?;
+    if data.len() as u64 > cap {
+        let message = format!("larger than {} MiB, the cap for a data file", cap >> 20);
+        return Err(std::io::Error::new(std::io::ErrorKind::InvalidData, message));
     }
+    Ok(data)
+}
+
+/// [`read_capped`] for a text file, which must be UTF-8 (as [`std::fs::read_to_string`] requires).
+pub fn read_to_string_capped(path: &Path, cap: u64) -> std::io::Result<String> {
+    String::from_utf8(read_capped(path, cap)?)
+        .map_err(|_| std::io::Error::new(std::io::ErrorKind::InvalidData, "stream did not contain valid UTF-8"))
 }
 
 impl Table {
@@ -26,6 +42,13 @@ impl Table {
         let file =
             File::open(path).map_err(|source| ReadError::Unreadable { file: path.display().to_string(), source })?;
         Table::read_csv(file, &path.display().to_string(), text_columns)
+    }
+
+    /// A data file the user supplies, read as [`Table::from_path`] reads one, refused past `cap` bytes.
+    pub fn from_path_capped(path: &Path, cap: u64) -> Result<Table, ReadError> {
+        let file = path.display().to_string();
+        let data = read_capped(path, cap).map_err(|source| ReadError::Unreadable { file: file.clone(), source })?;
+        Table::read_csv(&data[..], &file, &[])
     }
 
     /// Read CSV text; `source` names it in messages.

@@ -56,6 +56,18 @@ fn values_at_the_edges_are_refused_with_their_limit() {
             vec!["[heterogeneity] stiffness: is 1e300 at Z = 0", "(0, 1e12]"],
         ),
         (
+            "a table file that never ends",
+            "run",
+            format!("{BASE}[heterogeneity]\nstiffness = {{ shape = \"table\", file = \"/dev/zero\" }}\n"),
+            vec!["[heterogeneity] stiffness: cannot read /dev/zero: larger than 256 MiB, the cap for a data file"],
+        ),
+        (
+            "a sweep base that never ends",
+            "sweep",
+            "base = \"/dev/zero\"\n[vary]\n\"load.t1\" = [2.0]\n".to_string(),
+            vec!["sweep.toml", "base: cannot read /dev/zero: larger than 256 MiB"],
+        ),
+        (
             "a [vary] product of 1e9",
             "sweep",
             sweep("[vary]\n\"load.s_star\" = { linspace = [0.01, 0.1, 1000] }\n\"load.t1\" = { linspace = [1.0, 2.0, 1000] }\n\"load.t2\" = { linspace = [6.0, 7.0, 1000] }"),
