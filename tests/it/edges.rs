@@ -68,6 +68,12 @@ fn values_at_the_edges_are_refused_with_their_limit() {
             vec!["sweep.toml", "base: cannot read /dev/zero: larger than 256 MiB"],
         ),
         (
+            "[laws] points = 1e9",
+            "laws",
+            "[laws]\npoints = 1000000000\n[[laws.sets]]\nlabel = \"a\"\nmodel = \"FIB\"\n".to_string(),
+            vec!["[laws] points: 1000000000 is not allowed: must be an integer in 2..=1000000"],
+        ),
+        (
             "a [vary] product of 1e9",
             "sweep",
             sweep("[vary]\n\"load.s_star\" = { linspace = [0.01, 0.1, 1000] }\n\"load.t1\" = { linspace = [1.0, 2.0, 1000] }\n\"load.t2\" = { linspace = [6.0, 7.0, 1000] }"),

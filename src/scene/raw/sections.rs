@@ -300,9 +300,11 @@ pub(super) fn laws(
     let phi_max = l.phi_max.unwrap_or(0.08);
     c.check("[laws] phi_min", phi_min, phi_min > -1.0, "greater than -1 (J > 0)")?;
     c.check("[laws] phi_max", phi_max, phi_max > phi_min, &format!("greater than phi_min = {phi_min}"))?;
+    // A million points tabulate any law finely; more only fill the disk.
+    const MOST_POINTS: i64 = 1_000_000;
     let points = l.points.unwrap_or(401);
-    if points < 2 {
-        return Err(c.err("[laws] points", format!("{points} is not allowed: must be an integer >= 2")));
+    if !(2..=MOST_POINTS).contains(&points) {
+        return Err(c.err("[laws] points", format!("{points} is not allowed: must be an integer in 2..={MOST_POINTS}")));
     }
     let set_nodes = node.get("sets").and_then(Node::as_array).unwrap_or_default();
     if set_nodes.is_empty() {
