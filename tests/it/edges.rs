@@ -1,7 +1,7 @@
 //! Parameters at the edges of their ranges: each is refused before any work with exit 2, one line
 //! naming the file, the key and the limit, in the shortest form of its numbers.
 
-use crate::common::{scratch, tendon_within_in};
+use crate::common::{output_within, scratch, tendon, tendon_within_in};
 use std::time::Duration;
 
 const BASE: &str = r#"models = ["FIB"]
@@ -117,4 +117,48 @@ fn a_failure_at_a_tiny_time_prints_it_shortest() {
     let line = stderr.lines().find(|l| l.starts_with("FIB: solver failed at t = ")).expect(&stderr);
     let t = line["FIB: solver failed at t = ".len()..].split(':').next().unwrap();
     assert!(t.contains("e-29") && t.len() < 30, "{line}");
+}
+
+/// A thread count out of bounds is refused before any scene runs, named after where it came from:
+/// `--jobs`, or SLURM's variable when no `--jobs` is given.
+#[test]
+fn thread_counts_out_of_bounds_are_refused_naming_their_source() {
+    let dir = scratch("edges", "threads");
+    std::fs::write(dir.join("base.toml"), BASE).unwrap();
+    let sweep =
+        "base = \"base.toml\"\n[vary]\n\"load.t1\" = [2.0]\n[metrics]\nphi = { field = \"phi\", Z = 1.0, t = 6.0 }\n";
+    std::fs::write(dir.join("sweep.toml"), sweep).unwrap();
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let most = (4 * cores).to_string();
+    let over = (4 * cores + 1).to_string();
+    // (extra arguments, SLURM_CPUS_PER_TASK, message fragments)
+    let cases: Vec<(Vec<&str>, Option<&str>, Vec<String>)> = vec![
+        (vec!["--jobs", "100000"], None, vec![format!("--jobs: 100000 is not allowed: at most {most} threads")]),
+        (vec!["--jobs", &over], Some("2"), vec![format!("--jobs: {over} is not allowed")]),
+        (vec!["--jobs", "0"], None, vec!["--jobs: 0 is not allowed".into()]),
+        (vec![], Some("0"), vec!["environment variable SLURM_CPUS_PER_TASK: 0 is not allowed".into()]),
+        (
+            vec![],
+            Some("four"),
+            vec!["environment variable SLURM_CPUS_PER_TASK: \"four\" is not allowed: must be a positive integer".into()],
+        ),
+        (vec![], Some(&over), vec![format!("SLURM_CPUS_PER_TASK: {over} is not allowed: at most {most} threads")]),
+    ];
+    for (extra, slurm, fragments) in cases {
+        let mut command = tendon();
+        command.current_dir(&dir).args(["sweep", "sweep.toml", "--out", "out"]).args(&extra);
+        command.env_remove("SLURM_CPUS_PER_TASK");
+        if let Some(value) = slurm {
+            command.env("SLURM_CPUS_PER_TASK", value);
+        }
+        let out = output_within(&mut command, Duration::from_secs(60));
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        let what = format!("{extra:?} with SLURM_CPUS_PER_TASK={slurm:?}");
+        assert_eq!(out.status.code(), Some(2), "{what}: {stderr}");
+        assert_eq!(stderr.trim_end().lines().count(), 1, "{what}: {stderr}");
+        for fragment in fragments {
+            assert!(stderr.contains(&fragment), "{what}: {fragment:?} not in {stderr}");
+        }
+        assert!(!dir.join("out").exists(), "{what}: wrote its output folder");
+    }
 }

@@ -117,7 +117,7 @@ pub struct SweepArgs {
     /// Output folder (default out/<sweep file stem>/).
     #[arg(long)]
     pub out: Option<PathBuf>,
-    /// Threads (default: SLURM_CPUS_PER_TASK inside a SLURM job, else the number of cores).
+    /// Threads, at most 4 per core (default: SLURM_CPUS_PER_TASK inside a SLURM job, else the number of cores).
     #[arg(long)]
     pub jobs: Option<usize>,
     /// Run the K-th of N parts (1 <= K <= N), e.g. 3/10.

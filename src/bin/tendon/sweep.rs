@@ -65,13 +65,8 @@ pub fn sweep(args: SweepArgs) -> Result<(), Failure> {
         Some(s) => Some(s),
         None => sw::Shard::from_env(|k| std::env::var(k).ok()).map_err(Failure::input)?,
     };
-    let jobs = args
-        .jobs
-        .or_else(|| std::env::var("SLURM_CPUS_PER_TASK").ok().and_then(|v| v.parse().ok()))
-        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
-    if jobs == 0 {
-        return Err(Failure::input("--jobs: 0 is not allowed: give at least one thread"));
-    }
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let jobs = threads(args.jobs, std::env::var_os("SLURM_CPUS_PER_TASK"), cores).map_err(Failure::input)?;
     use std::io::IsTerminal;
     let options = sw::Options {
         out: out.clone(),
@@ -140,4 +135,31 @@ fn sweep_outcome(report: &tendon::sweep::Report, absent_shards: &[usize]) -> Res
             message: format!("{} scenes failed, {} missing", report.failures.len(), report.missing.len()),
         })
     }
+}
+
+/// The sweep's threads: `--jobs`, else SLURM's CPUs for the task, else the cores; at least one, and
+/// at most 4 per core (more only share the cores, each with its own stack and solver memory).
+fn threads(jobs: Option<usize>, slurm: Option<std::ffi::OsString>, cores: usize) -> Result<usize, String> {
+    let most = 4 * cores;
+    let (jobs, source) = match (jobs, slurm) {
+        (Some(jobs), _) => (jobs, "--jobs".to_string()),
+        (None, Some(value)) => match value.to_str().and_then(|v| v.trim().parse::<usize>().ok()) {
+            Some(n) => (n, "the environment variable SLURM_CPUS_PER_TASK".to_string()),
+            None => {
+                return Err(format!(
+                    "the environment variable SLURM_CPUS_PER_TASK: {:?} is not allowed: must be a positive \
+                     integer (the CPUs of the SLURM task), or unset it",
+                    value.to_string_lossy()
+                ))
+            }
+        },
+        (None, None) => return Ok(cores),
+    };
+    if jobs == 0 {
+        return Err(format!("{source}: 0 is not allowed: give at least one thread"));
+    }
+    if jobs > most {
+        return Err(format!("{source}: {jobs} is not allowed: at most {most} threads (4 per core, {cores} cores)"));
+    }
+    Ok(jobs)
 }
