@@ -29,7 +29,7 @@ pub fn bytes_needed(scene: &Scene) -> u64 {
 
 /// The memory this process can still take: the least of the system's available memory
 /// (`MemAvailable`), the cgroup's limit less its use, and the address-space limit (`ulimit -v`) less
-/// what the process maps. `None` where none of them can be read.
+/// what the process maps and what its worker threads will reserve. `None` where none of them can be read.
 pub fn bytes_available() -> Option<u64> {
     let read = |path: &str| std::fs::read_to_string(path).ok();
     // "Key:   N kB" lines of /proc files.
@@ -44,9 +44,21 @@ pub fn bytes_available() -> Option<u64> {
     let address_space = read("/proc/self/limits").and_then(|limits| {
         let line = limits.lines().find(|l| l.starts_with("Max address space"))?;
         let soft = line["Max address space".len()..].split_whitespace().next()?.parse::<u64>().ok()?;
-        Some(soft.saturating_sub(kb(&read("/proc/self/status"), "VmSize:").unwrap_or(0)))
+        let mapped = kb(&read("/proc/self/status"), "VmSize:").unwrap_or(0);
+        Some(soft.saturating_sub(mapped).saturating_sub(thread_reserve()))
     });
     [system, cgroup, address_space].into_iter().flatten().min()
+}
+
+/// The address space a run's worker threads reserve beyond what they use, counted against
+/// `ulimit -v` only (it is reserved, not resident): a thread stack and a malloc arena each (glibc
+/// reserves 64 MiB an arena, on a thread's first allocation), for a pool of one thread a core. An
+/// arena reserved before the mesh is allocated leaves too little for it, and that allocation aborts.
+fn thread_reserve() -> u64 {
+    const ARENA: u64 = 64 << 20;
+    const STACK: u64 = 2 << 20;
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get()) as u64;
+    threads.saturating_mul(ARENA + STACK)
 }
 
 /// Refuse a scene whose run would not fit in memory, naming `[mesh] cells`.

@@ -162,3 +162,24 @@ fn thread_counts_out_of_bounds_are_refused_naming_their_source() {
         assert!(!dir.join("out").exists(), "{what}: wrote its output folder");
     }
 }
+
+/// Under `ulimit -v`, a mesh the memory guard lets through runs: at every limit the run is either
+/// refused with exit 2 naming the cells, or set up and stopped by its step limit (exit 1), never
+/// aborted by a failed allocation nor failed in the solver's set-up. (The guard once ignored the
+/// address space the worker threads reserve, and 150,000 cells that passed it aborted.)
+#[test]
+fn a_mesh_that_passes_the_memory_guard_does_not_abort() {
+    let dir = scratch("edges", "ulimit");
+    std::fs::write(dir.join("scene.toml"), format!("{BASE}[solver]\nmax_steps = 5\n")).unwrap();
+    let exe = env!("CARGO_BIN_EXE_tendon");
+    for kb in (150_000..=400_000).step_by(25_000) {
+        let script = format!("ulimit -v {kb} && exec \"$0\" run scene.toml --cells 150000 --out out{kb}");
+        let mut command = std::process::Command::new("sh");
+        command.current_dir(&dir).args(["-c", &script, exe]);
+        let out = output_within(&mut command, Duration::from_secs(60));
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        let refused = out.status.code() == Some(2) && stderr.contains("[mesh] cells (from --cells): 150000 cells need");
+        let ran = out.status.code() == Some(1) && stderr.contains("took the limit of 5 internal steps");
+        assert!(refused || ran, "ulimit -v {kb}: {:?}: {stderr}", out.status);
+    }
+}
