@@ -37,11 +37,17 @@ pub fn read_to_string_capped(path: &Path, cap: u64) -> std::io::Result<String> {
 }
 
 impl Table {
-    /// Read a CSV file; the columns named in `text_columns` also keep their cells as strings.
+    /// Read a CSV file; the columns named in `text_columns` also keep their cells as strings. A
+    /// regular file is read whole (its size is known); anything else (a device, a pipe) through the
+    /// [`DATA_FILE_CAP`], so that a stream like `/dev/zero` is refused rather than read for ever.
     pub fn from_path(path: &Path, text_columns: &[&str]) -> Result<Table, ReadError> {
-        let file =
-            File::open(path).map_err(|source| ReadError::Unreadable { file: path.display().to_string(), source })?;
-        Table::read_csv(file, &path.display().to_string(), text_columns)
+        let file = path.display().to_string();
+        let unreadable = |source| ReadError::Unreadable { file: file.clone(), source };
+        if std::fs::metadata(path).map_err(unreadable)?.is_file() {
+            Table::read_csv(File::open(path).map_err(unreadable)?, &file, text_columns)
+        } else {
+            Table::read_csv(&read_capped(path, DATA_FILE_CAP).map_err(unreadable)?[..], &file, text_columns)
+        }
     }
 
     /// A data file the user supplies, read as [`Table::from_path`] reads one, refused past `cap` bytes.

@@ -183,3 +183,17 @@ fn a_mesh_that_passes_the_memory_guard_does_not_abort() {
         assert!(refused || ran, "ulimit -v {kb}: {:?}: {stderr}", out.status);
     }
 }
+
+/// `compare` and `plot` read result files whole; a stream that never ends (`/dev/zero`) is refused
+/// at the data-file cap, exit 2, naming it, where it would be read until memory ran out.
+#[test]
+fn a_result_file_that_never_ends_is_refused_at_the_cap() {
+    let dir = scratch("edges", "endless_result");
+    std::fs::write(dir.join("ref.csv"), "t,Z,phi\n0,1,0\n").unwrap();
+    let started = std::time::Instant::now();
+    let out = tendon_within_in(&dir, &["compare", "ref.csv", "/dev/zero", "--columns", "phi"], Duration::from_secs(60));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("/dev/zero") && stderr.contains("larger than 256 MiB"), "{stderr}");
+    assert!(started.elapsed() < Duration::from_secs(30), "{:?}", started.elapsed());
+}
