@@ -72,6 +72,28 @@ fn events(mut step: impl FnMut() -> Result<(Step, Vec<i32>), Error>) -> Vec<(f64
     }
 }
 
+/// The events CVODE finds on `decay` from y = 1 to t = 1.
+fn cvode_events(decay: Decay) -> Vec<(f64, Vec<i32>)> {
+    let mut cv = Cvode::new(1, decay, ONE, &test_tolerances(), Kernels::Rust).unwrap();
+    cv.reinit(0.0, &[1.0]).unwrap();
+    cv.set_stop_time(1.0).unwrap();
+    events(|| {
+        let s = cv.step(1.0)?;
+        Ok((s, if s.root { cv.root_info()? } else { Vec::new() }))
+    })
+}
+
+/// The events IDA finds on `decay` from y = 1, y' = -1 to t = 1.
+fn ida_events(decay: Decay) -> Vec<(f64, Vec<i32>)> {
+    let mut ida = Ida::new(&[true], decay, ONE, &test_tolerances(), Kernels::Rust).unwrap();
+    ida.reinit(0.0, &[1.0], &[-1.0]).unwrap();
+    ida.set_stop_time(1.0).unwrap();
+    events(|| {
+        let s = ida.step(1.0)?;
+        Ok((s, if s.root { ida.root_info()? } else { Vec::new() }))
+    })
+}
+
 /// `direction`: how the first event function crosses zero (y - 1/2 falls, y' + 1/2 rises).
 fn check(found: &[(f64, Vec<i32>)], direction: i32, what: &str) {
     assert_eq!(found.len(), 2, "{what}: {found:?}");
@@ -82,50 +104,20 @@ fn check(found: &[(f64, Vec<i32>)], direction: i32, what: &str) {
 
 #[test]
 fn cvode_stops_at_each_root_and_says_which() {
-    let mut cv = Cvode::new(1, Decay::new(), ONE, &test_tolerances(), Kernels::Rust).unwrap();
-    cv.reinit(0.0, &[1.0]).unwrap();
-    cv.set_stop_time(1.0).unwrap();
-    let found = events(|| {
-        let s = cv.step(1.0)?;
-        Ok((s, if s.root { cv.root_info()? } else { Vec::new() }))
-    });
-    check(&found, -1, "CVODE");
+    check(&cvode_events(Decay::new()), -1, "CVODE");
 }
 
 #[test]
 fn ida_stops_at_each_root_with_y_prime_in_the_event_function() {
-    let mut ida = Ida::new(&[true], Decay::new(), ONE, &test_tolerances(), Kernels::Rust).unwrap();
-    ida.reinit(0.0, &[1.0], &[-1.0]).unwrap();
-    ida.set_stop_time(1.0).unwrap();
-    let found = events(|| {
-        let s = ida.step(1.0)?;
-        Ok((s, if s.root { ida.root_info()? } else { Vec::new() }))
-    });
-    check(&found, 1, "IDA");
+    check(&ida_events(Decay::new()), 1, "IDA");
 }
 
 /// An event function of size 1e-200 (as phi - eps_f with eps_f = 1e-200 at rest): the product of
 /// its values on either side of the root underflows, yet the crossing is found where it is.
 #[test]
 fn tiny_event_functions_are_located_as_unit_ones() {
-    let tiny = Decay { scale: 1e-200, ..Decay::new() };
-    let mut cv = Cvode::new(1, tiny, ONE, &test_tolerances(), Kernels::Rust).unwrap();
-    cv.reinit(0.0, &[1.0]).unwrap();
-    cv.set_stop_time(1.0).unwrap();
-    let found = events(|| {
-        let s = cv.step(1.0)?;
-        Ok((s, if s.root { cv.root_info()? } else { Vec::new() }))
-    });
-    check(&found, -1, "CVODE");
-    let tiny = Decay { scale: 1e-200, ..Decay::new() };
-    let mut ida = Ida::new(&[true], tiny, ONE, &test_tolerances(), Kernels::Rust).unwrap();
-    ida.reinit(0.0, &[1.0], &[-1.0]).unwrap();
-    ida.set_stop_time(1.0).unwrap();
-    let found = events(|| {
-        let s = ida.step(1.0)?;
-        Ok((s, if s.root { ida.root_info()? } else { Vec::new() }))
-    });
-    check(&found, 1, "IDA");
+    check(&cvode_events(Decay { scale: 1e-200, ..Decay::new() }), -1, "CVODE");
+    check(&ida_events(Decay { scale: 1e-200, ..Decay::new() }), 1, "IDA");
 }
 
 #[test]
