@@ -59,9 +59,11 @@ struct RawMaterial {
     permeability: Option<PermeabilityLaw>,
     crimped_stiffness: Option<f64>,
     /// Walked from the tree by `fibrils::parse` (its keys depend on the distribution).
-    recruitment: Option<IgnoredAny>,
+    #[serde(rename = "recruitment")]
+    _recruitment: Option<IgnoredAny>,
     /// Walked from the tree by `fibrils::parse`.
-    breaking: Option<IgnoredAny>,
+    #[serde(rename = "breaking")]
+    _breaking: Option<IgnoredAny>,
 }
 
 #[derive(Deserialize, Default)]
@@ -143,7 +145,7 @@ pub(super) fn parse(text: &str, file: &str, name: &str, overrides: &Overrides) -
 
     let models = models(&c, &raw)?;
 
-    check_fibrils_used(&c, &c.raw_material(root.get("material"))?, &material, &models)?;
+    check_fibrils_used(&c, root.get("material"), &material, &models)?;
     let load = match root.get("load") {
         Some(l) => Some(super::load::parse(&c, l, material.e_f_gpa)?),
         None if !models.is_empty() => {

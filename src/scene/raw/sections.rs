@@ -112,18 +112,17 @@ pub(super) fn models(c: &Checker, raw: &RawScene) -> Result<Vec<Model>, SceneErr
 /// Fibril keys that no model uses would be silently ignored.
 pub(super) fn check_fibrils_used(
     c: &Checker,
-    raw: &RawMaterial,
+    written: Option<&Node>,
     material: &Material,
     models: &[Model],
 ) -> Result<(), SceneError> {
     if material.fibrils == Default::default() || models.is_empty() || models.iter().any(|m| m.has_fibrils(material)) {
         return Ok(());
     }
-    let given = [("recruitment", raw.recruitment.is_some()), ("breaking", raw.breaking.is_some())];
-    let key = given
-        .iter()
-        .find(|g| g.1)
-        .map_or("[material] crimped_stiffness".to_string(), |g| format!("[material.{}]", g.0));
+    let key = ["recruitment", "breaking"]
+        .into_iter()
+        .find(|k| written.is_some_and(|m| m.get(k).is_some()))
+        .map_or("[material] crimped_stiffness".to_string(), |k| format!("[material.{k}]"));
     Err(c.err(&key, "not used: only the FIB model has fibrils, and it is not in models"))
 }
 
