@@ -9,6 +9,8 @@ pub mod memory;
 mod model;
 mod raw;
 pub use raw::number;
+mod replace;
+pub use replace::{get_path, set_path};
 mod scales;
 
 pub use heterogeneity::{Heterogeneity, Parameters, Profile};
@@ -333,6 +335,10 @@ pub struct Scene {
     pub name: String,
     /// The scenario's text, recorded so results can be traced to it.
     pub source: String,
+    /// The file it was read from, as errors name it (relative data files are found beside it).
+    pub file: String,
+    /// The command-line values that replaced the file's (kept by [`Scene::replace`]).
+    pub overrides: Overrides,
     pub models: Vec<Model>,
     pub material: Material,
     /// Profiles along Z (`[heterogeneity]`); uniform when the section is absent.

@@ -9,7 +9,7 @@ use super::metrics::Metric;
 use super::SweepError;
 use crate::drive::{Cancel, RunOptions};
 use crate::scenario::Scenario;
-use crate::scene::{Overrides, Scene};
+use crate::scene::{set_path, Overrides, Scene};
 use crate::table::{read_to_string_capped, DATA_FILE_CAP};
 use std::path::{Path, PathBuf};
 use toml::{Table, Value};
@@ -175,27 +175,6 @@ impl Reader<'_> {
             )),
         }
     }
-}
-
-/// Set `value` at the dotted `path` in `table`, making the tables on the way; returns the value set.
-/// An integral float replaces an integer key as an integer (so `linspace` can vary `mesh.cells`).
-fn set_path(table: &mut Table, path: &str, value: &Value) -> Result<Value, String> {
-    let mut parts: Vec<&str> = path.split('.').collect();
-    let last = parts.pop().expect("split gives one part");
-    let mut at = table;
-    for (depth, part) in parts.iter().enumerate() {
-        let entry = at.entry(part.to_string()).or_insert_with(|| Value::Table(Table::new()));
-        at = match entry {
-            Value::Table(t) => t,
-            _ => return Err(format!("{} is not a table in the base scenario", parts[..=depth].join("."))),
-        };
-    }
-    let value = match (at.get(last), value) {
-        (Some(Value::Integer(_)), Value::Float(x)) if x.fract() == 0.0 && x.abs() < 9e15 => Value::Integer(*x as i64),
-        _ => value.clone(),
-    };
-    at.insert(last.to_string(), value.clone());
-    Ok(value)
 }
 
 /// The scenario key of a scene error (`[load] s_star`) as a TOML path (`load.s_star`).
@@ -446,14 +425,7 @@ mod tests {
     }
 
     #[test]
-    fn paths_make_missing_tables_keep_integers_and_refuse_to_descend_into_values() {
-        let mut t: Table = toml::from_str("[mesh]\ncells = 400\n[load]\ns_star = 0.1\n").unwrap();
-        assert_eq!(set_path(&mut t, "mesh.cells", &Value::Float(50.0)), Ok(Value::Integer(50)));
-        assert_eq!(t["mesh"]["cells"], Value::Integer(50));
-        set_path(&mut t, "solver.rtol", &Value::Float(1e-4)).unwrap();
-        assert_eq!(t["solver"]["rtol"], Value::Float(1e-4));
-        let e = set_path(&mut t, "load.s_star.x", &Value::Float(1.0)).unwrap_err();
-        assert!(e.contains("load.s_star is not a table"), "{e}");
+    fn error_paths_are_toml_paths() {
         assert_eq!(error_path("[load] s_star"), "load.s_star");
         assert_eq!(error_path("[mesh] cells (from --cells)"), "mesh.cells");
         assert_eq!(error_path("models"), "models");

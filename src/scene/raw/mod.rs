@@ -182,6 +182,8 @@ pub(super) fn parse(text: &str, file: &str, name: &str, overrides: &Overrides) -
     let scene = Scene {
         name: name.to_string(),
         source: text.to_string(),
+        file: file.to_string(),
+        overrides: overrides.clone(),
         models,
         material,
         heterogeneity,
