@@ -28,9 +28,17 @@ impl Scenario {
 
     /// The scene's `[plot]` table, read from the text the scene was read from.
     fn with_figures(scene: Scene, file: &str) -> Result<Self, SceneError> {
-        let err = |key: String, message: String| SceneError { file: file.to_string(), key, message };
         // The scene's text has parsed already.
-        let root = crate::toml_read::parse(&scene.source).map_err(|e| err(String::new(), e.to_string()))?;
+        let root = crate::toml_read::parse(&scene.source).map_err(|e| SceneError {
+            file: file.to_string(),
+            key: String::new(),
+            message: e.to_string(),
+        })?;
+        // Each error names the key's line, or its section's for a key not written.
+        let err = |key: String, message: String| {
+            let file = root.line_of(&key).map_or(file.to_string(), |line| format!("{file}:{line}"));
+            SceneError { file, key, message }
+        };
         let mut plot = PlotOptions::from_node(root.get("plot")).map_err(|(key, m)| err(key, m))?;
         plot.e_f_gpa = Some(scene.material.e_f_gpa);
         // A run's figures are drawn after its solve: what they need is checked before it.

@@ -370,6 +370,12 @@ impl Scene {
     /// Parse and validate scenario text; `file` names it in errors, `name` becomes [`Scene::name`].
     /// A scene whose run would not fit in memory is refused here, before anything is allocated.
     pub fn from_toml(text: &str, file: &str, name: &str, overrides: &Overrides) -> Result<Self, SceneError> {
+        Self::checked(text, file, name, overrides).map_err(|e| with_line(e, text, file))
+    }
+
+    /// [`Self::from_toml`] without the lines of keys that are read without one (a changed scene's text
+    /// is not the user's file, whose lines would be wrong).
+    fn checked(text: &str, file: &str, name: &str, overrides: &Overrides) -> Result<Self, SceneError> {
         let mut scene = raw::parse(text, file, name, overrides)?;
         scales::fit_atol(&mut scene, file)?;
         memory::check(&scene, file, overrides.cells.is_some())?;
@@ -419,6 +425,17 @@ impl Scene {
         let law = Arc::try_unwrap(law).expect("a new law");
         Some(Arc::new(law.with_stiffness(p.stiffness)))
     }
+}
+
+/// An error about a key of the file gets the key's line (or its section's, for a missing key) where
+/// it does not have one yet; a value from the command line (`(from --cells)`) has none.
+fn with_line(mut e: SceneError, text: &str, file: &str) -> SceneError {
+    if e.file == file && !e.key.is_empty() {
+        if let Some(line) = crate::toml_read::parse(text).ok().and_then(|root| root.line_of(&e.key)) {
+            e.file = format!("{file}:{line}");
+        }
+    }
+    e
 }
 
 /// Values given on the command line, which replace the file's before validation.

@@ -50,7 +50,11 @@ impl Scene {
             set_path(&mut table, path, value).map_err(|m| err(path, m))?;
         }
         let text = toml::to_string(&table).map_err(|e| err("", e.to_string()))?;
-        Scene::from_toml(&text, &self.file, &self.name, &self.overrides)
+        Scene::checked(&text, &self.file, &self.name, &self.overrides).map_err(|mut e| {
+            // Type errors carry a line of the changed text, which is not the user's file.
+            e.file.clone_from(&self.file);
+            e
+        })
     }
 
     /// The value the scenario's text gives at a dotted key path (`None` where the default applies).

@@ -311,10 +311,11 @@ impl Node {
     }
 
     /// The line of the key at `path` (`[section] key` form, see [`Path::parse`]), or of its nearest
-    /// enclosing table where the key itself is not written (a missing key: its section's header).
+    /// enclosing table where the key itself is not written (a missing key: its section's header; none
+    /// for a missing top-level key).
     pub fn line_of(&self, key: &str) -> Option<usize> {
         let path = Path::parse(key)?;
-        (0..=path.0.len()).rev().find_map(|n| self.at(&Path(path.0[..n].to_vec())).and_then(Node::line))
+        (1..=path.0.len()).rev().find_map(|n| self.at(&Path(path.0[..n].to_vec())).and_then(Node::line))
     }
 
     /// An error about this node.

@@ -15,6 +15,8 @@ fn lines_are_those_of_the_keys_and_headers() {
     assert_eq!(line("[load.phases[1]] shape"), Some(12));
     // A key that is not written: its table's header.
     assert_eq!(line("[load.phases[0]] shape"), Some(8));
+    // A top-level key that is not written has no line.
+    assert_eq!(line("models"), None);
     assert_eq!(
         root.at(&Path::parse("[laws.sets[1]] label").unwrap()).unwrap().path().to_string(),
         "[laws.sets[1]] label"

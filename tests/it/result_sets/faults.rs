@@ -218,7 +218,7 @@ fn a_mesh_beyond_the_machines_memory_exits_2_naming_mesh_cells() {
     let out = dir.join("out");
     let o = run(&big, &out, &[]);
     assert_eq!(o.status.code(), Some(2), "{:?} {}", o.status, stderr(&o));
-    assert!(stderr(&o).contains("big.toml: [mesh] cells: 10000000000 cells need about"), "{}", stderr(&o));
+    assert!(stderr(&o).contains("big.toml:9: [mesh] cells: 10000000000 cells need about"), "{}", stderr(&o));
     let o = run(&file, &out, &["--cells", "4294967297"]);
     assert_eq!(o.status.code(), Some(2), "{:?} {}", o.status, stderr(&o));
     assert!(stderr(&o).contains("[mesh] cells (from --cells): 4294967297 cells"), "{}", stderr(&o));
