@@ -48,6 +48,7 @@ pub mod analysis;
 pub mod discretisation;
 pub mod drive;
 pub mod exit;
+pub mod fit;
 pub mod output;
 pub mod physics;
 pub mod plot;
