@@ -8,7 +8,7 @@
 //! removes the earlier set. Until that rename the target keeps its earlier results, whole; after it,
 //! only the new ones.
 //!
-//! The tool owns only what it wrote: run.json, the files the earlier run.json lists and the figures
+//! The tool owns only what it wrote: run.json (a fit's fit.json), the files it lists and the figures
 //! listed in `figures/.tendon-figures`. Everything else in the folder is the user's and is
 //! hard-linked into the new set; a user's file at a name the run writes is refused before the solve.
 //! An incomplete set of the same scene as a complete earlier one goes beside it instead.
@@ -82,16 +82,22 @@ fn io(path: &Path) -> impl FnOnce(std::io::Error) -> WriteError + '_ {
     move |error| WriteError::Io { path: path.to_path_buf(), error }
 }
 
-/// The names of a previous set's files and its content hash, from its run.json.
-fn previous(run_json: &Value) -> (Vec<String>, Option<&str>) {
-    let models = run_json.get("models").and_then(Value::as_array).map(Vec::as_slice).unwrap_or_default();
+/// The files that record a result set: a run's run.json, a fit's fit.json (which lists its files
+/// in `files`).
+const MANIFESTS: [&str; 2] = ["run.json", "fit.json"];
+
+/// The names of a previous set's files and its content hash, from its manifest.
+fn previous(manifest: &Value) -> (Vec<String>, Option<&str>) {
+    let models = manifest.get("models").and_then(Value::as_array).map(Vec::as_slice).unwrap_or_default();
     let files = models
         .iter()
         .filter_map(|m| m.get("files").and_then(Value::as_array))
+        .chain(manifest.get("files").and_then(Value::as_array))
         .flatten()
         .filter_map(|f| f.as_str().map(String::from))
         .collect();
-    (files, run_json.get("scene_hash").and_then(Value::as_str))
+    let hash = manifest.get("scene_hash").or_else(|| manifest.get("fit_hash"));
+    (files, hash.and_then(Value::as_str))
 }
 
 impl ResultSet {
@@ -369,13 +375,23 @@ fn check_previous(
     writes: &[String],
     force: bool,
 ) -> Result<Earlier, WriteError> {
-    let run_json = target.join("run.json");
-    let previous_json: Option<Value> = match std::fs::read_to_string(&run_json) {
-        Ok(text) => Some(serde_json::from_str(&text).unwrap_or(Value::Null)),
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => None,
-        Err(e) => return Err(io(&run_json)(e)),
-    };
-    let (listed, previous_hash) = previous_json.as_ref().map(previous).unwrap_or_default();
+    let mut previous_json: Option<Value> = None;
+    let mut manifest = None;
+    for name in MANIFESTS {
+        let path = target.join(name);
+        match std::fs::read_to_string(&path) {
+            Ok(text) => {
+                previous_json = Some(serde_json::from_str(&text).unwrap_or(Value::Null));
+                manifest = Some(name);
+                break;
+            }
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
+            Err(e) => return Err(io(&path)(e)),
+        }
+    }
+    let (mut listed, previous_hash) = previous_json.as_ref().map(previous).unwrap_or_default();
+    // A fit's manifest is its own file; a run's run.json always is.
+    listed.extend(manifest.filter(|m| *m != "run.json").map(String::from));
     let mut results = Vec::new();
     let mut users = Vec::new();
     for entry in std::fs::read_dir(target).map_err(io(dir))?.flatten() {
@@ -405,7 +421,10 @@ fn check_previous(
     let earlier = Earlier {
         listed,
         same_scene: previous_hash == Some(hash),
-        complete: previous_json.as_ref().and_then(|v| v.get("status")) == Some(&Value::from("completed")),
+        complete: previous_json
+            .as_ref()
+            .and_then(|v| v.get("status"))
+            .is_some_and(|s| s == "completed" || s == "converged"),
     };
     if force || results.is_empty() || earlier.same_scene {
         return Ok(earlier);

@@ -45,6 +45,7 @@
 
 mod data;
 mod figures;
+mod fit;
 mod options;
 mod runs;
 mod style;
@@ -53,6 +54,7 @@ mod tests;
 mod work_precision;
 
 pub use figures::{figure_names, figures_help, Figure};
+pub use fit::{fit_figure, FitCurves};
 pub use options::{FigureOptions, Inset, PlotOptions, Units};
 pub use style::Dash;
 pub use work_precision::{log_log_svg, work_precision_svg, Series};

@@ -86,6 +86,42 @@ and SLURM_ARRAY_TASK_COUNT. Exit status 1 when a scene failed (the others still 
 sweep file (before anything runs), 3 when the results cannot be written."
     )]
     Sweep(SweepArgs),
+    /// Fit a scene's parameters to measured data (one or several experiments jointly): bounded
+    /// Levenberg-Marquardt from a Latin hypercube of starts, with standard errors, 95% intervals,
+    /// correlations and identifiability.
+    #[command(after_help = "Example:\n  tendon fit scenarios/fit/creep.toml --plot\n  \
+tendon fit scenarios/fit/creep_relaxation.toml --profile material.theta_0 --jobs 2\n\n\
+Writes OUT/fit.json (status, parameters with estimate, std_error and ci95, correlation,\n\
+singular_values, unidentifiable, chi2, dof, iterations, runs), OUT/fit.csv (experiment, t, data,\n\
+model, residual), with --profile OUT/profile.csv and with --plot a figure per experiment.\n\
+Parameters the data cannot determine are named in one warning line on standard error. Exit\n\
+status 1 when the fit did not converge (what it found is written), 2 for a bad fit file, scene\n\
+or data file (before any run), 3 when the results cannot be written.")]
+    Fit(FitArgs),
+}
+
+#[derive(Args)]
+pub struct FitArgs {
+    /// The fit file (TOML): [[experiments]], [parameters], [fit].
+    pub file: PathBuf,
+    /// Output folder (default out/<fit file stem>/).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Draw a figure per experiment (data, fitted curve, residuals) into OUT/figures/.
+    #[arg(long)]
+    pub plot: bool,
+    /// Image format for --plot.
+    #[arg(long, default_value = "png")]
+    pub format: tendon::plot::Format,
+    /// Also a profile likelihood of this parameter (a path of [parameters]) into OUT/profile.csv.
+    #[arg(long)]
+    pub profile: Option<String>,
+    /// Threads, at most 4 per core (default: SLURM_CPUS_PER_TASK inside a SLURM job, else the number of cores).
+    #[arg(long)]
+    pub jobs: Option<usize>,
+    /// Replace another scene's or fit's results in the output folder.
+    #[arg(long)]
+    pub force: bool,
 }
 
 #[derive(Subcommand)]

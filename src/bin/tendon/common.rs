@@ -94,3 +94,30 @@ pub fn draw(dir: &Path, format: tendon::plot::Format, options: &tendon::plot::Pl
     say!("drew {} figures in {}", written.len(), dir.join("figures").display());
     Ok(())
 }
+
+/// A command's threads (a sweep's, a fit's): `--jobs`, else SLURM's CPUs for the task, else the cores; at least one, and
+/// at most 4 per core (more only share the cores, each with its own stack and solver memory).
+pub fn threads(jobs: Option<usize>, slurm: Option<std::ffi::OsString>, cores: usize) -> Result<usize, String> {
+    let most = 4 * cores;
+    let (jobs, source) = match (jobs, slurm) {
+        (Some(jobs), _) => (jobs, "--jobs".to_string()),
+        (None, Some(value)) => match value.to_str().and_then(|v| v.trim().parse::<usize>().ok()) {
+            Some(n) => (n, "the environment variable SLURM_CPUS_PER_TASK".to_string()),
+            None => {
+                return Err(format!(
+                    "the environment variable SLURM_CPUS_PER_TASK: {:?} is not allowed: must be a positive \
+                     integer (the CPUs of the SLURM task), or unset it",
+                    value.to_string_lossy()
+                ))
+            }
+        },
+        (None, None) => return Ok(cores),
+    };
+    if jobs == 0 {
+        return Err(format!("{source}: 0 is not allowed: give at least one thread"));
+    }
+    if jobs > most {
+        return Err(format!("{source}: {jobs} is not allowed: at most {most} threads (4 per core, {cores} cores)"));
+    }
+    Ok(jobs)
+}

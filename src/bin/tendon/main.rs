@@ -15,6 +15,7 @@ mod common;
 mod compare;
 mod converge;
 mod crosscheck;
+mod fit;
 mod laws;
 mod peers;
 mod plot;
@@ -67,6 +68,7 @@ fn main() -> ExitCode {
         Command::Stress(args) => stress::stress(args),
         Command::Bench(args) => bench::bench(args),
         Command::Sweep(args) => sweep::sweep(args),
+        Command::Fit(args) => fit::fit(args),
     });
     match outcome {
         Ok(Ok(())) => ExitCode::SUCCESS,

@@ -35,6 +35,8 @@ pub(crate) struct Panel {
     pub y_range: Option<(f64, f64)>,
     /// A smaller second axis in the panel's lower right (paper figure 6a).
     pub inset: Option<Box<Panel>>,
+    /// Points drawn as dots over the lines (measured data).
+    pub markers: Vec<((f64, f64), RGBColor)>,
 }
 
 impl Panel {
@@ -48,6 +50,7 @@ impl Panel {
             x_range: None,
             y_range: None,
             inset: None,
+            markers: Vec::new(),
         }
     }
 }
@@ -186,7 +189,7 @@ fn pixel_runs(points: &[(f64, f64)], to_px: &ToPixel, min_step: f64) -> Vec<Vec<
 impl Panel {
     /// The axes' ranges as drawn: the fixed ones, else the data's (y padded by 5%).
     pub fn axes(&self) -> ((f64, f64), (f64, f64)) {
-        let pts = || self.series.iter().flat_map(|s| s.points.iter());
+        let pts = || self.series.iter().flat_map(|s| s.points.iter()).chain(self.markers.iter().map(|m| &m.0));
         let x = self.x_range.or_else(|| finite_range(pts().map(|q| q.0))).map(nonempty).unwrap_or((0.0, 1.0));
         let y = self
             .y_range
@@ -288,6 +291,8 @@ fn draw_panel<DB: DrawingBackend>(
             .map_err(|e| e.to_string())?;
         }
     }
+    let finite = p.markers.iter().filter(|(q, _)| q.0.is_finite() && q.1.is_finite());
+    chart.draw_series(finite.map(|&(q, c)| Circle::new(q, k.u(3), c.filled()))).map_err(|e| e.to_string())?;
     Ok(())
 }
 
