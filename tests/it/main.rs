@@ -14,6 +14,7 @@ mod cyclic_aliasing;
 mod displacement;
 mod docs;
 mod edges;
+mod fit;
 mod flags;
 mod gallery;
 mod heterogeneous;
