@@ -109,7 +109,14 @@ pub fn minimise(problem: &dyn Problem, x0: &[f64], lo: &[f64], hi: &[f64], optio
     let mut ss = dot(&r, &r);
     let mut d: Vec<f64> = (0..n).map(|j| norm(jac.column(j))).map(|c| if c > 0.0 { c } else { 1.0 }).collect();
     let (mut mu, mut nu) = (1e-3_f64, 2.0_f64);
-    let outcome = |x, r, jac, ss, iterations, stop| Outcome { x, residuals: r, jacobian: jac, sum_of_squares: ss, iterations, stop };
+    let outcome = |x, r, jac, ss, iterations, stop| Outcome {
+        x,
+        residuals: r,
+        jacobian: jac,
+        sum_of_squares: ss,
+        iterations,
+        stop,
+    };
     for iteration in 1..=options.max_iterations {
         if ss == 0.0 {
             return outcome(x, r, jac, ss, iteration - 1, Stop::Zero);
@@ -119,7 +126,10 @@ pub fn minimise(problem: &dyn Problem, x0: &[f64], lo: &[f64], hi: &[f64], optio
             .filter(|&j| lo[j] < hi[j] && !(x[j] <= lo[j] && g[j] > 0.0) && !(x[j] >= hi[j] && g[j] < 0.0))
             .collect();
         let r_norm = ss.sqrt();
-        let cosine = free.iter().map(|&j| g[j].abs() / (norm(jac.column(j)) * r_norm).max(f64::MIN_POSITIVE)).fold(0.0, f64::max);
+        let cosine = free
+            .iter()
+            .map(|&j| g[j].abs() / (norm(jac.column(j)) * r_norm).max(f64::MIN_POSITIVE))
+            .fold(0.0, f64::max);
         if free.is_empty() || cosine <= options.gtol {
             return outcome(x, r, jac, ss, iteration - 1, Stop::Gradient);
         }

@@ -129,7 +129,9 @@ pub fn fit(file: &FitFile) -> Fit {
     let best = outcomes
         .into_iter()
         .min_by(|a, b| {
-            let key = |o: &lm::Outcome| (!o.stop.converged(), if o.sum_of_squares.is_nan() { f64::INFINITY } else { o.sum_of_squares });
+            let key = |o: &lm::Outcome| {
+                (!o.stop.converged(), if o.sum_of_squares.is_nan() { f64::INFINITY } else { o.sum_of_squares })
+            };
             key(a).partial_cmp(&key(b)).unwrap_or(std::cmp::Ordering::Equal)
         })
         .expect("at least one start");
@@ -166,7 +168,8 @@ pub fn profile(file: &FitFile, best: &Fit, k: usize) -> (Vec<(f64, f64, bool)>, 
         }
         rows
     };
-    let (mut down, up) = rayon::join(|| walk(grid[..split].iter().rev().copied().collect()), || walk(grid[split..].to_vec()));
+    let (mut down, up) =
+        rayon::join(|| walk(grid[..split].iter().rev().copied().collect()), || walk(grid[split..].to_vec()));
     down.reverse();
     down.extend(up);
     (down, evaluator.runs())

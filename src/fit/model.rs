@@ -100,9 +100,8 @@ impl Problem for Evaluator<'_> {
 /// at a bound). The one place that knows how derivatives are had.
 pub fn jacobian(ev: &Evaluator, u: &[f64], r: &[f64]) -> Result<Matrix, String> {
     let (lo, hi) = super::internal_bounds(ev.file);
-    let points: Vec<(usize, f64)> = (0..u.len())
-        .flat_map(|j| [(j, (u[j] - ev.step).max(lo[j])), (j, (u[j] + ev.step).min(hi[j]))])
-        .collect();
+    let points: Vec<(usize, f64)> =
+        (0..u.len()).flat_map(|j| [(j, (u[j] - ev.step).max(lo[j])), (j, (u[j] + ev.step).min(hi[j]))]).collect();
     let evaluated: Result<Vec<Vec<f64>>, String> = points
         .par_iter()
         .map(|&(j, x)| {

@@ -159,28 +159,45 @@ struct RawSettings {
 /// Read and check a fit file: every experiment's scene and data, every parameter on every scene.
 pub fn read(path: &Path) -> Result<FitFile, FitError> {
     let file = path.display().to_string();
-    let err = |key: &str, line: Option<usize>, message: String| FitError { file: file.clone(), line, key: key.into(), message };
+    let err = |key: &str, line: Option<usize>, message: String| FitError {
+        file: file.clone(),
+        line,
+        key: key.into(),
+        message,
+    };
     let text = crate::table::read_to_string_capped(path, crate::table::DATA_FILE_CAP)
         .map_err(|e| err("", None, format!("cannot read: {e}")))?;
     let toml_error = |e: crate::toml_read::Error| err(&e.path.to_string(), e.line, e.problem.to_string());
     let root = crate::toml_read::parse(&text).map_err(toml_error)?;
     for (key, node) in root.entries().unwrap_or_default() {
         if !["experiments", "parameters", "fit"].contains(&key.as_str()) {
-            return Err(err(key, node.line(), "unknown key: a fit file has [[experiments]], [parameters] and [fit]".into()));
+            return Err(err(
+                key,
+                node.line(),
+                "unknown key: a fit file has [[experiments]], [parameters] and [fit]".into(),
+            ));
         }
     }
     let settings: RawSettings = root.get("fit").map(|n| n.read()).transpose().map_err(toml_error)?.unwrap_or_default();
     let line = |key: &str| root.line_of(key);
     let at_least = |key: &str, v: Option<i64>, least: i64, default: i64| match v.unwrap_or(default) {
         n if n >= least => Ok(n),
-        n => Err(err(&format!("[fit] {key}"), line(&format!("fit.{key}")), format!("{n} is not allowed: must be an integer >= {least}"))),
+        n => Err(err(
+            &format!("[fit] {key}"),
+            line(&format!("fit.{key}")),
+            format!("{n} is not allowed: must be an integer >= {least}"),
+        )),
     };
     let starts = at_least("starts", settings.starts, 1, 1)? as usize;
     let max_iterations = at_least("max_iterations", settings.max_iterations, 1, 100)? as usize;
     let profile_points = at_least("profile_points", settings.profile_points, 3, 21)? as usize;
     let seed = at_least("seed", settings.seed, 0, 1)? as u64;
     if let Some(s) = settings.time_scale.filter(|s| !(s.is_finite() && *s > 0.0)) {
-        return Err(err("[fit] time_scale", line("fit.time_scale"), format!("{s} is not allowed: must be a positive number of seconds")));
+        return Err(err(
+            "[fit] time_scale",
+            line("fit.time_scale"),
+            format!("{s} is not allowed: must be a positive number of seconds"),
+        ));
     }
 
     let mut parameters = Vec::new();
@@ -199,11 +216,16 @@ pub fn read(path: &Path) -> Result<FitFile, FitError> {
             return Err(bad(format!("bounds: [{lo}, {hi}] is not allowed: must be finite with lower < upper")));
         }
         if !(lo..=hi).contains(&raw.initial) {
-            return Err(bad(format!("initial: {} is not allowed: must lie within the bounds [{lo}, {hi}]", raw.initial)));
+            return Err(bad(format!(
+                "initial: {} is not allowed: must lie within the bounds [{lo}, {hi}]",
+                raw.initial
+            )));
         }
         let scale = raw.scale.unwrap_or(Scale::Linear);
         if scale == Scale::Log && lo <= 0.0 {
-            return Err(bad(format!("scale: \"log\" is not allowed with the lower bound {lo}: a log scale needs bounds > 0")));
+            return Err(bad(format!(
+                "scale: \"log\" is not allowed with the lower bound {lo}: a log scale needs bounds > 0"
+            )));
         }
         if path == TIME_SCALE && (settings.time_scale.is_some() || lo <= 0.0) {
             return Err(bad("a fitted time_scale needs bounds > 0 and no [fit] time_scale".into()));
@@ -222,7 +244,10 @@ pub fn read(path: &Path) -> Result<FitFile, FitError> {
         let key = |name: &str| format!("[experiments[{k}]] {name}");
         let bad = |name: &str, message: String| err(&key(name), node.line_of(name).or(node.line()), message);
         if raw.name.is_empty() || !raw.name.chars().all(|c| c.is_ascii_alphanumeric() || "_-.".contains(c)) {
-            return Err(bad("name", format!("{:?} is not allowed: must be letters, digits, _, - or . (it names files)", raw.name)));
+            return Err(bad(
+                "name",
+                format!("{:?} is not allowed: must be letters, digits, _, - or . (it names files)", raw.name),
+            ));
         }
         if experiments.iter().any(|e| e.name == raw.name) {
             return Err(bad("name", format!("{:?} is not allowed: another experiment has that name", raw.name)));
@@ -241,9 +266,13 @@ pub fn read(path: &Path) -> Result<FitFile, FitError> {
             return Err(bad("sigma", format!("{s} is not allowed: must be a positive noise standard deviation")));
         }
         let scene_path = base.join(&raw.scene);
-        let scene = Scene::from_file(&scene_path, &Overrides::default()).map_err(|e| err(&key("scene"), node.line_of("scene"), e.to_string()))?;
+        let scene = Scene::from_file(&scene_path, &Overrides::default())
+            .map_err(|e| err(&key("scene"), node.line_of("scene"), e.to_string()))?;
         let [model] = scene.models.as_slice() else {
-            return Err(bad("scene", format!("{} solves {} models: a fit's scene solves one", raw.scene, scene.models.len())));
+            return Err(bad(
+                "scene",
+                format!("{} solves {} models: a fit's scene solves one", raw.scene, scene.models.len()),
+            ));
         };
         let data_path = base.join(&raw.data);
         let data_file = data_path.display().to_string();
@@ -251,9 +280,13 @@ pub fn read(path: &Path) -> Result<FitFile, FitError> {
         let column = |name: &str| {
             table.numbers(name, Empty::IsError).map(<[f64]>::to_vec).map_err(|e| {
                 let why = match e {
-                    ColumnError::Missing { column } => format!("no column {column:?} (it has {})", table.columns().join(", ")),
+                    ColumnError::Missing { column } => {
+                        format!("no column {column:?} (it has {})", table.columns().join(", "))
+                    }
                     ColumnError::Duplicate { column } => format!("two columns {column:?}"),
-                    ColumnError::NotANumber { column, cell } => format!("line {}: column {column:?}: {:?} is not a number", cell.line, cell.text),
+                    ColumnError::NotANumber { column, cell } => {
+                        format!("line {}: column {column:?}: {:?} is not a number", cell.line, cell.text)
+                    }
                 };
                 FitError { file: data_file.clone(), line: None, key: key("data"), message: why }
             })
@@ -269,7 +302,12 @@ pub fn read(path: &Path) -> Result<FitFile, FitError> {
             (None, false) => return Err(bad("sigma", "missing: give sigma, or a column `sigma` in the data".into())),
         };
         if let Some(s) = sigma.iter().find(|s| !(s.is_finite() && **s > 0.0)) {
-            return Err(FitError { file: data_file, line: None, key: key("data"), message: format!("column \"sigma\": {s} is not allowed: must be > 0") });
+            return Err(FitError {
+                file: data_file,
+                line: None,
+                key: key("data"),
+                message: format!("column \"sigma\": {s} is not allowed: must be > 0"),
+            });
         }
         let t_end = scene.load.as_ref().map_or(0.0, |l| l.t_end());
         // The largest data time in the scene's time: the smallest time scale maps it furthest.
@@ -287,10 +325,16 @@ pub fn read(path: &Path) -> Result<FitFile, FitError> {
             });
         }
         let scene = prepare(&scene, &observable, &parameters).map_err(|e| match e {
-            Unprepared::Observable(e) => bad("observable", format!("{:?} cannot be recorded by {}: {e}", raw.observable, raw.scene)),
+            Unprepared::Observable(e) => {
+                bad("observable", format!("{:?} cannot be recorded by {}: {e}", raw.observable, raw.scene))
+            }
             Unprepared::Parameter(i, message) => {
                 let path = &parameters[i].path;
-                err(&format!("[parameters] \"{path}\""), root.get("parameters").and_then(|n| n.get(path)).and_then(|n| n.line()), message)
+                err(
+                    &format!("[parameters] \"{path}\""),
+                    root.get("parameters").and_then(|n| n.get(path)).and_then(|n| n.line()),
+                    message,
+                )
             }
         })?;
         experiments.push(Experiment {
@@ -306,7 +350,11 @@ pub fn read(path: &Path) -> Result<FitFile, FitError> {
     }
     let points: usize = experiments.iter().map(|e| e.t.len()).sum();
     if points <= parameters.len() {
-        return Err(err("[[experiments]]", None, format!("{points} data points cannot determine {} parameters", parameters.len())));
+        return Err(err(
+            "[[experiments]]",
+            None,
+            format!("{points} data points cannot determine {} parameters", parameters.len()),
+        ));
     }
     let settings = Settings { starts, max_iterations, time_scale: settings.time_scale, seed, profile_points };
     Ok(FitFile { file: path.to_path_buf(), experiments, parameters, settings, source: text })
@@ -342,12 +390,18 @@ fn prepare(scene: &Scene, observable: &Observable, parameters: &[Parameter]) -> 
     for (k, p) in parameters.iter().enumerate().filter(|(_, p)| p.path != TIME_SCALE) {
         let section = p.path.split('.').next().unwrap_or_default();
         if ["mesh", "solver", "output", "models", "plot"].contains(&section) {
-            return Err(Unprepared::Parameter(k, format!("[{section}] is not a model parameter: fit keys of [material], [load] or [heterogeneity]")));
+            return Err(Unprepared::Parameter(
+                k,
+                format!("[{section}] is not a model parameter: fit keys of [material], [load] or [heterogeneity]"),
+            ));
         }
         match scene.source_value(&p.path) {
             None | Some(Value::Float(_) | Value::Integer(_)) => {}
             Some(other) => {
-                return Err(Unprepared::Parameter(k, format!("{}: a {} in the scene: a fitted key must be a number", scene.file, other.type_str())))
+                return Err(Unprepared::Parameter(
+                    k,
+                    format!("{}: a {} in the scene: a fitted key must be a number", scene.file, other.type_str()),
+                ))
             }
         }
         values.truncate(outputs);
@@ -355,6 +409,7 @@ fn prepare(scene: &Scene, observable: &Observable, parameters: &[Parameter]) -> 
         scene.replace(&values).map_err(|e| Unprepared::Parameter(k, format!("not a numeric key of the scene: {e}")))?;
     }
     values.truncate(outputs);
-    values.extend(parameters.iter().filter(|p| p.path != TIME_SCALE).map(|p| (p.path.as_str(), Value::Float(p.initial))));
+    values
+        .extend(parameters.iter().filter(|p| p.path != TIME_SCALE).map(|p| (p.path.as_str(), Value::Float(p.initial))));
     scene.replace(&values).map_err(|e| Unprepared::Parameter(0, format!("the starts together are refused: {e}")))
 }

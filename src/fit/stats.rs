@@ -10,9 +10,9 @@ use super::spec::{FitFile, Scale};
 /// A direction is not determined when its singular value is below this fraction of the largest
 /// (the problem is ill-conditioned there)...
 pub const RELATIVE_SINGULAR_VALUE: f64 = 1e-3;
-/// ...or below 1: its standard error exceeds one unit of the internal variables (a factor e for a
-/// log parameter, its whole start for a linear one).
-pub const ABSOLUTE_SINGULAR_VALUE: f64 = 1.0;
+/// ...or below 1.96: its 95% half-width exceeds one unit of the internal variables (a factor e
+/// either way for a log parameter, its whole start for a linear one).
+pub const ABSOLUTE_SINGULAR_VALUE: f64 = Z95;
 /// Two parameters this correlated are determined only in combination.
 pub const CORRELATION: f64 = 0.99;
 /// A parameter takes part in an undetermined direction when its component is at least this.
@@ -59,7 +59,11 @@ impl Statistics {
         let cov = |i: usize, j: usize| -> f64 { (0..n).map(|k| v.get(i, k) * v.get(j, k) / (s[k] * s[k])).sum() };
         let internal_std_error: Vec<f64> = (0..n).map(|i| cov(i, i).sqrt()).collect();
         let correlation = (0..n)
-            .map(|i| (0..n).map(|j| if i == j { 1.0 } else { cov(i, j) / (internal_std_error[i] * internal_std_error[j]) }).collect())
+            .map(|i| {
+                (0..n)
+                    .map(|j| if i == j { 1.0 } else { cov(i, j) / (internal_std_error[i] * internal_std_error[j]) })
+                    .collect()
+            })
             .collect::<Vec<Vec<f64>>>();
         let p = &file.parameters;
         let std_error = (0..n).map(|i| internal_std_error[i] * p[i].derivative(o.x[i])).collect();
@@ -101,6 +105,15 @@ impl Statistics {
                 }
             }
         }
-        Statistics { chi2: o.sum_of_squares, dof, std_error, ci95, correlation, singular_values: s, unidentifiable, internal_std_error }
+        Statistics {
+            chi2: o.sum_of_squares,
+            dof,
+            std_error,
+            ci95,
+            correlation,
+            singular_values: s,
+            unidentifiable,
+            internal_std_error,
+        }
     }
 }

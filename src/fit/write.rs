@@ -107,14 +107,13 @@ pub fn fit_json(file: &FitFile, fit: &Fit, files: &[String], hash: &str, extra: 
     v
 }
 
-/// Write fit.csv, profile.csv (with `profile`: the path and its rows) and, with `figures`, a figure
-/// per experiment, then fit.json listing them, into `dir` (a result set's staging folder).
+/// Write fit.csv, profile.csv (with `profile`: the path and its rows), then fit.json listing them,
+/// into `dir` (a result set's staging folder).
 pub fn write(
     dir: &Path,
     file: &FitFile,
     fit: &Fit,
     profile: Option<(&str, &[(f64, f64, bool)])>,
-    figures: Option<crate::plot::Format>,
     hash: &str,
     extra: Value,
 ) -> Result<Vec<PathBuf>, WriteError> {
@@ -126,7 +125,13 @@ pub fn write(
         .zip(&models)
         .flat_map(|(e, m)| {
             (0..e.t.len()).map(move |i| {
-                vec![e.name.clone(), format!("{:?}", e.t[i]), format!("{:?}", e.data[i]), format!("{:?}", m[i]), format!("{:?}", e.data[i] - m[i])]
+                vec![
+                    e.name.clone(),
+                    format!("{:?}", e.t[i]),
+                    format!("{:?}", e.data[i]),
+                    format!("{:?}", m[i]),
+                    format!("{:?}", e.data[i] - m[i]),
+                ]
             })
         })
         .collect();
@@ -137,25 +142,25 @@ pub fn write(
         write_rows(&dir.join("profile.csv"), &[path, "chi2", "converged"], &rows)?;
         files.push("profile.csv".into());
     }
-    if let Some(format) = figures {
-        draw(dir, file, fit, &models, format)?;
-    }
     files.insert(0, "fit.json".into());
     let json = fit_json(file, fit, &files, hash, extra);
     let path = dir.join("fit.json");
-    write_atomic(&path, |w| serde_json::to_writer_pretty(&mut *w, &json).map_err(std::io::Error::from)).map_err(io(&path))?;
+    write_atomic(&path, |w| serde_json::to_writer_pretty(&mut *w, &json).map_err(std::io::Error::from))
+        .map_err(io(&path))?;
     Ok(files.iter().map(|f| dir.join(f)).collect())
 }
 
-/// A figure per experiment into `dir/figures/`: the data, the fitted model along the run (201
-/// times over the data's span), the weighted residuals.
-fn draw(dir: &Path, file: &FitFile, fit: &Fit, models: &[Vec<f64>], format: crate::plot::Format) -> Result<(), WriteError> {
+/// A figure per experiment into `dir/figures/` (a committed fit's folder, as `tendon run` draws
+/// after its commit): the data, the fitted model along the run (201 times over the data's span),
+/// the weighted residuals. Returns the figures' paths.
+pub fn draw(dir: &Path, file: &FitFile, fit: &Fit, format: crate::plot::Format) -> Result<Vec<PathBuf>, WriteError> {
+    let models = model_values(file, fit);
     let figures = dir.join("figures");
     std::fs::create_dir_all(&figures).map_err(io(&figures))?;
     let evaluator = Evaluator::new(file);
     let unit = if file.has_time_scale() { "t [s]" } else { "t" };
     let mut names = Vec::new();
-    for (e, model) in file.experiments.iter().zip(models) {
+    for (e, model) in file.experiments.iter().zip(&models) {
         let last = e.t.iter().copied().fold(0.0, f64::max);
         let times: Vec<f64> = (0..=200).map(|i| last * i as f64 / 200.0).collect();
         // Without the curve (a failed run) the figure keeps the model at the data.
@@ -175,8 +180,10 @@ fn draw(dir: &Path, file: &FitFile, fit: &Fit, models: &[Vec<f64>], format: crat
             model: &curve,
             residuals: &residuals,
         };
-        crate::plot::fit_figure(&path, format, &curves).map_err(|e| WriteError::Io { path: path.clone(), error: std::io::Error::other(e.to_string()) })?;
+        crate::plot::fit_figure(&path, format, &curves)
+            .map_err(|e| WriteError::Io { path: path.clone(), error: std::io::Error::other(e.to_string()) })?;
         names.push(name);
     }
-    crate::output::record_drawn(&figures, &names).map_err(io(&figures))
+    crate::output::record_drawn(&figures, &names).map_err(io(&figures))?;
+    Ok(names.iter().map(|n| figures.join(n)).collect())
 }

@@ -33,7 +33,10 @@ pub fn fit_figure(path: &Path, format: Format, c: &FitCurves) -> Result<(), Plot
     bottom.markers = c.residuals.iter().map(|&q| (q, data_colour)).collect();
     let figure = LineFigure {
         panels: vec![top, bottom],
-        legend: vec![LegendEntry::line(data_colour, Dash::Dotted, "data"), LegendEntry::line(model_colour, Dash::Solid, "fit")],
+        legend: vec![
+            LegendEntry::line(data_colour, Dash::Dotted, "data"),
+            LegendEntry::line(model_colour, Dash::Solid, "fit"),
+        ],
         cols: 2,
     };
     write_scene(path, format, &Scene::Lines(figure))

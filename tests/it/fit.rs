@@ -69,7 +69,10 @@ fn shipped_data_are_the_generators() {
     for f in ["creep_scene.toml", "relaxation_scene.toml", "creep_relaxation.toml"] {
         std::fs::copy(shipped.join(f), dir.join(f)).unwrap();
     }
-    let sets = [("creep.csv", "extension", log_times(0.01, 3.0, 25), 0, 1), ("relaxation.csv", "s_total", log_times(0.01, 3.0, 25), 1, 2)];
+    let sets = [
+        ("creep.csv", "extension", log_times(0.01, 3.0, 25), 0, 1),
+        ("relaxation.csv", "s_total", log_times(0.01, 3.0, 25), 1, 2),
+    ];
     for (name, observable, times, _, _) in &sets {
         placeholder(&dir.join(name), observable, times);
     }
@@ -91,5 +94,170 @@ fn shipped_data_are_the_generators() {
             assert!((w[1] - g[1]).abs() < 1e-8, "{name}: {w:?} against {g:?}");
         }
     }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// A scratch folder holding the creep scene at 40 cells and data made by the generator at
+/// `times` from `truth` (for `fit_text`'s parameters), with the fit file `fit.toml` = `fit_text`.
+fn small_fit(name: &str, fit_text: &str, truth: &[f64], times: &[f64], seed: u64) -> PathBuf {
+    let dir = scratch("fit", name);
+    let scene = std::fs::read_to_string(root().join("scenarios/fit/creep_scene.toml")).unwrap();
+    std::fs::write(dir.join("creep_scene.toml"), scene.replace("cells = 200", "cells = 40")).unwrap();
+    placeholder(&dir.join("creep.csv"), "extension", times);
+    std::fs::write(dir.join("fit.toml"), fit_text).unwrap();
+    let made = dir.join("made.csv");
+    synthesize(&dir.join("fit.toml"), 0, truth, seed, &made);
+    std::fs::rename(made, dir.join("creep.csv")).unwrap();
+    dir
+}
+
+const CREEP: &str = r#"
+[[experiments]]
+name = "creep"
+scene = "creep_scene.toml"
+data = "creep.csv"
+observable = "extension"
+sigma = 2e-4
+"#;
+
+fn fit_json(dir: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(dir.join("out/fit.json")).unwrap()).unwrap()
+}
+
+fn run_fit(dir: &Path, extra: &[&str]) -> std::process::Output {
+    let mut command = tendon();
+    command.arg("fit").arg(dir.join("fit.toml")).arg("--out").arg(dir.join("out")).args(extra);
+    crate::common::output_within(&mut command, std::time::Duration::from_secs(300))
+}
+
+/// Three parameters from a creep test at ten times: each true value lies in its 95% interval, the
+/// model at the estimate reproduces fit.csv's data within the noise, fit.json has every key, and a
+/// profile of theta_0 has its least chi2 at the estimate (within a grid step).
+#[test]
+fn a_synthetic_fit_recovers_known_parameters_within_their_intervals() {
+    let parameters = r#"
+[parameters]
+"material.E_f" = { initial = 2.0, bounds = [1.0, 6.0], scale = "log" }
+"material.theta_0" = { initial = 0.32, bounds = [0.1, 0.5] }
+"heterogeneity.permeability" = { initial = 0.7, bounds = [0.2, 5.0], scale = "log" }
+"#;
+    let dir = small_fit("recover", &format!("{CREEP}{parameters}"), &TRUTH, &log_times(0.02, 3.0, 10), 11);
+    let out = run_fit(&dir, &["--profile", "material.theta_0", "--jobs", "2"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let json = fit_json(&dir);
+    for key in [
+        "status",
+        "parameters",
+        "correlation",
+        "singular_values",
+        "unidentifiable",
+        "chi2",
+        "dof",
+        "iterations",
+        "runs",
+    ] {
+        assert!(json.get(key).is_some(), "fit.json lacks {key}");
+    }
+    assert_eq!(json["status"], "converged");
+    assert_eq!(json["dof"], 7);
+    let paths = ["material.E_f", "material.theta_0", "heterogeneity.permeability"];
+    for (path, truth) in paths.iter().zip(TRUTH) {
+        let p = &json["parameters"][path];
+        let (lo, hi) = (p["ci95"][0].as_f64().unwrap(), p["ci95"][1].as_f64().unwrap());
+        assert!(lo < truth && truth < hi, "{path}: {truth} outside [{lo}, {hi}]");
+        assert!(p["std_error"].as_f64().unwrap() > 0.0 && p["estimate"].as_f64().is_some());
+    }
+    let correlation = json["correlation"].as_array().unwrap();
+    assert_eq!(correlation.len(), 3);
+    for (i, row) in correlation.iter().enumerate() {
+        assert!((row[i].as_f64().unwrap() - 1.0).abs() < 1e-12);
+    }
+    // chi2 from fit.csv's residuals, independently of the fit's own sum.
+    let csv = std::fs::read_to_string(dir.join("out/fit.csv")).unwrap();
+    let mut lines = csv.lines();
+    assert_eq!(lines.next(), Some("experiment,t,data,model,residual"));
+    let chi2: f64 = lines.map(|l| l.rsplit(',').next().unwrap().parse::<f64>().unwrap() / 2e-4).map(|r| r * r).sum();
+    assert!((chi2 - json["chi2"].as_f64().unwrap()).abs() < 1e-9 * chi2, "{chi2}");
+    let profile = std::fs::read_to_string(dir.join("out/profile.csv")).unwrap();
+    let rows: Vec<(f64, f64)> = profile
+        .lines()
+        .skip(1)
+        .map(|l| {
+            let v: Vec<&str> = l.split(',').collect();
+            (v[0].parse().unwrap(), v[1].parse().unwrap())
+        })
+        .collect();
+    let least = rows.iter().min_by(|a, b| a.1.total_cmp(&b.1)).unwrap();
+    let estimate = json["parameters"]["material.theta_0"]["estimate"].as_f64().unwrap();
+    let step = (rows[1].0 - rows[0].0).abs();
+    assert!((least.0 - estimate).abs() <= step, "profile least at {} against {estimate}", least.0);
+    assert!(least.1 >= json["chi2"].as_f64().unwrap() * (1.0 - 1e-6));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// E_m with E_f under FIB's creep: the data cannot determine E_m, and fit.json and the warning say so.
+#[test]
+fn the_matrix_modulus_is_named_unidentifiable() {
+    let parameters = r#"
+[parameters]
+"material.E_f" = { initial = 2.5, bounds = [1.0, 6.0], scale = "log" }
+"material.E_m" = { initial = 0.05, bounds = [0.001, 0.5], scale = "log" }
+"#;
+    let dir = small_fit("unidentifiable", &format!("{CREEP}{parameters}"), &[2.8, 0.028], &log_times(0.02, 3.0, 10), 5);
+    let out = run_fit(&dir, &[]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    let json = fit_json(&dir);
+    let named: Vec<&str> = json["unidentifiable"].as_array().unwrap().iter().filter_map(|v| v.as_str()).collect();
+    assert!(named.iter().any(|n| n.contains("material.E_m")), "{named:?}");
+    let warning: Vec<&str> = stderr.lines().filter(|l| l.starts_with("warning:")).collect();
+    assert!(warning.len() == 1 && warning[0].contains("material.E_m"), "{stderr}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// Each bad fit file is refused with exit status 2 and one line naming the file and the key, before
+/// any run (no output folder is made).
+#[test]
+fn bad_fit_files_are_refused_before_any_run() {
+    let good = r#"
+[parameters]
+"material.E_f" = { initial = 2.0, bounds = [1.0, 6.0], scale = "log" }
+"#;
+    let dir = small_fit("bad", &format!("{CREEP}{good}"), &[2.8], &[0.1, 0.5, 1.0], 3);
+    std::fs::write(dir.join("no_t.csv"), "time,extension\n0.1,0.01\n").unwrap();
+    std::fs::write(dir.join("no_column.csv"), "t,strain\n0.1,0.01\n").unwrap();
+    std::fs::write(dir.join("late.csv"), "t,extension\n0.1,0.01\n7.5,0.05\n").unwrap();
+    let parameter = |line: &str| format!("{CREEP}\n[parameters]\n{line}\n");
+    let cases: Vec<(String, &str, &str)> = vec![
+        (parameter(r#""material.bogus" = { initial = 1.0, bounds = [0.5, 2.0] }"#), "material.bogus", "bogus"),
+        (parameter(r#""load.kind" = { initial = 1.0, bounds = [0.5, 2.0] }"#), "load.kind", "number"),
+        (parameter(r#""mesh.cells" = { initial = 40.0, bounds = [20.0, 80.0] }"#), "mesh.cells", "model parameter"),
+        (parameter(r#""material.E_f" = { initial = 2.0, bounds = [6.0, 1.0] }"#), "material.E_f", "lower < upper"),
+        (parameter(r#""material.E_f" = { initial = 7.0, bounds = [1.0, 6.0] }"#), "material.E_f", "within the bounds"),
+        (parameter(r#""material.c_f" = { initial = 0.5, bounds = [0.0, 0.9], scale = "log" }"#), "material.c_f", "log"),
+        (format!("{}{good}", CREEP.replace("creep.csv", "no_t.csv")), "data", "\"t\""),
+        (format!("{}{good}", CREEP.replace("creep.csv", "no_column.csv")), "data", "\"extension\""),
+        (format!("{}{good}", CREEP.replace("creep.csv", "late.csv")), "data", "[0, 3]"),
+        (format!("{}{good}", CREEP.replace("\"extension\"", "\"strain\"")), "observable", "\"strain\""),
+        (format!("{}{good}", CREEP.replace("2e-4", "-1.0")), "sigma", "positive"),
+        (format!("{}{good}", CREEP.replace("2e-4", "0.0")), "sigma", "positive"),
+        (format!("{CREEP}{good}\n[fit]\nstarts = 0\n"), "starts", ">= 1"),
+    ];
+    for (text, key, what) in cases {
+        std::fs::write(dir.join("fit.toml"), &text).unwrap();
+        let out = run_fit(&dir, &[]);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{key}: {stderr}");
+        assert_eq!(stderr.lines().count(), 1, "{stderr}");
+        assert!(
+            stderr.contains(key) && stderr.contains(what) && (stderr.contains(".toml") || stderr.contains(".csv")),
+            "{key}, {what}: {stderr}"
+        );
+        assert!(!dir.join("out").exists(), "{key}: the output folder was made");
+    }
+    std::fs::write(dir.join("fit.toml"), format!("{CREEP}{good}")).unwrap();
+    let out = run_fit(&dir, &["--profile", "material.nu"]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("--profile") && stderr.contains("material.E_f"), "{stderr}");
     std::fs::remove_dir_all(&dir).unwrap();
 }

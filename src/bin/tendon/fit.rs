@@ -63,21 +63,33 @@ pub fn fit(args: FitArgs) -> Result<(), Failure> {
     let profile_rows = profile.filter(|_| fit.outcome.jacobian.rows > 0).map(|k| {
         let started = Instant::now();
         let (rows, runs) = pool.install(|| tendon::fit::profile(&file, &fit, k));
-        say!("profile of {}: {} points, {runs} runs, {:.2} s", file.parameters[k].path, rows.len(), started.elapsed().as_secs_f64());
+        say!(
+            "profile of {}: {} points, {runs} runs, {:.2} s",
+            file.parameters[k].path,
+            rows.len(),
+            started.elapsed().as_secs_f64()
+        );
         rows
     });
     let profile_arg = profile.zip(profile_rows.as_deref()).map(|(k, rows)| (file.parameters[k].path.as_str(), rows));
     let extra = serde_json::json!({"wall_seconds": fit_seconds, "threads": jobs});
-    let format = args.plot.then_some(args.format);
-    let (written, place) = pool
-        .install(|| tendon::fit::write::write(set.staging(), &file, &fit, profile_arg, format, &hash, extra))
+    let (written, place) = tendon::fit::write::write(set.staging(), &file, &fit, profile_arg, &hash, extra)
         .and_then(|written| set.commit(fit.converged()).map(|place| (written, place)))
         .map_err(|e| Failure::output(format!("{}; {} keeps what it held before", set.in_target(e), dir.display())))?;
     say!("wrote {} files to {}", written.len(), place.display());
+    if args.plot {
+        let drawn = pool.install(|| tendon::fit::write::draw(&place, &file, &fit, args.format)).map_err(Failure::of)?;
+        say!("drew {} figures in {}", drawn.len(), place.join("figures").display());
+    }
+    drop(set);
     if !fit.converged() {
         return Err(Failure {
             code: EXIT_SOLVER,
-            message: format!("the fit did not converge ({}); what it found is in {}", fit.outcome.stop.describe(), place.display()),
+            message: format!(
+                "the fit did not converge ({}); what it found is in {}",
+                fit.outcome.stop.describe(),
+                place.display()
+            ),
         });
     }
     Ok(())
