@@ -175,6 +175,7 @@ mod tests {
     /// The singular values of a matrix built as U diag(s) V^T with known orthogonal factors, and
     /// A V = U S column by column.
     #[test]
+    #[allow(clippy::needless_range_loop)] // the factors' indices, as the formula writes them
     fn svd_recovers_known_singular_values() {
         let (c, s) = (0.6_f64, 0.8_f64);
         // V: a rotation in the (0, 1) plane; U's columns: orthonormal vectors of R^4.

@@ -80,8 +80,8 @@ impl Statistics {
             .collect();
         let largest = s.first().copied().unwrap_or(0.0);
         let mut unidentifiable = Vec::new();
-        for k in 0..n {
-            if s[k] >= RELATIVE_SINGULAR_VALUE * largest && s[k] >= ABSOLUTE_SINGULAR_VALUE {
+        for (k, &value) in s.iter().enumerate() {
+            if value >= RELATIVE_SINGULAR_VALUE * largest && value >= ABSOLUTE_SINGULAR_VALUE {
                 continue;
             }
             let mut parts: Vec<(f64, &str)> =

@@ -107,13 +107,16 @@ pub fn fit_json(file: &FitFile, fit: &Fit, files: &[String], hash: &str, extra: 
     v
 }
 
+/// A profile likelihood: the parameter's path and its rows (value, chi2, converged).
+pub type Profile<'a> = (&'a str, &'a [(f64, f64, bool)]);
+
 /// Write fit.csv, profile.csv (with `profile`: the path and its rows), then fit.json listing them,
 /// into `dir` (a result set's staging folder).
 pub fn write(
     dir: &Path,
     file: &FitFile,
     fit: &Fit,
-    profile: Option<(&str, &[(f64, f64, bool)])>,
+    profile: Option<Profile>,
     hash: &str,
     extra: Value,
 ) -> Result<Vec<PathBuf>, WriteError> {

@@ -111,7 +111,7 @@ fn brown_badly_scaled() {
 fn beale() {
     let p = Mgh {
         r: |x| (1..=3).map(|i| [1.5, 2.25, 2.625][i - 1] - x[0] * (1.0 - x[1].powi(i as i32))).collect(),
-        j: |x| (1..=3).map(|i| vec![-(1.0 - x[1].powi(i as i32)), x[0] * i as f64 * x[1].powi(i as i32 - 1)]).collect(),
+        j: |x| (1..=3).map(|i: i32| vec![-(1.0 - x[1].powi(i)), x[0] * i as f64 * x[1].powi(i - 1)]).collect(),
     };
     let o = solve(&p, &[1.0, 1.0]);
     reaches("Beale", &o, 0.0, 1e-20);
