@@ -8,8 +8,8 @@ use super::lm::Outcome;
 use super::spec::{FitFile, Scale};
 
 /// A direction is not determined when its singular value is below this fraction of the largest
-/// (the problem is ill-conditioned there)...
-pub const RELATIVE_SINGULAR_VALUE: f64 = 1e-3;
+/// (the model depends on it less than a hundredth as much as on the best-determined direction)...
+pub const RELATIVE_SINGULAR_VALUE: f64 = 1e-2;
 /// ...or below 1.96: its 95% half-width exceeds one unit of the internal variables (a factor e
 /// either way for a log parameter, its whole start for a linear one).
 pub const ABSOLUTE_SINGULAR_VALUE: f64 = Z95;
