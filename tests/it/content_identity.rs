@@ -31,7 +31,10 @@ fn scenario_files(dir: &Path, files: &mut Vec<PathBuf>) {
         if path.is_dir() && path.file_name().is_some_and(|n| n != "sweeps") {
             scenario_files(&path, files);
         } else if path.extension().is_some_and(|e| e == "toml") {
-            files.push(path);
+            // Fit files are not scenarios either; the scenes they name are.
+            if !std::fs::read_to_string(&path).unwrap().contains("[[experiments]]") {
+                files.push(path);
+            }
         }
     }
 }

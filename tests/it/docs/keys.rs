@@ -239,9 +239,35 @@ fn every_scenario_key_is_in_the_scenario_reference() {
     toml_files(&Path::new(ROOT).join("scenarios"), &mut files);
     assert!(files.len() >= 60, "the shipped scenarios: {}", files.len());
     let mut missing = BTreeSet::new();
+    let fits = Doc::new("docs/fit.md");
     let (mut scenario_keys, mut sweep_keys) = (BTreeSet::new(), BTreeSet::new());
     for file in &files {
         let value: toml::Value = toml::from_str(&read(file)).unwrap_or_else(|e| panic!("{}: {e}", file.display()));
+        if let Some(table) = value.as_table().filter(|t| t.contains_key("experiments")) {
+            // A fit file: its own keys in docs/fit.md, the scenario paths it fits in docs/scenarios.md.
+            for (section, entries) in table {
+                for (key, entry) in entries
+                    .as_table()
+                    .into_iter()
+                    .flatten()
+                    .chain(entries.as_array().into_iter().flatten().filter_map(|e| e.as_table()).flatten())
+                {
+                    let word = if section == "parameters" {
+                        missing.extend(undocumented(&doc, key));
+                        entry
+                            .as_table()
+                            .into_iter()
+                            .flatten()
+                            .map(|(leaf, _)| format!("parameters.\"<path>\".{leaf}"))
+                            .collect()
+                    } else {
+                        vec![format!("{section}.{key}")]
+                    };
+                    missing.extend(word.into_iter().filter(|w| !fits.has(w)).map(|w| format!("{}: `{w}`", fits.name)));
+                }
+            }
+            continue;
+        }
         let is_sweep = value.get("base").is_some();
         leaves(&value, "", if is_sweep { &mut sweep_keys } else { &mut scenario_keys });
     }
