@@ -145,29 +145,6 @@ pub struct Solver {
     pub atol_key: Option<&'static str>,
 }
 
-/// A derived quantity that can be written (named as in docs/model.md, *Derived quantities*).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum Quantity {
-    Phi,
-    Stress,
-    U,
-    P,
-    Q,
-    SF,
-    SM,
-    EF,
-    EM,
-    RC,
-    D,
-    Stiffness,
-    PermeabilityFactor,
-    CF,
-    Theta0,
-    TautArea,
-    Broken,
-    Intact,
-}
-
 /// What a quantity needs of the law.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Requires {
@@ -220,69 +197,74 @@ impl Point<'_> {
     }
 }
 
-const fn spec(
-    quantity: Quantity,
-    name: &'static str,
-    title: &'static str,
-    symbol: &'static str,
-    requires: Requires,
-    evaluation: Evaluation,
-) -> QuantitySpec {
-    QuantitySpec { quantity, name, title, symbol, requires, evaluation }
-}
-
-use Evaluation::Local;
+use Evaluation::{Displacement, Flux, Local};
 use Requires::{Any, Fibrils};
 
-/// Every output quantity, in the paper's panel order (figures draw panels in this order); columns,
-/// `[output]` validation, figure panels and the sampler read this list.
+/// The output quantities, one row each: the [`Quantity`] enum and its [`QUANTITIES`] row are made
+/// from the same line, so a quantity cannot exist without its row (and the row of `q` is
+/// `QUANTITIES[q as usize]`).
+macro_rules! quantities {
+    ($($quantity:ident, $name:literal, $title:literal, $symbol:literal, $requires:expr, $evaluation:expr;)*) => {
+        /// A derived quantity that can be written (named as in docs/model.md, *Derived quantities*).
+        #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+        pub enum Quantity {
+            $(#[doc = $title] $quantity,)*
+        }
+
+        /// Every output quantity, in the paper's panel order (figures draw panels in this order);
+        /// columns, `[output]` validation, figure panels and the sampler read this list.
+        pub const QUANTITIES: [QuantitySpec; [$(Quantity::$quantity),*].len()] = [$(QuantitySpec {
+            quantity: Quantity::$quantity,
+            name: $name,
+            title: $title,
+            symbol: $symbol,
+            requires: $requires,
+            evaluation: $evaluation,
+        }),*];
+
+        impl Quantity {
+            /// Every quantity, in [`QUANTITIES`] order.
+            pub const ALL: [Quantity; QUANTITIES.len()] = [$(Quantity::$quantity),*];
+        }
+    };
+}
+
 #[rustfmt::skip]
-pub const QUANTITIES: [QuantitySpec; 18] = [
-    spec(Quantity::Stress, "stress", "effective stress", "s′/E_f", Any, Local(|p| p.law.stress(p.phi))),
-    spec(Quantity::Phi, "phi", "porosity (strain)", "φ", Any, Local(|p| p.phi)),
-    spec(Quantity::U, "U", "displacement", "U", Any, Evaluation::Displacement),
-    spec(Quantity::P, "P", "pressure", "P/E_f", Any, Local(|p| p.law.stress(p.phi) - p.s_star)),
-    spec(Quantity::Q, "Q", "fluid flux", "Q", Any, Evaluation::Flux),
-    spec(Quantity::SF, "s_f", "fibril stress", "s_f/E_f", Fibrils, Local(|p| p.fibril(|c| c.s_f))),
-    spec(Quantity::SM, "s_m", "matrix (NCM) stress", "s_m/E_f", Fibrils, Local(|p| p.fibril(|c| c.s_m))),
-    spec(Quantity::EF, "e_f", "fibril strain", "e_f", Fibrils, Local(|p| p.fibril(|c| c.e_f))),
-    spec(Quantity::EM, "e_m", "matrix (NCM) strain", "e_m", Fibrils, Local(|p| p.fibril(|c| c.e_m))),
-    spec(Quantity::RC, "R_c", "taut fibril fraction", "R_c", Fibrils, Local(|p| p.fibril(|c| c.r_c))),
-    spec(Quantity::D, "D", "diffusivity", "D", Any,
-        Local(|p| p.parameters.permeability_factor * diffusivity(p.law, p.permeability, p.phi))),
-    spec(Quantity::Stiffness, "stiffness", "stiffness multiplier", "a", Any, Local(|p| p.parameters.stiffness)),
-    spec(Quantity::PermeabilityFactor, "permeability_factor", "permeability multiplier", "κ", Any,
-        Local(|p| p.parameters.permeability_factor)),
-    spec(Quantity::CF, "c_f", "fibril fraction", "c_f", Fibrils, Local(|p| p.parameters.c_f)),
-    spec(Quantity::Theta0, "theta_0", "crimp angle", "θ₀", Fibrils, Local(|p| p.parameters.theta_0)),
-    spec(Quantity::TautArea, "taut_area_fraction", "taut fibril area fraction", "F", Fibrils,
-        Local(|p| p.fibril(|c| c.taut_area))),
-    spec(Quantity::Broken, "broken_fraction", "broken fibril fraction", "β", Fibrils,
-        Local(|p| p.fibril(|c| c.broken))),
-    spec(Quantity::Intact, "intact_fraction", "intact fibril fraction", "1 − β", Fibrils,
-        Local(|p| p.fibril(|c| 1.0 - c.broken))),
-];
+quantities! {
+    Stress, "stress", "effective stress", "s′/E_f", Any, Local(|p| p.law.stress(p.phi));
+    Phi, "phi", "porosity (strain)", "φ", Any, Local(|p| p.phi);
+    U, "U", "displacement", "U", Any, Displacement;
+    P, "P", "pressure", "P/E_f", Any, Local(|p| p.law.stress(p.phi) - p.s_star);
+    Q, "Q", "fluid flux", "Q", Any, Flux;
+    SF, "s_f", "fibril stress", "s_f/E_f", Fibrils, Local(|p| p.fibril(|c| c.s_f));
+    SM, "s_m", "matrix (NCM) stress", "s_m/E_f", Fibrils, Local(|p| p.fibril(|c| c.s_m));
+    EF, "e_f", "fibril strain", "e_f", Fibrils, Local(|p| p.fibril(|c| c.e_f));
+    EM, "e_m", "matrix (NCM) strain", "e_m", Fibrils, Local(|p| p.fibril(|c| c.e_m));
+    RC, "R_c", "taut fibril fraction", "R_c", Fibrils, Local(|p| p.fibril(|c| c.r_c));
+    D, "D", "diffusivity", "D", Any,
+        Local(|p| p.parameters.permeability_factor * diffusivity(p.law, p.permeability, p.phi));
+    Stiffness, "stiffness", "stiffness multiplier", "a", Any, Local(|p| p.parameters.stiffness);
+    PermeabilityFactor, "permeability_factor", "permeability multiplier", "κ", Any,
+        Local(|p| p.parameters.permeability_factor);
+    CF, "c_f", "fibril fraction", "c_f", Fibrils, Local(|p| p.parameters.c_f);
+    Theta0, "theta_0", "crimp angle", "θ₀", Fibrils, Local(|p| p.parameters.theta_0);
+    TautArea, "taut_area_fraction", "taut fibril area fraction", "F", Fibrils, Local(|p| p.fibril(|c| c.taut_area));
+    Broken, "broken_fraction", "broken fibril fraction", "β", Fibrils, Local(|p| p.fibril(|c| c.broken));
+    Intact, "intact_fraction", "intact fibril fraction", "1 − β", Fibrils, Local(|p| p.fibril(|c| 1.0 - c.broken));
+}
 
 impl Quantity {
-    /// Every quantity, in [`QUANTITIES`] order.
-    pub const ALL: [Quantity; QUANTITIES.len()] = {
-        let mut all = [Quantity::Phi; QUANTITIES.len()];
-        let mut i = 0;
-        while i < all.len() {
-            all[i] = QUANTITIES[i].quantity;
-            i += 1;
-        }
-        all
-    };
-
+    /// The quantity's row of [`QUANTITIES`].
     pub fn spec(self) -> &'static QuantitySpec {
-        QUANTITIES.iter().find(|q| q.quantity == self).expect("every quantity has a row")
+        &QUANTITIES[self as usize]
     }
 
+    /// The CSV column and the name in `[output] fields`.
     pub fn name(self) -> &'static str {
         self.spec().name
     }
 
+    /// The quantity of a column name, if any.
     pub fn parse(name: &str) -> Option<Self> {
         QUANTITIES.iter().find(|q| q.name == name).map(|q| q.quantity)
     }
