@@ -72,16 +72,16 @@ impl Profile {
 pub struct Heterogeneity {
     /// Multiplies every modulus of the law.
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub stiffness: Option<Profile>,
+    pub(crate) stiffness: Option<Profile>,
     /// Multiplies the permeability k (so the mobility k/J).
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub permeability: Option<Profile>,
+    pub(crate) permeability: Option<Profile>,
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub c_f: Option<Profile>,
+    pub(crate) c_f: Option<Profile>,
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub theta_0: Option<Profile>,
+    pub(crate) theta_0: Option<Profile>,
     /// The FIB model's broken fibril fraction (`[material.breaking] broken.fraction` as a profile).
-    pub broken: Option<Profile>,
+    pub(crate) broken: Option<Profile>,
 }
 
 impl Heterogeneity {

@@ -9,14 +9,14 @@ use super::{Scene, SceneError};
 /// factors, the discretisation's scratch); twice the larger, for the peaks between.
 pub const BYTES_PER_CELL: u64 = 1024;
 
-/// The memory a run of `scene` needs: the solver's per cell, and the output tables of every model,
+/// The memory a run of `scene` on `cells` cells needs: the solver's per cell, and the output tables of every model,
 /// which are known in advance when the output times are (with every internal step they grow with
 /// the steps, which cannot be known).
-pub fn bytes_needed(scene: &Scene) -> u64 {
+pub fn bytes_needed(scene: &Scene, cells: usize) -> u64 {
     // Saturating: a product too large for u64 is too large for any machine, and must not wrap to a
     // small one that passes.
     let product = |factors: &[u64]| factors.iter().fold(1u64, |p, &f| p.saturating_mul(f));
-    let cells = scene.cells as u64;
+    let cells = cells as u64;
     let out = &scene.output;
     let rows = out.times.as_ref().map_or(1, |t| t.len() as u64);
     let columns = |n: usize| 2u64.saturating_add(n as u64);
@@ -61,9 +61,10 @@ fn thread_reserve() -> u64 {
     threads.saturating_mul(ARENA + STACK)
 }
 
-/// Refuse a scene whose run would not fit in memory, naming `[mesh] cells`.
-pub fn check(scene: &Scene, file: &str, from_flag: bool) -> Result<(), SceneError> {
-    let (needed, Some(available)) = (bytes_needed(scene), bytes_available()) else { return Ok(()) };
+/// Refuse a run of `scene` on `cells` cells (its own, or a study's largest mesh) that would not fit
+/// in memory, naming `[mesh] cells`, or `--cells` when `from_flag`.
+pub fn check(scene: &Scene, cells: usize, file: &str, from_flag: bool) -> Result<(), SceneError> {
+    let (needed, Some(available)) = (bytes_needed(scene, cells), bytes_available()) else { return Ok(()) };
     if needed <= available {
         return Ok(());
     }
@@ -73,7 +74,7 @@ pub fn check(scene: &Scene, file: &str, from_flag: bool) -> Result<(), SceneErro
         key: if from_flag { "[mesh] cells (from --cells)" } else { "[mesh] cells" }.to_string(),
         message: format!(
             "{} cells need about {:.2} GB ({BYTES_PER_CELL} bytes a cell and the output tables), and this process can take {:.2} GB: use fewer cells",
-            scene.cells,
+            cells,
             gb(needed),
             gb(available)
         ),

@@ -1,6 +1,7 @@
 //! Scenario files: the TOML schema, its validation (every key checked before any work, errors naming
 //! the file, the key and what is allowed), and the resolved, non-dimensional [`Scene`].
 
+mod accessors;
 mod checks;
 mod fibrils;
 mod heterogeneity;
@@ -52,30 +53,30 @@ impl crate::exit::Classified for SceneError {
 pub struct Material {
     /// E_f in GPa: the stress scale.
     #[serde(rename = "E_f_GPa")]
-    pub e_f_gpa: f64,
+    pub(crate) e_f_gpa: f64,
     /// E_m / E_f.
     #[serde(rename = "E_m")]
-    pub e_m: f64,
+    pub(crate) e_m: f64,
     /// E_T / E_f.
     #[serde(rename = "E_T")]
-    pub e_t: f64,
+    pub(crate) e_t: f64,
     /// The numbers the laws of the registry take beyond these (e.g. the `neo` law's modulus M, over
     /// E_f), recorded beside them.
     #[serde(flatten)]
-    pub law_parameters: LawParameters,
-    pub c_f: f64,
-    pub theta_0: f64,
-    pub nu: f64,
+    pub(crate) law_parameters: LawParameters,
+    pub(crate) c_f: f64,
+    pub(crate) theta_0: f64,
+    pub(crate) nu: f64,
     #[serde(rename = "Phi_0")]
-    pub phi_0: f64,
+    pub(crate) phi_0: f64,
     #[serde(skip)]
-    pub permeability: Permeability,
+    pub(crate) permeability: Permeability,
     #[serde(rename = "permeability")]
-    pub permeability_law: PermeabilityLaw,
+    pub(crate) permeability_law: PermeabilityLaw,
     /// The FIB model's recruitment law, crimped stiffness and damage (default: the paper's). Recorded
     /// only when not the default, so that the paper's scenes keep the identity (scene_hash) they had.
     #[serde(skip_serializing_if = "crate::physics::recruitment::Fibrils::is_paper")]
-    pub fibrils: crate::physics::recruitment::Fibrils,
+    pub(crate) fibrils: crate::physics::recruitment::Fibrils,
 }
 
 /// `[material] permeability`: which law the permeability follows.
@@ -135,14 +136,14 @@ pub use crate::sundials::Kernels;
 /// `[solver]`; its default is a scenario's without one.
 #[derive(Debug, Clone, Default, PartialEq, serde::Serialize)]
 pub struct Solver {
-    pub method: Method,
-    pub jacobian: JacobianKind,
-    pub kernels: Kernels,
+    pub(crate) method: Method,
+    pub(crate) jacobian: JacobianKind,
+    pub(crate) kernels: Kernels,
     #[serde(flatten)]
-    pub tolerances: crate::sundials::Tolerances,
+    pub(crate) tolerances: crate::sundials::Tolerances,
     /// The key atol was given by (`None`: the default, fitted to the scene's porosity scale).
     #[serde(skip)]
-    pub atol_key: Option<&'static str>,
+    pub(crate) atol_key: Option<&'static str>,
 }
 
 /// What a quantity needs of the law.
@@ -279,57 +280,57 @@ impl Quantity {
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Output {
     /// Output times; `None` means every internal step.
-    pub times: Option<Vec<f64>>,
-    pub fields: Vec<Quantity>,
-    pub probes: Vec<f64>,
-    pub probe_fields: Vec<Quantity>,
-    pub averages: bool,
+    pub(crate) times: Option<Vec<f64>>,
+    pub(crate) fields: Vec<Quantity>,
+    pub(crate) probes: Vec<f64>,
+    pub(crate) probe_fields: Vec<Quantity>,
+    pub(crate) averages: bool,
     /// One row per internal step: its size, order and where its local error estimate peaks.
-    pub steps: bool,
+    pub(crate) steps: bool,
     /// The muscle end at the output times: total stress, extension, inflow.
-    pub boundary: bool,
+    pub(crate) boundary: bool,
     /// Track the porosity's extremes and the volume balance at every internal step (the stress
     /// suite's checks; not a scenario key).
-    pub watch_steps: bool,
+    pub(crate) watch_steps: bool,
 }
 
 /// One parameter set of `tendon laws`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct LawSet {
-    pub label: String,
-    pub model: Model,
-    pub material: Material,
+    pub(crate) label: String,
+    pub(crate) model: Model,
+    pub(crate) material: Material,
 }
 
 /// The stress-law tabulation asked for by a `[laws]` section.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Laws {
-    pub phi_min: f64,
-    pub phi_max: f64,
-    pub points: usize,
-    pub sets: Vec<LawSet>,
+    pub(crate) phi_min: f64,
+    pub(crate) phi_max: f64,
+    pub(crate) points: usize,
+    pub(crate) sets: Vec<LawSet>,
 }
 
 /// A validated scenario, non-dimensional.
 #[derive(Debug, Clone)]
 pub struct Scene {
     /// The file stem, used for the default output folder.
-    pub name: String,
+    pub(crate) name: String,
     /// The scenario's text, recorded so results can be traced to it.
-    pub source: String,
+    pub(crate) source: String,
     /// The file it was read from, as errors name it (relative data files are found beside it).
-    pub file: String,
+    pub(crate) file: String,
     /// The command-line values that replaced the file's (kept by [`Scene::replace`]).
-    pub overrides: Overrides,
-    pub models: Vec<Model>,
-    pub material: Material,
+    pub(crate) overrides: Overrides,
+    pub(crate) models: Vec<Model>,
+    pub(crate) material: Material,
     /// Profiles along Z (`[heterogeneity]`); uniform when the section is absent.
-    pub heterogeneity: Heterogeneity,
-    pub load: Option<LoadHistory>,
-    pub cells: usize,
-    pub solver: Solver,
-    pub output: Output,
-    pub laws: Option<Laws>,
+    pub(crate) heterogeneity: Heterogeneity,
+    pub(crate) load: Option<LoadHistory>,
+    pub(crate) cells: usize,
+    pub(crate) solver: Solver,
+    pub(crate) output: Output,
+    pub(crate) laws: Option<Laws>,
 }
 
 impl Scene {
@@ -354,7 +355,7 @@ impl Scene {
     pub fn from_toml(text: &str, file: &str, name: &str, overrides: &Overrides) -> Result<Self, SceneError> {
         let mut scene = raw::parse(text, file, name, overrides)?;
         scales::fit_atol(&mut scene, file)?;
-        memory::check(&scene, file, overrides.cells.is_some())?;
+        memory::check(&scene, scene.cells, file, overrides.cells.is_some())?;
         Ok(scene)
     }
 

@@ -2,7 +2,7 @@
 //! one way a caller changes a scene (a sweep's scenes, a fit's parameters, a sensitivity's
 //! perturbations), so that every changed scene has passed the parser's checks.
 
-use super::{Scene, SceneError};
+use super::{Overrides, Scene, SceneError};
 use toml::{Table, Value};
 
 /// Set `value` at the dotted `path` in `table`, making the tables on the way; returns the value set.
@@ -42,21 +42,38 @@ pub fn get_path<'a>(table: &'a Table, path: &str) -> Option<&'a Value> {
 impl Scene {
     /// This scene with the keys at the dotted `paths` (`"material.E_f"`, `"mesh.cells"`) set to the
     /// values given, read and validated again from the changed text with the same command-line
-    /// overrides: the same checks and messages as the file itself (the key named by its path).
+    /// overrides, but for those of the keys set here (a value set here is the value run): the same
+    /// checks and messages as the file itself (the key named by its path).
     pub fn replace(&self, values: &[(&str, Value)]) -> Result<Scene, SceneError> {
         let err = |key: &str, message: String| SceneError { file: self.file.clone(), key: key.to_string(), message };
         let mut table: Table = toml::from_str(&self.source).map_err(|e| err("", e.message().replace('\n', " ")))?;
+        let mut overrides = self.overrides.clone();
         for (path, value) in values {
             set_path(&mut table, path, value).map_err(|m| err(path, m))?;
+            overrides.release(path);
         }
         let text = toml::to_string(&table).map_err(|e| err("", e.to_string()))?;
-        Scene::from_toml(&text, &self.file, &self.name, &self.overrides)
+        Scene::from_toml(&text, &self.file, &self.name, &overrides)
     }
 
     /// The value the scenario's text gives at a dotted key path (`None` where the default applies).
     pub fn source_value(&self, path: &str) -> Option<Value> {
         let table: Table = toml::from_str(&self.source).ok()?;
         get_path(&table, path).cloned()
+    }
+}
+
+impl Overrides {
+    /// Drop the command-line value of the key at the dotted `path`, which a caller sets instead.
+    fn release(&mut self, path: &str) {
+        match path {
+            "mesh.cells" => self.cells = None,
+            "solver.rtol" => self.rtol = None,
+            "solver.atol" => self.atol = None,
+            "solver.method" => self.method = None,
+            "solver.jacobian" => self.jacobian = None,
+            _ => {}
+        }
     }
 }
 
@@ -95,6 +112,8 @@ mod tests {
         assert_eq!(replaced.material, direct.material);
         assert_eq!(replaced.material.e_f_gpa, 3.0);
         assert_eq!(replaced.cells, 20);
+        // A key the command line also set takes the value set here.
+        assert_eq!(scene.replace(&[("mesh.cells", Value::Integer(12))]).unwrap().cells, 12);
         assert_eq!(replaced.source_value("material.E_f"), Some(Value::Float(3.0)));
         let e = scene.replace(&[("material.nu", Value::Float(0.7))]).unwrap_err();
         assert_eq!(e.file, "base.toml");

@@ -86,7 +86,7 @@ fn broken_by_point(breaking: &str, method: &str, broken_at: impl Fn(f64) -> f64)
     // tolerance anew, so the global error can grow by about a tolerance a restart (CVODE's does: 2.7e-6
     // at rtol 1e-6 over 153 switches, 2.6e-9 at rtol 1e-9).
     let switches: u64 = run.phases.iter().map(|p| p.switches.unwrap()).sum();
-    let (b, tolerances) = (run.volume_balance, &scene(&cyclic(breaking, method)).solver.tolerances);
+    let (b, tolerances) = (run.volume_balance, scene(&cyclic(breaking, method)).solver().tolerances().clone());
     let allowed = (1 + switches) as f64 * (tolerances.rtol * b.throughput + tolerances.atol);
     assert!(b.throughput > 0.01 && b.error.abs() < allowed, "{method}: {b:?}, allowed {allowed:e}");
     (points, switches)
@@ -399,7 +399,7 @@ fn the_steady_state_is_on_the_increasing_branch_of_the_envelope() {
         let phi_fold = law.softens_at().expect("the envelope softens");
         assert!((phi_fold - (j_star - 1.0)).abs() < 1e-12, "a = {a}: fold at {phi_fold}, closed form {}", j_star - 1.0);
         let s = 0.5 * (stress(l) + fold);
-        let steady = |s: &Scene| s.phi_ss(s.models[0]);
+        let steady = |s: &Scene| s.phi_ss(s.models()[0]);
         let phi_ss = steady(&scene_at(a * s * 2.8)).expect("below the fold");
         assert!(
             phi_ss > l - 1.0 && (stress(1.0 + phi_ss) - s).abs() < 1e-12,

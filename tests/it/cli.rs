@@ -38,69 +38,69 @@ fn read_csv(path: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
 fn every_scenario_runs_and_follows_the_contract() {
     for file in scenarios() {
         let scene = Scene::from_file(&file, &Overrides::default()).unwrap();
-        let out = scratch(&scene.name);
-        let command = if scene.models.is_empty() { "laws" } else { "run" };
+        let out = scratch(scene.name());
+        let command = if scene.models().is_empty() { "laws" } else { "run" };
         let status = crate::common::limited(tendon().arg(command).arg(&file).arg("--out").arg(&out));
         assert!(status.status.success(), "{}: {}", file.display(), String::from_utf8_lossy(&status.stderr));
-        if let Some(laws) = &scene.laws {
+        if let Some(laws) = scene.laws() {
             let mut reader = csv::Reader::from_path(out.join("laws.csv")).unwrap();
             assert_eq!(reader.headers().unwrap().iter().collect::<Vec<_>>(), tendon::output::LAWS_COLUMNS);
-            assert_eq!(reader.records().count(), laws.points * laws.sets.len());
+            assert_eq!(reader.records().count(), laws.points() * laws.sets().len());
         }
-        for model in &scene.models {
+        for model in scene.models() {
             let prefix = model.file_prefix();
-            let times = scene.output.times.clone();
+            let times = scene.output().times();
             // Laws without fibrils have no fibril quantities: those columns (or the file) are left out.
             let applicable = |qs: &[Quantity]| -> Vec<String> {
                 qs.iter()
-                    .filter(|q| model.has_fibrils(&scene.material) || !q.needs_fibrils())
+                    .filter(|q| model.has_fibrils(scene.material()) || !q.needs_fibrils())
                     .map(|q| q.name().to_string())
                     .collect()
             };
-            let fields = applicable(&scene.output.fields);
+            let fields = applicable(scene.output().fields());
             let fields_file = out.join(format!("{prefix}_fields.csv"));
             assert_eq!(fields_file.exists(), !fields.is_empty(), "{}", fields_file.display());
             if !fields.is_empty() {
                 let (header, rows) = read_csv(&fields_file);
                 assert_eq!(&header[..2], ["t", "Z"]);
                 assert_eq!(header[2..], fields[..]);
-                let rows_per_time = scene.cells + 2;
-                assert_eq!(rows.len(), rows_per_time * times.as_ref().unwrap().len(), "{}", file.display());
-                for (k, &t) in times.as_ref().unwrap().iter().enumerate() {
+                let rows_per_time = scene.cells() + 2;
+                assert_eq!(rows.len(), rows_per_time * times.unwrap().len(), "{}", file.display());
+                for (k, &t) in times.unwrap().iter().enumerate() {
                     let block = &rows[k * rows_per_time..(k + 1) * rows_per_time];
                     assert!(block.iter().all(|r| r[0] == t), "{}: times read back exactly", file.display());
                     assert_eq!((block[0][1], block[rows_per_time - 1][1]), (0.0, 1.0));
                     assert!(block.iter().all(|r| r.iter().all(|v| v.is_finite())));
                 }
             }
-            if !scene.output.probes.is_empty() {
+            if !scene.output().probes().is_empty() {
                 let (header, rows) = read_csv(&out.join(format!("{prefix}_probes.csv")));
                 assert_eq!(&header[..2], ["t", "Z"]);
-                assert_eq!(header[2..], applicable(&scene.output.probe_fields)[..]);
-                let probes = &scene.output.probes;
+                assert_eq!(header[2..], applicable(scene.output().probe_fields())[..]);
+                let probes = scene.output().probes();
                 let expected_times = rows.len() / probes.len();
-                if let Some(ts) = &times {
+                if let Some(ts) = times {
                     assert_eq!(expected_times, ts.len());
                 }
                 for (k, row) in rows.iter().enumerate() {
                     assert_eq!(row[1], probes[k % probes.len()], "{}: probe Z read back exactly", file.display());
-                    if let Some(ts) = &times {
+                    if let Some(ts) = times {
                         assert_eq!(row[0], ts[k / probes.len()]);
                     }
                 }
             }
-            if scene.output.averages {
+            if scene.output().averages() {
                 let (header, rows) = read_csv(&out.join(format!("{prefix}_averages.csv")));
                 assert_eq!(header, ["t", "s_avg", "e_avg"]);
                 assert!(!rows.is_empty());
             }
-            assert_eq!(out.join(format!("{prefix}_steps.csv")).exists(), scene.output.steps, "{}", file.display());
+            assert_eq!(out.join(format!("{prefix}_steps.csv")).exists(), scene.output().steps(), "{}", file.display());
         }
-        if !scene.models.is_empty() {
+        if !scene.models().is_empty() {
             let json: serde_json::Value =
                 serde_json::from_str(&std::fs::read_to_string(out.join("run.json")).unwrap()).unwrap();
             assert_eq!(json["status"], "completed");
-            assert_eq!(json["mesh"]["cells"], scene.cells);
+            assert_eq!(json["mesh"]["cells"], scene.cells());
             assert!(
                 json["sundials"]["runtime"].as_str().unwrap().starts_with('6')
                     || json["sundials"]["runtime"].as_str().unwrap().starts_with('7')

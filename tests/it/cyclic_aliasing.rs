@@ -37,7 +37,7 @@ fn peak_porosity(method: &str, omega: f64, periods: f64) -> (f64, Vec<f64>) {
     let scene = Scene::from_toml(&text, "aliasing.toml", "aliasing", &Overrides::default()).unwrap();
     let results = tendon::run(&scene);
     assert!(results.completed(), "{method} omega={omega}: {:?}", results.models[0].status);
-    let law = scene.models[0].law(&scene.material);
+    let law = scene.models()[0].law(scene.material());
     let phi_ss = invert_stress(law.as_ref(), scene.load().unwrap().s_star_max()).unwrap();
     (phi_ss, results.models[0].probes.as_ref().unwrap().column("phi").unwrap().to_vec())
 }

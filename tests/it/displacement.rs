@@ -14,12 +14,8 @@ fn scene(text: &str) -> Scene {
     common::scene("displacement", text)
 }
 
-fn with_method(mut scene: Scene, method: &str) -> Scene {
-    scene.solver.method = match method {
-        "ida" => tendon::scene::Method::Ida,
-        _ => tendon::scene::Method::Cvode,
-    };
-    scene
+fn with_method(scene: Scene, method: &str) -> Scene {
+    scene.replace(&[("solver.method", toml::Value::String(method.into()))]).unwrap()
 }
 
 fn column(table: &Option<Table>, name: &str) -> Vec<f64> {
@@ -110,7 +106,7 @@ fields = ["phi"]
         );
         let m = run_model(&s, Model::parse("linear").unwrap(), &Default::default());
         completed(&m);
-        let d = s.material.e_t;
+        let d = s.material().e_t();
         let (t, z, phi) = (column(&m.fields, "t"), column(&m.fields, "Z"), column(&m.fields, "phi"));
         (0..phi.len())
             .filter(|&k| z[k] > 0.0 && z[k] < 1.0)
@@ -194,7 +190,7 @@ boundary = true
         );
         for m in run(&s).models {
             completed(&m);
-            let law = m.model.law(&s.material);
+            let law = m.model.law(s.material());
             let (t, phi) = (column(&m.fields, "t"), column(&m.fields, "phi"));
             let last: Vec<f64> = t.iter().zip(&phi).filter(|(t, _)| **t == 30.0).map(|(_, p)| *p).collect();
             let spread = last.iter().map(|p| (p - 0.0599).abs()).fold(0.0, f64::max);
@@ -312,7 +308,7 @@ boundary = true
             ),
             method,
         );
-        let (d, floor) = (s.material.e_t, -s.material.phi_0);
+        let (d, floor) = (s.material().e_t(), -s.material().phi_0());
         // phi(0, t) falls monotonically: bisect the series for the time it reaches the floor.
         let (mut lo, mut hi) = (1e-3, 0.6);
         assert!(constant_flux_phi(0.0, lo, d, -0.7) > floor && constant_flux_phi(0.0, hi, d, -0.7) < floor);

@@ -7,7 +7,8 @@ use crate::common;
 use std::path::{Path, PathBuf};
 use tendon::analysis::crosscheck::crosscheck;
 use tendon::physics::{Fib, Linear, Neo, NeoHookean, NeoHookeanCoefficients, StressLaw};
-use tendon::scene::{Overrides, Quantity, Scene};
+use tendon::scene::{Overrides, Scene};
+use toml::Value;
 
 /// A folder for the profile table, which scenes name relative to their own file.
 fn folder() -> PathBuf {
@@ -115,16 +116,19 @@ fn smooth_profiles_converge_at_second_order() {
     let text = std::fs::read_to_string(scenarios().join("smooth_profiles.toml")).unwrap();
     let base = scene(&text);
     let probe_phi = |cells: usize| -> Vec<Vec<f64>> {
-        let mut s = base.clone();
-        s.cells = cells;
-        s.solver.tolerances.rtol = 1e-10;
-        s.solver.tolerances.atol = 1e-13;
+        let s = base
+            .replace(&[
+                ("mesh.cells", Value::Integer(cells as i64)),
+                ("solver.rtol", Value::Float(1e-10)),
+                ("solver.atol", Value::Float(1e-13)),
+            ])
+            .unwrap();
         let results = tendon::run(&s);
         assert!(results.completed());
         results.models.iter().map(|m| m.probes.as_ref().unwrap().column("phi").unwrap().to_vec()).collect()
     };
     let (coarse, middle, fine) = (probe_phi(100), probe_phi(200), probe_phi(400));
-    for (k, model) in base.models.iter().enumerate() {
+    for (k, model) in base.models().iter().enumerate() {
         let diff = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max);
         let (d1, d2) = (diff(&coarse[k], &middle[k]), diff(&middle[k], &fine[k]));
         let order = (d1 / d2).log2();
@@ -138,12 +142,12 @@ fn smooth_profiles_converge_at_second_order() {
 fn the_volume_balance_holds_with_profiles() {
     let text = std::fs::read_to_string(scenarios().join("permeability_damage_z0.toml")).unwrap();
     for stiffness in ["", "stiffness = { shape = \"gaussian\", location = 0.2, depth = 0.6, width = 0.2 }\n"] {
-        let mut s = scene(&text.replace("[heterogeneity]\n", &format!("[heterogeneity]\n{stiffness}")));
-        s.cells = 100;
+        let s = scene(&text.replace("[heterogeneity]\n", &format!("[heterogeneity]\n{stiffness}")));
+        let s = s.replace(&[("mesh.cells", Value::Integer(100))]).unwrap();
         let results = tendon::run(&s);
         assert!(results.completed());
         let b = results.models[0].volume_balance;
-        let (rtol, atol) = (s.solver.tolerances.rtol, s.solver.tolerances.atol);
+        let (rtol, atol) = (s.solver().tolerances().rtol, s.solver().tolerances().atol);
         assert!(b.throughput > 0.1, "{b:?}");
         assert!(b.error.abs() < 10.0 * (rtol * b.throughput + atol), "{b:?}");
     }
@@ -154,12 +158,18 @@ fn the_volume_balance_holds_with_profiles() {
 #[test]
 fn all_four_paths_agree_on_heterogeneous_scenes() {
     for file in ["fib_damaged_band.toml", "permeability_damage_z0.5.toml", "crimp_gradient.toml"] {
-        let mut s = scene(&std::fs::read_to_string(scenarios().join(file)).unwrap());
-        s.cells = 100;
-        (s.solver.tolerances.rtol, s.solver.tolerances.atol) = (1e-8, 1e-11);
+        let s = scene(&std::fs::read_to_string(scenarios().join(file)).unwrap());
         // R_c = sqrt(1 - J^-2)/sin theta_0 turns porosity noise at J = 1 into sqrt(atol): compared at
         // the probes (as in tests/it/crosscheck.rs), the fields in phi and s'.
-        s.output.fields = vec![Quantity::Phi, Quantity::Stress];
+        let fields = Value::Array(vec![Value::String("phi".into()), Value::String("stress".into())]);
+        let s = s
+            .replace(&[
+                ("mesh.cells", Value::Integer(100)),
+                ("solver.rtol", Value::Float(1e-8)),
+                ("solver.atol", Value::Float(1e-11)),
+                ("output.fields", fields),
+            ])
+            .unwrap();
         let check = crosscheck(&s, 10.0, None, |_| {});
         assert!(check.runs.iter().all(|r| r.results.completed()), "{file}");
         for d in &check.differences {

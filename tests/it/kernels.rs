@@ -30,11 +30,10 @@ probes = [0.0, 0.5, 1.0]
 probe_fields = ["phi", "stress", "R_c"]
 averages = true
 "#;
-    let mut s = Scene::from_toml(text, "kernels.toml", "kernels", &Overrides::default()).unwrap();
-    assert_eq!(s.solver.kernels, Kernels::Rust, "the default");
-    s.solver.method = method;
-    s.solver.kernels = kernels;
-    s
+    let s = Scene::from_toml(text, "kernels.toml", "kernels", &Overrides::default()).unwrap();
+    assert_eq!(s.solver().kernels(), Kernels::Rust, "the default");
+    let (method, kernels) = (toml::Value::try_from(method).unwrap(), toml::Value::try_from(kernels).unwrap());
+    s.replace(&[("solver.method", method), ("solver.kernels", kernels)]).unwrap()
 }
 
 /// The largest difference between two tables, relative to each column's largest magnitude.

@@ -442,7 +442,7 @@ model = "NH"
     let dir = std::env::temp_dir().join(format!("tendon-physics-laws-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join("laws.csv");
-    let rows = tendon::output::write_laws(scene.laws.as_ref().unwrap(), &path).unwrap();
+    let rows = tendon::output::write_laws(scene.laws().unwrap(), &path).unwrap();
     assert_eq!(rows, 22);
     let text = std::fs::read_to_string(&path).unwrap();
     std::fs::remove_dir_all(&dir).unwrap();

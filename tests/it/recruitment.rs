@@ -50,7 +50,7 @@ fn a_broken_fraction_along_z_reaches_the_cell_by_cell_steady_state() {
          [output]\ntimes = [60.0]\nfields = [\"phi\", \"broken_fraction\", \"intact_fraction\"]\n"
     );
     let s = scene(&text);
-    assert!(!s.heterogeneity.is_uniform());
+    assert!(!s.heterogeneity().is_uniform());
     let results = tendon::run(&s);
     assert!(results.completed());
     let fields = results.models[0].fields.as_ref().unwrap();

@@ -131,7 +131,7 @@ proptest! {
         let overrides = Overrides { cells: Some(cells), rtol: Some(rtol), atol: Some(atol), ..Default::default() };
         match Scene::from_toml(GOOD, "scene.toml", "scene", &overrides) {
             Ok(scene) => {
-                prop_assert!(cells >= 2 && scene.cells as i64 == cells);
+                prop_assert!(cells >= 2 && scene.cells() as i64 == cells);
                 prop_assert!(rtol > 0.0 && rtol < 1.0 && atol > 0.0 && atol.is_finite());
             }
             Err(e) => prop_assert!(e.key.contains("(from --"), "{e}"),

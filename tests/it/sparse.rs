@@ -27,7 +27,7 @@ fn completed<'a>(runs: &'a [ModelRun], name: &str, jacobian: &str) -> &'a ModelR
 #[test]
 fn sparse_and_band_jacobians_give_the_same_load_unload_run() {
     let (band, sparse) = (fig6b("band"), fig6b("sparse"));
-    assert_eq!((band.solver.jacobian, sparse.solver.jacobian), (JacobianKind::Band, JacobianKind::Sparse));
+    assert_eq!((band.solver().jacobian(), sparse.solver().jacobian()), (JacobianKind::Band, JacobianKind::Sparse));
     let (band_runs, sparse_runs) = (run(&band).models, run(&sparse).models);
     for name in ["FIB", "NH"] {
         let (b, s) = (completed(&band_runs, name, "band"), completed(&sparse_runs, name, "sparse"));

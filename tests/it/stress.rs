@@ -17,7 +17,9 @@ fn every_stress_scene_keeps_its_invariants() {
     let mut failures = Vec::new();
     for file in files.iter().filter(|p| p.extension().is_some_and(|e| e == "toml")) {
         let mut scene = Scene::from_file(file, &Overrides::default()).unwrap();
-        scene.cells = scene.cells.min(TEST_MAX_CELLS);
+        if scene.cells() > TEST_MAX_CELLS {
+            scene = scene.replace(&[("mesh.cells", toml::Value::Integer(TEST_MAX_CELLS as i64))]).unwrap();
+        }
         let report = stress_scene(&scene);
         assert!(report.checks.len() >= 6, "{}: checks ran", report.scene);
         for c in report.checks.iter().filter(|c| !c.passed) {

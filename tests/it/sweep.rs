@@ -70,7 +70,7 @@ fn metrics_match_the_consolidation_series_and_converge_at_second_order() {
     let (report, _) = sweep::run(&plan, &options(&dir.join("out"), 2)).unwrap();
     assert_eq!(report.metrics, ["net_strain", "net_flux", "loop", "phi_mid", "t_half"]);
     let scene = &plan.scenes[0].scene;
-    let (d, t_end) = (scene.material.e_t, 0.5);
+    let (d, t_end) = (scene.material().e_t(), 0.5);
     let phi_star = scene.phi_ss(tendon::scene::Model::parse("linear").unwrap()).unwrap();
     // Exact: net strain = integral of the volume; net flux = integral of D (phi* - phi(1, t)), since Q
     // >= 0 and the integral over Z of Q = -D phi_Z is D (phi(0) - phi(1)); the loop of the linear law
@@ -125,8 +125,8 @@ fn peak_inflow_under_a_ramp_is_the_ramp_response() {
         write_sweep(&dir, &base, "[vary]\n\"mesh.cells\" = [100, 200]\n[metrics]\npeak = { peak = \"inflow\" }\n");
     let plan = sweep::read(&file).unwrap();
     let scene = &plan.scenes[0].scene;
-    let rate = 1.80208e-6 / scene.material.e_f_gpa / scene.material.e_t / 0.5;
-    let exact = consolidation_volume(0.5, scene.material.e_t, rate);
+    let rate = 1.80208e-6 / scene.material().e_f_gpa() / scene.material().e_t() / 0.5;
+    let exact = consolidation_volume(0.5, scene.material().e_t(), rate);
     let (report, _) = sweep::run(&plan, &options(&dir.join("out"), 1)).unwrap();
     let errors: Vec<f64> = report.rows.iter().map(|r| (r.metrics[0].unwrap() - exact).abs() / exact).collect();
     eprintln!("peak inflow relative errors at 100, 200 cells: {errors:?}");

@@ -48,7 +48,7 @@ fn errors(scene: &Scene) -> (f64, f64) {
     let runs = run(scene).models;
     assert_eq!(runs[0].status, Status::Completed);
     let phi_star = runs[0].phi_ss.unwrap();
-    let d = scene.material.e_t;
+    let d = scene.material().e_t();
     let fields = runs[0].fields.as_ref().unwrap();
     let (t, z, phi) = (fields.column("t").unwrap(), fields.column("Z").unwrap(), fields.column("phi").unwrap());
     let mut inner: f64 = 0.0;
@@ -81,8 +81,8 @@ fn matches_the_consolidation_series_with_second_order_convergence() {
 fn a_tiny_load_matches_the_series_at_the_default_atol() {
     let tiny = linear_scene_atol("constant-mobility", 1e-12, 100, 1e-6, "");
     let phi_star =
-        tendon::physics::steady_state(tiny.law_at(tiny.models[0], 0.0).as_ref(), 1e-12 / tiny.material.e_f_gpa);
-    assert!(tiny.solver.tolerances.atol <= 1e-6 * phi_star.unwrap(), "{}", tiny.solver.tolerances.atol);
+        tendon::physics::steady_state(tiny.law_at(tiny.models()[0], 0.0).as_ref(), 1e-12 / tiny.material().e_f_gpa());
+    assert!(tiny.solver().tolerances().atol <= 1e-6 * phi_star.unwrap(), "{}", tiny.solver().tolerances().atol);
     let (inner, end) = errors(&tiny);
     let (inner_ref, end_ref) = errors(&linear_scene_with("constant-mobility", 1e-6 * 0.6436 * 2.8, 100, 1e-6));
     eprintln!("errors / phi*: 1e-12 GPa {inner:e} (Z = 1: {end:e}); phi* = 1e-6 {inner_ref:e} ({end_ref:e})");
@@ -127,8 +127,9 @@ fn reference_error_estimate_bounds_the_true_error() {
     let (phi, err) = (fields.column("phi").unwrap(), fields.column("phi_err").unwrap());
     // The solution written is at the finest mesh's points.
     assert_eq!(phi.len(), 4 * (160 + 2));
-    let truth: Vec<f64> =
-        (0..phi.len()).map(|k| (phi[k] - consolidation_phi(z[k], t[k], scene.material.e_t, phi_star)).abs()).collect();
+    let truth: Vec<f64> = (0..phi.len())
+        .map(|k| (phi[k] - consolidation_phi(z[k], t[k], scene.material().e_t(), phi_star)).abs())
+        .collect();
     let worst_true = truth.iter().copied().fold(0.0, f64::max);
     let worst_estimate = err.iter().copied().fold(0.0, f64::max);
     // Pointwise, near the error's sign changes in Z, the bar can fall short by a sliver of the
@@ -191,11 +192,10 @@ fn converge_calls_the_series_exact_only_for_linear_diffusion() {
 fn reference_bars_cover_the_fib_error_against_finer_meshes() {
     let scene = |cells: i64| {
         let overrides = Overrides { cells: Some(cells), rtol: Some(1e-10), atol: Some(1e-13), ..Default::default() };
-        let mut s =
-            Scene::from_file(std::path::Path::new("scenarios/fig6b_load_unload_long.toml"), &overrides).unwrap();
-        s.models.truncate(1);
-        s.output.averages = false;
-        s
+        let s = Scene::from_file(std::path::Path::new("scenarios/fig6b_load_unload_long.toml"), &overrides).unwrap();
+        let first = toml::Value::String(s.models()[0].name().into());
+        s.replace(&[("models", toml::Value::Array(vec![first])), ("output.averages", toml::Value::Boolean(false))])
+            .unwrap()
     };
     let (results, _, failed) = tendon::analysis::convergence::reference(&scene(200), &Default::default(), |_| {});
     assert!(failed.is_empty(), "{failed:?}");

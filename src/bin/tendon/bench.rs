@@ -10,7 +10,7 @@ pub fn bench(args: BenchArgs) -> Result<(), Failure> {
     use crate::peers::{self, Peer};
     use tendon::analysis::bench as b;
     let scene = Scenario::from_file(&args.scenario, &Overrides::default()).map_err(Failure::of)?.scene;
-    if scene.models.is_empty() {
+    if scene.models().is_empty() {
         return Err(Failure::input(format!("{}: models: nothing to run", args.scenario.display())));
     }
     let cells = meshes(&args.cells, 1, "a mesh to run")?;
@@ -41,7 +41,7 @@ pub fn bench(args: BenchArgs) -> Result<(), Failure> {
             peers::prepare_peers(Path::new("bench/peers"), &args.out, &optimised, progress)
         }
     };
-    for &model in &scene.models {
+    for &model in scene.models() {
         let failed = |what: &str| Failure { code: EXIT_SOLVER, message: format!("the {} {what} failed", model.name()) };
         let continuum = b::continuum(&scene, model, finest, tightest / 100.0, &args.out)
             .ok_or_else(|| failed("continuum reference run"))?;
@@ -66,7 +66,7 @@ pub fn bench(args: BenchArgs) -> Result<(), Failure> {
         if !model.spec().bench_peers {
             continue;
         }
-        let ratio = scene.solver.tolerances.atol / scene.solver.tolerances.rtol;
+        let ratio = scene.solver().tolerances().atol / scene.solver().tolerances().rtol;
         for peer in &peers {
             match peer {
                 Peer::Skipped { name, reason } => say!("peer skipped: {name}: {reason}"),
@@ -90,7 +90,7 @@ pub fn bench(args: BenchArgs) -> Result<(), Failure> {
     floor_cells.extend([400, 6400]);
     floor_cells.sort_unstable();
     floor_cells.dedup();
-    for &model in &scene.models {
+    for &model in scene.models() {
         let mut floors = Vec::new();
         for &n in &floor_cells {
             match b::floor(&scene, model, n) {
@@ -119,16 +119,16 @@ pub fn bench(args: BenchArgs) -> Result<(), Failure> {
     let phases_csv = args.out.join("bench_phases.csv");
     b::write_phases(&rows, &phases_csv)
         .map_err(|e| Failure::output(format!("cannot write {}: {e}", phases_csv.display())))?;
-    for (&model, measure) in scene.models.iter().flat_map(|m| b::Measure::ALL.map(|measure| (m, measure))) {
-        let series = b::work_precision_series(&rows, model, &scene.material, measure);
-        let what = match (model.has_fibrils(&scene.material), measure) {
+    for (&model, measure) in scene.models().iter().flat_map(|m| b::Measure::ALL.map(|measure| (m, measure))) {
+        let series = b::work_precision_series(&rows, model, scene.material(), measure);
+        let what = match (model.has_fibrils(scene.material()), measure) {
             (true, b::Measure::Total) => "error in R_c(1, t_end) against the continuum",
             (true, b::Measure::Time) => "time error in R_c(1, t_end) (same mesh, tight rtol)",
             (false, b::Measure::Total) => "max error in phi(Z, t_end) against the continuum",
             (false, b::Measure::Time) => "max time error in phi(Z, t_end) (same mesh, tight rtol)",
         };
         let svg = args.out.join(format!("work_precision_{}{}.svg", model.file_prefix(), measure.file_suffix()));
-        tendon::plot::work_precision_svg(&svg, &format!("{}: {}", model.name(), scene.name), what, &series)
+        tendon::plot::work_precision_svg(&svg, &format!("{}: {}", model.name(), scene.name()), what, &series)
             .map_err(Failure::of)?;
     }
     say!(

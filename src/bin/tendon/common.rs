@@ -69,7 +69,7 @@ pub fn positive(flag: &str, value: f64, what: &str) -> Result<f64, Failure> {
 }
 
 pub fn out_dir(out: &Option<PathBuf>, scene: &Scene) -> PathBuf {
-    out.clone().unwrap_or_else(|| Path::new("out").join(&scene.name))
+    out.clone().unwrap_or_else(|| Path::new("out").join(scene.name()))
 }
 
 /// Progress for long commands: on a terminal only, so pipes and CI stay quiet.
@@ -82,9 +82,8 @@ pub fn progress(message: &str) {
 
 /// Refuse meshes of a study that would not fit in memory (before anything is allocated).
 pub fn fits_in_memory(scene: &Scene, file: &Path, cells: &[usize]) -> Result<(), Failure> {
-    let mut largest = scene.clone();
-    largest.cells = cells.iter().copied().max().unwrap_or(scene.cells);
-    tendon::scene::memory::check(&largest, &file.display().to_string(), true).map_err(Failure::of)
+    let largest = cells.iter().copied().max().unwrap_or(scene.cells());
+    tendon::scene::memory::check(scene, largest, &file.display().to_string(), true).map_err(Failure::of)
 }
 
 /// Draw the scene's `[plot] figures` (or, when it names none, every figure the folder allows).

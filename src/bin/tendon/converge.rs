@@ -8,11 +8,11 @@ use tendon::scene::Overrides;
 pub fn converge(args: ConvergeArgs) -> Result<(), Failure> {
     let overrides = Overrides { atol: args.atol, ..Default::default() };
     let scene = Scenario::from_file(&args.scenario, &overrides).map_err(Failure::of)?.scene;
-    if scene.models.is_empty() {
+    if scene.models().is_empty() {
         return Err(Failure::input(format!("{}: models: nothing to run", args.scenario.display())));
     }
     let cells = meshes(&args.cells, 2, "the errors and orders come from comparing meshes")?;
-    let rtol_list = args.rtol.unwrap_or_else(|| vec![scene.solver.tolerances.rtol]);
+    let rtol_list = args.rtol.unwrap_or_else(|| vec![scene.solver().tolerances().rtol]);
     rtols(&rtol_list)?;
     fits_in_memory(&scene, &args.scenario, &cells)?;
     let rows = tendon::analysis::convergence::converge(&scene, &cells, &rtol_list, progress);

@@ -6,7 +6,7 @@ use tendon::scenario::Scenario;
 
 pub fn crosscheck(args: CrosscheckArgs) -> Result<(), Failure> {
     let scene = Scenario::from_file(&args.scenario, &args.solver.overrides()).map_err(Failure::of)?.scene;
-    if scene.models.is_empty() {
+    if scene.models().is_empty() {
         return Err(Failure::input(format!("{}: models: nothing to run", args.scenario.display())));
     }
     positive("--factor", args.factor, "multiple of the tolerances")?;

@@ -11,19 +11,19 @@ use tendon::scene::number;
 pub fn run(args: RunArgs) -> Result<(), Failure> {
     let scenario = Scenario::from_file(&args.scenario, &args.solver.overrides()).map_err(Failure::of)?;
     let scene = &scenario.scene;
-    if scene.models.is_empty() {
+    if scene.models().is_empty() {
         return Err(Failure::input(format!(
             "{}: models: this scenario has no models to run (it tabulates laws: use `tendon laws`)",
             args.scenario.display()
         )));
     }
-    if args.reference && scene.output.times.is_none() {
+    if args.reference && scene.output().times().is_none() {
         return Err(Failure::input(format!(
             "{}: [output] times: --reference compares runs at the same output times: list them",
             args.scenario.display()
         )));
     }
-    if let Some(why) = args.reference.then(|| convergence::reference_cells_invalid(scene.cells)).flatten() {
+    if let Some(why) = args.reference.then(|| convergence::reference_cells_invalid(scene.cells())).flatten() {
         return Err(Failure::input(format!("{}: --cells / [mesh] cells: {why}", args.scenario.display())));
     }
     // From here on SIGINT and SIGTERM stop the solve and write what it computed.
@@ -55,19 +55,19 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
                 e.points
             );
         }
-        let meshes = convergence::reference_meshes(scene.cells);
+        let meshes = convergence::reference_meshes(scene.cells());
         (
             results,
-            serde_json::json!({"reference": {"note": convergence::REFERENCE_NOTE, "meshes": meshes, "cells_written": scene.cells, "error_estimates": estimates}}),
+            serde_json::json!({"reference": {"note": convergence::REFERENCE_NOTE, "meshes": meshes, "cells_written": scene.cells(), "error_estimates": estimates}}),
         )
     } else {
         // The models are independent: on two threads (the same results, in the scene's order).
         use rayon::prelude::*;
-        let models = scene.models.par_iter().map(|&m| drive::run_model(scene, m, &options)).collect();
+        let models = scene.models().par_iter().map(|&m| drive::run_model(scene, m, &options)).collect();
         (drive::Results { models }, serde_json::Value::Null)
     };
     for m in &results.models {
-        say!("{}", output::model_report(m, scene.cells));
+        say!("{}", output::model_report(m, scene.cells()));
         if let Status::Failed { t_reached, error } = &m.status {
             eprintln!("{}", error.report(m.model.name(), *t_reached))
         }

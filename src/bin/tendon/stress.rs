@@ -24,8 +24,8 @@ pub fn stress(args: StressArgs) -> Result<(), Failure> {
     for file in &files {
         let mut scene = Scenario::from_file(file, &Overrides::default()).map_err(Failure::of)?.scene;
         tendon::analysis::stress::runnable(&scene).map_err(|e| Failure::input(format!("{}: {e}", file.display())))?;
-        if let Some(cap) = args.max_cells {
-            scene.cells = scene.cells.min(cap as usize);
+        if let Some(cap) = args.max_cells.filter(|&cap| cap < scene.cells() as i64) {
+            scene = scene.replace(&[("mesh.cells", toml::Value::Integer(cap))]).map_err(Failure::of)?;
         }
         scenes.push(scene);
     }
