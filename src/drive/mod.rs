@@ -195,13 +195,15 @@ pub fn run_with(scene: &Scene, options: &RunOptions) -> Results {
     Results { models: scene.models.iter().map(|&m| run_model(scene, m, options)).collect() }
 }
 
-/// Run one model of the scene; a solver failure ends the run but keeps what was computed.
+/// Run one model of the scene (any model of the registry, with the scene's material); a solver
+/// failure ends the run but keeps what was computed. A scene without a load (`[laws]` only) has no
+/// phase to run: its run completes at t = 0 with nothing recorded.
 pub fn run_model(scene: &Scene, model: Model, options: &RunOptions) -> ModelRun {
     let started = Instant::now();
     // The parameters along Z are sampled here, once; every copy shares them.
     let base = finite_volume(scene, model);
     let law = base.law_arc();
-    let load = scene.load.as_ref().expect("validated scenes with models have a load");
+    let load = scene.load.as_ref();
     let local = |z| (scene.law_at(model, z), scene.parameters_at(z));
     let mut sampler = Sampler::new(base.clone(), &scene.output, local);
     let mut dense = figure_times(scene, options).map(|times| {
@@ -214,11 +216,11 @@ pub fn run_model(scene: &Scene, model: Model, options: &RunOptions) -> ModelRun 
     let (tolerances, kernels) = (&scene.solver.tolerances, scene.solver.kernels);
     // Under tension the exact porosity never goes below zero (a maximum principle): enforce it, so
     // that undershoots of the size of atol cannot push cells into the slack, near-zero-diffusion state.
-    let nonnegative = load.tension_only();
+    let nonnegative = load.is_none_or(|l| l.tension_only());
     let integrator: Result<Box<dyn Integrator>, Error> = match scene.solver.method {
         Method::Ida => ida::IdaIntegrator::new(
             base.clone(),
-            linear_solver(scene.solver.jacobian, || base.dae_pattern_for(load.has_displacement())),
+            linear_solver(scene.solver.jacobian, || base.dae_pattern_for(load.is_some_and(|l| l.has_displacement()))),
             tolerances,
             nonnegative,
             kernels,
@@ -237,7 +239,8 @@ pub fn run_model(scene: &Scene, model: Model, options: &RunOptions) -> ModelRun 
         Ok(mut solver) => {
             let samplers = &mut Samplers { csv: &mut sampler, dense: dense.as_mut() };
             let walk = Walk::new(scene.cells, options.cancel.clone());
-            integrate(solver.as_mut(), load.phases(), scene, &base, samplers, walk, (&mut phases, &mut total))
+            let load_phases = load.map_or(&[][..], |l| l.phases());
+            integrate(solver.as_mut(), load_phases, scene, &base, samplers, walk, (&mut phases, &mut total))
         }
         Err(error) => (Status::Failed { t_reached: 0.0, error: error.into() }, VolumeBalance::default()),
     };
@@ -255,8 +258,8 @@ pub fn run_model(scene: &Scene, model: Model, options: &RunOptions) -> ModelRun 
         step_extremes: sampler.step_extremes,
         dense: dense.map(Dense::tables).unwrap_or_default(),
         volume_balance,
-        phi_ss: steady_state(law.as_ref(), load.s_star_max()),
-        s_star_max: load.s_star_max(),
+        phi_ss: load.and_then(|l| steady_state(law.as_ref(), l.s_star_max())),
+        s_star_max: load.map_or(0.0, |l| l.s_star_max()),
     }
 }
 

@@ -39,7 +39,8 @@ pub enum Profile {
 }
 
 impl Profile {
-    pub fn at(&self, z: f64) -> f64 {
+    /// The value at Z (a table's rows are validated: at least two, Z increasing).
+    pub(crate) fn at(&self, z: f64) -> f64 {
         match self {
             Profile::Constant { value } => *value,
             Profile::Gaussian { base, location, depth, width } => {
@@ -97,7 +98,7 @@ impl Heterogeneity {
     }
 
     /// The parameters at Z: the profiles', else the `[material]` values.
-    pub fn parameters_at(&self, material: &Material, z: f64) -> Parameters {
+    pub(crate) fn parameters_at(&self, material: &Material, z: f64) -> Parameters {
         let at = |p: &Option<Profile>, default: f64| p.as_ref().map_or(default, |p| p.at(z));
         Parameters {
             stiffness: at(&self.stiffness, 1.0),
@@ -109,7 +110,7 @@ impl Heterogeneity {
 
     /// The model's law with the parameters at Z (c_f and theta_0 local, every modulus times the
     /// stiffness multiplier); without profiles the `[material]` law itself.
-    pub fn law_at(&self, model: Model, material: &Material, z: f64) -> Arc<dyn StressLaw> {
+    pub(crate) fn law_at(&self, model: Model, material: &Material, z: f64) -> Arc<dyn StressLaw> {
         if self.is_uniform() {
             return model.law(material);
         }

@@ -371,14 +371,15 @@ impl Scene {
         steady_state(self.law_at(model, 0.0).as_ref(), s)
     }
 
-    /// The material parameters at Z.
+    /// The material parameters at Z. The profiles are validated on the tendon, 0 <= Z <= 1: a Z
+    /// outside it is taken at its nearer end (a NaN at Z = 0).
     pub fn parameters_at(&self, z: f64) -> Parameters {
-        self.heterogeneity.parameters_at(&self.material, z)
+        self.heterogeneity.parameters_at(&self.material, on_tendon(z))
     }
 
-    /// The model's law with the parameters at Z.
+    /// The model's law with the parameters at Z (as [`Self::parameters_at`] takes Z).
     pub fn law_at(&self, model: Model, z: f64) -> Arc<dyn StressLaw> {
-        self.heterogeneity.law_at(model, &self.material, z)
+        self.heterogeneity.law_at(model, &self.material, on_tendon(z))
     }
 
     /// The model's law with progressive breaking, if its fibrils break (`[material.breaking]
@@ -402,6 +403,11 @@ impl Scene {
         let law = Arc::try_unwrap(law).expect("a new law");
         Some(Arc::new(law.with_stiffness(p.stiffness)))
     }
+}
+
+/// Z on the tendon, 0 <= Z <= 1, where the profiles were validated (`f64::max` takes a NaN to 0).
+fn on_tendon(z: f64) -> f64 {
+    z.max(0.0).min(1.0)
 }
 
 /// Values given on the command line, which replace the file's before validation.

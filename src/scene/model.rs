@@ -47,7 +47,7 @@ impl LawParameters {
     }
 
     /// Sets `parameter` to `value` (kept units), `given` by the scenario or not.
-    pub fn set(&mut self, parameter: &'static LawParameter, value: f64, given: bool) {
+    pub(crate) fn set(&mut self, parameter: &'static LawParameter, value: f64, given: bool) {
         self.0.retain(|(p, _, _)| p.key != parameter.key);
         self.0.push((parameter, value, given));
     }
