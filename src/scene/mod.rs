@@ -12,6 +12,8 @@ mod raw;
 pub use raw::number;
 mod replace;
 pub use replace::{get_path, set_path};
+/// A TOML value, as [`Scene::replace`] sets a key to.
+pub use toml::Value;
 mod scales;
 
 pub use heterogeneity::{Heterogeneity, Parameters, Profile};
