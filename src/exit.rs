@@ -26,6 +26,7 @@ impl ErrorClass {
 
 /// An error that knows its class.
 pub trait Classified: std::error::Error {
+    /// The class, which sets the exit status.
     fn class(&self) -> ErrorClass;
 }
 

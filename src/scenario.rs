@@ -9,6 +9,7 @@ use std::path::Path;
 /// A validated scenario: its scene and its figure requests.
 #[derive(Debug, Clone)]
 pub struct Scenario {
+    /// The validated scene.
     pub scene: Scene,
     /// The `[plot]` table: the figures `--plot` draws and their options.
     pub plot: PlotOptions,

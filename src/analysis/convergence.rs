@@ -40,14 +40,21 @@ fn exact_phi(scene: &Scene, model: Model) -> Option<impl Fn(f64, f64) -> f64> {
 /// One line of a convergence table.
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct ErrorRow {
+    /// The mesh, in cells.
     pub cells: usize,
+    /// The relative tolerance.
     pub rtol: f64,
+    /// The stress law's name.
     pub model: &'static str,
+    /// The output table (`fields`, `probes`, `averages`).
     pub file: &'static str,
+    /// The column.
     pub column: String,
     /// "exact" (the consolidation series) or "finest" (the finest mesh at this tolerance).
     pub against: &'static str,
+    /// The largest absolute error.
     pub max_abs: f64,
+    /// The root mean square error.
     pub rms: f64,
     /// log2 of the error ratio to the next coarser mesh over log2 of the cell ratio.
     pub order: Option<f64>,
@@ -173,15 +180,21 @@ pub fn write_rows(rows: &[ErrorRow], path: &std::path::Path) -> std::io::Result<
 /// The largest estimated error of one output column of a reference run.
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct ErrorEstimate {
+    /// The stress law's name.
     pub model: &'static str,
+    /// The output table (`fields`, `probes`, `averages`).
     pub file: &'static str,
+    /// The column.
     pub column: String,
+    /// The largest error estimate over the column's points.
     pub max_estimate: f64,
     /// The largest space part of the estimate, and the largest time part.
     pub max_space: f64,
+    /// The largest time part.
     pub max_time: f64,
     /// How many of the column's points were extrapolated (the others keep the finest mesh's value).
     pub extrapolated: usize,
+    /// The column's points.
     pub points: usize,
 }
 
@@ -194,9 +207,13 @@ const RATIOS: std::ops::RangeInclusive<f64> = 2.0..=8.0;
 /// time parts of its error bar.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PointEstimate {
+    /// The value: Richardson-extrapolated, or the finest mesh's.
     pub value: f64,
+    /// The space part of the error bar.
     pub space: f64,
+    /// The time part of the error bar.
     pub time: f64,
+    /// Whether the value was extrapolated.
     pub extrapolated: bool,
 }
 

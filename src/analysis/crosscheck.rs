@@ -14,12 +14,16 @@ pub const PATHS: [(Method, JacobianKind); 4] = [
 
 /// One path's run.
 pub struct PathRun {
+    /// The integrator.
     pub method: Method,
+    /// The Jacobian's storage and linear solver.
     pub jacobian: JacobianKind,
+    /// What it computed.
     pub results: Results,
 }
 
 impl PathRun {
+    /// `method/jacobian`, as the report names the path.
     pub fn label(&self) -> String {
         format!("{}/{}", self.method.name(), self.jacobian.name())
     }
@@ -28,18 +32,25 @@ impl PathRun {
 /// The largest difference of one output column between a path and the first path.
 #[derive(Debug, Clone)]
 pub struct Difference {
+    /// The stress law's name.
     pub model: &'static str,
     /// "fields", "probes" or "averages".
     pub table: &'static str,
+    /// The column.
     pub column: String,
+    /// The path, as [`PathRun::label`] names it.
     pub path: String,
+    /// The largest absolute difference from the first path.
     pub max_abs: f64,
     /// The tolerance the difference is held to.
     pub allowed: f64,
 }
 
+/// The four paths' runs of one scene and their differences.
 pub struct Crosscheck {
+    /// One run per path, the first the reference.
     pub runs: Vec<PathRun>,
+    /// Every path's differences from the first, per model and column.
     pub differences: Vec<Difference>,
 }
 

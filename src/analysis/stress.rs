@@ -9,22 +9,31 @@ use std::time::Instant;
 /// One invariant and whether it held.
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct Check {
+    /// The check's name.
     pub name: &'static str,
+    /// Whether it held.
     pub passed: bool,
+    /// What was measured, against what.
     pub detail: String,
 }
 
 /// A scene's checks, with what the run cost.
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct SceneReport {
+    /// The scene's name.
     pub scene: String,
+    /// The mesh it ran on.
     pub cells: usize,
+    /// Each check and its outcome.
     pub checks: Vec<Check>,
+    /// Internal steps over its models.
     pub steps: u64,
+    /// Wall time, seconds.
     pub wall_seconds: f64,
 }
 
 impl SceneReport {
+    /// Whether every check held.
     pub fn passed(&self) -> bool {
         self.checks.iter().all(|c| c.passed)
     }

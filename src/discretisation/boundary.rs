@@ -36,7 +36,14 @@ pub enum BoundaryError {
         direction(*inflow),
         limit.abs()
     )]
-    Infeasible { inflow: f64, limit: f64, closest: f64 },
+    Infeasible {
+        /// The rate asked for.
+        inflow: f64,
+        /// The largest rate the face lets through.
+        limit: f64,
+        /// The closest boundary value reached.
+        closest: f64,
+    },
 }
 
 /// The direction of a prescribed displacement rate, in words.

@@ -78,6 +78,7 @@ impl History {
         self.law.threshold(mode).map(|t| if t > eps || eps == 0.0 { t + self.hysteresis } else { t })
     }
 
+    /// The progressive-breaking law the history follows.
     pub fn law(&self) -> &Progressive {
         &self.law
     }
@@ -104,6 +105,7 @@ impl History {
         self.ill_posed
     }
 
+    /// Mode switches so far.
     pub fn switches(&self) -> u64 {
         self.switches
     }
@@ -191,6 +193,7 @@ impl FiniteVolume {
         self
     }
 
+    /// The breaking history, if the law breaks.
     pub fn history(&self) -> Option<&History> {
         self.history.as_deref()
     }

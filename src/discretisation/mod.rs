@@ -70,6 +70,7 @@ pub struct FiniteVolume {
 }
 
 impl FiniteVolume {
+    /// A uniform grid of `cells` cells of one law and permeability.
     pub fn new(law: Arc<dyn StressLaw>, permeability: Permeability, cells: usize) -> Self {
         assert!(cells >= 2, "the scheme needs at least two cells");
         Self {
@@ -94,6 +95,7 @@ impl FiniteVolume {
         Self { medium: Some(Arc::new(medium)), ..Self::new(boundary_law, permeability, cells) }
     }
 
+    /// The number of cells N.
     pub fn cells(&self) -> usize {
         self.cells
     }
@@ -115,6 +117,7 @@ impl FiniteVolume {
         }
     }
 
+    /// The law (at Z = 0 on a heterogeneous grid).
     pub fn law(&self) -> &dyn StressLaw {
         self.law.as_ref()
     }
@@ -124,6 +127,7 @@ impl FiniteVolume {
         self.law.clone()
     }
 
+    /// The permeability law.
     pub fn permeability(&self) -> Permeability {
         self.permeability
     }

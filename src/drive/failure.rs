@@ -14,14 +14,22 @@ pub enum Stop {
     /// The run took `limit` internal steps without reaching its end (counted by the driver: in
     /// one-step mode SUNDIALS' own limit applies per call, i.e. never).
     #[error("took the limit of {limit} internal steps ([solver] max_steps)")]
-    StepLimit { limit: u64 },
+    StepLimit {
+        /// The limit.
+        limit: u64,
+    },
     /// The run's [`super::Cancel`] handle was set (by `signal`) and the run stopped between steps.
     #[error("stopped by {}", signal_name(*signal))]
-    Interrupted { signal: i32 },
+    Interrupted {
+        /// The signal's number.
+        signal: i32,
+    },
     /// The prescribed displacement rate cannot be delivered through the muscle face (at Z = 0).
     #[error("at t = {}, Z = 0: {error}", number(*t))]
     Infeasible {
+        /// When.
         t: f64,
+        /// Why the face cannot deliver it.
         #[source]
         error: BoundaryError,
     },
@@ -31,7 +39,16 @@ pub enum Stop {
         number(*t),
         number(*z)
     )]
-    OutOfRange { t: f64, z: f64, phi: f64, floor: f64 },
+    OutOfRange {
+        /// When.
+        t: f64,
+        /// Where.
+        z: f64,
+        /// The porosity there.
+        phi: f64,
+        /// The least porosity allowed, -min(Phi_0, 1).
+        floor: f64,
+    },
     /// Fibril breaking softened the loading envelope at Z (its slope reached zero): the diffusion
     /// problem is ill-posed from t on.
     #[error(
@@ -39,7 +56,12 @@ pub enum Stop {
         number(*t),
         number(*z)
     )]
-    IllPosed { t: f64, z: f64 },
+    IllPosed {
+        /// When.
+        t: f64,
+        /// Where.
+        z: f64,
+    },
     /// `restarts` steps since the last mode switch ended on roots that switched nothing, the last
     /// of them of the event function at Z (`event` says which): it hovers at zero and the run
     /// would make no progress.
@@ -48,7 +70,16 @@ pub enum Stop {
         number(*t),
         number(*z)
     )]
-    EventStall { t: f64, z: f64, event: String, restarts: u64 },
+    EventStall {
+        /// When.
+        t: f64,
+        /// Where.
+        z: f64,
+        /// Which event function, in words.
+        event: String,
+        /// How many such steps.
+        restarts: u64,
+    },
 }
 
 /// The kinds of [`Stop`], each with its advice: every decision about a failure (its advice, its
@@ -59,15 +90,23 @@ pub enum FailureKind {
     TooMuchWork,
     /// The driver's step limit (`[solver] max_steps`).
     StepLimit,
+    /// SUNDIALS could not meet the tolerances in double precision.
     TooMuchAccuracy,
+    /// Repeated error test failures.
     ErrorTest,
+    /// Repeated nonlinear (Newton) convergence failures.
     Convergence,
     /// Any other SUNDIALS failure.
     Solver,
+    /// The run was cancelled ([`Stop::Interrupted`]).
     Interrupted,
+    /// [`Stop::Infeasible`].
     Infeasible,
+    /// [`Stop::OutOfRange`].
     OutOfRange,
+    /// [`Stop::IllPosed`].
     IllPosed,
+    /// [`Stop::EventStall`].
     EventStall,
 }
 

@@ -116,10 +116,14 @@ impl ErrorScratch {
 /// Counters and time of one load phase.
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct PhaseReport {
+    /// The phase's start.
     pub t_start: f64,
+    /// Where it ended (its end, or where the run stopped).
     pub t_end: f64,
+    /// The integrator's counters over the phase.
     #[serde(flatten)]
     pub statistics: Statistics,
+    /// Wall time, seconds.
     pub wall_seconds: f64,
     /// Progressive breaking's mode switches in the phase (each restarts the integrator).
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -129,10 +133,13 @@ pub struct PhaseReport {
 /// How a model's run ended.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Status {
+    /// The run reached its end.
     Completed,
     /// The run stopped at `t_reached`; everything up to it was kept.
     Failed {
+        /// The last time reached.
         t_reached: f64,
+        /// Why it stopped.
         error: Stop,
     },
 }
@@ -140,13 +147,21 @@ pub enum Status {
 /// One model's results, in memory.
 #[derive(Debug, Clone)]
 pub struct ModelRun {
+    /// The stress law.
     pub model: Model,
+    /// How the run ended.
     pub status: Status,
+    /// Each load phase's counters.
     pub phases: Vec<PhaseReport>,
+    /// The counters over the run.
     pub total: Statistics,
+    /// Wall time, seconds.
     pub wall_seconds: f64,
+    /// The fields over the mesh at the output times (`[output] fields`).
     pub fields: Option<Table>,
+    /// The probes' time courses (`[output] probes`).
     pub probes: Option<Table>,
+    /// The averages over Z (`[output] averages`).
     pub averages: Option<Table>,
     /// The step log, if the scene asked for it.
     pub steps: Option<Table>,
@@ -157,19 +172,23 @@ pub struct ModelRun {
     /// The time courses at the dense times of the scene's time-course figures ([`figure_times`]):
     /// (`probes_dense`, ...) with their tables, written beside the CSVs at `[output] times`.
     pub dense: Vec<(&'static str, Table)>,
+    /// The fluid volume balance.
     pub volume_balance: VolumeBalance,
     /// Steady-state porosity under the largest load, and that load.
     pub phi_ss: Option<f64>,
+    /// The load of largest magnitude (over E_f).
     pub s_star_max: f64,
 }
 
 /// A scene's results.
 #[derive(Debug, Clone)]
 pub struct Results {
+    /// One run per model, in the scene's order.
     pub models: Vec<ModelRun>,
 }
 
 impl Results {
+    /// Whether every model's run reached its end.
     pub fn completed(&self) -> bool {
         self.models.iter().all(|m| m.status == Status::Completed)
     }

@@ -17,10 +17,13 @@ struct Local {
 /// between output times.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct StepExtremes {
+    /// The least porosity over every cell and step.
     pub phi_min: f64,
+    /// The largest porosity over every cell and step.
     pub phi_max: f64,
     /// The largest |integral of phi - time integral of the inflow| at the end of any step.
     pub balance_error: f64,
+    /// Internal steps watched.
     pub steps: u64,
 }
 
@@ -40,12 +43,12 @@ pub struct Sampler {
     q: Vec<f64>,
     dphi: Vec<f64>,
     row: Vec<f64>,
-    pub fields_table: Option<Table>,
-    pub probes_table: Option<Table>,
-    pub averages_table: Option<Table>,
-    pub steps_table: Option<Table>,
-    pub boundary_table: Option<Table>,
-    pub step_extremes: Option<StepExtremes>,
+    pub(crate) fields_table: Option<Table>,
+    pub(crate) probes_table: Option<Table>,
+    pub(crate) averages_table: Option<Table>,
+    pub(crate) steps_table: Option<Table>,
+    pub(crate) boundary_table: Option<Table>,
+    pub(crate) step_extremes: Option<StepExtremes>,
 }
 
 /// The columns of the boundary file: what an experiment measures at the muscle end.

@@ -4,6 +4,7 @@ use crate::scene::Laws;
 use crate::table::write_atomic;
 use std::path::Path;
 
+/// The columns of `laws.csv`.
 pub const LAWS_COLUMNS: [&str; 15] = [
     "label",
     "law",

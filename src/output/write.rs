@@ -16,7 +16,9 @@ pub enum WriteError {
         if differs.is_empty() { String::new() } else { format!(", different in {}", differs.join(", ")) }
     )]
     Occupied {
+        /// The folder.
         dir: PathBuf,
+        /// The name of the scene whose results it holds.
         other: String,
         /// The keys of the resolved content that differ.
         differs: Vec<String>,
@@ -27,13 +29,26 @@ pub enum WriteError {
         dir.display(),
         pid.map_or_else(String::new, |p| format!(" (pid {p})"))
     )]
-    Busy { dir: PathBuf, pid: Option<u32> },
+    Busy {
+        /// The folder.
+        dir: PathBuf,
+        /// The lock holder's process, if known.
+        pid: Option<u32>,
+    },
     /// The folder cannot take a result set (not a folder, a mount point, holds other folders).
     #[error("cannot write results to {}: {why}", dir.display())]
-    Unusable { dir: PathBuf, why: String },
+    Unusable {
+        /// The folder.
+        dir: PathBuf,
+        /// Why.
+        why: String,
+    },
+    /// A file or folder could not be written.
     #[error("cannot write {}: {error}{}", path.display(), hint(error))]
     Io {
+        /// The file or folder.
         path: PathBuf,
+        /// Why.
         #[source]
         error: std::io::Error,
     },

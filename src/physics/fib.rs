@@ -7,7 +7,9 @@ use super::{Components, NeoHookeanCoefficients, StressLaw};
 /// theta(r) = asin(r sin theta_0), so fibrils are taut for r <= R_c = sqrt(1 - J^-2)/sin theta_0.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Fib {
+    /// c_f, the fibril volume fraction.
     pub c_f: f64,
+    /// theta_0, the crimp angle of the outermost fibrils (radians).
     pub theta_0: f64,
     /// The NCM's neo-Hookean coefficients, from E_m (over E_f) and nu.
     pub matrix: NeoHookeanCoefficients,
@@ -23,6 +25,7 @@ pub struct Fib {
 }
 
 impl Fib {
+    /// The FIB law for c_f, theta_0, E_m/E_f and nu, with the paper's recruitment.
     pub fn new(c_f: f64, theta_0: f64, e_m: f64, nu: f64) -> Self {
         let (s, c) = theta_0.sin_cos();
         let sin2 = s * s;

@@ -5,6 +5,7 @@
 
 use super::StressLaw;
 
+/// The linear law s' = E phi.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Linear {
     /// E_T over E_f.
@@ -12,6 +13,7 @@ pub struct Linear {
 }
 
 impl Linear {
+    /// The law of modulus E (over E_f).
     pub fn new(modulus: f64) -> Self {
         Self { modulus }
     }

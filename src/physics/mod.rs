@@ -24,10 +24,15 @@ pub use stiffened::Stiffened;
 /// fibrils have them.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Components {
+    /// s_f, the fibrils' stress (over E_f).
     pub s_f: f64,
+    /// s_m, the matrix's (NCM) stress.
     pub s_m: f64,
+    /// e_f, the fibril strain.
     pub e_f: f64,
+    /// e_m, the matrix strain.
     pub e_m: f64,
+    /// R_c, the fraction of fibrils taut.
     pub r_c: f64,
     /// The area fraction of fibrils taut (and intact): F(J) of [`recruitment`].
     pub taut_area: f64,
@@ -92,7 +97,9 @@ pub trait StressLaw: Send + Sync {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error("the {law} law cannot reach s* = {s_star:.3e} E_f in {}", beyond(.bound))]
 pub struct NoPreimage {
+    /// The law's name.
     pub law: &'static str,
+    /// The load, over E_f.
     pub s_star: f64,
     /// The bound of the law's stress that s* lies beyond.
     pub bound: StressBound,
@@ -102,8 +109,18 @@ pub struct NoPreimage {
 /// end of the search), in compression the least stress on the physical range J > 0.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum StressBound {
-    Above { stress: f64, phi: f64 },
-    Below { stress: f64 },
+    /// In tension: the largest stress reached.
+    Above {
+        /// The stress.
+        stress: f64,
+        /// The porosity it is reached at.
+        phi: f64,
+    },
+    /// In compression.
+    Below {
+        /// The least stress on J > 0.
+        stress: f64,
+    },
 }
 
 /// The side a [`NoPreimage`]'s stress lies beyond, and how far the law's stress goes there.

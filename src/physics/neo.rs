@@ -4,6 +4,7 @@
 
 use super::StressLaw;
 
+/// The neo law: the compressible neo-Hookean of oedometric modulus M (docs/model.md).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Neo {
     /// M over E_f.
@@ -13,6 +14,7 @@ pub struct Neo {
 }
 
 impl Neo {
+    /// The law of modulus M (over E_f) and Poisson ratio nu.
     pub fn new(m: f64, nu: f64) -> Self {
         Self { m, l: nu / (1.0 - nu) * m }
     }

@@ -6,11 +6,14 @@ use super::StressLaw;
 /// C_1 = E/(4(1+nu)) and D_1 = E/(6(1-2nu)) for a modulus E (over E_f) and Poisson's ratio nu.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct NeoHookeanCoefficients {
+    /// C1, the shear coefficient (over E_f).
     pub c1: f64,
+    /// D1, the bulk coefficient (over E_f).
     pub d1: f64,
 }
 
 impl NeoHookeanCoefficients {
+    /// The coefficients of Young's modulus E and Poisson ratio nu.
     pub fn new(modulus: f64, nu: f64) -> Self {
         Self { c1: modulus / (4.0 * (1.0 + nu)), d1: modulus / (6.0 * (1.0 - 2.0 * nu)) }
     }
@@ -40,10 +43,12 @@ impl NeoHookeanCoefficients {
 /// The NH model: the whole tendon as one neo-Hookean solid with modulus E_T.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct NeoHookean {
+    /// C1 and D1.
     pub coefficients: NeoHookeanCoefficients,
 }
 
 impl NeoHookean {
+    /// The law of these coefficients.
     pub fn new(coefficients: NeoHookeanCoefficients) -> Self {
         Self { coefficients }
     }

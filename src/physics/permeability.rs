@@ -4,7 +4,10 @@
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Permeability {
     /// Normalised Kozeny-Carman, k = (phi/Phi_0 + 1)^3 / (1 + phi).
-    KozenyCarman { phi_0: f64 },
+    KozenyCarman {
+        /// The reference porosity Phi_0.
+        phi_0: f64,
+    },
     /// k = 1: the mobility is still 1/J, so with the linear law the model is not linear diffusion.
     Constant,
     /// A verification device, not a material: k = J, so the mobility k/J is 1 and the linear law

@@ -35,8 +35,11 @@ const BISECTIONS: usize = 2200;
 /// for the points evaluated (an end never evaluated is the caller's).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Root {
+    /// The root.
     pub x: f64,
+    /// The bracket's lower end.
     pub lo: f64,
+    /// The bracket's upper end.
     pub hi: f64,
 }
 

@@ -6,6 +6,7 @@
 use super::{Components, StressLaw};
 use std::sync::Arc;
 
+/// A law with every modulus times a factor: s'(phi) = a s'_0(phi).
 #[derive(Clone)]
 pub struct Stiffened {
     law: Arc<dyn StressLaw>,
@@ -14,6 +15,7 @@ pub struct Stiffened {
 }
 
 impl Stiffened {
+    /// The law times `factor`.
     pub fn new(law: Arc<dyn StressLaw>, factor: f64) -> Self {
         Self { law, factor }
     }

@@ -39,23 +39,32 @@ pub enum Units {
 /// loading ones, which shows whether loading and unloading are symmetric.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Inset {
+    /// The model the inset draws (default: the figure's first).
     pub model: Option<String>,
+    /// The inset's time range.
     pub t: Option<(f64, f64)>,
+    /// Whether the inset is drawn mirrored.
     pub mirror: bool,
 }
 
 /// One figure's options; absent keys keep the defaults.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct FigureOptions {
+    /// The time range drawn.
     pub t: Option<(f64, f64)>,
+    /// The positions Z drawn.
     pub z: Option<Vec<f64>>,
+    /// The models drawn (default: all).
     pub models: Option<Vec<String>>,
     /// Axis ranges by quantity name (`phi`, `stress`, `R_c`, `relative` for phi/phi_ss, ...).
     pub ranges: BTreeMap<String, (f64, f64)>,
+    /// The stress units of the axes.
     pub units: Units,
+    /// The law-set labels of each panel.
     pub panels: Option<Vec<Vec<String>>>,
     /// Panel titles, in panel order (the stress laws' panels).
     pub titles: Option<Vec<String>>,
+    /// An inset, if asked for.
     pub inset: Option<Inset>,
     /// The runs an overlay shows: scene indices of a sweep folder, else positions among the folders.
     pub runs: Option<Vec<usize>>,
@@ -90,6 +99,7 @@ impl FigureOptions {
 pub struct PlotOptions {
     /// The figures `--plot` draws (empty: every figure the outputs allow).
     pub figures: Vec<Figure>,
+    /// The options of each figure that has some.
     pub per_figure: BTreeMap<Figure, FigureOptions>,
     /// E_f in GPa, the scale of stresses shown in GPa (the scene's material).
     pub e_f_gpa: Option<f64>,

@@ -16,24 +16,34 @@ use std::sync::Arc;
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 #[serde(tag = "shape", rename_all = "lowercase")]
 pub enum Profile {
+    /// The same value everywhere.
     Constant {
+        /// The value.
         value: f64,
     },
     /// base (1 - depth exp(-(Z - location)^2 / (2 width^2))); a negative depth is a local increase.
     Gaussian {
+        /// The value away from the gaussian.
         base: f64,
+        /// Its centre.
         location: f64,
+        /// Its relative depth.
         depth: f64,
+        /// Its width.
         width: f64,
     },
     /// From `at_0` at Z = 0 to `at_1` at Z = 1.
     Linear {
+        /// The value at Z = 0.
         at_0: f64,
+        /// The value at Z = 1.
         at_1: f64,
     },
     /// Linear interpolation in (Z, value) rows, Z strictly increasing and covering [0, 1].
     Table {
+        /// The rows' Z.
         z: Vec<f64>,
+        /// The rows' values.
         value: Vec<f64>,
     },
 }
@@ -131,9 +141,13 @@ impl Heterogeneity {
 /// The material parameters at one position.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Parameters {
+    /// The multiplier a of every modulus.
     pub stiffness: f64,
+    /// The multiplier of the permeability.
     pub permeability_factor: f64,
+    /// c_f, the fibril fraction.
     pub c_f: f64,
+    /// theta_0, the crimp angle.
     pub theta_0: f64,
 }
 

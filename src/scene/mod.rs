@@ -27,8 +27,11 @@ use std::sync::Arc;
 /// A scenario file that cannot be run: one line naming the file, the key and what is allowed.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SceneError {
+    /// The file, with the line where known (`file.toml:12`).
     pub file: String,
+    /// The key, as `[section] key`.
     pub key: String,
+    /// What is wrong and what is allowed.
     pub message: String,
 }
 
@@ -88,7 +91,9 @@ pub enum PermeabilityLaw {
     /// (phi/Phi_0 + 1)^3, the paper's.
     #[default]
     KozenyCarman,
+    /// k = 1.
     Constant,
+    /// k = J: the mobility k/J is constant.
     ConstantMobility,
 }
 
@@ -96,8 +101,10 @@ pub enum PermeabilityLaw {
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "lowercase")]
 pub enum Method {
+    /// IDA, on the DAE with the algebraic muscle boundary.
     #[default]
     Ida,
+    /// CVODE, on the ODE with the boundary eliminated.
     Cvode,
 }
 
@@ -151,6 +158,7 @@ pub struct Solver {
 /// What a quantity needs of the law.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Requires {
+    /// Every law has it.
     Any,
     /// Only laws with fibrils have it (the column is left out for the others).
     Fibrils,
@@ -160,12 +168,17 @@ pub enum Requires {
 /// how it is evaluated.
 #[derive(Debug)]
 pub struct QuantitySpec {
+    /// The quantity.
     pub quantity: Quantity,
     /// The CSV column and the name in `[output] fields`.
     pub name: &'static str,
+    /// Its figure panel's title.
     pub title: &'static str,
+    /// Its symbol, for axis labels.
     pub symbol: &'static str,
+    /// What it needs of the law.
     pub requires: Requires,
+    /// How it is evaluated.
     pub evaluation: Evaluation,
 }
 
@@ -182,9 +195,11 @@ pub enum Evaluation {
 
 /// The state at one output point, all an [`Evaluation::Local`] quantity may read.
 pub struct Point<'a> {
+    /// The porosity.
     pub phi: f64,
     /// The law there (with progressive breaking, in the point's own mode).
     pub law: &'a dyn StressLaw,
+    /// The material parameters there.
     pub parameters: &'a Parameters,
     /// The permeability law, before the point's `permeability_factor`.
     pub permeability: Permeability,
@@ -407,9 +422,13 @@ impl Scene {
     }
 }
 
-/// Z on the tendon, 0 <= Z <= 1, where the profiles were validated (`f64::max` takes a NaN to 0).
+/// Z on the tendon, 0 <= Z <= 1, where the profiles were validated.
 fn on_tendon(z: f64) -> f64 {
-    z.max(0.0).min(1.0)
+    if z.is_nan() {
+        0.0
+    } else {
+        z.clamp(0.0, 1.0)
+    }
 }
 
 /// Values given on the command line, which replace the file's before validation.
@@ -417,9 +436,13 @@ fn on_tendon(z: f64) -> f64 {
 pub struct Overrides {
     /// Signed, so that a negative `--cells` reaches the validator and is reported as such.
     pub cells: Option<i64>,
+    /// `--rtol`.
     pub rtol: Option<f64>,
+    /// `--atol`.
     pub atol: Option<f64>,
+    /// `--method`.
     pub method: Option<Method>,
+    /// `--jacobian`.
     pub jacobian: Option<JacobianKind>,
 }
 

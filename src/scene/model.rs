@@ -8,9 +8,13 @@ use std::sync::Arc;
 /// Line pattern in figures; models and load phases are told apart by it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Dash {
+    /// A solid line.
     Solid,
+    /// A dashed line.
     Dashed,
+    /// A dotted line.
     Dotted,
+    /// Long dashes.
     Long,
 }
 
@@ -177,14 +181,17 @@ impl Model {
         }
     }
 
+    /// The model's row of [`MODELS`].
     pub fn spec(self) -> &'static ModelSpec {
         self.0
     }
 
+    /// The name in scenario files, messages and run.json.
     pub fn name(self) -> &'static str {
         self.0.name
     }
 
+    /// The prefix of its output files.
     pub fn file_prefix(self) -> &'static str {
         self.0.file_prefix
     }

@@ -16,6 +16,7 @@ pub enum CallbackError {
     Unrecoverable,
 }
 
+/// What a callback returns to SUNDIALS.
 pub type CallbackResult = Result<(), CallbackError>;
 
 /// Run a callback body, translating its result into a SUNDIALS return value (0, 1 or -1) and catching

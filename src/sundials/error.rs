@@ -5,7 +5,9 @@ use std::ffi::{c_char, c_int, CStr};
 /// Which integrator a flag came from; flag values overlap between IDA and CVODE.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Module {
+    /// IDA.
     Ida,
+    /// CVODE.
     Cvode,
     /// SUNDIALS' matrix and linear solver routines, whose flags have no names.
     Matrix,
@@ -23,21 +25,35 @@ pub enum Error {
         function: &'static str,
         /// Its return value and the flag's name (e.g. `IDA_CONV_FAIL`).
         flag: i32,
+        /// The flag's name.
         name: String,
         /// SUNDIALS' own message, when it printed one.
         message: String,
     },
     /// A constructor returned NULL (out of memory or bad arguments).
     #[error("{function} returned NULL")]
-    Null { function: &'static str },
+    Null {
+        /// The constructor.
+        function: &'static str,
+    },
     /// An argument SUNDIALS must not be handed, refused before the call: a vector of another kind,
     /// length or context than the integrator's, an empty problem, a length that does not fit
     /// SUNDIALS' index type.
     #[error("{function}: {message}")]
-    Argument { function: &'static str, message: String },
+    Argument {
+        /// The function.
+        function: &'static str,
+        /// Why the argument is refused.
+        message: String,
+    },
     /// A Rust callback panicked; the panic was caught at the FFI boundary.
     #[error("the {callback} callback panicked: {message}")]
-    Panic { callback: &'static str, message: String },
+    Panic {
+        /// The callback.
+        callback: &'static str,
+        /// The panic's message.
+        message: String,
+    },
 }
 
 /// What a failure flag says about the integration, mapped once from IDA's and CVODE's flags.

@@ -193,6 +193,7 @@ impl<E: DaeEquations> Ida<E> {
         })
     }
 
+    /// y' at the last step.
     pub fn yp(&self) -> &[f64] {
         self.yp.as_slice()
     }

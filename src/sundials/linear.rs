@@ -20,7 +20,12 @@ pub trait MatrixSink {
 pub enum LinearSolverKind {
     /// SUNDIALS' band matrix and band LU, with `upper` and `lower` bandwidths (with `Kernels::Rust`,
     /// the matrix's per-element operations and the LU are Rust's).
-    Band { upper: usize, lower: usize },
+    Band {
+        /// The upper bandwidth.
+        upper: usize,
+        /// The lower bandwidth.
+        lower: usize,
+    },
     /// SUNDIALS' CSC sparse matrix with this fixed pattern, factored by faer's sparse LU. For CVODE
     /// the pattern must hold the diagonal (SUNMatScaleAddI would otherwise change it).
     Sparse(Arc<Pattern>),

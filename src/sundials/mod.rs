@@ -69,14 +69,22 @@ pub enum Kernels {
 /// when it is read, naming the key). The defaults are a scenario's (docs/scenarios.md, `[solver]`).
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Tolerances {
+    /// The relative tolerance.
     pub rtol: f64,
+    /// The absolute tolerance, in porosity units.
     pub atol: f64,
+    /// The internal steps allowed in all.
     pub max_steps: u64,
+    /// The BDF order limit (`None`: SUNDIALS' 5).
     pub max_order: Option<u32>,
+    /// The first step (`None`: SUNDIALS' estimate).
     pub initial_step: Option<f64>,
+    /// The largest step (`None`: unbounded).
     pub max_step: Option<f64>,
+    /// CVODE's own options.
     #[serde(flatten)]
     pub cvode: CvodeOptions,
+    /// IDA's own options.
     #[serde(flatten)]
     pub ida: IdaOptions,
 }
@@ -139,6 +147,7 @@ impl Default for IdaOptions {
 /// The result of one internal step.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Step {
+    /// Where the step ended.
     pub t: f64,
     /// The step ended exactly at the stop time.
     pub reached_stop: bool,
@@ -149,22 +158,32 @@ pub struct Step {
 /// The last step as the error test saw it.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LastStep {
+    /// Its size.
     pub h: f64,
+    /// Its order.
     pub order: u32,
 }
 
 /// Integrator counters, as SUNDIALS reports them.
 #[derive(Debug, Clone, Default, PartialEq, serde::Serialize)]
 pub struct Statistics {
+    /// Internal steps.
     pub steps: u64,
     /// Residual (IDA) or right-hand side (CVODE) evaluations.
     pub rhs_evals: u64,
+    /// Jacobian evaluations.
     pub jac_evals: u64,
+    /// Linear solver setups.
     pub lin_setups: u64,
+    /// Nonlinear (Newton) iterations.
     pub nonlin_iters: u64,
+    /// Nonlinear convergence failures.
     pub nonlin_conv_fails: u64,
+    /// Error test failures.
     pub err_test_fails: u64,
+    /// The order of the last step.
     pub last_order: u32,
+    /// The size of the last step.
     pub last_step: f64,
 }
 

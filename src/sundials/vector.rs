@@ -94,11 +94,13 @@ impl NVector {
         Ok(())
     }
 
+    /// The values.
     pub fn as_slice(&self) -> &[f64] {
         // SAFETY: both kinds own `len` (> 0) contiguous doubles that live as long as `self`.
         unsafe { view(self.raw, self.len) }
     }
 
+    /// The values, to change.
     pub fn as_mut_slice(&mut self) -> &mut [f64] {
         // SAFETY: as in `as_slice`; `&mut self` guarantees the borrow is unique.
         unsafe { view_mut(self.raw, self.len) }

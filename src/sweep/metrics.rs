@@ -25,20 +25,28 @@ pub enum Integral {
     Hysteresis,
 }
 
+/// What a metric reduces a run to.
 #[derive(Debug, Clone, PartialEq)]
 pub enum MetricKind {
     /// A field at (Z, t).
     Field {
+        /// The quantity.
         field: Quantity,
+        /// Where.
         z: f64,
+        /// When.
         t: f64,
     },
     /// The first time the field at Z has covered `fraction` of its change from t = 0 to the end.
     TimeTo {
+        /// The quantity.
         field: Quantity,
+        /// Where.
         z: f64,
+        /// The fraction of the change, in (0, 1).
         fraction: f64,
     },
+    /// An integral of a quantity over Z or t.
     Integral(Integral),
     /// The largest inflow Q(0, t) over the run.
     PeakInflow,
@@ -47,8 +55,11 @@ pub enum MetricKind {
 /// A named metric of one model (default: the scene's first).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Metric {
+    /// The metric's column in `sweep.csv`.
     pub name: String,
+    /// What it measures.
     pub kind: MetricKind,
+    /// The model it measures (`None`: the scene's first).
     pub model: Option<Model>,
 }
 
@@ -184,7 +195,9 @@ pub fn parse(table: &Table, file: &str) -> Result<Vec<Metric>, SweepError> {
 /// quadrature nodes: t = 0, the end, the metric times).
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Grid {
+    /// The output times.
     pub times: Vec<f64>,
+    /// Their quadrature weights.
     pub weights: Vec<f64>,
 }
 

@@ -21,9 +21,13 @@ pub use spec::{read, Planned, Sweep};
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error("{file}{}: {message}", place(.key, *.scene))]
 pub struct SweepError {
+    /// The sweep file, or the base scenario.
     pub file: String,
+    /// The key.
     pub key: String,
+    /// The expanded scene it concerns, if one.
     pub scene: Option<usize>,
+    /// What is wrong and what is allowed.
     pub message: String,
 }
 

@@ -19,8 +19,11 @@ use std::time::Instant;
 /// How to run a sweep.
 #[derive(Debug, Clone)]
 pub struct Options {
+    /// The output folder.
     pub out: PathBuf,
+    /// Scenes run at once.
     pub jobs: usize,
+    /// The shard this run takes, if sharded.
     pub shard: Option<Shard>,
     /// Also write each scene's usual output folder under `DIR/scenes/<index>/`.
     pub keep_all: bool,
@@ -48,41 +51,63 @@ struct Outcome {
 /// A row of `sweep.csv`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Row {
+    /// The scene's index in the expansion.
     pub index: usize,
+    /// Its content hash.
     pub hash: String,
+    /// Its varied values, in column order.
     pub values: Vec<Json>,
+    /// `completed` or `failed`.
     pub status: String,
+    /// Why it failed.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub message: Option<String>,
+    /// Internal steps.
     pub steps: u64,
+    /// Wall time, seconds.
     pub wall_seconds: f64,
+    /// The metrics, in order (`None` where not defined).
     pub metrics: Vec<Option<f64>>,
 }
 
 /// A scene as expanded: its index, content hash and varied values by path.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SceneEntry {
+    /// The scene's index.
     pub index: usize,
+    /// Its content hash.
     pub hash: String,
+    /// Its varied values by key path.
     pub values: serde_json::Map<String, Json>,
 }
 
 /// `sweep.json` (or a shard's json): what was expanded, what ran, what failed and why.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Report {
+    /// The version that ran it.
     pub tendon_version: String,
+    /// The sweep file.
     pub sweep_file: String,
+    /// The base scenario.
     pub base: String,
     /// Hash of the expanded sweep (every scene's hash, the columns and the metrics): shards of one
     /// sweep share it.
     pub plan: String,
+    /// The varied keys.
     pub columns: Vec<String>,
+    /// The metrics' names.
     pub metrics: Vec<String>,
+    /// Which scenes' folders were kept.
     pub keep: String,
+    /// The shard, for a shard's report.
     pub shard: Option<Shard>,
+    /// Every scene expanded.
     pub scenes: Vec<SceneEntry>,
+    /// The rows run.
     pub rows: Vec<Row>,
+    /// The failures, with their reports.
     pub failures: Vec<Json>,
+    /// The scenes not run (a shard's others, or cut off).
     pub missing: Vec<usize>,
     /// The sweep file's `[plot]` table as TOML (`tendon plot` on the folder draws with it).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -92,15 +117,23 @@ pub struct Report {
 /// Counts and times of a run, for its summary line and the benchmark.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Summary {
+    /// Rows in all.
     pub rows: usize,
+    /// Scenes run now.
     pub ran: usize,
+    /// Scenes whose outcome was reused.
     pub reused: usize,
+    /// Scenes that failed.
     pub failed: usize,
+    /// Scenes missing.
     pub missing: usize,
+    /// Wall time, seconds.
     pub wall_seconds: f64,
     /// Sums over the scenes run now.
     pub solve_seconds: f64,
+    /// In the rest of the runs (making and freeing the integrators, samplers and tables).
     pub setup_seconds: f64,
+    /// In choosing the outputs and reducing them to the metrics.
     pub metrics_seconds: f64,
     /// Writing the outcome files.
     pub write_seconds: f64,
@@ -111,21 +144,57 @@ pub struct Summary {
 /// bad input (exit status 2).
 #[derive(Debug, thiserror::Error)]
 pub enum RunError {
+    /// A file could not be written.
     #[error("cannot write {}: {source}", path.display())]
-    Write { path: PathBuf, source: std::io::Error },
+    Write {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        source: std::io::Error,
+    },
+    /// A folder could not be made.
     #[error("cannot create {}: {source}", dir.display())]
-    Create { dir: PathBuf, source: std::io::Error },
+    Create {
+        /// The folder.
+        dir: PathBuf,
+        /// Why.
+        source: std::io::Error,
+    },
+    /// The thread pool could not be started.
     #[error("cannot start {jobs} threads: {source}")]
-    Threads { jobs: usize, source: rayon::ThreadPoolBuildError },
+    Threads {
+        /// The threads asked for.
+        jobs: usize,
+        /// Why.
+        source: rayon::ThreadPoolBuildError,
+    },
     /// The output folder holds results that are not this sweep's.
     #[error("{0}")]
     Occupied(String),
+    /// The shards folder cannot be read.
     #[error("{}: no shards to merge ({source})", dir.display())]
-    NoShards { dir: PathBuf, source: std::io::Error },
+    NoShards {
+        /// The folder.
+        dir: PathBuf,
+        /// Why.
+        source: std::io::Error,
+    },
+    /// A shard's report cannot be read.
     #[error("{}: {source}", path.display())]
-    Unreadable { path: PathBuf, source: std::io::Error },
+    Unreadable {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        source: std::io::Error,
+    },
+    /// A file that is not a shard's report.
     #[error("{}: not a shard's report: {source}", path.display())]
-    NotAReport { path: PathBuf, source: serde_json::Error },
+    NotAReport {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        source: serde_json::Error,
+    },
     /// No shard reports, or shards of different sweeps.
     #[error("{0}")]
     Unmergeable(String),

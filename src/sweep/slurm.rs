@@ -6,7 +6,9 @@ use std::path::Path;
 /// The K-th (1-based) of N deterministic parts of a sweep.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct Shard {
+    /// This shard, 0-based.
     pub k: usize,
+    /// Shards in all.
     pub n: usize,
 }
 
@@ -66,12 +68,19 @@ impl Shard {
 
 /// What the job script needs: absolute paths and the array's shape.
 pub struct ScriptOptions<'a> {
+    /// The `tendon` executable the jobs run.
     pub executable: &'a Path,
+    /// The sweep file.
     pub sweep: &'a Path,
+    /// The output folder.
     pub out: &'a Path,
+    /// Array tasks (shards).
     pub array_size: usize,
+    /// Each task's time limit.
     pub time: &'a str,
+    /// Each task's cores.
     pub cpus_per_task: usize,
+    /// The job's name.
     pub name: &'a str,
 }
 

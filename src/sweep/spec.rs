@@ -19,9 +19,13 @@ use toml::{Table, Value};
 /// time courses its own `[plot]` asks for).
 #[derive(Debug, Clone)]
 pub struct Planned {
+    /// The scene's index in the expansion.
     pub index: usize,
+    /// Its varied values, in column order.
     pub values: Vec<Value>,
+    /// The scene.
     pub scene: Scene,
+    /// How to run it.
     pub options: RunOptions,
 }
 
@@ -34,7 +38,9 @@ pub struct Sweep {
     pub base: PathBuf,
     /// The varied keys: `[vary]`, then `[zip]`, then `[sample]`, each in file order.
     pub columns: Vec<String>,
+    /// The metrics each scene is reduced to.
     pub metrics: Vec<Metric>,
+    /// Every scene of the expansion.
     pub scenes: Vec<Planned>,
     /// The `[plot]` table for figures overlaying the sweep's scenes, as TOML (validated).
     pub plot: Option<String>,

@@ -16,7 +16,9 @@ use std::path::Path;
 /// The first cell of a column that is not a number: its line and text (empty for an empty cell).
 #[derive(Debug, Clone, PartialEq)]
 pub struct BadCell {
+    /// Its line, 1-based.
     pub line: u64,
+    /// Its text.
     pub text: String,
 }
 
@@ -34,15 +36,31 @@ struct Cells {
 /// A column asked for by name that cannot serve as numbers.
 #[derive(Debug, Clone, PartialEq)]
 pub enum ColumnError {
-    Missing { column: String },
-    Duplicate { column: String },
-    NotANumber { column: String, cell: BadCell },
+    /// No column of that name.
+    Missing {
+        /// The column.
+        column: String,
+    },
+    /// Two columns of that name.
+    Duplicate {
+        /// The column.
+        column: String,
+    },
+    /// A cell that is not a number.
+    NotANumber {
+        /// The column.
+        column: String,
+        /// Its first cell that is not a number.
+        cell: BadCell,
+    },
 }
 
 /// Whether an empty cell may stand for a missing value (NaN) in a column of numbers.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Empty {
+    /// An empty cell is NaN.
     IsNan,
+    /// An empty cell is an error.
     IsError,
 }
 
@@ -59,6 +77,7 @@ pub struct Table {
 }
 
 impl Table {
+    /// An empty table with these columns.
     pub fn new(columns: Vec<String>) -> Self {
         let n = columns.len();
         Self { names: columns, values: vec![Vec::new(); n], cells: vec![Cells::default(); n], ..Self::default() }
@@ -91,6 +110,7 @@ impl Table {
         self
     }
 
+    /// Append a row, one value per column.
     pub fn push_row(&mut self, row: &[f64]) {
         debug_assert_eq!(row.len(), self.names.len());
         for ((column, cells), &v) in self.values.iter_mut().zip(&mut self.cells).zip(row) {
@@ -99,10 +119,12 @@ impl Table {
         }
     }
 
+    /// The number of rows.
     pub fn len(&self) -> usize {
         self.values.first().map_or(0, Vec::len)
     }
 
+    /// Whether it has no rows.
     pub fn is_empty(&self) -> bool {
         self.len() == 0
     }

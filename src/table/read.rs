@@ -8,10 +8,24 @@ use std::path::Path;
 /// A table that could not be read at all.
 #[derive(Debug, thiserror::Error)]
 pub enum ReadError {
+    /// The file cannot be read.
     #[error("{file}: cannot read: {source}")]
-    Unreadable { file: String, source: std::io::Error },
+    Unreadable {
+        /// The file.
+        file: String,
+        /// Why it cannot be read.
+        source: std::io::Error,
+    },
+    /// The file is not a table.
     #[error("{file}: {}{message}", line.map_or_else(String::new, |line| format!("line {line}: ")))]
-    Malformed { file: String, line: Option<u64>, message: String },
+    Malformed {
+        /// The file.
+        file: String,
+        /// The line, if the problem has one.
+        line: Option<u64>,
+        /// What is wrong.
+        message: String,
+    },
 }
 
 /// The size cap on a data file a scene names (a table of a few million rows fits well within it);

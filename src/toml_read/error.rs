@@ -6,9 +6,11 @@ use std::fmt;
 /// An error about one key of the document.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Error {
+    /// The key's path.
     pub path: Path,
     /// 1-based; `None` when the document gave no position (a key that is missing everywhere).
     pub line: Option<usize>,
+    /// What is wrong.
     pub problem: Problem,
     /// Whether `path` and `line` are set: serde's visitors raise errors without knowing where,
     /// and the node they were reading from locates them on the way out.
@@ -21,13 +23,28 @@ pub enum Problem {
     /// The text is not TOML.
     Syntax(String),
     /// A value of the wrong type: what was asked (`a number`) and what was written (`the string "x"`).
-    Type { expected: &'static str, found: String },
+    Type {
+        /// What was asked.
+        expected: &'static str,
+        /// What was written.
+        found: String,
+    },
     /// A key the table does not take, and the keys it does.
-    UnknownField { field: String, allowed: &'static [&'static str] },
+    UnknownField {
+        /// The key.
+        field: String,
+        /// The keys the table takes.
+        allowed: &'static [&'static str],
+    },
     /// A key the table needs.
     MissingField(&'static str),
     /// A name that is not one of the allowed ones.
-    UnknownVariant { variant: String, allowed: &'static [&'static str] },
+    UnknownVariant {
+        /// The name written.
+        variant: String,
+        /// The names allowed.
+        allowed: &'static [&'static str],
+    },
     /// Anything else, in its own words.
     Custom(String),
 }

@@ -18,7 +18,9 @@ use std::fmt;
 /// One step of a path: a key of a table or an index of a list.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub enum Segment {
+    /// A table's key.
     Key(String),
+    /// An array's index.
     Index(usize),
 }
 
@@ -83,11 +85,17 @@ impl fmt::Display for Path {
 /// A value as TOML has it.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Value {
+    /// A string.
     String(String),
+    /// An integer.
     Integer(i64),
+    /// A float.
     Float(f64),
+    /// A boolean.
     Boolean(bool),
+    /// A date or time, as written.
     Datetime(String),
+    /// An array.
     Array(Vec<Node>),
     /// Its entries in file order.
     Table(Vec<(String, Node)>),
@@ -96,6 +104,7 @@ pub enum Value {
 /// A value of the document with its path, the line it was written on, and its text as written.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Node {
+    /// The value.
     pub value: Value,
     path: Path,
     /// 1-based; the line of the node's key where it has one (a table's header), else of the value.
@@ -235,10 +244,12 @@ impl Node {
         T::deserialize(de::NodeDeserializer(self))
     }
 
+    /// Its path from the document's root.
     pub fn path(&self) -> &Path {
         &self.path
     }
 
+    /// Its line, 1-based, where known.
     pub fn line(&self) -> Option<usize> {
         self.line
     }
@@ -261,6 +272,7 @@ impl Node {
         }
     }
 
+    /// Its items, if an array.
     pub fn as_array(&self) -> Option<&[Node]> {
         match &self.value {
             Value::Array(items) => Some(items),
@@ -268,6 +280,7 @@ impl Node {
         }
     }
 
+    /// Its text, if a string.
     pub fn as_str(&self) -> Option<&str> {
         match &self.value {
             Value::String(s) => Some(s),
@@ -275,6 +288,7 @@ impl Node {
         }
     }
 
+    /// Its value, if an integer.
     pub fn as_integer(&self) -> Option<i64> {
         match self.value {
             Value::Integer(i) => Some(i),
@@ -291,6 +305,7 @@ impl Node {
         }
     }
 
+    /// Its value, if a boolean.
     pub fn as_bool(&self) -> Option<bool> {
         match self.value {
             Value::Boolean(b) => Some(b),

@@ -6,21 +6,27 @@ use super::*;
 /// the fastest of several batches): the floor a run's cost per step is compared with.
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct Floor {
+    /// The mesh, in cells.
     pub cells: usize,
     /// IDA's residual and CVODE's right-hand side.
     pub residual: f64,
+    /// CVODE's right-hand side.
     pub rhs: f64,
     /// IDA's Jacobian (dr/dy + c_j dr/dy') and CVODE's (d rhs / d phi), zeroed, filled and saved.
     pub jacobian_ida: f64,
+    /// CVODE's Jacobian.
     pub jacobian_cvode: f64,
     /// IDA's setup (a fresh copy of the Jacobian as evaluated, then its factorisation) and CVODE's
     /// (the copy made I - gamma J, then the factorisation): every timed setup factors the same
     /// unfactored matrix on both kernels, the copy timed with it ([`crate::sundials::StepKernels::setup`]).
     pub setup_ida: f64,
+    /// CVODE's setup.
     pub setup_cvode: f64,
+    /// One solve with the factored matrix.
     pub solve: f64,
     /// The vector operations of a CVODE step of order 2 outside and inside a Newton iteration.
     pub step_vectors: f64,
+    /// The vector operations inside a Newton iteration.
     pub iteration_vectors: f64,
 }
 

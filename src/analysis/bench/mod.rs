@@ -18,25 +18,36 @@ pub use report::{format_rows, target_report, write_phases, write_rows};
 /// What one benchmarked configuration cost and how accurate it was.
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct BenchRow {
+    /// The integrator and its Jacobian (`ida/band`, a peer's name).
     pub solver: String,
+    /// The stress law's name.
     pub model: &'static str,
+    /// The mesh, in cells.
     pub cells: usize,
+    /// The relative tolerance.
     pub rtol: f64,
+    /// The absolute tolerance (porosity units).
     pub atol: f64,
     /// Median wall time of the repeats, seconds.
     pub wall_seconds: f64,
+    /// Internal steps.
     pub steps: u64,
+    /// Residual or right-hand-side evaluations.
     pub rhs_evals: u64,
+    /// Jacobian evaluations.
     pub jac_evals: u64,
+    /// Linear solver setups (factorisations).
     pub lin_setups: u64,
     /// The total error: max |phi(Z, t) - continuum| over the cell centres at the end of every load
     /// phase (peers: the final time only), against [`continuum`].
     pub error_phi: f64,
     /// |R_c(1, t_end) - continuum| (FIB only).
     pub error_r_c: Option<f64>,
+    /// Newton iterations.
     pub nonlin_iters: u64,
     /// The time-integration error: the same against the same mesh at a very tight tolerance.
     pub time_error_phi: f64,
+    /// The time-integration error in R_c(1, t_end) (FIB only).
     pub time_error_r_c: Option<f64>,
     /// What the run's counters cost per step at the kernels' floor ([`Floor::per_step`]), seconds.
     pub floor_per_step: Option<f64>,
@@ -48,11 +59,17 @@ pub struct BenchRow {
 /// What one load phase of a benchmarked run cost.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct PhaseCounts {
+    /// The phase's start.
     pub t_start: f64,
+    /// The phase's end.
     pub t_end: f64,
+    /// Internal steps.
     pub steps: u64,
+    /// Residual or right-hand-side evaluations.
     pub rhs_evals: u64,
+    /// Jacobian evaluations.
     pub jac_evals: u64,
+    /// Linear solver setups.
     pub lin_setups: u64,
 }
 
@@ -70,19 +87,25 @@ impl std::fmt::Display for PhaseCounts {
 /// time, of one mesh at a very tight tolerance ([`reference`](fn@reference)) or of the continuum ([`continuum`]).
 #[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct Reference {
+    /// The mesh, in cells (0 for the continuum).
     pub cells: usize,
+    /// The relative tolerance it was run at.
     pub rtol: f64,
+    /// The cell centres of the profiles.
     pub z: Vec<f64>,
     /// One profile per phase end, the last at the final time.
     pub phi: Vec<Vec<f64>>,
+    /// R_c(1) at the final time (FIB only).
     pub r_c_end: Option<f64>,
     /// The continuum's error bars: the largest over the profiles, and R_c(1)'s.
     pub phi_err: Option<f64>,
+    /// The error bar of `r_c_end`.
     pub r_c_end_err: Option<f64>,
 }
 
 /// The two references a run is measured against.
 pub struct References<'a> {
+    /// The continuum, for the total error.
     pub continuum: &'a Reference,
     /// One per mesh, at the run's mesh.
     pub meshes: &'a [Reference],
@@ -319,6 +342,7 @@ pub enum Measure {
 }
 
 impl Measure {
+    /// Both measures, in the report's order.
     pub const ALL: [Measure; 2] = [Measure::Total, Measure::Time];
 
     /// The row's error in R_c(1, t_end) and in phi by this measure.
@@ -329,6 +353,7 @@ impl Measure {
         }
     }
 
+    /// The row's error in phi by this measure.
     pub fn phi(self, row: &BenchRow) -> f64 {
         match self {
             Measure::Total => row.error_phi,
@@ -336,6 +361,7 @@ impl Measure {
         }
     }
 
+    /// What the measure is, for a figure's axis.
     pub fn describe(self) -> &'static str {
         match self {
             Measure::Total => "total error (against the continuum value)",

@@ -43,6 +43,7 @@ pub fn format_rows(rows: &[BenchRow]) -> String {
     out
 }
 
+/// Write the rows as `bench.csv`.
 pub fn write_rows(rows: &[BenchRow], path: &Path) -> std::io::Result<()> {
     crate::table::write_atomic(path, |w| {
         let mut csv = csv::Writer::from_writer(w);

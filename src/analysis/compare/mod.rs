@@ -59,6 +59,7 @@ pub struct CompareOptions {
 /// Error of one quantity, other minus reference, over the compared points.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ColumnError {
+    /// The quantity's column name.
     pub column: String,
     /// `max |other - reference|`; infinite where either value is not finite,
     /// so a blown-up run never passes.
@@ -71,7 +72,9 @@ pub struct ColumnError {
     pub l2: f64,
     /// Reference point where `max_abs` occurs (the first one on ties).
     pub at_t: f64,
+    /// Its Z, for a table with a Z column.
     pub at_z: Option<f64>,
+    /// The reference's value there.
     pub reference_value: f64,
     /// The other file's (interpolated) value there.
     pub other_value: f64,
@@ -84,6 +87,7 @@ pub struct ColumnError {
 pub struct Comparison {
     /// Names of the two inputs (file paths), for the report.
     pub reference: String,
+    /// The other input's name.
     pub other: String,
     /// One entry per compared quantity, in the reference file's column order
     /// (or the requested order).
@@ -111,20 +115,28 @@ pub struct Comparison {
 /// Reference points of one time that fall in a gap of the other file.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Gap {
+    /// The reference time.
     pub t: f64,
     /// The smallest and largest `Z` of those points.
     pub z: (f64, f64),
+    /// How many points.
     pub points: usize,
 }
 
 /// The first value that is not finite in a compared column.
 #[derive(Debug, Clone, PartialEq)]
 pub struct NonFinite {
+    /// The file it is in.
     pub file: String,
+    /// The column.
     pub column: String,
+    /// The line of the first such value.
     pub line: u64,
+    /// Its time.
     pub t: f64,
+    /// Its Z, for a table with a Z column.
     pub z: Option<f64>,
+    /// The value.
     pub value: f64,
     /// How many values of the column are not finite.
     pub count: usize,
@@ -257,10 +269,22 @@ fn exceeds(a: f64, b: f64) -> bool {
 pub enum CompareError {
     /// The file could not be opened or read.
     #[error("cannot read {file}: {source}")]
-    Unreadable { file: String, source: std::io::Error },
+    Unreadable {
+        /// The file.
+        file: String,
+        /// Why it cannot be read.
+        source: std::io::Error,
+    },
     /// Not valid CSV, or a row does not fit the header.
     #[error("{file}{}: {message}", line.map_or_else(String::new, |line| format!(", line {line}")))]
-    Malformed { file: String, line: Option<u64>, message: String },
+    Malformed {
+        /// The file.
+        file: String,
+        /// The line, if the problem has one.
+        line: Option<u64>,
+        /// What is wrong.
+        message: String,
+    },
     /// The header has no `t` column.
     #[error(
         "{file}: {}",
@@ -270,34 +294,79 @@ pub enum CompareError {
             format!("no `{TIME_COLUMN}` column in the header (columns: {})", found.join(", "))
         }
     )]
-    MissingTimeColumn { file: String, found: Vec<String> },
+    MissingTimeColumn {
+        /// The file.
+        file: String,
+        /// The columns it has.
+        found: Vec<String>,
+    },
     /// A requested quantity is not in one of the files.
     #[error("column `{column}` is not in {file}")]
-    MissingColumn { column: String, file: String },
+    MissingColumn {
+        /// The column asked for.
+        column: String,
+        /// The file.
+        file: String,
+    },
     /// A compared or key column appears twice in the header.
     #[error("{file}: column `{column}` appears more than once")]
-    DuplicateColumn { column: String, file: String },
+    DuplicateColumn {
+        /// The column.
+        column: String,
+        /// The file.
+        file: String,
+    },
     /// A compared or key cell is not a number (keys must also be finite).
     #[error(
         "{file}, line {line}, column `{column}`: `{value}` is not a {}",
         if is_key(column) { "finite number" } else { "number" }
     )]
-    NonNumeric { file: String, line: u64, column: String, value: String },
+    NonNumeric {
+        /// The file.
+        file: String,
+        /// The line.
+        line: u64,
+        /// The column.
+        column: String,
+        /// The text found.
+        value: String,
+    },
     /// Two rows of a file at the same key (`t`, or `t` and `Z`): which one counts is not known.
     #[error(
         "{file}, lines {first_line} and {second_line}: two rows at t = {t}{} (each key may appear once: remove one of them)",
         z.map_or_else(String::new, |z| format!(", Z = {z}"))
     )]
-    DuplicateKey { file: String, first_line: u64, second_line: u64, t: f64, z: Option<f64> },
+    DuplicateKey {
+        /// The file.
+        file: String,
+        /// The first row's line.
+        first_line: u64,
+        /// The second row's line.
+        second_line: u64,
+        /// The time they share.
+        t: f64,
+        /// The Z they share, if any.
+        z: Option<f64>,
+    },
     /// One file has a `Z` column and the other does not.
     #[error(
         "{with_z} has a `{Z_COLUMN}` column but {without_z} does not: \
          compare fields with fields and averages with averages"
     )]
-    ZColumnMismatch { with_z: String, without_z: String },
+    ZColumnMismatch {
+        /// The input with a Z column.
+        with_z: String,
+        /// The input without one.
+        without_z: String,
+    },
     /// No quantity is present in both files.
     #[error("{reference} and {other} have no numeric quantity column in common")]
-    NoCommonColumns { reference: String, other: String },
+    NoCommonColumns {
+        /// The reference's name.
+        reference: String,
+        /// The other input's name.
+        other: String,
+    },
     /// Every reference point is outside the other file's range.
     #[error(
         "{}",
@@ -307,7 +376,14 @@ pub enum CompareError {
             format!("no point of {reference} lies within the t/Z range of {other} ({skipped} points skipped)")
         }
     )]
-    NoOverlap { reference: String, other: String, skipped: usize },
+    NoOverlap {
+        /// The reference's name.
+        reference: String,
+        /// The other input's name.
+        other: String,
+        /// The reference points outside the other's range.
+        skipped: usize,
+    },
     /// Unusable options (bad tolerance, empty column list, a key column requested).
     #[error("invalid options: {0}")]
     InvalidOptions(String),

@@ -78,6 +78,7 @@ pub struct DistributionSpec {
     /// Whether it is also offered as a distribution of failure strain (not the crimp-profile laws,
     /// which are built from theta_0).
     pub of_strain: bool,
+    /// The distribution of the given keys, or why they are refused.
     pub build: fn(&Given) -> Result<Arc<dyn CriticalStretch>, Invalid>,
 }
 
@@ -107,9 +108,13 @@ pub const DISTRIBUTIONS: [DistributionSpec; 8] = [
 /// theta_0 (the crimp-profile laws) and a table's rows (critical stretch, F); or the same of a
 /// failure strain's distribution (`variable`).
 pub struct Given<'a> {
+    /// The crimp angle theta_0.
     pub theta_0: f64,
+    /// The keys given and their values.
     pub values: &'a [(String, f64)],
+    /// A table's rows, for `"table"`.
     pub rows: Option<&'a [(f64, f64)]>,
+    /// Which variable the distribution is of.
     pub variable: &'a Variable,
 }
 
@@ -125,10 +130,13 @@ pub struct Variable {
     pub max_key: &'static str,
     /// A table's first column, and how messages name a value and several.
     pub column: &'static str,
+    /// The variable's name, one value.
     pub one: &'static str,
+    /// Its name, in the plural.
     pub many: &'static str,
 }
 
+/// lambda_c, the critical stretch of recruitment.
 pub const CRITICAL_STRETCH: Variable = Variable {
     offset: 1.0,
     crimp: true,
@@ -138,6 +146,7 @@ pub const CRITICAL_STRETCH: Variable = Variable {
     many: "critical stretches",
 };
 
+/// The strain past recruitment at which a fibril breaks.
 pub const FAILURE_STRAIN: Variable = Variable {
     offset: 0.0,
     crimp: false,
@@ -150,7 +159,9 @@ pub const FAILURE_STRAIN: Variable = Variable {
 /// A parameter that is not allowed: its key and why.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Invalid {
+    /// The key refused.
     pub key: String,
+    /// Why.
     pub message: String,
 }
 
@@ -230,12 +241,16 @@ impl Truncation {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Which {
+    /// The lowest critical stretches first.
     FirstRecruited,
+    /// The highest critical stretches first.
     LastRecruited,
+    /// Evenly over the critical stretches.
     Uniform,
 }
 
 impl Which {
+    /// The scenario names of the choices.
     pub const NAMES: [(&'static str, Which); 3] = [
         ("first-recruited", Which::FirstRecruited),
         ("last-recruited", Which::LastRecruited),
@@ -246,14 +261,18 @@ impl Which {
 /// `[material.breaking] broken = { fraction, which }`.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct Broken {
+    /// The fraction broken, in [0, 1).
     pub fraction: f64,
+    /// Which fibrils.
     pub which: Which,
 }
 
 /// `[material.recruitment]` as validated: the distribution's row and its parameters.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Recruitment {
+    /// The distribution's name.
     pub distribution: &'static str,
+    /// Its keys and values.
     pub values: Vec<(String, f64)>,
     /// A table's (critical stretch, F) rows (recorded: a scene is its content, not its file name).
     #[serde(serialize_with = "rows_as_list")]
@@ -292,7 +311,9 @@ impl Recruitment {
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 #[serde(untagged)]
 pub enum FailureStrain {
+    /// One failure strain for every fibril.
     Value(f64),
+    /// A distribution of failure strains.
     Distribution(Recruitment),
 }
 
@@ -300,9 +321,11 @@ pub enum FailureStrain {
 /// stiffness, static damage. The default is the paper's law.
 #[derive(Debug, Clone, Default, PartialEq, serde::Serialize)]
 pub struct Fibrils {
+    /// The critical-stretch distribution (`None`: the paper's).
     pub recruitment: Option<Recruitment>,
     /// kappa, over E_f.
     pub crimped_stiffness: f64,
+    /// Fibrils broken from the start.
     pub broken: Option<Broken>,
     /// eps_f of progressive breaking (`progressive`).
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -364,6 +387,7 @@ pub struct Population {
 }
 
 impl Population {
+    /// The fibrils of a distribution, less a broken fraction.
     pub fn new(distribution: Arc<dyn CriticalStretch>, broken: Option<Broken>) -> Self {
         let (lo, hi, weight) = match broken {
             None => (0.0, 1.0, 1.0),
@@ -435,6 +459,7 @@ pub struct Recruited {
 }
 
 impl Recruited {
+    /// The law of c_f, the matrix, the fibril population and the crimped stiffness kappa.
     pub fn new(c_f: f64, matrix: NeoHookeanCoefficients, population: Population, kappa: f64) -> Self {
         let x_top = saturation(population.distribution.as_ref());
         let ratio = (-population.distribution.log_width().min(1.2)).exp();

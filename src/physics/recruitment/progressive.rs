@@ -70,7 +70,9 @@ pub struct Cut {
 /// A material point's history (module documentation).
 #[derive(Debug, Clone, PartialEq)]
 pub enum Mode {
+    /// Off the loading envelope: the fibrils broken so far (up to the cut) stay broken.
     Frozen(Cut),
+    /// On the loading envelope: fibrils break as the stretch grows.
     Envelope,
 }
 
@@ -91,6 +93,7 @@ pub struct Progressive {
 const SCAN: usize = 4096;
 
 impl Progressive {
+    /// The law of `Recruited`'s parameters, its fibrils breaking at the failure strain eps_f.
     pub fn new(c_f: f64, matrix: NeoHookeanCoefficients, population: Population, kappa: f64, eps_f: f64) -> Self {
         let recruited = Recruited::new(c_f, matrix, population, kappa);
         Self { recruited, failure_strain: eps_f, distributed: None, stiffness: 1.0, fold: OnceLock::new() }

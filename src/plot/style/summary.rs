@@ -7,22 +7,30 @@ use plotters::style::RGBColor;
 /// One panel as data: what a reader of the figure sees, without the pixels.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PanelSummary {
+    /// The panel's title.
     pub title: String,
+    /// The x axis's label.
     pub x_label: String,
+    /// The y axis's label.
     pub y_label: String,
     /// The axes' ranges as drawn.
     pub x_range: (f64, f64),
+    /// The y axis's range.
     pub y_range: (f64, f64),
     /// Per line: its colour (`#rrggbb`) and number of points.
     pub series: Vec<(String, usize)>,
+    /// Its inset, if any.
     pub inset: Option<Box<PanelSummary>>,
 }
 
 /// One figure file as data: its stem, panels and legend (text and swatch colour).
 #[derive(Debug, Clone, PartialEq)]
 pub struct FigureSummary {
+    /// The file stem.
     pub stem: String,
+    /// Its panels.
     pub panels: Vec<PanelSummary>,
+    /// The legend's entries: a label and its line pattern.
     pub legend: Vec<(String, Option<String>)>,
     /// A heat map's colour bar: the values its ends stand for.
     pub colour_bar: Option<(f64, f64)>,

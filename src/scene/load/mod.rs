@@ -284,6 +284,7 @@ impl LoadHistory {
         }
     }
 
+    /// The end of the last phase.
     pub fn t_end(&self) -> f64 {
         self.phases.last().map_or(0.0, |p| p.t_end)
     }
@@ -322,25 +323,36 @@ pub enum Control {
 /// The load within one phase: smooth, so the integrator can run through it.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub enum LoadPiece {
+    /// A constant value.
     Constant(f64),
     /// From (t0, s0) to (t1, s1).
     Linear {
+        /// The start.
         t0: f64,
+        /// The value at the start.
         s0: f64,
+        /// The end.
         t1: f64,
+        /// The value at the end.
         s1: f64,
     },
     /// A/2 (1 - cos(omega (t - t0))).
     Cosine {
+        /// A, the peak value.
         amplitude: f64,
+        /// omega, the angular frequency.
         omega: f64,
+        /// The start of the cycles.
         t0: f64,
     },
     /// From the extension reached when the phase starts to `to` at t1 (a protocol's displacement
     /// ramp): [`Phase::from_extension`] makes it a `Linear` piece.
     RampFromCurrent {
+        /// The start.
         t0: f64,
+        /// The end.
         t1: f64,
+        /// The extension at the end.
         to: f64,
     },
 }
@@ -392,9 +404,13 @@ impl LoadPiece {
 /// phase still sees its own load, the next phase the new one).
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct Phase {
+    /// The phase's start.
     pub t_start: f64,
+    /// The phase's end.
     pub t_end: f64,
+    /// The load on it.
     pub piece: LoadPiece,
+    /// What the load prescribes.
     pub control: Control,
 }
 

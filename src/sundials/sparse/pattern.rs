@@ -64,10 +64,12 @@ impl Pattern {
         self.row_indices.len()
     }
 
+    /// Where each column's entries start (CSC), one more than the columns.
     pub fn col_ptrs(&self) -> &[usize] {
         &self.col_ptrs
     }
 
+    /// The row of each entry, column by column.
     pub fn row_indices(&self) -> &[usize] {
         &self.row_indices
     }
