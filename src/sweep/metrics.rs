@@ -194,7 +194,7 @@ pub fn parse(table: &Table, file: &str) -> Result<Vec<Metric>, SweepError> {
 /// The output times of a metrics run, with the quadrature weight of each (0 for times that are not
 /// quadrature nodes: t = 0, the end, the metric times).
 #[derive(Debug, Clone, PartialEq, Default)]
-pub struct Grid {
+pub(crate) struct Grid {
     /// The output times.
     pub times: Vec<f64>,
     /// Their quadrature weights.
@@ -211,7 +211,7 @@ const GAUSS: [(f64, f64); 4] = [
 
 /// Nodes and weights for the integral over [t0, t0 + L] of f(t) dt = integral over [0, 1] of
 /// f(t0 + L s^2) 2 L s ds.
-pub fn phase_rule(t0: f64, length: f64, panels: usize) -> Vec<(f64, f64)> {
+pub(crate) fn phase_rule(t0: f64, length: f64, panels: usize) -> Vec<(f64, f64)> {
     let mut rule = Vec::with_capacity(4 * panels);
     let ds = 1.0 / panels as f64;
     for j in 0..panels {
@@ -227,7 +227,7 @@ pub fn phase_rule(t0: f64, length: f64, panels: usize) -> Vec<(f64, f64)> {
 /// The scene that computes `metrics` and nothing else: only the models they name, only the
 /// outputs they read (probes at their positions, the phi and Q profiles for the net strain and
 /// flux, the averages for the loop), only at the times they need.
-pub fn metrics_scene(scene: &Scene, metrics: &[Metric]) -> (Scene, Grid) {
+pub(crate) fn metrics_scene(scene: &Scene, metrics: &[Metric]) -> (Scene, Grid) {
     let load = scene.load().expect("checked: the scene has a load");
     let mut models: Vec<Model> = Vec::new();
     for m in metrics {
@@ -335,7 +335,7 @@ fn probe_series(run: &ModelRun, field: Quantity, z: f64) -> Option<Vec<(f64, f64
 
 /// Evaluate every metric from the results of [`metrics_scene`]'s scene (`None` where a model did not
 /// run to the end).
-pub fn evaluate(metrics: &[Metric], scene: &Scene, results: &Results, grid: &Grid) -> Vec<Option<f64>> {
+pub(crate) fn evaluate(metrics: &[Metric], scene: &Scene, results: &Results, grid: &Grid) -> Vec<Option<f64>> {
     metrics
         .iter()
         .map(|m| {

@@ -20,30 +20,85 @@ use toml::{Table, Value};
 #[derive(Debug, Clone)]
 pub struct Planned {
     /// The scene's index in the expansion.
-    pub index: usize,
+    pub(crate) index: usize,
     /// Its varied values, in column order.
-    pub values: Vec<Value>,
+    pub(crate) values: Vec<Value>,
     /// The scene.
-    pub scene: Scene,
+    pub(crate) scene: Scene,
     /// How to run it.
-    pub options: RunOptions,
+    pub(crate) options: RunOptions,
 }
 
 /// An expanded, validated sweep.
 #[derive(Debug, Clone)]
 pub struct Sweep {
     /// The sweep file, as an absolute path.
-    pub file: PathBuf,
+    pub(crate) file: PathBuf,
     /// The base scenario, as an absolute path.
-    pub base: PathBuf,
+    pub(crate) base: PathBuf,
     /// The varied keys: `[vary]`, then `[zip]`, then `[sample]`, each in file order.
-    pub columns: Vec<String>,
+    pub(crate) columns: Vec<String>,
     /// The metrics each scene is reduced to.
-    pub metrics: Vec<Metric>,
+    pub(crate) metrics: Vec<Metric>,
     /// Every scene of the expansion.
-    pub scenes: Vec<Planned>,
+    pub(crate) scenes: Vec<Planned>,
     /// The `[plot]` table for figures overlaying the sweep's scenes, as TOML (validated).
-    pub plot: Option<String>,
+    pub(crate) plot: Option<String>,
+}
+
+/// Read-only: a sweep is made by [`read`], which validated every scene and metric.
+impl Planned {
+    /// The scene's index in the expansion.
+    pub fn index(&self) -> usize {
+        self.index
+    }
+
+    /// Its varied values, in [`Sweep::columns`] order.
+    pub fn values(&self) -> &[Value] {
+        &self.values
+    }
+
+    /// The scene.
+    pub fn scene(&self) -> &Scene {
+        &self.scene
+    }
+
+    /// How its usual output is run.
+    pub fn options(&self) -> &RunOptions {
+        &self.options
+    }
+}
+
+impl Sweep {
+    /// The sweep file, as an absolute path.
+    pub fn file(&self) -> &Path {
+        &self.file
+    }
+
+    /// The base scenario, as an absolute path.
+    pub fn base(&self) -> &Path {
+        &self.base
+    }
+
+    /// The varied keys.
+    pub fn columns(&self) -> &[String] {
+        &self.columns
+    }
+
+    /// The metrics each scene is reduced to.
+    pub fn metrics(&self) -> &[Metric] {
+        &self.metrics
+    }
+
+    /// Every scene of the expansion.
+    pub fn scenes(&self) -> &[Planned] {
+        &self.scenes
+    }
+
+    /// The `[plot]` table for figures overlaying the sweep's scenes, as TOML.
+    pub fn plot(&self) -> Option<&str> {
+        self.plot.as_deref()
+    }
 }
 
 /// splitmix64 (Steele, Lea & Flood 2014): a fixed generator, so a seed gives the same sample in

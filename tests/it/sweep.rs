@@ -69,7 +69,7 @@ fn metrics_match_the_consolidation_series_and_converge_at_second_order() {
     let plan = sweep::read(&file).unwrap();
     let (report, _) = sweep::run(&plan, &options(&dir.join("out"), 2)).unwrap();
     assert_eq!(report.metrics, ["net_strain", "net_flux", "loop", "phi_mid", "t_half"]);
-    let scene = &plan.scenes[0].scene;
+    let scene = plan.scenes()[0].scene();
     let (d, t_end) = (scene.material().e_t(), 0.5);
     let phi_star = scene.phi_ss(tendon::scene::Model::parse("linear").unwrap()).unwrap();
     // Exact: net strain = integral of the volume; net flux = integral of D (phi* - phi(1, t)), since Q
@@ -124,7 +124,7 @@ fn peak_inflow_under_a_ramp_is_the_ramp_response() {
     let file =
         write_sweep(&dir, &base, "[vary]\n\"mesh.cells\" = [100, 200]\n[metrics]\npeak = { peak = \"inflow\" }\n");
     let plan = sweep::read(&file).unwrap();
-    let scene = &plan.scenes[0].scene;
+    let scene = plan.scenes()[0].scene();
     let rate = 1.80208e-6 / scene.material().e_f_gpa() / scene.material().e_t() / 0.5;
     let exact = consolidation_volume(0.5, scene.material().e_t(), rate);
     let (report, _) = sweep::run(&plan, &options(&dir.join("out"), 1)).unwrap();

@@ -34,12 +34,12 @@ pub fn sweep(args: SweepArgs) -> Result<(), Failure> {
         let logs = out.join("slurm");
         std::fs::create_dir_all(&logs)
             .map_err(|e| Failure::output(format!("cannot create {}: {e}", logs.display())))?;
-        let array_size = args.array_size.unwrap_or(plan.scenes.len().min(100)).max(1);
+        let array_size = args.array_size.unwrap_or(plan.scenes().len().min(100)).max(1);
         say!(
             "{}",
             slurm::sbatch_script(&slurm::ScriptOptions {
                 executable: &exe,
-                sweep: &plan.file,
+                sweep: plan.file(),
                 out: &out,
                 array_size,
                 time: &args.time,
@@ -52,13 +52,13 @@ pub fn sweep(args: SweepArgs) -> Result<(), Failure> {
     }
     let keep_all = matches!(args.keep, Keep::All);
     // The overlays of the sweep's [plot] need every scene's folder.
-    let overlays = args.plot && plan.plot.is_some() && keep_all;
-    if args.plot && plan.columns.len() != 1 && !overlays {
+    let overlays = args.plot && plan.plot().is_some() && keep_all;
+    if args.plot && plan.columns().len() != 1 && !overlays {
         return Err(Failure::input(format!(
             "--plot: draws a sweep over one key, or with --keep all the figures of its [plot]; {} varies {}{}",
             file.display(),
-            plan.columns.join(", "),
-            if plan.plot.is_some() { "" } else { " and has no [plot]" }
+            plan.columns().join(", "),
+            if plan.plot().is_some() { "" } else { " and has no [plot]" }
         )));
     }
     let shard = match args.shard {
@@ -88,7 +88,7 @@ pub fn sweep(args: SweepArgs) -> Result<(), Failure> {
     );
     say!(
         "per scene run: read and validate {:.3} ms, set up and free {:.3} ms, solve {:.3} ms, metrics {:.3} ms, result file {:.3} ms",
-        1e3 * read_seconds / plan.scenes.len().max(1) as f64,
+        1e3 * read_seconds / plan.scenes().len().max(1) as f64,
         per_scene(summary.setup_seconds),
         per_scene(summary.solve_seconds),
         per_scene(summary.metrics_seconds),
@@ -96,13 +96,13 @@ pub fn sweep(args: SweepArgs) -> Result<(), Failure> {
     );
     let table = if shard.is_some() { "shards/" } else { "sweep.csv" };
     say!("wrote {}", out.join(table).display());
-    if args.plot && plan.columns.len() == 1 {
+    if args.plot && plan.columns().len() == 1 {
         let svg = out.join("figures").join("sweep.svg");
-        sw::figure::draw(&report, &format!("{stem}: metrics against {}", plan.columns.join(", ")), &svg)
+        sw::figure::draw(&report, &format!("{stem}: metrics against {}", plan.columns().join(", ")), &svg)
             .map_err(Failure::output)?;
         say!("drew {}", svg.display());
     }
-    if args.plot && plan.plot.is_some() && !keep_all {
+    if args.plot && plan.plot().is_some() && !keep_all {
         say!("the [plot] figures overlay the scenes' own results: add --keep all to draw them");
     }
     if overlays && shard.is_none() {
