@@ -116,10 +116,14 @@ impl ErrorScratch {
 /// Counters and time of one load phase.
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct PhaseReport {
+    /// The phase's start.
     pub t_start: f64,
+    /// Where it ended (its end, or where the run stopped).
     pub t_end: f64,
+    /// The integrator's counters over the phase.
     #[serde(flatten)]
     pub statistics: Statistics,
+    /// Wall time, seconds.
     pub wall_seconds: f64,
     /// Progressive breaking's mode switches in the phase (each restarts the integrator).
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -129,10 +133,13 @@ pub struct PhaseReport {
 /// How a model's run ended.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Status {
+    /// The run reached its end.
     Completed,
     /// The run stopped at `t_reached`; everything up to it was kept.
     Failed {
+        /// The last time reached.
         t_reached: f64,
+        /// Why it stopped.
         error: Stop,
     },
 }
@@ -140,13 +147,21 @@ pub enum Status {
 /// One model's results, in memory.
 #[derive(Debug, Clone)]
 pub struct ModelRun {
+    /// The stress law.
     pub model: Model,
+    /// How the run ended.
     pub status: Status,
+    /// Each load phase's counters.
     pub phases: Vec<PhaseReport>,
+    /// The counters over the run.
     pub total: Statistics,
+    /// Wall time, seconds.
     pub wall_seconds: f64,
+    /// The fields over the mesh at the output times (`[output] fields`).
     pub fields: Option<Table>,
+    /// The probes' time courses (`[output] probes`).
     pub probes: Option<Table>,
+    /// The averages over Z (`[output] averages`).
     pub averages: Option<Table>,
     /// The step log, if the scene asked for it.
     pub steps: Option<Table>,
@@ -157,19 +172,23 @@ pub struct ModelRun {
     /// The time courses at the dense times of the scene's time-course figures ([`figure_times`]):
     /// (`probes_dense`, ...) with their tables, written beside the CSVs at `[output] times`.
     pub dense: Vec<(&'static str, Table)>,
+    /// The fluid volume balance.
     pub volume_balance: VolumeBalance,
     /// Steady-state porosity under the largest load, and that load.
     pub phi_ss: Option<f64>,
+    /// The load of largest magnitude (over E_f).
     pub s_star_max: f64,
 }
 
 /// A scene's results.
 #[derive(Debug, Clone)]
 pub struct Results {
+    /// One run per model, in the scene's order.
     pub models: Vec<ModelRun>,
 }
 
 impl Results {
+    /// Whether every model's run reached its end.
     pub fn completed(&self) -> bool {
         self.models.iter().all(|m| m.status == Status::Completed)
     }
@@ -195,13 +214,15 @@ pub fn run_with(scene: &Scene, options: &RunOptions) -> Results {
     Results { models: scene.models.iter().map(|&m| run_model(scene, m, options)).collect() }
 }
 
-/// Run one model of the scene; a solver failure ends the run but keeps what was computed.
+/// Run one model of the scene (any model of the registry, with the scene's material); a solver
+/// failure ends the run but keeps what was computed. A scene without a load (`[laws]` only) has no
+/// phase to run: its run completes at t = 0 with nothing recorded.
 pub fn run_model(scene: &Scene, model: Model, options: &RunOptions) -> ModelRun {
     let started = Instant::now();
     // The parameters along Z are sampled here, once; every copy shares them.
     let base = finite_volume(scene, model);
     let law = base.law_arc();
-    let load = scene.load.as_ref().expect("validated scenes with models have a load");
+    let load = scene.load.as_ref();
     let local = |z| (scene.law_at(model, z), scene.parameters_at(z));
     let mut sampler = Sampler::new(base.clone(), &scene.output, local);
     let mut dense = figure_times(scene, options).map(|times| {
@@ -214,11 +235,11 @@ pub fn run_model(scene: &Scene, model: Model, options: &RunOptions) -> ModelRun 
     let (tolerances, kernels) = (&scene.solver.tolerances, scene.solver.kernels);
     // Under tension the exact porosity never goes below zero (a maximum principle): enforce it, so
     // that undershoots of the size of atol cannot push cells into the slack, near-zero-diffusion state.
-    let nonnegative = load.tension_only();
+    let nonnegative = load.is_none_or(|l| l.tension_only());
     let integrator: Result<Box<dyn Integrator>, Error> = match scene.solver.method {
         Method::Ida => ida::IdaIntegrator::new(
             base.clone(),
-            linear_solver(scene.solver.jacobian, || base.dae_pattern_for(load.has_displacement())),
+            linear_solver(scene.solver.jacobian, || base.dae_pattern_for(load.is_some_and(|l| l.has_displacement()))),
             tolerances,
             nonnegative,
             kernels,
@@ -237,7 +258,8 @@ pub fn run_model(scene: &Scene, model: Model, options: &RunOptions) -> ModelRun 
         Ok(mut solver) => {
             let samplers = &mut Samplers { csv: &mut sampler, dense: dense.as_mut() };
             let walk = Walk::new(scene.cells, options.cancel.clone());
-            integrate(solver.as_mut(), load.phases(), scene, &base, samplers, walk, (&mut phases, &mut total))
+            let load_phases = load.map_or(&[][..], |l| l.phases());
+            integrate(solver.as_mut(), load_phases, scene, &base, samplers, walk, (&mut phases, &mut total))
         }
         Err(error) => (Status::Failed { t_reached: 0.0, error: error.into() }, VolumeBalance::default()),
     };
@@ -255,8 +277,8 @@ pub fn run_model(scene: &Scene, model: Model, options: &RunOptions) -> ModelRun 
         step_extremes: sampler.step_extremes,
         dense: dense.map(Dense::tables).unwrap_or_default(),
         volume_balance,
-        phi_ss: steady_state(law.as_ref(), load.s_star_max()),
-        s_star_max: load.s_star_max(),
+        phi_ss: load.and_then(|l| steady_state(law.as_ref(), l.s_star_max())),
+        s_star_max: load.map_or(0.0, |l| l.s_star_max()),
     }
 }
 

@@ -16,30 +16,41 @@ use std::sync::Arc;
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 #[serde(tag = "shape", rename_all = "lowercase")]
 pub enum Profile {
+    /// The same value everywhere.
     Constant {
+        /// The value.
         value: f64,
     },
     /// base (1 - depth exp(-(Z - location)^2 / (2 width^2))); a negative depth is a local increase.
     Gaussian {
+        /// The value away from the gaussian.
         base: f64,
+        /// Its centre.
         location: f64,
+        /// Its relative depth.
         depth: f64,
+        /// Its width.
         width: f64,
     },
     /// From `at_0` at Z = 0 to `at_1` at Z = 1.
     Linear {
+        /// The value at Z = 0.
         at_0: f64,
+        /// The value at Z = 1.
         at_1: f64,
     },
     /// Linear interpolation in (Z, value) rows, Z strictly increasing and covering [0, 1].
     Table {
+        /// The rows' Z.
         z: Vec<f64>,
+        /// The rows' values.
         value: Vec<f64>,
     },
 }
 
 impl Profile {
-    pub fn at(&self, z: f64) -> f64 {
+    /// The value at Z (a table's rows are validated: at least two, Z increasing).
+    pub(crate) fn at(&self, z: f64) -> f64 {
         match self {
             Profile::Constant { value } => *value,
             Profile::Gaussian { base, location, depth, width } => {
@@ -72,16 +83,16 @@ impl Profile {
 pub struct Heterogeneity {
     /// Multiplies every modulus of the law.
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub stiffness: Option<Profile>,
+    pub(crate) stiffness: Option<Profile>,
     /// Multiplies the permeability k (so the mobility k/J).
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub permeability: Option<Profile>,
+    pub(crate) permeability: Option<Profile>,
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub c_f: Option<Profile>,
+    pub(crate) c_f: Option<Profile>,
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub theta_0: Option<Profile>,
+    pub(crate) theta_0: Option<Profile>,
     /// The FIB model's broken fibril fraction (`[material.breaking] broken.fraction` as a profile).
-    pub broken: Option<Profile>,
+    pub(crate) broken: Option<Profile>,
 }
 
 impl Heterogeneity {
@@ -97,7 +108,7 @@ impl Heterogeneity {
     }
 
     /// The parameters at Z: the profiles', else the `[material]` values.
-    pub fn parameters_at(&self, material: &Material, z: f64) -> Parameters {
+    pub(crate) fn parameters_at(&self, material: &Material, z: f64) -> Parameters {
         let at = |p: &Option<Profile>, default: f64| p.as_ref().map_or(default, |p| p.at(z));
         Parameters {
             stiffness: at(&self.stiffness, 1.0),
@@ -109,7 +120,7 @@ impl Heterogeneity {
 
     /// The model's law with the parameters at Z (c_f and theta_0 local, every modulus times the
     /// stiffness multiplier); without profiles the `[material]` law itself.
-    pub fn law_at(&self, model: Model, material: &Material, z: f64) -> Arc<dyn StressLaw> {
+    pub(crate) fn law_at(&self, model: Model, material: &Material, z: f64) -> Arc<dyn StressLaw> {
         if self.is_uniform() {
             return model.law(material);
         }
@@ -130,9 +141,13 @@ impl Heterogeneity {
 /// The material parameters at one position.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Parameters {
+    /// The multiplier a of every modulus.
     pub stiffness: f64,
+    /// The multiplier of the permeability.
     pub permeability_factor: f64,
+    /// c_f, the fibril fraction.
     pub c_f: f64,
+    /// theta_0, the crimp angle.
     pub theta_0: f64,
 }
 

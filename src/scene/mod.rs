@@ -1,6 +1,7 @@
 //! Scenario files: the TOML schema, its validation (every key checked before any work, errors naming
 //! the file, the key and what is allowed), and the resolved, non-dimensional [`Scene`].
 
+mod accessors;
 mod checks;
 mod fibrils;
 mod heterogeneity;
@@ -11,6 +12,8 @@ mod raw;
 pub use raw::number;
 mod replace;
 pub use replace::{get_path, set_path};
+/// A TOML value, as [`Scene::replace`] sets a key to.
+pub use toml::Value;
 mod scales;
 
 pub use heterogeneity::{Heterogeneity, Parameters, Profile};
@@ -24,8 +27,11 @@ use std::sync::Arc;
 /// A scenario file that cannot be run: one line naming the file, the key and what is allowed.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SceneError {
+    /// The file, with the line where known (`file.toml:12`).
     pub file: String,
+    /// The key, as `[section] key`.
     pub key: String,
+    /// What is wrong and what is allowed.
     pub message: String,
 }
 
@@ -52,30 +58,30 @@ impl crate::exit::Classified for SceneError {
 pub struct Material {
     /// E_f in GPa: the stress scale.
     #[serde(rename = "E_f_GPa")]
-    pub e_f_gpa: f64,
+    pub(crate) e_f_gpa: f64,
     /// E_m / E_f.
     #[serde(rename = "E_m")]
-    pub e_m: f64,
+    pub(crate) e_m: f64,
     /// E_T / E_f.
     #[serde(rename = "E_T")]
-    pub e_t: f64,
+    pub(crate) e_t: f64,
     /// The numbers the laws of the registry take beyond these (e.g. the `neo` law's modulus M, over
     /// E_f), recorded beside them.
     #[serde(flatten)]
-    pub law_parameters: LawParameters,
-    pub c_f: f64,
-    pub theta_0: f64,
-    pub nu: f64,
+    pub(crate) law_parameters: LawParameters,
+    pub(crate) c_f: f64,
+    pub(crate) theta_0: f64,
+    pub(crate) nu: f64,
     #[serde(rename = "Phi_0")]
-    pub phi_0: f64,
+    pub(crate) phi_0: f64,
     #[serde(skip)]
-    pub permeability: Permeability,
+    pub(crate) permeability: Permeability,
     #[serde(rename = "permeability")]
-    pub permeability_law: PermeabilityLaw,
+    pub(crate) permeability_law: PermeabilityLaw,
     /// The FIB model's recruitment law, crimped stiffness and damage (default: the paper's). Recorded
     /// only when not the default, so that the paper's scenes keep the identity (scene_hash) they had.
     #[serde(skip_serializing_if = "crate::physics::recruitment::Fibrils::is_paper")]
-    pub fibrils: crate::physics::recruitment::Fibrils,
+    pub(crate) fibrils: crate::physics::recruitment::Fibrils,
 }
 
 /// `[material] permeability`: which law the permeability follows.
@@ -85,7 +91,9 @@ pub enum PermeabilityLaw {
     /// (phi/Phi_0 + 1)^3, the paper's.
     #[default]
     KozenyCarman,
+    /// k = 1.
     Constant,
+    /// k = J: the mobility k/J is constant.
     ConstantMobility,
 }
 
@@ -93,8 +101,10 @@ pub enum PermeabilityLaw {
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "lowercase")]
 pub enum Method {
+    /// IDA, on the DAE with the algebraic muscle boundary.
     #[default]
     Ida,
+    /// CVODE, on the ODE with the boundary eliminated.
     Cvode,
 }
 
@@ -135,42 +145,20 @@ pub use crate::sundials::Kernels;
 /// `[solver]`; its default is a scenario's without one.
 #[derive(Debug, Clone, Default, PartialEq, serde::Serialize)]
 pub struct Solver {
-    pub method: Method,
-    pub jacobian: JacobianKind,
-    pub kernels: Kernels,
+    pub(crate) method: Method,
+    pub(crate) jacobian: JacobianKind,
+    pub(crate) kernels: Kernels,
     #[serde(flatten)]
-    pub tolerances: crate::sundials::Tolerances,
+    pub(crate) tolerances: crate::sundials::Tolerances,
     /// The key atol was given by (`None`: the default, fitted to the scene's porosity scale).
     #[serde(skip)]
-    pub atol_key: Option<&'static str>,
-}
-
-/// A derived quantity that can be written (named as in docs/model.md, *Derived quantities*).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum Quantity {
-    Phi,
-    Stress,
-    U,
-    P,
-    Q,
-    SF,
-    SM,
-    EF,
-    EM,
-    RC,
-    D,
-    Stiffness,
-    PermeabilityFactor,
-    CF,
-    Theta0,
-    TautArea,
-    Broken,
-    Intact,
+    pub(crate) atol_key: Option<&'static str>,
 }
 
 /// What a quantity needs of the law.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Requires {
+    /// Every law has it.
     Any,
     /// Only laws with fibrils have it (the column is left out for the others).
     Fibrils,
@@ -180,12 +168,17 @@ pub enum Requires {
 /// how it is evaluated.
 #[derive(Debug)]
 pub struct QuantitySpec {
+    /// The quantity.
     pub quantity: Quantity,
     /// The CSV column and the name in `[output] fields`.
     pub name: &'static str,
+    /// Its figure panel's title.
     pub title: &'static str,
+    /// Its symbol, for axis labels.
     pub symbol: &'static str,
+    /// What it needs of the law.
     pub requires: Requires,
+    /// How it is evaluated.
     pub evaluation: Evaluation,
 }
 
@@ -202,9 +195,11 @@ pub enum Evaluation {
 
 /// The state at one output point, all an [`Evaluation::Local`] quantity may read.
 pub struct Point<'a> {
+    /// The porosity.
     pub phi: f64,
     /// The law there (with progressive breaking, in the point's own mode).
     pub law: &'a dyn StressLaw,
+    /// The material parameters there.
     pub parameters: &'a Parameters,
     /// The permeability law, before the point's `permeability_factor`.
     pub permeability: Permeability,
@@ -220,69 +215,74 @@ impl Point<'_> {
     }
 }
 
-const fn spec(
-    quantity: Quantity,
-    name: &'static str,
-    title: &'static str,
-    symbol: &'static str,
-    requires: Requires,
-    evaluation: Evaluation,
-) -> QuantitySpec {
-    QuantitySpec { quantity, name, title, symbol, requires, evaluation }
-}
-
-use Evaluation::Local;
+use Evaluation::{Displacement, Flux, Local};
 use Requires::{Any, Fibrils};
 
-/// Every output quantity, in the paper's panel order (figures draw panels in this order); columns,
-/// `[output]` validation, figure panels and the sampler read this list.
+/// The output quantities, one row each: the [`Quantity`] enum and its [`QUANTITIES`] row are made
+/// from the same line, so a quantity cannot exist without its row (and the row of `q` is
+/// `QUANTITIES[q as usize]`).
+macro_rules! quantities {
+    ($($quantity:ident, $name:literal, $title:literal, $symbol:literal, $requires:expr, $evaluation:expr;)*) => {
+        /// A derived quantity that can be written (named as in docs/model.md, *Derived quantities*).
+        #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+        pub enum Quantity {
+            $(#[doc = $title] $quantity,)*
+        }
+
+        /// Every output quantity, in the paper's panel order (figures draw panels in this order);
+        /// columns, `[output]` validation, figure panels and the sampler read this list.
+        pub const QUANTITIES: [QuantitySpec; [$(Quantity::$quantity),*].len()] = [$(QuantitySpec {
+            quantity: Quantity::$quantity,
+            name: $name,
+            title: $title,
+            symbol: $symbol,
+            requires: $requires,
+            evaluation: $evaluation,
+        }),*];
+
+        impl Quantity {
+            /// Every quantity, in [`QUANTITIES`] order.
+            pub const ALL: [Quantity; QUANTITIES.len()] = [$(Quantity::$quantity),*];
+        }
+    };
+}
+
 #[rustfmt::skip]
-pub const QUANTITIES: [QuantitySpec; 18] = [
-    spec(Quantity::Stress, "stress", "effective stress", "s′/E_f", Any, Local(|p| p.law.stress(p.phi))),
-    spec(Quantity::Phi, "phi", "porosity (strain)", "φ", Any, Local(|p| p.phi)),
-    spec(Quantity::U, "U", "displacement", "U", Any, Evaluation::Displacement),
-    spec(Quantity::P, "P", "pressure", "P/E_f", Any, Local(|p| p.law.stress(p.phi) - p.s_star)),
-    spec(Quantity::Q, "Q", "fluid flux", "Q", Any, Evaluation::Flux),
-    spec(Quantity::SF, "s_f", "fibril stress", "s_f/E_f", Fibrils, Local(|p| p.fibril(|c| c.s_f))),
-    spec(Quantity::SM, "s_m", "matrix (NCM) stress", "s_m/E_f", Fibrils, Local(|p| p.fibril(|c| c.s_m))),
-    spec(Quantity::EF, "e_f", "fibril strain", "e_f", Fibrils, Local(|p| p.fibril(|c| c.e_f))),
-    spec(Quantity::EM, "e_m", "matrix (NCM) strain", "e_m", Fibrils, Local(|p| p.fibril(|c| c.e_m))),
-    spec(Quantity::RC, "R_c", "taut fibril fraction", "R_c", Fibrils, Local(|p| p.fibril(|c| c.r_c))),
-    spec(Quantity::D, "D", "diffusivity", "D", Any,
-        Local(|p| p.parameters.permeability_factor * diffusivity(p.law, p.permeability, p.phi))),
-    spec(Quantity::Stiffness, "stiffness", "stiffness multiplier", "a", Any, Local(|p| p.parameters.stiffness)),
-    spec(Quantity::PermeabilityFactor, "permeability_factor", "permeability multiplier", "κ", Any,
-        Local(|p| p.parameters.permeability_factor)),
-    spec(Quantity::CF, "c_f", "fibril fraction", "c_f", Fibrils, Local(|p| p.parameters.c_f)),
-    spec(Quantity::Theta0, "theta_0", "crimp angle", "θ₀", Fibrils, Local(|p| p.parameters.theta_0)),
-    spec(Quantity::TautArea, "taut_area_fraction", "taut fibril area fraction", "F", Fibrils,
-        Local(|p| p.fibril(|c| c.taut_area))),
-    spec(Quantity::Broken, "broken_fraction", "broken fibril fraction", "β", Fibrils,
-        Local(|p| p.fibril(|c| c.broken))),
-    spec(Quantity::Intact, "intact_fraction", "intact fibril fraction", "1 − β", Fibrils,
-        Local(|p| p.fibril(|c| 1.0 - c.broken))),
-];
+quantities! {
+    Stress, "stress", "effective stress", "s′/E_f", Any, Local(|p| p.law.stress(p.phi));
+    Phi, "phi", "porosity (strain)", "φ", Any, Local(|p| p.phi);
+    U, "U", "displacement", "U", Any, Displacement;
+    P, "P", "pressure", "P/E_f", Any, Local(|p| p.law.stress(p.phi) - p.s_star);
+    Q, "Q", "fluid flux", "Q", Any, Flux;
+    SF, "s_f", "fibril stress", "s_f/E_f", Fibrils, Local(|p| p.fibril(|c| c.s_f));
+    SM, "s_m", "matrix (NCM) stress", "s_m/E_f", Fibrils, Local(|p| p.fibril(|c| c.s_m));
+    EF, "e_f", "fibril strain", "e_f", Fibrils, Local(|p| p.fibril(|c| c.e_f));
+    EM, "e_m", "matrix (NCM) strain", "e_m", Fibrils, Local(|p| p.fibril(|c| c.e_m));
+    RC, "R_c", "taut fibril fraction", "R_c", Fibrils, Local(|p| p.fibril(|c| c.r_c));
+    D, "D", "diffusivity", "D", Any,
+        Local(|p| p.parameters.permeability_factor * diffusivity(p.law, p.permeability, p.phi));
+    Stiffness, "stiffness", "stiffness multiplier", "a", Any, Local(|p| p.parameters.stiffness);
+    PermeabilityFactor, "permeability_factor", "permeability multiplier", "κ", Any,
+        Local(|p| p.parameters.permeability_factor);
+    CF, "c_f", "fibril fraction", "c_f", Fibrils, Local(|p| p.parameters.c_f);
+    Theta0, "theta_0", "crimp angle", "θ₀", Fibrils, Local(|p| p.parameters.theta_0);
+    TautArea, "taut_area_fraction", "taut fibril area fraction", "F", Fibrils, Local(|p| p.fibril(|c| c.taut_area));
+    Broken, "broken_fraction", "broken fibril fraction", "β", Fibrils, Local(|p| p.fibril(|c| c.broken));
+    Intact, "intact_fraction", "intact fibril fraction", "1 − β", Fibrils, Local(|p| p.fibril(|c| 1.0 - c.broken));
+}
 
 impl Quantity {
-    /// Every quantity, in [`QUANTITIES`] order.
-    pub const ALL: [Quantity; QUANTITIES.len()] = {
-        let mut all = [Quantity::Phi; QUANTITIES.len()];
-        let mut i = 0;
-        while i < all.len() {
-            all[i] = QUANTITIES[i].quantity;
-            i += 1;
-        }
-        all
-    };
-
+    /// The quantity's row of [`QUANTITIES`].
     pub fn spec(self) -> &'static QuantitySpec {
-        QUANTITIES.iter().find(|q| q.quantity == self).expect("every quantity has a row")
+        &QUANTITIES[self as usize]
     }
 
+    /// The CSV column and the name in `[output] fields`.
     pub fn name(self) -> &'static str {
         self.spec().name
     }
 
+    /// The quantity of a column name, if any.
     pub fn parse(name: &str) -> Option<Self> {
         QUANTITIES.iter().find(|q| q.name == name).map(|q| q.quantity)
     }
@@ -297,57 +297,57 @@ impl Quantity {
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Output {
     /// Output times; `None` means every internal step.
-    pub times: Option<Vec<f64>>,
-    pub fields: Vec<Quantity>,
-    pub probes: Vec<f64>,
-    pub probe_fields: Vec<Quantity>,
-    pub averages: bool,
+    pub(crate) times: Option<Vec<f64>>,
+    pub(crate) fields: Vec<Quantity>,
+    pub(crate) probes: Vec<f64>,
+    pub(crate) probe_fields: Vec<Quantity>,
+    pub(crate) averages: bool,
     /// One row per internal step: its size, order and where its local error estimate peaks.
-    pub steps: bool,
+    pub(crate) steps: bool,
     /// The muscle end at the output times: total stress, extension, inflow.
-    pub boundary: bool,
+    pub(crate) boundary: bool,
     /// Track the porosity's extremes and the volume balance at every internal step (the stress
     /// suite's checks; not a scenario key).
-    pub watch_steps: bool,
+    pub(crate) watch_steps: bool,
 }
 
 /// One parameter set of `tendon laws`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct LawSet {
-    pub label: String,
-    pub model: Model,
-    pub material: Material,
+    pub(crate) label: String,
+    pub(crate) model: Model,
+    pub(crate) material: Material,
 }
 
 /// The stress-law tabulation asked for by a `[laws]` section.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Laws {
-    pub phi_min: f64,
-    pub phi_max: f64,
-    pub points: usize,
-    pub sets: Vec<LawSet>,
+    pub(crate) phi_min: f64,
+    pub(crate) phi_max: f64,
+    pub(crate) points: usize,
+    pub(crate) sets: Vec<LawSet>,
 }
 
 /// A validated scenario, non-dimensional.
 #[derive(Debug, Clone)]
 pub struct Scene {
     /// The file stem, used for the default output folder.
-    pub name: String,
+    pub(crate) name: String,
     /// The scenario's text, recorded so results can be traced to it.
-    pub source: String,
+    pub(crate) source: String,
     /// The file it was read from, as errors name it (relative data files are found beside it).
-    pub file: String,
+    pub(crate) file: String,
     /// The command-line values that replaced the file's (kept by [`Scene::replace`]).
-    pub overrides: Overrides,
-    pub models: Vec<Model>,
-    pub material: Material,
+    pub(crate) overrides: Overrides,
+    pub(crate) models: Vec<Model>,
+    pub(crate) material: Material,
     /// Profiles along Z (`[heterogeneity]`); uniform when the section is absent.
-    pub heterogeneity: Heterogeneity,
-    pub load: Option<LoadHistory>,
-    pub cells: usize,
-    pub solver: Solver,
-    pub output: Output,
-    pub laws: Option<Laws>,
+    pub(crate) heterogeneity: Heterogeneity,
+    pub(crate) load: Option<LoadHistory>,
+    pub(crate) cells: usize,
+    pub(crate) solver: Solver,
+    pub(crate) output: Output,
+    pub(crate) laws: Option<Laws>,
 }
 
 impl Scene {
@@ -378,7 +378,7 @@ impl Scene {
     fn checked(text: &str, file: &str, name: &str, overrides: &Overrides) -> Result<Self, SceneError> {
         let mut scene = raw::parse(text, file, name, overrides)?;
         scales::fit_atol(&mut scene, file)?;
-        memory::check(&scene, file, overrides.cells.is_some())?;
+        memory::check(&scene, scene.cells, file, overrides.cells.is_some())?;
         Ok(scene)
     }
 
@@ -394,14 +394,15 @@ impl Scene {
         steady_state(self.law_at(model, 0.0).as_ref(), s)
     }
 
-    /// The material parameters at Z.
+    /// The material parameters at Z. The profiles are validated on the tendon, 0 <= Z <= 1: a Z
+    /// outside it is taken at its nearer end (a NaN at Z = 0).
     pub fn parameters_at(&self, z: f64) -> Parameters {
-        self.heterogeneity.parameters_at(&self.material, z)
+        self.heterogeneity.parameters_at(&self.material, on_tendon(z))
     }
 
-    /// The model's law with the parameters at Z.
+    /// The model's law with the parameters at Z (as [`Self::parameters_at`] takes Z).
     pub fn law_at(&self, model: Model, z: f64) -> Arc<dyn StressLaw> {
-        self.heterogeneity.law_at(model, &self.material, z)
+        self.heterogeneity.law_at(model, &self.material, on_tendon(z))
     }
 
     /// The model's law with progressive breaking, if its fibrils break (`[material.breaking]
@@ -438,14 +439,27 @@ fn with_line(mut e: SceneError, text: &str, file: &str) -> SceneError {
     e
 }
 
+/// Z on the tendon, 0 <= Z <= 1, where the profiles were validated.
+fn on_tendon(z: f64) -> f64 {
+    if z.is_nan() {
+        0.0
+    } else {
+        z.clamp(0.0, 1.0)
+    }
+}
+
 /// Values given on the command line, which replace the file's before validation.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Overrides {
     /// Signed, so that a negative `--cells` reaches the validator and is reported as such.
     pub cells: Option<i64>,
+    /// `--rtol`.
     pub rtol: Option<f64>,
+    /// `--atol`.
     pub atol: Option<f64>,
+    /// `--method`.
     pub method: Option<Method>,
+    /// `--jacobian`.
     pub jacobian: Option<JacobianKind>,
 }
 

@@ -25,20 +25,28 @@ pub enum Integral {
     Hysteresis,
 }
 
+/// What a metric reduces a run to.
 #[derive(Debug, Clone, PartialEq)]
 pub enum MetricKind {
     /// A field at (Z, t).
     Field {
+        /// The quantity.
         field: Quantity,
+        /// Where.
         z: f64,
+        /// When.
         t: f64,
     },
     /// The first time the field at Z has covered `fraction` of its change from t = 0 to the end.
     TimeTo {
+        /// The quantity.
         field: Quantity,
+        /// Where.
         z: f64,
+        /// The fraction of the change, in (0, 1).
         fraction: f64,
     },
+    /// An integral of a quantity over Z or t.
     Integral(Integral),
     /// The largest inflow Q(0, t) over the run.
     PeakInflow,
@@ -47,8 +55,11 @@ pub enum MetricKind {
 /// A named metric of one model (default: the scene's first).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Metric {
+    /// The metric's column in `sweep.csv`.
     pub name: String,
+    /// What it measures.
     pub kind: MetricKind,
+    /// The model it measures (`None`: the scene's first).
     pub model: Option<Model>,
 }
 
@@ -183,8 +194,10 @@ pub fn parse(table: &Table, file: &str) -> Result<Vec<Metric>, SweepError> {
 /// The output times of a metrics run, with the quadrature weight of each (0 for times that are not
 /// quadrature nodes: t = 0, the end, the metric times).
 #[derive(Debug, Clone, PartialEq, Default)]
-pub struct Grid {
+pub(crate) struct Grid {
+    /// The output times.
     pub times: Vec<f64>,
+    /// Their quadrature weights.
     pub weights: Vec<f64>,
 }
 
@@ -198,7 +211,7 @@ const GAUSS: [(f64, f64); 4] = [
 
 /// Nodes and weights for the integral over [t0, t0 + L] of f(t) dt = integral over [0, 1] of
 /// f(t0 + L s^2) 2 L s ds.
-pub fn phase_rule(t0: f64, length: f64, panels: usize) -> Vec<(f64, f64)> {
+pub(crate) fn phase_rule(t0: f64, length: f64, panels: usize) -> Vec<(f64, f64)> {
     let mut rule = Vec::with_capacity(4 * panels);
     let ds = 1.0 / panels as f64;
     for j in 0..panels {
@@ -214,7 +227,7 @@ pub fn phase_rule(t0: f64, length: f64, panels: usize) -> Vec<(f64, f64)> {
 /// The scene that computes `metrics` and nothing else: only the models they name, only the
 /// outputs they read (probes at their positions, the phi and Q profiles for the net strain and
 /// flux, the averages for the loop), only at the times they need.
-pub fn metrics_scene(scene: &Scene, metrics: &[Metric]) -> (Scene, Grid) {
+pub(crate) fn metrics_scene(scene: &Scene, metrics: &[Metric]) -> (Scene, Grid) {
     let load = scene.load().expect("checked: the scene has a load");
     let mut models: Vec<Model> = Vec::new();
     for m in metrics {
@@ -322,7 +335,7 @@ fn probe_series(run: &ModelRun, field: Quantity, z: f64) -> Option<Vec<(f64, f64
 
 /// Evaluate every metric from the results of [`metrics_scene`]'s scene (`None` where a model did not
 /// run to the end).
-pub fn evaluate(metrics: &[Metric], scene: &Scene, results: &Results, grid: &Grid) -> Vec<Option<f64>> {
+pub(crate) fn evaluate(metrics: &[Metric], scene: &Scene, results: &Results, grid: &Grid) -> Vec<Option<f64>> {
     metrics
         .iter()
         .map(|m| {
