@@ -144,12 +144,35 @@ impl Stop {
     /// solver failure at the time reached; any other stop with its own time and place (they are in
     /// its message); an interruption without advice.
     pub fn report(&self, model: &str, t_reached: f64) -> String {
-        match self.kind() {
-            FailureKind::Interrupted => format!("{model}: {self} at t = {}", number(t_reached)),
-            FailureKind::Infeasible | FailureKind::OutOfRange | FailureKind::IllPosed | FailureKind::EventStall => {
+        match (self.kind(), self.found_after(t_reached)) {
+            (FailureKind::Interrupted, _) => format!("{model}: {self} at t = {}", number(t_reached)),
+            (_, true) => format!("{model}: {} ({})", self.message(t_reached), self.advice()),
+            (
+                FailureKind::Infeasible | FailureKind::OutOfRange | FailureKind::IllPosed | FailureKind::EventStall,
+                _,
+            ) => {
                 format!("{model}: stopped {self} ({})", self.advice())
             }
             _ => format!("{model}: solver failed at t = {}: {self} ({})", number(t_reached), self.advice()),
+        }
+    }
+
+    /// The stop in words, as run.json records it. A cause found by the step after the last state
+    /// kept (an infeasible rate, a porosity out of range) is led by that state's time, `t_reached`:
+    /// the results, and their volume balance, end there.
+    pub fn message(&self, t_reached: f64) -> String {
+        if self.found_after(t_reached) {
+            format!("stopped at t = {} (the last state kept); the step after it failed {self}", number(t_reached))
+        } else {
+            self.to_string()
+        }
+    }
+
+    /// Whether the stop's own time is past the last state kept.
+    fn found_after(&self, t_reached: f64) -> bool {
+        match self {
+            Stop::Infeasible { t, .. } | Stop::OutOfRange { t, .. } => *t > t_reached,
+            _ => false,
         }
     }
 }

@@ -389,6 +389,11 @@ fn integrate(
         });
         walk.phi.copy_from_slice(solver.current().1);
         if let Err(error) = outcome {
+            // A step refused after it was taken leaves the integrator past the last state kept: the
+            // volume is taken there, at the time the inflow was integrated to.
+            if let Ok((_, phi)) = solver.state_at(walk.t_reached) {
+                walk.phi.copy_from_slice(phi);
+            }
             status = Status::Failed { t_reached: walk.t_reached, error };
             break;
         }

@@ -146,7 +146,7 @@ fn model_json(run: &ModelRun, files: &[String]) -> Value {
     if let Status::Failed { t_reached, error } = &run.status {
         v["t_reached"] = json!(t_reached);
         v["flag"] = json!(error.flag_name());
-        v["message"] = json!(error.to_string());
+        v["message"] = json!(error.message(*t_reached));
         v["advice"] = json!(error.advice());
     }
     v

@@ -197,3 +197,44 @@ fn a_result_file_that_never_ends_is_refused_at_the_cap() {
     assert!(stderr.contains("/dev/zero") && stderr.contains("larger than 256 MiB"), "{stderr}");
     assert!(started.elapsed() < Duration::from_secs(30), "{:?}", started.elapsed());
 }
+
+/// A displacement-controlled run stopped by an infeasible shortening rate: its run.json `t_reached`
+/// is the time its failure line and message give, and its volume balance is taken there, with the
+/// inflow integrated to that same time: both equal the prescribed extension u(t_reached) of the
+/// piecewise-linear return (u = 0.06 - 0.6 (t - 0.1) on [0.1, 0.2]). The balance once took the
+/// volume a refused step later than the inflow.
+#[test]
+fn a_failed_displacement_run_balances_its_volume_at_the_time_it_reached() {
+    for method in ["ida", "cvode"] {
+        let dir = scratch("edges", &format!("displacement_stop_{method}"));
+        let scene = format!(
+            "models = [\"FIB\"]\n[load]\nkind = \"piecewise-displacement\"\npoints = [[0.0, 0.0], [0.1, 0.06], [0.2, 0.0], [1.0, 0.0]]\n\
+             [mesh]\ncells = 100\n[solver]\nmethod = \"{method}\"\n[output]\ntimes = [0.0, 1.0]\nboundary = true\n"
+        );
+        std::fs::write(dir.join("scene.toml"), scene).unwrap();
+        let out = tendon_within_in(&dir, &["run", "scene.toml", "--out", "out"], Duration::from_secs(60));
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{method}: {stderr}");
+        let json: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(dir.join("out/run.json")).unwrap()).unwrap();
+        let model = &json["models"][0];
+        assert_eq!(model["flag"], "INFEASIBLE_RATE", "{method}: {model}");
+        let t_reached = model["t_reached"].as_f64().unwrap();
+        // The first time each message names, read back exactly (numbers are written shortest round-trip).
+        let first_time = |text: &str| -> f64 {
+            let at =
+                text.find("stopped at t = ").unwrap_or_else(|| panic!("{method}: {text}")) + "stopped at t = ".len();
+            let number: String = text[at..].chars().take_while(|c| !matches!(c, ' ' | ',' | ':' | '(')).collect();
+            number.parse().unwrap_or_else(|_| panic!("{method}: {number:?} in {text}"))
+        };
+        let line = stderr.lines().find(|l| l.starts_with("FIB: ")).unwrap_or_else(|| panic!("{method}: {stderr}"));
+        assert_eq!(first_time(line), t_reached, "{method}: {line}");
+        assert_eq!(first_time(model["message"].as_str().unwrap()), t_reached, "{method}: {model}");
+        assert!((0.1..0.2).contains(&t_reached), "{method}: {t_reached}");
+        let u = 0.06 - 0.6 * (t_reached - 0.1);
+        let balance = &model["volume_balance"];
+        let (volume, inflow) = (balance["volume"].as_f64().unwrap(), balance["inflow"].as_f64().unwrap());
+        assert!((inflow - u).abs() < 1e-12 && (volume - u).abs() < 1e-12, "{method}: u = {u}, {balance}");
+        assert!(balance["error"].as_f64().unwrap().abs() < 1e-12, "{method}: {balance}");
+    }
+}
