@@ -1,8 +1,34 @@
 //! The run report: what `tendon run` prints of each model's run (its counters and time, and each
-//! phase's when there are several).
+//! phase's when there are several), and which phases run.json lists.
 
-use crate::drive::ModelRun;
+use crate::drive::{ModelRun, PhaseReport};
 use crate::scene::number;
+
+/// Phases listed at each end of a run with more than [`PHASES_IN_FULL`]; those between are summed
+/// into one record, so that a load of many points (each a phase) keeps the report and run.json short.
+pub const PHASES_AT_EACH_END: usize = 10;
+
+/// The most phases listed one by one.
+pub const PHASES_IN_FULL: usize = 30;
+
+/// The phases listed one by one, and the sum of those between them when there are too many to list:
+/// (the first ones, the sum, the last ones). The sum runs from the first omitted phase's start to
+/// the last one's end, its counters and wall time added up (order and step the last one's).
+pub fn phases_listed(phases: &[PhaseReport]) -> (&[PhaseReport], Option<(usize, PhaseReport)>, &[PhaseReport]) {
+    if phases.len() <= PHASES_IN_FULL {
+        return (phases, None, &[]);
+    }
+    let (first, rest) = phases.split_at(PHASES_AT_EACH_END);
+    let (between, last) = rest.split_at(rest.len() - PHASES_AT_EACH_END);
+    let mut sum = PhaseReport { t_end: between[between.len() - 1].t_end, wall_seconds: 0.0, ..between[0].clone() };
+    sum.statistics = Default::default();
+    sum.switches = between.iter().map(|p| p.switches).sum();
+    for p in between {
+        sum.statistics.accumulate(&p.statistics);
+        sum.wall_seconds += p.wall_seconds;
+    }
+    (first, Some((between.len(), sum)), last)
+}
 
 /// The lines reporting `run` on `cells` cells, without a final newline: the model's totals, then
 /// one line per phase if the run had more than one. A failure is reported apart, on stderr, by
@@ -19,13 +45,17 @@ pub fn model_report(run: &ModelRun, cells: usize) -> String {
         run.wall_seconds
     )];
     if run.phases.len() > 1 {
-        lines.extend(run.phases.iter().map(|p| {
+        let line = |what: String, p: &PhaseReport| {
             let s = &p.statistics;
             format!(
-                "         phase t = {}..{}: {} steps, {} residual evals, {} Jacobian evals, {} setups, {} Newton iterations ({} failed), {} error-test failures, last order {} step {:.2e}, {:.3} s",
+                "         {what} t = {}..{}: {} steps, {} residual evals, {} Jacobian evals, {} setups, {} Newton iterations ({} failed), {} error-test failures, last order {} step {:.2e}, {:.3} s",
                 number(p.t_start), number(p.t_end), s.steps, s.rhs_evals, s.jac_evals, s.lin_setups, s.nonlin_iters, s.nonlin_conv_fails, s.err_test_fails, s.last_order, s.last_step, p.wall_seconds
             )
-        }));
+        };
+        let (first, between, last) = phases_listed(&run.phases);
+        lines.extend(first.iter().map(|p| line("phase".into(), p)));
+        lines.extend(between.iter().map(|(count, sum)| line(format!("{count} phases"), sum)));
+        lines.extend(last.iter().map(|p| line("phase".into(), p)));
     }
     lines.join("\n")
 }

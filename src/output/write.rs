@@ -140,9 +140,14 @@ fn model_json(run: &ModelRun, files: &[String]) -> Value {
         "wall_seconds": run.wall_seconds,
         "statistics": run.total,
         "volume_balance": run.volume_balance,
-        "phases": run.phases,
         "files": files,
     });
+    // A load of many points is as many phases: those between the first and last few are summed.
+    let (first, between, last) = super::report::phases_listed(&run.phases);
+    v["phases"] = json!(first.iter().chain(last).collect::<Vec<_>>());
+    if let Some((count, sum)) = between {
+        v["phases_omitted"] = json!({"count": count, "after": first.len(), "sum": sum});
+    }
     if let Status::Failed { t_reached, error } = &run.status {
         v["t_reached"] = json!(t_reached);
         v["flag"] = json!(error.flag_name());

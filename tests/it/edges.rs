@@ -238,3 +238,43 @@ fn a_failed_displacement_run_balances_its_volume_at_the_time_it_reached() {
         assert!(balance["error"].as_f64().unwrap().abs() < 1e-12, "{method}: {balance}");
     }
 }
+
+/// A piecewise load of 20,001 points is 20,000 phases: the run report lists the first and last ten
+/// and one line for those between, and run.json the same, with the sum of the phases left out; the
+/// counters of the phases listed and that sum add up to the run's totals. (A load of 200,001 points
+/// once printed 180k lines and wrote an 86 MB run.json.)
+#[test]
+fn a_load_of_many_points_keeps_the_report_and_run_json_short() {
+    let dir = scratch("edges", "many_phases");
+    let n = 20_000;
+    let points: Vec<String> =
+        (0..=n).map(|i| format!("[{:?}, {:?}]", i as f64 * 1e-4, 0.05 * i as f64 / n as f64)).collect();
+    let scene = format!(
+        "models = [\"FIB\"]\n[load]\nkind = \"piecewise\"\npoints = [{}]\n[mesh]\ncells = 4\n[solver]\nrtol = 1e-4\natol = 1e-7\n\
+         [output]\ntimes = [0.0, 2.0]\nprobes = [1.0]\n",
+        points.join(", ")
+    );
+    std::fs::write(dir.join("scene.toml"), scene).unwrap();
+    let out = tendon_within_in(&dir, &["run", "scene.toml", "--out", "out"], Duration::from_secs(600));
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(stdout.lines().count() <= 30, "{} lines: {}", stdout.lines().count(), &stdout[..2000.min(stdout.len())]);
+    assert!(stdout.contains(&format!("{} phases t = ", n - 20)), "{stdout}");
+    let size = std::fs::metadata(dir.join("out/run.json")).unwrap().len();
+    assert!(size < 3_000_000, "run.json is {size} bytes");
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("out/run.json")).unwrap()).unwrap();
+    let model = &json["models"][0];
+    let listed = model["phases"].as_array().unwrap();
+    let omitted = &model["phases_omitted"];
+    assert_eq!((listed.len(), omitted["count"].as_u64(), omitted["after"].as_u64()), (20, Some(n - 20), Some(10)));
+    // The sum covers the time between the phases listed around it.
+    assert_eq!(listed[9]["t_end"], omitted["sum"]["t_start"]);
+    assert_eq!(omitted["sum"]["t_end"], listed[10]["t_start"]);
+    for counter in
+        ["steps", "rhs_evals", "jac_evals", "lin_setups", "nonlin_iters", "nonlin_conv_fails", "err_test_fails"]
+    {
+        let sum: u64 = listed.iter().chain([&omitted["sum"]]).map(|p| p[counter].as_u64().unwrap()).sum();
+        assert_eq!(Some(sum), model["statistics"][counter].as_u64(), "{counter}");
+    }
+}
