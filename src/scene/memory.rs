@@ -9,9 +9,9 @@ use super::{Scene, SceneError};
 /// factors, the discretisation's scratch); twice the larger, for the peaks between.
 pub const BYTES_PER_CELL: u64 = 1024;
 
-/// The memory a run of `scene` needs: the solver's per cell, and the output tables of every model,
-/// which are known in advance when the output times are (with every internal step they grow with
-/// the steps, which cannot be known).
+/// The memory a run of `scene` needs: the solver's per cell for each model (`tendon run` solves
+/// them at once), and the output tables of every model, which are known in advance when the output
+/// times are (with every internal step they grow with the steps, which cannot be known).
 pub fn bytes_needed(scene: &Scene) -> u64 {
     // Saturating: a product too large for u64 is too large for any machine, and must not wrap to a
     // small one that passes.
@@ -24,7 +24,8 @@ pub fn bytes_needed(scene: &Scene) -> u64 {
         if out.fields.is_empty() { 0 } else { product(&[rows, cells.saturating_add(2), columns(out.fields.len())]) };
     let probes = product(&[rows, out.probes.len() as u64, columns(out.probe_fields.len())]);
     let tables = product(&[scene.models.len() as u64, fields.saturating_add(probes), 8]);
-    cells.saturating_mul(BYTES_PER_CELL).saturating_add(tables)
+    let solvers = scene.models.len().max(1) as u64;
+    product(&[solvers, cells, BYTES_PER_CELL]).saturating_add(tables)
 }
 
 /// The memory this process can still take: the least of the system's available memory
@@ -61,19 +62,38 @@ fn thread_reserve() -> u64 {
     threads.saturating_mul(ARENA + STACK)
 }
 
-/// Refuse a scene whose run would not fit in memory, naming `[mesh] cells`.
+/// Refuse a scene whose run would not fit in memory, naming `[mesh] cells` and the models counted.
 pub fn check(scene: &Scene, file: &str, from_flag: bool) -> Result<(), SceneError> {
-    let (needed, Some(available)) = (bytes_needed(scene), bytes_available()) else { return Ok(()) };
+    let counted = match scene.models.len() {
+        0 | 1 => format!("{} cells", scene.cells),
+        n => format!("{n} models of {} cells, solved at once,", scene.cells),
+    };
+    let key = if from_flag { "[mesh] cells (from --cells)" } else { "[mesh] cells" };
+    refuse(bytes_needed(scene), &counted, file, key, "use fewer cells")
+}
+
+/// Refuse a sweep whose `jobs` scenes run at once would not fit in memory: each counted as its
+/// largest scene, `largest` (the sweep's scene `index`), named with the key `--jobs`.
+pub fn check_sweep(largest: &Scene, index: usize, jobs: usize, file: &str) -> Result<(), SceneError> {
+    let needed = bytes_needed(largest).saturating_mul(jobs as u64);
+    let counted = format!(
+        "{jobs} scenes at once (--jobs {jobs}), each counted as the largest (scene {index}, {} cells),",
+        largest.cells
+    );
+    refuse(needed, &counted, file, "--jobs", "use fewer --jobs or fewer cells")
+}
+
+fn refuse(needed: u64, counted: &str, file: &str, key: &str, remedy: &str) -> Result<(), SceneError> {
+    let Some(available) = bytes_available() else { return Ok(()) };
     if needed <= available {
         return Ok(());
     }
     let gb = |b: u64| b as f64 / 1e9;
     Err(SceneError {
         file: file.to_string(),
-        key: if from_flag { "[mesh] cells (from --cells)" } else { "[mesh] cells" }.to_string(),
+        key: key.to_string(),
         message: format!(
-            "{} cells need about {:.2} GB ({BYTES_PER_CELL} bytes a cell and the output tables), and this process can take {:.2} GB: use fewer cells",
-            scene.cells,
+            "{counted} need about {:.2} GB ({BYTES_PER_CELL} bytes a cell and the output tables), and this process can take {:.2} GB: {remedy}",
             gb(needed),
             gb(available)
         ),

@@ -278,3 +278,53 @@ fn a_load_of_many_points_keeps_the_report_and_run_json_short() {
         assert_eq!(Some(sum), model["statistics"][counter].as_u64(), "{counter}");
     }
 }
+
+/// The memory guard counts what runs at once: a run's models (solved in parallel), a sweep's
+/// `--jobs` scenes. Under `ulimit -v 400000` the guard's own figure of what the process can take
+/// (from its refusal of a mesh far too large) sets a mesh that one model fits in and two do not:
+/// FIB alone runs (to its step limit, exit 1), FIB and NH are refused with exit 2 naming both; a
+/// sweep of two such scenes runs with `--jobs 1` and is refused with `--jobs 2`, naming `--jobs`.
+#[test]
+fn the_memory_guard_counts_the_models_and_scenes_that_run_at_once() {
+    let dir = scratch("edges", "memory_at_once");
+    let one = format!("{BASE}[solver]\nmax_steps = 5\n");
+    std::fs::write(dir.join("one.toml"), &one).unwrap();
+    std::fs::write(dir.join("two.toml"), one.replace("[\"FIB\"]", "[\"FIB\", \"NH\"]")).unwrap();
+    let exe = env!("CARGO_BIN_EXE_tendon");
+    let limited = |args: &str| {
+        let script = format!("ulimit -v 400000 && exec \"$0\" {args}");
+        let out = output_within(
+            std::process::Command::new("sh").current_dir(&dir).args(["-c", &script, exe]),
+            Duration::from_secs(120),
+        );
+        (out.status.code(), String::from_utf8_lossy(&out.stderr).into_owned())
+    };
+    let (status, stderr) = limited("run one.toml --cells 100000000 --out huge");
+    assert_eq!(status, Some(2), "{stderr}");
+    let at = stderr.find("this process can take ").expect(&stderr) + "this process can take ".len();
+    let available: f64 = stderr[at..].split(' ').next().unwrap().parse().unwrap();
+    // 0.7 of it for one model's solver; two need 1.4 of it.
+    let cells = (0.7 * available * 1e9 / tendon::scene::memory::BYTES_PER_CELL as f64) as usize;
+    let (status, stderr) = limited(&format!("run one.toml --cells {cells} --out one"));
+    assert!(status == Some(1) && stderr.contains("took the limit of 5 internal steps"), "{status:?}: {stderr}");
+    let (status, stderr) = limited(&format!("run two.toml --cells {cells} --out two"));
+    assert_eq!(status, Some(2), "{stderr}");
+    assert_eq!(stderr.trim_end().lines().count(), 1, "{stderr}");
+    let named = format!("two.toml: [mesh] cells (from --cells): 2 models of {cells} cells, solved at once, need about");
+    assert!(stderr.contains(&named), "{stderr}");
+    assert!(!dir.join("two").exists());
+
+    let base = one.replace("cells = 20", &format!("cells = {cells}"));
+    std::fs::write(dir.join("base.toml"), base).unwrap();
+    let sweep = "base = \"base.toml\"\n[vary]\n\"load.t1\" = [2.0, 2.5]\n[metrics]\nphi = { field = \"phi\", Z = 1.0, t = 6.0 }\n";
+    std::fs::write(dir.join("sweep.toml"), sweep).unwrap();
+    let (status, stderr) = limited("sweep sweep.toml --jobs 1 --out serial");
+    assert_eq!(status, Some(1), "{stderr}");
+    assert!(stderr.contains("took the limit of 5 internal steps"), "{stderr}");
+    let (status, stderr) = limited("sweep sweep.toml --jobs 2 --out parallel");
+    assert_eq!(status, Some(2), "{stderr}");
+    assert_eq!(stderr.trim_end().lines().count(), 1, "{stderr}");
+    let named = format!("sweep.toml: --jobs: 2 scenes at once (--jobs 2), each counted as the largest (scene 0, {cells} cells), need about");
+    assert!(stderr.contains(&named), "{stderr}");
+    assert!(!dir.join("parallel").exists());
+}

@@ -67,6 +67,13 @@ pub fn sweep(args: SweepArgs) -> Result<(), Failure> {
     };
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     let jobs = threads(args.jobs, std::env::var_os("SLURM_CPUS_PER_TASK"), cores).map_err(Failure::input)?;
+    // Each scene was checked alone as it was read; `jobs` of them run at once (the first largest named).
+    let memory = tendon::scene::memory::bytes_needed;
+    if let Some(largest) = plan.scenes.iter().min_by_key(|p| std::cmp::Reverse(memory(&p.scene))) {
+        let at_once = jobs.min(plan.scenes.len());
+        tendon::scene::memory::check_sweep(&largest.scene, largest.index, at_once, &file.display().to_string())
+            .map_err(Failure::of)?;
+    }
     use std::io::IsTerminal;
     let options = sw::Options {
         out: out.clone(),
