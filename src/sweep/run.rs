@@ -26,6 +26,9 @@ pub struct Options {
     pub keep_all: bool,
     /// Draw a progress bar (on a terminal only).
     pub progress: bool,
+    /// Once set, no scene starts and those running stop; their outcomes are not stored, so a rerun
+    /// runs them.
+    pub cancel: crate::drive::Cancel,
 }
 
 /// One scene's outcome as stored in `results/<hash>.json`.
@@ -168,13 +171,31 @@ pub fn scene_dir(out: &Path, index: usize) -> PathBuf {
 /// `write_results` reads SUNDIALS' version from a static buffer: one thread at a time.
 static VERSION_READ: Mutex<()> = Mutex::new(());
 
-/// Run one scene's metrics (and, with `keep`, its usual output into those folders).
-fn run_scene(sweep: &Sweep, planned: &super::Planned, hash: &str, keep: &[PathBuf]) -> Outcome {
+/// Whether a run of the scene was stopped by the cancellation handle.
+fn interrupted(results: &crate::drive::Results) -> bool {
+    results.models.iter().any(|m| {
+        matches!(&m.status, crate::drive::Status::Failed { error, .. } if error.kind() == crate::drive::FailureKind::Interrupted)
+    })
+}
+
+/// Run one scene's metrics (and, with `keep`, its usual output into those folders); `None` when
+/// `cancel` stopped it.
+fn run_scene(
+    sweep: &Sweep,
+    planned: &super::Planned,
+    hash: &str,
+    keep: &[PathBuf],
+    cancel: &crate::drive::Cancel,
+) -> Option<Outcome> {
     let started = Instant::now();
     let (scene, grid) = metrics_scene(&planned.scene, &sweep.metrics);
     let choosing = started.elapsed().as_secs_f64();
     let running = Instant::now();
-    let results = crate::drive::run(&scene);
+    let results =
+        crate::drive::run_with(&scene, &crate::drive::RunOptions { cancel: cancel.clone(), ..Default::default() });
+    if interrupted(&results) {
+        return None;
+    }
     let solve: f64 = results.models.iter().flat_map(|m| &m.phases).map(|p| p.wall_seconds).sum();
     let setup = running.elapsed().as_secs_f64() - solve;
     let mut message = results.models.iter().find_map(|m| match &m.status {
@@ -185,7 +206,13 @@ fn run_scene(sweep: &Sweep, planned: &super::Planned, hash: &str, keep: &[PathBu
     let metrics = evaluate(&sweep.metrics, &scene, &results, &grid);
     let metrics_seconds = choosing + reducing.elapsed().as_secs_f64();
     if message.is_none() && !keep.is_empty() {
-        let full = crate::drive::run_with(&planned.scene, &planned.options);
+        let full = crate::drive::run_with(
+            &planned.scene,
+            &crate::drive::RunOptions { cancel: cancel.clone(), ..planned.options.clone() },
+        );
+        if interrupted(&full) {
+            return None;
+        }
         let content = crate::output::scene_content(&planned.scene, &planned.options, false);
         let hash = crate::output::content_hash(&content);
         let writes = crate::output::planned_files(&planned.scene, &planned.options);
@@ -206,7 +233,7 @@ fn run_scene(sweep: &Sweep, planned: &super::Planned, hash: &str, keep: &[PathBu
             message = Some(format!("the full run did not complete; what was computed is in {place}"));
         }
     }
-    Outcome {
+    Some(Outcome {
         hash: hash.to_string(),
         status: if message.is_none() { "completed" } else { "failed" }.into(),
         message,
@@ -216,7 +243,7 @@ fn run_scene(sweep: &Sweep, planned: &super::Planned, hash: &str, keep: &[PathBu
         setup_seconds: setup,
         metrics_seconds,
         metrics,
-    }
+    })
 }
 
 fn read_outcome(path: &Path, hash: &str) -> Option<Outcome> {
@@ -324,11 +351,14 @@ pub fn run(sweep: &Sweep, options: &Options) -> Result<(Report, Summary), RunErr
     let failed = std::sync::atomic::AtomicUsize::new(0);
     let fresh: Vec<Result<(Outcome, f64), RunError>> = pool.install(|| {
         todo.par_iter()
-            .map(|(first, indices)| {
+            .filter_map(|(first, indices)| {
+                if options.cancel.requested().is_some() {
+                    return None;
+                }
                 let planned = &sweep.scenes[*first];
                 let hash = &hashes[*first];
                 let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-                    run_scene(sweep, planned, hash, &keep_dirs(indices))
+                    run_scene(sweep, planned, hash, &keep_dirs(indices), &options.cancel)
                 }))
                 .unwrap_or_else(|payload| {
                     let why = payload
@@ -336,7 +366,7 @@ pub fn run(sweep: &Sweep, options: &Options) -> Result<(Report, Summary), RunErr
                         .map(|s| s.to_string())
                         .or_else(|| payload.downcast_ref::<String>().cloned())
                         .unwrap_or_default();
-                    Outcome {
+                    Some(Outcome {
                         hash: hash.clone(),
                         status: "failed".into(),
                         message: Some(format!("internal error: {why} (please report this)")),
@@ -346,19 +376,21 @@ pub fn run(sweep: &Sweep, options: &Options) -> Result<(Report, Summary), RunErr
                         setup_seconds: 0.0,
                         metrics_seconds: 0.0,
                         metrics: vec![None; sweep.metrics.len()],
-                    }
-                });
+                    })
+                })?;
                 // Internal errors are not stored, so a rerun tries those scenes again.
                 let writing = Instant::now();
                 if !outcome.message.as_deref().unwrap_or("").starts_with("internal error") {
-                    write_outcome(&results_dir.join(format!("{hash}.json")), &outcome)?;
+                    if let Err(e) = write_outcome(&results_dir.join(format!("{hash}.json")), &outcome) {
+                        return Some(Err(e));
+                    }
                 }
                 if outcome.status != "completed" {
                     let n = failed.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
                     bar.set_message(n.to_string());
                 }
                 bar.inc(1);
-                Ok((outcome, writing.elapsed().as_secs_f64()))
+                Some(Ok((outcome, writing.elapsed().as_secs_f64())))
             })
             .collect()
     });

@@ -49,7 +49,7 @@ fn write_sweep(dir: &Path, base: &str, sweep: &str) -> PathBuf {
 }
 
 fn options(out: &Path, jobs: usize) -> Options {
-    Options { out: out.to_path_buf(), jobs, shard: None, keep_all: false, progress: false }
+    Options { out: out.to_path_buf(), jobs, shard: None, keep_all: false, progress: false, cancel: Default::default() }
 }
 
 /// The integral over [0, T] of f by the substitution t = u^2 and composite Simpson in u (the

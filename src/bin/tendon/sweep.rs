@@ -74,6 +74,10 @@ pub fn sweep(args: SweepArgs) -> Result<(), Failure> {
         tendon::scene::memory::check_sweep(&largest.scene, largest.index, at_once, &file.display().to_string())
             .map_err(Failure::of)?;
     }
+    // From here on SIGINT and SIGTERM stop the sweep: no scene starts, those running stop, and the
+    // tables are written with the scenes done.
+    let cancel = tendon::drive::Cancel::new();
+    tendon::stop::install(&cancel).map_err(|e| Failure::output(format!("cannot handle signals: {e}")))?;
     use std::io::IsTerminal;
     let options = sw::Options {
         out: out.clone(),
@@ -81,6 +85,7 @@ pub fn sweep(args: SweepArgs) -> Result<(), Failure> {
         shard,
         keep_all,
         progress: std::io::stderr().is_terminal() && std::env::var_os("CI").is_none(),
+        cancel: cancel.clone(),
     };
     let (report, summary) = sw::run(&plan, &options).map_err(Failure::of)?;
     let per_scene = |seconds: f64| 1e3 * seconds / summary.ran.max(1) as f64;
@@ -101,8 +106,25 @@ pub fn sweep(args: SweepArgs) -> Result<(), Failure> {
         per_scene(summary.metrics_seconds),
         per_scene(summary.write_seconds)
     );
-    let table = if shard.is_some() { "shards/" } else { "sweep.csv" };
-    say!("wrote {}", out.join(table).display());
+    let table = match shard {
+        Some(s) => out.join("shards").join(format!("shard-{}-of-{}.csv", s.k, s.n)),
+        None => out.join("sweep.csv"),
+    };
+    say!("wrote {}", table.display());
+    if let Some(signal) = cancel.requested() {
+        let (done, of) = (report.rows.len(), report.rows.len() + report.missing.len());
+        let message = format!(
+            "stopped by {}: {done} of {of} scenes{} are done, their rows in {} ({} failed); the other {} are listed as missing; \
+             run the same command again to run them (the scenes done are reused from {})",
+            tendon::drive::signal_name(signal),
+            shard.map(|s| format!(" of shard {s}")).unwrap_or_default(),
+            table.display(),
+            report.failures.len(),
+            report.missing.len(),
+            out.join("results").display()
+        );
+        return Err(Failure { code: tendon::stop::exit_status(signal), message });
+    }
     if args.plot && plan.columns.len() == 1 {
         let svg = out.join("figures").join("sweep.svg");
         sw::figure::draw(&report, &format!("{stem}: metrics against {}", plan.columns.join(", ")), &svg)

@@ -210,6 +210,61 @@ fn sigterm_while_solving_writes_a_partial_result_and_exits_143() {
     stop_while_solving("SIGTERM", 143);
 }
 
+/// SIGINT or SIGTERM during a sweep of 20 scenes, once the first is done: no more scenes start,
+/// the tables are written with the scenes done, the message says how many and where and how to
+/// resume, and the exit status is 128 + the signal; the same command again runs only the rest.
+fn stop_a_sweep(name: &str, status: i32) {
+    let dir = scratch(&format!("sweep-stop-{name}"));
+    write_scene(&dir, "base", &scene(r#"["FIB"]"#, 800, ""));
+    let values: Vec<String> = (0..20).map(|k| format!("{:?}", 2.0 + 0.05 * k as f64)).collect();
+    let sweep = format!(
+        "base = \"base.toml\"\n[vary]\n\"load.t1\" = [{}]\n[metrics]\nphi = {{ field = \"phi\", Z = 1.0, t = 21.0 }}\n",
+        values.join(", ")
+    );
+    std::fs::write(dir.join("sweep.toml"), sweep).unwrap();
+    let out = dir.join("out");
+    let sweep_run = || {
+        let mut command = tendon(&["sweep", "sweep.toml", "--out", "out", "--jobs", "1"]);
+        command.current_dir(&dir).env_remove("SLURM_CPUS_PER_TASK").env_remove("SLURM_ARRAY_TASK_ID");
+        command.stdout(Stdio::piped()).stderr(Stdio::piped());
+        command
+    };
+    let mut child = sweep_run().spawn().unwrap();
+    // The stored outcomes (not the temporary files they are written through).
+    let done = |d: &Path| {
+        let names = std::fs::read_dir(d.join("results")).into_iter().flatten().flatten().map(|e| e.file_name());
+        names.filter(|n| n.to_string_lossy().ends_with(".json") && !n.to_string_lossy().starts_with('.')).count()
+    };
+    assert!(wait_for(&mut child, || done(&out) > 0), "the sweep ended before a scene was done");
+    signal(&child, name);
+    let o = finish(child);
+    assert_eq!(o.status.code(), Some(status), "{}", stderr(&o));
+    let rows = std::fs::read_to_string(out.join("sweep.csv")).unwrap().lines().count() - 1;
+    assert!((1..20).contains(&rows), "{rows} rows");
+    let told = format!("stopped by {name}: {rows} of 20 scenes are done, their rows in out/sweep.csv (0 failed)");
+    assert!(stderr(&o).contains(&told), "{told:?} not in {}", stderr(&o));
+    assert!(stderr(&o).contains("run the same command again"), "{}", stderr(&o));
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("sweep.json")).unwrap()).unwrap();
+    assert_eq!(report["missing"].as_array().unwrap().len(), 20 - rows);
+    // An interrupted scene's outcome is not stored: the results are the rows.
+    assert_eq!(done(&out), rows);
+    let again = common::wait_within(sweep_run().spawn().unwrap(), common::LIMIT, "tendon sweep");
+    let said = String::from_utf8_lossy(&again.stdout);
+    assert!(again.status.success(), "{}", stderr(&again));
+    assert!(said.contains(&format!("20 scenes: {} run, {rows} reused, 0 failed", 20 - rows)), "{said}");
+}
+
+#[test]
+fn sigint_during_a_sweep_keeps_the_scenes_done_and_says_how_to_resume() {
+    stop_a_sweep("SIGINT", 130);
+}
+
+#[test]
+fn sigterm_during_a_sweep_keeps_the_scenes_done_and_says_how_to_resume() {
+    stop_a_sweep("SIGTERM", 143);
+}
+
 /// A large write (20,000 cells, two fields at 40 times: 0.8 million rows) that takes a while.
 fn big_write_scene() -> String {
     let times: Vec<String> = (0..40).map(|k| format!("{:e}", 1e-4 * k as f64)).collect();
