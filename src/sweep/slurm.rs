@@ -153,8 +153,8 @@ OUT={out}
 if [ "$SLURM_ARRAY_TASK_ID" = "$SLURM_ARRAY_TASK_MIN" ]; then
   sbatch --job-name=tendon-{name}-merge --dependency=afterany:"$SLURM_ARRAY_JOB_ID" --time={time}     --output={merge_log} --wrap "$(printf '%q ' "$TENDON" sweep merge "$OUT")"
 fi
-# The shard comes from SLURM_ARRAY_TASK_ID and SLURM_ARRAY_TASK_COUNT.
-exec "$TENDON" sweep "$SWEEP" --out "$OUT" --jobs "${{SLURM_CPUS_PER_TASK:-1}}"
+# The shard comes from SLURM_ARRAY_TASK_ID and SLURM_ARRAY_TASK_COUNT, the threads from SLURM_CPUS_PER_TASK.
+exec "$TENDON" sweep "$SWEEP" --out "$OUT"
 "#,
         array = o.array_size,
         version = env!("CARGO_PKG_VERSION"),

@@ -64,7 +64,7 @@ fn hostile_paths_reach_bash_and_sbatch_intact() {
     assert!(task[2].ends_with("fig7_three_loads.toml"), "{task:?}");
     assert_eq!(
         task[1..].iter().map(String::as_str).filter(|a| !a.ends_with(".toml")).collect::<Vec<_>>(),
-        ["sweep", "--out", out_text, "--jobs", "1"]
+        ["sweep", "--out", out_text]
     );
 
     let merge = nul_split(&std::fs::read(&sbatch_args).unwrap());
@@ -95,5 +95,47 @@ fn bad_array_shapes_and_time_limits_are_refused_before_any_work() {
         assert!(stderr.starts_with(&format!("tendon: {flag}: ")) && stderr.contains(allowed), "{stderr}");
         assert!(run.stdout.is_empty() && !Path::new(&out).exists(), "{flag} {value:?}");
     }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// The job script leaves the threads to the command, which reads SLURM_CPUS_PER_TASK itself: a bad
+/// value inside a job is refused in one line naming that variable (the script once passed it on as
+/// `--jobs`, and the message named the flag), exit 2, before any scene runs.
+#[test]
+fn a_bad_cpu_count_inside_a_job_is_named_as_the_environment_variable() {
+    let dir = scratch("sbatch", "cpus");
+    let out = dir.join("out");
+    let run = tendon_within(&["sweep", SWEEP, "--sbatch", "--out", out.to_str().unwrap()], Duration::from_secs(60));
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    let script = String::from_utf8(run.stdout).unwrap();
+    assert!(!script.contains("--jobs"), "{script}");
+    let file = dir.join("job.sh");
+    std::fs::write(&file, &script).unwrap();
+    // sbatch (the merge the first task queues) is a stub that does nothing.
+    let stubs = dir.join("stubs");
+    std::fs::create_dir_all(&stubs).unwrap();
+    std::fs::write(stubs.join("sbatch"), "#!/bin/sh\n").unwrap();
+    use std::os::unix::fs::PermissionsExt;
+    std::fs::set_permissions(stubs.join("sbatch"), std::fs::Permissions::from_mode(0o755)).unwrap();
+    let path = format!("{}:{}", stubs.display(), std::env::var("PATH").unwrap_or_default());
+    let task = crate::common::output_within(
+        Command::new("bash")
+            .arg(&file)
+            .env("PATH", path)
+            .env("SLURM_ARRAY_TASK_ID", "1")
+            .env("SLURM_ARRAY_TASK_MIN", "1")
+            .env("SLURM_ARRAY_TASK_COUNT", "3")
+            .env("SLURM_ARRAY_JOB_ID", "7")
+            .env("SLURM_CPUS_PER_TASK", "four"),
+        Duration::from_secs(60),
+    );
+    let stderr = String::from_utf8_lossy(&task.stderr);
+    assert_eq!(task.status.code(), Some(2), "{stderr}");
+    assert_eq!(stderr.trim_end().lines().count(), 1, "{stderr}");
+    assert!(
+        stderr.starts_with("tendon: the environment variable SLURM_CPUS_PER_TASK: \"four\" is not allowed"),
+        "{stderr}"
+    );
+    assert!(!out.join("results").exists() && !out.join("shards").exists(), "a scene ran");
     std::fs::remove_dir_all(&dir).unwrap();
 }
