@@ -5,7 +5,7 @@ mod laws;
 mod report;
 mod write;
 
-pub use folder::{record_drawn, ResultSet, DRAWN};
+pub use folder::{drawn, record_drawn, ResultSet, DRAWN};
 pub use laws::{write_laws, LAWS_COLUMNS};
 pub use report::model_report;
 pub use write::{content_hash, fnv1a, planned_files, scene_content, write_results, write_results_with, WriteError};

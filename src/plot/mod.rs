@@ -134,6 +134,13 @@ pub enum PlotError {
         /// The library's message.
         message: String,
     },
+    /// A file at a figure's name that tendon did not draw (its folder's list does not name it, or
+    /// the folder has none, from an older version): it is the user's.
+    #[error("{}: not a figure tendon drew (its folder's list of drawn figures does not name it): move it away, or draw over it with `tendon plot --force`", path.display())]
+    NotDrawn {
+        /// The file.
+        path: PathBuf,
+    },
     /// A figure or format name did not parse.
     #[error("unknown {kind} '{name}' (expected one of: {expected})")]
     UnknownName {
@@ -150,7 +157,9 @@ pub enum PlotError {
 impl crate::exit::Classified for PlotError {
     fn class(&self) -> crate::exit::ErrorClass {
         match self {
-            PlotError::Io { .. } | PlotError::Draw { .. } => crate::exit::ErrorClass::Output,
+            PlotError::Io { .. } | PlotError::Draw { .. } | PlotError::NotDrawn { .. } => {
+                crate::exit::ErrorClass::Output
+            }
             PlotError::Parse { .. } | PlotError::Unavailable { .. } | PlotError::UnknownName { .. } => {
                 crate::exit::ErrorClass::Input
             }
@@ -172,7 +181,7 @@ pub fn plot_dir(
     only: Option<&[Figure]>,
     options: Option<&PlotOptions>,
 ) -> Result<Vec<PathBuf>, PlotError> {
-    plot_runs(&[dir.to_path_buf()], &dir.join("figures"), format, only, options)
+    plot_runs(&[dir.to_path_buf()], &dir.join("figures"), format, only, options, false)
 }
 
 /// The folder overlay figures go to by default: a sweep folder's `figures/`; `None` for several folders.
@@ -190,23 +199,33 @@ pub fn default_out(dirs: &[PathBuf]) -> Option<PathBuf> {
 /// With `only == None` every available figure is drawn; a figure named in `only` that the folders
 /// cannot support is an error (the scenario or the command line asked for it).
 /// Each file is written to a temporary name and renamed into place, so a reader never sees a
-/// half-written figure. Returns the paths written.
+/// half-written figure. A file at a figure's name that tendon did not draw is refused before any is
+/// drawn, unless `force`. Returns the paths written.
 pub fn plot_runs(
     dirs: &[PathBuf],
     out_dir: &Path,
     format: Format,
     only: Option<&[Figure]>,
     options: Option<&PlotOptions>,
+    force: bool,
 ) -> Result<Vec<PathBuf>, PlotError> {
     let scenes = scenes(dirs, only, options)?;
     if scenes.is_empty() {
         return Ok(Vec::new());
     }
+    let drawn = crate::output::drawn(out_dir);
+    let file_name = |stem: &str| format!("{stem}.{}", format.extension());
+    if let Some((stem, _)) = scenes.iter().find(|(stem, _)| {
+        let path = out_dir.join(file_name(stem));
+        !force && path.symlink_metadata().is_ok() && !drawn.contains(&file_name(stem))
+    }) {
+        return Err(PlotError::NotDrawn { path: out_dir.join(file_name(stem)) });
+    }
     style::ensure_font()?;
     std::fs::create_dir_all(out_dir).map_err(|source| PlotError::Io { path: out_dir.to_path_buf(), source })?;
     let mut written = Vec::new();
     for (stem, scene) in scenes {
-        let path = out_dir.join(format!("{stem}.{}", format.extension()));
+        let path = out_dir.join(file_name(&stem));
         style::write_scene(&path, format, &scene)?;
         written.push(path);
     }

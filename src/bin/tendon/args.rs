@@ -319,4 +319,7 @@ pub struct PlotArgs {
     /// Only these figures (default: every figure the folder's files allow).
     #[arg(long, value_delimiter = ',')]
     pub figures: Option<Vec<tendon::plot::Figure>>,
+    /// Draw over files at the figures' names that tendon did not draw (by default they are refused).
+    #[arg(long)]
+    pub force: bool,
 }

@@ -10,8 +10,8 @@ pub fn plot(args: PlotArgs) -> Result<(), Failure> {
     let Some(out) = args.out.clone().or_else(|| tendon::plot::default_out(&args.dirs)) else {
         return Err(Failure::input("--out: needed to overlay several folders (where the figures go)".to_string()));
     };
-    let written =
-        tendon::plot::plot_runs(&args.dirs, &out, args.format, args.figures.as_deref(), None).map_err(Failure::of)?;
+    let written = tendon::plot::plot_runs(&args.dirs, &out, args.format, args.figures.as_deref(), None, args.force)
+        .map_err(Failure::of)?;
     if written.is_empty() {
         let dir = &args.dirs[0];
         return Err(Failure::input(if dir.join("sweep.json").is_file() {

@@ -136,7 +136,7 @@ pub fn sweep(args: SweepArgs) -> Result<(), Failure> {
     }
     if overlays && shard.is_none() {
         let figures = out.join("figures");
-        let written = tendon::plot::plot_runs(std::slice::from_ref(&out), &figures, args.format, None, None)
+        let written = tendon::plot::plot_runs(std::slice::from_ref(&out), &figures, args.format, None, None, false)
             .map_err(Failure::of)?;
         say!("drew {} figures in {}", written.len(), figures.display());
     }

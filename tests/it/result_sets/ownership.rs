@@ -130,3 +130,45 @@ fn sigint_during_a_rerun_of_the_same_scene_keeps_the_complete_set_and_puts_the_p
     assert_eq!(tree(&out), before);
     assert!(leftovers(&dir).is_empty(), "{:?}", leftovers(&dir));
 }
+
+/// `tendon plot` never draws over a file it did not draw: in a folder from an older version (no list
+/// of drawn figures) or one whose list does not name the file, a file at a figure's name is the
+/// user's, and the plot is refused with exit 3 naming it before any figure is drawn; `--force`
+/// draws over it. Figures the list names are redrawn as before.
+#[test]
+fn plot_refuses_to_draw_over_a_file_it_did_not_draw() {
+    let dir = scratch("own-plot");
+    let file = write_scene(&dir, "s", &scene(r#"["FIB"]"#, 50, ""));
+    let out = dir.join("out");
+    assert_eq!(run(&file, &out, &[]).status.code(), Some(0));
+    let plot = |more: &[&str]| {
+        let mut args = vec!["plot", out.to_str().unwrap(), "--figures", "probes", "--format", "svg"];
+        args.extend_from_slice(more);
+        common::limited(&mut tendon(&args))
+    };
+    let figures = out.join("figures");
+    let mine = b"<svg>my own probes figure</svg>".to_vec();
+    for listed in [false, true] {
+        std::fs::create_dir_all(&figures).unwrap();
+        if listed {
+            // A list naming another figure only.
+            std::fs::write(figures.join(".tendon-figures"), "profiles.svg\n").unwrap();
+        } else {
+            let _ = std::fs::remove_file(figures.join(".tendon-figures"));
+        }
+        std::fs::write(figures.join("probes.svg"), &mine).unwrap();
+        let o = plot(&[]);
+        assert_eq!(o.status.code(), Some(3), "listed {listed}: {}", stderr(&o));
+        assert_eq!(stderr(&o).trim_end().lines().count(), 1, "{}", stderr(&o));
+        let named = format!("{}: not a figure tendon drew", figures.join("probes.svg").display());
+        assert!(stderr(&o).contains(&named) && stderr(&o).contains("--force"), "{}", stderr(&o));
+        assert_eq!(std::fs::read(figures.join("probes.svg")).unwrap(), mine, "listed {listed}");
+        let o = plot(&["--force"]);
+        assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+        let drawn = std::fs::read(figures.join("probes.svg")).unwrap();
+        assert!(drawn != mine && drawn.starts_with(b"<svg"), "listed {listed}");
+        // Now it is tendon's: redrawn without --force.
+        assert_eq!(plot(&[]).status.code(), Some(0));
+        std::fs::remove_dir_all(&figures).unwrap();
+    }
+}
