@@ -6,21 +6,10 @@ use crate::common;
 use std::path::PathBuf;
 use std::process::Command;
 
-const GOOD: &str = r#"
-models = ["FIB"]
-[material]
-nu = 0.3
-[load]
-kind = "load-unload"
-s_star = 0.069
-t1 = 3.0
-t2 = 6.0
-[mesh]
-cells = 50
-[output]
-times = [1.0, 6.0]
-probes = [1.0]
-"#;
+/// The base scene, on 50 cells with nu = 0.3 (its `[material]` line, where cases add keys), after a
+/// blank first line (the corpus' messages below give line numbers counting it).
+static GOOD: std::sync::LazyLock<String> =
+    std::sync::LazyLock::new(|| format!("\n{}", common::load_unload(50, "nu = 0.3")));
 
 /// A protocol for the load-unload of `GOOD`, with a misspelt key in its second phase.
 const PROTOCOL: &str = "kind = \"protocol\"\n[[load.phases]]\ncontrol = \"stress\"\nduration = 3.0\nshape = \"constant\"\nvalue = 0.069\n[[load.phases]]\ncontrol = \"stress\"\nduration = 3.0\nshape = \"constant\"\nvaleu = 0.0";
@@ -152,7 +141,7 @@ fn a_solver_failure_keeps_what_was_computed() {
 
 #[test]
 fn another_scenes_results_are_not_overwritten() {
-    let (code, _, dir) = run_text("occupied", GOOD);
+    let (code, _, dir) = run_text("occupied", &GOOD);
     assert_eq!(code, 0);
     // A scene is its resolved content: the same text under another name is the same scene.
     let other = dir.join("other.toml");
@@ -285,19 +274,19 @@ fn bad_input_corpus_messages() {
         (laws("", "label = \"a\"\nmodel = \"NH\""), vec!["laws", "SCENE", "--out", "DIR/out"], Line("DIR/scene.toml: [laws.sets[1]] label: \"a\" is the label of [laws.sets[0]] too: each set's rows are told apart by it")),
         (laws("", "label = \"b\"\nmodel = \"NH\"\n[laws.sets.recruitment]\ndistribution = \"uniform\"\nlambda_max = 1.05"), vec!["laws", "SCENE", "--out", "DIR/out"], Line("DIR/scene.toml: [laws.sets[1]] recruitment: not used: the NH law has no fibrils (only FIB has)")),
         (laws("", "label = \"b\"\nmodel = \"NH\""), vec!["run", "SCENE", "--out", "DIR/out"], Line("DIR/scene.toml: models: this scenario has no models to run (it tabulates laws: use `tendon laws`)")),
-        (GOOD.into(), vec!["plot", "DIR", "DIR"], Line("--out: needed to overlay several folders (where the figures go)")),
+        (GOOD.clone(), vec!["plot", "DIR", "DIR"], Line("--out: needed to overlay several folders (where the figures go)")),
         // Command-line values.
-        (GOOD.into(), vec!["run", "SCENE", "--cells", "-1"], Line("DIR/scene.toml: [mesh] cells (from --cells): -1 is not allowed: must be an integer >= 2")),
-        (GOOD.into(), vec!["run", "SCENE", "--rtol", "2"], Line("DIR/scene.toml: [solver] rtol (from --rtol): 2 is not allowed: must be a relative tolerance in (0, 1)")),
-        (GOOD.into(), vec!["crosscheck", "SCENE", "--factor", "0"], Line("--factor: 0 is not allowed: must be a positive, finite multiple of the tolerances")),
-        (GOOD.into(), vec!["crosscheck", "SCENE", "--tol", "nan"], Line("--tol: NaN is not allowed: must be a positive, finite absolute difference")),
-        (GOOD.into(), vec!["converge", "SCENE", "--cells", "50"], Line("--cells: 50 is not allowed: give at least 2 different meshes (the errors and orders come from comparing meshes)")),
-        (GOOD.into(), vec!["converge", "SCENE", "--cells", "50,50"], Line("--cells: 50,50 is not allowed: give at least 2 different meshes (the errors and orders come from comparing meshes)")),
-        (GOOD.into(), vec!["converge", "SCENE", "--cells", "-3,50"], Line("--cells: -3 is not allowed: every mesh needs at least 2 cells")),
-        (GOOD.into(), vec!["converge", "SCENE", "--rtol", "-1e-6"], Line("--rtol: -0.000001 is not allowed: a relative tolerance must be in (0, 1)")),
-        (GOOD.into(), vec!["bench", "SCENE", "--repeat", "0", "--no-peers", "--out", "DIR/out"], Line("--repeat: 0 is not allowed: run each configuration at least once")),
-        (GOOD.into(), vec!["stress", "DIR", "--max-cells", "1"], Line("--max-cells: 1 is not allowed: a mesh needs at least 2 cells")),
-        (GOOD.into(), vec!["run", "SCENE", "--colour"], Line("unexpected argument '--colour' found (see --help)")),
+        (GOOD.clone(), vec!["run", "SCENE", "--cells", "-1"], Line("DIR/scene.toml: [mesh] cells (from --cells): -1 is not allowed: must be an integer >= 2")),
+        (GOOD.clone(), vec!["run", "SCENE", "--rtol", "2"], Line("DIR/scene.toml: [solver] rtol (from --rtol): 2 is not allowed: must be a relative tolerance in (0, 1)")),
+        (GOOD.clone(), vec!["crosscheck", "SCENE", "--factor", "0"], Line("--factor: 0 is not allowed: must be a positive, finite multiple of the tolerances")),
+        (GOOD.clone(), vec!["crosscheck", "SCENE", "--tol", "nan"], Line("--tol: NaN is not allowed: must be a positive, finite absolute difference")),
+        (GOOD.clone(), vec!["converge", "SCENE", "--cells", "50"], Line("--cells: 50 is not allowed: give at least 2 different meshes (the errors and orders come from comparing meshes)")),
+        (GOOD.clone(), vec!["converge", "SCENE", "--cells", "50,50"], Line("--cells: 50,50 is not allowed: give at least 2 different meshes (the errors and orders come from comparing meshes)")),
+        (GOOD.clone(), vec!["converge", "SCENE", "--cells", "-3,50"], Line("--cells: -3 is not allowed: every mesh needs at least 2 cells")),
+        (GOOD.clone(), vec!["converge", "SCENE", "--rtol", "-1e-6"], Line("--rtol: -0.000001 is not allowed: a relative tolerance must be in (0, 1)")),
+        (GOOD.clone(), vec!["bench", "SCENE", "--repeat", "0", "--no-peers", "--out", "DIR/out"], Line("--repeat: 0 is not allowed: run each configuration at least once")),
+        (GOOD.clone(), vec!["stress", "DIR", "--max-cells", "1"], Line("--max-cells: 1 is not allowed: a mesh needs at least 2 cells")),
+        (GOOD.clone(), vec!["run", "SCENE", "--colour"], Line("unexpected argument '--colour' found (see --help)")),
     ];
     for (k, (text, args, expected)) in cases.iter().enumerate() {
         let dir = scratch(&format!("corpus{k}"));

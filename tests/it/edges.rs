@@ -4,18 +4,10 @@
 use crate::common::{output_within, scratch, tendon, tendon_within_in};
 use std::time::Duration;
 
-const BASE: &str = r#"models = ["FIB"]
-[load]
-kind = "load-unload"
-s_star = 0.069
-t1 = 3.0
-t2 = 6.0
-[mesh]
-cells = 20
-[output]
-times = [1.0, 6.0]
-probes = [1.0]
-"#;
+/// The base scene, on 20 cells.
+fn base() -> String {
+    crate::common::load_unload(20, "")
+}
 
 /// Runs `tendon <command> <file> --out out` on `text` written to `name` in a fresh folder named after
 /// `case`, under a time limit; (status, stderr).
@@ -23,42 +15,43 @@ fn tendon_on(case: &str, command: &str, name: &str, text: &str) -> (i32, String)
     let folder: String = case.chars().map(|c| if c.is_ascii_alphanumeric() { c } else { '_' }).collect();
     let dir = scratch("edges", &folder);
     std::fs::write(dir.join(name), text).unwrap();
-    std::fs::write(dir.join("base.toml"), BASE).unwrap();
+    std::fs::write(dir.join("base.toml"), base()).unwrap();
     let out = tendon_within_in(&dir, &[command, name, "--out", "out"], Duration::from_secs(60));
     (out.status.code().unwrap_or(-1), String::from_utf8_lossy(&out.stderr).into_owned())
 }
 
 #[test]
 fn values_at_the_edges_are_refused_with_their_limit() {
+    let base = base();
     // (what, command, file text, message fragments)
     let sweep = |body: &str| {
         format!("base = \"base.toml\"\n{body}\n[metrics]\nphi = {{ field = \"phi\", Z = 1.0, t = 6.0 }}\n")
     };
     let cases: Vec<(&str, &str, String, Vec<&str>)> = vec![
-        ("atol = 1", "run", format!("{BASE}[solver]\natol = 1.0\n"), vec!["[solver] atol: 1 is not below Phi_0 = 0.55"]),
+        ("atol = 1", "run", format!("{base}[solver]\natol = 1.0\n"), vec!["[solver] atol: 1 is not below Phi_0 = 0.55"]),
         (
             "atol at the porosity scale",
             "run",
-            BASE.replace("s_star = 0.069", "s_star = 1e-12") + "[solver]\natol = 1e-9\n",
+            base.replace("s_star = 0.069", "s_star = 1e-12") + "[solver]\natol = 1e-9\n",
             vec!["[solver] atol: 1e-9 is not below the scene's porosity scale"],
         ),
-        ("rtol = 1", "run", format!("{BASE}[solver]\nrtol = 1.0\n"), vec!["[solver] rtol", "(0, 1)"]),
+        ("rtol = 1", "run", format!("{base}[solver]\nrtol = 1.0\n"), vec!["[solver] rtol", "(0, 1)"]),
         (
             "gaussian width 1e-300",
             "run",
-            format!("{BASE}[heterogeneity]\nstiffness = {{ shape = \"gaussian\", location = 0.5, depth = 0.3, width = 1e-300 }}\n"),
+            format!("{base}[heterogeneity]\nstiffness = {{ shape = \"gaussian\", location = 0.5, depth = 0.3, width = 1e-300 }}\n"),
             vec!["[heterogeneity] stiffness: width: 1e-300 is not allowed: must be at least 1e-6"],
         ),
         (
             "stiffness factor 1e300",
             "run",
-            format!("{BASE}[heterogeneity]\nstiffness = 1e300\n"),
+            format!("{base}[heterogeneity]\nstiffness = 1e300\n"),
             vec!["[heterogeneity] stiffness: is 1e300 at Z = 0", "(0, 1e12]"],
         ),
         (
             "a table file that never ends",
             "run",
-            format!("{BASE}[heterogeneity]\nstiffness = {{ shape = \"table\", file = \"/dev/zero\" }}\n"),
+            format!("{base}[heterogeneity]\nstiffness = {{ shape = \"table\", file = \"/dev/zero\" }}\n"),
             vec!["[heterogeneity] stiffness: cannot read /dev/zero: larger than 256 MiB, the cap for a data file"],
         ),
         (
@@ -107,11 +100,12 @@ fn values_at_the_edges_are_refused_with_their_limit() {
 /// 300 zeros), and exits 1.
 #[test]
 fn a_failure_at_a_tiny_time_prints_it_shortest() {
+    let base = base();
     let (status, stderr) = tendon_on(
         "tiny max_step",
         "run",
         "scene.toml",
-        &format!("{BASE}[solver]\nmax_step = 1e-300\nmax_steps = 100\n"),
+        &format!("{base}[solver]\nmax_step = 1e-300\nmax_steps = 100\n"),
     );
     assert_eq!(status, 1, "{stderr}");
     let line = stderr.lines().find(|l| l.starts_with("FIB: solver failed at t = ")).expect(&stderr);
@@ -124,7 +118,7 @@ fn a_failure_at_a_tiny_time_prints_it_shortest() {
 #[test]
 fn thread_counts_out_of_bounds_are_refused_naming_their_source() {
     let dir = scratch("edges", "threads");
-    std::fs::write(dir.join("base.toml"), BASE).unwrap();
+    std::fs::write(dir.join("base.toml"), base()).unwrap();
     let sweep =
         "base = \"base.toml\"\n[vary]\n\"load.t1\" = [2.0]\n[metrics]\nphi = { field = \"phi\", Z = 1.0, t = 6.0 }\n";
     std::fs::write(dir.join("sweep.toml"), sweep).unwrap();
@@ -169,8 +163,9 @@ fn thread_counts_out_of_bounds_are_refused_naming_their_source() {
 /// address space the worker threads reserve, and 150,000 cells that passed it aborted.)
 #[test]
 fn a_mesh_that_passes_the_memory_guard_does_not_abort() {
+    let base = base();
     let dir = scratch("edges", "ulimit");
-    std::fs::write(dir.join("scene.toml"), format!("{BASE}[solver]\nmax_steps = 5\n")).unwrap();
+    std::fs::write(dir.join("scene.toml"), format!("{base}[solver]\nmax_steps = 5\n")).unwrap();
     let exe = env!("CARGO_BIN_EXE_tendon");
     for kb in (150_000..=400_000).step_by(25_000) {
         let script = format!("ulimit -v {kb} && exec \"$0\" run scene.toml --cells 150000 --out out{kb}");
@@ -286,8 +281,9 @@ fn a_load_of_many_points_keeps_the_report_and_run_json_short() {
 /// sweep of two such scenes runs with `--jobs 1` and is refused with `--jobs 2`, naming `--jobs`.
 #[test]
 fn the_memory_guard_counts_the_models_and_scenes_that_run_at_once() {
+    let base = base();
     let dir = scratch("edges", "memory_at_once");
-    let one = format!("{BASE}[solver]\nmax_steps = 5\n");
+    let one = format!("{base}[solver]\nmax_steps = 5\n");
     std::fs::write(dir.join("one.toml"), &one).unwrap();
     std::fs::write(dir.join("two.toml"), one.replace("[\"FIB\"]", "[\"FIB\", \"NH\"]")).unwrap();
     let exe = env!("CARGO_BIN_EXE_tendon");

@@ -41,6 +41,17 @@ pub fn scene(tag: &str, text: &str) -> Scene {
     Scene::from_toml(text, &file.display().to_string(), tag, &Overrides::default()).unwrap_or_else(|e| panic!("{e}"))
 }
 
+/// The base scene of the bad-input and edge tests: figure 6's load-unload of FIB (s* = 0.069 GPa on
+/// [0, 3], released to t = 6) on `cells` cells, with probes at Z = 1 at t = 1 and 6, and the lines
+/// `material` (none when empty) as its `[material]`.
+pub fn load_unload(cells: usize, material: &str) -> String {
+    let material = if material.is_empty() { String::new() } else { format!("[material]\n{material}\n") };
+    format!(
+        "models = [\"FIB\"]\n{material}[load]\nkind = \"load-unload\"\ns_star = 0.069\nt1 = 3.0\nt2 = 6.0\n\
+         [mesh]\ncells = {cells}\n[output]\ntimes = [1.0, 6.0]\nprobes = [1.0]\n"
+    )
+}
+
 /// How long a test's run of the executable may take unless the test says otherwise: a run still
 /// going after it is killed and the test fails (a hang fails rather than stalls CI).
 pub const LIMIT: Duration = Duration::from_secs(300);
