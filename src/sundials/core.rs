@@ -81,12 +81,14 @@ pub struct Core<C> {
     api: &'static Api,
     pub(super) y: NVector,
     pub(super) shared: Shared<C>,
+    /// The sensitivities' vectors, once initialised (SUNDIALS frees its own copies with the memory).
+    pub(super) sens: Option<super::sensitivity::SensArrays>,
 }
 
 impl<C> Core<C> {
     /// `mem` is live memory made by the method of `api`, not yet given the vector or user data.
     pub(super) fn new(mem: *mut c_void, api: &'static Api, y: NVector, shared: Shared<C>) -> Self {
-        Self { mem, api, y, shared }
+        Self { mem, api, y, shared, sens: None }
     }
 
     pub(super) fn mem(&self) -> *mut c_void {

@@ -11,6 +11,9 @@ use super::core::{deref_to_core, Api, Callbacks, Core};
 use super::error::{to_c, Error, Module};
 use super::ffi;
 use super::linear::{with_sink, DirectSolver, LinearSolverKind, MatrixSink};
+use super::sensitivity::{
+    self, not_initialised, SensApi, SensArrays, SensitivityOptions, SensitivityStatistics, VectorArray,
+};
 use super::vector::{view, view_mut, NVector};
 use super::{Kernels, Step, Tolerances};
 use sundials_sys as sys;
@@ -29,6 +32,19 @@ pub trait OdeEquations {
     /// The event functions g(t, y) into `out`, as [`super::DaeEquations::roots`].
     fn roots(&mut self, _t: f64, _y: &[f64], _out: &mut [f64]) -> CallbackResult {
         Ok(())
+    }
+    /// The sensitivity right-hand side of parameter `i`, (df/dy) yS_i + df/dp_i at (t, y) into `out`,
+    /// given f(t, y) in `ydot` (only for integrators with sensitivities, [`Cvode::init_sensitivities`]).
+    fn sensitivity_rhs(
+        &mut self,
+        _t: f64,
+        _y: &[f64],
+        _ydot: &[f64],
+        _i: usize,
+        _ys: &[f64],
+        _out: &mut [f64],
+    ) -> CallbackResult {
+        Err(super::CallbackError::Unrecoverable)
     }
 }
 
@@ -74,6 +90,20 @@ static API: Api = Api {
         named!(CVodeGetNumErrTestFails),
     ],
     free: sys::CVodeFree,
+};
+
+static SENS_API: SensApi = SensApi {
+    set_params: named!(CVodeSetSensParams),
+    ee_tolerances: named!(CVodeSensEEtolerances),
+    set_err_con: named!(CVodeSetSensErrCon),
+    get_dky: named!(CVodeGetSensDky),
+    counters: [
+        named!(CVodeGetSensNumRhsEvals),
+        named!(CVodeGetSensNumLinSolvSetups),
+        named!(CVodeGetSensNumNonlinSolvIters),
+        named!(CVodeGetSensNumNonlinSolvConvFails),
+        named!(CVodeGetSensNumErrTestFails),
+    ],
 };
 
 /// A CVODE integrator (BDF, Newton iteration with a direct linear solver); it dereferences to the
@@ -147,6 +177,61 @@ impl<E: OdeEquations> Cvode<E> {
         self.call("CVodeReInit", flag).map(drop)
     }
 
+    /// Forward sensitivities of the state with respect to `ys0.len()` parameters, from `ys0` at the
+    /// state's initial time, by the equations' [`OdeEquations::sensitivity_rhs`] and the staggered
+    /// corrector; once, after [`Self::new`] (a restart re-initialises them,
+    /// [`Self::reinit_sensitivities`]).
+    pub fn init_sensitivities(&mut self, ys0: &[Vec<f64>], options: &SensitivityOptions) -> Result<(), Error> {
+        let ns = sensitivity::count("CVodeSensInit1", options)?;
+        let mut current = VectorArray::new(&self.core.y, options.scales.len())?;
+        current.set("CVodeSensInit1", ys0)?;
+        let dense = VectorArray::new(&self.core.y, options.scales.len())?;
+        // SAFETY: live memory; the array holds `ns` live vectors of the state's kind and size, which
+        // CVODES copies.
+        let flag = unsafe {
+            sys::CVodeSensInit1(self.mem(), ns, sys::CV_STAGGERED, Some(sensitivity_trampoline::<E>), current.raw())
+        };
+        self.call("CVodeSensInit1", flag)?;
+        self.core.sens = Some(SensArrays { current, dense });
+        self.core.set_sensitivity_options(&SENS_API, options)
+    }
+
+    /// Restart the sensitivities from `ys0` at the time of the last [`Self::reinit`].
+    pub fn reinit_sensitivities(&mut self, ys0: &[Vec<f64>]) -> Result<(), Error> {
+        let mem = self.mem();
+        let Some(arrays) = self.core.sens.as_mut() else { return Err(not_initialised("CVodeSensReInit")) };
+        arrays.current.set("CVodeSensReInit", ys0)?;
+        // SAFETY: live memory with sensitivities for as many parameters as the array holds vectors.
+        let flag = unsafe { sys::CVodeSensReInit(mem, sys::CV_STAGGERED, arrays.current.raw()) };
+        self.call("CVodeSensReInit", flag).map(drop)
+    }
+
+    /// The sensitivities at the end of the last step.
+    pub fn sensitivities(&mut self) -> Result<Vec<&[f64]>, Error> {
+        let mem = self.mem();
+        let Some(arrays) = self.core.sens.as_mut() else { return Err(not_initialised("CVodeGetSens")) };
+        let mut t = 0.0;
+        // SAFETY: live memory; CVODES writes the array's live vectors, one per parameter.
+        let flag = unsafe { sys::CVodeGetSens(mem, &mut t, arrays.current.raw()) };
+        self.core.call("CVodeGetSens", flag)?;
+        let arrays = self.core.sens.as_ref().expect("checked above");
+        Ok(arrays.current.slices())
+    }
+
+    /// The sensitivities interpolated at t within the last step.
+    pub fn sensitivities_at(&mut self, t: f64) -> Result<Vec<&[f64]>, Error> {
+        let Some(mut arrays) = self.core.sens.take() else { return Err(not_initialised("CVodeGetSensDky")) };
+        let done = self.core.sensitivity_dky(&SENS_API, &mut arrays, t);
+        let arrays = self.core.sens.insert(arrays);
+        done?;
+        Ok(arrays.dense.slices())
+    }
+
+    /// Sensitivity counters since the last (re-)initialisation.
+    pub fn sensitivity_statistics(&mut self) -> Result<SensitivityStatistics, Error> {
+        self.core.sensitivity_counters(&SENS_API)
+    }
+
     /// One internal step towards `t_out` (CV_ONE_STEP); the new state is in `y`.
     pub fn step(&mut self, t_out: f64) -> Result<Step, Error> {
         let mut t = 0.0;
@@ -169,6 +254,29 @@ unsafe extern "C" fn rhs_trampoline<E: OdeEquations>(
     let n = data.callbacks.n;
     let (y, ydot) = (view(y, n), view_mut(ydot, n));
     data.call("right-hand side", |cb, panicked| guard(panicked, || cb.equations.rhs(t, y, ydot)))
+}
+
+#[allow(clippy::too_many_arguments)]
+unsafe extern "C" fn sensitivity_trampoline<E: OdeEquations>(
+    _ns: c_int,
+    t: f64,
+    y: sys::N_Vector,
+    ydot: sys::N_Vector,
+    i: c_int,
+    ys: sys::N_Vector,
+    ysdot: sys::N_Vector,
+    user: *mut c_void,
+    _t1: sys::N_Vector,
+    _t2: sys::N_Vector,
+) -> c_int {
+    // SAFETY: as in `rhs_trampoline`; CVODES passes distinct live vectors of length n (y, f(t, y),
+    // yS_i and the output) and a parameter index below the count given to CVodeSensInit1.
+    let data = &mut *(user as *mut UserData<Callbacks<E>>);
+    let n = data.callbacks.n;
+    let (y, ydot, ys, out) = (view(y, n), view(ydot, n), view(ys, n), view_mut(ysdot, n));
+    data.call("sensitivity right-hand side", |cb, panicked| {
+        guard(panicked, || cb.equations.sensitivity_rhs(t, y, ydot, i as usize, ys, out))
+    })
 }
 
 unsafe extern "C" fn jacobian_trampoline<E: OdeEquations>(

@@ -11,6 +11,9 @@ use super::core::{deref_to_core, Api, Callbacks, Core};
 use super::error::{to_c, Error, Module};
 use super::ffi;
 use super::linear::{with_sink, DirectSolver, LinearSolverKind, MatrixSink};
+use super::sensitivity::{
+    self, not_initialised, SensApi, SensArrays, SensitivityOptions, SensitivityStatistics, VectorArray,
+};
 use super::vector::{view, view_mut, NVector};
 use super::{Kernels, Step, Tolerances};
 use sundials_sys as sys;
@@ -32,6 +35,21 @@ pub trait DaeEquations {
     /// changes sign, located within SUNDIALS' root tolerance.
     fn roots(&mut self, _t: f64, _y: &[f64], _yp: &[f64], _out: &mut [f64]) -> CallbackResult {
         Ok(())
+    }
+    /// The sensitivity residual of parameter `i`, (dF/dy) yS_i + (dF/dy') y'S_i + dF/dp_i at
+    /// (t, y, y'), into `out` (only for integrators with sensitivities, [`Ida::init_sensitivities`]).
+    #[allow(clippy::too_many_arguments)]
+    fn sensitivity_residual(
+        &mut self,
+        _t: f64,
+        _y: &[f64],
+        _yp: &[f64],
+        _i: usize,
+        _ys: &[f64],
+        _yps: &[f64],
+        _out: &mut [f64],
+    ) -> CallbackResult {
+        Err(super::CallbackError::Unrecoverable)
     }
 }
 
@@ -79,6 +97,20 @@ static API: Api = Api {
     free: sys::IDAFree,
 };
 
+static SENS_API: SensApi = SensApi {
+    set_params: named!(IDASetSensParams),
+    ee_tolerances: named!(IDASensEEtolerances),
+    set_err_con: named!(IDASetSensErrCon),
+    get_dky: named!(IDAGetSensDky),
+    counters: [
+        named!(IDAGetSensNumResEvals),
+        named!(IDAGetSensNumLinSolvSetups),
+        named!(IDAGetSensNumNonlinSolvIters),
+        named!(IDAGetSensNumNonlinSolvConvFails),
+        named!(IDAGetSensNumErrTestFails),
+    ],
+};
+
 /// An IDA integrator; it dereferences to the `Core` it shares with CVODE (dense output, local
 /// errors, counters, step bounds). Field order matters: the core frees the memory first, then its
 /// state vector and user data; then the solver, the other vectors and last the context.
@@ -86,6 +118,8 @@ pub struct Ida<E: DaeEquations> {
     core: Core<Callbacks<E>>,
     linear: DirectSolver,
     yp: NVector,
+    /// The sensitivities' derivatives y'S, once sensitivities are initialised.
+    yps: Option<VectorArray>,
     _id: NVector,
     _ctx: Rc<Context>,
 }
@@ -118,7 +152,7 @@ impl<E: DaeEquations> Ida<E> {
         let roots = equations.root_count();
         let roots_c = to_c::<c_int, _>("IDARootInit", "root_count", roots)?;
         let shared = Shared::new(Callbacks { n, roots, equations, kind });
-        let mut ida = Self { core: Core::new(mem, &API, y, shared), linear, yp, _id: id, _ctx: ctx };
+        let mut ida = Self { core: Core::new(mem, &API, y, shared), linear, yp, yps: None, _id: id, _ctx: ctx };
         // SAFETY: every call gets the live IDA memory and objects owned by `ida`, which outlive it
         // (`Drop` frees the memory first); user_data and the message buffer (TENDON_MESSAGE_LEN
         // bytes, as the shim expects) are the `Shared` allocation, live for the life of `ida`.
@@ -178,6 +212,92 @@ impl<E: DaeEquations> Ida<E> {
         self.call("IDASetSuppressAlg", flag).map(drop)
     }
 
+    /// Forward sensitivities with respect to `ys0.len()` parameters, from (`ys0`, `yps0`) at the
+    /// state's initial time, by the equations' [`DaeEquations::sensitivity_residual`] and the
+    /// staggered corrector; once, after [`Self::new`] ([`Self::reinit_sensitivities`] restarts them).
+    /// [`Self::calc_ic`] then also makes the sensitivities consistent.
+    pub fn init_sensitivities(
+        &mut self,
+        ys0: &[Vec<f64>],
+        yps0: &[Vec<f64>],
+        options: &SensitivityOptions,
+    ) -> Result<(), Error> {
+        let ns = sensitivity::count("IDASensInit", options)?;
+        let mut current = VectorArray::new(&self.core.y, options.scales.len())?;
+        let mut yps = VectorArray::new(&self.core.y, options.scales.len())?;
+        current.set("IDASensInit", ys0)?;
+        yps.set("IDASensInit", yps0)?;
+        let dense = VectorArray::new(&self.core.y, options.scales.len())?;
+        // SAFETY: live memory; both arrays hold `ns` live vectors of the state's kind and size, which
+        // IDAS copies.
+        let flag = unsafe {
+            sys::IDASensInit(
+                self.mem(),
+                ns,
+                sys::IDA_STAGGERED,
+                Some(sensitivity_trampoline::<E>),
+                current.raw(),
+                yps.raw(),
+            )
+        };
+        self.call("IDASensInit", flag)?;
+        self.core.sens = Some(SensArrays { current, dense });
+        self.yps = Some(yps);
+        self.core.set_sensitivity_options(&SENS_API, options)
+    }
+
+    /// Restart the sensitivities from (`ys0`, `yps0`) at the time of the last [`Self::reinit`].
+    pub fn reinit_sensitivities(&mut self, ys0: &[Vec<f64>], yps0: &[Vec<f64>]) -> Result<(), Error> {
+        let mem = self.mem();
+        let (Some(arrays), Some(yps)) = (self.core.sens.as_mut(), self.yps.as_mut()) else {
+            return Err(not_initialised("IDASensReInit"));
+        };
+        arrays.current.set("IDASensReInit", ys0)?;
+        yps.set("IDASensReInit", yps0)?;
+        // SAFETY: live memory with sensitivities for as many parameters as the arrays hold vectors.
+        let flag = unsafe { sys::IDASensReInit(mem, sys::IDA_STAGGERED, arrays.current.raw(), yps.raw()) };
+        self.call("IDASensReInit", flag).map(drop)
+    }
+
+    /// The sensitivities and their derivatives [`Self::calc_ic`] made consistent.
+    pub fn consistent_sensitivities(&mut self) -> Result<(Vec<&[f64]>, Vec<&[f64]>), Error> {
+        let mem = self.mem();
+        let (Some(arrays), Some(yps)) = (self.core.sens.as_mut(), self.yps.as_mut()) else {
+            return Err(not_initialised("IDAGetSensConsistentIC"));
+        };
+        // SAFETY: live memory; IDAS writes the arrays' live vectors, one per parameter.
+        let flag = unsafe { sys::IDAGetSensConsistentIC(mem, arrays.current.raw(), yps.raw()) };
+        self.core.call("IDAGetSensConsistentIC", flag)?;
+        let (arrays, yps) = (self.core.sens.as_ref().expect("checked"), self.yps.as_ref().expect("checked"));
+        Ok((arrays.current.slices(), yps.slices()))
+    }
+
+    /// The sensitivities at the end of the last step.
+    pub fn sensitivities(&mut self) -> Result<Vec<&[f64]>, Error> {
+        let mem = self.mem();
+        let Some(arrays) = self.core.sens.as_mut() else { return Err(not_initialised("IDAGetSens")) };
+        let mut t = 0.0;
+        // SAFETY: live memory; IDAS writes the array's live vectors, one per parameter.
+        let flag = unsafe { sys::IDAGetSens(mem, &mut t, arrays.current.raw()) };
+        self.core.call("IDAGetSens", flag)?;
+        let arrays = self.core.sens.as_ref().expect("checked above");
+        Ok(arrays.current.slices())
+    }
+
+    /// The sensitivities interpolated at t within the last step.
+    pub fn sensitivities_at(&mut self, t: f64) -> Result<Vec<&[f64]>, Error> {
+        let Some(mut arrays) = self.core.sens.take() else { return Err(not_initialised("IDAGetSensDky")) };
+        let done = self.core.sensitivity_dky(&SENS_API, &mut arrays, t);
+        let arrays = self.core.sens.insert(arrays);
+        done?;
+        Ok(arrays.dense.slices())
+    }
+
+    /// Sensitivity counters since the last (re-)initialisation.
+    pub fn sensitivity_statistics(&mut self) -> Result<SensitivityStatistics, Error> {
+        self.core.sensitivity_counters(&SENS_API)
+    }
+
     /// Take one internal step towards `t_out` (IDA_ONE_STEP); the new state is in `y`.
     pub fn step(&mut self, t_out: f64) -> Result<Step, Error> {
         let mut t = 0.0;
@@ -212,6 +332,44 @@ unsafe extern "C" fn residual_trampoline<E: DaeEquations>(
     let n = data.callbacks.n;
     let (y, yp, r) = (view(yy, n), view(yp, n), view_mut(rr, n));
     data.call("residual", |cb, panicked| guard(panicked, || cb.equations.residual(t, y, yp, r)))
+}
+
+#[allow(clippy::too_many_arguments)]
+unsafe extern "C" fn sensitivity_trampoline<E: DaeEquations>(
+    ns: c_int,
+    t: f64,
+    yy: sys::N_Vector,
+    yp: sys::N_Vector,
+    _rr: sys::N_Vector,
+    yys: *mut sys::N_Vector,
+    yps: *mut sys::N_Vector,
+    rrs: *mut sys::N_Vector,
+    user: *mut c_void,
+    _t1: sys::N_Vector,
+    _t2: sys::N_Vector,
+    _t3: sys::N_Vector,
+) -> c_int {
+    // SAFETY: as in `residual_trampoline`; IDAS passes three arrays of `ns` (the count given to
+    // IDASensInit) distinct live vectors of length n, the residuals' untouched by anything else
+    // during the call.
+    let data = &mut *(user as *mut UserData<Callbacks<E>>);
+    let n = data.callbacks.n;
+    let (y, yp) = (view(yy, n), view(yp, n));
+    let count = usize::try_from(ns).unwrap_or(0);
+    let (yys, yps, rrs) = (
+        std::slice::from_raw_parts(yys, count),
+        std::slice::from_raw_parts(yps, count),
+        std::slice::from_raw_parts(rrs, count),
+    );
+    data.call("sensitivity residual", |cb, panicked| {
+        guard(panicked, || {
+            for i in 0..count {
+                let (ys, ysp, out) = (view(yys[i], n), view(yps[i], n), view_mut(rrs[i], n));
+                cb.equations.sensitivity_residual(t, y, yp, i, ys, ysp, out)?;
+            }
+            Ok(())
+        })
+    })
 }
 
 #[allow(clippy::too_many_arguments)]

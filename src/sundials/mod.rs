@@ -22,6 +22,7 @@ mod roots;
 mod rust_band;
 mod rust_band_matrix;
 mod rust_vector;
+mod sensitivity;
 #[cfg(test)]
 mod soundness;
 mod sparse;
@@ -41,6 +42,7 @@ pub use error::{Error, FlagKind, Module};
 pub use floor::{SolveError, StepKernels};
 pub use ida::{DaeClosures, DaeEquations, Ida};
 pub use linear::{LinearSolverKind, MatrixSink};
+pub use sensitivity::{SensitivityOptions, SensitivityStatistics};
 pub use sparse::Pattern;
 pub use vector::NVector;
 
