@@ -12,6 +12,8 @@ pub use raw::number;
 mod replace;
 pub use replace::{get_path, set_path};
 mod scales;
+mod sensitivity;
+pub use sensitivity::{Sensitivity, SENSITIVITY_STEP};
 
 pub use heterogeneity::{Heterogeneity, Parameters, Profile};
 pub use load::{Control, LoadHistory, LoadPiece, Phase};
@@ -133,7 +135,7 @@ pub enum JacobianKind {
 pub use crate::sundials::Kernels;
 
 /// `[solver]`; its default is a scenario's without one.
-#[derive(Debug, Clone, Default, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Solver {
     pub method: Method,
     pub jacobian: JacobianKind,
@@ -143,6 +145,27 @@ pub struct Solver {
     /// The key atol was given by (`None`: the default, fitted to the scene's porosity scale).
     #[serde(skip)]
     pub atol_key: Option<&'static str>,
+    /// Whether sensitivities take part in the error test (`[solver] sensitivity_error_control`);
+    /// recorded only when off, so that other scenes keep their identity.
+    #[serde(skip_serializing_if = "is_true")]
+    pub sensitivity_error_control: bool,
+}
+
+fn is_true(b: &bool) -> bool {
+    *b
+}
+
+impl Default for Solver {
+    fn default() -> Self {
+        Solver {
+            method: Method::default(),
+            jacobian: JacobianKind::default(),
+            kernels: Kernels::default(),
+            tolerances: crate::sundials::Tolerances::default(),
+            atol_key: None,
+            sensitivity_error_control: true,
+        }
+    }
 }
 
 /// A derived quantity that can be written (named as in docs/model.md, *Derived quantities*).
@@ -306,6 +329,8 @@ pub struct Output {
     pub steps: bool,
     /// The muscle end at the output times: total stress, extension, inflow.
     pub boundary: bool,
+    /// The parameters whose derivatives the probes and the boundary also record.
+    pub sensitivities: Vec<Sensitivity>,
     /// Track the porosity's extremes and the volume balance at every internal step (the stress
     /// suite's checks; not a scenario key).
     pub watch_steps: bool,
@@ -373,6 +398,7 @@ impl Scene {
         let mut scene = raw::parse(text, file, name, overrides)?;
         scales::fit_atol(&mut scene, file)?;
         memory::check(&scene, file, overrides.cells.is_some())?;
+        sensitivity::resolve(&mut scene)?;
         Ok(scene)
     }
 

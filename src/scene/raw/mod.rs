@@ -86,6 +86,7 @@ struct RawSolver {
     max_step: Option<f64>,
     jacobian_every: Option<i64>,
     delta_cj: Option<f64>,
+    sensitivity_error_control: Option<bool>,
 }
 
 #[derive(Deserialize, Default)]
@@ -103,6 +104,8 @@ struct RawOutput {
     steps: bool,
     #[serde(default)]
     boundary: bool,
+    #[serde(default)]
+    sensitivities: Vec<String>,
 }
 
 #[derive(Deserialize)]

@@ -1,6 +1,7 @@
 //! The checks of each section of a scenario, into the scene's typed values.
 
 use super::*;
+use crate::scene::Sensitivity;
 
 /// The FIB parameters' profiles need a law with fibrils; and every cell of a heterogeneous tendon
 /// must reach the loads with its own parameters (at steady state s'(phi_i; Z_i) = s*).
@@ -215,6 +216,7 @@ pub(super) fn solver(c: &Checker, s: &RawSolver, overrides: &Overrides) -> Resul
     }
     Ok(Solver {
         atol_key,
+        sensitivity_error_control: s.sensitivity_error_control.unwrap_or(true),
         method,
         jacobian,
         kernels,
@@ -274,6 +276,7 @@ pub(super) fn output(
         averages: o.averages,
         steps: o.steps,
         boundary: o.boundary,
+        sensitivities: o.sensitivities.iter().map(|path| Sensitivity { path: path.clone(), value: f64::NAN }).collect(),
         watch_steps: false,
     };
     if !models.is_empty()
