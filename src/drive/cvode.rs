@@ -2,17 +2,18 @@
 //! under an applied stress by inverting the law for s*(t), under an applied displacement not needed
 //! (the inflow du/dt is prescribed) and recovered from the face-flux condition when asked.
 
+use super::sensitivity::Perturbed;
 use super::{admissible, BoundaryFailure, ErrorScratch, Integrator, LocalErrors};
 use crate::discretisation::{BoundaryError, FiniteVolume, MuscleEnd};
 use crate::scene::{Control, LoadPiece, Phase};
 use crate::sundials::{
     CallbackError, CallbackResult, Cvode, Error, Kernels, LinearSolverKind, MatrixSink, NVector, OdeEquations,
-    Statistics, Step, Tolerances,
+    SensitivityOptions, SensitivityStatistics, Statistics, Step, Tolerances,
 };
 
 /// phi_b for the right-hand side and its Jacobian: the inverted law under an applied stress (the
 /// grid caches the last inversion); unused, NaN, under a prescribed inflow.
-fn boundary_for_rhs(fv: &mut FiniteVolume, end: MuscleEnd) -> Result<f64, CallbackError> {
+pub(super) fn boundary_for_rhs(fv: &mut FiniteVolume, end: MuscleEnd) -> Result<f64, CallbackError> {
     match end {
         // Loads are checked against the law's range before the run; failing here is a bug-level event.
         MuscleEnd::Stress(_) => fv.boundary_value(end, 0.0).map(|b| b.0).map_err(|_| CallbackError::Unrecoverable),
@@ -25,6 +26,8 @@ struct OdeForm {
     fv: FiniteVolume,
     /// Set by the driver at each phase start, between steps.
     phase: Phase,
+    /// The grid's copies for the sensitivities, one per parameter (none for a plain run).
+    copies: Vec<Perturbed>,
 }
 
 impl OdeEquations for OdeForm {
@@ -53,6 +56,18 @@ impl OdeEquations for OdeForm {
         self.fv.roots(end, rate, phi, g);
         Ok(())
     }
+
+    fn sensitivity_rhs(
+        &mut self,
+        t: f64,
+        phi: &[f64],
+        _dphi: &[f64],
+        i: usize,
+        ys: &[f64],
+        out: &mut [f64],
+    ) -> CallbackResult {
+        self.copies[i].rhs(t, phi, ys, out)
+    }
 }
 
 pub struct CvodeIntegrator {
@@ -65,18 +80,29 @@ pub struct CvodeIntegrator {
     stepped: bool,
     failure: BoundaryFailure,
     errors: ErrorScratch,
+    /// The sensitivities at the phase start, one per parameter (none for a plain run).
+    ys: Vec<Vec<f64>>,
 }
 
 impl CvodeIntegrator {
+    /// `sensitivities`: the grid's copies and the options, for a run with sensitivities.
     pub fn new(
         fv: FiniteVolume,
         kind: LinearSolverKind,
         tolerances: &Tolerances,
         nonnegative: bool,
         kernels: Kernels,
+        sensitivities: Option<(Vec<Perturbed>, SensitivityOptions)>,
     ) -> Result<Self, Error> {
         let phase = Phase { t_start: 0.0, t_end: 0.0, piece: LoadPiece::Constant(0.0), control: Control::Stress };
-        let mut cvode = Cvode::new(fv.cells(), OdeForm { fv, phase }, kind, tolerances, kernels)?;
+        let n = fv.cells();
+        let (copies, options) = sensitivities.unzip();
+        let copies = copies.unwrap_or_default();
+        let ys = vec![vec![0.0; n]; copies.len()];
+        let mut cvode = Cvode::new(n, OdeForm { fv, phase, copies }, kind, tolerances, kernels)?;
+        if let Some(options) = options {
+            cvode.init_sensitivities(&ys, &options)?;
+        }
         if nonnegative {
             cvode.set_nonnegative()?;
         }
@@ -88,6 +114,7 @@ impl CvodeIntegrator {
             stepped: false,
             failure: BoundaryFailure::default(),
             errors: ErrorScratch::default(),
+            ys,
         })
     }
 
@@ -110,15 +137,23 @@ impl Integrator for CvodeIntegrator {
     }
 
     fn start(&mut self, phase: &Phase, phi: &[f64], event: bool) -> Result<(), Error> {
+        // The state is continuous across a load switch, and so are its sensitivities.
+        self.ys = self.sensitivities()?;
         self.stepped = false;
         let equations = self.cvode.equations();
         equations.phase = *phase;
+        for (copy, ys) in equations.copies.iter_mut().zip(&self.ys) {
+            copy.enter(phase, phi, ys);
+        }
         let end = phase.muscle_end(phase.t_start);
         if !event {
             equations.fv.settle(phase.t_start, end, phase.muscle_end_rate(phase.t_start), phi);
         }
         self.t_phase = phase.t_start;
         self.cvode.reinit(phase.t_start, phi)?;
+        if !self.ys.is_empty() {
+            self.cvode.reinit_sensitivities(&self.ys)?;
+        }
         self.cvode.set_stop_time(phase.t_end)
     }
 
@@ -175,6 +210,31 @@ impl Integrator for CvodeIntegrator {
 
     fn statistics(&mut self) -> Result<Statistics, Error> {
         self.cvode.statistics()
+    }
+
+    fn sensitivities(&mut self) -> Result<Vec<Vec<f64>>, Error> {
+        if self.ys.is_empty() || !self.stepped {
+            return Ok(self.ys.clone());
+        }
+        Ok(self.cvode.sensitivities()?.into_iter().map(<[f64]>::to_vec).collect())
+    }
+
+    fn sensitivities_at(&mut self, t: f64) -> Result<Vec<Vec<f64>>, Error> {
+        if self.ys.is_empty() {
+            return Ok(Vec::new());
+        }
+        Ok(self.cvode.sensitivities_at(t)?.into_iter().map(<[f64]>::to_vec).collect())
+    }
+
+    fn perturbed(&mut self) -> &mut [Perturbed] {
+        &mut self.cvode.equations().copies
+    }
+
+    fn sensitivity_statistics(&mut self) -> Result<Option<SensitivityStatistics>, Error> {
+        if self.ys.is_empty() {
+            return Ok(None);
+        }
+        self.cvode.sensitivity_statistics().map(Some)
     }
 
     fn local_errors(&mut self) -> Result<LocalErrors<'_>, Error> {

@@ -1,11 +1,12 @@
 //! The DAE form on IDA: unknowns (phi_b, phi_0..phi_{N-1}), the muscle boundary algebraic.
 
+use super::sensitivity::Perturbed;
 use super::{admissible, BoundaryFailure, ErrorScratch, Integrator, LocalErrors};
 use crate::discretisation::FiniteVolume;
 use crate::scene::{Control, LoadPiece, Phase};
 use crate::sundials::{
     CallbackError, CallbackResult, DaeEquations, Error, Ida, Kernels, LinearSolverKind, MatrixSink, NVector,
-    Statistics, Step, Tolerances,
+    SensitivityOptions, SensitivityStatistics, Statistics, Step, Tolerances,
 };
 
 /// The scheme as a DAE in the current load phase: r_0 = phi_b - B(t, phi_0), r_i = phi_i' + div Q.
@@ -13,6 +14,8 @@ struct DaeForm {
     fv: FiniteVolume,
     /// Set by the driver at each phase start, between steps.
     phase: Phase,
+    /// The grid's copies for the sensitivities, one per parameter (none for a plain run).
+    copies: Vec<Perturbed>,
 }
 
 impl DaeEquations for DaeForm {
@@ -37,6 +40,20 @@ impl DaeEquations for DaeForm {
         self.fv.roots(end, rate, &y[1..], g);
         Ok(())
     }
+
+    #[allow(clippy::too_many_arguments)]
+    fn sensitivity_residual(
+        &mut self,
+        t: f64,
+        y: &[f64],
+        yp: &[f64],
+        i: usize,
+        ys: &[f64],
+        yps: &[f64],
+        out: &mut [f64],
+    ) -> CallbackResult {
+        self.copies[i].residual(t, y, yp, ys, yps, out)
+    }
 }
 
 pub struct IdaIntegrator {
@@ -50,21 +67,33 @@ pub struct IdaIntegrator {
     y: Vec<f64>,
     yp: Vec<f64>,
     errors: ErrorScratch,
+    /// The sensitivities of (phi_b, phi) at the phase start, one per parameter (none for a plain
+    /// run), and whether a step was taken since.
+    ys: Vec<Vec<f64>>,
+    stepped: bool,
 }
 
 impl IdaIntegrator {
+    /// `sensitivities`: the grid's copies and the options, for a run with sensitivities.
     pub fn new(
         fv: FiniteVolume,
         linear: LinearSolverKind,
         tolerances: &Tolerances,
         nonnegative: bool,
         kernels: Kernels,
+        sensitivities: Option<(Vec<Perturbed>, SensitivityOptions)>,
     ) -> Result<Self, Error> {
         let n = fv.cells() + 1;
         let phase = Phase { t_start: 0.0, t_end: 0.0, piece: LoadPiece::Constant(0.0), control: Control::Stress };
         let mut differential = vec![true; n];
         differential[0] = false;
-        let mut ida = Ida::new(&differential, DaeForm { fv, phase }, linear, tolerances, kernels)?;
+        let (copies, options) = sensitivities.unzip();
+        let copies = copies.unwrap_or_default();
+        let ys = vec![vec![0.0; n]; copies.len()];
+        let mut ida = Ida::new(&differential, DaeForm { fv, phase, copies }, linear, tolerances, kernels)?;
+        if let Some(options) = options {
+            ida.init_sensitivities(&ys, &ys, &options)?;
+        }
         // phi_b = B(t, phi_0) is a function of the differential state, solved to round-off at every
         // residual and recomputed from its equation at output times (`state_at`): it carries no
         // integration error of its own. In the error test it would only make the step follow the
@@ -84,6 +113,8 @@ impl IdaIntegrator {
             y: zeros.clone(),
             yp: zeros,
             errors: ErrorScratch::default(),
+            ys,
+            stepped: false,
         })
     }
 }
@@ -94,8 +125,16 @@ impl Integrator for IdaIntegrator {
     }
 
     fn start(&mut self, phase: &Phase, phi: &[f64], event: bool) -> Result<(), Error> {
+        // The state is continuous across a load switch, and so are its sensitivities.
+        if self.stepped && !self.ys.is_empty() {
+            self.ys = self.ida.sensitivities()?.into_iter().map(<[f64]>::to_vec).collect();
+        }
+        self.stepped = false;
         let equations = self.ida.equations();
         equations.phase = *phase;
+        for (copy, ys) in equations.copies.iter_mut().zip(&self.ys) {
+            copy.enter(phase, phi, &ys[1..]);
+        }
         self.t = phase.t_start;
         let end = phase.muscle_end(phase.t_start);
         if !event {
@@ -114,12 +153,22 @@ impl Integrator for IdaIntegrator {
         equations.fv.rhs(phi_b, end, phi, &mut self.yp[1..]);
         self.yp[0] = 0.0;
         self.ida.reinit(phase.t_start, &self.y, &self.yp)?;
+        if !self.ys.is_empty() {
+            // IDACalcIC makes the guesses consistent: the boundary's sensitivity and y'S.
+            let guesses = vec![vec![0.0; self.y.len()]; self.ys.len()];
+            self.ida.reinit_sensitivities(&self.ys, &guesses)?;
+        }
         self.ida.set_stop_time(phase.t_end)?;
-        self.ida.calc_ic(phase.t_end)
+        self.ida.calc_ic(phase.t_end)?;
+        if !self.ys.is_empty() {
+            self.ys = self.ida.consistent_sensitivities()?.0.into_iter().map(<[f64]>::to_vec).collect();
+        }
+        Ok(())
     }
 
     fn step(&mut self, t_stop: f64) -> Result<Step, Error> {
         let step = self.ida.step(t_stop)?;
+        self.stepped = true;
         self.t = step.t;
         Ok(step)
     }
@@ -172,6 +221,31 @@ impl Integrator for IdaIntegrator {
 
     fn statistics(&mut self) -> Result<Statistics, Error> {
         self.ida.statistics()
+    }
+
+    fn sensitivities(&mut self) -> Result<Vec<Vec<f64>>, Error> {
+        if self.ys.is_empty() || !self.stepped {
+            return Ok(self.ys.iter().map(|s| s[1..].to_vec()).collect());
+        }
+        Ok(self.ida.sensitivities()?.into_iter().map(|s| s[1..].to_vec()).collect())
+    }
+
+    fn sensitivities_at(&mut self, t: f64) -> Result<Vec<Vec<f64>>, Error> {
+        if self.ys.is_empty() {
+            return Ok(Vec::new());
+        }
+        Ok(self.ida.sensitivities_at(t)?.into_iter().map(|s| s[1..].to_vec()).collect())
+    }
+
+    fn perturbed(&mut self) -> &mut [Perturbed] {
+        &mut self.ida.equations().copies
+    }
+
+    fn sensitivity_statistics(&mut self) -> Result<Option<SensitivityStatistics>, Error> {
+        if self.ys.is_empty() {
+            return Ok(None);
+        }
+        self.ida.sensitivity_statistics().map(Some)
     }
 
     fn local_errors(&mut self) -> Result<LocalErrors<'_>, Error> {

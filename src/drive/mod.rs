@@ -9,6 +9,7 @@ mod grid;
 mod ida;
 mod phases;
 mod sampler;
+mod sensitivity;
 mod volume;
 
 pub use cancel::{signal_name, Cancel};
@@ -21,7 +22,7 @@ pub use volume::VolumeBalance;
 use crate::discretisation::{BoundaryError, FiniteVolume};
 use crate::physics::steady_state;
 use crate::scene::{JacobianKind, Method, Model, Output, Phase, Scene};
-use crate::sundials::{Error, LastStep, LinearSolverKind, NVector, Statistics, Step};
+use crate::sundials::{Error, LastStep, LinearSolverKind, NVector, SensitivityStatistics, Statistics, Step};
 use crate::table::Table;
 use dense::Dense;
 use phases::{integrate, Samplers, Walk};
@@ -82,6 +83,15 @@ pub(crate) trait Integrator {
     fn grid(&mut self) -> &mut FiniteVolume;
     /// The last step's size, order and weighted local error estimate (only for scenes that ask).
     fn local_errors(&mut self) -> Result<LocalErrors<'_>, Error>;
+    /// The cell porosities' sensitivities at the end of the last step (or the phase start), one per
+    /// parameter; none for a plain run.
+    fn sensitivities(&mut self) -> Result<Vec<Vec<f64>>, Error>;
+    /// The same, interpolated at t within the last step.
+    fn sensitivities_at(&mut self, t: f64) -> Result<Vec<Vec<f64>>, Error>;
+    /// The grid's copies the sensitivities are taken through, one per parameter.
+    fn perturbed(&mut self) -> &mut [sensitivity::Perturbed];
+    /// Sensitivity counters of the current phase; `None` for a plain run.
+    fn sensitivity_statistics(&mut self) -> Result<Option<crate::sundials::SensitivityStatistics>, Error>;
 }
 
 /// The last step's local error estimate times the error weights, e_i w_i, whose root mean square
@@ -131,6 +141,9 @@ pub struct PhaseReport {
     /// Progressive breaking's mode switches in the phase (each restarts the integrator).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub switches: Option<u64>,
+    /// The sensitivities' counters, for a run with sensitivities.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub sensitivity: Option<SensitivityStatistics>,
 }
 
 /// How a model's run ended.
@@ -159,6 +172,11 @@ pub struct ModelRun {
     pub steps: Option<Table>,
     /// The muscle end at the output times (`[output] boundary`).
     pub boundary: Option<Table>,
+    /// The probes' and the boundary's derivatives with respect to `[output] sensitivities`.
+    pub sensitivities: Option<Table>,
+    pub boundary_sensitivities: Option<Table>,
+    /// The sensitivities' counters over the run, for a run with sensitivities.
+    pub sensitivity_total: Option<SensitivityStatistics>,
     /// Extremes over every internal step, if watched.
     pub step_extremes: Option<StepExtremes>,
     /// The time courses at the dense times of the scene's time-course figures ([`figure_times`]):
@@ -222,13 +240,22 @@ pub fn run_model(scene: &Scene, model: Model, options: &RunOptions) -> ModelRun 
     // Under tension the exact porosity never goes below zero (a maximum principle): enforce it, so
     // that undershoots of the size of atol cannot push cells into the slack, near-zero-diffusion state.
     let nonnegative = load.tension_only();
-    let integrator: Result<Box<dyn Integrator>, Error> = match scene.solver.method {
+    // The grid's copies for the sensitivities (the scene was checked to make them when it was read).
+    let (copies, mut copy_samplers) = match scene.output.sensitivities.is_empty() {
+        true => (Ok(None), Vec::new()),
+        false => match sensitivity::copies(scene, model) {
+            Ok((copies, samplers, options)) => (Ok(Some((copies, options))), samplers),
+            Err(e) => (Err(Error::Argument { function: "[output] sensitivities", message: e.to_string() }), Vec::new()),
+        },
+    };
+    let integrator: Result<Box<dyn Integrator>, Error> = copies.and_then(|copies| match scene.solver.method {
         Method::Ida => ida::IdaIntegrator::new(
             base.clone(),
             linear_solver(scene.solver.jacobian, || base.dae_pattern_for(load.has_displacement())),
             tolerances,
             nonnegative,
             kernels,
+            copies,
         )
         .map(|i| Box::new(i) as Box<dyn Integrator>),
         Method::Cvode => cvode::CvodeIntegrator::new(
@@ -237,17 +264,25 @@ pub fn run_model(scene: &Scene, model: Model, options: &RunOptions) -> ModelRun 
             tolerances,
             nonnegative,
             kernels,
+            copies,
         )
         .map(|i| Box::new(i) as Box<dyn Integrator>),
-    };
+    });
     let (status, volume_balance) = match integrator {
         Ok(mut solver) => {
-            let samplers = &mut Samplers { csv: &mut sampler, dense: dense.as_mut() };
+            let samplers =
+                &mut Samplers { csv: &mut sampler, dense: dense.as_mut(), copies: copy_samplers.as_mut_slice() };
             let walk = Walk::new(scene.cells, options.cancel.clone());
             integrate(solver.as_mut(), load.phases(), scene, &base, samplers, walk, (&mut phases, &mut total))
         }
         Err(error) => (Status::Failed { t_reached: 0.0, error: error.into() }, VolumeBalance::default()),
     };
+    let (sensitivities, boundary_sensitivities) = sensitivity::tables(scene, copy_samplers);
+    let sensitivity_total = phases.iter().filter_map(|p: &PhaseReport| p.sensitivity.as_ref()).fold(None, |sum, s| {
+        let mut sum: SensitivityStatistics = sum.unwrap_or_default();
+        sum.accumulate(s);
+        Some(sum)
+    });
     ModelRun {
         model,
         status,
@@ -259,6 +294,9 @@ pub fn run_model(scene: &Scene, model: Model, options: &RunOptions) -> ModelRun 
         averages: sampler.averages_table.take(),
         steps: sampler.steps_table.take(),
         boundary: sampler.boundary_table.take(),
+        sensitivities,
+        boundary_sensitivities,
+        sensitivity_total,
         step_extremes: sampler.step_extremes,
         dense: dense.map(Dense::tables).unwrap_or_default(),
         volume_balance,
@@ -325,6 +363,18 @@ mod tests {
         fn local_errors(&mut self) -> Result<LocalErrors<'_>, Error> {
             self.0.local_errors()
         }
+        fn sensitivities(&mut self) -> Result<Vec<Vec<f64>>, Error> {
+            self.0.sensitivities()
+        }
+        fn sensitivities_at(&mut self, t: f64) -> Result<Vec<Vec<f64>>, Error> {
+            self.0.sensitivities_at(t)
+        }
+        fn perturbed(&mut self) -> &mut [sensitivity::Perturbed] {
+            self.0.perturbed()
+        }
+        fn sensitivity_statistics(&mut self) -> Result<Option<crate::sundials::SensitivityStatistics>, Error> {
+            self.0.sensitivity_statistics()
+        }
     }
 
     /// Steps that end on roots switching nothing stop the run after IDLE_RESTARTS of them, naming
@@ -358,12 +408,13 @@ mod tests {
             &scene.solver.tolerances,
             true,
             scene.solver.kernels,
+            None,
         )
         .unwrap();
         let mut solver = Hovering(Box::new(inner));
         let local = |z| (scene.law_at(model, z), scene.parameters_at(z));
         let mut sampler = Sampler::new(base.clone(), &scene.output, local);
-        let samplers = &mut Samplers { csv: &mut sampler, dense: None };
+        let samplers = &mut Samplers { csv: &mut sampler, dense: None, copies: &mut [] };
         let walk = Walk::new(scene.cells, Cancel::default());
         let (mut phases, mut total) = (Vec::new(), Statistics::default());
         let (status, _) =

@@ -2,6 +2,7 @@
 //! its output times served by dense interpolation.
 
 use super::dense::Dense;
+use super::sensitivity::CopySamplers;
 use super::{error_peak, Cancel, Integrator, PhaseReport, Sampler, Status, Stop, VolumeBalance};
 use crate::discretisation::FiniteVolume;
 use crate::scene::{Phase, Scene};
@@ -42,6 +43,24 @@ impl Walk {
 pub(super) struct Samplers<'a> {
     pub(super) csv: &'a mut Sampler,
     pub(super) dense: Option<&'a mut Dense>,
+    /// The samplers of the grid's copies, for the sensitivities (none for a plain run).
+    pub(super) copies: &'a mut [CopySamplers],
+}
+
+/// Record the copies' outputs at t from the cell porosities `phi` and their sensitivities there
+/// (interpolated when `interpolated`, else the current ones).
+fn record_copies(
+    solver: &mut dyn Integrator,
+    copies: &mut [CopySamplers],
+    t: f64,
+    phi: &[f64],
+    interpolated: bool,
+) -> Result<(), Stop> {
+    let ys = if interpolated { solver.sensitivities_at(t)? } else { solver.sensitivities()? };
+    for ((copy, samplers), ys) in solver.perturbed().iter_mut().zip(copies.iter_mut()).zip(&ys) {
+        copy.record(samplers, t, phi, ys).map_err(|error| Stop::Infeasible { t, error })?;
+    }
+    Ok(())
 }
 
 /// Integrate phase by phase, serving the requested times (or every step) to the sampler.
@@ -63,6 +82,7 @@ pub(super) fn integrate(
         let outcome = integrate_phase(solver, phase, k == 0, scene, fv, samplers, &mut walk);
         let mut statistics = std::mem::take(&mut walk.carried);
         statistics.accumulate(&solver.statistics().unwrap_or_default());
+        let sensitivity = solver.sensitivity_statistics().unwrap_or_default();
         total.accumulate(&statistics);
         let switches = solver.grid().history().map(|h| h.switches()).zip(switches_before).map(|(a, b)| a - b);
         reports.push(PhaseReport {
@@ -71,6 +91,7 @@ pub(super) fn integrate(
             statistics,
             wall_seconds: started.elapsed().as_secs_f64(),
             switches,
+            sensitivity,
         });
         walk.phi.copy_from_slice(solver.current().1);
         if let Err(error) = outcome {
@@ -133,18 +154,29 @@ fn integrate_phase(
     if first {
         // The initial state: the boundary already carries the load, the interior is at rest.
         let (phi_b, phi0) = solver.current();
+        let phi0 = phi0.to_vec();
+        let mut initial = Vec::new();
         match times {
             Some(ts) => {
                 while walk.next < ts.len() && ts[walk.next] <= phase.t_start {
-                    sampler.record(ts[walk.next], phase.muscle_end(ts[walk.next]), phi_b, phi0);
+                    sampler.record(ts[walk.next], phase.muscle_end(ts[walk.next]), phi_b, &phi0);
+                    initial.push(ts[walk.next]);
                     walk.next += 1;
                 }
             }
-            None => sampler.record(phase.t_start, phase.muscle_end(phase.t_start), phi_b, phi0),
+            None => {
+                sampler.record(phase.t_start, phase.muscle_end(phase.t_start), phi_b, &phi0);
+                initial.push(phase.t_start);
+            }
+        }
+        if !samplers.copies.is_empty() {
+            for t in initial {
+                record_copies(solver, samplers.copies, t, &phi0, false)?;
+            }
         }
         if let Some(d) = samplers.dense.as_deref_mut() {
             while d.next < d.times.len() && d.times[d.next] <= phase.t_start {
-                d.sampler.record(d.times[d.next], phase.muscle_end(d.times[d.next]), phi_b, phi0);
+                d.sampler.record(d.times[d.next], phase.muscle_end(d.times[d.next]), phi_b, &phi0);
                 d.next += 1;
             }
         }
@@ -189,12 +221,20 @@ fn integrate_phase(
                     let t = ts[walk.next];
                     let (phi_b, phi) = solver.state_at(t)?;
                     sampler.record(t, phase.muscle_end(t), phi_b, phi);
+                    if !samplers.copies.is_empty() {
+                        let phi = phi.to_vec();
+                        record_copies(solver, samplers.copies, t, &phi, true)?;
+                    }
                     walk.next += 1;
                 }
             }
             None => {
                 let (phi_b, phi) = solver.current();
                 sampler.record(step.t, phase.muscle_end(step.t), phi_b, phi);
+                if !samplers.copies.is_empty() {
+                    let phi = phi.to_vec();
+                    record_copies(solver, samplers.copies, step.t, &phi, false)?;
+                }
             }
         }
         if let Some(d) = samplers.dense.as_deref_mut() {

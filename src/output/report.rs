@@ -52,7 +52,7 @@ mod tests {
     }
 
     fn phase(t_start: f64, t_end: f64, statistics: Statistics, wall_seconds: f64) -> PhaseReport {
-        PhaseReport { t_start, t_end, statistics, wall_seconds, switches: None }
+        PhaseReport { t_start, t_end, statistics, wall_seconds, switches: None, sensitivity: None }
     }
 
     fn run(phases: Vec<PhaseReport>, total: Statistics) -> ModelRun {
@@ -67,6 +67,9 @@ mod tests {
             averages: None,
             steps: None,
             boundary: None,
+            sensitivities: None,
+            boundary_sensitivities: None,
+            sensitivity_total: None,
             step_extremes: None,
             dense: Vec::new(),
             volume_balance: VolumeBalance::default(),

@@ -88,6 +88,16 @@ pub fn scene_content(scene: &Scene, options: &RunOptions, reference: bool) -> Va
             "U_sign": "U(Z,t) = -integral from Z to 1 of phi, so U <= 0 under tension and e_avg = -U(0,t)",
         },
     });
+    // Only when asked for, so that other scenes keep their identity.
+    if !scene.output.sensitivities.is_empty() {
+        let parameters: Vec<Value> = scene
+            .output
+            .sensitivities
+            .iter()
+            .map(|s| json!({"path": s.path, "value": s.value, "step": s.step()}))
+            .collect();
+        content["output"]["sensitivities"] = json!(parameters);
+    }
     // Only when present, so that a homogeneous scene keeps the identity it had before profiles existed.
     if !scene.heterogeneity.is_uniform() {
         content["heterogeneity"] = json!(scene.heterogeneity);
@@ -114,6 +124,8 @@ pub fn planned_files(scene: &Scene, options: &RunOptions) -> Vec<String> {
         ("averages", o.averages),
         ("steps", o.steps),
         ("boundary", o.boundary),
+        ("sensitivities", !o.sensitivities.is_empty() && !o.probes.is_empty()),
+        ("boundary_sensitivities", !o.sensitivities.is_empty() && o.boundary),
         ("probes_dense", dense),
         ("averages_dense", dense),
         ("boundary_dense", dense),
@@ -143,6 +155,9 @@ fn model_json(run: &ModelRun, files: &[String]) -> Value {
         "phases": run.phases,
         "files": files,
     });
+    if let Some(counters) = &run.sensitivity_total {
+        v["sensitivity_statistics"] = json!(counters);
+    }
     if let Status::Failed { t_reached, error } = &run.status {
         v["t_reached"] = json!(t_reached);
         v["flag"] = json!(error.flag_name());
@@ -185,12 +200,14 @@ pub fn write_results_with(
     for run in &results.models {
         let mut files = Vec::new();
         let prefix = run.model.file_prefix();
-        let tables: [(&str, &Option<Table>); 5] = [
+        let tables: [(&str, &Option<Table>); 7] = [
             ("fields", &run.fields),
             ("probes", &run.probes),
             ("averages", &run.averages),
             ("steps", &run.steps),
             ("boundary", &run.boundary),
+            ("sensitivities", &run.sensitivities),
+            ("boundary_sensitivities", &run.boundary_sensitivities),
         ];
         let dense = run.dense.iter().map(|(kind, table)| (*kind, Some(table)));
         for (kind, table) in tables.into_iter().map(|(k, t)| (k, t.as_ref())).chain(dense) {

@@ -91,6 +91,31 @@ impl Table {
         self
     }
 
+    /// A table whose column `label` holds text, one entry a row ([`Self::push_labelled_row`]), and
+    /// the others numbers.
+    pub fn labelled(columns: Vec<String>, label: usize) -> Self {
+        let mut table = Self::new(columns);
+        table.cells[label].strings = Some(Vec::new());
+        table
+    }
+
+    /// A row of a [`Self::labelled`] table: its label and the other columns' numbers, in order (the
+    /// label column reads as NaN where numbers are asked for).
+    pub fn push_labelled_row(&mut self, label: &str, row: &[f64]) {
+        debug_assert_eq!(row.len() + 1, self.names.len());
+        let k = self.cells.iter().position(|c| c.strings.is_some()).expect("a labelled table");
+        let (before, after) = row.split_at(k);
+        for ((column, cells), &v) in
+            self.values.iter_mut().zip(&mut self.cells).zip(before.iter().chain([&f64::NAN]).chain(after))
+        {
+            column.push(v);
+            match &mut cells.strings {
+                Some(strings) => strings.push(label.to_string()),
+                None => cells.numbers += 1,
+            }
+        }
+    }
+
     pub fn push_row(&mut self, row: &[f64]) {
         debug_assert_eq!(row.len(), self.names.len());
         for ((column, cells), &v) in self.values.iter_mut().zip(&mut self.cells).zip(row) {
@@ -196,7 +221,13 @@ impl Table {
             let mut buf = Vec::with_capacity(self.names.len());
             for i in 0..self.len() {
                 buf.clear();
-                buf.extend(self.values.iter().map(|c| format!("{:?}", c[i])));
+                // A column of text only (a label) is written as its text.
+                buf.extend(self.values.iter().zip(&self.cells).map(|(c, cells)| {
+                    match cells.strings.as_ref().filter(|_| cells.numbers == 0).and_then(|s| s.get(i)) {
+                        Some(text) => text.clone(),
+                        None => format!("{:?}", c[i]),
+                    }
+                }));
                 csv.write_record(&buf).map_err(csv_io)?;
             }
             csv.flush()
