@@ -154,9 +154,15 @@ impl Integrator for IdaIntegrator {
         self.yp[0] = 0.0;
         self.ida.reinit(phase.t_start, &self.y, &self.yp)?;
         if !self.ys.is_empty() {
-            // IDACalcIC makes the guesses consistent: the boundary's sensitivity and y'S.
-            let guesses = vec![vec![0.0; self.y.len()]; self.ys.len()];
-            self.ida.reinit_sensitivities(&self.ys, &guesses)?;
+            // Consistent values, as for the state: IDACalcIC then only confirms them (from zero
+            // guesses its line search can fail on the steep boundary layer of a new load).
+            let mut yps = vec![vec![0.0; self.y.len()]; self.ys.len()];
+            let equations = self.ida.equations();
+            for ((copy, ys), yps) in equations.copies.iter_mut().zip(&mut self.ys).zip(&mut yps) {
+                // Without a boundary value the guesses stay; IDACalcIC reports what it cannot solve.
+                let _ = copy.consistent(phase.t_start, phi, ys, yps);
+            }
+            self.ida.reinit_sensitivities(&self.ys, &yps)?;
         }
         self.ida.set_stop_time(phase.t_end)?;
         self.ida.calc_ic(phase.t_end)?;

@@ -137,6 +137,21 @@ impl Perturbed {
         Ok(())
     }
 
+    /// Consistent sensitivities of the DAE form at t from the cells' (`ys[1..]`): the boundary
+    /// value's (`ys[0]`, the difference of the copies' muscle-end values) and the cells' rates
+    /// (`yps[1..]`, the ODE form's sensitivity right-hand side). `None` if a copy has no boundary
+    /// value there.
+    pub(crate) fn consistent(&mut self, t: f64, phi: &[f64], ys: &mut [f64], yps: &mut [f64]) -> Option<()> {
+        let mut b = [0.0; 2];
+        for (k, value) in b.iter_mut().enumerate() {
+            let end = self.current[k].muscle_end(t);
+            *value = self.grids[k].boundary_value(end, phi[0] + sign(k) * self.h * ys[1]).ok()?.0;
+        }
+        ys[0] = (b[0] - b[1]) / (2.0 * self.h);
+        yps[0] = 0.0;
+        self.rhs(t, phi, &ys[1..], &mut yps[1..]).ok()
+    }
+
     fn difference(&self, out: &mut [f64]) {
         let [plus, minus] = &self.out;
         for ((o, a), b) in out.iter_mut().zip(plus).zip(minus) {

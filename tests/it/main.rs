@@ -27,6 +27,7 @@ mod recruitment;
 mod result_sets;
 mod sbatch;
 mod scenario_props;
+mod sensitivity;
 mod slurm;
 mod sparse;
 mod stress;
