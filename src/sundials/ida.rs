@@ -97,6 +97,9 @@ static API: Api = Api {
     free: sys::IDAFree,
 };
 
+/// Sensitivities and their derivatives, one slice per parameter each.
+pub type Consistent<'a> = (Vec<&'a [f64]>, Vec<&'a [f64]>);
+
 static SENS_API: SensApi = SensApi {
     set_params: named!(IDASetSensParams),
     ee_tolerances: named!(IDASensEEtolerances),
@@ -260,7 +263,7 @@ impl<E: DaeEquations> Ida<E> {
     }
 
     /// The sensitivities and their derivatives [`Self::calc_ic`] made consistent.
-    pub fn consistent_sensitivities(&mut self) -> Result<(Vec<&[f64]>, Vec<&[f64]>), Error> {
+    pub fn consistent_sensitivities(&mut self) -> Result<Consistent<'_>, Error> {
         let mem = self.mem();
         let (Some(arrays), Some(yps)) = (self.core.sens.as_mut(), self.yps.as_mut()) else {
             return Err(not_initialised("IDAGetSensConsistentIC"));

@@ -262,8 +262,8 @@ mod tests {
         assert!(ys[0][0].abs() < 1e-12 && (yps[0][1] + 1.0).abs() < 1e-10, "{ys:?} {yps:?}");
         while !ida.step(1.0).unwrap().reached_stop {}
         let s = ida.sensitivities().unwrap();
-        for k in 0..2 {
-            assert!((s[0][k] - exact(1.0)).abs() < 1e-7, "{k}: {} vs {}", s[0][k], exact(1.0));
+        for (k, v) in s[0].iter().enumerate() {
+            assert!((v - exact(1.0)).abs() < 1e-7, "{k}: {v} vs {}", exact(1.0));
         }
         let t = 1.0 - 0.5 * ida.statistics().unwrap().last_step;
         let within = ida.sensitivities_at(t).unwrap()[0][1];
