@@ -4,7 +4,7 @@
 
 use super::{
     Heterogeneity, JacobianKind, LawParameters, LawSet, Laws, Material, Method, Model, Output, Overrides,
-    PermeabilityLaw, Profile, Quantity, Scene, Solver,
+    PermeabilityLaw, Profile, Quantity, Scene, Sensitivity, Solver,
 };
 use crate::physics::recruitment::Fibrils;
 use crate::physics::Permeability;
@@ -125,6 +125,11 @@ impl Material {
 }
 
 impl Solver {
+    /// Whether the sensitivities take part in the error test (`[solver] sensitivity_error_control`).
+    pub fn sensitivity_error_control(&self) -> bool {
+        self.sensitivity_error_control
+    }
+
     /// The integrator.
     pub fn method(&self) -> Method {
         self.method
@@ -152,6 +157,12 @@ impl Solver {
 }
 
 impl Output {
+    /// The parameters whose derivatives the probes and the boundary also record (`[output]
+    /// sensitivities`), in the order written.
+    pub fn sensitivities(&self) -> &[Sensitivity] {
+        &self.sensitivities
+    }
+
     /// The output times; `None` means every internal step.
     pub fn times(&self) -> Option<&[f64]> {
         self.times.as_deref()

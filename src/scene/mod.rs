@@ -15,6 +15,8 @@ pub use replace::{get_path, set_path};
 /// A TOML value, as [`Scene::replace`] sets a key to.
 pub use toml::Value;
 mod scales;
+mod sensitivity;
+pub use sensitivity::{Sensitivity, SENSITIVITY_STEP};
 
 pub use heterogeneity::{Heterogeneity, Parameters, Profile};
 pub use load::{Control, LoadHistory, LoadPiece, Phase};
@@ -143,7 +145,7 @@ pub enum JacobianKind {
 pub use crate::sundials::Kernels;
 
 /// `[solver]`; its default is a scenario's without one.
-#[derive(Debug, Clone, Default, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Solver {
     pub(crate) method: Method,
     pub(crate) jacobian: JacobianKind,
@@ -153,6 +155,27 @@ pub struct Solver {
     /// The key atol was given by (`None`: the default, fitted to the scene's porosity scale).
     #[serde(skip)]
     pub(crate) atol_key: Option<&'static str>,
+    /// Whether sensitivities take part in the error test (`[solver] sensitivity_error_control`);
+    /// recorded only when off, so that other scenes keep their identity.
+    #[serde(skip_serializing_if = "is_true")]
+    pub(crate) sensitivity_error_control: bool,
+}
+
+fn is_true(b: &bool) -> bool {
+    *b
+}
+
+impl Default for Solver {
+    fn default() -> Self {
+        Solver {
+            method: Method::default(),
+            jacobian: JacobianKind::default(),
+            kernels: Kernels::default(),
+            tolerances: crate::sundials::Tolerances::default(),
+            atol_key: None,
+            sensitivity_error_control: true,
+        }
+    }
 }
 
 /// What a quantity needs of the law.
@@ -306,6 +329,8 @@ pub struct Output {
     pub(crate) steps: bool,
     /// The muscle end at the output times: total stress, extension, inflow.
     pub(crate) boundary: bool,
+    /// The parameters whose derivatives the probes and the boundary also record.
+    pub(crate) sensitivities: Vec<Sensitivity>,
     /// Track the porosity's extremes and the volume balance at every internal step (the stress
     /// suite's checks; not a scenario key).
     pub(crate) watch_steps: bool,
@@ -379,6 +404,7 @@ impl Scene {
         let mut scene = raw::parse(text, file, name, overrides)?;
         scales::fit_atol(&mut scene, file)?;
         memory::check(&scene, scene.cells, file, overrides.cells.is_some())?;
+        sensitivity::resolve(&mut scene)?;
         Ok(scene)
     }
 
