@@ -1,5 +1,5 @@
 //! Parameter sweeps: many scenes from one base scenario, reduced to metrics, on all cores
-//! ([`run::run`]) or as the shards of a SLURM job array ([`slurm`], [`run::merge`]).
+//! ([`run::run`]) or as the shards of a SLURM job array ([`slurm`], [`merge`]).
 //!
 //! `spec` reads and expands the sweep file, `metrics` says what each scene must compute and reduces
 //! its results, `run` executes scenes (resumably, keyed by each scene's content) and writes the
@@ -10,11 +10,13 @@ pub mod metrics;
 pub mod run;
 pub mod slurm;
 pub mod spec;
+mod tables;
 
 pub use metrics::{Integral, Metric, MetricKind};
-pub use run::{merge, run, Options, Report, Row, Summary};
+pub use run::{run, Options, Report, Row, Summary};
 pub use slurm::{sbatch_script, Shard};
 pub use spec::{read, Planned, Sweep};
+pub use tables::merge;
 
 /// A sweep file that cannot be run: the file, the key (a path or a section), the scene when it is
 /// one scene's values that fail, and what is wrong.

@@ -5,6 +5,7 @@ mod architecture;
 mod bad_input;
 mod bench;
 mod breaking;
+mod breaking_edges;
 mod builder_props;
 mod cli;
 mod common;
