@@ -1,6 +1,6 @@
 //! Why a comparison could not be made, told with the file and what is allowed.
 
-use super::{TIME_COLUMN, Z_COLUMN};
+use super::{is_key, TIME_COLUMN, Z_COLUMN};
 
 /// Why a comparison could not be made.
 #[derive(Debug, thiserror::Error)]
