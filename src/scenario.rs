@@ -27,6 +27,12 @@ impl Scenario {
         Self::with_figures(Scene::from_toml(text, file, name, overrides)?, file)
     }
 
+    /// This scenario with keys set by dotted path ([`Scene::replace`]: the same checks and messages),
+    /// its figure requests read again from the changed text.
+    pub fn replace(&self, values: &[(&str, crate::scene::Value)]) -> Result<Self, SceneError> {
+        Self::with_figures(self.scene.replace(values)?, self.scene.file())
+    }
+
     /// The scene's `[plot]` table, read from the text the scene was read from.
     fn with_figures(scene: Scene, file: &str) -> Result<Self, SceneError> {
         // The scene's text has parsed already.

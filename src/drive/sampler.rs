@@ -140,6 +140,11 @@ impl Sampler {
         }
     }
 
+    /// The fields and probes tables recorded so far, taken out (a caller's own evaluation of states).
+    pub fn take_fields_and_probes(&mut self) -> (Option<Table>, Option<Table>) {
+        (self.fields_table.take(), self.probes_table.take())
+    }
+
     /// Follow progressive breaking's modes (the integrator's, after a switch).
     pub fn set_history(&mut self, history: Option<&crate::discretisation::History>) {
         self.fv.set_history(history);

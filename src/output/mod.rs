@@ -6,6 +6,8 @@ mod report;
 mod write;
 
 pub use folder::{drawn, record_drawn, ResultSet, DRAWN};
-pub use laws::{write_laws, LAWS_COLUMNS};
+pub use laws::{tabulate_laws, write_laws, LawRows, LAWS_COLUMNS};
 pub use report::model_report;
-pub use write::{content_hash, fnv1a, planned_files, scene_content, write_results, write_results_with, WriteError};
+pub use write::{
+    content_hash, fnv1a, planned_files, run_record, scene_content, write_results, write_results_with, WriteError,
+};

@@ -146,6 +146,55 @@ pub fn content_hash(content: &Value) -> String {
     format!("{:016x}", fnv1a(&content.to_string()))
 }
 
+/// The tables a model's run writes, with their file names (`FIB_probes.csv`, ...), in run.json's order.
+fn model_tables(run: &ModelRun) -> Vec<(String, &Table)> {
+    let prefix = run.model.file_prefix();
+    let tables: [(&str, &Option<Table>); 5] = [
+        ("fields", &run.fields),
+        ("probes", &run.probes),
+        ("averages", &run.averages),
+        ("steps", &run.steps),
+        ("boundary", &run.boundary),
+    ];
+    let dense = run.dense.iter().map(|(kind, table)| (*kind, Some(table)));
+    tables
+        .into_iter()
+        .map(|(k, t)| (k, t.as_ref()))
+        .chain(dense)
+        .filter_map(|(kind, table)| Some((format!("{prefix}_{kind}.csv"), table?)))
+        .collect()
+}
+
+/// run.json's content for the results of running `scene` with `options`, with `extra` (a JSON
+/// object) merged in: what [`write_results_with`] writes beside the tables.
+pub fn run_record(scene: &Scene, options: &RunOptions, results: &Results, extra: Value) -> Value {
+    let models: Vec<Value> = results
+        .models
+        .iter()
+        .map(|run| model_json(run, &model_tables(run).into_iter().map(|(name, _)| name).collect::<Vec<_>>()))
+        .collect();
+    let (runtime, headers) = crate::sundials::sundials_version();
+    let mut run_json = scene_content(scene, options, extra.get("reference").is_some());
+    let status = results.models.iter().map(|m| status_name(&m.status)).find(|s| *s != "completed");
+    let more = json!({
+        "scene": scene.name,
+        "scene_hash": content_hash(&run_json),
+        "status": status.unwrap_or("completed"),
+        "tendon_version": env!("CARGO_PKG_VERSION"),
+        "sundials": {"runtime": runtime, "headers": headers},
+        "units": "non-dimensional: stresses over E_f, Z over L_0, t over L_0^2/(k_0 E_f); *_gpa keys in GPa",
+        "models": models,
+        "scenario": scene.source,
+    });
+    if let (Value::Object(more), Some(object)) = (more, run_json.as_object_mut()) {
+        object.extend(more);
+    }
+    if let (Value::Object(extra), Some(object)) = (extra, run_json.as_object_mut()) {
+        object.extend(extra);
+    }
+    run_json
+}
+
 fn model_json(run: &ModelRun, files: &[String]) -> Value {
     let mut v = json!({
         "name": run.model.name(),
@@ -201,48 +250,14 @@ pub fn write_results_with(
     extra: Value,
 ) -> Result<Vec<PathBuf>, WriteError> {
     let mut written = Vec::new();
-    let mut models = Vec::new();
     for run in &results.models {
-        let mut files = Vec::new();
-        let prefix = run.model.file_prefix();
-        let tables: [(&str, &Option<Table>); 5] = [
-            ("fields", &run.fields),
-            ("probes", &run.probes),
-            ("averages", &run.averages),
-            ("steps", &run.steps),
-            ("boundary", &run.boundary),
-        ];
-        let dense = run.dense.iter().map(|(kind, table)| (*kind, Some(table)));
-        for (kind, table) in tables.into_iter().map(|(k, t)| (k, t.as_ref())).chain(dense) {
-            if let Some(table) = table {
-                let name = format!("{prefix}_{kind}.csv");
-                let path = dir.join(&name);
-                table.write_csv(&path).map_err(io(&path))?;
-                files.push(name);
-                written.push(path);
-            }
+        for (name, table) in model_tables(run) {
+            let path = dir.join(&name);
+            table.write_csv(&path).map_err(io(&path))?;
+            written.push(path);
         }
-        models.push(model_json(run, &files));
     }
-    let (runtime, headers) = crate::sundials::sundials_version();
-    let mut run_json = scene_content(scene, options, extra.get("reference").is_some());
-    let status = results.models.iter().map(|m| status_name(&m.status)).find(|s| *s != "completed");
-    let more = json!({
-        "scene": scene.name,
-        "scene_hash": content_hash(&run_json),
-        "status": status.unwrap_or("completed"),
-        "tendon_version": env!("CARGO_PKG_VERSION"),
-        "sundials": {"runtime": runtime, "headers": headers},
-        "units": "non-dimensional: stresses over E_f, Z over L_0, t over L_0^2/(k_0 E_f); *_gpa keys in GPa",
-        "models": models,
-        "scenario": scene.source,
-    });
-    if let (Value::Object(more), Some(object)) = (more, run_json.as_object_mut()) {
-        object.extend(more);
-    }
-    if let (Value::Object(extra), Some(object)) = (extra, run_json.as_object_mut()) {
-        object.extend(extra);
-    }
+    let run_json = run_record(scene, options, results, extra);
     let path = dir.join("run.json");
     write_atomic(&path, |w| serde_json::to_writer_pretty(&mut *w, &run_json).map_err(std::io::Error::from))
         .map_err(io(&path))?;

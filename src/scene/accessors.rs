@@ -192,6 +192,18 @@ impl Output {
     pub fn watch_steps(&self) -> bool {
         self.watch_steps
     }
+
+    /// The outputs of one state: `quantities` over the mesh and at this output's probes, nothing
+    /// else (a caller's own evaluation of a state, as the run would sample it).
+    pub fn observing(&self, quantities: &[Quantity]) -> Output {
+        Output {
+            times: None,
+            fields: quantities.to_vec(),
+            probes: self.probes.clone(),
+            probe_fields: quantities.to_vec(),
+            ..Output::default()
+        }
+    }
 }
 
 impl Laws {
