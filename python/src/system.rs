@@ -224,6 +224,24 @@ impl System {
         })
     }
 
+    /// Seconds per evaluation of rhs(t, y) in Rust alone, over `calls` evaluations into one buffer:
+    /// the cost system.rhs adds to it from Python is the difference (python/bench_rhs.py).
+    fn rust_rhs_seconds(&mut self, t: f64, y: Vector<'_>, calls: usize) -> PyResult<f64> {
+        guard(|| {
+            let y = values(&y);
+            check_len("y", y.len(), self.fv.cells())?;
+            let end = self.phase_at(t).muscle_end(t);
+            let phi_b = self.rhs_boundary(end)?;
+            let mut dphi = vec![0.0; y.len()];
+            let started = std::time::Instant::now();
+            for _ in 0..calls.max(1) {
+                self.fv.rhs(phi_b, end, std::hint::black_box(&y), &mut dphi);
+                std::hint::black_box(&dphi);
+            }
+            Ok(started.elapsed().as_secs_f64() / calls.max(1) as f64)
+        })
+    }
+
     /// d phi/dt = f(t, y) of the ODE, the muscle end eliminated (CVODE's right-hand side).
     fn rhs<'py>(&mut self, py: Python<'py>, t: f64, y: Vector<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
         guard(|| {

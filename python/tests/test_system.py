@@ -42,7 +42,7 @@ probe_fields = ["phi", "R_c"]
 
 # Both solutions carry their integrator's error (about rtol times the solution's scale, accumulated
 # over a few hundred steps); phi is about 0.06.
-TOL = 1e-7
+TOL = 1e-9
 
 
 @pytest.fixture(scope="module")

@@ -25,6 +25,7 @@ mod paper;
 mod physics;
 mod plot;
 mod protocol;
+mod python;
 mod recruitment;
 mod result_sets;
 mod sbatch;

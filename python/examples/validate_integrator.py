@@ -1,0 +1,62 @@
+"""Validate one's own integrator on tendon's semi-discrete system: implicit Euler with Newton's
+method on the banded Jacobian, against the tool's reference run at tight tolerances; its error at
+the end of loading halves with the step (first order).
+
+    python python/examples/validate_integrator.py
+"""
+
+import numpy as np
+from scipy.linalg import solve_banded
+
+import tendon
+
+SCENE = """models = ["FIB"]
+[load]
+kind = "load-unload"
+s_star = 0.069
+t1 = 3.0
+t2 = 21.0
+[mesh]
+cells = 200
+[solver]
+rtol = 1e-10
+atol = 1e-13
+[output]
+times = [1.0]
+fields = ["phi"]
+"""
+
+
+def implicit_euler(system, y, t0, t1, steps):
+    """y_{n+1} = y_n + h f(t_{n+1}, y_{n+1}), Newton on (I - h J) with the banded Jacobian."""
+    h = (t1 - t0) / steps
+    identity = np.zeros((3, system.n))
+    identity[1] = 1.0
+    for n in range(1, steps + 1):
+        t = t0 + n * h
+        z = y.copy()
+        for _ in range(50):
+            g = z - y - h * system.rhs(t, z)
+            dz = solve_banded(system.band, identity - h * system.jac_banded(t, z), -g)
+            z += dz
+            if np.max(np.abs(dz)) < 1e-14:
+                break
+        y = z
+    return y
+
+
+def main():
+    scene = tendon.Scene.from_toml(SCENE)
+    fields = tendon.run(scene)["FIB"].fields
+    reference = fields[(fields["Z"] > 0) & (fields["Z"] < 1)]["phi"].to_numpy()
+    system = scene.system("FIB").phase(0)
+    errors = []
+    for steps in (50, 100, 200, 400):
+        y = implicit_euler(system, system.y0, 0.0, 1.0, steps)
+        errors.append(np.max(np.abs(y - reference)))
+        order = "" if len(errors) == 1 else f"   observed order {np.log2(errors[-2] / errors[-1]):.3f}"
+        print(f"{steps:4d} steps: max error {errors[-1]:.3e}{order}")
+
+
+if __name__ == "__main__":
+    main()
