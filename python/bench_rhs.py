@@ -19,6 +19,8 @@ t1 = 3.0
 t2 = 21.0
 [mesh]
 cells = 400
+[output]
+averages = true
 """
 
 

@@ -28,19 +28,31 @@ fields = ["phi"]
 
 
 def implicit_euler(system, y, t0, t1, steps):
-    """y_{n+1} = y_n + h f(t_{n+1}, y_{n+1}), Newton on (I - h J) with the banded Jacobian."""
+    """y_{n+1} = y_n + h f(t_{n+1}, y_{n+1}), by Newton's method on (I - h J) with the banded
+    Jacobian, each step halved until the residual falls (the stiff fibril law makes full steps
+    overshoot from the unloaded state)."""
     h = (t1 - t0) / steps
     identity = np.zeros((3, system.n))
     identity[1] = 1.0
     for n in range(1, steps + 1):
         t = t0 + n * h
+        residual = lambda z: z - y - h * system.rhs(t, z)
         z = y.copy()
-        for _ in range(50):
-            g = z - y - h * system.rhs(t, z)
+        g = residual(z)
+        for _ in range(100):
             dz = solve_banded(system.band, identity - h * system.jac_banded(t, z), -g)
-            z += dz
-            if np.max(np.abs(dz)) < 1e-14:
+            scale = 1.0
+            while True:
+                trial = z + scale * dz
+                g_trial = residual(trial) if np.all(trial > -1.0) else None
+                if g_trial is not None and np.max(np.abs(g_trial)) < np.max(np.abs(g)) or scale < 1e-8:
+                    break
+                scale /= 2
+            z, g = trial, g_trial
+            if np.max(np.abs(g)) < 1e-13:
                 break
+        else:
+            raise RuntimeError(f"Newton did not converge at t = {t}")
         y = z
     return y
 
