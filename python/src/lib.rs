@@ -340,6 +340,9 @@ fn laws<'py>(py: Python<'py>, scene: &PyScene) -> PyResult<(Vec<String>, Vec<&'s
     })
 }
 
+/// sweep.csv's path and the scenes ran, reused, failed and missing.
+type SweepCounts = (PathBuf, usize, usize, usize, usize);
+
 /// Run a sweep file into `out` as `tendon sweep` does; returns (sweep.csv's path, ran, reused,
 /// failed, missing) and a signal's exception.
 #[pyfunction]
@@ -350,7 +353,7 @@ fn sweep(
     out: PathBuf,
     jobs: Option<usize>,
     keep_all: bool,
-) -> PyResult<((PathBuf, usize, usize, usize, usize), Option<PyErr>)> {
+) -> PyResult<(SweepCounts, Option<PyErr>)> {
     guard(|| {
         let plan = tendon::sweep::read(&path).map_err(raise)?;
         let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
