@@ -2,7 +2,7 @@
 //! under an applied stress by inverting the law for s*(t), under an applied displacement not needed
 //! (the inflow du/dt is prescribed) and recovered from the face-flux condition when asked.
 
-use super::sensitivity::Perturbed;
+use super::sensitivity::{Perturbed, StateParts};
 use super::{admissible, BoundaryFailure, ErrorScratch, Integrator, LocalErrors};
 use crate::discretisation::{BoundaryError, FiniteVolume, MuscleEnd};
 use crate::scene::{Control, LoadPiece, Phase};
@@ -28,6 +28,8 @@ struct OdeForm {
     phase: Phase,
     /// The grid's copies for the sensitivities, one per parameter (none for a plain run).
     copies: Vec<Perturbed>,
+    /// The sensitivity equations' Jacobian and df/dp at the last state they were asked at.
+    parts: StateParts,
 }
 
 impl OdeEquations for OdeForm {
@@ -66,7 +68,9 @@ impl OdeEquations for OdeForm {
         ys: &[f64],
         out: &mut [f64],
     ) -> CallbackResult {
-        self.copies[i].rhs(t, phi, ys, out)
+        self.parts.ode(&mut self.fv, self.phase.muscle_end(t), &mut self.copies, t, phi)?;
+        self.parts.ode_sensitivity(i, ys, out);
+        Ok(())
     }
 }
 
@@ -99,7 +103,7 @@ impl CvodeIntegrator {
         let (copies, options) = sensitivities.unzip();
         let copies = copies.unwrap_or_default();
         let ys = vec![vec![0.0; n]; copies.len()];
-        let mut cvode = Cvode::new(n, OdeForm { fv, phase, copies }, kind, tolerances, kernels)?;
+        let mut cvode = Cvode::new(n, OdeForm { fv, phase, copies, parts: StateParts::default() }, kind, tolerances, kernels)?;
         if let Some(options) = options {
             cvode.init_sensitivities(&ys, &options)?;
         }
@@ -142,6 +146,7 @@ impl Integrator for CvodeIntegrator {
         self.stepped = false;
         let equations = self.cvode.equations();
         equations.phase = *phase;
+        equations.parts.forget();
         for (copy, ys) in equations.copies.iter_mut().zip(&self.ys) {
             copy.enter(phase, phi, ys);
         }

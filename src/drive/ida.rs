@@ -1,6 +1,6 @@
 //! The DAE form on IDA: unknowns (phi_b, phi_0..phi_{N-1}), the muscle boundary algebraic.
 
-use super::sensitivity::Perturbed;
+use super::sensitivity::{Perturbed, StateParts};
 use super::{admissible, BoundaryFailure, ErrorScratch, Integrator, LocalErrors};
 use crate::discretisation::FiniteVolume;
 use crate::scene::{Control, LoadPiece, Phase};
@@ -16,6 +16,8 @@ struct DaeForm {
     phase: Phase,
     /// The grid's copies for the sensitivities, one per parameter (none for a plain run).
     copies: Vec<Perturbed>,
+    /// The sensitivity equations' Jacobian and dF/dp at the last state they were asked at.
+    parts: StateParts,
 }
 
 impl DaeEquations for DaeForm {
@@ -52,7 +54,9 @@ impl DaeEquations for DaeForm {
         yps: &[f64],
         out: &mut [f64],
     ) -> CallbackResult {
-        self.copies[i].residual(t, y, yp, ys, yps, out)
+        self.parts.dae(&mut self.fv, self.phase.muscle_end(t), &mut self.copies, t, y, yp)?;
+        self.parts.dae_sensitivity(i, ys, yps, out);
+        Ok(())
     }
 }
 
@@ -90,7 +94,7 @@ impl IdaIntegrator {
         let (copies, options) = sensitivities.unzip();
         let copies = copies.unwrap_or_default();
         let ys = vec![vec![0.0; n]; copies.len()];
-        let mut ida = Ida::new(&differential, DaeForm { fv, phase, copies }, linear, tolerances, kernels)?;
+        let mut ida = Ida::new(&differential, DaeForm { fv, phase, copies, parts: StateParts::default() }, linear, tolerances, kernels)?;
         if let Some(options) = options {
             ida.init_sensitivities(&ys, &ys, &options)?;
         }
@@ -132,6 +136,7 @@ impl Integrator for IdaIntegrator {
         self.stepped = false;
         let equations = self.ida.equations();
         equations.phase = *phase;
+        equations.parts.forget();
         for (copy, ys) in equations.copies.iter_mut().zip(&self.ys) {
             copy.enter(phase, phi, &ys[1..]);
         }
@@ -156,12 +161,21 @@ impl Integrator for IdaIntegrator {
         if !self.ys.is_empty() {
             // Consistent values, as for the state: IDACalcIC then only confirms them (from zero
             // guesses its line search can fail on the steep boundary layer of a new load).
+            // The boundary value's from the copies' muscle ends, the cells' rates from the ODE form's
+            // sensitivity equations. Without a boundary value or the ODE form's parts the guesses
+            // stay; IDACalcIC reports what it cannot solve.
             let mut yps = vec![vec![0.0; self.y.len()]; self.ys.len()];
-            let equations = self.ida.equations();
-            for ((copy, ys), yps) in equations.copies.iter_mut().zip(&mut self.ys).zip(&mut yps) {
-                // Without a boundary value the guesses stay; IDACalcIC reports what it cannot solve.
-                let _ = copy.consistent(phase.t_start, phi, ys, yps);
+            let DaeForm { fv, copies, parts, .. } = self.ida.equations();
+            let ode = parts.ode(fv, end, copies, phase.t_start, phi).is_ok();
+            for (i, ((copy, ys), yps)) in copies.iter_mut().zip(&mut self.ys).zip(&mut yps).enumerate() {
+                if let Some(b) = copy.boundary_sensitivity(phase.t_start, phi[0], ys[1]) {
+                    ys[0] = b;
+                    if ode {
+                        parts.ode_sensitivity(i, &ys[1..], &mut yps[1..]);
+                    }
+                }
             }
+            parts.forget();
             self.ida.reinit_sensitivities(&self.ys, &yps)?;
         }
         self.ida.set_stop_time(phase.t_end)?;

@@ -1,17 +1,20 @@
-//! Forward sensitivities of a run (`[output] sensitivities`): for each parameter, two copies of the
-//! grid built from the scene at p + h and p - h, through which the sensitivity equations and the
-//! recorded outputs are central differences along the sensitivity's direction:
+//! Forward sensitivities of a run (`[output] sensitivities`). The sensitivity equations are linear
+//! in the sensitivities: fS_i = (df/dy) yS_i + df/dp_i, with df/dy the scheme's analytic Jacobian at
+//! the state and df/dp_i the central difference in the parameter alone, through two copies of the
+//! grid built from the scene at p + h and p - h:
 //!
-//! fS = [f(t, y + h yS; p + h) - f(t, y - h yS; p - h)] / (2h),
+//! df/dp = [f(t, y; p + h) - f(t, y; p - h)] / (2h)
 //!
-//! (the DAE residual likewise along (yS, y'S)), and an output g's derivative is
+//! (the DAE residual likewise, with dF/dy' the identity on the cells). Both are computed once per
+//! state for all parameters ([`StateParts`]). An output g's derivative is
 //! [g(y + h yS; p + h) - g(y - h yS; p - h)] / (2h) through the copies' samplers. The copies carry
 //! everything the parameter changes: laws, profiles, the load and the muscle end's inversion.
 
+use super::cvode::boundary_for_rhs;
 use super::{admissible, finite_volume, Sampler};
-use crate::discretisation::{BoundaryError, FiniteVolume};
+use crate::discretisation::{BoundaryError, FiniteVolume, MuscleEnd};
 use crate::scene::{Model, Output, Phase, Scene, SceneError};
-use crate::sundials::{CallbackError, CallbackResult, SensitivityOptions};
+use crate::sundials::{CallbackError, CallbackResult, MatrixSink, SensitivityOptions};
 use crate::table::Table;
 
 /// One parameter's copies of the grid and their load phases.
@@ -22,9 +25,8 @@ pub(crate) struct Perturbed {
     phases: [Vec<Phase>; 2],
     /// The phase each copy is in (set at each phase start).
     current: [Phase; 2],
-    /// The perturbed state, its derivative, and the copies' evaluations.
+    /// A perturbed state (for the outputs) and the copies' evaluations.
     y: Vec<f64>,
-    yp: Vec<f64>,
     out: [Vec<f64>; 2],
 }
 
@@ -56,7 +58,6 @@ pub(crate) fn copies(
             current: [first(&plus), first(&minus)],
             phases: [phases(&plus), phases(&minus)],
             y: vec![0.0; n],
-            yp: vec![0.0; n],
             out: [vec![0.0; n], vec![0.0; n]],
         });
         samplers.push([sampler(&plus), sampler(&minus)]);
@@ -89,46 +90,25 @@ impl Perturbed {
         }
     }
 
-    /// The central difference of the ODE's right-hand side (the boundary value eliminated as in
-    /// the plain run) along `ys`.
-    pub(crate) fn rhs(&mut self, t: f64, phi: &[f64], ys: &[f64], out: &mut [f64]) -> CallbackResult {
+    /// df/dp of the ODE's right-hand side (the boundary value eliminated as in the plain run) at
+    /// the state `phi`.
+    fn rhs(&mut self, t: f64, phi: &[f64], out: &mut [f64]) -> CallbackResult {
         let n = phi.len();
         for k in 0..2 {
-            let y = &mut self.y[..n];
-            for ((v, p), s) in y.iter_mut().zip(phi).zip(ys) {
-                *v = p + sign(k) * self.h * s;
-            }
-            admissible(y)?;
             let end = self.current[k].muscle_end(t);
             let fv = &mut self.grids[k];
-            let phi_b = super::cvode::boundary_for_rhs(fv, end)?;
-            fv.rhs(phi_b, end, y, &mut self.out[k][..n]);
+            let phi_b = boundary_for_rhs(fv, end)?;
+            fv.rhs(phi_b, end, phi, &mut self.out[k][..n]);
         }
         self.difference(out);
         Ok(())
     }
 
-    /// The central difference of the DAE residual along (`ys`, `yps`).
-    pub(crate) fn residual(
-        &mut self,
-        t: f64,
-        y: &[f64],
-        yp: &[f64],
-        ys: &[f64],
-        yps: &[f64],
-        out: &mut [f64],
-    ) -> CallbackResult {
+    /// dF/dp of the DAE residual at (`y`, `yp`).
+    fn residual(&mut self, t: f64, y: &[f64], yp: &[f64], out: &mut [f64]) -> CallbackResult {
         for k in 0..2 {
-            let step = sign(k) * self.h;
-            for (v, (a, s)) in self.y.iter_mut().zip(y.iter().zip(ys)) {
-                *v = a + step * s;
-            }
-            for (v, (a, s)) in self.yp.iter_mut().zip(yp.iter().zip(yps)) {
-                *v = a + step * s;
-            }
-            admissible(&self.y)?;
             let fv = &mut self.grids[k];
-            fv.residual(self.current[k].muscle_end(t), &self.y, &self.yp, &mut self.out[k]);
+            fv.residual(self.current[k].muscle_end(t), y, yp, &mut self.out[k]);
             if fv.take_boundary_failure().is_some() {
                 return Err(CallbackError::Recoverable);
             }
@@ -137,19 +117,15 @@ impl Perturbed {
         Ok(())
     }
 
-    /// Consistent sensitivities of the DAE form at t from the cells' (`ys[1..]`): the boundary
-    /// value's (`ys[0]`, the difference of the copies' muscle-end values) and the cells' rates
-    /// (`yps[1..]`, the ODE form's sensitivity right-hand side). `None` if a copy has no boundary
-    /// value there.
-    pub(crate) fn consistent(&mut self, t: f64, phi: &[f64], ys: &mut [f64], yps: &mut [f64]) -> Option<()> {
+    /// The boundary value's sensitivity at t from the first cell's `phi_0` and its sensitivity
+    /// `ys_0`: the difference of the copies' muscle-end values. `None` if a copy has none there.
+    pub(crate) fn boundary_sensitivity(&mut self, t: f64, phi_0: f64, ys_0: f64) -> Option<f64> {
         let mut b = [0.0; 2];
         for (k, value) in b.iter_mut().enumerate() {
             let end = self.current[k].muscle_end(t);
-            *value = self.grids[k].boundary_value(end, phi[0] + sign(k) * self.h * ys[1]).ok()?.0;
+            *value = self.grids[k].boundary_value(end, phi_0 + sign(k) * self.h * ys_0).ok()?.0;
         }
-        ys[0] = (b[0] - b[1]) / (2.0 * self.h);
-        yps[0] = 0.0;
-        self.rhs(t, phi, &ys[1..], &mut yps[1..]).ok()
+        Some((b[0] - b[1]) / (2.0 * self.h))
     }
 
     fn difference(&self, out: &mut [f64]) {
@@ -179,6 +155,151 @@ impl Perturbed {
             sampler.record(t, end, phi_b, y);
         }
         Ok(())
+    }
+}
+
+/// A tridiagonal matrix as the scheme's Jacobians write it: row i holds columns i - 1, i, i + 1.
+#[derive(Default)]
+struct Tridiagonal {
+    lower: Vec<f64>,
+    diagonal: Vec<f64>,
+    upper: Vec<f64>,
+}
+
+impl MatrixSink for Tridiagonal {
+    fn set(&mut self, row: usize, col: usize, value: f64) {
+        match (col + 1).checked_sub(row) {
+            Some(0) => self.lower[row] = value,
+            Some(1) => self.diagonal[row] = value,
+            Some(2) => self.upper[row] = value,
+            _ => unreachable!("the scheme's Jacobians are tridiagonal, not ({row}, {col})"),
+        }
+    }
+}
+
+impl Tridiagonal {
+    /// n x n zeros (entries a Jacobian never sets are zero).
+    fn clear(&mut self, n: usize) {
+        for band in [&mut self.lower, &mut self.diagonal, &mut self.upper] {
+            band.clear();
+            band.resize(n, 0.0);
+        }
+    }
+
+    /// out = A v.
+    fn product(&self, v: &[f64], out: &mut [f64]) {
+        let n = v.len();
+        for (i, o) in out.iter_mut().enumerate() {
+            let mut sum = self.diagonal[i] * v[i];
+            if i > 0 {
+                sum += self.lower[i] * v[i - 1];
+            }
+            if i + 1 < n {
+                sum += self.upper[i] * v[i + 1];
+            }
+            *o = sum;
+        }
+    }
+}
+
+/// What the sensitivity equations need at one state, for every parameter: the state's Jacobian
+/// df/dy (the scheme's analytic one) and each parameter's df/dp through its copies. The staggered
+/// corrector evaluates every parameter's right-hand side at the same (t, y) in each of its
+/// iterations, so both are computed once per state.
+#[derive(Default)]
+pub(crate) struct StateParts {
+    /// The (t, y) they hold; `None` before the first and after a phase change.
+    at: Option<(f64, Vec<f64>)>,
+    jacobian: Tridiagonal,
+    dp: Vec<Vec<f64>>,
+}
+
+impl StateParts {
+    /// Drop what is held (the load phase changed: the same (t, y) has other parts).
+    pub(crate) fn forget(&mut self) {
+        self.at = None;
+    }
+
+    fn holds(&self, t: f64, y: &[f64]) -> bool {
+        matches!(&self.at, Some((s, z)) if *s == t && z == y)
+    }
+
+    fn begin(&mut self, n: usize, parameters: usize) {
+        self.at = None;
+        self.jacobian.clear(n);
+        self.dp.resize(parameters, Vec::new());
+        for dp in &mut self.dp {
+            dp.resize(n, 0.0);
+        }
+    }
+
+    /// The ODE form's parts at (t, `phi`) on the grid `fv` with the muscle end `end`.
+    pub(crate) fn ode(
+        &mut self,
+        fv: &mut FiniteVolume,
+        end: MuscleEnd,
+        copies: &mut [Perturbed],
+        t: f64,
+        phi: &[f64],
+    ) -> CallbackResult {
+        if self.holds(t, phi) {
+            return Ok(());
+        }
+        self.begin(phi.len(), copies.len());
+        admissible(phi)?;
+        let phi_b = boundary_for_rhs(fv, end)?;
+        fv.rhs_jacobian(phi_b, end, phi, &mut self.jacobian);
+        for (copy, dp) in copies.iter_mut().zip(&mut self.dp) {
+            copy.rhs(t, phi, dp)?;
+        }
+        self.at = Some((t, phi.to_vec()));
+        Ok(())
+    }
+
+    /// The DAE form's parts at (t, `y`, `yp`): dF/dy (dF/dp does not depend on y').
+    pub(crate) fn dae(
+        &mut self,
+        fv: &mut FiniteVolume,
+        end: MuscleEnd,
+        copies: &mut [Perturbed],
+        t: f64,
+        y: &[f64],
+        yp: &[f64],
+    ) -> CallbackResult {
+        if self.holds(t, y) {
+            return Ok(());
+        }
+        self.begin(y.len(), copies.len());
+        admissible(y)?;
+        fv.residual_jacobian(end, 0.0, y, &mut self.jacobian);
+        if fv.take_boundary_failure().is_some() {
+            return Err(CallbackError::Recoverable);
+        }
+        for (copy, dp) in copies.iter_mut().zip(&mut self.dp) {
+            copy.residual(t, y, yp, dp)?;
+        }
+        self.at = Some((t, y.to_vec()));
+        Ok(())
+    }
+
+    /// The ODE's sensitivity right-hand side of parameter i, (df/dy) yS + df/dp_i (after [`Self::ode`]).
+    pub(crate) fn ode_sensitivity(&self, i: usize, ys: &[f64], out: &mut [f64]) {
+        self.jacobian.product(ys, out);
+        for (o, d) in out.iter_mut().zip(&self.dp[i]) {
+            *o += d;
+        }
+    }
+
+    /// The DAE's sensitivity residual of parameter i, (dF/dy) yS + y'S on the cells + dF/dp_i (after
+    /// [`Self::dae`]; the algebraic row has no y').
+    pub(crate) fn dae_sensitivity(&self, i: usize, ys: &[f64], yps: &[f64], out: &mut [f64]) {
+        self.jacobian.product(ys, out);
+        for (o, d) in out.iter_mut().zip(&self.dp[i]) {
+            *o += d;
+        }
+        for (o, d) in out[1..].iter_mut().zip(&yps[1..]) {
+            *o += d;
+        }
     }
 }
 
