@@ -103,7 +103,8 @@ impl CvodeIntegrator {
         let (copies, options) = sensitivities.unzip();
         let copies = copies.unwrap_or_default();
         let ys = vec![vec![0.0; n]; copies.len()];
-        let mut cvode = Cvode::new(n, OdeForm { fv, phase, copies, parts: StateParts::default() }, kind, tolerances, kernels)?;
+        let mut cvode =
+            Cvode::new(n, OdeForm { fv, phase, copies, parts: StateParts::default() }, kind, tolerances, kernels)?;
         if let Some(options) = options {
             cvode.init_sensitivities(&ys, &options)?;
         }

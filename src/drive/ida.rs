@@ -94,7 +94,13 @@ impl IdaIntegrator {
         let (copies, options) = sensitivities.unzip();
         let copies = copies.unwrap_or_default();
         let ys = vec![vec![0.0; n]; copies.len()];
-        let mut ida = Ida::new(&differential, DaeForm { fv, phase, copies, parts: StateParts::default() }, linear, tolerances, kernels)?;
+        let mut ida = Ida::new(
+            &differential,
+            DaeForm { fv, phase, copies, parts: StateParts::default() },
+            linear,
+            tolerances,
+            kernels,
+        )?;
         if let Some(options) = options {
             ida.init_sensitivities(&ys, &ys, &options)?;
         }

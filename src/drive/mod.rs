@@ -187,8 +187,9 @@ pub struct ModelRun {
     pub steps: Option<Table>,
     /// The muscle end at the output times (`[output] boundary`).
     pub boundary: Option<Table>,
-    /// The probes' and the boundary's derivatives with respect to `[output] sensitivities`.
+    /// The probes' derivatives with respect to `[output] sensitivities`, a block per parameter.
     pub sensitivities: Option<Table>,
+    /// The boundary's derivatives with respect to `[output] sensitivities`, a block per parameter.
     pub boundary_sensitivities: Option<Table>,
     /// The sensitivities' counters over the run, for a run with sensitivities.
     pub sensitivity_total: Option<SensitivityStatistics>,

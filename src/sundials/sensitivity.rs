@@ -27,9 +27,13 @@ pub struct SensitivityOptions {
 pub struct SensitivityStatistics {
     /// Evaluations of the sensitivity right-hand side (residual), one per parameter each.
     pub rhs_evals: u64,
+    /// Linear solver setups for the sensitivities' corrector.
     pub lin_setups: u64,
+    /// Nonlinear iterations of the sensitivities' corrector.
     pub nonlin_iters: u64,
+    /// Their convergence failures.
     pub nonlin_conv_fails: u64,
+    /// Local error test failures caused by the sensitivities.
     pub err_test_fails: u64,
 }
 
