@@ -10,7 +10,7 @@ pub mod spec;
 pub mod stats;
 pub mod write;
 
-pub use model::{jacobian, Evaluator};
+pub use model::{jacobian, Derivative, Evaluator};
 pub use spec::{read, Experiment, FitFile, Observable, Parameter, Scale, TIME_SCALE};
 pub use stats::Statistics;
 
@@ -73,6 +73,8 @@ pub struct Fit {
     pub starts: Vec<Start>,
     /// Model runs made, over every start.
     pub runs: usize,
+    /// How each parameter's Jacobian column was had, in the file's order.
+    pub derivatives: Vec<Derivative>,
 }
 
 impl Fit {
@@ -136,7 +138,14 @@ pub fn fit(file: &FitFile) -> Fit {
         })
         .expect("at least one start");
     let statistics = Statistics::at(file, &best);
-    Fit { estimate: values(&best.x), outcome: best, statistics, starts: summary, runs: evaluator.runs() }
+    Fit {
+        estimate: values(&best.x),
+        outcome: best,
+        statistics,
+        starts: summary,
+        runs: evaluator.runs(),
+        derivatives: evaluator.derivatives.clone(),
+    }
 }
 
 /// A profile likelihood of parameter `k`: chi2 re-optimised over the others at `points` values

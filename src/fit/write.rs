@@ -81,6 +81,7 @@ pub fn fit_json(file: &FitFile, fit: &Fit, files: &[String], hash: &str, extra: 
                 "initial": p.initial,
                 "bounds": [p.bounds.0, p.bounds.1],
                 "scale": p.scale,
+                "jacobian": fit.derivatives[k],
             }),
         );
     }
@@ -98,7 +99,7 @@ pub fn fit_json(file: &FitFile, fit: &Fit, files: &[String], hash: &str, extra: 
         "fit_file": file.file.display().to_string(),
         "fit_hash": hash,
         "tendon_version": env!("CARGO_PKG_VERSION"),
-        "notes": "std_error from the covariance sigma^2 (J^T J)^-1 at the optimum; ci95 = estimate -+ 1.96 std_error in the parameter's scale (multiplicative for log); Jacobian by central differences of whole runs",
+        "notes": "std_error from the covariance sigma^2 (J^T J)^-1 at the optimum; ci95 = estimate -+ 1.96 std_error in the parameter's scale (multiplicative for log); Jacobian per parameter as its `jacobian` says: from the forward sensitivities of one run per experiment, or by central differences",
         "files": files,
     });
     if let (Value::Object(extra), Some(object)) = (extra, v.as_object_mut()) {
