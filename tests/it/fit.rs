@@ -263,7 +263,8 @@ fn bad_fit_files_are_refused_before_any_run() {
 }
 
 /// The fit's Jacobian from the forward sensitivities equals central differences of whole runs at the
-/// start of scenarios/fit/creep.toml (40 cells): every column within 1e-3 of its norm.
+/// start of scenarios/fit/creep.toml (40 cells): every column within 1e-4 of its norm, the reference's own
+/// error (truncation h^2 / 6 and the solver's rtol / h at h = 1e-2, rtol = 1e-6).
 #[test]
 fn the_jacobian_from_sensitivities_matches_central_differences() {
     let dir = scratch("fit", "jacobian");
@@ -291,7 +292,7 @@ fn the_jacobian_from_sensitivities_matches_central_differences() {
         let scale = reference.iter().map(|v| v * v).sum::<f64>().sqrt();
         let worst = jacobian.column(j).iter().zip(&reference).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
         eprintln!("{}: worst {worst:e} of {scale:e}", p.path);
-        assert!(worst < 1e-3 * scale, "{}: {:?} against {reference:?}", p.path, jacobian.column(j));
+        assert!(worst < 1e-4 * scale, "{}: {:?} against {reference:?}", p.path, jacobian.column(j));
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }
