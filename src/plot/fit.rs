@@ -7,8 +7,11 @@ use std::path::Path;
 
 /// One experiment's data and fitted model, for [`fit_figure`].
 pub struct FitCurves<'a> {
+    /// The upper panel's title.
     pub title: &'a str,
+    /// The time axis' label (both panels).
     pub x_label: &'a str,
+    /// The observable's axis label.
     pub y_label: &'a str,
     /// (t, measured value).
     pub data: &'a [(f64, f64)],
