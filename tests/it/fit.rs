@@ -263,36 +263,43 @@ fn bad_fit_files_are_refused_before_any_run() {
 }
 
 /// The fit's Jacobian from the forward sensitivities equals central differences of whole runs at the
-/// start of scenarios/fit/creep.toml (40 cells): every column within 1e-4 of its norm, the reference's own
-/// error (truncation h^2 / 6 and the solver's rtol / h at h = 1e-2, rtol = 1e-6).
+/// start of scenarios/fit/creep.toml (40 cells), and with a fitted time scale (its column from the
+/// same run's observable at the rescaled times): every column within 1e-4 of its norm, the
+/// reference's own error (truncation h^2 / 6 and the solver's rtol / h at h = 1e-2, rtol = 1e-6).
 #[test]
 fn the_jacobian_from_sensitivities_matches_central_differences() {
+    use tendon::fit::Derivative::{Differences, Sensitivities};
     let dir = scratch("fit", "jacobian");
     let shipped = root().join("scenarios/fit");
     let scene = std::fs::read_to_string(shipped.join("creep_scene.toml")).unwrap();
     std::fs::write(dir.join("creep_scene.toml"), scene.replace("cells = 200", "cells = 40")).unwrap();
-    for f in ["creep.toml", "creep.csv"] {
-        std::fs::copy(shipped.join(f), dir.join(f)).unwrap();
-    }
-    let file = tendon::fit::read(&dir.join("creep.toml")).unwrap_or_else(|e| panic!("{e}"));
-    let evaluator = tendon::fit::Evaluator::new(&file);
-    assert!(evaluator.derivatives.iter().all(|d| *d == tendon::fit::Derivative::Sensitivities));
-    let u: Vec<f64> = file.parameters.iter().map(|p| p.internal(p.initial)).collect();
-    let r = evaluator.residuals_at(&u).unwrap();
-    let jacobian = tendon::fit::jacobian(&evaluator, &u, &r).unwrap();
-    let h = 1e-2;
-    for (j, p) in file.parameters.iter().enumerate() {
-        let at = |x: f64| {
-            let mut v = u.clone();
-            v[j] += x;
-            evaluator.residuals_at(&v).unwrap()
-        };
-        let (up, down) = (at(h), at(-h));
-        let reference: Vec<f64> = up.iter().zip(&down).map(|(a, b)| (a - b) / (2.0 * h)).collect();
-        let scale = reference.iter().map(|v| v * v).sum::<f64>().sqrt();
-        let worst = jacobian.column(j).iter().zip(&reference).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
-        eprintln!("{}: worst {worst:e} of {scale:e}", p.path);
-        assert!(worst < 1e-4 * scale, "{}: {:?} against {reference:?}", p.path, jacobian.column(j));
+    std::fs::copy(shipped.join("creep.csv"), dir.join("creep.csv")).unwrap();
+    let creep = std::fs::read_to_string(shipped.join("creep.toml")).unwrap();
+    let timed =
+        creep.replace("[fit]", "\"time_scale\" = { initial = 1.2, bounds = [1.0, 2.0], scale = \"log\" }\n\n[fit]");
+    for (text, derivatives) in
+        [(creep, vec![Sensitivities; 3]), (timed, vec![Sensitivities, Sensitivities, Sensitivities, Differences])]
+    {
+        std::fs::write(dir.join("fit.toml"), text).unwrap();
+        let file = tendon::fit::read(&dir.join("fit.toml")).unwrap_or_else(|e| panic!("{e}"));
+        let evaluator = tendon::fit::Evaluator::new(&file);
+        assert_eq!(evaluator.derivatives, derivatives);
+        let u: Vec<f64> = file.parameters.iter().map(|p| p.internal(p.initial)).collect();
+        let r = evaluator.residuals_at(&u).unwrap();
+        let jacobian = tendon::fit::jacobian(&evaluator, &u, &r).unwrap();
+        let h = 1e-2;
+        for (j, p) in file.parameters.iter().enumerate() {
+            let at = |x: f64| {
+                let mut v = u.clone();
+                v[j] += x;
+                evaluator.residuals_at(&v).unwrap()
+            };
+            let (up, down) = (at(h), at(-h));
+            let reference: Vec<f64> = up.iter().zip(&down).map(|(a, b)| (a - b) / (2.0 * h)).collect();
+            let scale = reference.iter().map(|v| v * v).sum::<f64>().sqrt();
+            let worst = jacobian.column(j).iter().zip(&reference).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+            assert!(worst < 1e-4 * scale, "{}: {:?} against {reference:?}", p.path, jacobian.column(j));
+        }
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }
