@@ -75,7 +75,7 @@ def internal(s, p):
 
 
 def value(s, u):
-    return math.exp(u) if s.get("scale") == "log" else u * typical(s)
+    return float(math.exp(u) if s.get("scale") == "log" else u * typical(s))
 
 
 work = Path(tempfile.mkdtemp(prefix="fit_scipy_"))

@@ -13,7 +13,9 @@ use super::dense::{dot, least_squares, norm, Matrix};
 /// What the method evaluates: residuals, and their Jacobian at a point whose residuals are known.
 /// `None` when the point cannot be evaluated (the step there is rejected).
 pub trait Problem {
+    /// The residuals at `x`.
     fn residuals(&self, x: &[f64]) -> Option<Vec<f64>>;
+    /// Their Jacobian at `x`, whose residuals are `r`.
     fn jacobian(&self, x: &[f64], r: &[f64]) -> Option<Matrix>;
 }
 
@@ -49,6 +51,7 @@ pub enum Stop {
     Gradient,
     /// The residuals are zero.
     Zero,
+    /// `max_iterations` trial steps made.
     MaxIterations,
     /// The damping grew without bound: no step reduces the sum of squares.
     Stalled,
@@ -57,6 +60,7 @@ pub enum Stop {
 }
 
 impl Stop {
+    /// Whether this is a convergence (a reduction, step or gradient test met, or zero residuals).
     pub fn converged(&self) -> bool {
         matches!(self, Stop::Reduction | Stop::Step | Stop::Gradient | Stop::Zero)
     }
@@ -76,13 +80,17 @@ impl Stop {
 /// Where the method stopped.
 #[derive(Debug, Clone)]
 pub struct Outcome {
+    /// The last accepted point.
     pub x: Vec<f64>,
+    /// The residuals at `x` (empty when the start could not be evaluated).
     pub residuals: Vec<f64>,
     /// At `x` (empty when the start could not be evaluated).
     pub jacobian: Matrix,
     /// ||r||^2.
     pub sum_of_squares: f64,
+    /// Trial steps made, accepted or not.
     pub iterations: usize,
+    /// Why it stopped.
     pub stop: Stop,
 }
 

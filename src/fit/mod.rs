@@ -19,9 +19,13 @@ use rayon::prelude::*;
 /// A fit file that cannot be fitted: the file (and line), the key and what is allowed.
 #[derive(Debug, Clone, PartialEq)]
 pub struct FitError {
+    /// The file at fault (the fit file, a scene or a data file).
     pub file: String,
+    /// The line of the key, where known.
     pub line: Option<usize>,
+    /// The key, as the file writes it (empty for the file as a whole).
     pub key: String,
+    /// What is wrong and what is allowed.
     pub message: String,
 }
 
@@ -57,9 +61,13 @@ fn options(fit: &FitFile) -> lm::Options {
 pub struct Start {
     /// The start, in the parameters' own units.
     pub initial: Vec<f64>,
+    /// Where it ended, in the parameters' own units.
     pub estimate: Vec<f64>,
+    /// chi2 there.
     pub chi2: f64,
+    /// Its trial steps.
     pub iterations: usize,
+    /// "converged", or why it stopped.
     pub status: String,
 }
 
@@ -68,8 +76,11 @@ pub struct Start {
 pub struct Fit {
     /// The best start's outcome (internal variables).
     pub outcome: lm::Outcome,
+    /// The best start's estimate, in the parameters' own units.
     pub estimate: Vec<f64>,
+    /// The uncertainty and identifiability at the estimate.
     pub statistics: Statistics,
+    /// Every start, in order.
     pub starts: Vec<Start>,
     /// Model runs made, over every start.
     pub runs: usize,
@@ -78,6 +89,7 @@ pub struct Fit {
 }
 
 impl Fit {
+    /// Whether the best start converged.
     pub fn converged(&self) -> bool {
         self.outcome.stop.converged()
     }

@@ -20,7 +20,12 @@ pub enum Observable {
     /// A column of the boundary table.
     Boundary(&'static str),
     /// A probe field at one Z.
-    Field { quantity: Quantity, z: f64 },
+    Field {
+        /// The probe field.
+        quantity: Quantity,
+        /// Where, in [0, 1].
+        z: f64,
+    },
 }
 
 impl Observable {
@@ -39,15 +44,22 @@ impl Observable {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, serde::Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Scale {
+    /// u = p / |initial| (or / the range, for a start at 0).
     Linear,
+    /// u = ln p.
     Log,
 }
 
+/// A fitted parameter of `[parameters]`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Parameter {
+    /// The scenes' dotted key path, or [`TIME_SCALE`].
     pub path: String,
+    /// The start, in the parameter's own units.
     pub initial: f64,
+    /// (lower, upper), in its own units.
     pub bounds: (f64, f64),
+    /// Its internal variable.
     pub scale: Scale,
 }
 
@@ -69,6 +81,7 @@ impl Parameter {
         }
     }
 
+    /// The value at the internal variable `u`.
     pub fn value(&self, u: f64) -> f64 {
         match self.scale {
             Scale::Linear => u * self.typical(),
@@ -88,33 +101,49 @@ impl Parameter {
 /// One experiment: its scene (outputs set for the fit), its data, and the noise.
 #[derive(Debug, Clone)]
 pub struct Experiment {
+    /// Its name in the file (it names the figure).
     pub name: String,
+    /// The scene, with the parameters at their starts and only the outputs the observable needs.
     pub scene: Scene,
+    /// The scene's one model.
     pub model: Model,
+    /// What was measured.
     pub observable: Observable,
+    /// The observable as the file names it (the data's column).
     pub observable_name: String,
     /// The data times as the file gives them (seconds when there is a time scale).
     pub t: Vec<f64>,
+    /// The measured values at `t`.
     pub data: Vec<f64>,
+    /// The noise standard deviation at each of `t`, in the observable's units.
     pub sigma: Vec<f64>,
 }
 
+/// The `[fit]` settings.
 #[derive(Debug, Clone)]
 pub struct Settings {
+    /// Starts of the multistart.
     pub starts: usize,
+    /// Trial steps per start.
     pub max_iterations: usize,
     /// A fixed time scale (seconds per unit of non-dimensional time), unless it is fitted.
     pub time_scale: Option<f64>,
+    /// Of the starts' Latin hypercube.
     pub seed: u64,
+    /// Points of a profile likelihood.
     pub profile_points: usize,
 }
 
 /// A fit file, read and checked.
 #[derive(Debug, Clone)]
 pub struct FitFile {
+    /// Its path.
     pub file: PathBuf,
+    /// The experiments, fitted jointly, in the file's order.
     pub experiments: Vec<Experiment>,
+    /// The fitted parameters, in the file's order.
     pub parameters: Vec<Parameter>,
+    /// `[fit]`.
     pub settings: Settings,
     /// The file's text (recorded in fit.json).
     pub source: String,

@@ -20,24 +20,30 @@ const COMPONENT: f64 = 0.3;
 /// The normal quantile of a two-sided 95% interval.
 const Z95: f64 = 1.959963984540054;
 
+/// The uncertainty and identifiability of the parameters at an optimum.
 #[derive(Debug, Clone)]
 pub struct Statistics {
+    /// The sum of the squared weighted residuals.
     pub chi2: f64,
+    /// Data points minus parameters.
     pub dof: usize,
     /// In the parameters' own units.
     pub std_error: Vec<f64>,
     /// Symmetric in the internal variable: estimate +- 1.96 se for a linear parameter, a
     /// multiplicative interval for a log one.
     pub ci95: Vec<(f64, f64)>,
+    /// The parameters' correlation matrix, in the file's order.
     pub correlation: Vec<Vec<f64>>,
     /// Of the Jacobian of the residuals over sigma in the internal variables, largest first.
     pub singular_values: Vec<f64>,
     /// Paths, or combinations of them, the data cannot determine.
     pub unidentifiable: Vec<String>,
+    /// The standard errors in the internal variables.
     pub internal_std_error: Vec<f64>,
 }
 
 impl Statistics {
+    /// The statistics of `file`'s fit at the method's outcome `o` (its Jacobian and residuals).
     pub fn at(file: &FitFile, o: &Outcome) -> Statistics {
         let n = file.parameters.len();
         let points: usize = file.experiments.iter().map(|e| e.t.len()).sum();
