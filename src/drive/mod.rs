@@ -189,6 +189,7 @@ pub struct ModelRun {
     pub boundary: Option<Table>,
     /// The probes' and the boundary's derivatives with respect to `[output] sensitivities`.
     pub sensitivities: Option<Table>,
+    /// The boundary table's derivatives, a block of rows per parameter of `[output] sensitivities`.
     pub boundary_sensitivities: Option<Table>,
     /// The sensitivities' counters over the run, for a run with sensitivities.
     pub sensitivity_total: Option<SensitivityStatistics>,
