@@ -1,7 +1,7 @@
 //! Fitting a scene's parameters to measured data: the fit file ([`spec`]), the model's residuals
 //! and their Jacobian ([`model`]), a bounded Levenberg-Marquardt method ([`lm`]) started from a
 //! Latin hypercube, the covariance and identifiability at the optimum ([`stats`]), a profile
-//! likelihood, and the outputs ([`write`]).
+//! likelihood, and the outputs ([`mod@write`]).
 
 mod dense;
 pub mod lm;
