@@ -53,7 +53,9 @@ impl crate::exit::Classified for FitError {
 /// The method's tolerances for a fit: the model's values carry the solver's error (about rtol), so
 /// reductions of chi2 and steps far below the parameters' uncertainty are noise.
 fn options(fit: &FitFile) -> lm::Options {
-    lm::Options { max_iterations: fit.settings.max_iterations, ftol: 1e-6, xtol: 1e-6, gtol: 1e-6 }
+    // chi2 is converged well below what a profile or a second start can tell apart (1e-6 relative):
+    // the step and gradient tests end the iterations where the model's own noise stops the reduction.
+    lm::Options { max_iterations: fit.settings.max_iterations, ftol: 1e-10, xtol: 1e-6, gtol: 1e-6 }
 }
 
 /// One start of a multistart, and where it ended.
