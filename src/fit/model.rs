@@ -102,7 +102,6 @@ impl<'a> Evaluator<'a> {
         if !sensitivities.is_empty() {
             let list = sensitivities.iter().map(|p| Value::String(p.to_string())).collect();
             values.push(("output.sensitivities", Value::Array(list)));
-            values.push(("solver.sensitivity_error_control", Value::Boolean(false)));
         }
         let scene = experiment.scene.replace(&values).map_err(|e| e.to_string())?;
         self.runs.fetch_add(1, Ordering::Relaxed);
