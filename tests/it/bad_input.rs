@@ -291,6 +291,8 @@ fn bad_input_corpus_messages() {
         (GOOD.clone(), vec!["bench", "SCENE", "--repeat", "0", "--no-peers", "--out", "DIR/out"], Line("--repeat: 0 is not allowed: run each configuration at least once")),
         (GOOD.clone(), vec!["stress", "DIR", "--max-cells", "1"], Line("--max-cells: 1 is not allowed: a mesh needs at least 2 cells")),
         (GOOD.clone(), vec!["run", "SCENE", "--colour"], Line("unexpected argument '--colour' found (see --help)")),
+        (GOOD.clone(), vec!["sweep", "SCENE", "--keep", "bogus"], Line("invalid value 'bogus' for '--keep <KEEP>': allowed: metrics, all (see --help)")),
+        (GOOD.clone(), vec!["run", "SCENE", "--method", "rk4"], Line("invalid value 'rk4' for '--method <METHOD>': allowed: ida, cvode (see --help)")),
     ];
     for (k, (text, args, expected)) in cases.iter().enumerate() {
         let dir = scratch(&format!("corpus{k}"));

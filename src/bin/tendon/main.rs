@@ -41,6 +41,15 @@ fn first_line(text: &str) -> String {
     format!("{first} {}", listed.join(", "))
 }
 
+/// The values clap would list below its first line ("[possible values: ...]"), for an invalid one.
+fn allowed_values(e: &clap::Error) -> String {
+    use clap::error::{ContextKind, ContextValue};
+    match e.get(ContextKind::ValidValue) {
+        Some(ContextValue::Strings(values)) if !values.is_empty() => format!(": allowed: {}", values.join(", ")),
+        _ => String::new(),
+    }
+}
+
 fn main() -> ExitCode {
     // Panics are caught below and reported in one line; the default hook would print a backtrace hint.
     std::panic::set_hook(Box::new(|_| {}));
@@ -50,7 +59,7 @@ fn main() -> ExitCode {
         Err(e) => {
             // clap's own error in one line, with the status of every other bad input.
             let text = e.render().to_string();
-            eprintln!("tendon: {} (see --help)", first_line(&text));
+            eprintln!("tendon: {}{} (see --help)", first_line(&text), allowed_values(&e));
             return ExitCode::from(EXIT_INPUT);
         }
     };
