@@ -14,8 +14,31 @@ pub const BYTES_PER_CELL: u64 = 1024;
 /// model, which are known in advance when the output times are (with every internal step they grow
 /// with the steps, which cannot be known).
 pub fn bytes_needed(scene: &Scene, cells: usize) -> u64 {
-    // Saturating: a product too large for u64 is too large for any machine, and must not wrap to a
-    // small one that passes.
+    let solvers = scene.models.len().max(1) as u64;
+    solver_bytes(cells).saturating_mul(solvers).saturating_add(table_bytes(scene, cells))
+}
+
+/// The memory a reference run of `scene` at its mesh needs (`reference_meshes`): its runs go in
+/// parallel, one a thread, the finest first, so as many finest solvers at once as there are threads
+/// (at most its two, at rtol and 10 rtol, per model), and every run's tables are kept until all end.
+pub fn reference_bytes_needed(scene: &Scene, meshes: &[usize], threads: usize) -> u64 {
+    let finest = meshes.iter().copied().max().unwrap_or(scene.cells);
+    let at_once = threads.clamp(1, 2 * scene.models.len().max(1)) as u64;
+    // The finest and the coarsest run twice: at rtol and at 10 rtol.
+    let tables = meshes
+        .iter()
+        .chain([meshes.iter().max(), meshes.iter().min()].into_iter().flatten())
+        .fold(0u64, |sum, &cells| sum.saturating_add(table_bytes(scene, cells)));
+    solver_bytes(finest).saturating_mul(at_once).saturating_add(tables)
+}
+
+fn solver_bytes(cells: usize) -> u64 {
+    (cells as u64).saturating_mul(BYTES_PER_CELL)
+}
+
+/// Every model's output tables on `cells` cells. Saturating: a product too large for u64 is too large
+/// for any machine, and must not wrap to a small one that passes.
+fn table_bytes(scene: &Scene, cells: usize) -> u64 {
     let product = |factors: &[u64]| factors.iter().fold(1u64, |p, &f| p.saturating_mul(f));
     let cells = cells as u64;
     let out = &scene.output;
@@ -24,9 +47,7 @@ pub fn bytes_needed(scene: &Scene, cells: usize) -> u64 {
     let fields =
         if out.fields.is_empty() { 0 } else { product(&[rows, cells.saturating_add(2), columns(out.fields.len())]) };
     let probes = product(&[rows, out.probes.len() as u64, columns(out.probe_fields.len())]);
-    let tables = product(&[scene.models.len() as u64, fields.saturating_add(probes), 8]);
-    let solvers = scene.models.len().max(1) as u64;
-    product(&[solvers, cells, BYTES_PER_CELL]).saturating_add(tables)
+    product(&[scene.models.len() as u64, fields.saturating_add(probes), 8])
 }
 
 /// The memory this process can still take: the least of the system's available memory
@@ -74,6 +95,21 @@ pub fn check(scene: &Scene, cells: usize, file: &str, from_flag: bool) -> Result
     refuse(bytes_needed(scene, cells), &counted, file, key, "use fewer cells")
 }
 
+/// Refuse a reference run (`tendon run --reference`) on `meshes` that would not fit in memory, its
+/// runs on a thread a core (the pool's default; asking the pool itself would start its threads, whose
+/// reservations `bytes_available` already counts).
+pub fn check_reference(scene: &Scene, meshes: &[usize], file: &str) -> Result<(), SceneError> {
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let counted = format!(
+        "the {} runs of a reference run (up to {} cells, {} at once)",
+        6 * scene.models.len().max(1),
+        meshes.iter().max().unwrap_or(&scene.cells),
+        threads.clamp(1, 2 * scene.models.len().max(1))
+    );
+    let needed = reference_bytes_needed(scene, meshes, threads);
+    refuse(needed, &counted, file, "--reference", "use fewer cells")
+}
+
 /// Refuse a sweep whose `jobs` scenes run at once would not fit in memory: each counted as its
 /// largest scene, `largest` (the sweep's scene `index`), named with the key `--jobs`.
 pub fn check_sweep(largest: &Scene, index: usize, jobs: usize, file: &str) -> Result<(), SceneError> {
@@ -100,4 +136,35 @@ fn refuse(needed: u64, counted: &str, file: &str, key: &str, remedy: &str) -> Re
             gb(available)
         ),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::Overrides;
+
+    fn scene(models: &str, fields: &str) -> Scene {
+        let text = format!(
+            "models = {models}\n[load]\nkind = \"load-unload\"\ns_star = 0.069\nt1 = 0.5\nt2 = 1.0\n[mesh]\ncells = 64\n\
+             [output]\naverages = true\ntimes = [0.0, 0.5, 1.0]\nfields = {fields}\n"
+        );
+        Scene::from_toml(&text, "s.toml", "s", &Overrides::default()).unwrap()
+    }
+
+    #[test]
+    fn a_reference_run_counts_its_finest_solvers_at_once_and_every_runs_tables() {
+        let meshes = [1000, 2000, 4000, 8000];
+        // No tables but the probes' (none here): the solvers alone, two finest at once on two threads.
+        let bare = scene("[\"FIB\"]", "[]");
+        assert_eq!(reference_bytes_needed(&bare, &meshes, 2), 2 * 8000 * BYTES_PER_CELL);
+        assert_eq!(reference_bytes_needed(&bare, &meshes, 1), 8000 * BYTES_PER_CELL);
+        // Two models: up to four finest solvers at once, never more threads than that.
+        let two = scene("[\"FIB\", \"NH\"]", "[]");
+        assert_eq!(reference_bytes_needed(&two, &meshes, 16), 4 * 8000 * BYTES_PER_CELL);
+        // One field at 3 times: (cells + 2) x 3 columns x 3 rows x 8 bytes for each of the six runs.
+        let field = scene("[\"FIB\"]", "[\"phi\"]");
+        let table = |cells: u64| (cells + 2) * 3 * 3 * 8;
+        let tables = table(1000) + table(2000) + table(4000) + 2 * table(8000) + table(1000);
+        assert_eq!(reference_bytes_needed(&field, &meshes, 2), 2 * 8000 * BYTES_PER_CELL + tables);
+    }
 }

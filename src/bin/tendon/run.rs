@@ -26,6 +26,11 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
     if let Some(why) = args.reference.then(|| convergence::reference_cells_invalid(scene.cells())).flatten() {
         return Err(Failure::input(format!("{}: --cells / [mesh] cells: {why}", args.scenario.display())));
     }
+    if args.reference {
+        let meshes = convergence::reference_meshes(scene.cells());
+        tendon::scene::memory::check_reference(scene, &meshes, &args.scenario.display().to_string())
+            .map_err(Failure::of)?;
+    }
     // From here on SIGINT and SIGTERM stop the solve and write what it computed.
     let cancel = Cancel::new();
     tendon::stop::install(&cancel).map_err(|e| Failure::output(format!("cannot handle signals: {e}")))?;

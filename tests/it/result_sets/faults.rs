@@ -230,4 +230,16 @@ fn a_mesh_beyond_the_machines_memory_exits_2_naming_mesh_cells() {
     assert_eq!(o.status.code(), Some(2), "{:?} {}", o.status, stderr(&o));
     assert!(stderr(&o).contains("[mesh] cells (from --cells): 2000000 cells"), "{}", stderr(&o));
     assert!(!out.exists());
+    // A reference run holds its finest mesh twice at once (at rtol and 10 rtol, on two threads): 160,000
+    // cells pass the single run's check under this limit, and the reference's twice that does not.
+    if std::thread::available_parallelism().map_or(1, |n| n.get()) < 2 {
+        return;
+    }
+    let o = limited(
+        "ulimit -v 400000",
+        &["run", file.to_str().unwrap(), "--out", out.to_str().unwrap(), "--cells", "160000", "--reference"],
+    );
+    assert_eq!(o.status.code(), Some(2), "{:?} {}", o.status, stderr(&o));
+    assert!(stderr(&o).contains("--reference: the 6 runs of a reference run (up to 160000 cells"), "{}", stderr(&o));
+    assert!(!out.exists());
 }
