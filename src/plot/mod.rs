@@ -186,6 +186,24 @@ pub fn plot_dir(
     plot_runs(&[dir.to_path_buf()], &dir.join("figures"), format, only, options, false)
 }
 
+/// Refuse, before a run that will draw into `dir/figures/`, a file there at the name of a figure it
+/// may draw (one of `only`, else any) that tendon did not draw: the run would end refused after its
+/// solve. Some of them the run's files may not allow; a user's file at their names is refused too.
+pub fn check_not_drawn(dir: &Path, format: Format, only: &[Figure]) -> Result<(), PlotError> {
+    let out_dir = dir.join("figures");
+    let drawn = crate::output::drawn(&out_dir);
+    let mut figures: Box<dyn Iterator<Item = Figure>> =
+        if only.is_empty() { Box::new(Figure::all()) } else { Box::new(only.iter().copied()) };
+    match figures.find_map(|f| {
+        let name = format!("{}.{}", f.name(), format.extension());
+        let path = out_dir.join(&name);
+        (path.symlink_metadata().is_ok() && !drawn.contains(&name)).then_some(path)
+    }) {
+        Some(path) => Err(PlotError::NotDrawn { path }),
+        None => Ok(()),
+    }
+}
+
 /// The folder overlay figures go to by default: a sweep folder's `figures/`; `None` for several folders.
 pub fn default_out(dirs: &[PathBuf]) -> Option<PathBuf> {
     match dirs {

@@ -172,3 +172,24 @@ fn plot_refuses_to_draw_over_a_file_it_did_not_draw() {
         std::fs::remove_dir_all(&figures).unwrap();
     }
 }
+
+#[test]
+fn run_plot_over_a_file_it_did_not_draw_is_refused_before_the_solve() {
+    let dir = scratch("own-run-plot");
+    let file = write_scene(&dir, "s", &scene(r#"["FIB"]"#, 50, ""));
+    let out = dir.join("out");
+    assert_eq!(run(&file, &out, &[]).status.code(), Some(0));
+    let before = std::fs::read(out.join("run.json")).unwrap();
+    let figures = out.join("figures");
+    std::fs::create_dir_all(&figures).unwrap();
+    let mine = b"<svg>my own probes figure</svg>".to_vec();
+    std::fs::write(figures.join("probes.svg"), &mine).unwrap();
+    // Another scene (more cells): the run would replace the set, then refuse to draw.
+    let o = run(&file, &out, &["--cells", "60", "--force", "--plot", "--format", "svg"]);
+    assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+    let named = format!("{}: not a figure tendon drew", figures.join("probes.svg").display());
+    assert!(stderr(&o).contains(&named), "{}", stderr(&o));
+    assert!(!stderr(&o).contains("wrote"), "refused before the solve and the write: {}", stderr(&o));
+    assert_eq!(std::fs::read(out.join("run.json")).unwrap(), before, "the earlier set is untouched");
+    assert_eq!(std::fs::read(figures.join("probes.svg")).unwrap(), mine);
+}
