@@ -5,27 +5,19 @@ the call from Python adds (argument conversion and the returned array, its one a
     python python/bench_rhs.py
 """
 
+import pathlib
 import timeit
 
 import numpy as np
 
 import tendon
 
-SCENE = """models = ["FIB"]
-[load]
-kind = "load-unload"
-s_star = 0.069
-t1 = 3.0
-t2 = 21.0
-[mesh]
-cells = 400
-[output]
-averages = true
-"""
+# The paper's load-unload (figure 6b) at its 400 cells.
+PAPER = pathlib.Path(__file__).resolve().parents[1] / "scenarios" / "fig6b_load_unload_long.toml"
 
 
 def main():
-    system = tendon.Scene.from_toml(SCENE).system("FIB").phase(0)
+    system = tendon.Scene.from_file(PAPER).system("FIB").phase(0)
     rng = np.random.default_rng(1)
     y = 0.05 * rng.random(system.n)
     calls = 20000

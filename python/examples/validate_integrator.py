@@ -5,26 +5,24 @@ the end of loading halves with the step (first order).
     python python/examples/validate_integrator.py
 """
 
+import pathlib
+
 import numpy as np
 from scipy.linalg import solve_banded
 
 import tendon
 
-SCENE = """models = ["FIB"]
-[load]
-kind = "load-unload"
-s_star = 0.069
-t1 = 3.0
-t2 = 21.0
-[mesh]
-cells = 200
-[solver]
-rtol = 1e-10
-atol = 1e-13
-[output]
-times = [1.0]
-fields = ["phi"]
-"""
+# The paper's load-unload (figure 6b) at 200 cells, the reference at tight tolerances.
+PAPER = pathlib.Path(__file__).resolve().parents[2] / "scenarios" / "fig6b_load_unload_long.toml"
+CHANGES = {
+    "models": ["FIB"],
+    "mesh.cells": 200,
+    "solver.rtol": 1e-10,
+    "solver.atol": 1e-13,
+    "output.times": [1.0],
+    "output.fields": ["phi"],
+    "plot.figures": [],
+}
 
 
 def implicit_euler(system, y, t0, t1, steps):
@@ -58,7 +56,7 @@ def implicit_euler(system, y, t0, t1, steps):
 
 
 def main():
-    scene = tendon.Scene.from_toml(SCENE)
+    scene = tendon.Scene.from_file(PAPER).replace(CHANGES)
     fields = tendon.run(scene)["FIB"].fields
     reference = fields[(fields["Z"] > 0) & (fields["Z"] < 1)]["phi"].to_numpy()
     system = scene.system("FIB").phase(0)

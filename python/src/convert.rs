@@ -5,7 +5,7 @@ use crate::input;
 use numpy::PyArray1;
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
-use tendon::table::Table;
+use tendon::table::{Column, Table};
 
 /// A Python value as the TOML value of the key `key` (named in the error for a value TOML has no
 /// form of). Numbers that are numpy scalars convert too.
@@ -85,11 +85,15 @@ pub fn toml_to_py(py: Python<'_>, v: &toml::Value) -> PyResult<PyObject> {
     })
 }
 
-/// A table as {column: numpy array}, in column order.
-pub fn table_dict<'py>(py: Python<'py>, table: &Table) -> PyResult<Bound<'py, PyDict>> {
+/// A table as {column: numpy array} in column order (a label column as a list of str), each
+/// column's values handed over to numpy without a copy.
+pub fn table_dict(py: Python<'_>, table: Table) -> PyResult<Bound<'_, PyDict>> {
     let d = PyDict::new(py);
-    for (k, name) in table.columns().iter().enumerate() {
-        d.set_item(name, PyArray1::from_slice(py, table.column_at(k).unwrap_or_default()))?;
+    for (name, column) in table.into_columns() {
+        match column {
+            Column::Numbers(values) => d.set_item(name, PyArray1::from_vec(py, values))?,
+            Column::Text(text) => d.set_item(name, text)?,
+        }
     }
     Ok(d)
 }

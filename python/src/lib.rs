@@ -241,13 +241,16 @@ impl RunResults {
                 ("averages", &m.averages),
                 ("boundary", &m.boundary),
                 ("steps", &m.steps),
+                ("sensitivities", &m.sensitivities),
+                ("boundary_sensitivities", &m.boundary_sensitivities),
             ];
+            // The library keeps its tables for `write`: numpy gets a copy, the crossing's only one.
             for (key, table) in tables {
-                d.set_item(key, table.as_ref().map(|t| table_dict(py, t)).transpose()?)?;
+                d.set_item(key, table.clone().map(|t| table_dict(py, t)).transpose()?)?;
             }
             let dense = PyDict::new(py);
             for (kind, table) in &m.dense {
-                dense.set_item(*kind, table_dict(py, table)?)?;
+                dense.set_item(*kind, table_dict(py, table.clone())?)?;
             }
             d.set_item("dense", dense)?;
             match &m.status {
@@ -336,7 +339,7 @@ fn laws<'py>(py: Python<'py>, scene: &PyScene) -> PyResult<(Vec<String>, Vec<&'s
             input(format!("{}: [laws]: missing: this scenario has no [laws] section to tabulate", s.file()))
         })?;
         let rows = tendon::output::tabulate_laws(laws);
-        Ok((rows.labels, rows.laws, table_dict(py, &rows.numbers)?))
+        Ok((rows.labels, rows.laws, table_dict(py, rows.numbers)?))
     })
 }
 

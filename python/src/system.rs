@@ -130,6 +130,23 @@ impl System {
     fn boundary(&mut self, end: MuscleEnd, phi_0: f64) -> PyResult<f64> {
         self.fv.boundary_value(end, phi_0).map(|b| b.0).map_err(|e| SolverError::new_err(e.to_string()))
     }
+
+    /// What each call of the ODE's form starts from: y's values (checked against N), the muscle end
+    /// at t and the phi_b the right-hand side takes.
+    fn ode_at<'a>(&mut self, t: f64, y: &'a Vector<'_>) -> PyResult<(Cow<'a, [f64]>, MuscleEnd, f64)> {
+        let y = values(y);
+        check_len("y", y.len(), self.fv.cells())?;
+        let end = self.phase_at(t).muscle_end(t);
+        let phi_b = self.rhs_boundary(end)?;
+        Ok((y, end, phi_b))
+    }
+
+    /// df/dy at (t, y) into a matrix sink (both Jacobian forms assemble through it).
+    fn rhs_jacobian_into(&mut self, t: f64, y: &Vector<'_>, sink: &mut impl MatrixSink) -> PyResult<()> {
+        let (y, end, phi_b) = self.ode_at(t, y)?;
+        self.fv.rhs_jacobian(phi_b, end, &y, sink);
+        Ok(())
+    }
 }
 
 #[pymethods]
@@ -228,10 +245,7 @@ impl System {
     /// the cost system.rhs adds to it from Python is the difference (python/bench_rhs.py).
     fn rust_rhs_seconds(&mut self, t: f64, y: Vector<'_>, calls: usize) -> PyResult<f64> {
         guard(|| {
-            let y = values(&y);
-            check_len("y", y.len(), self.fv.cells())?;
-            let end = self.phase_at(t).muscle_end(t);
-            let phi_b = self.rhs_boundary(end)?;
+            let (y, end, phi_b) = self.ode_at(t, &y)?;
             let mut dphi = vec![0.0; y.len()];
             let started = std::time::Instant::now();
             for _ in 0..calls.max(1) {
@@ -245,12 +259,8 @@ impl System {
     /// d phi/dt = f(t, y) of the ODE, the muscle end eliminated (CVODE's right-hand side).
     fn rhs<'py>(&mut self, py: Python<'py>, t: f64, y: Vector<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
         guard(|| {
-            let n = self.fv.cells();
-            let y = values(&y);
-            check_len("y", y.len(), n)?;
-            let end = self.phase_at(t).muscle_end(t);
-            let phi_b = self.rhs_boundary(end)?;
-            let out = PyArray1::<f64>::zeros(py, n, false);
+            let (y, end, phi_b) = self.ode_at(t, &y)?;
+            let out = PyArray1::<f64>::zeros(py, y.len(), false);
             {
                 let mut rw = out.readwrite();
                 let dphi = rw.as_slice_mut().expect("a new array is contiguous");
@@ -263,14 +273,9 @@ impl System {
     /// df/dy as a scipy.sparse CSC matrix (tridiagonal, N x N), the Jacobian CVODE is given.
     fn jac<'py>(&mut self, py: Python<'py>, t: f64, y: Vector<'py>) -> PyResult<Bound<'py, PyAny>> {
         guard(|| {
-            let n = self.fv.cells();
-            let y = values(&y);
-            check_len("y", y.len(), n)?;
-            let end = self.phase_at(t).muscle_end(t);
-            let phi_b = self.rhs_boundary(end)?;
             let mut triplets = Triplets::default();
-            self.fv.rhs_jacobian(phi_b, end, &y, &mut triplets);
-            sparse(py, triplets, n)
+            self.rhs_jacobian_into(t, &y, &mut triplets)?;
+            sparse(py, triplets, self.fv.cells())
         })
     }
 
@@ -278,15 +283,11 @@ impl System {
     fn jac_banded<'py>(&mut self, py: Python<'py>, t: f64, y: Vector<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         guard(|| {
             let n = self.fv.cells();
-            let y = values(&y);
-            check_len("y", y.len(), n)?;
-            let end = self.phase_at(t).muscle_end(t);
-            let phi_b = self.rhs_boundary(end)?;
             let out = PyArray2::<f64>::zeros(py, [3, n], false);
             {
                 let mut rw = out.readwrite();
                 let ab = rw.as_slice_mut().expect("a new array is contiguous");
-                self.fv.rhs_jacobian(phi_b, end, &y, &mut Banded { ab, n });
+                self.rhs_jacobian_into(t, &y, &mut Banded { ab, n })?;
             }
             Ok(out)
         })
@@ -346,7 +347,7 @@ impl System {
             let d = PyDict::new(py);
             let (cells, probes) = sampler.take_fields_and_probes();
             for (key, table) in [("cells", cells), ("probes", probes)] {
-                d.set_item(key, table.map(|t| crate::convert::table_dict(py, &t)).transpose()?)?;
+                d.set_item(key, table.map(|t| crate::convert::table_dict(py, t)).transpose()?)?;
             }
             Ok(d)
         })

@@ -59,12 +59,14 @@ def _frame(columns: dict | None):
     """A table as a DataFrame when pandas imports, else as the dict of numpy arrays itself."""
     if columns is None or _pandas is None:
         return columns
-    return _pandas.DataFrame(columns)
+    # The arrays are new and nothing else holds them: the frame takes them without a copy.
+    return _pandas.DataFrame(columns, copy=False)
 
 
 class ModelResults:
-    """One model's results: its tables (``fields``, ``probes``, ``averages``, ``boundary``, ``steps``;
-    None where the scene does not ask for them; ``dense``: the figure time courses by name) and how
+    """One model's results: its tables (``fields``, ``probes``, ``averages``, ``boundary``, ``steps``,
+    ``sensitivities``, ``boundary_sensitivities``; None where the scene does not ask for them;
+    ``dense``: the figure time courses by name) and how
     its run ended (``status``: "completed", "failed" or "interrupted"; ``t_reached``; ``message``,
     the command line's report of a failure)."""
 
@@ -78,6 +80,8 @@ class ModelResults:
         self.averages = _frame(raw["averages"])
         self.boundary = _frame(raw["boundary"])
         self.steps = _frame(raw["steps"])
+        self.sensitivities = _frame(raw["sensitivities"])
+        self.boundary_sensitivities = _frame(raw["boundary_sensitivities"])
         self.dense = {kind: _frame(table) for kind, table in raw["dense"].items()}
 
     @property

@@ -85,6 +85,10 @@ class ModelResults:
     averages: Table | None
     boundary: Table | None
     steps: Table | None
+    # d<column>/d<parameter> of the probes and the boundary, a block per parameter (text column
+    # "parameter": the dotted path), for `[output] sensitivities`.
+    sensitivities: Table | None
+    boundary_sensitivities: Table | None
     dense: dict[str, Table]
     @property
     def completed(self) -> bool: ...

@@ -1,5 +1,5 @@
-"""Shared fixtures: the repository's scenarios and the command line (TENDON_EXE, when the Rust
-integration test runs this suite) to compare against."""
+"""Shared fixtures: the repository's scenarios, the paper's scene, and the command line (TENDON_EXE,
+when the Rust integration test runs this suite) to compare against."""
 
 import os
 import pathlib
@@ -7,7 +7,16 @@ import shutil
 
 import pytest
 
+import tendon
+
 ROOT = pathlib.Path(__file__).resolve().parents[2]
+# The paper's load-unload, figure 6(b) (python/examples and python/bench_rhs.py read it too).
+PAPER = ROOT / "scenarios" / "fig6b_load_unload_long.toml"
+
+
+def paper_scene(changes: dict) -> tendon.Scene:
+    """The paper's load-unload, FIB alone and without figures, with `changes` by dotted path."""
+    return tendon.Scene.from_file(PAPER).replace({"models": ["FIB"], "plot.figures": [], **changes})
 
 
 @pytest.fixture

@@ -190,3 +190,56 @@ def test_two_threads_run_two_scenes_at_once_with_the_gil_released():
     assert spins > 20
     for a, b in zip(alone, got):
         assert a.equals(b), "a run on a thread gives the run's numbers"
+
+
+SENSITIVITIES = SCENE.replace("averages = true", 'boundary = true\nsensitivities = ["material.E_f", "load.s_star"]')
+
+
+def test_sensitivity_tables_are_the_command_lines_files(tmp_path, exe):
+    pandas = pytest.importorskip("pandas")
+    path = tmp_path / "s.toml"
+    path.write_text(SENSITIVITIES)
+    cli_dir = tmp_path / "cli"
+    subprocess.run([exe, "run", str(path), "--out", str(cli_dir)], check=True, capture_output=True)
+    results = tendon.run(tendon.Scene.from_file(path))
+    fib = results["FIB"]
+    for table, name in [(fib.sensitivities, "fib_sensitivities.csv"),
+                        (fib.boundary_sensitivities, "fib_boundary_sensitivities.csv")]:
+        cli = pandas.read_csv(cli_dir / name, float_precision="round_trip")
+        pandas.testing.assert_frame_equal(table, cli, check_exact=True)
+        # A block per parameter, each row for row the plain table's times.
+        assert list(dict.fromkeys(table["parameter"])) == ["material.E_f", "load.s_star"]
+    plain = fib.probes
+    block = fib.sensitivities[fib.sensitivities["parameter"] == "load.s_star"]
+    assert block["t"].tolist() == plain["t"].tolist() and block["Z"].tolist() == plain["Z"].tolist()
+    # d phi / d s_star against a central difference of two runs (the load in GPa, as the file sets it).
+    step = 1e-4
+    runs = [tendon.run(tendon.Scene.from_toml(SCENE.replace("s_star = 0.069", f"s_star = {0.069 + d!r}")))
+            for d in (step, -step)]
+    fd = (runs[0]["FIB"].probes["phi"].to_numpy() - runs[1]["FIB"].probes["phi"].to_numpy()) / (2 * step)
+    assert np.allclose(block["dphi"].to_numpy(), fd, rtol=1e-3, atol=1e-3 * np.abs(fd).max())
+    # write() gives the command line's files, the sensitivities among them, byte for byte.
+    py_dir = tmp_path / "py"
+    results.write(py_dir)
+    assert sorted(os.listdir(py_dir)) == sorted(os.listdir(cli_dir))
+    for name in ("fib_sensitivities.csv", "fib_boundary_sensitivities.csv", "fib_probes.csv"):
+        assert (py_dir / name).read_bytes() == (cli_dir / name).read_bytes(), name
+
+
+def test_without_pandas_tables_are_dicts_of_arrays(monkeypatch):
+    monkeypatch.setattr(tendon, "_pandas", None)
+    fib = tendon.run(tendon.Scene.from_toml(SENSITIVITIES))["FIB"]
+    assert isinstance(fib.probes, dict) and list(fib.probes) == ["t", "Z", "phi", "R_c"]
+    assert all(isinstance(v, np.ndarray) and v.dtype == np.float64 for v in fib.probes.values())
+    sens = fib.boundary_sensitivities
+    assert list(sens) == ["t", "parameter", "ds_total", "dextension", "dinflow"]
+    assert sens["parameter"] == ["material.E_f"] * 3 + ["load.s_star"] * 3
+    # Under stress control s_total is the load over E_f: d/d s_star = 1/E_f and d/d E_f =
+    # -s_star/E_f^2 while loaded (t = 1), both 0 after the release (t = 6).
+    t = np.array(sens["t"])
+    ds = np.array(sens["ds_total"])
+    by = np.array(sens["parameter"])
+    e_f, s_star = 2.8, 0.069
+    assert ds[(by == "load.s_star") & (t == 1.0)][0] == pytest.approx(1 / e_f, rel=1e-12)
+    assert ds[(by == "material.E_f") & (t == 1.0)][0] == pytest.approx(-s_star / e_f**2, rel=1e-12)
+    assert np.all(ds[t == 6.0] == 0.0)

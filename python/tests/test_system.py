@@ -13,32 +13,19 @@ import scipy.sparse
 from scipy.integrate import solve_ivp
 
 import tendon
+from conftest import paper_scene
 
 # The paper's load-unload (figure 6b) at 200 cells, both integrations at rtol 1e-10.
-PAPER = """models = ["FIB"]
-[material]
-E_f = 2.8
-E_m = 0.028
-c_f = 0.64
-theta_0 = 0.29
-nu = 0.3
-Phi_0 = 0.55
-[load]
-kind = "load-unload"
-s_star = 0.069
-t1 = 3.0
-t2 = 21.0
-[mesh]
-cells = 200
-[solver]
-rtol = 1e-10
-atol = 1e-13
-[output]
-times = [3.0, 3.01, 21.0]
-fields = ["phi"]
-probes = [1.0]
-probe_fields = ["phi", "R_c"]
-"""
+AT_200 = {
+    "mesh.cells": 200,
+    "solver.rtol": 1e-10,
+    "solver.atol": 1e-13,
+    "output.times": [3.0, 3.01, 21.0],
+    "output.fields": ["phi"],
+    "output.probes": [1.0],
+    "output.probe_fields": ["phi", "R_c"],
+    "output.averages": False,
+}
 
 # Both solutions carry their integrator's error (about rtol times the solution's scale, accumulated
 # over a few hundred steps); phi is about 0.06.
@@ -47,7 +34,7 @@ TOL = 1e-9
 
 @pytest.fixture(scope="module")
 def paper():
-    scene = tendon.Scene.from_toml(PAPER)
+    scene = paper_scene(AT_200)
     fields = tendon.run(scene)["FIB"].fields
     cells = fields[(fields["Z"] > 0.0) & (fields["Z"] < 1.0)]
     at = {t: cells[cells["t"] == t]["phi"].to_numpy() for t in (3.0, 3.01, 21.0)}
@@ -138,7 +125,7 @@ def test_observe_samples_a_state_as_the_run_does(paper):
 
 
 def test_a_system_needs_a_load_and_a_model_of_the_registry():
-    scene = tendon.Scene.from_toml(PAPER)
+    scene = paper_scene(AT_200)
     with pytest.raises(tendon.InputError, match="is not allowed"):
         scene.system("nonsense")
     with pytest.raises(ValueError, match="200"):
@@ -146,8 +133,7 @@ def test_a_system_needs_a_load_and_a_model_of_the_registry():
 
 
 def test_ctrl_c_stops_a_run_between_steps_and_keeps_its_results():
-    long = PAPER.replace("cells = 200", "cells = 3000").replace('fields = ["phi"]', "")
-    scene = tendon.Scene.from_toml(long)
+    scene = paper_scene({**AT_200, "mesh.cells": 3000, "output.fields": []})
     timer = threading.Timer(0.5, os.kill, (os.getpid(), signal.SIGINT))
     started = time.monotonic()
     timer.start()

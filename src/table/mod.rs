@@ -55,6 +55,15 @@ pub enum ColumnError {
     },
 }
 
+/// A column moved out of a table ([`Table::into_columns`]).
+#[derive(Debug, Clone, PartialEq)]
+pub enum Column {
+    /// Its values (a cell that was not a number is NaN).
+    Numbers(Vec<f64>),
+    /// The cells of a label column, as written.
+    Text(Vec<String>),
+}
+
 /// Whether an empty cell may stand for a missing value (NaN) in a column of numbers.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Empty {
@@ -234,6 +243,17 @@ impl Table {
         self.index(name).is_some_and(|k| self.cells[k].numbers == 0 && self.first_bad(k, Empty::IsError).is_some())
     }
 
+    /// The columns moved out, in file order: each name with its numbers, or its text where
+    /// [`Self::write_csv`] writes text (a label column), so that a caller takes them without a copy.
+    pub fn into_columns(self) -> impl Iterator<Item = (String, Column)> {
+        self.names.into_iter().zip(self.values).zip(self.cells).map(|((name, values), cells)| {
+            match cells.strings.filter(|_| cells.numbers == 0) {
+                Some(text) => (name, Column::Text(text)),
+                None => (name, Column::Numbers(values)),
+            }
+        })
+    }
+
     /// Write as CSV with full precision (shortest round-trip form, so values read back exactly),
     /// atomically: into a temporary file beside `path`, then renamed over it.
     pub fn write_csv(&self, path: &Path) -> std::io::Result<()> {
@@ -299,6 +319,22 @@ mod tests {
         let table = Table::read_csv("label,x\n foo ,1\n2.50,2\n".as_bytes(), "t.csv", &["label"]).unwrap();
         assert_eq!(table.text("label"), Some(&["foo".to_string(), "2.50".to_string()][..]));
         assert_eq!((table.text("x"), table.text("y")), (None, None));
+    }
+
+    /// Moved out, a labelled table's label column is its text and the others their numbers, in file
+    /// order, as its CSV form writes them.
+    #[test]
+    fn a_labelled_table_moves_out_as_text_and_numbers() {
+        let mut table = Table::labelled(vec!["t".into(), "parameter".into(), "dphi".into()], 1);
+        table.push_labelled_row("material.E_f", &[1.0, -0.5]);
+        table.push_labelled_row("material.nu", &[1.0, 0.25]);
+        let columns: Vec<_> = table.into_columns().collect();
+        let expected = vec![
+            ("t".to_string(), Column::Numbers(vec![1.0, 1.0])),
+            ("parameter".to_string(), Column::Text(vec!["material.E_f".into(), "material.nu".into()])),
+            ("dphi".to_string(), Column::Numbers(vec![-0.5, 0.25])),
+        ];
+        assert_eq!(columns, expected);
     }
 
     /// A table built in memory gives its rows the lines its CSV form puts them on (the header is line

@@ -1,7 +1,7 @@
 //! The Python package (`python/`): built into a virtual environment with maturin and checked by its
 //! own pytest suite (`python/tests/`: the API against the command line's messages and files, the
 //! semi-discrete system integrated by scipy against `tendon::run`). Needs the environment `.ci/run`
-//! makes (`target/python/venv` with maturin, pytest, numpy, scipy and pandas; another one by
+//! makes (`target/python/venv` with maturin, pytest, numpy, scipy, pandas and matplotlib; another one by
 //! `TENDON_PYTHON_VENV`). In CI a missing piece fails the test; outside CI it is skipped with the
 //! reason printed. The module's build reuses `target/python/cargo`, so only the first run pays for it.
 
@@ -24,7 +24,7 @@ fn venv() -> Result<PathBuf, String> {
     if !venv.join("bin/maturin").is_file() {
         return Err(format!("{} has no maturin", venv.display()));
     }
-    let check = Command::new(&python).args(["-c", "import pytest, numpy, scipy, pandas"]).output();
+    let check = Command::new(&python).args(["-c", "import pytest, numpy, scipy, pandas, matplotlib"]).output();
     match check {
         Ok(out) if out.status.success() => Ok(venv),
         Ok(out) => Err(format!("{}: {}", python.display(), String::from_utf8_lossy(&out.stderr).trim())),
