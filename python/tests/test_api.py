@@ -1,6 +1,7 @@
 """The API in the scenario format's words, checked against the command line's own messages and
 files, and against the scene's text itself."""
 
+import csv
 import json
 import os
 import subprocess
@@ -192,11 +193,19 @@ def test_two_threads_run_two_scenes_at_once_with_the_gil_released():
         assert a.equals(b), "a run on a thread gives the run's numbers"
 
 
-SENSITIVITIES = SCENE.replace("averages = true", 'boundary = true\nsensitivities = ["material.E_f", "load.s_star"]')
+# Sensitivities are taken with respect to keys the file writes.
+SENSITIVITIES = SCENE.replace("[mesh]", "[material]\nE_f = 2.8\n[mesh]").replace(
+    "averages = true", 'boundary = true\nsensitivities = ["material.E_f", "load.s_star"]')
+
+
+def read_exactly(path) -> tuple[list[str], list[list[str]]]:
+    """A CSV file's header and its columns' cells as written."""
+    with open(path, newline="") as f:
+        header, *body = list(csv.reader(f))
+    return header, [[row[k] for row in body] for k in range(len(header))]
 
 
 def test_sensitivity_tables_are_the_command_lines_files(tmp_path, exe):
-    pandas = pytest.importorskip("pandas")
     path = tmp_path / "s.toml"
     path.write_text(SENSITIVITIES)
     cli_dir = tmp_path / "cli"
@@ -205,8 +214,12 @@ def test_sensitivity_tables_are_the_command_lines_files(tmp_path, exe):
     fib = results["FIB"]
     for table, name in [(fib.sensitivities, "fib_sensitivities.csv"),
                         (fib.boundary_sensitivities, "fib_boundary_sensitivities.csv")]:
-        cli = pandas.read_csv(cli_dir / name, float_precision="round_trip")
-        pandas.testing.assert_frame_equal(table, cli, check_exact=True)
+        header, cells = read_exactly(cli_dir / name)
+        assert list(table.columns) == header
+        for column, written in zip(header, cells):
+            # Written at full precision: Python's float() reads back each value exactly.
+            expected = written if column == "parameter" else [float(c) for c in written]
+            assert table[column].tolist() == expected, (name, column)
         # A block per parameter, each row for row the plain table's times.
         assert list(dict.fromkeys(table["parameter"])) == ["material.E_f", "load.s_star"]
     plain = fib.probes
@@ -240,6 +253,7 @@ def test_without_pandas_tables_are_dicts_of_arrays(monkeypatch):
     ds = np.array(sens["ds_total"])
     by = np.array(sens["parameter"])
     e_f, s_star = 2.8, 0.069
-    assert ds[(by == "load.s_star") & (t == 1.0)][0] == pytest.approx(1 / e_f, rel=1e-12)
-    assert ds[(by == "material.E_f") & (t == 1.0)][0] == pytest.approx(-s_star / e_f**2, rel=1e-12)
+    # (They come through phi_b's sensitivities, which the solve computes to its tolerances.)
+    assert ds[(by == "load.s_star") & (t == 1.0)][0] == pytest.approx(1 / e_f, rel=1e-9)
+    assert ds[(by == "material.E_f") & (t == 1.0)][0] == pytest.approx(-s_star / e_f**2, rel=1e-9)
     assert np.all(ds[t == 6.0] == 0.0)
