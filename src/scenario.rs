@@ -10,12 +10,27 @@ use std::path::Path;
 #[derive(Debug, Clone)]
 pub struct Scenario {
     /// The validated scene.
-    pub scene: Scene,
+    pub(crate) scene: Scene,
     /// The `[plot]` table: the figures `--plot` draws and their options.
-    pub plot: PlotOptions,
+    pub(crate) plot: PlotOptions,
 }
 
 impl Scenario {
+    /// The validated scene.
+    pub fn scene(&self) -> &Scene {
+        &self.scene
+    }
+
+    /// The scene, without the figure requests.
+    pub fn into_scene(self) -> Scene {
+        self.scene
+    }
+
+    /// The `[plot]` table: the figures `--plot` draws and their options.
+    pub fn plot(&self) -> &PlotOptions {
+        &self.plot
+    }
+
     /// Read and validate a scenario file, with command-line overrides applied before validation.
     pub fn from_file(path: &Path, overrides: &Overrides) -> Result<Self, SceneError> {
         let scene = Scene::from_file(path, overrides)?;

@@ -98,14 +98,30 @@ impl FigureOptions {
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct PlotOptions {
     /// The figures `--plot` draws (empty: every figure the outputs allow).
-    pub figures: Vec<Figure>,
+    pub(crate) figures: Vec<Figure>,
     /// The options of each figure that has some.
-    pub per_figure: BTreeMap<Figure, FigureOptions>,
+    pub(crate) per_figure: BTreeMap<Figure, FigureOptions>,
     /// E_f in GPa, the scale of stresses shown in GPa (the scene's material).
-    pub e_f_gpa: Option<f64>,
+    pub(crate) e_f_gpa: Option<f64>,
 }
 
+/// Read-only: made by [`PlotOptions::from_node`], which validated every key.
 impl PlotOptions {
+    /// The figures `--plot` draws (empty: every figure the outputs allow).
+    pub fn figures(&self) -> &[Figure] {
+        &self.figures
+    }
+
+    /// The options of each figure that has some.
+    pub fn per_figure(&self) -> &BTreeMap<Figure, FigureOptions> {
+        &self.per_figure
+    }
+
+    /// E_f in GPa, the scale of stresses shown in GPa (the scene's material).
+    pub fn e_f_gpa(&self) -> Option<f64> {
+        self.e_f_gpa
+    }
+
     /// The options of one figure (defaults when the table has none).
     pub fn of(&self, figure: Figure) -> FigureOptions {
         let mut o = self.per_figure.get(&figure).cloned().unwrap_or_default();

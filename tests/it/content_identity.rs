@@ -122,7 +122,7 @@ fn get_mut<'a>(mut value: &'a mut Value, path: &[PathStep]) -> &'a mut Value {
 fn hash(file: &Path) -> Option<String> {
     let scenario = Scenario::from_file(file, &Overrides::default()).ok()?;
     let options = scenario.run_options(Default::default());
-    Some(content_hash(&scene_content(&scenario.scene, &options, false)))
+    Some(content_hash(&scene_content(scenario.scene(), &options, false)))
 }
 
 #[test]

@@ -38,8 +38,8 @@ fn laws(scenario: &str) -> PathBuf {
 /// folder has none: the scene's options are read from the scenario file).
 fn figures(dir: &Path, scenario: &str) -> Vec<FigureSummary> {
     let text = std::fs::read_to_string(format!("{ROOT}/scenarios/{scenario}.toml")).unwrap();
-    let plot = tendon::scenario::Scenario::from_toml(&text, scenario, scenario, &Default::default()).unwrap().plot;
-    summarise(&[dir.to_path_buf()], Some(&plot.figures), Some(&plot)).unwrap()
+    let scenario = tendon::scenario::Scenario::from_toml(&text, scenario, scenario, &Default::default()).unwrap();
+    summarise(&[dir.to_path_buf()], Some(scenario.plot().figures()), Some(scenario.plot())).unwrap()
 }
 
 fn figure<'a>(all: &'a [FigureSummary], stem: &str) -> &'a FigureSummary {

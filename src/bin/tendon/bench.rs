@@ -9,7 +9,7 @@ use tendon::scene::Overrides;
 pub fn bench(args: BenchArgs) -> Result<(), Failure> {
     use crate::peers::{self, Peer};
     use tendon::analysis::bench as b;
-    let scene = Scenario::from_file(&args.scenario, &Overrides::default()).map_err(Failure::of)?.scene;
+    let scene = Scenario::from_file(&args.scenario, &Overrides::default()).map_err(Failure::of)?.into_scene();
     if scene.models().is_empty() {
         return Err(Failure::input(format!("{}: models: nothing to run", args.scenario.display())));
     }

@@ -88,7 +88,7 @@ pub fn fits_in_memory(scene: &Scene, file: &Path, cells: &[usize]) -> Result<(),
 
 /// Draw the scene's `[plot] figures` (or, when it names none, every figure the folder allows).
 pub fn draw(dir: &Path, format: tendon::plot::Format, options: &tendon::plot::PlotOptions) -> Result<(), Failure> {
-    let only = (!options.figures.is_empty()).then_some(options.figures.as_slice());
+    let only = (!options.figures().is_empty()).then_some(options.figures());
     let written = tendon::plot::plot_dir(dir, format, only, Some(options)).map_err(Failure::of)?;
     say!("drew {} figures in {}", written.len(), dir.join("figures").display());
     Ok(())

@@ -7,7 +7,7 @@ use tendon::scene::Overrides;
 
 pub fn converge(args: ConvergeArgs) -> Result<(), Failure> {
     let overrides = Overrides { atol: args.atol, ..Default::default() };
-    let scene = Scenario::from_file(&args.scenario, &overrides).map_err(Failure::of)?.scene;
+    let scene = Scenario::from_file(&args.scenario, &overrides).map_err(Failure::of)?.into_scene();
     if scene.models().is_empty() {
         return Err(Failure::input(format!("{}: models: nothing to run", args.scenario.display())));
     }

@@ -5,7 +5,7 @@ use crate::common::*;
 use tendon::scenario::Scenario;
 
 pub fn crosscheck(args: CrosscheckArgs) -> Result<(), Failure> {
-    let scene = Scenario::from_file(&args.scenario, &args.solver.overrides()).map_err(Failure::of)?.scene;
+    let scene = Scenario::from_file(&args.scenario, &args.solver.overrides()).map_err(Failure::of)?.into_scene();
     if scene.models().is_empty() {
         return Err(Failure::input(format!("{}: models: nothing to run", args.scenario.display())));
     }

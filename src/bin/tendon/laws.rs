@@ -8,7 +8,7 @@ use tendon::scene::Overrides;
 
 pub fn laws(args: LawsArgs) -> Result<(), Failure> {
     let scenario = Scenario::from_file(&args.scenario, &Overrides::default()).map_err(Failure::of)?;
-    let scene = &scenario.scene;
+    let scene = scenario.scene();
     let Some(laws) = scene.laws() else {
         return Err(Failure::input(format!(
             "{}: [laws]: missing: this scenario has no [laws] section to tabulate",
@@ -22,7 +22,7 @@ pub fn laws(args: LawsArgs) -> Result<(), Failure> {
         .map_err(|e| Failure::output(format!("cannot write {}: {e}", path.display())))?;
     say!("wrote {rows} rows for {} parameter sets to {}", laws.sets().len(), path.display());
     if args.plot {
-        draw(&dir, args.format, &scenario.plot)?;
+        draw(&dir, args.format, scenario.plot())?;
     }
     Ok(())
 }

@@ -10,7 +10,7 @@ use tendon::scene::number;
 
 pub fn run(args: RunArgs) -> Result<(), Failure> {
     let scenario = Scenario::from_file(&args.scenario, &args.solver.overrides()).map_err(Failure::of)?;
-    let scene = &scenario.scene;
+    let scene = scenario.scene();
     if scene.models().is_empty() {
         return Err(Failure::input(format!(
             "{}: models: this scenario has no models to run (it tabulates laws: use `tendon laws`)",
@@ -81,7 +81,7 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
     let beside = beside.unwrap_or_default();
     let dir = place;
     if args.plot {
-        draw(&dir, args.format, &scenario.plot)?;
+        draw(&dir, args.format, scenario.plot())?;
     }
     drop(set);
     if let Some(signal) = cancel.requested() {

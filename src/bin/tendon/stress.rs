@@ -22,7 +22,7 @@ pub fn stress(args: StressArgs) -> Result<(), Failure> {
     // Every scene is read and checked before any runs (a laws-only scenario has nothing to run).
     let mut scenes = Vec::new();
     for file in &files {
-        let mut scene = Scenario::from_file(file, &Overrides::default()).map_err(Failure::of)?.scene;
+        let mut scene = Scenario::from_file(file, &Overrides::default()).map_err(Failure::of)?.into_scene();
         tendon::analysis::stress::runnable(&scene).map_err(|e| Failure::input(format!("{}: {e}", file.display())))?;
         if let Some(cap) = args.max_cells.filter(|&cap| cap < scene.cells() as i64) {
             scene = scene.replace(&[("mesh.cells", toml::Value::Integer(cap))]).map_err(Failure::of)?;
