@@ -64,6 +64,12 @@ impl Error {
             Problem::MissingField(field) => node.path.with(Segment::Key(field.to_string())),
             _ => node.path.clone(),
         };
+        // A visitor that refused a value's type did not see how it was written.
+        if let Problem::Type { found, .. } = &mut self.problem {
+            if found.is_empty() {
+                *found = node.found();
+            }
+        }
         self.line = node.line;
         self.located = true;
         self
@@ -109,9 +115,33 @@ impl fmt::Display for Error {
 
 impl std::error::Error for Error {}
 
+/// The visitors' descriptions of what they take, kept once each for the process's life (there are
+/// as many as the program has visitors).
+fn interned(text: String) -> &'static str {
+    static SEEN: std::sync::Mutex<Vec<&'static str>> = std::sync::Mutex::new(Vec::new());
+    let mut seen = SEEN.lock().unwrap_or_else(|e| e.into_inner());
+    match seen.iter().find(|s| **s == text) {
+        Some(s) => s,
+        None => {
+            let s: &'static str = Box::leak(text.into_boxed_str());
+            seen.push(s);
+            s
+        }
+    }
+}
+
 impl serde::de::Error for Error {
     fn custom<T: fmt::Display>(message: T) -> Self {
         Error::unlocated(Problem::Custom(message.to_string()))
+    }
+
+    /// A visitor's own type (`a number or a table`), what was found named at the node.
+    fn invalid_type(_: serde::de::Unexpected, expected: &dyn serde::de::Expected) -> Self {
+        Error::unlocated(Problem::Type { expected: interned(expected.to_string()), found: String::new() })
+    }
+
+    fn invalid_value(_: serde::de::Unexpected, expected: &dyn serde::de::Expected) -> Self {
+        Self::invalid_type(serde::de::Unexpected::Other(""), expected)
     }
 
     fn unknown_field(field: &str, allowed: &'static [&'static str]) -> Self {

@@ -3,15 +3,16 @@
 //! the scenario's form (`[laws.sets[1]] E_m`), its line, what was asked (a number, a list, the
 //! variants of an enum) and what was found (the string "x", a date-time).
 //!
-//! Serde structs read a section through [`Node::read`]; sections whose keys depend on another key
-//! (a distribution's parameters, a profile's shape) are walked as [`Node`]s, whose errors carry
-//! the same path and line. A value refused later, by a check of its range, finds its line with
-//! [`Node::line_of`].
+//! Serde structs read a section through [`Node::read`], or [`Node::read_seed`] where the keys a
+//! table takes are data (a distribution's parameters, named by its registry row). A value refused
+//! later, by a check of its range, finds its line with [`Node::line_of`].
 
 mod de;
 mod error;
+mod values;
 
 pub use error::{alternatives, Error, Problem};
+pub use values::{Finite, NumberOr};
 
 use std::fmt;
 
@@ -242,6 +243,11 @@ impl Node {
     /// The node as `T`, through serde; a failure is located at the node it concerns.
     pub fn read<T: serde::de::DeserializeOwned>(&self) -> Result<T, Error> {
         T::deserialize(de::NodeDeserializer(self))
+    }
+
+    /// The node through `seed` (a table whose keys are data), failures located as by [`Self::read`].
+    pub fn read_seed<'de, S: serde::de::DeserializeSeed<'de>>(&self, seed: S) -> Result<S::Value, Error> {
+        seed.deserialize(de::NodeDeserializer(self))
     }
 
     /// Its path from the document's root.

@@ -238,7 +238,7 @@ impl Truncation {
 }
 
 /// Which fibrils a static damage breaks.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Which {
     /// The lowest critical stretches first.
