@@ -6,7 +6,9 @@ use super::raw::Checker;
 use super::{Material, Model, SceneError};
 use crate::physics::{Stiffened, StressLaw};
 use crate::table::{ReadError, Table, DATA_FILE_CAP};
-use crate::toml_read::Node;
+use crate::toml_read::{Finite, Node, NumberOr, Problem, Segment};
+use serde::de::IgnoredAny;
+use serde::Deserialize;
 use std::path::Path;
 use std::sync::Arc;
 
@@ -169,99 +171,163 @@ const BROKEN: Allowed = Allowed { ok: |v| (0.0..1.0).contains(&v), text: "a brok
 const THETA_0: Allowed =
     Allowed { ok: |v| v > 0.0 && v < std::f64::consts::FRAC_PI_2, text: "theta_0 must stay in (0, pi/2) radians" };
 
-/// The `[heterogeneity]` keys: each a profile along Z, walked from the tree by [`parse`] (a
-/// number, or a table whose keys depend on its shape).
-#[derive(serde::Deserialize, Default)]
+/// The `[heterogeneity]` keys: each a profile along Z, a number or a table with its shape.
+#[derive(Deserialize, Default)]
 #[serde(deny_unknown_fields)]
-pub(super) struct RawHeterogeneity {
-    #[serde(rename = "stiffness")]
-    _stiffness: Option<serde::de::IgnoredAny>,
-    #[serde(rename = "permeability")]
-    _permeability: Option<serde::de::IgnoredAny>,
-    #[serde(rename = "c_f")]
-    _c_f: Option<serde::de::IgnoredAny>,
-    #[serde(rename = "theta_0")]
-    _theta_0: Option<serde::de::IgnoredAny>,
+struct RawHeterogeneity {
+    stiffness: Option<NumberOr<IgnoredAny>>,
+    permeability: Option<NumberOr<IgnoredAny>>,
+    c_f: Option<NumberOr<IgnoredAny>>,
+    theta_0: Option<NumberOr<IgnoredAny>>,
 }
 
-/// Validate the section (its keys checked by [`RawHeterogeneity`]); table files are read relative
-/// to `dir` (the scenario's folder).
+/// A profile's shape, and the keys of each (read apart from `shape`, as a load's kind).
+#[derive(Deserialize, Clone, Copy)]
+#[serde(rename_all = "lowercase")]
+enum Shape {
+    Constant,
+    Gaussian,
+    Linear,
+    Table,
+}
+
+#[derive(Deserialize)]
+struct Shaped {
+    shape: Option<Shape>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawConstant {
+    value: Finite,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawGaussian {
+    location: Finite,
+    depth: Finite,
+    width: Finite,
+    base: Option<Finite>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawLinear {
+    at_0: Finite,
+    at_1: Finite,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawTable {
+    file: String,
+}
+
+const SHAPES: &str = "a number or a table with shape = \"constant\", \"gaussian\", \"linear\" or \"table\"";
+
+/// Validate the section; table files are read relative to `dir` (the scenario's folder).
 pub(super) fn parse(c: &Checker, section: Option<&Node>, dir: &Path) -> Result<Heterogeneity, SceneError> {
-    let one = |name: &str, allowed: &Allowed| {
-        let value = section.and_then(|s| s.get(name));
-        value.map(|v| profile(v, c.file, &format!("[heterogeneity] {name}"), dir, allowed)).transpose()
+    let Some(section) = section else { return Ok(Heterogeneity::default()) };
+    let raw: RawHeterogeneity = section.read().map_err(|e| match (&e.problem, section.at(&e.path)) {
+        (Problem::Type { .. }, Some(value)) if e.path.0.len() > section.path().0.len() => SceneError {
+            message: format!("{value} is not allowed: must be {SHAPES}"),
+            ..c.located(e)
+        },
+        _ => c.located(e),
+    })?;
+    let one = |name: &str, given: &Option<NumberOr<IgnoredAny>>, allowed: &Allowed| {
+        let key = format!("[heterogeneity] {name}");
+        given.as_ref().map(|v| profile(v, section.get(name).expect("a key read"), c.file, &key, dir, allowed)).transpose()
     };
     Ok(Heterogeneity {
-        stiffness: one("stiffness", &MULTIPLIER)?,
-        permeability: one("permeability", &MULTIPLIER)?,
-        c_f: one("c_f", &C_F)?,
-        theta_0: one("theta_0", &THETA_0)?,
+        stiffness: one("stiffness", &raw.stiffness, &MULTIPLIER)?,
+        permeability: one("permeability", &raw.permeability, &MULTIPLIER)?,
+        c_f: one("c_f", &raw.c_f, &C_F)?,
+        theta_0: one("theta_0", &raw.theta_0, &THETA_0)?,
         broken: None,
     })
 }
 
-/// A broken fraction along Z, in any shape of the profiles.
+/// A broken fraction along Z (a table: a number is a fraction, not a profile), in any shape of the
+/// profiles.
 pub(super) fn broken_profile(value: &Node, file: &str, key: &str, dir: &Path) -> Result<Profile, SceneError> {
-    profile(value, file, key, dir, &BROKEN)
+    profile(&NumberOr::Table(IgnoredAny), value, file, key, dir, &BROKEN)
 }
 
-fn profile(value: &Node, file: &str, key: &str, dir: &Path, allowed: &Allowed) -> Result<Profile, SceneError> {
+/// The profile `given` at `node`, checked over the tendon; errors are `key`'s, the key below it
+/// named in the message.
+fn profile(
+    given: &NumberOr<IgnoredAny>,
+    node: &Node,
+    file: &str,
+    key: &str,
+    dir: &Path,
+    allowed: &Allowed,
+) -> Result<Profile, SceneError> {
     let err = |message: String| SceneError { file: file.to_string(), key: key.to_string(), message };
-    const SHAPES: &str = "a number or a table with shape = \"constant\", \"gaussian\", \"linear\" or \"table\"";
-    let profile = match (value.as_number(), value.entries()) {
-        (Some(v), _) => Profile::Constant { value: v },
-        (_, Some(entries)) => {
-            let t = value;
-            let shape = t.get("shape").and_then(Node::as_str).ok_or_else(|| err(format!("missing shape: {SHAPES}")))?;
-            let keys: &[&str] = match shape {
-                "constant" => &["value"],
-                "gaussian" => &["location", "depth", "width", "base"],
-                "linear" => &["at_0", "at_1"],
-                "table" => &["file"],
-                other => return Err(err(format!("shape \"{other}\" is not allowed: must be {SHAPES}"))),
+    let profile = match given {
+        NumberOr::Number(v) => Profile::Constant { value: *v },
+        NumberOr::Table(_) => {
+            let refused = |e: crate::toml_read::Error, shape: &str| {
+                let below = match e.path.0.get(node.path().0.len()) {
+                    Some(Segment::Key(k)) => k.as_str(),
+                    _ => "",
+                };
+                let written = node.at(&e.path).map(Node::written).unwrap_or_default();
+                let message = match &e.problem {
+                    Problem::UnknownVariant { variant, .. } => {
+                        format!("shape \"{variant}\" is not allowed: must be {SHAPES}")
+                    }
+                    Problem::Type { .. } if below == "shape" => format!("shape {written} is not allowed: must be {SHAPES}"),
+                    Problem::UnknownField { field, allowed } => {
+                        format!("{field}: not used by shape \"{shape}\" (which takes {})", allowed.join(", "))
+                    }
+                    Problem::MissingField("file") => {
+                        "file: missing: shape \"table\" needs a CSV file (columns Z,value)".to_string()
+                    }
+                    Problem::MissingField(field) => format!("{field}: missing: shape \"{shape}\" needs it"),
+                    Problem::Type { expected, .. } => format!("{below}: {written} is not allowed: must be {expected}"),
+                    problem => format!("{below}: {problem}"),
+                };
+                let file = e.line.map_or(file.to_string(), |line| format!("{file}:{line}"));
+                SceneError { file, key: key.to_string(), message }
             };
-            if let Some((k, _)) = entries.iter().find(|(k, _)| k.as_str() != "shape" && !keys.contains(&k.as_str())) {
-                return Err(err(format!("{k}: not used by shape \"{shape}\" (which takes {})", keys.join(", "))));
-            }
-            let get = |k: &str| -> Result<Option<f64>, SceneError> {
-                match t.get(k) {
-                    None => Ok(None),
-                    Some(v) => match v.as_number() {
-                        Some(x) if x.is_finite() => Ok(Some(x)),
-                        _ => Err(err(format!("{k}: {v} is not allowed: must be a finite number"))),
-                    },
-                }
-            };
-            let need = |k: &str| get(k)?.ok_or_else(|| err(format!("{k}: missing: shape \"{shape}\" needs it")));
+            let shaped: Shaped = node.only(&["shape"]).read().map_err(|e| refused(e, ""))?;
+            let shape = shaped.shape.ok_or_else(|| err(format!("missing shape: {SHAPES}")))?;
+            let keys = node.without(&["shape"]);
             match shape {
-                "constant" => Profile::Constant { value: need("value")? },
-                "gaussian" => {
-                    let width = need("width")?;
+                Shape::Constant => {
+                    let c: RawConstant = keys.read().map_err(|e| refused(e, "constant"))?;
+                    Profile::Constant { value: c.value.0 }
+                }
+                Shape::Gaussian => {
+                    let g: RawGaussian = keys.read().map_err(|e| refused(e, "gaussian"))?;
                     // Narrower than a cell of a million: no mesh resolves it (and 2 width^2 underflows
                     // below 1e-154).
-                    if width < 1e-6 {
+                    if g.width.0 < 1e-6 {
                         return Err(err(format!(
                             "width: {} is not allowed: must be at least 1e-6",
-                            super::number(width)
+                            super::number(g.width.0)
                         )));
                     }
                     Profile::Gaussian {
-                        base: get("base")?.unwrap_or(1.0),
-                        location: need("location")?,
-                        depth: need("depth")?,
-                        width,
+                        base: g.base.map_or(1.0, |b| b.0),
+                        location: g.location.0,
+                        depth: g.depth.0,
+                        width: g.width.0,
                     }
                 }
-                "linear" => Profile::Linear { at_0: need("at_0")?, at_1: need("at_1")? },
-                _ => {
-                    let name = t.get("file").and_then(Node::as_str).ok_or_else(|| {
-                        err("file: missing: shape \"table\" needs a CSV file (columns Z,value)".to_string())
-                    })?;
-                    read_table(&dir.join(name), name).map_err(err)?
+                Shape::Linear => {
+                    let l: RawLinear = keys.read().map_err(|e| refused(e, "linear"))?;
+                    Profile::Linear { at_0: l.at_0.0, at_1: l.at_1.0 }
+                }
+                Shape::Table => {
+                    let t: RawTable = keys.read().map_err(|e| refused(e, "table"))?;
+                    read_table(&dir.join(&t.file), &t.file).map_err(err)?
                 }
             }
         }
-        _ => return Err(err(format!("{value} is not allowed: must be {SHAPES}"))),
     };
     // The extreme values over the tendon sit at these points: checking them checks every Z.
     for z in profile.extremal_points() {

@@ -22,9 +22,9 @@ struct RawScene {
     /// Read from the tree apart from its law parameters (`material`).
     #[serde(rename = "material")]
     _material: Option<IgnoredAny>,
-    /// Profiles, read from the tree by `heterogeneity::parse`.
-    #[serde(rename = "heterogeneity", default)]
-    _heterogeneity: heterogeneity::RawHeterogeneity,
+    /// Profiles, read by `heterogeneity::parse`.
+    #[serde(rename = "heterogeneity")]
+    _heterogeneity: Option<IgnoredAny>,
     /// Read from the tree by its kind (`load::parse`).
     #[serde(rename = "load")]
     _load: Option<IgnoredAny>,
@@ -58,10 +58,10 @@ struct RawMaterial {
     phi_0: Option<f64>,
     permeability: Option<PermeabilityLaw>,
     crimped_stiffness: Option<f64>,
-    /// Walked from the tree by `fibrils::parse` (its keys depend on the distribution).
+    /// Read by `fibrils::parse` (its keys are the distribution's).
     #[serde(rename = "recruitment")]
     _recruitment: Option<IgnoredAny>,
-    /// Walked from the tree by `fibrils::parse`.
+    /// Read by `fibrils::parse`.
     #[serde(rename = "breaking")]
     _breaking: Option<IgnoredAny>,
 }
