@@ -230,15 +230,17 @@ const SHAPES: &str = "a number or a table with shape = \"constant\", \"gaussian\
 pub(super) fn parse(c: &Checker, section: Option<&Node>, dir: &Path) -> Result<Heterogeneity, SceneError> {
     let Some(section) = section else { return Ok(Heterogeneity::default()) };
     let raw: RawHeterogeneity = section.read().map_err(|e| match (&e.problem, section.at(&e.path)) {
-        (Problem::Type { .. }, Some(value)) if e.path.0.len() > section.path().0.len() => SceneError {
-            message: format!("{value} is not allowed: must be {SHAPES}"),
-            ..c.located(e)
-        },
+        (Problem::Type { .. }, Some(value)) if e.path.0.len() > section.path().0.len() => {
+            SceneError { message: format!("{value} is not allowed: must be {SHAPES}"), ..c.located(e) }
+        }
         _ => c.located(e),
     })?;
     let one = |name: &str, given: &Option<NumberOr<IgnoredAny>>, allowed: &Allowed| {
         let key = format!("[heterogeneity] {name}");
-        given.as_ref().map(|v| profile(v, section.get(name).expect("a key read"), c.file, &key, dir, allowed)).transpose()
+        given
+            .as_ref()
+            .map(|v| profile(v, section.get(name).expect("a key read"), c.file, &key, dir, allowed))
+            .transpose()
     };
     Ok(Heterogeneity {
         stiffness: one("stiffness", &raw.stiffness, &MULTIPLIER)?,
@@ -279,7 +281,9 @@ fn profile(
                     Problem::UnknownVariant { variant, .. } => {
                         format!("shape \"{variant}\" is not allowed: must be {SHAPES}")
                     }
-                    Problem::Type { .. } if below == "shape" => format!("shape {written} is not allowed: must be {SHAPES}"),
+                    Problem::Type { .. } if below == "shape" => {
+                        format!("shape {written} is not allowed: must be {SHAPES}")
+                    }
                     Problem::UnknownField { field, allowed } => {
                         format!("{field}: not used by shape \"{shape}\" (which takes {})", allowed.join(", "))
                     }

@@ -247,6 +247,10 @@ fn bad_input_corpus_messages() {
         (edit("nu = 0.3", "nu = 0.3\n[material.breaking]\nbroken = { fraction = 0.2, which = \"nope\" }"), vec![], Line("DIR/scene.toml:6: [material.breaking] broken.which: \"nope\" is not allowed: must be \"first-recruited\", \"last-recruited\" or \"uniform\"")),
         (edit("nu = 0.3", "nu = 0.3\n[material.recruitment]\ndistribution = \"weibull\"\nshape = \"x\""), vec![], Line("DIR/scene.toml:7: [material.recruitment] shape: \"x\" is not allowed: must be a number")),
         (edit("[mesh]", "[heterogeneity]\nstiffness = { shape = \"linear\", at_0 = 1.0, at_9 = 0.5 }\n[mesh]"), vec![], Line("DIR/scene.toml:11: [heterogeneity] stiffness: at_9: not used by shape \"linear\" (which takes at_0, at_1)")),
+        // A profile or a distribution written as a table of its own: the line of the key below it.
+        (edit("[mesh]", "[heterogeneity.c_f]\nshape = \"gaussian\"\nlocation = 0.5\ndepth = inf\nwidth = 0.1\n[mesh]"), vec![], Line("DIR/scene.toml:13: [heterogeneity] c_f: depth: inf is not allowed: must be a finite number")),
+        (edit("nu = 0.3", "nu = 0.3\n[material.breaking.failure_strain]\ndistribution = \"uniform\"\n\nlambda_max = 1.05"), vec![], Line("DIR/scene.toml:8: [material.breaking] failure_strain.lambda_max: not used by distribution \"uniform\" (which takes max)")),
+        (edit("nu = 0.3", "nu = 0.3\n[material.breaking.broken]\nfraction = 0.2\nwhich = 3"), vec![], Line("DIR/scene.toml:7: [material.breaking] broken.which: 3 is not allowed: must be \"first-recruited\", \"last-recruited\" or \"uniform\"")),
         (edit("cells = 50", "cells = 50\n[solver]\ndelta_cj = 1.0"), vec![], Line("DIR/scene.toml:13: [solver] delta_cj: 1 is not allowed: must be a fraction in [0, 1)")),
         (edit("probes = [1.0]", "probes = [1.5]"), vec![], Line("DIR/scene.toml:14: [output] probes: 1.5 is not allowed: probe positions must lie in [0, 1]")),
         (edit("probes = [1.0]", "probes = [1.0, 0.5, 1.0]"), vec![], Line("DIR/scene.toml:14: [output] probes: 1 is listed twice")),
