@@ -11,6 +11,7 @@ use crate::drive::{Cancel, RunOptions};
 use crate::scenario::Scenario;
 use crate::scene::{set_path, Overrides, Scene};
 use crate::table::{read_to_string_capped, DATA_FILE_CAP};
+use crate::toml_read::Node;
 use std::path::{Path, PathBuf};
 use toml::{Table, Value};
 
@@ -166,11 +167,35 @@ pub const MAX_SCENES: usize = 100_000;
 
 struct Reader<'a> {
     file: &'a str,
+    /// The sweep file's tree, where each error's key finds its line.
+    root: Option<Node>,
 }
 
 impl Reader<'_> {
     fn err(&self, key: &str, message: impl Into<String>) -> SweepError {
-        SweepError { file: self.file.to_string(), key: key.to_string(), scene: None, message: message.into() }
+        self.with_line(SweepError {
+            file: self.file.to_string(),
+            key: key.to_string(),
+            scene: None,
+            message: message.into(),
+        })
+    }
+
+    /// The error with the line of its key in the sweep file, where the key is written there: a
+    /// varied key or a metric is one quoted key of its section (`[vary] material.c_f`), the rest are
+    /// scenario-style keys (`[plot.hysteresis] runs`, `base`).
+    fn with_line(&self, mut e: SweepError) -> SweepError {
+        let Some(root) = &self.root else { return e };
+        let line = match e.key.strip_prefix('[').and_then(|k| k.split_once("] ")) {
+            Some((section @ ("vary" | "zip" | "sample" | "metrics"), key)) => {
+                root.get(section).and_then(|s| s.get(key)).and_then(Node::line)
+            }
+            _ => root.line_of(&e.key),
+        };
+        if let (Some(line), true) = (line, e.file == self.file) {
+            e.file = format!("{}:{line}", self.file);
+        }
+        e
     }
 
     fn number(&self, key: &str, v: &Value) -> Result<f64, SweepError> {
@@ -250,9 +275,14 @@ fn error_path(key: &str) -> String {
 /// Read, expand and validate a sweep file: every scene and every metric is checked here.
 pub fn read(path: &Path) -> Result<Sweep, SweepError> {
     let label = path.display().to_string();
-    let r = Reader { file: &label };
-    let text = read_to_string_capped(path, DATA_FILE_CAP).map_err(|e| r.err("", format!("cannot read: {e}")))?;
-    let top: Table = toml::from_str(&text).map_err(|e| r.err("", e.message().replace('\n', " ")))?;
+    let unread = Reader { file: &label, root: None };
+    let text = read_to_string_capped(path, DATA_FILE_CAP).map_err(|e| unread.err("", format!("cannot read: {e}")))?;
+    let root = crate::toml_read::parse(&text).map_err(|e| {
+        let file = e.line.map_or(label.clone(), |line| format!("{label}:{line}"));
+        SweepError { file, key: e.path.to_string(), scene: None, message: e.problem.to_string() }
+    })?;
+    let top: Table = toml::from_str(&text).map_err(|e| unread.err("", e.message().replace('\n', " ")))?;
+    let r = Reader { file: &label, root: Some(root) };
     for key in top.keys() {
         if !["base", "vary", "zip", "sample", "metrics", "plot"].contains(&key.as_str()) {
             return Err(r.err(key, "unknown key: a sweep file has base, [vary], [zip], [sample], [metrics] and [plot]"));
@@ -360,7 +390,7 @@ pub fn read(path: &Path) -> Result<Sweep, SweepError> {
                 .collect(),
         );
     }
-    let metrics = super::metrics::parse(&metrics_table, &label)?;
+    let metrics = super::metrics::parse(&metrics_table, &label).map_err(|e| r.with_line(e))?;
     if metrics.is_empty() {
         return Err(r.err(
             "[metrics]",
@@ -409,20 +439,30 @@ pub fn read(path: &Path) -> Result<Sweep, SweepError> {
         let scenario = Scenario::from_toml(&scene_text, &base_label, &format!("{stem}_{index}"), &Overrides::default())
             .map_err(|e| {
                 let at = error_path(&e.key);
-                let key = match columns.iter().position(|c| *c == at) {
+                let column = columns.iter().position(|c| *c == at);
+                let key = match column {
                     Some(k) => named(&columns[k], &values[k]),
                     None => described(),
                 };
                 let where_ = if e.key.is_empty() { String::new() } else { format!("{}: ", e.key) };
                 let file = e.file.split(':').next().unwrap_or(&e.file).to_string();
-                scene_err(&key, format!("in {file}: {where_}{}", e.message))
+                let mut refused = scene_err(&key, format!("in {file}: {where_}{}", e.message));
+                // The varied key's line in the sweep file.
+                let line = column.and_then(|k| {
+                    let root = r.root.as_ref()?;
+                    ["vary", "zip", "sample"].iter().find_map(|s| root.get(s)?.get(&columns[k])?.line())
+                });
+                if let Some(line) = line {
+                    refused.file = format!("{label}:{line}");
+                }
+                refused
             })?;
         let (options, scene) = (scenario.run_options(Cancel::default()), scenario.scene);
         if scene.models.is_empty() {
             return Err(scene_err("models", "the scene has no models to run".into()));
         }
         for m in &metrics {
-            m.check(&scene).map_err(|message| scene_err(&format!("[metrics] {}", m.name), message))?;
+            m.check(&scene).map_err(|message| r.with_line(scene_err(&format!("[metrics] {}", m.name), message)))?;
         }
         scenes.push(Planned { index, values, scene, options });
     }
@@ -433,8 +473,9 @@ pub fn read(path: &Path) -> Result<Sweep, SweepError> {
             let mut wrapped = Table::new();
             wrapped.insert("plot".to_string(), table.clone());
             let text = toml::to_string(&wrapped).map_err(|e| r.err("plot", e.to_string()))?;
-            let root = crate::toml_read::parse(&text).map_err(|e| r.err("plot", e.to_string()))?;
-            let options = crate::plot::PlotOptions::from_node(root.get("plot")).map_err(|(key, m)| r.err(&key, m))?;
+            // Validated where it was written, so that its errors name their lines.
+            let written = r.root.as_ref().and_then(|root| root.get("plot"));
+            let options = crate::plot::PlotOptions::from_node(written).map_err(|(key, m)| r.err(&key, m))?;
             for (figure, o) in &options.per_figure {
                 if let Some(i) = o.runs.iter().flatten().find(|i| **i >= scenes.len()) {
                     let key = format!("[plot.{figure}] runs");

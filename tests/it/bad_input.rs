@@ -521,3 +521,35 @@ fn bad_fibril_keys_are_one_clear_line_with_status_2() {
         assert!(!dir.join("out").exists(), "{what}: nothing written");
     }
 }
+
+/// A sweep file's bad keys name the sweep file's line of the key, exit 2, and run nothing.
+#[test]
+fn bad_sweep_keys_name_their_lines() {
+    let sweep = |body: &str| {
+        format!("base = \"scene.toml\"\n\n{body}\n[metrics]\nphi_end = {{ field = \"phi\", Z = 1.0, t = 3.0 }}\n")
+    };
+    let cases = [
+        (
+            "[vary]\n\"material.nu\" = [0.3]\n\"material.colour\" = [1.0]",
+            "DIR/sweep.toml:5: material.colour = 1.0: scene 0: in DIR/scene.toml: [material] colour: unknown key",
+        ),
+        (
+            "[sample]\n\"material.nu\" = [0.2, 0.3]\nn = \"four\"",
+            "DIR/sweep.toml:5: [sample] n: \"four\" is not allowed: must be an integer >= 1",
+        ),
+        (
+            "[vary]\n\"material.nu\" = [0.3]\n[metrics.bad]\nfield = \"strain\"",
+            "DIR/sweep.toml:5: [metrics] bad: field \"strain\" is not allowed",
+        ),
+    ];
+    for (k, (body, expected)) in cases.iter().enumerate() {
+        let dir = scratch(&format!("sweep{k}"));
+        std::fs::write(dir.join("scene.toml"), GOOD.as_str()).unwrap();
+        std::fs::write(dir.join("sweep.toml"), sweep(body)).unwrap();
+        let (code, stderr) = tendon_in(&dir, &["sweep", "DIR/sweep.toml", "--out", "DIR/out"]);
+        assert_eq!(code, 2, "case {k}: {stderr}");
+        assert_eq!(stderr.trim_end().lines().count(), 1, "case {k}: one line: {stderr:?}");
+        assert!(stderr.trim_start_matches("tendon: ").starts_with(expected), "case {k}: {stderr:?}");
+        assert!(!dir.join("out").exists(), "case {k}: nothing written");
+    }
+}

@@ -336,7 +336,7 @@ fn bad_sweeps_name_the_file_the_path_and_the_scene_and_exit_2_before_running() {
         let stderr = String::from_utf8_lossy(&run.stderr);
         assert_eq!(run.status.code(), Some(2), "{sweep}: {stderr}");
         assert_eq!(stderr.lines().count(), 1, "{stderr}");
-        assert!(stderr.contains(&format!("{}: ", file.display())) && stderr.contains(expected), "{sweep}: {stderr}");
+        assert!(stderr.contains(&format!("{}:", file.display())) && stderr.contains(expected), "{sweep}: {stderr}");
         assert!(!out.exists(), "nothing runs before every scene is valid");
     }
 }
