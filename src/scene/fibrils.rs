@@ -224,6 +224,13 @@ fn breaking(t: &Node, section: &str, file: &str, dir: &Path) -> Result<Breaking,
     let raw: RawBreaking = t.read().map_err(|e| {
         let key = |below: &str| if below.is_empty() { section.to_string() } else { format!("{section} {below}") };
         refused(e, t, file, key, |below, problem, written| {
+            if let Problem::UnknownField { .. } = problem {
+                let takes = match below.starts_with("broken.") {
+                    true => "broken takes fraction and which",
+                    false => "[material.breaking] takes broken and failure_strain",
+                };
+                return Some(format!("unknown key: {takes}"));
+            }
             let must = match below {
                 "broken" => "must be a table { fraction = ..., which = ... }",
                 "broken.fraction" => RANGE,
