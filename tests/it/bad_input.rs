@@ -247,6 +247,10 @@ fn bad_input_corpus_messages() {
         (edit("nu = 0.3", "nu = 0.3\n[material.breaking]\nbroken = { fraction = 0.2, which = \"nope\" }"), vec![], Line("DIR/scene.toml:6: [material.breaking] broken.which: \"nope\" is not allowed: must be \"first-recruited\", \"last-recruited\" or \"uniform\"")),
         (edit("nu = 0.3", "nu = 0.3\n[material.recruitment]\ndistribution = \"weibull\"\nshape = \"x\""), vec![], Line("DIR/scene.toml:7: [material.recruitment] shape: \"x\" is not allowed: must be a number")),
         (edit("[mesh]", "[heterogeneity]\nstiffness = { shape = \"linear\", at_0 = 1.0, at_9 = 0.5 }\n[mesh]"), vec![], Line("DIR/scene.toml:11: [heterogeneity] stiffness: at_9: not used by shape \"linear\" (which takes at_0, at_1)")),
+        // A profile or a distribution written as a table of its own: the line of the key below it.
+        (edit("[mesh]", "[heterogeneity.c_f]\nshape = \"gaussian\"\nlocation = 0.5\ndepth = inf\nwidth = 0.1\n[mesh]"), vec![], Line("DIR/scene.toml:13: [heterogeneity] c_f: depth: inf is not allowed: must be a finite number")),
+        (edit("nu = 0.3", "nu = 0.3\n[material.breaking.failure_strain]\ndistribution = \"uniform\"\n\nlambda_max = 1.05"), vec![], Line("DIR/scene.toml:8: [material.breaking] failure_strain.lambda_max: not used by distribution \"uniform\" (which takes max)")),
+        (edit("nu = 0.3", "nu = 0.3\n[material.breaking.broken]\nfraction = 0.2\nwhich = 3"), vec![], Line("DIR/scene.toml:7: [material.breaking] broken.which: 3 is not allowed: must be \"first-recruited\", \"last-recruited\" or \"uniform\"")),
         (edit("cells = 50", "cells = 50\n[solver]\ndelta_cj = 1.0"), vec![], Line("DIR/scene.toml:13: [solver] delta_cj: 1 is not allowed: must be a fraction in [0, 1)")),
         (edit("probes = [1.0]", "probes = [1.5]"), vec![], Line("DIR/scene.toml:14: [output] probes: 1.5 is not allowed: probe positions must lie in [0, 1]")),
         (edit("probes = [1.0]", "probes = [1.0, 0.5, 1.0]"), vec![], Line("DIR/scene.toml:14: [output] probes: 1 is listed twice")),
@@ -517,5 +521,37 @@ fn bad_fibril_keys_are_one_clear_line_with_status_2() {
         assert!(stderr.contains("scene.toml"), "{what}: the message names the file: {stderr:?}");
         assert_eq!(stderr.trim_end().lines().count(), 1, "{what}: one line: {stderr:?}");
         assert!(!dir.join("out").exists(), "{what}: nothing written");
+    }
+}
+
+/// A sweep file's bad keys name the sweep file's line of the key, exit 2, and run nothing.
+#[test]
+fn bad_sweep_keys_name_their_lines() {
+    let sweep = |body: &str| {
+        format!("base = \"scene.toml\"\n\n{body}\n[metrics]\nphi_end = {{ field = \"phi\", Z = 1.0, t = 3.0 }}\n")
+    };
+    let cases = [
+        (
+            "[vary]\n\"material.nu\" = [0.3]\n\"material.colour\" = [1.0]",
+            "DIR/sweep.toml:5: material.colour = 1.0: scene 0: in DIR/scene.toml: [material] colour: unknown key",
+        ),
+        (
+            "[sample]\n\"material.nu\" = [0.2, 0.3]\nn = \"four\"",
+            "DIR/sweep.toml:5: [sample] n: \"four\" is not allowed: must be an integer >= 1",
+        ),
+        (
+            "[vary]\n\"material.nu\" = [0.3]\n[metrics.bad]\nfield = \"strain\"",
+            "DIR/sweep.toml:5: [metrics] bad: field \"strain\" is not allowed",
+        ),
+    ];
+    for (k, (body, expected)) in cases.iter().enumerate() {
+        let dir = scratch(&format!("sweep{k}"));
+        std::fs::write(dir.join("scene.toml"), GOOD.as_str()).unwrap();
+        std::fs::write(dir.join("sweep.toml"), sweep(body)).unwrap();
+        let (code, stderr) = tendon_in(&dir, &["sweep", "DIR/sweep.toml", "--out", "DIR/out"]);
+        assert_eq!(code, 2, "case {k}: {stderr}");
+        assert_eq!(stderr.trim_end().lines().count(), 1, "case {k}: one line: {stderr:?}");
+        assert!(stderr.trim_start_matches("tendon: ").starts_with(expected), "case {k}: {stderr:?}");
+        assert!(!dir.join("out").exists(), "case {k}: nothing written");
     }
 }
