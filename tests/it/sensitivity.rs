@@ -1,6 +1,7 @@
 //! Forward sensitivities (`[output] sensitivities`) against what the code does not compute: central
 //! differences of whole runs at p +- h, the implicit function theorem at steady state with the
-//! closed-form law, and the linear problem's exact scaling; and the refusals, with exit status 2.
+//! closed-form law, the linear problem's exact scaling and its consolidation series differentiated
+//! term by term; and the refusals, with exit status 2.
 
 use crate::common;
 use tendon::drive::{run, ModelRun};
@@ -178,6 +179,92 @@ fn for_the_linear_problem_the_load_sensitivity_is_phi_over_s_star() {
                 }
             }
         }
+    }
+}
+
+/// The linear law with constant mobility is linear diffusion: phi = phi* u(Z, D t), phi* = s*/E_T and
+/// D = E_T/E_f (the time unit holds E_f), with the consolidation series over odd k, lambda = k pi/2,
+/// u = 1 - sum (4/(k pi)) sin(lambda Z) e^(-lambda^2 D t) and the extension (the volume)
+/// v = phi* [1 - sum (8/(k pi)^2) e^(-lambda^2 D t)]. Differentiated term by term,
+/// d phi/dp = (d phi*/dp) u + phi* t (dD/dp) sum (4/(k pi)) lambda^2 sin(lambda Z) e^(-lambda^2 D t),
+/// and alike for v (each of its terms times lambda^2 is 2). For each parameter, returns the
+/// derivative's (dphi at Z, dextension) at t.
+fn series_derivatives(path: &str, z: f64, t: f64, e_t: f64, e_f: f64, s_star: f64) -> (f64, f64) {
+    let (phi_star, d) = (s_star / e_t, e_t / e_f);
+    // (d phi*/dp, dD/dp)
+    let (dphi_star, dd) = match path {
+        "load.s_star" => (1.0 / e_t, 0.0),
+        "material.E_T" => (-phi_star / e_t, 1.0 / e_f),
+        "material.E_f" => (0.0, -e_t / (e_f * e_f)),
+        _ => unreachable!("{path}"),
+    };
+    let (mut u, mut du, mut v, mut dv) = (1.0, 0.0, 1.0, 0.0);
+    for n in 0.. {
+        let k = f64::from(2 * n + 1);
+        let lambda = k * std::f64::consts::PI / 2.0;
+        let decay = (-lambda * lambda * d * t).exp();
+        // Past lambda^2 D t = 80 the rest, even times lambda^2, is below 1e-30.
+        if lambda * lambda * d * t > 80.0 {
+            break;
+        }
+        let (c, w) = (4.0 / (k * std::f64::consts::PI), 2.0 / (lambda * lambda));
+        u -= c * (lambda * z).sin() * decay;
+        du += c * lambda * lambda * (lambda * z).sin() * decay;
+        v -= w * decay;
+        dv += 2.0 * decay;
+    }
+    (dphi_star * u + phi_star * t * dd * du, dphi_star * v + phi_star * t * dd * dv)
+}
+
+/// The linear problem's sensitivities to the load, E_T (phi* and D) and E_f (D alone) against the
+/// consolidation series differentiated term by term, at probes and times, on both integrators: to
+/// the scheme's second-order spatial error (the run is tight in time; measured: 1.27 h^2 of each
+/// column's scale, 4.0 times less at twice the cells), so within 2 h^2 at 100 and 200 cells and with
+/// an observed order of at least 1.8.
+#[test]
+fn the_linear_problems_sensitivities_are_the_consolidation_series_differentiated() {
+    let (e_t, e_f, s_star) = (1.8, 2.8, 0.05);
+    let parameters = ["load.s_star", "material.E_T", "material.E_f"];
+    for method in ["cvode", "ida"] {
+        let mut errors = Vec::new();
+        for cells in [100, 200] {
+            let text = format!(
+                "models = [\"linear\"]\n[material]\nE_f = {e_f:?}\nE_T = {e_t:?}\npermeability = \"constant-mobility\"\n\
+                 [load]\nkind = \"constant\"\ns_star = {s_star:?}\nt_end = 1.0\n[mesh]\ncells = {cells}\n\
+                 [solver]\nmethod = \"{method}\"\nrtol = 1e-9\natol = 1e-13\n[output]\ntimes = [0.05, 0.1, 0.3, 1.0]\n\
+                 probes = [0.0, 0.3, 1.0]\nprobe_fields = [\"phi\"]\nboundary = true\nsensitivities = {parameters:?}\n"
+            );
+            let r = &run(&common::scene("sens", &text)).models[0];
+            let (probes, boundary) = (r.sensitivities.as_ref().unwrap(), r.boundary_sensitivities.as_ref().unwrap());
+            let (t, z, dphi) =
+                (probes.column("t").unwrap(), probes.column("Z").unwrap(), probes.column("dphi").unwrap());
+            let (tb, dext) = (boundary.column("t").unwrap(), boundary.column("dextension").unwrap());
+            let (rows, rows_b) = (t.len() / parameters.len(), tb.len() / parameters.len());
+            let h2 = (1.0 / cells as f64).powi(2);
+            let mut worst: f64 = 0.0;
+            for (k, path) in parameters.iter().enumerate() {
+                let series = |z: f64, t: f64| series_derivatives(path, z, t, e_t, e_f, s_star);
+                let exact_phi: Vec<f64> = (k * rows..(k + 1) * rows).map(|i| series(z[i], t[i]).0).collect();
+                let exact_extension: Vec<f64> = (k * rows_b..(k + 1) * rows_b).map(|i| series(0.0, tb[i]).1).collect();
+                for (what, values, exact) in
+                    [("dphi", &dphi[k * rows..], exact_phi), ("dextension", &dext[k * rows_b..], exact_extension)]
+                {
+                    let scale = exact.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+                    for (i, (v, x)) in values.iter().zip(&exact).enumerate() {
+                        let error = (v - x).abs() / scale;
+                        worst = worst.max(error);
+                        assert!(error <= 2.0 * h2, "{method} {cells} {what}/d {path} at row {i}: {v} vs {x}");
+                    }
+                }
+            }
+            errors.push(worst);
+        }
+        let order = (errors[0] / errors[1]).log2();
+        eprintln!(
+            "{method}: sensitivity error / scale at 100, 200 cells: {:.2e}, {:.2e}; order {order:.2}",
+            errors[0], errors[1]
+        );
+        assert!(order >= 1.8, "{method}: order {order}");
     }
 }
 
