@@ -11,9 +11,7 @@ use super::core::{deref_to_core, Api, Callbacks, Core};
 use super::error::{to_c, Error, Module};
 use super::ffi;
 use super::linear::{with_sink, DirectSolver, LinearSolverKind, MatrixSink};
-use super::sensitivity::{
-    self, not_initialised, SensApi, SensArrays, SensitivityOptions, SensitivityStatistics, VectorArray,
-};
+use super::sensitivity::{self, SensApi, SensArrays, SensitivityOptions, SensitivityStatistics};
 use super::vector::{view, view_mut, NVector};
 use super::{Kernels, Step, Tolerances};
 use sundials_sys as sys;
@@ -96,6 +94,7 @@ static SENS_API: SensApi = SensApi {
     set_params: named!(CVodeSetSensParams),
     ee_tolerances: named!(CVodeSensEEtolerances),
     set_err_con: named!(CVodeSetSensErrCon),
+    get: named!(CVodeGetSens),
     get_dky: named!(CVodeGetSensDky),
     counters: [
         named!(CVodeGetSensNumRhsEvals),
@@ -183,48 +182,33 @@ impl<E: OdeEquations> Cvode<E> {
     /// [`Self::reinit_sensitivities`]).
     pub fn init_sensitivities(&mut self, ys0: &[Vec<f64>], options: &SensitivityOptions) -> Result<(), Error> {
         let ns = sensitivity::count("CVodeSensInit1", options)?;
-        let mut current = VectorArray::new(&self.core.y, options.scales.len())?;
-        current.set("CVodeSensInit1", ys0)?;
-        let dense = VectorArray::new(&self.core.y, options.scales.len())?;
+        let mut arrays = SensArrays::new(&self.core.y, options.scales.len(), "CVodeSensInit1", ys0, None)?;
         // SAFETY: live memory; the array holds `ns` live vectors of the state's kind and size, which
         // CVODES copies.
         let flag = unsafe {
-            sys::CVodeSensInit1(self.mem(), ns, sys::CV_STAGGERED, Some(sensitivity_trampoline::<E>), current.raw())
+            sys::CVodeSensInit1(self.mem(), ns, sys::CV_STAGGERED, Some(sensitivity_trampoline::<E>), arrays.raw().0)
         };
         self.call("CVodeSensInit1", flag)?;
-        self.core.sens = Some(SensArrays { current, dense });
+        self.core.sens = Some(arrays);
         self.core.set_sensitivity_options(&SENS_API, options)
     }
 
     /// Restart the sensitivities from `ys0` at the time of the last [`Self::reinit`].
     pub fn reinit_sensitivities(&mut self, ys0: &[Vec<f64>]) -> Result<(), Error> {
-        let mem = self.mem();
-        let Some(arrays) = self.core.sens.as_mut() else { return Err(not_initialised("CVodeSensReInit")) };
-        arrays.current.set("CVodeSensReInit", ys0)?;
+        let (current, _) = self.core.restart_sensitivities("CVodeSensReInit", ys0, None)?;
         // SAFETY: live memory with sensitivities for as many parameters as the array holds vectors.
-        let flag = unsafe { sys::CVodeSensReInit(mem, sys::CV_STAGGERED, arrays.current.raw()) };
+        let flag = unsafe { sys::CVodeSensReInit(self.mem(), sys::CV_STAGGERED, current) };
         self.call("CVodeSensReInit", flag).map(drop)
     }
 
     /// The sensitivities at the end of the last step.
     pub fn sensitivities(&mut self) -> Result<Vec<&[f64]>, Error> {
-        let mem = self.mem();
-        let Some(arrays) = self.core.sens.as_mut() else { return Err(not_initialised("CVodeGetSens")) };
-        let mut t = 0.0;
-        // SAFETY: live memory; CVODES writes the array's live vectors, one per parameter.
-        let flag = unsafe { sys::CVodeGetSens(mem, &mut t, arrays.current.raw()) };
-        self.core.call("CVodeGetSens", flag)?;
-        let arrays = self.core.sens.as_ref().expect("checked above");
-        Ok(arrays.current.slices())
+        self.core.step_sensitivities(&SENS_API)
     }
 
     /// The sensitivities interpolated at t within the last step.
     pub fn sensitivities_at(&mut self, t: f64) -> Result<Vec<&[f64]>, Error> {
-        let Some(mut arrays) = self.core.sens.take() else { return Err(not_initialised("CVodeGetSensDky")) };
-        let done = self.core.sensitivity_dky(&SENS_API, &mut arrays, t);
-        let arrays = self.core.sens.insert(arrays);
-        done?;
-        Ok(arrays.dense.slices())
+        self.core.sensitivity_dky(&SENS_API, t)
     }
 
     /// Sensitivity counters since the last (re-)initialisation.

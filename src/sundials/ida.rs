@@ -11,9 +11,7 @@ use super::core::{deref_to_core, Api, Callbacks, Core};
 use super::error::{to_c, Error, Module};
 use super::ffi;
 use super::linear::{with_sink, DirectSolver, LinearSolverKind, MatrixSink};
-use super::sensitivity::{
-    self, not_initialised, SensApi, SensArrays, SensitivityOptions, SensitivityStatistics, VectorArray,
-};
+use super::sensitivity::{self, not_initialised, SensApi, SensArrays, SensitivityOptions, SensitivityStatistics};
 use super::vector::{view, view_mut, NVector};
 use super::{Kernels, Step, Tolerances};
 use sundials_sys as sys;
@@ -104,6 +102,7 @@ static SENS_API: SensApi = SensApi {
     set_params: named!(IDASetSensParams),
     ee_tolerances: named!(IDASensEEtolerances),
     set_err_con: named!(IDASetSensErrCon),
+    get: named!(IDAGetSens),
     get_dky: named!(IDAGetSensDky),
     counters: [
         named!(IDAGetSensNumResEvals),
@@ -121,8 +120,6 @@ pub struct Ida<E: DaeEquations> {
     core: Core<Callbacks<E>>,
     linear: DirectSolver,
     yp: NVector,
-    /// The sensitivities' derivatives y'S, once sensitivities are initialised.
-    yps: Option<VectorArray>,
     _id: NVector,
     _ctx: Rc<Context>,
 }
@@ -155,7 +152,7 @@ impl<E: DaeEquations> Ida<E> {
         let roots = equations.root_count();
         let roots_c = to_c::<c_int, _>("IDARootInit", "root_count", roots)?;
         let shared = Shared::new(Callbacks { n, roots, equations, kind });
-        let mut ida = Self { core: Core::new(mem, &API, y, shared), linear, yp, yps: None, _id: id, _ctx: ctx };
+        let mut ida = Self { core: Core::new(mem, &API, y, shared), linear, yp, _id: id, _ctx: ctx };
         // SAFETY: every call gets the live IDA memory and objects owned by `ida`, which outlive it
         // (`Drop` frees the memory first); user_data and the message buffer (TENDON_MESSAGE_LEN
         // bytes, as the shim expects) are the `Shared` allocation, live for the life of `ida`.
@@ -226,74 +223,47 @@ impl<E: DaeEquations> Ida<E> {
         options: &SensitivityOptions,
     ) -> Result<(), Error> {
         let ns = sensitivity::count("IDASensInit", options)?;
-        let mut current = VectorArray::new(&self.core.y, options.scales.len())?;
-        let mut yps = VectorArray::new(&self.core.y, options.scales.len())?;
-        current.set("IDASensInit", ys0)?;
-        yps.set("IDASensInit", yps0)?;
-        let dense = VectorArray::new(&self.core.y, options.scales.len())?;
+        let mut arrays = SensArrays::new(&self.core.y, options.scales.len(), "IDASensInit", ys0, Some(yps0))?;
+        let (current, rates) = arrays.raw();
         // SAFETY: live memory; both arrays hold `ns` live vectors of the state's kind and size, which
         // IDAS copies.
         let flag = unsafe {
-            sys::IDASensInit(
-                self.mem(),
-                ns,
-                sys::IDA_STAGGERED,
-                Some(sensitivity_trampoline::<E>),
-                current.raw(),
-                yps.raw(),
-            )
+            sys::IDASensInit(self.mem(), ns, sys::IDA_STAGGERED, Some(sensitivity_trampoline::<E>), current, rates)
         };
         self.call("IDASensInit", flag)?;
-        self.core.sens = Some(SensArrays { current, dense });
-        self.yps = Some(yps);
+        self.core.sens = Some(arrays);
         self.core.set_sensitivity_options(&SENS_API, options)
     }
 
     /// Restart the sensitivities from (`ys0`, `yps0`) at the time of the last [`Self::reinit`].
     pub fn reinit_sensitivities(&mut self, ys0: &[Vec<f64>], yps0: &[Vec<f64>]) -> Result<(), Error> {
-        let mem = self.mem();
-        let (Some(arrays), Some(yps)) = (self.core.sens.as_mut(), self.yps.as_mut()) else {
-            return Err(not_initialised("IDASensReInit"));
-        };
-        arrays.current.set("IDASensReInit", ys0)?;
-        yps.set("IDASensReInit", yps0)?;
-        // SAFETY: live memory with sensitivities for as many parameters as the arrays hold vectors.
-        let flag = unsafe { sys::IDASensReInit(mem, sys::IDA_STAGGERED, arrays.current.raw(), yps.raw()) };
+        let (current, rates) = self.core.restart_sensitivities("IDASensReInit", ys0, Some(yps0))?;
+        // SAFETY: live memory with sensitivities for as many parameters as both arrays hold vectors.
+        let flag = unsafe { sys::IDASensReInit(self.mem(), sys::IDA_STAGGERED, current, rates) };
         self.call("IDASensReInit", flag).map(drop)
     }
 
     /// The sensitivities and their derivatives [`Self::calc_ic`] made consistent.
     pub fn consistent_sensitivities(&mut self) -> Result<Consistent<'_>, Error> {
         let mem = self.mem();
-        let (Some(arrays), Some(yps)) = (self.core.sens.as_mut(), self.yps.as_mut()) else {
-            return Err(not_initialised("IDAGetSensConsistentIC"));
-        };
-        // SAFETY: live memory; IDAS writes the arrays' live vectors, one per parameter.
-        let flag = unsafe { sys::IDAGetSensConsistentIC(mem, arrays.current.raw(), yps.raw()) };
+        let Some(arrays) = self.core.sens.as_mut() else { return Err(not_initialised("IDAGetSensConsistentIC")) };
+        let (current, rates) = arrays.raw();
+        // SAFETY: live memory; IDAS writes the arrays' live vectors (both present once IDASensInit
+        // succeeded), one per parameter.
+        let flag = unsafe { sys::IDAGetSensConsistentIC(mem, current, rates) };
         self.core.call("IDAGetSensConsistentIC", flag)?;
-        let (arrays, yps) = (self.core.sens.as_ref().expect("checked"), self.yps.as_ref().expect("checked"));
-        Ok((arrays.current.slices(), yps.slices()))
+        let arrays = self.core.sens.as_ref().expect("checked above");
+        Ok((arrays.current.slices(), arrays.rates.as_ref().expect("IDAS keeps rates").slices()))
     }
 
     /// The sensitivities at the end of the last step.
     pub fn sensitivities(&mut self) -> Result<Vec<&[f64]>, Error> {
-        let mem = self.mem();
-        let Some(arrays) = self.core.sens.as_mut() else { return Err(not_initialised("IDAGetSens")) };
-        let mut t = 0.0;
-        // SAFETY: live memory; IDAS writes the array's live vectors, one per parameter.
-        let flag = unsafe { sys::IDAGetSens(mem, &mut t, arrays.current.raw()) };
-        self.core.call("IDAGetSens", flag)?;
-        let arrays = self.core.sens.as_ref().expect("checked above");
-        Ok(arrays.current.slices())
+        self.core.step_sensitivities(&SENS_API)
     }
 
     /// The sensitivities interpolated at t within the last step.
     pub fn sensitivities_at(&mut self, t: f64) -> Result<Vec<&[f64]>, Error> {
-        let Some(mut arrays) = self.core.sens.take() else { return Err(not_initialised("IDAGetSensDky")) };
-        let done = self.core.sensitivity_dky(&SENS_API, &mut arrays, t);
-        let arrays = self.core.sens.insert(arrays);
-        done?;
-        Ok(arrays.dense.slices())
+        self.core.sensitivity_dky(&SENS_API, t)
     }
 
     /// Sensitivity counters since the last (re-)initialisation.

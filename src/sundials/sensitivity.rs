@@ -1,6 +1,6 @@
 //! Forward sensitivities on CVODES and IDAS: the vector arrays SUNDIALS reads and writes, the calls
-//! whose C signature both share (parameter scales, tolerances, error control, dense output,
-//! counters), and the staggered corrector both use.
+//! whose C signature both share (parameter scales, tolerances, error control, the values at a step
+//! and between steps, counters) and the arrays' restart, and the staggered corrector both use.
 
 use std::ffi::{c_int, c_long, c_void};
 
@@ -53,6 +53,7 @@ pub(super) struct SensApi {
     pub set_params: Named<unsafe extern "C" fn(*mut c_void, *mut f64, *mut f64, *mut c_int) -> c_int>,
     pub ee_tolerances: Named<unsafe extern "C" fn(*mut c_void) -> c_int>,
     pub set_err_con: Named<unsafe extern "C" fn(*mut c_void, c_int) -> c_int>,
+    pub get: Named<unsafe extern "C" fn(*mut c_void, *mut f64, *mut N_Vector) -> c_int>,
     pub get_dky: Named<unsafe extern "C" fn(*mut c_void, f64, c_int, *mut N_Vector) -> c_int>,
     /// Right-hand side (residual) evaluations, linear setups, nonlinear iterations, their
     /// convergence failures, error-test failures.
@@ -92,11 +93,37 @@ impl VectorArray {
     }
 }
 
-/// The arrays a sensitivity integrator keeps: the current sensitivities and a scratch for dense
-/// output.
+/// The arrays a sensitivity integrator keeps: the current sensitivities, their rates (IDAS only),
+/// and a scratch for dense output.
 pub(super) struct SensArrays {
     pub current: VectorArray,
+    pub rates: Option<VectorArray>,
     pub dense: VectorArray,
+}
+
+impl SensArrays {
+    /// Arrays of vectors like `like` for `count` parameters, holding `ys0` (and `yps0`, IDAS's rates);
+    /// a count or length that is not theirs is refused, naming `function`.
+    pub(super) fn new(
+        like: &NVector,
+        count: usize,
+        function: &'static str,
+        ys0: &[Vec<f64>],
+        yps0: Option<&[Vec<f64>]>,
+    ) -> Result<Self, Error> {
+        let holding = |values: &[Vec<f64>]| {
+            let mut array = VectorArray::new(like, count)?;
+            array.set(function, values)?;
+            Ok::<_, Error>(array)
+        };
+        let rates = yps0.map(holding).transpose()?;
+        Ok(Self { current: holding(ys0)?, rates, dense: VectorArray::new(like, count)? })
+    }
+
+    /// The arrays as SUNDIALS takes them: the sensitivities and the rates (null without).
+    pub(super) fn raw(&mut self) -> (*mut N_Vector, *mut N_Vector) {
+        (self.current.raw(), self.rates.as_mut().map_or(std::ptr::null_mut(), VectorArray::raw))
+    }
 }
 
 impl<C> Core<C> {
@@ -117,13 +144,47 @@ impl<C> Core<C> {
         Ok(())
     }
 
-    /// The interpolated sensitivities at t (within the last step) into `arrays.dense`.
-    pub(super) fn sensitivity_dky(&mut self, api: &SensApi, arrays: &mut SensArrays, t: f64) -> Result<(), Error> {
+    /// Copy `ys0` (and `yps0`, on IDAS) into the arrays of initialised sensitivities for a restart by
+    /// `function`; returns the arrays as SUNDIALS takes them ([`SensArrays::raw`]).
+    pub(super) fn restart_sensitivities(
+        &mut self,
+        function: &'static str,
+        ys0: &[Vec<f64>],
+        yps0: Option<&[Vec<f64>]>,
+    ) -> Result<(*mut N_Vector, *mut N_Vector), Error> {
+        let Some(arrays) = self.sens.as_mut() else { return Err(not_initialised(function)) };
+        arrays.current.set(function, ys0)?;
+        match (yps0, arrays.rates.as_mut()) {
+            (Some(values), Some(rates)) => rates.set(function, values)?,
+            (None, None) => {}
+            _ => return Err(not_initialised(function)),
+        }
+        Ok(arrays.raw())
+    }
+
+    /// The sensitivities at the end of the last step.
+    pub(super) fn step_sensitivities(&mut self, api: &SensApi) -> Result<Vec<&[f64]>, Error> {
+        let (name, f) = api.get;
+        let mem = self.mem();
+        let Some(arrays) = self.sens.as_mut() else { return Err(not_initialised(name)) };
+        let mut t = 0.0;
+        // SAFETY: live memory with sensitivities for as many parameters as the array holds live
+        // vectors of the state's kind and size, which SUNDIALS writes.
+        let flag = unsafe { f(mem, &mut t, arrays.current.raw()) };
+        self.call(name, flag)?;
+        Ok(self.sens.as_ref().expect("checked above").current.slices())
+    }
+
+    /// The sensitivities interpolated at t (within the last step).
+    pub(super) fn sensitivity_dky(&mut self, api: &SensApi, t: f64) -> Result<Vec<&[f64]>, Error> {
         let (name, f) = api.get_dky;
-        // SAFETY: live memory with sensitivities for `dense.len()` parameters; the array holds that
-        // many live vectors of the state's kind and size, which SUNDIALS writes.
-        let flag = unsafe { f(self.mem(), t, 0, arrays.dense.raw()) };
-        self.call(name, flag).map(drop)
+        let mem = self.mem();
+        let Some(arrays) = self.sens.as_mut() else { return Err(not_initialised(name)) };
+        // SAFETY: live memory with sensitivities for as many parameters as the scratch array holds
+        // live vectors of the state's kind and size, which SUNDIALS writes.
+        let flag = unsafe { f(mem, t, 0, arrays.dense.raw()) };
+        self.call(name, flag)?;
+        Ok(self.sens.as_ref().expect("checked above").dense.slices())
     }
 
     /// Sensitivity counters since creation or the last re-initialisation.

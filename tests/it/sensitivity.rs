@@ -111,21 +111,14 @@ fn against_differences(text: &str) {
 }
 
 #[test]
-fn cvodes_sensitivities_of_a_load_unload_match_differences_of_whole_runs() {
-    against_differences(&load_unload(
-        r#"["FIB", "NH"]"#,
-        "cvode",
-        r#"["material.E_f", "material.theta_0", "load.s_star"]"#,
-    ));
-}
-
-#[test]
-fn idas_sensitivities_of_a_load_unload_match_differences_of_whole_runs() {
-    against_differences(&load_unload(
-        r#"["FIB", "NH"]"#,
-        "ida",
-        r#"["material.E_f", "material.theta_0", "load.s_star"]"#,
-    ));
+fn sensitivities_of_a_load_unload_match_differences_of_whole_runs() {
+    for method in ["cvode", "ida"] {
+        against_differences(&load_unload(
+            r#"["FIB", "NH"]"#,
+            method,
+            r#"["material.E_f", "material.theta_0", "load.s_star"]"#,
+        ));
+    }
 }
 
 #[test]
