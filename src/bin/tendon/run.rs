@@ -39,7 +39,7 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
     let content = output::scene_content(scene, &options, args.reference);
     let writes = output::planned_files(scene, &options);
     if args.plot {
-        tendon::plot::check_not_drawn(&dir, args.format, &scenario.plot.figures).map_err(Failure::of)?;
+        tendon::plot::check_not_drawn(&dir, args.format, scenario.plot().figures()).map_err(Failure::of)?;
     }
     let mut set = output::ResultSet::claim(&dir, &content, &output::content_hash(&content), &writes, args.force)
         .map_err(Failure::of)?;
