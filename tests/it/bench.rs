@@ -92,3 +92,16 @@ fn bench_runs_on_a_tiny_grid_and_writes_its_table_csv_and_svg() {
     assert_eq!((cached("reference-"), cached("continuum-")), (4, 2));
     let _ = std::fs::remove_dir_all(&out);
 }
+
+/// The optimised peer builds the SUNDIALS source of the `sundials-sys` release the project locks (the
+/// executable's constant, read from its source: the executable has no unit tests of its own).
+#[test]
+fn optimised_peer_builds_the_locked_sundials_sys() {
+    let root = env!("CARGO_MANIFEST_DIR");
+    let lock = std::fs::read_to_string(format!("{root}/Cargo.lock")).unwrap();
+    let locked = lock.split("name = \"sundials-sys\"\nversion = \"").nth(1).and_then(|r| r.split('"').next());
+    let peers = std::fs::read_to_string(format!("{root}/src/bin/tendon/peers.rs")).unwrap();
+    let built = peers.split("pub const SUNDIALS_SYS: &str = \"").nth(1).and_then(|r| r.split('"').next());
+    assert!(built.is_some(), "no SUNDIALS_SYS constant in src/bin/tendon/peers.rs");
+    assert_eq!(locked.map(|v| format!("sundials-sys-{v}")).as_deref(), built);
+}

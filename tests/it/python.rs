@@ -3,7 +3,8 @@
 //! semi-discrete system integrated by scipy against `tendon::run`). Needs the environment `.ci/run`
 //! makes (`target/python/venv` with maturin, pytest, numpy, scipy and pandas; another one by
 //! `TENDON_PYTHON_VENV`). In CI a missing piece fails the test; outside CI it is skipped with the
-//! reason printed. The module's build reuses `target/python/cargo`, so only the first run pays for it.
+//! reason printed. The package is a member of the root workspace: its build shares `target/` and reuses the
+//! library and dependencies that `cargo build --release` compiled.
 
 use crate::common::output_within;
 use std::path::{Path, PathBuf};
@@ -52,8 +53,7 @@ fn the_python_package_builds_and_passes_its_tests() {
             .args(["develop", "--release", "--manifest-path", "python/Cargo.toml"])
             .current_dir(ROOT)
             .env("VIRTUAL_ENV", &venv)
-            .env("PATH", &path)
-            .env("CARGO_TARGET_DIR", Path::new(ROOT).join("target/python/cargo")),
+            .env("PATH", &path),
         Duration::from_secs(1800),
     );
     assert!(build.status.success(), "maturin develop: {}", String::from_utf8_lossy(&build.stderr));

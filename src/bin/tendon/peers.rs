@@ -260,14 +260,3 @@ fn read_profile(path: &Path) -> Option<(Vec<f64>, Vec<f64>)> {
     let numbers = |name| table.numbers(name, tendon::table::Empty::IsError).ok().map(<[f64]>::to_vec);
     Some((numbers("Z")?, numbers("phi")?))
 }
-
-#[cfg(test)]
-mod tests {
-    /// The optimised peer builds the SUNDIALS source of the `sundials-sys` release the project locks.
-    #[test]
-    fn optimised_peer_builds_the_locked_sundials_sys() {
-        let lock = include_str!("../../../Cargo.lock");
-        let version = lock.split("name = \"sundials-sys\"\nversion = \"").nth(1).and_then(|r| r.split('"').next());
-        assert_eq!(version.map(|v| format!("sundials-sys-{v}")).as_deref(), Some(super::SUNDIALS_SYS));
-    }
-}
