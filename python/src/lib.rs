@@ -173,36 +173,36 @@ impl PyScene {
     /// The scene's name (the file stem).
     #[getter]
     fn name(&self) -> &str {
-        self.scenario.scene.name()
+        self.scenario.scene().name()
     }
 
     /// The file it was read from, as errors name it.
     #[getter]
     fn file(&self) -> &str {
-        self.scenario.scene.file()
+        self.scenario.scene().file()
     }
 
     /// The scenario's text.
     #[getter]
     fn source(&self) -> &str {
-        self.scenario.scene.source()
+        self.scenario.scene().source()
     }
 
     /// The stress laws it runs, in order.
     #[getter]
     fn models(&self) -> Vec<&'static str> {
-        self.scenario.scene.models().iter().map(|m| m.name()).collect()
+        self.scenario.scene().models().iter().map(|m| m.name()).collect()
     }
 
     /// `[mesh] cells`.
     #[getter]
     fn cells(&self) -> usize {
-        self.scenario.scene.cells()
+        self.scenario.scene().cells()
     }
 
     /// The value the scenario's text gives at a dotted key path (None where the default applies).
     fn get(&self, py: Python<'_>, path: &str) -> PyResult<PyObject> {
-        match self.scenario.scene.source_value(path) {
+        match self.scenario.scene().source_value(path) {
             Some(v) => convert::toml_to_py(py, &v),
             None => Ok(py.None()),
         }
@@ -210,11 +210,11 @@ impl PyScene {
 
     /// The semi-discrete system of one model (the driver's own grid).
     fn system(&self, model: &str) -> PyResult<system::System> {
-        guard(|| system::System::new(&self.scenario.scene, model))
+        guard(|| system::System::new(self.scenario.scene(), model))
     }
 
     fn __repr__(&self) -> String {
-        let s = &self.scenario.scene;
+        let s = self.scenario.scene();
         format!("Scene({:?}, models={:?}, cells={})", s.name(), self.models(), s.cells())
     }
 }
@@ -274,7 +274,7 @@ impl RunResults {
     /// run.json's content, as JSON text.
     fn record_json(&self) -> String {
         let record =
-            tendon::output::run_record(&self.scenario.scene, &self.options, &self.results, serde_json::Value::Null);
+            tendon::output::run_record(self.scenario.scene(), &self.options, &self.results, serde_json::Value::Null);
         record.to_string()
     }
 
@@ -288,7 +288,7 @@ impl RunResults {
     #[pyo3(signature = (dir, force = false))]
     fn write(&self, dir: PathBuf, force: bool) -> PyResult<PathBuf> {
         guard(|| {
-            let scene = &self.scenario.scene;
+            let scene = self.scenario.scene();
             let content = tendon::output::scene_content(scene, &self.options, false);
             let writes = tendon::output::planned_files(scene, &self.options);
             let mut set = tendon::output::ResultSet::claim(
@@ -313,17 +313,17 @@ impl RunResults {
 fn run(py: Python<'_>, scene: &PyScene) -> PyResult<(RunResults, Option<PyErr>)> {
     guard(|| {
         let scenario = scene.scenario.clone();
-        if scenario.scene.models().is_empty() {
+        if scenario.scene().models().is_empty() {
             return Err(input(format!(
                 "{}: models: this scenario has no models to run (it tabulates laws: use tendon.laws)",
-                scenario.scene.file()
+                scenario.scene().file()
             )));
         }
         let cancel = Cancel::new();
         let options = scenario.run_options(cancel.clone());
         let (results, raised) = watched(py, &cancel, || {
             use rayon::prelude::*;
-            let s = &scenario.scene;
+            let s = &scenario.scene();
             drive::Results { models: s.models().par_iter().map(|&m| drive::run_model(s, m, &options)).collect() }
         })?;
         Ok((RunResults { scenario, options: RunOptions { cancel: Cancel::new(), ..options }, results }, raised))
@@ -334,7 +334,7 @@ fn run(py: Python<'_>, scene: &PyScene) -> PyResult<(RunResults, Option<PyErr>)>
 #[pyfunction]
 fn laws<'py>(py: Python<'py>, scene: &PyScene) -> PyResult<(Vec<String>, Vec<&'static str>, Bound<'py, PyDict>)> {
     guard(|| {
-        let s = &scene.scenario.scene;
+        let s = &scene.scenario.scene();
         let laws = s.laws().ok_or_else(|| {
             input(format!("{}: [laws]: missing: this scenario has no [laws] section to tabulate", s.file()))
         })?;
