@@ -7,16 +7,30 @@
 //! far (Moré 1978), so a variable's units do not change the steps. mu follows the gain ratio of
 //! actual to predicted reduction (Nielsen 1999): it shrinks after good steps and doubles, then
 //! quadruples, after rejected ones, which bounds the step as a trust region does.
+//!
+//! The steps are steered by [`Accuracy::Steering`] Jacobians; where a convergence test is met, the
+//! point is checked again with a [`Accuracy::Final`] one (whose gradient and covariance are
+//! reported), and the method goes on from there with final Jacobians until a test is met with one.
 
 use super::dense::{dot, least_squares, norm, Matrix};
+
+/// How accurate a Jacobian the method asks for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Accuracy {
+    /// Enough to steer the steps: its errors may reach the gradient, which is small near the optimum.
+    Steering,
+    /// Enough for the convergence tests at the optimum and the covariance there.
+    Final,
+}
 
 /// What the method evaluates: residuals, and their Jacobian at a point whose residuals are known.
 /// `None` when the point cannot be evaluated (the step there is rejected).
 pub trait Problem {
     /// The residuals at `x`.
     fn residuals(&self, x: &[f64]) -> Option<Vec<f64>>;
-    /// Their Jacobian at `x`, whose residuals are `r`.
-    fn jacobian(&self, x: &[f64], r: &[f64]) -> Option<Matrix>;
+    /// Their Jacobian at `x`, whose residuals are `r`, at least as accurate as asked; with the
+    /// accuracy it has (`Final` where a steering one would cost the same).
+    fn jacobian(&self, x: &[f64], r: &[f64], accuracy: Accuracy) -> Option<(Matrix, Accuracy)>;
 }
 
 /// When to stop.
@@ -84,7 +98,7 @@ pub struct Outcome {
     pub x: Vec<f64>,
     /// The residuals at `x` (empty when the start could not be evaluated).
     pub residuals: Vec<f64>,
-    /// At `x` (empty when the start could not be evaluated).
+    /// At `x` (empty when the start could not be evaluated); a final one where the method converged.
     pub jacobian: Matrix,
     /// ||r||^2.
     pub sum_of_squares: f64,
@@ -111,7 +125,9 @@ pub fn minimise(problem: &dyn Problem, x0: &[f64], lo: &[f64], hi: &[f64], optio
         stop: Stop::Failed(why.into()),
     };
     let Some(mut r) = problem.residuals(&x) else { return failed(x, "the model cannot be evaluated at the start", 0) };
-    let Some(mut jac) = problem.jacobian(&x, &r) else {
+    // What the iterations ask for: steering Jacobians until a convergence test is first met.
+    let mut asking = Accuracy::Steering;
+    let Some((mut jac, mut accuracy)) = problem.jacobian(&x, &r, asking) else {
         return failed(x, "the Jacobian cannot be evaluated at the start", 0);
     };
     let mut ss = dot(&r, &r);
@@ -125,10 +141,13 @@ pub fn minimise(problem: &dyn Problem, x0: &[f64], lo: &[f64], hi: &[f64], optio
         iterations,
         stop,
     };
-    for iteration in 1..=options.max_iterations {
+    let mut iteration = 0;
+    loop {
         if ss == 0.0 {
-            return outcome(x, r, jac, ss, iteration - 1, Stop::Zero);
+            return outcome(x, r, jac, ss, iteration, Stop::Zero);
         }
+        // The accuracy of the Jacobian that the tests below judge by.
+        let judged = accuracy;
         let g = jac.transpose_times(&r);
         let free: Vec<usize> = (0..n)
             .filter(|&j| lo[j] < hi[j] && !(x[j] <= lo[j] && g[j] > 0.0) && !(x[j] >= hi[j] && g[j] < 0.0))
@@ -138,62 +157,83 @@ pub fn minimise(problem: &dyn Problem, x0: &[f64], lo: &[f64], hi: &[f64], optio
             .iter()
             .map(|&j| g[j].abs() / (norm(jac.column(j)) * r_norm).max(f64::MIN_POSITIVE))
             .fold(0.0, f64::max);
-        if free.is_empty() || cosine <= options.gtol {
-            return outcome(x, r, jac, ss, iteration - 1, Stop::Gradient);
+        let met = if free.is_empty() || cosine <= options.gtol {
+            Some(Stop::Gradient)
+        } else {
+            if iteration == options.max_iterations {
+                return outcome(x, r, jac, ss, iteration, Stop::MaxIterations);
+            }
+            iteration += 1;
+            // The damped step in the free variables: [J_F; sqrt(mu) D_F] d = [-r; 0].
+            let m = r.len();
+            let mut stacked = Matrix::zeros(m + free.len(), free.len());
+            for (k, &j) in free.iter().enumerate() {
+                let c = stacked.column_mut(k);
+                c[..m].copy_from_slice(jac.column(j));
+                c[m + k] = mu.sqrt() * d[j];
+            }
+            let rhs: Vec<f64> = r.iter().map(|v| -v).chain(std::iter::repeat_n(0.0, free.len())).collect();
+            let step_free = least_squares(&stacked, &rhs);
+            let mut trial = x.clone();
+            for (k, &j) in free.iter().enumerate() {
+                trial[j] += step_free[k];
+            }
+            let trial = clamp(&trial, lo, hi);
+            let step: Vec<f64> = trial.iter().zip(&x).map(|(t, x)| t - x).collect();
+            let scaled = |v: &[f64]| norm(&v.iter().zip(&d).map(|(v, d)| v * d).collect::<Vec<_>>());
+            let small_step = scaled(&step) <= options.xtol * (scaled(&x) + options.xtol);
+            let linear: Vec<f64> = jac.times(&step).iter().zip(&r).map(|(js, r)| js + r).collect();
+            let predicted = ss - dot(&linear, &linear);
+            let evaluated = problem.residuals(&trial).map(|r| (dot(&r, &r), r)).filter(|(s, _)| s.is_finite());
+            let actual = evaluated.as_ref().map_or(f64::NEG_INFINITY, |(s, _)| ss - s);
+            let rho = if predicted > 0.0 { actual / predicted } else { -1.0 };
+            if rho > 1e-4 {
+                let (new_ss, new_r) = evaluated.expect("a finite reduction was evaluated");
+                let small_reduction = actual <= options.ftol * ss && predicted <= options.ftol * ss;
+                let met = (small_reduction || small_step).then_some(if small_reduction {
+                    Stop::Reduction
+                } else {
+                    Stop::Step
+                });
+                // A test met here asks for a final Jacobian at the new point in any case.
+                let asked = if met.is_some() { Accuracy::Final } else { asking };
+                let Some((new_jac, new_accuracy)) = problem.jacobian(&trial, &new_r, asked) else {
+                    return failed(trial, "the Jacobian cannot be evaluated at an accepted point", iteration);
+                };
+                (x, r, jac, ss, accuracy) = (trial, new_r, new_jac, new_ss, new_accuracy);
+                for (j, dj) in d.iter_mut().enumerate() {
+                    *dj = dj.max(norm(jac.column(j)));
+                }
+                mu *= (1.0 - (2.0 * rho - 1.0).powi(3)).max(1.0 / 3.0);
+                nu = 2.0;
+                met
+            } else if small_step || (predicted.abs() <= options.ftol * ss && actual.abs() <= options.ftol * ss) {
+                Some(if small_step { Stop::Step } else { Stop::Reduction })
+            } else {
+                mu *= nu;
+                nu *= 2.0;
+                if mu > 1e20 {
+                    return outcome(x, r, jac, ss, iteration, Stop::Stalled);
+                }
+                None
+            }
+        };
+        let Some(stop) = met else { continue };
+        if judged == Accuracy::Final {
+            return outcome(x, r, jac, ss, iteration, stop);
         }
-        // The damped step in the free variables: [J_F; sqrt(mu) D_F] d = [-r; 0].
-        let m = r.len();
-        let mut stacked = Matrix::zeros(m + free.len(), free.len());
-        for (k, &j) in free.iter().enumerate() {
-            let c = stacked.column_mut(k);
-            c[..m].copy_from_slice(jac.column(j));
-            c[m + k] = mu.sqrt() * d[j];
-        }
-        let rhs: Vec<f64> = r.iter().map(|v| -v).chain(std::iter::repeat_n(0.0, free.len())).collect();
-        let step_free = least_squares(&stacked, &rhs);
-        let mut trial = x.clone();
-        for (k, &j) in free.iter().enumerate() {
-            trial[j] += step_free[k];
-        }
-        let trial = clamp(&trial, lo, hi);
-        let step: Vec<f64> = trial.iter().zip(&x).map(|(t, x)| t - x).collect();
-        let scaled = |v: &[f64]| norm(&v.iter().zip(&d).map(|(v, d)| v * d).collect::<Vec<_>>());
-        let small_step = scaled(&step) <= options.xtol * (scaled(&x) + options.xtol);
-        let linear: Vec<f64> = jac.times(&step).iter().zip(&r).map(|(js, r)| js + r).collect();
-        let predicted = ss - dot(&linear, &linear);
-        let evaluated = problem.residuals(&trial).map(|r| (dot(&r, &r), r)).filter(|(s, _)| s.is_finite());
-        let actual = evaluated.as_ref().map_or(f64::NEG_INFINITY, |(s, _)| ss - s);
-        let rho = if predicted > 0.0 { actual / predicted } else { -1.0 };
-        if rho > 1e-4 {
-            let (new_ss, new_r) = evaluated.expect("a finite reduction was evaluated");
-            let small_reduction = actual <= options.ftol * ss && predicted <= options.ftol * ss;
-            let Some(new_jac) = problem.jacobian(&trial, &new_r) else {
-                return failed(trial, "the Jacobian cannot be evaluated at an accepted point", iteration);
+        // Met by a steering Jacobian: the tests again, and the iterations on, with final ones.
+        asking = Accuracy::Final;
+        if accuracy != Accuracy::Final {
+            let Some((final_jac, final_accuracy)) = problem.jacobian(&x, &r, Accuracy::Final) else {
+                return failed(x, "the Jacobian cannot be evaluated at an accepted point", iteration);
             };
-            (x, r, jac, ss) = (trial, new_r, new_jac, new_ss);
+            (jac, accuracy) = (final_jac, final_accuracy);
             for (j, dj) in d.iter_mut().enumerate() {
                 *dj = dj.max(norm(jac.column(j)));
             }
-            mu *= (1.0 - (2.0 * rho - 1.0).powi(3)).max(1.0 / 3.0);
-            nu = 2.0;
-            if small_reduction {
-                return outcome(x, r, jac, ss, iteration, Stop::Reduction);
-            }
-            if small_step {
-                return outcome(x, r, jac, ss, iteration, Stop::Step);
-            }
-        } else {
-            if small_step || (predicted.abs() <= options.ftol * ss && actual.abs() <= options.ftol * ss) {
-                return outcome(x, r, jac, ss, iteration, if small_step { Stop::Step } else { Stop::Reduction });
-            }
-            mu *= nu;
-            nu *= 2.0;
-            if mu > 1e20 {
-                return outcome(x, r, jac, ss, iteration, Stop::Stalled);
-            }
         }
     }
-    outcome(x, r, jac, ss, options.max_iterations, Stop::MaxIterations)
 }
 
 #[cfg(test)]

@@ -10,6 +10,7 @@ pub mod spec;
 pub mod stats;
 pub mod write;
 
+pub use lm::Accuracy;
 pub use model::{jacobian, Derivative, Evaluator};
 pub use spec::{read, Experiment, FitFile, Observable, Parameter, Scale, TIME_SCALE};
 pub use stats::Statistics;

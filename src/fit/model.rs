@@ -2,7 +2,7 @@
 //! read from the run's own tables at the data times, the weighted residuals, and their Jacobian.
 
 use super::dense::Matrix;
-use super::lm::Problem;
+use super::lm::{Accuracy, Problem};
 use super::spec::{Experiment, FitFile, Observable, TIME_SCALE};
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -75,17 +75,19 @@ impl<'a> Evaluator<'a> {
     pub fn simulate(&self, experiment: &Experiment, u: &[f64], times: Option<&[f64]>) -> Result<Vec<f64>, String> {
         let scale = self.time_scale(u);
         let model_times: Vec<f64> = times.unwrap_or(&experiment.t).iter().map(|t| t / scale).collect();
-        Ok(self.record(experiment, u, &model_times, &[])?.values)
+        Ok(self.record(experiment, u, &model_times, &[], Accuracy::Final)?.values)
     }
 
     /// Run `experiment` at internal values `u`, recording its observable at the scene's `model_times`
-    /// and, for each of `sensitivities` (parameter paths), its derivative.
+    /// and, for each of `sensitivities` (parameter paths), its derivative: outside the error test
+    /// for a steering Jacobian (the plain run's steps), as the scene says for a final one.
     fn record(
         &self,
         experiment: &Experiment,
         u: &[f64],
         model_times: &[f64],
         sensitivities: &[&str],
+        accuracy: Accuracy,
     ) -> Result<Recorded, String> {
         let mut unique = model_times.to_vec();
         unique.sort_by(f64::total_cmp);
@@ -102,6 +104,9 @@ impl<'a> Evaluator<'a> {
         if !sensitivities.is_empty() {
             let list = sensitivities.iter().map(|p| Value::String(p.to_string())).collect();
             values.push(("output.sensitivities", Value::Array(list)));
+            if accuracy == Accuracy::Steering {
+                values.push(("solver.sensitivity_error_control", Value::Boolean(false)));
+            }
         }
         let scene = experiment.scene.replace(&values).map_err(|e| e.to_string())?;
         self.runs.fetch_add(1, Ordering::Relaxed);
@@ -158,8 +163,12 @@ impl Problem for Evaluator<'_> {
         self.residuals_at(u).ok()
     }
 
-    fn jacobian(&self, u: &[f64], r: &[f64]) -> Option<Matrix> {
-        jacobian(self, u, r).ok()
+    fn jacobian(&self, u: &[f64], r: &[f64], accuracy: Accuracy) -> Option<(Matrix, Accuracy)> {
+        // Without sensitivities in the error test, a steering Jacobian is the final one.
+        let controlled = self.derivatives.contains(&Derivative::Sensitivities)
+            && self.file.experiments.iter().any(|e| e.scene.solver.sensitivity_error_control());
+        let accuracy = if controlled { accuracy } else { Accuracy::Final };
+        Some((jacobian(self, u, r, accuracy).ok()?, accuracy))
     }
 }
 
@@ -168,8 +177,9 @@ impl Problem for Evaluator<'_> {
 /// parameters from one run per experiment with `[output] sensitivities` (chain rule: per unit of
 /// the parameter, times dp/du, over sigma); in the same run, `time_scale`'s from the observable at
 /// the data times mapped through the perturbed scales; the others' by central differences of whole
-/// runs. Every step in an internal variable is kept within its bounds (one-sided at a bound).
-pub fn jacobian(ev: &Evaluator, u: &[f64], r: &[f64]) -> Result<Matrix, String> {
+/// runs. Every step in an internal variable is kept within its bounds (one-sided at a bound). A
+/// [`Accuracy::Steering`] Jacobian takes the sensitivities out of the runs' error test.
+pub fn jacobian(ev: &Evaluator, u: &[f64], r: &[f64], accuracy: Accuracy) -> Result<Matrix, String> {
     let (lo, hi) = super::internal_bounds(ev.file);
     let parameters = &ev.file.parameters;
     let bracket = |j: usize| ((u[j] - ev.step).max(lo[j]), (u[j] + ev.step).min(hi[j]));
@@ -217,7 +227,7 @@ pub fn jacobian(ev: &Evaluator, u: &[f64], r: &[f64]) -> Result<Matrix, String> 
                 if let Some((_, _, down, up)) = scales {
                     times.extend(e.t.iter().map(|t| t / down).chain(e.t.iter().map(|t| t / up)));
                 }
-                let recorded = ev.record(e, u, &times, &paths)?;
+                let recorded = ev.record(e, u, &times, &paths, accuracy)?;
                 let mut columns: Vec<Vec<f64>> = sensed
                     .iter()
                     .zip(&recorded.derivatives)

@@ -268,6 +268,7 @@ fn bad_fit_files_are_refused_before_any_run() {
 /// reference's own error (truncation h^2 / 6 and the solver's rtol / h at h = 1e-2, rtol = 1e-6).
 #[test]
 fn the_jacobian_from_sensitivities_matches_central_differences() {
+    use tendon::fit::Accuracy;
     use tendon::fit::Derivative::{Differences, Sensitivities};
     let dir = scratch("fit", "jacobian");
     let shipped = root().join("scenarios/fit");
@@ -286,9 +287,11 @@ fn the_jacobian_from_sensitivities_matches_central_differences() {
         assert_eq!(evaluator.derivatives, derivatives);
         let u: Vec<f64> = file.parameters.iter().map(|p| p.internal(p.initial)).collect();
         let r = evaluator.residuals_at(&u).unwrap();
-        let jacobian = tendon::fit::jacobian(&evaluator, &u, &r).unwrap();
+        let jacobians =
+            [Accuracy::Final, Accuracy::Steering].map(|a| tendon::fit::jacobian(&evaluator, &u, &r, a).unwrap());
         let h = 1e-2;
-        for (j, p) in file.parameters.iter().enumerate() {
+        for ((j, p), jacobian) in file.parameters.iter().enumerate().flat_map(|p| jacobians.iter().map(move |j| (p, j)))
+        {
             let at = |x: f64| {
                 let mut v = u.clone();
                 v[j] += x;

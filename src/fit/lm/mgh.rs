@@ -16,16 +16,19 @@ impl Problem for Mgh {
     fn residuals(&self, x: &[f64]) -> Option<Vec<f64>> {
         Some((self.r)(x))
     }
-    fn jacobian(&self, x: &[f64], _: &[f64]) -> Option<Matrix> {
-        let rows = (self.j)(x);
-        let mut m = Matrix::zeros(rows.len(), x.len());
-        for (i, row) in rows.iter().enumerate() {
-            for (j, v) in row.iter().enumerate() {
-                m.set(i, j, *v);
-            }
-        }
-        Some(m)
+    fn jacobian(&self, x: &[f64], _: &[f64], _: Accuracy) -> Option<(Matrix, Accuracy)> {
+        Some((matrix(&(self.j)(x)), Accuracy::Final))
     }
+}
+
+fn matrix(rows: &[Vec<f64>]) -> Matrix {
+    let mut m = Matrix::zeros(rows.len(), rows[0].len());
+    for (i, row) in rows.iter().enumerate() {
+        for (j, v) in row.iter().enumerate() {
+            m.set(i, j, *v);
+        }
+    }
+    m
 }
 
 fn solve(p: &Mgh, x0: &[f64]) -> Outcome {
@@ -272,4 +275,52 @@ fn a_bound_holds_the_minimum_on_it() {
     let o = minimise(&p, &[3.0, 1.0], &[0.8, -2.0], &[0.8, 2.0], &Options::default());
     assert!(o.stop.converged(), "{:?}", o.stop);
     near("fixed x1", &o.x, &[0.8, 0.64], 1e-9);
+}
+
+/// r = A x - b, whose steering Jacobian is A off by 0.2 in two entries (so its gradient vanishes
+/// elsewhere than A's) and whose final one is A; `finals` counts the final Jacobians asked for.
+struct Skewed {
+    trusted: bool,
+    finals: std::cell::Cell<usize>,
+}
+
+const SKEWED_A: [[f64; 2]; 3] = [[1.0, 0.0], [0.0, 1.0], [1.0, 1.0]];
+const SKEWED_B: [f64; 3] = [1.0, 2.0, 0.0];
+
+impl Problem for Skewed {
+    fn residuals(&self, x: &[f64]) -> Option<Vec<f64>> {
+        Some(SKEWED_A.iter().zip(SKEWED_B).map(|(a, b)| a[0] * x[0] + a[1] * x[1] - b).collect())
+    }
+    fn jacobian(&self, _: &[f64], _: &[f64], accuracy: Accuracy) -> Option<(Matrix, Accuracy)> {
+        let mut rows: Vec<Vec<f64>> = SKEWED_A.iter().map(|a| a.to_vec()).collect();
+        if accuracy == Accuracy::Final {
+            self.finals.set(self.finals.get() + 1);
+        } else {
+            (rows[0][1], rows[1][0]) = (0.2, 0.2);
+        }
+        // An untrusted problem says its steering Jacobian is final.
+        Some((matrix(&rows), if self.trusted { accuracy } else { Accuracy::Final }))
+    }
+}
+
+/// Steered by a wrong Jacobian, the method still ends at the least-squares solution, which the
+/// normal equations give in closed form: A^T A = [[2, 1], [1, 2]], A^T b = [1, 2], so x = (0, 1),
+/// f = 3; and it reports the final Jacobian there. Taking the steering one as final stops elsewhere.
+#[test]
+fn a_final_jacobian_corrects_the_steered_optimum() {
+    let inf = [f64::INFINITY; 2];
+    let solve = |trusted| {
+        let p = Skewed { trusted, finals: std::cell::Cell::new(0) };
+        (minimise(&p, &[3.0, -2.0], &[-inf[0], -inf[1]], &inf, &Options::default()), p.finals.get())
+    };
+    let (o, finals) = solve(true);
+    reaches("skewed", &o, 3.0, 0.0);
+    near("skewed", &o.x, &[0.0, 1.0], 1e-9);
+    assert!(finals >= 1);
+    for (i, a) in SKEWED_A.iter().enumerate() {
+        assert_eq!([o.jacobian.get(i, 0), o.jacobian.get(i, 1)], *a);
+    }
+    let (steered, _) = solve(false);
+    assert!(steered.stop.converged());
+    assert!((steered.x[0] - 0.0).abs() > 1e-2, "{:?}", steered.x);
 }
