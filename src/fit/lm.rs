@@ -131,8 +131,8 @@ pub fn minimise(problem: &dyn Problem, x0: &[f64], lo: &[f64], hi: &[f64], optio
         return failed(x, "the Jacobian cannot be evaluated at the start", 0);
     };
     let mut ss = dot(&r, &r);
-    let mut d: Vec<f64> = (0..n).map(|j| norm(jac.column(j))).map(|c| if c > 0.0 { c } else { 1.0 }).collect();
-    let (mut mu, mut nu) = (1e-3_f64, 2.0_f64);
+    let mut d = initial_scaling(&jac);
+    let (mut mu, mut nu) = INITIAL_DAMPING;
     let outcome = |x, r, jac, ss, iterations, stop| Outcome {
         x,
         residuals: r,
@@ -222,18 +222,27 @@ pub fn minimise(problem: &dyn Problem, x0: &[f64], lo: &[f64], hi: &[f64], optio
         if judged == Accuracy::Final {
             return outcome(x, r, jac, ss, iteration, stop);
         }
-        // Met by a steering Jacobian: the tests again, and the iterations on, with final ones.
+        // Met by a steering Jacobian: the tests again, and the iterations on, with final ones, the
+        // method started afresh from here (the scaling and damping that the steering Jacobians grew
+        // would end the final iterations on a damped step short of the minimum).
         asking = Accuracy::Final;
         if accuracy != Accuracy::Final {
             let Some((final_jac, final_accuracy)) = problem.jacobian(&x, &r, Accuracy::Final) else {
                 return failed(x, "the Jacobian cannot be evaluated at an accepted point", iteration);
             };
             (jac, accuracy) = (final_jac, final_accuracy);
-            for (j, dj) in d.iter_mut().enumerate() {
-                *dj = dj.max(norm(jac.column(j)));
-            }
         }
+        d = initial_scaling(&jac);
+        (mu, nu) = INITIAL_DAMPING;
     }
+}
+
+/// The damping mu and its growth factor nu at the start.
+const INITIAL_DAMPING: (f64, f64) = (1e-3, 2.0);
+
+/// Moré's scaling at the start: the Jacobian's column norms (1 for a zero column).
+fn initial_scaling(jac: &Matrix) -> Vec<f64> {
+    (0..jac.cols).map(|j| norm(jac.column(j))).map(|c| if c > 0.0 { c } else { 1.0 }).collect()
 }
 
 #[cfg(test)]
