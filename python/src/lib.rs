@@ -235,17 +235,8 @@ impl RunResults {
         for m in &self.results.models {
             let d = PyDict::new(py);
             d.set_item("name", m.model.name())?;
-            let tables = [
-                ("fields", &m.fields),
-                ("probes", &m.probes),
-                ("averages", &m.averages),
-                ("boundary", &m.boundary),
-                ("steps", &m.steps),
-                ("sensitivities", &m.sensitivities),
-                ("boundary_sensitivities", &m.boundary_sensitivities),
-            ];
             // The library keeps its tables for `write`: numpy gets a copy, the crossing's only one.
-            for (key, table) in tables {
+            for (key, table) in m.tables() {
                 d.set_item(key, table.clone().map(|t| table_dict(py, t)).transpose()?)?;
             }
             let dense = PyDict::new(py);

@@ -206,6 +206,22 @@ pub struct ModelRun {
     pub s_star_max: f64,
 }
 
+impl ModelRun {
+    /// The tables at `[output] times` by kind (`fields`, `probes`, ...), in run.json's order; absent
+    /// ones as `None`. Every reader of a run's tables (the writer, the Python package) lists them here.
+    pub fn tables(&self) -> [(&'static str, &Option<Table>); 7] {
+        [
+            ("fields", &self.fields),
+            ("probes", &self.probes),
+            ("averages", &self.averages),
+            ("steps", &self.steps),
+            ("boundary", &self.boundary),
+            ("sensitivities", &self.sensitivities),
+            ("boundary_sensitivities", &self.boundary_sensitivities),
+        ]
+    }
+}
+
 /// A scene's results.
 #[derive(Debug, Clone)]
 pub struct Results {

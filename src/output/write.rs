@@ -161,15 +161,7 @@ pub fn content_hash(content: &Value) -> String {
 /// The tables a model's run writes, with their file names (`FIB_probes.csv`, ...), in run.json's order.
 fn model_tables(run: &ModelRun) -> Vec<(String, &Table)> {
     let prefix = run.model.file_prefix();
-    let tables: [(&str, &Option<Table>); 7] = [
-        ("fields", &run.fields),
-        ("probes", &run.probes),
-        ("averages", &run.averages),
-        ("steps", &run.steps),
-        ("boundary", &run.boundary),
-        ("sensitivities", &run.sensitivities),
-        ("boundary_sensitivities", &run.boundary_sensitivities),
-    ];
+    let tables = run.tables();
     let dense = run.dense.iter().map(|(kind, table)| (*kind, Some(table)));
     tables
         .into_iter()
