@@ -9,19 +9,22 @@
 use super::SweepError;
 use crate::drive::{ModelRun, Results};
 use crate::scene::{Model, Output, Quantity, Scene};
-use toml::{Table, Value};
+use crate::toml_read::{self, Entries, Finite, Node};
 
 /// Gauss-Legendre panels per load phase (4 nodes each).
 pub const PANELS: usize = 128;
 
 /// The time integrals over the run of a spatial integral (or the stress-strain loop).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Deserialize)]
 pub enum Integral {
     /// Integral over Z and t of |phi|: the authors' net strain.
+    #[serde(rename = "abs_phi")]
     AbsPhi,
     /// Integral over Z and t of |Q|: the authors' net flux.
+    #[serde(rename = "abs_Q")]
     AbsQ,
     /// The integral of s_avg d e_avg along the run: the area of the figure 7a loop when it closes.
+    #[serde(rename = "hysteresis")]
     Hysteresis,
 }
 
@@ -106,87 +109,97 @@ impl Metric {
     }
 }
 
-fn quantity(file: &str, key: &str, v: Option<&Value>) -> Result<Quantity, SweepError> {
-    let err = |m: String| SweepError { file: file.into(), key: key.into(), scene: None, message: m };
-    match v {
-        Some(Value::String(s)) => Quantity::parse(s).ok_or_else(|| {
-            let all: Vec<&str> = Quantity::ALL.iter().map(|q| q.name()).collect();
-            err(format!("field \"{s}\" is not allowed: must be one of {}", all.join(", ")))
-        }),
-        _ => Err(err("needs field = \"<quantity>\"".into())),
-    }
+/// A `[metrics]` entry as written: which keys it has decides its kind.
+#[derive(Debug, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct MetricTable {
+    field: Option<String>,
+    #[serde(rename = "Z")]
+    z: Option<Finite>,
+    t: Option<Finite>,
+    fraction: Option<Finite>,
+    integral: Option<Integral>,
+    peak: Option<Peak>,
+    model: Option<String>,
+}
+
+/// What `peak` takes.
+#[derive(Debug, serde::Deserialize)]
+enum Peak {
+    #[serde(rename = "inflow")]
+    Inflow,
 }
 
 /// Parse `[metrics]`: `name = { field = "R_c", Z = 1.0, t = 21.0 }`, `{ field, Z, fraction }`,
 /// `{ integral = "abs_phi" | "abs_Q" | "hysteresis" }`, `{ peak = "inflow" }`, each with an optional
-/// `model = "FIB"`.
-pub fn parse(table: &Table, file: &str) -> Result<Vec<Metric>, SweepError> {
+/// `model = "FIB"`. `section` is the `[metrics]` table as written, where each error finds its key's
+/// line.
+pub fn parse(section: &Node, file: &str) -> Result<Vec<Metric>, SweepError> {
+    let located = |e: toml_read::Error| SweepError {
+        file: e.line.map_or_else(|| file.to_string(), |line| format!("{file}:{line}")),
+        key: e.path.to_string(),
+        scene: None,
+        message: e.problem.to_string(),
+    };
+    let entries: Entries<MetricTable> = section.read().map_err(located)?;
     let mut metrics = Vec::new();
-    for (name, v) in table {
-        let key = format!("[metrics] {name}");
-        let err = |m: String| SweepError { file: file.into(), key: key.clone(), scene: None, message: m };
-        let Value::Table(t) = v else {
-            return Err(err(format!(
-                "{v} is not allowed: must be a table like {{ field = \"phi\", Z = 1.0, t = 3.0 }}"
-            )));
+    for (name, t) in entries.0 {
+        let node = section.get(&name).expect("an entry of the section");
+        // The entry's key `k` (its table's line where `k` is not written).
+        let err = |k: &str, m: String| {
+            let at = node.get(k).unwrap_or(node);
+            located(at.error(toml_read::Problem::Custom(m)))
         };
-        let number = |k: &str, ok: fn(f64) -> bool, what: &str| -> Result<f64, SweepError> {
-            match t.get(k) {
-                Some(Value::Float(x)) if ok(*x) => Ok(*x),
-                Some(Value::Integer(i)) if ok(*i as f64) => Ok(*i as f64),
-                Some(other) => Err(err(format!("{k} = {other} is not allowed: must be {what}"))),
-                None => Err(err(format!("missing {k} ({what})"))),
-            }
-        };
-        let model = match t.get("model") {
+        let model = match &t.model {
             None => None,
-            Some(Value::String(s)) => Some(
+            Some(s) => Some(
                 Model::parse(s)
-                    .ok_or_else(|| err(format!("model \"{s}\" is not allowed: must be {}", Model::choices())))?,
+                    .ok_or_else(|| err("model", format!("\"{s}\" is not allowed: must be {}", Model::choices())))?,
             ),
-            Some(other) => return Err(err(format!("model = {other} is not allowed: must be a model's name"))),
         };
+        let written = |k: &str| node.get(k).is_some();
         let allowed = |keys: &[&str]| -> Result<(), SweepError> {
-            match t.keys().find(|k| !keys.contains(&k.as_str()) && k.as_str() != "model") {
-                Some(k) => Err(err(format!("unknown key {k}: this metric takes {}", keys.join(", ")))),
+            let all = ["field", "Z", "t", "fraction", "integral", "peak"];
+            match all.iter().find(|k| written(k) && !keys.contains(k)) {
+                Some(k) => Err(err(k, format!("not taken here: this metric takes {} (and model)", keys.join(", ")))),
                 None => Ok(()),
             }
         };
-        let position = |z: f64| (0.0..=1.0).contains(&z);
-        let kind = if let Some(i) = t.get("integral") {
-            allowed(&["integral"])?;
-            MetricKind::Integral(match i.as_str() {
-                Some("abs_phi") => Integral::AbsPhi,
-                Some("abs_Q") => Integral::AbsQ,
-                Some("hysteresis") => Integral::Hysteresis,
-                _ => {
-                    return Err(err(format!(
-                        "integral = {i} is not allowed: must be \"abs_phi\", \"abs_Q\" or \"hysteresis\""
-                    )))
-                }
+        let number = |k: &str, v: Option<Finite>, ok: fn(f64) -> bool, what: &str| match v {
+            Some(Finite(x)) if ok(x) => Ok(x),
+            Some(Finite(x)) => Err(err(k, format!("{x} is not allowed: must be {what}"))),
+            None => Err(err(k, format!("missing {k} ({what})"))),
+        };
+        let field = || -> Result<Quantity, SweepError> {
+            let Some(s) = &t.field else { return Err(err("field", "missing field = \"<quantity>\"".into())) };
+            Quantity::parse(s).ok_or_else(|| {
+                let all: Vec<&str> = Quantity::ALL.iter().map(|q| q.name()).collect();
+                err("field", format!("\"{s}\" is not allowed: must be one of {}", all.join(", ")))
             })
-        } else if let Some(p) = t.get("peak") {
+        };
+        let position = |z: f64| (0.0..=1.0).contains(&z);
+        let kind = if let Some(integral) = t.integral {
+            allowed(&["integral"])?;
+            MetricKind::Integral(integral)
+        } else if let Some(Peak::Inflow) = t.peak {
             allowed(&["peak"])?;
-            if p.as_str() != Some("inflow") {
-                return Err(err(format!("peak = {p} is not allowed: must be \"inflow\"")));
-            }
             MetricKind::PeakInflow
-        } else if t.contains_key("fraction") {
+        } else if t.fraction.is_some() {
             allowed(&["field", "Z", "fraction"])?;
             MetricKind::TimeTo {
-                field: quantity(file, &key, t.get("field"))?,
-                z: number("Z", position, "a position in [0, 1]")?,
-                fraction: number("fraction", |f| f > 0.0 && f <= 1.0, "a fraction in (0, 1]")?,
+                field: field()?,
+                z: number("Z", t.z, position, "a position in [0, 1]")?,
+                fraction: number("fraction", t.fraction, |f| f > 0.0 && f <= 1.0, "a fraction in (0, 1]")?,
             }
         } else {
             allowed(&["field", "Z", "t"])?;
             MetricKind::Field {
-                field: quantity(file, &key, t.get("field"))?,
-                z: number("Z", position, "a position in [0, 1]")?,
-                t: number("t", |t| t >= 0.0, "a time >= 0")?,
+                field: field()?,
+                z: number("Z", t.z, position, "a position in [0, 1]")?,
+                t: number("t", t.t, |t| t >= 0.0, "a time >= 0")?,
             }
         };
-        metrics.push(Metric { name: name.clone(), kind, model });
+        metrics.push(Metric { name, kind, model });
     }
     Ok(metrics)
 }
@@ -406,14 +419,17 @@ mod tests {
 
     #[test]
     fn a_metric_takes_every_registered_model_and_names_them_all_when_refused() {
-        let table = |model: &str| -> Table {
-            format!("m = {{ field = \"phi\", Z = 1.0, t = 1.0, model = \"{model}\" }}").parse().unwrap()
+        let section = |model: &str| {
+            let text = format!("[metrics]\nm = {{ field = \"phi\", Z = 1.0, t = 1.0, model = \"{model}\" }}");
+            crate::toml_read::parse(&text).unwrap().get("metrics").unwrap().clone()
         };
         for model in Model::all() {
-            assert!(parse(&table(model.name()), "s.toml").is_ok(), "{}", model.name());
+            assert!(parse(&section(model.name()), "s.toml").is_ok(), "{}", model.name());
         }
-        let message = parse(&table("fib"), "s.toml").unwrap_err().message;
-        assert_eq!(message, format!("model \"fib\" is not allowed: must be {}", Model::choices()));
+        let refused = parse(&section("fib"), "s.toml").unwrap_err();
+        assert_eq!((refused.file.as_str(), refused.key.as_str()), ("s.toml:2", "[metrics.m] model"));
+        let message = refused.message;
+        assert_eq!(message, format!("\"fib\" is not allowed: must be {}", Model::choices()));
         assert!(Model::all().all(|m| message.contains(&format!("\"{}\"", m.name()))), "{message}");
     }
 

@@ -11,7 +11,9 @@ use crate::drive::{Cancel, RunOptions};
 use crate::scenario::Scenario;
 use crate::scene::{set_path, Overrides, Scene};
 use crate::table::{read_to_string_capped, DATA_FILE_CAP};
-use crate::toml_read::Node;
+use crate::toml_read::{Entries, Finite, Node, Problem};
+use serde::de::{self, Deserialize, Deserializer, MapAccess, SeqAccess, Visitor};
+use std::fmt;
 use std::path::{Path, PathBuf};
 use toml::{Table, Value};
 
@@ -165,10 +167,196 @@ pub fn spaced(a: f64, b: f64, n: usize, log: bool) -> Vec<f64> {
 /// product or a sample larger than this is refused before anything is allocated for it.
 pub const MAX_SCENES: usize = 100_000;
 
+/// The sweep file as written; the sections whose keys are data (varied paths, metric names) keep
+/// them in file order.
+#[derive(serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SweepFile {
+    base: String,
+    #[serde(default)]
+    vary: Entries<Values>,
+    #[serde(default)]
+    zip: Entries<Vec<Value>>,
+    #[serde(default)]
+    sample: Sample,
+    /// Read by [`super::metrics::parse`] from the tree, where each metric's keys find their lines.
+    #[serde(default, rename = "metrics")]
+    _metrics: Option<serde::de::IgnoredAny>,
+    plot: Option<Value>,
+}
+
+/// A `[vary]` entry: a list of values, or `{ linspace = [a, b, n] }` / `{ logspace = [a, b, n] }`.
+enum Values {
+    List(Vec<Value>),
+    Spaced { a: f64, b: f64, n: usize, log: bool },
+}
+
+/// `[a, b, n]` (n an integer >= 1) or `[a, b]`: the items of a list, in one pass.
+fn bounds<'de, A: SeqAccess<'de>>(mut seq: A, with_count: bool) -> Result<(f64, f64, usize), A::Error> {
+    let shape = if with_count { "[a, b, n] (n an integer >= 1)" } else { "[a, b]" };
+    let wrong = || de::Error::custom(format!("must be {shape}"));
+    let a: Finite = seq.next_element()?.ok_or_else(wrong)?;
+    let b: Finite = seq.next_element()?.ok_or_else(wrong)?;
+    let n = if with_count {
+        match seq.next_element::<usize>()? {
+            Some(n) if n >= 1 => n,
+            _ => return Err(wrong()),
+        }
+    } else {
+        0
+    };
+    if seq.next_element::<de::IgnoredAny>()?.is_some() {
+        return Err(wrong());
+    }
+    Ok((a.0, b.0, n))
+}
+
+/// `[a, b, n]`.
+struct Spacing(f64, f64, usize);
+
+impl<'de> Deserialize<'de> for Spacing {
+    fn deserialize<D: Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        struct List;
+        impl<'de> Visitor<'de> for List {
+            type Value = Spacing;
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str("[a, b, n]")
+            }
+            fn visit_seq<A: SeqAccess<'de>>(self, seq: A) -> Result<Spacing, A::Error> {
+                bounds(seq, true).map(|(a, b, n)| Spacing(a, b, n))
+            }
+        }
+        deserializer.deserialize_seq(List)
+    }
+}
+
+/// `[a, b]`.
+struct Range(f64, f64);
+
+impl<'de> Deserialize<'de> for Range {
+    fn deserialize<D: Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        struct List;
+        impl<'de> Visitor<'de> for List {
+            type Value = Range;
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str("[a, b]")
+            }
+            fn visit_seq<A: SeqAccess<'de>>(self, seq: A) -> Result<Range, A::Error> {
+                bounds(seq, false).map(|(a, b, _)| Range(a, b))
+            }
+        }
+        deserializer.deserialize_seq(List)
+    }
+}
+
+#[derive(serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SpacedTable {
+    linspace: Option<Spacing>,
+    logspace: Option<Spacing>,
+}
+
+const VALUES: &str = "a non-empty list, { linspace = [a, b, n] } or { logspace = [a, b, n] }";
+
+impl<'de> Deserialize<'de> for Values {
+    fn deserialize<D: Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        struct Either;
+        impl<'de> Visitor<'de> for Either {
+            type Value = Values;
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str(VALUES)
+            }
+            fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<Values, A::Error> {
+                let mut items = Vec::new();
+                while let Some(v) = seq.next_element()? {
+                    items.push(v);
+                }
+                if items.is_empty() {
+                    return Err(de::Error::custom(format!("an empty list is not allowed: must be {VALUES}")));
+                }
+                Ok(Values::List(items))
+            }
+            fn visit_map<A: MapAccess<'de>>(self, map: A) -> Result<Values, A::Error> {
+                let t = SpacedTable::deserialize(de::value::MapAccessDeserializer::new(map))?;
+                match (t.linspace, t.logspace) {
+                    (Some(Spacing(a, b, n)), None) => Ok(Values::Spaced { a, b, n, log: false }),
+                    (None, Some(Spacing(a, b, n))) => Ok(Values::Spaced { a, b, n, log: true }),
+                    _ => Err(de::Error::custom(format!("must be {VALUES}"))),
+                }
+            }
+        }
+        deserializer.deserialize_any(Either)
+    }
+}
+
+/// A `[sample]` range: `[a, b]`, or `{ log = [a, b] }` (sampled uniformly in log).
+enum SampleRange {
+    Linear(Range),
+    Log(Range),
+}
+
+#[derive(serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct LogRange {
+    log: Range,
+}
+
+impl<'de> Deserialize<'de> for SampleRange {
+    fn deserialize<D: Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        struct Either;
+        impl<'de> Visitor<'de> for Either {
+            type Value = SampleRange;
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str("[a, b] or { log = [a, b] }")
+            }
+            fn visit_seq<A: SeqAccess<'de>>(self, seq: A) -> Result<SampleRange, A::Error> {
+                bounds(seq, false).map(|(a, b, _)| SampleRange::Linear(Range(a, b)))
+            }
+            fn visit_map<A: MapAccess<'de>>(self, map: A) -> Result<SampleRange, A::Error> {
+                LogRange::deserialize(de::value::MapAccessDeserializer::new(map)).map(|r| SampleRange::Log(r.log))
+            }
+        }
+        deserializer.deserialize_any(Either)
+    }
+}
+
+/// `[sample]`: the number of points, the seed, and the ranges of the sampled keys.
+#[derive(Default)]
+struct Sample {
+    n: Option<usize>,
+    seed: u64,
+    ranges: Vec<(String, SampleRange)>,
+}
+
+impl<'de> Deserialize<'de> for Sample {
+    fn deserialize<D: Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        struct Table;
+        impl<'de> Visitor<'de> for Table {
+            type Value = Sample;
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str("a table")
+            }
+            fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> Result<Sample, A::Error> {
+                let mut sample = Sample::default();
+                while let Some(key) = map.next_key::<String>()? {
+                    match key.as_str() {
+                        "n" => sample.n = Some(map.next_value()?),
+                        "seed" => sample.seed = map.next_value()?,
+                        _ => sample.ranges.push((key, map.next_value()?)),
+                    }
+                }
+                Ok(sample)
+            }
+        }
+        deserializer.deserialize_map(Table)
+    }
+}
+
+/// Errors of a sweep file, each with the line of its key where the key is written.
 struct Reader<'a> {
     file: &'a str,
-    /// The sweep file's tree, where each error's key finds its line.
-    root: Option<Node>,
+    /// The sweep file's tree.
+    root: Option<&'a Node>,
 }
 
 impl Reader<'_> {
@@ -181,11 +369,17 @@ impl Reader<'_> {
         })
     }
 
+    /// A serde error of the tree, at its key and line.
+    fn located(&self, e: crate::toml_read::Error) -> SweepError {
+        let file = e.line.map_or_else(|| self.file.to_string(), |line| format!("{}:{line}", self.file));
+        SweepError { file, key: e.path.to_string(), scene: None, message: e.problem.to_string() }
+    }
+
     /// The error with the line of its key in the sweep file, where the key is written there: a
     /// varied key or a metric is one quoted key of its section (`[vary] material.c_f`), the rest are
     /// scenario-style keys (`[plot.hysteresis] runs`, `base`).
     fn with_line(&self, mut e: SweepError) -> SweepError {
-        let Some(root) = &self.root else { return e };
+        let Some(root) = self.root else { return e };
         let line = match e.key.strip_prefix('[').and_then(|k| k.split_once("] ")) {
             Some((section @ ("vary" | "zip" | "sample" | "metrics"), key)) => {
                 root.get(section).and_then(|s| s.get(key)).and_then(Node::line)
@@ -196,35 +390,6 @@ impl Reader<'_> {
             e.file = format!("{}:{line}", self.file);
         }
         e
-    }
-
-    fn number(&self, key: &str, v: &Value) -> Result<f64, SweepError> {
-        match v {
-            Value::Float(x) if x.is_finite() => Ok(*x),
-            Value::Integer(i) => Ok(*i as f64),
-            other => Err(self.err(key, format!("{other} is not allowed: must be a finite number"))),
-        }
-    }
-
-    fn count(&self, key: &str, v: &Value, least: i64) -> Result<usize, SweepError> {
-        match v {
-            Value::Integer(i) if *i >= least => Ok(*i as usize),
-            other => Err(self.err(key, format!("{other} is not allowed: must be an integer >= {least}"))),
-        }
-    }
-
-    /// `[a, b]` or `[a, b, n]` as numbers (n an integer >= 1).
-    fn bounds(&self, key: &str, v: &Value, with_count: bool) -> Result<(f64, f64, usize), SweepError> {
-        let shape = if with_count { "[a, b, n]" } else { "[a, b]" };
-        let Value::Array(items) = v else {
-            return Err(self.err(key, format!("{v} is not allowed: must be {shape}")));
-        };
-        if items.len() != if with_count { 3 } else { 2 } {
-            return Err(self.err(key, format!("{v} is not allowed: must be {shape}")));
-        }
-        let (a, b) = (self.number(key, &items[0])?, self.number(key, &items[1])?);
-        let n = if with_count { self.count(key, &items[2], 1)? } else { 0 };
-        Ok((a, b, n))
     }
 
     fn at_most_max_scenes(&self, key: &str, n: usize) -> Result<(), SweepError> {
@@ -242,23 +407,17 @@ impl Reader<'_> {
         }
     }
 
-    /// A `[vary]` entry: a list of values, `{ linspace = [a, b, n] }` or `{ logspace = [a, b, n] }`.
-    fn values(&self, key: &str, v: &Value) -> Result<Vec<Value>, SweepError> {
+    /// A `[vary]` entry's values.
+    fn values(&self, key: &str, v: Values) -> Result<Vec<Value>, SweepError> {
         match v {
-            Value::Array(items) if !items.is_empty() => Ok(items.clone()),
-            Value::Table(t) if t.len() == 1 && (t.contains_key("linspace") || t.contains_key("logspace")) => {
-                let log = t.contains_key("logspace");
-                let (a, b, n) = self.bounds(key, t.values().next().expect("one entry"), true)?;
+            Values::List(items) => Ok(items),
+            Values::Spaced { a, b, n, log } => {
                 self.at_most_max_scenes(key, n)?;
                 if log {
                     self.positive_range(key, a, b)?;
                 }
                 Ok(spaced(a, b, n, log).into_iter().map(Value::Float).collect())
             }
-            other => Err(self.err(
-                key,
-                format!("{other} is not allowed: must be a non-empty list, {{ linspace = [a, b, n] }} or {{ logspace = [a, b, n] }}"),
-            )),
         }
     }
 }
@@ -277,40 +436,21 @@ pub fn read(path: &Path) -> Result<Sweep, SweepError> {
     let label = path.display().to_string();
     let unread = Reader { file: &label, root: None };
     let text = read_to_string_capped(path, DATA_FILE_CAP).map_err(|e| unread.err("", format!("cannot read: {e}")))?;
-    let root = crate::toml_read::parse(&text).map_err(|e| {
-        let file = e.line.map_or(label.clone(), |line| format!("{label}:{line}"));
-        SweepError { file, key: e.path.to_string(), scene: None, message: e.problem.to_string() }
+    let root = crate::toml_read::parse(&text).map_err(|e| unread.located(e))?;
+    let r = Reader { file: &label, root: Some(&root) };
+    let top: SweepFile = root.read().map_err(|e| match e.problem {
+        Problem::MissingField("base") => {
+            r.err("base", "missing: name the base scenario, e.g. base = \"../fig6b_load_unload_long.toml\"")
+        }
+        _ => r.located(e),
     })?;
-    let top: Table = toml::from_str(&text).map_err(|e| unread.err("", e.message().replace('\n', " ")))?;
-    let r = Reader { file: &label, root: Some(root) };
-    for key in top.keys() {
-        if !["base", "vary", "zip", "sample", "metrics", "plot"].contains(&key.as_str()) {
-            return Err(r.err(key, "unknown key: a sweep file has base, [vary], [zip], [sample], [metrics] and [plot]"));
-        }
-    }
     let file = std::path::absolute(path).map_err(|e| r.err("", format!("cannot resolve the path: {e}")))?;
-    let base_name = match top.get("base") {
-        Some(Value::String(s)) => s.clone(),
-        Some(other) => return Err(r.err("base", format!("{other} is not allowed: must be the base scenario's path"))),
-        None => {
-            return Err(r.err("base", "missing: name the base scenario, e.g. base = \"../fig6b_load_unload_long.toml\""))
-        }
-    };
-    let base = file.parent().unwrap_or(Path::new("/")).join(&base_name);
+    let base = file.parent().unwrap_or(Path::new("/")).join(&top.base);
     let base_text = read_to_string_capped(&base, DATA_FILE_CAP)
         .map_err(|e| r.err("base", format!("cannot read {}: {e}", base.display())))?;
     let base_table: Table = toml::from_str(&base_text)
         .map_err(|e| r.err("base", format!("{}: {}", base.display(), e.message().replace('\n', " "))))?;
 
-    let section = |name: &str| -> Result<Table, SweepError> {
-        match top.get(name) {
-            None => Ok(Table::new()),
-            Some(Value::Table(t)) => Ok(t.clone()),
-            Some(other) => Err(r.err(name, format!("{other} is not allowed: must be a table [{name}]"))),
-        }
-    };
-    let (vary, zip, mut sample, metrics_table) =
-        (section("vary")?, section("zip")?, section("sample")?, section("metrics")?);
     let mut columns: Vec<String> = Vec::new();
     let mut claim = |key: &str, sec: &str| -> Result<String, SweepError> {
         if columns.iter().any(|c| c == key) {
@@ -322,18 +462,18 @@ pub fn read(path: &Path) -> Result<Sweep, SweepError> {
 
     // Factors of the product, each a list of value rows over its own keys.
     let mut factors: Vec<Vec<Vec<Value>>> = Vec::new();
-    for (key, v) in &vary {
-        let k = claim(key, "vary")?;
+    for (key, v) in top.vary.0 {
+        let k = claim(&key, "vary")?;
         factors.push(r.values(&k, v)?.into_iter().map(|x| vec![x]).collect());
     }
-    if !zip.is_empty() {
+    if !top.zip.0.is_empty() {
         let mut lists = Vec::new();
-        for (key, v) in &zip {
-            let k = claim(key, "zip")?;
-            match v {
-                Value::Array(items) if !items.is_empty() => lists.push((k, items.clone())),
-                other => return Err(r.err(&k, format!("{other} is not allowed: must be a non-empty list"))),
+        for (key, items) in top.zip.0 {
+            let k = claim(&key, "zip")?;
+            if items.is_empty() {
+                return Err(r.err(&k, "an empty list is not allowed: must be a non-empty list"));
             }
+            lists.push((k, items));
         }
         let n = lists[0].1.len();
         if let Some((k, l)) = lists.iter().find(|(_, l)| l.len() != n) {
@@ -343,39 +483,31 @@ pub fn read(path: &Path) -> Result<Sweep, SweepError> {
         }
         factors.push((0..n).map(|i| lists.iter().map(|(_, l)| l[i].clone()).collect()).collect());
     }
-    if !sample.is_empty() {
-        let n = match sample.remove("n") {
-            Some(v) => {
-                let n = r.count("[sample] n", &v, 1)?;
+    let sample = top.sample;
+    if sample.n.is_some() || !sample.ranges.is_empty() {
+        let n = match sample.n {
+            Some(0) => return Err(r.err("[sample] n", "0 is not allowed: must be an integer >= 1")),
+            Some(n) => {
                 r.at_most_max_scenes("[sample] n", n)?;
                 n
             }
             None => return Err(r.err("[sample] n", "missing: the number of sample points")),
         };
-        let seed = match sample.remove("seed") {
-            Some(v) => r.count("[sample] seed", &v, 0)? as u64,
-            None => 0,
-        };
         let mut ranges = Vec::new();
-        for (key, v) in &sample {
-            let k = claim(key, "sample")?;
-            let (a, b, log) = match v {
-                Value::Table(t) if t.len() == 1 && t.contains_key("log") => {
-                    let (a, b, _) = r.bounds(&k, &t["log"], false)?;
+        for (key, range) in sample.ranges {
+            let k = claim(&key, "sample")?;
+            ranges.push(match range {
+                SampleRange::Log(Range(a, b)) => {
                     r.positive_range(&k, a, b)?;
                     (a, b, true)
                 }
-                other => {
-                    let (a, b, _) = r.bounds(&k, other, false)?;
-                    (a, b, false)
-                }
-            };
-            ranges.push((a, b, log));
+                SampleRange::Linear(Range(a, b)) => (a, b, false),
+            });
         }
         if ranges.is_empty() {
             return Err(r.err("[sample]", "no keys to sample: give ranges, e.g. \"material.c_f\" = [0.5, 0.85]"));
         }
-        let points = latin_hypercube(n, ranges.len(), seed);
+        let points = latin_hypercube(n, ranges.len(), sample.seed);
         factors.push(
             points
                 .into_iter()
@@ -390,7 +522,10 @@ pub fn read(path: &Path) -> Result<Sweep, SweepError> {
                 .collect(),
         );
     }
-    let metrics = super::metrics::parse(&metrics_table, &label).map_err(|e| r.with_line(e))?;
+    let metrics = match root.get("metrics") {
+        Some(section) => super::metrics::parse(section, &label)?,
+        None => Vec::new(),
+    };
     if metrics.is_empty() {
         return Err(r.err(
             "[metrics]",
@@ -448,10 +583,8 @@ pub fn read(path: &Path) -> Result<Sweep, SweepError> {
                 let file = e.file.split(':').next().unwrap_or(&e.file).to_string();
                 let mut refused = scene_err(&key, format!("in {file}: {where_}{}", e.message));
                 // The varied key's line in the sweep file.
-                let line = column.and_then(|k| {
-                    let root = r.root.as_ref()?;
-                    ["vary", "zip", "sample"].iter().find_map(|s| root.get(s)?.get(&columns[k])?.line())
-                });
+                let line = column
+                    .and_then(|k| ["vary", "zip", "sample"].iter().find_map(|s| root.get(s)?.get(&columns[k])?.line()));
                 if let Some(line) = line {
                     refused.file = format!("{label}:{line}");
                 }
@@ -467,14 +600,14 @@ pub fn read(path: &Path) -> Result<Sweep, SweepError> {
         scenes.push(Planned { index, values, scene, options });
     }
     let base = std::path::absolute(&base).unwrap_or(base);
-    let plot = match top.get("plot") {
+    let plot = match top.plot {
         None => None,
         Some(table) => {
             let mut wrapped = Table::new();
-            wrapped.insert("plot".to_string(), table.clone());
+            wrapped.insert("plot".to_string(), table);
             let text = toml::to_string(&wrapped).map_err(|e| r.err("plot", e.to_string()))?;
             // Validated where it was written, so that its errors name their lines.
-            let written = r.root.as_ref().and_then(|root| root.get("plot"));
+            let written = root.get("plot");
             let options = crate::plot::PlotOptions::from_node(written).map_err(|(key, m)| r.err(&key, m))?;
             for (figure, o) in &options.per_figure {
                 if let Some(i) = o.runs.iter().flatten().find(|i| **i >= scenes.len()) {

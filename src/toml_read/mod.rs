@@ -12,7 +12,7 @@ mod error;
 mod values;
 
 pub use error::{alternatives, Error, Problem};
-pub use values::{Finite, NumberOr};
+pub use values::{Entries, Finite, NumberOr};
 
 use std::fmt;
 
@@ -66,8 +66,11 @@ impl Path {
 impl fmt::Display for Path {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         let mut parts: Vec<String> = Vec::new();
-        for segment in &self.0 {
+        for (k, segment) in self.0.iter().enumerate() {
             match segment {
+                // A section's key that holds a dot (a sweep's varied path) is quoted, as TOML does;
+                // the leaf stays as written (`[vary] load.s_star`).
+                Segment::Key(key) if key.contains('.') && k + 1 < self.0.len() => parts.push(format!("\"{key}\"")),
                 Segment::Key(key) => parts.push(key.clone()),
                 Segment::Index(i) => match parts.last_mut() {
                     Some(last) => last.push_str(&format!("[{i}]")),

@@ -21,6 +21,11 @@ fn lines_are_those_of_the_keys_and_headers() {
         root.at(&Path::parse("[laws.sets[1]] label").unwrap()).unwrap().path().to_string(),
         "[laws.sets[1]] label"
     );
+    // A sweep's varied path is one key: quoted where it names a section, as written where a leaf.
+    let sweep = parse("[vary]\n\"load.s_star\" = { linspace = [1, 2] }\n").unwrap();
+    let varied = sweep.get("vary").unwrap().get("load.s_star").unwrap();
+    assert_eq!(varied.path().to_string(), "[vary] load.s_star");
+    assert_eq!(varied.get("linspace").unwrap().path().to_string(), "[vary.\"load.s_star\"] linspace");
 }
 
 #[derive(Deserialize, Debug)]

@@ -537,11 +537,23 @@ fn bad_sweep_keys_name_their_lines() {
         ),
         (
             "[sample]\n\"material.nu\" = [0.2, 0.3]\nn = \"four\"",
-            "DIR/sweep.toml:5: [sample] n: \"four\" is not allowed: must be an integer >= 1",
+            "DIR/sweep.toml:5: [sample] n: expected a positive integer, found the string \"four\"",
         ),
         (
             "[vary]\n\"material.nu\" = [0.3]\n[metrics.bad]\nfield = \"strain\"",
-            "DIR/sweep.toml:5: [metrics] bad: field \"strain\" is not allowed",
+            "DIR/sweep.toml:6: [metrics.bad] field: \"strain\" is not allowed: must be one of stress, phi,",
+        ),
+        (
+            "[vary]\n\"material.nu\" = { lin = [0.2, 0.3, 2] }",
+            "DIR/sweep.toml:4: [vary.\"material.nu\"] lin: unknown key: allowed here: linspace, logspace",
+        ),
+        (
+            "[sample]\nn = 2\n\"material.nu\" = [0.2, 0.3, 0.4]",
+            "DIR/sweep.toml:5: [sample] material.nu: must be [a, b]",
+        ),
+        (
+            "[vary]\n\"material.nu\" = [0.3]\n[metrics.bad]\nintegral = \"abs_phi\"\nZ = 1.0",
+            "DIR/sweep.toml:7: [metrics.bad] Z: not taken here: this metric takes integral (and model)",
         ),
     ];
     for (k, (body, expected)) in cases.iter().enumerate() {

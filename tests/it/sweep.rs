@@ -315,9 +315,12 @@ fn bad_sweeps_name_the_file_the_path_and_the_scene_and_exit_2_before_running() {
         ),
         (
             "[vary]\n\"load.s_star\" = { linspace = [1, 2] }\n[metrics]\nx = { integral = \"abs_phi\" }\n",
-            "[vary] load.s_star",
+            ":3: [vary.\"load.s_star\"] linspace: must be [a, b, n] (n an integer >= 1)",
         ),
-        ("[vary]\n\"load.s_star\" = [0.01]\n[metrics]\nx = { integral = \"phi\" }\n", "[metrics] x"),
+        (
+            "[vary]\n\"load.s_star\" = [0.01]\n[metrics]\nx = { integral = \"phi\" }\n",
+            ":5: [metrics.x] integral: \"phi\" is not allowed: must be \"abs_phi\", \"abs_Q\" or \"hysteresis\"",
+        ),
         ("[vary]\n\"load.s_star\" = [0.01]\n[metrics]\nx = { peak = \"inflow\" }\n", "peak inflow is unbounded"),
         (
             "[vary]\n\"load.s_star\" = [0.01]\n[metrics]\nx = { field = \"R_c\", Z = 1.0, t = 1.0, model = \"NH\" }\n",
