@@ -6,6 +6,7 @@
 //! tables, `slurm` maps a sweep onto a job array.
 
 pub mod figure;
+mod file;
 pub mod metrics;
 pub mod run;
 pub mod slurm;
