@@ -5,7 +5,7 @@
 use super::model::Evaluator;
 use super::{Fit, FitFile};
 use crate::output::WriteError;
-use crate::table::write_atomic;
+use crate::table::write_atomic_unsynced;
 use serde_json::{json, Value};
 use std::path::{Path, PathBuf};
 
@@ -38,9 +38,10 @@ fn io(path: &Path) -> impl FnOnce(std::io::Error) -> WriteError + '_ {
     move |error| WriteError::Io { path: path.to_path_buf(), error }
 }
 
-/// Write rows of text cells as CSV at `path`, atomically.
+/// Write rows of text cells as CSV at `path` in a result set's staging folder (its commit flushes
+/// them), atomically.
 fn write_rows(path: &Path, header: &[&str], rows: &[Vec<String>]) -> Result<(), WriteError> {
-    write_atomic(path, |w| {
+    write_atomic_unsynced(path, |w| {
         let mut csv = csv::Writer::from_writer(w);
         csv.write_record(header).map_err(std::io::Error::other)?;
         for row in rows {
@@ -149,7 +150,7 @@ pub fn write(
     files.insert(0, "fit.json".into());
     let json = fit_json(file, fit, &files, hash, extra);
     let path = dir.join("fit.json");
-    write_atomic(&path, |w| serde_json::to_writer_pretty(&mut *w, &json).map_err(std::io::Error::from))
+    write_atomic_unsynced(&path, |w| serde_json::to_writer_pretty(&mut *w, &json).map_err(std::io::Error::from))
         .map_err(io(&path))?;
     Ok(files.iter().map(|f| dir.join(f)).collect())
 }

@@ -4,9 +4,9 @@
 //! beside it, held until the set is dropped), removes what dead runs left, refuses another scene's
 //! results unless forced, and makes a fresh staging folder `.<name>.staging-<pid>` beside the target,
 //! which proves the place writable before any work. The run writes into the staging folder;
-//! [`ResultSet::commit`] swaps it with the target in one rename (Linux's `RENAME_EXCHANGE`) and then
-//! removes the earlier set. Until that rename the target keeps its earlier results, whole; after it,
-//! only the new ones.
+//! [`ResultSet::commit`] flushes it to the disk, swaps it with the target in one rename (Linux's
+//! `RENAME_EXCHANGE`) and then removes the earlier set. Until that rename the target keeps its
+//! earlier results, whole; after it, only the new ones, also after a power cut.
 //!
 //! The tool owns only what it wrote: run.json (a fit's fit.json), the files it lists and the figures
 //! listed in `figures/.tendon-figures`. Everything else in the folder is the user's and is
@@ -154,12 +154,12 @@ impl ResultSet {
         Ok(set)
     }
 
-    /// Write one byte into the staging folder, and ask whether the target (whose earlier files the
-    /// commit removes) is writable, so that a read-only or full place is found before the solve. The
-    /// target itself is not written: a run killed now leaves it as it was.
+    /// Write one byte into the staging folder and take its block, and ask whether the target (whose
+    /// earlier files the commit removes) is writable, so that a read-only or full place is found
+    /// before the solve. The target itself is not written: a run killed now leaves it as it was.
     fn check_writable(&self) -> Result<(), WriteError> {
         let path = self.staging.join(format!(".writable.{}.tmp", std::process::id()));
-        let written = File::create(&path).and_then(|mut f| f.write_all(b"\n").and_then(|()| f.sync_all()));
+        let written = File::create(&path).and_then(|mut f| f.write_all(b"\n").and_then(|()| reserve(&f)));
         let _ = std::fs::remove_file(&path);
         written.map_err(io(&self.shown))?;
         if self.target.exists() {
@@ -188,16 +188,26 @@ impl ResultSet {
     /// files of the target are carried over first. An incomplete set (`complete` false) of the same
     /// scene as a complete earlier set goes beside the target instead, as `<name>.partial-<k>`.
     /// Returns the folder that holds the new set.
+    ///
+    /// Why a power cut leaves the target whole or untouched: the files are written without waiting
+    /// for the disk, and before the rename [`Self::flush`] waits until every file of the new set
+    /// (its bytes and its size) and every folder of it (its entries) is on the disk. A rename is
+    /// one step of the file system's journal, and it is issued only after that flush: a rename that
+    /// survives a power cut finds a whole set behind it, and one that is lost leaves the earlier set
+    /// in place, untouched (it is removed only after the rename). The parent folder is flushed last,
+    /// so that a run that reports its set written has it on the disk.
     pub fn commit(&mut self, complete: bool) -> Result<PathBuf, WriteError> {
         let parent = self.target.parent().expect("claimed targets have a parent").to_path_buf();
         if !complete && self.earlier.keeps_its_place() && self.target.exists() {
+            self.flush()?;
             let beside = self.put_beside(&parent)?;
             self.committed = true;
+            flush_folder(&parent);
             return Ok(self.shown.with_file_name(beside.file_name().expect("named")));
         }
         if self.target.exists() {
             self.carry_over()?;
-            File::open(&self.staging).and_then(|d| d.sync_all()).map_err(io(&self.shown))?;
+            self.flush()?;
             match rustix::fs::renameat_with(
                 rustix::fs::CWD,
                 &self.staging,
@@ -224,12 +234,35 @@ impl ResultSet {
             // The earlier set: what cannot be removed now, the next run removes (its owner is gone).
             let _ = std::fs::remove_dir_all(&self.staging);
         } else {
+            self.flush()?;
             std::fs::rename(&self.staging, &self.target).map_err(io(&self.shown))?;
             self.committed = true;
         }
-        // The swap is done: a failed flush of the parent's entry cannot undo it.
-        let _ = File::open(&parent).and_then(|d| d.sync_all());
+        flush_folder(&parent);
         Ok(self.shown.clone())
+    }
+
+    /// Wait until the staging folder is on the disk: the data of each file this run wrote or copied,
+    /// and the entries of each folder. All at once, on threads, so that the file system commits
+    /// them together rather than one journal commit a file. A file of more than one link is the
+    /// earlier set's or the user's, carried over by a hard link (an entry, flushed with its
+    /// folder): its bytes are not this run's to flush.
+    fn flush(&self) -> Result<(), WriteError> {
+        let mut items = Vec::new();
+        staged(&self.staging, &mut items).map_err(|e| self.in_target(io(&self.staging)(e)))?;
+        let per_thread = items.len().div_ceil(FLUSHERS).max(1);
+        let failed = std::thread::scope(|scope| {
+            let flushers: Vec<_> = items
+                .chunks(per_thread)
+                .map(|part| scope.spawn(move || part.iter().find_map(|item| flush_one(item).err().map(|e| (item, e)))))
+                .collect();
+            // A flusher cannot panic (it only opens and flushes), so a join error is taken as none.
+            flushers.into_iter().find_map(|f| f.join().ok().flatten())
+        });
+        match failed {
+            Some(((path, _), error)) => Err(self.in_target(io(path)(error))),
+            None => Ok(()),
+        }
     }
 
     /// Rename the staging folder to the first free `<name>.partial-<k>` beside the target.
@@ -323,6 +356,52 @@ impl Drop for ResultSet {
         if !self.committed {
             let _ = std::fs::remove_dir_all(&self.staging);
         }
+    }
+}
+
+/// The most threads that flush a staging folder at once.
+const FLUSHERS: usize = 16;
+
+/// The folders under `dir` (itself included), each with `true`, and the files in them of one link,
+/// with `false`: what [`ResultSet::flush`] flushes.
+fn staged(dir: &Path, items: &mut Vec<(PathBuf, bool)>) -> std::io::Result<()> {
+    items.push((dir.to_path_buf(), true));
+    for entry in std::fs::read_dir(dir)? {
+        let entry = entry?;
+        let kind = entry.file_type()?;
+        if kind.is_dir() {
+            staged(&entry.path(), items)?;
+        } else if kind.is_file() && entry.metadata()?.nlink() == 1 {
+            items.push((entry.path(), false));
+        }
+    }
+    Ok(())
+}
+
+/// Flush one file's data (and its size) or one folder's entries to the disk.
+fn flush_one((path, folder): &(PathBuf, bool)) -> std::io::Result<()> {
+    let file = File::open(path)?;
+    if *folder {
+        file.sync_all()
+    } else {
+        file.sync_data()
+    }
+}
+
+/// Flush a folder's entries after a rename in it. The rename is done: a failed flush cannot undo it
+/// (the entry reaches the disk with the file system's next commit).
+fn flush_folder(dir: &Path) {
+    let _ = File::open(dir).and_then(|d| d.sync_all());
+}
+
+/// Take the blocks of `file`'s bytes now, so that a full disk is found at once; where the file
+/// system cannot (no `fallocate`), flush it, which finds it too, waiting for the disk.
+fn reserve(file: &File) -> std::io::Result<()> {
+    let len = file.metadata()?.len();
+    match rustix::fs::fallocate(file, rustix::fs::FallocateFlags::empty(), 0, len) {
+        Ok(()) => Ok(()),
+        Err(e) if e == rustix::io::Errno::OPNOTSUPP || e == rustix::io::Errno::NOSYS => file.sync_all(),
+        Err(e) => Err(e.into()),
     }
 }
 

@@ -2,7 +2,7 @@
 
 use crate::drive::{FailureKind, ModelRun, Results, RunOptions, Status};
 use crate::scene::Scene;
-use crate::table::{write_atomic, Table};
+use crate::table::{write_atomic_unsynced, Table};
 use serde_json::{json, Value};
 use std::path::{Path, PathBuf};
 
@@ -240,7 +240,8 @@ fn status_name(status: &Status) -> &'static str {
 }
 
 /// Write every table of every model and run.json into `dir` (a [`super::ResultSet`]'s staging
-/// folder), the results of running `scene` with `options`; returns the paths.
+/// folder, whose commit flushes them to the disk), the results of running `scene` with `options`;
+/// returns the paths.
 pub fn write_results(
     dir: &Path,
     scene: &Scene,
@@ -262,13 +263,13 @@ pub fn write_results_with(
     for run in &results.models {
         for (name, table) in model_tables(run) {
             let path = dir.join(&name);
-            table.write_csv(&path).map_err(io(&path))?;
+            write_atomic_unsynced(&path, |w| table.to_csv(w)).map_err(io(&path))?;
             written.push(path);
         }
     }
     let run_json = run_record(scene, options, results, extra);
     let path = dir.join("run.json");
-    write_atomic(&path, |w| serde_json::to_writer_pretty(&mut *w, &run_json).map_err(std::io::Error::from))
+    write_atomic_unsynced(&path, |w| serde_json::to_writer_pretty(&mut *w, &run_json).map_err(std::io::Error::from))
         .map_err(io(&path))?;
     written.push(path);
     Ok(written)

@@ -18,8 +18,9 @@ pub fn write_atomic(
     write_through_temporary(path, true, fill)
 }
 
-/// [`write_atomic`] without the fsync, for a file that is only a cache: a file torn by a power cut
-/// does not parse and is made again, and a millisecond a file is saved.
+/// [`write_atomic`] without the fsync: for a file that is only a cache (a file torn by a power cut
+/// does not parse and is made again), and for a file of a result set's staging folder, which the
+/// set's commit flushes together with the others before it swaps them into place.
 pub fn write_atomic_unsynced(
     path: &Path,
     fill: impl FnOnce(&mut std::io::BufWriter<std::fs::File>) -> std::io::Result<()>,

@@ -255,25 +255,29 @@ impl Table {
     }
 
     /// Write as CSV with full precision (shortest round-trip form, so values read back exactly),
-    /// atomically: into a temporary file beside `path`, then renamed over it.
+    /// atomically: into a temporary file beside `path`, flushed to the disk, then renamed over it.
     pub fn write_csv(&self, path: &Path) -> std::io::Result<()> {
-        write_atomic(path, |w| {
-            let mut csv = csv::Writer::from_writer(w);
-            csv.write_record(&self.names).map_err(csv_io)?;
-            let mut buf = Vec::with_capacity(self.names.len());
-            for i in 0..self.len() {
-                buf.clear();
-                // A column of text only (a label) is written as its text.
-                buf.extend(self.values.iter().zip(&self.cells).map(|(c, cells)| {
-                    match cells.strings.as_ref().filter(|_| cells.numbers == 0).and_then(|s| s.get(i)) {
-                        Some(text) => text.clone(),
-                        None => format!("{:?}", c[i]),
-                    }
-                }));
-                csv.write_record(&buf).map_err(csv_io)?;
-            }
-            csv.flush()
-        })
+        write_atomic(path, |w| self.to_csv(w))
+    }
+
+    /// The CSV text of [`Self::write_csv`], into `w` (a result set's writer, which flushes its files
+    /// together at its commit).
+    pub fn to_csv(&self, w: &mut impl std::io::Write) -> std::io::Result<()> {
+        let mut csv = csv::Writer::from_writer(w);
+        csv.write_record(&self.names).map_err(csv_io)?;
+        let mut buf = Vec::with_capacity(self.names.len());
+        for i in 0..self.len() {
+            buf.clear();
+            // A column of text only (a label) is written as its text.
+            buf.extend(self.values.iter().zip(&self.cells).map(|(c, cells)| {
+                match cells.strings.as_ref().filter(|_| cells.numbers == 0).and_then(|s| s.get(i)) {
+                    Some(text) => text.clone(),
+                    None => format!("{:?}", c[i]),
+                }
+            }));
+            csv.write_record(&buf).map_err(csv_io)?;
+        }
+        csv.flush()
     }
 }
 
