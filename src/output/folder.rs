@@ -21,6 +21,20 @@ use std::io::Write;
 use std::os::unix::fs::MetadataExt;
 use std::path::{Path, PathBuf};
 
+/// How much of a result set's commit waits for the disk.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, clap::ValueEnum)]
+pub enum Durability {
+    /// The new set's files and folders are flushed to the disk before the swap and the parent folder
+    /// after it: after a power cut the target holds the earlier set or the new one, whole, and a set
+    /// reported written is on the disk.
+    #[default]
+    Full,
+    /// Nothing is flushed: a killed run still leaves the earlier set whole (the swap is one rename),
+    /// but a power cut in the seconds before the file system writes the set out may leave its files
+    /// empty or short.
+    None,
+}
+
 /// A claimed output folder; dropping it without [`ResultSet::commit`] removes the staging folder and
 /// leaves the target as it was.
 pub struct ResultSet {
@@ -32,6 +46,7 @@ pub struct ResultSet {
     earlier: Earlier,
     _lock: File,
     committed: bool,
+    durability: Durability,
 }
 
 /// What the target held before the run.
@@ -149,7 +164,15 @@ impl ResultSet {
             std::fs::remove_dir_all(&staging).map_err(io(&staging))?;
         }
         std::fs::create_dir(&staging).map_err(io(dir))?;
-        let set = Self { shown: dir.to_path_buf(), target, staging, earlier, _lock: lock, committed: false };
+        let set = Self {
+            shown: dir.to_path_buf(),
+            target,
+            staging,
+            earlier,
+            _lock: lock,
+            committed: false,
+            durability: Durability::Full,
+        };
         set.check_writable()?;
         Ok(set)
     }
@@ -166,6 +189,12 @@ impl ResultSet {
             rustix::fs::access(&self.target, rustix::fs::Access::WRITE_OK).map_err(|e| io(&self.shown)(e.into()))?;
         }
         Ok(())
+    }
+
+    /// This set, committed with `durability` (the default is [`Durability::Full`]).
+    pub fn with_durability(mut self, durability: Durability) -> Self {
+        self.durability = durability;
+        self
     }
 
     /// Where the run writes its files until [`ResultSet::commit`].
@@ -189,7 +218,7 @@ impl ResultSet {
     /// scene as a complete earlier set goes beside the target instead, as `<name>.partial-<k>`.
     /// Returns the folder that holds the new set.
     ///
-    /// Why a power cut leaves the target whole or untouched: the files are written without waiting
+    /// Why a power cut leaves the target whole or untouched (with [`Durability::Full`]): the files are written without waiting
     /// for the disk, and before the rename [`Self::flush`] waits until every file of the new set
     /// (its bytes and its size) and every folder of it (its entries) is on the disk. A rename is
     /// one step of the file system's journal, and it is issued only after that flush: a rename that
@@ -202,7 +231,7 @@ impl ResultSet {
             self.flush()?;
             let beside = self.put_beside(&parent)?;
             self.committed = true;
-            flush_folder(&parent);
+            self.flush_folder(&parent);
             return Ok(self.shown.with_file_name(beside.file_name().expect("named")));
         }
         if self.target.exists() {
@@ -238,7 +267,7 @@ impl ResultSet {
             std::fs::rename(&self.staging, &self.target).map_err(io(&self.shown))?;
             self.committed = true;
         }
-        flush_folder(&parent);
+        self.flush_folder(&parent);
         Ok(self.shown.clone())
     }
 
@@ -248,6 +277,9 @@ impl ResultSet {
     /// earlier set's or the user's, carried over by a hard link (an entry, flushed with its
     /// folder): its bytes are not this run's to flush.
     fn flush(&self) -> Result<(), WriteError> {
+        if self.durability == Durability::None {
+            return Ok(());
+        }
         let mut items = Vec::new();
         staged(&self.staging, &mut items).map_err(|e| self.in_target(io(&self.staging)(e)))?;
         let per_thread = items.len().div_ceil(FLUSHERS).max(1);
@@ -262,6 +294,14 @@ impl ResultSet {
         match failed {
             Some(((path, _), error)) => Err(self.in_target(io(path)(error))),
             None => Ok(()),
+        }
+    }
+
+    /// Flush a folder's entries after a rename in it. The rename is done: a failed flush cannot undo
+    /// it (the entry reaches the disk with the file system's next commit).
+    fn flush_folder(&self, dir: &Path) {
+        if self.durability == Durability::Full {
+            let _ = File::open(dir).and_then(|d| d.sync_all());
         }
     }
 
@@ -386,12 +426,6 @@ fn flush_one((path, folder): &(PathBuf, bool)) -> std::io::Result<()> {
     } else {
         file.sync_data()
     }
-}
-
-/// Flush a folder's entries after a rename in it. The rename is done: a failed flush cannot undo it
-/// (the entry reaches the disk with the file system's next commit).
-fn flush_folder(dir: &Path) {
-    let _ = File::open(dir).and_then(|d| d.sync_all());
 }
 
 /// Take the blocks of `file`'s bytes now, so that a full disk is found at once; where the file

@@ -5,7 +5,7 @@ mod laws;
 mod report;
 mod write;
 
-pub use folder::{drawn, record_drawn, ResultSet, DRAWN};
+pub use folder::{drawn, record_drawn, Durability, ResultSet, DRAWN};
 pub use laws::{tabulate_laws, write_laws, LawRows, LAWS_COLUMNS};
 pub use report::model_report;
 pub use write::{

@@ -235,6 +235,10 @@ pub struct RunArgs {
     /// Image format for --plot.
     #[arg(long, default_value = "png")]
     pub format: tendon::plot::Format,
+    /// full: the results are on the disk before they replace the folder's earlier set (whole after
+    /// a power cut); none: no waiting for the disk (whole after a killed run, not a power cut).
+    #[arg(long, value_enum, default_value = "full")]
+    pub durability: tendon::output::Durability,
 }
 
 #[derive(Args)]
