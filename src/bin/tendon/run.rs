@@ -70,7 +70,10 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
             serde_json::json!({"reference": {"note": convergence::REFERENCE_NOTE, "meshes": meshes, "cells_written": scene.cells(), "error_estimates": estimates}}),
         )
     } else {
-        (drive::Results { models: side_by_side(scene, &options) }, serde_json::Value::Null)
+        // The models are independent: on two threads (the same results, in the scene's order).
+        use rayon::prelude::*;
+        let models = scene.models().par_iter().map(|&m| drive::run_model(scene, m, &options)).collect();
+        (drive::Results { models }, serde_json::Value::Null)
     };
     for m in &results.models {
         say!("{}", output::model_report(m, scene.cells()));
@@ -120,18 +123,4 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
     } else {
         Ok(())
     }
-}
-
-/// The runs of the scene's models, which are independent: the first on this thread, each other on
-/// its own (the same results, in the scene's order). Plain threads, not rayon's pool, whose start
-/// (a worker per core, after reading the cgroup's CPU quota) a short run would pay for nothing.
-fn side_by_side(scene: &tendon::scene::Scene, options: &drive::RunOptions) -> Vec<drive::ModelRun> {
-    let Some((&first, others)) = scene.models().split_first() else { return Vec::new() };
-    std::thread::scope(|s| {
-        let others: Vec<_> = others.iter().map(|&m| s.spawn(move || drive::run_model(scene, m, options))).collect();
-        let mut runs = vec![drive::run_model(scene, first, options)];
-        // A panic in a model's run is the command's, as on this thread (caught and reported in main).
-        runs.extend(others.into_iter().map(|run| run.join().unwrap_or_else(|panic| std::panic::resume_unwind(panic))));
-        runs
-    })
 }
