@@ -283,16 +283,21 @@ impl ResultSet {
         let mut items = Vec::new();
         staged(&self.staging, &mut items).map_err(|e| self.in_target(io(&self.staging)(e)))?;
         let per_thread = items.len().div_ceil(FLUSHERS).max(1);
+        let first_failure =
+            |part: &[(PathBuf, bool)]| part.iter().find_map(|item| flush_one(item).err().map(|e| (item.0.clone(), e)));
         let failed = std::thread::scope(|scope| {
             let flushers: Vec<_> = items
                 .chunks(per_thread)
-                .map(|part| scope.spawn(move || part.iter().find_map(|item| flush_one(item).err().map(|e| (item, e)))))
+                .map(|part| (part, std::thread::Builder::new().spawn_scoped(scope, move || first_failure(part))))
                 .collect();
-            // A flusher cannot panic (it only opens and flushes), so a join error is taken as none.
-            flushers.into_iter().find_map(|f| f.join().ok().flatten())
+            // A part that no thread could be had for is flushed here.
+            flushers.into_iter().find_map(|(part, flusher)| match flusher {
+                Ok(flusher) => flusher.join().unwrap_or_else(|panic| std::panic::resume_unwind(panic)),
+                Err(_) => first_failure(part),
+            })
         });
         match failed {
-            Some(((path, _), error)) => Err(self.in_target(io(path)(error))),
+            Some((path, error)) => Err(self.in_target(io(&path)(error))),
             None => Ok(()),
         }
     }
