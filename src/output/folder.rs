@@ -219,7 +219,7 @@ impl ResultSet {
     /// Returns the folder that holds the new set.
     ///
     /// Why a power cut leaves the target whole or untouched (with [`Durability::Full`]): the files are written without waiting
-    /// for the disk, and before the rename [`Self::flush`] waits until every file of the new set
+    /// for the disk, and before the rename the commit waits until every file of the new set
     /// (its bytes and its size) and every folder of it (its entries) is on the disk. A rename is
     /// one step of the file system's journal, and it is issued only after that flush: a rename that
     /// survives a power cut finds a whole set behind it, and one that is lost leaves the earlier set
