@@ -84,16 +84,23 @@ fn the_new_set_is_on_the_disk_before_the_swap_and_none_flushes_nothing() {
     }
     assert!(before.iter().any(|c| flushes(c, &staging)), "the staging folder was not flushed before the swap");
     assert!(calls[swap..].iter().any(|c| flushes(c, &dir)), "the parent folder was not flushed after the swap");
-    // Each file once: the writers leave the flushing to the commit.
-    let flushed = calls.iter().filter(|c| c.name == "fsync" || c.name == "fdatasync").count();
+    // Each file once: the writers leave the flushing to the commit (the writability probe flushes
+    // only where the file system cannot take its block at once).
+    let flushed = calls
+        .iter()
+        .filter(|c| (c.name == "fsync" || c.name == "fdatasync") && !c.args.contains("/.writable."))
+        .count();
     assert_eq!(flushed, contents(&out).len() + 2, "the set's files, its folder and the parent");
 
     let Some((o, calls)) = traced(&file, &out, &["--durability", "none"]) else { return };
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     assert_whole(&out);
     assert!(calls.iter().any(|c| c.name == "renameat2"), "the set is still swapped in one rename");
-    let flushes: Vec<&str> =
-        calls.iter().filter(|c| c.name != "renameat2" && c.name != "rename").map(|c| c.args.as_str()).collect();
+    let flushes: Vec<&str> = calls
+        .iter()
+        .filter(|c| c.name != "renameat2" && c.name != "rename" && !c.args.contains("/.writable."))
+        .map(|c| c.args.as_str())
+        .collect();
     assert!(flushes.is_empty(), "--durability none flushed {flushes:?}");
     assert!(leftovers(&dir).is_empty(), "{:?}", leftovers(&dir));
 }
