@@ -4,9 +4,9 @@
 //! beside it, held until the set is dropped), removes what dead runs left, refuses another scene's
 //! results unless forced, and makes a fresh staging folder `.<name>.staging-<pid>` beside the target,
 //! which proves the place writable before any work. The run writes into the staging folder;
-//! [`ResultSet::commit`] swaps it with the target in one rename (Linux's `RENAME_EXCHANGE`) and then
-//! removes the earlier set. Until that rename the target keeps its earlier results, whole; after it,
-//! only the new ones.
+//! [`ResultSet::commit`] flushes it to the disk, swaps it with the target in one rename (Linux's
+//! `RENAME_EXCHANGE`) and then removes the earlier set. Until that rename the target keeps its
+//! earlier results, whole; after it, only the new ones, also after a power cut.
 //!
 //! The tool owns only what it wrote: run.json (a fit's fit.json), the files it lists and the figures
 //! listed in `figures/.tendon-figures`. Everything else in the folder is the user's and is
@@ -21,6 +21,20 @@ use std::io::Write;
 use std::os::unix::fs::MetadataExt;
 use std::path::{Path, PathBuf};
 
+/// How much of a result set's commit waits for the disk.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, clap::ValueEnum)]
+pub enum Durability {
+    /// The new set's files and folders are flushed to the disk before the swap and the parent folder
+    /// after it: after a power cut the target holds the earlier set or the new one, whole, and a set
+    /// reported written is on the disk.
+    #[default]
+    Full,
+    /// Nothing is flushed: a killed run still leaves the earlier set whole (the swap is one rename),
+    /// but a power cut in the seconds before the file system writes the set out may leave its files
+    /// empty or short.
+    None,
+}
+
 /// A claimed output folder; dropping it without [`ResultSet::commit`] removes the staging folder and
 /// leaves the target as it was.
 pub struct ResultSet {
@@ -32,6 +46,7 @@ pub struct ResultSet {
     earlier: Earlier,
     _lock: File,
     committed: bool,
+    durability: Durability,
 }
 
 /// What the target held before the run.
@@ -149,23 +164,37 @@ impl ResultSet {
             std::fs::remove_dir_all(&staging).map_err(io(&staging))?;
         }
         std::fs::create_dir(&staging).map_err(io(dir))?;
-        let set = Self { shown: dir.to_path_buf(), target, staging, earlier, _lock: lock, committed: false };
+        let set = Self {
+            shown: dir.to_path_buf(),
+            target,
+            staging,
+            earlier,
+            _lock: lock,
+            committed: false,
+            durability: Durability::Full,
+        };
         set.check_writable()?;
         Ok(set)
     }
 
-    /// Write one byte into the staging folder, and ask whether the target (whose earlier files the
-    /// commit removes) is writable, so that a read-only or full place is found before the solve. The
-    /// target itself is not written: a run killed now leaves it as it was.
+    /// Write one byte into the staging folder and take its block, and ask whether the target (whose
+    /// earlier files the commit removes) is writable, so that a read-only or full place is found
+    /// before the solve. The target itself is not written: a run killed now leaves it as it was.
     fn check_writable(&self) -> Result<(), WriteError> {
         let path = self.staging.join(format!(".writable.{}.tmp", std::process::id()));
-        let written = File::create(&path).and_then(|mut f| f.write_all(b"\n").and_then(|()| f.sync_all()));
+        let written = File::create(&path).and_then(|mut f| f.write_all(b"\n").and_then(|()| reserve(&f)));
         let _ = std::fs::remove_file(&path);
         written.map_err(io(&self.shown))?;
         if self.target.exists() {
             rustix::fs::access(&self.target, rustix::fs::Access::WRITE_OK).map_err(|e| io(&self.shown)(e.into()))?;
         }
         Ok(())
+    }
+
+    /// This set, committed with `durability` (the default is [`Durability::Full`]).
+    pub fn with_durability(mut self, durability: Durability) -> Self {
+        self.durability = durability;
+        self
     }
 
     /// Where the run writes its files until [`ResultSet::commit`].
@@ -188,16 +217,26 @@ impl ResultSet {
     /// files of the target are carried over first. An incomplete set (`complete` false) of the same
     /// scene as a complete earlier set goes beside the target instead, as `<name>.partial-<k>`.
     /// Returns the folder that holds the new set.
+    ///
+    /// Why a power cut leaves the target whole or untouched (with [`Durability::Full`]): the files are written without waiting
+    /// for the disk, and before the rename the commit waits until every file of the new set
+    /// (its bytes and its size) and every folder of it (its entries) is on the disk. A rename is
+    /// one step of the file system's journal, and it is issued only after that flush: a rename that
+    /// survives a power cut finds a whole set behind it, and one that is lost leaves the earlier set
+    /// in place, untouched (it is removed only after the rename). The parent folder is flushed last,
+    /// so that a run that reports its set written has it on the disk.
     pub fn commit(&mut self, complete: bool) -> Result<PathBuf, WriteError> {
         let parent = self.target.parent().expect("claimed targets have a parent").to_path_buf();
         if !complete && self.earlier.keeps_its_place() && self.target.exists() {
+            self.flush()?;
             let beside = self.put_beside(&parent)?;
             self.committed = true;
+            self.flush_folder(&parent);
             return Ok(self.shown.with_file_name(beside.file_name().expect("named")));
         }
         if self.target.exists() {
             self.carry_over()?;
-            File::open(&self.staging).and_then(|d| d.sync_all()).map_err(io(&self.shown))?;
+            self.flush()?;
             match rustix::fs::renameat_with(
                 rustix::fs::CWD,
                 &self.staging,
@@ -224,12 +263,51 @@ impl ResultSet {
             // The earlier set: what cannot be removed now, the next run removes (its owner is gone).
             let _ = std::fs::remove_dir_all(&self.staging);
         } else {
+            self.flush()?;
             std::fs::rename(&self.staging, &self.target).map_err(io(&self.shown))?;
             self.committed = true;
         }
-        // The swap is done: a failed flush of the parent's entry cannot undo it.
-        let _ = File::open(&parent).and_then(|d| d.sync_all());
+        self.flush_folder(&parent);
         Ok(self.shown.clone())
+    }
+
+    /// Wait until the staging folder is on the disk: the data of each file this run wrote or copied,
+    /// and the entries of each folder. All at once, on threads, so that the file system commits
+    /// them together rather than one journal commit a file. A file of more than one link is the
+    /// earlier set's or the user's, carried over by a hard link (an entry, flushed with its
+    /// folder): its bytes are not this run's to flush.
+    fn flush(&self) -> Result<(), WriteError> {
+        if self.durability == Durability::None {
+            return Ok(());
+        }
+        let mut items = Vec::new();
+        staged(&self.staging, &mut items).map_err(|e| self.in_target(io(&self.staging)(e)))?;
+        let per_thread = items.len().div_ceil(FLUSHERS).max(1);
+        let first_failure =
+            |part: &[(PathBuf, bool)]| part.iter().find_map(|item| flush_one(item).err().map(|e| (item.0.clone(), e)));
+        let failed = std::thread::scope(|scope| {
+            let flushers: Vec<_> = items
+                .chunks(per_thread)
+                .map(|part| (part, std::thread::Builder::new().spawn_scoped(scope, move || first_failure(part))))
+                .collect();
+            // A part that no thread could be had for is flushed here.
+            flushers.into_iter().find_map(|(part, flusher)| match flusher {
+                Ok(flusher) => flusher.join().unwrap_or_else(|panic| std::panic::resume_unwind(panic)),
+                Err(_) => first_failure(part),
+            })
+        });
+        match failed {
+            Some((path, error)) => Err(self.in_target(io(&path)(error))),
+            None => Ok(()),
+        }
+    }
+
+    /// Flush a folder's entries after a rename in it. The rename is done: a failed flush cannot undo
+    /// it (the entry reaches the disk with the file system's next commit).
+    fn flush_folder(&self, dir: &Path) {
+        if self.durability == Durability::Full {
+            let _ = File::open(dir).and_then(|d| d.sync_all());
+        }
     }
 
     /// Rename the staging folder to the first free `<name>.partial-<k>` beside the target.
@@ -323,6 +401,46 @@ impl Drop for ResultSet {
         if !self.committed {
             let _ = std::fs::remove_dir_all(&self.staging);
         }
+    }
+}
+
+/// The most threads that flush a staging folder at once.
+const FLUSHERS: usize = 16;
+
+/// The folders under `dir` (itself included), each with `true`, and the files in them of one link,
+/// with `false`: what [`ResultSet::flush`] flushes.
+fn staged(dir: &Path, items: &mut Vec<(PathBuf, bool)>) -> std::io::Result<()> {
+    items.push((dir.to_path_buf(), true));
+    for entry in std::fs::read_dir(dir)? {
+        let entry = entry?;
+        let kind = entry.file_type()?;
+        if kind.is_dir() {
+            staged(&entry.path(), items)?;
+        } else if kind.is_file() && entry.metadata()?.nlink() == 1 {
+            items.push((entry.path(), false));
+        }
+    }
+    Ok(())
+}
+
+/// Flush one file's data (and its size) or one folder's entries to the disk.
+fn flush_one((path, folder): &(PathBuf, bool)) -> std::io::Result<()> {
+    let file = File::open(path)?;
+    if *folder {
+        file.sync_all()
+    } else {
+        file.sync_data()
+    }
+}
+
+/// Take the blocks of `file`'s bytes now, so that a full disk is found at once; where the file
+/// system cannot (no `fallocate`), flush it, which finds it too, waiting for the disk.
+fn reserve(file: &File) -> std::io::Result<()> {
+    let len = file.metadata()?.len();
+    match rustix::fs::fallocate(file, rustix::fs::FallocateFlags::empty(), 0, len) {
+        Ok(()) => Ok(()),
+        Err(e) if e == rustix::io::Errno::OPNOTSUPP || e == rustix::io::Errno::NOSYS => file.sync_all(),
+        Err(e) => Err(e.into()),
     }
 }
 

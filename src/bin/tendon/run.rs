@@ -42,7 +42,8 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
         tendon::plot::check_not_drawn(&dir, args.format, scenario.plot().figures()).map_err(Failure::of)?;
     }
     let mut set = output::ResultSet::claim(&dir, &content, &output::content_hash(&content), &writes, args.force)
-        .map_err(Failure::of)?;
+        .map_err(Failure::of)?
+        .with_durability(args.durability);
     let mut reference_failed = false;
     let (results, extra) = if args.reference {
         let (results, estimates, failed) = convergence::reference(scene, &options, progress);
