@@ -223,35 +223,51 @@ pub struct PointEstimate {
 /// elsewhere.
 const REDUCTION: f64 = 1.5;
 
-/// The estimate at one point from the values `u` on meshes N/8, N/4, N/2, N (same rtol) and a bound
-/// `tau` on each of their time errors.
+/// The least share of the Richardson correction |E_b - u_N| a bar keeps: where the two
+/// extrapolations agree by accident (their errors cross zero near the point, or share a part no
+/// power of h describes), |E_a - E_b| understates the error. Measured on figure 6b (FIB at 800 and
+/// 1,600 cells): where 2 |E_a - E_b| fell below the extrapolated value's error, that error was
+/// 1.4-1.8% of the correction.
+const CORRECTION_SHARE: f64 = 0.03;
+
+/// How many times larger a run's time error is at ten times the tolerances, at least. Measured on
+/// figure 6b (rtol 1e-10 and 1e-9 against 1e-12, 200 to 1,600 cells): 4.5 to 19 at the probes
+/// whose time error is above the round-off.
+const LOOSENING: f64 = 4.0;
+
+/// The estimate at one point from the values `u` on meshes N/8, N/4, N/2, N (same rtol) and `tau`,
+/// the difference of a run to its run at ten times the tolerances (the larger of N/8's and N's).
 ///
 /// Richardson with the observed ratio r = (u_{k-1} - u_{k-2}) / (u_k - u_{k-1}) of successive
 /// differences: E = u_k + (u_k - u_{k-1}) / (r - 1), from the three coarser meshes (E_a) and the
-/// three finer (E_b). The one assumption: each refinement shrinks the error at least by
-/// q = `REDUCTION`, of the extrapolations (|e_a| >= q |e_b|) as of the meshes. Then
-/// |E_a - E_b| >= (q - 1) |e_b| less the time errors' share: with time errors up to tau on every mesh
-/// E moves by at most S(r) tau, S(r) = 1 + 4 r / (r - 1)^2 (the sum of |dE/du_i|), so the bar is
-/// (|E_a - E_b| + (S(r_a) + S(r_b)) tau) / (q - 1) + S(r_b) tau. Without extrapolation (a ratio
-/// outside `RATIOS`) the finest value is kept with the bar (|u_N - u_{N/2}| + 2 tau) / (q - 1) + tau,
-/// by the same argument. Of the two, the smaller bar is taken.
+/// three finer (E_b). The space part rests on one assumption: each refinement shrinks the error at
+/// least by q = `REDUCTION`, of the extrapolations (|e_a| >= q |e_b|) as of the meshes, so
+/// |e_b| <= |E_a - E_b| / (q - 1); it is never taken below `CORRECTION_SHARE` |E_b - u_N|.
+///
+/// The time part: the rtol run's time error e and the looser run's e' = rho e with rho >=
+/// `LOOSENING` give tau = |e' - e| >= (rho - 1) |e|, so |e| <= T = tau / (`LOOSENING` - 1). The
+/// time error is about the same on every mesh (the integrator's steps follow the load, not the
+/// mesh): a common error c shifts every u_i alike, which leaves the differences, hence r and
+/// E_a - E_b, unchanged and moves E by c itself (E(u + c) = E(u) + c), so it adds T to the bar, not
+/// the S(r) T = (1 + 4 r / (r - 1)^2) T of independent errors on every mesh. What differs between
+/// the meshes' time errors is seen in the differences as a space error would be.
+///
+/// The bar: max(|E_a - E_b| / (q - 1), `CORRECTION_SHARE` |E_b - u_N|) + T. Without extrapolation
+/// (a ratio outside `RATIOS`) the finest value is kept with |u_N - u_{N/2}| / (q - 1) + T, by the same
+/// argument. Of the two, the smaller bar is taken.
 pub fn extrapolate(u: [f64; 4], tau: f64) -> PointEstimate {
     let d = [u[1] - u[0], u[2] - u[1], u[3] - u[2]];
     let q = REDUCTION - 1.0;
-    let finest = PointEstimate { value: u[3], space: d[2].abs() / q, time: 2.0 * tau / q + tau, extrapolated: false };
+    let time = tau / (LOOSENING - 1.0);
+    let finest = PointEstimate { value: u[3], space: d[2].abs() / q, time, extrapolated: false };
     let (ra, rb) = (d[0] / d[1], d[1] / d[2]);
     if !(RATIOS.contains(&ra) && RATIOS.contains(&rb)) {
         return finest;
     }
     let (ea, eb) = (u[2] + d[1] / (ra - 1.0), u[3] + d[2] / (rb - 1.0));
-    let s = |r: f64| 1.0 + 4.0 * r / ((r - 1.0) * (r - 1.0));
-    let richardson = PointEstimate {
-        value: eb,
-        space: (ea - eb).abs() / q,
-        time: (s(ra) + s(rb)) * tau / q + s(rb) * tau,
-        extrapolated: true,
-    };
-    if richardson.space + richardson.time < finest.space + finest.time {
+    let space = ((ea - eb).abs() / q).max(CORRECTION_SHARE * (eb - u[3]).abs());
+    let richardson = PointEstimate { value: eb, space, time, extrapolated: true };
+    if richardson.space < finest.space {
         richardson
     } else {
         finest
@@ -296,9 +312,10 @@ fn quadratic_profiles(coarse: &Table, fine: &Table, q: &str) -> Vec<Option<f64>>
 /// What a reference run did, for run.json.
 pub const REFERENCE_NOTE: &str = "reference run: meshes N/8, N/4, N/2, N at rtol and N/8, N at 10 rtol (N = cells_written); \
 <q> = Richardson with the observed ratio of mesh differences, pointwise, from the three finer meshes (or the N-cell value where \
-a ratio is outside 2..8, orders 1 to 3); <q>_err = 2 |E(N/8..N/2) - E(N/4..N)| + the time errors' share (or 2 |u(N) - u(N/2)| + \
-5 tau), tau = the larger difference to the 10 rtol run; assumes each refinement shrinks the error by at least 1.5; the dense \
-time courses are the N-cell run's";
+a ratio is outside 2..8, orders 1 to 3); <q>_err = max(2 |E(N/8..N/2) - E(N/4..N)|, 3% of the Richardson correction) + tau/3 \
+(or 2 |u(N) - u(N/2)| + tau/3), tau = the larger difference to the 10 rtol run; assumes each refinement shrinks the error by at \
+least 1.5, a tenfold looser tolerance multiplies the time error by at least 4, and the time error is about the same on every \
+mesh; the dense time courses are the N-cell run's";
 
 /// The meshes of a reference run at `cells` (the finest), coarsest first.
 pub fn reference_meshes(cells: usize) -> [usize; 4] {
@@ -313,9 +330,9 @@ pub fn reference_cells_invalid(cells: usize) -> Option<String> {
 
 /// A reference run at the scene's N cells, rtol and atol (see [`extrapolate`]): the scene on the
 /// meshes N/8, N/4, N/2 and N, and on N/8 and N at 10 rtol and 10 atol, whose differences to the
-/// rtol runs bound the time error of every mesh (the time error of a run at least halves when the
-/// tolerances shrink tenfold, and is about the same on every mesh: the larger of the two is taken
-/// for all). The runs go in parallel. Returned: the N-cell run with every output column q
+/// rtol runs bound the time error of every mesh (the time error of a run shrinks at least
+/// `LOOSENING`-fold when the tolerances shrink tenfold, and is about the same on every mesh: the
+/// larger of the two differences is taken for all). The runs go in parallel. Returned: the N-cell run with every output column q
 /// extrapolated and beside it `q_err`, the error bar (the fields' coarse profiles are taken at the
 /// fine points by quadratic interpolation in Z, whose O(h^3) error stays below the O(h^1.8)
 /// being estimated; the dense time courses stay the N-cell run's). Also returned: the runs that
@@ -460,32 +477,76 @@ fn estimate_model(fine: &mut ModelRun, coarse: &[ModelRun; 3], loose: &[ModelRun
 
 #[cfg(test)]
 mod tests {
-    use super::extrapolate;
+    use super::{extrapolate, LOOSENING};
 
-    /// u(h) = u* + C h^p + D h^q on meshes h, h/2, h/4, h/8: the extrapolation recovers u* to the
-    /// second term's share, and the bar covers the error.
+    /// u(h) = u* + C h^p + D h^s + c on meshes h, h/2, h/4, h/8: a leading power with a second term
+    /// and a common time error c, whose run at ten times the tolerances errs by `LOOSENING` c (so
+    /// tau = (`LOOSENING` - 1) |c|, the least the bar may assume).
+    fn sequence(limit: f64, c: f64, p: f64, d: f64, s: f64, time: f64) -> ([f64; 4], f64) {
+        let u = [0.08, 0.04, 0.02, 0.01].map(|h: f64| limit + c * h.powf(p) + d * h.powf(s) + time);
+        (u, (LOOSENING - 1.0) * time.abs())
+    }
+
+    /// The extrapolation recovers u* to the second term's share and the common time error, and
+    /// its bar covers the error and stays within 10 times it. Without a time error the space bar is
+    /// about 2 (e_a / e_b - 1) times the error, within 10x while the extrapolations' errors shrink
+    /// at most 6-fold: 3.9 to 5.9-fold for these orders (s - p = 0.2 to 0.5; at s - p = 1 they
+    /// shrink 7-fold, and the bar is 12 times the error).
     #[test]
-    fn extrapolation_with_the_observed_order_recovers_the_limit() {
-        let (limit, c, p, d, q) = (0.25, 3e-3, 1.8, -1e-3, 2.8);
-        let u = [0.08, 0.04, 0.02, 0.01].map(|h: f64| limit + c * h.powf(p) + d * h.powf(q));
-        let e = extrapolate(u, 0.0);
-        assert!(e.extrapolated);
-        let error = (e.value - limit).abs();
-        assert!(error < 2e-2 * (u[3] - limit).abs(), "{error:e} against the finest mesh's {:e}", u[3] - limit);
-        assert!(error <= e.space && e.time == 0.0, "{error:e} > {:e}", e.space);
+    fn the_bar_covers_the_error_and_fits_it() {
+        let limit = 0.25;
+        for (p, s) in [(1.8, 2.0), (1.8, 2.3), (2.0, 2.5), (1.5, 2.0)] {
+            for d in [-1e-3, 1e-3] {
+                for time in [0.0, 1e-7, -1e-6, 1e-5] {
+                    let (u, tau) = sequence(limit, 3e-3, p, d, s, time);
+                    let e = extrapolate(u, tau);
+                    assert!(e.extrapolated, "p {p} s {s} d {d} time {time}: {e:?}");
+                    let error = (e.value - limit).abs();
+                    let bar = e.space + e.time;
+                    assert!(error <= bar, "p {p} s {s} d {d} time {time}: error {error:e} > bar {bar:e}");
+                    assert!(bar <= 10.0 * error, "p {p} s {s} d {d} time {time}: bar {bar:e} > 10 x {error:e}");
+                    // The common time error passes into E once, not amplified.
+                    assert!((e.time - time.abs()).abs() <= 1e-15, "{:e} against {time:e}", e.time);
+                }
+            }
+        }
         // Pure power law: exact.
-        let u = [0.08, 0.04, 0.02, 0.01].map(|h: f64| limit + c * h.powf(p));
+        let (u, _) = sequence(limit, 3e-3, 1.8, 0.0, 1.0, 0.0);
         assert!((extrapolate(u, 0.0).value - limit).abs() < 1e-16);
+    }
+
+    /// Where the two extrapolations agree by accident (here the coarsest value is chosen so that
+    /// E_a = E_b exactly, with both off the limit by 1% of the correction), the bar keeps its share
+    /// of the Richardson correction and still covers the error.
+    #[test]
+    fn agreeing_extrapolations_keep_a_share_of_the_correction() {
+        let (limit, c, p) = (0.25, 3e-3, 1.8);
+        let mut u = [0.08, 0.04, 0.02, 0.01].map(|h: f64| limit + c * h.powf(p));
+        // Shift the three finer values so that E_b misses the limit by 1% of its correction.
+        let correction = limit - u[3];
+        let eb = limit + 1e-2 * correction;
+        // Richardson of u_{N/4}, u_{N/2}, u_N is exact for the pure power, so a common shift moves
+        // E_b alike.
+        for v in &mut u[1..] {
+            *v += eb - limit;
+        }
+        // Then E_a = u_2 + d_1^2 / (d_0 - d_1) = E_b fixes d_0.
+        let d1 = u[2] - u[1];
+        u[0] = u[1] - (d1 + d1 * d1 / (eb - u[2]));
+        let e = extrapolate(u, 0.0);
+        let error = (e.value - limit).abs();
+        assert!(e.extrapolated && (e.value - eb).abs() < 1e-15, "{e:?}");
+        assert!(error <= e.space && e.space <= 10.0 * error, "error {error:e}, bar {:e}", e.space);
     }
 
     /// Differences that do not shrink like a power of h (noise) are not extrapolated: the finest
     /// value stays, with twice its last difference and the time share as the bar.
     #[test]
     fn noise_is_not_extrapolated() {
-        let e = extrapolate([1.0, 1.0 + 1e-9, 1.0 - 1e-9, 1.0], 1e-10);
+        let e = extrapolate([1.0, 1.0 + 1e-9, 1.0 - 1e-9, 1.0], 3e-10);
         assert!(!e.extrapolated);
         assert_eq!(e.value, 1.0);
-        assert!((e.space - 2e-9).abs() < 1e-15 && (e.time - 5e-10).abs() < 1e-20, "{e:?}");
+        assert!((e.space - 2e-9).abs() < 1e-15 && (e.time - 1e-10).abs() < 1e-20, "{e:?}");
         let e = extrapolate([2.0; 4], 0.0);
         assert_eq!((e.value, e.space, e.time, e.extrapolated), (2.0, 0.0, 0.0, false));
     }
