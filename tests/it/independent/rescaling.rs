@@ -212,23 +212,18 @@ fn reference_bars_cover_a_time_dominated_error() {
 }
 
 /// The time share of the bars, against tau measured independently. The reference run takes tau, at
-/// each point, as the larger of |u(10 rtol) - u(rtol)| on N/8 and on N cells; its bar (README,
-/// Accuracy) is 2 |u_N - u_{N/2}| + 5 tau where it keeps the N-cell value, and (|E_a - E_b| +
-/// (S(r_a) + S(r_b)) tau) / 0.5 + S(r_b) tau, S(r) = 1 + 4 r/(r - 1)^2, where it extrapolates: with
-/// S >= S(8) = 81/49 on the accepted ratios 2..8, at least 5 S(8) tau = 8.27 tau. Here tau comes
-/// from four plain runs (N/8 and N cells at rtol and at 10 rtol and 10 atol) at the probes and
-/// averages, whose points every mesh shares, and a point is extrapolated where the value written
-/// differs from the plain N-cell run's. Two scenes: the time-dominated one (400 cells, rtol 1e-2:
-/// every point kept at u_N, its mesh differences far below tau: checked) and a space-dominated one
-/// (160 cells, rtol 1e-6: observed ratios about 4, most points extrapolated: checked), so that
-/// both branches are seen with bars made mostly of their time share.
-///
-/// A coverage test cannot see a smaller share: tau is the 10 rtol run's error, about ten times the
-/// rtol run's, so a bar of 2.5 tau still covers the error (measured above: error/bar <= 0.21).
+/// each point, as the larger of |u(10 rtol) - u(rtol)| on N/8 and on N cells; its bar (docs,
+/// Accuracy) adds tau/3 to its space part on both branches (the time error common to the meshes, a
+/// tenfold looser tolerance multiplying it at least fourfold), so every bar is at least tau/3. Here
+/// tau comes from four plain runs (N/8 and N cells at rtol and at 10 rtol and 10 atol) at the
+/// probes and averages, whose points every mesh shares, and a point is extrapolated where the
+/// value written differs from the plain N-cell run's. Two scenes: the time-dominated one (400
+/// cells, rtol 1e-2: every point kept at u_N, its mesh differences far below tau: checked) and a
+/// space-dominated one (160 cells, rtol 1e-6: observed ratios about 4, most points extrapolated:
+/// checked), so that both branches are seen.
 #[test]
 fn reference_bars_carry_the_measured_time_difference() {
     let dir = scratch("time-share");
-    let s_max = 1.0 + 4.0 * 8.0 / 49.0;
     let scenes = [("kept", 400, 1e-2_f64, 1e-6_f64), ("extrapolated", 160, 1e-6, 1e-10)];
     for (name, cells, rtol, atol) in scenes {
         let text = reference_scene("ida", cells, rtol, atol);
@@ -256,7 +251,7 @@ fn reference_bars_carry_the_measured_time_difference() {
                 for k in 0..bar.len() {
                     let tau = (coarse_loose[k] - coarse[k]).abs().max((fine_loose[k] - fine[k]).abs());
                     let is_extrapolated = value[k] != fine[k];
-                    let share = if is_extrapolated { 5.0 * s_max } else { 5.0 };
+                    let share = 1.0 / 3.0;
                     if is_extrapolated {
                         extrapolated += 1;
                     } else {
@@ -278,7 +273,7 @@ fn reference_bars_carry_the_measured_time_difference() {
                     );
                 }
                 eprintln!(
-                    "{name} {file} {q}: least bar / (5 tau) where kept {:.4}, bar / (8.27 tau) where extrapolated {:.4}",
+                    "{name} {file} {q}: least bar / (tau/3) where kept {:.4}, where extrapolated {:.4}",
                     least[0], least[1]
                 );
             }
