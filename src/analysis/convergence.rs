@@ -232,8 +232,9 @@ const CORRECTION_SHARE: f64 = 0.03;
 
 /// How many times larger a run's time error is at ten times the tolerances, at least. Measured on
 /// figure 6b (rtol 1e-10 and 1e-9 against 1e-12, 200 to 1,600 cells): 4.5 to 19 at the probes
-/// whose time error is above the round-off.
-const LOOSENING: f64 = 4.0;
+/// whose time error is above the round-off; on linear diffusion at rtol 1e-2 and 1e-1, where the
+/// time error dominates, down to 3.6.
+const LOOSENING: f64 = 3.0;
 
 /// The estimate at one point from the values `u` on meshes N/8, N/4, N/2, N (same rtol) and `tau`,
 /// the difference of a run to its run at ten times the tolerances (the larger of N/8's and N's).
@@ -312,9 +313,9 @@ fn quadratic_profiles(coarse: &Table, fine: &Table, q: &str) -> Vec<Option<f64>>
 /// What a reference run did, for run.json.
 pub const REFERENCE_NOTE: &str = "reference run: meshes N/8, N/4, N/2, N at rtol and N/8, N at 10 rtol (N = cells_written); \
 <q> = Richardson with the observed ratio of mesh differences, pointwise, from the three finer meshes (or the N-cell value where \
-a ratio is outside 2..8, orders 1 to 3); <q>_err = max(2 |E(N/8..N/2) - E(N/4..N)|, 3% of the Richardson correction) + tau/3 \
-(or 2 |u(N) - u(N/2)| + tau/3), tau = the larger difference to the 10 rtol run; assumes each refinement shrinks the error by at \
-least 1.5, a tenfold looser tolerance multiplies the time error by at least 4, and the time error is about the same on every \
+a ratio is outside 2..8, orders 1 to 3); <q>_err = max(2 |E(N/8..N/2) - E(N/4..N)|, 3% of the Richardson correction) + tau/2 \
+(or 2 |u(N) - u(N/2)| + tau/2), tau = the larger difference to the 10 rtol run; assumes each refinement shrinks the error by at \
+least 1.5, a tenfold looser tolerance multiplies the time error by at least 3, and the time error is about the same on every \
 mesh; the dense time courses are the N-cell run's";
 
 /// The meshes of a reference run at `cells` (the finest), coarsest first.
@@ -543,7 +544,7 @@ mod tests {
     /// value stays, with twice its last difference and the time share as the bar.
     #[test]
     fn noise_is_not_extrapolated() {
-        let e = extrapolate([1.0, 1.0 + 1e-9, 1.0 - 1e-9, 1.0], 3e-10);
+        let e = extrapolate([1.0, 1.0 + 1e-9, 1.0 - 1e-9, 1.0], 2e-10);
         assert!(!e.extrapolated);
         assert_eq!(e.value, 1.0);
         assert!((e.space - 2e-9).abs() < 1e-15 && (e.time - 1e-10).abs() < 1e-20, "{e:?}");

@@ -213,8 +213,8 @@ fn reference_bars_cover_a_time_dominated_error() {
 
 /// The time share of the bars, against tau measured independently. The reference run takes tau, at
 /// each point, as the larger of |u(10 rtol) - u(rtol)| on N/8 and on N cells; its bar (docs,
-/// Accuracy) adds tau/3 to its space part on both branches (the time error common to the meshes, a
-/// tenfold looser tolerance multiplying it at least fourfold), so every bar is at least tau/3. Here
+/// Accuracy) adds tau/2 to its space part on both branches (the time error common to the meshes, a
+/// tenfold looser tolerance multiplying it at least threefold), so every bar is at least tau/2. Here
 /// tau comes from four plain runs (N/8 and N cells at rtol and at 10 rtol and 10 atol) at the
 /// probes and averages, whose points every mesh shares, and a point is extrapolated where the
 /// value written differs from the plain N-cell run's. Two scenes: the time-dominated one (400
@@ -251,7 +251,7 @@ fn reference_bars_carry_the_measured_time_difference() {
                 for k in 0..bar.len() {
                     let tau = (coarse_loose[k] - coarse[k]).abs().max((fine_loose[k] - fine[k]).abs());
                     let is_extrapolated = value[k] != fine[k];
-                    let share = 1.0 / 3.0;
+                    let share = 0.5;
                     if is_extrapolated {
                         extrapolated += 1;
                     } else {
@@ -273,7 +273,7 @@ fn reference_bars_carry_the_measured_time_difference() {
                     );
                 }
                 eprintln!(
-                    "{name} {file} {q}: least bar / (tau/3) where kept {:.4}, where extrapolated {:.4}",
+                    "{name} {file} {q}: least bar / (tau/2) where kept {:.4}, where extrapolated {:.4}",
                     least[0], least[1]
                 );
             }
