@@ -162,7 +162,7 @@ fn exact(column: &str, t: f64, z: f64) -> f64 {
 /// scene whose time error dominates: the reference values' largest error is more than ten times the
 /// largest spatial error of the 400-cell mesh alone (the same mesh at rtol 1e-10 against the
 /// series), so what the bars must cover is the time error (measured: 2.7e-6 by IDA, 1.1e-5 by
-/// CVODE, against at most 8e-8; error/bar at most 0.21). Without the time share the bars miss
+/// CVODE, against at most 8e-8; error/bar at most 0.87). Without the time share the bars miss
 /// (measured with it taken out: a bar of 6e-9 against an error of 1.7e-7 at t = 0.05, Z = 0.6). The
 /// bar's round-off floor: where all meshes agree to the last bit (phi at Z = 0, the inverted load)
 /// the bar is 0 and the value is off by an ulp or two; 1e-15 |value| covers that.
