@@ -39,7 +39,13 @@ impl FiniteVolume {
     }
 
     /// d rhs / d phi (tridiagonal, N x N) written into `jac`.
-    pub fn rhs_jacobian(&mut self, phi_b: f64, end: impl Into<MuscleEnd>, phi: &[f64], jac: &mut dyn MatrixSink) {
+    pub fn rhs_jacobian<S: MatrixSink + ?Sized>(
+        &mut self,
+        phi_b: f64,
+        end: impl Into<MuscleEnd>,
+        phi: &[f64],
+        jac: &mut S,
+    ) {
         let end = end.into();
         self.update_fluxes(phi_b, end, phi);
         self.cell_rows(phi_b, end, phi, 0, -1.0, 0.0, jac);
@@ -48,7 +54,13 @@ impl FiniteVolume {
     /// dr/dy + c_j dr/dy' for the DAE residual, (N + 1) x (N + 1) tridiagonal: the algebraic row is
     /// (1, -dB/dphi_0), the second entry written only for a prescribed inflow (B does not depend on
     /// phi_0 under an applied stress).
-    pub fn residual_jacobian(&mut self, end: impl Into<MuscleEnd>, cj: f64, y: &[f64], jac: &mut dyn MatrixSink) {
+    pub fn residual_jacobian<S: MatrixSink + ?Sized>(
+        &mut self,
+        end: impl Into<MuscleEnd>,
+        cj: f64,
+        y: &[f64],
+        jac: &mut S,
+    ) {
         let end = end.into();
         let (phi_b, phi) = (y[0], &y[1..]);
         let slope = self.recorded_boundary_value(end, phi[0]).1;
@@ -86,8 +98,10 @@ impl FiniteVolume {
 
     /// Rows of the cell equations sign * (Q_{i+1} - Q_i)/h + diagonal, at row/column `offset + i`;
     /// with offset 1 the unknown left of cell 0 is phi_b (column 0), with offset 0 it is not an unknown.
+    /// Generic in the sink, so that a sink of the crate's own (the sensitivities' tridiagonal
+    /// matrix) is written inline.
     #[allow(clippy::too_many_arguments)]
-    fn cell_rows(
+    fn cell_rows<S: MatrixSink + ?Sized>(
         &self,
         phi_b: f64,
         end: MuscleEnd,
@@ -95,7 +109,7 @@ impl FiniteVolume {
         offset: usize,
         sign: f64,
         diagonal: f64,
-        jac: &mut dyn MatrixSink,
+        jac: &mut S,
     ) {
         let inv_h = sign / self.h;
         let mut west = self.face_slopes(0, phi_b, end, phi);

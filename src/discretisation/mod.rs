@@ -61,6 +61,8 @@ pub struct FiniteVolume {
     slope: Vec<f64>,
     /// Q at faces 0..=N.
     flux: Vec<f64>,
+    /// The inputs of the last evaluation of the stresses and fluxes above (without a history).
+    evaluated: Evaluated,
     /// The last applied stress inverted and its phi_b (a phase's load is often constant).
     inverted: Option<(f64, f64)>,
     /// Why the last residual or Jacobian found no boundary value (its r_0 is then NaN).
@@ -82,6 +84,7 @@ impl FiniteVolume {
             stress: vec![0.0; cells],
             slope: vec![0.0; cells],
             flux: vec![0.0; cells + 1],
+            evaluated: Evaluated::default(),
             inverted: None,
             boundary_failure: None,
             history: None,
@@ -145,6 +148,42 @@ impl FiniteVolume {
     /// The fluxes of the last evaluation, at faces 0..=N.
     pub fn fluxes(&self) -> &[f64] {
         &self.flux
+    }
+}
+
+/// The inputs (phi_b, the muscle end, phi) of the last evaluation of a grid's stresses and fluxes,
+/// bit for bit: a Jacobian is mostly asked at the state whose right-hand side was just evaluated
+/// (CVODE's at its prediction, the sensitivities' at each step's solution), whose stresses and
+/// fluxes it reuses.
+#[derive(Clone, Default)]
+struct Evaluated {
+    /// phi_b and the muscle end's kind and value, as bits; `None` before the first evaluation.
+    end: Option<(u64, bool, u64)>,
+    phi: Vec<f64>,
+}
+
+impl Evaluated {
+    fn key(phi_b: f64, end: MuscleEnd) -> (u64, bool, u64) {
+        match end {
+            MuscleEnd::Stress(s) => (phi_b.to_bits(), false, s.to_bits()),
+            MuscleEnd::Inflow(q) => (phi_b.to_bits(), true, q.to_bits()),
+        }
+    }
+
+    fn holds(&self, phi_b: f64, end: MuscleEnd, phi: &[f64]) -> bool {
+        self.end == Some(Self::key(phi_b, end))
+            && self.phi.len() == phi.len()
+            && self.phi.iter().zip(phi).all(|(a, b)| a.to_bits() == b.to_bits())
+    }
+
+    fn forget(&mut self) {
+        self.end = None;
+    }
+
+    fn set(&mut self, phi_b: f64, end: MuscleEnd, phi: &[f64]) {
+        self.end = Some(Self::key(phi_b, end));
+        self.phi.clear();
+        self.phi.extend_from_slice(phi);
     }
 }
 

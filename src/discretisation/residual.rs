@@ -14,8 +14,17 @@ fn interior_fluxes(flux: &mut [f64], phi: &[f64], stress: &[f64], h: f64, mobili
 }
 
 impl FiniteVolume {
-    /// Evaluate s' at every cell and the fluxes at every face (Q_N = 0).
+    /// Evaluate s' at every cell and the fluxes at every face (Q_N = 0), unless they are of these
+    /// inputs already. Progressive breaking's modes change between evaluations: with a history they
+    /// are always evaluated.
     pub(super) fn update_fluxes(&mut self, phi_b: f64, end: MuscleEnd, phi: &[f64]) {
+        if self.history.is_some() {
+            self.evaluated.forget();
+        } else if self.evaluated.holds(phi_b, end, phi) {
+            return;
+        } else {
+            self.evaluated.set(phi_b, end, phi);
+        }
         match (&self.medium, self.history.as_deref()) {
             // With progressive breaking each cell's law and mode (a heterogeneous tendon's too).
             (_, Some(h)) => {
