@@ -14,6 +14,7 @@ struct FaceSlopes {
 impl FiniteVolume {
     /// Slopes of face f's flux with respect to its two neighbours (for face 0, phi_b and phi_0).
     /// Needs `update_fluxes` at the same state first (for the cached stresses).
+    #[inline]
     fn face_slopes(&self, f: usize, phi_b: f64, end: MuscleEnd, phi: &[f64]) -> FaceSlopes {
         let h = self.h;
         if f == 0 {

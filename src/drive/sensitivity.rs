@@ -167,6 +167,7 @@ struct Tridiagonal {
 }
 
 impl MatrixSink for Tridiagonal {
+    #[inline]
     fn set(&mut self, row: usize, col: usize, value: f64) {
         match (col + 1).checked_sub(row) {
             Some(0) => self.lower[row] = value,
