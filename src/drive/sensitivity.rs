@@ -179,12 +179,13 @@ impl MatrixSink for Tridiagonal {
 }
 
 impl Tridiagonal {
-    /// n x n zeros (entries a Jacobian never sets are zero).
+    /// Ready for an n x n Jacobian. Both Jacobians write every entry the product reads but (0, 1),
+    /// which the DAE's writes only under a prescribed inflow: that one is zeroed, not the rest.
     fn clear(&mut self, n: usize) {
         for band in [&mut self.lower, &mut self.diagonal, &mut self.upper] {
-            band.clear();
             band.resize(n, 0.0);
         }
+        self.upper[0] = 0.0;
     }
 
     /// out = A v.
@@ -209,8 +210,9 @@ impl Tridiagonal {
 /// iterations, so both are computed once per state.
 #[derive(Default)]
 pub(crate) struct StateParts {
-    /// The (t, y) they hold; `None` before the first and after a phase change.
-    at: Option<(f64, Vec<f64>)>,
+    /// The t they hold at `y`; `None` before the first and after a phase change.
+    at: Option<f64>,
+    y: Vec<f64>,
     jacobian: Tridiagonal,
     dp: Vec<Vec<f64>>,
 }
@@ -222,7 +224,7 @@ impl StateParts {
     }
 
     fn holds(&self, t: f64, y: &[f64]) -> bool {
-        matches!(&self.at, Some((s, z)) if *s == t && z == y)
+        self.at == Some(t) && self.y == y
     }
 
     fn begin(&mut self, n: usize, parameters: usize) {
@@ -253,7 +255,9 @@ impl StateParts {
         for (copy, dp) in copies.iter_mut().zip(&mut self.dp) {
             copy.rhs(t, phi, dp)?;
         }
-        self.at = Some((t, phi.to_vec()));
+        self.at = Some(t);
+        self.y.clear();
+        self.y.extend_from_slice(phi);
         Ok(())
     }
 
@@ -279,7 +283,9 @@ impl StateParts {
         for (copy, dp) in copies.iter_mut().zip(&mut self.dp) {
             copy.residual(t, y, yp, dp)?;
         }
-        self.at = Some((t, y.to_vec()));
+        self.at = Some(t);
+        self.y.clear();
+        self.y.extend_from_slice(y);
         Ok(())
     }
 
