@@ -166,6 +166,38 @@ fn dae_jacobian_matches_finite_differences() {
     }
 }
 
+/// A grid reuses its last evaluation only for the same inputs: a Jacobian asked after evaluations at
+/// the same state, at another state, under another muscle end or under the other kind of end is,
+/// bit for bit, the one a grid that never evaluated anything gives.
+#[test]
+fn jacobians_after_evaluations_are_those_of_a_fresh_grid() {
+    let n = 12;
+    let bits = |d: &Dense| d.a.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    for fv in grids(n) {
+        let s_star = 0.024642857142857144;
+        let phi_b = invert_stress(fv.law(), s_star).unwrap();
+        let [ramp, wave] = <[Vec<f64>; 2]>::try_from(states(n)).unwrap();
+        let ends = [MuscleEnd::Stress(s_star), MuscleEnd::Stress(0.5 * s_star), MuscleEnd::Inflow(-1e-3)];
+        for end in ends {
+            let fresh = |phi: &[f64]| {
+                let mut d = Dense { n, a: vec![0.0; n * n] };
+                fv.clone().rhs_jacobian(phi_b, end, phi, &mut d);
+                bits(&d)
+            };
+            let mut used = fv.clone();
+            let mut out = vec![0.0; n];
+            for (before, phi) in [(&wave, &wave), (&ramp, &wave), (&wave, &ramp)] {
+                for previous in ends {
+                    used.rhs(phi_b, previous, before, &mut out);
+                    let mut d = Dense { n, a: vec![0.0; n * n] };
+                    used.rhs_jacobian(phi_b, end, phi, &mut d);
+                    assert_eq!(bits(&d), fresh(phi), "{} after {previous:?}", fv.law().name());
+                }
+            }
+        }
+    }
+}
+
 /// Under a prescribed inflow both Jacobians match finite differences too, with the algebraic row
 /// (1, -dB/dphi_0) of the face-flux condition; shortening and extension, every law.
 #[test]
