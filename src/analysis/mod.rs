@@ -6,3 +6,4 @@ pub mod consolidation;
 pub mod convergence;
 pub mod crosscheck;
 pub mod stress;
+pub mod target;

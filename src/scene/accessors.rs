@@ -154,6 +154,12 @@ impl Solver {
     pub fn atol_key(&self) -> Option<&'static str> {
         self.atol_key
     }
+
+    /// The accuracy asked for (`[solver] target`, `--target`), a fraction of each output column's
+    /// range; `None` when the mesh and rtol are the scene's own.
+    pub fn target(&self) -> Option<f64> {
+        self.target
+    }
 }
 
 impl Output {

@@ -159,6 +159,11 @@ pub struct Solver {
     /// recorded only when off, so that other scenes keep their identity.
     #[serde(skip_serializing_if = "is_true")]
     pub(crate) sensitivity_error_control: bool,
+    /// `[solver] target`: the accuracy asked for, as a fraction of each output column's range, from
+    /// which `tendon run` chooses the mesh and rtol; recorded only when given, so that other scenes
+    /// keep their identity.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub(crate) target: Option<f64>,
 }
 
 fn is_true(b: &bool) -> bool {
@@ -174,6 +179,7 @@ impl Default for Solver {
             tolerances: crate::sundials::Tolerances::default(),
             atol_key: None,
             sensitivity_error_control: true,
+            target: None,
         }
     }
 }
@@ -487,6 +493,8 @@ pub struct Overrides {
     pub method: Option<Method>,
     /// `--jacobian`.
     pub jacobian: Option<JacobianKind>,
+    /// `--target`.
+    pub target: Option<f64>,
 }
 
 #[cfg(test)]

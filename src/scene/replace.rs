@@ -76,6 +76,7 @@ impl Overrides {
             "solver.atol" => self.atol = None,
             "solver.method" => self.method = None,
             "solver.jacobian" => self.jacobian = None,
+            "solver.target" => self.target = None,
             _ => {}
         }
     }

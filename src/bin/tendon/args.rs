@@ -207,7 +207,14 @@ pub struct SolverFlags {
 
 impl SolverFlags {
     pub fn overrides(&self) -> Overrides {
-        Overrides { cells: self.cells, rtol: self.rtol, atol: self.atol, method: self.method, jacobian: self.jacobian }
+        Overrides {
+            cells: self.cells,
+            rtol: self.rtol,
+            atol: self.atol,
+            method: self.method,
+            jacobian: self.jacobian,
+            target: None,
+        }
     }
 }
 
@@ -224,6 +231,12 @@ pub struct RunArgs {
     /// files tendon did not write are kept).
     #[arg(long)]
     pub force: bool,
+    /// Accuracy wanted, as a fraction of each output column's range over the run (max - min; its
+    /// largest |value| if constant): the mesh and rtol are chosen from a short pilot on coarse meshes
+    /// (overrides [solver] target; sets aside the file's [mesh] cells and [solver] rtol; atol keeps
+    /// the scene's atol/rtol ratio). Without it, --cells or --rtol set aside the file's target.
+    #[arg(long, allow_hyphen_values = true)]
+    pub target: Option<f64>,
     /// Reference run: solve at N/8, N/4, N/2 and N cells (N a multiple of 8) and at rtol and 10 rtol,
     /// write the Richardson-extrapolated solution at the N-cell points with an error bar `<q>_err`
     /// beside every output column (e.g. --reference --cells 1600 --rtol 1e-10 --atol 1e-13).

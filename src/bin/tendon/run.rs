@@ -2,18 +2,25 @@
 
 use crate::args::RunArgs;
 use crate::common::*;
-use tendon::analysis::convergence;
+use tendon::analysis::{convergence, target};
 use tendon::drive::{self, Cancel, FailureKind, Status};
 use tendon::output;
 use tendon::scenario::Scenario;
-use tendon::scene::number;
+use tendon::scene::{number, Overrides};
 
 pub fn run(args: RunArgs) -> Result<(), Failure> {
-    let scenario = Scenario::from_file(&args.scenario, &args.solver.overrides()).map_err(Failure::of)?;
+    let overrides = Overrides { target: args.target, ..args.solver.overrides() };
+    let scenario = Scenario::from_file(&args.scenario, &overrides).map_err(Failure::of)?;
     let scene = scenario.scene();
     if scene.models().is_empty() {
         return Err(Failure::input(format!(
             "{}: models: this scenario has no models to run (it tabulates laws: use `tendon laws`)",
+            args.scenario.display()
+        )));
+    }
+    if args.reference && scene.solver().target().is_some() {
+        return Err(Failure::input(format!(
+            "{}: [solver] target: --reference runs at a mesh you give: add --cells N (which sets the target aside)",
             args.scenario.display()
         )));
     }
@@ -35,6 +42,40 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
     let cancel = Cancel::new();
     tendon::stop::install(&cancel).map_err(|e| Failure::output(format!("cannot handle signals: {e}")))?;
     let options = scenario.run_options(cancel.clone());
+    let choice = match scene.solver().target() {
+        Some(_) => Some(target::choose(scene, &options, &progress).map_err(|e| match cancel.requested() {
+            Some(signal) => Failure {
+                code: tendon::stop::exit_status(signal),
+                message: format!(
+                    "stopped by {} during the target's pilot; nothing was written",
+                    drive::signal_name(signal)
+                ),
+            },
+            None => Failure::of(e),
+        })?),
+        None => None,
+    };
+    if let Some(c) = &choice {
+        let t = c.scene.solver().tolerances();
+        let worst = c.largest().map_or(String::new(), |e| {
+            format!(
+                "; largest estimate {:.2} of the target ({} {} {})",
+                e.fraction / c.target,
+                e.model,
+                e.file,
+                e.column
+            )
+        });
+        say!(
+            "target {}: {} cells, rtol {:e}, atol {:e}, from {} pilot runs{worst}",
+            number(c.target),
+            c.scene.cells(),
+            t.rtol,
+            t.atol,
+            c.pilot.len()
+        );
+    }
+    let scene = choice.as_ref().map_or(scene, |c| &c.scene);
     let dir = out_dir(&args.out, scene);
     let content = output::scene_content(scene, &options, args.reference);
     let writes = output::planned_files(scene, &options);
@@ -72,7 +113,8 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
         // The models are independent: on two threads (the same results, in the scene's order).
         use rayon::prelude::*;
         let models = scene.models().par_iter().map(|&m| drive::run_model(scene, m, &options)).collect();
-        (drive::Results { models }, serde_json::Value::Null)
+        let extra = choice.as_ref().map_or(serde_json::Value::Null, |c| serde_json::json!({"target": c.record()}));
+        (drive::Results { models }, extra)
     };
     for m in &results.models {
         say!("{}", output::model_report(m, scene.cells()));

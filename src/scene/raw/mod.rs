@@ -87,6 +87,7 @@ struct RawSolver {
     jacobian_every: Option<i64>,
     delta_cj: Option<f64>,
     sensitivity_error_control: Option<bool>,
+    target: Option<f64>,
 }
 
 #[derive(Deserialize, Default)]
@@ -175,7 +176,8 @@ pub(super) fn parse(text: &str, file: &str, name: &str, overrides: &Overrides) -
         }
     }
 
-    let solver = solver(&c, &raw.solver, overrides)?;
+    let mut solver = solver(&c, &raw.solver, overrides)?;
+    solver.target = target(&c, &raw.solver, raw.mesh.cells.is_some(), overrides)?;
 
     let t_end = load.as_ref().map_or(0.0, |l| l.t_end());
     let output = output(&c, &raw.output, t_end, &models, &material)?;

@@ -217,6 +217,7 @@ pub(super) fn solver(c: &Checker, s: &RawSolver, overrides: &Overrides) -> Resul
     Ok(Solver {
         atol_key,
         sensitivity_error_control: s.sensitivity_error_control.unwrap_or(true),
+        target: None,
         method,
         jacobian,
         kernels,
@@ -231,6 +232,43 @@ pub(super) fn solver(c: &Checker, s: &RawSolver, overrides: &Overrides) -> Resul
             ida: crate::sundials::IdaOptions { delta_cj },
         },
     })
+}
+
+/// `[solver] target` or `--target`, a fraction in (0, 1). The command line's choice wins over the
+/// file's: `--target` sets aside the file's cells and rtol, and `--cells` or `--rtol` the file's
+/// target (the run is then at the mesh and tolerance given). In the file, a target with cells or rtol
+/// would leave one of them unused, and is refused.
+pub(super) fn target(
+    c: &Checker,
+    s: &RawSolver,
+    file_cells: bool,
+    overrides: &Overrides,
+) -> Result<Option<f64>, SceneError> {
+    let fraction = |key: &str, v: f64| {
+        c.check(key, v, v > 0.0 && v < 1.0, "a fraction in (0, 1) of each output column's range over the run")
+    };
+    if let Some(v) = overrides.target {
+        let key = "[solver] target (from --target)";
+        let v = fraction(key, v)?;
+        if overrides.cells.is_some() || overrides.rtol.is_some() {
+            return Err(c.err(key, "chooses the mesh and rtol: give --target, or --cells and --rtol, not both"));
+        }
+        return Ok(Some(v));
+    }
+    let Some(v) = s.target else { return Ok(None) };
+    let v = fraction("[solver] target", v)?;
+    if overrides.cells.is_some() || overrides.rtol.is_some() {
+        return Ok(None);
+    }
+    let conflict =
+        if file_cells { Some(("[mesh] cells", "the mesh")) } else { s.rtol.map(|_| ("[solver] rtol", "rtol")) };
+    if let Some((key, what)) = conflict {
+        return Err(c.err(
+            key,
+            format!("not used with [solver] target, which chooses {what}: remove one of them (or give --cells / --rtol to run without the target)"),
+        ));
+    }
+    Ok(Some(v))
 }
 
 /// `[output]`: times within the load's span `t_end`, probes in [0, 1], quantities the models have.
