@@ -21,8 +21,10 @@
 //!   enough, the pilot goes one mesh finer (up to `MAX_PILOT_CELLS`).
 //!
 //! The run then goes at the least round mesh (and the loosest rtol found) whose space and time
-//! estimates add up to at most the target in every column; a mesh above `MAX_CELLS`, a column
-//! that shows no convergence, or a pilot run that fails stops with [`TargetError`].
+//! estimates add up to at most the target in every column, or is the finest pilot run when that is
+//! at least as fine and meets the target at its own rtol (nothing more to run). A mesh above
+//! `MAX_CELLS`, a column that shows no convergence, or a pilot run that fails stops with
+//! [`TargetError`].
 
 use super::compare;
 use super::convergence::{as_compare_table, quadratic_profiles};
@@ -37,8 +39,8 @@ pub const PILOT_CELLS: usize = 25;
 pub const MAX_PILOT_CELLS: usize = 800;
 /// The finest mesh the tool chooses: beyond it the target is refused rather than run for hours.
 pub const MAX_CELLS: usize = 6400;
-/// The tightest rtol the time search tries.
-pub const TIGHTEST_RTOL: f64 = 1e-11;
+/// The tightest rtol the time search tries, as a power of ten.
+pub const TIGHTEST_RTOL: i32 = -11;
 /// The time error's share of the target (the rest is the mesh's).
 const TIME_SHARE: f64 = 0.5;
 /// The factor on the time estimate: it is measured on the coarsest mesh only.
@@ -124,6 +126,9 @@ pub struct Choice {
     pub pilot: Vec<PilotRun>,
     /// Every column's estimate at the choice.
     pub estimates: Vec<ColumnEstimate>,
+    /// The run at the choice when it is a pilot run (every model's, in the scene's order); `None`:
+    /// the scene is still to be run.
+    pub run: Option<Vec<ModelRun>>,
 }
 
 /// What `target` does, for run.json.
@@ -152,9 +157,14 @@ impl Choice {
     }
 }
 
-/// The first rtol the time search tries: a decade below the target, at most 1e-3.
-fn first_rtol(target: f64) -> f64 {
-    10f64.powf(target.log10().floor() - 1.0).min(1e-3)
+/// The first rtol the time search tries, as a power of ten: a decade below the target, at most 1e-3.
+fn first_rtol(target: f64) -> i32 {
+    (target.log10().floor() as i32 - 1).min(-3)
+}
+
+/// 10^k, as the decimal literal reads (no round-off from repeated division).
+fn decade(k: i32) -> f64 {
+    format!("1e{k}").parse().expect("a decimal literal")
 }
 
 /// The round meshes from `least` up: 1, 1.5, 2, 2.5, 3, 4, 5, 6 and 8 times a power of ten.
@@ -317,18 +327,18 @@ pub fn choose(scene: &Scene, options: &RunOptions, progress: &(dyn Fn(&str) + Sy
     let Some(target) = scene.solver.target else {
         return Err(fail("not given".to_string()));
     };
-    let mut pilot_scene = scene.clone();
     // Runs that record every internal step have no common points: the pilot samples them.
-    if pilot_scene.output.times.is_none() {
-        if let Some(load) = scene.load.as_ref() {
-            let t_end = load.t_end();
-            let mut times: Vec<f64> =
-                (0..=PILOT_INTERVALS).map(|k| t_end * k as f64 / PILOT_INTERVALS as f64).collect();
-            times.extend(load.phases().iter().map(|p| p.t_start));
-            times.sort_by(f64::total_cmp);
-            times.dedup();
-            pilot_scene.output.times = Some(times);
-        }
+    let sampled = scene.load.as_ref().filter(|_| scene.output.times.is_none()).map(|load| {
+        let t_end = load.t_end();
+        let mut times: Vec<f64> = (0..=PILOT_INTERVALS).map(|k| t_end * k as f64 / PILOT_INTERVALS as f64).collect();
+        times.extend(load.phases().iter().map(|p| p.t_start));
+        times.sort_by(f64::total_cmp);
+        times.dedup();
+        times
+    });
+    let mut pilot_scene = scene.clone();
+    if sampled.is_some() {
+        pilot_scene.output.times.clone_from(&sampled);
     }
     let t = &scene.solver.tolerances;
     let mut pilot = Pilot {
@@ -346,28 +356,28 @@ pub fn choose(scene: &Scene, options: &RunOptions, progress: &(dyn Fn(&str) + Sy
 
     // Time: tighten rtol by decades until the time part fits its share.
     let n0 = PILOT_CELLS;
-    let mut rtol = first_rtol(target);
-    let mut loose = pilot.run(n0, 10.0 * rtol, "time")?;
-    let mut tight = pilot.run(n0, rtol, "time")?;
+    let mut k = first_rtol(target);
+    let mut loose = pilot.run(n0, decade(k + 1), "time")?;
+    let mut tight = pilot.run(n0, decade(k), "time")?;
     let scales: Vec<f64> = pilot.columns(&tight, &tight)?.iter().map(|c| scale(&c.values)).collect();
     let relative = |d: Vec<f64>, scales: &[f64]| -> Vec<f64> {
         d.iter().zip(scales).map(|(d, s)| if *s > 0.0 { d / s } else { 0.0 }).collect()
     };
     let mut tau = differences(&pilot.columns(&loose, &tight)?, &pilot.columns(&tight, &tight)?);
     while relative(tau.clone(), &scales).iter().any(|&e| TIME_SAFETY * e > TIME_SHARE * target) {
-        if rtol / 10.0 < TIGHTEST_RTOL {
+        if k <= TIGHTEST_RTOL {
             return Err(fail(format!(
-                "the time error does not fall to {} of the target even at rtol {rtol:e}: ask for less accuracy",
+                "the time error does not fall to {} of the target even at rtol 1e{k}: ask for less accuracy",
                 number(TIME_SHARE)
             )));
         }
-        rtol /= 10.0;
-        loose = std::mem::replace(&mut tight, pilot.run(n0, rtol, "time")?);
+        k -= 1;
+        loose = std::mem::replace(&mut tight, pilot.run(n0, decade(k), "time")?);
         tau = differences(&pilot.columns(&loose, &tight)?, &pilot.columns(&tight, &tight)?);
     }
 
     // Space: meshes N0, 2 N0, 4 N0 at rtol / 10, finer while the differences give no estimate.
-    let space_rtol = rtol / 10.0;
+    let (rtol, space_rtol) = (decade(k), decade(k - 1));
     let mut meshes = vec![(n0, pilot.run(n0, space_rtol, "space")?)];
     let eta = differences(&pilot.columns(&tight, &tight)?, &pilot.columns(&meshes[0].1, &tight)?);
     for n in [2 * n0, 4 * n0] {
@@ -381,20 +391,24 @@ pub fn choose(scene: &Scene, options: &RunOptions, progress: &(dyn Fn(&str) + Sy
         let (d1, d2) = (differences(&b, &a), differences(&c, &b));
         let scales: Vec<f64> = c.iter().map(|c| scale(&c.values)).collect();
         let spaces: Vec<Space> = (0..c.len()).map(|i| Space::from(d1[i], d2[i], eta[i], finest_cells)).collect();
-        let fits = |n: usize| {
+        let fits = |n: usize, time: &[f64]| {
             (0..c.len()).all(|i| {
-                scales[i] == 0.0 || spaces[i].at(n).is_some_and(|s| s + TIME_SAFETY * tau[i] <= target * scales[i])
+                scales[i] == 0.0 || spaces[i].at(n).is_some_and(|s| s + TIME_SAFETY * time[i] <= target * scales[i])
             })
         };
-        let chosen = round_meshes(n0).take_while(|&n| n <= MAX_CELLS).find(|&n| fits(n));
+        let chosen = round_meshes(n0).take_while(|&n| n <= MAX_CELLS).find(|&n| fits(n, &tau));
         let finer = 2 * finest_cells;
         match chosen {
             Some(n) if n <= REACH * finest_cells || finer > MAX_PILOT_CELLS => {
+                // The finest pilot run, already paid for, serves when it is at least as fine and
+                // meets the target at its own rtol (rtol / 10, whose time error eta bounds).
+                let reuse = n <= finest_cells && sampled.is_none() && fits(finest_cells, &eta);
+                let (n, rtol, time) = if reuse { (finest_cells, space_rtol, &eta) } else { (n, rtol, &tau) };
                 let estimates = c
                     .iter()
                     .enumerate()
                     .map(|(i, col)| {
-                        let (space, time) = (spaces[i].at(n).unwrap_or(0.0), TIME_SAFETY * tau[i]);
+                        let (space, time) = (spaces[i].at(n).unwrap_or(0.0), TIME_SAFETY * time[i]);
                         ColumnEstimate {
                             model: scene.models[col.model].name(),
                             file: col.file,
@@ -411,7 +425,8 @@ pub fn choose(scene: &Scene, options: &RunOptions, progress: &(dyn Fn(&str) + Sy
                 chosen_scene.cells = n;
                 chosen_scene.solver.tolerances.rtol = rtol;
                 chosen_scene.solver.tolerances.atol = rtol * pilot.atol_ratio;
-                return Ok(Choice { scene: chosen_scene, target, pilot: pilot.runs, estimates });
+                let run = reuse.then(|| meshes.swap_remove(k - 1).1);
+                return Ok(Choice { scene: chosen_scene, target, pilot: pilot.runs, estimates, run });
             }
             _ if finer <= MAX_PILOT_CELLS => meshes.push((finer, pilot.run(finer, space_rtol, "space")?)),
             _ => {
@@ -440,8 +455,8 @@ mod tests {
     fn round_meshes_are_round_and_increasing() {
         let m: Vec<usize> = round_meshes(25).take(12).collect();
         assert_eq!(m, [25, 30, 40, 50, 60, 80, 100, 150, 200, 250, 300, 400]);
-        assert_eq!(first_rtol(1e-3), 1e-4);
-        assert_eq!(first_rtol(0.5), 1e-3);
+        assert_eq!((first_rtol(1e-3), first_rtol(3e-3), first_rtol(0.5)), (-4, -4, -3));
+        assert_eq!(decade(-6), 1e-6);
     }
 
     /// A pure power law u = u* + C h^p on the triple: the estimate at the finest mesh is the

@@ -112,7 +112,10 @@ pub fn run(args: RunArgs) -> Result<(), Failure> {
     } else {
         // The models are independent: on two threads (the same results, in the scene's order).
         use rayon::prelude::*;
-        let models = scene.models().par_iter().map(|&m| drive::run_model(scene, m, &options)).collect();
+        let models = match choice.as_ref().and_then(|c| c.run.clone()) {
+            Some(pilot) => pilot,
+            None => scene.models().par_iter().map(|&m| drive::run_model(scene, m, &options)).collect(),
+        };
         let extra = choice.as_ref().map_or(serde_json::Value::Null, |c| serde_json::json!({"target": c.record()}));
         (drive::Results { models }, extra)
     };
