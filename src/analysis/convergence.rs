@@ -11,7 +11,7 @@ use crate::scene::{Model, Scene};
 use crate::table::Table;
 
 /// A result table in the comparison module's form.
-pub(crate) fn as_compare_table(table: &Table, source: &str) -> compare::KeyedTable {
+fn as_compare_table(table: &Table, source: &str) -> compare::KeyedTable {
     compare::KeyedTable::new(table.clone().named(source)).expect("result tables have unique, finite key columns")
 }
 
@@ -260,7 +260,7 @@ pub fn extrapolate(u: [f64; 4], tau: f64) -> PointEstimate {
 
 /// `coarse`'s column `q` at the points of `fine`: both are fields tables with the same times in the
 /// same order, each time a block of rows with Z ascending.
-pub(crate) fn quadratic_profiles(coarse: &Table, fine: &Table, q: &str) -> Vec<Option<f64>> {
+fn quadratic_profiles(coarse: &Table, fine: &Table, q: &str) -> Vec<Option<f64>> {
     let (Some(cz), Some(cv), Some(ct)) = (coarse.column("Z"), coarse.column(q), coarse.column("t")) else {
         return Vec::new();
     };

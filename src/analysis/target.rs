@@ -11,14 +11,16 @@
 //!   tau(r) = max |u(10 r) - u(r)|. tau(r) bounds the time error of the r run when a tenfold tighter
 //!   tolerance at least halves it (the reference runs' assumption); the factor covers the time error
 //!   of a finer mesh, measured only on the coarse one.
-//! - **Space**: the meshes N0, 2 N0, 4 N0 at r/10 (whose time error eta = |u(r) - u(r/10)| is
-//!   measured on N0), differences D1 = max |u_2N0 - u_N0| and D2 = max |u_4N0 - u_2N0|, and the
-//!   ratio R = D1 / D2. Where D2 is well above the time noise and R >= 2 (observed order log2 R, at
-//!   least 1; above 8 the scheme's order 2 is taken), the error of mesh N is estimated as
-//!   `SPACE_SAFETY` (D2 + 2 `TIME_SAFETY` eta) / (R - 1) (4 N0 / N)^p. Otherwise the finest pilot's
+//! - **Space**: the meshes N0, 3 N0, 9 N0 at r/10 (whose time error eta = |u(r) - u(r/10)| is
+//!   measured on N0), tripled so that every coarse point is a fine one; the differences
+//!   D1 = max |u_3N0 - u_N0| and D2 = max |u_9N0 - u_3N0| and their ratio R = D1 / D2. Where D2 is
+//!   well above the time noise and R >= 3 (observed order p = log3 R, at least 1; above R = 27 the
+//!   scheme's order 2 is taken), the error of mesh N is estimated as
+//!   `SPACE_SAFETY` (D2 + 2 `TIME_SAFETY` eta) / (R - 1) (9 N0 / N)^p. Otherwise the finest pilot's
 //!   error is bounded by 2 (D2 + 2 `TIME_SAFETY` eta) (each refinement shrinking the error by at
 //!   least 1.5, as the reference runs assume), for it and any finer mesh; or, when that is not
 //!   enough, the pilot goes one mesh finer (up to `MAX_PILOT_CELLS`).
+//! - Outputs at the instants where the load jumps are left out (the wall's flux is singular there).
 //!
 //! The run then goes at the least round mesh (and the loosest rtol found) whose space and time
 //! estimates add up to at most the target in every column, or is the finest pilot run when that is
@@ -26,17 +28,19 @@
 //! `MAX_CELLS`, a column that shows no convergence, or a pilot run that fails stops with
 //! [`TargetError`].
 
-use super::compare;
-use super::convergence::{as_compare_table, quadratic_profiles};
 use crate::drive::{run_model, ModelRun, RunOptions, Status};
 use crate::exit::{Classified, ErrorClass};
 use crate::scene::{number, Scene};
 use crate::table::Table;
 
 /// The coarsest pilot mesh.
-pub const PILOT_CELLS: usize = 25;
+pub const PILOT_CELLS: usize = 20;
+/// Each pilot mesh has this many times the cells of the last: tripled, every cell centre of a mesh
+/// is one of the next, so the fields compare at common points (no interpolation in Z, which would
+/// blur the kinks of R_c).
+pub const REFINE: usize = 3;
 /// The finest pilot mesh.
-pub const MAX_PILOT_CELLS: usize = 800;
+pub const MAX_PILOT_CELLS: usize = 540;
 /// The finest mesh the tool chooses: beyond it the target is refused rather than run for hours.
 pub const MAX_CELLS: usize = 6400;
 /// The tightest rtol the time search tries, as a power of ten.
@@ -134,9 +138,10 @@ pub struct Choice {
 /// What `target` does, for run.json.
 pub const TARGET_NOTE: &str = "target: every output column accurate to this fraction of its range over the run; \
 time: rtol r and 10 r at the coarsest pilot mesh, tau = max |u(10 r) - u(r)| (assumes a tenfold tighter rtol at least \
-halves the time error), time part = 2 tau; space: meshes N0, 2 N0, 4 N0 at r/10, D1, D2 their successive max differences, \
-space part = 2 (D2 + time noise) / (R - 1) (4 N0 / N)^p with R = D1/D2 and p = log2 R (2 above R = 8), or, where the \
-differences give no order, 2 (D2 + time noise) at N >= 4 N0 (assumes each refinement shrinks the error by at least 1.5)";
+halves the time error), time part = 2 tau; space: meshes N0, 3 N0, 9 N0 at r/10 (compared at the coarse points), D1, D2 \
+their successive max differences, space part = 2 (D2 + time noise) / (R - 1) (9 N0 / N)^p with R = D1/D2 and p = log3 R \
+(2 above R = 27), or, where the differences give no order, 2 (D2 + time noise) at N >= 9 N0 (assumes each refinement \
+shrinks the error by at least 1.5); outputs at the instants the load jumps are not estimated";
 
 impl Choice {
     /// run.json's `target` entry.
@@ -162,6 +167,11 @@ fn first_rtol(target: f64) -> i32 {
     (target.log10().floor() as i32 - 1).min(-3)
 }
 
+/// rtol times the scene's atol/rtol ratio, to 12 digits (1e-7, not 1.0000000000000001e-7).
+fn scaled_atol(rtol: f64, ratio: f64) -> f64 {
+    format!("{:.11e}", rtol * ratio).parse().expect("a decimal literal")
+}
+
 /// 10^k, as the decimal literal reads (no round-off from repeated division).
 fn decade(k: i32) -> f64 {
     format!("1e{k}").parse().expect("a decimal literal")
@@ -174,13 +184,15 @@ fn round_meshes(least: usize) -> impl Iterator<Item = usize> {
         .filter(move |&n| n >= least)
 }
 
-/// One column's values over one run, at the points of a reference run.
+/// One recorded column of one run, at its own points.
 struct Column {
     /// Index of the model in the scene.
     model: usize,
     file: &'static str,
     name: String,
     values: Vec<f64>,
+    /// The rows' keys (t, and Z where the table has it), to check that two runs' points match.
+    keys: Vec<f64>,
 }
 
 /// The tables a run records (not the step log), with their kinds.
@@ -190,35 +202,80 @@ fn recorded(m: &ModelRun) -> Vec<(&'static str, &Table)> {
     tables.chain(m.dense.iter().map(|(k, t)| (*k, t))).collect()
 }
 
-/// Every recorded column of `run` at the points of `reference` (the fields' profiles by quadratic
-/// interpolation in Z, the others by the comparison's interpolation); `None` if a point is missing.
-fn columns_at(run: &[ModelRun], reference: &[ModelRun]) -> Option<Vec<Column>> {
+/// The instants where the applied load jumps (a step at t = 0 from the unloaded rest, a switch
+/// between phases): there the flux at the wall is singular (it grows as the mesh is refined), so
+/// the outputs at these instants are left out of the estimates.
+fn jumps(scene: &Scene) -> Vec<f64> {
+    let Some(load) = scene.load.as_ref() else { return Vec::new() };
+    let mut before: Option<(crate::scene::Control, f64)> = None;
     let mut out = Vec::new();
-    for (k, (ours, theirs)) in run.iter().zip(reference).enumerate() {
-        for ((file, table), (_, at)) in recorded(ours).into_iter().zip(recorded(theirs)) {
-            let keyed = as_compare_table(table, "pilot");
-            for name in at.columns().iter().filter(|c| *c != "t" && *c != "Z") {
-                let values = if file == "fields" {
-                    quadratic_profiles(table, at, name)
-                } else {
-                    compare::resample(&keyed, at.column("t")?, at.column("Z"), name).ok()?
-                };
-                let values = values.into_iter().collect::<Option<Vec<f64>>>()?;
-                if values.len() != at.len() {
-                    return None;
-                }
-                out.push(Column { model: k, file, name: name.clone(), values });
+    for p in load.phases() {
+        let start = p.piece.value(p.t_start);
+        let continuous = match before {
+            None => start == 0.0,
+            Some((control, value)) => control == p.control && value == start,
+        };
+        if !continuous {
+            out.push(p.t_start);
+        }
+        before = Some((p.control, p.piece.value(p.t_end)));
+    }
+    out
+}
+
+/// Every recorded column of every model's run, in a fixed order (the same for every run of a
+/// scene), without the rows at the times `skip`.
+fn columns(run: &[ModelRun], skip: &[f64]) -> Vec<Column> {
+    let mut out = Vec::new();
+    for (k, m) in run.iter().enumerate() {
+        for (file, table) in recorded(m) {
+            let t = table.column("t").unwrap_or_default();
+            let rows: Vec<usize> = (0..t.len()).filter(|&i| !skip.contains(&t[i])).collect();
+            let keys: Vec<f64> = match table.column("Z") {
+                Some(z) if file != "fields" => rows.iter().flat_map(|&i| [t[i], z[i]]).collect(),
+                _ => rows.iter().map(|&i| t[i]).collect(),
+            };
+            for name in table.columns().iter().filter(|c| *c != "t" && *c != "Z") {
+                let column = table.column(name).unwrap_or_default();
+                let values = rows.iter().map(|&i| column[i]).collect();
+                out.push(Column { model: k, file, name: name.clone(), values, keys: keys.clone() });
             }
         }
     }
-    Some(out)
+    out
 }
 
-/// max |a - b| per column.
-fn differences(a: &[Column], b: &[Column]) -> Vec<f64> {
-    a.iter()
-        .zip(b)
-        .map(|(a, b)| a.values.iter().zip(&b.values).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max))
+/// max |fine - coarse| per column, `fine` on the same mesh as `coarse` (`coarse_cells` cells) or on
+/// `REFINE` times its cells. Every table but the fields has the same points on every mesh; the
+/// fields (the wall, the cell centres, the end, at each time) are compared at the coarse points,
+/// each of which is a point of the finer mesh too. `None` if the points differ.
+fn differences(coarse: &[Column], coarse_cells: usize, fine: &[Column], fine_cells: usize) -> Option<Vec<f64>> {
+    let max = |pairs: &mut dyn Iterator<Item = (f64, f64)>| pairs.map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+    coarse
+        .iter()
+        .zip(fine)
+        .map(|(c, f)| {
+            if c.file != "fields" || fine_cells == coarse_cells {
+                (c.keys == f.keys).then(|| max(&mut c.values.iter().copied().zip(f.values.iter().copied())))
+            } else {
+                let (nc, nf) = (coarse_cells + 2, fine_cells + 2);
+                let times = c.values.len() / nc;
+                let shaped = fine_cells == REFINE * coarse_cells
+                    && c.values.len() == times * nc
+                    && f.values.len() == times * nf
+                    && (0..times).all(|b| c.keys[b * nc] == f.keys[b * nf]);
+                shaped.then(|| {
+                    let pairs = (0..times).flat_map(|b| {
+                        let (u, v) = (&c.values[b * nc..(b + 1) * nc], &f.values[b * nf..(b + 1) * nf]);
+                        // Coarse point k (0 the wall, 1..=N the centres, N + 1 the end) is fine point
+                        // REFINE (k - 1) + (REFINE + 1) / 2 for the centres.
+                        let centres = (1..=coarse_cells).map(move |k| (u[k], v[REFINE * (k - 1) + REFINE.div_ceil(2)]));
+                        [(u[0], v[0]), (u[nc - 1], v[nf - 1])].into_iter().chain(centres)
+                    });
+                    max(&mut pairs.into_iter())
+                })
+            }
+        })
         .collect()
 }
 
@@ -245,9 +302,11 @@ enum Space {
 impl Space {
     fn from(d1: f64, d2: f64, eta: f64, cells: usize) -> Space {
         let noisy = d2 + 2.0 * TIME_SAFETY * eta;
-        let ratio = d1 / d2;
-        if d2 > NOISE * eta && ratio >= 2.0 {
-            let (ratio, order) = if ratio <= 8.0 { (ratio, ratio.log2()) } else { (4.0, 2.0) };
+        let (ratio, refine) = (d1 / d2, REFINE as f64);
+        // Observed orders from 1 to 3; above, the scheme's 2.
+        if d2 > NOISE * eta && ratio >= refine {
+            let (ratio, order) =
+                if ratio <= refine.powi(3) { (ratio, ratio.ln() / refine.ln()) } else { (refine * refine, 2.0) };
             Space::Order { at_finest: SPACE_SAFETY * noisy / (ratio - 1.0), order, cells }
         } else {
             Space::Bound { bound: 2.0 * noisy, cells }
@@ -279,6 +338,8 @@ struct Pilot<'a> {
     atol_ratio: f64,
     runs: Vec<PilotRun>,
     progress: &'a (dyn Fn(&str) + Sync),
+    /// The load's jumps, left out of the comparisons.
+    skip: Vec<f64>,
 }
 
 impl Pilot<'_> {
@@ -288,7 +349,7 @@ impl Pilot<'_> {
         let mut s = self.scene.clone();
         s.cells = cells;
         s.solver.tolerances.rtol = rtol;
-        s.solver.tolerances.atol = rtol * self.atol_ratio;
+        s.solver.tolerances.atol = scaled_atol(rtol, self.atol_ratio);
         let runs: Vec<ModelRun> = s.models.par_iter().map(|&m| run_model(&s, m, &self.options)).collect();
         (self.progress)(&format!("target pilot: {cells} cells, rtol {rtol:e}"));
         self.runs.push(PilotRun {
@@ -312,11 +373,20 @@ impl Pilot<'_> {
         Ok(runs)
     }
 
-    fn columns(&self, run: &[ModelRun], reference: &[ModelRun]) -> Result<Vec<Column>, TargetError> {
-        columns_at(run, reference).ok_or_else(|| TargetError {
-            file: self.file.to_string(),
-            message: "the pilot runs' outputs do not share their points: cannot compare them".to_string(),
-        })
+    /// [`differences`], or the error that the runs' points differ.
+    fn differences(
+        &self,
+        coarse: &[ModelRun],
+        coarse_cells: usize,
+        fine: &[ModelRun],
+        fine_cells: usize,
+    ) -> Result<Vec<f64>, TargetError> {
+        differences(&columns(coarse, &self.skip), coarse_cells, &columns(fine, &self.skip), fine_cells).ok_or_else(
+            || TargetError {
+                file: self.file.to_string(),
+                message: "the pilot runs' outputs do not share their points: cannot compare them".to_string(),
+            },
+        )
     }
 }
 
@@ -352,6 +422,7 @@ pub fn choose(scene: &Scene, options: &RunOptions, progress: &(dyn Fn(&str) + Sy
         atol_ratio: t.atol / t.rtol,
         runs: Vec::new(),
         progress,
+        skip: jumps(scene),
     };
 
     // Time: tighten rtol by decades until the time part fits its share.
@@ -359,11 +430,11 @@ pub fn choose(scene: &Scene, options: &RunOptions, progress: &(dyn Fn(&str) + Sy
     let mut k = first_rtol(target);
     let mut loose = pilot.run(n0, decade(k + 1), "time")?;
     let mut tight = pilot.run(n0, decade(k), "time")?;
-    let scales: Vec<f64> = pilot.columns(&tight, &tight)?.iter().map(|c| scale(&c.values)).collect();
+    let scales: Vec<f64> = columns(&tight, &pilot.skip).iter().map(|c| scale(&c.values)).collect();
     let relative = |d: Vec<f64>, scales: &[f64]| -> Vec<f64> {
         d.iter().zip(scales).map(|(d, s)| if *s > 0.0 { d / s } else { 0.0 }).collect()
     };
-    let mut tau = differences(&pilot.columns(&loose, &tight)?, &pilot.columns(&tight, &tight)?);
+    let mut tau = pilot.differences(&loose, n0, &tight, n0)?;
     while relative(tau.clone(), &scales).iter().any(|&e| TIME_SAFETY * e > TIME_SHARE * target) {
         if k <= TIGHTEST_RTOL {
             return Err(fail(format!(
@@ -373,22 +444,23 @@ pub fn choose(scene: &Scene, options: &RunOptions, progress: &(dyn Fn(&str) + Sy
         }
         k -= 1;
         loose = std::mem::replace(&mut tight, pilot.run(n0, decade(k), "time")?);
-        tau = differences(&pilot.columns(&loose, &tight)?, &pilot.columns(&tight, &tight)?);
+        tau = pilot.differences(&loose, n0, &tight, n0)?;
     }
 
-    // Space: meshes N0, 2 N0, 4 N0 at rtol / 10, finer while the differences give no estimate.
+    // Space: meshes N0, 3 N0, 9 N0 at rtol / 10, finer while the differences give no estimate.
     let (rtol, space_rtol) = (decade(k), decade(k - 1));
     let mut meshes = vec![(n0, pilot.run(n0, space_rtol, "space")?)];
-    let eta = differences(&pilot.columns(&tight, &tight)?, &pilot.columns(&meshes[0].1, &tight)?);
-    for n in [2 * n0, 4 * n0] {
+    let eta = pilot.differences(&tight, n0, &meshes[0].1, n0)?;
+    for n in [REFINE * n0, REFINE * REFINE * n0] {
         meshes.push((n, pilot.run(n, space_rtol, "space")?));
     }
     loop {
         let k = meshes.len();
         let (finest_cells, finest) = (meshes[k - 1].0, &meshes[k - 1].1);
-        let at = |m: &[ModelRun]| pilot.columns(m, finest);
-        let (a, b, c) = (at(&meshes[k - 3].1)?, at(&meshes[k - 2].1)?, at(finest)?);
-        let (d1, d2) = (differences(&b, &a), differences(&c, &b));
+        let (a, b) = (&meshes[k - 3], &meshes[k - 2]);
+        let d1 = pilot.differences(&a.1, a.0, &b.1, b.0)?;
+        let d2 = pilot.differences(&b.1, b.0, finest, finest_cells)?;
+        let c = columns(finest, &pilot.skip);
         let scales: Vec<f64> = c.iter().map(|c| scale(&c.values)).collect();
         let spaces: Vec<Space> = (0..c.len()).map(|i| Space::from(d1[i], d2[i], eta[i], finest_cells)).collect();
         let fits = |n: usize, time: &[f64]| {
@@ -397,7 +469,7 @@ pub fn choose(scene: &Scene, options: &RunOptions, progress: &(dyn Fn(&str) + Sy
             })
         };
         let chosen = round_meshes(n0).take_while(|&n| n <= MAX_CELLS).find(|&n| fits(n, &tau));
-        let finer = 2 * finest_cells;
+        let finer = REFINE * finest_cells;
         match chosen {
             Some(n) if n <= REACH * finest_cells || finer > MAX_PILOT_CELLS => {
                 // The finest pilot run, already paid for, serves when it is at least as fine and
@@ -424,7 +496,7 @@ pub fn choose(scene: &Scene, options: &RunOptions, progress: &(dyn Fn(&str) + Sy
                 let mut chosen_scene = scene.clone();
                 chosen_scene.cells = n;
                 chosen_scene.solver.tolerances.rtol = rtol;
-                chosen_scene.solver.tolerances.atol = rtol * pilot.atol_ratio;
+                chosen_scene.solver.tolerances.atol = scaled_atol(rtol, pilot.atol_ratio);
                 let run = reuse.then(|| meshes.swap_remove(k - 1).1);
                 return Ok(Choice { scene: chosen_scene, target, pilot: pilot.runs, estimates, run });
             }
@@ -453,8 +525,8 @@ mod tests {
 
     #[test]
     fn round_meshes_are_round_and_increasing() {
-        let m: Vec<usize> = round_meshes(25).take(12).collect();
-        assert_eq!(m, [25, 30, 40, 50, 60, 80, 100, 150, 200, 250, 300, 400]);
+        let m: Vec<usize> = round_meshes(PILOT_CELLS).take(12).collect();
+        assert_eq!(m, [20, 25, 30, 40, 50, 60, 80, 100, 150, 200, 250, 300]);
         assert_eq!((first_rtol(1e-3), first_rtol(3e-3), first_rtol(0.5)), (-4, -4, -3));
         assert_eq!(decade(-6), 1e-6);
     }
@@ -465,17 +537,17 @@ mod tests {
     fn the_space_estimate_carries_the_observed_order() {
         let (c, p) = (1e-3, 1.8);
         let e = |n: f64| c * (1.0 / n).powf(p);
-        let (d1, d2) = (e(25.0) - e(50.0), e(50.0) - e(100.0));
-        let s = Space::from(d1, d2, 0.0, 100);
+        let (d1, d2) = (e(20.0) - e(60.0), e(60.0) - e(180.0));
+        let s = Space::from(d1, d2, 0.0, 180);
         assert!((s.order().unwrap() - p).abs() < 1e-12);
-        for n in [100, 400, 1600] {
+        for n in [180, 400, 1600] {
             let ratio = s.at(n).unwrap() / e(n as f64);
             assert!((ratio - SPACE_SAFETY).abs() < 1e-9, "{n}: {ratio}");
         }
         // Differences at the noise level: a bound at the finest mesh and above, nothing below.
-        let s = Space::from(1e-9, 1e-9, 1e-9, 100);
-        assert!(s.order().is_none() && s.at(50).is_none());
-        assert!((s.at(100).unwrap() - 2.0 * (1e-9 + 4e-9)).abs() < 1e-20);
+        let s = Space::from(1e-9, 1e-9, 1e-9, 180);
+        assert!(s.order().is_none() && s.at(100).is_none());
+        assert!((s.at(180).unwrap() - 2.0 * (1e-9 + 4e-9)).abs() < 1e-20);
     }
 
     #[test]
