@@ -38,5 +38,6 @@ mod stress;
 mod stress_laws_only;
 mod sweep;
 mod sweep_props;
+mod target;
 mod verification;
 mod wall_value;

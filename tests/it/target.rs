@@ -1,0 +1,207 @@
+//! `[solver] target`: the mesh and rtol chosen from the pilot. The estimated error of every column
+//! covers the true error: against the consolidation series (the linear law with constant mobility
+//! under a constant load) and against a fine run of the paper's figure 6b; and every figure scene run
+//! with its target agrees with the same scene at 400 cells and rtol 1e-6 within the target's
+//! fraction of each column's range.
+
+use std::path::Path;
+use tendon::analysis::consolidation::consolidation_phi;
+use tendon::analysis::target::{choose, Choice};
+use tendon::drive::{run_model, ModelRun, RunOptions, Status};
+use tendon::scenario::Scenario;
+use tendon::scene::{Overrides, Scene};
+use tendon::table::Table;
+
+/// The chosen scene's run: the pilot's when it was reused, else run now.
+fn run_choice(choice: &Choice, options: &RunOptions) -> Vec<ModelRun> {
+    let runs = choice
+        .run
+        .clone()
+        .unwrap_or_else(|| choice.scene.models().iter().map(|&m| run_model(&choice.scene, m, options)).collect());
+    assert!(runs.iter().all(|m| m.status == Status::Completed));
+    runs
+}
+
+/// The estimate (space + time) of a column.
+fn estimate(choice: &Choice, model: &str, file: &str, column: &str) -> f64 {
+    let e = choice
+        .estimates
+        .iter()
+        .find(|e| e.model == model && e.file == file && e.column == column)
+        .unwrap_or_else(|| panic!("no estimate of {model} {file} {column}"));
+    assert!(e.fraction <= choice.target, "{e:?} above the target");
+    e.space + e.time
+}
+
+#[test]
+fn the_estimate_covers_the_error_against_the_consolidation_series() {
+    let text = r#"
+models = ["linear"]
+[material]
+permeability = "constant-mobility"
+[load]
+kind = "constant"
+s_star = 0.069
+t_end = 1.0
+[solver]
+target = 1e-3
+[output]
+times = [0.01, 0.03, 0.1, 0.3, 1.0]
+fields = ["phi"]
+probes = [0.0, 0.5, 1.0]
+"#;
+    let scene = Scene::from_toml(text, "linear.toml", "linear", &Overrides::default()).unwrap();
+    let choice = choose(&scene, &RunOptions::default(), &|_| {}).unwrap();
+    let runs = run_choice(&choice, &RunOptions::default());
+    let (d, phi_star) = (scene.material().e_t(), runs[0].phi_ss.unwrap());
+    for (file, table) in [("fields", runs[0].fields.as_ref()), ("probes", runs[0].probes.as_ref())] {
+        let table = table.unwrap();
+        let (t, z, phi) = (table.column("t").unwrap(), table.column("Z").unwrap(), table.column("phi").unwrap());
+        let error =
+            (0..phi.len()).map(|k| (phi[k] - consolidation_phi(z[k], t[k], d, phi_star)).abs()).fold(0.0, f64::max);
+        let bar = estimate(&choice, "linear", file, "phi");
+        println!("{file} phi: error {error:.3e}, estimate {bar:.3e} at {} cells", choice.scene.cells());
+        assert!(error <= bar, "{file}: error {error:e} above the estimate {bar:e}");
+    }
+}
+
+/// The rows of a table outside the times `skip`.
+fn rows_outside(table: &Table, skip: &[f64]) -> Vec<usize> {
+    let t = table.column("t").unwrap();
+    (0..t.len()).filter(|&i| !skip.contains(&t[i])).collect()
+}
+
+#[test]
+fn the_estimate_covers_the_error_of_figure_6b_against_a_fine_run() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/fig6b_load_unload_long.toml");
+    let scene = Scene::from_file(&path, &Overrides::default()).unwrap();
+    assert_eq!(scene.solver().target(), Some(1e-3));
+    let options = RunOptions::default();
+    let choice = choose(&scene, &options, &|_| {}).unwrap();
+    let runs = run_choice(&choice, &options);
+    let fine_overrides = Overrides { cells: Some(1600), rtol: Some(1e-9), atol: Some(1e-12), ..Default::default() };
+    let fine = Scene::from_file(&path, &fine_overrides).unwrap();
+    assert_eq!(fine.solver().target(), None, "--cells and --rtol set the target aside");
+    // The load's jumps (t = 0 and the unloading at t1 = 3) are not estimated.
+    let skip = [0.0, 3.0];
+    for (run, &model) in runs.iter().zip(fine.models()) {
+        let reference = run_model(&fine, model, &options);
+        for ((file, ours), (_, theirs)) in run.tables().into_iter().zip(reference.tables()) {
+            let (Some(ours), Some(theirs)) = (ours, theirs) else { continue };
+            let rows = rows_outside(ours, &skip);
+            for column in ours.columns().iter().filter(|c| *c != "t" && *c != "Z") {
+                let (a, b) = (ours.column(column).unwrap(), theirs.column(column).unwrap());
+                let error = rows.iter().map(|&i| (a[i] - b[i]).abs()).fold(0.0, f64::max);
+                let bar = estimate(&choice, model.name(), file, column);
+                println!("{} {file} {column}: error {error:.3e}, estimate {bar:.3e}", model.name());
+                assert!(error <= bar, "{} {file} {column}: error {error:e} above the estimate {bar:e}", model.name());
+            }
+        }
+    }
+}
+
+/// `fine`'s fields column at `coarse`'s points: linear in Z within each time block (both tables
+/// hold the same times, each a block with Z ascending).
+fn fields_at(coarse: &Table, fine: &Table, column: &str) -> Vec<f64> {
+    let (ct, cz) = (coarse.column("t").unwrap(), coarse.column("Z").unwrap());
+    let (ft, fz, fv) = (fine.column("t").unwrap(), fine.column("Z").unwrap(), fine.column(column).unwrap());
+    (0..ct.len())
+        .map(|i| {
+            let block: Vec<usize> = (0..ft.len()).filter(|&k| ft[k] == ct[i]).collect();
+            let (zs, vs): (Vec<f64>, Vec<f64>) = block.iter().map(|&k| (fz[k], fv[k])).unzip();
+            let j = zs.partition_point(|&z| z <= cz[i]).clamp(1, zs.len() - 1);
+            let w = (cz[i] - zs[j - 1]) / (zs[j] - zs[j - 1]);
+            (1.0 - w) * vs[j - 1] + w * vs[j]
+        })
+        .collect()
+}
+
+/// A column's range over the run, or its largest |value| where the range is 0.
+fn range(values: &[f64]) -> f64 {
+    let (lo, hi) = values.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &v| (lo.min(v), hi.max(v)));
+    if hi > lo {
+        hi - lo
+    } else {
+        lo.abs().max(hi.abs())
+    }
+}
+
+/// Figure scenes without a target: the pilot cannot vouch for their R_c profiles at any target.
+const UNVOUCHED: [&str; 3] =
+    ["fig5_fibril_ncm_components.toml", "fig5_fibril_ncm_components_nu0.toml", "fig7_three_loads_s0.25.toml"];
+
+#[test]
+fn every_figure_scene_with_its_target_agrees_with_the_old_settings_within_the_target() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
+    let mut files: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| {
+            p.file_name().unwrap().to_str().unwrap().starts_with("fig") && p.extension().is_some_and(|e| e == "toml")
+        })
+        .collect();
+    files.sort();
+    let mut checked = 0;
+    for path in files {
+        let scenario = Scenario::from_file(&path, &Overrides::default()).unwrap();
+        let scene = scenario.scene();
+        if scene.models().is_empty() {
+            continue;
+        }
+        let name = path.file_name().unwrap().to_str().unwrap().to_string();
+        let Some(target) = scene.solver().target() else {
+            // The scenes whose R_c profiles the pilot cannot vouch for keep the old settings.
+            assert!(UNVOUCHED.contains(&name.as_str()), "{name}: no [solver] target");
+            continue;
+        };
+        let options = scenario.run_options(tendon::drive::Cancel::new());
+        let choice = choose(scene, &options, &|_| {}).unwrap_or_else(|e| panic!("{e}"));
+        let runs = run_choice(&choice, &options);
+        // Today's settings: the command line's mesh and rtol set the target aside.
+        let old = Overrides { cells: Some(400), rtol: Some(1e-6), ..Default::default() };
+        let old = Scenario::from_file(&path, &old).unwrap();
+        assert_eq!(old.scene().solver().target(), None);
+        let skip: Vec<f64> = scene.load().unwrap().phases().iter().map(|p| p.t_start).collect();
+        let mut worst: f64 = 0.0;
+        for (run, &model) in runs.iter().zip(old.scene().models()) {
+            let reference = run_model(old.scene(), model, &options);
+            assert_eq!(reference.status, Status::Completed);
+            let pairs = run
+                .tables()
+                .into_iter()
+                .zip(reference.tables())
+                .filter_map(|((kind, a), (_, b))| (kind != "steps").then_some((kind, a.as_ref()?, b.as_ref()?)));
+            let dense = run.dense.iter().zip(&reference.dense).map(|((kind, a), (_, b))| (*kind, a, b));
+            for (kind, ours, theirs) in pairs.chain(dense) {
+                let rows = rows_outside(ours, &skip);
+                for column in ours.columns().iter().filter(|c| *c != "t" && *c != "Z") {
+                    let a = ours.column(column).unwrap();
+                    let b = if kind == "fields" {
+                        fields_at(ours, theirs, column)
+                    } else {
+                        theirs.column(column).unwrap().to_vec()
+                    };
+                    let error = rows.iter().map(|&i| (a[i] - b[i]).abs()).fold(0.0, f64::max);
+                    let fraction = error / range(&rows.iter().map(|&i| b[i]).collect::<Vec<_>>());
+                    worst = worst.max(fraction);
+                    assert!(
+                        fraction <= target,
+                        "{}: {} {kind} {column}: {fraction:.2e} of its range apart at {} cells, rtol {:e}",
+                        path.display(),
+                        model.name(),
+                        choice.scene.cells(),
+                        choice.scene.solver().tolerances().rtol
+                    );
+                }
+            }
+        }
+        println!(
+            "{}: target {target:e}: {} cells, rtol {:e}; largest difference {worst:.2e} of a range",
+            name,
+            choice.scene.cells(),
+            choice.scene.solver().tolerances().rtol
+        );
+        checked += 1;
+    }
+    assert_eq!(checked, 9, "figure scenes with a target");
+}
