@@ -51,6 +51,7 @@ fn every_bad_input_is_one_clear_line_with_status_2() {
         ("rtol zero", "cells = 50", "cells = 50\n[solver]\nrtol = 0.0", "[solver] rtol"),
         ("atol negative", "cells = 50", "cells = 50\n[solver]\natol = -1e-9", "[solver] atol"),
         ("method", "cells = 50", "cells = 50\n[solver]\nmethod = \"rk4\"", "[solver] method"),
+        ("target nan", "[mesh]\ncells = 50", "[solver]\ntarget = nan", "[solver] target: NaN is not allowed"),
         ("jacobian_every zero", "cells = 50", "cells = 50\n[solver]\njacobian_every = 0", "[solver] jacobian_every"),
         ("delta_cj one", "cells = 50", "cells = 50\n[solver]\ndelta_cj = 1.0", "[solver] delta_cj"),
         // Method-specific options given to the other method would be silently ignored.
@@ -234,6 +235,13 @@ fn bad_input_corpus_messages() {
         (edit("cells = 50", "cells = 50\n[solver]\nrtol = 2.0"), vec![], Line("DIR/scene.toml:13: [solver] rtol: 2 is not allowed: must be a relative tolerance in (0, 1)")),
         (edit("cells = 50", "cells = 50\n[solver]\natol = -1e-9"), vec![], Line("DIR/scene.toml:13: [solver] atol: -1e-9 is not allowed: must be a positive number")),
         (edit("cells = 50", "cells = 50\n[solver]\nmethod = \"rk4\""), vec![], Line("DIR/scene.toml:13: [solver] method: \"rk4\" is not allowed: must be \"ida\" or \"cvode\"")),
+        (edit("[mesh]\ncells = 50", "[solver]\ntarget = 0.0"), vec![], Line("DIR/scene.toml:11: [solver] target: 0 is not allowed: must be a fraction in (0, 1) of each output column's range over the run")),
+        (edit("[mesh]\ncells = 50", "[solver]\ntarget = 1.0"), vec![], Line("DIR/scene.toml:11: [solver] target: 1 is not allowed: must be a fraction in (0, 1) of each output column's range over the run")),
+        (edit("[mesh]\ncells = 50", "[solver]\ntarget = -1e-3"), vec![], Line("DIR/scene.toml:11: [solver] target: -0.001 is not allowed: must be a fraction in (0, 1) of each output column's range over the run")),
+        (edit("[mesh]\ncells = 50", "[solver]\ntarget = \"fine\""), vec![], Line("DIR/scene.toml:11: [solver] target: expected a number, found the string \"fine\"")),
+        (edit("cells = 50", "cells = 50\n[solver]\ntarget = 1e-3"), vec![], Line("DIR/scene.toml:11: [mesh] cells: not used with [solver] target, which chooses the mesh: remove one of them (or give --cells / --rtol to run without the target)")),
+        (edit("[mesh]\ncells = 50", "[solver]\nrtol = 1e-6\ntarget = 1e-3"), vec![], Line("DIR/scene.toml:11: [solver] rtol: not used with [solver] target, which chooses rtol: remove one of them (or give --cells / --rtol to run without the target)")),
+        (edit("[mesh]\ncells = 50", "[solver]\ntarget = 1e-3"), vec!["run", "SCENE", "--reference"], Line("DIR/scene.toml: [solver] target: --reference runs at a mesh you give: add --cells N (which sets the target aside)")),
         // Lines of nested keys, of list elements and of a protocol's phases, from the parse itself.
         (edit("probes = [1.0]", "probes = [1.0]\n[laws]\n[[laws.sets]]\nlabel = \"a\"\nmodel = \"FIB\"\n[[laws.sets]]\nlabel = \"b\"\nmodel = \"NH\"\n\nE_m = \"soft\""), vec![], Line("DIR/scene.toml:23: [laws.sets[1]] E_m: expected a number, found the string \"soft\"")),
         (edit("probes = [1.0]", "probes = [1.0]\n[laws]\n[[laws.sets]]\nlabel = \"a\"\nmodel = \"FIB\"\n[[laws.sets]]\nmodel = \"NH\""), vec![], Line("DIR/scene.toml:19: [laws.sets[1]] label: missing")),
@@ -286,6 +294,8 @@ fn bad_input_corpus_messages() {
         // Command-line values.
         (GOOD.clone(), vec!["run", "SCENE", "--cells", "-1"], Line("DIR/scene.toml: [mesh] cells (from --cells): -1 is not allowed: must be an integer >= 2")),
         (GOOD.clone(), vec!["run", "SCENE", "--rtol", "2"], Line("DIR/scene.toml: [solver] rtol (from --rtol): 2 is not allowed: must be a relative tolerance in (0, 1)")),
+        (GOOD.clone(), vec!["run", "SCENE", "--target", "0"], Line("DIR/scene.toml: [solver] target (from --target): 0 is not allowed: must be a fraction in (0, 1) of each output column's range over the run")),
+        (GOOD.clone(), vec!["run", "SCENE", "--target", "1e-3", "--cells", "50"], Line("DIR/scene.toml: [solver] target (from --target): chooses the mesh and rtol: give --target, or --cells and --rtol, not both")),
         (GOOD.clone(), vec!["crosscheck", "SCENE", "--factor", "0"], Line("--factor: 0 is not allowed: must be a positive, finite multiple of the tolerances")),
         (GOOD.clone(), vec!["crosscheck", "SCENE", "--tol", "nan"], Line("--tol: NaN is not allowed: must be a positive, finite absolute difference")),
         (GOOD.clone(), vec!["converge", "SCENE", "--cells", "50"], Line("--cells: 50 is not allowed: give at least 2 different meshes (the errors and orders come from comparing meshes)")),
