@@ -120,7 +120,12 @@ fn get_mut<'a>(mut value: &'a mut Value, path: &[PathStep]) -> &'a mut Value {
 }
 
 fn hash(file: &Path) -> Option<String> {
-    let scenario = Scenario::from_file(file, &Overrides::default()).ok()?;
+    hash_with(file, &Overrides::default())
+}
+
+/// [`hash`] with the command line's `overrides`.
+fn hash_with(file: &Path, overrides: &Overrides) -> Option<String> {
+    let scenario = Scenario::from_file(file, overrides).ok()?;
     let options = scenario.run_options(Default::default());
     Some(content_hash(&scene_content(scenario.scene(), &options, false)))
 }
@@ -161,14 +166,17 @@ fn every_scenario_value_changes_the_scene_identity() {
 /// Shipped scenes keep their identity: the hashes run.json recorded for them before the library's
 /// layers were rearranged (written by that version's `tendon run`). A new key, law, default or
 /// output that changed every scene's identity would make every earlier result set look foreign.
+/// The figure scenes now state a `[solver] target`; at the mesh and rtol they had before (400 cells,
+/// rtol 1e-6, which set the target aside) they are the scenes they were.
 #[test]
 fn shipped_scenes_keep_their_identity() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
-    for (scene, recorded) in [
-        ("fig6b_load_unload_long.toml", "cc37dca177bf05b8"),
-        ("fig6a_load_unload.toml", "bdb3ad97b4f2d9ef"),
-        ("heterogeneous/permeability_damage_z0.5.toml", "e865d8d7db80ba64"),
+    let before = Overrides { cells: Some(400), rtol: Some(1e-6), ..Default::default() };
+    for (scene, overrides, recorded) in [
+        ("fig6b_load_unload_long.toml", &before, "cc37dca177bf05b8"),
+        ("fig6a_load_unload.toml", &before, "bdb3ad97b4f2d9ef"),
+        ("heterogeneous/permeability_damage_z0.5.toml", &Overrides::default(), "e865d8d7db80ba64"),
     ] {
-        assert_eq!(hash(&root.join(scene)).as_deref(), Some(recorded), "{scene}");
+        assert_eq!(hash_with(&root.join(scene), overrides).as_deref(), Some(recorded), "{scene}");
     }
 }
