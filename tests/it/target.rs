@@ -116,6 +116,24 @@ fn fields_at(coarse: &Table, fine: &Table, column: &str) -> Vec<f64> {
         .collect()
 }
 
+/// (ours, theirs) of a column recorded at every internal step: `theirs` linear in t at each of
+/// `ours`'s rows (same Z) inside its span, outside the times `skip`.
+fn in_time(ours: &Table, theirs: &Table, column: &str, skip: &[f64]) -> Vec<(f64, f64)> {
+    let (ot, ov, oz) = (ours.column("t").unwrap(), ours.column(column).unwrap(), ours.column("Z"));
+    let (tt, tv, tz) = (theirs.column("t").unwrap(), theirs.column(column).unwrap(), theirs.column("Z"));
+    (0..ot.len())
+        .filter(|&i| !skip.contains(&ot[i]))
+        .filter_map(|i| {
+            let same: Vec<usize> =
+                (0..tt.len()).filter(|&k| tz.is_none_or(|z| Some(z[k]) == oz.map(|o| o[i]))).collect();
+            let j = same.partition_point(|&k| tt[k] <= ot[i]);
+            let (k0, k1) = (*same.get(j.checked_sub(1)?)?, *same.get(j)?);
+            let w = if tt[k1] > tt[k0] { (ot[i] - tt[k0]) / (tt[k1] - tt[k0]) } else { 0.0 };
+            Some((ov[i], (1.0 - w) * tv[k0] + w * tv[k1]))
+        })
+        .collect()
+}
+
 /// A column's range over the run, or its largest |value| where the range is 0.
 fn range(values: &[f64]) -> f64 {
     let (lo, hi) = values.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &v| (lo.min(v), hi.max(v)));
@@ -173,6 +191,17 @@ fn every_figure_scene_with_its_target_agrees_with_the_old_settings_within_the_ta
                 .filter_map(|((kind, a), (_, b))| (kind != "steps").then_some((kind, a.as_ref()?, b.as_ref()?)));
             let dense = run.dense.iter().zip(&reference.dense).map(|((kind, a), (_, b))| (*kind, a, b));
             for (kind, ours, theirs) in pairs.chain(dense) {
+                if ours.column("t") != theirs.column("t") && kind != "fields" {
+                    // Rows at every internal step (no output times): the old run interpolated in t.
+                    for column in ours.columns().iter().filter(|c| *c != "t" && *c != "Z") {
+                        let (a, b) = (in_time(ours, theirs, column, &skip), theirs.column(column).unwrap());
+                        let error = a.iter().map(|(x, y)| (x - y).abs()).fold(0.0, f64::max);
+                        let fraction = error / range(b);
+                        worst = worst.max(fraction);
+                        assert!(fraction <= target, "{name}: {} {kind} {column}: {fraction:.2e} apart", model.name());
+                    }
+                    continue;
+                }
                 let rows = rows_outside(ours, &skip);
                 for column in ours.columns().iter().filter(|c| *c != "t" && *c != "Z") {
                     let a = ours.column(column).unwrap();
