@@ -43,7 +43,8 @@ impl Scene {
     /// This scene with the keys at the dotted `paths` (`"material.E_f"`, `"mesh.cells"`) set to the
     /// values given, read and validated again from the changed text with the same command-line
     /// overrides, but for those of the keys set here (a value set here is the value run): the same
-    /// checks and messages as the file itself (the key named by its path).
+    /// checks and messages as the file itself (the key named by its path). Setting `mesh.cells` or
+    /// `solver.rtol` sets the scene's `[solver] target` aside, as `--cells` and `--rtol` do.
     pub fn replace(&self, values: &[(&str, Value)]) -> Result<Scene, SceneError> {
         let err = |key: &str, message: String| SceneError { file: self.file.clone(), key: key.to_string(), message };
         let mut table: Table = toml::from_str(&self.source).map_err(|e| err("", e.message().replace('\n', " ")))?;
@@ -51,6 +52,13 @@ impl Scene {
         for (path, value) in values {
             set_path(&mut table, path, value).map_err(|m| err(path, m))?;
             overrides.release(path);
+            // A mesh or rtol set here is the one run, as --cells or --rtol: it sets the target aside.
+            if matches!(*path, "mesh.cells" | "solver.rtol") {
+                overrides.target = None;
+                if let Some(toml::Value::Table(solver)) = table.get_mut("solver") {
+                    solver.remove("target");
+                }
+            }
         }
         let text = toml::to_string(&table).map_err(|e| err("", e.to_string()))?;
         Scene::checked(&text, &self.file, &self.name, &overrides).map_err(|mut e| {

@@ -64,7 +64,10 @@ fn every_scenario_runs_and_follows_the_contract() {
                 let (header, rows) = read_csv(&fields_file);
                 assert_eq!(&header[..2], ["t", "Z"]);
                 assert_eq!(header[2..], fields[..]);
-                let rows_per_time = scene.cells() + 2;
+                // The mesh run: the scene's, or the one its `[solver] target` chose (in run.json).
+                let record: serde_json::Value =
+                    serde_json::from_str(&std::fs::read_to_string(out.join("run.json")).unwrap()).unwrap();
+                let rows_per_time = record["mesh"]["cells"].as_u64().unwrap() as usize + 2;
                 assert_eq!(rows.len(), rows_per_time * times.unwrap().len(), "{}", file.display());
                 for (k, &t) in times.unwrap().iter().enumerate() {
                     let block = &rows[k * rows_per_time..(k + 1) * rows_per_time];
