@@ -7,11 +7,18 @@ use toml::{Table, Value};
 
 /// Set `value` at the dotted `path` in `table`, making the tables on the way; returns the value set.
 /// An integral float replaces an integer key as an integer (so `linspace` can vary `mesh.cells`).
+/// A mesh or rtol set (`mesh.cells`, `solver.rtol`) is the one run, as `--cells` and `--rtol`: it
+/// removes `[solver] target`, which would choose them.
 pub fn set_path(table: &mut Table, path: &str, value: &Value) -> Result<Value, String> {
     let mut parts: Vec<&str> = path.split('.').collect();
     let last = parts.pop().unwrap_or_default();
     if last.is_empty() || parts.iter().any(|p| p.is_empty()) {
         return Err(format!("{path:?} is not a dotted key path (e.g. material.E_f)"));
+    }
+    if matches!(path, "mesh.cells" | "solver.rtol") {
+        if let Some(Value::Table(solver)) = table.get_mut("solver") {
+            solver.remove("target");
+        }
     }
     let mut at = table;
     for (depth, part) in parts.iter().enumerate() {
@@ -52,12 +59,9 @@ impl Scene {
         for (path, value) in values {
             set_path(&mut table, path, value).map_err(|m| err(path, m))?;
             overrides.release(path);
-            // A mesh or rtol set here is the one run, as --cells or --rtol: it sets the target aside.
+            // A mesh or rtol set here is the one run (set_path removed the file's target).
             if matches!(*path, "mesh.cells" | "solver.rtol") {
                 overrides.target = None;
-                if let Some(toml::Value::Table(solver)) = table.get_mut("solver") {
-                    solver.remove("target");
-                }
             }
         }
         let text = toml::to_string(&table).map_err(|e| err("", e.to_string()))?;

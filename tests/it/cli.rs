@@ -103,7 +103,10 @@ fn every_scenario_runs_and_follows_the_contract() {
             let json: serde_json::Value =
                 serde_json::from_str(&std::fs::read_to_string(out.join("run.json")).unwrap()).unwrap();
             assert_eq!(json["status"], "completed");
-            assert_eq!(json["mesh"]["cells"], scene.cells());
+            match scene.solver().target() {
+                Some(_) => assert_eq!(json["mesh"]["cells"], json["target"]["chosen"]["cells"]),
+                None => assert_eq!(json["mesh"]["cells"], scene.cells()),
+            }
             assert!(
                 json["sundials"]["runtime"].as_str().unwrap().starts_with('6')
                     || json["sundials"]["runtime"].as_str().unwrap().starts_with('7')
