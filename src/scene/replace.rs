@@ -7,11 +7,18 @@ use toml::{Table, Value};
 
 /// Set `value` at the dotted `path` in `table`, making the tables on the way; returns the value set.
 /// An integral float replaces an integer key as an integer (so `linspace` can vary `mesh.cells`).
+/// A mesh or rtol set (`mesh.cells`, `solver.rtol`) is the one run, as `--cells` and `--rtol`: it
+/// removes `[solver] target`, which would choose them.
 pub fn set_path(table: &mut Table, path: &str, value: &Value) -> Result<Value, String> {
     let mut parts: Vec<&str> = path.split('.').collect();
     let last = parts.pop().unwrap_or_default();
     if last.is_empty() || parts.iter().any(|p| p.is_empty()) {
         return Err(format!("{path:?} is not a dotted key path (e.g. material.E_f)"));
+    }
+    if matches!(path, "mesh.cells" | "solver.rtol") {
+        if let Some(Value::Table(solver)) = table.get_mut("solver") {
+            solver.remove("target");
+        }
     }
     let mut at = table;
     for (depth, part) in parts.iter().enumerate() {
@@ -43,7 +50,8 @@ impl Scene {
     /// This scene with the keys at the dotted `paths` (`"material.E_f"`, `"mesh.cells"`) set to the
     /// values given, read and validated again from the changed text with the same command-line
     /// overrides, but for those of the keys set here (a value set here is the value run): the same
-    /// checks and messages as the file itself (the key named by its path).
+    /// checks and messages as the file itself (the key named by its path). Setting `mesh.cells` or
+    /// `solver.rtol` sets the scene's `[solver] target` aside, as `--cells` and `--rtol` do.
     pub fn replace(&self, values: &[(&str, Value)]) -> Result<Scene, SceneError> {
         let err = |key: &str, message: String| SceneError { file: self.file.clone(), key: key.to_string(), message };
         let mut table: Table = toml::from_str(&self.source).map_err(|e| err("", e.message().replace('\n', " ")))?;
@@ -51,6 +59,10 @@ impl Scene {
         for (path, value) in values {
             set_path(&mut table, path, value).map_err(|m| err(path, m))?;
             overrides.release(path);
+            // A mesh or rtol set here is the one run (set_path removed the file's target).
+            if matches!(*path, "mesh.cells" | "solver.rtol") {
+                overrides.target = None;
+            }
         }
         let text = toml::to_string(&table).map_err(|e| err("", e.to_string()))?;
         Scene::checked(&text, &self.file, &self.name, &overrides).map_err(|mut e| {
@@ -76,6 +88,7 @@ impl Overrides {
             "solver.atol" => self.atol = None,
             "solver.method" => self.method = None,
             "solver.jacobian" => self.jacobian = None,
+            "solver.target" => self.target = None,
             _ => {}
         }
     }
