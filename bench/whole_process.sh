@@ -66,13 +66,15 @@ printf '%-7s %6s %7s %11s %9s %11s\n' solver cells rtol "process s" "solve s" "e
 awk '{ printf "%-7s %6d %7s %11.4f %9.4f %11s\n", $1, $2, $3, $4, $5, $6 }' "$rows"
 echo
 # Per mesh and clock (4 = whole process, 5 = solve): the time at the target error interpolated in
-# log-log between the runs that bracket it, and the cheapest run within it; the ratio C / tendon.
+# log-log between the runs that bracket its last crossing, and the cheapest run within it; the ratio C / tendon.
 awk -v target="$target" '
   { key = $1 " " $2; n[key]++; t[key, n[key]] = $4; s[key, n[key]] = $5; e[key, n[key]] = $6; r[key, n[key]] = $3; mesh[$2] = 1 }
   function at_target(key, clock,   i, best, x0, x1, y0, y1) {
     best = -1
-    for (i = 1; i < n[key]; i++) {
-      if ((e[key, i] - target) * (e[key, i + 1] - target) <= 0 && e[key, i] > 0 && e[key, i + 1] > 0 && e[key, i] != e[key, i + 1]) {
+    # The last crossing (rows go from the loosest rtol to the tightest): a loose run that lands
+    # within the target by a cancellation of errors does not count.
+    for (i = n[key] - 1; i >= 1; i--) {
+      if (e[key, i] > target && e[key, i + 1] <= target && e[key, i + 1] > 0) {
         x0 = log(e[key, i]); x1 = log(e[key, i + 1])
         y0 = log(clock == 4 ? t[key, i] : s[key, i]); y1 = log(clock == 4 ? t[key, i + 1] : s[key, i + 1])
         best = exp(y0 + (y1 - y0) * (log(target) - x0) / (x1 - x0))
