@@ -50,49 +50,30 @@ fn bounds<'de, A: SeqAccess<'de>>(mut seq: A, with_count: bool) -> Result<(f64, 
     Ok((a.0, b.0, n))
 }
 
-/// `[a, b, n]`.
-struct Spacing(f64, f64, usize);
+/// `[a, b]` (N = 2) or `[a, b, n]` (N = 3, n an integer >= 1; 0 for N = 2).
+pub(super) struct Bounds<const N: usize>(pub(super) f64, pub(super) f64, pub(super) usize);
 
-impl<'de> Deserialize<'de> for Spacing {
+impl<'de, const N: usize> Deserialize<'de> for Bounds<N> {
     fn deserialize<D: Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
-        struct List;
-        impl<'de> Visitor<'de> for List {
-            type Value = Spacing;
+        struct List<const N: usize>;
+        impl<'de, const N: usize> Visitor<'de> for List<N> {
+            type Value = Bounds<N>;
             fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
-                f.write_str("[a, b, n]")
+                f.write_str(if N == 3 { "[a, b, n]" } else { "[a, b]" })
             }
-            fn visit_seq<A: SeqAccess<'de>>(self, seq: A) -> Result<Spacing, A::Error> {
-                bounds(seq, true).map(|(a, b, n)| Spacing(a, b, n))
+            fn visit_seq<A: SeqAccess<'de>>(self, seq: A) -> Result<Bounds<N>, A::Error> {
+                bounds(seq, N == 3).map(|(a, b, n)| Bounds(a, b, n))
             }
         }
-        deserializer.deserialize_seq(List)
-    }
-}
-
-/// `[a, b]`.
-pub(super) struct Range(pub(super) f64, pub(super) f64);
-
-impl<'de> Deserialize<'de> for Range {
-    fn deserialize<D: Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
-        struct List;
-        impl<'de> Visitor<'de> for List {
-            type Value = Range;
-            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
-                f.write_str("[a, b]")
-            }
-            fn visit_seq<A: SeqAccess<'de>>(self, seq: A) -> Result<Range, A::Error> {
-                bounds(seq, false).map(|(a, b, _)| Range(a, b))
-            }
-        }
-        deserializer.deserialize_seq(List)
+        deserializer.deserialize_seq(List::<N>)
     }
 }
 
 #[derive(serde::Deserialize)]
 #[serde(deny_unknown_fields)]
 struct SpacedTable {
-    linspace: Option<Spacing>,
-    logspace: Option<Spacing>,
+    linspace: Option<Bounds<3>>,
+    logspace: Option<Bounds<3>>,
 }
 
 const VALUES: &str = "a non-empty list, { linspace = [a, b, n] } or { logspace = [a, b, n] }";
@@ -118,8 +99,8 @@ impl<'de> Deserialize<'de> for Values {
             fn visit_map<A: MapAccess<'de>>(self, map: A) -> Result<Values, A::Error> {
                 let t = SpacedTable::deserialize(de::value::MapAccessDeserializer::new(map))?;
                 match (t.linspace, t.logspace) {
-                    (Some(Spacing(a, b, n)), None) => Ok(Values::Spaced { a, b, n, log: false }),
-                    (None, Some(Spacing(a, b, n))) => Ok(Values::Spaced { a, b, n, log: true }),
+                    (Some(Bounds(a, b, n)), None) => Ok(Values::Spaced { a, b, n, log: false }),
+                    (None, Some(Bounds(a, b, n))) => Ok(Values::Spaced { a, b, n, log: true }),
                     _ => Err(de::Error::custom(format!("must be {VALUES}"))),
                 }
             }
@@ -130,14 +111,14 @@ impl<'de> Deserialize<'de> for Values {
 
 /// A `[sample]` range: `[a, b]`, or `{ log = [a, b] }` (sampled uniformly in log).
 pub(super) enum SampleRange {
-    Linear(Range),
-    Log(Range),
+    Linear(Bounds<2>),
+    Log(Bounds<2>),
 }
 
 #[derive(serde::Deserialize)]
 #[serde(deny_unknown_fields)]
 struct LogRange {
-    log: Range,
+    log: Bounds<2>,
 }
 
 impl<'de> Deserialize<'de> for SampleRange {
@@ -149,7 +130,7 @@ impl<'de> Deserialize<'de> for SampleRange {
                 f.write_str("[a, b] or { log = [a, b] }")
             }
             fn visit_seq<A: SeqAccess<'de>>(self, seq: A) -> Result<SampleRange, A::Error> {
-                bounds(seq, false).map(|(a, b, _)| SampleRange::Linear(Range(a, b)))
+                bounds(seq, false).map(|(a, b, n)| SampleRange::Linear(Bounds(a, b, n)))
             }
             fn visit_map<A: MapAccess<'de>>(self, map: A) -> Result<SampleRange, A::Error> {
                 LogRange::deserialize(de::value::MapAccessDeserializer::new(map)).map(|r| SampleRange::Log(r.log))

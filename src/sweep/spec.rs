@@ -5,7 +5,7 @@
 //! tree with its values set at their paths, validated by the scenario parser itself, so every key of
 //! the scenario format can vary and is checked exactly as in a scenario file.
 
-use super::file::{Range, SampleRange, SweepFile, Values};
+use super::file::{Bounds, SampleRange, SweepFile, Values};
 use super::metrics::Metric;
 use super::SweepError;
 use crate::drive::{Cancel, RunOptions};
@@ -311,11 +311,11 @@ pub fn read(path: &Path) -> Result<Sweep, SweepError> {
         for (key, range) in sample.ranges {
             let k = claim(&key, "sample")?;
             ranges.push(match range {
-                SampleRange::Log(Range(a, b)) => {
+                SampleRange::Log(Bounds(a, b, _)) => {
                     r.positive_range(&k, a, b)?;
                     (a, b, true)
                 }
-                SampleRange::Linear(Range(a, b)) => (a, b, false),
+                SampleRange::Linear(Bounds(a, b, _)) => (a, b, false),
             });
         }
         if ranges.is_empty() {
